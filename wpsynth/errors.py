@@ -1,0 +1,58 @@
+"""Exception hierarchy of wpsynth: every error carries the evidence needed to act on it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+
+class WpsynthError(Exception):
+    """Base class of all wpsynth errors; the CLI prints it as one line and exits non-zero."""
+
+
+class SpecError(WpsynthError):
+    """A specification file (robot or primitive TOML) is invalid.
+
+    Parameters
+    ----------
+    path:
+        The offending file.
+    field:
+        Dotted name of the field, e.g. ``foot.toe`` or ``mirror.left_knee``.
+    why:
+        What is wrong and what would be allowed.
+    """
+
+    def __init__(self, path: str | Path, field: str, why: str) -> None:
+        self.path = str(path)
+        self.field = field
+        self.why = why
+        super().__init__(f"{self.path}: {field}: {why}")
+
+
+class RobotModelError(WpsynthError):
+    """The robot model cannot be built or is unsuitable (e.g. a joint type wpsynth cannot handle)."""
+
+
+class SynthesisFailed(WpsynthError):
+    """Ipopt did not return a solution that the verifier accepts.
+
+    Keeps the solver status and statistics as evidence.
+    """
+
+    def __init__(self, name: str, status: str, stats: dict[str, Any] | None = None, why: str = ""):
+        self.name = name
+        self.status = status
+        self.stats = dict(stats or {})
+        msg = f"synthesis of {name!r} failed: {status}"
+        if why:
+            msg += f" ({why})"
+        super().__init__(msg)
+
+
+class VerificationFailed(WpsynthError):
+    """A trajectory violates the physical standard on the dense grid."""
+
+
+class DatabaseError(WpsynthError):
+    """An HDF5 file is unreadable, truncated or not of the wpsynth.primitives format."""

@@ -1,0 +1,195 @@
+"""Statically stable boundary postures: one small NLP per (robot, flag), solved once and cached.
+
+The posture of a flag is found with the *loaded* foot (the one carrying the weight; the left one
+at ``stand``) as the root of the kinematic tree, its sole frame at the world origin:
+
+    min ||q - q_nominal||^2
+    s.t. other sole frame at (+-dx, +-track_width, 0), flat, pointing along x,
+         FCoM = centre of the loaded sole (or midway between the sole centres at stand),
+         joint limits shrunk by ``LIMIT_MARGIN``.
+
+Zero velocity and acceleration make the ZMP equal to the FCoM (report §4.2.1). Because every
+primitive that names a flag takes the posture from here (never re-optimising it), every
+primitive starting or ending at a flag has the identical joint vector.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from .dynamics import SymbolicBiped
+from .errors import SynthesisFailed
+from .flags import PostureFlag, Weight
+from .robot import Biped, Side
+
+LIMIT_MARGIN = 0.05  # [rad] kept from the position limits in boundary postures
+POSTURE_TOL = 1e-10
+
+
+@dataclass(frozen=True)
+class Posture:
+    """A solved boundary posture.
+
+    Attributes
+    ----------
+    flag: Its flag.
+    root: The sole at the world origin when the posture was solved (the loaded foot).
+    q_joints: Joint positions [rad] (order of ``Biped.joint_names``).
+    other_sole_position: World position of the other sole frame [m] (root sole at origin).
+    com: World CoM [m].
+    """
+
+    flag: PostureFlag
+    root: Side
+    q_joints: np.ndarray
+    other_sole_position: np.ndarray
+    com: np.ndarray
+
+
+def root_of(flag: PostureFlag) -> Side:
+    """The foot used as root: the loaded one, or the left one at stand."""
+    return flag.loaded_side or Side.LEFT
+
+
+def other_sole_target(flag: PostureFlag, root: Side) -> np.ndarray:
+    """World position of the non-root sole frame, root sole frame at the origin [m]."""
+    other = root.other
+    y = other.lateral_sign * flag.track_width
+    if flag.front is None:
+        x = 0.0
+    else:
+        x = flag.dx if flag.front is other else -flag.dx
+    return np.array([x, y, 0.0])
+
+
+def sole_centre(biped: Biped, side: Side) -> np.ndarray:
+    """Centroid of the sole contact rectangle in the sole frame (x, y) [m]."""
+    return biped.foot.vertices(side).mean(axis=0)
+
+
+def fcom_target(biped: Biped, flag: PostureFlag, root: Side) -> np.ndarray:
+    """Where the FCoM must be for ``flag`` (world xy, root sole at origin)."""
+    c_root = sole_centre(biped, root)
+    if flag.weight is not Weight.BOTH:
+        return c_root
+    c_other = other_sole_target(flag, root)[:2] + sole_centre(biped, root.other)
+    return 0.5 * (c_root + c_other)
+
+
+def _robot_key(biped: Biped) -> str:
+    h = hashlib.sha256()
+    h.update(biped.urdf_text.encode())
+    h.update(json.dumps(biped.joint_names).encode())
+    h.update(np.asarray(biped.locked_joint_positions, float).tobytes())
+    h.update(np.asarray(biped.nominal_joints, float).tobytes())
+    h.update(repr(biped.foot).encode())
+    return h.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where postures and compiled code are cached (``WPSYNTH_CACHE`` or ``~/.cache/wpsynth``)."""
+    return Path(os.environ.get("WPSYNTH_CACHE", Path.home() / ".cache" / "wpsynth"))
+
+
+class PostureSolver:
+    """Solves and caches the boundary postures of one robot."""
+
+    def __init__(self, biped: Biped, sym: SymbolicBiped | None = None) -> None:
+        self.biped = biped
+        self.sym = sym or SymbolicBiped(biped)
+        self._memo: dict[str, Posture] = {}
+        self._nlp: dict[Side, ca.Function] = {}
+        self._key = _robot_key(biped)
+
+    def _solver(self, root: Side):
+        if root in self._nlp:
+            return self._nlp[root]
+        b, S = self.biped, self.sym
+        n = b.n_joints
+        q = ca.SX.sym("q", n)
+        z = ca.SX.zeros(n)
+        st = S.rooted_state(root, q, z, z)
+        other_fid = b.sole_frame_ids[root.other]
+        p_other, _, _, R_other = S.frame_kinematics(st, other_fid)
+        com, _, _ = S.com_and_momentum_rate(st)
+        par = ca.SX.sym("p", 3 + 2 + n)
+        target, fcom, q_nom = par[:3], par[3:5], par[5:]
+        # flat and pointing along x: R[0,2] = R[1,2] = R[1,0] = 0 (with R[2,2] > 0)
+        g = ca.vertcat(p_other - target, R_other[0, 2], R_other[1, 2], R_other[1, 0],
+                       com[:2] - fcom)
+        w = ca.DM(np.ones(n))
+        f = ca.sumsqr(w * (q - q_nom))
+        nlp = {"x": q, "p": par, "f": f, "g": g}
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
+                "ipopt.constr_viol_tol": POSTURE_TOL, "ipopt.max_iter": 300,
+                "ipopt.sb": "yes"}
+        solver = ca.nlpsol(f"posture_{root.value}", "ipopt", nlp, opts)
+        post = ca.Function("posture_eval", [q], [p_other, com], ["q"], ["other_sole", "com"])
+        self._nlp[root] = (solver, post, g.numel())
+        return self._nlp[root]
+
+    def _cache_file(self) -> Path:
+        return cache_dir() / "postures" / f"{self.biped.name}-{self._key}.json"
+
+    def _load_disk(self) -> dict:
+        f = self._cache_file()
+        if f.is_file():
+            try:
+                return json.loads(f.read_text())
+            except (OSError, ValueError):
+                return {}
+        return {}
+
+    def posture(self, flag: PostureFlag) -> Posture:
+        """The posture of ``flag`` (from memory, disk cache, or solved now)."""
+        flag = flag.canonical()
+        key = str(flag)
+        if key in self._memo:
+            return self._memo[key]
+        root = root_of(flag)
+        solver, post, ng = self._solver(root)
+        disk = self._load_disk()
+        if key in disk:
+            q = np.array(disk[key])
+        else:
+            q = self._solve(flag, root, solver, ng)
+            disk = self._load_disk()
+            disk[key] = q.tolist()
+            f = self._cache_file()
+            f.parent.mkdir(parents=True, exist_ok=True)
+            tmp = f.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(json.dumps(disk, indent=1))
+            os.replace(tmp, f)
+        p_other, com = (np.array(x).ravel() for x in post(q))
+        pst = Posture(flag=flag, root=root, q_joints=q, other_sole_position=p_other, com=com)
+        self._memo[key] = pst
+        return pst
+
+    def _solve(self, flag: PostureFlag, root: Side, solver, ng: int) -> np.ndarray:
+        b = self.biped
+        target = other_sole_target(flag, root)
+        fcom = fcom_target(b, flag, root)
+        par = np.concatenate([target, fcom, b.nominal_joints])
+        lo = b.limits.lower + LIMIT_MARGIN
+        hi = b.limits.upper - LIMIT_MARGIN
+        x0 = np.clip(b.nominal_joints, lo, hi)
+        sol = solver(x0=x0, p=par, lbx=lo, ubx=hi, lbg=np.zeros(ng), ubg=np.zeros(ng))
+        stats = solver.stats()
+        q = np.array(sol["x"]).ravel()
+        g = np.array(sol["g"]).ravel()
+        viol = float(np.max(np.abs(g)))
+        if not stats.get("success", False) or viol > 1e-8:
+            raise SynthesisFailed(
+                f"posture {flag}", stats.get("return_status", "?"), stats,
+                why=f"no statically stable posture within the joint limits (constraint "
+                f"violation {viol:.2e}: other sole target {target.round(4).tolist()}, "
+                f"FCoM target {fcom.round(4).tolist()})",
+            )
+        return q

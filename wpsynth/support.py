@@ -1,0 +1,386 @@
+"""Support polygons of the biped's contact modes: convex hulls, margins and half-spaces."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+__all__ = [
+    "HEEL",
+    "TOE",
+    "ContactMode",
+    "ConvexPolygon",
+    "convex_hull",
+    "heel_edge",
+    "place_sole",
+    "sole_vertices",
+    "support_polygon",
+    "toe_edge",
+]
+
+HULL_TOL: float = 1e-12
+"""Default relative tolerance of :func:`convex_hull` (times ``max(1, max |coordinate|)``) [-]."""
+
+HEEL: tuple[int, int] = (0, 1)
+"""Row indices of the heel-edge corners in the output of :func:`sole_vertices`."""
+
+TOE: tuple[int, int] = (2, 3)
+"""Row indices of the toe-edge corners in the output of :func:`sole_vertices`."""
+
+
+def _cross2(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Z-component of (a - o) x (b - o) [m^2]; positive for a counter-clockwise turn o->a->b."""
+    return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+
+def _segment_distances(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Euclidean distances [m] of the N x 2 ``points`` to the segment [a, b] (a may equal b)."""
+    ab = b - a
+    length_sq = float(ab @ ab)
+    if length_sq == 0.0:
+        return np.linalg.norm(points - a, axis=1)
+    t = np.clip((points - a) @ ab / length_sq, 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class ConvexPolygon:
+    """
+    Convex polygon in the floor plane (world xy, or any 2-D frame) [m].
+
+    Attributes
+    ----------
+    vertices
+        K x 2 vertices [m], counter-clockwise, without repeated points or collinear interior
+        points. K = 1 (a point) and K = 2 (a segment) represent degenerate supports. Build it with
+        :func:`convex_hull` from an arbitrary point set. Stored as a read-only copy; equality is
+        identity (compare ``vertices`` with numpy for value equality).
+    """
+
+    vertices: np.ndarray
+
+    def __post_init__(self) -> None:
+        v = np.array(self.vertices, dtype=float, copy=True)
+        if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 1:
+            raise ValueError(f"vertices must be K x 2 with K >= 1, got shape {v.shape}")
+        if not np.all(np.isfinite(v)):
+            raise ValueError("vertices must be finite")
+        k = v.shape[0]
+        if k == 2 and np.array_equal(v[0], v[1]):
+            raise ValueError("a segment needs two distinct vertices")
+        if k >= 3:
+            for i in range(k):
+                if _cross2(v[i - 1], v[i], v[(i + 1) % k]) <= 0.0:
+                    raise ValueError(
+                        "vertices must be strictly convex and counter-clockwise "
+                        f"(turn at vertex {i} is not a left turn); use convex_hull()"
+                    )
+        v.setflags(write=False)
+        object.__setattr__(self, "vertices", v)
+
+    @classmethod
+    def from_points(cls, points: ArrayLike, tol: float = HULL_TOL) -> ConvexPolygon:
+        """Convex hull of ``points`` (N x 2) [m]; see :func:`convex_hull`."""
+        return convex_hull(points, tol=tol)
+
+    @property
+    def n_vertices(self) -> int:
+        """Number of vertices K."""
+        return int(self.vertices.shape[0])
+
+    @property
+    def area(self) -> float:
+        """Area [m^2] (shoelace formula); 0 for a point or a segment."""
+        if self.n_vertices < 3:
+            return 0.0
+        x, y = self.vertices[:, 0], self.vertices[:, 1]
+        return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+    def centroid(self) -> np.ndarray:
+        """
+        Centroid [m], shape (2,).
+
+        Area centroid for K >= 3, midpoint for a segment, the point itself for K = 1.
+        """
+        v = self.vertices
+        if self.n_vertices < 3:
+            return v.mean(axis=0)
+        # Shifting to the first vertex keeps the shoelace sums well conditioned far from 0.
+        p = v - v[0]
+        x, y = p[:, 0], p[:, 1]
+        xn, yn = np.roll(x, -1), np.roll(y, -1)
+        w = x * yn - xn * y
+        a6 = 3.0 * float(np.sum(w))
+        return v[0] + np.array([np.sum((x + xn) * w), np.sum((y + yn) * w)]) / a6
+
+    def halfspaces(self, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Half-space form ``A p <= b - margin`` with unit-norm rows of A.
+
+        Parameters
+        ----------
+        margin
+            Inward offset [m]; ``A p <= b - margin`` means "inside with at least ``margin`` to
+            every edge line", used for "ZMP inside with margin" constraints.
+
+        Returns
+        -------
+        A
+            R x 2 outward unit normals [-]. K >= 3: one row per edge (R = K). Segment: 4 rows,
+            +-normal (an equality written as two inequalities) and the two end caps. Point:
+            4 rows, +-x and +-y.
+        b
+            R offsets [m], already reduced by ``margin``.
+        """
+        v = self.vertices
+        k = self.n_vertices
+        if k == 1:
+            a_mat = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+            b = a_mat @ v[0]
+        elif k == 2:
+            d = v[1] - v[0]
+            d = d / np.linalg.norm(d)
+            n = np.array([-d[1], d[0]])
+            a_mat = np.vstack([n, -n, d, -d])
+            b = np.array([n @ v[0], -n @ v[0], d @ v[1], -d @ v[0]])
+        else:
+            edges = np.roll(v, -1, axis=0) - v
+            edges = edges / np.linalg.norm(edges, axis=1, keepdims=True)
+            a_mat = np.column_stack([edges[:, 1], -edges[:, 0]])  # outward normal of a CCW edge
+            b = np.einsum("ij,ij->i", a_mat, v)
+        return a_mat, b - margin
+
+    def margins(self, points: ArrayLike) -> np.ndarray:
+        """
+        Signed Euclidean distances [m] of N x 2 ``points`` to the polygon boundary, shape (N,).
+
+        Positive inside (distance to the nearest edge), zero on the boundary, negative outside
+        with magnitude the true Euclidean distance to the polygon (near a corner this is the
+        distance to the corner, not the largest half-space violation). For a point or segment
+        polygon the margin is ``-(distance to the set)``, hence 0 on it and never positive.
+        """
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        if p.ndim != 2 or p.shape[1] != 2:
+            raise ValueError(f"points must be N x 2, got shape {p.shape}")
+        v = self.vertices
+        k = self.n_vertices
+        if k == 1:
+            return -np.linalg.norm(p - v[0], axis=1)
+        if k == 2:
+            return -_segment_distances(p, v[0], v[1])
+        a_mat, b = self.halfspaces()
+        slack = b[None, :] - p @ a_mat.T  # N x K, >= 0 on the inner side of each edge line
+        inside_margin = slack.min(axis=1)
+        dist = np.min(
+            np.column_stack([_segment_distances(p, v[i], v[(i + 1) % k]) for i in range(k)]),
+            axis=1,
+        )
+        return np.where(inside_margin >= 0.0, inside_margin, -dist)
+
+    def margin(self, point: ArrayLike) -> float:
+        """Signed Euclidean distance [m] of one point (2,) to the boundary; see :meth:`margins`."""
+        return float(self.margins(np.reshape(np.asarray(point, dtype=float), (1, 2)))[0])
+
+    def contains(self, point: ArrayLike, margin: float = 0.0, tol: float = 0.0) -> bool:
+        """Whether ``point`` [m] lies inside with at least ``margin`` [m] (up to ``tol`` [m])."""
+        return self.margin(point) >= margin - tol
+
+
+def convex_hull(points: ArrayLike, tol: float = HULL_TOL) -> ConvexPolygon:
+    """
+    Convex hull of a 2-D point set by Andrew's monotone chain [m].
+
+    Parameters
+    ----------
+    points
+        N x 2 points (N >= 1) [m].
+    tol
+        Relative tolerance; with ``eps = tol * max(1, max |coordinate|)`` [m], points closer than
+        ``eps`` are merged and a vertex closer than ``eps`` to the line through its neighbours is
+        dropped as collinear.
+
+    Returns
+    -------
+    ConvexPolygon
+        Counter-clockwise hull starting from the lexicographically smallest (x, then y) vertex.
+        A single point (all points coincide) or a segment (all points collinear) when degenerate.
+    """
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim == 1 and pts.shape == (2,):
+        pts = pts[None, :]
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 1:
+        raise ValueError(f"points must be N x 2 with N >= 1, got shape {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise ValueError("points must be finite")
+    eps = tol * max(1.0, float(np.max(np.abs(pts))))
+
+    # Lexicographic sort, then merge near-duplicates (they need not be adjacent after sorting).
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+    unique: list[np.ndarray] = []
+    for p in pts:
+        if not unique or np.min(np.linalg.norm(np.asarray(unique) - p, axis=1)) > eps:
+            unique.append(p)
+    if len(unique) == 1:
+        return ConvexPolygon(unique[0][None, :])
+
+    def keep_turn(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
+        # Keep a only if it is a left turn by more than eps from the line o-b.
+        return _cross2(o, a, b) > eps * float(np.linalg.norm(b - o))
+
+    def chain(seq: list[np.ndarray]) -> list[np.ndarray]:
+        out: list[np.ndarray] = []
+        for p in seq:
+            while len(out) >= 2 and not keep_turn(out[-2], out[-1], p):
+                out.pop()
+            out.append(p)
+        return out
+
+    lower = chain(unique)
+    upper = chain(unique[::-1])
+    hull = lower[:-1] + upper[:-1]
+
+    # Cyclic clean-up of near-collinear vertices at the chain junctions.
+    changed = True
+    while changed and len(hull) >= 3:
+        changed = False
+        for i in range(len(hull)):
+            k = len(hull)
+            if not keep_turn(hull[i - 1], hull[i], hull[(i + 1) % k]):
+                del hull[i]
+                changed = True
+                break
+    if len(hull) < 3:
+        # Collinear set: the extreme points in lexicographic order form the segment.
+        return ConvexPolygon(np.vstack([unique[0], unique[-1]]))
+    verts = np.asarray(hull)
+    start = int(np.lexsort((verts[:, 1], verts[:, 0]))[0])
+    return ConvexPolygon(np.roll(verts, -start, axis=0))
+
+
+class ContactMode(Enum):
+    """Contact modes of a walking step (report Fig. 5.5, section 2.1.2)."""
+
+    DOUBLE = "double"
+    """Both soles flat on the floor."""
+    PRE_SWING = "pre_swing"
+    """Stance sole flat, swing foot on its toe edge (heel lifted)."""
+    SINGLE = "single"
+    """Stance sole only, swing foot in the air."""
+    POST_SWING = "post_swing"
+    """Stance sole flat, swing foot on its heel edge (heel strike)."""
+
+
+def sole_vertices(toe: float, heel: float, inner: float, outer: float, side: str) -> np.ndarray:
+    """
+    Corners of a rectangular sole in the sole frame [m], shape 4 x 2, counter-clockwise.
+
+    The sole frame has x towards the toe, z normal to the sole and its origin in the sole plane;
+    the sole spans x in [-heel, +toe]. The inner side faces the other foot: for ``side="left"``
+    it is -y, so y in [-inner, +outer]; for ``side="right"`` y in [-outer, +inner].
+
+    Parameters
+    ----------
+    toe, heel
+        Distances [m] from the origin to the toe edge (x = +toe) and to the heel edge (x = -heel).
+    inner, outer
+        Distances [m] from the origin to the inner and outer sole edges.
+    side
+        ``"left"`` or ``"right"``.
+
+    Returns
+    -------
+    np.ndarray
+        Rows in the fixed order ``[(-heel, y_max), (-heel, y_min), (+toe, y_min), (+toe, y_max)]``:
+        rows :data:`HEEL` = (0, 1) are the heel edge, rows :data:`TOE` = (2, 3) the toe edge.
+    """
+    if side == "left":
+        y_min, y_max = -inner, outer
+    elif side == "right":
+        y_min, y_max = -outer, inner
+    else:
+        raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+    if not (toe + heel > 0.0 and y_max - y_min > 0.0):
+        raise ValueError("sole must have positive length (toe + heel) and width (inner + outer)")
+    return np.array([[-heel, y_max], [-heel, y_min], [toe, y_min], [toe, y_max]], dtype=float)
+
+
+def toe_edge(toe: float, heel: float, inner: float, outer: float, side: str) -> np.ndarray:
+    """Toe-edge corners (x = +toe) of :func:`sole_vertices` in the sole frame [m], shape 2 x 2."""
+    return sole_vertices(toe, heel, inner, outer, side)[list(TOE)]
+
+
+def heel_edge(toe: float, heel: float, inner: float, outer: float, side: str) -> np.ndarray:
+    """Heel-edge corners (x = -heel) of :func:`sole_vertices` in the sole frame [m], shape 2 x 2."""
+    return sole_vertices(toe, heel, inner, outer, side)[list(HEEL)]
+
+
+def place_sole(vertices_sole: ArrayLike, position_world: ArrayLike, yaw: float = 0.0) -> np.ndarray:
+    """
+    Floor projection of sole corners for a flat sole: ``p_world = R_z(yaw) p_sole + position``.
+
+    Parameters
+    ----------
+    vertices_sole
+        K x 2 corners in the sole frame [m].
+    position_world
+        (2,) world xy of the sole-frame origin [m].
+    yaw
+        Sole heading about world z [rad].
+
+    Returns
+    -------
+    np.ndarray
+        K x 2 corners in world xy [m], same row order (a rotation keeps the CCW order).
+    """
+    c, s = np.cos(yaw), np.sin(yaw)
+    rot = np.array([[c, -s], [s, c]])
+    return np.asarray(vertices_sole, dtype=float) @ rot.T + np.asarray(position_world, dtype=float)
+
+
+def support_polygon(
+    mode: ContactMode,
+    stance_vertices_world: ArrayLike,
+    swing_vertices_world: ArrayLike | None = None,
+    tol: float = HULL_TOL,
+) -> ConvexPolygon:
+    """
+    Support polygon of a contact mode (report Fig. 5.5, section 2.1.2) in world xy [m].
+
+    Parameters
+    ----------
+    mode
+        Contact mode.
+    stance_vertices_world
+        K x 2 floor projections of the stance-sole corners [m] (any order).
+    swing_vertices_world
+        4 x 2 floor projections of the swing-sole corners [m], in the row order of
+        :func:`sole_vertices` (rows :data:`HEEL` heel edge, rows :data:`TOE` toe edge). Not used,
+        and may be None, for :attr:`ContactMode.SINGLE`.
+    tol
+        Hull tolerance, see :func:`convex_hull`.
+
+    Returns
+    -------
+    ConvexPolygon
+        DOUBLE: hull of both soles; PRE_SWING: stance sole + swing toe edge; SINGLE: stance sole;
+        POST_SWING: stance sole + swing heel edge.
+    """
+    stance = np.asarray(stance_vertices_world, dtype=float).reshape(-1, 2)
+    mode = ContactMode(mode)
+    if mode is ContactMode.SINGLE:
+        return convex_hull(stance, tol=tol)
+    if swing_vertices_world is None:
+        raise ValueError(f"contact mode {mode.name} needs swing_vertices_world")
+    swing = np.asarray(swing_vertices_world, dtype=float)
+    if swing.shape != (4, 2):
+        raise ValueError(f"swing_vertices_world must be 4 x 2, got shape {swing.shape}")
+    if mode is ContactMode.DOUBLE:
+        extra = swing
+    elif mode is ContactMode.PRE_SWING:
+        extra = swing[list(TOE)]
+    else:
+        extra = swing[list(HEEL)]
+    return convex_hull(np.vstack([stance, extra]), tol=tol)
