@@ -33,13 +33,11 @@ TOL_CASADI = 1e-12  # [m], CasADi evaluation vs numpy
 
 # example-robot-data (cmeel wheel) installs next to pinocchio in the cmeel prefix.
 _CMEEL_PREFIX = Path(pin.__file__).resolve().parents[4]
-TALOS_URDF = (
-    _CMEEL_PREFIX / "share/example-robot-data/robots/talos_data/robots/talos_reduced.urdf"
-)
+TALOS_URDF = _CMEEL_PREFIX / "share/example-robot-data/robots/talos_data/robots/talos_reduced.urdf"
 
 
 def _with_finite_freeflyer_bounds(model: pin.Model) -> pin.Model:
-    """Free flyer translation in [-1, 1]^2 x [0.5, 1.5] m, quaternion in [-1, 1]^4, joints finite."""
+    """Free flyer xyz in [-1, 1]^2 x [0.5, 1.5] m, quaternion in [-1, 1]^4, finite joints."""
     lo, hi = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
     lo[:3], hi[:3] = [-1.0, -1.0, 0.5], [1.0, 1.0, 1.5]
     lo[3:7], hi[3:7] = -1.0, 1.0
@@ -331,6 +329,20 @@ def test_point_mass_cart_table_closed_form() -> None:
             atol=1e-10,
             err_msg=f"case {k}: full ZMP of a point mass at constant height == cart-table",
         )
+
+
+def test_cart_table_hand_values() -> None:
+    com, acc = np.array([0.1, -0.2, 0.8]), np.array([1.0, 2.0, 5.0])
+    # (c_z - z_floor) / g = (0.8 - 0.3) / 10 = 0.05; the vertical acceleration is ignored.
+    np.testing.assert_allclose(
+        zmp_cart_table(com, acc, g=10.0, z_floor=0.3),
+        [0.05, -0.3],
+        atol=1e-15,
+        err_msg="cart-table with raised floor",
+    )
+    np.testing.assert_allclose(
+        zmp_cart_table(com, acc[:2], g=10.0), [0.02, -0.36], atol=1e-15, err_msg="2-D acc"
+    )
 
 
 def test_point_mass_vertical_acceleration_closed_form() -> None:

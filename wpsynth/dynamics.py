@@ -152,7 +152,7 @@ class SymbolicBiped:
             if short in ("JointModelRX", "JointModelRY", "JointModelRZ"):
                 axis = np.eye(3)["XYZ".index(short[-1])]
             elif short == "JointModelRevoluteUnaligned":
-                axis = np.asarray(jm.axis).copy()
+                axis = np.asarray(jm.extract().axis).copy()
             else:
                 raise RobotModelError(f"joint {model.names[jid]!r}: unsupported type {short}")
             self._axes.append(axis)

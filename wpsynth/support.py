@@ -48,8 +48,7 @@ def _segment_distances(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.n
 
 @dataclass(frozen=True, eq=False)
 class ConvexPolygon:
-    """
-    Convex polygon in the floor plane (world xy, or any 2-D frame) [m].
+    """Convex polygon in the floor plane (world xy, or any 2-D frame) [m].
 
     Attributes
     ----------
@@ -100,8 +99,7 @@ class ConvexPolygon:
         return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
     def centroid(self) -> np.ndarray:
-        """
-        Centroid [m], shape (2,).
+        """Centroid [m], shape (2,).
 
         Area centroid for K >= 3, midpoint for a segment, the point itself for K = 1.
         """
@@ -117,8 +115,7 @@ class ConvexPolygon:
         return v[0] + np.array([np.sum((x + xn) * w), np.sum((y + yn) * w)]) / a6
 
     def halfspaces(self, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """
-        Half-space form ``A p <= b - margin`` with unit-norm rows of A.
+        """Half-space form ``A p <= b - margin`` with unit-norm rows of A.
 
         Parameters
         ----------
@@ -154,8 +151,7 @@ class ConvexPolygon:
         return a_mat, b - margin
 
     def margins(self, points: ArrayLike) -> np.ndarray:
-        """
-        Signed Euclidean distances [m] of N x 2 ``points`` to the polygon boundary, shape (N,).
+        """Signed Euclidean distances [m] of N x 2 ``points`` to the polygon boundary, shape (N,).
 
         Positive inside (distance to the nearest edge), zero on the boundary, negative outside
         with magnitude the true Euclidean distance to the polygon (near a corner this is the
@@ -190,8 +186,7 @@ class ConvexPolygon:
 
 
 def convex_hull(points: ArrayLike, tol: float = HULL_TOL) -> ConvexPolygon:
-    """
-    Convex hull of a 2-D point set by Andrew's monotone chain [m].
+    """Convex hull of a 2-D point set by Andrew's monotone chain [m].
 
     Parameters
     ----------
@@ -253,8 +248,13 @@ def convex_hull(points: ArrayLike, tol: float = HULL_TOL) -> ConvexPolygon:
                 changed = True
                 break
     if len(hull) < 3:
-        # Collinear set: the extreme points in lexicographic order form the segment.
-        return ConvexPolygon(np.vstack([unique[0], unique[-1]]))
+        # Collinear set: the point farthest from any point is an end point, and the point
+        # farthest from that end point is the other one (robust to noise on vertical lines).
+        u = np.asarray(unique)
+        end_a = u[np.argmax(np.linalg.norm(u - u[0], axis=1))]
+        end_b = u[np.argmax(np.linalg.norm(u - end_a, axis=1))]
+        seg = np.vstack([end_a, end_b])
+        return ConvexPolygon(seg[np.lexsort((seg[:, 1], seg[:, 0]))])
     verts = np.asarray(hull)
     start = int(np.lexsort((verts[:, 1], verts[:, 0]))[0])
     return ConvexPolygon(np.roll(verts, -start, axis=0))
@@ -274,8 +274,7 @@ class ContactMode(Enum):
 
 
 def sole_vertices(toe: float, heel: float, inner: float, outer: float, side: str) -> np.ndarray:
-    """
-    Corners of a rectangular sole in the sole frame [m], shape 4 x 2, counter-clockwise.
+    """Corners of a rectangular sole in the sole frame [m], shape 4 x 2, counter-clockwise.
 
     The sole frame has x towards the toe, z normal to the sole and its origin in the sole plane;
     the sole spans x in [-heel, +toe]. The inner side faces the other foot: for ``side="left"``
@@ -318,8 +317,7 @@ def heel_edge(toe: float, heel: float, inner: float, outer: float, side: str) ->
 
 
 def place_sole(vertices_sole: ArrayLike, position_world: ArrayLike, yaw: float = 0.0) -> np.ndarray:
-    """
-    Floor projection of sole corners for a flat sole: ``p_world = R_z(yaw) p_sole + position``.
+    """Floor projection of sole corners for a flat sole: ``p_world = R_z(yaw) p_sole + position``.
 
     Parameters
     ----------
@@ -346,8 +344,7 @@ def support_polygon(
     swing_vertices_world: ArrayLike | None = None,
     tol: float = HULL_TOL,
 ) -> ConvexPolygon:
-    """
-    Support polygon of a contact mode (report Fig. 5.5, section 2.1.2) in world xy [m].
+    """Support polygon of a contact mode (report Fig. 5.5, section 2.1.2) in world xy [m].
 
     Parameters
     ----------

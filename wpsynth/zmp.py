@@ -78,8 +78,7 @@ def _xy(x: Expr, y: Expr, symbolic: bool) -> Expr:
 def zmp_from_wrench(
     force: Expr | ArrayLike, moment_about_origin: Expr | ArrayLike, z_floor: float = 0.0
 ) -> Expr:
-    """
-    ZMP of a ground-reaction wrench on the floor plane z = ``z_floor``.
+    """ZMP of a ground-reaction wrench on the floor plane z = ``z_floor``.
 
     The ZMP p = (x, y, z_floor) is the floor point about which the horizontal moment of the
     wrench vanishes, M_O - p x F = (0, 0, *): ``x = (z_floor F_x - M_y) / F_z``,
@@ -112,8 +111,7 @@ def ground_reaction_from_momentum_rates(
     dH_origin: Expr | ArrayLike,
     g: float = GRAVITY,
 ) -> tuple[Expr, Expr]:
-    """
-    Total ground-reaction wrench from the momentum rates, report eqs. (3.11)-(3.12).
+    """Total ground-reaction wrench from the momentum rates, report eqs. (3.11)-(3.12).
 
     With gravity g_vec = (0, 0, -g): ``F = dP - m g_vec`` and ``M_O = dH_O - com x (m g_vec)``.
 
@@ -155,8 +153,7 @@ def zmp_from_momentum_rates(
     g: float = GRAVITY,
     z_floor: float = 0.0,
 ) -> Expr:
-    """
-    ZMP from the rates of linear and angular momentum, report eqs. (3.15)-(3.16).
+    """ZMP from the rates of linear and angular momentum, report eqs. (3.15)-(3.16).
 
     ``x = (m g c_x + z_floor dP_x - dH_y) / (m g + dP_z)``,
     ``y = (m g c_y + z_floor dP_y + dH_x) / (m g + dP_z)``, with H about the world origin and
@@ -188,8 +185,7 @@ def zmp_from_momentum_rates(
 
 
 def fcom(com: Expr | ArrayLike) -> Expr:
-    """
-    Floor projection of the CoM (FCoM): its (x, y) [m]; the CoM is report eq. (2.1).
+    """Floor projection of the CoM (FCoM): its (x, y) [m]; the CoM is report eq. (2.1).
 
     Parameters
     ----------
@@ -208,8 +204,7 @@ def fcom(com: Expr | ArrayLike) -> Expr:
 def zmp_cart_table(
     com: Expr | ArrayLike, com_acc: Expr | ArrayLike, g: float = GRAVITY, z_floor: float = 0.0
 ) -> Expr:
-    """
-    Cart-table (linear inverted pendulum) ZMP, report eqs. (3.20)-(3.21).
+    """Cart-table (linear inverted pendulum) ZMP, report eqs. (3.20)-(3.21).
 
     ``x = c_x - (c_z - z_floor) / g * ddc_x``, ``y = c_y - (c_z - z_floor) / g * ddc_y``.
     Exact for a point mass at constant height (ddc_z = 0); the vertical acceleration, if
@@ -246,8 +241,7 @@ def zmp_huang(
     g: float = GRAVITY,
     z_floor: float = 0.0,
 ) -> Expr:
-    """
-    Per-link ZMP of Huang et al., report eqs. (3.17)-(3.18), with the exact rotational term.
+    """Per-link ZMP of Huang et al., report eqs. (3.17)-(3.18), with the exact rotational term.
 
     With link masses m_i, link CoMs (x_i, y_i, z_i), their accelerations and dL_i the rate of the
     link's angular momentum about its own CoM, ``dL_i = I_i dw_i + w_i x (I_i w_i)`` (world
@@ -391,8 +385,7 @@ def _gravity_magnitude(model: pin.Model) -> float:
 def momentum_rates_pinocchio(
     model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike, a: ArrayLike
 ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-    """
-    Total mass and momentum rates from ``pin.computeCentroidalMomentumTimeVariation``.
+    """Total mass and momentum rates from ``pin.computeCentroidalMomentumTimeVariation``.
 
     Returns
     -------
@@ -418,8 +411,7 @@ def zmp_pinocchio(
     g: float | None = None,
     z_floor: float = 0.0,
 ) -> np.ndarray:
-    """
-    ZMP (x, y) [m] of a pinocchio model in state (q, v, a), from its centroidal momentum rates.
+    """ZMP (x, y) [m] of a pinocchio model in state (q, v, a), from its centroidal momentum rates.
 
     Parameters
     ----------

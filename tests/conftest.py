@@ -1,0 +1,96 @@
+"""Shared fixtures: one Biped and one SymbolicBiped per shipped robot, built once per session.
+
+``WPSYNTH_CACHE`` is pointed at a private temporary directory when this file is imported, before
+any test (or any wpsynth call made at collection time) can reach ``~/.cache/wpsynth``; every
+pytest-xdist worker imports it and gets its own directory. It is removed at interpreter exit.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from wpsynth.dynamics import SymbolicBiped
+from wpsynth.robot import Biped, Side, load_robot
+
+_CACHE = Path(tempfile.mkdtemp(prefix="wpsynth-test-cache-"))
+os.environ["WPSYNTH_CACHE"] = str(_CACHE)
+atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
+
+REPO = Path(__file__).resolve().parents[1]
+PROBLEMS = REPO / "problems"
+ROBOTS = ("tulip", "talos")
+TULIP_TOML = PROBLEMS / "tulip" / "robot.toml"
+TULIP_URDF = PROBLEMS / "tulip" / "tulip.urdf"
+
+
+@pytest.fixture(scope="session")
+def wpsynth_cache() -> Path:
+    """The temporary cache directory (``WPSYNTH_CACHE``) of this test session."""
+    assert os.environ["WPSYNTH_CACHE"] == str(_CACHE), "WPSYNTH_CACHE was changed by a test"
+    return _CACHE
+
+
+@pytest.fixture(scope="session")
+def tulip() -> Biped:
+    return load_robot(TULIP_TOML)
+
+
+@pytest.fixture(scope="session")
+def talos() -> Biped:
+    return load_robot(PROBLEMS / "talos" / "robot.toml")
+
+
+@pytest.fixture(scope="session", params=ROBOTS)
+def biped(request: pytest.FixtureRequest) -> Biped:
+    return request.getfixturevalue(request.param)
+
+
+@pytest.fixture(scope="session")
+def sym_tulip(tulip: Biped) -> SymbolicBiped:
+    return SymbolicBiped(tulip)
+
+
+@pytest.fixture(scope="session")
+def sym_talos(talos: Biped) -> SymbolicBiped:
+    return SymbolicBiped(talos)
+
+
+@pytest.fixture(scope="session", params=ROBOTS)
+def sym(request: pytest.FixtureRequest) -> SymbolicBiped:
+    """A SymbolicBiped per shipped robot (``sym.biped`` is the session's Biped)."""
+    return request.getfixturevalue(f"sym_{request.param}")
+
+
+# ---------------------------------------------------------------------------------------------
+# helpers shared by several test files
+# ---------------------------------------------------------------------------------------------
+def tulip_toml_text() -> str:
+    """The shipped TULip robot file with its URDF referenced by absolute path."""
+    text = TULIP_TOML.read_text()
+    assert 'urdf = "tulip.urdf"' in text, "the TULip robot file changed; update the tests"
+    return text.replace('urdf = "tulip.urdf"', f'urdf = "{TULIP_URDF.as_posix()}"')
+
+
+def base_on_sole(biped: Biped, q_joints: np.ndarray, side: Side, oMs_target=None) -> np.ndarray:
+    """Pinocchio configuration with the ``side`` sole frame at ``oMs_target`` (default identity).
+
+    Computed with pinocchio only: FK at the identity base gives base->sole, then
+    oMb = oMs_target * (base->sole)^-1.
+    """
+    model = biped.model
+    data = model.createData()
+    q0 = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], q_joints])
+    pin.framesForwardKinematics(model, data, q0)
+    bMs = data.oMf[model.getFrameId(biped.sole_frame_names[side])]
+    target = pin.SE3.Identity() if oMs_target is None else oMs_target
+    oMb = target * bMs.inverse()
+    quat = pin.Quaternion(oMb.rotation).coeffs()
+    return np.concatenate([oMb.translation, quat, q_joints])

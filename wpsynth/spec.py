@@ -1,0 +1,221 @@
+"""Primitive specifications: TOML files parsed into typed, validated, frozen dataclasses.
+
+A step specification (``problems/<robot>/step_L0.20.toml``)::
+
+    kind = "step"
+    robot = "robot.toml"          # robot file, relative to this file
+    swing = "left"                # swing foot
+    step_length = 0.20            # forward displacement of the swing sole frame [m]
+    track_width = 0.16            # lateral distance between the sole frame origins [m]
+    clearance = 0.03              # swing sole height at mid-swing [m]
+    zmp_margin = 0.01             # ZMP distance inside the support polygon at the samples [m]
+
+    [phases.pre_swing]            # one table per phase
+    duration = 0.3                # [s]
+    degree = 6                    # polynomial degree of every joint angle (>= 5)
+    samples = 8                   # constraint samples in the phase (>= 3)
+    [phases.swing]
+    ...
+    [weights]                     # objective weights
+    power = 1.0                   # integral of |mechanical power| [J]
+    acceleration = 1e-4           # regularisation: integral of |q''|^2
+    [ipopt]                       # any Ipopt option, passed through
+    max_iter = 500
+"""
+
+from __future__ import annotations
+
+import hashlib
+import tomllib
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+from .errors import SpecError
+from .robot import Side
+
+MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase chain
+
+
+class PrimitiveKind(str, Enum):
+    """The kinds of walking primitive."""
+
+    STEP = "step"
+    ZMP_SHIFT = "zmp_shift"
+    TRANSITION = "transition"
+    START = "start"
+    STOP = "stop"
+
+
+STEP_PHASES = ("pre_swing", "swing", "post_swing")
+
+
+@dataclass(frozen=True)
+class PhaseSpec:
+    """Time discretisation of one phase.
+
+    Attributes
+    ----------
+    duration: Phase duration [s].
+    degree: Degree of the joint polynomials in this phase.
+    samples: Number of constraint samples (uniform, both ends included).
+    """
+
+    duration: float
+    degree: int
+    samples: int
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Objective weights: ``power`` on the integral of |mechanical power| [1/J], ``acceleration``
+    on the integral of squared joint accelerations, ``force`` on squared contact forces."""
+
+    power: float = 1.0
+    acceleration: float = 1e-4
+    force: float = 1e-7
+
+
+@dataclass(frozen=True)
+class StepSpec:
+    """A step primitive (report §4.2.2): pre-swing, swing, post-swing.
+
+    Attributes
+    ----------
+    path: The TOML file.
+    text: The TOML text (stored with results).
+    robot_path: The robot file.
+    swing: The swing foot.
+    step_length: Forward displacement of the swing sole frame [m]; the feet are L/2 apart at
+        both ends (report Fig. 4.3).
+    track_width: Lateral distance between the two sole frame origins [m].
+    clearance: Minimum height of every swing sole corner at mid-swing [m].
+    zmp_margin: Distance of the ZMP inside the support polygon at the samples [m].
+    phases: Phase name -> discretisation.
+    weights: Objective weights.
+    ipopt: Extra Ipopt options.
+    """
+
+    path: Path
+    text: str
+    robot_path: Path
+    swing: Side
+    step_length: float
+    track_width: float
+    clearance: float
+    zmp_margin: float
+    phases: dict[str, PhaseSpec]
+    weights: Weights = field(default_factory=Weights)
+    ipopt: dict[str, Any] = field(default_factory=dict)
+    kind: PrimitiveKind = PrimitiveKind.STEP
+
+    @property
+    def name(self) -> str:
+        """Default primitive name, e.g. ``step_left_L0.200``."""
+        return f"step_{self.swing.value}_L{self.step_length:.3f}"
+
+    @property
+    def stance(self) -> Side:
+        """The stance foot."""
+        return self.swing.other
+
+    @property
+    def spec_hash(self) -> str:
+        """SHA-256 of the specification text and of the robot file it names."""
+        h = hashlib.sha256(self.text.encode())
+        h.update(self.robot_path.read_bytes())
+        return h.hexdigest()
+
+    def with_changes(self, **changes: Any) -> StepSpec:
+        """A copy with fields replaced (used for perturbed re-solves)."""
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+
+def _num(path: Path, fld: str, v: Any, lo: float, hi: float, lo_open: bool = True) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise SpecError(path, fld, f"expected a number in {'(' if lo_open else '['}{lo}, {hi}], "
+                        f"got {v!r}")
+    x = float(v)
+    ok = (x > lo if lo_open else x >= lo) and x <= hi
+    if not ok:
+        raise SpecError(path, fld, f"{x} is outside the allowed range "
+                        f"{'(' if lo_open else '['}{lo}, {hi}]")
+    return x
+
+
+def _int(path: Path, fld: str, v: Any, lo: int, hi: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise SpecError(path, fld, f"expected an integer in [{lo}, {hi}], got {v!r}")
+    if not lo <= v <= hi:
+        raise SpecError(path, fld, f"{v} is outside the allowed range [{lo}, {hi}]")
+    return v
+
+
+def load_spec(path: str | Path) -> StepSpec:
+    """Parse and validate a primitive specification file."""
+    path = Path(path)
+    if not path.is_file():
+        raise SpecError(path, "<file>", "specification file not found")
+    text = path.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(path, "<file>", f"not valid TOML: {exc}") from exc
+    kind = data.get("kind")
+    kinds = [k.value for k in PrimitiveKind]
+    if kind not in kinds:
+        raise SpecError(path, "kind", f"unknown kind {kind!r} (allowed: {', '.join(kinds)})")
+    if kind != PrimitiveKind.STEP.value:
+        raise SpecError(path, "kind", f"kind {kind!r} is not implemented yet (only 'step')")
+    allowed = {"kind", "robot", "swing", "step_length", "track_width", "clearance",
+               "zmp_margin", "phases", "weights", "ipopt", "name"}
+    for key in data:
+        if key not in allowed:
+            raise SpecError(path, key, f"unknown field (allowed: {', '.join(sorted(allowed))})")
+    robot = data.get("robot")
+    if not isinstance(robot, str):
+        raise SpecError(path, "robot", "expected the path of a robot file")
+    robot_path = (path.parent / robot) if not Path(robot).is_absolute() else Path(robot)
+    if not robot_path.is_file():
+        raise SpecError(path, "robot", f"robot file not found: {robot_path}")
+    swing = data.get("swing")
+    if swing not in ("left", "right"):
+        raise SpecError(path, "swing", f"expected 'left' or 'right', got {swing!r}")
+    step_length = _num(path, "step_length", data.get("step_length"), 0.0, 2.0)
+    track = _num(path, "track_width", data.get("track_width"), 0.0, 1.0)
+    clearance = _num(path, "clearance", data.get("clearance", 0.03), 0.0, 0.5)
+    margin = _num(path, "zmp_margin", data.get("zmp_margin", 0.01), 0.0, 0.2, lo_open=False)
+    ph = data.get("phases")
+    if not isinstance(ph, dict):
+        raise SpecError(path, "phases", f"missing table with {', '.join(STEP_PHASES)}")
+    phases: dict[str, PhaseSpec] = {}
+    for name in STEP_PHASES:
+        t = ph.get(name)
+        if not isinstance(t, dict):
+            raise SpecError(path, f"phases.{name}", "missing table (duration, degree, samples)")
+        phases[name] = PhaseSpec(
+            duration=_num(path, f"phases.{name}.duration", t.get("duration"), 0.0, 10.0),
+            degree=_int(path, f"phases.{name}.degree", t.get("degree"), MIN_DEGREE, 20),
+            samples=_int(path, f"phases.{name}.samples", t.get("samples"), 3, 200),
+        )
+    for name in ph:
+        if name not in STEP_PHASES:
+            raise SpecError(path, f"phases.{name}", f"unknown phase (allowed: {STEP_PHASES})")
+    w = data.get("weights", {})
+    weights = Weights(
+        power=_num(path, "weights.power", w.get("power", 1.0), 0.0, 1e6, lo_open=False),
+        acceleration=_num(path, "weights.acceleration", w.get("acceleration", 1e-4), 0.0, 1e6,
+                          lo_open=False),
+        force=_num(path, "weights.force", w.get("force", 1e-7), 0.0, 1e6, lo_open=False),
+    )
+    ipopt = data.get("ipopt", {})
+    if not isinstance(ipopt, dict):
+        raise SpecError(path, "ipopt", "expected a table of Ipopt options")
+    return StepSpec(
+        path=path, text=text, robot_path=robot_path, swing=Side(swing), step_length=step_length,
+        track_width=track, clearance=clearance, zmp_margin=margin, phases=phases,
+        weights=weights, ipopt=dict(ipopt),
+    )
