@@ -533,14 +533,6 @@ def test_rooted_state_helpers_match_pinocchio(dsym: SymbolicBiped) -> None:
 # ---------------------------------------------------------------------------------------------
 # unaligned joint axes
 # ---------------------------------------------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    raises=AttributeError,
-    reason="BUG: SymbolicBiped.__init__ reads jm.axis on model.joints[jid], a generic "
-    "pinocchio JointModel without .axis (needs jm.extract().axis), so any model with a "
-    "JointModelRevoluteUnaligned joint -- e.g. every URDF axis like '0 -1 0' -- raises "
-    "AttributeError",
-)
 def test_unaligned_axes_match_rnea(tmp_path: Path) -> None:
     b = _twisted_biped(tmp_path, "unaligned", unaligned=True)
     model = b.model

@@ -150,13 +150,6 @@ def test_parse_rejects_invalid_text(text: str) -> None:
         PostureFlag.parse(text)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,
-    reason="BUG: PostureFlag.__post_init__ accepts lengths whose 0.1 mm string form is not a "
-    "valid flag (dx or track width in (0, 0.05 mm) round to 0, NaN/inf print as 'nan'/'inf'), "
-    "so parse(str(flag)) and flag.canonical() raise ValueError for a flag that was accepted",
-)
 @pytest.mark.parametrize(
     "kwargs",
     [

@@ -6,7 +6,7 @@ separation ``dx`` of the front sole frame over the rear one, and the track width
 weight is (on the front foot, the rear foot, or shared evenly at ``stand``). Lengths are rounded
 to 0.1 mm in the string, which is what makes flags canonical per robot.
 
-Examples: ``stand[w=0.160]``, ``ds[front=right,dx=0.100,w=0.160,weight=rear]``.
+Examples: ``stand[w=0.1600]``, ``ds[front=right,dx=0.1000,w=0.1600,weight=rear]``.
 """
 
 from __future__ import annotations
@@ -15,7 +15,11 @@ import re
 from dataclasses import dataclass
 from enum import Enum
 
+import numpy as np
+
 from .robot import Side
+
+RESOLUTION = 1e-4  # [m] lengths in flags are rounded to this
 
 
 class Weight(str, Enum):
@@ -45,6 +49,14 @@ class PostureFlag:
     weight: Weight = Weight.BOTH
 
     def __post_init__(self) -> None:
+        for name in ("track_width", "dx"):
+            val = getattr(self, name)
+            if not np.isfinite(val):
+                raise ValueError(f"{name} must be finite, got {val}")
+        if self.track_width < 0.5 * RESOLUTION:
+            raise ValueError(f"track width must be >= {RESOLUTION} m, got {self.track_width}")
+        if self.front is not None and self.dx < 0.5 * RESOLUTION:
+            raise ValueError(f"dx of a front foot must be >= {RESOLUTION} m, got {self.dx}")
         if self.front is None and (self.dx != 0.0 or self.weight is not Weight.BOTH):
             raise ValueError("feet side by side (no front foot) only as 'stand' with weight both")
         if self.front is not None and (self.dx <= 0.0 or self.weight is Weight.BOTH):
