@@ -94,3 +94,36 @@ def base_on_sole(biped: Biped, q_joints: np.ndarray, side: Side, oMs_target=None
     oMb = target * bMs.inverse()
     quat = pin.Quaternion(oMb.rotation).coeffs()
     return np.concatenate([oMb.translation, quat, q_joints])
+
+
+# ---------------------------------------------------------------------------------------------
+# solved primitives (small problems, a few seconds each, once per session and worker)
+# ---------------------------------------------------------------------------------------------
+@pytest.fixture(scope="session")
+def tulip_synth(tulip: Biped):
+    from wpsynth.synthesis import StepSynthesizer
+
+    return StepSynthesizer(tulip)
+
+
+@pytest.fixture(scope="session")
+def talos_synth(talos: Biped):
+    from wpsynth.synthesis import StepSynthesizer
+
+    return StepSynthesizer(talos)
+
+
+@pytest.fixture(scope="session")
+def tulip_step(tulip_synth):
+    """(primitive, solve result) of a small 0.20 m left step of TULip."""
+    from problems import small_step_spec
+
+    return tulip_synth.solve(small_step_spec("tulip"))
+
+
+@pytest.fixture(scope="session")
+def talos_step(talos_synth):
+    """(primitive, solve result) of a small 0.20 m left step of Talos."""
+    from problems import small_step_spec
+
+    return talos_synth.solve(small_step_spec("talos"))
