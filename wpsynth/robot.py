@@ -523,6 +523,32 @@ class Biped:
         quat = pin.Quaternion(oMb.rotation).coeffs()
         return self.configuration(q_joints, oMb.translation, quat)
 
+    def _visual_tops(self) -> list[float]:
+        """Approximate tops [m] of box/cylinder/sphere visuals at the current ``self.data``."""
+        tops = []
+        root = ET.fromstring(self.urdf_text)
+        for link in root.findall("link"):
+            name = link.get("name")
+            if not self.model.existFrame(name):
+                continue
+            oMf = self.data.oMf[self.model.getFrameId(name)]
+            for vis in link.findall("visual"):
+                org = vis.find("origin")
+                xyz = np.array([float(x) for x in (org.get("xyz", "0 0 0") if org is not None
+                                                   else "0 0 0").split()])
+                geo = vis.find("geometry")
+                half = 0.0
+                if geo is not None and geo.find("box") is not None:
+                    half = 0.5 * float(geo.find("box").get("size").split()[2])
+                elif geo is not None and geo.find("cylinder") is not None:
+                    half = 0.5 * float(geo.find("cylinder").get("length"))
+                elif geo is not None and geo.find("sphere") is not None:
+                    half = float(geo.find("sphere").get("radius"))
+                else:
+                    continue
+                tops.append(float(oMf.act(xyz)[2]) + half)
+        return tops
+
     def summary(self) -> dict[str, Any]:
         """Mass, height, DoF, foot size, CoM and static stability of the nominal posture."""
         from .support import convex_hull
@@ -540,12 +566,11 @@ class Biped:
         z_soles = [float(self.data.oMf[self.sole_frame_ids[s]].translation[2]) for s in Side]
         hull = convex_hull(np.array(pts))
         margin = float(hull.margin(com[:2]))
-        # height: highest point of any body's placement above the soles (frame origins)
-        zs = [float(f.translation[2]) for f in self.data.oMf]
+        zs = [float(f.translation[2]) for f in self.data.oMf] + self._visual_tops()
         return {
             "name": self.name,
             "mass": self.mass,
-            "height_frames": max(zs),
+            "height": max(zs),
             "n_joints": self.n_joints,
             "leg_dof": {s.value: sum(1 for n in self.joint_names if s.value in n) for s in Side},
             "foot_size": (self.foot.length, self.foot.width),
@@ -570,3 +595,47 @@ def load_robot(path: str | Path) -> Biped:
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError on bad URDF
         raise SpecError(spec.path, "urdf", f"pinocchio cannot build {spec.urdf_path}: {exc}") from exc
     return Biped(spec, text, full)
+
+
+def load_robot_from_file(path: str | Path) -> Biped:
+    """Rebuild the :class:`Biped` stored in the ``/robot`` group of a wpsynth HDF5 file.
+
+    Uses only what the file states (URDF text with the limits used, locked joints, sole frames,
+    foot polygons, friction), so a stored primitive can be verified without its robot file. The
+    mirror map is not stored; the rebuilt biped has the identity map and a zero nominal posture.
+    """
+    import h5py
+
+    path = Path(path)
+    with h5py.File(path, "r") as f:
+        g = f["robot"]
+        text = g["urdf"][()]
+        text = text.decode() if isinstance(text, bytes) else str(text)
+        names = [n.decode() if isinstance(n, bytes) else str(n) for n in g["joint_names"][()]]
+        locked_names = [
+            n.decode() if isinstance(n, bytes) else str(n) for n in g["locked_joint_names"][()]
+        ]
+        locked_pos = np.asarray(g["locked_joint_positions"][()], float).ravel()
+        left_frame = str(g.attrs["left_sole_frame"])
+        right_frame = str(g.attrs["right_sole_frame"])
+        left_poly = np.asarray(g["left_foot_polygon"][()], float)
+        friction = float(g.attrs.get("friction", 0.7))
+        name = str(g.attrs.get("name", path.stem))
+    foot = FootGeometry(
+        toe=float(left_poly[:, 0].max()), heel=float(-left_poly[:, 0].min()),
+        inner=float(-left_poly[:, 1].min()), outer=float(left_poly[:, 1].max()),
+    )
+    spec = RobotSpec(
+        path=path, name=name, urdf_path=path, friction=friction,
+        soles={Side.LEFT: SoleSpec(left_frame), Side.RIGHT: SoleSpec(right_frame)}, foot=foot,
+        locked=dict(zip(locked_names, locked_pos.tolist(), strict=True)),
+        mirror={n: (n, 1) for n in names}, nominal={}, limits={},
+    )
+    try:
+        full = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+    except Exception as exc:
+        raise SpecError(path, "robot/urdf", f"stored URDF cannot be built: {exc}") from exc
+    biped = Biped(spec, text, full)
+    if biped.joint_names != names:
+        raise SpecError(path, "robot/joint_names", "stored joint order differs from the model's")
+    return biped

@@ -1,0 +1,155 @@
+"""The step NLP: convergence, optimality checks, boundary conditions, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from problems import small_step_spec
+
+from wpsynth.errors import SpecError, SynthesisFailed
+from wpsynth.flags import PostureFlag
+from wpsynth.primitive import rooted_base_state
+from wpsynth.spec import load_spec
+from wpsynth.synthesis import step_flags
+
+OBJ_TOL = 1e-4  # relative; Ipopt tol is 1e-6 on the scaled problem
+
+
+@pytest.mark.parametrize("robot", ["tulip", "talos"])
+def test_step_converges(robot, request):
+    prim, res = request.getfixturevalue(f"{robot}_step")
+    assert res.found, f"{robot=} {res.status=}"
+    assert res.status == "Solve_Succeeded", f"{robot=} {res.status=}"
+    assert prim.start_flag != prim.end_flag
+    assert prim.start_flag and prim.end_flag
+
+
+@pytest.mark.parametrize("robot", ["tulip", "talos"])
+def test_boundary_states_are_the_cached_static_postures(robot, request):
+    prim, _ = request.getfixturevalue(f"{robot}_step")
+    synth = request.getfixturevalue(f"{robot}_synth")
+    q0 = synth.postures.posture(PostureFlag.parse(prim.start_flag)).q_joints
+    q3 = synth.postures.posture(PostureFlag.parse(prim.end_flag)).q_joints
+    T = prim.duration
+    for t, q in ((0.0, q0), (T, q3)):
+        assert np.abs(prim.joints.evaluate([t])[0] - q).max() < 1e-12, f"{robot=} {t=}"
+        for r in (1, 2):
+            assert np.abs(prim.joints.evaluate([t], r)[0]).max() < 1e-9, f"{robot=} {t=} {r=}"
+
+
+@pytest.mark.parametrize("robot", ["tulip", "talos"])
+def test_phase_continuity_c2(robot, request):
+    prim, _ = request.getfixturevalue(f"{robot}_step")
+    for tb in prim.phase_times[1:-1]:
+        for r in range(3):
+            a = prim.joints.evaluate([tb - 1e-9], r)[0]
+            b = prim.joints.evaluate([tb + 1e-9], r)[0]
+            scale = 1.0 + np.abs(a).max()
+            assert np.abs(a - b).max() < 1e-5 * scale, f"{robot=} {tb=} derivative {r}"
+
+
+def test_swing_foot_moves_by_the_step_length(tulip, tulip_step):
+    prim, _ = tulip_step
+    spec = small_step_spec("tulip")
+    z = np.zeros(tulip.n_joints)
+    ends = []
+    for t in (0.0, prim.duration):
+        import pinocchio as pin
+
+        q, _, _ = rooted_base_state(tulip, prim.root, prim.joints.evaluate([t])[0], z, z)
+        pin.framesForwardKinematics(tulip.model, tulip.data, q)
+        ends.append(tulip.data.oMf[tulip.sole_frame_ids[prim.other]].translation.copy())
+    dx = ends[1][0] - ends[0][0]
+    assert abs(dx - spec.step_length) < 1e-6, f"{dx=}"
+    assert abs(abs(ends[0][1]) - spec.track_width) < 1e-6
+
+
+def test_perturbed_starts_do_not_find_a_lower_objective(tulip_synth, tulip_step):
+    _, res = tulip_step
+    spec = small_step_spec("tulip")
+    rng = np.random.default_rng(1)
+    for k in range(2):
+        x0 = res.x * (1 + 0.05 * rng.standard_normal(res.x.size)) + 0.01 * rng.standard_normal(
+            res.x.size
+        )
+        _, r2 = tulip_synth.solve(spec, warm_start=x0)
+        if not r2.found:
+            continue  # a start from which Ipopt fails proves nothing about optimality
+        assert r2.objective >= res.objective * (1 - OBJ_TOL) - 1e-6, (
+            f"perturbation {k}: {r2.objective=} < {res.objective=}"
+        )
+
+
+def test_half_margin_never_costs_more(tulip_synth, tulip_step):
+    _, res = tulip_step
+    spec = small_step_spec("tulip")
+    relaxed = spec.with_changes(zmp_margin=spec.zmp_margin / 2)
+    _, r2 = tulip_synth.solve(relaxed, warm_start=res.x)
+    assert r2.found, r2.status
+    assert r2.objective <= res.objective * (1 + OBJ_TOL) + 1e-6, f"{r2.objective=} {res.objective=}"
+
+
+def test_step_flags_are_canonical():
+    spec = small_step_spec("tulip")
+    f0, f3 = step_flags(spec)
+    assert str(f0) == "ds[front=right,dx=0.1000,w=0.1600,weight=front]"
+    assert str(f3) == "ds[front=left,dx=0.1000,w=0.1600,weight=rear]"
+
+
+def test_unreachable_step_fails_clearly(tulip_synth):
+    spec = small_step_spec("tulip", step_length=2.0)
+    with pytest.raises(SynthesisFailed, match="posture"):
+        tulip_synth.solve(spec)
+
+
+BASE = """kind = "step"
+robot = "{robot}"
+swing = "left"
+step_length = 0.2
+track_width = 0.16
+[phases.pre_swing]
+duration = {d0}
+degree = {deg}
+samples = 6
+[phases.swing]
+duration = 0.6
+degree = 6
+samples = 10
+[phases.post_swing]
+duration = 0.3
+degree = 6
+samples = 6
+"""
+
+
+def _write(tmp_path, **kw):
+    from conftest import PROBLEMS
+
+    args = {"robot": (PROBLEMS / "tulip" / "robot.toml").as_posix(), "d0": 0.3, "deg": 6}
+    args.update(kw)
+    p = tmp_path / "spec.toml"
+    p.write_text(BASE.format(**args))
+    return p
+
+
+@pytest.mark.parametrize(
+    ("kw", "field", "why"),
+    [
+        ({"d0": -0.1}, "phases.pre_swing.duration", "outside the allowed range"),
+        ({"deg": 3}, "phases.pre_swing.degree", "outside the allowed range [5, 20]"),
+        ({"robot": "/nonexistent/robot.toml"}, "robot", "robot file not found"),
+    ],
+)
+def test_bad_specs(tmp_path, kw, field, why):
+    p = _write(tmp_path, **kw)
+    with pytest.raises(SpecError) as exc:
+        load_spec(p)
+    msg = str(exc.value)
+    assert str(p) in msg and field in msg and why in msg, msg
+
+
+def test_unknown_kind(tmp_path):
+    p = _write(tmp_path)
+    p.write_text(p.read_text().replace('kind = "step"', 'kind = "hop"'))
+    with pytest.raises(SpecError, match="kind: unknown kind 'hop'"):
+        load_spec(p)
