@@ -77,6 +77,14 @@ DEFAULT_IPOPT = {
     "sb": "yes",
 }
 
+WARM_IPOPT = {
+    "warm_start_init_point": "yes",
+    "mu_init": 1e-3,
+    "warm_start_bound_push": 1e-6,
+    "warm_start_slack_bound_push": 1e-6,
+    "warm_start_mult_bound_push": 1e-6,
+}
+
 
 @dataclass(frozen=True)
 class SolveResult:
@@ -475,11 +483,23 @@ class StepSynthesizer:
         return x0
 
     # -- solve ------------------------------------------------------------------------------------
-    def solve(self, spec: StepSpec, warm_start: np.ndarray | None = None) -> tuple[Primitive, SolveResult]:
-        """Solve ``spec``; returns the primitive (unverified) and the raw result."""
+    def solve(
+        self, spec: StepSpec, warm_start: np.ndarray | SolveResult | None = None
+    ) -> tuple[Primitive, SolveResult]:
+        """Solve ``spec``; returns the primitive (unverified) and the raw result.
+
+        ``warm_start``: a decision vector, or a previous :class:`SolveResult` of the same
+        structure, whose primal and dual values then start Ipopt (``warm_start_init_point``
+        with a small initial barrier parameter, so the solve starts near the old optimum).
+        """
         Q0, Q3 = self.boundary(spec)
         built = self.build(spec)
         ipopt = dict(DEFAULT_IPOPT)
+        duals = {}
+        if isinstance(warm_start, SolveResult):
+            ipopt.update(WARM_IPOPT)
+            duals = {"lam_x0": warm_start.extras["lam_x"], "lam_g0": warm_start.extras["lam_g"]}
+            warm_start = warm_start.x
         ipopt.update(spec.ipopt)
         solver = self._solver(built, ipopt)
         contacts = self.contacts(spec, Q0, Q3)
@@ -500,13 +520,11 @@ class StepSynthesizer:
         x0 = warm_start if warm_start is not None else self.initial_guess(spec, built, Q0, Q3)
         x0 = np.clip(x0, lbx, ubx)
         t0 = time.perf_counter()
-        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=built["lbg"], ubg=built["ubg"])
+        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=built["lbg"], ubg=built["ubg"], **duals)
         solve_time = time.perf_counter() - t0
         stats = solver.stats()
         x = np.array(sol["x"]).ravel()
         status = str(stats.get("return_status", "unknown"))
-        self.last_lam_g = np.array(sol["lam_g"]).ravel()
-        self.last_g = np.array(sol["g"]).ravel()
         result = SolveResult(
             found=bool(stats.get("success", False)),
             status=status,
@@ -515,7 +533,11 @@ class StepSynthesizer:
             solve_time=solve_time,
             objective=float(sol["f"]),
             x=x,
-            extras={k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))},
+            extras={
+                **{k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))},
+                "lam_x": np.array(sol["lam_x"]).ravel(),
+                "lam_g": np.array(sol["lam_g"]).ravel(),
+            },
         )
         prim = self._primitive(spec, built, x, contacts, Q0, Q3, result)
         return prim, result
