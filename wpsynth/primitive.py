@@ -170,6 +170,7 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
         ("contact_wrench_left", 6), ("contact_wrench_right", 6)]}
     for i in range(N):
         q, v, a = rooted_base_state(biped, prim.root, Q[i], V[i], A[i])
+        pin.forwardKinematics(m, d, q, v, a)  # data.oMi at the rooted configuration
         tau0 = pin.rnea(m, d, q, v, a)
         W = d.oMi[1].act(pin.Force(tau0[:6])).vector  # ground wrench needed (world, origin)
         pts = prim.contacts[ph[i]].other_points
