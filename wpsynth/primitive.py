@@ -149,6 +149,55 @@ def rooted_base_state(
     return qf, v, np.concatenate([a_b, aj])
 
 
+def pyramid_edges(mu: float) -> np.ndarray:
+    """Edges (3 x 4, unit vertical component) of the friction pyramid inscribed in the cone."""
+    m = mu / np.sqrt(2.0)
+    return np.array([[m, -m, m, -m], [m, m, -m, -m], [1.0, 1.0, 1.0, 1.0]])
+
+
+def _edge_wrenches(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """6 x 4k matrix: world wrench (about the origin) of a unit weight on each pyramid edge."""
+    cols = []
+    for p in points:
+        for g in edges.T:
+            cols.append(np.concatenate([g, np.cross(p, g)]))
+    return np.array(cols).T
+
+
+def split_ground_wrench(
+    W: np.ndarray, root_points: np.ndarray, other_points: np.ndarray, f_other: np.ndarray,
+    mu: float, weight: float,
+) -> np.ndarray:
+    """Wrench of the other foot in double support, as close as possible to ``f_other``.
+
+    The NLP fixes the split of the ground wrench ``W`` between the feet at its samples (the
+    polynomial other-foot corner forces ``f_other``); between samples the root foot's share
+    ``W - W_other`` could leave the root sole. Here the split is the non-negative combination
+    of friction-pyramid edges at both feet's contact corners that reproduces ``W`` and keeps the
+    other foot's corner forces nearest to ``f_other`` (NNLS); where the NLP's split is feasible
+    (at its samples) it is returned unchanged up to the NNLS tolerance.
+    """
+    from scipy.optimize import nnls
+
+    E = pyramid_edges(mu)
+    # edge weights in units of the robot's weight: A @ lam = W / weight, G @ lam = f / weight
+    A_root = _edge_wrenches(root_points, E)
+    A_other = _edge_wrenches(other_points, E)
+    k = len(other_points)
+    G_other = np.kron(np.eye(k), E)  # 3k x 4k: edge weights -> corner forces
+    s = 1e4  # weight of the wrench equality
+    scale = np.array([1, 1, 1, 10, 10, 10.0])  # moments [N m] vs forces [N]: ~0.1 m lever
+    M = np.block([
+        [s * scale[:, None] * A_root, s * scale[:, None] * A_other],
+        [np.zeros((3 * k, 4 * len(root_points))), G_other],
+        [1e-3 * np.eye(4 * len(root_points)), np.zeros((4 * len(root_points), 4 * k))],
+    ])
+    rhs = np.concatenate([s * scale * W / weight, f_other.ravel() / weight,
+                          np.zeros(4 * len(root_points))])
+    lam, _ = nnls(M, rhs, maxiter=2000)
+    return A_other @ lam[4 * len(root_points):] * weight
+
+
 def _wrench_of_points(points: np.ndarray, forces: np.ndarray) -> np.ndarray:
     f = forces.sum(axis=0)
     mom = np.cross(points, forces).sum(axis=0)
@@ -168,13 +217,18 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
         ("base_angular_velocity", 3), ("base_linear_acceleration", 3),
         ("base_angular_acceleration", 3), ("joint_torque", n), ("zmp", 2), ("com", 3),
         ("contact_wrench_left", 6), ("contact_wrench_right", 6)]}
+    weight = biped.mass * biped.gravity
+    root_points = np.column_stack([biped.foot.vertices(prim.root), np.zeros(4)])
     for i in range(N):
         q, v, a = rooted_base_state(biped, prim.root, Q[i], V[i], A[i])
         pin.forwardKinematics(m, d, q, v, a)  # data.oMi at the rooted configuration
         tau0 = pin.rnea(m, d, q, v, a)
         W = d.oMi[1].act(pin.Force(tau0[:6])).vector  # ground wrench needed (world, origin)
         pts = prim.contacts[ph[i]].other_points
-        W_other = _wrench_of_points(pts, f_other[i]) if len(pts) else np.zeros(6)
+        if len(pts):
+            W_other = split_ground_wrench(W, root_points, pts, f_other[i], biped.friction, weight)
+        else:
+            W_other = np.zeros(6)
         W_root = W - W_other
         fext = [pin.Force.Zero() for _ in range(m.njoints)]
         for side, w in ((prim.root, W_root), (prim.other, W_other)):

@@ -2,66 +2,86 @@
 
 The NLP of :mod:`wpsynth.synthesis` enforces its constraints at a few samples per phase only. This
 module checks the result *densely* and *independently of the NLP graph*: pinocchio numerics only
-(``rnea``, ``centerOfMass``, frame placements, velocities and accelerations), on a 1 kHz grid of
-the primitive and, if given, on the stored ``samples`` treated as plain data: the pinocchio state
-``(q, v, a)`` is rebuilt from the stored base pose and world-frame velocities/accelerations
-(``v_lin = R^T v_world``, ``w = R^T w_world``, ``a_lin = R^T a_world - w x v_lin``,
-``wd = R^T wd_world``) and joints, and everything is recomputed from it.
+(``rnea``, ``centerOfMass``, frame placements, velocities and accelerations).
 
-The physical standard (conventions: root sole frame at the world origin, floor z = 0, gravity -z;
-a contact vertex is a corner of ``FootGeometry.vertices``, placed with the sole frame's pinocchio
-placement; the vertices *in contact* are the root foot's four and the other foot's
-``contacts[p].other_vertices``):
+* **Dense grid** (1 kHz by default): :func:`~wpsynth.primitive.sample_at` gives the state (the
+  root-sole-fixed base of :func:`~wpsynth.primitive.rooted_base_state`) and the contact-wrench
+  split; everything else is recomputed here from that state.
+* **Stored samples** (if given) are checked *as data* in the same way.
 
-========================  ===================================================================
-``zmp_margin``            ZMP of the ground wrench the motion needs (rnea base wrench, world)
-                          inside the support polygon of the contact vertices that are on the
-                          floor (|z| <= 1 mm): signed margin >= -1 mm.
-``ground_force``          vertical ground force > 0 (the floor cannot pull).
-``contact_slip_xy/_z``    every contact vertex within 1.5 mm (horizontally / vertically) of its
-                          place: the root's at its sole-frame corner (the root sole is the
-                          world origin), the other foot's at ``contacts[p].other_points``.
-``penetration``           no vertex of either sole below z = -1 mm.
-``root_velocity``         root-sole vertices at rest (speed <= 1 mm/s) ...
-``root_acceleration``     ... and not accelerating (<= 0.01 m/s^2): the contact constraint the
-                          ground wrench relies on.
-``joint_position``        at most 1e-4 rad past a position limit.
-``joint_velocity``        ``|qd| <= 1.005`` times the velocity limit.
-``joint_torque``          ``|tau| <= 1.005`` times the effort limit (tau from rnea with the
-                          contact wrenches as external forces on the soles' parent joints).
-``normal_force``          each foot in contact: normal force >= -1e-6 N.
-``friction``              each foot in contact: ``|F_t| - mu F_z <= 1e-6 N``.
-``cop_margin``            each loaded foot (F_z > 1e-4 m g): its CoP (-M_y/F_z, M_x/F_z) inside
-                          its own contact (root: sole polygon; other foot: the toe/heel edge
-                          segment) with margin >= -1 mm.
-``wrench_cone``           each foot's wrench (incl. the yaw moment) is a non-negative combination
-                          of forces at its contact vertices inside 16-sided pyramids inscribed in
-                          the friction cones: least-squares residual <= 1e-4 m g.
-``airborne_wrench``       the other foot carries no wrench while it is not in contact.
-``joint_continuity_*``    joint positions (1e-6 rad) and velocities (1e-4 rad/s) continuous at
-                          the phase boundaries (no impact).
-``swing_clearance``       reported: lowest swing-sole corner at mid-swing, and
-``swing_min_height``      lowest swing-sole corner while airborne (>= -1 mm).
-========================  ===================================================================
+Both grids are treated alike: the pinocchio state ``(q, v, a)`` is rebuilt from the base pose,
+the world-frame base velocities/accelerations (``v_lin = R^T v_world``, ``w = R^T w_world``,
+``a_lin = R^T a_world - w x v_lin``, ``wd = R^T wd_world``) and the joints. The ground wrench the
+motion needs is the rnea base wrench mapped to the world (about the origin) with the placements
+of a fresh forward kinematics (``pin.rnea`` does not update ``data.oMi``). Torques come from rnea
+with the contact wrenches as external forces (``fext[j] = oMi[j].actInv(wrench)`` on each sole's
+parent joint). Checks on the stored samples carry the prefix ``stored.``.
 
-On the stored samples the same checks are run (names prefixed ``stored.``; joint limits there use
-the stored joint data), plus consistency with the recomputation: ZMP within 3 mm, CoM within
-2 mm, torques within 2 % of each joint's effort limit, the two contact wrenches summing to the
-ground wrench (force within 1e-3 m g, moment within 1 mm x m g), unit quaternions, the time grid
-spanning the primitive, and stored velocities/accelerations consistent with finite differences of
-the stored positions/velocities (within 2 % of the largest value + 1e-3).
+The physical standard (root sole frame at the world origin, floor z = 0, gravity -z; a contact
+vertex is a corner of ``FootGeometry.vertices`` placed with the sole frame's pinocchio placement;
+the vertices *in contact* are the root foot's four and the other foot's
+``contacts[p].other_vertices``; lengths are reported in mm):
+
+==========================  =================================================================
+``zmp_margin``              ZMP of the ground wrench (``x = -M_y/F_z``, ``y = M_x/F_z``) in the
+                            support polygon of the contact vertices that are on the floor
+                            (|z| <= 1 mm): signed margin >= -1 mm.
+``ground_force``            vertical ground force > 0 (the floor cannot pull).
+``ground_wrench_cone``      the whole ground wrench is producible by *some* split over those
+                            vertices (diagnostic of the motion itself, see ``wrench_cone``).
+``contact_slip_xy/_z``      every contact vertex within 1.5 mm (horizontally / vertically) of
+                            its place: the root's at its sole-frame corner (the root sole is
+                            the world origin), the other foot's at ``contacts[p].other_points``
+                            (their positions at the phase start).
+``penetration``             no vertex of either sole below z = -1 mm.
+``root_velocity``,          root-sole vertices at rest (<= 1 mm/s) and not accelerating
+``root_acceleration``       (<= 0.01 m/s^2): the contact the ground wrench relies on.
+``swing_min_height``        lowest swing-sole corner while airborne (>= -1 mm).
+``swing_clearance``         reported only: lowest swing-sole corner at mid-swing.
+``joint_position``          at most 1e-4 rad past a position limit.
+``joint_velocity``          ``|qd| <= 1.005`` x the velocity limit.
+``joint_torque``            ``|tau| <= 1.005`` x the effort limit.
+``normal_force``            each foot in contact: normal force >= -1e-6 N.
+``friction``                each foot in contact: ``|F_t| - mu F_z <= 1e-6 N``.
+``cop_margin``              each loaded foot (F_z > 1e-4 m g): its CoP ``(-M_y/F_z, M_x/F_z)``
+                            (a force on the floor plane, moment about the origin) inside its own
+                            contact (root: its sole polygon; other foot: the toe/heel edge
+                            segment): margin >= -1 mm.
+``wrench_cone``             each foot's full wrench (yaw moment included) is a non-negative
+                            combination of forces inside 16-sided pyramids inscribed in the
+                            friction cones, at its contact vertices grown by the 1 mm CoP slack:
+                            least-squares residual <= 1e-4 m g.
+``airborne_wrench``         the other foot carries no wrench while it is not in contact.
+``joint_continuity_*``      joint positions (1e-6 rad) and velocities (1e-4 rad/s) continuous
+                            at the phase boundaries (no impact).
+``finite``                  no NaN/inf anywhere.
+``nlp_split_*``             reported only: the NLP's own double-support split (polynomial
+                            other-foot forces, the root carrying the rest), which it enforces at
+                            its samples only: the root CoP margin under it, and how far the
+                            ``sample_at`` split departs from it.
+==========================  =================================================================
+
+Besides the physical standard (joint limits on the joint data, torque limits on both the data
+and the recomputation), the samples must agree with the recomputation: ZMP within 3 mm, CoM
+within 2 mm, torques within 2 % of each joint's effort limit, the two contact wrenches summing to
+the ground wrench (force within 1e-3 m g, moment within 1 mm x m g), unit quaternions, an
+increasing time grid spanning the primitive, and velocities/accelerations consistent with
+phase-wise 5-point finite differences of the positions/velocities (within 2 % of the largest
+value + 1e-3, plus the truncation estimate |FD5 - FD3|; only on grids with steps <= 20 ms). On
+the dense grid these are a self-check of ``sample_at``.
 
 The report also gives the mechanical energy ``int sum |tau qd| dt``, the positive work
-``int sum max(tau qd, 0) dt`` (trapezoid on the 1 kHz grid) and the cost of transport
+``int sum max(tau qd, 0) dt`` (trapezoid on the dense grid) and the cost of transport
 ``E / (m g d)`` (d the forward CoM displacement; None if |d| < 1 mm).
 
-A primitive that fails any check is never stored: the writers of the database accept only a
-passed report (``report.passed``), and ``report.failures()`` says what failed, by how much, when.
+Failures are never stored: a primitive whose report has not ``passed`` is not written to a
+database (the CLI refuses it and prints ``report.failures()``: what failed, by how much, when).
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -101,8 +121,11 @@ WRENCH_FORCE_ERROR_MAX = 1e-3  # [m g]
 WRENCH_MOMENT_ERROR_MAX = 1e-3  # [m] moment error / (m g)
 QUATERNION_NORM_ERROR_MAX = 1e-6
 TIME_SPAN_ERROR_MAX = 1e-6  # [s]
+TIME_STEP_MIN = 1e-9  # [s] the sample times must increase
 FD_RELATIVE = 0.02
 FD_ABSOLUTE = 1e-3
+FD_POINTS = 5  # finite-difference stencil (4th order)
+FD_MAX_STEP = 0.02  # [s] coarser grids do not resolve the motion: no finite-difference checks
 COT_MIN_DISTANCE = 1e-3  # [m]
 UNDEFINED_ZMP_MARGIN = -1.0  # [m] counted for the ZMP where the ground force is not upward
 
@@ -161,8 +184,8 @@ class CheckResult:
         """JSON-able dict."""
         return {
             "name": self.name,
-            "worst": float(self.worst),
-            "limit": None if self.limit is None else float(self.limit),
+            "worst": _finite_or_none(self.worst),
+            "limit": _finite_or_none(self.limit),
             "passed": bool(self.passed),
             "unit": self.unit,
             "where": None if self.where is None else float(self.where),
@@ -242,7 +265,7 @@ class VerificationReport:
             "cost_of_transport": (
                 None if self.cost_of_transport is None else float(self.cost_of_transport)
             ),
-            "min_zmp_margin": float(self.min_zmp_margin),
+            "min_zmp_margin": _finite_or_none(self.min_zmp_margin),
             "dt": float(self.dt),
             "n_dense": int(self.n_dense),
             "n_stored": int(self.n_stored),
@@ -262,6 +285,10 @@ def _fmt(x: float | None) -> str:
     return f"{x:.3e}"
 
 
+def _finite_or_none(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(float(x)) else float(x)
+
+
 def _jsonable(v: Any) -> Any:
     if isinstance(v, np.ndarray):
         return v.tolist()
@@ -272,20 +299,9 @@ def _jsonable(v: Any) -> Any:
 
 # -- per-sample recomputation ---------------------------------------------------------------------
 class _Eval:
-    """Quantities recomputed with pinocchio from one samples dict (N points).
+    """Quantities recomputed with pinocchio from one samples dict (N points)."""
 
-    ``split_from_primitive``: ignore any stored contact wrenches and use the primitive's own
-    definition of the split (other-foot corner forces ``prim.other_force_at`` at
-    ``contacts[p].other_points``, the root foot carrying the rest of the ground wrench).
-    """
-
-    def __init__(
-        self,
-        prim: Primitive,
-        biped: Biped,
-        S: dict[str, np.ndarray],
-        split_from_primitive: bool = False,
-    ) -> None:
+    def __init__(self, prim: Primitive, biped: Biped, S: dict[str, np.ndarray]) -> None:
         missing = [k for k in REQUIRED_KEYS if k not in S]
         if missing:
             raise ValueError(f"samples lack {', '.join(missing)}")
@@ -307,21 +323,16 @@ class _Eval:
         Aj = np.asarray(S["joint_acceleration"], float)
         self.qj, self.vj = Qj, Vj
         self.quat_norm = np.linalg.norm(Qt, axis=1)
-        root, other = prim.root, prim.other
-        if split_from_primitive:
-            self.has_wrenches = True
-            _, f_other = prim.other_force_at(t)
-            self.wrench = {s: np.zeros((N, 6)) for s in Side}
-        else:
-            self.has_wrenches = all(f"contact_wrench_{s.value}" in S for s in Side)
-            self.wrench = {
-                s: (
-                    np.asarray(S[f"contact_wrench_{s.value}"], float).copy()
-                    if self.has_wrenches
-                    else np.zeros((N, 6))
-                )
-                for s in Side
-            }
+        root = prim.root
+        self.has_wrenches = all(f"contact_wrench_{s.value}" in S for s in Side)
+        self.wrench = {
+            s: (
+                np.asarray(S[f"contact_wrench_{s.value}"], float)
+                if self.has_wrenches
+                else np.zeros((N, 6))
+            )
+            for s in Side
+        }
         fids = biped.sole_frame_ids
         jids = {s: m.frames[fids[s]].parentJoint for s in Side}
         verts = {s: biped.foot.vertices(s) for s in Side}
@@ -336,7 +347,7 @@ class _Eval:
             quat = Qt[i] / self.quat_norm[i]
             R = pin.Quaternion(quat).toRotationMatrix()
             vl, wl = R.T @ Vw[i], R.T @ Ww[i]
-            al = R.T @ Aw[i] - np.cross(wl, vl)
+            al = R.T @ Aw[i] - _cross(wl, vl)
             wdl = R.T @ Wdw[i]
             q = np.concatenate([P[i], quat, Qj[i]])
             v = np.concatenate([vl, wl, Vj[i]])
@@ -352,12 +363,10 @@ class _Eval:
                 self.vertices[s][i] = pf + r
                 if s is root:
                     vel = pin.getFrameVelocity(m, d, fids[s], pin.LOCAL_WORLD_ALIGNED)
-                    acc = pin.getFrameClassicalAcceleration(
-                        m, d, fids[s], pin.LOCAL_WORLD_ALIGNED
-                    )
+                    acc = pin.getFrameClassicalAcceleration(m, d, fids[s], pin.LOCAL_WORLD_ALIGNED)
                     w_, al_ = vel.angular, acc.angular
-                    pv = vel.linear + np.cross(w_, r)
-                    pa = acc.linear + np.cross(al_, r) + np.cross(w_, np.cross(w_, r))
+                    pv = vel.linear + _cross(w_[None], r)
+                    pa = acc.linear + _cross(al_[None], r) + _cross(w_[None], _cross(w_[None], r))
                     self.root_speed[i] = np.linalg.norm(pv, axis=1).max()
                     self.root_accel[i] = np.linalg.norm(pa, axis=1).max()
             oMb = d.oMi[1].copy()
@@ -365,14 +374,6 @@ class _Eval:
             tau0 = np.array(pin.rnea(m, d, q, v, a), copy=True)
             W = oMb.act(pin.Force(tau0[:6])).vector
             self.W[i] = W
-            if split_from_primitive:
-                pts = prim.contacts[self.phase[i]].other_points
-                fo = f_other[i]
-                if len(pts):
-                    self.wrench[other][i] = np.concatenate(
-                        [fo.sum(axis=0), np.cross(pts, fo).sum(axis=0)]
-                    )
-                self.wrench[root][i] = W - self.wrench[other][i]
             fext = [pin.Force.Zero() for _ in range(m.njoints)]
             for s in Side:
                 fext[jids[s]] = fext[jids[s]] + oMj[s].actInv(pin.Force(self.wrench[s][i]))
@@ -427,21 +428,41 @@ def _add(checks: dict[str, CheckResult], c: CheckResult | None) -> None:
         checks[c.name] = c
 
 
+def _cross(p: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Cross product along the last axis (np.cross is slow on small arrays)."""
+    x = p[..., 1] * f[..., 2] - p[..., 2] * f[..., 1]
+    y = p[..., 2] * f[..., 0] - p[..., 0] * f[..., 2]
+    z = p[..., 0] * f[..., 1] - p[..., 1] * f[..., 0]
+    return np.stack([x, y, z], axis=-1)
+
+
 def _cone_generators(mu: float, k: int = CONE_EDGES) -> np.ndarray:
-    """Unit edges (k x 3) of a k-sided pyramid inscribed in the friction cone of coefficient mu."""
+    """Return the unit edges (k x 3) of a k-sided pyramid inscribed in the friction cone.
+
+    With k divisible by 4 the diagonal edges of the synthesis' friction pyramid are among them.
+    """
     th = 2.0 * np.pi * np.arange(k) / k
     e = np.column_stack([mu * np.cos(th), mu * np.sin(th), np.ones(k)])
     return e / np.linalg.norm(e, axis=1, keepdims=True)
 
 
-def _nnls(A: np.ndarray, b: np.ndarray, max_iter: int = 200) -> float:
-    """Residual ``min_{x >= 0} |A x - b|`` (Lawson-Hanson active set)."""
+def _nnls(
+    A: np.ndarray, b: np.ndarray, passive0: np.ndarray | None = None, max_iter: int = 300
+) -> tuple[float, np.ndarray]:
+    """Solve ``min_{x >= 0} |A x - b|`` (Lawson-Hanson); return the residual and passive set.
+
+    ``passive0`` (e.g. the previous sample's passive set) warm-starts the active-set iterations.
+    """
     n = A.shape[1]
     x = np.zeros(n)
     passive = np.zeros(n, bool)
-    r = b - A @ x
-    w = A.T @ r
+    if passive0 is not None and passive0.any():
+        z = np.zeros(n)
+        z[passive0] = np.linalg.lstsq(A[:, passive0], b, rcond=None)[0]
+        if z[passive0].min() > 0.0:
+            x, passive = z, passive0.copy()
     tol = 1e-12 * max(1.0, float(np.abs(A).max()) * n)
+    w = A.T @ (b - A @ x)
     it = 0
     while (~passive).any() and w[~passive].max() > tol and it < max_iter:
         it += 1
@@ -459,25 +480,78 @@ def _nnls(A: np.ndarray, b: np.ndarray, max_iter: int = 200) -> float:
             passive &= x > 1e-15
         x = z
         w = A.T @ (b - A @ x)
-    return float(np.linalg.norm(A @ x - b))
+    return float(np.linalg.norm(A @ x - b)), passive
 
 
-def _cone_residual(points: np.ndarray, wrench: np.ndarray, gens: np.ndarray, L: float, mg: float):
-    """Distance (in m g) of ``wrench`` (world, about the origin) to the cone of forces inside
-    ``gens`` at ``points`` (k x 3); moments scaled by the length L."""
-    cols = []
-    for p in points:
-        cols.append(np.vstack([gens.T, np.cross(p, gens).T / L]))
-    A = np.hstack(cols)
-    b = np.concatenate([wrench[:3], wrench[3:] / L]) / mg
-    return _nnls(A, b)
+def _inflate(points: np.ndarray, delta: float) -> np.ndarray:
+    """Grow contact points (k x 3, on the floor) by ``delta`` in the floor plane.
+
+    A CCW convex polygon (k >= 3) is offset outwards, a segment (k = 2) becomes a thin rectangle,
+    a point a square.
+    """
+    P = np.asarray(points, float)
+    k = P.shape[0]
+    if k >= 3:
+        xy = P[:, :2]
+        e = np.roll(xy, -1, axis=0) - xy
+        e /= np.linalg.norm(e, axis=1, keepdims=True)
+        n_out = np.column_stack([e[:, 1], -e[:, 0]])  # outward normal of edge i -> i+1
+        n_prev = np.roll(n_out, 1, axis=0)
+        off = (n_prev + n_out) / (1.0 + np.einsum("ij,ij->i", n_prev, n_out))[:, None]
+        out = P.copy()
+        out[:, :2] += delta * off
+        return out
+    if k == 2:
+        u = P[1, :2] - P[0, :2]
+        u /= np.linalg.norm(u)
+        nrm = np.array([-u[1], u[0]])
+        out = []
+        for base, sgn in ((P[0], -1.0), (P[1], 1.0)):
+            for side in (-1.0, 1.0):
+                q = base.copy()
+                q[:2] += delta * (sgn * u + side * nrm)
+                out.append(q)
+        return np.array(out)
+    out = np.repeat(P, 4, axis=0)
+    out[:, :2] += delta * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], float)
+    return out
+
+
+def _cone_matrix(points: np.ndarray, gens: np.ndarray, L: float) -> np.ndarray:
+    """Columns [e; (p x e) / L] of the force edges ``gens`` at each of ``points``."""
+    P = np.repeat(points, gens.shape[0], axis=0)
+    G = np.tile(gens, (points.shape[0], 1))
+    return np.vstack([G.T, _cross(P, G).T / L])
+
+
+def _polygon_margins(verts: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Signed margins of points (N x 2) in per-sample CCW convex polygons (N x K x 2).
+
+    Inside: the distance to the nearest edge; outside: minus the distance to the polygon.
+    """
+    e = np.roll(verts, -1, axis=1) - verts
+    ln = np.linalg.norm(e, axis=2)
+    nrm = np.stack([e[..., 1], -e[..., 0]], axis=2) / ln[..., None]
+    slack = np.einsum("nki,nki->nk", nrm, verts - pts[:, None, :])
+    inside = slack.min(axis=1)
+    d = pts[:, None, :] - verts
+    tpar = np.clip(np.einsum("nki,nki->nk", d, e) / ln**2, 0.0, 1.0)
+    dist = np.linalg.norm(d - tpar[..., None] * e, axis=2).min(axis=1)
+    return np.where(inside >= 0.0, inside, -dist)
+
+
+def _segment_margins(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Minus the distances of points (N x 2) to per-sample segments [a, b] (N x 2 each)."""
+    ab = b - a
+    tpar = np.clip(np.einsum("ni,ni->n", pts - a, ab) / np.einsum("ni,ni->n", ab, ab), 0, 1)
+    return -np.linalg.norm(pts - (a + tpar[:, None] * ab), axis=1)
 
 
 # -- the checks -----------------------------------------------------------------------------------
 def _physical_checks(
     prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | None
 ) -> dict[str, CheckResult]:
-    """The physical standard on one grid (``stored``: the samples dict when checking data)."""
+    """Check the physical standard on one grid (``stored``: the samples dict, if data)."""
     checks: dict[str, CheckResult] = {}
     t, N = E.t, E.t.size
     root, other = prim.root, prim.other
@@ -489,262 +563,460 @@ def _physical_checks(
     root_ref = np.column_stack([biped.foot.vertices(root), np.zeros(4)])
     VR, VO = E.vertices[root], E.vertices[other]
     nm = prefix
+    has_other = np.array([c.size > 0 for c in E.contact_idx])
 
-    # contact vertices: reference positions and drift
-    slip_xy = np.zeros(N)
-    slip_z = np.zeros(N)
-    slip_det: list[str] = []
-    zmp_margin = np.zeros(N)
-    for i in range(N):
-        dr = VR[i] - root_ref
-        cand_xy = np.linalg.norm(dr[:, :2], axis=1)
-        cand_z = np.abs(dr[:, 2])
-        labels = [f"{root.value} vertex {k}" for k in range(4)]
+    # contact vertices: drift from their places
+    dr = VR - root_ref[None]
+    cand_xy = [np.linalg.norm(dr[:, :, :2], axis=2)]
+    cand_z = [np.abs(dr[:, :, 2])]
+    labels = [f"{root.value} vertex {k}" for k in range(4)]
+    do_xy = np.full((N, 4), np.nan)
+    do_z = np.full((N, 4), np.nan)
+    for i in np.flatnonzero(has_other):
         ci = E.contact_idx[i]
-        if ci.size:
-            ref = prim.contacts[E.phase[i]].other_points
-            do = VO[i, ci] - ref
-            cand_xy = np.concatenate([cand_xy, np.linalg.norm(do[:, :2], axis=1)])
-            cand_z = np.concatenate([cand_z, np.abs(do[:, 2])])
-            labels += [f"{other.value} vertex {k}" for k in ci]
-        kx, kz = int(np.argmax(cand_xy)), int(np.argmax(cand_z))
-        slip_xy[i], slip_z[i] = cand_xy[kx], cand_z[kz]
-        slip_det.append(f"xy {labels[kx]}, z {labels[kz]}")
-        # support polygon: contact vertices on the floor
-        pts = [VR[i][np.abs(VR[i][:, 2]) <= FLOOR_TOL, :2]]
-        if ci.size:
-            vo = VO[i, ci]
-            pts.append(vo[np.abs(vo[:, 2]) <= FLOOR_TOL, :2])
-        pts_a = np.vstack(pts)
-        if E.W[i, 2] <= 0.0 or not np.all(np.isfinite(E.zmp[i])):
-            zmp_margin[i] = UNDEFINED_ZMP_MARGIN
-        elif pts_a.shape[0] == 0:
-            zmp_margin[i] = UNDEFINED_ZMP_MARGIN
-        else:
-            zmp_margin[i] = convex_hull(pts_a).margin(E.zmp[i])
-    _add(checks, _result(nm + "zmp_margin", zmp_margin, t, ZMP_MARGIN_MIN, "mm", "min", MM))
-    _add(checks, _result(nm + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min"))
-    _add(checks, _result(nm + "contact_slip_xy", slip_xy, t, SLIP_MAX, "mm", "max", MM, slip_det))
-    _add(checks, _result(nm + "contact_slip_z", slip_z, t, SLIP_MAX, "mm", "max", MM, slip_det))
-    zmin = np.minimum(VR[:, :, 2].min(axis=1), VO[:, :, 2].min(axis=1))
-    pen_det = [
-        root.value if VR[i, :, 2].min() <= VO[i, :, 2].min() else other.value for i in range(N)
-    ]
-    _add(checks, _result(nm + "penetration", zmin, t, PENETRATION_MIN, "mm", "min", MM, pen_det))
+        dd = VO[i, ci] - prim.contacts[E.phase[i]].other_points
+        do_xy[i, ci] = np.linalg.norm(dd[:, :2], axis=1)
+        do_z[i, ci] = np.abs(dd[:, 2])
+    cand_xy.append(do_xy)
+    cand_z.append(do_z)
+    labels += [f"{other.value} vertex {k}" for k in range(4)]
+    cxy = np.nan_to_num(np.hstack(cand_xy), nan=-1.0)
+    cz = np.nan_to_num(np.hstack(cand_z), nan=-1.0)
+    kx, kz = np.argmax(cxy, axis=1), np.argmax(cz, axis=1)
+    _add(
+        checks,
+        _result(
+            nm + "contact_slip_xy",
+            cxy[np.arange(N), kx],
+            t,
+            SLIP_MAX,
+            "mm",
+            "max",
+            MM,
+            [labels[k] for k in kx],
+        ),
+    )
+    _add(
+        checks,
+        _result(
+            nm + "contact_slip_z",
+            cz[np.arange(N), kz],
+            t,
+            SLIP_MAX,
+            "mm",
+            "max",
+            MM,
+            [labels[k] for k in kz],
+        ),
+    )
+    zr, zo = VR[:, :, 2].min(axis=1), VO[:, :, 2].min(axis=1)
+    _add(
+        checks,
+        _result(
+            nm + "penetration",
+            np.minimum(zr, zo),
+            t,
+            PENETRATION_MIN,
+            "mm",
+            "min",
+            MM,
+            [root.value if a <= b else other.value for a, b in zip(zr, zo, strict=True)],
+        ),
+    )
     _add(checks, _result(nm + "root_velocity", E.root_speed, t, ROOT_SPEED_MAX, "mm/s", "max", MM))
     _add(checks, _result(nm + "root_acceleration", E.root_accel, t, ROOT_ACCEL_MAX, "m/s^2"))
     airborne = np.array([prim.contacts[p].airborne for p in E.phase])
-    h = np.where(airborne, VO[:, :, 2].min(axis=1), np.nan)
-    _add(checks, _result(nm + "swing_min_height", h, t, PENETRATION_MIN, "mm", "min", MM))
+    _add(
+        checks,
+        _result(
+            nm + "swing_min_height",
+            np.where(airborne, zo, np.nan),
+            t,
+            PENETRATION_MIN,
+            "mm",
+            "min",
+            MM,
+        ),
+    )
+
+    # ZMP in the support polygon of the contact vertices on the floor (and the total wrench
+    # producible by some split over those vertices)
+    zmp_margin = np.zeros(N)
+    ground_cone = np.full(N, np.nan)
+    warm: dict[Any, np.ndarray] = {}
+    for i in range(N):
+        pts = [VR[i][np.abs(VR[i][:, 2]) <= FLOOR_TOL]]
+        if has_other[i]:
+            vo = VO[i, E.contact_idx[i]]
+            pts.append(vo[np.abs(vo[:, 2]) <= FLOOR_TOL])
+        on = np.vstack(pts)
+        if on.shape[0] == 0 or E.W[i, 2] <= 0.0 or not np.all(np.isfinite(E.zmp[i])):
+            zmp_margin[i] = UNDEFINED_ZMP_MARGIN
+        else:
+            zmp_margin[i] = convex_hull(on[:, :2]).margin(E.zmp[i])
+        gp = [_inflate(p, -COP_MARGIN_MIN) for p in pts if p.shape[0]]
+        if gp:
+            A = _cone_matrix(np.vstack(gp), gens, L)
+            key = ("ground", A.shape[1])
+            w = E.W[i]
+            ground_cone[i], warm[key] = _nnls(
+                A, np.concatenate([w[:3], w[3:] / L]) / mg, warm.get(key)
+            )
+    _add(checks, _result(nm + "zmp_margin", zmp_margin, t, ZMP_MARGIN_MIN, "mm", "min", MM))
+    _add(checks, _result(nm + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min"))
+    _add(
+        checks,
+        _result(
+            nm + "ground_wrench_cone",
+            ground_cone,
+            t,
+            CONE_RESIDUAL_MAX,
+            "x mg",
+            "max",
+            details=["some split over the contact vertices"] * N,
+        ),
+    )
 
     # joint limits (stored data: the stored joint values themselves)
     names = biped.joint_names
     qj, vj = E.qj, E.vj
-    tau = E.tau
-    if stored is not None and "joint_torque" in stored:
-        tau = np.asarray(stored["joint_torque"], float)
+    tau = np.abs(E.tau) if E.has_wrenches else np.zeros_like(E.tau)
+    if stored is not None and "joint_torque" in stored:  # the data and the recomputation
+        tau = np.maximum(tau, np.abs(np.asarray(stored["joint_torque"], float)))
     exc = np.maximum(qj - lim.upper, lim.lower - qj)
-    jq = np.argmax(exc, axis=1)
     _add(
         checks,
-        _result(nm + "joint_position", exc.max(axis=1), t, POSITION_SLACK, "rad",
-                details=[names[j] for j in jq]),
+        _result(
+            nm + "joint_position",
+            exc.max(axis=1),
+            t,
+            POSITION_SLACK,
+            "rad",
+            details=[names[j] for j in np.argmax(exc, axis=1)],
+        ),
     )
     rv = np.abs(vj) / lim.velocity
     _add(
         checks,
-        _result(nm + "joint_velocity", rv.max(axis=1), t, VELOCITY_RATIO, "x limit",
-                details=[names[j] for j in np.argmax(rv, axis=1)]),
+        _result(
+            nm + "joint_velocity",
+            rv.max(axis=1),
+            t,
+            VELOCITY_RATIO,
+            "x limit",
+            details=[names[j] for j in np.argmax(rv, axis=1)],
+        ),
     )
-    if E.has_wrenches or stored is None or "joint_torque" in stored:
+    if E.has_wrenches or (stored is not None and "joint_torque" in stored):
         rt = np.abs(tau) / lim.effort
         _add(
             checks,
-            _result(nm + "joint_torque", rt.max(axis=1), t, TORQUE_RATIO, "x limit",
-                    details=[names[j] for j in np.argmax(rt, axis=1)]),
+            _result(
+                nm + "joint_torque",
+                rt.max(axis=1),
+                t,
+                TORQUE_RATIO,
+                "x limit",
+                details=[names[j] for j in np.argmax(rt, axis=1)],
+            ),
         )
+    if not E.has_wrenches:
+        return checks
 
-    # contact wrenches: each one a foot can produce
-    if E.has_wrenches:
-        normal = np.full(N, np.nan)
-        fric = np.full(N, np.nan)
-        cop = np.full(N, np.nan)
-        cone = np.full(N, np.nan)
-        air = np.full(N, np.nan)
-        det_n, det_f, det_c, det_k = [""] * N, [""] * N, [""] * N, [""] * N
-        ratio_max = 0.0
-        for i in range(N):
-            ci = E.contact_idx[i]
-            feet = [(root, VR[i]), (other, VO[i, ci])] if ci.size else [(root, VR[i])]
-            if not ci.size:
-                w = E.wrench[other][i]
-                air[i] = max(np.linalg.norm(w[:3]), np.linalg.norm(w[3:]) / L) / mg
-            vals_n, vals_f, vals_c, vals_k = [], [], [], []
-            for side, pts in feet:
-                w = E.wrench[side][i]
-                fz = w[2]
-                ft = math.hypot(w[0], w[1])
-                vals_n.append((fz, side.value))
-                vals_f.append((ft - mu * fz, side.value))
-                if fz > LOAD_FRACTION * mg:
-                    ratio_max = max(ratio_max, ft / fz)
-                    c = np.array([-w[4] / fz, w[3] / fz])
-                    poly = convex_hull(pts[:, :2])
-                    vals_c.append((poly.margin(c), side.value))
-                vals_k.append((_cone_residual(pts, w, gens, L, mg), side.value))
-            normal[i], det_n[i] = min(vals_n)
-            fric[i], det_f[i] = max(vals_f)
-            if vals_c:
-                cop[i], det_c[i] = min(vals_c)
-            cone[i], det_k[i] = max(vals_k)
-        _add(checks, _result(nm + "normal_force", normal, t, NORMAL_FORCE_MIN, "N", "min",
-                             details=det_n))
-        c = _result(nm + "friction", fric, t, FRICTION_SLACK, "N", "max", details=det_f)
-        if c is not None:
-            c = replace(c, detail=f"{c.detail}; max |Ft|/Fz = {ratio_max:.3f} (mu = {mu:g})")
-        _add(checks, c)
-        _add(checks, _result(nm + "cop_margin", cop, t, COP_MARGIN_MIN, "mm", "min", MM, det_c))
-        _add(checks, _result(nm + "wrench_cone", cone, t, CONE_RESIDUAL_MAX, "x mg", "max",
-                             details=det_k))
-        _add(checks, _result(nm + "airborne_wrench", air, t, AIRBORNE_WRENCH_MAX, "x mg"))
+    # contact wrenches: each one the foot can produce
+    WR, WO = E.wrench[root], E.wrench[other]
+    load = LOAD_FRACTION * mg
+    normal = np.column_stack([WR[:, 2], np.where(has_other, WO[:, 2], np.nan)])
+    ft = np.column_stack([np.hypot(WR[:, 0], WR[:, 1]), np.hypot(WO[:, 0], WO[:, 1])])
+    fric = ft - mu * normal
+    foot = [root.value, other.value]
+    kn = np.nanargmin(normal, axis=1)
+    kf = np.nanargmax(fric, axis=1)
+    _add(
+        checks,
+        _result(
+            nm + "normal_force",
+            normal[np.arange(N), kn],
+            t,
+            NORMAL_FORCE_MIN,
+            "N",
+            "min",
+            details=[foot[k] for k in kn],
+        ),
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(normal > load, ft / normal, np.nan)
+    rmax = float(np.nanmax(ratio)) if np.isfinite(ratio).any() else 0.0
+    c = _result(
+        nm + "friction",
+        fric[np.arange(N), kf],
+        t,
+        FRICTION_SLACK,
+        "N",
+        "max",
+        details=[foot[k] for k in kf],
+    )
+    if c is not None:
+        c = replace(c, detail=f"{c.detail}; max |Ft|/Fz = {rmax:.3f} (mu = {mu:g})")
+    _add(checks, c)
+    # CoP in the foot's own contact: the root sole polygon, the other foot's edge segment
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cop_r = np.column_stack([-WR[:, 4] / WR[:, 2], WR[:, 3] / WR[:, 2]])
+        cop_o = np.column_stack([-WO[:, 4] / WO[:, 2], WO[:, 3] / WO[:, 2]])
+    m_r = np.where(WR[:, 2] > load, _polygon_margins(VR[:, :, :2], np.nan_to_num(cop_r)), np.nan)
+    m_o = np.full(N, np.nan)
+    for i in np.flatnonzero(has_other & (WO[:, 2] > load)):
+        pts = VO[i, E.contact_idx[i], :2]
+        if pts.shape[0] == 2:
+            m_o[i] = _segment_margins(pts[:1], pts[1:], cop_o[i : i + 1])[0]
+        else:
+            m_o[i] = convex_hull(pts).margin(cop_o[i])
+    mc = np.column_stack([m_r, m_o])
+    kc = np.argmin(np.nan_to_num(mc, nan=np.inf), axis=1)
+    _add(
+        checks,
+        _result(
+            nm + "cop_margin",
+            mc[np.arange(N), kc],
+            t,
+            COP_MARGIN_MIN,
+            "mm",
+            "min",
+            MM,
+            [foot[k] for k in kc],
+        ),
+    )
+    # full wrench (incl. yaw moment) from forces at the (slack-inflated) contact vertices
+    cone = np.zeros((N, 2))
+    cone[:, 1] = np.nan
+    AR = None
+    for i in range(N):
+        if AR is None or not np.array_equal(VR[i], VR[i - 1]):
+            AR = _cone_matrix(_inflate(VR[i], -COP_MARGIN_MIN), gens, L)
+        w = WR[i]
+        cone[i, 0], warm["root"] = _nnls(
+            AR, np.concatenate([w[:3], w[3:] / L]) / mg, warm.get("root")
+        )
+        if has_other[i]:
+            A = _cone_matrix(_inflate(VO[i, E.contact_idx[i]], -COP_MARGIN_MIN), gens, L)
+            w = WO[i]
+            key = ("other", A.shape[1])
+            cone[i, 1], warm[key] = _nnls(A, np.concatenate([w[:3], w[3:] / L]) / mg, warm.get(key))
+    kk = np.nanargmax(cone, axis=1)
+    _add(
+        checks,
+        _result(
+            nm + "wrench_cone",
+            cone[np.arange(N), kk],
+            t,
+            CONE_RESIDUAL_MAX,
+            "x mg",
+            "max",
+            details=[foot[k] for k in kk],
+        ),
+    )
+    air = np.where(
+        has_other,
+        np.nan,
+        np.maximum(np.linalg.norm(WO[:, :3], axis=1), np.linalg.norm(WO[:, 3:], axis=1) / L) / mg,
+    )
+    _add(checks, _result(nm + "airborne_wrench", air, t, AIRBORNE_WRENCH_MAX, "x mg"))
     return checks
 
 
-def _stencils(t: np.ndarray, phase_times: np.ndarray) -> list[list[int]]:
-    """Three neighbouring samples per sample, all inside one phase (the polynomial pieces are
-    smooth; across a boundary the jerk jumps). A sample on a boundary uses one side."""
+def _stencils(
+    t: np.ndarray, phase_times: np.ndarray, k: int = FD_POINTS
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pick ``k`` neighbouring samples per sample, all inside one phase, and their weights.
+
+    The polynomial pieces are smooth, but the jerk jumps across a phase boundary; a sample near
+    a boundary uses an off-centre stencil. Returns the indices (N x k) and the weights (N x k) of
+    the derivative at each sample of the polynomial through its stencil.
+    """
     N = t.size
+    k = min(k, N)
     eps = 1e-9 * max(1.0, float(phase_times[-1]))
-    segs = []
+    idx = np.zeros((N, k), int)
+    done = np.zeros(N, bool)
+    centred = np.zeros(N, bool)
+    h = k // 2
     for p in range(len(phase_times) - 1):
-        idx = np.flatnonzero((t >= phase_times[p] - eps) & (t <= phase_times[p + 1] + eps))
-        if idx.size >= 3:
-            segs.append(idx)
-    if not segs:
-        segs = [np.arange(N)]
-    out: list[list[int]] = [[] for _ in range(N)]
-    for idx in segs:
-        for k, i in enumerate(idx):
-            if out[i] and 0 < out[i].index(i) < 2:
-                continue  # already centred in an earlier phase
-            if idx.size < 3:
-                st = list(idx)
-            elif k == 0:
-                st = list(idx[:3])
-            elif k == idx.size - 1:
-                st = list(idx[-3:])
-            else:
-                st = list(idx[k - 1 : k + 2])
-            out[i] = [int(j) for j in st]
-    for i in range(N):  # samples outside every phase with >= 3 points (tiny grids)
-        if not out[i]:
-            out[i] = [j for j in (i - 1, i, i + 1) if 0 <= j < N] if N >= 2 else [i]
-    return out
-
-
-def _derivative_weights(ts: np.ndarray, x: float) -> np.ndarray:
-    """Weights of the derivative at ``x`` of the Lagrange interpolant through nodes ``ts``."""
-    k = len(ts)
-    w = np.zeros(k)
+        seg = np.flatnonzero((t >= phase_times[p] - eps) & (t <= phase_times[p + 1] + eps))
+        if seg.size < k:
+            continue
+        for j, i in enumerate(seg):
+            if centred[i]:
+                continue
+            j0 = min(max(j - h, 0), seg.size - k)
+            idx[i] = seg[j0 : j0 + k]
+            done[i] = True
+            centred[i] = h <= j < seg.size - h
+    for i in np.flatnonzero(~done):  # phases with fewer than k samples: ignore the boundaries
+        j0 = min(max(i - h, 0), N - k)
+        idx[i] = np.arange(j0, j0 + k)
+    X = t[idx]  # N x k nodes
+    x = t[:, None]
+    w = np.zeros((N, k))
     for j in range(k):
-        others = [ts[m] for m in range(k) if m != j]
-        den = np.prod([ts[j] - o for o in others])
-        num = 0.0
-        for skip in range(len(others)):
-            num += np.prod([x - o for m, o in enumerate(others) if m != skip])
-        w[j] = num / den
-    return w
+        den = np.ones(N)
+        for m in range(k):
+            if m != j:
+                den *= X[:, j] - X[:, m]
+        num = np.zeros(N)
+        for skip in range(k):
+            if skip == j:
+                continue
+            term = np.ones(N)
+            for m in range(k):
+                if m not in (j, skip):
+                    term *= x[:, 0] - X[:, m]
+            num += term
+        w[:, j] = num / den
+    return idx, w
 
 
-def _fd(y: np.ndarray, t: np.ndarray, stencils: list[list[int]]) -> np.ndarray:
-    """Finite-difference time derivative along axis 0 on phase-wise stencils."""
-    out = np.zeros_like(y, dtype=float)
-    for i, st in enumerate(stencils):
-        if len(st) < 2:
-            continue
-        out[i] = _derivative_weights(t[st], t[i]) @ y[st]
-    return out
+def _fd(y: np.ndarray, st: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Finite-difference time derivative along axis 0 on the phase-wise stencils ``st``."""
+    idx, w = st
+    return np.einsum("nk,nk...->n...", w, y[idx])
 
 
-def _fd_angular_velocity(
-    quat: np.ndarray, t: np.ndarray, stencils: list[list[int]]
-) -> np.ndarray:
-    """World angular velocity from unit quaternions (x y z w): finite differences of the rotation
-    vectors ``log(R_k R_i^T)`` of the stencil around each sample."""
+def _fd_angular_velocity(quat: np.ndarray, st: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """World angular velocity from unit quaternions (x y z w) by finite differences.
+
+    Differentiates the rotation vectors ``log(R_k R_i^T)`` of the stencil around each sample.
+    """
+    idx, w = st
     Rs = [pin.Quaternion(q / np.linalg.norm(q)).toRotationMatrix() for q in quat]
-    out = np.zeros((t.size, 3))
-    for i, st in enumerate(stencils):
-        if len(st) < 2:
-            continue
-        r = np.array([pin.log3(Rs[k] @ Rs[i].T) for k in st])
-        out[i] = _derivative_weights(t[st], t[i]) @ r
+    out = np.zeros((len(Rs), 3))
+    for i in range(len(Rs)):
+        r = np.array([pin.log3(Rs[k] @ Rs[i].T) for k in idx[i]])
+        out[i] = w[i] @ r
     return out
 
 
-def _fd_check(name: str, stored_v: np.ndarray, fd: np.ndarray, t: np.ndarray, unit: str):
-    err = np.linalg.norm(stored_v - fd, axis=1) if stored_v.ndim == 2 else np.abs(stored_v - fd)
-    scale = float(np.max(np.linalg.norm(stored_v, axis=1))) if stored_v.size else 0.0
-    return _result(name, err, t, FD_RELATIVE * scale + FD_ABSOLUTE, unit)
+def _fd_check(
+    name: str,
+    data: np.ndarray,
+    fds: tuple[np.ndarray, np.ndarray],
+    t: np.ndarray,
+    unit: str,
+    names: list[str] | None = None,
+) -> CheckResult | None:
+    """Compare data with the 5-point finite difference of its integral, beyond truncation.
+
+    ``fds`` are the 5-point and 3-point differences; their disagreement estimates the truncation
+    error (of the 3-point one, so generously of the 5-point one) and is allowed on top of the
+    tolerance, 2 % of the largest value + 1e-3. Vectors (N x 3): norms; joints (N x n): each.
+    """
+    fd5, fd3 = fds
+    if names is None:
+        err = np.linalg.norm(data - fd5, axis=1) - np.linalg.norm(fd5 - fd3, axis=1)
+        scale = float(np.max(np.linalg.norm(data, axis=1)))
+        return _result(name, err, t, FD_RELATIVE * scale + FD_ABSOLUTE, unit)
+    err = np.abs(data - fd5) - np.abs(fd5 - fd3)
+    lim = FD_RELATIVE * float(np.abs(data).max()) + FD_ABSOLUTE
+    return _result(
+        name, err.max(axis=1), t, lim, unit, details=[names[j] for j in np.argmax(err, axis=1)]
+    )
 
 
-def _stored_checks(
-    prim: Primitive, biped: Biped, E: _Eval, S: dict[str, np.ndarray]
+def _consistency_checks(
+    prim: Primitive, biped: Biped, E: _Eval, S: dict[str, np.ndarray], prefix: str
 ) -> dict[str, CheckResult]:
-    """Stored samples against the recomputation and against their own finite differences."""
+    """Compare sample data with the recomputation and with their own finite differences."""
     checks: dict[str, CheckResult] = {}
     t = E.t
     mg = biped.mass * biped.gravity
     names = biped.joint_names
+    if t.size >= 2:
+        steps = np.diff(t)
+        _add(
+            checks,
+            _result(prefix + "time_grid", steps, t[1:], TIME_STEP_MIN, "s", "min", where=True),
+        )
+    increasing = t.size < 2 or bool(np.all(np.diff(t) > TIME_STEP_MIN))
     span = np.array([abs(t[0]), abs(t[-1] - prim.duration)])
-    _add(checks, _result("stored.time_span", span, np.array([t[0], t[-1]]),
-                         TIME_SPAN_ERROR_MAX, "s"))
-    _add(checks, _result("stored.quaternion_norm", np.abs(E.quat_norm - 1.0), t,
-                         QUATERNION_NORM_ERROR_MAX, "-"))
+    _add(
+        checks,
+        _result(prefix + "time_span", span, np.array([t[0], t[-1]]), TIME_SPAN_ERROR_MAX, "s"),
+    )
+    _add(
+        checks,
+        _result(
+            prefix + "quaternion_norm", np.abs(E.quat_norm - 1.0), t, QUATERNION_NORM_ERROR_MAX, "-"
+        ),
+    )
     if "zmp" in S:
         err = np.linalg.norm(np.asarray(S["zmp"], float) - E.zmp, axis=1)
         err = np.where(np.isfinite(err), err, np.inf)
-        _add(checks, _result("stored.zmp_error", err, t, ZMP_ERROR_MAX, "mm", scale=MM))
+        _add(checks, _result(prefix + "zmp_error", err, t, ZMP_ERROR_MAX, "mm", scale=MM))
     if "com" in S:
         err = np.linalg.norm(np.asarray(S["com"], float) - E.com, axis=1)
-        _add(checks, _result("stored.com_error", err, t, COM_ERROR_MAX, "mm", scale=MM))
+        _add(checks, _result(prefix + "com_error", err, t, COM_ERROR_MAX, "mm", scale=MM))
     if "joint_torque" in S and E.has_wrenches:
         rel = np.abs(np.asarray(S["joint_torque"], float) - E.tau) / biped.limits.effort
-        _add(checks, _result("stored.torque_error", rel.max(axis=1), t, TORQUE_ERROR_MAX,
-                             "x limit", details=[names[j] for j in np.argmax(rel, axis=1)]))
+        _add(
+            checks,
+            _result(
+                prefix + "torque_error",
+                rel.max(axis=1),
+                t,
+                TORQUE_ERROR_MAX,
+                "x limit",
+                details=[names[j] for j in np.argmax(rel, axis=1)],
+            ),
+        )
     if E.has_wrenches:
         rf = np.linalg.norm(E.W_residual[:, :3], axis=1) / mg
         rm = np.linalg.norm(E.W_residual[:, 3:], axis=1) / mg
-        _add(checks, _result("stored.wrench_balance_force", rf, t, WRENCH_FORCE_ERROR_MAX,
-                             "x mg"))
-        _add(checks, _result("stored.wrench_balance_moment", rm, t, WRENCH_MOMENT_ERROR_MAX,
-                             "mm", scale=MM))
-    if t.size >= 2:
+        _add(
+            checks, _result(prefix + "wrench_balance_force", rf, t, WRENCH_FORCE_ERROR_MAX, "x mg")
+        )
+        _add(
+            checks,
+            _result(
+                prefix + "wrench_balance_moment", rm, t, WRENCH_MOMENT_ERROR_MAX, "mm", scale=MM
+            ),
+        )
+    if t.size >= 3 and increasing and float(np.max(np.diff(t))) <= FD_MAX_STEP:
         P = np.asarray(S["base_position"], float)
         V = np.asarray(S["base_linear_velocity"], float)
         W = np.asarray(S["base_angular_velocity"], float)
         A = np.asarray(S["base_linear_acceleration"], float)
         Wd = np.asarray(S["base_angular_acceleration"], float)
         Qt = np.asarray(S["base_quaternion"], float)
-        st = _stencils(t, prim.phase_times)
-        _add(checks, _fd_check("stored.base_linear_velocity", V, _fd(P, t, st), t, "m/s"))
-        _add(checks, _fd_check("stored.base_angular_velocity", W,
-                               _fd_angular_velocity(Qt, t, st), t, "rad/s"))
-        _add(checks, _fd_check("stored.base_linear_acceleration", A, _fd(V, t, st), t,
-                               "m/s^2"))
-        _add(checks, _fd_check("stored.base_angular_acceleration", Wd, _fd(W, t, st), t,
-                               "rad/s^2"))
+        st5 = _stencils(t, prim.phase_times, FD_POINTS)
+        st3 = _stencils(t, prim.phase_times, 3)
+
+        def fd(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return _fd(y, st5), _fd(y, st3)
+
+        fd_w = (_fd_angular_velocity(Qt, st5), _fd_angular_velocity(Qt, st3))
         qj = np.asarray(S["joint_position"], float)
         vj = np.asarray(S["joint_velocity"], float)
         aj = np.asarray(S["joint_acceleration"], float)
-        for nm, y, dy, unit in (
-            ("stored.joint_velocity_fd", qj, vj, "rad/s"),
-            ("stored.joint_acceleration_fd", vj, aj, "rad/s^2"),
+        for c in (
+            _fd_check(prefix + "base_linear_velocity", V, fd(P), t, "m/s"),
+            _fd_check(prefix + "base_angular_velocity", W, fd_w, t, "rad/s"),
+            _fd_check(prefix + "base_linear_acceleration", A, fd(V), t, "m/s^2"),
+            _fd_check(prefix + "base_angular_acceleration", Wd, fd(W), t, "rad/s^2"),
+            _fd_check(prefix + "joint_velocity_fd", vj, fd(qj), t, "rad/s", names),
+            _fd_check(prefix + "joint_acceleration_fd", aj, fd(vj), t, "rad/s^2", names),
         ):
-            err = np.abs(dy - _fd(y, t, st))
-            lim = FD_RELATIVE * float(np.abs(dy).max()) + FD_ABSOLUTE
-            _add(checks, _result(nm, err.max(axis=1), t, lim, unit,
-                                 details=[names[j] for j in np.argmax(err, axis=1)]))
+            _add(checks, c)
     return checks
+
+
+def _finite_check(name: str, S: dict[str, np.ndarray], E: _Eval) -> CheckResult:
+    """Count the non-finite values in the samples and in the recomputation.
+
+    Must be 0: a NaN would otherwise read as "not applicable" in the other checks.
+    """
+    arrays = [np.asarray(v, float) for k, v in S.items() if isinstance(v, np.ndarray)]
+    arrays += [E.W, E.com, E.tau, E.vertices[Side.LEFT], E.vertices[Side.RIGHT]]
+    bad = sum(int(np.count_nonzero(~np.isfinite(a))) for a in arrays)
+    return CheckResult(name, float(bad), 0.0, bad == 0, "values", None)
 
 
 def _continuity_checks(prim: Primitive, biped: Biped) -> dict[str, CheckResult]:
@@ -767,10 +1039,23 @@ def _continuity_checks(prim: Primitive, biped: Biped) -> dict[str, CheckResult]:
         det_q.append(biped.joint_names[int(np.argmax(jq))])
         det_v.append(biped.joint_names[int(np.argmax(jv))])
     tb_a = np.array(tb)
-    _add(checks, _result("joint_continuity_position", np.array(dq), tb_a, CONTINUITY_Q_MAX,
-                         "rad", details=det_q))
-    _add(checks, _result("joint_continuity_velocity", np.array(dv), tb_a, CONTINUITY_V_MAX,
-                         "rad/s", details=det_v))
+    _add(
+        checks,
+        _result(
+            "joint_continuity_position", np.array(dq), tb_a, CONTINUITY_Q_MAX, "rad", details=det_q
+        ),
+    )
+    _add(
+        checks,
+        _result(
+            "joint_continuity_velocity",
+            np.array(dv),
+            tb_a,
+            CONTINUITY_V_MAX,
+            "rad/s",
+            details=det_v,
+        ),
+    )
     return checks
 
 
@@ -795,8 +1080,86 @@ def _swing_clearance(prim: Primitive, biped: Biped) -> CheckResult | None:
         times.append(tm)
     if not vals:
         return None
-    return _result("swing_clearance", np.array(vals), np.array(times), None, "mm", "min", MM,
-                   details=[f"mid-swing, {prim.other.value} sole"] * len(vals))
+    return _result(
+        "swing_clearance",
+        np.array(vals),
+        np.array(times),
+        None,
+        "mm",
+        "min",
+        MM,
+        details=[f"mid-swing, {prim.other.value} sole"] * len(vals),
+    )
+
+
+def _grid_checks(
+    prim: Primitive, biped: Biped, E: _Eval, S: dict[str, np.ndarray], prefix: str
+) -> dict[str, CheckResult]:
+    """Every check of one grid of samples: finite, physical standard, consistency."""
+    checks: dict[str, CheckResult] = {}
+    _add(checks, _finite_check(prefix + "finite", S, E))
+    checks.update(_physical_checks(prim, biped, E, prefix, S))
+    checks.update(_consistency_checks(prim, biped, E, S, prefix))
+    return checks
+
+
+def _nlp_split_checks(prim: Primitive, biped: Biped, E: _Eval) -> dict[str, CheckResult]:
+    """Report the NLP's own split in double support (informational).
+
+    The NLP fixes the other foot's corner forces as polynomials (``prim.other_force_at``) and
+    the root foot carries the rest of the ground wrench; it enforces that split at its samples
+    only. Reported: the root foot's CoP margin in its sole under that split, and how far the
+    sampled split (``sample_at``) departs from it.
+    """
+    checks: dict[str, CheckResult] = {}
+    if not any(len(c.other_vertices) for c in prim.contacts):
+        return checks
+    root, other = prim.root, prim.other
+    t, N = E.t, E.t.size
+    mg = biped.mass * biped.gravity
+    L = biped.foot.length
+    _, f_other = prim.other_force_at(t)
+    W_other = np.zeros((N, 6))
+    double = np.zeros(N, bool)
+    for i in range(N):
+        pts = prim.contacts[E.phase[i]].other_points
+        if len(pts):
+            double[i] = True
+            W_other[i] = np.concatenate([f_other[i].sum(axis=0), _cross(pts, f_other[i]).sum(0)])
+    W_root = E.W - W_other
+    load = W_root[:, 2] > LOAD_FRACTION * mg
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cop = np.column_stack([-W_root[:, 4] / W_root[:, 2], W_root[:, 3] / W_root[:, 2]])
+    m = _polygon_margins(E.vertices[root][:, :, :2], np.nan_to_num(cop))
+    m = np.where(double & load, m, np.nan)
+    _add(
+        checks,
+        _result(
+            "nlp_split_cop_margin",
+            m,
+            t,
+            None,
+            "mm",
+            "min",
+            MM,
+            details=[f"{root.value} sole, polynomial {other.value} forces"] * N,
+        ),
+    )
+    if E.has_wrenches:
+        d = E.wrench[other] - W_other
+        dev = np.maximum(np.linalg.norm(d[:, :3], axis=1), np.linalg.norm(d[:, 3:], axis=1) / L)
+        _add(
+            checks,
+            _result(
+                "nlp_split_deviation",
+                np.where(double, dev / mg, np.nan),
+                t,
+                None,
+                "x mg",
+                details=[f"{other.value} wrench vs the polynomial forces"] * N,
+            ),
+        )
+    return checks
 
 
 def verify(
@@ -809,51 +1172,53 @@ def verify(
 
     Parameters
     ----------
-    prim: The primitive (root sole at the world origin).
-    biped: The robot it was synthesised for.
-    samples: Stored samples (``prim.sample(biped, dt)`` layout) to check as data; None: only the
+    prim
+        The primitive (root sole at the world origin).
+    biped
+        The robot it was synthesised for.
+    samples
+        Stored samples (the ``prim.sample(biped, dt)`` layout) to check as data; None: only the
         dense grid.
-    dt: Dense grid step [s] (1 kHz by default).
+    dt
+        Dense grid step [s] (1 kHz by default).
 
     Returns
     -------
     VerificationReport
         ``passed`` and every check's worst value and time (see the module docstring).
     """
-    import time
-
     t_start = time.perf_counter()
     n = int(np.ceil(prim.duration / dt - 1e-9)) + 1
     t = np.linspace(0.0, prim.duration, n)
     dense = sample_at(prim, biped, t)
-    E = _Eval(prim, biped, dense, split_from_primitive=True)
-    checks = _physical_checks(prim, biped, E, "", None)
+    E = _Eval(prim, biped, dense)
+    checks = _grid_checks(prim, biped, E, dense, "")
     checks.update(_continuity_checks(prim, biped))
     _add(checks, _swing_clearance(prim, biped))
-    min_margin = checks["zmp_margin"].worst / MM
+    checks.update(_nlp_split_checks(prim, biped, E))
+    margins = [checks["zmp_margin"].worst / MM]
     n_stored = 0
     if samples is not None:
         ES = _Eval(prim, biped, samples)
         n_stored = ES.t.size
-        checks.update(_physical_checks(prim, biped, ES, "stored.", samples))
-        checks.update(_stored_checks(prim, biped, ES, samples))
-        if "stored.zmp_margin" in checks:
-            min_margin = min(min_margin, checks["stored.zmp_margin"].worst / MM)
-    # energy on the dense grid
+        checks.update(_grid_checks(prim, biped, ES, samples, "stored."))
+        margins.append(checks["stored.zmp_margin"].worst / MM)
+    # energy on the dense grid (torques recomputed with the contact wrenches)
     power = E.tau * E.vj
     mech = float(np.trapezoid(np.abs(power).sum(axis=1), t))
     pos = float(np.trapezoid(np.maximum(power, 0.0).sum(axis=1), t))
     dist = float(E.com[-1, 0] - E.com[0, 0])
     mg = biped.mass * biped.gravity
-    cot = mech / (mg * dist) if abs(dist) >= COT_MIN_DISTANCE else None
+    cot = mech / (mg * abs(dist)) if abs(dist) >= COT_MIN_DISTANCE else None
     passed = all(c.passed for c in checks.values())
+    min_margin = float(min(margins))
     return VerificationReport(
         passed=passed,
         checks=checks,
         mechanical_energy=mech,
         positive_work=pos,
         cost_of_transport=cot,
-        min_zmp_margin=float(min_margin),
+        min_zmp_margin=min_margin,
         dt=float(t[1] - t[0]) if n > 1 else float(dt),
         n_dense=n,
         n_stored=n_stored,
