@@ -15,7 +15,5 @@ SMALL_PHASES = {"pre_swing": (6, 6), "swing": (6, 10), "post_swing": (6, 6)}
 def small_step_spec(robot: str, **changes) -> StepSpec:
     """The shipped 0.20 m step of ``robot`` with small degrees and few samples."""
     spec = load_spec(PROBLEMS / robot / "step_L0.20.toml")
-    phases = {
-        name: PhaseSpec(p.duration, *SMALL_PHASES[name]) for name, p in spec.phases.items()
-    }
+    phases = {name: PhaseSpec(p.duration, *SMALL_PHASES[name]) for name, p in spec.phases.items()}
     return spec.with_changes(phases=phases, **changes)

@@ -43,13 +43,24 @@ def _spec(tmp_path, robot=None, L=0.2, d0=0.3):
 def test_robot_summary(capsys):
     assert main(["robot", str(PROBLEMS / "tulip" / "robot.toml")]) == 0
     out = capsys.readouterr().out
-    for word in ("mass", "15.000 kg", "leg DoF", "left 6, right 6", "foot", "CoM", "statically stable"):
+    for word in (
+        "mass",
+        "15.000 kg",
+        "leg DoF",
+        "left 6, right 6",
+        "foot",
+        "CoM",
+        "statically stable",
+    ):
         assert word in out, out
 
 
 def test_console_script_and_module_entry():
-    r = subprocess.run([sys.executable, "-m", "wpsynth", "robot",
-                        str(PROBLEMS / "talos" / "robot.toml")], capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "wpsynth", "robot", str(PROBLEMS / "talos" / "robot.toml")],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     assert "talos" in r.stdout and "statically stable" in r.stdout
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from problems import small_step_spec
 
+from problems import small_step_spec
 from wpsynth.errors import SpecError, SynthesisFailed
 from wpsynth.flags import PostureFlag
 from wpsynth.primitive import rooted_base_state

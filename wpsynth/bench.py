@@ -43,9 +43,11 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
     syn.build(spec0)
     syn._solver(syn.build(spec0), {})  # noqa: SLF001 - instantiate Ipopt once for the timing
     t_build = time.perf_counter() - t0
-    print(f"\n{robot}: {biped.n_joints} joints, postures {t_post:.2f} s, NLP build "
-          f"{t_build:.2f} s ({syn.build(spec0)['nx']} variables, "
-          f"{syn.build(spec0)['ng']} constraints)")
+    print(
+        f"\n{robot}: {biped.n_joints} joints, postures {t_post:.2f} s, NLP build "
+        f"{t_build:.2f} s ({syn.build(spec0)['nx']} variables, "
+        f"{syn.build(spec0)['ng']} constraints)"
+    )
     _, ref = syn.solve(spec0)
     rows = []
     for L in lengths:
@@ -65,12 +67,23 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
         res = cold[-1][0]
         fun, lin = _split(res)
         py = statistics.median(w - r.solve_time for r, w in cold)
-        rows.append({
-            "robot": robot, "L": L, "status": res.status, "it": res.iterations,
-            "cold": med, "it_warm": warm[-1][0].iterations, "warm": medw,
-            "fun": fun, "ipopt": lin, "python": py, "energy": rep.mechanical_energy,
-            "margin": rep.min_zmp_margin, "verified": rep.passed,
-        })
+        rows.append(
+            {
+                "robot": robot,
+                "L": L,
+                "status": res.status,
+                "it": res.iterations,
+                "cold": med,
+                "it_warm": warm[-1][0].iterations,
+                "warm": medw,
+                "fun": fun,
+                "ipopt": lin,
+                "python": py,
+                "energy": rep.mechanical_energy,
+                "margin": rep.min_zmp_margin,
+                "verified": rep.passed,
+            }
+        )
     return rows
 
 
@@ -86,19 +99,27 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for robot in args.robots.split(","):
         rows += bench_robot(robot, lengths, args.repeats)
-    hdr = (f"{'robot':<7}{'L m':>6}{'iter':>6}{'cold s':>8}{'iter_w':>7}{'warm s':>8}"
-           f"{'warm/cold':>10}{'fun s':>7}{'ipopt s':>8}{'py s':>6}{'E J':>8}"
-           f"{'ZMP mm':>8}  verified / status")
+    hdr = (
+        f"{'robot':<7}{'L m':>6}{'iter':>6}{'cold s':>8}{'iter_w':>7}{'warm s':>8}"
+        f"{'warm/cold':>10}{'fun s':>7}{'ipopt s':>8}{'py s':>6}{'E J':>8}"
+        f"{'ZMP mm':>8}  verified / status"
+    )
     print("\n" + hdr)
     print("-" * len(hdr))
     for r in rows:
-        print(f"{r['robot']:<7}{r['L']:>6.2f}{r['it']:>6}{r['cold']:>8.2f}{r['it_warm']:>7}"
-              f"{r['warm']:>8.2f}{r['warm'] / r['cold']:>10.2f}{r['fun']:>7.2f}{r['ipopt']:>8.2f}"
-              f"{r['python']:>6.2f}{r['energy']:>8.2f}{1000 * r['margin']:>8.1f}  "
-              f"{'yes' if r['verified'] else 'NO'} / {r['status']}")
-    print("\ncold/warm: median of", args.repeats, "solves; fun = NLP function and derivative "
-          "evaluations (CasADi SX virtual machine), ipopt = Ipopt's own work (linear algebra), "
-          "py = Python around the call (one cold solve).")
+        print(
+            f"{r['robot']:<7}{r['L']:>6.2f}{r['it']:>6}{r['cold']:>8.2f}{r['it_warm']:>7}"
+            f"{r['warm']:>8.2f}{r['warm'] / r['cold']:>10.2f}{r['fun']:>7.2f}{r['ipopt']:>8.2f}"
+            f"{r['python']:>6.2f}{r['energy']:>8.2f}{1000 * r['margin']:>8.1f}  "
+            f"{'yes' if r['verified'] else 'NO'} / {r['status']}"
+        )
+    print(
+        "\ncold/warm: median of",
+        args.repeats,
+        "solves; fun = NLP function and derivative "
+        "evaluations (CasADi SX virtual machine), ipopt = Ipopt's own work (linear algebra), "
+        "py = Python around the call (one cold solve).",
+    )
     return 0
 
 

@@ -27,15 +27,21 @@ def cmd_robot(args: argparse.Namespace) -> int:
     print(f"robot            {s['name']}  ({args.robot})")
     print(f"mass             {s['mass']:.3f} kg")
     print(f"height           {s['height']:.3f} m (highest link origin or visual top, nominal)")
-    print(f"leg DoF          left {s['leg_dof']['left']}, right {s['leg_dof']['right']} "
-          f"({s['n_joints']} actuated joints)")
+    print(
+        f"leg DoF          left {s['leg_dof']['left']}, right {s['leg_dof']['right']} "
+        f"({s['n_joints']} actuated joints)"
+    )
     print(f"foot             {s['foot_size'][0]:.3f} x {s['foot_size'][1]:.3f} m (length x width)")
     print(f"track width      {s['track_width']:.4f} m (nominal posture)")
-    print(f"CoM (nominal)    x {com[0]:+.4f}  y {com[1]:+.4f}  z {com[2]:.4f} m "
-          "(base above the world origin, soles flat on the floor)")
+    print(
+        f"CoM (nominal)    x {com[0]:+.4f}  y {com[1]:+.4f}  z {com[2]:.4f} m "
+        "(base above the world origin, soles flat on the floor)"
+    )
     verdict = "statically stable" if s["statically_stable"] else "NOT statically stable"
-    print(f"nominal posture  {verdict}: FCoM {1000 * s['static_margin']:.1f} mm inside the "
-          "double-support polygon")
+    print(
+        f"nominal posture  {verdict}: FCoM {1000 * s['static_margin']:.1f} mm inside the "
+        "double-support polygon"
+    )
     print(f"friction         {b.friction}")
     return 0
 
@@ -67,8 +73,10 @@ def _print_solve_summary(prim, res, report) -> None:
     print(f"flags            {prim.start_flag} -> {prim.end_flag}")
     print(f"solver           {res.status}, {res.iterations} iterations")
     print(f"time             build {res.build_time:.2f} s, solve {res.solve_time:.2f} s")
-    print(f"energy           {report.mechanical_energy:.3f} J mechanical, "
-          f"{report.positive_work:.3f} J positive work")
+    print(
+        f"energy           {report.mechanical_energy:.3f} J mechanical, "
+        f"{report.positive_work:.3f} J positive work"
+    )
     cot = report.cost_of_transport
     print(f"cost of transport {cot:.4f}" if cot is not None else "cost of transport n/a")
     print(f"min ZMP margin   {1000 * report.min_zmp_margin:.2f} mm (dense 1 kHz grid)")
@@ -87,8 +95,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if not report.passed:
         for f in report.failures():
             print(f"  fails: {f}", file=sys.stderr)
-        print("error: the primitive fails the dense verification; nothing written",
-              file=sys.stderr)
+        print("error: the primitive fails the dense verification; nothing written", file=sys.stderr)
         return 3
     if args.output:
         write_primitives(Path(args.output), biped, [(prim, samples, report)], replace=True)
@@ -169,12 +176,21 @@ def cmd_build(args: argparse.Namespace) -> int:
         _, biped, prim, res, samples, report = _solve_one(spec.path)
         dt = time.perf_counter() - t0
         ok = res.found and report.passed
-        _log(f"[{i}/{len(specs)}] {spec.name}: {res.status}, {res.iterations} it, "
-             f"{dt:.1f} s, {'verified' if ok else 'FAILED verification'}")
+        _log(
+            f"[{i}/{len(specs)}] {spec.name}: {res.status}, {res.iterations} it, "
+            f"{dt:.1f} s, {'verified' if ok else 'FAILED verification'}"
+        )
         if ok:
             write_primitives(out, biped, [(prim, samples, report)], replace=True)
-        rows.append((spec.name, "ok" if ok else "FAILED", str(res.iterations),
-                     f"{dt:.1f}", f"{report.mechanical_energy:.2f}"))
+        rows.append(
+            (
+                spec.name,
+                "ok" if ok else "FAILED",
+                str(res.iterations),
+                f"{dt:.1f}",
+                f"{report.mechanical_energy:.2f}",
+            )
+        )
     print(f"{'primitive':<28}{'status':<10}{'iter':>6}{'time s':>9}{'energy J':>10}")
     for r in rows:
         print(f"{r[0]:<28}{r[1]:<10}{r[2]:>6}{r[3]:>9}{r[4]:>10}")

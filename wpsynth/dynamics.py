@@ -255,7 +255,11 @@ class SymbolicBiped:
         jid, jMf, oMf = self._frame(fw, self.model.getFrameId(frame))
         pos, vel, acc = self._point_kin(fw, jid, jMf, ca.DM(point))
         return ca.Function(
-            name, [q, v, a], [pos, vel, acc], ["q", "v", "a"], ["position", "velocity", "acceleration"]
+            name,
+            [q, v, a],
+            [pos, vel, acc],
+            ["q", "v", "a"],
+            ["position", "velocity", "acceleration"],
         )
 
     @staticmethod
@@ -288,14 +292,18 @@ class SymbolicBiped:
 
     def centroidal_fun(self) -> ca.Function:
         """``(q, v, a) -> (com, P, H, dP, dH)``: CoM [m], linear momentum [kg m/s], angular
-        momentum about the world origin [kg m^2/s] and their time derivatives, world frame."""
+        momentum about the world origin [kg m^2/s] and their time derivatives, world frame.
+        """
         q, v, a = self._syms()
         R, p, vb, qj, vj, ab, aj = self._split(q, v, a)
         fw = self._forward(R, p, vb, ab, qj, vj, aj, False)
         com, h, dh = self._com_momentum(fw, fw)
         return ca.Function(
-            "centroidal", [q, v, a], [com, h[:3], h[3:], dh[:3], dh[3:]],
-            ["q", "v", "a"], ["com", "P", "H", "dP", "dH"],
+            "centroidal",
+            [q, v, a],
+            [com, h[:3], h[3:], dh[:3], dh[3:]],
+            ["q", "v", "a"],
+            ["com", "P", "H", "dP", "dH"],
         )
 
     def inverse_dynamics_fun(self, contact_frames: list[str]) -> ca.Function:
@@ -316,20 +324,25 @@ class SymbolicBiped:
             ext[jid] = ext[jid] + w if jid in ext else w
         f1, tau = self._backward(fw, qj, ext)
         return ca.Function(
-            "inverse_dynamics", [q, v, a, *ws], [ca.vertcat(f1, tau)],
-            ["q", "v", "a", *[f"w_{f}" for f in contact_frames]], ["tau"],
+            "inverse_dynamics",
+            [q, v, a, *ws],
+            [ca.vertcat(f1, tau)],
+            ["q", "v", "a", *[f"w_{f}" for f in contact_frames]],
+            ["tau"],
         )
 
     def ground_wrench_fun(self) -> ca.Function:
         """``(q, v, a) -> (force, moment)``: total external wrench the motion needs (world frame,
-        moment about the world origin) = rate of momentum minus the gravity wrench."""
+        moment about the world origin) = rate of momentum minus the gravity wrench.
+        """
         q, v, a = self._syms()
         R, p, vb, qj, vj, ab, aj = self._split(q, v, a)
         fw = self._forward(R, p, vb, ab, qj, vj, aj, True)
         f1, _ = self._backward(fw, qj, {})
         w = fw.oMi[1].act_force(f1)
-        return ca.Function("ground_wrench", [q, v, a], [w[:3], w[3:]], ["q", "v", "a"],
-                           ["force", "moment"])
+        return ca.Function(
+            "ground_wrench", [q, v, a], [w[:3], w[3:]], ["q", "v", "a"], ["force", "moment"]
+        )
 
     # -- stance-rooted kinematics ---------------------------------------------------------------
     def stance_rooted(self, stance: Side, stance_R, stance_p, qj, vj, aj):
@@ -361,7 +374,8 @@ class SymbolicBiped:
 
     def frame_kinematics(self, st: RootedState, frame_id: int, point=None):
         """World position, velocity, acceleration of ``point`` (default origin) of a frame, and
-        the frame's world rotation."""
+        the frame's world rotation.
+        """
         jid, jMf, oMf = self._frame(st.kin, frame_id)
         pt = ca.DM.zeros(3) if point is None else ca.DM(point)
         pos, vel, acc = self._point_kin(st.kin, jid, jMf, pt)

@@ -31,7 +31,7 @@ class SpecError(WpsynthError):
 
 
 class RobotModelError(WpsynthError):
-    """The robot model cannot be built or is unsuitable (e.g. a joint type wpsynth cannot handle)."""
+    """The robot model cannot be built or is unsuitable (e.g. an unsupported joint type)."""
 
 
 class SynthesisFailed(WpsynthError):

@@ -122,14 +122,20 @@ class PostureSolver:
         par = ca.SX.sym("p", 3 + 2 + n)
         target, fcom, q_nom = par[:3], par[3:5], par[5:]
         # flat and pointing along x: R[0,2] = R[1,2] = R[1,0] = 0 (with R[2,2] > 0)
-        g = ca.vertcat(p_other - target, R_other[0, 2], R_other[1, 2], R_other[1, 0],
-                       com[:2] - fcom)
+        g = ca.vertcat(
+            p_other - target, R_other[0, 2], R_other[1, 2], R_other[1, 0], com[:2] - fcom
+        )
         w = ca.DM(np.ones(n))
         f = ca.sumsqr(w * (q - q_nom))
         nlp = {"x": q, "p": par, "f": f, "g": g}
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
-                "ipopt.constr_viol_tol": POSTURE_TOL, "ipopt.max_iter": 300,
-                "ipopt.sb": "yes"}
+        opts = {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.tol": 1e-12,
+            "ipopt.constr_viol_tol": POSTURE_TOL,
+            "ipopt.max_iter": 300,
+            "ipopt.sb": "yes",
+        }
         solver = ca.nlpsol(f"posture_{root.value}", "ipopt", nlp, opts)
         post = ca.Function("posture_eval", [q], [p_other, com], ["q"], ["other_sole", "com"])
         self._nlp[root] = (solver, post, g.numel())
@@ -187,7 +193,9 @@ class PostureSolver:
         viol = float(np.max(np.abs(g)))
         if not stats.get("success", False) or viol > 1e-8:
             raise SynthesisFailed(
-                f"posture {flag}", stats.get("return_status", "?"), stats,
+                f"posture {flag}",
+                stats.get("return_status", "?"),
+                stats,
                 why=f"no statically stable posture within the joint limits (constraint "
                 f"violation {viol:.2e}: other sole target {target.round(4).tolist()}, "
                 f"FCoM target {fcom.round(4).tolist()})",

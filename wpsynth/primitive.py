@@ -98,7 +98,8 @@ class Primitive:
 
     def other_force_at(self, t: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
         """Other-contact corner forces at times ``t``: phase index per time and a list of
-        (k x 3) force arrays (empty where that phase has no other contact)."""
+        (k x 3) force arrays (empty where that phase has no other contact).
+        """
         t = np.atleast_1d(t)
         ph = self.joints.phase_of(t)
         out = []
@@ -165,8 +166,12 @@ def _edge_wrenches(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
 
 
 def split_ground_wrench(
-    W: np.ndarray, root_points: np.ndarray, other_points: np.ndarray, f_other: np.ndarray,
-    mu: float, weight: float,
+    W: np.ndarray,
+    root_points: np.ndarray,
+    other_points: np.ndarray,
+    f_other: np.ndarray,
+    mu: float,
+    weight: float,
 ) -> np.ndarray:
     """Wrench of the other foot in double support, as close as possible to ``f_other``.
 
@@ -187,15 +192,18 @@ def split_ground_wrench(
     G_other = np.kron(np.eye(k), E)  # 3k x 4k: edge weights -> corner forces
     s = 1e4  # weight of the wrench equality
     scale = np.array([1, 1, 1, 10, 10, 10.0])  # moments [N m] vs forces [N]: ~0.1 m lever
-    M = np.block([
-        [s * scale[:, None] * A_root, s * scale[:, None] * A_other],
-        [np.zeros((3 * k, 4 * len(root_points))), G_other],
-        [1e-3 * np.eye(4 * len(root_points)), np.zeros((4 * len(root_points), 4 * k))],
-    ])
-    rhs = np.concatenate([s * scale * W / weight, f_other.ravel() / weight,
-                          np.zeros(4 * len(root_points))])
+    M = np.block(
+        [
+            [s * scale[:, None] * A_root, s * scale[:, None] * A_other],
+            [np.zeros((3 * k, 4 * len(root_points))), G_other],
+            [1e-3 * np.eye(4 * len(root_points)), np.zeros((4 * len(root_points), 4 * k))],
+        ]
+    )
+    rhs = np.concatenate(
+        [s * scale * W / weight, f_other.ravel() / weight, np.zeros(4 * len(root_points))]
+    )
     lam, _ = nnls(M, rhs, maxiter=2000)
-    return A_other @ lam[4 * len(root_points):] * weight
+    return A_other @ lam[4 * len(root_points) :] * weight
 
 
 def _wrench_of_points(points: np.ndarray, forces: np.ndarray) -> np.ndarray:
@@ -212,11 +220,22 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
     A = prim.joints.evaluate(t, 2)
     ph, f_other = prim.other_force_at(t)
     N, n = Q.shape
-    out = {k: np.zeros((N, s)) for k, s in [
-        ("base_position", 3), ("base_quaternion", 4), ("base_linear_velocity", 3),
-        ("base_angular_velocity", 3), ("base_linear_acceleration", 3),
-        ("base_angular_acceleration", 3), ("joint_torque", n), ("zmp", 2), ("com", 3),
-        ("contact_wrench_left", 6), ("contact_wrench_right", 6)]}
+    out = {
+        k: np.zeros((N, s))
+        for k, s in [
+            ("base_position", 3),
+            ("base_quaternion", 4),
+            ("base_linear_velocity", 3),
+            ("base_angular_velocity", 3),
+            ("base_linear_acceleration", 3),
+            ("base_angular_acceleration", 3),
+            ("joint_torque", n),
+            ("zmp", 2),
+            ("com", 3),
+            ("contact_wrench_left", 6),
+            ("contact_wrench_right", 6),
+        ]
+    }
     weight = biped.mass * biped.gravity
     root_points = np.column_stack([biped.foot.vertices(prim.root), np.zeros(4)])
     for i in range(N):

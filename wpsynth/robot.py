@@ -127,7 +127,7 @@ class SoleSpec:
 
 @dataclass(frozen=True)
 class LimitOverride:
-    """Joint-limit override: position [rad], velocity [rad/s], effort [N m]; None keeps the URDF's."""
+    """Joint-limit override: position [rad], velocity [rad/s], effort [N m]; None keeps URDF's."""
 
     position: tuple[float, float] | None = None
     velocity: float | None = None
@@ -258,8 +258,10 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
 
     foot_t = _table(path, data, "foot")
     foot = FootGeometry(
-        **{k: _float(path, f"foot.{k}", foot_t.get(k), positive=True)
-           for k in ("toe", "heel", "inner", "outer")}
+        **{
+            k: _float(path, f"foot.{k}", foot_t.get(k), positive=True)
+            for k in ("toe", "heel", "inner", "outer")
+        }
     )
     locked = {
         str(k): _float(path, f"locked.{k}", v)
@@ -286,7 +288,9 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
             raise SpecError(path, fld, "expected a table with position/velocity/effort")
         for key in v:
             if key not in ("position", "velocity", "effort"):
-                raise SpecError(path, f"{fld}.{key}", "unknown (allowed: position, velocity, effort)")
+                raise SpecError(
+                    path, f"{fld}.{key}", "unknown (allowed: position, velocity, effort)"
+                )
         pos = None
         if "position" in v:
             pv = v["position"]
@@ -395,12 +399,16 @@ class Biped:
             jid = full_model.getJointId(j)
             jm = full_model.joints[jid]
             if jm.nq != 1:
-                raise SpecError(path, f"locked.{j}", f"only 1-DoF joints can be locked ({jm.shortname()})")
+                raise SpecError(
+                    path, f"locked.{j}", f"only 1-DoF joints can be locked ({jm.shortname()})"
+                )
             q_ref[jm.idx_q] = val
             lock_ids.append(jid)
         self.locked_joint_names = list(spec.locked)
         self.locked_joint_positions = np.array([spec.locked[j] for j in self.locked_joint_names])
-        model = pin.buildReducedModel(full_model, sorted(lock_ids), q_ref) if lock_ids else full_model
+        model = (
+            pin.buildReducedModel(full_model, sorted(lock_ids), q_ref) if lock_ids else full_model
+        )
         self.model: pin.Model = model
         if model.joints[1].shortname() != "JointModelFreeFlyer":
             raise SpecError(path, "urdf", "model root is not a free flyer")
@@ -409,7 +417,9 @@ class Biped:
             jm = model.joints[jid]
             if jm.nq != 1 or jm.nv != 1:
                 raise SpecError(
-                    path, "locked", f"joint {model.names[jid]!r} ({jm.shortname()}) is not 1-DoF; "
+                    path,
+                    "locked",
+                    f"joint {model.names[jid]!r} ({jm.shortname()}) is not 1-DoF; "
                     "lock it or use a revolute joint",
                 )
             self.joint_names.append(model.names[jid])
@@ -440,7 +450,8 @@ class Biped:
             back, back_sign = spec.mirror.get(other, (None, 0))
             if back != j or back_sign != sign:
                 raise SpecError(
-                    path, f"mirror.{j}",
+                    path,
+                    f"mirror.{j}",
                     f"map is not an involution: {j} -> {other} ({sign:+d}) but {other} -> "
                     f"{back} ({back_sign:+d})",
                 )
@@ -458,11 +469,15 @@ class Biped:
         for k, n in enumerate(self.joint_names):
             lo, hi = self.limits.lower[k], self.limits.upper[k]
             if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-                raise SpecError(path, f"limits.{n}.position", f"need finite lower < upper, got [{lo}, {hi}]")
+                raise SpecError(
+                    path, f"limits.{n}.position", f"need finite lower < upper, got [{lo}, {hi}]"
+                )
             for what in ("velocity", "effort"):
                 val = getattr(self.limits, what)[k]
                 if not (np.isfinite(val) and val > 0):
-                    raise SpecError(path, f"limits.{n}.{what}", f"need a finite value > 0, got {val}")
+                    raise SpecError(
+                        path, f"limits.{n}.{what}", f"need a finite value > 0, got {val}"
+                    )
         nominal = np.zeros(self.n_joints)
         for j, val in spec.nominal.items():
             if j not in idx:
@@ -502,8 +517,13 @@ class Biped:
         self, q_joints: np.ndarray, base_position=(0.0, 0.0, 0.0), base_quaternion=(0, 0, 0, 1)
     ) -> np.ndarray:
         """Pinocchio configuration from base pose (quaternion x y z w) and joint positions."""
-        return np.concatenate([np.asarray(base_position, float),
-                               np.asarray(base_quaternion, float), np.asarray(q_joints, float)])
+        return np.concatenate(
+            [
+                np.asarray(base_position, float),
+                np.asarray(base_quaternion, float),
+                np.asarray(q_joints, float),
+            ]
+        )
 
     def sole_placement(self, q: np.ndarray, side: Side) -> pin.SE3:
         """World placement of the sole frame of ``side`` at configuration ``q``."""
@@ -534,8 +554,12 @@ class Biped:
             oMf = self.data.oMf[self.model.getFrameId(name)]
             for vis in link.findall("visual"):
                 org = vis.find("origin")
-                xyz = np.array([float(x) for x in (org.get("xyz", "0 0 0") if org is not None
-                                                   else "0 0 0").split()])
+                xyz = np.array(
+                    [
+                        float(x)
+                        for x in (org.get("xyz", "0 0 0") if org is not None else "0 0 0").split()
+                    ]
+                )
                 geo = vis.find("geometry")
                 half = 0.0
                 if geo is not None and geo.find("box") is not None:
@@ -578,8 +602,10 @@ class Biped:
             "sole_z": z_soles,
             "sole_tilt": tilt,
             "track_width": float(
-                abs(self.data.oMf[self.sole_frame_ids[Side.LEFT]].translation[1]
-                    - self.data.oMf[self.sole_frame_ids[Side.RIGHT]].translation[1])
+                abs(
+                    self.data.oMf[self.sole_frame_ids[Side.LEFT]].translation[1]
+                    - self.data.oMf[self.sole_frame_ids[Side.RIGHT]].translation[1]
+                )
             ),
             "static_margin": margin,
             "statically_stable": margin > 0.0 and max(abs(z) for z in z_soles) < 1e-3,
@@ -593,7 +619,9 @@ def load_robot(path: str | Path) -> Biped:
     try:
         full = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError on bad URDF
-        raise SpecError(spec.path, "urdf", f"pinocchio cannot build {spec.urdf_path}: {exc}") from exc
+        raise SpecError(
+            spec.path, "urdf", f"pinocchio cannot build {spec.urdf_path}: {exc}"
+        ) from exc
     return Biped(spec, text, full)
 
 
@@ -622,14 +650,22 @@ def load_robot_from_file(path: str | Path) -> Biped:
         friction = float(g.attrs.get("friction", 0.7))
         name = str(g.attrs.get("name", path.stem))
     foot = FootGeometry(
-        toe=float(left_poly[:, 0].max()), heel=float(-left_poly[:, 0].min()),
-        inner=float(-left_poly[:, 1].min()), outer=float(left_poly[:, 1].max()),
+        toe=float(left_poly[:, 0].max()),
+        heel=float(-left_poly[:, 0].min()),
+        inner=float(-left_poly[:, 1].min()),
+        outer=float(left_poly[:, 1].max()),
     )
     spec = RobotSpec(
-        path=path, name=name, urdf_path=path, friction=friction,
-        soles={Side.LEFT: SoleSpec(left_frame), Side.RIGHT: SoleSpec(right_frame)}, foot=foot,
+        path=path,
+        name=name,
+        urdf_path=path,
+        friction=friction,
+        soles={Side.LEFT: SoleSpec(left_frame), Side.RIGHT: SoleSpec(right_frame)},
+        foot=foot,
         locked=dict(zip(locked_names, locked_pos.tolist(), strict=True)),
-        mirror={n: (n, 1) for n in names}, nominal={}, limits={},
+        mirror={n: (n, 1) for n in names},
+        nominal={},
+        limits={},
     )
     try:
         full = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())

@@ -70,7 +70,8 @@ class PhaseSpec:
 @dataclass(frozen=True)
 class Weights:
     """Objective weights: ``power`` on the integral of |mechanical power| [1/J], ``acceleration``
-    on the integral of squared joint accelerations, ``force`` on squared contact forces."""
+    on the integral of squared joint accelerations, ``force`` on squared contact forces.
+    """
 
     power: float = 1.0
     acceleration: float = 1e-4
@@ -136,13 +137,15 @@ class StepSpec:
 
 def _num(path: Path, fld: str, v: Any, lo: float, hi: float, lo_open: bool = True) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise SpecError(path, fld, f"expected a number in {'(' if lo_open else '['}{lo}, {hi}], "
-                        f"got {v!r}")
+        raise SpecError(
+            path, fld, f"expected a number in {'(' if lo_open else '['}{lo}, {hi}], got {v!r}"
+        )
     x = float(v)
     ok = (x > lo if lo_open else x >= lo) and x <= hi
     if not ok:
-        raise SpecError(path, fld, f"{x} is outside the allowed range "
-                        f"{'(' if lo_open else '['}{lo}, {hi}]")
+        raise SpecError(
+            path, fld, f"{x} is outside the allowed range {'(' if lo_open else '['}{lo}, {hi}]"
+        )
     return x
 
 
@@ -170,8 +173,19 @@ def load_spec(path: str | Path) -> StepSpec:
         raise SpecError(path, "kind", f"unknown kind {kind!r} (allowed: {', '.join(kinds)})")
     if kind != PrimitiveKind.STEP.value:
         raise SpecError(path, "kind", f"kind {kind!r} is not implemented yet (only 'step')")
-    allowed = {"kind", "robot", "swing", "step_length", "track_width", "clearance",
-               "zmp_margin", "phases", "weights", "ipopt", "name"}
+    allowed = {
+        "kind",
+        "robot",
+        "swing",
+        "step_length",
+        "track_width",
+        "clearance",
+        "zmp_margin",
+        "phases",
+        "weights",
+        "ipopt",
+        "name",
+    }
     for key in data:
         if key not in allowed:
             raise SpecError(path, key, f"unknown field (allowed: {', '.join(sorted(allowed))})")
@@ -207,15 +221,24 @@ def load_spec(path: str | Path) -> StepSpec:
     w = data.get("weights", {})
     weights = Weights(
         power=_num(path, "weights.power", w.get("power", 1.0), 0.0, 1e6, lo_open=False),
-        acceleration=_num(path, "weights.acceleration", w.get("acceleration", 1e-4), 0.0, 1e6,
-                          lo_open=False),
+        acceleration=_num(
+            path, "weights.acceleration", w.get("acceleration", 1e-4), 0.0, 1e6, lo_open=False
+        ),
         force=_num(path, "weights.force", w.get("force", 1e-7), 0.0, 1e6, lo_open=False),
     )
     ipopt = data.get("ipopt", {})
     if not isinstance(ipopt, dict):
         raise SpecError(path, "ipopt", "expected a table of Ipopt options")
     return StepSpec(
-        path=path, text=text, robot_path=robot_path, swing=Side(swing), step_length=step_length,
-        track_width=track, clearance=clearance, zmp_margin=margin, phases=phases,
-        weights=weights, ipopt=dict(ipopt),
+        path=path,
+        text=text,
+        robot_path=robot_path,
+        swing=Side(swing),
+        step_length=step_length,
+        track_width=track,
+        clearance=clearance,
+        zmp_margin=margin,
+        phases=phases,
+        weights=weights,
+        ipopt=dict(ipopt),
     )

@@ -14,7 +14,8 @@ Formulation (a step; report §4.2.2 with the postures of §5.2.2):
   every instant, not only at samples.
 * **Objective.** ``w_p * integral sum_i |tau_i qd_i|`` (the absolute mechanical power, report
   eq. 4.5), exact through slack variables ``s_i >= +-tau_i qd_i`` (a smooth approximation
-  ``sqrt(x^2 + eps^2)`` made Ipopt crawl: its curvature 1/eps at zero power is huge), plus the smallest regularisation that keeps Ipopt well posed: ``w_a * integral |qdd|^2`` and
+  ``sqrt(x^2 + eps^2)`` made Ipopt crawl: its curvature 1/eps at zero power is huge), plus
+  the smallest regularisation that keeps Ipopt well posed: ``w_a * integral |qdd|^2`` and
   ``w_f * sum |f|^2`` on the contact forces (which are otherwise not unique on a flat foot).
   Integrals use the trapezoidal rule on the samples.
 * **Constraints** at the samples: dynamics consistency (base residual of the inverse dynamics
@@ -54,7 +55,6 @@ from .spec import STEP_PHASES, StepSpec
 from .support import convex_hull
 from .trajectory import PiecewiseBezier, bernstein_matrix, derivative_coefficients
 
-POWER_EPS = 1e-2  # [W] smoothing of |tau qd|
 COP_INSET = 0.004  # [m] root-foot corner forces act this far inside the sole edges
 TORQUE_FRACTION = 0.98
 VELOCITY_FRACTION = 0.98
@@ -67,6 +67,7 @@ def pyramid(mu: float) -> np.ndarray:
     """Edges (3 x 4, unit vertical component) of the friction pyramid inscribed in the cone."""
     m = mu / np.sqrt(2.0)
     return np.array([[m, -m, m, -m], [m, m, -m, -m], [1.0, 1.0, 1.0, 1.0]])
+
 
 DEFAULT_IPOPT = {
     "tol": 1e-6,
@@ -102,7 +103,8 @@ class SolveResult:
 
 def step_flags(spec: StepSpec) -> tuple[PostureFlag, PostureFlag]:
     """Start flag (stance foot L/2 ahead carrying the weight) and end flag (swing foot L/2 ahead,
-    weight still on the stance foot, now the rear one)."""
+    weight still on the stance foot, now the rear one).
+    """
     half = spec.step_length / 2.0
     start = PostureFlag(spec.track_width, front=spec.stance, dx=half, weight=Weight.FRONT)
     end = PostureFlag(spec.track_width, front=spec.swing, dx=half, weight=Weight.REAR)
@@ -168,7 +170,7 @@ class StepSynthesizer:
         """Per-sample dynamics of a rooted state with ``n_other`` point contacts on the other foot.
 
         ``(q, v, a, f_root[12], f_other[3k], p_other[3k]) -> (residual[6], tau[n], zmp[2],
-        corners[12], power, com[3])``: corners are the world positions of the other sole's four
+        corners[12], com[3])``: corners are the world positions of the other sole's four
         corners (``FootGeometry.vertices`` order).
         """
         key = (root, n_other)
@@ -189,8 +191,9 @@ class StepSynthesizer:
                 f = forces[3 * i : 3 * i + 3]
                 p = points[3 * i : 3 * i + 3]
                 w[:3] += f
-                w[3:] += ca.vertcat(p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2],
-                                    p[0] * f[1] - p[1] * f[0])
+                w[3:] += ca.vertcat(
+                    p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2], p[0] * f[1] - p[1] * f[0]
+                )
             return w
 
         W_root = wrench(ca.DM(P_root.ravel()), f_root, 4)
@@ -203,14 +206,13 @@ class StepSynthesizer:
         for vtx in b.foot.vertices(root.other):
             pos, _, _, _ = S.frame_kinematics(st, other_fid, np.array([vtx[0], vtx[1], 0.0]))
             corners.append(pos)
-        power = ca.sum1(ca.sqrt((tau * v) ** 2 + POWER_EPS**2) - POWER_EPS)
         com, _, _ = S.com_and_momentum_rate(st)
         fun = ca.Function(
             f"step_sample_{root.value}_{n_other}",
             [q, v, a, f_root, f_other, p_other],
-            [res, tau, zmp, ca.vertcat(*corners), power, com],
+            [res, tau, zmp, ca.vertcat(*corners), com],
             ["q", "v", "a", "f_root", "f_other", "p_other"],
-            ["residual", "tau", "zmp", "corners", "power", "com"],
+            ["residual", "tau", "zmp", "corners", "com"],
         )
         self._sample_funs[key] = fun
         return fun
@@ -233,14 +235,14 @@ class StepSynthesizer:
         PYRAMID = pyramid(b.friction)  # noqa: N806
         other_counts = {"pre_swing": 2, "swing": 0, "post_swing": 2}
         phases = [
-            _PhaseStructure(p, spec.phases[p].degree, spec.phases[p].samples, i == 0,
-                            other_counts[p])
+            _PhaseStructure(
+                p, spec.phases[p].degree, spec.phases[p].samples, i == 0, other_counts[p]
+            )
             for i, p in enumerate(STEP_PHASES)
         ]
         X: list[ca.MX] = []
         lbx: list[np.ndarray] = []
         ubx: list[np.ndarray] = []
-        x0: list[Any] = []
         G: list[ca.MX] = []
         lbg: list[np.ndarray] = []
         ubg: list[np.ndarray] = []
@@ -253,10 +255,16 @@ class StepSynthesizer:
             size = shape[0] * shape[1]
             index[name] = (nx[0], nx[0] + size)
             nx[0] += size
-            lbx.append(np.broadcast_to(lo, shape).T.ravel().astype(float) if np.ndim(lo) else
-                       np.full(size, lo, float))
-            ubx.append(np.broadcast_to(hi, shape).T.ravel().astype(float) if np.ndim(hi) else
-                       np.full(size, hi, float))
+            lbx.append(
+                np.broadcast_to(lo, shape).T.ravel().astype(float)
+                if np.ndim(lo)
+                else np.full(size, lo, float)
+            )
+            ubx.append(
+                np.broadcast_to(hi, shape).T.ravel().astype(float)
+                if np.ndim(hi)
+                else np.full(size, hi, float)
+            )
             return v
 
         labels: list[str] = []
@@ -323,7 +331,7 @@ class StepSynthesizer:
                 Fo = ca.MX(0, N)
                 Po = ca.MX(0, N)
             F = self.sample_fun(root, k).map(N)
-            res, tau, zmp, corners, power, _com = F(Qs, Vs, As, Fr, Fo, Po)
+            res, tau, zmp, corners, _com = F(Qs, Vs, As, Fr, Fo, Po)
             con(res, 0, 0, label="residual")
             con(tau, np.tile(-tmax, N), np.tile(tmax, N), label="torque")
             # ZMP in the support polygon shrunk by the margin (rows padded with 0 <= 1)
@@ -374,19 +382,37 @@ class StepSynthesizer:
             da, db = phases[ip].degree, phases[ip + 1].degree
             Ta, Tb = P_T[ip], P_T[ip + 1]
             con(Ca[da, :] - Cb[0, :], 0, 0, label="cont0")
-            con(da * (Ca[da, :] - Ca[da - 1, :]) * Tb - db * (Cb[1, :] - Cb[0, :]) * Ta, 0, 0,
-                label="cont1")
-            con(da * (da - 1) * (Ca[da, :] - 2 * Ca[da - 1, :] + Ca[da - 2, :]) * Tb**2
-                - db * (db - 1) * (Cb[2, :] - 2 * Cb[1, :] + Cb[0, :]) * Ta**2, 0, 0, label="cont2")
+            con(
+                da * (Ca[da, :] - Ca[da - 1, :]) * Tb - db * (Cb[1, :] - Cb[0, :]) * Ta,
+                0,
+                0,
+                label="cont1",
+            )
+            con(
+                da * (da - 1) * (Ca[da, :] - 2 * Ca[da - 1, :] + Ca[da - 2, :]) * Tb**2
+                - db * (db - 1) * (Cb[2, :] - 2 * Cb[1, :] + Cb[0, :]) * Ta**2,
+                0,
+                0,
+                label="cont2",
+            )
         x = ca.vertcat(*X)
         g = ca.vertcat(*G)
         p = ca.vertcat(*[ca.vec(pp) for pp in params])
         nlp = {"x": x, "f": J, "g": g, "p": p}
         built = {
-            "nlp": nlp, "index": index, "lbx": np.concatenate(lbx), "ubx": np.concatenate(ubx),
-            "lbg": np.concatenate(lbg), "ubg": np.concatenate(ubg), "phases": phases,
-            "params": params, "solvers": {}, "build_time": time.perf_counter() - t0,
-            "nx": x.numel(), "ng": g.numel(), "labels": labels,
+            "nlp": nlp,
+            "index": index,
+            "lbx": np.concatenate(lbx),
+            "ubx": np.concatenate(ubx),
+            "lbg": np.concatenate(lbg),
+            "ubg": np.concatenate(ubg),
+            "phases": phases,
+            "params": params,
+            "solvers": {},
+            "build_time": time.perf_counter() - t0,
+            "nx": x.numel(),
+            "ng": g.numel(),
+            "labels": labels,
         }
         self._built[key] = built
         return built
@@ -408,8 +434,9 @@ class StepSynthesizer:
         return self.postures.posture(f0), self.postures.posture(f3)
 
     def _other_corner_points(self, q_joints: np.ndarray, root: Side) -> np.ndarray:
-        from .primitive import rooted_base_state
         import pinocchio as pin
+
+        from .primitive import rooted_base_state
 
         b = self.biped
         qf, _, _ = rooted_base_state(b, root, q_joints, np.zeros(b.n_joints), np.zeros(b.n_joints))
@@ -454,8 +481,16 @@ class StepSynthesizer:
         # swing corners must stay FOOT_GAP beyond the stance sole's inner edge
         y_inner = self.biped.foot.inner + FOOT_GAP
         w = spec.weights
-        parts = [np.array(T), toe.ravel(), heel.ravel(), *[A.T.ravel() for A in As], *bs,
-                 [spec.clearance], [w.power, w.acceleration, w.force], [y_inner]]
+        parts = [
+            np.array(T),
+            toe.ravel(),
+            heel.ravel(),
+            *[A.T.ravel() for A in As],
+            *bs,
+            [spec.clearance],
+            [w.power, w.acceleration, w.force],
+            [y_inner],
+        ]
         return np.concatenate([np.ravel(p) for p in parts])
 
     def initial_guess(self, spec: StepSpec, built: dict, Q0: Posture, Q3: Posture) -> np.ndarray:
@@ -571,9 +606,13 @@ class StepSynthesizer:
             spec_text=spec.text,
             spec_hash=spec.spec_hash,
             stats={
-                "status": result.status, "found": result.found, "iterations": result.iterations,
-                "build_time": result.build_time, "solve_time": result.solve_time,
-                "objective": result.objective, "n_variables": built["nx"],
+                "status": result.status,
+                "found": result.found,
+                "iterations": result.iterations,
+                "build_time": result.build_time,
+                "solve_time": result.solve_time,
+                "objective": result.objective,
+                "n_variables": built["nx"],
                 "n_constraints": built["ng"],
             },
         )

@@ -36,7 +36,8 @@ def bernstein_matrix(degree: int, s: np.ndarray, derivative: int = 0) -> np.ndar
 
 def derivative_coefficients(degree: int, order: int = 1) -> np.ndarray:
     """Matrix mapping Bernstein coefficients (degree d) to those of the ``order``-th s-derivative
-    (degree d - order), including the factor d!/(d-order)!."""
+    (degree d - order), including the factor d!/(d-order)!.
+    """
     D = np.eye(degree + 1)
     scale = 1.0
     for r in range(order):
