@@ -49,6 +49,12 @@ class PrimitiveKind(str, Enum):
 
 
 STEP_PHASES = ("pre_swing", "swing", "post_swing")
+SHIFT_PHASES = ("shift",)
+PHASES_OF = {
+    PrimitiveKind.STEP: STEP_PHASES,
+    PrimitiveKind.TRANSITION: STEP_PHASES,
+    PrimitiveKind.ZMP_SHIFT: SHIFT_PHASES,
+}
 
 
 @dataclass(frozen=True)
@@ -80,7 +86,10 @@ class Weights:
 
 @dataclass(frozen=True)
 class StepSpec:
-    """A step primitive (report §4.2.2): pre-swing, swing, post-swing.
+    """A step (report §4.2.2: pre-swing, swing, post-swing), a step-length transition
+    ``step_length -> end_step_length`` (report Fig. 4.4, the same phases), or a ZMP shift in
+    double support (report §5.4, one phase ``shift``; ``swing`` is then the front foot, which
+    receives the weight).
 
     Attributes
     ----------
@@ -89,7 +98,8 @@ class StepSpec:
     robot_path: The robot file.
     swing: The swing foot.
     step_length: Forward displacement of the swing sole frame [m]; the feet are L/2 apart at
-        both ends (report Fig. 4.3).
+        both ends (report Fig. 4.3). For a transition the length of the gait it starts from
+        (feet L1/2 apart at the start, L2/2 at the end, the swing foot moves (L1 + L2)/2).
     track_width: Lateral distance between the two sole frame origins [m].
     clearance: Minimum height of every swing sole corner at mid-swing [m].
     zmp_margin: Distance of the ZMP inside the support polygon at the samples [m].
@@ -110,15 +120,27 @@ class StepSpec:
     weights: Weights = field(default_factory=Weights)
     ipopt: dict[str, Any] = field(default_factory=dict)
     kind: PrimitiveKind = PrimitiveKind.STEP
+    end_step_length: float | None = None
 
     @property
     def name(self) -> str:
         """Default primitive name, e.g. ``step_left_L0.200``."""
+        if self.kind is PrimitiveKind.ZMP_SHIFT:
+            return f"zmp_shift_to_{self.swing.value}_L{self.step_length:.3f}"
+        if self.kind is PrimitiveKind.TRANSITION:
+            return f"transition_{self.swing.value}_L{self.step_length:.3f}_to_L{self.to_length:.3f}"
         return f"step_{self.swing.value}_L{self.step_length:.3f}"
 
     @property
+    def to_length(self) -> float:
+        """Step length of the gait at the end [m] (= ``step_length`` except for transitions)."""
+        return self.step_length if self.end_step_length is None else self.end_step_length
+
+    @property
     def stance(self) -> Side:
-        """The stance foot."""
+        """The root foot: the stance foot of a step, the initially loaded (rear) foot of a ZMP
+        shift.
+        """
         return self.swing.other
 
     @property
@@ -171,13 +193,22 @@ def load_spec(path: str | Path) -> StepSpec:
     kinds = [k.value for k in PrimitiveKind]
     if kind not in kinds:
         raise SpecError(path, "kind", f"unknown kind {kind!r} (allowed: {', '.join(kinds)})")
-    if kind != PrimitiveKind.STEP.value:
-        raise SpecError(path, "kind", f"kind {kind!r} is not implemented yet (only 'step')")
+    kind = PrimitiveKind(kind)
+    if kind not in PHASES_OF:
+        raise SpecError(
+            path,
+            "kind",
+            f"kind {kind.value!r} is not implemented yet "
+            f"(implemented: {', '.join(k.value for k in PHASES_OF)})",
+        )
     allowed = {
         "kind",
         "robot",
         "swing",
+        "front",
         "step_length",
+        "from_step_length",
+        "to_step_length",
         "track_width",
         "clearance",
         "zmp_margin",
@@ -195,29 +226,37 @@ def load_spec(path: str | Path) -> StepSpec:
     robot_path = (path.parent / robot) if not Path(robot).is_absolute() else Path(robot)
     if not robot_path.is_file():
         raise SpecError(path, "robot", f"robot file not found: {robot_path}")
-    swing = data.get("swing")
+    side_field = "front" if kind is PrimitiveKind.ZMP_SHIFT else "swing"
+    swing = data.get(side_field)
     if swing not in ("left", "right"):
-        raise SpecError(path, "swing", f"expected 'left' or 'right', got {swing!r}")
-    step_length = _num(path, "step_length", data.get("step_length"), 0.0, 2.0)
+        raise SpecError(path, side_field, f"expected 'left' or 'right', got {swing!r}")
+    if kind is PrimitiveKind.TRANSITION:
+        step_length = _num(path, "from_step_length", data.get("from_step_length"), 0.0, 2.0)
+        end_length = _num(path, "to_step_length", data.get("to_step_length"), 0.0, 2.0)
+    else:
+        step_length = _num(path, "step_length", data.get("step_length"), 0.0, 2.0)
+        end_length = step_length
     track = _num(path, "track_width", data.get("track_width"), 0.0, 1.0)
     clearance = _num(path, "clearance", data.get("clearance", 0.03), 0.0, 0.5)
     margin = _num(path, "zmp_margin", data.get("zmp_margin", 0.01), 0.0, 0.2, lo_open=False)
+    names = PHASES_OF[kind]
     ph = data.get("phases")
     if not isinstance(ph, dict):
-        raise SpecError(path, "phases", f"missing table with {', '.join(STEP_PHASES)}")
+        raise SpecError(path, "phases", f"missing table with {', '.join(names)}")
     phases: dict[str, PhaseSpec] = {}
-    for name in STEP_PHASES:
+    min_degree = MIN_DEGREE + 1 if kind is PrimitiveKind.ZMP_SHIFT else MIN_DEGREE
+    for name in names:
         t = ph.get(name)
         if not isinstance(t, dict):
             raise SpecError(path, f"phases.{name}", "missing table (duration, degree, samples)")
         phases[name] = PhaseSpec(
             duration=_num(path, f"phases.{name}.duration", t.get("duration"), 0.0, 10.0),
-            degree=_int(path, f"phases.{name}.degree", t.get("degree"), MIN_DEGREE, 20),
+            degree=_int(path, f"phases.{name}.degree", t.get("degree"), min_degree, 20),
             samples=_int(path, f"phases.{name}.samples", t.get("samples"), 3, 200),
         )
     for name in ph:
-        if name not in STEP_PHASES:
-            raise SpecError(path, f"phases.{name}", f"unknown phase (allowed: {STEP_PHASES})")
+        if name not in names:
+            raise SpecError(path, f"phases.{name}", f"unknown phase (allowed: {names})")
     w = data.get("weights", {})
     weights = Weights(
         power=_num(path, "weights.power", w.get("power", 1.0), 0.0, 1e6, lo_open=False),
@@ -235,6 +274,8 @@ def load_spec(path: str | Path) -> StepSpec:
         robot_path=robot_path,
         swing=Side(swing),
         step_length=step_length,
+        end_step_length=end_length,
+        kind=kind,
         track_width=track,
         clearance=clearance,
         zmp_margin=margin,

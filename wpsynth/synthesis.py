@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from enum import Enum
 from typing import Any
 
 import casadi as ca
@@ -51,7 +52,7 @@ from .flags import PostureFlag, Weight
 from .postures import Posture, PostureSolver
 from .primitive import PhaseContact, Primitive
 from .robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
-from .spec import STEP_PHASES, StepSpec
+from .spec import PrimitiveKind, StepSpec
 from .support import convex_hull
 from .trajectory import PiecewiseBezier, bernstein_matrix, derivative_coefficients
 
@@ -61,6 +62,7 @@ VELOCITY_FRACTION = 0.98
 LIMIT_MARGIN = 1e-3  # [rad] on joint-position Bezier coefficients
 FOOT_GAP = 0.01  # [m] swing sole corners beyond the stance sole's inner edge
 MAX_HALFSPACES = 10
+CONTACT_PENALTY = 1e6  # [1/m^2]: 1 mm of mean contact drift costs as much as 1 J
 
 
 def pyramid(mu: float) -> np.ndarray:
@@ -101,26 +103,100 @@ class SolveResult:
     extras: dict[str, Any]
 
 
-def step_flags(spec: StepSpec) -> tuple[PostureFlag, PostureFlag]:
-    """Start flag (stance foot L/2 ahead carrying the weight) and end flag (swing foot L/2 ahead,
-    weight still on the stance foot, now the rear one).
+class Contact(str, Enum):
+    """What the non-root foot touches in a phase."""
+
+    AIR = "air"
+    TOE = "toe"  # toe edge on the floor, the foot rotates about it
+    HEEL = "heel"  # heel edge on the floor
+    FLAT = "flat"  # whole sole flat on the floor
+
+
+CONTACT_VERTICES = {
+    Contact.AIR: (),
+    Contact.TOE: TOE_VERTICES,
+    Contact.HEEL: HEEL_VERTICES,
+    Contact.FLAT: (0, 1, 2, 3),
+}
+# Coordinates held per contact vertex (index into CONTACT_VERTICES): a rolling edge keeps one
+# corner fixed and the other's x and z (its y follows from the rigid edge; holding it too would
+# give a zero Jacobian row); a flat sole adds the z of a third corner: 5 and 6 equations.
+CONTACT_ROWS = {
+    Contact.AIR: (),
+    Contact.TOE: ((0, (0, 1, 2)), (1, (0, 2))),
+    Contact.HEEL: ((0, (0, 1, 2)), (1, (0, 2))),
+    Contact.FLAT: ((0, (0, 1, 2)), (3, (0, 2)), (1, (2,))),
+}
+
+
+@dataclass(frozen=True)
+class PhaseLayout:
+    """One phase of a primitive kind: its name, the other foot's contact, and the load
+    conditions at its ends (other foot unloaded at the start / end, root unloaded at the end).
     """
-    half = spec.step_length / 2.0
-    start = PostureFlag(spec.track_width, front=spec.stance, dx=half, weight=Weight.FRONT)
-    end = PostureFlag(spec.track_width, front=spec.swing, dx=half, weight=Weight.REAR)
+
+    name: str
+    contact: Contact
+    other_zero_start: bool = False
+    other_zero_end: bool = False
+    root_zero_end: bool = False
+
+
+_STEP_LAYOUT = (
+    PhaseLayout("pre_swing", Contact.TOE, other_zero_start=True, other_zero_end=True),
+    PhaseLayout("swing", Contact.AIR),
+    PhaseLayout("post_swing", Contact.HEEL, other_zero_start=True, other_zero_end=True),
+)
+LAYOUTS: dict[PrimitiveKind, tuple[PhaseLayout, ...]] = {
+    PrimitiveKind.STEP: _STEP_LAYOUT,
+    PrimitiveKind.TRANSITION: _STEP_LAYOUT,
+    # ZMP shift (report §5.4): the weight goes from the root (rear) foot to the front one
+    PrimitiveKind.ZMP_SHIFT: (
+        PhaseLayout("shift", Contact.FLAT, other_zero_start=True, root_zero_end=True),
+    ),
+}
+
+
+def primitive_flags(spec: StepSpec) -> tuple[PostureFlag, PostureFlag]:
+    """Start and end flags of a primitive.
+
+    Step (and transition L1 -> L2): from the stance foot L1/2 ahead carrying the weight to the
+    swing foot L2/2 ahead, the weight still on the stance foot (now the rear one). ZMP shift:
+    the front foot stays ahead by L/2 and the weight moves from the rear foot onto it.
+    """
+    w = spec.track_width
+    if spec.kind is PrimitiveKind.ZMP_SHIFT:
+        half = spec.step_length / 2.0
+        start = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR)
+        end = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.FRONT)
+    else:
+        start = PostureFlag(w, front=spec.stance, dx=spec.step_length / 2.0, weight=Weight.FRONT)
+        end = PostureFlag(w, front=spec.swing, dx=spec.to_length / 2.0, weight=Weight.REAR)
     return start.canonical(), end.canonical()
+
+
+step_flags = primitive_flags  # the step issue's name
 
 
 class _PhaseStructure:
     """Symbolic pieces of one phase of the NLP."""
 
-    def __init__(self, name: str, degree: int, samples: int, first: bool, n_other: int):
-        self.name = name
+    def __init__(
+        self,
+        layout: PhaseLayout,
+        degree: int,
+        samples: int,
+        first: bool,
+        last: bool,
+        touchdown_before: bool,
+    ):
+        self.layout = layout
+        self.name = layout.name
+        self.contact = layout.contact
         self.degree = degree
         s = np.linspace(0.0, 1.0, samples)
-        self.s_all = s
         self.s = s if first else s[1:]
-        self.n_other = n_other
+        self.n_other = len(CONTACT_VERTICES[layout.contact])
         self.B = [bernstein_matrix(degree, self.s, r) for r in range(3)]
         # trapezoid weights on [0, 1] over the samples that belong to this phase
         w = np.zeros(samples)
@@ -131,20 +207,16 @@ class _PhaseStructure:
             w = w[1:]
             w[0] += h[0] / 2
         self.quad = w
-        # Samples where a rolling contact (toe/heel edge) is held. A polynomial of degree d with
-        # its three end rows pinned at one end is constant iff its d - 2 other rows equal the
-        # pinned one, so holding the contact at more than d - 2 instants makes the constraints
-        # (nearly) linearly dependent and Ipopt's multipliers explode; hold it at exactly
-        # d - 2 instants (pre-swing: after t0, ending at t1; post-swing: t2 is held by the
-        # swing phase's touch-down sample, so d - 3 instants here, before t3).
-        m = degree - 2
-        if name == "pre_swing":
-            cand = np.arange(len(self.s))[self.s > 0]
-            pick = np.unique(np.round(np.linspace(0, len(cand) - 1, min(m, len(cand)))))
-        else:
-            cand = np.arange(len(self.s))[self.s < 1]
-            pick = np.unique(np.round(np.linspace(0, len(cand) - 1, min(m - 1, len(cand)))))
-        self.contact_idx = [int(cand[int(i)]) for i in pick]
+        # Instants where the other foot's contact is held. A polynomial of degree d whose three
+        # end rows are pinned (by a boundary posture) at one end is constant iff its d - 2 other
+        # rows equal the pinned ones (d - 5 with both ends pinned), so holding the contact at
+        # more instants makes the constraints (nearly) linearly dependent and Ipopt's
+        # multipliers explode. Hold it at exactly that many instants, counting a touch-down
+        # instant held by the previous phase, spread over the samples not fixed by a posture.
+        m = degree + 1 - 3 * int(first) - 3 * int(last) - int(touchdown_before)
+        cand = np.arange(len(self.s))[(self.s > 0) & ((self.s < 1) | (not last))]
+        pick = np.unique(np.round(np.linspace(0, len(cand) - 1, max(min(m, len(cand)), 0))))
+        self.contact_idx = [int(cand[int(i)]) for i in pick] if m > 0 else []
 
 
 class StepSynthesizer:
@@ -219,8 +291,9 @@ class StepSynthesizer:
 
     # -- NLP structure ---------------------------------------------------------------------------
     def _structure_key(self, spec: StepSpec) -> tuple:
-        return (spec.stance,) + tuple(
-            (spec.phases[p].degree, spec.phases[p].samples) for p in STEP_PHASES
+        layout = LAYOUTS[spec.kind]
+        return (layout, spec.stance) + tuple(
+            (spec.phases[p.name].degree, spec.phases[p.name].samples) for p in layout
         )
 
     def build(self, spec: StepSpec) -> dict[str, Any]:
@@ -233,12 +306,18 @@ class StepSynthesizer:
         n = b.n_joints
         root = spec.stance
         PYRAMID = pyramid(b.friction)  # noqa: N806
-        other_counts = {"pre_swing": 2, "swing": 0, "post_swing": 2}
+        layout = LAYOUTS[spec.kind]
+        P = len(layout)
         phases = [
             _PhaseStructure(
-                p, spec.phases[p].degree, spec.phases[p].samples, i == 0, other_counts[p]
+                lay,
+                spec.phases[lay.name].degree,
+                spec.phases[lay.name].samples,
+                i == 0,
+                i == P - 1,
+                i > 0 and layout[i - 1].contact is Contact.AIR,
             )
-            for i, p in enumerate(STEP_PHASES)
+            for i, lay in enumerate(layout)
         ]
         X: list[ca.MX] = []
         lbx: list[np.ndarray] = []
@@ -278,15 +357,27 @@ class StepSynthesizer:
             ubg.append(np.full(k, hi, float) if np.isscalar(hi) else np.asarray(hi, float).ravel())
 
         # parameters
-        P_T = ca.MX.sym("T", 3)
-        P_toe = ca.MX.sym("p_toe", 6)
-        P_heel = ca.MX.sym("p_heel", 6)
+        P_T = ca.MX.sym("T", P)
+        P_o = [ca.MX.sym(f"p_other_{p.name}", 3 * p.n_other) for p in phases]
         P_A = [ca.MX.sym(f"A_{p.name}", MAX_HALFSPACES, 2) for p in phases]
         P_b = [ca.MX.sym(f"b_{p.name}", MAX_HALFSPACES) for p in phases]
         P_clear = ca.MX.sym("clearance")
         P_w = ca.MX.sym("weights", 3)
         P_y = ca.MX.sym("y_inner")  # lateral bound for the swing corners (signed)
-        params = [P_T, P_toe, P_heel, *P_A, *P_b, P_clear, P_w, P_y]
+        params = [P_T, *P_o, *P_A, *P_b, P_clear, P_w, P_y]
+
+        def hold(corners, points, contact, cols, label):
+            """Other-foot contact vertices at their fixed world points at sample ``cols``."""
+            for iv, coords in CONTACT_ROWS[contact]:
+                vtx = CONTACT_VERTICES[contact][iv]
+                rows = [3 * vtx + c for c in coords]
+                target = points[[3 * iv + c for c in coords]]
+                con(
+                    corners[rows, cols] - ca.repmat(target, 1, len(cols)),
+                    0,
+                    0,
+                    label=f"{label}{iv}",
+                )
 
         lo_q = b.limits.lower + LIMIT_MARGIN
         hi_q = b.limits.upper - LIMIT_MARGIN
@@ -315,18 +406,23 @@ class StepSynthesizer:
             con(dC + T * np.tile(vmax, (d, 1)) * 1.0, 0, np.inf, label="vel_lo")
             # contact forces: non-negative weights of the friction-pyramid edges at each corner
             # (simple bounds, no degenerate active sets; scaled by the robot's weight)
-            Lr = var(f"Lroot_{ph.name}", (16, N), 0.0, np.inf)
+            hi_r = np.full((16, N), np.inf)
+            if ph.layout.root_zero_end:
+                hi_r[:, N - 1] = 0.0  # the whole weight on the other foot at the end
+            Lr = var(f"Lroot_{ph.name}", (16, N), 0.0, hi_r)
             Fr = ca.mtimes(ca.DM(np.kron(np.eye(4), PYRAMID)), Lr) * weight
             k = ph.n_other
             if k:
                 lo_f = np.zeros((d + 1, 4 * k))
                 hi_f = np.full((d + 1, 4 * k), np.inf)
-                hi_f[[0, d], :] = 0.0  # lift-off / touch-down without load
+                if ph.layout.other_zero_start:
+                    hi_f[0, :] = 0.0  # e.g. touch-down without load
+                if ph.layout.other_zero_end:
+                    hi_f[d, :] = 0.0  # e.g. lift-off without load
                 Lf = var(f"Lother_{ph.name}", (d + 1, 4 * k), lo_f, hi_f)
                 Cf = ca.mtimes(Lf, ca.DM(np.kron(np.eye(k), PYRAMID).T)) * weight
                 Fo = ca.mtimes(ca.DM(ph.B[0]), Cf).T  # (3k x N)
-                p_other = P_toe if ph.name == "pre_swing" else P_heel
-                Po = ca.repmat(p_other, 1, N)
+                Po = ca.repmat(P_o[ip], 1, N)
             else:
                 Fo = ca.MX(0, N)
                 Po = ca.MX(0, N)
@@ -338,33 +434,28 @@ class StepSynthesizer:
             con(ca.mtimes(P_A[ip], zmp) - ca.repmat(P_b[ip], 1, N), -np.inf, 0, label="zmp")
             # kinematic contacts of the other foot
             z_idx = [3 * c + 2 for c in range(4)]
-            if ph.name == "pre_swing":
-                i1, i2 = TOE_VERTICES
-                sl = ph.contact_idx
-                c1 = corners[3 * i1 : 3 * i1 + 3, sl]
-                # second corner: x and z only (its y is fixed by the rigid edge length; a y
-                # constraint would have a zero Jacobian and make the KKT system singular)
-                c2 = corners[[3 * i2, 3 * i2 + 2], sl]
-                con(c1 - ca.repmat(P_toe[0:3], 1, len(sl)), 0, 0, label="toe1")
-                con(c2 - ca.repmat(P_toe[[3, 5]], 1, len(sl)), 0, 0, label="toe2")
-            elif ph.name == "swing":
-                inner = ph.s < 1.0  # the last sample touches down (heel at its Q3 place)
+            if ph.contact is Contact.AIR:
+                inner = ph.s < 1.0  # the last sample touches down (heel at its place)
                 zc = ca.vertcat(*[corners[i, :] for i in z_idx])
                 con(zc[:, np.flatnonzero(inner)], 0, np.inf, label="swing_z")
                 mid = int(np.argmin(np.abs(ph.s - 0.5)))
                 con(zc[:, mid] - P_clear, 0, np.inf, label="clearance")
                 yc = ca.vertcat(*[corners[3 * c + 1, :] for c in range(4)])
                 con(side_sign * yc - P_y, 0, np.inf, label="collision")
-                i1, i2 = HEEL_VERTICES
-                con(corners[3 * i1 : 3 * i1 + 3, N - 1] - P_heel[0:3], 0, 0, label="heel1_td")
-                con(corners[[3 * i2, 3 * i2 + 2], N - 1] - P_heel[[3, 5]], 0, 0, label="heel2_td")
-            else:  # post_swing: the heel edge stays down; last sample is Q3, fixed
-                i1, i2 = HEEL_VERTICES
-                sl = ph.contact_idx
-                c1 = corners[3 * i1 : 3 * i1 + 3, sl]
-                c2 = corners[[3 * i2, 3 * i2 + 2], sl]
-                con(c1 - ca.repmat(P_heel[0:3], 1, len(sl)), 0, 0, label="heel1")
-                con(c2 - ca.repmat(P_heel[[3, 5]], 1, len(sl)), 0, 0, label="heel2")
+                if ip + 1 < P and phases[ip + 1].contact is not Contact.AIR:
+                    nxt = phases[ip + 1]
+                    hold(corners, P_o[ip + 1], nxt.contact, [N - 1], "touchdown")
+            else:
+                if ph.contact_idx:
+                    hold(corners, P_o[ip], ph.contact, ph.contact_idx, ph.contact.value)
+                # between those instants the contact is held by a stiff quadratic penalty on
+                # every sample (hard equalities there would be linearly dependent, see above)
+                for iv, coords in CONTACT_ROWS[ph.contact]:
+                    vtx = CONTACT_VERTICES[ph.contact][iv]
+                    rows = [3 * vtx + c for c in coords]
+                    target = P_o[ip][[3 * iv + c for c in coords]]
+                    drift = corners[rows, :] - ca.repmat(target, 1, N)
+                    J += CONTACT_PENALTY * ca.sumsqr(drift) / N
             # exact |tau qd| via a slack: s >= tau qd, s >= -tau qd (at the optimum s = |tau qd|)
             Sp = var(f"S_{ph.name}", (n, N), 0.0, np.inf)
             pw = tau * Vs
@@ -430,7 +521,7 @@ class StepSynthesizer:
     # -- numeric set-up ------------------------------------------------------------------------
     def boundary(self, spec: StepSpec) -> tuple[Posture, Posture]:
         """Cached boundary postures Q0 and Q3 of ``spec``."""
-        f0, f3 = step_flags(spec)
+        f0, f3 = primitive_flags(spec)
         return self.postures.posture(f0), self.postures.posture(f3)
 
     def _other_corner_points(self, q_joints: np.ndarray, root: Side) -> np.ndarray:
@@ -455,36 +546,38 @@ class StepSynthesizer:
         return A, bb
 
     def contacts(self, spec: StepSpec, Q0: Posture, Q3: Posture) -> list[PhaseContact]:
-        """Per-phase contact description of the step."""
+        """Per-phase contact description: where the other foot's contact vertices are.
+
+        A toe edge (or a flat sole) is where the foot stood at the start; a heel edge is where
+        the foot lands at the end.
+        """
         root = spec.stance
         c0 = self._other_corner_points(Q0.q_joints, root)
         c3 = self._other_corner_points(Q3.q_joints, root)
-        return [
-            PhaseContact("pre_swing", TOE_VERTICES, c0[list(TOE_VERTICES)]),
-            PhaseContact("swing", (), np.zeros((0, 3))),
-            PhaseContact("post_swing", HEEL_VERTICES, c3[list(HEEL_VERTICES)]),
-        ]
+        out = []
+        for lay in LAYOUTS[spec.kind]:
+            verts = CONTACT_VERTICES[lay.contact]
+            src = c3 if lay.contact is Contact.HEEL else c0
+            pts = src[list(verts)] if verts else np.zeros((0, 3))
+            out.append(PhaseContact(lay.name, verts, pts))
+        return out
+
+    def durations(self, spec: StepSpec) -> np.ndarray:
+        """Phase durations [s] in layout order."""
+        return np.array([spec.phases[lay.name].duration for lay in LAYOUTS[spec.kind]])
 
     def parameters(self, spec: StepSpec, contacts: list[PhaseContact]) -> np.ndarray:
         """Numeric parameter vector of the NLP for ``spec``."""
         root = spec.stance
         stance_xy = self.biped.foot.vertices(root)
-        T = [spec.phases[p].duration for p in STEP_PHASES]
-        toe = contacts[0].other_points
-        heel = contacts[2].other_points
-        polys = [
-            np.vstack([stance_xy, toe[:, :2]]),
-            stance_xy,
-            np.vstack([stance_xy, heel[:, :2]]),
-        ]
+        polys = [np.vstack([stance_xy, c.other_points[:, :2]]) for c in contacts]
         As, bs = zip(*(self._halfspaces(P, spec.zmp_margin) for P in polys), strict=True)
         # swing corners must stay FOOT_GAP beyond the stance sole's inner edge
         y_inner = self.biped.foot.inner + FOOT_GAP
         w = spec.weights
         parts = [
-            np.array(T),
-            toe.ravel(),
-            heel.ravel(),
+            self.durations(spec),
+            *[c.other_points.ravel() for c in contacts],
             *[A.T.ravel() for A in As],
             *bs,
             [spec.clearance],
@@ -494,10 +587,12 @@ class StepSynthesizer:
         return np.concatenate([np.ravel(p) for p in parts])
 
     def initial_guess(self, spec: StepSpec, built: dict, Q0: Posture, Q3: Posture) -> np.ndarray:
-        """Smooth joint interpolation Q0 -> Q3, the weight on the stance corners."""
+        """Smooth joint interpolation Q0 -> Q3, the weight on the root corners (moving to the
+        other foot where the layout unloads the root).
+        """
         x0 = np.zeros(built["nx"])
         idx = built["index"]
-        T = np.array([spec.phases[p].duration for p in STEP_PHASES])
+        T = self.durations(spec)
         times = np.concatenate([[0.0], np.cumsum(T)])
         total = times[-1]
         for ip, ph in enumerate(built["phases"]):
@@ -514,7 +609,14 @@ class StepSynthesizer:
                 a, bnd = idx[f"{nm}_{ph.name}"]
                 x0[a:bnd] = vals.ravel(order="F")
             a, bnd = idx[f"Lroot_{ph.name}"]
-            x0[a:bnd] = 1.0 / 16  # the weight shared by the 4 corners' 4 pyramid edges
+            share = np.ones(len(ph.s))
+            if ph.layout.root_zero_end:
+                share = 1.0 - ph.s  # the weight moves to the other foot
+                L = np.zeros((d + 1, 4 * ph.n_other)) + (np.linspace(0, 1, d + 1) / 16)[:, None]
+                a2, b2 = idx[f"Lother_{ph.name}"]
+                x0[a2:b2] = L.ravel(order="F")
+            # the weight shared by the 4 corners' 4 pyramid edges
+            x0[a:bnd] = (np.ones((16, 1)) * share[None, :] / 16).ravel(order="F")
         return x0
 
     # -- solve ------------------------------------------------------------------------------------
@@ -581,7 +683,7 @@ class StepSynthesizer:
         idx = built["index"]
         n = self.biped.n_joints
         weight = self.biped.mass * self.biped.gravity
-        T = np.array([spec.phases[p].duration for p in STEP_PHASES])
+        T = self.durations(spec)
         coeffs, forces = [], []
         for ph in built["phases"]:
             a, bnd = idx[f"Cq_{ph.name}"]
@@ -593,7 +695,7 @@ class StepSynthesizer:
                 forces.append(weight * L @ G.T)
             else:
                 forces.append(None)
-        f0, f3 = step_flags(spec)
+        f0, f3 = primitive_flags(spec)
         return Primitive(
             name=spec.name,
             kind=spec.kind.value,
