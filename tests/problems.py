@@ -17,3 +17,10 @@ def small_step_spec(robot: str, **changes) -> StepSpec:
     spec = load_spec(PROBLEMS / robot / "step_L0.20.toml")
     phases = {name: PhaseSpec(p.duration, *SMALL_PHASES[name]) for name, p in spec.phases.items()}
     return spec.with_changes(phases=phases, **changes)
+
+
+def small_shift_spec(robot: str, **changes) -> StepSpec:
+    """The shipped ZMP shift of ``robot`` (weight rear -> front, L = 0.20 m), small degree."""
+    spec = load_spec(PROBLEMS / robot / "zmp_shift_to_left_L0.20.toml")
+    p = spec.phases["shift"]
+    return spec.with_changes(phases={"shift": PhaseSpec(p.duration, 7, 10)}, **changes)

@@ -188,10 +188,15 @@ def split_ground_wrench(
     # edge weights in units of the robot's weight: A @ lam = W / weight, G @ lam = f / weight
     A_root = _edge_wrenches(root_points, E)
     A_other = _edge_wrenches(other_points, E)
+    W_poly = _wrench_of_points(other_points, f_other)
+    scale = np.array([1, 1, 1, 10, 10, 10.0])  # moments [N m] vs forces [N]: ~0.1 m lever
+    # the NLP's own split, exactly, wherever the root foot can carry the remainder
+    _, r = nnls(scale[:, None] * A_root, scale * (W - W_poly) / weight, maxiter=2000)
+    if r < 1e-9:
+        return W_poly
     k = len(other_points)
     G_other = np.kron(np.eye(k), E)  # 3k x 4k: edge weights -> corner forces
     s = 1e4  # weight of the wrench equality
-    scale = np.array([1, 1, 1, 10, 10, 10.0])  # moments [N m] vs forces [N]: ~0.1 m lever
     M = np.block(
         [
             [s * scale[:, None] * A_root, s * scale[:, None] * A_other],
