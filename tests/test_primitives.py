@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from problems import PROBLEMS, small_shift_spec, small_step_spec
 
+from problems import PROBLEMS, small_shift_spec, small_step_spec
 from wpsynth.spec import PhaseSpec, PrimitiveKind, load_spec
 from wpsynth.verify import verify
 

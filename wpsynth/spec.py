@@ -54,6 +54,8 @@ PHASES_OF = {
     PrimitiveKind.STEP: STEP_PHASES,
     PrimitiveKind.TRANSITION: STEP_PHASES,
     PrimitiveKind.ZMP_SHIFT: SHIFT_PHASES,
+    PrimitiveKind.START: SHIFT_PHASES + STEP_PHASES,
+    PrimitiveKind.STOP: STEP_PHASES + SHIFT_PHASES,
 }
 
 
@@ -127,6 +129,8 @@ class StepSpec:
         """Default primitive name, e.g. ``step_left_L0.200``."""
         if self.kind is PrimitiveKind.ZMP_SHIFT:
             return f"zmp_shift_to_{self.swing.value}_L{self.step_length:.3f}"
+        if self.kind in (PrimitiveKind.START, PrimitiveKind.STOP):
+            return f"{self.kind.value}_{self.swing.value}_L{self.step_length:.3f}"
         if self.kind is PrimitiveKind.TRANSITION:
             return f"transition_{self.swing.value}_L{self.step_length:.3f}_to_L{self.to_length:.3f}"
         return f"step_{self.swing.value}_L{self.step_length:.3f}"

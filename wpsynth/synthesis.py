@@ -140,6 +140,16 @@ class PhaseLayout:
     other_zero_start: bool = False
     other_zero_end: bool = False
     root_zero_end: bool = False
+    other_half_start: bool = False  # `stand`: each foot carries half the weight, centred
+    other_half_end: bool = False
+
+    def root_share(self, s: np.ndarray) -> np.ndarray:
+        """Fraction of the weight on the root foot along the phase (for the initial guess)."""
+        a = 0.5 if self.other_half_start else 1.0
+        b = 0.0 if self.root_zero_end else 0.5 if self.other_half_end else 1.0
+        if self.contact is not Contact.FLAT:
+            a = b = 1.0
+        return a + (b - a) * np.asarray(s)
 
 
 _STEP_LAYOUT = (
@@ -150,6 +160,16 @@ _STEP_LAYOUT = (
 LAYOUTS: dict[PrimitiveKind, tuple[PhaseLayout, ...]] = {
     PrimitiveKind.STEP: _STEP_LAYOUT,
     PrimitiveKind.TRANSITION: _STEP_LAYOUT,
+    # start: from `stand` the weight moves onto the root foot, then the other makes a half step
+    PrimitiveKind.START: (
+        PhaseLayout("shift", Contact.FLAT, other_half_start=True, other_zero_end=True),
+        *_STEP_LAYOUT,
+    ),
+    # stop: the rear foot makes a half step beside the root foot, then the weight is centred
+    PrimitiveKind.STOP: (
+        *_STEP_LAYOUT,
+        PhaseLayout("shift", Contact.FLAT, other_zero_start=True, other_half_end=True),
+    ),
     # ZMP shift (report §5.4): the weight goes from the root (rear) foot to the front one
     PrimitiveKind.ZMP_SHIFT: (
         PhaseLayout("shift", Contact.FLAT, other_zero_start=True, root_zero_end=True),
@@ -165,6 +185,12 @@ def primitive_flags(spec: StepSpec) -> tuple[PostureFlag, PostureFlag]:
     the front foot stays ahead by L/2 and the weight moves from the rear foot onto it.
     """
     w = spec.track_width
+    half = spec.step_length / 2.0
+    if spec.kind is PrimitiveKind.START:
+        return PostureFlag(w), PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR)
+    if spec.kind is PrimitiveKind.STOP:
+        start = PostureFlag(w, front=spec.stance, dx=half, weight=Weight.FRONT)
+        return start.canonical(), PostureFlag(w).canonical()
     if spec.kind is PrimitiveKind.ZMP_SHIFT:
         half = spec.step_length / 2.0
         start = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR)
@@ -186,10 +212,18 @@ class _PhaseStructure:
         layout: PhaseLayout,
         degree: int,
         samples: int,
-        first: bool,
-        last: bool,
-        touchdown_before: bool,
+        prev: Contact | None,
+        nxt: Contact | None,
     ):
+        first, last = prev is None, nxt is None
+        c = layout.contact
+        # the contact at the phase start is already held (C2 continuity with a posture or with
+        # a phase holding the same foot flat), or held at the previous phase's last sample
+        pinned_start = first or (prev is Contact.FLAT and c is Contact.TOE)
+        touchdown_before = prev is Contact.AIR or (prev is Contact.HEEL and c is Contact.FLAT)
+        # a heel edge followed by a flat sole is held at its end by the flat phase
+        pinned_end = last or (c is Contact.HEEL and nxt is Contact.FLAT)
+        self.flat_touchdown_after = c is Contact.HEEL and nxt is Contact.FLAT
         self.layout = layout
         self.name = layout.name
         self.contact = layout.contact
@@ -213,8 +247,8 @@ class _PhaseStructure:
         # more instants makes the constraints (nearly) linearly dependent and Ipopt's
         # multipliers explode. Hold it at exactly that many instants, counting a touch-down
         # instant held by the previous phase, spread over the samples not fixed by a posture.
-        m = degree + 1 - 3 * int(first) - 3 * int(last) - int(touchdown_before)
-        cand = np.arange(len(self.s))[(self.s > 0) & ((self.s < 1) | (not last))]
+        m = degree + 1 - 3 * int(pinned_start) - 3 * int(pinned_end) - int(touchdown_before)
+        cand = np.arange(len(self.s))[(self.s > 0) & ((self.s < 1) | (not pinned_end))]
         pick = np.unique(np.round(np.linspace(0, len(cand) - 1, max(min(m, len(cand)), 0))))
         self.contact_idx = [int(cand[int(i)]) for i in pick] if m > 0 else []
 
@@ -313,9 +347,8 @@ class StepSynthesizer:
                 lay,
                 spec.phases[lay.name].degree,
                 spec.phases[lay.name].samples,
-                i == 0,
-                i == P - 1,
-                i > 0 and layout[i - 1].contact is Contact.AIR,
+                layout[i - 1].contact if i > 0 else None,
+                layout[i + 1].contact if i + 1 < P else None,
             )
             for i, lay in enumerate(layout)
         ]
@@ -419,6 +452,10 @@ class StepSynthesizer:
                     hi_f[0, :] = 0.0  # e.g. touch-down without load
                 if ph.layout.other_zero_end:
                     hi_f[d, :] = 0.0  # e.g. lift-off without load
+                # at `stand` the other foot carries half the weight, centred: 1/32 per edge
+                for row, half in ((0, ph.layout.other_half_start), (d, ph.layout.other_half_end)):
+                    if half:
+                        lo_f[row, :] = hi_f[row, :] = 0.5 / (4 * k)
                 Lf = var(f"Lother_{ph.name}", (d + 1, 4 * k), lo_f, hi_f)
                 Cf = ca.mtimes(Lf, ca.DM(np.kron(np.eye(k), PYRAMID).T)) * weight
                 Fo = ca.mtimes(ca.DM(ph.B[0]), Cf).T  # (3k x N)
@@ -448,6 +485,8 @@ class StepSynthesizer:
             else:
                 if ph.contact_idx:
                     hold(corners, P_o[ip], ph.contact, ph.contact_idx, ph.contact.value)
+                if ph.flat_touchdown_after:  # the sole comes down flat at the phase end
+                    hold(corners, P_o[ip + 1], Contact.FLAT, [N - 1], "flat_touchdown")
                 # between those instants the contact is held by a stiff quadratic penalty on
                 # every sample (hard equalities there would be linearly dependent, see above)
                 for iv, coords in CONTACT_ROWS[ph.contact]:
@@ -555,9 +594,10 @@ class StepSynthesizer:
         c0 = self._other_corner_points(Q0.q_joints, root)
         c3 = self._other_corner_points(Q3.q_joints, root)
         out = []
-        for lay in LAYOUTS[spec.kind]:
+        for ip, lay in enumerate(LAYOUTS[spec.kind]):
             verts = CONTACT_VERTICES[lay.contact]
-            src = c3 if lay.contact is Contact.HEEL else c0
+            landed = lay.contact is Contact.HEEL or (lay.contact is Contact.FLAT and ip > 0)
+            src = c3 if landed else c0
             pts = src[list(verts)] if verts else np.zeros((0, 3))
             out.append(PhaseContact(lay.name, verts, pts))
         return out
@@ -609,10 +649,10 @@ class StepSynthesizer:
                 a, bnd = idx[f"{nm}_{ph.name}"]
                 x0[a:bnd] = vals.ravel(order="F")
             a, bnd = idx[f"Lroot_{ph.name}"]
-            share = np.ones(len(ph.s))
-            if ph.layout.root_zero_end:
-                share = 1.0 - ph.s  # the weight moves to the other foot
-                L = np.zeros((d + 1, 4 * ph.n_other)) + (np.linspace(0, 1, d + 1) / 16)[:, None]
+            share = ph.layout.root_share(ph.s)
+            if ph.contact is Contact.FLAT:  # the weight moves between the feet
+                other = (1.0 - ph.layout.root_share(np.linspace(0, 1, d + 1))) / 16
+                L = np.zeros((d + 1, 4 * ph.n_other)) + other[:, None]
                 a2, b2 = idx[f"Lother_{ph.name}"]
                 x0[a2:b2] = L.ravel(order="F")
             # the weight shared by the 4 corners' 4 pyramid edges
