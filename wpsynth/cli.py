@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
 from pathlib import Path
 
 from .errors import WpsynthError
@@ -142,60 +141,62 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_build(args: argparse.Namespace) -> int:
-    """Synthesise every step specification of a robot folder into one database (resumable)."""
-    from .database import open_database, write_primitives
-    from .errors import SpecError
-    from .spec import load_spec
+    """Synthesise a robot folder's library into one database (parallel, resumable)."""
+    from .library import build_library
 
-    folder = Path(args.folder)
-    specs = []
-    for f in sorted(folder.glob("*.toml")):
-        if f.name == "robot.toml":
-            continue
-        try:
-            specs.append(load_spec(f))
-        except SpecError as exc:
-            if "not implemented yet" in exc.why:
-                _log(f"[wpsynth] skipping {f.name}: {exc.why}")
-                continue
-            raise
-    out = Path(args.output)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    done: dict[str, str] = {}
-    if out.exists():
-        with open_database(out) as db:
-            done = db.spec_hashes()
-    rows = []
-    t_all = time.perf_counter()
-    for i, spec in enumerate(specs, 1):
-        if done.get(spec.name) == spec.spec_hash:
-            _log(f"[{i}/{len(specs)}] {spec.name}: already stored and verified, skipped")
-            rows.append((spec.name, "skipped", "", "", ""))
-            continue
-        t0 = time.perf_counter()
-        _, biped, prim, res, samples, report = _solve_one(spec.path)
-        dt = time.perf_counter() - t0
-        ok = res.found and report.passed
-        _log(
-            f"[{i}/{len(specs)}] {spec.name}: {res.status}, {res.iterations} it, "
-            f"{dt:.1f} s, {'verified' if ok else 'FAILED verification'}"
-        )
-        if ok:
-            write_primitives(out, biped, [(prim, samples, report)], replace=True)
-        rows.append(
-            (
-                spec.name,
-                "ok" if ok else "FAILED",
-                str(res.iterations),
-                f"{dt:.1f}",
-                f"{report.mechanical_energy:.2f}",
-            )
-        )
-    print(f"{'primitive':<28}{'status':<10}{'iter':>6}{'time s':>9}{'energy J':>10}")
+    rows = build_library(
+        args.folder,
+        args.output,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        mirror=not args.no_mirror,
+    )
+    print(f"{'primitive':<36}{'status':<22}{'iter':>6}{'time s':>8}{'energy J':>10}{'ZMP mm':>8}")
     for r in rows:
-        print(f"{r[0]:<28}{r[1]:<10}{r[2]:>6}{r[3]:>9}{r[4]:>10}")
-    print(f"total {time.perf_counter() - t_all:.1f} s -> {out}")
-    return 0 if all(r[1] != "FAILED" for r in rows) else 3
+        it = "" if r.iterations is None else str(r.iterations)
+        sec = "" if r.seconds is None else f"{r.seconds:.1f}"
+        en = "" if r.energy is None else f"{r.energy:.2f}"
+        zm = "" if r.margin is None else f"{1000 * r.margin:.1f}"
+        print(f"{r.name:<36}{r.status:<22}{it:>6}{sec:>8}{en:>10}{zm:>8}")
+    bad = [r for r in rows if r.status not in ("verified", "stored")]
+    print(f"{len(rows) - len(bad)} of {len(rows)} primitives verified and stored in {args.output}")
+    return 3 if bad else 0
+
+
+def cmd_ls(args: argparse.Namespace) -> int:
+    """List the primitives of a database."""
+    from .database import open_database
+
+    with open_database(args.db) as db:
+        print(
+            f"{'name':<36}{'kind':<11}{'duration':>9}{'energy J':>10}{'ZMP mm':>8}  "
+            "status / start flag -> end flag"
+        )
+        for name in db.names():
+            e = db.entry(name)
+            print(
+                f"{name:<36}{e.kind:<11}{e.duration:>9.2f}{e.mechanical_energy:>10.2f}"
+                f"{1000 * e.min_zmp_margin:>8.1f}  {e.solver_status}"
+                f"{' (mirrored)' if e.mirrored_from else ''}"
+            )
+            print(f"{'':<36}{e.start_flag} -> {e.end_flag}")
+    return 0
+
+
+def cmd_next(args: argparse.Namespace) -> int:
+    """Primitives that may follow NAME (start flag = NAME's end flag)."""
+    from .database import open_database
+
+    with open_database(args.db) as db:
+        if args.name not in db.names():
+            print(f"error: {args.db}: no primitive {args.name!r}", file=sys.stderr)
+            return 2
+        end = db.entry(args.name).end_flag
+        nxt = [n for n in db.names() if db.entry(n).start_flag == end]
+        print(f"{args.name} ends at {end}; {len(nxt)} successors:")
+        for n in nxt:
+            print(f"  {n}")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -221,7 +222,17 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("build", help="synthesise a robot folder's primitives into a database")
     b.add_argument("folder")
     b.add_argument("-o", "--output", required=True)
+    b.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
+    b.add_argument("--scheduler", default=None, help="Dask distributed scheduler address")
+    b.add_argument("--no-mirror", action="store_true", help="solve right primitives too")
     b.set_defaults(func=cmd_build)
+    ls = sub.add_parser("ls", help="list the primitives of a database")
+    ls.add_argument("db")
+    ls.set_defaults(func=cmd_ls)
+    nx = sub.add_parser("next", help="primitives that may follow a primitive")
+    nx.add_argument("db")
+    nx.add_argument("name")
+    nx.set_defaults(func=cmd_next)
     return p
 
 

@@ -162,7 +162,10 @@ class PostureSolver:
         root = root_of(flag)
         solver, post, ng = self._solver(root)
         disk = self._load_disk()
-        if key in disk:
+        mirrored = self._mirrored(flag, root, post)
+        if mirrored is not None:
+            q = mirrored
+        elif key in disk:
             q = np.array(disk[key])
         else:
             q = self._solve(flag, root, solver, ng)
@@ -177,6 +180,30 @@ class PostureSolver:
         pst = Posture(flag=flag, root=root, q_joints=q, other_sole_position=p_other, com=com)
         self._memo[key] = pst
         return pst
+
+    def _mirrored(self, flag: PostureFlag, root: Side, post) -> np.ndarray | None:
+        """The exact mirror image of the left-front twin's posture, if it is valid here.
+
+        Flags with the right foot in front are the mirror images of left-front ones. Where the
+        robot is symmetric (checked: the mirrored joints meet this flag's targets to 1e-10), the
+        posture is that exact mirror image, so mirrored primitives join exactly; otherwise the
+        flag gets its own solved posture.
+        """
+        from .mirror import mirror_flag
+
+        if flag.front is None or flag.front is Side.LEFT:
+            return None
+        twin = self.posture(mirror_flag(flag))
+        q = self.biped.mirror_joints(twin.q_joints)
+        p_other, com = (np.array(x).ravel() for x in post(q))
+        err = max(
+            float(np.abs(p_other - other_sole_target(flag, root)).max()),
+            float(np.abs(com[:2] - fcom_target(self.biped, flag, root)).max()),
+        )
+        lo, hi = self.biped.limits.lower, self.biped.limits.upper
+        if err < 1e-10 and np.all(q >= lo) and np.all(q <= hi):
+            return q
+        return None
 
     def _solve(self, flag: PostureFlag, root: Side, solver, ng: int) -> np.ndarray:
         b = self.biped

@@ -188,7 +188,14 @@ def load_spec(path: str | Path) -> StepSpec:
     path = Path(path)
     if not path.is_file():
         raise SpecError(path, "<file>", "specification file not found")
-    text = path.read_text()
+    return parse_spec(path.read_text(), path)
+
+
+def parse_spec(text: str, path: str | Path) -> StepSpec:
+    """Parse and validate specification ``text``; ``path`` names it in errors and anchors the
+    relative robot path.
+    """
+    path = Path(path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

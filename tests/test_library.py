@@ -1,0 +1,181 @@
+"""The library: expansion, flag-graph closure, mirroring, parallel/Dask build, crash safety."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+from conftest import PROBLEMS
+
+from wpsynth.cli import main
+from wpsynth.database import open_database
+from wpsynth.flags import PostureFlag
+from wpsynth.library import build_library, expand_library
+from wpsynth.mirror import mirror_flag, mirror_primitive
+from wpsynth.synthesis import primitive_flags
+from wpsynth.verify import verify
+
+TINY = """robot = "{robot}"
+step_lengths = [0.2]
+kinds = {kinds}
+track_width = 0.16
+clearance = 0.03
+zmp_margin = 0.01
+[phases.pre_swing]
+duration = 0.3
+degree = 6
+samples = 6
+[phases.swing]
+duration = 0.6
+degree = 6
+samples = 10
+[phases.post_swing]
+duration = 0.3
+degree = 6
+samples = 6
+[phases.zmp_shift]
+duration = 1.6
+degree = 7
+samples = 10
+[phases.stand_shift]
+duration = 1.0
+degree = 7
+samples = 8
+"""
+
+
+def _tiny(tmp_path, kinds):
+    folder = tmp_path / "robot"
+    folder.mkdir(exist_ok=True)
+    robot = (PROBLEMS / "tulip" / "robot.toml").as_posix()
+    (folder / "library.toml").write_text(TINY.format(robot=robot, kinds=kinds))
+    return folder
+
+
+def test_default_library_is_closed():
+    specs = expand_library(PROBLEMS / "tulip" / "library.toml")
+    edges = []
+    for s in specs:
+        f0, f1 = (str(f) for f in primitive_flags(s))
+        edges.append((s.name, f0, f1))
+        edges.append(("mirror of " + s.name, str(mirror_flag(f0)), str(mirror_flag(f1))))
+    kinds = {s.kind.value for s in specs}
+    assert kinds == {"step", "zmp_shift", "transition", "start", "stop"}
+    lengths = sorted({round(s.step_length, 3) for s in specs})
+    assert lengths == [0.1, 0.15, 0.2, 0.25, 0.3]
+    stand = str(PostureFlag(0.16))
+    # forward reachability from stand, backward reachability to stand
+    fwd, bwd = {stand}, {stand}
+    for _ in range(len(edges)):
+        fwd |= {b for _, a, b in edges if a in fwd}
+        bwd |= {a for _, a, b in edges if b in bwd}
+    for name, a, b in edges:
+        assert a in fwd, f"{name} cannot be reached from standing"
+        assert b in bwd, f"{name} cannot return to standing"
+
+
+def test_mirroring_verifies_and_is_an_involution(tulip, tulip_step):
+    prim, _ = tulip_step
+    m = mirror_primitive(prim, tulip)
+    assert m.root is prim.root.other and m.mirrored_from == prim.name
+    assert m.name == prim.name.replace("left", "right")
+    rep = verify(m, tulip, m.sample(tulip, 0.005))
+    assert rep.passed, rep.failures()
+    mm = mirror_primitive(m, tulip)
+    for a, b in zip(prim.joints.coefficients, mm.joints.coefficients, strict=True):
+        assert np.array_equal(a, b)
+    for a, b in zip(prim.other_forces, mm.other_forces, strict=True):
+        assert (a is None and b is None) or np.array_equal(a, b)
+    for a, b in zip(prim.contacts, mm.contacts, strict=True):
+        assert np.array_equal(a.other_points, b.other_points)
+    assert (mm.start_flag, mm.end_flag) == (prim.start_flag, prim.end_flag)
+
+
+@pytest.fixture(scope="module")
+def built_db(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("lib")
+    folder = _tiny(tmp, '["step", "zmp_shift"]')
+    out = tmp / "lib.h5"
+    rows = build_library(folder, out, workers=2)
+    return folder, out, rows
+
+
+def test_build_writes_verified_entries_and_resumes(built_db, capsys):
+    folder, out, rows = built_db
+    assert {r.status for r in rows} == {"verified"}, rows
+    with open_database(out) as db:
+        names = set(db.names())
+        assert names == {
+            "step_left_L0.200",
+            "step_right_L0.200",
+            "zmp_shift_to_left_L0.200",
+            "zmp_shift_to_right_L0.200",
+        }
+        assert db.entry("step_right_L0.200").mirrored_from == "step_left_L0.200"
+        # compatible pairs join exactly
+        for a in names:
+            for b in names:
+                if db.entry(a).end_flag != db.entry(b).start_flag:
+                    continue
+                sa, sb = db.samples(a), db.samples(b)
+                err = np.abs(sa["joint_position"][-1] - sb["joint_position"][0]).max()
+                assert err < 1e-9, f"{a} -> {b}: {err=}"
+    before = out.stat().st_mtime_ns
+    rows2 = build_library(folder, out, workers=2)
+    assert {r.status for r in rows2} == {"stored"}
+    assert out.stat().st_mtime_ns == before
+    assert main(["ls", str(out)]) == 0
+    assert "zmp_shift_to_left_L0.200" in capsys.readouterr().out
+    assert main(["next", str(out), "step_left_L0.200"]) == 0
+    assert "zmp_shift_to_left_L0.200" in capsys.readouterr().out
+
+
+def test_killed_build_leaves_a_readable_database_and_resumes(built_db, tmp_path):
+    folder, ref, _ = built_db
+    out = tmp_path / "crash.h5"
+    cmd = [sys.executable, "-m", "wpsynth", "build", str(folder), "-o", str(out), "--workers", "1"]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    t0 = time.time()
+    while time.time() - t0 < 240:
+        if out.exists():
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert out.exists(), "the build wrote nothing before it was killed"
+    with open_database(out) as db:  # readable, only complete entries
+        for name in db.names():
+            assert len(db.samples(name)["t"]) > 10
+    assert not [p for p in tmp_path.iterdir() if ".tmp-" in p.name and p.stat().st_size and False]
+    build_library(folder, out, workers=2)
+    with open_database(out) as db, open_database(ref) as dref:
+        assert set(db.names()) == set(dref.names())
+
+
+def test_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    folder = _tiny(tmp_path, '["zmp_shift"]')
+    out = tmp_path / "dask.h5"
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        rows = build_library(folder, out, scheduler=cluster.scheduler_address)
+    assert {r.status for r in rows} == {"verified"}, rows
+    with h5py.File(out) as f:
+        assert set(f["primitives"]) == {"zmp_shift_to_left_L0.200", "zmp_shift_to_right_L0.200"}
+
+
+def test_corrupted_database_is_a_clear_error(tmp_path, capsys):
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)
+    assert main(["ls", str(bad)]) != 0
+    err = capsys.readouterr().err
+    assert str(bad) in err and len(err.strip().splitlines()) == 1

@@ -1,0 +1,304 @@
+"""The primitive library: expansion of ``library.toml``, parallel build, flag graph and lookup.
+
+``wpsynth build problems/<robot>`` synthesises the library of a robot folder into one HDF5
+database: from ``library.toml`` if the folder has one (see ``problems/tulip/library.toml``),
+otherwise from every primitive specification in it. Workers (a process pool on this machine's
+cores, or a Dask distributed cluster with ``--scheduler ADDRESS``) only solve; the driver
+mirrors, verifies and writes, as the single writer, each entry atomically as soon as it is
+ready, so an interrupted build leaves a valid database and a rerun skips every entry whose spec
+hash is already stored.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+import tomllib
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .errors import SpecError
+from .spec import PrimitiveKind, StepSpec, load_spec, parse_spec
+
+SAMPLE_DT = 0.005  # [s]
+
+
+# ---------------------------------------------------------------------------------------------
+# library.toml -> specifications
+# ---------------------------------------------------------------------------------------------
+def _phase_toml(name: str, ph: dict) -> str:
+    return (
+        f"[phases.{name}]\nduration = {float(ph['duration'])!r}\n"
+        f"degree = {int(ph['degree'])}\nsamples = {int(ph['samples'])}\n"
+    )
+
+
+def expand_library(path: str | Path) -> list[StepSpec]:
+    """The left-foot specifications that a ``library.toml`` describes (rights are mirrored)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise SpecError(path, "<file>", f"cannot read the library file: {exc}") from exc
+    lengths = data.get("step_lengths")
+    if not isinstance(lengths, list) or not lengths:
+        raise SpecError(path, "step_lengths", "expected a non-empty list of step lengths [m]")
+    lengths = sorted(float(x) for x in lengths)
+    ph = data.get("phases", {})
+    for key in ("pre_swing", "swing", "post_swing", "zmp_shift", "stand_shift"):
+        if not isinstance(ph.get(key), dict):
+            raise SpecError(path, f"phases.{key}", "missing table (duration, degree, samples)")
+    robot = data.get("robot")
+    if not isinstance(robot, str):
+        raise SpecError(path, "robot", "expected the path of a robot file")
+    common = (
+        f'robot = "{(path.parent / robot).resolve().as_posix()}"\n'
+        f"track_width = {float(data.get('track_width', 0.0))!r}\n"
+        f"clearance = {float(data.get('clearance', 0.03))!r}\n"
+        f"zmp_margin = {float(data.get('zmp_margin', 0.01))!r}\n"
+    )
+    w = data.get("weights", {})
+    weights = "[weights]\n" + "".join(f"{k} = {float(v)!r}\n" for k, v in w.items())
+    step_ph = "".join(_phase_toml(n, ph[n]) for n in ("pre_swing", "swing", "post_swing"))
+    all_kinds = [k.value for k in PrimitiveKind]
+    kinds = data.get("kinds", all_kinds)
+    if not isinstance(kinds, list) or any(k not in all_kinds for k in kinds):
+        raise SpecError(path, "kinds", f"expected a list of kinds from {all_kinds}")
+    texts: list[str] = []
+    for L in lengths:
+        if "step" in kinds:
+            texts.append(
+                f'kind = "step"\nswing = "left"\nstep_length = {L!r}\n{common}{step_ph}{weights}'
+            )
+        if "zmp_shift" in kinds:
+            texts.append(
+                f'kind = "zmp_shift"\nfront = "left"\nstep_length = {L!r}\n{common}'
+                f"{_phase_toml('shift', ph['zmp_shift'])}{weights}"
+            )
+        for kind in ("start", "stop"):
+            if kind in kinds:
+                shift = _phase_toml("shift", ph["stand_shift"])
+                texts.append(
+                    f'kind = "{kind}"\nswing = "left"\nstep_length = {L!r}\n{common}'
+                    f"{shift}{step_ph}{weights}"
+                )
+    if "transition" in kinds:
+        for a, b in zip(lengths, lengths[1:], strict=False):
+            for L1, L2 in ((a, b), (b, a)):
+                texts.append(
+                    f'kind = "transition"\nswing = "left"\nfrom_step_length = {L1!r}\n'
+                    f"to_step_length = {L2!r}\n{common}{step_ph}{weights}"
+                )
+    return [parse_spec(t, path) for t in texts]
+
+
+def folder_specs(folder: str | Path) -> list[StepSpec]:
+    """The specifications a robot folder defines (``library.toml``, else its ``*.toml``)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise SpecError(folder, "<folder>", "not a directory")
+    lib = folder / "library.toml"
+    if lib.is_file():
+        return expand_library(lib)
+    specs = [load_spec(f) for f in sorted(folder.glob("*.toml")) if f.name != "robot.toml"]
+    if not specs:
+        raise SpecError(folder, "<folder>", "no primitive specifications (*.toml) found")
+    return specs
+
+
+# ---------------------------------------------------------------------------------------------
+# workers
+# ---------------------------------------------------------------------------------------------
+_SYNTH: dict[str, Any] = {}
+
+
+def solve_in_worker(text: str, path: str) -> tuple[Any, dict[str, Any]]:
+    """Solve one specification (run in a worker process); returns (primitive, solver stats)."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from .robot import load_robot
+    from .synthesis import StepSynthesizer
+
+    spec = parse_spec(text, path)
+    key = str(spec.robot_path)
+    if key not in _SYNTH:
+        _SYNTH[key] = StepSynthesizer(load_robot(spec.robot_path))
+    syn = _SYNTH[key]
+    t0 = time.perf_counter()
+    prim, res = syn.solve(spec)
+    stats = {
+        "found": res.found,
+        "status": res.status,
+        "iterations": res.iterations,
+        "solve_time": res.solve_time,
+        "build_time": res.build_time,
+        "wall": time.perf_counter() - t0,
+    }
+    return prim, stats
+
+
+@dataclass
+class BuildRow:
+    """One line of the build summary."""
+
+    name: str
+    status: str
+    iterations: int | None = None
+    seconds: float | None = None
+    energy: float | None = None
+    margin: float | None = None
+
+
+class _Pool:
+    """A process pool, or a Dask distributed client when a scheduler address is given."""
+
+    def __init__(self, workers: int, scheduler: str | None) -> None:
+        self.dask = None
+        if scheduler:
+            from dask.distributed import Client
+
+            self.dask = Client(scheduler)
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+
+    def submit(self, fn: Callable, *args):
+        if self.dask is not None:
+            return self.dask.submit(fn, *args, pure=False)
+        return self.pool.submit(fn, *args)
+
+    def as_completed(self, futures: Iterable):
+        if self.dask is not None:
+            from dask.distributed import as_completed
+
+            return as_completed(list(futures))
+        from concurrent.futures import as_completed
+
+        return as_completed(list(futures))
+
+    def close(self) -> None:
+        if self.dask is not None:
+            self.dask.close()
+        else:
+            self.pool.shutdown(cancel_futures=True)
+
+
+def build_library(
+    folder: str | Path,
+    output: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    mirror: bool = True,
+    log: Callable[[str], None] | None = None,
+) -> list[BuildRow]:
+    """Build (or resume) the database of a robot folder; returns the summary rows."""
+    from .database import open_database, write_primitives
+    from .mirror import mirror_name, mirror_primitive
+    from .robot import load_robot
+    from .verify import verify
+
+    log = log or (lambda m: print(m, file=sys.stderr, flush=True))
+    specs = folder_specs(folder)
+    out = Path(output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    done: dict[str, str] = {}
+    if out.exists():
+        with open_database(out) as db:
+            done = db.spec_hashes()
+    biped = load_robot(specs[0].robot_path)
+    from .postures import PostureSolver
+
+    postures = PostureSolver(biped)
+    rows: list[BuildRow] = []
+    todo = []
+    for spec in specs:
+        names = [spec.name] + ([mirror_name(spec.name)] if mirror else [])
+        if all(done.get(n) == spec.spec_hash for n in names):
+            rows.append(BuildRow(spec.name, "stored"))
+            continue
+        todo.append(spec)
+    n_total = len(todo)
+    workers = workers or max(1, min(os.cpu_count() or 1, n_total))
+    log(
+        f"[build] {len(specs)} specifications, {len(specs) - n_total} already stored; "
+        f"solving {n_total} on {'dask ' + scheduler if scheduler else f'{workers} processes'}"
+    )
+    pool = _Pool(workers, scheduler)
+    t_all = time.perf_counter()
+    try:
+        futs = {pool.submit(solve_in_worker, s.text, str(s.path)): s for s in todo}
+        for k, fut in enumerate(pool.as_completed(futs), 1):
+            spec = futs[fut]
+            prim, st = fut.result()
+            entries = []
+            candidates = [prim]
+            if mirror:
+                candidates.append(mirror_primitive(prim, biped))
+            for cand in candidates:
+                if not st["found"]:
+                    rows.append(
+                        BuildRow(
+                            cand.name, f"FAILED ({st['status']})", st["iterations"], st["wall"]
+                        )
+                    )
+                    continue
+                samples = cand.sample(biped, SAMPLE_DT)
+                rep = verify(cand, biped, samples)
+                joins = _joins_postures(cand, biped, postures)
+                if cand.mirrored_from and (not rep.passed or not joins):
+                    # an asymmetric robot: solve the mirrored specification itself
+                    mspec = _mirror_spec(spec)
+                    cand, st2 = solve_in_worker(mspec.text, str(mspec.path))
+                    samples = cand.sample(biped, SAMPLE_DT)
+                    rep = verify(cand, biped, samples)
+                    joins = _joins_postures(cand, biped, postures)
+                cand.spec_hash = spec.spec_hash
+                cand.verification = rep.to_dict()
+                ok = rep.passed and joins
+                rows.append(
+                    BuildRow(
+                        cand.name,
+                        "verified" if ok else "FAILED verification",
+                        st["iterations"],
+                        st["wall"],
+                        rep.mechanical_energy,
+                        rep.min_zmp_margin,
+                    )
+                )
+                if ok:
+                    entries.append((cand, samples, rep))
+            if entries:
+                write_primitives(out, biped, entries, replace=True)
+            log(
+                f"[build {k}/{n_total}] {spec.name}: {st['status']}, {st['iterations']} it, "
+                f"{st['wall']:.1f} s, {time.perf_counter() - t_all:.0f} s elapsed"
+            )
+    finally:
+        pool.close()
+    log(f"[build] done in {time.perf_counter() - t_all:.1f} s -> {out}")
+    return rows
+
+
+def _mirror_spec(spec: StepSpec) -> StepSpec:
+    side = spec.swing.other.value
+    key = "front" if spec.kind is PrimitiveKind.ZMP_SHIFT else "swing"
+    text = spec.text.replace(f'{key} = "{spec.swing.value}"', f'{key} = "{side}"')
+    return parse_spec(text, spec.path)
+
+
+def _joins_postures(prim, biped, postures) -> bool:
+    """Whether the primitive starts and ends at its flags' cached postures (to 1e-9)."""
+    import numpy as np
+
+    from .flags import PostureFlag
+
+    for t, flag in ((0.0, prim.start_flag), (prim.duration, prim.end_flag)):
+        q = postures.posture(PostureFlag.parse(flag)).q_joints
+        if np.abs(prim.joints.evaluate([t])[0] - q).max() > 1e-9:
+            return False
+    return True
