@@ -327,3 +327,46 @@ def test_pre_swing_with_step_length() -> None:
     )
     with pytest.raises(ValueError, match="swing_vertices_world"):
         support_polygon(ContactMode.DOUBLE, stance)
+
+
+def test_hull_with_rounding_noise_on_a_collinear_edge():
+    """Contact points from forward kinematics lie 1e-17 m off a sole edge (found in a stop)."""
+    base = np.array(
+        [
+            [-0.06, -0.045],
+            [0.1, -0.045],
+            [0.1, 0.045],
+            [-0.06, 0.045],
+            [-0.06, 0.115],
+            [-0.06, 0.205],
+        ]
+    )
+    expected = {(-0.06, -0.045), (0.1, -0.045), (0.1, 0.045), (-0.06, 0.205)}
+    for d4, d5 in [(1e-17, -1e-17), (5e-18, 5e-18), (-3e-16, 2e-16), (0.0, -1e-17)]:
+        pts = base.copy()
+        pts[4, 0] += d4
+        pts[5, 0] += d5
+        hull = convex_hull(pts)
+        got = {tuple(np.round(v, 9)) for v in hull.vertices}
+        assert got == expected, f"{d4=} {d5=} {hull.vertices}"
+        assert hull.margin(np.array([-0.0229, -0.0043])) > 0.03
+
+
+def test_hull_of_side_by_side_soles_with_solver_tolerance():
+    """Two soles side by side whose edges are collinear only to 1e-10 m (a stop's landing)."""
+    pts = np.array(
+        [
+            [-0.06, -0.045],
+            [0.1, -0.045],
+            [0.1, 0.045],
+            [-0.06, 0.045],
+            [-0.06 + 1e-10, 0.115],
+            [0.1 - 1e-10, 0.115],
+            [0.1 + 1e-10, 0.205],
+            [-0.06 - 2e-10, 0.205],
+        ]
+    )
+    hull = convex_hull(pts)
+    assert hull.n_vertices == 4, hull.vertices
+    assert abs(hull.area - 0.16 * 0.25) < 1e-9
+    assert hull.margin(np.array([0.0755, -0.0324])) > 0.012

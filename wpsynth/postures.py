@@ -165,21 +165,27 @@ class PostureSolver:
         mirrored = self._mirrored(flag, root, post)
         if mirrored is not None:
             q = mirrored
+            if key not in disk:
+                self._store(key, q)
         elif key in disk:
             q = np.array(disk[key])
         else:
             q = self._solve(flag, root, solver, ng)
-            disk = self._load_disk()
-            disk[key] = q.tolist()
-            f = self._cache_file()
-            f.parent.mkdir(parents=True, exist_ok=True)
-            tmp = f.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(json.dumps(disk, indent=1))
-            os.replace(tmp, f)
+            self._store(key, q)
         p_other, com = (np.array(x).ravel() for x in post(q))
         pst = Posture(flag=flag, root=root, q_joints=q, other_sole_position=p_other, com=com)
         self._memo[key] = pst
         return pst
+
+    def _store(self, key: str, q: np.ndarray) -> None:
+        """Add a posture to the disk cache (atomic replace of the cache file)."""
+        disk = self._load_disk()
+        disk[key] = q.tolist()
+        f = self._cache_file()
+        f.parent.mkdir(parents=True, exist_ok=True)
+        tmp = f.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(disk, indent=1))
+        os.replace(tmp, f)
 
     def _mirrored(self, flag: PostureFlag, root: Side, post) -> np.ndarray | None:
         """The exact mirror image of the left-front twin's posture, if it is valid here.
@@ -193,7 +199,10 @@ class PostureSolver:
 
         if flag.front is None or flag.front is Side.LEFT:
             return None
-        twin = self.posture(mirror_flag(flag))
+        try:
+            twin = self.posture(mirror_flag(flag))
+        except SynthesisFailed:
+            return None  # solve this flag on its own (and report it by its own name)
         q = self.biped.mirror_joints(twin.q_joints)
         p_other, com = (np.array(x).ravel() for x in post(q))
         err = max(

@@ -211,6 +211,51 @@ def convex_hull(points: ArrayLike, tol: float = HULL_TOL) -> ConvexPolygon:
     if not np.all(np.isfinite(pts)):
         raise ValueError("points must be finite")
     eps = tol * max(1.0, float(np.max(np.abs(pts))))
+    # Snap to a grid of 1e-3 eps: coordinates that differ by rounding noise (contact points from
+    # forward kinematics, 1e-17 m off a sole edge) become equal, so the lexicographic order is
+    # the true one; without this a near-vertical collinear edge could lose a hull vertex.
+    # The hull is computed on the snapped points and returned with the caller's coordinates.
+    snapped = np.round(pts / (1e-3 * eps)) * (1e-3 * eps)
+    original = {tuple(q): tuple(p) for q, p in zip(snapped, pts, strict=True)}
+    # Qhull first: the monotone chain below lost a vertex on two side-by-side soles whose edges
+    # are collinear only up to the posture solver's tolerance (1e-10 m); Qhull is robust there.
+    try:
+        from scipy.spatial import ConvexHull, QhullError
+
+        uniq: list[np.ndarray] = []
+        for p in snapped[np.lexsort((snapped[:, 1], snapped[:, 0]))]:
+            if not uniq or np.min(np.linalg.norm(np.asarray(uniq) - p, axis=1)) > eps:
+                uniq.append(p)
+        u = np.asarray(uniq)
+        try:
+            qh = ConvexHull(u) if len(u) >= 3 else None
+        except QhullError:
+            qh = None
+        if qh is not None and qh.volume > eps * float(np.ptp(u, axis=0).max()):
+            hv = [u[i] for i in qh.vertices]  # counter-clockwise in 2-D
+            changed = True
+            while changed and len(hv) > 3:
+                changed = False
+                for i in range(len(hv)):
+                    o, a, b = hv[i - 1], hv[i], hv[(i + 1) % len(hv)]
+                    if _cross2(o, a, b) <= eps * float(np.linalg.norm(b - o)):
+                        del hv[i]
+                        changed = True
+                        break
+            verts = np.asarray(hv)
+            start = int(np.lexsort((verts[:, 1], verts[:, 0]))[0])
+            verts = np.roll(verts, -start, axis=0)
+            return ConvexPolygon(np.array([original[tuple(v)] for v in verts], float))
+    except ImportError:  # pragma: no cover - scipy is a dependency
+        pass
+    return _hull_of_snapped(snapped, eps, original)
+
+
+def _hull_of_snapped(pts: np.ndarray, eps: float, original: dict) -> ConvexPolygon:
+    """Monotone chain on grid-snapped points; vertices mapped back through ``original``."""
+
+    def back(vs) -> np.ndarray:
+        return np.array([original[tuple(v)] for v in np.atleast_2d(vs)], float)
 
     # Lexicographic sort, then merge near-duplicates (they need not be adjacent after sorting).
     pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
@@ -219,7 +264,7 @@ def convex_hull(points: ArrayLike, tol: float = HULL_TOL) -> ConvexPolygon:
         if not unique or np.min(np.linalg.norm(np.asarray(unique) - p, axis=1)) > eps:
             unique.append(p)
     if len(unique) == 1:
-        return ConvexPolygon(unique[0][None, :])
+        return ConvexPolygon(back(unique[0][None, :]))
 
     def keep_turn(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
         # Keep a only if it is a left turn by more than eps from the line o-b.
@@ -254,10 +299,10 @@ def convex_hull(points: ArrayLike, tol: float = HULL_TOL) -> ConvexPolygon:
         end_a = u[np.argmax(np.linalg.norm(u - u[0], axis=1))]
         end_b = u[np.argmax(np.linalg.norm(u - end_a, axis=1))]
         seg = np.vstack([end_a, end_b])
-        return ConvexPolygon(seg[np.lexsort((seg[:, 1], seg[:, 0]))])
+        return ConvexPolygon(back(seg[np.lexsort((seg[:, 1], seg[:, 0]))]))
     verts = np.asarray(hull)
     start = int(np.lexsort((verts[:, 1], verts[:, 0]))[0])
-    return ConvexPolygon(np.roll(verts, -start, axis=0))
+    return ConvexPolygon(back(np.roll(verts, -start, axis=0)))
 
 
 class ContactMode(Enum):

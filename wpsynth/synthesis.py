@@ -487,9 +487,23 @@ class StepSynthesizer:
                     hold(corners, P_o[ip], ph.contact, ph.contact_idx, ph.contact.value)
                 if ph.flat_touchdown_after:  # the sole comes down flat at the phase end
                     hold(corners, P_o[ip + 1], Contact.FLAT, [N - 1], "flat_touchdown")
-                # between those instants the contact is held by a stiff quadratic penalty on
-                # every sample (hard equalities there would be linearly dependent, see above)
-                for iv, coords in CONTACT_ROWS[ph.contact]:
+                if ph.contact is not Contact.FLAT:
+                    # no sole corner below the floor while the foot rolls (samples whose
+                    # state is neither fixed by a posture nor held)
+                    free = [
+                        j
+                        for j in range(N)
+                        if j not in ph.contact_idx
+                        and not (ph.s[j] == 0.0 or (ip == P - 1 and ph.s[j] == 1.0))
+                        and not (ph.flat_touchdown_after and j == N - 1)
+                    ]
+                    if free:
+                        zc = ca.vertcat(*[corners[i, :] for i in z_idx])
+                        con(zc[:, free], 0, np.inf, label="rolling_z")
+                # a flat sole, held at few instants (d - 5 in a ZMP shift), is also held by a
+                # stiff quadratic penalty on every sample (hard equalities there would be
+                # linearly dependent, see above); rolling edges do not need it
+                for iv, coords in CONTACT_ROWS[ph.contact] if ph.contact is Contact.FLAT else ():
                     vtx = CONTACT_VERTICES[ph.contact][iv]
                     rows = [3 * vtx + c for c in coords]
                     target = P_o[ip][[3 * iv + c for c in coords]]
