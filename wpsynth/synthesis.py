@@ -50,7 +50,7 @@ from .dynamics import SymbolicBiped
 from .errors import SynthesisFailed
 from .flags import PostureFlag, Weight
 from .postures import Posture, PostureSolver
-from .primitive import PhaseContact, Primitive
+from .primitive import PhaseContact, Primitive, pyramid_edges
 from .robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
 from .spec import PrimitiveKind, StepSpec
 from .support import convex_hull
@@ -65,10 +65,7 @@ MAX_HALFSPACES = 10
 CONTACT_PENALTY = 1e6  # [1/m^2]: 1 mm of mean contact drift costs as much as 1 J
 
 
-def pyramid(mu: float) -> np.ndarray:
-    """Edges (3 x 4, unit vertical component) of the friction pyramid inscribed in the cone."""
-    m = mu / np.sqrt(2.0)
-    return np.array([[m, -m, m, -m], [m, m, -m, -m], [1.0, 1.0, 1.0, 1.0]])
+pyramid = pyramid_edges  # edges (3 x 4) of the friction pyramid inscribed in the cone
 
 
 DEFAULT_IPOPT = {
