@@ -497,10 +497,10 @@ class StepSynthesizer:
                     if free:
                         zc = ca.vertcat(*[corners[i, :] for i in z_idx])
                         con(zc[:, free], 0, np.inf, label="rolling_z")
-                # a flat sole, held at few instants (d - 5 in a ZMP shift), is also held by a
-                # stiff quadratic penalty on every sample (hard equalities there would be
-                # linearly dependent, see above); rolling edges do not need it
-                for iv, coords in CONTACT_ROWS[ph.contact] if ph.contact is Contact.FLAT else ():
+                # between those instants the contact is also held by a stiff quadratic penalty
+                # on every sample (hard equalities there would be linearly dependent, see
+                # above); without it a rolling toe drifted ~1 mm and its CoP left the edge
+                for iv, coords in CONTACT_ROWS[ph.contact]:
                     vtx = CONTACT_VERTICES[ph.contact][iv]
                     rows = [3 * vtx + c for c in coords]
                     target = P_o[ip][[3 * iv + c for c in coords]]
