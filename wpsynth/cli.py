@@ -46,7 +46,6 @@ def cmd_robot(args: argparse.Namespace) -> int:
 
 
 def _solve_one(spec_path: str | Path):
-    from .primitive import Primitive  # noqa: F401  (type only)
     from .robot import load_robot
     from .spec import load_spec
     from .synthesis import StepSynthesizer
