@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from wpsynth.robot import HEEL_VERTICES, TOE_VERTICES, FootGeometry, Side
 from wpsynth.support import (
     HEEL,
     TOE,
@@ -243,10 +244,10 @@ def test_sole_vertices_layout() -> None:
     left = sole_vertices(TOE_L, HEEL_L, INNER, OUTER, "left")
     right = sole_vertices(TOE_L, HEEL_L, INNER, OUTER, "right")
     np.testing.assert_array_equal(
-        left, [[-0.05, 0.06], [-0.05, -0.04], [0.15, -0.04], [0.15, 0.06]], err_msg="left sole"
+        left, [[-0.05, -0.04], [0.15, -0.04], [0.15, 0.06], [-0.05, 0.06]], err_msg="left sole"
     )
     np.testing.assert_array_equal(
-        right, [[-0.05, 0.04], [-0.05, -0.06], [0.15, -0.06], [0.15, 0.04]], err_msg="right sole"
+        right, [[-0.05, -0.06], [0.15, -0.06], [0.15, 0.04], [-0.05, 0.04]], err_msg="right sole"
     )
     assert signed_area(left) == pytest.approx(0.2 * 0.1), "left CCW with area 0.02"
     assert signed_area(right) == pytest.approx(0.2 * 0.1), "right CCW with area 0.02"
@@ -260,6 +261,11 @@ def test_sole_vertices_layout() -> None:
     )
     with pytest.raises(ValueError):
         sole_vertices(TOE_L, HEEL_L, INNER, OUTER, "middle")
+    # the robot's FootGeometry is this very definition
+    foot = FootGeometry(toe=TOE_L, heel=HEEL_L, inner=INNER, outer=OUTER)
+    np.testing.assert_array_equal(foot.vertices(Side.LEFT), left)
+    np.testing.assert_array_equal(foot.vertices(Side.RIGHT), right)
+    assert (TOE, HEEL) == (TOE_VERTICES, HEEL_VERTICES)
 
 
 def test_place_sole_yaw() -> None:
@@ -268,7 +274,7 @@ def test_place_sole_yaw() -> None:
     # (x, y) -> (-y, x) + (1, 2)
     np.testing.assert_allclose(
         world,
-        [[0.94, 1.95], [1.04, 1.95], [1.04, 2.15], [0.94, 2.15]],
+        [[1.04, 1.95], [1.04, 2.15], [0.94, 2.15], [0.94, 1.95]],
         atol=1e-15,
         err_msg="90 deg yaw",
     )

@@ -90,15 +90,11 @@ class FootGeometry:
         """Sole corners (4x2, counter-clockwise, in the sole frame) of the foot on ``side``.
 
         Order: heel-right, toe-right, toe-left, heel-left (so indices 1, 2 are the toe edge and
-        3, 0 the heel edge). The inner side of the left foot is -y, of the right foot +y.
+        3, 0 the heel edge), see :func:`wpsynth.support.sole_vertices`.
         """
-        if side is Side.LEFT:
-            y_lo, y_hi = -self.inner, self.outer
-        else:
-            y_lo, y_hi = -self.outer, self.inner
-        return np.array(
-            [[-self.heel, y_lo], [self.toe, y_lo], [self.toe, y_hi], [-self.heel, y_hi]]
-        )
+        from .support import sole_vertices
+
+        return sole_vertices(self.toe, self.heel, self.inner, self.outer, side.value)
 
     @property
     def length(self) -> float:
@@ -111,8 +107,8 @@ class FootGeometry:
         return self.inner + self.outer
 
 
-TOE_VERTICES = (1, 2)
-HEEL_VERTICES = (3, 0)
+TOE_VERTICES = (1, 2)  # = wpsynth.support.TOE
+HEEL_VERTICES = (3, 0)  # = wpsynth.support.HEEL
 
 
 @dataclass(frozen=True)

@@ -24,10 +24,10 @@ __all__ = [
 HULL_TOL: float = 1e-12
 """Default relative tolerance of :func:`convex_hull` (times ``max(1, max |coordinate|)``) [-]."""
 
-HEEL: tuple[int, int] = (0, 1)
+HEEL: tuple[int, int] = (3, 0)
 """Row indices of the heel-edge corners in the output of :func:`sole_vertices`."""
 
-TOE: tuple[int, int] = (2, 3)
+TOE: tuple[int, int] = (1, 2)
 """Row indices of the toe-edge corners in the output of :func:`sole_vertices`."""
 
 
@@ -337,8 +337,11 @@ def sole_vertices(toe: float, heel: float, inner: float, outer: float, side: str
     Returns
     -------
     np.ndarray
-        Rows in the fixed order ``[(-heel, y_max), (-heel, y_min), (+toe, y_min), (+toe, y_max)]``:
-        rows :data:`HEEL` = (0, 1) are the heel edge, rows :data:`TOE` = (2, 3) the toe edge.
+        Rows in the fixed order ``[(-heel, y_min), (+toe, y_min), (+toe, y_max), (-heel, y_max)]``:
+        rows :data:`TOE` = (1, 2) are the toe edge, rows :data:`HEEL` = (3, 0) the heel edge.
+        The two feet's vertex lists are y-mirrors of each other in reverse order (left vertex
+        i <-> right vertex 3 - i), which :mod:`wpsynth.mirror` relies on. This is the one
+        definition of the sole corners (``FootGeometry.vertices`` calls it).
     """
     if side == "left":
         y_min, y_max = -inner, outer
@@ -348,7 +351,7 @@ def sole_vertices(toe: float, heel: float, inner: float, outer: float, side: str
         raise ValueError(f"side must be 'left' or 'right', got {side!r}")
     if not (toe + heel > 0.0 and y_max - y_min > 0.0):
         raise ValueError("sole must have positive length (toe + heel) and width (inner + outer)")
-    return np.array([[-heel, y_max], [-heel, y_min], [toe, y_min], [toe, y_max]], dtype=float)
+    return np.array([[-heel, y_min], [toe, y_min], [toe, y_max], [-heel, y_max]], dtype=float)
 
 
 def toe_edge(toe: float, heel: float, inner: float, outer: float, side: str) -> np.ndarray:
