@@ -1,4 +1,4 @@
-"""Command-line interface: ``wpsynth robot|solve|verify|plot|build``."""
+"""Command-line interface: ``wpsynth robot|solve|verify|plot|build|ls|next|plan|simulate``."""
 
 from __future__ import annotations
 
@@ -124,11 +124,18 @@ def cmd_verify(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     """Draw the report-style figures of a primitive."""
     from .database import open_database
+    from .gait import gait_names
     from .plotting import save_primitive_figures
     from .robot import load_robot_from_file
 
+    gaits = gait_names(args.file)
+    if gaits and (args.name is None or args.name in gaits):
+        return _plot_gait(args, args.name or gaits[0])
     with open_database(args.file) as db:
         biped = load_robot_from_file(args.file)
+        if not db.names():
+            print(f"error: {args.file}: no primitives to plot", file=sys.stderr)
+            return 2
         name = args.name or db.names()[0]
         prim = db.primitive(name)
         samples = db.samples(name)
@@ -136,6 +143,84 @@ def cmd_plot(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     for p in save_primitive_figures(prim, biped, samples, out, name):
         print(p)
+    return 0
+
+
+def _plot_gait(args: argparse.Namespace, name: str) -> int:
+    from .gait import read_gait
+    from .plotting import save_gait_figures
+    from .robot import load_robot_from_file
+
+    gf = read_gait(args.file, name)
+    biped = load_robot_from_file(args.file)
+    out = Path(args.output or ".")
+    for p in save_gait_figures(biped, gf.samples, gf.footsteps, gf.sequence, out, name):
+        print(p)
+    return 0
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    """Plan a straight walk over a database, verify it densely, export it (HDF5 + CSV)."""
+    from .database import open_database
+    from .gait import build_gait, verify_gait, write_gait, write_gait_csv
+    from .planner import FlagGraph, plan_distance, plan_step_lengths
+
+    if (args.distance is None) == (args.step_lengths is None):
+        print("error: give exactly one of --distance and --step-lengths", file=sys.stderr)
+        return 2
+    with open_database(args.db) as db:
+        graph = FlagGraph.from_database(db)
+        if args.distance is not None:
+            plan = plan_distance(graph, args.distance, args.step_length)
+        else:
+            try:
+                lengths = [float(x) for x in args.step_lengths.split(",") if x.strip()]
+            except ValueError:
+                print(
+                    f"error: --step-lengths: expected comma-separated metres, got "
+                    f"{args.step_lengths!r}",
+                    file=sys.stderr,
+                )
+                return 2
+            plan = plan_step_lengths(graph, lengths)
+        req = "" if plan.requested is None else f" (requested {plan.requested:.4f} m)"
+        print(
+            f"plan             {len(plan.names)} primitives, {plan.n_steps} that move a foot, "
+            f"{plan.duration:.2f} s, planned in {1e3 * plan.plan_time:.1f} ms"
+        )
+        print(f"distance         {plan.distance:.4f} m{req}")
+        print(
+            f"step lengths     {', '.join(f'{L:.3f}' for L in dict.fromkeys(plan.step_lengths))} m"
+        )
+        print(f"energy           {plan.energy:.2f} J (sum of the stored primitives)")
+        for note in plan.notes:
+            print(f"note             {note}")
+        gait = build_gait(db, plan, args.name)
+    print(f"{'#':>4}  {'primitive':<34}{'t start':>9}{'duration':>9}  stance root at (x, y)")
+    for i, sgm in enumerate(gait.segments):
+        x, y = sgm.placement.translation[:2]
+        print(
+            f"{i:>4}  {sgm.primitive.name:<34}{sgm.t0:>9.3f}{sgm.primitive.duration:>9.3f}  "
+            f"{sgm.primitive.root.value:<5} ({x:+.4f}, {y:+.4f})"
+        )
+    _log(f"[wpsynth] sampling the gait on a {1e3 * gait.grid_step():.1f} ms grid ...")
+    samples = gait.sample()
+    if args.no_verify:
+        print("verification     skipped (--no-verify): nothing written", file=sys.stderr)
+        return 0
+    _log(f"[wpsynth] dense 1 kHz verification of {gait.duration:.1f} s ...")
+    report = verify_gait(gait, samples)
+    print(report.summary() if args.verbose else report.summary().splitlines()[-1])
+    if not report.passed:
+        for f in report.failures():
+            print(f"  fails: {f}", file=sys.stderr)
+        print("error: the gait fails the dense verification; nothing written", file=sys.stderr)
+        return 3
+    out = Path(args.output)
+    write_gait(out, gait, args.db, samples, report)
+    csv_path = Path(args.csv) if args.csv else out.with_suffix(".csv")
+    write_gait_csv(csv_path, gait.biped, samples)
+    print(f"written          {out}:/gaits/{gait.name} ({samples['t'].size} samples), {csv_path}")
     return 0
 
 
@@ -191,11 +276,45 @@ def cmd_next(args: argparse.Namespace) -> int:
             print(f"error: {args.db}: no primitive {args.name!r}", file=sys.stderr)
             return 2
         end = db.entry(args.name).end_flag
-        nxt = [n for n in db.names() if db.entry(n).start_flag == end]
+        nxt = db.successors(args.name)
         print(f"{args.name} ends at {end}; {len(nxt)} successors:")
-        for n in nxt:
-            print(f"  {n}")
+        for e in nxt:
+            print(f"  {e.name:<36}{e.kind:<11}-> {e.end_flag}")
     return 0
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Replay primitives or gaits of a file in MuJoCo; 0 only if every replay passes."""
+    if args.video:
+        os.environ.setdefault("MUJOCO_GL", "egl")  # headless OpenGL for MuJoCo's renderer
+    from .robot import load_robot_from_file
+    from .simulate import (
+        SimulationError,
+        SimulationParameters,
+        build_sim_model,
+        replay,
+        run_samples,
+        save_video,
+        select_runs,
+        video_paths,
+    )
+
+    runs = select_runs(args.db, args.names, args.gait or ())
+    if args.kp_per_kg < 0 or args.kd_per_kg < 0:
+        raise SimulationError(f"{args.db}: --kp-per-kg and --kd-per-kg must be >= 0")
+    videos = video_paths(args.video, [n for _, n in runs]) if args.video else {}
+    biped = load_robot_from_file(args.db)
+    params = SimulationParameters(kp_per_kg=args.kp_per_kg, kd_per_kg=args.kd_per_kg)
+    sim = build_sim_model(biped, params)
+    failed = 0
+    for kind, name in runs:
+        rep = replay(biped, run_samples(args.db, kind, name), name=f"{kind} {name}", sim=sim)
+        print(rep.summary(), flush=True)
+        if name in videos:
+            print(f"  video {videos[name]} ({save_video(sim, rep, videos[name])})", flush=True)
+        failed += not rep.passed
+    print(f"{len(runs) - failed} of {len(runs)} replays passed the physics checks")
+    return 3 if failed else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -225,6 +344,17 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--scheduler", default=None, help="Dask distributed scheduler address")
     b.add_argument("--no-mirror", action="store_true", help="solve right primitives too")
     b.set_defaults(func=cmd_build)
+    pn = sub.add_parser("plan", help="plan, verify and export a straight walk")
+    pn.add_argument("db", help="primitive database (wpsynth build)")
+    pn.add_argument("--distance", type=float, help="forward displacement of the feet [m]")
+    pn.add_argument("--step-length", type=float, help="preferred step length [m]")
+    pn.add_argument("--step-lengths", help="explicit step lengths [m], comma-separated")
+    pn.add_argument("-o", "--output", default="gait.h5", help="gait file (default: gait.h5)")
+    pn.add_argument("--csv", help="CSV file (default: the output with suffix .csv)")
+    pn.add_argument("--name", default="walk", help="gait name in the file (default: walk)")
+    pn.add_argument("--no-verify", action="store_true", help="plan only; write nothing")
+    pn.add_argument("-v", "--verbose", action="store_true", help="print every check")
+    pn.set_defaults(func=cmd_plan)
     ls = sub.add_parser("ls", help="list the primitives of a database")
     ls.add_argument("db")
     ls.set_defaults(func=cmd_ls)
@@ -232,6 +362,14 @@ def build_parser() -> argparse.ArgumentParser:
     nx.add_argument("db")
     nx.add_argument("name")
     nx.set_defaults(func=cmd_next)
+    sm = sub.add_parser("simulate", help="replay primitives or gaits in MuJoCo (physics check)")
+    sm.add_argument("db", help="primitive database or gait file (HDF5)")
+    sm.add_argument("names", nargs="*", metavar="NAME", help="primitives (default: all)")
+    sm.add_argument("--gait", action="append", metavar="GAITNAME", help="a gait of /gaits")
+    sm.add_argument("--kp-per-kg", type=float, default=25.0, help="N m/rad per kg (25)")
+    sm.add_argument("--kd-per-kg", type=float, default=1.0, help="N m s/rad per kg (1)")
+    sm.add_argument("--video", help="write the replay as out.gif or out.mp4")
+    sm.set_defaults(func=cmd_simulate)
     return p
 
 

@@ -707,6 +707,37 @@ class PrimitiveDatabase:
         except Exception as exc:
             raise self._fail(name, exc) from exc
 
+    def entries(self) -> list[PrimitiveEntry]:
+        """Every stored primitive's attributes, sorted by name."""
+        return [self.entry(n) for n in self.names()]
+
+    def filter(
+        self,
+        kind: str | None = None,
+        start_flag: str | None = None,
+        end_flag: str | None = None,
+        stance: Side | None = None,
+    ) -> list[PrimitiveEntry]:
+        """The primitives of a kind, start flag, end flag and/or stance (None: any)."""
+        return [
+            e
+            for e in self.entries()
+            if (kind is None or e.kind == kind)
+            and (start_flag is None or e.start_flag == start_flag)
+            and (end_flag is None or e.end_flag == end_flag)
+            and (stance is None or e.stance is stance)
+        ]
+
+    def successors(self, name: str) -> list[PrimitiveEntry]:
+        """The primitives that may follow ``name``: their start flag is its end flag."""
+        return self.filter(start_flag=self.entry(name).end_flag)
+
+    def flag_graph(self):  # -> wpsynth.planner.FlagGraph (imported lazily: no cycle)
+        """The flag graph of the stored primitives (:class:`wpsynth.planner.FlagGraph`)."""
+        from .planner import FlagGraph
+
+        return FlagGraph(self.entries())
+
     def spec_hashes(self) -> dict[str, str]:
         """Primitive name -> hash of the specification it was solved from."""
         out = {}

@@ -41,7 +41,10 @@ __all__ = [
     "phase_sample_bounds",
     "plot_joints",
     "plot_stick",
+    "plot_gait_joints",
+    "plot_gait_path",
     "plot_zmp",
+    "save_gait_figures",
     "save_primitive_figures",
     "support_polygons",
 ]
@@ -491,6 +494,118 @@ def save_primitive_figures(
     paths = []
     for suffix, fn in (("zmp", plot_zmp), ("joints", plot_joints), ("stick", plot_stick)):
         fig = fn(prim, biped, samples)
+        path = out / f"{stem}_{suffix}.png"
+        fig.savefig(path, dpi=_DPI)
+        fig.clear()
+        paths.append(path)
+    return paths
+
+
+# ---------------------------------------------------------------------------------------------
+# gaits
+# ---------------------------------------------------------------------------------------------
+def plot_gait_path(
+    biped: Biped,
+    samples: dict[str, np.ndarray],
+    footsteps: dict[str, np.ndarray],
+    sequence: dict[str, np.ndarray] | None = None,
+) -> Figure:
+    """Top view of a walk: every footprint, the ZMP path and the FCoM path (world frame); below,
+    x(t) and y(t) of ZMP and FCoM with the primitive joins marked.
+
+    ``samples``, ``footsteps`` and ``sequence`` are the datasets of ``/gaits/<name>`` (see
+    :func:`wpsynth.gait.read_gait`).
+    """
+    fig = Figure(figsize=(12, 8), layout="constrained")
+    gs = fig.add_gridspec(3, 1, height_ratios=[1.3, 1, 1])
+    ax = fig.add_subplot(gs[0])
+    for i, (side, p, yaw) in enumerate(
+        zip(footsteps["side"], footsteps["position"], footsteps["yaw"], strict=True)
+    ):
+        s = Side(str(side))
+        c, sn = np.cos(yaw), np.sin(yaw)
+        v = biped.foot.vertices(s) @ np.array([[c, sn], [-sn, c]]) + p[:2]
+        ax.fill(v[:, 0], v[:, 1], color=SIDE_COLORS[s], alpha=0.18, lw=0)
+        ax.plot(*np.vstack([v, v[:1]]).T, color=SIDE_COLORS[s], lw=0.8)
+        ax.annotate(str(i), p[:2], fontsize=6, ha="center", va="center", color=SIDE_COLORS[s])
+    zmp, com = samples["zmp"], samples["com"]
+    ax.plot(zmp[:, 0], zmp[:, 1], color="k", lw=1.0, label="ZMP")
+    ax.plot(com[:, 0], com[:, 1], color="tab:green", lw=1.0, ls="--", label="FCoM")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(
+        handles=[
+            Patch(color=SIDE_COLORS[Side.LEFT], alpha=0.4, label="left footprints"),
+            Patch(color=SIDE_COLORS[Side.RIGHT], alpha=0.4, label="right footprints"),
+            Line2D([], [], color="k", label="ZMP"),
+            Line2D([], [], color="tab:green", ls="--", label="FCoM"),
+        ],
+        loc="upper left",
+        fontsize=8,
+        ncols=4,
+    )
+    ax.set_title(f"{biped.name}: footprints, ZMP and FCoM over the walk")
+    t = samples["t"]
+    joins = [] if sequence is None else list(np.asarray(sequence["t_start"])[1:])
+    for k, (lab, axis) in enumerate((("x", 0), ("y", 1))):
+        a = fig.add_subplot(gs[k + 1])
+        a.plot(t, zmp[:, axis], color="k", lw=0.9, label=f"ZMP {lab}")
+        a.plot(t, com[:, axis], color="tab:green", lw=0.9, ls="--", label=f"FCoM {lab}")
+        for tj in joins:
+            a.axvline(tj, color="0.8", lw=0.5, zorder=0)
+        a.set_ylabel(f"{lab} [m]")
+        a.legend(loc="upper left", fontsize=8)
+        if k == 1:
+            a.set_xlabel("t [s] (grey: joins between primitives)")
+    return fig
+
+
+def plot_gait_joints(
+    biped: Biped, samples: dict[str, np.ndarray], sequence: dict[str, np.ndarray] | None = None
+) -> Figure:
+    """Joint angles and torques of a walk against time, per leg, joins marked."""
+    cols = _leg_joint_columns(biped)
+    fig = Figure(figsize=(12, 8), layout="constrained")
+    axs = fig.subplots(2, 2, sharex=True, squeeze=False)
+    t = samples["t"]
+    joins = [] if sequence is None else list(np.asarray(sequence["t_start"])[1:])
+    for c, side in enumerate((Side.LEFT, Side.RIGHT)):
+        for r, (key, unit) in enumerate((("joint_position", "rad"), ("joint_torque", "N m"))):
+            a = axs[r][c]
+            for j in cols[side]:
+                a.plot(
+                    t,
+                    samples[key][:, j],
+                    lw=0.8,
+                    label=_short_joint_name(biped.joint_names[j], side),
+                )
+            for tj in joins:
+                a.axvline(tj, color="0.85", lw=0.5, zorder=0)
+            a.set_ylabel(f"{key.split('_')[1]} [{unit}]")
+            a.set_title(f"{side.value} leg")
+            if r == 1:
+                a.set_xlabel("t [s]")
+            a.legend(fontsize=7, ncols=3, loc="upper right")
+    return fig
+
+
+def save_gait_figures(
+    biped: Biped,
+    samples: dict[str, np.ndarray],
+    footsteps: dict[str, np.ndarray],
+    sequence: dict[str, np.ndarray] | None,
+    out_dir: str | Path,
+    stem: str,
+) -> list[Path]:
+    """Write ``{stem}_path.png`` (footprints, ZMP, FCoM) and ``{stem}_joints.png``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for suffix, fig in (
+        ("path", plot_gait_path(biped, samples, footsteps, sequence)),
+        ("joints", plot_gait_joints(biped, samples, sequence)),
+    ):
         path = out / f"{stem}_{suffix}.png"
         fig.savefig(path, dpi=_DPI)
         fig.clear()

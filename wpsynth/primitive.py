@@ -100,16 +100,18 @@ class Primitive:
         """Other-contact corner forces at times ``t``: phase index per time and a list of
         (k x 3) force arrays (empty where that phase has no other contact).
         """
-        t = np.atleast_1d(t)
+        t = np.atleast_1d(np.asarray(t, float))
         ph = self.joints.phase_of(t)
-        out = []
-        for ti, p in zip(t, ph, strict=True):
+        out: list[np.ndarray] = [np.zeros((0, 3))] * t.size
+        for p in np.unique(ph):
             C = self.other_forces[p]
             if C is None:
-                out.append(np.zeros((0, 3)))
                 continue
+            sel = np.flatnonzero(ph == p)
             pw = PiecewiseBezier(self.phase_times[p : p + 2] - self.phase_times[p], (C,))
-            out.append(pw.evaluate(np.array([ti - self.phase_times[p]]))[0].reshape(-1, 3))
+            vals = pw.evaluate(t[sel] - self.phase_times[p])
+            for i, v in zip(sel, vals, strict=True):
+                out[i] = v.reshape(-1, 3)
         return ph, out
 
     def sample(self, biped: Biped, dt: float = 0.005) -> dict[str, np.ndarray]:
@@ -158,11 +160,16 @@ def pyramid_edges(mu: float) -> np.ndarray:
 
 def _edge_wrenches(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """6 x 4k matrix: world wrench (about the origin) of a unit weight on each pyramid edge."""
-    cols = []
-    for p in points:
-        for g in edges.T:
-            cols.append(np.concatenate([g, np.cross(p, g)]))
-    return np.array(cols).T
+    P = np.repeat(np.asarray(points, float).reshape(-1, 3), edges.shape[1], axis=0)
+    G = np.tile(edges.T, (len(P) // edges.shape[1], 1))
+    M = np.column_stack(
+        [
+            P[:, 1] * G[:, 2] - P[:, 2] * G[:, 1],
+            P[:, 2] * G[:, 0] - P[:, 0] * G[:, 2],
+            P[:, 0] * G[:, 1] - P[:, 1] * G[:, 0],
+        ]
+    )
+    return np.hstack([G, M]).T
 
 
 def split_ground_wrench(
@@ -212,9 +219,15 @@ def split_ground_wrench(
 
 
 def _wrench_of_points(points: np.ndarray, forces: np.ndarray) -> np.ndarray:
-    f = forces.sum(axis=0)
-    mom = np.cross(points, forces).sum(axis=0)
-    return np.concatenate([f, mom])
+    P, f = np.asarray(points, float), np.asarray(forces, float)
+    mom = np.column_stack(
+        [
+            P[:, 1] * f[:, 2] - P[:, 2] * f[:, 1],
+            P[:, 2] * f[:, 0] - P[:, 0] * f[:, 2],
+            P[:, 0] * f[:, 1] - P[:, 1] * f[:, 0],
+        ]
+    ).sum(axis=0)
+    return np.concatenate([f.sum(axis=0), mom])
 
 
 def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndarray]:

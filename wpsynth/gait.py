@@ -1,0 +1,870 @@
+"""A walk: planned primitives placed in the world, concatenated, verified and exported.
+
+**Placement.** Each primitive is stored in the frame of its root sole. A gait places primitive
+*i* by the world pose ``M_i`` of that sole, known from the accumulated foot placements: the walk
+begins at ``stand`` with the world origin midway between the two sole frames (x forward, z up,
+floor z = 0); after each primitive the pose of the foot it moved becomes ``M_i * T_i(T)``, with
+``T_i(t)`` the pose of the non-root sole in the root frame (pinocchio forward kinematics of the
+stored joints). Before a primitive is placed, ``M_i * T_i(0)`` must equal the pose the other foot
+already has (1e-6 m / 1e-6 rad), otherwise the sequence is refused.
+
+**World samples.** A primitive's samples (:func:`wpsynth.primitive.sample_at`) are mapped with
+``M = (R, o)``: positions ``R p + o``, orientations ``R · Q``, velocities and accelerations
+``R v``, the ZMP as a point of the floor, and the contact wrenches ``f' = R f``,
+``m' = R m + o × f'`` (moments about the world origin).
+
+**Grid.** The gait is sampled on one uniform grid of step ``dt <= 5 ms`` that holds every join
+instant exactly once: ``dt`` is the largest ``5 ms / k`` (k = 1 … 50) of which every primitive's
+duration is an integer multiple; a sample at a join belongs to the later primitive (its state
+equals the earlier one's end, which the verification checks).
+
+**Verification** (:func:`verify_gait`) recomputes, independently of the primitives' own frames,
+the whole walk in the world frame with pinocchio on a 1 kHz grid: the ground wrench the motion
+needs (rnea of the world-frame state), the ZMP and the support polygon of the contact vertices
+(placed by forward kinematics in the world), contact-vertex slip over every contiguous contact
+interval *across joins* (a foot that stays down through several primitives must not move),
+penetration, the torques (rnea with the contact wrenches) against the limits, per-foot normal
+force, friction and CoP, and the state at every join (joint position, velocity, acceleration,
+torque, contact wrenches and base pose on both sides). The stored 5 ms samples are checked as
+data against the same recomputation (``stored.`` checks).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+import pinocchio as pin
+
+from .database import (
+    LIBVER,
+    SAMPLE_FIELDS,
+    DatabaseError,
+    PrimitiveDatabase,
+    _fsync,
+    _fsync_dir,
+    _one_line,
+    _write_dataset,
+    _write_robot,
+    _write_root,
+    open_database,
+)
+from .errors import WpsynthError
+from .planner import Plan
+from .primitive import Primitive, rooted_base_state, sample_at
+from .robot import Biped, Side
+from .support import convex_hull
+from .verify import (
+    COM_ERROR_MAX,
+    FRICTION_SLACK,
+    MM,
+    NORMAL_FORCE_MIN,
+    PENETRATION_MIN,
+    POSITION_SLACK,
+    SLIP_MAX,
+    TORQUE_ERROR_MAX,
+    TORQUE_RATIO,
+    VELOCITY_RATIO,
+    ZMP_ERROR_MAX,
+    CheckResult,
+    VerificationReport,
+    _add,
+    _result,
+)
+
+GAIT_DT = 0.005  # [s] the exported grid
+PLACEMENT_TOL = 1e-6  # [m], [rad]: the other foot is where the previous primitives left it
+ZMP_MARGIN_MIN = -1e-3  # [m] as the primitive verifier
+CONTACT_HEIGHT = 1e-3  # [m] a scheduled contact vertex must be this close to the floor
+LOAD_FRACTION = 1e-4  # a foot is loaded when F_z > this * m g
+COP_MARGIN_MIN = -1e-3  # [m]
+# a join: both sides of it must agree (the boundary postures are exact)
+JOIN_Q_MAX = 1e-8  # [rad]
+JOIN_V_MAX = 1e-6  # [rad/s]
+JOIN_A_MAX = 1e-4  # [rad/s^2]
+JOIN_TAU_MAX = 1e-3  # [N m]
+JOIN_WRENCH_MAX = 1e-3  # [N, N m]
+JOIN_BASE_MAX = 1e-6  # [m]
+
+
+class GaitError(WpsynthError):
+    """A primitive sequence that cannot be concatenated, or an unreadable gait file."""
+
+
+@dataclass(frozen=True)
+class Footstep:
+    """Where a foot stands during part of the walk.
+
+    Attributes
+    ----------
+    index: Running number (0 and 1: the initial standing feet).
+    side: The foot.
+    position: World position of its sole frame origin [m].
+    yaw: Heading of the sole frame about z [rad].
+    t_from, t_to: The foot is on the floor there from ``t_from`` (touch-down) to ``t_to``
+        (lift-off, or the end of the walk) [s].
+    primitive: The primitive that placed it ('' for the initial feet).
+    """
+
+    index: int
+    side: Side
+    position: np.ndarray
+    yaw: float
+    t_from: float
+    t_to: float
+    primitive: str = ""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One placed primitive: ``primitive`` runs from ``t0`` with its root sole at ``placement``."""
+
+    primitive: Primitive
+    t0: float
+    placement: pin.SE3
+
+    @property
+    def t1(self) -> float:
+        """End time [s]."""
+        return self.t0 + self.primitive.duration
+
+
+def _other_sole_pose(prim: Primitive, biped: Biped, t: float) -> pin.SE3:
+    """Pose of the non-root sole in the root sole frame at time ``t`` (pinocchio FK)."""
+    qj = prim.joints.evaluate([t])[0]
+    z = np.zeros_like(qj)
+    q, _, _ = rooted_base_state(biped, prim.root, qj, z, z)
+    d = biped.model.createData()
+    pin.framesForwardKinematics(biped.model, d, q)
+    return d.oMf[biped.sole_frame_ids[prim.other]].copy()
+
+
+def _yaw(M: pin.SE3) -> float:
+    R = M.rotation
+    return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+def to_world(samples: dict[str, np.ndarray], M: pin.SE3) -> dict[str, np.ndarray]:
+    """Map samples of a primitive (root frame) to the world by the root sole pose ``M``."""
+    R, o = M.rotation, M.translation
+    out = dict(samples)
+    out["base_position"] = samples["base_position"] @ R.T + o
+    qR = pin.Quaternion(R)
+    out["base_quaternion"] = np.array(
+        [(qR * pin.Quaternion(np.asarray(qq, float))).coeffs() for qq in samples["base_quaternion"]]
+    ).reshape(-1, 4)
+    for k in (
+        "base_linear_velocity",
+        "base_angular_velocity",
+        "base_linear_acceleration",
+        "base_angular_acceleration",
+    ):
+        out[k] = samples[k] @ R.T
+    out["com"] = samples["com"] @ R.T + o
+    z = np.column_stack([samples["zmp"], np.zeros(len(samples["zmp"]))])
+    out["zmp"] = (z @ R.T + o)[:, :2]
+    for s in Side:
+        w = samples[f"contact_wrench_{s.value}"]
+        f = w[:, :3] @ R.T
+        m = w[:, 3:] @ R.T + np.cross(o, f)
+        out[f"contact_wrench_{s.value}"] = np.column_stack([f, m])
+    return out
+
+
+class Gait:
+    """A walk: placed primitives, sampled in the world frame (module docstring).
+
+    Attributes
+    ----------
+    name: Gait name (the ``/gaits/<name>`` group).
+    biped: The robot.
+    segments: The placed primitives in order.
+    footsteps: Every foot placement with the interval it is on the floor.
+    plan: The plan it came from (None if built from a sequence).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        biped: Biped,
+        primitives: Sequence[Primitive],
+        plan: Plan | None = None,
+        placements: Sequence[pin.SE3] | None = None,
+    ) -> None:
+        if not primitives:
+            raise GaitError("a gait needs at least one primitive")
+        self.name = name
+        self.biped = biped
+        self.plan = plan
+        self._cache: dict[tuple[str, bytes], dict[str, np.ndarray]] = {}
+        self.segments: list[Segment] = []
+        self.footsteps: list[Footstep] = []
+        self._place(list(primitives), placements)
+
+    # -- construction ----------------------------------------------------------------------
+    def _place(self, prims: list[Primitive], placements: Sequence[pin.SE3] | None) -> None:
+        b = self.biped
+        first = prims[0]
+        T0 = _other_sole_pose(first, b, 0.0)
+        if placements is None:
+            # world origin midway between the two soles of the first posture, x forward
+            mid = 0.5 * T0.translation
+            root_pose = pin.SE3(np.eye(3), -mid)
+        else:
+            root_pose = placements[0]
+        poses = {first.root: root_pose, first.other: root_pose * T0}
+        steps: dict[Side, Footstep] = {}
+        for i, s in enumerate((first.root, first.other)):
+            steps[s] = Footstep(i, s, poses[s].translation.copy(), _yaw(poses[s]), 0.0, 0.0)
+        done: list[Footstep] = []
+        t = 0.0
+        for k, p in enumerate(prims):
+            M = poses[p.root] if placements is None else placements[k]
+            if placements is not None:
+                err = np.abs(M.translation - poses[p.root].translation).max()
+                if err > PLACEMENT_TOL:
+                    raise GaitError(f"{p.name}: stored placement is {err:.2e} m off its foot")
+            start = M * _other_sole_pose(p, b, 0.0)
+            dev = pin.log6(poses[p.other].actInv(start)).vector
+            if np.abs(dev).max() > PLACEMENT_TOL:
+                prev = self.segments[-1].primitive.name if self.segments else "the start"
+                raise GaitError(
+                    f"{p.name} does not continue {prev}: its {p.other.value} foot would start "
+                    f"{np.abs(dev).max():.2e} m/rad away from where it stands"
+                )
+            self.segments.append(Segment(p, t, M))
+            end = M * _other_sole_pose(p, b, p.duration)
+            moved = np.linalg.norm(pin.log6(poses[p.other].actInv(end)).vector) > PLACEMENT_TOL
+            if moved:
+                lift, land = _swing_times(p)
+                old = steps[p.other]
+                done.append(_with_times(old, old.t_from, t + lift))
+                steps[p.other] = Footstep(
+                    0, p.other, end.translation.copy(), _yaw(end), t + land, 0.0, p.name
+                )
+            poses[p.other] = end
+            t += p.duration
+        done += [_with_times(s, s.t_from, t) for s in steps.values()]
+        done.sort(key=lambda s: (s.t_from, s.side.value))
+        self.footsteps = [
+            Footstep(i, s.side, s.position, s.yaw, s.t_from, s.t_to, s.primitive)
+            for i, s in enumerate(done)
+        ]
+        self._final_poses = poses
+
+    # -- timing ------------------------------------------------------------------------------
+    @property
+    def duration(self) -> float:
+        """Total duration [s]."""
+        return self.segments[-1].t1
+
+    @property
+    def join_times(self) -> np.ndarray:
+        """Instants where one primitive ends and the next begins [s]."""
+        return np.array([s.t0 for s in self.segments[1:]])
+
+    @property
+    def names(self) -> list[str]:
+        """The primitive sequence."""
+        return [s.primitive.name for s in self.segments]
+
+    @property
+    def distance(self) -> float:
+        """Forward displacement of the feet (mean of the two feet) from start to end [m]."""
+        first = {fs.side: fs.position for fs in self.footsteps if fs.index < 2}
+        last: dict[Side, np.ndarray] = {}
+        for fs in self.footsteps:
+            last[fs.side] = fs.position
+        return float(np.mean([last[s][0] - first[s][0] for s in Side]))
+
+    def grid_step(self, dt: float = GAIT_DT) -> float:
+        """Largest ``dt / k`` (k <= 50) dividing every primitive duration (module docstring)."""
+        for k in range(1, 51):
+            h = dt / k
+            n = [s.primitive.duration / h for s in self.segments]
+            if all(abs(x - round(x)) < 1e-6 for x in n):
+                return h
+        raise GaitError(
+            f"no grid step <= {dt} s holds every join (durations "
+            f"{sorted({round(s.primitive.duration, 6) for s in self.segments})})"
+        )
+
+    def grid(self, dt: float = GAIT_DT) -> np.ndarray:
+        """The uniform time grid of step :meth:`grid_step` (0 and the end included)."""
+        h = self.grid_step(dt)
+        n = int(round(self.duration / h))
+        return np.arange(n + 1) * h
+
+    def segment_of(self, t: np.ndarray) -> np.ndarray:
+        """Segment index of each time (a join belongs to the later segment)."""
+        starts = np.array([s.t0 for s in self.segments])
+        idx = np.searchsorted(starts, np.asarray(t) + 1e-9, side="right") - 1
+        return np.clip(idx, 0, len(self.segments) - 1)
+
+    # -- sampling ----------------------------------------------------------------------------
+    def _local(self, prim: Primitive, tau: np.ndarray) -> dict[str, np.ndarray]:
+        key = (prim.name, np.round(tau * 1e9).astype(np.int64).tobytes())
+        hit = self._cache.get(key)
+        if hit is None:
+            hit = sample_at(prim, self.biped, tau)
+            self._cache[key] = hit
+        return hit
+
+    def sample_at(self, t: np.ndarray) -> dict[str, np.ndarray]:
+        """World-frame samples (the HDF5 ``samples`` datasets) at gait times ``t`` [s]."""
+        t = np.atleast_1d(np.asarray(t, float))
+        seg = self.segment_of(t)
+        parts = []
+        for i in np.unique(seg):
+            s = self.segments[i]
+            m = seg == i
+            tau = np.clip(t[m] - s.t0, 0.0, s.primitive.duration)
+            w = to_world(self._local(s.primitive, tau), s.placement)
+            w["t"] = t[m]
+            parts.append((np.flatnonzero(m), w))
+        out = {}
+        for k in parts[0][1]:
+            arr = np.zeros((t.size, *np.shape(parts[0][1][k])[1:]))
+            for ix, w in parts:
+                arr[ix] = w[k]
+            out[k] = arr
+        out["t"] = t
+        return out
+
+    def sample(self, dt: float = GAIT_DT) -> dict[str, np.ndarray]:
+        """Samples on :meth:`grid` (``dt`` <= 5 ms by default)."""
+        return self.sample_at(self.grid(dt))
+
+    def contact_groups(self, t: np.ndarray) -> list[tuple[np.ndarray, dict[Side, tuple[int, ...]]]]:
+        """The times ``t`` grouped by (primitive, phase): per group the sample indices and the
+        indices of each foot's sole corners scheduled on the floor (root: all four).
+        """
+        t = np.atleast_1d(np.asarray(t, float))
+        seg = self.segment_of(t)
+        out = []
+        for i in np.unique(seg):
+            s = self.segments[i]
+            p = s.primitive
+            m = np.flatnonzero(seg == i)
+            ph = p.joints.phase_of(np.clip(t[m] - s.t0, 0.0, p.duration))
+            for k in np.unique(ph):
+                sel = m[ph == k]
+                out.append(
+                    (sel, {p.root: (0, 1, 2, 3), p.other: tuple(p.contacts[k].other_vertices)})
+                )
+        return out
+
+
+def _with_times(fs: Footstep, t_from: float, t_to: float) -> Footstep:
+    return Footstep(fs.index, fs.side, fs.position, fs.yaw, t_from, t_to, fs.primitive)
+
+
+def _swing_times(p: Primitive) -> tuple[float, float]:
+    """Lift-off and touch-down of the moving foot (start and end of its airborne phases)."""
+    air = [k for k, c in enumerate(p.contacts) if c.airborne]
+    if not air:
+        return 0.0, p.duration
+    T = p.phase_times
+    return float(T[air[0]]), float(T[air[-1] + 1])
+
+
+def build_gait(db: PrimitiveDatabase, plan: Plan | Sequence[str], name: str = "walk") -> Gait:
+    """Place and concatenate the primitives of ``plan`` (a :class:`Plan` or a name list)."""
+    from .robot import load_robot_from_file
+
+    names = plan.names if isinstance(plan, Plan) else list(plan)
+    biped = load_robot_from_file(db.path)
+    cache: dict[str, Primitive] = {}
+    prims = []
+    for n in names:
+        if n not in cache:
+            cache[n] = db.primitive(n)
+        prims.append(cache[n])
+    for a, b in zip(prims, prims[1:], strict=False):
+        if a.end_flag != b.start_flag:
+            raise GaitError(f"{a.name} ends at {a.end_flag} but {b.name} starts at {b.start_flag}")
+    return Gait(name, biped, prims, plan if isinstance(plan, Plan) else None)
+
+
+# -------------------------------------------------------------------------------------------------
+# verification
+# -------------------------------------------------------------------------------------------------
+class _WorldEval:
+    """Pinocchio recomputation of world-frame samples (no root-frame assumption)."""
+
+    def __init__(self, biped: Biped, S: dict[str, np.ndarray]) -> None:
+        m = biped.model
+        d = m.createData()
+        t = np.asarray(S["t"], float)
+        N, n = t.size, biped.n_joints
+        fids = biped.sole_frame_ids
+        jids = {s: m.frames[fids[s]].parentJoint for s in Side}
+        verts = {s: biped.foot.vertices(s) for s in Side}
+        self.t = t
+        self.W = np.zeros((N, 6))
+        self.com = np.zeros((N, 3))
+        self.tau = np.zeros((N, n))
+        self.vertices = {s: np.zeros((N, 4, 3)) for s in Side}
+        self.wrench = {s: np.asarray(S[f"contact_wrench_{s.value}"], float) for s in Side}
+        for i in range(N):
+            quat = S["base_quaternion"][i] / np.linalg.norm(S["base_quaternion"][i])
+            R = pin.Quaternion(quat).toRotationMatrix()
+            vl = R.T @ S["base_linear_velocity"][i]
+            wl = R.T @ S["base_angular_velocity"][i]
+            al = R.T @ S["base_linear_acceleration"][i] - np.cross(wl, vl)
+            wdl = R.T @ S["base_angular_acceleration"][i]
+            q = np.concatenate([S["base_position"][i], quat, S["joint_position"][i]])
+            v = np.concatenate([vl, wl, S["joint_velocity"][i]])
+            a = np.concatenate([al, wdl, S["joint_acceleration"][i]])
+            self.com[i] = pin.centerOfMass(m, d, q, False)
+            pin.forwardKinematics(m, d, q, v, a)
+            for s in Side:
+                oMf = pin.updateFramePlacement(m, d, fids[s])
+                self.vertices[s][i] = oMf.translation + verts[s] @ oMf.rotation[:, :2].T
+            oMb = d.oMi[1].copy()
+            oMj = {s: d.oMi[jids[s]].copy() for s in Side}
+            tau0 = np.array(pin.rnea(m, d, q, v, a), copy=True)
+            self.W[i] = oMb.act(pin.Force(tau0[:6])).vector
+            fext = [pin.Force.Zero() for _ in range(m.njoints)]
+            for s in Side:
+                fext[jids[s]] = fext[jids[s]] + oMj[s].actInv(pin.Force(self.wrench[s][i]))
+            self.tau[i] = np.array(pin.rnea(m, d, q, v, a, fext), copy=True)[6:]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.zmp = np.column_stack([-self.W[:, 4] / self.W[:, 2], self.W[:, 3] / self.W[:, 2]])
+
+
+def _gait_checks(
+    gait: Gait, S: dict[str, np.ndarray], E: _WorldEval, prefix: str
+) -> dict[str, CheckResult]:
+    b = gait.biped
+    t, N = E.t, E.t.size
+    mg = b.mass * b.gravity
+    mu = b.friction
+    groups = gait.contact_groups(t)
+    on = {sd: np.zeros((N, 4), dtype=bool) for sd in Side}
+    for sel, idx in groups:
+        for sd, vs in idx.items():
+            on[sd][np.ix_(sel, list(vs))] = True
+    checks: dict[str, CheckResult] = {}
+    # ZMP in the support polygon of the scheduled contact vertices (recomputed placements):
+    # the hull's vertex order is taken once per group, its margins per sample
+    margin = np.full(N, np.nan)
+    floor_dev = np.zeros(N)
+    for sel, idx in groups:
+        P = np.concatenate([E.vertices[sd][sel][:, list(vs)] for sd, vs in idx.items() if vs], 1)
+        floor_dev[sel] = np.abs(P[:, :, 2]).max(axis=1)
+        margin[sel] = _hull_margins(P[:, :, :2], E.zmp[sel])
+    margin[~(E.W[:, 2] > 0)] = -1.0
+    _add(checks, _result(prefix + "zmp_margin", margin, t, ZMP_MARGIN_MIN, "mm", "min", MM))
+    _add(checks, _result(prefix + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min"))
+    _add(checks, _result(prefix + "contact_height", floor_dev, t, CONTACT_HEIGHT, "mm", "max", MM))
+    # slip: every scheduled contact vertex, over each contiguous interval it is scheduled down
+    slip = np.zeros(N)
+    det = [""] * N
+    for sd in Side:
+        for v in range(4):
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], on[sd][:, v].astype(int), [0]])))
+            for a, z in zip(edges[::2], edges[1::2], strict=True):
+                p = E.vertices[sd][a:z, v, :2]
+                dv = np.linalg.norm(p - p[0], axis=1)
+                j = int(np.argmax(dv))
+                if dv[j] > slip[a + j]:
+                    slip[a + j] = dv[j]
+                    det[a + j] = f"{sd.value} corner {v} (down since t={t[a]:.3f} s)"
+    _add(checks, _result(prefix + "contact_slip_xy", slip, t, SLIP_MAX, "mm", "max", MM, det))
+    low = np.minimum(E.vertices[Side.LEFT][:, :, 2].min(1), E.vertices[Side.RIGHT][:, :, 2].min(1))
+    _add(checks, _result(prefix + "penetration", low, t, PENETRATION_MIN, "mm", "min", MM))
+    # limits
+    lim = b.limits
+    qj, vj = S["joint_position"], S["joint_velocity"]
+    past = np.maximum(lim.lower - qj, qj - lim.upper).max(axis=1)
+    _add(checks, _result(prefix + "joint_position", past, t, POSITION_SLACK, "rad"))
+    _add(
+        checks,
+        _result(
+            prefix + "joint_velocity",
+            (np.abs(vj) / lim.velocity).max(1),
+            t,
+            VELOCITY_RATIO,
+            "x limit",
+        ),
+    )
+    _add(
+        checks,
+        _result(
+            prefix + "joint_torque", (np.abs(E.tau) / lim.effort).max(1), t, TORQUE_RATIO, "x limit"
+        ),
+    )
+    # per foot: normal force, friction, CoP in its own scheduled contact
+    nf = np.full(N, np.inf)
+    fr = np.full(N, -np.inf)
+    cop = np.full(N, np.inf)
+    airborne = np.zeros(N)
+    for sd in Side:
+        w = E.wrench[sd]
+        down = on[sd].any(axis=1)
+        airborne = np.maximum(airborne, np.where(down, 0.0, np.abs(w).max(axis=1) / mg))
+        nf = np.where(down, np.minimum(nf, w[:, 2]), nf)
+        fr = np.where(down, np.maximum(fr, np.hypot(w[:, 0], w[:, 1]) - mu * w[:, 2]), fr)
+        for sel, idx in groups:
+            vs = idx[sd]
+            if not vs:
+                continue
+            loaded = sel[w[sel, 2] > LOAD_FRACTION * mg]
+            if loaded.size == 0:
+                continue
+            c = np.column_stack([-w[loaded, 4], w[loaded, 3]]) / w[loaded, 2][:, None]
+            mrg = _hull_margins(E.vertices[sd][loaded][:, list(vs), :2], c)
+            cop[loaded] = np.minimum(cop[loaded], mrg)
+    nf[np.isinf(nf)] = np.nan
+    fr[np.isinf(fr)] = np.nan
+    cop[np.isinf(cop)] = np.nan
+    _add(checks, _result(prefix + "normal_force", nf, t, NORMAL_FORCE_MIN, "N", "min"))
+    _add(checks, _result(prefix + "friction", fr, t, FRICTION_SLACK, "N"))
+    _add(checks, _result(prefix + "cop_margin", cop, t, COP_MARGIN_MIN, "mm", "min", MM))
+    _add(checks, _result(prefix + "airborne_wrench", airborne, t, 1e-6, "x mg"))
+    # the contact wrenches carry exactly the ground wrench the motion needs
+    res = E.W - E.wrench[Side.LEFT] - E.wrench[Side.RIGHT]
+    _add(
+        checks,
+        _result(prefix + "wrench_sum_force", np.abs(res[:, :3]).max(1) / mg, t, 1e-3, "x mg"),
+    )
+    _add(
+        checks,
+        _result(prefix + "wrench_sum_moment", np.abs(res[:, 3:]).max(1) / mg, t, 1e-3, "m (x mg)"),
+    )
+    # the samples against the recomputation
+    with np.errstate(invalid="ignore"):
+        zerr = np.linalg.norm(S["zmp"] - E.zmp, axis=1)
+    _add(checks, _result(prefix + "zmp_error", zerr, t, ZMP_ERROR_MAX, "mm", "max", MM))
+    cerr = np.linalg.norm(S["com"] - E.com, axis=1)
+    _add(checks, _result(prefix + "com_error", cerr, t, COM_ERROR_MAX, "mm", "max", MM))
+    terr = (np.abs(S["joint_torque"] - E.tau) / lim.effort).max(1)
+    _add(checks, _result(prefix + "torque_error", terr, t, TORQUE_ERROR_MAX, "x limit"))
+    return checks
+
+
+def _hull_margins(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Signed margins of points (n x 2) in the convex hulls of per-sample point sets (n x m x 2)
+    whose hull has the same vertex order as the first sample's (rigid feet move by < 1.5 mm).
+    """
+    from .verify import _polygon_margins, _segment_margins
+
+    hull = convex_hull(P[0])
+    order = [int(np.argmin(np.linalg.norm(P[0] - v, axis=1))) for v in hull.vertices]
+    if len(order) >= 3:
+        return _polygon_margins(P[:, order], pts)
+    if len(order) == 2:
+        return _segment_margins(P[:, order[0]], P[:, order[1]], pts)
+    return -np.linalg.norm(pts - P[:, order[0]], axis=1)
+
+
+def _join_checks(gait: Gait) -> dict[str, CheckResult]:
+    """Both sides of every join, in the world frame."""
+    checks: dict[str, CheckResult] = {}
+    if len(gait.segments) < 2:
+        return checks
+    rows: dict[str, list[float]] = {k: [] for k in ("q", "v", "a", "tau", "wrench", "base")}
+    tj = []
+    for a, b in zip(gait.segments, gait.segments[1:], strict=False):
+        A = to_world(gait._local(a.primitive, np.array([a.primitive.duration])), a.placement)
+        B = to_world(gait._local(b.primitive, np.array([0.0])), b.placement)
+        tj.append(b.t0)
+        rows["q"].append(np.abs(A["joint_position"] - B["joint_position"]).max())
+        rows["v"].append(np.abs(A["joint_velocity"] - B["joint_velocity"]).max())
+        rows["a"].append(np.abs(A["joint_acceleration"] - B["joint_acceleration"]).max())
+        rows["tau"].append(np.abs(A["joint_torque"] - B["joint_torque"]).max())
+        rows["wrench"].append(
+            max(
+                np.abs(A[f"contact_wrench_{s.value}"] - B[f"contact_wrench_{s.value}"]).max()
+                for s in Side
+            )
+        )
+        rows["base"].append(np.abs(A["base_position"] - B["base_position"]).max())
+    t = np.array(tj)
+    spec = {
+        "q": ("join_joint_position", JOIN_Q_MAX, "rad"),
+        "v": ("join_joint_velocity", JOIN_V_MAX, "rad/s"),
+        "a": ("join_joint_acceleration", JOIN_A_MAX, "rad/s^2"),
+        "tau": ("join_torque_jump", JOIN_TAU_MAX, "N m"),
+        "wrench": ("join_wrench_jump", JOIN_WRENCH_MAX, "N, N m"),
+        "base": ("join_base_position", JOIN_BASE_MAX, "m"),
+    }
+    for k, (name, lim, unit) in spec.items():
+        _add(checks, _result(name, np.array(rows[k]), t, lim, unit))
+    return checks
+
+
+def verify_gait(
+    gait: Gait, samples: dict[str, np.ndarray] | None = None, dt: float = 1e-3
+) -> VerificationReport:
+    """Dense world-frame verification of a whole walk (module docstring)."""
+    t0 = time.perf_counter()
+    t = gait.grid(dt)
+    dense = gait.sample_at(t)
+    E = _WorldEval(gait.biped, dense)
+    checks = _gait_checks(gait, dense, E, "")
+    checks.update(_join_checks(gait))
+    margins = [checks["zmp_margin"].worst / MM]
+    n_stored = 0
+    if samples is not None:
+        ES = _WorldEval(gait.biped, samples)
+        n_stored = ES.t.size
+        checks.update(_gait_checks(gait, samples, ES, "stored."))
+        margins.append(checks["stored.zmp_margin"].worst / MM)
+    power = E.tau * dense["joint_velocity"]
+    mech = float(np.trapezoid(np.abs(power).sum(axis=1), t))
+    pos = float(np.trapezoid(np.maximum(power, 0.0).sum(axis=1), t))
+    dist = gait.distance
+    mg = gait.biped.mass * gait.biped.gravity
+    return VerificationReport(
+        passed=all(c.passed for c in checks.values()),
+        checks=checks,
+        mechanical_energy=mech,
+        positive_work=pos,
+        cost_of_transport=mech / (mg * dist) if dist > 1e-3 else None,
+        min_zmp_margin=float(min(margins)),
+        dt=float(t[1] - t[0]),
+        n_dense=t.size,
+        n_stored=n_stored,
+        verify_time=time.perf_counter() - t0,
+        extras={"distance": dist, "com_displacement": float(E.com[-1, 0] - E.com[0, 0])},
+    )
+
+
+# -------------------------------------------------------------------------------------------------
+# export
+# -------------------------------------------------------------------------------------------------
+GAIT_ATTRS = ("distance", "duration", "mechanical_energy", "min_zmp_margin", "verified", "dt")
+
+
+def write_gait(
+    path: str | Path,
+    gait: Gait,
+    source: str | Path,
+    samples: dict[str, np.ndarray],
+    report: VerificationReport,
+) -> None:
+    """Write ``gait`` as a complete ``wpsynth.primitives`` file, atomically (``docs/format.md``).
+
+    The file holds the root attributes, ``/robot`` and, under ``/primitives``, a copy of every
+    primitive the gait uses (from the database ``source``), and the gait under
+    ``/gaits/<name>``. A gait whose report did not pass is refused; an existing ``path`` is
+    replaced only once the new file is complete (temporary file, fsync, ``os.replace``).
+    """
+    path = Path(path)
+    source = Path(source)
+    if not report.passed:
+        raise GaitError(f"{path}: gait {gait.name!r} failed verification; not written")
+    if path.exists() and source.exists() and os.path.samefile(path, source):
+        raise GaitError(f"{path}: is the database itself; write the gait to another file")
+    tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with h5py.File(tmp, "w", libver=LIBVER) as f, h5py.File(source, "r") as src:
+            _write_root(f)
+            _write_robot(f, gait.biped)
+            prims = f.create_group("primitives")
+            for n in dict.fromkeys(gait.names):
+                src.copy(src["primitives"][n], prims, name=n)
+            g = f.create_group("gaits").create_group(gait.name)
+            _write_gait_group(g, gait, samples, report)
+            f.flush()
+        _fsync(tmp)
+        os.replace(tmp, path)
+    except BaseException as exc:
+        tmp.unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            raise GaitError(f"{path}: writing failed: {_one_line(exc)}") from exc
+        raise
+    _fsync_dir(path.parent)
+
+
+def _write_gait_group(
+    g: h5py.Group, gait: Gait, samples: dict[str, np.ndarray], report: VerificationReport
+) -> None:
+    plan = gait.plan
+    g.attrs["distance"] = float(gait.distance)
+    g.attrs["requested_distance"] = float(
+        plan.requested if plan is not None and plan.requested is not None else np.nan
+    )
+    g.attrs["duration"] = float(gait.duration)
+    g.attrs["mechanical_energy"] = float(report.mechanical_energy)
+    g.attrs["min_zmp_margin"] = float(report.min_zmp_margin)
+    g.attrs["verified"] = bool(report.passed)
+    g.attrs["verification"] = json.dumps(report.to_dict(), sort_keys=True, default=float)
+    g.attrs["dt"] = float(samples["t"][1] - samples["t"][0])
+    g.attrs["notes"] = json.dumps(plan.notes if plan is not None else [])
+    from . import __version__
+
+    g.attrs["wpsynth_version"] = __version__
+    s = g.create_group("samples")
+    for k, (_, units, columns) in SAMPLE_FIELDS.items():
+        _write_dataset(s, k, samples[k], units, columns=columns)
+    s["t"].attrs["columns"] = "time since the start of the walk"
+    q = g.create_group("sequence")
+    segs = gait.segments
+    _write_dataset(q, "name", np.array([x.primitive.name for x in segs], dtype=object))
+    _write_dataset(q, "t_start", np.array([x.t0 for x in segs]), "s")
+    _write_dataset(q, "t_end", np.array([x.t1 for x in segs]), "s")
+    _write_dataset(q, "stance", np.array([x.primitive.root.value for x in segs], dtype=object))
+    _write_dataset(q, "root_position", np.array([x.placement.translation for x in segs]), "m")
+    _write_dataset(
+        q,
+        "root_quaternion",
+        np.array([pin.Quaternion(x.placement.rotation).coeffs() for x in segs]),
+        "1",
+        columns="x y z w",
+    )
+    fs = g.create_group("footsteps")
+    steps = gait.footsteps
+    _write_dataset(fs, "side", np.array([x.side.value for x in steps], dtype=object))
+    _write_dataset(fs, "position", np.array([x.position for x in steps]), "m", columns="x y z")
+    _write_dataset(fs, "yaw", np.array([x.yaw for x in steps]), "rad")
+    _write_dataset(fs, "t_from", np.array([x.t_from for x in steps]), "s")
+    _write_dataset(fs, "t_to", np.array([x.t_to for x in steps]), "s")
+    _write_dataset(fs, "primitive", np.array([x.primitive for x in steps], dtype=object))
+
+
+def write_gait_csv(path: str | Path, biped: Biped, samples: dict[str, np.ndarray]) -> None:
+    """The gait samples as CSV: one row per sample, a header ``name [unit]`` per column."""
+    path = Path(path)
+    cols: list[str] = []
+    data: list[np.ndarray] = []
+    joints = list(biped.joint_names)
+    for k, (_, units, columns) in SAMPLE_FIELDS.items():
+        arr = np.asarray(samples[k], float)
+        arr = arr[:, None] if arr.ndim == 1 else arr
+        names = joints if columns == "/robot/joint_names" else columns.split()
+        if k == "t":
+            names = ["t"]
+        unit = units.split(", ")
+        for j in range(arr.shape[1]):
+            u = unit[j] if len(unit) > 1 else unit[0]
+            cols.append(f"{k}.{names[j]} [{u}]" if k != "t" else "t [s]")
+        data.append(arr)
+    tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
+    try:
+        with tmp.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(cols)
+            for row in np.hstack(data):
+                w.writerow([f"{x:.9g}" for x in row])
+        os.replace(tmp, path)
+    except BaseException as exc:
+        tmp.unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            raise GaitError(f"{path}: writing failed: {_one_line(exc)}") from exc
+        raise
+
+
+@dataclass
+class GaitFile:
+    """A gait read back from a file (see :func:`read_gait`)."""
+
+    path: Path
+    name: str
+    attrs: dict[str, Any]
+    samples: dict[str, np.ndarray]
+    sequence: dict[str, np.ndarray]
+    footsteps: dict[str, np.ndarray]
+    notes: list[str] = field(default_factory=list)
+
+
+def gait_names(path: str | Path) -> list[str]:
+    """Names of the gaits stored in a file (empty for a plain primitive database)."""
+    with open_database(path) as db:
+        g = db._file.get("gaits")
+        return sorted(g.keys()) if g is not None else []
+
+
+def read_gait(path: str | Path, name: str | None = None) -> GaitFile:
+    """Read gait ``name`` (default: the only one) of a gait file."""
+    path = Path(path)
+    with open_database(path) as db:
+        f = db._file
+        g = f.get("gaits")
+        names = sorted(g.keys()) if g is not None else []
+        if not names:
+            raise GaitError(
+                f"{path}: no /gaits group (not a gait file; plan one with wpsynth plan)"
+            )
+        if name is None:
+            if len(names) > 1:
+                raise GaitError(f"{path}: several gaits, name one: {', '.join(names)}")
+            name = names[0]
+        if name not in names:
+            raise GaitError(f"{path}: no gait {name!r} (have: {', '.join(names)})")
+        try:
+            gg = g[name]
+
+            def read(group: h5py.Group) -> dict[str, np.ndarray]:
+                out = {}
+                for k in group:
+                    v = group[k][()]
+                    if isinstance(v, np.ndarray) and v.dtype.kind == "O":
+                        v = np.array([x.decode() if isinstance(x, bytes) else x for x in v])
+                    out[k] = v
+                return out
+
+            attrs = {k: gg.attrs[k] for k in gg.attrs}
+            return GaitFile(
+                path,
+                name,
+                attrs,
+                read(gg["samples"]),
+                read(gg["sequence"]),
+                read(gg["footsteps"]),
+                json.loads(str(attrs.get("notes", "[]"))),
+            )
+        except GaitError:
+            raise
+        except Exception as exc:
+            raise GaitError(f"{path}: gait {name!r} is unreadable: {_one_line(exc)}") from exc
+
+
+def load_gait(path: str | Path, name: str | None = None) -> Gait:
+    """Rebuild the :class:`Gait` of a gait file from its own ``/primitives`` and placements."""
+    from .robot import load_robot_from_file
+
+    gf = read_gait(path, name)
+    biped = load_robot_from_file(path)
+    with open_database(path) as db:
+        cache: dict[str, Primitive] = {}
+        prims = []
+        for n in gf.sequence["name"]:
+            n = str(n)
+            if n not in cache:
+                cache[n] = db.primitive(n)
+            prims.append(cache[n])
+    pl = [
+        pin.SE3(pin.Quaternion(np.asarray(qq, float)).toRotationMatrix(), np.asarray(p, float))
+        for p, qq in zip(gf.sequence["root_position"], gf.sequence["root_quaternion"], strict=True)
+    ]
+    return Gait(gf.name, biped, prims, None, pl)
+
+
+__all__ = [
+    "DatabaseError",
+    "Footstep",
+    "Gait",
+    "GaitError",
+    "GaitFile",
+    "Segment",
+    "build_gait",
+    "gait_names",
+    "load_gait",
+    "read_gait",
+    "to_world",
+    "verify_gait",
+    "write_gait",
+    "write_gait_csv",
+]

@@ -1,0 +1,527 @@
+"""Step-sequence planning over the flag graph of a primitive database (report §1.3, §4.2.1).
+
+The **flag graph** has the boundary posture classes (flags, :mod:`wpsynth.flags`) as nodes and
+the stored primitives as edges (start flag -> end flag). Two primitives may follow each other
+exactly when the end flag of one is the start flag of the other.
+
+**Advance.** Every primitive moves at most one foot (its non-root foot). From the flags alone
+the forward position of that foot relative to the root foot is known at both ends (``+dx`` when
+it is the front foot, ``-dx`` when it is the rear one, ``0`` at ``stand``), so its forward
+displacement is ``advance = x_end - x_start`` (a step of length L: ``L/2 - (-L/2) = L``; a start
+or stop: ``L/2``; a ZMP shift: 0). A walk from ``stand`` to ``stand`` moves both feet by the
+same amount, so the *distance* walked (forward displacement of the feet from the first standing
+posture to the last) is half the sum of the advances: with a start of L, k steps of L and a
+stop, ``D = (k + 1) L / 2``.
+
+**Search.** The walk is planned as a shortest path over states (flag, accumulated advance).
+Advances are integers in units of the greatest common divisor of all advances of the library
+(at the flags' 0.1 mm resolution; 25 mm for the default TULip library), so the search is exact
+and small. The cost is lexicographic:
+
+1. the distance error ``|D_achieved - D|`` (the closest achievable distance wins, and is
+   reported);
+2. the deviation from the requested step length, ``sum |L_i - L_req|`` over the gait postures
+   the walk passes through (L_i = twice the ``dx`` of the flag; transitions are used to change
+   length only when the distance cannot be met otherwise);
+3. the mechanical energy of the stored primitives (the tie-break among equals);
+4. the number of primitives.
+
+It is a dynamic programme over the advance (every edge that moves a foot increases it; ZMP
+shifts, which do not, are ordered topologically within one advance value), vectorised with
+numpy over the graph's edges; planning a 100-step walk takes a few milliseconds.
+
+With an explicit list of step lengths the planner follows it instead: ``start`` with half the
+first length, then per listed length a step (or the transition from the previous length), each
+followed by its ZMP shift, and a ``stop``; where the library has no direct transition between two
+listed lengths the route through intermediate lengths (fewest primitives) is taken and reported.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .database import PrimitiveDatabase, PrimitiveEntry
+from .errors import WpsynthError
+from .flags import RESOLUTION, PostureFlag, Weight
+from .robot import Side
+
+
+class PlanningError(WpsynthError):
+    """No walk satisfies the request with this library."""
+
+
+def relative_x(flag: PostureFlag, root: Side) -> float:
+    """Forward position [m] of the non-root foot relative to the ``root`` foot at ``flag``."""
+    if flag.front is None:
+        return 0.0
+    return flag.dx if flag.front is not root else -flag.dx
+
+
+def advance(entry: PrimitiveEntry) -> float:
+    """Forward displacement [m] of the foot that primitive ``entry`` moves (see module doc)."""
+    a = PostureFlag.parse(entry.start_flag)
+    b = PostureFlag.parse(entry.end_flag)
+    return relative_x(b, entry.stance) - relative_x(a, entry.stance)
+
+
+def gait_length(flag: PostureFlag) -> float | None:
+    """Step length L [m] of the cyclic gait a double-support flag belongs to (2 dx)."""
+    return None if flag.front is None else 2.0 * flag.dx
+
+
+@dataclass(frozen=True)
+class Edge:
+    """A primitive as an edge of the flag graph."""
+
+    name: str
+    kind: str
+    start: str
+    end: str
+    stance: Side
+    advance: float  # [m]
+    energy: float  # [J]
+    duration: float  # [s]
+
+
+class FlagGraph:
+    """The flag graph of a set of primitives (see the module docstring).
+
+    Attributes
+    ----------
+    edges: Every primitive, by name.
+    out_edges: Flag -> primitives starting there.
+    in_edges: Flag -> primitives ending there.
+    """
+
+    def __init__(self, entries: Iterable[PrimitiveEntry]) -> None:
+        self.edges: dict[str, Edge] = {}
+        self.out_edges: dict[str, list[Edge]] = defaultdict(list)
+        self.in_edges: dict[str, list[Edge]] = defaultdict(list)
+        for e in entries:
+            edge = Edge(
+                e.name,
+                e.kind,
+                e.start_flag,
+                e.end_flag,
+                e.stance,
+                advance(e),
+                e.mechanical_energy,
+                e.duration,
+            )
+            self.edges[e.name] = edge
+            self.out_edges[e.start_flag].append(edge)
+            self.in_edges[e.end_flag].append(edge)
+        for lst in (*self.out_edges.values(), *self.in_edges.values()):
+            lst.sort(key=lambda x: x.name)
+
+    @classmethod
+    def from_database(cls, db: PrimitiveDatabase) -> FlagGraph:
+        """The flag graph of every primitive stored in ``db``."""
+        return cls(db.entry(n) for n in db.names())
+
+    @property
+    def flags(self) -> list[str]:
+        """Every flag (node), sorted."""
+        return sorted(set(self.out_edges) | set(self.in_edges))
+
+    def stand_flags(self) -> list[str]:
+        """The ``stand`` flags of the graph."""
+        return [f for f in self.flags if PostureFlag.parse(f).is_stand]
+
+    def successors(self, name: str) -> list[Edge]:
+        """Primitives that may follow primitive ``name`` (start flag = its end flag)."""
+        if name not in self.edges:
+            raise PlanningError(f"no primitive {name!r} in the flag graph")
+        return list(self.out_edges.get(self.edges[name].end, []))
+
+    def predecessors(self, name: str) -> list[Edge]:
+        """Primitives that may precede primitive ``name``."""
+        if name not in self.edges:
+            raise PlanningError(f"no primitive {name!r} in the flag graph")
+        return list(self.in_edges.get(self.edges[name].start, []))
+
+    def filter(
+        self, kind: str | None = None, start: str | None = None, end: str | None = None
+    ) -> list[Edge]:
+        """Primitives of a kind and/or with a given start or end flag."""
+        return [
+            e
+            for e in self.edges.values()
+            if (kind is None or e.kind == kind)
+            and (start is None or e.start == start)
+            and (end is None or e.end == end)
+        ]
+
+    def lengths(self) -> list[float]:
+        """Step lengths [m] of the gaits present (from the double-support flags)."""
+        out = set()
+        for f in self.flags:
+            L = gait_length(PostureFlag.parse(f))
+            if L is not None:
+                out.add(round(L, 4))
+        return sorted(out)
+
+
+@dataclass
+class Plan:
+    """A planned walk.
+
+    Attributes
+    ----------
+    names: The primitive sequence.
+    distance: Distance walked [m] (half the sum of the advances).
+    requested: The requested distance [m] (None for a list of step lengths).
+    energy: Sum of the stored primitives' mechanical energies [J].
+    duration: Sum of their durations [s].
+    step_lengths: Gait step length [m] of each double-support posture the walk passes through.
+    plan_time: Wall time of the search [s].
+    notes: What the planner had to change (closest distance, inserted transitions).
+    """
+
+    names: list[str]
+    distance: float
+    requested: float | None
+    energy: float
+    duration: float
+    step_lengths: list[float]
+    plan_time: float
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def n_steps(self) -> int:
+        """Primitives that move a foot (start, steps, transitions, stop)."""
+        return len([n for n in self.names if not n.startswith("zmp_shift")])
+
+
+def _units(graph: FlagGraph) -> tuple[float, dict[str, int]]:
+    """Advance quantum [m] and each edge's advance in quanta."""
+    raw = {n: int(round(e.advance / RESOLUTION)) for n, e in graph.edges.items()}
+    g = 0
+    for v in raw.values():
+        g = math.gcd(g, abs(v))
+    g = g or 1
+    return g * RESOLUTION, {n: v // g for n, v in raw.items()}
+
+
+def _deviation(flag: str, L_req: float | None) -> float:
+    if L_req is None:
+        return 0.0
+    L = gait_length(PostureFlag.parse(flag))
+    return 0.0 if L is None else abs(L - L_req)
+
+
+# cost weights of the lexicographic order: deviation [m] >> energy [J] >> primitive count
+_W_DEV = 1e7
+_W_COUNT = 1e-6
+
+
+def _stand(graph: FlagGraph, stand: str | None) -> str:
+    stands = graph.stand_flags()
+    if not stands:
+        raise PlanningError("the library has no 'stand' posture (no start or stop primitive)")
+    if stand is None:
+        if len(stands) > 1:
+            raise PlanningError(f"several stand postures, choose one: {', '.join(stands)}")
+        return stands[0]
+    if stand not in stands:
+        raise PlanningError(f"no stand posture {stand!r} (have: {', '.join(stands)})")
+    return stand
+
+
+def _zero_closure(
+    graph: FlagGraph, adv: dict[str, int], c: dict[str, float]
+) -> dict[str, dict[str, tuple[float, tuple[str, ...]]]]:
+    """Per flag, the flags reachable by primitives that move no foot (ZMP shifts), with the
+    cheapest such chain (cost, names); every flag reaches itself by the empty chain.
+    """
+    import heapq
+
+    out = {}
+    for f in graph.flags:
+        best: dict[str, tuple[float, tuple[str, ...]]] = {}
+        heap: list[tuple[float, int, str, tuple[str, ...]]] = [(0.0, 0, f, ())]
+        tie = 0
+        while heap:
+            cost, _, g, path = heapq.heappop(heap)
+            if g in best:
+                continue
+            best[g] = (cost, path)
+            for e in graph.out_edges.get(g, []):
+                if adv[e.name] == 0 and e.end not in best:
+                    tie += 1
+                    heapq.heappush(heap, (cost + c[e.name], tie, e.end, (*path, e.name)))
+        out[f] = best
+    return out
+
+
+def plan_distance(
+    graph: FlagGraph,
+    distance: float,
+    step_length: float | None = None,
+    *,
+    stand: str | None = None,
+    start_side: Side | None = None,
+) -> Plan:
+    """Plan a straight walk of ``distance`` [m] from standing to standing (module docstring).
+
+    Parameters
+    ----------
+    graph
+        The library's flag graph.
+    distance
+        Desired forward displacement of the feet [m] (> 0).
+    step_length
+        Preferred step length [m]; None: any (energy decides).
+    stand
+        The stand flag to start and end at (default: the library's only one).
+    start_side
+        Only starts whose root (loaded) foot is this side; None: either.
+    """
+    t0 = time.perf_counter()
+    if not np.isfinite(distance) or distance <= 0.0:
+        raise PlanningError(f"distance must be a positive number of metres, got {distance}")
+    if step_length is not None and (not np.isfinite(step_length) or step_length <= 0.0):
+        raise PlanningError(f"step length must be a positive number of metres, got {step_length}")
+    stand = _stand(graph, stand)
+    quantum, adv = _units(graph)
+    if any(a < 0 for a in adv.values()):
+        bad = [n for n, a in adv.items() if a < 0]
+        raise PlanningError(f"primitives that walk backwards are not supported: {bad[:3]}")
+    target = 2.0 * distance / quantum  # in quanta of total advance
+    U = int(math.ceil(target)) + max(adv.values(), default=0) + 1
+    flags = graph.flags
+    idx = {f: i for i, f in enumerate(flags)}
+    F = len(flags)
+    # edge costs: energy, plus the deviation of the gait posture reached from the request
+    c = {
+        n: e.energy + _W_COUNT + _W_DEV * _deviation(e.end, step_length)
+        for n, e in graph.edges.items()
+    }
+    closure = _zero_closure(graph, adv, c)
+    # macro edges: one primitive that moves a foot, then a chain of ZMP shifts (maybe empty);
+    # the dynamic programme over the advance then has no zero-advance edges left
+    macros: list[tuple[int, int, int, float, tuple[str, ...]]] = []  # src, dst, k, cost, names
+    for e in graph.edges.values():
+        if adv[e.name] == 0:
+            continue
+        if start_side is not None and _is_bad_start(e, start_side):
+            continue
+        if e.end == stand:
+            macros.append((idx[e.start], idx[stand], adv[e.name], c[e.name], (e.name,)))
+            continue
+        for g, (cz, chain) in closure[e.end].items():
+            if g == stand:
+                continue
+            macros.append((idx[e.start], idx[g], adv[e.name], c[e.name] + cz, (e.name, *chain)))
+    if not macros:
+        raise PlanningError("the library has no primitive that moves a foot")
+    src = np.array([m[0] for m in macros], dtype=np.int64)
+    dst = np.array([m[1] for m in macros], dtype=np.int64)
+    k = np.array([m[2] for m in macros], dtype=np.int64)
+    cm = np.array([m[3] for m in macros])
+    s_idx = idx[stand]
+    into = dst == s_idx
+    walk = np.flatnonzero(~into)
+    stops = np.flatnonzero(into & (src != s_idx))
+    # pull formulation: cost[u, f] = min over macro edges j into f of cost[u - k_j, src_j] + c_j
+    incoming = [walk[dst[walk] == f] for f in range(F)]
+    D = max((len(x) for x in incoming), default=0) or 1
+    PAD = np.zeros((F, D), dtype=np.int64)
+    VALID = np.zeros((F, D), dtype=bool)
+    for f, js in enumerate(incoming):
+        PAD[f, : len(js)] = js
+        VALID[f, : len(js)] = True
+    K, SRC = k[PAD], src[PAD]
+    C = np.where(VALID, cm[PAD], np.inf)
+    FS = SRC == s_idx  # edges out of stand only begin the walk (from u = 0)
+    rows = np.arange(F)
+    cost = np.full((U + 1, F), np.inf)
+    back = np.full((U + 1, F), -1, dtype=np.int64)
+    cost[0, s_idx] = 0.0
+    ks, ss, cs = k[stops], src[stops], cm[stops]
+    k_max = int(K.max())
+    for u in range(1, min(U, k_max) + 1):  # the first rows: starts from stand only at u = k
+        prev = u - K
+        ok = (prev >= 0) & (~FS | (prev == 0)) & (FS | (prev > 0))
+        cand = np.where(ok, cost[np.maximum(prev, 0), SRC] + C, np.inf)
+        slot = np.argmin(cand, axis=1)
+        cost[u] = cand[rows, slot]
+        back[u] = PAD[rows, slot]
+    flat = cost.reshape(-1)  # a view: row u of cost is flat[u F : (u + 1) F]
+    OFF = SRC - K * F
+    CW = np.where(FS, np.inf, C)
+    PADR = PAD[rows, :]
+    for u in range(k_max + 1, U + 1):  # the bulk: one gather, add, argmin per advance value
+        cand = np.take(flat, OFF + u * F) + CW
+        slot = cand.argmin(axis=1)
+        cost[u] = cand[rows, slot]
+        back[u] = PADR[rows, slot]
+    # a stop ends the walk at u: final[u] = min over stops of cost[u - k_s, src_s] + c_s
+    uu = np.arange(U + 1)[:, None] - ks[None, :]
+    vs = np.where(uu >= 1, cost[np.maximum(uu, 0), ss[None, :]] + cs[None, :], np.inf)
+    if vs.shape[1] == 0:
+        vs = np.full((U + 1, 1), np.inf)
+    final_edge = stops[np.argmin(vs, axis=1)] if stops.size else np.full(U + 1, -1)
+    final = vs.min(axis=1)
+    reach = np.flatnonzero(np.isfinite(final))
+    if reach.size == 0:
+        raise PlanningError(
+            f"no walk from {stand} back to it exists in this library (start, shifts, steps, stop)"
+        )
+    err = np.abs(reach - target)
+    cands = reach[err <= err.min() + 1e-9]
+    u = int(cands[np.argmin(final[cands])])
+    j = int(final_edge[u])
+    seq: list[str] = list(macros[j][4])
+    u -= int(k[j])
+    f = int(src[j])
+    while u > 0:
+        j = int(back[u, f])
+        if j < 0:  # pragma: no cover - the search guarantees a predecessor
+            raise PlanningError("internal error: broken back-pointer chain")
+        seq = list(macros[j][4]) + seq
+        u -= int(k[j])
+        f = int(src[j])
+    if f != s_idx:  # pragma: no cover
+        raise PlanningError("internal error: the walk does not begin at stand")
+    plan = _make_plan(graph, seq, distance, time.perf_counter() - t0)
+    if abs(plan.distance - distance) > 0.5 * RESOLUTION:
+        plan.notes.append(
+            f"{distance:.4f} m cannot be walked exactly with this library's primitives; "
+            f"the closest is {plan.distance:.4f} m"
+        )
+    if step_length is not None:
+        off = sorted({L for L in plan.step_lengths if abs(L - step_length) > 0.5 * RESOLUTION})
+        if off:
+            plan.notes.append(
+                f"step lengths other than the requested {step_length:.3f} m were needed: "
+                + ", ".join(f"{L:.3f}" for L in off)
+            )
+    return plan
+
+
+def _is_bad_start(e: Edge, side: Side) -> bool:
+    return PostureFlag.parse(e.start).is_stand and e.stance is not side
+
+
+def plan_step_lengths(
+    graph: FlagGraph,
+    lengths: Sequence[float],
+    *,
+    stand: str | None = None,
+    start_side: Side | None = None,
+) -> Plan:
+    """Plan a walk through the gait postures of the listed step lengths (module docstring)."""
+    t0 = time.perf_counter()
+    if not lengths:
+        raise PlanningError("the list of step lengths is empty")
+    for L in lengths:
+        if not np.isfinite(L) or L <= 0.0:
+            raise PlanningError(f"step lengths must be positive numbers of metres, got {L}")
+    stand = _stand(graph, stand)
+    have = graph.lengths()
+
+    def snap(L: float) -> float:
+        for h in have:
+            if abs(h - L) <= 0.5 * RESOLUTION:
+                return h
+        raise PlanningError(
+            f"no gait of step length {L:.4f} m in this library (have: "
+            + ", ".join(f"{h:.3f}" for h in have)
+            + ")"
+        )
+
+    want = [snap(L) for L in lengths]
+    notes: list[str] = []
+    seq: list[str] = []
+    # start: from stand to a weight-front posture of the first length (start + shift)
+    flag = stand
+    path = _route(graph, flag, lambda f: _is_front(f, want[0]), start_side, first=True)
+    if path is None:
+        raise PlanningError(f"no start primitive into the {want[0]:.3f} m gait")
+    seq += [e.name for e in path]
+    flag = path[-1].end
+    for i, L in enumerate(want[1:], 1):
+        path = _route(graph, flag, lambda f, L=L: _is_front(f, L), None)
+        if path is None:
+            raise PlanningError(f"cannot reach the {L:.3f} m gait from {flag}")
+        moves = [e for e in path if e.advance > 0]
+        if len(moves) > 1:
+            notes.append(
+                f"step {i}: no direct transition {want[i - 1]:.3f} -> {L:.3f} m; "
+                f"went through {len(moves)} primitives"
+            )
+        seq += [e.name for e in path]
+        flag = path[-1].end
+    path = _route(graph, flag, lambda f: f == stand, None)
+    if path is None:
+        raise PlanningError(f"no stop primitive from {flag} back to {stand}")
+    seq += [e.name for e in path]
+    plan = _make_plan(graph, seq, None, time.perf_counter() - t0)
+    plan.notes += notes
+    return plan
+
+
+def _is_front(flag: str, L: float) -> bool:
+    p = PostureFlag.parse(flag)
+    return p.weight is Weight.FRONT and abs(2 * p.dx - L) <= 0.5 * RESOLUTION
+
+
+def _route(graph: FlagGraph, start: str, goal, start_side: Side | None, first: bool = False):
+    """Fewest foot-moving primitives, then least energy, from ``start`` to a flag satisfying
+    ``goal``, never through ``stand`` (Dijkstra on (count, energy)).
+    """
+    import heapq
+
+    heap: list[tuple[int, float, int, str, tuple[Edge, ...]]] = [(0, 0.0, 0, start, ())]
+    seen: dict[str, tuple[int, float]] = {}
+    tie = 0
+    while heap:
+        n, en, _, f, path = heapq.heappop(heap)
+        if path and goal(f):
+            return list(path)
+        if f in seen:
+            continue
+        seen[f] = (n, en)
+        if path and PostureFlag.parse(f).is_stand:
+            continue
+        for e in graph.out_edges.get(f, []):
+            if first and start_side is not None and e.stance is not start_side:
+                continue
+            tie += 1
+            heapq.heappush(heap, (n + (e.advance > 0), en + e.energy, tie, e.end, (*path, e)))
+    return None
+
+
+def _make_plan(graph: FlagGraph, seq: list[str], requested: float | None, dt: float) -> Plan:
+    edges = [graph.edges[n] for n in seq]
+    lengths = []
+    for e in edges:
+        p = PostureFlag.parse(e.end)
+        if p.weight is Weight.FRONT:
+            lengths.append(round(2 * p.dx, 4))
+    return Plan(
+        names=seq,
+        distance=0.5 * sum(e.advance for e in edges),
+        requested=requested,
+        energy=sum(e.energy for e in edges),
+        duration=sum(e.duration for e in edges),
+        step_lengths=lengths,
+        plan_time=dt,
+    )
+
+
+def check_sequence(graph: FlagGraph, names: Sequence[str]) -> None:
+    """Raise :class:`PlanningError` unless consecutive primitives share a flag."""
+    for a, b in zip(names, names[1:], strict=False):
+        ea, eb = graph.edges.get(a), graph.edges.get(b)
+        if ea is None or eb is None:
+            raise PlanningError(f"unknown primitive {a if ea is None else b!r}")
+        if ea.end != eb.start:
+            raise PlanningError(f"{a} ends at {ea.end} but {b} starts at {eb.start}")
