@@ -1,10 +1,20 @@
 """``make bench``: step-synthesis timings on the shipped robots (medians and ratios printed).
 
 For each robot and step length: the median cold solve time, the median warm-started solve time
-(from the 0.20 m optimum, primal and dual values), iterations, where the time goes (compiled /
-virtual-machine function evaluations, Ipopt's own linear algebra and bookkeeping, Python around
+(from the optimum of the nearest other length, primal and dual values: the iterations saved
+by warm-starting each primitive from its nearest solved neighbour), iterations, where the time
+goes (compiled / virtual-machine function evaluations, Ipopt's own linear algebra and bookkeeping, Python around
 the call), the dense-grid mechanical energy and minimum ZMP margin. Build time (postures, NLP
 graph, Ipopt instance) is reported separately, once per robot.
+
+``--sections library`` times ``wpsynth build`` of a TULip library with one and with two worker
+processes (parallel efficiency = T1 / (2 T2)); the boundary postures are solved and cached
+first, so the numbers are the synthesis itself. By default it is the steps and ZMP shifts of
+the five default lengths (``--library-kinds``); ``--library-kinds all`` builds the whole default
+library (about a quarter of an hour per build on 2 cores).
+
+``--sections planner`` times planning walks of 10 and 100 steps over the flag graph of
+``database/tulip.h5`` (if built) and of a synthetic flags-only library of the same shape.
 """
 
 from __future__ import annotations
@@ -48,10 +58,14 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
         f"{t_build:.2f} s ({syn.build(spec0)['nx']} variables, "
         f"{syn.build(spec0)['ng']} constraints)"
     )
-    _, ref = syn.solve(spec0)
+    solved = {}
+    for L in lengths:  # one cold solve per length: the neighbours to warm-start from
+        solved[L] = syn.solve(spec0.with_changes(step_length=L))[1]
     rows = []
     for L in lengths:
         spec = spec0.with_changes(step_length=L)
+        others = [x for x in lengths if x != L and solved[x].found]
+        near = min(others, key=lambda x: abs(x - L)) if others else L
         cold, warm = [], []
         for _ in range(repeats):
             tw = time.perf_counter()
@@ -59,7 +73,7 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
             wall = time.perf_counter() - tw
             cold.append((res, wall))
             tw = time.perf_counter()
-            _, resw = syn.solve(spec, warm_start=ref)
+            _, resw = syn.solve(spec, warm_start=solved[near])
             warm.append((resw, time.perf_counter() - tw))
         rep = verify(prim, biped, None)
         med = statistics.median(r.solve_time for r, _ in cold)
@@ -75,6 +89,7 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
                 "it": res.iterations,
                 "cold": med,
                 "it_warm": warm[-1][0].iterations,
+                "from": near,
                 "warm": medw,
                 "fun": fun,
                 "ipopt": lin,
@@ -87,6 +102,150 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
     return rows
 
 
+def bench_library(kinds: str, lengths: list[float]) -> None:
+    """Build a TULip library with 1 and 2 workers; print times and the parallel efficiency."""
+    import tempfile
+
+    from .library import build_library, expand_library
+    from .robot import load_robot
+    from .synthesis import StepSynthesizer
+
+    src = (PROBLEMS / "tulip" / "library.toml").read_text()
+    with tempfile.TemporaryDirectory(prefix="wpsynth-bench-") as tmp:
+        folder = Path(tmp) / "tulip"
+        folder.mkdir()
+        text = src.replace(
+            'robot = "robot.toml"', f'robot = "{(PROBLEMS / "tulip" / "robot.toml").as_posix()}"'
+        )
+        if kinds != "all":
+            text = f"kinds = {[k.strip() for k in kinds.split(',')]!r}\n".replace("'", '"') + text
+        lines = [ln for ln in text.splitlines() if not ln.startswith("step_lengths")]
+        lines.insert(0, f"step_lengths = {lengths!r}")
+        (folder / "library.toml").write_text("\n".join(lines) + "\n")
+        specs = expand_library(folder / "library.toml")
+        t0 = time.perf_counter()
+        syn = StepSynthesizer(load_robot(specs[0].robot_path))
+        for spec in specs:
+            syn.boundary(spec)
+            syn.boundary(spec.with_changes(swing=spec.swing.other))
+        t_post = time.perf_counter() - t0
+        print(
+            f"\nlibrary build: {len(specs)} specifications (+ mirror images), kinds {kinds}, "
+            f"lengths {lengths}; postures solved and cached first in {t_post:.1f} s"
+        )
+        times = {}
+        quiet = lambda m: None  # noqa: E731
+        for w in (1, 2):
+            out = Path(tmp) / f"lib{w}.h5"
+            t0 = time.perf_counter()
+            rows = build_library(folder, out, workers=w, log=quiet)
+            times[w] = time.perf_counter() - t0
+            ok = sum(r.status == "verified" for r in rows)
+            its = sum(r.iterations or 0 for r in rows)
+            print(
+                f"  {w} worker{'s' if w > 1 else ' '}: {times[w]:7.1f} s, {ok}/{len(rows)} "
+                f"verified, {its} Ipopt iterations (mirror rows repeat their original's count)"
+            )
+        eff = times[1] / (2 * times[2])
+        print(
+            f"  speed-up {times[1] / times[2]:.2f}x, parallel efficiency {100 * eff:.0f} % "
+            "(target >= 85 %)"
+        )
+
+
+def bench_planner(repeats: int = 20) -> None:
+    """Median planning time of 10- and 100-step walks."""
+    from .planner import FlagGraph, plan_distance
+
+    graphs = []
+    db_path = PROBLEMS.parent / "database" / "tulip.h5"
+    if db_path.exists():
+        from .database import open_database
+
+        with open_database(db_path) as db:
+            graphs.append(("database/tulip.h5", FlagGraph.from_database(db)))
+    else:
+        print("\nplanner: database/tulip.h5 not built (make database); synthetic library only")
+    graphs.append(("synthetic", _synthetic_graph([0.10, 0.15, 0.20, 0.25, 0.30])))
+    print(f"\nplanner (median of {repeats}):")
+    for label, g in graphs:
+        for steps in (10, 100):
+            D = (steps + 1) * 0.2 / 2
+            ts = []
+            for _ in range(repeats):
+                p = plan_distance(g, D, 0.2)
+                ts.append(p.plan_time)
+            print(
+                f"  {label:<18} {steps:>4} steps of 0.20 m ({D:.1f} m, {len(p.names)} primitives): "
+                f"{1e3 * statistics.median(ts):6.2f} ms (target well under 50 ms)"
+            )
+
+
+def _synthetic_graph(lengths: list[float]):
+    """A flags-only library shaped like the default one (start, shift, step, stop, transitions)."""
+    from .database import PrimitiveEntry
+    from .flags import PostureFlag, Weight
+    from .planner import FlagGraph
+    from .robot import Side
+
+    w = 0.16
+    stand = PostureFlag(w)
+
+    def ds(front, L, weight):
+        return PostureFlag(w, front, L / 2, weight)
+
+    def entry(name, kind, stance, a, b, e):
+        return PrimitiveEntry(
+            name, kind, str(a), str(b), stance, 1.0, e, 0.01, "", 1, "", None, True, e, 0.0, 0.0,
+            0.0, ("x",), (0.0, 1.0),
+        )  # fmt: skip
+
+    out = []
+    for s in Side:
+        o = s.other
+        for i, L in enumerate(lengths):
+            out.append(
+                entry(f"start_{o.value}_{L}", "start", s, stand, ds(o, L, Weight.REAR), 2 + L)
+            )
+            out.append(
+                entry(
+                    f"shift_{o.value}_{L}",
+                    "zmp_shift",
+                    o,
+                    ds(o, L, Weight.REAR),
+                    ds(o, L, Weight.FRONT),
+                    1.0,
+                )
+            )
+            out.append(
+                entry(
+                    f"step_{s.value}_{L}",
+                    "step",
+                    o,
+                    ds(o, L, Weight.FRONT),
+                    ds(s, L, Weight.REAR),
+                    1 + L,
+                )
+            )
+            out.append(
+                entry(f"stop_{s.value}_{L}", "stop", o, ds(o, L, Weight.FRONT), stand, 2 + L)
+            )
+            for j in (i - 1, i + 1):
+                if 0 <= j < len(lengths):
+                    L2 = lengths[j]
+                    out.append(
+                        entry(
+                            f"tr_{s.value}_{L}_{L2}",
+                            "transition",
+                            o,
+                            ds(o, L, Weight.FRONT),
+                            ds(s, L2, Weight.REAR),
+                            1.5,
+                        )
+                    )
+    return FlagGraph(out)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the table."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -94,13 +253,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robots", default="tulip,talos")
     ap.add_argument("--lengths", default="0.10,0.15,0.20,0.25,0.30")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--sections", default="steps,planner,library")
+    ap.add_argument("--library-kinds", default="step,zmp_shift")
     args = ap.parse_args(argv)
     lengths = [float(x) for x in args.lengths.split(",")]
+    sections = set(args.sections.split(","))
+    if "planner" in sections:
+        bench_planner()
+    if "library" in sections:
+        bench_library(args.library_kinds, lengths)
+    if "steps" not in sections:
+        return 0
     rows = []
     for robot in args.robots.split(","):
         rows += bench_robot(robot, lengths, args.repeats)
     hdr = (
-        f"{'robot':<7}{'L m':>6}{'iter':>6}{'cold s':>8}{'iter_w':>7}{'warm s':>8}"
+        f"{'robot':<7}{'L m':>6}{'iter':>6}{'cold s':>8}{'from':>6}{'iter_w':>7}{'saved':>6}"
+        f"{'warm s':>8}"
         f"{'warm/cold':>10}{'fun s':>7}{'ipopt s':>8}{'py s':>6}{'E J':>8}"
         f"{'ZMP mm':>8}  verified / status"
     )
@@ -108,7 +277,8 @@ def main(argv: list[str] | None = None) -> int:
     print("-" * len(hdr))
     for r in rows:
         print(
-            f"{r['robot']:<7}{r['L']:>6.2f}{r['it']:>6}{r['cold']:>8.2f}{r['it_warm']:>7}"
+            f"{r['robot']:<7}{r['L']:>6.2f}{r['it']:>6}{r['cold']:>8.2f}{r['from']:>6.2f}{r['it_warm']:>7}"
+            f"{r['it'] - r['it_warm']:>6}"
             f"{r['warm']:>8.2f}{r['warm'] / r['cold']:>10.2f}{r['fun']:>7.2f}{r['ipopt']:>8.2f}"
             f"{r['python']:>6.2f}{r['energy']:>8.2f}{1000 * r['margin']:>8.1f}  "
             f"{'yes' if r['verified'] else 'NO'} / {r['status']}"
@@ -116,7 +286,8 @@ def main(argv: list[str] | None = None) -> int:
     print(
         "\ncold/warm: median of",
         args.repeats,
-        "solves; fun = NLP function and derivative "
+        "solves; warm: started from the optimum of the length in 'from' (its nearest solved "
+        "neighbour), 'saved' = iterations saved; fun = NLP function and derivative "
         "evaluations (CasADi SX virtual machine), ipopt = Ipopt's own work (linear algebra), "
         "py = Python around the call (one cold solve).",
     )

@@ -168,6 +168,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if (args.distance is None) == (args.step_lengths is None):
         print("error: give exactly one of --distance and --step-lengths", file=sys.stderr)
         return 2
+    out = Path(args.output)
+    if out.exists() and Path(args.db).exists() and os.path.samefile(out, args.db):
+        print(f"error: {out}: is the database itself; write the gait elsewhere", file=sys.stderr)
+        return 2
     with open_database(args.db) as db:
         graph = FlagGraph.from_database(db)
         if args.distance is not None:
@@ -216,7 +220,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
             print(f"  fails: {f}", file=sys.stderr)
         print("error: the gait fails the dense verification; nothing written", file=sys.stderr)
         return 3
-    out = Path(args.output)
     write_gait(out, gait, args.db, samples, report)
     csv_path = Path(args.csv) if args.csv else out.with_suffix(".csv")
     write_gait_csv(csv_path, gait.biped, samples)

@@ -357,11 +357,18 @@ def plan_distance(
     OFF = SRC - K * F
     CW = np.where(FS, np.inf, C)
     PADR = PAD[rows, :]
-    for u in range(k_max + 1, U + 1):  # the bulk: one gather, add, argmin per advance value
-        cand = np.take(flat, OFF + u * F) + CW
-        slot = cand.argmin(axis=1)
-        cost[u] = cand[rows, slot]
-        back[u] = PADR[rows, slot]
+    # the bulk: rows u .. u + b - 1 depend only on rows before u when every edge (other than
+    # those out of stand) advances by >= b quanta: one gather, add and argmin per block
+    live = VALID & ~FS
+    b = int(K[live].min()) if live.any() else 1
+    for u0 in range(k_max + 1, U + 1, b):
+        us = np.arange(u0, min(u0 + b, U + 1))
+        cand = np.take(flat, OFF[None] + (us * F)[:, None, None]) + CW[None]
+        slot = cand.argmin(axis=2)
+        cost[us] = np.take_along_axis(cand, slot[..., None], axis=2)[..., 0]
+        back[us] = np.take_along_axis(np.broadcast_to(PADR, cand.shape), slot[..., None], axis=2)[
+            ..., 0
+        ]
     # a stop ends the walk at u: final[u] = min over stops of cost[u - k_s, src_s] + c_s
     uu = np.arange(U + 1)[:, None] - ks[None, :]
     vs = np.where(uu >= 1, cost[np.maximum(uu, 0), ss[None, :]] + cs[None, :], np.inf)

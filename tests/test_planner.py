@@ -1,0 +1,340 @@
+"""Step-sequence planning, gait concatenation, dense gait verification and export.
+
+The search is checked against brute-force enumeration on synthetic flag graphs; the gait against
+pinocchio forward kinematics of its exported samples (distance walked, standing at both ends,
+feet planted) and against deliberately broken placements.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import h5py
+import numpy as np
+import pinocchio as pin
+import pytest
+from test_library import _tiny
+
+from wpsynth.cli import main
+from wpsynth.database import PrimitiveEntry, open_database
+from wpsynth.flags import PostureFlag, Weight
+from wpsynth.gait import GaitError, build_gait, load_gait, read_gait, verify_gait
+from wpsynth.library import build_library
+from wpsynth.planner import FlagGraph, PlanningError, plan_distance, plan_step_lengths
+from wpsynth.robot import Side, load_robot_from_file
+
+W = 0.16
+
+
+# -------------------------------------------------------------------------------------------------
+# synthetic libraries (flags only): the search against brute force
+# -------------------------------------------------------------------------------------------------
+def _entry(name, kind, stance, a, b, energy, duration=1.0):
+    return PrimitiveEntry(
+        name=name,
+        kind=kind,
+        start_flag=str(a),
+        end_flag=str(b),
+        stance=stance,
+        duration=duration,
+        mechanical_energy=energy,
+        min_zmp_margin=0.01,
+        solver_status="Solve_Succeeded",
+        iterations=1,
+        spec_hash="",
+        mirrored_from=None,
+        verified=True,
+        positive_work=energy / 2,
+        cost_of_transport=float("nan"),
+        solve_time=0.0,
+        build_time=0.0,
+        phase_names=("x",),
+        phase_times=(0.0, duration),
+    )
+
+
+def _ds(front, L, weight):
+    return PostureFlag(W, front, L / 2, weight)
+
+
+def synthetic_library(lengths, transitions=True, energy=None):
+    """Flags-only library like the default one (start/stop at every length, both sides)."""
+    energy = energy or (lambda kind, L, L2=None: 1.0 + L + (0.3 if kind == "transition" else 0))
+    stand = PostureFlag(W)
+    out = []
+    for s in Side:
+        o = s.other
+        for L in lengths:
+            # start: root s stays, o makes the half step: ends with o front, weight rear (on s)
+            out.append(
+                _entry(
+                    f"start_{o.value}_{L}",
+                    "start",
+                    s,
+                    stand,
+                    _ds(o, L, Weight.REAR),
+                    energy("start", L),
+                )
+            )
+            out.append(
+                _entry(
+                    f"shift_to_{o.value}_{L}",
+                    "zmp_shift",
+                    o,
+                    _ds(o, L, Weight.REAR),
+                    _ds(o, L, Weight.FRONT),
+                    energy("zmp_shift", L),
+                )
+            )
+            # from o front with weight on o: s steps past it (root o)
+            out.append(
+                _entry(
+                    f"step_{s.value}_{L}",
+                    "step",
+                    o,
+                    _ds(o, L, Weight.FRONT),
+                    _ds(s, L, Weight.REAR),
+                    energy("step", L),
+                )
+            )
+            out.append(
+                _entry(
+                    f"stop_{s.value}_{L}",
+                    "stop",
+                    o,
+                    _ds(o, L, Weight.FRONT),
+                    stand,
+                    energy("stop", L),
+                )
+            )
+        if transitions:
+            for L1, L2 in itertools.permutations(lengths, 2):
+                if abs(lengths.index(L1) - lengths.index(L2)) == 1:
+                    out.append(
+                        _entry(
+                            f"transition_{s.value}_{L1}_to_{L2}",
+                            "transition",
+                            o,
+                            _ds(o, L1, Weight.FRONT),
+                            _ds(s, L2, Weight.REAR),
+                            energy("transition", L1, L2),
+                        )
+                    )
+    return FlagGraph(out)
+
+
+def _brute_force(graph, distance, L_req, max_len):
+    """Every walk stand -> stand of at most ``max_len`` primitives, best by the planner's order."""
+    stand = graph.stand_flags()[0]
+    best = None
+
+    def walk(flag, path, adv, energy):
+        nonlocal best
+        if len(path) > max_len:
+            return
+        if path and flag == stand:
+            d = 0.5 * adv
+            dev = 0.0
+            for n in path:
+                p = PostureFlag.parse(graph.edges[n].end)
+                if L_req is not None and p.front is not None:
+                    dev += abs(2 * p.dx - L_req)
+            key = (round(abs(d - distance), 6), round(dev, 6), energy)
+            if best is None or key < best[0]:
+                best = (key, list(path), d)
+            return
+        for e in graph.out_edges.get(flag, []):
+            walk(e.end, [*path, e.name], adv + e.advance, energy + e.energy)
+
+    walk(stand, [], 0.0, 0.0)
+    return best
+
+
+@pytest.mark.parametrize(
+    "distance, L_req",
+    [(0.6, 0.2), (0.45, 0.2), (0.55, 0.25), (0.33, None), (0.5, 0.15), (0.7, 0.25)],
+)
+def test_plan_matches_brute_force(distance, L_req):
+    g = synthetic_library([0.15, 0.2, 0.25])
+    plan = plan_distance(g, distance, L_req)
+    ref = _brute_force(g, distance, L_req, max_len=len(plan.names) + 2)
+    assert ref is not None
+    (err, dev, energy), names, d = ref
+    assert abs(abs(plan.distance - distance) - err) < 1e-9
+    # same lexicographic optimum (the walk itself may differ between ties)
+    # brute force counts each gait posture twice (weight rear, then front), the plan lists fronts
+    p_dev = sum(abs(L - L_req) for L in plan.step_lengths) if L_req is not None else 0.0
+    assert 2 * p_dev == pytest.approx(dev, abs=1e-9)
+    assert plan.energy == pytest.approx(energy, abs=1e-5)
+
+
+def test_plan_structure_and_closest_distance():
+    g = synthetic_library([0.1, 0.2])
+    p = plan_distance(g, 2.0, 0.2)
+    assert p.distance == pytest.approx(2.0)
+    assert p.step_lengths == [0.2] * 20  # D = (k + 1) L / 2 with k = 19 steps
+    assert p.names[0].startswith("start") and p.names[-1].startswith("stop")
+    assert sum(n.startswith("step") for n in p.names) == 19
+    # 2.03 m cannot be walked with 0.1 and 0.2 m gaits: the closest walk, reported
+    p = plan_distance(g, 2.03, 0.2)
+    assert p.distance == pytest.approx(2.05)  # D = sum(L_i) / 2 is a multiple of 0.05 m here
+    assert any("closest" in n for n in p.notes)
+    # consecutive primitives always join by flag
+    for a, b in zip(p.names, p.names[1:], strict=False):
+        assert g.edges[a].end == g.edges[b].start
+
+
+def test_plan_step_lengths_routes_through_transitions():
+    g = synthetic_library([0.1, 0.15, 0.2])
+    p = plan_step_lengths(g, [0.1, 0.2, 0.2])
+    assert p.step_lengths == [0.1, 0.15, 0.2, 0.2]
+    assert any("no direct transition" in n for n in p.notes)
+    with pytest.raises(PlanningError, match="no gait of step length 0.3"):
+        plan_step_lengths(g, [0.3])
+
+
+def test_plan_errors():
+    g = synthetic_library([0.2])
+    with pytest.raises(PlanningError, match="positive"):
+        plan_distance(g, -1.0)
+    no_stop = FlagGraph([e for n, e in _entries(g).items() if not n.startswith("stop")])
+    with pytest.raises(PlanningError, match="no walk"):
+        plan_distance(no_stop, 1.0)
+    with pytest.raises(PlanningError, match="stand"):
+        plan_distance(FlagGraph([e for n, e in _entries(g).items() if "shift" in n]), 1.0)
+
+
+def _entries(g):
+    return {
+        n: _entry(
+            n, e.kind, e.stance, PostureFlag.parse(e.start), PostureFlag.parse(e.end), e.energy
+        )
+        for n, e in g.edges.items()
+    }
+
+
+def test_hundred_step_plan():
+    g = synthetic_library([0.1, 0.15, 0.2, 0.25, 0.3])
+    p = plan_distance(g, 101 * 0.1, 0.2)  # 100 steps of 0.2 m
+    assert sum(n.startswith("step") for n in p.names) == 100
+    assert p.distance == pytest.approx(10.1)
+
+
+# -------------------------------------------------------------------------------------------------
+# a real (small) library: gait concatenation and its dense verification
+# -------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def walk_db(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("walk")
+    folder = _tiny(tmp, '["start", "zmp_shift", "step", "stop"]')
+    out = tmp / "walk.h5"
+    rows = build_library(folder, out, workers=2)
+    assert {r.status for r in rows} == {"verified"}, rows
+    return out
+
+
+@pytest.fixture(scope="module")
+def walk(walk_db):
+    with open_database(walk_db) as db:
+        plan = plan_distance(db.flag_graph(), 2.0, 0.2)
+        gait = build_gait(db, plan)
+    samples = gait.sample()
+    return plan, gait, samples
+
+
+def _soles(biped, S, i):
+    q = np.concatenate([S["base_position"][i], S["base_quaternion"][i], S["joint_position"][i]])
+    d = biped.model.createData()
+    pin.framesForwardKinematics(biped.model, d, q)
+    return {s: d.oMf[biped.sole_frame_ids[s]].copy() for s in Side}
+
+
+def test_two_metre_walk_starts_and_ends_standing(walk, walk_db):
+    plan, gait, S = walk
+    biped = load_robot_from_file(walk_db)
+    assert PostureFlag.parse(gait.segments[0].primitive.start_flag).is_stand
+    assert PostureFlag.parse(gait.segments[-1].primitive.end_flag).is_stand
+    first, last = _soles(biped, S, 0), _soles(biped, S, -1)
+    for ends in (first, last):  # side by side, flat on the floor, track width apart
+        dl, dr = ends[Side.LEFT].translation, ends[Side.RIGHT].translation
+        assert abs(dl[0] - dr[0]) < 1e-6 and abs(dl[1] - dr[1] - W) < 1e-6
+        assert abs(dl[2]) < 1e-6 and abs(dr[2]) < 1e-6
+    moved = [last[s].translation[0] - first[s].translation[0] for s in Side]
+    assert abs(np.mean(moved) - 2.0) < 0.01, moved
+    assert abs(plan.distance - 2.0) < 1e-9
+    # uniform grid of <= 5 ms, each join exactly once
+    t = S["t"]
+    dt = np.diff(t)
+    assert dt.max() <= 0.005 + 1e-12 and np.ptp(dt) < 1e-9
+    for tj in gait.join_times:
+        assert np.sum(np.abs(t - tj) < 1e-9) == 1
+
+
+def test_two_metre_walk_passes_dense_verification(walk):
+    plan, gait, S = walk
+    rep = verify_gait(gait, S)
+    assert rep.passed, rep.failures()
+    assert rep.n_dense == int(round(gait.duration / 1e-3)) + 1
+    assert rep.checks["join_torque_jump"].worst < 1e-3
+    # independent of the report: the exported torques are no rougher across a join than inside
+    tau = S["joint_torque"]
+    jump = np.abs(np.diff(tau, axis=0)).max(axis=1)
+    at_join = [int(np.argmin(np.abs(S["t"] - tj))) for tj in gait.join_times]
+    inner = np.delete(jump, [i - 1 for i in at_join])
+    assert max(jump[i - 1] for i in at_join) <= max(3 * np.percentile(inner, 99), 1e-6)
+
+
+def test_broken_placement_is_caught(walk):
+    plan, gait, S = walk
+    k = len(gait.segments) // 2
+    seg = gait.segments[k]
+    bad = pin.SE3(seg.placement.rotation, seg.placement.translation + np.array([0.005, 0, 0]))
+    from dataclasses import replace
+
+    gait.segments[k] = replace(seg, placement=bad)
+    try:
+        rep = verify_gait(gait, dt=5e-3)
+    finally:
+        gait.segments[k] = seg
+    assert not rep.passed
+    failed = {c.name for c in rep.checks.values() if not c.passed}
+    assert "contact_slip_xy" in failed and "join_base_position" in failed
+
+
+def test_non_joining_sequence_is_refused(walk_db):
+    with open_database(walk_db) as db:
+        with pytest.raises(GaitError, match="ends at"):
+            build_gait(db, ["start_left_L0.200", "step_left_L0.200"])
+
+
+def test_plan_cli_exports_and_plots(walk_db, tmp_path, capsys):
+    before = walk_db.read_bytes()
+    out = tmp_path / "gait.h5"
+    rc = main(["plan", str(walk_db), "--distance", "2.0", "--step-length", "0.2", "-o", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    assert walk_db.read_bytes() == before
+    gf = read_gait(out)
+    assert gf.attrs["verified"] and abs(gf.attrs["distance"] - 2.0) < 0.01
+    with h5py.File(out) as f:
+        assert f.attrs["format"] == "wpsynth.primitives"
+        assert set(f["gaits/walk"]) == {"samples", "sequence", "footsteps"}
+        assert set(f["primitives"]) == set(gf.sequence["name"])
+    csv = (tmp_path / "gait.csv").read_text().splitlines()
+    assert len(csv) == gf.samples["t"].size + 1 and csv[0].startswith("t [s],base_position.x")
+    # the gait rebuilt from the file alone matches the exported samples
+    g2 = load_gait(out)
+    S2 = g2.sample_at(gf.samples["t"][::50])
+    assert np.abs(S2["joint_position"] - gf.samples["joint_position"][::50]).max() < 1e-12
+    assert np.abs(S2["base_position"] - gf.samples["base_position"][::50]).max() < 1e-12
+    assert main(["plot", str(out), "-o", str(tmp_path / "figs")]) == 0
+    assert (tmp_path / "figs" / "walk_path.png").stat().st_size > 10_000
+    capsys.readouterr()
+    # bad input: one line, non-zero, nothing changed
+    trunc = tmp_path / "trunc.h5"
+    trunc.write_bytes(before[: len(before) // 2])
+    assert main(["plan", str(trunc), "--distance", "2.0", "-o", str(tmp_path / "x.h5")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(trunc) in err[0]
+    assert not (tmp_path / "x.h5").exists()
+    assert main(["plan", str(walk_db), "--distance", "2.0", "-o", str(walk_db)]) == 2
+    assert walk_db.read_bytes() == before
