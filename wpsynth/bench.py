@@ -3,9 +3,9 @@
 For each robot and step length: the median cold solve time, the median warm-started solve time
 (from the optimum of the nearest other length, primal and dual values: the iterations saved
 by warm-starting each primitive from its nearest solved neighbour), iterations, where the time
-goes (compiled / virtual-machine function evaluations, Ipopt's own linear algebra and bookkeeping, Python around
-the call), the dense-grid mechanical energy and minimum ZMP margin. Build time (postures, NLP
-graph, Ipopt instance) is reported separately, once per robot.
+goes (compiled / virtual-machine function evaluations, Ipopt's own linear algebra and
+bookkeeping, Python around the call), the dense-grid mechanical energy and minimum ZMP margin.
+Build time (postures, NLP graph, Ipopt instance) is reported separately, once per robot.
 
 ``--sections library`` times ``wpsynth build`` of a TULip library with one and with two worker
 processes (parallel efficiency = T1 / (2 T2)); the boundary postures are solved and cached
