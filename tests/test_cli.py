@@ -102,3 +102,29 @@ def test_corrupted_file_is_one_clear_line(tmp_path, capsys):
     assert main(["verify", str(bad)]) != 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(bad) in err[0], err
+
+
+@pytest.mark.parametrize(
+    ("edit", "needle"),
+    [
+        (lambda t: t.replace('kind = "step"', 'kind = "jump"'), "kind: unknown kind 'jump'"),
+        (
+            lambda t: t.replace('swing = "left"', 'swing = "left"\nfront = "right"'),
+            "front: conflicts",
+        ),
+        (
+            lambda t: t.replace("step_length = 0.2", "step_length = 0.2\nto_step_length = 0.25"),
+            "to_step_length: conflicts",
+        ),
+        (lambda t: t.replace("track_width = 0.16", "track_width = 0.0"), "track_width"),
+    ],
+)
+def test_bad_spec_fields_are_one_line_errors(tmp_path, capsys, edit, needle):
+    """Unknown kind, conflicting fields, an impossible flag: one line, non-zero, no output."""
+    p = _spec(tmp_path)
+    p.write_text(edit(p.read_text()))
+    out = tmp_path / "out.h5"
+    assert main(["solve", str(p), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0] and str(p) in err[0], err
+    assert not out.exists()

@@ -238,6 +238,23 @@ def parse_spec(text: str, path: str | Path) -> StepSpec:
     if not robot_path.is_file():
         raise SpecError(path, "robot", f"robot file not found: {robot_path}")
     side_field = "front" if kind is PrimitiveKind.ZMP_SHIFT else "swing"
+    wrong = "swing" if kind is PrimitiveKind.ZMP_SHIFT else "front"
+    if wrong in data:  # a foot named twice: the boundary flags would be ambiguous
+        raise SpecError(
+            path,
+            wrong,
+            f"conflicts with kind {kind.value!r}, whose foot is given by {side_field!r}",
+        )
+    wrong_len = (
+        ("step_length",)
+        if kind is PrimitiveKind.TRANSITION
+        else ("from_step_length", "to_step_length")
+    )
+    for key in wrong_len:
+        if key in data:
+            raise SpecError(
+                path, key, f"conflicts with kind {kind.value!r} (not one of its fields)"
+            )
     swing = data.get(side_field)
     if swing not in ("left", "right"):
         raise SpecError(path, side_field, f"expected 'left' or 'right', got {swing!r}")
