@@ -1,0 +1,878 @@
+r"""The report's inverse-differential-kinematics trajectory generator as a baseline.
+
+Report §4.3.4 eq. (4.39), §5.2 and Appendix B: at every integration step
+
+.. math::
+
+    \ddot q = J^\# (\ddot x_{ref} - \dot J \dot q + K_d \dot e + K_p e)
+              + (I - J^\# J) \ddot q_\alpha, \qquad
+    \ddot q_\alpha = -(\kappa_1 \partial G/\partial q + \kappa_2 \partial G/\partial \dot q
+                        + \kappa_3 \partial G/\partial \ddot q)^T,
+
+with :math:`G = k_1 G_1 + k_2 G_2 + k_3 G_3` (report eq. 5.4): :math:`G_1` the ZMP-in-support
+penalty (eq. 4.26), :math:`G_2 = (Q - q)^T (Q - q)` towards the end posture of the current phase
+(eq. 4.27), :math:`G_3 = \dot q^T \dot q` (eq. 5.3); then Euler integration. The base of the
+kinematic chain is the stance (root) sole, the tip the *toe* of the swing foot (report §5.2.2),
+6-D task; for the ZMP shift in double support (report §5.4) the tip is the front sole, held
+still, and :math:`G_1` uses a "virtual" support polygon that moves along the ideal ZMP path.
+
+The result is a :class:`wpsynth.primitive.Primitive` (one quadratic Bezier segment per
+integration step: the exact trajectory of the integrator, see below), so the *same* dense
+verifier (:func:`wpsynth.verify.verify`) and the same metrics apply to it as to wpsynth's own
+primitives. Numerics are pinocchio's: frame Jacobians (``LOCAL_WORLD_ALIGNED``) and their time
+variation (``getFrameJacobianTimeVariation``), the ZMP from the centroidal momentum rate
+(:func:`wpsynth.zmp.zmp_pinocchio`), the base state of the root-fixed tree from
+:func:`wpsynth.primitive.rooted_base_state` (the verifier's own).
+
+Where the report is vague or inconsistent, and what is done here:
+
+* **Boundary postures.** Q0 and Q3 are wpsynth's cached static postures for the spec's flags
+  (``StepSynthesizer.boundary``), so both methods start and end at the identical joint vector.
+  The report's intermediate postures Q1 (toe edge of the swing foot on the floor where it stood,
+  end of pre-swing) and Q2 (heel edge where it lands, end of swing) are "statically stable" but
+  their foot angles are not given (Fig. 5.2 only pictures them). Here: the swing sole pitched by
+  the same angle ``theta`` at both (heel up at Q1, toe up at Q2), yaw and roll 0, FCoM at the
+  stance-sole centre, closest to the nominal posture (as wpsynth's postures), solved with
+  pinocchio by Newton steps on the constraints with a null-space step to the nominal. ``theta``
+  is the one angle for which the report's quintic reaches the spec's clearance: rest-to-rest
+  quintics put the flat foot at mid-swing with its toe at half the Q2 toe height, so
+  ``sin(theta) = 2 clearance / foot length`` (0.384 rad for 0.03 m and a 0.16 m foot); every
+  sole corner is then exactly at the clearance at mid-swing and above the floor throughout.
+  A variant (``toe_off`` below that angle) keeps the quintic in x, y and the angles and lifts
+  the toe through a rest apex at the clearance at mid-swing (two quintics in z).
+* **Reference (report eq. 5.1, Fig. 5.3-5.4).** Quintic interpolation between the postures,
+  rest to rest at t0..t3 (zero velocity and acceleration at each posture: they are static). The
+  report interpolates the toe position even in post-swing, where the *heel* is on the floor
+  (Fig. 5.3: "the heel positions are derived"): that moves the heel by mm. In the rolling phases
+  the quintic is applied to the angle and the toe follows the rigid rotation about the contact
+  edge (pre-swing: the toe itself, which is the report's reference; post-swing: the heel
+  centre). Orientation is tracked with the rotation-vector error ``log3(R_ref R^T)`` and the
+  angular velocity (report App. B subtracts roll-pitch-yaw angles but compares their rates with
+  ``J qd``, an angular velocity; the two agree only for small angles).
+* **J-dot.** App. B differentiates J by a backward difference; here pinocchio's exact
+  ``getFrameJacobianTimeVariation``, with the stance-sole constraint (base velocity and
+  acceleration from ``J_root v = 0`` and ``J_root a + Jdot_root v = 0``) folded into J and Jdot q.
+* **Penalty gradient.** App. B writes ``qdd_alpha = -(k_a1 dG/dq + k_a2 dG/dqd + k_a3 dG/dqdd)``
+  with ``dG/dq`` the element-wise ratio of the changes of G and q between the last two steps,
+  which is undefined for a joint that did not move. Here the true partial derivatives, at the
+  state and acceleration of the previous step as in App. B (``ZMP(q(k-1), qd(k-1), qdd(k-1))``):
+  analytic for G2 and G3, the ZMP's by central finite differences of pinocchio's centroidal ZMP.
+  App. B's G2 and G3 are sums of absolute values, eqs. (4.27) and (5.3) are the squares used
+  here (differentiable). G2's target Q is the end posture of the current phase (report: "to
+  reach the final postures of each phase"). G1 is eq. (4.26) as written (App. B divides the
+  squared widths by 4 as well; it is 1 at the centre of the polygon), on the stance sole's
+  rectangle during the whole step (report: "the ZMP is constrained to be always within this
+  stance foot"), and on the virtual rectangle of §5.4 for the ZMP shift. Eq. (4.26) turns
+  negative outside the polygon (its gradient then points outwards); it is continued linearly
+  (its slope there) from 5 % of the width off either edge on, a relaxed barrier that keeps
+  pushing inwards with a bounded gradient.
+* **ZMP shift (report §5.4).** Ideal ZMP path: quintic from the FCoM of the start posture to
+  that of the end posture; the virtual support polygon: that point +-2 cm in x and y ("chosen
+  close to this path"). The tip (front sole) reference is its constant pose (eq. 5.5). With
+  the ZMP outside that narrow window most of the time, G1's (bounded) gradient acts like a
+  bang-bang push: the ZMP ends 0.28 m from the path's end point (the report's failure, Fig.
+  5.15). Without G1 (``k_1 = 0``: a plain posture regulator in the null space) the ZMP leaves the
+  feet only at t = 0, where the regulator's acceleration jumps from 0 to ``w_p^2 (Q1 - Q0)``.
+* **Gains** (report: "tuning parameters", none given). Task: ``K_p = w^2 I, K_d = 2 w I``,
+  ``w = 30 rad/s`` (tip tracking error stays below 0.03 mm and 2e-4 rad). Null space:
+  ``k_2 = k_3 = 1``, ``kappa_1 = w_p^2 / 2``, ``kappa_2 = w_p``: G2 and G3 then make a
+  critically damped regulator of natural frequency ``w_p`` to the phase's end posture.
+  ``w_p = 4 rad/s``, ``k_1 = 1e-3``, ``kappa_3 = 200`` (:class:`IKGains`) are the best minimum
+  ZMP margin of a small hand sweep on the step (``k_1`` in {0, 1e-3, 1e-2, 3e-2, 0.1},
+  ``kappa_3 k_1`` in {0.05 .. 2}, ``w_p`` in {1, 2, 4, 8, 12} rad/s); the ZMP shift uses the
+  same. Every setting left the ZMP some 0.4 m outside the stance sole (smaller toe-off angles
+  with the apex variant: 0.17-0.25 m); ``k_1 >= 0.03``, or
+  ``kappa_3 k_1`` beyond ~0.5, or ``w_p >= 8`` with ``k_1 = 0.01`` make the integration
+  diverge: the gradient is taken at the previous step's acceleration, so the ZMP terms are a
+  fixed-gain iteration on a barrier, stable only for small gains, and a stiffer posture
+  regulator jumps the acceleration by ``w_p^2 (Q_next - Q)`` wherever G2's target changes.
+* **Integration.** Euler on the velocity (report eq. 4.12 applied to ``qd``), the trapezoidal
+  rule on the position, i.e. the exact integration of an acceleration held constant over each
+  step (the report's ``q(k) = q(k-1) + dt qd(k)`` differs by ``dt^2 qdd / 2``). The joint
+  trajectory is then exactly a C1 piecewise quadratic, stored as one Bezier segment per step
+  (each segment a "phase" of the primitive carrying its phase's contacts; the verifier's
+  per-phase ``swing_clearance`` report then means the lift-off instant, so
+  :mod:`wpsynth.compare` measures mid-swing itself); the reference and the Jacobians are
+  evaluated at the step's start. dt = 1 ms.
+* **Contact forces** are not part of the report's kinematic method. The primitive carries zero
+  other-foot forces in the rolling phases of a step (the ZMP is meant to stay in the stance
+  sole) and, in the ZMP shift, the vertical share of the ideal ZMP path (the front foot carries
+  ``s(t) m g``); the verifier's ``split_ground_wrench`` keeps the split nearest to them that the
+  ground wrench admits.
+* **Success** = the dense verifier passes *and* the primitive ends at its end posture at rest
+  within the verifier's joint-continuity tolerances (1e-6 rad, 1e-4 rad/s): otherwise it cannot
+  be concatenated with the next primitive (report §5.4: "the required end-posture is not
+  reached"). The end errors are reported either way.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import SynthesisFailed
+from ..postures import LIMIT_MARGIN, PostureSolver, sole_centre
+from ..primitive import PhaseContact, Primitive, rooted_base_state
+from ..robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
+from ..spec import PrimitiveKind, StepSpec
+from ..synthesis import primitive_flags
+from ..trajectory import PiecewiseBezier
+from ..verify import CONTINUITY_Q_MAX, CONTINUITY_V_MAX
+from ..zmp import zmp_pinocchio
+
+LWA = pin.LOCAL_WORLD_ALIGNED
+BARRIER_EDGE = 0.05  # G1 is continued linearly from this fraction of the width off its edges
+VIRTUAL_HALF_WIDTH = (0.02, 0.02)  # [m] virtual support polygon of the ZMP shift (x, y)
+DIVERGED_SPEED = 1e3  # [rad/s] the integration is stopped (diverged) beyond this joint speed
+FD_STEP = 1e-6  # central differences of the ZMP in q [rad], qd [rad/s], qdd [rad/s^2]
+
+
+# -- quintic interpolation ------------------------------------------------------------------------
+@dataclass(frozen=True)
+class QuinticSegment:
+    """Fifth-order polynomial ``x(t) = sum_i c_i (t - t0)^i`` on [t0, t1] (report §5.2.2 fn. n).
+
+    Attributes
+    ----------
+    t0, t1: Start and end time [s].
+    coefficients: (6, dim) monomial coefficients in ``tau = t - t0``.
+    """
+
+    t0: float
+    t1: float
+    coefficients: np.ndarray
+
+    @classmethod
+    def from_boundary(cls, t0, t1, x0, v0, a0, x1, v1, a1) -> QuinticSegment:
+        """The quintic with position, velocity and acceleration given at both ends."""
+        x0, v0, a0, x1, v1, a1 = (
+            np.atleast_1d(np.asarray(z, float)) for z in (x0, v0, a0, x1, v1, a1)
+        )
+        T = float(t1 - t0)
+        h = x1 - x0
+        c3 = (20 * h - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T**2) / (2 * T**3)
+        c4 = (-30 * h + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T**2) / (2 * T**4)
+        c5 = (12 * h - 6 * (v1 + v0) * T + (a1 - a0) * T**2) / (2 * T**5)
+        return cls(float(t0), float(t1), np.vstack([x0, v0, a0 / 2, c3, c4, c5]))
+
+    @classmethod
+    def rest_to_rest(cls, t0, t1, x0, x1) -> QuinticSegment:
+        """From ``x0`` at rest at ``t0`` to ``x1`` at rest at ``t1``."""
+        z = np.zeros_like(np.atleast_1d(np.asarray(x0, float)))
+        return cls.from_boundary(t0, t1, x0, z, z, x1, z, z)
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at ``t`` (clamped to [t0, t1])."""
+        tau = float(np.clip(t, self.t0, self.t1)) - self.t0
+        c = self.coefficients
+        p = np.array([tau**i for i in range(6)])
+        dp = np.array([i * tau ** (i - 1) if i else 0.0 for i in range(6)])
+        ddp = np.array([i * (i - 1) * tau ** (i - 2) if i > 1 else 0.0 for i in range(6)])
+        return p @ c, dp @ c, ddp @ c
+
+
+@dataclass(frozen=True)
+class ApexQuintic:
+    """Tip position: a quintic in x and y, and in z two rest-to-rest quintics through an apex at
+    mid-phase (the spec's clearance where the report's single quintic stays below it).
+    """
+
+    planar: QuinticSegment
+    rise: QuinticSegment
+    fall: QuinticSegment
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at ``t``."""
+        p, v, a = (x.copy() for x in self.planar(t))
+        z = self.rise(t) if t < self.rise.t1 else self.fall(t)
+        p[2], v[2], a[2] = z[0][0], z[1][0], z[2][0]
+        return p, v, a
+
+
+# -- task reference -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class TipPhase:
+    """Reference of the tip (toe of the swing foot, or the front sole) during one phase.
+
+    Attributes
+    ----------
+    rpy: Quintic of the tip frame's roll, pitch, yaw [rad] (``R = Rz(y) Ry(p) Rx(r)``).
+    position: Quintic of the tip position in the world [m]; or None and then
+    pivot: a fixed world point [m] about which the tip frame rotates rigidly, with
+    offset: the tip position relative to the pivot in the tip frame [m].
+    """
+
+    rpy: QuinticSegment
+    position: QuinticSegment | ApexQuintic | None = None
+    pivot: np.ndarray | None = None
+    offset: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class TaskReference:
+    """Piecewise reference of the tip pose, x_ref of report eq. (5.1)."""
+
+    phase_times: np.ndarray
+    phases: tuple[TipPhase, ...]
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Tip position p [m], rotation R, velocity (v, w) and classical acceleration (a, wd)
+        in the world at time ``t`` [s].
+        """
+        k = int(
+            np.clip(np.searchsorted(self.phase_times, t, side="right") - 1, 0, len(self.phases) - 1)
+        )
+        ph = self.phases[k]
+        r, rd, rdd = ph.rpy(t)
+        R = pin.rpy.rpyToMatrix(r)
+        E = pin.rpy.computeRpyJacobian(r, pin.WORLD)
+        Ed = pin.rpy.computeRpyJacobianTimeDerivative(r, rd, pin.WORLD)
+        w = E @ rd
+        wd = E @ rdd + Ed @ rd
+        if ph.position is not None:
+            p, v, a = ph.position(t)
+        else:
+            arm = R @ ph.offset
+            p = ph.pivot + arm
+            v = np.cross(w, arm)
+            a = np.cross(wd, arm) + np.cross(w, np.cross(w, arm))
+        return p, R, np.concatenate([v, w]), np.concatenate([a, wd])
+
+
+# -- kinematics of the root-fixed tree ------------------------------------------------------------
+@dataclass(frozen=True)
+class TaskState:
+    """The tip at one state of the root-fixed tree.
+
+    Attributes
+    ----------
+    q, v: Pinocchio configuration and velocity (root sole fixed at the world origin).
+    position, rotation: World placement of the tip frame.
+    jacobian: (6, n) map from joint velocities to the tip's (linear, angular) world velocity.
+    drift: (6,) ``Jdot qd`` of report eq. (4.31): tip acceleration at zero joint acceleration.
+    base_map: (6, n) base velocity per joint velocity (``v_base = base_map @ qd``).
+    base_drift: (6,) base acceleration at zero joint acceleration.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray
+    jacobian: np.ndarray
+    drift: np.ndarray
+    base_map: np.ndarray
+    base_drift: np.ndarray
+
+    def full_acceleration(self, qdd: np.ndarray) -> np.ndarray:
+        """Pinocchio acceleration (base + joints) for joint accelerations ``qdd``."""
+        return np.concatenate([self.base_drift + self.base_map @ qdd, qdd])
+
+
+class RootedKinematics:
+    """Kinematics of a biped whose root sole is fixed, flat, at the world origin.
+
+    The model is a copy of the biped's with one extra frame ``ik_tip`` on the other foot at
+    ``tip_in_sole`` (sole-frame coordinates [m]): the end-effector of report §4.3.
+    """
+
+    def __init__(self, biped: Biped, root: Side, tip_in_sole: np.ndarray) -> None:
+        self.biped = biped
+        self.root = root
+        self.n = biped.n_joints
+        self.model = pin.Model(biped.model)
+        sole_id = biped.sole_frame_ids[root.other]
+        sole = self.model.frames[sole_id]
+        placement = sole.placement * pin.SE3(np.eye(3), np.asarray(tip_in_sole, float))
+        self.tip_id = self.model.addFrame(
+            pin.Frame("ik_tip", sole.parentJoint, sole_id, placement, pin.FrameType.OP_FRAME),
+            False,
+        )
+        self.root_id = biped.sole_frame_ids[root]
+        self.data = self.model.createData()
+
+    def configuration(self, qj: np.ndarray) -> np.ndarray:
+        """Pinocchio configuration with the root sole frame at the world origin."""
+        m, d = self.model, self.data
+        q = self.biped.configuration(qj)
+        pin.framesForwardKinematics(m, d, q)
+        oMb = d.oMf[self.root_id].inverse()
+        return self.biped.configuration(qj, oMb.translation, pin.Quaternion(oMb.rotation).coeffs())
+
+    def evaluate(self, qj: np.ndarray, vj: np.ndarray) -> TaskState:
+        """Tip placement, task Jacobian and ``Jdot qd`` at joint state (qj, vj)."""
+        m, d = self.model, self.data
+        q = self.configuration(qj)
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        Js = pin.getFrameJacobian(m, d, self.root_id, LWA)
+        Jt = pin.getFrameJacobian(m, d, self.tip_id, LWA)
+        B = -np.linalg.solve(Js[:, :6], Js[:, 6:])
+        v = np.concatenate([B @ vj, vj])
+        pin.computeJointJacobiansTimeVariation(m, d, q, v)
+        dJs = pin.getFrameJacobianTimeVariation(m, d, self.root_id, LWA)
+        dJt = pin.getFrameJacobianTimeVariation(m, d, self.tip_id, LWA)
+        a_b = -np.linalg.solve(Js[:, :6], dJs @ v)
+        oMt = d.oMf[self.tip_id]
+        return TaskState(
+            q=q,
+            v=v,
+            position=oMt.translation.copy(),
+            rotation=oMt.rotation.copy(),
+            jacobian=Jt[:, 6:] + Jt[:, :6] @ B,
+            drift=dJt @ v + Jt[:, :6] @ a_b,
+            base_map=B,
+            base_drift=a_b,
+        )
+
+    def zmp(self, qj: np.ndarray, vj: np.ndarray, aj: np.ndarray) -> np.ndarray:
+        """ZMP (x, y) [m] from pinocchio's centroidal momentum rate at the rooted state."""
+        q, v, a = rooted_base_state(self.biped, self.root, qj, vj, aj)
+        return zmp_pinocchio(self.model, self.data, q, v, a)
+
+    def zmp_jacobian(
+        self, qj: np.ndarray, vj: np.ndarray, aj: np.ndarray, h: float = FD_STEP
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """ZMP and its (2, 3n) derivative w.r.t. (q, qd, qdd) by central differences."""
+        n = self.n
+        x = np.concatenate([qj, vj, aj])
+        D = np.zeros((2, 3 * n))
+        for i in range(3 * n):
+            xp, xm = x.copy(), x.copy()
+            xp[i] += h
+            xm[i] -= h
+            zp = self.zmp(xp[:n], xp[n : 2 * n], xp[2 * n :])
+            zm = self.zmp(xm[:n], xm[n : 2 * n], xm[2 * n :])
+            D[:, i] = (zp - zm) / (2 * h)
+        return self.zmp(qj, vj, aj), D
+
+
+# -- the IK step (report eq. 4.39) ----------------------------------------------------------------
+def ik_acceleration(
+    jacobian: np.ndarray,
+    drift: np.ndarray,
+    task_acceleration: np.ndarray,
+    qdd_alpha: np.ndarray | None = None,
+) -> np.ndarray:
+    """Joint accelerations of report eq. (4.32)/(4.39).
+
+    ``qdd = J# (task_acceleration - Jdot qd) + (I - J# J) qdd_alpha`` with the right
+    pseudo-inverse ``J#`` (eq. 4.21); ``task_acceleration`` is ``xdd_ref + K_d e_dot + K_p e``.
+    """
+    Jp = np.linalg.pinv(jacobian)
+    qdd = Jp @ (task_acceleration - drift)
+    if qdd_alpha is not None:
+        qdd = qdd + qdd_alpha - Jp @ (jacobian @ qdd_alpha)
+    return qdd
+
+
+def _barrier(u: float, lo: float, hi: float) -> tuple[float, float]:
+    """Report eq. (4.26) in one coordinate and its derivative, continued linearly near the
+    edges (see the module docstring).
+    """
+    w = hi - lo
+    eps = BARRIER_EDGE * w
+
+    def f(x):
+        g = (hi - x) * (x - lo)
+        gp = hi + lo - 2 * x
+        c = w * w / 4
+        return c / g, -c * gp / g**2, c * (2 * gp**2 + 2 * g) / g**3
+
+    if lo + eps <= u <= hi - eps:
+        val, d1, _ = f(u)
+        return val, d1
+    x0 = lo + eps if u < lo + eps else hi - eps
+    val, d1, _ = f(x0)
+    return val + d1 * (u - x0), d1
+
+
+def support_penalty(zmp: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[float, np.ndarray]:
+    """G1 of report eq. (4.26) on the rectangle [lo, hi] (x, y) and its gradient in the ZMP."""
+    vals = [_barrier(float(zmp[i]), float(lo[i]), float(hi[i])) for i in range(2)]
+    return sum(v for v, _ in vals), np.array([d for _, d in vals])
+
+
+# -- gains and result -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class IKGains:
+    """Gains of report eq. (4.39) and App. B.
+
+    Attributes
+    ----------
+    task: Natural frequency of the task-space error dynamics (eq. 4.35) [rad/s]:
+        ``K_p = task^2 I``, ``K_d = 2 task I``.
+    k1, k2, k3: Weights of G1 (ZMP), G2 (posture), G3 (joint speed) in G (eq. 5.4).
+    kappa3: Gain on dG/dqdd (App. B's third gain).
+    posture: Natural frequency w_p [rad/s] of the posture regulator that G2 and G3 make:
+        App. B's first two gains are ``kappa1 = w_p^2 / 2``, ``kappa2 = w_p``.
+    dt: Integration step [s].
+    """
+
+    task: float = 30.0
+    k1: float = 1e-3
+    k2: float = 1.0
+    k3: float = 1.0
+    kappa3: float = 200.0
+    posture: float = 4.0
+    dt: float = 1e-3
+
+
+@dataclass
+class IKResult:
+    """Outcome of the baseline on one primitive.
+
+    Attributes
+    ----------
+    primitive: The trajectory as a :class:`~wpsynth.primitive.Primitive` (verify it).
+    t: Step times [s] (N+1); q, qd: joint positions/velocities there; qdd: acceleration of the
+        step ending there (qdd[0] = 0).
+    zmp: ZMP [m] at each step time with the previous step's acceleration (App. B's).
+    support: (N+1, 4) rectangle [x_lo, y_lo, x_hi, y_hi] of G1 [m].
+    task_error: (N+1, 6) tip position [m] and orientation [rad] error.
+    postures: Q0..Q3 (step) or Q0, Q1 (shift), joint vectors [rad].
+    end_position_error: max |q(T) - Q_end| [rad]; end_velocity: max |qd(T)| [rad/s].
+    compute_time: Wall time of the method [s] (Q0/Q3 solved beforehand, verification excluded).
+    diverged_at: Time [s] where the integration blew up (joint speed > 1e3 rad/s), or None.
+    extras: Settings used (gains, theta, ...).
+    """
+
+    primitive: Primitive
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    zmp: np.ndarray
+    support: np.ndarray
+    task_error: np.ndarray
+    postures: dict[str, np.ndarray]
+    end_position_error: float
+    end_velocity: float
+    compute_time: float
+    diverged_at: float | None = None
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def reaches_end(self) -> bool:
+        """Ends at its end posture, at rest, within the verifier's continuity tolerances."""
+        return self.end_position_error <= CONTINUITY_Q_MAX and self.end_velocity <= CONTINUITY_V_MAX
+
+
+# -- postures -------------------------------------------------------------------------------------
+def solve_posture(
+    kin: RootedKinematics,
+    tip_position: np.ndarray,
+    tip_rotation: np.ndarray,
+    fcom: np.ndarray,
+    q_start: np.ndarray,
+    q_nominal: np.ndarray,
+    tol: float = 1e-11,
+    max_iter: int = 200,
+) -> np.ndarray:
+    """Static posture with the tip at (tip_position, tip_rotation) and the FCoM at ``fcom``,
+    locally closest to ``q_nominal`` (Newton steps plus a null-space step to the nominal).
+    """
+    m, d = kin.model, kin.data
+    qj = np.array(q_start, float)
+    n = kin.n
+    lo = kin.biped.limits.lower + LIMIT_MARGIN
+    hi = kin.biped.limits.upper - LIMIT_MARGIN
+    err = np.inf
+    for _ in range(max_iter):
+        st = kin.evaluate(qj, np.zeros(n))
+        com = pin.centerOfMass(m, d, st.q)
+        Jc = pin.jacobianCenterOfMass(m, d, st.q)[:2]
+        Jc = Jc[:, 6:] + Jc[:, :6] @ st.base_map
+        c = np.concatenate(
+            [
+                tip_position - st.position,
+                pin.log3(tip_rotation @ st.rotation.T),
+                fcom - com[:2],
+            ]
+        )
+        A = np.vstack([st.jacobian, Jc])
+        Ap = np.linalg.pinv(A)
+        null = (q_nominal - qj) - Ap @ (A @ (q_nominal - qj))
+        err = float(np.abs(c).max())
+        if err < tol and np.abs(null).max() < 1e-8:
+            break
+        qj = qj + Ap @ c + 0.5 * null
+    if err > 1e-9:
+        raise SynthesisFailed("IK baseline posture", "no convergence", why=f"residual {err:.2e}")
+    if np.any(qj < lo) or np.any(qj > hi):
+        j = int(np.argmax(np.maximum(lo - qj, qj - hi)))
+        raise SynthesisFailed(
+            "IK baseline posture",
+            "joint limits",
+            why=f"{kin.biped.joint_names[j]} = {qj[j]:.3f} rad outside [{lo[j]:.3f}, {hi[j]:.3f}]",
+        )
+    return qj
+
+
+def _sole_corners(kin: RootedKinematics, qj: np.ndarray, side: Side) -> np.ndarray:
+    """World corners (4 x 3) of ``side``'s sole at the static rooted posture ``qj``."""
+    m, d = kin.model, kin.data
+    pin.framesForwardKinematics(m, d, kin.configuration(qj))
+    oMs = d.oMf[kin.biped.sole_frame_ids[side]]
+    return np.array([oMs.act(np.array([v[0], v[1], 0.0])) for v in kin.biped.foot.vertices(side)])
+
+
+def _rpy(R: np.ndarray) -> np.ndarray:
+    return pin.rpy.matrixToRpy(R)
+
+
+# -- integration ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Phase:
+    name: str
+    duration: float
+    target: np.ndarray  # G2's posture
+    support: Any  # t -> (lo, hi)
+    contact: PhaseContact
+    share: Any = None  # t -> vertical share of the other foot (None: no force)
+
+
+def _integrate(
+    kin: RootedKinematics,
+    ref: TaskReference,
+    phases: list[_Phase],
+    q0: np.ndarray,
+    gains: IKGains,
+    until: float | None = None,
+) -> dict[str, np.ndarray]:
+    n = kin.n
+    kp, kd = gains.task**2, 2.0 * gains.task
+    times, phase_of = [0.0], []
+    for ip, ph in enumerate(phases):
+        steps = max(1, int(round(ph.duration / gains.dt)))
+        t0 = times[-1]
+        times += list(t0 + ph.duration * np.arange(1, steps + 1) / steps)
+        phase_of += [ip] * steps
+    t = np.array(times)
+    if until is not None:
+        keep = int(np.searchsorted(t, until - 1e-12)) + 1
+        t, phase_of = t[:keep], phase_of[: keep - 1]
+    N = t.size - 1
+    q = np.zeros((N + 1, n))
+    qd = np.zeros((N + 1, n))
+    qdd = np.zeros((N + 1, n))
+    zmp = np.zeros((N + 1, 2))
+    support = np.zeros((N + 1, 4))
+    err = np.zeros((N + 1, 6))
+    q[0] = q0
+    diverged = None
+    for k in range(1, N + 1):
+        ph = phases[phase_of[k - 1]]
+        tk = t[k - 1]
+        h = t[k] - tk
+        st = kin.evaluate(q[k - 1], qd[k - 1])
+        p_ref, R_ref, v_ref, a_ref = ref(tk)
+        e = np.concatenate([p_ref - st.position, pin.log3(R_ref @ st.rotation.T)])
+        ed = v_ref - st.jacobian @ qd[k - 1]
+        err[k - 1] = e
+        # null-space term at the previous step's state and acceleration (App. B)
+        wp = gains.posture
+        kappa1, kappa2 = 0.5 * wp**2, wp
+        z, Dz = kin.zmp_jacobian(q[k - 1], qd[k - 1], qdd[k - 1])
+        lo, hi = ph.support(tk)
+        _, dg1 = support_penalty(z, lo, hi)
+        g1 = dg1 @ Dz
+        dG_dq = gains.k1 * g1[:n] - 2.0 * gains.k2 * (ph.target - q[k - 1])
+        dG_dqd = gains.k1 * g1[n : 2 * n] + 2.0 * gains.k3 * qd[k - 1]
+        dG_dqdd = gains.k1 * g1[2 * n :]
+        alpha = -(kappa1 * dG_dq + kappa2 * dG_dqd + gains.kappa3 * dG_dqdd)
+        zmp[k - 1] = z
+        support[k - 1] = np.concatenate([lo, hi])
+        qdd[k] = ik_acceleration(st.jacobian, st.drift, a_ref + kd * ed + kp * e, alpha)
+        qd[k] = qd[k - 1] + h * qdd[k]
+        q[k] = q[k - 1] + 0.5 * h * (qd[k - 1] + qd[k])
+        if not (np.all(np.isfinite(q[k])) and np.abs(qd[k]).max() < DIVERGED_SPEED):
+            diverged = float(t[k])
+            N = k - 1
+            t, q, qd, qdd = t[: N + 1], q[: N + 1], qd[: N + 1], qdd[: N + 1]
+            zmp, support, err, phase_of = zmp[: N + 1], support[: N + 1], err[: N + 1], phase_of[:N]
+            break
+    st = kin.evaluate(q[N], qd[N])
+    p_ref, R_ref, _, _ = ref(t[N])
+    err[N] = np.concatenate([p_ref - st.position, pin.log3(R_ref @ st.rotation.T)])
+    zmp[N] = kin.zmp(q[N], qd[N], qdd[N])
+    lo, hi = phases[phase_of[-1] if phase_of else 0].support(t[N])
+    support[N] = np.concatenate([lo, hi])
+    return {
+        "t": t,
+        "q": q,
+        "qd": qd,
+        "qdd": qdd,
+        "zmp": zmp,
+        "support": support,
+        "task_error": err,
+        "phase_of": np.array(phase_of, int),
+        "diverged_at": diverged,
+    }
+
+
+def _primitive(
+    spec: StepSpec, biped: Biped, phases: list[_Phase], run: dict[str, np.ndarray], stats: dict
+) -> Primitive:
+    """The integrator's exact trajectory: one quadratic Bezier segment per step."""
+    t, q, qd = run["t"], run["q"], run["qd"]
+    h = np.diff(t)
+    coeffs = tuple(np.vstack([q[k], q[k] + 0.5 * h[k] * qd[k], q[k + 1]]) for k in range(len(h)))
+    mg = biped.mass * biped.gravity
+    contacts, forces = [], []
+    t_phase = np.concatenate([[0.0], np.cumsum([p.duration for p in phases])])
+    for k, ip in enumerate(run["phase_of"]):
+        ph = phases[ip]
+        contacts.append(ph.contact)
+        k_pts = len(ph.contact.other_vertices)
+        if not k_pts:
+            forces.append(None)
+            continue
+        C = np.zeros((2, 3 * k_pts))
+        if ph.share is not None:
+            for r, tt in enumerate((t[k], t[k + 1])):
+                C[r, 2::3] = ph.share(tt - t_phase[ip]) * mg / k_pts
+        forces.append(C)
+    f0, f3 = primitive_flags(spec)
+    return Primitive(
+        name=spec.name,
+        kind=spec.kind.value,
+        root=spec.stance,
+        joints=PiecewiseBezier(t, coeffs),
+        other_forces=forces,
+        contacts=contacts,
+        start_flag=str(f0),
+        end_flag=str(f3),
+        spec_text=spec.text,
+        spec_hash=spec.spec_hash,
+        stats=stats,
+    )
+
+
+def _rectangle(lo: np.ndarray, hi: np.ndarray):
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    return lambda _t: (lo, hi)
+
+
+def _root_rectangle(biped: Biped, root: Side) -> tuple[np.ndarray, np.ndarray]:
+    v = biped.foot.vertices(root)
+    return v.min(axis=0), v.max(axis=0)
+
+
+def toe_off_angle(biped: Biped, clearance: float) -> float:
+    """Pitch [rad] of the swing sole at Q1 and Q2 for which the rest-to-rest quintic puts every
+    sole corner at ``clearance`` at mid-swing (see the module docstring).
+    """
+    ratio = 2.0 * clearance / biped.foot.length
+    if not 0.0 < ratio < 1.0:
+        raise SynthesisFailed(
+            "IK baseline", "clearance", why=f"2 clearance / foot length = {ratio}"
+        )
+    return float(np.arcsin(ratio))
+
+
+def _finish(spec, biped, phases, run, postures, q_end, t_start, extras) -> IKResult:
+    compute_time = time.perf_counter() - t_start
+    diverged = run["diverged_at"]
+    stats = {
+        "status": "integrated" if diverged is None else f"diverged at t = {diverged:.3f} s",
+        "found": diverged is None,
+        "iterations": int(run["t"].size - 1),
+        "build_time": 0.0,
+        "solve_time": compute_time,
+        "method": "inverse differential kinematics (report §4.3.4, App. B)",
+    }
+    prim = _primitive(spec, biped, phases, run, stats)
+    return IKResult(
+        primitive=prim,
+        t=run["t"],
+        q=run["q"],
+        qd=run["qd"],
+        qdd=run["qdd"],
+        zmp=run["zmp"],
+        support=run["support"],
+        task_error=run["task_error"],
+        postures=postures,
+        end_position_error=float(np.abs(run["q"][-1] - q_end).max()),
+        end_velocity=float(np.abs(run["qd"][-1]).max()),
+        compute_time=compute_time,
+        diverged_at=diverged,
+        extras=extras,
+    )
+
+
+# -- the two primitives ---------------------------------------------------------------------------
+def step_baseline(
+    spec: StepSpec,
+    biped: Biped,
+    postures: PostureSolver | None = None,
+    gains: IKGains | None = None,
+    until: float | None = None,
+    toe_off: float | None = None,
+) -> IKResult:
+    """The report's left step (§5.2) by inverse differential kinematics.
+
+    ``until`` [s]: stop the integration there (a truncated primitive, for tests).
+    ``toe_off`` [rad]: pitch of the swing sole at Q1 and Q2, at most :func:`toe_off_angle`
+    (the default, where the report's single quintic gives exactly the clearance); below it the
+    swing height goes through an apex at the clearance (:class:`ApexQuintic`), a variant.
+    """
+    if spec.kind not in (PrimitiveKind.STEP, PrimitiveKind.TRANSITION):
+        raise ValueError(f"step_baseline needs a step, got {spec.kind.value}")
+    gains = gains or IKGains()
+    postures = postures or PostureSolver(biped)
+    f0, f3 = primitive_flags(spec)
+    Q0, Q3 = postures.posture(f0).q_joints, postures.posture(f3).q_joints
+    t_start = time.perf_counter()
+    root, swing = spec.stance, spec.swing
+    foot = biped.foot
+    yc = float(sole_centre(biped, swing)[1])
+    toe_local = np.array([foot.toe, yc, 0.0])
+    heel_local = np.array([-foot.heel, yc, 0.0])
+    kin = RootedKinematics(biped, root, toe_local)
+    theta_c = toe_off_angle(biped, spec.clearance)
+    theta = theta_c if toe_off is None else min(float(toe_off), theta_c)
+    # tip (toe) placements at the four postures
+    st0 = kin.evaluate(Q0, np.zeros(kin.n))
+    st3 = kin.evaluate(Q3, np.zeros(kin.n))
+    rpy0, rpy3 = _rpy(st0.rotation), _rpy(st3.rotation)
+    R1 = pin.rpy.rpyToMatrix(np.array([0.0, theta, 0.0]))
+    R2 = pin.rpy.rpyToMatrix(np.array([0.0, -theta, 0.0]))
+    toe1 = st0.position
+    heel3 = st3.position + st3.rotation @ (heel_local - toe_local)
+    toe2 = heel3 + R2 @ (toe_local - heel_local)
+    fcom = sole_centre(biped, root)
+    Q1 = solve_posture(kin, toe1, R1, fcom, Q0, biped.nominal_joints)
+    Q2 = solve_posture(kin, toe2, R2, fcom, Q3, biped.nominal_joints)
+    T = np.array([spec.phases[p].duration for p in ("pre_swing", "swing", "post_swing")])
+    tp = np.concatenate([[0.0], np.cumsum(T)])
+    r1, r2 = np.array([0.0, theta, 0.0]), np.array([0.0, -theta, 0.0])
+    swing_path = QuinticSegment.rest_to_rest(tp[1], tp[2], toe1, toe2)
+    if theta < theta_c - 1e-12:  # the flat foot at mid-swing: its toe at the clearance
+        tm = 0.5 * (tp[1] + tp[2])
+        apex = [spec.clearance]
+        swing_path = ApexQuintic(
+            swing_path,
+            QuinticSegment.rest_to_rest(tp[1], tm, toe1[2:], apex),
+            QuinticSegment.rest_to_rest(tm, tp[2], apex, toe2[2:]),
+        )
+    ref = TaskReference(
+        tp,
+        (
+            TipPhase(
+                QuinticSegment.rest_to_rest(tp[0], tp[1], rpy0, r1), pivot=toe1, offset=np.zeros(3)
+            ),
+            TipPhase(QuinticSegment.rest_to_rest(tp[1], tp[2], r1, r2), position=swing_path),
+            TipPhase(
+                QuinticSegment.rest_to_rest(tp[2], tp[3], r2, rpy3),
+                pivot=heel3,
+                offset=toe_local - heel_local,
+            ),
+        ),
+    )
+    c0 = _sole_corners(kin, Q0, swing)
+    c3 = _sole_corners(kin, Q3, swing)
+    rect = _rectangle(*_root_rectangle(biped, root))
+    phases = [
+        _Phase(
+            "pre_swing",
+            T[0],
+            Q1,
+            rect,
+            PhaseContact("pre_swing", TOE_VERTICES, c0[list(TOE_VERTICES)]),
+        ),
+        _Phase("swing", T[1], Q2, rect, PhaseContact("swing", (), np.zeros((0, 3)))),
+        _Phase(
+            "post_swing",
+            T[2],
+            Q3,
+            rect,
+            PhaseContact("post_swing", HEEL_VERTICES, c3[list(HEEL_VERTICES)]),
+        ),
+    ]
+    run = _integrate(kin, ref, phases, Q0, gains, until)
+    extras = {"theta": theta, "gains": gains, "tip": "toe centre of the swing sole"}
+    return _finish(
+        spec, biped, phases, run, {"Q0": Q0, "Q1": Q1, "Q2": Q2, "Q3": Q3}, Q3, t_start, extras
+    )
+
+
+def shift_baseline(
+    spec: StepSpec,
+    biped: Biped,
+    postures: PostureSolver | None = None,
+    gains: IKGains | None = None,
+    until: float | None = None,
+) -> IKResult:
+    """The report's ZMP shift in double support (§5.4) by inverse differential kinematics.
+
+    ``until`` [s]: stop the integration there (a truncated primitive, for tests).
+    """
+    if spec.kind is not PrimitiveKind.ZMP_SHIFT:
+        raise ValueError(f"shift_baseline needs a zmp_shift, got {spec.kind.value}")
+    gains = gains or IKGains()
+    postures = postures or PostureSolver(biped)
+    f0, f1 = primitive_flags(spec)
+    Q0, Q1 = postures.posture(f0).q_joints, postures.posture(f1).q_joints
+    t_start = time.perf_counter()
+    root, front = spec.stance, spec.swing
+    kin = RootedKinematics(biped, root, np.zeros(3))
+    st0 = kin.evaluate(Q0, np.zeros(kin.n))
+    T = spec.phases["shift"].duration
+    rpy0 = _rpy(st0.rotation)
+    ref = TaskReference(
+        np.array([0.0, T]),
+        (
+            TipPhase(
+                QuinticSegment.rest_to_rest(0.0, T, rpy0, rpy0),
+                position=QuinticSegment.rest_to_rest(0.0, T, st0.position, st0.position),
+            ),
+        ),
+    )
+    # ideal ZMP path: FCoM of the start posture -> FCoM of the end posture (report §5.4)
+    fc0 = kin.zmp(Q0, np.zeros(kin.n), np.zeros(kin.n))
+    fc1 = kin.zmp(Q1, np.zeros(kin.n), np.zeros(kin.n))
+    path = QuinticSegment.rest_to_rest(0.0, T, fc0, fc1)
+    blend = QuinticSegment.rest_to_rest(0.0, T, [0.0], [1.0])
+    half = np.array(VIRTUAL_HALF_WIDTH)
+
+    def virtual(t):
+        c = path(t)[0]
+        return c - half, c + half
+
+    c0 = _sole_corners(kin, Q0, front)
+    phases = [
+        _Phase(
+            "shift",
+            T,
+            Q1,
+            virtual,
+            PhaseContact("shift", (0, 1, 2, 3), c0),
+            share=lambda t: float(blend(t)[0][0]),
+        )
+    ]
+    run = _integrate(kin, ref, phases, Q0, gains, until)
+    ideal = np.array([path(tt)[0] for tt in run["t"]])
+    extras = {
+        "gains": gains,
+        "tip": f"{front.value} sole frame (held still)",
+        "zmp_path_error_end": float(np.linalg.norm(run["zmp"][-1] - fc1)),
+        "zmp_path_error_max": float(np.linalg.norm(run["zmp"] - ideal, axis=1).max()),
+        "ideal_zmp": ideal,
+    }
+    return _finish(spec, biped, phases, run, {"Q0": Q0, "Q1": Q1}, Q1, t_start, extras)
+
+
+def run_ik_baseline(
+    spec: StepSpec,
+    biped: Biped,
+    postures: PostureSolver | None = None,
+    gains: IKGains | None = None,
+) -> IKResult:
+    """The report's IK method on ``spec`` (a step or a ZMP shift)."""
+    if spec.kind is PrimitiveKind.ZMP_SHIFT:
+        return shift_baseline(spec, biped, postures, gains)
+    return step_baseline(spec, biped, postures, gains)
