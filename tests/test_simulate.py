@@ -1,0 +1,232 @@
+"""MuJoCo replay: the model against pinocchio, replays that pass, faults that are caught."""
+
+from __future__ import annotations
+
+import h5py
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from wpsynth.cli import main
+from wpsynth.database import write_primitives
+from wpsynth.robot import Biped, Side, load_robot_from_file
+from wpsynth.simulate import (
+    SimulationParameters,
+    build_sim_model,
+    infer_contacts,
+    replay,
+    save_video,
+    set_state,
+)
+
+SAMPLE_DT = 0.005
+
+
+class _Passed:
+    """Stand-in verification report for writing test files (the replay does not read it)."""
+
+    passed = True
+
+    def to_dict(self) -> dict:
+        return {"passed": True}
+
+
+@pytest.fixture(scope="session")
+def tulip_samples(tulip, tulip_step):
+    prim, _ = tulip_step
+    return prim.sample(tulip, SAMPLE_DT)
+
+
+@pytest.fixture(scope="session")
+def talos_samples(talos, talos_step):
+    prim, _ = talos_step
+    return prim.sample(talos, SAMPLE_DT)
+
+
+@pytest.mark.parametrize("robot", ["tulip", "talos"])
+def test_model_matches_pinocchio(robot, request):
+    biped: Biped = request.getfixturevalue(robot)
+    sim = build_sim_model(biped)
+    m = sim.model
+    d = mujoco.MjData(m)
+    # joint order: qpos columns of the hinges are the biped's joint order, one actuator each
+    hinges = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(1, m.njnt)]
+    assert hinges == biped.joint_names, f"{robot=}"
+    assert m.nu == biped.n_joints and m.nv == 6 + biped.n_joints, f"{robot=}"
+    assert np.array_equal(sim.qpos_adr, 7 + np.arange(biped.n_joints)), f"{robot=}"
+    # mass (locked joints welded: the reduced model's mass, no extra DoF)
+    err = abs(m.body_mass.sum() - biped.mass)
+    assert err < 1e-9, f"{robot=} quantity=mass {err=}"
+    # CoM at the nominal posture
+    q = biped.standing_base_on_soles(biped.nominal_joints)
+    set_state(sim, d, q[:3], q[3:7], q[7:])
+    mujoco.mj_forward(m, d)
+    data = biped.model.createData()
+    err = np.abs(d.subtree_com[0] - pin.centerOfMass(biped.model, data, q)).max()
+    assert err < 1e-9, f"{robot=} quantity=nominal CoM {err=}"
+    # sole frames and CoM at seeded random configurations
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        qj = rng.uniform(biped.limits.lower, biped.limits.upper)
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        qq = biped.configuration(qj, rng.normal(size=3), quat)
+        set_state(sim, d, qq[:3], qq[3:7], qq[7:])
+        mujoco.mj_forward(m, d)
+        pin.framesForwardKinematics(biped.model, data, qq)
+        for s in Side:
+            oMs = data.oMf[biped.sole_frame_ids[s]]
+            sid = sim.sole_site_ids[s]
+            err = max(
+                np.abs(d.site_xpos[sid] - oMs.translation).max(),
+                np.abs(d.site_xmat[sid].reshape(3, 3) - oMs.rotation).max(),
+            )
+            assert err < 1e-9, f"{robot=} quantity={s.value} sole placement {err=}"
+        err = np.abs(d.subtree_com[0] - pin.centerOfMass(biped.model, data, qq)).max()
+        assert err < 1e-9, f"{robot=} quantity=random CoM {err=}"
+
+
+def _stand_samples(tulip: Biped) -> dict:
+    """0.5 s of standing still on the nominal posture, torques from pinocchio statics."""
+    q = tulip.standing_base_on_soles(tulip.nominal_joints)
+    n, N = tulip.n_joints, 101
+    t = np.linspace(0.0, 0.5, N)
+    data = tulip.model.createData()
+    # gravity torques with the weight shared by both soles (pinocchio RNEA, contact-free part)
+    tau_g = pin.computeGeneralizedGravity(tulip.model, data, q)
+    J = [
+        pin.computeFrameJacobian(tulip.model, data, q, tulip.sole_frame_ids[s], pin.LOCAL)
+        for s in Side
+    ]
+    # floor forces that cancel the base gravity wrench, split by least squares over both soles
+    Jb = np.hstack([Jj[:, :6].T for Jj in J])  # 6 x 12
+    f = np.linalg.lstsq(Jb, tau_g[:6], rcond=None)[0]
+    tau = tau_g[6:] - np.hstack([Jj[:, 6:].T for Jj in J]) @ f
+    mg = tulip.mass * tulip.gravity
+    wrench = np.array([0.0, 0.0, 0.5 * mg, 0.0, 0.0, 0.0])
+    samples = {
+        "t": t,
+        "base_position": np.tile(q[:3], (N, 1)),
+        "base_quaternion": np.tile(q[3:7], (N, 1)),
+        "base_linear_velocity": np.zeros((N, 3)),
+        "base_angular_velocity": np.zeros((N, 3)),
+        "joint_position": np.tile(q[7:], (N, 1)),
+        "joint_velocity": np.zeros((N, n)),
+        "joint_torque": np.tile(tau, (N, 1)),
+        "contact_wrench_left": np.tile(wrench, (N, 1)),
+        "contact_wrench_right": np.tile(wrench, (N, 1)),
+        "zmp": np.zeros((N, 2)),
+        "com": np.zeros((N, 3)),
+    }
+    com = pin.centerOfMass(tulip.model, data, q)
+    samples["com"][:] = com
+    samples["zmp"][:] = com[:2]
+    return samples
+
+
+def test_static_stand_carries_the_weight(tulip):
+    """Standing still: ground reaction = weight, CoP under the CoM, no slip, no fall."""
+    samples = _stand_samples(tulip)
+    mg = tulip.mass * tulip.gravity
+    c = infer_contacts(tulip, samples)
+    assert c.flat.all(), "both soles of the standing posture should be flat-loaded"
+    rep = replay(tulip, samples, name="stand")
+    assert rep.passed, rep.summary()
+    half = len(rep.trace.t) // 2
+    fz = rep.trace.foot_force[half:, :, 2].sum(axis=1)
+    assert np.abs(fz / mg - 1.0).max() < 0.01, f"ground reaction {fz.min()}..{fz.max()} N"
+    err = np.abs(rep.trace.cop[half:] - samples["zmp"][0]).max()
+    assert err < 2e-3, f"CoP {err=} m from the CoM projection"
+
+
+def test_video_is_written(tmp_path, tulip):
+    sim = build_sim_model(tulip)
+    rep = replay(tulip, _stand_samples(tulip), name="stand", sim=sim)
+    out = tmp_path / "stand.gif"
+    how = save_video(sim, rep, out, fps=10, size=(160, 120))
+    assert how in ("mujoco", "matplotlib")
+    assert out.read_bytes()[:6] in (b"GIF89a", b"GIF87a"), f"{how=}"
+
+
+@pytest.mark.parametrize("robot", ["tulip", "talos"])
+def test_replay_of_a_step_passes(robot, request):
+    biped: Biped = request.getfixturevalue(robot)
+    samples = request.getfixturevalue(f"{robot}_samples")
+    rep = replay(biped, samples, name=f"{robot} step")
+    assert rep.passed, rep.summary()
+    assert not rep.fell and rep.simulated == pytest.approx(rep.duration)
+    # the CoP was actually checked, and lift/slip evaluated on flat-loaded soles
+    for name in ("cop_outside_support", "sole_lift", "sole_slip"):
+        assert np.isfinite(rep.criterion(name).worst), f"{robot=} {name} never evaluated"
+    d = rep.to_dict()
+    assert d["passed"] and set(d["criteria"]) >= {"sole_slip", "final_base_error"}
+    assert "PASSED" in rep.summary()
+
+
+def test_replay_detects_a_base_started_too_high(tulip, tulip_samples):
+    rep = replay(tulip, tulip_samples, name="dropped", base_offset=np.array([0.0, 0.0, 0.05]))
+    assert not rep.passed, rep.summary()
+    lift = rep.criterion("sole_lift")
+    assert not lift.passed and lift.worst > 0.04 and lift.time < 0.01, rep.summary()
+
+
+def test_replay_detects_missing_torques(tulip, tulip_samples):
+    broken = dict(tulip_samples, joint_torque=np.zeros_like(tulip_samples["joint_torque"]))
+    params = SimulationParameters(kp_per_kg=0.5, kd_per_kg=0.05)
+    rep = replay(tulip, broken, name="limp", params=params)
+    assert not rep.passed and rep.fell, rep.summary()
+    assert "FAILED" in rep.summary() and rep.failures()
+
+
+def _yaw_shift(samples: dict, yaw: float, shift: np.ndarray) -> dict:
+    """The same motion seen from another world frame: rotated by ``yaw`` and moved by ``shift``."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    out = dict(samples)
+    for k in ("base_position", "com"):
+        out[k] = samples[k] @ R.T + shift
+    for k in (
+        "base_linear_velocity",
+        "base_angular_velocity",
+        "base_linear_acceleration",
+        "base_angular_acceleration",
+    ):
+        out[k] = samples[k] @ R.T
+    qz = pin.Quaternion(R)
+    out["base_quaternion"] = np.array(
+        [(qz * pin.Quaternion(np.asarray(x))).coeffs() for x in samples["base_quaternion"]]
+    )
+    for side in ("left", "right"):
+        w = samples[f"contact_wrench_{side}"]
+        f = w[:, :3] @ R.T
+        m = w[:, 3:] @ R.T + np.cross(shift, f)
+        out[f"contact_wrench_{side}"] = np.hstack([f, m])
+    zmp3 = np.column_stack([samples["zmp"], np.zeros(len(samples["t"]))]) @ R.T + shift
+    out["zmp"] = zmp3[:, :2]
+    return out
+
+
+def test_gait_file_replays_through_the_cli(tmp_path, tulip, tulip_step, tulip_samples, capsys):
+    """A gait (samples not in a sole frame) stored under /gaits is found and replayed."""
+    prim, _ = tulip_step
+    path = tmp_path / "gait.h5"
+    write_primitives(path, tulip, [(prim, tulip_samples, _Passed())])
+    gait = _yaw_shift(tulip_samples, 0.4, np.array([1.5, -0.7, 0.0]))
+    with h5py.File(path, "a") as f:
+        g = f.create_group("gaits/walk/samples")
+        for k, v in gait.items():
+            g.create_dataset(k, data=v)
+    biped = load_robot_from_file(path)
+    assert main(["simulate", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "gait walk: PASSED" in out and "1 of 1 replays passed" in out
+    # the replay really happened away from the origin
+    rep = replay(biped, gait, name="walk")
+    assert np.linalg.norm(rep.trace.base_position[0, :2]) > 1.0 and rep.passed, rep.summary()
+
+
+def test_cli_bad_input(tmp_path, capsys):
+    assert main(["simulate", str(tmp_path / "missing.h5")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "missing.h5" in err[0]
