@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export OMP_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
-.PHONY: install test database bench lint notebooks clean
+.PHONY: install test database bench bench-peers compare lint notebooks clean
 
 install: $(STAMP)
 
@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 tests
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup tests
 
 database: $(STAMP)
 	$(BIN)/wpsynth build problems/tulip -o database/tulip.h5
@@ -25,12 +25,32 @@ database: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m wpsynth.bench
 
+# wpsynth against the report's inverse-kinematics method (TULip step and ZMP shift)
+compare: $(STAMP)
+	$(BIN)/python -m wpsynth.compare
+
+# Crocoddyl lives in its own venv, never in wpsynth's dependencies. Options of the comparison:
+# make bench-peers PEERS_ARGS="--lengths 0.2 --repeats 3 --wpsynth-repeats 1"
+PEERS_VENV := .venv-peers
+PEERS_STAMP := $(PEERS_VENV)/.installed
+PEERS_ARGS ?=
+
+$(PEERS_STAMP): bench/peers/requirements.txt
+	$(PYTHON) -m venv $(PEERS_VENV)
+	$(PEERS_VENV)/bin/pip install --quiet --upgrade pip
+	$(PEERS_VENV)/bin/pip install --quiet -r bench/peers/requirements.txt
+	touch $(PEERS_STAMP)
+
+bench-peers: $(STAMP) $(PEERS_STAMP)
+	$(BIN)/python bench/peers/run.py --python $(BIN)/python \
+		--peers-python $(PEERS_VENV)/bin/python $(PEERS_ARGS)
+
 lint: $(STAMP)
 	$(BIN)/ruff check wpsynth tests
 	$(BIN)/ruff format --check wpsynth tests
 
 notebooks: $(STAMP)
-	@echo "notebooks: executed by the test suite once issue 5 (notebooks) lands; nothing to run yet"
+	$(BIN)/python -m pytest -q tests/test_notebooks.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

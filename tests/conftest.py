@@ -127,3 +127,19 @@ def talos_step(talos_synth):
     from problems import small_step_spec
 
     return talos_synth.solve(small_step_spec("talos"))
+
+
+@pytest.fixture(scope="session")
+def walk_db(tmp_path_factory) -> Path:
+    """A small real TULip library (start, ZMP shifts, steps, stop at 0.20 m, left and right),
+    built once per session (per xdist worker: mark its users ``xdist_group("walk")``)."""
+    from test_library import _tiny
+
+    from wpsynth.library import build_library
+
+    tmp = tmp_path_factory.mktemp("walk")
+    folder = _tiny(tmp, '["start", "zmp_shift", "step", "stop"]')
+    out = tmp / "walk.h5"
+    rows = build_library(folder, out, workers=2)
+    assert {r.status for r in rows} == {"verified"}, rows
+    return out

@@ -1,5 +1,8 @@
 """Step-sequence planning, gait concatenation, dense gait verification and export.
 
+The tests that need the small real library (``walk_db``, built once per session in conftest)
+share one pytest-xdist worker (``xdist_group("walk")``, run with ``--dist loadgroup``).
+
 The search is checked against brute-force enumeration on synthetic flag graphs; the gait against
 pinocchio forward kinematics of its exported samples (distance walked, standing at both ends,
 feet planted) and against deliberately broken placements.
@@ -13,13 +16,11 @@ import h5py
 import numpy as np
 import pinocchio as pin
 import pytest
-from test_library import _tiny
 
 from wpsynth.cli import main
 from wpsynth.database import PrimitiveEntry, open_database
 from wpsynth.flags import PostureFlag, Weight
 from wpsynth.gait import GaitError, build_gait, load_gait, read_gait, verify_gait
-from wpsynth.library import build_library
 from wpsynth.planner import FlagGraph, PlanningError, plan_distance, plan_step_lengths
 from wpsynth.robot import Side, load_robot_from_file
 
@@ -223,14 +224,7 @@ def test_hundred_step_plan():
 # -------------------------------------------------------------------------------------------------
 # a real (small) library: gait concatenation and its dense verification
 # -------------------------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def walk_db(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("walk")
-    folder = _tiny(tmp, '["start", "zmp_shift", "step", "stop"]')
-    out = tmp / "walk.h5"
-    rows = build_library(folder, out, workers=2)
-    assert {r.status for r in rows} == {"verified"}, rows
-    return out
+walk_group = pytest.mark.xdist_group("walk")
 
 
 @pytest.fixture(scope="module")
@@ -249,6 +243,7 @@ def _soles(biped, S, i):
     return {s: d.oMf[biped.sole_frame_ids[s]].copy() for s in Side}
 
 
+@walk_group
 def test_two_metre_walk_starts_and_ends_standing(walk, walk_db):
     plan, gait, S = walk
     biped = load_robot_from_file(walk_db)
@@ -270,6 +265,7 @@ def test_two_metre_walk_starts_and_ends_standing(walk, walk_db):
         assert np.sum(np.abs(t - tj) < 1e-9) == 1
 
 
+@walk_group
 def test_two_metre_walk_passes_dense_verification(walk):
     plan, gait, S = walk
     rep = verify_gait(gait, S)
@@ -284,6 +280,7 @@ def test_two_metre_walk_passes_dense_verification(walk):
     assert max(jump[i - 1] for i in at_join) <= max(3 * np.percentile(inner, 99), 1e-6)
 
 
+@walk_group
 def test_broken_placement_is_caught(walk):
     plan, gait, S = walk
     k = len(gait.segments) // 2
@@ -301,12 +298,14 @@ def test_broken_placement_is_caught(walk):
     assert "contact_slip_xy" in failed and "join_base_position" in failed
 
 
+@walk_group
 def test_non_joining_sequence_is_refused(walk_db):
     with open_database(walk_db) as db:
         with pytest.raises(GaitError, match="ends at"):
             build_gait(db, ["start_left_L0.200", "step_left_L0.200"])
 
 
+@walk_group
 def test_plan_cli_exports_and_plots(walk_db, tmp_path, capsys):
     before = walk_db.read_bytes()
     out = tmp_path / "gait.h5"
