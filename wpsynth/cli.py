@@ -102,15 +102,20 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    """Re-run the dense verification on the primitives of a file."""
+    """Re-run the dense verification on the primitives (and gaits) of a file."""
     from .database import open_database
+    from .gait import gait_names, load_gait, read_gait, verify_gait
     from .robot import load_robot_from_file
     from .verify import verify
 
     worst = 0
+    gaits = gait_names(args.file)
     with open_database(args.file) as db:
         biped = load_robot_from_file(args.file)
-        names = [args.name] if args.name else db.names()
+        if args.name is None:
+            names = db.names()
+        else:
+            names = [] if args.name in gaits else [args.name]
         for name in names:
             prim = db.primitive(name)
             rep = verify(prim, biped, db.samples(name))
@@ -118,6 +123,15 @@ def cmd_verify(args: argparse.Namespace) -> int:
             print(rep.summary())
             if not rep.passed:
                 worst = 3
+    for g in gaits:
+        if args.name is not None and g != args.name:
+            continue
+        gait = load_gait(args.file, g)
+        rep = verify_gait(gait, read_gait(args.file, g).samples)
+        print(f"gait {g}: {'PASSED' if rep.passed else 'FAILED'}")
+        print(rep.summary())
+        if not rep.passed:
+            worst = 3
     return worst
 
 
@@ -331,7 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("spec", help="primitive specification (TOML)")
     s.add_argument("-o", "--output", help="HDF5 file to write (only if verified)")
     s.set_defaults(func=cmd_solve)
-    v = sub.add_parser("verify", help="dense verification of stored primitives")
+    v = sub.add_parser("verify", help="dense verification of stored primitives and gaits")
     v.add_argument("file")
     v.add_argument("name", nargs="?")
     v.set_defaults(func=cmd_verify)

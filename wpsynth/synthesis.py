@@ -226,11 +226,15 @@ class _PhaseStructure:
         self.contact = layout.contact
         self.degree = degree
         s = np.linspace(0.0, 1.0, samples)
+        if c is Contact.AIR and not np.any(np.isclose(s, 0.5)):
+            # the clearance is specified at mid-swing: make mid-swing a sample (an even number
+            # of samples would hold it only at the nearest one, ~3 mm lower for TULip)
+            s = np.sort(np.append(s, 0.5))
         self.s = s if first else s[1:]
         self.n_other = len(CONTACT_VERTICES[layout.contact])
         self.B = [bernstein_matrix(degree, self.s, r) for r in range(3)]
         # trapezoid weights on [0, 1] over the samples that belong to this phase
-        w = np.zeros(samples)
+        w = np.zeros(len(s))
         h = np.diff(s)
         w[:-1] += h / 2
         w[1:] += h / 2
@@ -472,7 +476,7 @@ class StepSynthesizer:
                 inner = ph.s < 1.0  # the last sample touches down (heel at its place)
                 zc = ca.vertcat(*[corners[i, :] for i in z_idx])
                 con(zc[:, np.flatnonzero(inner)], 0, np.inf, label="swing_z")
-                mid = int(np.argmin(np.abs(ph.s - 0.5)))
+                mid = int(np.argmin(np.abs(ph.s - 0.5)))  # exactly 0.5 (see _PhaseStructure)
                 con(zc[:, mid] - P_clear, 0, np.inf, label="clearance")
                 yc = ca.vertcat(*[corners[3 * c + 1, :] for c in range(4)])
                 con(side_sign * yc - P_y, 0, np.inf, label="collision")
