@@ -302,7 +302,8 @@ def parse_spec(text: str, path: str | Path) -> StepSpec:
         robot_path=robot_path,
         swing=Side(swing),
         step_length=step_length,
-        end_step_length=end_length,
+        # None except for transitions: then with_changes(step_length=L) changes both ends
+        end_step_length=end_length if kind is PrimitiveKind.TRANSITION else None,
         kind=kind,
         track_width=track,
         clearance=clearance,
