@@ -528,16 +528,19 @@ def _polygon_margins(verts: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """Signed margins of points (N x 2) in per-sample CCW convex polygons (N x K x 2).
 
     Inside: the distance to the nearest edge; outside: minus the distance to the polygon.
+    A point far away or not finite (a ZMP where the normal force vanishes) gives a large
+    negative or NaN margin without floating-point warnings.
     """
-    e = np.roll(verts, -1, axis=1) - verts
-    ln = np.linalg.norm(e, axis=2)
-    nrm = np.stack([e[..., 1], -e[..., 0]], axis=2) / ln[..., None]
-    slack = np.einsum("nki,nki->nk", nrm, verts - pts[:, None, :])
-    inside = slack.min(axis=1)
-    d = pts[:, None, :] - verts
-    tpar = np.clip(np.einsum("nki,nki->nk", d, e) / ln**2, 0.0, 1.0)
-    dist = np.linalg.norm(d - tpar[..., None] * e, axis=2).min(axis=1)
-    return np.where(inside >= 0.0, inside, -dist)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        e = np.roll(verts, -1, axis=1) - verts
+        ln = np.linalg.norm(e, axis=2)
+        nrm = np.stack([e[..., 1], -e[..., 0]], axis=2) / ln[..., None]
+        slack = np.einsum("nki,nki->nk", nrm, verts - pts[:, None, :])
+        inside = slack.min(axis=1)
+        d = pts[:, None, :] - verts
+        tpar = np.clip(np.einsum("nki,nki->nk", d, e) / ln**2, 0.0, 1.0)
+        dist = np.linalg.norm(d - tpar[..., None] * e, axis=2).min(axis=1)
+        return np.where(inside >= 0.0, inside, -dist)
 
 
 def _segment_margins(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarray:
