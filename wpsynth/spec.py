@@ -36,6 +36,10 @@ from .errors import SpecError
 from .robot import Side
 
 MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase chain
+#: Version of the NLP formulation (wpsynth.synthesis), part of every spec hash: bump it when a
+#: change alters solutions, so that a resumed ``wpsynth build`` re-solves stored entries.
+#: 2: mid-swing is a sample of every swing phase (the clearance holds exactly there).
+FORMULATION_VERSION = 2
 
 
 class PrimitiveKind(str, Enum):
@@ -149,9 +153,12 @@ class StepSpec:
 
     @property
     def spec_hash(self) -> str:
-        """SHA-256 of the specification text and of the robot file it names."""
+        """SHA-256 of the specification text, of the robot file it names and of the NLP
+        formulation version (:data:`FORMULATION_VERSION`).
+        """
         h = hashlib.sha256(self.text.encode())
         h.update(self.robot_path.read_bytes())
+        h.update(f"formulation {FORMULATION_VERSION}".encode())
         return h.hexdigest()
 
     def with_changes(self, **changes: Any) -> StepSpec:
