@@ -265,7 +265,7 @@ def cmd_build(args: argparse.Namespace) -> int:
 
 
 def cmd_ls(args: argparse.Namespace) -> int:
-    """List the primitives of a database."""
+    """List the primitives (and gaits) of a file."""
     from .database import open_database
 
     with open_database(args.db) as db:
@@ -281,6 +281,16 @@ def cmd_ls(args: argparse.Namespace) -> int:
                 f"{' (mirrored)' if e.mirrored_from else ''}"
             )
             print(f"{'':<36}{e.start_flag} -> {e.end_flag}")
+    from .gait import gait_names, read_gait
+
+    for g in gait_names(args.db):
+        a = read_gait(args.db, g).attrs
+        ok = "verified" if a["verified"] else "NOT verified"
+        print(
+            f"gait {g}: {float(a['duration']):.2f} s, {float(a['distance']):.4f} m, "
+            f"{float(a['mechanical_energy']):.2f} J, ZMP margin "
+            f"{1000 * float(a['min_zmp_margin']):.1f} mm, {ok}"
+        )
     return 0
 
 
