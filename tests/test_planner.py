@@ -326,6 +326,7 @@ def test_plan_cli_exports_and_plots(walk_db, tmp_path, capsys):
     assert np.abs(S2["joint_position"] - gf.samples["joint_position"][::50]).max() < 1e-12
     assert np.abs(S2["base_position"] - gf.samples["base_position"][::50]).max() < 1e-12
     assert main(["verify", str(out), "walk"]) == 0  # re-verified from the file alone
+    assert main(["ls", str(out)]) == 0 and "gait walk: " in capsys.readouterr().out
     assert main(["plot", str(out), "-o", str(tmp_path / "figs")]) == 0
     assert (tmp_path / "figs" / "walk_path.png").stat().st_size > 10_000
     capsys.readouterr()
