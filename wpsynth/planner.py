@@ -26,9 +26,12 @@ and small. The cost is lexicographic:
 3. the mechanical energy of the stored primitives (the tie-break among equals);
 4. the number of primitives.
 
-It is a dynamic programme over the advance (every edge that moves a foot increases it; ZMP
-shifts, which do not, are ordered topologically within one advance value), vectorised with
-numpy over the graph's edges; planning a 100-step walk takes a few milliseconds.
+It is a dynamic programme over the advance. Primitives that move no foot (ZMP shifts) are
+folded into *macro edges* (a foot-moving primitive followed by the cheapest chain of shifts to
+each flag it can reach), so every edge of the programme advances; the states of a block of
+``b`` consecutive advance values (``b`` = the smallest advance of an edge not leaving
+``stand``) depend only on earlier ones and are computed together with numpy. Planning a
+100-step walk takes a few milliseconds (``make bench``).
 
 With an explicit list of step lengths the planner follows it instead: ``start`` with half the
 first length, then per listed length a step (or the transition from the previous length), each
