@@ -179,3 +179,16 @@ def test_corrupted_database_is_a_clear_error(tmp_path, capsys):
     assert main(["ls", str(bad)]) != 0
     err = capsys.readouterr().err
     assert str(bad) in err and len(err.strip().splitlines()) == 1
+
+
+def test_explicit_specs_win_over_mirror_images():
+    from wpsynth.library import folder_specs, specs_to_mirror
+
+    talos = folder_specs(PROBLEMS / "talos")
+    names = {s.name for s in talos}
+    assert {"zmp_shift_to_left_L0.200", "zmp_shift_to_right_L0.200"} <= names
+    m = specs_to_mirror(talos)
+    assert "zmp_shift_to_left_L0.200" not in m and "zmp_shift_to_right_L0.200" not in m
+    assert "step_left_L0.200" in m  # no explicit right step: mirrored
+    tulip = folder_specs(PROBLEMS / "tulip")
+    assert specs_to_mirror(tulip) == {s.name for s in tulip}

@@ -165,3 +165,31 @@ def test_unknown_kind(tmp_path):
     p.write_text(p.read_text().replace('kind = "step"', 'kind = "hop"'))
     with pytest.raises(SpecError, match="kind: unknown kind 'hop'"):
         load_spec(p)
+
+
+def test_guess_from_a_primitive_is_its_joint_trajectory(tulip_synth, tulip_step):
+    """The warm start of a mirror re-solve: the primitive's own coefficients, exactly; its
+    sampled q agree with the primitive evaluated at the constraint samples."""
+    prim, _ = tulip_step
+    spec = small_step_spec("tulip")
+    x0 = tulip_synth.guess_from(spec, prim)
+    built = tulip_synth.build(spec)
+    idx = built["index"]
+    t0 = 0.0
+    for ip, ph in enumerate(built["phases"]):
+        a, b = idx[f"Cq_{ph.name}"]
+        C = x0[a:b].reshape(ph.degree + 1, -1, order="F")
+        assert np.array_equal(C, prim.joints.coefficients[ip])
+        T = prim.phase_times[ip + 1] - prim.phase_times[ip]
+        a, b = idx[f"Q_{ph.name}"]
+        Q = x0[a:b].reshape(-1, len(ph.s), order="F").T
+        ref = prim.joints.evaluate(t0 + np.minimum(ph.s * T, T - 1e-12), 0)
+        assert np.abs(Q - ref).max() < 1e-9
+        t0 += T
+    # a structure of other degrees is refused
+    from wpsynth.spec import PhaseSpec
+
+    sw = spec.phases["swing"]
+    bad = spec.with_changes(phases={**spec.phases, "swing": PhaseSpec(sw.duration, 7, sw.samples)})
+    with pytest.raises(ValueError, match="coefficients"):
+        tulip_synth.guess_from(bad, prim)

@@ -115,8 +115,12 @@ def folder_specs(folder: str | Path) -> list[StepSpec]:
 _SYNTH: dict[str, Any] = {}
 
 
-def solve_in_worker(text: str, path: str) -> tuple[Any, dict[str, Any]]:
-    """Solve one specification (run in a worker process); returns (primitive, solver stats)."""
+def solve_in_worker(text: str, path: str, guess: Any = None) -> tuple[Any, dict[str, Any]]:
+    """Solve one specification (run in a worker process); returns (primitive, solver stats).
+
+    ``guess``: a primitive of the same phase structure whose joint trajectory starts Ipopt
+    (:meth:`StepSynthesizer.guess_from`), e.g. the mirror image of the left-foot solution.
+    """
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from .robot import load_robot
     from .synthesis import StepSynthesizer
@@ -127,7 +131,8 @@ def solve_in_worker(text: str, path: str) -> tuple[Any, dict[str, Any]]:
         _SYNTH[key] = StepSynthesizer(load_robot(spec.robot_path))
     syn = _SYNTH[key]
     t0 = time.perf_counter()
-    prim, res = syn.solve(spec)
+    x0 = syn.guess_from(spec, guess) if guess is not None else None
+    prim, res = syn.solve(spec, warm_start=x0)
     stats = {
         "found": res.found,
         "status": res.status,
@@ -216,8 +221,9 @@ def build_library(
     postures = PostureSolver(biped)
     rows: list[BuildRow] = []
     todo = []
+    mirrored = specs_to_mirror(specs) if mirror else set()
     for spec in specs:
-        names = [spec.name] + ([mirror_name(spec.name)] if mirror else [])
+        names = [spec.name] + ([mirror_name(spec.name)] if spec.name in mirrored else [])
         if all(done.get(n) == spec.spec_hash for n in names):
             rows.append(BuildRow(spec.name, "stored"))
             continue
@@ -237,7 +243,7 @@ def build_library(
             prim, st = fut.result()
             entries = []
             candidates = [prim]
-            if mirror:
+            if spec.name in mirrored:
                 candidates.append(mirror_primitive(prim, biped))
             for cand in candidates:
                 if not st["found"]:
@@ -250,10 +256,12 @@ def build_library(
                 samples = cand.sample(biped, SAMPLE_DT)
                 rep = verify(cand, biped, samples)
                 joins = _joins_postures(cand, biped, postures)
+                st_row = st
                 if cand.mirrored_from and (not rep.passed or not joins):
-                    # an asymmetric robot: solve the mirrored specification itself
+                    # an asymmetric robot: solve the mirrored specification itself, started from
+                    # the mirror image's joint trajectory
                     mspec = _mirror_spec(spec)
-                    cand, st2 = solve_in_worker(mspec.text, str(mspec.path))
+                    cand, st_row = solve_in_worker(mspec.text, str(mspec.path), cand)
                     samples = cand.sample(biped, SAMPLE_DT)
                     rep = verify(cand, biped, samples)
                     joins = _joins_postures(cand, biped, postures)
@@ -264,8 +272,8 @@ def build_library(
                     BuildRow(
                         cand.name,
                         "verified" if ok else "FAILED verification",
-                        st["iterations"],
-                        st["wall"],
+                        st_row["iterations"],
+                        st_row["wall"],
                         rep.mechanical_energy,
                         rep.min_zmp_margin,
                     )
@@ -282,6 +290,18 @@ def build_library(
         pool.close()
     log(f"[build] done in {time.perf_counter() - t_all:.1f} s -> {out}")
     return rows
+
+
+def specs_to_mirror(specs: Iterable[StepSpec]) -> set[str]:
+    """Names of the specifications whose mirror image is built too: all, except where a
+    specification of the mirror image's name is given explicitly (that one is solved instead,
+    so two entries never compete for one name).
+    """
+    from .mirror import mirror_name
+
+    specs = list(specs)
+    explicit = {s.name for s in specs}
+    return {s.name for s in specs if mirror_name(s.name) not in explicit}
 
 
 def _mirror_spec(spec: StepSpec) -> StepSpec:

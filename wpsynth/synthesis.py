@@ -674,6 +674,34 @@ class StepSynthesizer:
             x0[a:bnd] = (np.ones((16, 1)) * share[None, :] / 16).ravel(order="F")
         return x0
 
+    def guess_from(self, spec: StepSpec, prim: Primitive) -> np.ndarray:
+        """A primal starting point from ``prim``'s joint trajectory (same phases and degrees),
+        e.g. the mirror image of a solved twin: its Bezier coefficients and their sampled q, q',
+        q''; contact weights as in :meth:`initial_guess`. Raises ``ValueError`` if the phase
+        structure differs.
+        """
+        Q0, Q3 = self.boundary(spec)
+        built = self.build(spec)
+        x0 = self.initial_guess(spec, built, Q0, Q3)
+        idx = built["index"]
+        T = self.durations(spec)
+        if len(prim.joints.coefficients) != len(built["phases"]):
+            raise ValueError(
+                f"{prim.name}: {len(prim.joints.coefficients)} phases, spec has "
+                f"{len(built['phases'])}"
+            )
+        for ip, ph in enumerate(built["phases"]):
+            C = np.asarray(prim.joints.coefficients[ip], float)
+            if C.shape != (ph.degree + 1, self.biped.n_joints):
+                raise ValueError(f"{prim.name}: phase {ph.name} has coefficients {C.shape}")
+            a, bnd = idx[f"Cq_{ph.name}"]
+            x0[a:bnd] = C.ravel(order="F")
+            for r, nm in enumerate("QVA"):
+                vals = (ph.B[r] @ C / T[ip] ** r).T
+                a, bnd = idx[f"{nm}_{ph.name}"]
+                x0[a:bnd] = vals.ravel(order="F")
+        return x0
+
     # -- solve ------------------------------------------------------------------------------------
     def solve(
         self, spec: StepSpec, warm_start: np.ndarray | SolveResult | None = None
