@@ -10,18 +10,22 @@ feet planted) and against deliberately broken placements.
 
 from __future__ import annotations
 
-import itertools
-
 import h5py
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from wpsynth.cli import main
-from wpsynth.database import PrimitiveEntry, open_database
-from wpsynth.flags import PostureFlag, Weight
+from wpsynth.database import open_database
+from wpsynth.flags import PostureFlag
 from wpsynth.gait import GaitError, build_gait, load_gait, read_gait, verify_gait
-from wpsynth.planner import FlagGraph, PlanningError, plan_distance, plan_step_lengths
+from wpsynth.planner import (
+    FlagGraph,
+    PlanningError,
+    flags_only_library,
+    plan_distance,
+    plan_step_lengths,
+)
 from wpsynth.robot import Side, load_robot_from_file
 
 W = 0.16
@@ -30,98 +34,9 @@ W = 0.16
 # -------------------------------------------------------------------------------------------------
 # synthetic libraries (flags only): the search against brute force
 # -------------------------------------------------------------------------------------------------
-def _entry(name, kind, stance, a, b, energy, duration=1.0):
-    return PrimitiveEntry(
-        name=name,
-        kind=kind,
-        start_flag=str(a),
-        end_flag=str(b),
-        stance=stance,
-        duration=duration,
-        mechanical_energy=energy,
-        min_zmp_margin=0.01,
-        solver_status="Solve_Succeeded",
-        iterations=1,
-        spec_hash="",
-        mirrored_from=None,
-        verified=True,
-        positive_work=energy / 2,
-        cost_of_transport=float("nan"),
-        solve_time=0.0,
-        build_time=0.0,
-        phase_names=("x",),
-        phase_times=(0.0, duration),
-    )
-
-
-def _ds(front, L, weight):
-    return PostureFlag(W, front, L / 2, weight)
-
-
-def synthetic_library(lengths, transitions=True, energy=None):
-    """Flags-only library like the default one (start/stop at every length, both sides)."""
-    energy = energy or (lambda kind, L, L2=None: 1.0 + L + (0.3 if kind == "transition" else 0))
-    stand = PostureFlag(W)
-    out = []
-    for s in Side:
-        o = s.other
-        for L in lengths:
-            # start: root s stays, o makes the half step: ends with o front, weight rear (on s)
-            out.append(
-                _entry(
-                    f"start_{o.value}_{L}",
-                    "start",
-                    s,
-                    stand,
-                    _ds(o, L, Weight.REAR),
-                    energy("start", L),
-                )
-            )
-            out.append(
-                _entry(
-                    f"shift_to_{o.value}_{L}",
-                    "zmp_shift",
-                    o,
-                    _ds(o, L, Weight.REAR),
-                    _ds(o, L, Weight.FRONT),
-                    energy("zmp_shift", L),
-                )
-            )
-            # from o front with weight on o: s steps past it (root o)
-            out.append(
-                _entry(
-                    f"step_{s.value}_{L}",
-                    "step",
-                    o,
-                    _ds(o, L, Weight.FRONT),
-                    _ds(s, L, Weight.REAR),
-                    energy("step", L),
-                )
-            )
-            out.append(
-                _entry(
-                    f"stop_{s.value}_{L}",
-                    "stop",
-                    o,
-                    _ds(o, L, Weight.FRONT),
-                    stand,
-                    energy("stop", L),
-                )
-            )
-        if transitions:
-            for L1, L2 in itertools.permutations(lengths, 2):
-                if abs(lengths.index(L1) - lengths.index(L2)) == 1:
-                    out.append(
-                        _entry(
-                            f"transition_{s.value}_{L1}_to_{L2}",
-                            "transition",
-                            o,
-                            _ds(o, L1, Weight.FRONT),
-                            _ds(s, L2, Weight.REAR),
-                            energy("transition", L1, L2),
-                        )
-                    )
-    return FlagGraph(out)
+def synthetic_library(lengths, transitions=True):
+    """Flags-only library shaped like the default one (start/stop at every length, both sides)."""
+    return FlagGraph(flags_only_library(lengths, W, transitions))
 
 
 def _brute_force(graph, distance, L_req, max_len):
@@ -198,20 +113,12 @@ def test_plan_errors():
     g = synthetic_library([0.2])
     with pytest.raises(PlanningError, match="positive"):
         plan_distance(g, -1.0)
-    no_stop = FlagGraph([e for n, e in _entries(g).items() if not n.startswith("stop")])
+    entries = flags_only_library([0.2], W)
+    no_stop = FlagGraph([e for e in entries if e.kind != "stop"])
     with pytest.raises(PlanningError, match="no walk"):
         plan_distance(no_stop, 1.0)
     with pytest.raises(PlanningError, match="stand"):
-        plan_distance(FlagGraph([e for n, e in _entries(g).items() if "shift" in n]), 1.0)
-
-
-def _entries(g):
-    return {
-        n: _entry(
-            n, e.kind, e.stance, PostureFlag.parse(e.start), PostureFlag.parse(e.end), e.energy
-        )
-        for n, e in g.edges.items()
-    }
+        plan_distance(FlagGraph([e for e in entries if e.kind == "zmp_shift"]), 1.0)
 
 
 def test_hundred_step_plan():

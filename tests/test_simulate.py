@@ -180,31 +180,11 @@ def test_replay_detects_missing_torques(tulip, tulip_samples):
 
 
 def _yaw_shift(samples: dict, yaw: float, shift: np.ndarray) -> dict:
-    """The same motion seen from another world frame: rotated by ``yaw`` and moved by ``shift``."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    out = dict(samples)
-    for k in ("base_position", "com"):
-        out[k] = samples[k] @ R.T + shift
-    for k in (
-        "base_linear_velocity",
-        "base_angular_velocity",
-        "base_linear_acceleration",
-        "base_angular_acceleration",
-    ):
-        out[k] = samples[k] @ R.T
-    qz = pin.Quaternion(R)
-    out["base_quaternion"] = np.array(
-        [(qz * pin.Quaternion(np.asarray(x))).coeffs() for x in samples["base_quaternion"]]
-    )
-    for side in ("left", "right"):
-        w = samples[f"contact_wrench_{side}"]
-        f = w[:, :3] @ R.T
-        m = w[:, 3:] @ R.T + np.cross(shift, f)
-        out[f"contact_wrench_{side}"] = np.hstack([f, m])
-    zmp3 = np.column_stack([samples["zmp"], np.zeros(len(samples["t"]))]) @ R.T + shift
-    out["zmp"] = zmp3[:, :2]
-    return out
+    """The same motion seen from another world frame: rotated by ``yaw`` and moved by ``shift``
+    (the placement the gait module applies to every primitive)."""
+    from wpsynth.gait import to_world
+
+    return to_world(samples, pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), shift))
 
 
 def test_gait_file_replays_through_the_cli(tmp_path, tulip, tulip_step, tulip_samples, capsys):

@@ -155,7 +155,7 @@ def bench_library(kinds: str, lengths: list[float]) -> None:
 
 def bench_planner(repeats: int = 20) -> None:
     """Median planning time of 10- and 100-step walks."""
-    from .planner import FlagGraph, plan_distance
+    from .planner import FlagGraph, flags_only_library, plan_distance
 
     graphs = []
     db_path = PROBLEMS.parent / "database" / "tulip.h5"
@@ -166,7 +166,7 @@ def bench_planner(repeats: int = 20) -> None:
             graphs.append(("database/tulip.h5", FlagGraph.from_database(db)))
     else:
         print("\nplanner: database/tulip.h5 not built (make database); synthetic library only")
-    graphs.append(("synthetic", _synthetic_graph([0.10, 0.15, 0.20, 0.25, 0.30])))
+    graphs.append(("synthetic", FlagGraph(flags_only_library([0.10, 0.15, 0.20, 0.25, 0.30]))))
     print(f"\nplanner (median of {repeats}):")
     for label, g in graphs:
         for steps in (10, 100):
@@ -179,71 +179,6 @@ def bench_planner(repeats: int = 20) -> None:
                 f"  {label:<18} {steps:>4} steps of 0.20 m ({D:.1f} m, {len(p.names)} primitives): "
                 f"{1e3 * statistics.median(ts):6.2f} ms (target well under 50 ms)"
             )
-
-
-def _synthetic_graph(lengths: list[float]):
-    """A flags-only library shaped like the default one (start, shift, step, stop, transitions)."""
-    from .database import PrimitiveEntry
-    from .flags import PostureFlag, Weight
-    from .planner import FlagGraph
-    from .robot import Side
-
-    w = 0.16
-    stand = PostureFlag(w)
-
-    def ds(front, L, weight):
-        return PostureFlag(w, front, L / 2, weight)
-
-    def entry(name, kind, stance, a, b, e):
-        return PrimitiveEntry(
-            name, kind, str(a), str(b), stance, 1.0, e, 0.01, "", 1, "", None, True, e, 0.0, 0.0,
-            0.0, ("x",), (0.0, 1.0),
-        )  # fmt: skip
-
-    out = []
-    for s in Side:
-        o = s.other
-        for i, L in enumerate(lengths):
-            out.append(
-                entry(f"start_{o.value}_{L}", "start", s, stand, ds(o, L, Weight.REAR), 2 + L)
-            )
-            out.append(
-                entry(
-                    f"shift_{o.value}_{L}",
-                    "zmp_shift",
-                    o,
-                    ds(o, L, Weight.REAR),
-                    ds(o, L, Weight.FRONT),
-                    1.0,
-                )
-            )
-            out.append(
-                entry(
-                    f"step_{s.value}_{L}",
-                    "step",
-                    o,
-                    ds(o, L, Weight.FRONT),
-                    ds(s, L, Weight.REAR),
-                    1 + L,
-                )
-            )
-            out.append(
-                entry(f"stop_{s.value}_{L}", "stop", o, ds(o, L, Weight.FRONT), stand, 2 + L)
-            )
-            for j in (i - 1, i + 1):
-                if 0 <= j < len(lengths):
-                    L2 = lengths[j]
-                    out.append(
-                        entry(
-                            f"tr_{s.value}_{L}_{L2}",
-                            "transition",
-                            o,
-                            ds(o, L, Weight.FRONT),
-                            ds(s, L2, Weight.REAR),
-                            1.5,
-                        )
-                    )
-    return FlagGraph(out)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -284,7 +284,7 @@ def cmd_ls(args: argparse.Namespace) -> int:
     from .gait import gait_names, read_gait
 
     for g in gait_names(args.db):
-        a = read_gait(args.db, g).attrs
+        a = read_gait(args.db, g, samples=False).attrs
         ok = "verified" if a["verified"] else "NOT verified"
         print(
             f"gait {g}: {float(a['duration']):.2f} s, {float(a['distance']):.4f} m, "

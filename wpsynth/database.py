@@ -15,11 +15,12 @@ module writes and reads it.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import shutil
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -444,6 +445,31 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
+@contextlib.contextmanager
+def atomic_replace(
+    path: Path, error: type[Exception] = DatabaseError, copy_existing: bool = False
+) -> Iterator[Path]:
+    """Write a file atomically: yield a temporary path beside ``path`` to write; on success it is
+    fsynced and moved onto ``path`` (``os.replace``) and the directory fsynced; on any error it is
+    removed, ``path`` is untouched, and an ``OSError`` becomes one line of ``error`` naming
+    ``path``. ``copy_existing``: the temporary file starts as a byte copy of ``path``.
+    """
+    tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
+    try:
+        if copy_existing:
+            shutil.copyfile(path, tmp)
+            shutil.copymode(path, tmp)
+        yield tmp
+        _fsync(tmp)
+        os.replace(tmp, path)
+    except BaseException as exc:
+        tmp.unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            raise error(f"{path}: writing failed: {_one_line(exc)}") from exc
+        raise
+    _fsync_dir(path.parent)
+
+
 def write_primitives(
     path: str | Path,
     biped: Biped,
@@ -499,11 +525,7 @@ def write_primitives(
             raise DatabaseError(
                 f"{path}: already holds {', '.join(clash)} (pass replace=True to overwrite)"
             )
-    tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
-    try:
-        if exists:
-            shutil.copyfile(path, tmp)
-            shutil.copymode(path, tmp)
+    with atomic_replace(path, copy_existing=exists) as tmp:
         with h5py.File(tmp, "a" if exists else "w", libver=LIBVER) as f:
             if exists:
                 from . import __version__
@@ -518,14 +540,6 @@ def write_primitives(
                     del prims[e.prim.name]
                 _write_entry(prims, e)
             f.flush()
-        _fsync(tmp)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        tmp.unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise DatabaseError(f"{path}: writing failed: {_one_line(exc)}") from exc
-        raise
-    _fsync_dir(path.parent)
     return names
 
 

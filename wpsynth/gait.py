@@ -47,14 +47,12 @@ import pinocchio as pin
 from .database import (
     LIBVER,
     SAMPLE_FIELDS,
-    DatabaseError,
     PrimitiveDatabase,
-    _fsync,
-    _fsync_dir,
     _one_line,
     _write_dataset,
     _write_robot,
     _write_root,
+    atomic_replace,
     open_database,
 )
 from .errors import WpsynthError
@@ -75,6 +73,7 @@ from .verify import (
     VELOCITY_RATIO,
     ZMP_ERROR_MAX,
     CheckResult,
+    Recomputation,
     VerificationReport,
     _add,
     _result,
@@ -397,52 +396,8 @@ def build_gait(db: PrimitiveDatabase, plan: Plan | Sequence[str], name: str = "w
 # -------------------------------------------------------------------------------------------------
 # verification
 # -------------------------------------------------------------------------------------------------
-class _WorldEval:
-    """Pinocchio recomputation of world-frame samples (no root-frame assumption)."""
-
-    def __init__(self, biped: Biped, S: dict[str, np.ndarray]) -> None:
-        m = biped.model
-        d = m.createData()
-        t = np.asarray(S["t"], float)
-        N, n = t.size, biped.n_joints
-        fids = biped.sole_frame_ids
-        jids = {s: m.frames[fids[s]].parentJoint for s in Side}
-        verts = {s: biped.foot.vertices(s) for s in Side}
-        self.t = t
-        self.W = np.zeros((N, 6))
-        self.com = np.zeros((N, 3))
-        self.tau = np.zeros((N, n))
-        self.vertices = {s: np.zeros((N, 4, 3)) for s in Side}
-        self.wrench = {s: np.asarray(S[f"contact_wrench_{s.value}"], float) for s in Side}
-        for i in range(N):
-            quat = S["base_quaternion"][i] / np.linalg.norm(S["base_quaternion"][i])
-            R = pin.Quaternion(quat).toRotationMatrix()
-            vl = R.T @ S["base_linear_velocity"][i]
-            wl = R.T @ S["base_angular_velocity"][i]
-            al = R.T @ S["base_linear_acceleration"][i] - np.cross(wl, vl)
-            wdl = R.T @ S["base_angular_acceleration"][i]
-            q = np.concatenate([S["base_position"][i], quat, S["joint_position"][i]])
-            v = np.concatenate([vl, wl, S["joint_velocity"][i]])
-            a = np.concatenate([al, wdl, S["joint_acceleration"][i]])
-            self.com[i] = pin.centerOfMass(m, d, q, False)
-            pin.forwardKinematics(m, d, q, v, a)
-            for s in Side:
-                oMf = pin.updateFramePlacement(m, d, fids[s])
-                self.vertices[s][i] = oMf.translation + verts[s] @ oMf.rotation[:, :2].T
-            oMb = d.oMi[1].copy()
-            oMj = {s: d.oMi[jids[s]].copy() for s in Side}
-            tau0 = np.array(pin.rnea(m, d, q, v, a), copy=True)
-            self.W[i] = oMb.act(pin.Force(tau0[:6])).vector
-            fext = [pin.Force.Zero() for _ in range(m.njoints)]
-            for s in Side:
-                fext[jids[s]] = fext[jids[s]] + oMj[s].actInv(pin.Force(self.wrench[s][i]))
-            self.tau[i] = np.array(pin.rnea(m, d, q, v, a, fext), copy=True)[6:]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            self.zmp = np.column_stack([-self.W[:, 4] / self.W[:, 2], self.W[:, 3] / self.W[:, 2]])
-
-
 def _gait_checks(
-    gait: Gait, S: dict[str, np.ndarray], E: _WorldEval, prefix: str
+    gait: Gait, S: dict[str, np.ndarray], E: Recomputation, prefix: str
 ) -> dict[str, CheckResult]:
     b = gait.biped
     t, N = E.t, E.t.size
@@ -610,13 +565,13 @@ def verify_gait(
     t0 = time.perf_counter()
     t = gait.grid(dt)
     dense = gait.sample_at(t)
-    E = _WorldEval(gait.biped, dense)
+    E = Recomputation(gait.biped, dense)
     checks = _gait_checks(gait, dense, E, "")
     checks.update(_join_checks(gait))
     margins = [checks["zmp_margin"].worst / MM]
     n_stored = 0
     if samples is not None:
-        ES = _WorldEval(gait.biped, samples)
+        ES = Recomputation(gait.biped, samples)
         n_stored = ES.t.size
         checks.update(_gait_checks(gait, samples, ES, "stored."))
         margins.append(checks["stored.zmp_margin"].worst / MM)
@@ -666,9 +621,8 @@ def write_gait(
         raise GaitError(f"{path}: gait {gait.name!r} failed verification; not written")
     if path.exists() and source.exists() and os.path.samefile(path, source):
         raise GaitError(f"{path}: is the database itself; write the gait to another file")
-    tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    try:
+    with atomic_replace(path, GaitError) as tmp:
         with h5py.File(tmp, "w", libver=LIBVER) as f, h5py.File(source, "r") as src:
             _write_root(f)
             _write_robot(f, gait.biped)
@@ -678,14 +632,6 @@ def write_gait(
             g = f.create_group("gaits").create_group(gait.name)
             _write_gait_group(g, gait, samples, report)
             f.flush()
-        _fsync(tmp)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        tmp.unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise GaitError(f"{path}: writing failed: {_one_line(exc)}") from exc
-        raise
-    _fsync_dir(path.parent)
 
 
 def _write_gait_group(
@@ -751,19 +697,11 @@ def write_gait_csv(path: str | Path, biped: Biped, samples: dict[str, np.ndarray
             u = unit[j] if len(unit) > 1 else unit[0]
             cols.append(f"{k}.{names[j]} [{u}]" if k != "t" else "t [s]")
         data.append(arr)
-    tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
-    try:
-        with tmp.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(cols)
-            for row in np.hstack(data):
-                w.writerow([f"{x:.9g}" for x in row])
-        os.replace(tmp, path)
-    except BaseException as exc:
-        tmp.unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise GaitError(f"{path}: writing failed: {_one_line(exc)}") from exc
-        raise
+    with atomic_replace(path, GaitError) as tmp, tmp.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for row in np.hstack(data):
+            w.writerow([f"{x:.9g}" for x in row])
 
 
 @dataclass
@@ -786,8 +724,10 @@ def gait_names(path: str | Path) -> list[str]:
         return sorted(g.keys()) if g is not None else []
 
 
-def read_gait(path: str | Path, name: str | None = None) -> GaitFile:
-    """Read gait ``name`` (default: the only one) of a gait file."""
+def read_gait(path: str | Path, name: str | None = None, samples: bool = True) -> GaitFile:
+    """Read gait ``name`` (default: the only one) of a gait file (``samples=False``: attributes,
+    sequence and footsteps only).
+    """
     path = Path(path)
     with open_database(path) as db:
         f = db._file
@@ -820,7 +760,7 @@ def read_gait(path: str | Path, name: str | None = None) -> GaitFile:
                 path,
                 name,
                 attrs,
-                read(gg["samples"]),
+                read(gg["samples"]) if samples else {},
                 read(gg["sequence"]),
                 read(gg["footsteps"]),
                 json.loads(str(attrs.get("notes", "[]"))),
@@ -853,7 +793,6 @@ def load_gait(path: str | Path, name: str | None = None) -> Gait:
 
 
 __all__ = [
-    "DatabaseError",
     "Footstep",
     "Gait",
     "GaitError",

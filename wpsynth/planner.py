@@ -527,11 +527,90 @@ def _make_plan(graph: FlagGraph, seq: list[str], requested: float | None, dt: fl
     )
 
 
-def check_sequence(graph: FlagGraph, names: Sequence[str]) -> None:
-    """Raise :class:`PlanningError` unless consecutive primitives share a flag."""
-    for a, b in zip(names, names[1:], strict=False):
-        ea, eb = graph.edges.get(a), graph.edges.get(b)
-        if ea is None or eb is None:
-            raise PlanningError(f"unknown primitive {a if ea is None else b!r}")
-        if ea.end != eb.start:
-            raise PlanningError(f"{a} ends at {ea.end} but {b} starts at {eb.start}")
+def flag_entry(
+    name: str,
+    kind: str,
+    stance: Side,
+    start: PostureFlag,
+    end: PostureFlag,
+    energy: float,
+    duration: float = 1.0,
+) -> PrimitiveEntry:
+    """A primitive known by its flags only (no trajectory): for planning what-ifs and tests."""
+    return PrimitiveEntry(
+        name=name,
+        kind=kind,
+        start_flag=str(start),
+        end_flag=str(end),
+        stance=stance,
+        duration=duration,
+        mechanical_energy=energy,
+        min_zmp_margin=float("nan"),
+        solver_status="",
+        iterations=-1,
+        spec_hash="",
+        mirrored_from=None,
+        verified=False,
+        positive_work=float("nan"),
+        cost_of_transport=float("nan"),
+        solve_time=float("nan"),
+        build_time=float("nan"),
+        phase_names=(),
+        phase_times=(0.0, duration),
+    )
+
+
+def flags_only_library(
+    lengths: Sequence[float],
+    track_width: float = 0.16,
+    transitions: bool = True,
+    energy=None,
+) -> list[PrimitiveEntry]:
+    """Entries shaped like the default library, both feet: start, ZMP shift, step and stop at
+    every length and transitions between neighbouring lengths. ``energy(kind, L, L2=None)``
+    gives each one's energy [J] (default ``1 + L``, transitions 0.3 J more).
+    """
+    energy = energy or (lambda kind, L, L2=None: 1.0 + L + (0.3 if kind == "transition" else 0))
+    stand = PostureFlag(track_width)
+
+    def ds(front: Side, L: float, weight: Weight) -> PostureFlag:
+        return PostureFlag(track_width, front, L / 2, weight)
+
+    out = []
+    for s in Side:
+        o = s.other
+        for i, L in enumerate(lengths):
+            rear, front = ds(o, L, Weight.REAR), ds(o, L, Weight.FRONT)
+            # start (root s): o makes the half step, ending in front with the weight rear, on s
+            out.append(
+                flag_entry(f"start_{o.value}_{L}", "start", s, stand, rear, energy("start", L))
+            )
+            out.append(
+                flag_entry(
+                    f"shift_to_{o.value}_{L}", "zmp_shift", o, rear, front, energy("zmp_shift", L)
+                )
+            )
+            # from o in front carrying the weight: s steps past it, or comes beside it
+            out.append(
+                flag_entry(
+                    f"step_{s.value}_{L}",
+                    "step",
+                    o,
+                    front,
+                    ds(s, L, Weight.REAR),
+                    energy("step", L),
+                )
+            )
+            out.append(
+                flag_entry(f"stop_{s.value}_{L}", "stop", o, front, stand, energy("stop", L))
+            )
+            for j in (i - 1, i + 1) if transitions else ():
+                if 0 <= j < len(lengths):
+                    L2 = lengths[j]
+                    out.append(
+                        flag_entry(
+                            f"transition_{s.value}_{L}_to_{L2}", "transition", o, front,
+                            ds(s, L2, Weight.REAR), energy("transition", L, L2),
+                        )
+                    )  # fmt: skip
+    return out

@@ -254,6 +254,17 @@ class _PhaseStructure:
         self.contact_idx = [int(cand[int(i)]) for i in pick] if m > 0 else []
 
 
+def _put_joints(x0: np.ndarray, idx: dict, ph: _PhaseStructure, C: np.ndarray, T: float) -> None:
+    """Write joint Bezier coefficients ``C`` of one phase (duration ``T``) into a decision
+    vector: the coefficients and the lifted q, q', q'' at the phase's samples.
+    """
+    a, bnd = idx[f"Cq_{ph.name}"]
+    x0[a:bnd] = C.ravel(order="F")
+    for r, nm in enumerate("QVA"):
+        a, bnd = idx[f"{nm}_{ph.name}"]
+        x0[a:bnd] = (ph.B[r] @ C / T**r).T.ravel(order="F")
+
+
 class StepSynthesizer:
     """Builds the step NLP of a robot once per (stance, discretisation) and solves specs with it."""
 
@@ -657,12 +668,7 @@ class StepSynthesizer:
             s = tg / total
             blend = s**3 * (10 - 15 * s + 6 * s**2)
             C = Q0.q_joints[None, :] + blend[:, None] * (Q3.q_joints - Q0.q_joints)[None, :]
-            a, bnd = idx[f"Cq_{ph.name}"]
-            x0[a:bnd] = C.ravel(order="F")
-            for r, nm in enumerate("QVA"):
-                vals = (ph.B[r] @ C / T[ip] ** r).T
-                a, bnd = idx[f"{nm}_{ph.name}"]
-                x0[a:bnd] = vals.ravel(order="F")
+            _put_joints(x0, idx, ph, C, T[ip])
             a, bnd = idx[f"Lroot_{ph.name}"]
             share = ph.layout.root_share(ph.s)
             if ph.contact is Contact.FLAT:  # the weight moves between the feet
@@ -694,12 +700,7 @@ class StepSynthesizer:
             C = np.asarray(prim.joints.coefficients[ip], float)
             if C.shape != (ph.degree + 1, self.biped.n_joints):
                 raise ValueError(f"{prim.name}: phase {ph.name} has coefficients {C.shape}")
-            a, bnd = idx[f"Cq_{ph.name}"]
-            x0[a:bnd] = C.ravel(order="F")
-            for r, nm in enumerate("QVA"):
-                vals = (ph.B[r] @ C / T[ip] ** r).T
-                a, bnd = idx[f"{nm}_{ph.name}"]
-                x0[a:bnd] = vals.ravel(order="F")
+            _put_joints(x0, idx, ph, C, T[ip])
         return x0
 
     # -- solve ------------------------------------------------------------------------------------

@@ -82,6 +82,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -298,10 +299,25 @@ def _jsonable(v: Any) -> Any:
 
 
 # -- per-sample recomputation ---------------------------------------------------------------------
-class _Eval:
-    """Quantities recomputed with pinocchio from one samples dict (N points)."""
+class Recomputation:
+    """Quantities recomputed with pinocchio from one samples dict (N points), in whatever world
+    frame the samples are expressed (a primitive's root sole frame, or a gait's world).
 
-    def __init__(self, prim: Primitive, biped: Biped, S: dict[str, np.ndarray]) -> None:
+    The pinocchio state ``(q, v, a)`` is rebuilt from the base pose and the world-frame base
+    velocities/accelerations (module docstring); ``W`` is the ground wrench the motion needs
+    (rnea base wrench to the world, about the origin), ``tau`` the torques with the samples'
+    contact wrenches as external forces (zero wrenches if the samples have none), ``vertices``
+    the sole corners placed by forward kinematics, ``zmp`` that of ``W``. ``per_sample(i, model,
+    data)`` is called after the forward kinematics of sample ``i`` (velocities and
+    accelerations of frames are then available).
+    """
+
+    def __init__(
+        self,
+        biped: Biped,
+        S: dict[str, np.ndarray],
+        per_sample: Callable[[int, pin.Model, pin.Data], None] | None = None,
+    ) -> None:
         missing = [k for k in REQUIRED_KEYS if k not in S]
         if missing:
             raise ValueError(f"samples lack {', '.join(missing)}")
@@ -311,7 +327,6 @@ class _Eval:
         N = t.size
         n = biped.n_joints
         self.t = t
-        self.phase = prim.joints.phase_of(t)
         P = np.asarray(S["base_position"], float)
         Qt = np.asarray(S["base_quaternion"], float)
         Vw = np.asarray(S["base_linear_velocity"], float)
@@ -323,7 +338,6 @@ class _Eval:
         Aj = np.asarray(S["joint_acceleration"], float)
         self.qj, self.vj = Qj, Vj
         self.quat_norm = np.linalg.norm(Qt, axis=1)
-        root = prim.root
         self.has_wrenches = all(f"contact_wrench_{s.value}" in S for s in Side)
         self.wrench = {
             s: (
@@ -337,8 +351,6 @@ class _Eval:
         jids = {s: m.frames[fids[s]].parentJoint for s in Side}
         verts = {s: biped.foot.vertices(s) for s in Side}
         self.vertices = {s: np.zeros((N, 4, 3)) for s in Side}
-        self.root_speed = np.zeros(N)
-        self.root_accel = np.zeros(N)
         self.W = np.zeros((N, 6))  # ground wrench the motion needs (world, about the origin)
         self.W_residual = np.zeros((N, 6))  # W - W_left - W_right
         self.com = np.zeros((N, 3))
@@ -358,17 +370,9 @@ class _Eval:
             pin.forwardKinematics(m, d, q, v, a)
             for s in Side:
                 oMf = pin.updateFramePlacement(m, d, fids[s])
-                Rf, pf = oMf.rotation, oMf.translation
-                r = verts[s] @ Rf[:, :2].T  # (4 x 3) sole-frame corner offsets in world axes
-                self.vertices[s][i] = pf + r
-                if s is root:
-                    vel = pin.getFrameVelocity(m, d, fids[s], pin.LOCAL_WORLD_ALIGNED)
-                    acc = pin.getFrameClassicalAcceleration(m, d, fids[s], pin.LOCAL_WORLD_ALIGNED)
-                    w_, al_ = vel.angular, acc.angular
-                    pv = vel.linear + _cross(w_[None], r)
-                    pa = acc.linear + _cross(al_[None], r) + _cross(w_[None], _cross(w_[None], r))
-                    self.root_speed[i] = np.linalg.norm(pv, axis=1).max()
-                    self.root_accel[i] = np.linalg.norm(pa, axis=1).max()
+                self.vertices[s][i] = oMf.translation + verts[s] @ oMf.rotation[:, :2].T
+            if per_sample is not None:
+                per_sample(i, m, d)
             oMb = d.oMi[1].copy()
             oMj = {s: d.oMi[jids[s]].copy() for s in Side}
             tau0 = np.array(pin.rnea(m, d, q, v, a), copy=True)
@@ -383,6 +387,33 @@ class _Eval:
         Fz = self.W[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             self.zmp = np.column_stack([-self.W[:, 4] / Fz, self.W[:, 3] / Fz])
+
+
+class _Eval(Recomputation):
+    """:class:`Recomputation` of a primitive's samples (root sole at the origin), plus the root
+    sole's corner speed and acceleration and each sample's phase and other-foot contacts.
+    """
+
+    def __init__(self, prim: Primitive, biped: Biped, S: dict[str, np.ndarray]) -> None:
+        N = np.asarray(S["t"]).size
+        self.root_speed = np.zeros(N)
+        self.root_accel = np.zeros(N)
+        fid = biped.sole_frame_ids[prim.root]
+        r_sole = biped.foot.vertices(prim.root)
+
+        def root_motion(i: int, m: pin.Model, d: pin.Data) -> None:
+            Rf = d.oMf[fid].rotation
+            r = r_sole @ Rf[:, :2].T  # (4 x 3) sole-frame corner offsets in world axes
+            vel = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
+            acc = pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
+            w_, al_ = vel.angular, acc.angular
+            pv = vel.linear + _cross(w_[None], r)
+            pa = acc.linear + _cross(al_[None], r) + _cross(w_[None], _cross(w_[None], r))
+            self.root_speed[i] = np.linalg.norm(pv, axis=1).max()
+            self.root_accel[i] = np.linalg.norm(pa, axis=1).max()
+
+        super().__init__(biped, S, root_motion)
+        self.phase = prim.joints.phase_of(self.t)
         self.contact_idx = [np.asarray(prim.contacts[p].other_vertices, int) for p in self.phase]
 
 
