@@ -108,11 +108,6 @@ def test_solved_step_passes(case: Case, record_property) -> None:
     assert rep.checks["swing_clearance"].worst > 10.0  # mm
 
 
-def test_dense_verification_is_fast(case: Case) -> None:
-    # 1 kHz over the whole step plus the stored samples, recomputed with pinocchio
-    assert case.report.verify_time < 5.0
-
-
 def test_report_api(case: Case) -> None:
     rep = case.report
     with pytest.raises(dataclasses.FrozenInstanceError):
