@@ -23,6 +23,13 @@ from wpsynth.robot import Biped, Side, load_robot
 _CACHE = Path(tempfile.mkdtemp(prefix="wpsynth-test-cache-"))
 os.environ["WPSYNTH_CACHE"] = str(_CACHE)
 atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
+# The compiled per-sample functions are shared by the xdist workers of one run (the controller
+# imports this file first and the workers inherit its environment), so each robot is compiled
+# once per run; concurrent compiles of one key are what wpsynth.compiled's lock is for.
+if "WPSYNTH_COMPILED_CACHE" not in os.environ:
+    _COMPILED = Path(tempfile.mkdtemp(prefix="wpsynth-test-compiled-"))
+    os.environ["WPSYNTH_COMPILED_CACHE"] = str(_COMPILED)
+    atexit.register(shutil.rmtree, _COMPILED, ignore_errors=True)
 
 REPO = Path(__file__).resolve().parents[1]
 PROBLEMS = REPO / "problems"

@@ -3,10 +3,11 @@
 ``wpsynth build problems/<robot>`` synthesises the library of a robot folder into one HDF5
 database: from ``library.toml`` if the folder has one (see ``problems/tulip/library.toml``),
 otherwise from every primitive specification in it. Workers (a process pool on this machine's
-cores, or a Dask distributed cluster with ``--scheduler ADDRESS``) only solve; the driver
-mirrors, verifies and writes, as the single writer, each entry atomically as soon as it is
-ready, so an interrupted build leaves a valid database and a rerun skips every entry whose spec
-hash is already stored.
+cores, or a Dask distributed cluster with ``--scheduler ADDRESS``) solve, mirror, sample and
+verify (re-solving a mirror image that fails); the driver compiles the robot's per-sample
+functions once before the workers start, and then only checks and writes, as the single
+writer, each entry atomically as soon as it is ready, so an interrupted build leaves a valid
+database and a rerun skips every entry whose spec hash is already stored.
 """
 
 from __future__ import annotations
@@ -115,6 +116,16 @@ def folder_specs(folder: str | Path) -> list[StepSpec]:
 _SYNTH: dict[str, Any] = {}
 
 
+def _synthesizer(spec: StepSpec):
+    from .robot import load_robot
+    from .synthesis import StepSynthesizer
+
+    key = str(spec.robot_path)
+    if key not in _SYNTH:
+        _SYNTH[key] = StepSynthesizer(load_robot(spec.robot_path))
+    return _SYNTH[key]
+
+
 def solve_in_worker(text: str, path: str, guess: Any = None) -> tuple[Any, dict[str, Any]]:
     """Solve one specification (run in a worker process); returns (primitive, solver stats).
 
@@ -122,14 +133,8 @@ def solve_in_worker(text: str, path: str, guess: Any = None) -> tuple[Any, dict[
     (:meth:`StepSynthesizer.guess_from`), e.g. the mirror image of the left-foot solution.
     """
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from .robot import load_robot
-    from .synthesis import StepSynthesizer
-
     spec = parse_spec(text, path)
-    key = str(spec.robot_path)
-    if key not in _SYNTH:
-        _SYNTH[key] = StepSynthesizer(load_robot(spec.robot_path))
-    syn = _SYNTH[key]
+    syn = _synthesizer(spec)
     t0 = time.perf_counter()
     x0 = syn.guess_from(spec, guess) if guess is not None else None
     prim, res = syn.solve(spec, warm_start=x0)
@@ -142,6 +147,48 @@ def solve_in_worker(text: str, path: str, guess: Any = None) -> tuple[Any, dict[
         "wall": time.perf_counter() - t0,
     }
     return prim, stats
+
+
+def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, Any]]:
+    """Solve, sample and verify one specification and, with ``mirror``, its mirror image (run
+    in a worker process, so that the driver only checks and writes).
+
+    Returns one record per candidate: ``prim``, ``samples``, ``report`` (a
+    :class:`~wpsynth.verify.VerificationReport`, None if the solve failed), ``joins`` (it
+    starts and ends at its flags' cached postures) and ``stats`` (solver statistics). A mirror
+    image of an asymmetric robot that fails verification or does not join is re-solved here,
+    started from the mirror image's joint trajectory.
+    """
+    from .mirror import mirror_primitive
+    from .verify import verify
+
+    spec = parse_spec(text, path)
+    prim, st = solve_in_worker(text, path)
+    syn = _synthesizer(spec)
+    biped = syn.biped
+    out = []
+    candidates = [prim] + ([mirror_primitive(prim, biped)] if mirror else [])
+    for cand in candidates:
+        if not st["found"]:
+            out.append({"prim": cand, "samples": None, "report": None, "joins": False, "stats": st})
+            continue
+        t0 = time.perf_counter()
+        samples = cand.sample(biped, SAMPLE_DT)
+        rep = verify(cand, biped, samples)
+        joins = _joins_postures(cand, biped, syn.postures)
+        st_row = {**st, "verify_time": time.perf_counter() - t0}
+        if cand.mirrored_from and (not rep.passed or not joins):
+            mspec = _mirror_spec(spec)
+            cand, st_row = solve_in_worker(mspec.text, str(mspec.path), cand)
+            t0 = time.perf_counter()
+            samples = cand.sample(biped, SAMPLE_DT)
+            rep = verify(cand, biped, samples)
+            joins = _joins_postures(cand, biped, syn.postures)
+            st_row["verify_time"] = time.perf_counter() - t0
+        out.append(
+            {"prim": cand, "samples": samples, "report": rep, "joins": joins, "stats": st_row}
+        )
+    return out
 
 
 @dataclass
@@ -203,9 +250,8 @@ def build_library(
 ) -> list[BuildRow]:
     """Build (or resume) the database of a robot folder; returns the summary rows."""
     from .database import open_database, write_primitives
-    from .mirror import mirror_name, mirror_primitive
+    from .mirror import mirror_name
     from .robot import load_robot
-    from .verify import verify
 
     log = log or (lambda m: print(m, file=sys.stderr, flush=True))
     specs = folder_specs(folder)
@@ -234,40 +280,40 @@ def build_library(
         f"[build] {len(specs)} specifications, {len(specs) - n_total} already stored; "
         f"solving {n_total} on {'dask ' + scheduler if scheduler else f'{workers} processes'}"
     )
+    # compile the per-sample functions once, here, before the workers load them
+    from .synthesis import StepSynthesizer, sample_kinds
+
+    kinds = [kind for spec in todo for kind in sample_kinds(spec)]
+    t_compile = StepSynthesizer(biped, postures).compiled.ensure(kinds)
+    if t_compile:
+        log(f"[build] compiled the per-sample functions of {biped.name} in {t_compile:.1f} s")
     pool = _Pool(workers, scheduler)
     t_all = time.perf_counter()
     try:
-        futs = {pool.submit(solve_in_worker, s.text, str(s.path)): s for s in todo}
+        futs = {
+            pool.submit(synthesise_in_worker, s.text, str(s.path), s.name in mirrored): s
+            for s in todo
+        }
         for k, fut in enumerate(pool.as_completed(futs), 1):
             spec = futs[fut]
-            prim, st = fut.result()
+            records = fut.result()
             entries = []
-            candidates = [prim]
-            if spec.name in mirrored:
-                candidates.append(mirror_primitive(prim, biped))
-            for cand in candidates:
-                if not st["found"]:
+            st = records[0]["stats"]
+            for rec in records:
+                cand, rep, st_row = rec["prim"], rec["report"], rec["stats"]
+                if rep is None:
                     rows.append(
                         BuildRow(
-                            cand.name, f"FAILED ({st['status']})", st["iterations"], st["wall"]
+                            cand.name,
+                            f"FAILED ({st_row['status']})",
+                            st_row["iterations"],
+                            st_row["wall"],
                         )
                     )
                     continue
-                samples = cand.sample(biped, SAMPLE_DT)
-                rep = verify(cand, biped, samples)
-                joins = _joins_postures(cand, biped, postures)
-                st_row = st
-                if cand.mirrored_from and (not rep.passed or not joins):
-                    # an asymmetric robot: solve the mirrored specification itself, started from
-                    # the mirror image's joint trajectory
-                    mspec = _mirror_spec(spec)
-                    cand, st_row = solve_in_worker(mspec.text, str(mspec.path), cand)
-                    samples = cand.sample(biped, SAMPLE_DT)
-                    rep = verify(cand, biped, samples)
-                    joins = _joins_postures(cand, biped, postures)
                 cand.spec_hash = spec.spec_hash
                 cand.verification = rep.to_dict()
-                ok = rep.passed and joins
+                ok = rep.passed and rec["joins"]
                 rows.append(
                     BuildRow(
                         cand.name,
@@ -279,7 +325,7 @@ def build_library(
                     )
                 )
                 if ok:
-                    entries.append((cand, samples, rep))
+                    entries.append((cand, rec["samples"], rep))
             if entries:
                 write_primitives(out, biped, entries, replace=True)
             log(

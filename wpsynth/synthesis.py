@@ -46,6 +46,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .compiled import N_HALFSPACES, CompiledRobot
 from .dynamics import SymbolicBiped
 from .errors import SynthesisFailed
 from .flags import PostureFlag, Weight
@@ -56,12 +57,11 @@ from .spec import PrimitiveKind, StepSpec
 from .support import convex_hull
 from .trajectory import PiecewiseBezier, bernstein_matrix, derivative_coefficients
 
-COP_INSET = 0.004  # [m] root-foot corner forces act this far inside the sole edges
 TORQUE_FRACTION = 0.98
 VELOCITY_FRACTION = 0.98
 LIMIT_MARGIN = 1e-3  # [rad] on joint-position Bezier coefficients
 FOOT_GAP = 0.01  # [m] swing sole corners beyond the stance sole's inner edge
-MAX_HALFSPACES = 10
+MAX_HALFSPACES = N_HALFSPACES
 CONTACT_PENALTY = 1e6  # [1/m^2]: 1 mm of mean contact drift costs as much as 1 J
 
 
@@ -201,6 +201,11 @@ def primitive_flags(spec: StepSpec) -> tuple[PostureFlag, PostureFlag]:
 step_flags = primitive_flags  # the step issue's name
 
 
+def sample_kinds(spec: StepSpec) -> list[tuple[Side, int]]:
+    """The compiled per-sample functions ``(root, k)`` that ``spec``'s NLP needs."""
+    return [(spec.stance, len(CONTACT_VERTICES[lay.contact])) for lay in LAYOUTS[spec.kind]]
+
+
 class _PhaseStructure:
     """Symbolic pieces of one phase of the NLP."""
 
@@ -265,6 +270,144 @@ def _put_joints(x0: np.ndarray, idx: dict, ph: _PhaseStructure, C: np.ndarray, T
         x0[a:bnd] = (ph.B[r] @ C / T**r).T.ravel(order="F")
 
 
+class _SampleRows:
+    """The nonlinear constraint rows of an NLP and how their bounds follow from a spec.
+
+    ``global_rows[ip]`` is a (rows per sample x samples) table of global constraint numbers,
+    -1 where a row of the per-sample function is no constraint at that sample. Rows are
+    numbered sample by sample, so that ``vec(G)[selected]`` of the mapped per-sample function
+    is already in order. Bounds that depend on the spec (support polygon, clearance, contact
+    targets, collision) are listed per kind in ``dynamic`` and filled in at solve time. Where
+    several constraints of the old formulation held one expression at one sample (swing corner
+    above the floor and above the clearance), they are one row with the tighter bound.
+    """
+
+    def __init__(self, first_row: int) -> None:
+        self.n_rows = first_row
+        self.global_rows: list[np.ndarray] = []
+        self.first: list[int] = []
+        self.labels: list[str] = []
+        self.lb: list[float] = []
+        self.ub: list[float] = []
+        self.dynamic: dict[str, list[tuple[int, Any]]] = {
+            k: [] for k in ("zmp", "clearance", "coll_lo", "coll_hi", "hold")
+        }
+
+    @staticmethod
+    def _hold_rows(contact: Contact) -> dict[int, int]:
+        """Corner row (3 vertex + coordinate) -> offset into that phase's contact points."""
+        out = {}
+        for iv, coords in CONTACT_ROWS[contact]:
+            vtx = CONTACT_VERTICES[contact][iv]
+            for c in coords:
+                out[3 * vtx + c] = 3 * iv + c
+        return out
+
+    def add_phase(self, ip, ph, phases, lay, side_sign: float, tmax: np.ndarray) -> None:
+        """Number the rows of phase ``ip``."""
+        N, P = len(ph.s), len(phases)
+        gs = lay.g
+        table = np.full((lay.ng, N), -1)
+        self.first.append(self.n_rows)
+        air = ph.contact is Contact.AIR
+        mid = int(np.argmin(np.abs(ph.s - 0.5))) if air else -1
+        touchdown = air and ip + 1 < P and phases[ip + 1].contact is not Contact.AIR
+        hold_next = self._hold_rows(phases[ip + 1].contact) if ip + 1 < P else {}
+        hold_here = self._hold_rows(ph.contact)
+        flat_next = self._hold_rows(Contact.FLAT)
+        free = [
+            j
+            for j in range(N)
+            if j not in ph.contact_idx
+            and not (ph.s[j] == 0.0 or (ip == P - 1 and ph.s[j] == 1.0))
+            and not (ph.flat_touchdown_after and j == N - 1)
+        ]
+        for j in range(N):
+            for r in range(lay.ng):
+                lo, hi, label, dyn = -np.inf, np.inf, None, []
+                if gs["res"].start <= r < gs["res"].stop:
+                    lo, hi, label = 0.0, 0.0, "residual"
+                elif gs["tau"].start <= r < gs["tau"].stop:
+                    lo, hi, label = 0.0, 0.0, "torque"
+                elif gs["pow_pos"].start <= r < gs["pow_pos"].stop:
+                    lo, label = 0.0, "power_pos"
+                elif gs["pow_neg"].start <= r < gs["pow_neg"].stop:
+                    lo, label = 0.0, "power_neg"
+                elif gs["zmp"].start <= r < gs["zmp"].stop:
+                    label, dyn = "zmp", [("zmp", (ip, r - gs["zmp"].start))]
+                else:
+                    cr = r - gs["corners"].start  # 3 * vertex + coordinate
+                    coord = cr % 3
+                    if air:
+                        if coord == 2 and ph.s[j] < 1.0:
+                            lo, label = 0.0, "swing_z"
+                            if j == mid:
+                                label, dyn = "clearance", [("clearance", None)]
+                        if coord == 1:
+                            label = "collision"
+                            dyn = [("coll_lo" if side_sign > 0 else "coll_hi", None)]
+                        if touchdown and j == N - 1 and cr in hold_next:
+                            label = f"touchdown{hold_next[cr] // 3}"
+                            dyn = [("hold", (ip + 1, hold_next[cr]))]
+                    else:
+                        if j in ph.contact_idx and cr in hold_here:
+                            label = f"{ph.contact.value}{hold_here[cr] // 3}"
+                            dyn = [("hold", (ip, hold_here[cr]))]
+                        elif ph.flat_touchdown_after and j == N - 1 and cr in flat_next:
+                            label = f"flat_touchdown{flat_next[cr] // 3}"
+                            dyn = [("hold", (ip + 1, flat_next[cr]))]
+                        elif ph.contact is not Contact.FLAT and coord == 2 and j in free:
+                            lo, label = 0.0, "rolling_z"
+                if label is None:
+                    continue
+                row = self.n_rows
+                self.n_rows += 1
+                table[r, j] = row
+                self.labels.append(label)
+                self.lb.append(lo)
+                self.ub.append(hi)
+                for kind, arg in dyn:
+                    self.dynamic[kind].append((row, arg))
+        self.global_rows.append(table)
+
+    def bounds(
+        self,
+        first: int,
+        zmp_b: list[np.ndarray],
+        clearance: float,
+        y_inner: float,
+        points: list[np.ndarray],
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Numeric bounds of the nonlinear rows (global rows ``first ..``)."""
+        lb = np.array(self.lb)
+        ub = np.array(self.ub)
+        for row, (ip, i) in self.dynamic["zmp"]:
+            ub[row - first] = zmp_b[ip][i]
+        for row, _ in self.dynamic["clearance"]:
+            lb[row - first] = max(0.0, clearance)
+        for row, _ in self.dynamic["coll_lo"]:
+            lb[row - first] = y_inner
+        for row, _ in self.dynamic["coll_hi"]:
+            ub[row - first] = -y_inner
+        for row, (ip, off) in self.dynamic["hold"]:
+            lb[row - first] = ub[row - first] = points[ip][off]
+        return lb, ub
+
+
+def _sparse_mx(nrow: int, ncol: int, rows: list, cols: list, nonzeros: list) -> ca.MX:
+    """An MX matrix with nonzeros ``nonzeros`` (MX vectors) at ``(rows, cols)`` (unique)."""
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    nz = ca.vertcat(*nonzeros)
+    order = np.lexsort((r, c))
+    r, c = r[order], c[order]
+    dup = (np.diff(r) == 0) & (np.diff(c) == 0)
+    if np.any(dup):
+        raise AssertionError("duplicate nonzero in an assembled derivative")
+    sp = ca.Sparsity.triplet(nrow, ncol, r.tolist(), c.tolist())
+    return ca.MX(sp, nz[order.tolist()])
+
+
 class StepSynthesizer:
     """Builds the step NLP of a robot once per (stance, discretisation) and solves specs with it."""
 
@@ -272,68 +415,8 @@ class StepSynthesizer:
         self.biped = biped
         self.sym = SymbolicBiped(biped)
         self.postures = postures or PostureSolver(biped, self.sym)
+        self.compiled = CompiledRobot(biped, self.sym)
         self._built: dict[tuple, dict[str, Any]] = {}
-        self._sample_funs: dict[tuple, ca.Function] = {}
-
-    # -- per-sample function ---------------------------------------------------------------------
-    def root_corners(self, root: Side) -> np.ndarray:
-        """World positions (4 x 3) of the inset root-sole corners (root sole at the origin)."""
-        v = self.biped.foot.vertices(root)
-        c = v.mean(axis=0)
-        d = v - c
-        inset = v - np.sign(d) * COP_INSET
-        return np.column_stack([inset, np.zeros(4)])
-
-    def sample_fun(self, root: Side, n_other: int) -> ca.Function:
-        """Per-sample dynamics of a rooted state with ``n_other`` point contacts on the other foot.
-
-        ``(q, v, a, f_root[12], f_other[3k], p_other[3k]) -> (residual[6], tau[n], zmp[2],
-        corners[12], com[3])``: corners are the world positions of the other sole's four
-        corners (``FootGeometry.vertices`` order).
-        """
-        key = (root, n_other)
-        if key in self._sample_funs:
-            return self._sample_funs[key]
-        b, S = self.biped, self.sym
-        n = b.n_joints
-        q, v, a = (ca.SX.sym(x, n) for x in ("q", "v", "a"))
-        f_root = ca.SX.sym("f_root", 12)
-        f_other = ca.SX.sym("f_other", 3 * n_other)
-        p_other = ca.SX.sym("p_other", 3 * n_other)
-        st = S.rooted_state(root, q, v, a)
-        P_root = self.root_corners(root)
-
-        def wrench(points, forces, k):
-            w = ca.SX.zeros(6)
-            for i in range(k):
-                f = forces[3 * i : 3 * i + 3]
-                p = points[3 * i : 3 * i + 3]
-                w[:3] += f
-                w[3:] += ca.vertcat(
-                    p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2], p[0] * f[1] - p[1] * f[0]
-                )
-            return w
-
-        W_root = wrench(ca.DM(P_root.ravel()), f_root, 4)
-        W_other = wrench(p_other, f_other, n_other)
-        res, tau = S.rooted_inverse_dynamics(st, q, {root: W_root, root.other: W_other})
-        W = W_root + W_other
-        zmp = ca.vertcat(-W[4] / W[2], W[3] / W[2])
-        other_fid = b.sole_frame_ids[root.other]
-        corners = []
-        for vtx in b.foot.vertices(root.other):
-            pos, _, _, _ = S.frame_kinematics(st, other_fid, np.array([vtx[0], vtx[1], 0.0]))
-            corners.append(pos)
-        com, _, _ = S.com_and_momentum_rate(st)
-        fun = ca.Function(
-            f"step_sample_{root.value}_{n_other}",
-            [q, v, a, f_root, f_other, p_other],
-            [res, tau, zmp, ca.vertcat(*corners), com],
-            ["q", "v", "a", "f_root", "f_other", "p_other"],
-            ["residual", "tau", "zmp", "corners", "com"],
-        )
-        self._sample_funs[key] = fun
-        return fun
 
     # -- NLP structure ---------------------------------------------------------------------------
     def _structure_key(self, spec: StepSpec) -> tuple:
@@ -343,7 +426,19 @@ class StepSynthesizer:
         )
 
     def build(self, spec: StepSpec) -> dict[str, Any]:
-        """The NLP for ``spec``'s structure (cached)."""
+        """The NLP for ``spec``'s structure (cached).
+
+        Variables per phase, in this order: ``Cq`` (Bezier coefficients, (d+1) x n), the lifted
+        samples ``Q``, ``V``, ``A`` (n x N), the root edge weights ``Lroot`` (16 x N), the other
+        foot's edge-weight coefficients ``Lother`` ((d+1) x 4k) and their sampled forces ``Fo``
+        (3k x N, lifted like ``Q``), the power slacks ``S`` (n x N). Every nonlinear term is a
+        compiled per-sample function of one sample's column of ``Q, V, A, Lroot, Fo, S``
+        (:mod:`wpsynth.compiled`); the rest is linear in the variables (with the durations as
+        parameters). The constraint Jacobian and the Lagrangian Hessian are assembled from the
+        per-sample compiled derivatives (samples share no variable, so the nonlinear Hessian is
+        block diagonal) and handed to Ipopt as ``jac_g`` / ``hess_lag``: no expansion of the
+        whole NLP into SX, no AD through it at build time.
+        """
         key = self._structure_key(spec)
         if key in self._built:
             return self._built[key]
@@ -351,7 +446,6 @@ class StepSynthesizer:
         b = self.biped
         n = b.n_joints
         root = spec.stance
-        PYRAMID = pyramid(b.friction)  # noqa: N806
         layout = LAYOUTS[spec.kind]
         P = len(layout)
         phases = [
@@ -364,99 +458,37 @@ class StepSynthesizer:
             )
             for i, lay in enumerate(layout)
         ]
-        X: list[ca.MX] = []
+        t_compile = self.compiled.ensure(sample_kinds(spec))
+        funs = [self.compiled.functions(root, ph.n_other) for ph in phases]
+
+        # -- decision vector ---------------------------------------------------------------
+        index: dict[str, tuple[int, int]] = {}
         lbx: list[np.ndarray] = []
         ubx: list[np.ndarray] = []
-        G: list[ca.MX] = []
-        lbg: list[np.ndarray] = []
-        ubg: list[np.ndarray] = []
-        index: dict[str, tuple[int, int]] = {}
-        nx = [0]
+        nx = 0
 
         def var(name, shape, lo=-np.inf, hi=np.inf):
-            v = ca.MX.sym(name, *shape)
-            X.append(ca.vec(v))
+            nonlocal nx
             size = shape[0] * shape[1]
-            index[name] = (nx[0], nx[0] + size)
-            nx[0] += size
-            lbx.append(
-                np.broadcast_to(lo, shape).T.ravel().astype(float)
-                if np.ndim(lo)
-                else np.full(size, lo, float)
-            )
-            ubx.append(
-                np.broadcast_to(hi, shape).T.ravel().astype(float)
-                if np.ndim(hi)
-                else np.full(size, hi, float)
-            )
-            return v
-
-        labels: list[str] = []
-
-        def con(expr, lo, hi, label="?"):
-            expr = ca.vec(expr)
-            G.append(expr)
-            k = expr.numel()
-            labels.extend([label] * k)
-            lbg.append(np.full(k, lo, float) if np.isscalar(lo) else np.asarray(lo, float).ravel())
-            ubg.append(np.full(k, hi, float) if np.isscalar(hi) else np.asarray(hi, float).ravel())
-
-        # parameters
-        P_T = ca.MX.sym("T", P)
-        P_o = [ca.MX.sym(f"p_other_{p.name}", 3 * p.n_other) for p in phases]
-        P_A = [ca.MX.sym(f"A_{p.name}", MAX_HALFSPACES, 2) for p in phases]
-        P_b = [ca.MX.sym(f"b_{p.name}", MAX_HALFSPACES) for p in phases]
-        P_clear = ca.MX.sym("clearance")
-        P_w = ca.MX.sym("weights", 3)
-        P_y = ca.MX.sym("y_inner")  # lateral bound for the swing corners (signed)
-        params = [P_T, *P_o, *P_A, *P_b, P_clear, P_w, P_y]
-
-        def hold(corners, points, contact, cols, label):
-            """Other-foot contact vertices at their fixed world points at sample ``cols``."""
-            for iv, coords in CONTACT_ROWS[contact]:
-                vtx = CONTACT_VERTICES[contact][iv]
-                rows = [3 * vtx + c for c in coords]
-                target = points[[3 * iv + c for c in coords]]
-                con(
-                    corners[rows, cols] - ca.repmat(target, 1, len(cols)),
-                    0,
-                    0,
-                    label=f"{label}{iv}",
-                )
+            index[name] = (nx, nx + size)
+            nx += size
+            for dst, val in ((lbx, lo), (ubx, hi)):
+                dst.append(np.broadcast_to(np.asarray(val, float), shape).T.ravel().copy())
+            return np.arange(index[name][0], index[name][1]).reshape(shape, order="F")
 
         lo_q = b.limits.lower + LIMIT_MARGIN
         hi_q = b.limits.upper - LIMIT_MARGIN
-        vmax = VELOCITY_FRACTION * b.limits.velocity
         tmax = TORQUE_FRACTION * b.limits.effort
-        weight = b.mass * b.gravity
-        side_sign = root.other.lateral_sign
-        J = 0
-        Cq_list = []
-        for ip, ph in enumerate(phases):
-            T = P_T[ip]
-            d = ph.degree
-            N = len(ph.s)
-            Cq = var(f"Cq_{ph.name}", (d + 1, n), lo_q, hi_q)
-            Cq_list.append(Cq)
-            Qs = var(f"Q_{ph.name}", (n, N))
-            Vs = var(f"V_{ph.name}", (n, N))
-            As = var(f"A_{ph.name}", (n, N))
-            con(Qs - ca.mtimes(ca.DM(ph.B[0]), Cq).T, 0, 0, label="lift_q")
-            con(Vs * T - ca.mtimes(ca.DM(ph.B[1]), Cq).T, 0, 0, label="lift_v")
-            con(As * T**2 - ca.mtimes(ca.DM(ph.B[2]), Cq).T, 0, 0, label="lift_a")
-            # joint velocity via the derivative's Bezier coefficients (holds at every instant)
-            D1 = ca.DM(derivative_coefficients(d, 1))
-            dC = ca.mtimes(D1, Cq)
-            con(dC - T * np.tile(vmax, (d, 1)) * 1.0, -np.inf, 0, label="vel_hi")
-            con(dC + T * np.tile(vmax, (d, 1)) * 1.0, 0, np.inf, label="vel_lo")
-            # contact forces: non-negative weights of the friction-pyramid edges at each corner
-            # (simple bounds, no degenerate active sets; scaled by the robot's weight)
+        cols: list[dict[str, np.ndarray]] = []
+        for ph in phases:
+            d, N, k = ph.degree, len(ph.s), ph.n_other
+            c = {"Cq": var(f"Cq_{ph.name}", (d + 1, n), lo_q, hi_q)}
+            for nm in ("Q", "V", "A"):
+                c[nm] = var(f"{nm}_{ph.name}", (n, N))
             hi_r = np.full((16, N), np.inf)
             if ph.layout.root_zero_end:
                 hi_r[:, N - 1] = 0.0  # the whole weight on the other foot at the end
-            Lr = var(f"Lroot_{ph.name}", (16, N), 0.0, hi_r)
-            Fr = ca.mtimes(ca.DM(np.kron(np.eye(4), PYRAMID)), Lr) * weight
-            k = ph.n_other
+            c["Lroot"] = var(f"Lroot_{ph.name}", (16, N), 0.0, hi_r)
             if k:
                 lo_f = np.zeros((d + 1, 4 * k))
                 hi_f = np.full((d + 1, 4 * k), np.inf)
@@ -468,106 +500,186 @@ class StepSynthesizer:
                 for row, half in ((0, ph.layout.other_half_start), (d, ph.layout.other_half_end)):
                     if half:
                         lo_f[row, :] = hi_f[row, :] = 0.5 / (4 * k)
-                Lf = var(f"Lother_{ph.name}", (d + 1, 4 * k), lo_f, hi_f)
-                Cf = ca.mtimes(Lf, ca.DM(np.kron(np.eye(k), PYRAMID).T)) * weight
-                Fo = ca.mtimes(ca.DM(ph.B[0]), Cf).T  # (3k x N)
-                Po = ca.repmat(P_o[ip], 1, N)
-            else:
-                Fo = ca.MX(0, N)
-                Po = ca.MX(0, N)
-            F = self.sample_fun(root, k).map(N)
-            res, tau, zmp, corners, _com = F(Qs, Vs, As, Fr, Fo, Po)
-            con(res, 0, 0, label="residual")
-            con(tau, np.tile(-tmax, N), np.tile(tmax, N), label="torque")
-            # ZMP in the support polygon shrunk by the margin (rows padded with 0 <= 1)
-            con(ca.mtimes(P_A[ip], zmp) - ca.repmat(P_b[ip], 1, N), -np.inf, 0, label="zmp")
-            # kinematic contacts of the other foot
-            z_idx = [3 * c + 2 for c in range(4)]
-            if ph.contact is Contact.AIR:
-                inner = ph.s < 1.0  # the last sample touches down (heel at its place)
-                zc = ca.vertcat(*[corners[i, :] for i in z_idx])
-                con(zc[:, np.flatnonzero(inner)], 0, np.inf, label="swing_z")
-                mid = int(np.argmin(np.abs(ph.s - 0.5)))  # exactly 0.5 (see _PhaseStructure)
-                con(zc[:, mid] - P_clear, 0, np.inf, label="clearance")
-                yc = ca.vertcat(*[corners[3 * c + 1, :] for c in range(4)])
-                con(side_sign * yc - P_y, 0, np.inf, label="collision")
-                if ip + 1 < P and phases[ip + 1].contact is not Contact.AIR:
-                    nxt = phases[ip + 1]
-                    hold(corners, P_o[ip + 1], nxt.contact, [N - 1], "touchdown")
-            else:
-                if ph.contact_idx:
-                    hold(corners, P_o[ip], ph.contact, ph.contact_idx, ph.contact.value)
-                if ph.flat_touchdown_after:  # the sole comes down flat at the phase end
-                    hold(corners, P_o[ip + 1], Contact.FLAT, [N - 1], "flat_touchdown")
-                if ph.contact is not Contact.FLAT:
-                    # no sole corner below the floor while the foot rolls (samples whose
-                    # state is neither fixed by a posture nor held)
-                    free = [
-                        j
-                        for j in range(N)
-                        if j not in ph.contact_idx
-                        and not (ph.s[j] == 0.0 or (ip == P - 1 and ph.s[j] == 1.0))
-                        and not (ph.flat_touchdown_after and j == N - 1)
-                    ]
-                    if free:
-                        zc = ca.vertcat(*[corners[i, :] for i in z_idx])
-                        con(zc[:, free], 0, np.inf, label="rolling_z")
-                # between those instants the contact is also held by a stiff quadratic penalty
-                # on every sample (hard equalities there would be linearly dependent, see
-                # above); without it a rolling toe drifted ~1 mm and its CoP left the edge
-                for iv, coords in CONTACT_ROWS[ph.contact]:
-                    vtx = CONTACT_VERTICES[ph.contact][iv]
-                    rows = [3 * vtx + c for c in coords]
-                    target = P_o[ip][[3 * iv + c for c in coords]]
-                    drift = corners[rows, :] - ca.repmat(target, 1, N)
-                    J += CONTACT_PENALTY * ca.sumsqr(drift) / N
-            # exact |tau qd| via a slack: s >= tau qd, s >= -tau qd (at the optimum s = |tau qd|)
-            Sp = var(f"S_{ph.name}", (n, N), 0.0, np.inf)
-            pw = tau * Vs
-            con(Sp - pw, 0, np.inf, label="power_pos")
-            con(Sp + pw, 0, np.inf, label="power_neg")
-            wq = ca.DM(ph.quad).T * T
-            J += P_w[0] * ca.mtimes(wq, ca.sum1(Sp).T)
-            J += P_w[1] * ca.mtimes(wq, ca.sum1(As**2).T)
-            J += P_w[2] * (ca.sumsqr(Fr) / weight**2) * 1e3
-            if k:
-                J += P_w[2] * (ca.sumsqr(Fo) / weight**2) * 1e3
+                c["Lother"] = var(f"Lother_{ph.name}", (d + 1, 4 * k), lo_f, hi_f)
+                c["Fo"] = var(f"Fo_{ph.name}", (3 * k, N))
+            c["S"] = var(f"S_{ph.name}", (n, N), 0.0, np.inf)
+            c["Tau"] = var(
+                f"Tau_{ph.name}", (n, N), np.tile(-tmax, (N, 1)).T, np.tile(tmax, (N, 1)).T
+            )
+            cols.append(c)
+
+        # -- parameters: durations, then each phase's per-sample parameter matrix ----------
+        p_index = {"T": (0, P)}
+        npar = P
+        for ph, fn in zip(phases, funs, strict=True):
+            size = fn.layout.np * len(ph.s)
+            p_index[f"samples_{ph.name}"] = (npar, npar + size)
+            npar += size
+
+        # -- linear constraints (SX: small, their Jacobian depends on the durations only) ----
+        xs = ca.SX.sym("x", nx)
+        ps = ca.SX.sym("p", npar)
+        G_lin: list[ca.SX] = []
+        lin_lbg: list[np.ndarray] = []
+        lin_ubg: list[np.ndarray] = []
+        labels: list[str] = []
+
+        def lin(expr, lo, hi, label):
+            expr = ca.vec(expr)
+            G_lin.append(expr)
+            m = expr.numel()
+            labels.extend([label] * m)
+            lin_lbg.append(np.broadcast_to(np.asarray(lo, float), (m,)).copy())
+            lin_ubg.append(np.broadcast_to(np.asarray(hi, float), (m,)).copy())
+
+        def X(ids):  # noqa: N802 - the SX matrix of the variables with these indices
+            return ca.reshape(xs[ids.ravel(order="F").tolist()], *ids.shape)
+
+        vmax = VELOCITY_FRACTION * b.limits.velocity
+        weight = b.mass * b.gravity
+        PYRAMID = pyramid(b.friction)  # noqa: N806
+        for ip, (ph, c) in enumerate(zip(phases, cols, strict=True)):
+            T = ps[ip]
+            d, k = ph.degree, ph.n_other
+            Cq = X(c["Cq"])
+            lin(X(c["Q"]) - ca.mtimes(ca.DM(ph.B[0]), Cq).T, 0, 0, "lift_q")
+            lin(X(c["V"]) * T - ca.mtimes(ca.DM(ph.B[1]), Cq).T, 0, 0, "lift_v")
+            lin(X(c["A"]) * T**2 - ca.mtimes(ca.DM(ph.B[2]), Cq).T, 0, 0, "lift_a")
+            # joint velocity via the derivative's Bezier coefficients (holds at every instant)
+            dC = ca.mtimes(ca.DM(derivative_coefficients(d, 1)), Cq)
+            lin(dC - T * ca.DM(np.tile(vmax, (d, 1))), -np.inf, 0, "vel_hi")
+            lin(dC + T * ca.DM(np.tile(vmax, (d, 1))), 0, np.inf, "vel_lo")
+            if k:  # sampled other-foot forces: Fo = (B0 Lother G^T)^T * weight
+                Cf = ca.mtimes(X(c["Lother"]), ca.DM(np.kron(np.eye(k), PYRAMID).T)) * weight
+                lin(X(c["Fo"]) - ca.mtimes(ca.DM(ph.B[0]), Cf).T, 0, 0, "lift_fo")
         # continuity of position, velocity, acceleration between phases
-        for ip in range(len(phases) - 1):
-            Ca, Cb = Cq_list[ip], Cq_list[ip + 1]
+        for ip in range(P - 1):
+            Ca, Cb = X(cols[ip]["Cq"]), X(cols[ip + 1]["Cq"])
             da, db = phases[ip].degree, phases[ip + 1].degree
-            Ta, Tb = P_T[ip], P_T[ip + 1]
-            con(Ca[da, :] - Cb[0, :], 0, 0, label="cont0")
-            con(
+            Ta, Tb = ps[ip], ps[ip + 1]
+            lin(Ca[da, :] - Cb[0, :], 0, 0, "cont0")
+            lin(
                 da * (Ca[da, :] - Ca[da - 1, :]) * Tb - db * (Cb[1, :] - Cb[0, :]) * Ta,
                 0,
                 0,
-                label="cont1",
+                "cont1",
             )
-            con(
+            lin(
                 da * (da - 1) * (Ca[da, :] - 2 * Ca[da - 1, :] + Ca[da - 2, :]) * Tb**2
                 - db * (db - 1) * (Cb[2, :] - 2 * Cb[1, :] + Cb[0, :]) * Ta**2,
                 0,
                 0,
-                label="cont2",
+                "cont2",
             )
-        x = ca.vertcat(*X)
-        g = ca.vertcat(*G)
-        p = ca.vertcat(*[ca.vec(pp) for pp in params])
-        nlp = {"x": x, "f": J, "g": g, "p": p}
+        g_lin = ca.vertcat(*G_lin)
+        n_lin = g_lin.numel()
+        J_lin = ca.jacobian(g_lin, xs)
+        lin_fun = ca.Function("linear_constraints", [xs, ps], [g_lin], ["x", "p"], ["g"])
+        lin_jac_fun = ca.Function("linear_jacobian", [xs, ps], [J_lin], ["x", "p"], ["jac"])
+
+        # -- per-sample rows: which local rows are constraints, with which bounds ----------
+        tmax = TORQUE_FRACTION * b.limits.effort
+        rows = _SampleRows(n_lin)
+        for ip, ph in enumerate(phases):
+            rows.add_phase(ip, ph, phases, funs[ip].layout, root.other.lateral_sign, tmax)
+        ng = rows.n_rows
+        labels.extend(rows.labels)
+
+        # -- assembly in MX ----------------------------------------------------------------
+        x = ca.MX.sym("x", nx)
+        p = ca.MX.sym("p", npar)
+        lam_f = ca.MX.sym("lam_f")
+        lam_g = ca.MX.sym("lam_g", ng)
+        lam_ext = ca.vertcat(lam_g, ca.MX.zeros(1))
+        g_parts = [lin_fun(x, p)]
+        f_parts = []
+        grad_parts = []
+        jac_nz = [ca.MX(lin_jac_fun(x, p)).nz[:]]
+        lin_sp = J_lin.sparsity()
+        jac_rows = [np.array(lin_sp.row(), int)]
+        jac_cols = [np.array(lin_sp.get_col(), int)]
+        hess_nz, hess_rows, hess_cols = [], [], []
+        grad_src = np.full(nx, -1)
+        n_grad = 0
+        for ip, (ph, c, fn) in enumerate(zip(phases, cols, funs, strict=True)):
+            lay, N = fn.layout, len(ph.s)
+            gather = np.vstack(
+                [c[nm] for nm in ("Q", "V", "A", "Lroot") if nm in c]
+                + ([c["Fo"]] if "Fo" in c else [])
+                + [c["S"], c["Tau"]]
+            )
+            assert gather.shape == (lay.nz, N)
+            Zm = ca.reshape(x[gather.ravel(order="F").tolist()], lay.nz, N)
+            a0, a1 = p_index[f"samples_{ph.name}"]
+            Pm = ca.reshape(p[a0:a1], lay.np, N)
+            Gm, Lm = fn.eval.map(N)(Zm, Pm)
+            row_of = rows.global_rows[ip]  # (ng_s, N): global row or -1
+            sel = np.flatnonzero(row_of.ravel(order="F") >= 0)
+            order = np.argsort(row_of.ravel(order="F")[sel])
+            assert np.array_equal(
+                row_of.ravel(order="F")[sel][order],
+                np.arange(rows.first[ip], rows.first[ip] + len(sel)),
+            )
+            g_parts.append(ca.vec(Gm)[sel[order].tolist()])
+            f_parts.append(ca.sum2(Lm))
+            Jm, GLm = fn.jac.map(N)(Zm, Pm)
+            # gradient: scatter the local gradients (samples share no variable)
+            grad_parts.append(ca.vec(GLm))
+            grad_src[gather.ravel(order="F")] = n_grad + np.arange(lay.nz * N)
+            n_grad += lay.nz * N
+            # Jacobian nonzeros of the selected rows
+            sp = fn.jac.sparsity_out(0)
+            r_loc, c_loc = np.array(sp.row(), int), np.array(sp.get_col(), int)
+            nnz = len(r_loc)
+            jr = row_of[r_loc, :]  # (nnz, N)
+            jc = gather[c_loc, :]
+            keep = (jr >= 0).ravel(order="F")
+            jac_nz.append(ca.MX(Jm).nz[:][np.flatnonzero(keep).tolist()])
+            jac_rows.append(jr.ravel(order="F")[keep])
+            jac_cols.append(jc.ravel(order="F")[keep])
+            # Hessian of the Lagrangian: per-sample upper triangles -> global upper triangle
+            mu = ca.reshape(
+                lam_ext[np.where(row_of >= 0, row_of, ng).ravel(order="F").tolist()], lay.ng, N
+            )
+            Hm = fn.hess.map(N)(Zm, Pm, ca.repmat(lam_f, 1, N), mu)
+            sp = fn.hess.sparsity_out(0)
+            hr = gather[np.array(sp.row(), int), :].ravel(order="F")
+            hc = gather[np.array(sp.get_col(), int), :].ravel(order="F")
+            hess_nz.append(ca.MX(Hm).nz[:])
+            hess_rows.append(np.minimum(hr, hc))
+            hess_cols.append(np.maximum(hr, hc))
+            del nnz
+        g = ca.vertcat(*g_parts)
+        f = sum(f_parts[1:], f_parts[0])
+        grad_all = ca.vertcat(*grad_parts, ca.MX.zeros(1))
+        grad = grad_all[np.where(grad_src >= 0, grad_src, n_grad).tolist()]
+        jac = _sparse_mx(ng, nx, jac_rows, jac_cols, jac_nz)
+        hess = _sparse_mx(nx, nx, hess_rows, hess_cols, hess_nz)
+        ipopt_funs = {
+            "grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad], ["x", "p"], ["f", "grad"]),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac"]),
+            "hess_lag": ca.Function(
+                "nlp_hess_l", [x, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["hess"]
+            ),
+        }
         built = {
-            "nlp": nlp,
+            "nlp": {"x": x, "f": f, "g": g, "p": p},
+            "ipopt_functions": ipopt_funs,
             "index": index,
+            "p_index": p_index,
             "lbx": np.concatenate(lbx),
             "ubx": np.concatenate(ubx),
-            "lbg": np.concatenate(lbg),
-            "ubg": np.concatenate(ubg),
+            "lin_lbg": np.concatenate(lin_lbg),
+            "lin_ubg": np.concatenate(lin_ubg),
+            "rows": rows,
             "phases": phases,
-            "params": params,
+            "sample_layouts": [fn.layout for fn in funs],
+            "root": root,
             "solvers": {},
             "build_time": time.perf_counter() - t0,
-            "nx": x.numel(),
-            "ng": g.numel(),
+            "compile_time": t_compile,
+            "nx": nx,
+            "ng": ng,
             "labels": labels,
         }
         self._built[key] = built
@@ -578,8 +690,17 @@ class StepSynthesizer:
         if opts_key not in built["solvers"]:
             t0 = time.perf_counter()
             opts = {"ipopt." + k: v for k, v in ipopt.items()}
-            opts.update({"print_time": False, "calc_lam_p": False, "expand": True})
-            built["solvers"][opts_key] = ca.nlpsol("step", "ipopt", built["nlp"], opts)
+            opts.update(
+                {
+                    "print_time": False,
+                    "calc_lam_p": False,
+                    "calc_lam_x": False,
+                    "no_nlp_grad": True,
+                    "expand": False,
+                }
+            )
+            opts.update(built["ipopt_functions"])
+            built["solvers"][opts_key] = ca.nlpsol("primitive", "ipopt", built["nlp"], opts)
             built["build_time"] += time.perf_counter() - t0
         return built["solvers"][opts_key]
 
@@ -632,25 +753,46 @@ class StepSynthesizer:
         """Phase durations [s] in layout order."""
         return np.array([spec.phases[lay.name].duration for lay in LAYOUTS[spec.kind]])
 
-    def parameters(self, spec: StepSpec, contacts: list[PhaseContact]) -> np.ndarray:
-        """Numeric parameter vector of the NLP for ``spec``."""
+    def parameters(
+        self, spec: StepSpec, built: dict[str, Any], contacts: list[PhaseContact]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Numeric parameter vector and constraint bounds ``(p, lbg, ubg)`` of ``spec``'s NLP."""
+        b = self.biped
         root = spec.stance
-        stance_xy = self.biped.foot.vertices(root)
+        stance_xy = b.foot.vertices(root)
         polys = [np.vstack([stance_xy, c.other_points[:, :2]]) for c in contacts]
         As, bs = zip(*(self._halfspaces(P, spec.zmp_margin) for P in polys), strict=True)
+        points = [c.other_points.ravel() for c in contacts]
         # swing corners must stay FOOT_GAP beyond the stance sole's inner edge
-        y_inner = self.biped.foot.inner + FOOT_GAP
+        y_inner = b.foot.inner + FOOT_GAP
         w = spec.weights
-        parts = [
-            self.durations(spec),
-            *[c.other_points.ravel() for c in contacts],
-            *[A.T.ravel() for A in As],
-            *bs,
-            [spec.clearance],
-            [w.power, w.acceleration, w.force],
-            [y_inner],
-        ]
-        return np.concatenate([np.ravel(p) for p in parts])
+        T = self.durations(spec)
+        weight = b.mass * b.gravity
+        parts = [T]
+        for ip, (ph, lay) in enumerate(zip(built["phases"], built["sample_layouts"], strict=True)):
+            N = len(ph.s)
+            Pm = np.zeros((lay.np, N))
+            sl = lay.p
+            Pm[sl["po"], :] = points[ip][:, None]
+            Pm[sl["A"], :] = As[ip].ravel(order="F")[:, None]
+            if ph.contact is not Contact.AIR:
+                # the contact is also held by a stiff quadratic penalty on every sample (hard
+                # equalities there would be linearly dependent, see _PhaseStructure); without
+                # it a rolling toe drifted ~1 mm and its CoP left the edge
+                for cr, off in _SampleRows._hold_rows(ph.contact).items():
+                    Pm[sl["target"].start + cr, :] = points[ip][off]
+                    Pm[sl["pen"].start + cr, :] = CONTACT_PENALTY / N
+            Pm[sl["c_pow"], :] = w.power * ph.quad * T[ip]
+            Pm[sl["c_acc"], :] = w.acceleration * ph.quad * T[ip]
+            Pm[sl["c_force"], :] = w.force * 1e3 / weight**2
+            parts.append(Pm.ravel(order="F"))
+        p = np.concatenate(parts)
+        rows = built["rows"]
+        n_lin = len(built["lin_lbg"])
+        lb, ub = rows.bounds(n_lin, list(bs), spec.clearance, y_inner, points)
+        lbg = np.concatenate([built["lin_lbg"], lb])
+        ubg = np.concatenate([built["lin_ubg"], ub])
+        return p, lbg, ubg
 
     def initial_guess(self, spec: StepSpec, built: dict, Q0: Posture, Q3: Posture) -> np.ndarray:
         """Smooth joint interpolation Q0 -> Q3, the weight on the root corners (moving to the
@@ -676,8 +818,35 @@ class StepSynthesizer:
                 L = np.zeros((d + 1, 4 * ph.n_other)) + other[:, None]
                 a2, b2 = idx[f"Lother_{ph.name}"]
                 x0[a2:b2] = L.ravel(order="F")
+                G = np.kron(np.eye(ph.n_other), pyramid(self.biped.friction))
+                Fo = ph.B[0] @ (L @ G.T) * self.biped.mass * self.biped.gravity
+                a2, b2 = idx[f"Fo_{ph.name}"]
+                x0[a2:b2] = Fo.T.ravel(order="F")
             # the weight shared by the 4 corners' 4 pyramid edges
             x0[a:bnd] = (np.ones((16, 1)) * share[None, :] / 16).ravel(order="F")
+        return x0
+
+    def _complete_guess(self, built: dict, x0: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """``x0`` with each sample's lifted torques set to the inverse dynamics of its joint
+        motion and forces, and its power slacks to ``|tau q'|`` (both are otherwise far from
+        their constraints at the start, and every start would first spend iterations there).
+        """
+        x0 = x0.copy()
+        idx, p_index = built["index"], built["p_index"]
+        for ph, lay in zip(built["phases"], built["sample_layouts"], strict=True):
+            N = len(ph.s)
+            fn = self.compiled.functions(built["root"], ph.n_other)
+            names = ["Q", "V", "A", "Lroot"] + (["Fo"] if ph.n_other else []) + ["S", "Tau"]
+            Z = np.vstack(
+                [x0[slice(*idx[f"{nm}_{ph.name}"])].reshape(-1, N, order="F") for nm in names]
+            )
+            a, e = p_index[f"samples_{ph.name}"]
+            G, _ = fn.eval.map(N)(Z, p[a:e].reshape(lay.np, N, order="F"))
+            G = np.asarray(G)
+            tau = Z[lay.z["tau"], :] + G[lay.g["tau"], :]
+            v = Z[lay.z["v"], :]
+            x0[slice(*idx[f"Tau_{ph.name}"])] = tau.ravel(order="F")
+            x0[slice(*idx[f"S_{ph.name}"])] = np.abs(tau * v).ravel(order="F") + 1e-6
         return x0
 
     def guess_from(self, spec: StepSpec, prim: Primitive) -> np.ndarray:
@@ -724,7 +893,7 @@ class StepSynthesizer:
         ipopt.update(spec.ipopt)
         solver = self._solver(built, ipopt)
         contacts = self.contacts(spec, Q0, Q3)
-        p = self.parameters(spec, contacts)
+        p, lbg, ubg = self.parameters(spec, built, contacts)
         lbx, ubx = built["lbx"].copy(), built["ubx"].copy()
         idx = built["index"]
         n = self.biped.n_joints
@@ -738,10 +907,13 @@ class StepSynthesizer:
         for j in range(n):
             col = a + j * (last.degree + 1) + last.degree - 2
             lbx[col : col + 3] = ubx[col : col + 3] = Q3.q_joints[j]
-        x0 = warm_start if warm_start is not None else self.initial_guess(spec, built, Q0, Q3)
-        x0 = np.clip(x0, lbx, ubx)
+        if warm_start is None:
+            warm_start = self.initial_guess(spec, built, Q0, Q3)
+        x0 = np.clip(warm_start, lbx, ubx)
+        if not duals:  # a primal guess: make its lifted torques and power slacks consistent
+            x0 = np.clip(self._complete_guess(built, x0, p), lbx, ubx)
         t0 = time.perf_counter()
-        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=built["lbg"], ubg=built["ubg"], **duals)
+        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **duals)
         solve_time = time.perf_counter() - t0
         stats = solver.stats()
         x = np.array(sol["x"]).ravel()

@@ -1,0 +1,483 @@
+"""Per-sample NLP functions of a robot, compiled to C once per robot and cached on disk.
+
+Every nonlinear term of the walking-primitive NLP (report §4.2) lives at one time sample and
+depends only on that sample's *local* decision variables
+
+    z = [q (n), q' (n), q'' (n), root edge weights (16), other-foot corner forces (3k), slack (n)]
+
+and on numeric per-sample parameters ``p`` (the other foot's contact points, the support
+polygon's halfspace normals, contact-penalty targets and weights, objective weights). So the
+whole NLP is a linear map of the decision vector into per-sample vectors, a *map* of one small
+function over the samples, and linear constraints. This module builds, for a robot, each
+root side and each number ``k`` of other-foot contact points (0: air, 2: an edge, 4: flat):
+
+* ``eval``: ``(z, p) -> (g, l)``, the sample's constraint rows and objective contribution;
+* ``jac``: ``(z, p) -> (dg/dz, dl/dz)``;
+* ``hess``: ``(z, p, sigma, mu) -> triu(d^2 (sigma l + mu' g) / dz^2)``,
+
+with CasADi's SX algorithmic differentiation (``cse`` on), generates C for them and compiles it
+with ``gcc -O1`` into a shared library. A per-sample Hessian is ~10^5 instructions (Talos),
+where the expanded whole-NLP Hessian was ~5 * 10^6 in the SX virtual machine; ``-O1`` code is
+~10x faster than that virtual machine and ~4x faster than ``-O0`` code, at 3x its compile time.
+
+The cache lives in ``<cache_dir()>/compiled/<prefix>-<key>/`` (``$WPSYNTH_COMPILED_CACHE``
+instead of ``<cache_dir()>/compiled`` if set): ``eval.so``, ``jac.so``, ``hess.so`` and
+``manifest.json``. The key hashes everything the code depends on: the robot model (URDF
+text, joints, locked joints, foot geometry, friction, mass, gravity), this module's and
+:mod:`wpsynth.dynamics`' source, the CasADi version, the compiler's version and flags. A
+library is compiled in a private temporary folder that is renamed into place atomically (a
+concurrent compile of the same key loses the rename and uses the winner's; an advisory lock
+makes a second compiler wait for the first). Before a library is loaded its SHA-256 is
+compared with the manifest's, so a corrupt or foreign file is rebuilt, never ``dlopen``-ed.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+from dataclasses import dataclass
+from functools import cache, partial
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from .dynamics import SymbolicBiped
+from .errors import WpsynthError
+from .robot import Biped, Side
+
+CODEGEN_VERSION = 1
+COP_INSET = 0.004  # [m] root-foot corner forces act this far inside the sole edges
+N_HALFSPACES = 10  # support-polygon rows per sample (unused rows padded with 0 <= 1)
+CC_FLAGS = ("-O1", "-fPIC", "-shared")
+KINDS_OF_CONTACT = (0, 2, 4)  # other-foot contact points: air, an edge, flat
+
+
+class CompileError(WpsynthError):
+    """The C compiler failed on generated code (its output is in the message)."""
+
+
+# ---------------------------------------------------------------------------------------------
+# the per-sample layout
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SampleLayout:
+    """Sizes and offsets of one sample's local vectors for ``n`` joints, ``k`` contact points.
+
+    ``z``: ``q, v, a`` (n each), ``lr`` (16 pyramid-edge weights of the root corners, in units
+    of the robot's weight), ``fo`` (3k world forces [N] at the other foot's points), ``s`` (n
+    power slacks), ``tau`` (n joint torques [N m], lifted: the torque limits are then simple
+    bounds and each power row touches three variables, which keeps the KKT system sparse:
+    19 instead of 27 ms per factorisation for the Talos step).
+
+    ``p``: ``po`` (3k other points [m]), ``A`` (N_HALFSPACES x 2, column-major), ``target``
+    and ``pen`` (12 each: contact-penalty targets of the other sole's corner coordinates and
+    their weights), ``c_pow``, ``c_acc``, ``c_force`` (objective weights of this sample).
+
+    ``g``: ``res`` (6), ``tau`` (n: inverse-dynamics torque minus the lifted one),
+    ``pow_pos`` and ``pow_neg`` (n each), ``zmp`` (N_HALFSPACES), ``corners`` (12: world x,
+    y, z of the other sole's four corners).
+    """
+
+    n: int
+    k: int
+
+    def _offsets(self, sizes: dict[str, int]) -> dict[str, slice]:
+        out, a = {}, 0
+        for name, size in sizes.items():
+            out[name] = slice(a, a + size)
+            a += size
+        return out
+
+    @property
+    def z(self) -> dict[str, slice]:
+        """Slices of the local decision vector."""
+        n, k = self.n, self.k
+        return self._offsets({"q": n, "v": n, "a": n, "lr": 16, "fo": 3 * k, "s": n, "tau": n})
+
+    @property
+    def p(self) -> dict[str, slice]:
+        """Slices of the per-sample parameter vector."""
+        k = self.k
+        sizes = {"po": 3 * k, "A": 2 * N_HALFSPACES, "target": 12, "pen": 12}
+        sizes.update({"c_pow": 1, "c_acc": 1, "c_force": 1})
+        return self._offsets(sizes)
+
+    @property
+    def g(self) -> dict[str, slice]:
+        """Slices of the per-sample constraint vector."""
+        n = self.n
+        sizes = {"res": 6, "tau": n, "pow_pos": n, "pow_neg": n, "zmp": N_HALFSPACES}
+        sizes["corners"] = 12
+        return self._offsets(sizes)
+
+    @property
+    def nz(self) -> int:
+        """Length of ``z``."""
+        return 5 * self.n + 16 + 3 * self.k
+
+    @property
+    def np(self) -> int:
+        """Length of ``p``."""
+        return 3 * self.k + 2 * N_HALFSPACES + 24 + 3
+
+    @property
+    def ng(self) -> int:
+        """Length of ``g``."""
+        return 6 + 3 * self.n + N_HALFSPACES + 12
+
+
+def pyramid_edges(mu: float) -> np.ndarray:
+    """Edges (3 x 4, unit vertical component) of the friction pyramid inscribed in the cone."""
+    m = mu / np.sqrt(2.0)
+    return np.array([[m, -m, m, -m], [m, m, -m, -m], [1.0, 1.0, 1.0, 1.0]])
+
+
+def root_corners(biped: Biped, root: Side) -> np.ndarray:
+    """World positions (4 x 3) of the inset root-sole corners (root sole at the origin)."""
+    v = biped.foot.vertices(root)
+    d = v - v.mean(axis=0)
+    inset = v - np.sign(d) * COP_INSET
+    return np.column_stack([inset, np.zeros(4)])
+
+
+def _wrench(points, forces, count: int):
+    w = ca.SX.zeros(6)
+    for i in range(count):
+        f = forces[3 * i : 3 * i + 3]
+        p = points[3 * i : 3 * i + 3]
+        w[:3] += f
+        w[3:] += ca.vertcat(
+            p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2], p[0] * f[1] - p[1] * f[0]
+        )
+    return w
+
+
+def sample_expressions(sym: SymbolicBiped, root: Side, k: int) -> dict[str, ca.SX]:
+    """Symbolic ``z, p, g, l`` of one sample (see :class:`SampleLayout`).
+
+    ``g``: base residual of the rooted inverse dynamics with the contact forces (6), its joint
+    torques minus the lifted ones, ``s -+ tau * q'`` (the slack form of ``s >= |tau q'|``,
+    report eq. 4.5), the support-polygon rows ``A zmp`` and the other sole's corner positions.
+    ``l``: ``c_pow sum s + c_acc |q''|^2 + c_force (|f_root|^2 + |f_other|^2)`` plus the contact
+    penalty ``sum pen * (corners - target)^2``.
+    """
+    b = sym.biped
+    n = b.n_joints
+    lay = SampleLayout(n, k)
+    z = ca.SX.sym("z", lay.nz)
+    p = ca.SX.sym("p", lay.np)
+    Z = {name: z[s] for name, s in lay.z.items()}
+    P = {name: p[s] for name, s in lay.p.items()}
+    weight = b.mass * b.gravity
+    edges = ca.DM(np.kron(np.eye(4), pyramid_edges(b.friction)))
+    f_root = ca.mtimes(edges, Z["lr"]) * weight
+    st = sym.rooted_state(root, Z["q"], Z["v"], Z["a"])
+    W_root = _wrench(ca.DM(root_corners(b, root).ravel()), f_root, 4)
+    W_other = _wrench(P["po"], Z["fo"], k)
+    res, tau = sym.rooted_inverse_dynamics(st, Z["q"], {root: W_root, root.other: W_other})
+    W = W_root + W_other
+    zmp = ca.vertcat(-W[4] / W[2], W[3] / W[2])
+    A = ca.reshape(P["A"], N_HALFSPACES, 2)
+    other_fid = b.sole_frame_ids[root.other]
+    corners = []
+    for vtx in b.foot.vertices(root.other):
+        pos, _, _, _ = sym.frame_kinematics(st, other_fid, np.array([vtx[0], vtx[1], 0.0]))
+        corners.append(pos)
+    corners = ca.vertcat(*corners)
+    power = Z["tau"] * Z["v"]
+    g = ca.vertcat(res, tau - Z["tau"], Z["s"] - power, Z["s"] + power, ca.mtimes(A, zmp), corners)
+    lobj = (
+        P["c_pow"] * ca.sum1(Z["s"])
+        + P["c_acc"] * ca.sumsqr(Z["a"])
+        + P["c_force"] * (ca.sumsqr(f_root) + ca.sumsqr(Z["fo"]))
+        + ca.dot(P["pen"], (corners - P["target"]) ** 2)
+    )
+    return {"z": z, "p": p, "g": g, "l": lobj}
+
+
+def sample_functions_sx(sym: SymbolicBiped, root: Side, k: int) -> dict[str, ca.Function]:
+    """The SX reference functions ``eval``, ``jac`` and ``hess`` of one sample kind."""
+    e = sample_expressions(sym, root, k)
+    z, p, g, lobj = e["z"], e["p"], e["g"], e["l"]
+    sigma = ca.SX.sym("sigma")
+    mu = ca.SX.sym("mu", g.numel())
+    lag = sigma * lobj + ca.dot(mu, g)
+    H, _ = ca.hessian(lag, z)
+    prefix = _prefix(root, k)
+    opts = {"cse": True}
+    return {
+        "eval": ca.Function(f"{prefix}_eval", [z, p], [g, lobj], ["z", "p"], ["g", "l"], opts),
+        "jac": ca.Function(
+            f"{prefix}_jac",
+            [z, p],
+            [ca.jacobian(g, z), ca.gradient(lobj, z)],
+            ["z", "p"],
+            ["jac_g", "grad_l"],
+            opts,
+        ),
+        "hess": ca.Function(
+            f"{prefix}_hess",
+            [z, p, sigma, mu],
+            [ca.triu(H)],
+            ["z", "p", "sigma", "mu"],
+            ["hess_lag"],
+            opts,
+        ),
+    }
+
+
+def _prefix(root: Side, k: int) -> str:
+    return f"wps_{root.value}_k{k}"
+
+
+# ---------------------------------------------------------------------------------------------
+# the disk cache
+# ---------------------------------------------------------------------------------------------
+def cache_root() -> Path:
+    """``WPSYNTH_COMPILED_CACHE``, else ``<WPSYNTH_CACHE or ~/.cache/wpsynth>/compiled``."""
+    from .postures import cache_dir
+
+    own = os.environ.get("WPSYNTH_COMPILED_CACHE")
+    return Path(own) if own else cache_dir() / "compiled"
+
+
+@contextmanager
+def _locked(folder: Path):
+    """An exclusive advisory lock on ``folder`` (a second compiler waits, then finds the
+    libraries built; the atomic rename keeps the cache safe where locks do not work).
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / ".lock", "a") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        try:
+            yield
+        finally:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_UN)
+            except OSError:
+                pass
+
+
+@cache
+def compiler_version() -> str:
+    """First line of ``$CC --version`` (``gcc`` by default)."""
+    cc = os.environ.get("CC", "gcc")
+    try:
+        out = subprocess.run([cc, "--version"], capture_output=True, text=True, check=True)
+    except (OSError, subprocess.CalledProcessError) as exc:
+        raise CompileError(f"no C compiler: {cc} --version failed ({exc})") from exc
+    return out.stdout.splitlines()[0].strip()
+
+
+@cache
+def _source_digest() -> str:
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for name in ("compiled.py", "dynamics.py"):
+        h.update((here / name).read_bytes())
+    return h.hexdigest()
+
+
+def robot_digest(biped: Biped) -> str:
+    """Hash of everything of the robot that the per-sample functions depend on."""
+    from .postures import _robot_key
+
+    h = hashlib.sha256(_robot_key(biped).encode())
+    h.update(np.array([biped.friction, biped.mass, biped.gravity], float).tobytes())
+    h.update(repr(sorted(biped.sole_frame_ids.items())).encode())
+    return h.hexdigest()
+
+
+def cache_key(biped: Biped, root: Side, k: int) -> dict[str, str]:
+    """Everything the compiled library of ``(biped, root, k)`` depends on."""
+    return {
+        "robot": robot_digest(biped),
+        "root": root.value,
+        "k": str(k),
+        "codegen_version": str(CODEGEN_VERSION),
+        "source": _source_digest(),
+        "casadi": ca.__version__,
+        "compiler": compiler_version(),
+        "flags": " ".join(CC_FLAGS),
+    }
+
+
+def _key_digest(key: dict[str, str]) -> str:
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:20]
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+FUNCTIONS = ("eval", "jac", "hess")
+
+
+def _valid_entry(folder: Path, key: dict[str, str]) -> bool:
+    """A cache folder holds complete libraries of exactly this key (checksums verified)."""
+    try:
+        manifest = json.loads((folder / "manifest.json").read_text())
+        if manifest.get("key") != key:
+            return False
+        sums = manifest["sha256"]
+        return bool(sums) and all(sums[f] == _sha256(folder / f"{f}.so") for f in sums)
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+
+
+def _gcc(folder: Path, name: str) -> None:
+    cc = os.environ.get("CC", "gcc")
+    src = folder / f"src_{name}.c"
+    cmd = [cc, *CC_FLAGS, str(src), "-o", str(folder / f"{name}.so"), "-lm"]
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise CompileError(f"{' '.join(cmd)} failed: {out.stderr.strip()[-2000:]}")
+    src.unlink()
+
+
+def _install(tmp: Path, final: Path, key: dict[str, str], names: list[str]) -> None:
+    """Write the manifest and rename ``tmp`` to ``final`` atomically (or keep a valid winner)."""
+    sums = {f: _sha256(tmp / f"{f}.so") for f in names}
+    manifest = {"key": key, "sha256": sums}
+    (tmp / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True))
+    if final.exists() and not _valid_entry(final, key):
+        # corrupt or foreign: move it aside (a copy loaded by another process stays mapped)
+        bad = final.with_name(f"{final.name}.bad-{os.getpid()}")
+        try:
+            os.rename(final, bad)
+            shutil.rmtree(bad, ignore_errors=True)
+        except OSError:
+            pass
+    try:
+        os.rename(tmp, final)  # atomic; fails if a concurrent compile got there first
+    except OSError:
+        if not _valid_entry(final, key):
+            raise
+
+
+FunctionsFactory = Callable[[], dict[str, ca.Function]]
+
+
+def compile_cached(
+    entries: list[tuple[Path, dict[str, str], FunctionsFactory]], jobs: int | None = None
+) -> float:
+    """Compile every entry ``(folder, key, functions)`` whose folder is not a valid cache of
+    ``key``; returns the wall time [s] (0 if nothing was missing).
+
+    ``functions()`` gives the CasADi functions of an entry by file stem; each becomes
+    ``<stem>.so`` exporting the function under its own name. The C code of every missing
+    entry is generated first, then compiled by ``jobs`` concurrent compiler processes (default:
+    one per core), the largest files first; each folder is installed atomically.
+    """
+    if all(_valid_entry(f, k) for f, k, _fac in entries):
+        return 0.0
+    t0 = time.perf_counter()
+    with _locked(entries[0][0].parent):
+        todo = [(f, k, fac) for f, k, fac in entries if not _valid_entry(f, k)]
+        if todo:
+            _compile_entries(todo, jobs)
+    return time.perf_counter() - t0
+
+
+def _compile_entries(
+    todo: list[tuple[Path, dict[str, str], FunctionsFactory]], jobs: int | None
+) -> None:
+    tmps: list[tuple[Path, list[str]]] = []
+    try:
+        for final, _key, factory in todo:
+            final.parent.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}-", dir=final.parent))
+            names = []
+            for stem, fun in factory().items():
+                gen = ca.CodeGenerator(f"src_{stem}.c", {"with_header": False})
+                gen.add(fun)
+                gen.generate(str(tmp) + os.sep)
+                names.append(stem)
+            tmps.append((tmp, names))
+        tasks = [(tmp, stem) for tmp, names in tmps for stem in names]
+        tasks.sort(key=lambda t: -(t[0] / f"src_{t[1]}.c").stat().st_size)
+        # the compiler runs in subprocesses, so threads suffice
+        with ThreadPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as ex:
+            for fut in [ex.submit(_gcc, tmp, stem) for tmp, stem in tasks]:
+                fut.result()
+        for (tmp, names), (final, key, _f) in zip(tmps, todo, strict=True):
+            _install(tmp, final, key, names)
+    finally:
+        for tmp, _names in tmps:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def load_cached(folder: Path, key: dict[str, str], names: dict[str, str]) -> dict[str, ca.Function]:
+    """The functions ``{stem: exported name}`` of a valid cache folder (checksums verified)."""
+    if not _valid_entry(folder, key):
+        raise CompileError(f"{folder}: compiled library missing, corrupt or of another key")
+    return {stem: ca.external(name, str(folder / f"{stem}.so")) for stem, name in names.items()}
+
+
+@dataclass(frozen=True)
+class SampleFunctions:
+    """The compiled ``eval``, ``jac`` and ``hess`` of one (robot, root, k)."""
+
+    root: Side
+    k: int
+    layout: SampleLayout
+    eval: ca.Function
+    jac: ca.Function
+    hess: ca.Function
+    folder: Path
+
+
+class CompiledRobot:
+    """The compiled per-sample functions of one robot, compiled on first use and cached."""
+
+    def __init__(self, biped: Biped, sym: SymbolicBiped | None = None) -> None:
+        self.biped = biped
+        self.sym = sym or SymbolicBiped(biped)
+        self._loaded: dict[tuple[Side, int], SampleFunctions] = {}
+        self.compile_seconds = 0.0
+
+    def _folder(self, root: Side, k: int) -> tuple[Path, dict[str, str]]:
+        key = cache_key(self.biped, root, k)
+        return cache_root() / f"{_prefix(root, k)}-{_key_digest(key)}", key
+
+    def ensure(self, kinds: list[tuple[Side, int]], jobs: int | None = None) -> float:
+        """Compile the missing libraries of ``kinds`` ``(root, k)``; returns the wall time [s]."""
+        entries = []
+        for root, k in dict.fromkeys(kinds):
+            folder, key = self._folder(root, k)
+            entries.append((folder, key, partial(sample_functions_sx, self.sym, root, k)))
+        dt = compile_cached(entries, jobs)
+        self.compile_seconds += dt
+        return dt
+
+    def functions(self, root: Side, k: int) -> SampleFunctions:
+        """The loaded functions of ``(root, k)`` (compiled first if the cache lacks them)."""
+        if (root, k) in self._loaded:
+            return self._loaded[(root, k)]
+        folder, key = self._folder(root, k)
+        self.ensure([(root, k)])
+        prefix = _prefix(root, k)
+        funs = load_cached(folder, key, {f: f"{prefix}_{f}" for f in FUNCTIONS})
+        lay = SampleLayout(self.biped.n_joints, k)
+        if funs["eval"].size_in(0) != (lay.nz, 1) or funs["eval"].size_in(1) != (lay.np, 1):
+            raise CompileError(f"{folder}: signature {funs['eval']} does not match {lay}")
+        out = SampleFunctions(root, k, lay, funs["eval"], funs["jac"], funs["hess"], folder)
+        self._loaded[(root, k)] = out
+        return out
