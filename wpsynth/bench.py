@@ -29,10 +29,117 @@ PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
 
 
 def _split(res) -> tuple[float, float]:
+    """(compiled function evaluations, Ipopt's own work incl. MUMPS) of one solve [s]."""
     ex = res.extras
     fun = sum(float(v) for k, v in ex.items() if k.startswith("t_wall_nlp_"))
     ipopt_total = float(ex.get("t_wall_total", res.solve_time))
     return fun, max(ipopt_total - fun, 0.0)
+
+
+def factorisations(syn, spec) -> tuple[int, int]:
+    """(MUMPS numerical factorisations, iterations) of one solve, from Ipopt's detailed log.
+
+    A separate, untimed solve: the log of print level 7 is large.
+    """
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="wpsynth-bench-") as tmp:
+        log = Path(tmp) / "ipopt.log"
+        opts = {**spec.ipopt, "output_file": str(log), "file_print_level": 7}
+        _, res = syn.solve(spec.with_changes(ipopt=opts))
+        text = log.read_text(errors="replace")
+    return text.count("Calling MUMPS-2 for numerical factorization"), res.iterations
+
+
+def bench_compile(robots: list[str]) -> None:
+    """Compile each robot's per-sample functions into an empty cache, then time getting an NLP
+    ready (build + Ipopt instance) from the warm cache in a fresh synthesiser.
+    """
+    import tempfile
+
+    from .robot import load_robot
+    from .spec import load_spec
+    from .synthesis import StepSynthesizer, sample_kinds
+
+    print("\ncompile once per robot (empty cache) and NLP ready from the cache:")
+    old = os.environ.get("WPSYNTH_COMPILED_CACHE")
+    with tempfile.TemporaryDirectory(prefix="wpsynth-bench-compiled-") as tmp:
+        os.environ["WPSYNTH_COMPILED_CACHE"] = tmp
+        try:
+            for robot in robots:
+                specs = [
+                    load_spec(p)
+                    for p in sorted((PROBLEMS / robot).glob("*.toml"))
+                    if p.name not in ("robot.toml", "library.toml")
+                ]
+                biped = load_robot(specs[0].robot_path)
+                kinds = sorted({k for s in specs for k in sample_kinds(s)}, key=str)
+                syn = StepSynthesizer(biped)
+                t_compile = syn.compiled.ensure(kinds)
+                names = ", ".join(f"{r.value}/k{k}" for r, k in kinds)
+                ready = []
+                for spec in specs:
+                    fresh = StepSynthesizer(biped, syn.postures)
+                    fresh.boundary(spec)
+                    t0 = time.perf_counter()
+                    fresh.prepare(spec)
+                    ready.append(time.perf_counter() - t0)
+                print(
+                    f"  {robot:<6} {len(kinds)} function sets ({names}) "
+                    f"compiled in {t_compile:5.1f} s (target <= 60 s); NLP ready median "
+                    f"{statistics.median(ready):.2f} s, max {max(ready):.2f} s over {len(specs)} "
+                    "specifications (target <= 2 s)"
+                )
+        finally:
+            if old is None:
+                os.environ.pop("WPSYNTH_COMPILED_CACHE", None)
+            else:
+                os.environ["WPSYNTH_COMPILED_CACHE"] = old
+
+
+def bench_kinds(robots: list[str]) -> None:
+    """Cold solves of every shipped specification: iterations per kind, time split."""
+    from .robot import load_robot
+    from .spec import load_spec
+    from .synthesis import StepSynthesizer
+    from .verify import verify
+
+    print("\nevery shipped specification, cold from the default initial guess:")
+    hdr = (
+        f"  {'specification':<42}{'iter':>5}{'wall s':>8}{'fun s':>7}{'ipopt s':>8}{'py s':>6}"
+        f"{'compiled':>9}{'fact/it':>8}{'verify s':>9}{'E J':>8}{'ZMP mm':>8}  verified"
+    )
+    print(hdr)
+    per_kind: dict[str, list[int]] = {}
+    for robot in robots:
+        syn = None
+        for path in sorted((PROBLEMS / robot).glob("*.toml")):
+            if path.name in ("robot.toml", "library.toml"):
+                continue
+            spec = load_spec(path)
+            syn = syn or StepSynthesizer(load_robot(spec.robot_path))
+            syn.boundary(spec)  # postures solved (and cached) before the timing
+            syn.prepare(spec)
+            tw = time.perf_counter()
+            prim, res = syn.solve(spec)
+            wall = time.perf_counter() - tw
+            fun, lin = _split(res)
+            n_fact, its = factorisations(syn, spec)
+            tv = time.perf_counter()
+            rep = verify(prim, syn.biped, prim.sample(syn.biped, 0.005))
+            t_verify = time.perf_counter() - tv
+            per_kind.setdefault(f"{robot} {spec.kind.value}", []).append(res.iterations)
+            print(
+                f"  {robot + '/' + path.stem:<42}{res.iterations:>5}{wall:>8.2f}{fun:>7.2f}"
+                f"{lin:>8.2f}{wall - fun - lin:>6.2f}{100 * (fun + lin) / wall:>8.0f}%"
+                f"{n_fact / max(its, 1):>8.2f}{t_verify:>9.2f}{rep.mechanical_energy:>8.2f}"
+                f"{1e3 * rep.min_zmp_margin:>8.1f}  {'yes' if rep.passed else 'NO'}"
+            )
+    print(
+        "  median iterations per kind (targets: <= 40 step/transition/zmp_shift, <= 80 start/stop):"
+    )
+    for key, its in per_kind.items():
+        print(f"    {key:<22} {statistics.median(its):6.0f}  ({len(its)} specifications)")
 
 
 def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
@@ -50,8 +157,8 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
         syn.boundary(spec0.with_changes(step_length=L))
     t_post = time.perf_counter() - t0
     t0 = time.perf_counter()
-    syn.build(spec0)
-    syn._solver(syn.build(spec0), {})  # noqa: SLF001 - instantiate Ipopt once for the timing
+    syn.prepare(spec0)
+    syn.prepare(spec0, warm=True)
     t_build = time.perf_counter() - t0
     print(
         f"\n{robot}: {biped.n_joints} joints, postures {t_post:.2f} s, NLP build "
@@ -188,11 +295,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robots", default="tulip,talos")
     ap.add_argument("--lengths", default="0.10,0.15,0.20,0.25,0.30")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--sections", default="steps,planner,library")
+    ap.add_argument("--sections", default="compile,kinds,steps,planner,library")
     ap.add_argument("--library-kinds", default="step,zmp_shift")
     args = ap.parse_args(argv)
     lengths = [float(x) for x in args.lengths.split(",")]
     sections = set(args.sections.split(","))
+    robots = args.robots.split(",")
+    if "compile" in sections:
+        bench_compile(robots)
+    if "kinds" in sections:
+        bench_kinds(robots)
     if "planner" in sections:
         bench_planner()
     if "library" in sections:
@@ -223,8 +335,9 @@ def main(argv: list[str] | None = None) -> int:
         args.repeats,
         "solves; warm: started from the optimum of the length in 'from' (its nearest solved "
         "neighbour), 'saved' = iterations saved; fun = NLP function and derivative "
-        "evaluations (CasADi SX virtual machine), ipopt = Ipopt's own work (linear algebra), "
-        "py = Python around the call (one cold solve).",
+        "evaluations (compiled per-sample functions mapped by CasADi), ipopt = Ipopt's own work "
+        "(MUMPS and bookkeeping), py = Python around the call (guess, parameters; one cold "
+        "solve).",
     )
     return 0
 

@@ -704,6 +704,22 @@ class StepSynthesizer:
             built["build_time"] += time.perf_counter() - t0
         return built["solvers"][opts_key]
 
+    def prepare(self, spec: StepSpec, warm: bool = False) -> dict[str, Any]:
+        """Build ``spec``'s NLP and instantiate Ipopt with its options (cold or warm-start
+        ones), so that a following :meth:`solve` only solves; returns the built NLP.
+        """
+        built = self.build(spec)
+        self._solver(built, self._ipopt_options(spec, warm))
+        return built
+
+    @staticmethod
+    def _ipopt_options(spec: StepSpec, warm: bool) -> dict[str, Any]:
+        ipopt = dict(DEFAULT_IPOPT)
+        if warm:
+            ipopt.update(WARM_IPOPT)
+        ipopt.update(spec.ipopt)
+        return ipopt
+
     # -- numeric set-up ------------------------------------------------------------------------
     def boundary(self, spec: StepSpec) -> tuple[Posture, Posture]:
         """Cached boundary postures Q0 and Q3 of ``spec``."""
@@ -884,13 +900,11 @@ class StepSynthesizer:
         """
         Q0, Q3 = self.boundary(spec)
         built = self.build(spec)
-        ipopt = dict(DEFAULT_IPOPT)
         duals = {}
+        ipopt = self._ipopt_options(spec, isinstance(warm_start, SolveResult))
         if isinstance(warm_start, SolveResult):
-            ipopt.update(WARM_IPOPT)
             duals = {"lam_x0": warm_start.extras["lam_x"], "lam_g0": warm_start.extras["lam_g"]}
             warm_start = warm_start.x
-        ipopt.update(spec.ipopt)
         solver = self._solver(built, ipopt)
         contacts = self.contacts(spec, Q0, Q3)
         p, lbg, ubg = self.parameters(spec, built, contacts)
