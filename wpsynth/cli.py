@@ -1,4 +1,4 @@
-"""Command-line interface: ``wpsynth robot|solve|verify|plot|build|ls|next|plan|simulate``."""
+"""Command-line interface: ``wpsynth robot|solve|verify|plot|build|compile|ls|next|plan|...``."""
 
 from __future__ import annotations
 
@@ -344,6 +344,31 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 3 if failed else 0
 
 
+def cmd_compile(args: argparse.Namespace) -> int:
+    """Compile (or find in the cache) the per-sample functions a folder or spec needs."""
+    from .compiled import CompiledRobot
+    from .library import folder_specs
+    from .robot import load_robot
+    from .spec import load_spec
+    from .synthesis import sample_kinds
+
+    path = Path(args.path)
+    specs = folder_specs(path) if path.is_dir() else [load_spec(path)]
+    biped = load_robot(specs[0].robot_path)
+    kinds = sorted({k for s in specs for k in sample_kinds(s)}, key=str)
+    if args.both_sides:
+        kinds = sorted(
+            {(side, k) for _, k in kinds for side in (kinds[0][0], kinds[0][0].other)}, key=str
+        )
+    comp = CompiledRobot(biped)
+    dt = comp.ensure(kinds)
+    for root, k in kinds:
+        folder, _ = comp._folder(root, k)  # noqa: SLF001
+        print(f"{biped.name} root {root.value}, {k} contact points: {folder}")
+    print(f"{'compiled in ' + format(dt, '.1f') + ' s' if dt else 'all cached'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wpsynth``."""
     p = argparse.ArgumentParser(prog="wpsynth", description=__doc__)
@@ -371,6 +396,10 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--scheduler", default=None, help="Dask distributed scheduler address")
     b.add_argument("--no-mirror", action="store_true", help="solve right primitives too")
     b.set_defaults(func=cmd_build)
+    c = sub.add_parser("compile", help="compile a robot's per-sample NLP functions (cached)")
+    c.add_argument("path", help="robot folder (problems/<robot>) or one specification")
+    c.add_argument("--both-sides", action="store_true", help="also the mirror side's root")
+    c.set_defaults(func=cmd_compile)
     pn = sub.add_parser("plan", help="plan, verify and export a straight walk")
     pn.add_argument("db", help="primitive database (wpsynth build)")
     pn.add_argument("--distance", type=float, help="forward displacement of the feet [m]")

@@ -39,6 +39,7 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -447,9 +448,12 @@ class SampleFunctions:
 class CompiledRobot:
     """The compiled per-sample functions of one robot, compiled on first use and cached."""
 
-    def __init__(self, biped: Biped, sym: SymbolicBiped | None = None) -> None:
+    def __init__(
+        self, biped: Biped, sym: SymbolicBiped | None = None, verbose: bool = True
+    ) -> None:
         self.biped = biped
         self.sym = sym or SymbolicBiped(biped)
+        self.verbose = verbose
         self._loaded: dict[tuple[Side, int], SampleFunctions] = {}
         self.compile_seconds = 0.0
 
@@ -458,11 +462,22 @@ class CompiledRobot:
         return cache_root() / f"{_prefix(root, k)}-{_key_digest(key)}", key
 
     def ensure(self, kinds: list[tuple[Side, int]], jobs: int | None = None) -> float:
-        """Compile the missing libraries of ``kinds`` ``(root, k)``; returns the wall time [s]."""
+        """Compile the missing libraries of ``kinds`` ``(root, k)``; returns the wall time [s].
+
+        Says so on stderr when it compiles (once per robot and cache: tens of seconds).
+        """
         entries = []
         for root, k in dict.fromkeys(kinds):
             folder, key = self._folder(root, k)
             entries.append((folder, key, partial(sample_functions_sx, self.sym, root, k)))
+        missing = [f.name for f, key, _ in entries if not _valid_entry(f, key)]
+        if missing and self.verbose:
+            print(
+                f"[wpsynth] compiling the per-sample NLP functions of {self.biped.name} "
+                f"({', '.join(missing)}) into {cache_root()} - once per robot",
+                file=sys.stderr,
+                flush=True,
+            )
         dt = compile_cached(entries, jobs)
         self.compile_seconds += dt
         return dt
