@@ -281,7 +281,7 @@ def build_library(
         f"solving {n_total} on {'dask ' + scheduler if scheduler else f'{workers} processes'}"
     )
     # compile the per-sample functions once, here, before the workers load them
-    from .synthesis import StepSynthesizer, sample_kinds
+    from .synthesis import LAYOUTS, StepSynthesizer, sample_kinds
 
     kinds = [kind for spec in todo for kind in sample_kinds(spec)]
     t_compile = StepSynthesizer(biped, postures).compiled.ensure(kinds)
@@ -290,9 +290,12 @@ def build_library(
     pool = _Pool(workers, scheduler)
     t_all = time.perf_counter()
     try:
+        # longest first (start and stop have four phases, a ZMP shift one), so that no
+        # worker is left with a long solve while the other has nothing to do
+        order = sorted(todo, key=lambda s: -sum(s.phases[p.name].samples for p in LAYOUTS[s.kind]))
         futs = {
             pool.submit(synthesise_in_worker, s.text, str(s.path), s.name in mirrored): s
-            for s in todo
+            for s in order
         }
         for k, fut in enumerate(pool.as_completed(futs), 1):
             spec = futs[fut]
