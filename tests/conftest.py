@@ -17,15 +17,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wpsynth.dynamics import SymbolicBiped
-from wpsynth.robot import Biped, Side, load_robot
+from wpsynth.model.dynamics import SymbolicBiped
+from wpsynth.model.robot import Biped, Side, load_robot
 
 _CACHE = Path(tempfile.mkdtemp(prefix="wpsynth-test-cache-"))
 os.environ["WPSYNTH_CACHE"] = str(_CACHE)
 atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 # The compiled per-sample functions are shared by the xdist workers of one run (the controller
 # imports this file first and the workers inherit its environment), so each robot is compiled
-# once per run; concurrent compiles of one key are what wpsynth.compiled's lock is for.
+# once per run; concurrent compiles of one key are what wpsynth.synthesis.compiled's lock is for.
 if "WPSYNTH_COMPILED_CACHE" not in os.environ:
     _COMPILED = Path(tempfile.mkdtemp(prefix="wpsynth-test-compiled-"))
     os.environ["WPSYNTH_COMPILED_CACHE"] = str(_COMPILED)
@@ -108,14 +108,14 @@ def base_on_sole(biped: Biped, q_joints: np.ndarray, side: Side, oMs_target=None
 # ---------------------------------------------------------------------------------------------
 @pytest.fixture(scope="session")
 def tulip_synth(tulip: Biped):
-    from wpsynth.synthesis import StepSynthesizer
+    from wpsynth.synthesis.nlp import StepSynthesizer
 
     return StepSynthesizer(tulip)
 
 
 @pytest.fixture(scope="session")
 def talos_synth(talos: Biped):
-    from wpsynth.synthesis import StepSynthesizer
+    from wpsynth.synthesis.nlp import StepSynthesizer
 
     return StepSynthesizer(talos)
 
@@ -142,7 +142,7 @@ def walk_db(tmp_path_factory) -> Path:
     built once per session (per xdist worker: mark its users ``xdist_group("walk")``)."""
     from test_library import _tiny
 
-    from wpsynth.library import build_library
+    from wpsynth.library.build import build_library
 
     tmp = tmp_path_factory.mktemp("walk")
     folder = _tiny(tmp, '["start", "zmp_shift", "step", "stop"]')

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from wpsynth.spec import PhaseSpec, StepSpec, load_spec
+from wpsynth.synthesis.spec import PhaseSpec, StepSpec, load_spec
 
 PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
 

@@ -18,10 +18,10 @@ from wpsynth.baselines.ik import (
     support_penalty,
     toe_off_angle,
 )
-from wpsynth.postures import PostureSolver
-from wpsynth.primitive import rooted_base_state, sample_at
-from wpsynth.robot import Side, load_robot
-from wpsynth.spec import load_spec
+from wpsynth.model.robot import Side, load_robot
+from wpsynth.motion.primitive import rooted_base_state, sample_at
+from wpsynth.synthesis.postures import PostureSolver
+from wpsynth.synthesis.spec import load_spec
 
 LWA = pin.LOCAL_WORLD_ALIGNED
 
@@ -160,8 +160,8 @@ def test_centroidal_zmp_matches_the_ground_wrench(tulip):
     kin = _toe_kinematics(tulip)
     qj, vj, aj = _random_state(tulip, 3)
     C = np.vstack([qj, qj + 0.5 * 0.01 * vj, qj + 0.01 * vj + 0.5 * 0.01**2 * aj])
-    from wpsynth.primitive import PhaseContact, Primitive
-    from wpsynth.trajectory import PiecewiseBezier
+    from wpsynth.model.trajectory import PiecewiseBezier
+    from wpsynth.motion.primitive import PhaseContact, Primitive
 
     prim = Primitive(
         "probe",

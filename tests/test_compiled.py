@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from problems import small_step_spec
-from wpsynth import compiled
-from wpsynth.compiled import (
+from wpsynth.model.robot import Side, load_robot
+from wpsynth.synthesis import compiled
+from wpsynth.synthesis.compiled import (
     CompiledRobot,
     SampleLayout,
     cache_key,
@@ -24,8 +25,7 @@ from wpsynth.compiled import (
     robot_digest,
     sample_functions_sx,
 )
-from wpsynth.robot import Side, load_robot
-from wpsynth.synthesis import sample_kinds
+from wpsynth.synthesis.nlp import sample_kinds
 
 REL_TOL = 1e-10
 
@@ -72,7 +72,7 @@ def test_assembled_derivatives_equal_automatic_differentiation(tulip_synth):
     AD of the same NLP built on the SX reference functions."""
     import dataclasses
 
-    from wpsynth.synthesis import StepSynthesizer
+    from wpsynth.synthesis.nlp import StepSynthesizer
 
     spec = small_step_spec("tulip")
     built = tulip_synth.build(spec)
@@ -192,7 +192,7 @@ def test_two_processes_compiling_at_once_both_succeed(tmp_path):
         sys.path.insert(0, {str(Path(__file__).parent)!r})
         from pathlib import Path
         from test_compiled import _tiny_functions
-        from wpsynth.compiled import compile_cached, load_cached
+        from wpsynth.synthesis.compiled import compile_cached, load_cached
         folder, key = Path(sys.argv[1]), {{"test": "tiny"}}
         compile_cached([(folder, key, _tiny_functions)])
         f = load_cached(folder, key, {{"f": "wps_test_tiny"}})["f"]

@@ -14,11 +14,11 @@ import pinocchio as pin
 import pytest
 
 import wpsynth
-from wpsynth import database
-from wpsynth.database import FORMAT, PrimitiveEntry, open_database, write_primitives
 from wpsynth.errors import DatabaseError
-from wpsynth.primitive import sample_at
-from wpsynth.robot import Side
+from wpsynth.library import database
+from wpsynth.library.database import FORMAT, PrimitiveEntry, open_database, write_primitives
+from wpsynth.model.robot import Side
+from wpsynth.motion.primitive import sample_at
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "format.md"
 
@@ -56,7 +56,7 @@ JOINT_SAMPLES = ("joint_position", "joint_velocity", "joint_acceleration", "join
 
 @dataclasses.dataclass
 class FakeReport:
-    """Stand-in for wpsynth.verify.VerificationReport."""
+    """Stand-in for wpsynth.check.verify.VerificationReport."""
 
     passed: bool = True
     min_zmp_margin: float = 0.0123

@@ -1,4 +1,4 @@
-"""Tests of wpsynth.dynamics (CasADi RNEA and kinematics) against pinocchio, state by state.
+"""Tests of wpsynth.model.dynamics (CasADi RNEA and kinematics) against pinocchio, state by state.
 
 Besides the two shipped robots, a "twisted" TULip is used: every joint origin gets a rotation,
 several joint axes become unaligned (``JointModelRevoluteUnaligned``) and the sole frames are
@@ -17,9 +17,9 @@ import pinocchio as pin
 import pytest
 from conftest import TULIP_URDF, tulip_toml_text
 
-from wpsynth.dynamics import SymbolicBiped
-from wpsynth.robot import Biped, Side, load_robot
-from wpsynth.zmp import zmp_from_wrench, zmp_pinocchio
+from wpsynth.model.dynamics import SymbolicBiped
+from wpsynth.model.robot import Biped, Side, load_robot
+from wpsynth.model.zmp import zmp_from_wrench, zmp_pinocchio
 
 N_STATES = 20
 TOL = 1e-8

@@ -1,12 +1,12 @@
-"""Tests of wpsynth.flags: string form, parsing, canonical rounding and invalid flags."""
+"""Tests of wpsynth.motion.flags: string form, parsing, canonical rounding and invalid flags."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wpsynth.flags import PostureFlag, Weight
-from wpsynth.robot import Side
+from wpsynth.model.robot import Side
+from wpsynth.motion.flags import PostureFlag, Weight
 
 
 def test_string_forms() -> None:

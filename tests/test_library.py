@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 from conftest import PROBLEMS
 
+from wpsynth.check.verify import verify
 from wpsynth.cli import main
-from wpsynth.database import open_database
-from wpsynth.flags import PostureFlag
-from wpsynth.library import build_library, expand_library
-from wpsynth.mirror import mirror_flag, mirror_primitive
-from wpsynth.synthesis import primitive_flags
-from wpsynth.verify import verify
+from wpsynth.library.build import build_library, expand_library
+from wpsynth.library.database import open_database
+from wpsynth.motion.flags import PostureFlag
+from wpsynth.motion.mirror import mirror_flag, mirror_primitive
+from wpsynth.synthesis.nlp import primitive_flags
 
 TINY = """robot = "{robot}"
 step_lengths = [0.2]
@@ -182,7 +182,7 @@ def test_corrupted_database_is_a_clear_error(tmp_path, capsys):
 
 
 def test_explicit_specs_win_over_mirror_images():
-    from wpsynth.library import folder_specs, specs_to_mirror
+    from wpsynth.library.build import folder_specs, specs_to_mirror
 
     talos = folder_specs(PROBLEMS / "talos")
     names = {s.name for s in talos}

@@ -16,17 +16,13 @@ import pinocchio as pin
 import pytest
 
 from wpsynth.cli import main
-from wpsynth.database import open_database
-from wpsynth.flags import PostureFlag
-from wpsynth.gait import GaitError, build_gait, load_gait, read_gait, verify_gait
-from wpsynth.planner import (
-    FlagGraph,
-    PlanningError,
-    flags_only_library,
-    plan_distance,
-    plan_step_lengths,
-)
-from wpsynth.robot import Side, load_robot_from_file
+from wpsynth.errors import GaitError, PlanningError
+from wpsynth.library.database import open_database
+from wpsynth.library.graph import FlagGraph, flags_only_library
+from wpsynth.model.robot import Side, load_robot_from_file
+from wpsynth.motion.flags import PostureFlag
+from wpsynth.walk.gait import build_gait, load_gait, read_gait, verify_gait
+from wpsynth.walk.planner import plan_distance, plan_step_lengths
 
 W = 0.16
 
@@ -137,7 +133,7 @@ walk_group = pytest.mark.xdist_group("walk")
 @pytest.fixture(scope="module")
 def walk(walk_db):
     with open_database(walk_db) as db:
-        plan = plan_distance(db.flag_graph(), 2.0, 0.2)
+        plan = plan_distance(FlagGraph.from_database(db), 2.0, 0.2)
         gait = build_gait(db, plan)
     samples = gait.sample()
     return plan, gait, samples

@@ -1,4 +1,4 @@
-"""Tests of wpsynth.plotting on the small TULip step (figures only, no display)."""
+"""Tests of wpsynth.replay.plotting on the small TULip step (figures only, no display)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import pytest
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d import Axes3D
 
-from wpsynth.plotting import (
+from wpsynth.model.robot import Side
+from wpsynth.replay.plotting import (
     phase_sample_bounds,
     plot_joints,
     plot_stick,
@@ -17,7 +18,6 @@ from wpsynth.plotting import (
     save_primitive_figures,
     support_polygons,
 )
-from wpsynth.robot import Side
 
 
 @pytest.fixture(scope="module")

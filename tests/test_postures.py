@@ -1,4 +1,4 @@
-"""Tests of wpsynth.postures: boundary postures re-verified with pinocchio, cache, failure."""
+"""wpsynth.synthesis.postures: boundary postures re-verified with pinocchio, cache, failure."""
 
 from __future__ import annotations
 
@@ -10,10 +10,12 @@ import pinocchio as pin
 import pytest
 from conftest import base_on_sole
 
-from wpsynth.dynamics import SymbolicBiped
 from wpsynth.errors import SynthesisFailed
-from wpsynth.flags import PostureFlag, Weight
-from wpsynth.postures import (
+from wpsynth.model.dynamics import SymbolicBiped
+from wpsynth.model.robot import Biped, Side
+from wpsynth.model.zmp import zmp_pinocchio
+from wpsynth.motion.flags import PostureFlag, Weight
+from wpsynth.synthesis.postures import (
     LIMIT_MARGIN,
     PostureSolver,
     cache_dir,
@@ -21,8 +23,6 @@ from wpsynth.postures import (
     other_sole_target,
     root_of,
 )
-from wpsynth.robot import Biped, Side
-from wpsynth.zmp import zmp_pinocchio
 
 TOL = 1e-8
 DX = 0.1

@@ -1,4 +1,4 @@
-"""Tests of wpsynth.robot: the shipped robots, mirror symmetry, and every robot-file error."""
+"""Tests of wpsynth.model.robot: the shipped robots, mirror symmetry, and every robot-file error."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 from conftest import TULIP_URDF, tulip_toml_text
 
 from wpsynth.errors import SpecError
-from wpsynth.robot import Biped, Side, load_robot
+from wpsynth.model.robot import Biped, Side, load_robot
 
 LEG_DOF = 6
 MASS = {"tulip": (15.0, 0.1), "talos": (90.0, 1.0)}  # expected [kg], tolerance [kg]

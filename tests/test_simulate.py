@@ -9,9 +9,9 @@ import pinocchio as pin
 import pytest
 
 from wpsynth.cli import main
-from wpsynth.database import write_primitives
-from wpsynth.robot import Biped, Side, load_robot_from_file
-from wpsynth.simulate import (
+from wpsynth.library.database import write_primitives
+from wpsynth.model.robot import Biped, Side, load_robot_from_file
+from wpsynth.replay.simulate import (
     SimulationParameters,
     build_sim_model,
     infer_contacts,
@@ -182,7 +182,7 @@ def test_replay_detects_missing_torques(tulip, tulip_samples):
 def _yaw_shift(samples: dict, yaw: float, shift: np.ndarray) -> dict:
     """The same motion seen from another world frame: rotated by ``yaw`` and moved by ``shift``
     (the placement the gait module applies to every primitive)."""
-    from wpsynth.gait import to_world
+    from wpsynth.walk.gait import to_world
 
     return to_world(samples, pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), shift))
 

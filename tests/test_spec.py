@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from conftest import PROBLEMS
 
-from wpsynth.flags import PostureFlag
-from wpsynth.spec import load_spec
-from wpsynth.synthesis import primitive_flags
+from wpsynth.motion.flags import PostureFlag
+from wpsynth.synthesis.nlp import primitive_flags
+from wpsynth.synthesis.spec import load_spec
 
 
 def test_changing_a_steps_length_changes_both_ends():

@@ -1,12 +1,12 @@
-"""Tests of wpsynth.support against hand-computed hulls, margins, centroids and support polygons."""
+"""wpsynth.model.support against hand-computed hulls, margins, centroids and support polygons."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wpsynth.robot import HEEL_VERTICES, TOE_VERTICES, FootGeometry, Side
-from wpsynth.support import (
+from wpsynth.model.robot import HEEL_VERTICES, TOE_VERTICES, FootGeometry, Side
+from wpsynth.model.support import (
     HEEL,
     TOE,
     ContactMode,

@@ -9,10 +9,10 @@ import pytest
 
 from problems import small_step_spec
 from wpsynth.errors import SpecError, SynthesisFailed
-from wpsynth.flags import PostureFlag
-from wpsynth.primitive import rooted_base_state
-from wpsynth.spec import load_spec
-from wpsynth.synthesis import step_flags
+from wpsynth.motion.flags import PostureFlag
+from wpsynth.motion.primitive import rooted_base_state
+from wpsynth.synthesis.nlp import step_flags
+from wpsynth.synthesis.spec import load_spec
 
 OBJ_TOL = 1e-4  # relative; Ipopt tol is 1e-6 on the scaled problem
 
@@ -187,7 +187,7 @@ def test_guess_from_a_primitive_is_its_joint_trajectory(tulip_synth, tulip_step)
         assert np.abs(Q - ref).max() < 1e-9
         t0 += T
     # a structure of other degrees is refused
-    from wpsynth.spec import PhaseSpec
+    from wpsynth.synthesis.spec import PhaseSpec
 
     sw = spec.phases["swing"]
     bad = spec.with_changes(phases={**spec.phases, "swing": PhaseSpec(sw.duration, 7, sw.samples)})

@@ -1,4 +1,4 @@
-"""Tests of wpsynth.trajectory: the Bernstein basis and piecewise Bezier trajectories."""
+"""Tests of wpsynth.model.trajectory: the Bernstein basis and piecewise Bezier trajectories."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from numpy.polynomial import Polynomial as P
 
-from wpsynth.trajectory import PiecewiseBezier, bernstein_matrix, derivative_coefficients
+from wpsynth.model.trajectory import PiecewiseBezier, bernstein_matrix, derivative_coefficients
 
 DEGREES = range(0, 9)
 S_DENSE = np.linspace(0.0, 1.0, 201)

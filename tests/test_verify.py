@@ -1,4 +1,4 @@
-"""Tests of wpsynth.verify: the solved steps pass the dense standard, broken ones are rejected.
+"""wpsynth.check.verify: the solved steps pass the dense standard, broken ones are rejected.
 
 The solved small steps (session fixtures ``tulip_step``/``talos_step``) are verified once per
 robot (module fixture ``case``); every tampering test starts from copies of their data and
@@ -16,9 +16,9 @@ import re
 import numpy as np
 import pytest
 
-from wpsynth.primitive import PhaseContact, Primitive
-from wpsynth.trajectory import PiecewiseBezier
-from wpsynth.verify import CheckResult, VerificationReport, verify
+from wpsynth.check.verify import CheckResult, VerificationReport, verify
+from wpsynth.model.trajectory import PiecewiseBezier
+from wpsynth.motion.primitive import PhaseContact, Primitive
 
 SAMPLE_DT = 0.005  # the stored sample grid (as the CLI writes it)
 COARSE = 0.02  # dense grid of the stored-data tampering tests
@@ -154,7 +154,7 @@ def test_ground_wrench_matches_centroidal_dynamics(case: Case) -> None:
     # momentum rate: W = [dh_lin + m g e_z; dh_ang + c x F] about the origin
     import pinocchio as pin
 
-    from wpsynth.verify import _Eval
+    from wpsynth.check.verify import _Eval
 
     b = case.biped
     S = {k: v[::20] for k, v in case.samples.items()}

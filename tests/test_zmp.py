@@ -1,4 +1,4 @@
-"""Tests of wpsynth.zmp against closed forms, hand computations and pinocchio numerics."""
+"""Tests of wpsynth.model.zmp against closed forms, hand computations and pinocchio numerics."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wpsynth.zmp import (
+from wpsynth.model.zmp import (
     GRAVITY,
     fcom,
     fcom_fun,

@@ -1,21 +1,21 @@
 """wpsynth: walking-primitive synthesis for ZMP-stable biped walking."""
 
+from ._version import __version__
 from .errors import (
     DatabaseError,
+    GaitError,
+    PlanningError,
     RobotModelError,
     SpecError,
     SynthesisFailed,
     VerificationFailed,
     WpsynthError,
 )
-from .robot import Biped, FootGeometry, Side, load_robot
-
-__version__ = "0.1.0"
-
-# after __version__: database writes it into files
-from .database import PrimitiveDatabase, open_database  # noqa: E402
-from .gait import Gait, GaitError, build_gait, load_gait, read_gait, verify_gait  # noqa: E402
-from .planner import FlagGraph, Plan, PlanningError, plan_distance, plan_step_lengths  # noqa: E402
+from .library.database import PrimitiveDatabase, open_database
+from .library.graph import FlagGraph
+from .model.robot import Biped, FootGeometry, Side, load_robot
+from .walk.gait import Gait, build_gait, load_gait, read_gait, verify_gait
+from .walk.planner import Plan, plan_distance, plan_step_lengths
 
 __all__ = [
     "Biped",

@@ -57,9 +57,9 @@ def bench_compile(robots: list[str]) -> None:
     """
     import tempfile
 
-    from .robot import load_robot
-    from .spec import load_spec
-    from .synthesis import StepSynthesizer, sample_kinds
+    from .model.robot import load_robot
+    from .synthesis.nlp import StepSynthesizer, sample_kinds
+    from .synthesis.spec import load_spec
 
     print("\ncompile once per robot (empty cache) and NLP ready from the cache:")
     old = os.environ.get("WPSYNTH_COMPILED_CACHE")
@@ -99,10 +99,10 @@ def bench_compile(robots: list[str]) -> None:
 
 def bench_kinds(robots: list[str]) -> None:
     """Cold solves of every shipped specification: iterations per kind, time split."""
-    from .robot import load_robot
-    from .spec import load_spec
-    from .synthesis import StepSynthesizer
-    from .verify import verify
+    from .check.verify import verify
+    from .model.robot import load_robot
+    from .synthesis.nlp import StepSynthesizer
+    from .synthesis.spec import load_spec
 
     print("\nevery shipped specification, cold from the default initial guess:")
     hdr = (
@@ -144,10 +144,10 @@ def bench_kinds(robots: list[str]) -> None:
 
 def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
     """Time the step of ``robot`` at ``lengths``; returns one row per length."""
-    from .robot import load_robot
-    from .spec import load_spec
-    from .synthesis import StepSynthesizer
-    from .verify import verify
+    from .check.verify import verify
+    from .model.robot import load_robot
+    from .synthesis.nlp import StepSynthesizer
+    from .synthesis.spec import load_spec
 
     spec0 = load_spec(PROBLEMS / robot / "step_L0.20.toml")
     t0 = time.perf_counter()
@@ -213,9 +213,9 @@ def bench_library(kinds: str, lengths: list[float]) -> None:
     """Build a TULip library with 1 and 2 workers; print times and the parallel efficiency."""
     import tempfile
 
-    from .library import build_library, expand_library
-    from .robot import load_robot
-    from .synthesis import StepSynthesizer
+    from .library.build import build_library, expand_library
+    from .model.robot import load_robot
+    from .synthesis.nlp import StepSynthesizer
 
     src = (PROBLEMS / "tulip" / "library.toml").read_text()
     with tempfile.TemporaryDirectory(prefix="wpsynth-bench-") as tmp:
@@ -262,12 +262,13 @@ def bench_library(kinds: str, lengths: list[float]) -> None:
 
 def bench_planner(repeats: int = 20) -> None:
     """Median planning time of 10- and 100-step walks."""
-    from .planner import FlagGraph, flags_only_library, plan_distance
+    from .library.graph import FlagGraph, flags_only_library
+    from .walk.planner import plan_distance
 
     graphs = []
     db_path = PROBLEMS.parent / "database" / "tulip.h5"
     if db_path.exists():
-        from .database import open_database
+        from .library.database import open_database
 
         with open_database(db_path) as db:
             graphs.append(("database/tulip.h5", FlagGraph.from_database(db)))

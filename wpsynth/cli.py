@@ -18,7 +18,7 @@ def _log(msg: str) -> None:
 
 def cmd_robot(args: argparse.Namespace) -> int:
     """Print a robot summary."""
-    from .robot import load_robot
+    from .model.robot import load_robot
 
     b = load_robot(args.robot)
     s = b.summary()
@@ -46,10 +46,10 @@ def cmd_robot(args: argparse.Namespace) -> int:
 
 
 def _solve_one(spec_path: str | Path):
-    from .robot import load_robot
-    from .spec import load_spec
-    from .synthesis import StepSynthesizer
-    from .verify import verify
+    from .check.verify import verify
+    from .model.robot import load_robot
+    from .synthesis.nlp import StepSynthesizer
+    from .synthesis.spec import load_spec
 
     spec = load_spec(spec_path)
     biped = load_robot(spec.robot_path)
@@ -83,7 +83,7 @@ def _print_solve_summary(prim, res, report) -> None:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     """Solve one specification, verify it, write it if it passes."""
-    from .database import write_primitives
+    from .library.database import write_primitives
 
     spec, biped, prim, res, samples, report = _solve_one(args.spec)
     _print_solve_summary(prim, res, report)
@@ -103,10 +103,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 def cmd_verify(args: argparse.Namespace) -> int:
     """Re-run the dense verification on the primitives (and gaits) of a file."""
-    from .database import open_database
-    from .gait import gait_names, load_gait, read_gait, verify_gait
-    from .robot import load_robot_from_file
-    from .verify import verify
+    from .check.verify import verify
+    from .library.database import open_database
+    from .model.robot import load_robot_from_file
+    from .walk.gait import gait_names, load_gait, read_gait, verify_gait
 
     worst = 0
     gaits = gait_names(args.file)
@@ -137,10 +137,10 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
 def cmd_plot(args: argparse.Namespace) -> int:
     """Draw the report-style figures of a primitive."""
-    from .database import open_database
-    from .gait import gait_names
-    from .plotting import save_primitive_figures
-    from .robot import load_robot_from_file
+    from .library.database import open_database
+    from .model.robot import load_robot_from_file
+    from .replay.plotting import save_primitive_figures
+    from .walk.gait import gait_names
 
     gaits = gait_names(args.file)
     if gaits and (args.name is None or args.name in gaits):
@@ -161,9 +161,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _plot_gait(args: argparse.Namespace, name: str) -> int:
-    from .gait import read_gait
-    from .plotting import save_gait_figures
-    from .robot import load_robot_from_file
+    from .model.robot import load_robot_from_file
+    from .replay.plotting import save_gait_figures
+    from .walk.gait import read_gait
 
     gf = read_gait(args.file, name)
     biped = load_robot_from_file(args.file)
@@ -175,9 +175,10 @@ def _plot_gait(args: argparse.Namespace, name: str) -> int:
 
 def cmd_plan(args: argparse.Namespace) -> int:
     """Plan a straight walk over a database, verify it densely, export it (HDF5 + CSV)."""
-    from .database import open_database
-    from .gait import build_gait, verify_gait, write_gait, write_gait_csv
-    from .planner import FlagGraph, plan_distance, plan_step_lengths
+    from .library.database import open_database
+    from .library.graph import FlagGraph
+    from .walk.gait import build_gait, verify_gait, write_gait, write_gait_csv
+    from .walk.planner import plan_distance, plan_step_lengths
 
     if (args.distance is None) == (args.step_lengths is None):
         print("error: give exactly one of --distance and --step-lengths", file=sys.stderr)
@@ -243,7 +244,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 def cmd_build(args: argparse.Namespace) -> int:
     """Synthesise a robot folder's library into one database (parallel, resumable)."""
-    from .library import build_library
+    from .library.build import build_library
 
     rows = build_library(
         args.folder,
@@ -266,7 +267,7 @@ def cmd_build(args: argparse.Namespace) -> int:
 
 def cmd_ls(args: argparse.Namespace) -> int:
     """List the primitives (and gaits) of a file."""
-    from .database import open_database
+    from .library.database import open_database
 
     with open_database(args.db) as db:
         print(
@@ -281,7 +282,7 @@ def cmd_ls(args: argparse.Namespace) -> int:
                 f"{' (mirrored)' if e.mirrored_from else ''}"
             )
             print(f"{'':<36}{e.start_flag} -> {e.end_flag}")
-    from .gait import gait_names, read_gait
+    from .walk.gait import gait_names, read_gait
 
     for g in gait_names(args.db):
         a = read_gait(args.db, g, samples=False).attrs
@@ -296,7 +297,7 @@ def cmd_ls(args: argparse.Namespace) -> int:
 
 def cmd_next(args: argparse.Namespace) -> int:
     """Primitives that may follow NAME (start flag = NAME's end flag)."""
-    from .database import open_database
+    from .library.database import open_database
 
     with open_database(args.db) as db:
         if args.name not in db.names():
@@ -314,9 +315,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """Replay primitives or gaits of a file in MuJoCo; 0 only if every replay passes."""
     if args.video:
         os.environ.setdefault("MUJOCO_GL", "egl")  # headless OpenGL for MuJoCo's renderer
-    from .robot import load_robot_from_file
-    from .simulate import (
-        SimulationError,
+    from .errors import SimulationError
+    from .model.robot import load_robot_from_file
+    from .replay.simulate import (
         SimulationParameters,
         build_sim_model,
         replay,
@@ -346,11 +347,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_compile(args: argparse.Namespace) -> int:
     """Compile (or find in the cache) the per-sample functions a folder or spec needs."""
-    from .compiled import CompiledRobot
-    from .library import folder_specs
-    from .robot import load_robot
-    from .spec import load_spec
-    from .synthesis import sample_kinds
+    from .library.build import folder_specs
+    from .model.robot import load_robot
+    from .synthesis.compiled import CompiledRobot
+    from .synthesis.nlp import sample_kinds
+    from .synthesis.spec import load_spec
 
     path = Path(args.path)
     specs = folder_specs(path) if path.is_dir() else [load_spec(path)]

@@ -1,7 +1,7 @@
 """``make compare``: wpsynth against the report's inverse-kinematics method (TULip step, ZMP shift).
 
 Both methods start and end at the same cached boundary postures and are judged by the same
-dense verifier (:func:`wpsynth.verify.verify`, with the stored-sample grid of the CLI) and the
+dense verifier (:func:`wpsynth.check.verify.verify`, with the stored-sample grid of the CLI) and the
 same metrics: success, minimum ZMP margin in the support polygon, mechanical energy
 ``int sum |tau qd| dt`` (dense 1 kHz grid), peak joint torque (same grid) and wall time (boundary
 postures solved beforehand for both, verification excluded). The baseline is
@@ -67,7 +67,7 @@ def machine() -> str:
 
 def peak_torque(prim, biped) -> tuple[float, str]:
     """Largest |tau| [N m] on the verifier's dense grid, and its joint."""
-    from .primitive import sample_at
+    from .motion.primitive import sample_at
 
     n = int(np.ceil(prim.duration / DENSE_DT - 1e-9)) + 1
     tau = np.abs(sample_at(prim, biped, np.linspace(0.0, prim.duration, n))["joint_torque"])
@@ -77,7 +77,7 @@ def peak_torque(prim, biped) -> tuple[float, str]:
 
 def mid_swing_clearance(prim, biped) -> float | None:
     """Lowest swing-sole corner at the middle of the swing phase [m] (None without one)."""
-    from .primitive import rooted_base_state
+    from .motion.primitive import rooted_base_state
 
     names = prim.phase_names
     if "swing" not in names:
@@ -94,7 +94,7 @@ def mid_swing_clearance(prim, biped) -> float | None:
 
 
 def _judged(prim, biped):
-    from .verify import verify
+    from .check.verify import verify
 
     samples = prim.sample(biped, SAMPLE_DT)
     return verify(prim, biped, samples)
@@ -146,7 +146,7 @@ def run_wpsynth(spec, biped, syn) -> Row:
 def variants(spec) -> list[tuple[str, dict]]:
     """Variants of the baseline run besides its defaults (labels and keyword arguments)."""
     from .baselines.ik import IKGains
-    from .spec import PrimitiveKind
+    from .synthesis.spec import PrimitiveKind
 
     if spec.kind is PrimitiveKind.ZMP_SHIFT:
         return [("IK, no G1", {"gains": IKGains(k1=0.0)})]
@@ -158,7 +158,7 @@ def run_baseline(spec, biped, postures, label: str = "IK (report)", **options) -
     to :func:`~wpsynth.baselines.ik.step_baseline` / :func:`~wpsynth.baselines.ik.shift_baseline`.
     """
     from .baselines.ik import shift_baseline, step_baseline
-    from .spec import PrimitiveKind
+    from .synthesis.spec import PrimitiveKind
 
     run = shift_baseline if spec.kind is PrimitiveKind.ZMP_SHIFT else step_baseline
     res = run(spec, biped, postures, **options)
@@ -220,9 +220,9 @@ def main(argv: list[str] | None = None) -> int:
         "--no-variants", action="store_true", help="only the baseline's defaults, no variants"
     )
     args = ap.parse_args(argv)
-    from .robot import load_robot
-    from .spec import load_spec
-    from .synthesis import StepSynthesizer
+    from .model.robot import load_robot
+    from .synthesis.nlp import StepSynthesizer
+    from .synthesis.spec import load_spec
 
     rows: list[Row] = []
     synths: dict[Path, StepSynthesizer] = {}

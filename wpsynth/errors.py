@@ -56,3 +56,15 @@ class VerificationFailed(WpsynthError):
 
 class DatabaseError(WpsynthError):
     """An HDF5 file is unreadable, truncated or not of the wpsynth.primitives format."""
+
+
+class PlanningError(WpsynthError):
+    """No walk satisfies the request with this library."""
+
+
+class GaitError(WpsynthError):
+    """A primitive sequence that cannot be concatenated, or an unreadable gait file."""
+
+
+class SimulationError(WpsynthError):
+    """Samples unusable for a replay, or the MuJoCo model cannot be built."""

@@ -29,11 +29,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
-from wpsynth.primitive import rooted_base_state  # noqa: E402
-from wpsynth.robot import Side, load_robot  # noqa: E402
-from wpsynth.spec import load_spec  # noqa: E402
-from wpsynth.synthesis import StepSynthesizer  # noqa: E402
-from wpsynth.verify import verify  # noqa: E402
+from wpsynth.check.verify import verify  # noqa: E402
+from wpsynth.model.robot import Side, load_robot  # noqa: E402
+from wpsynth.motion.primitive import rooted_base_state  # noqa: E402
+from wpsynth.synthesis.nlp import StepSynthesizer  # noqa: E402
+from wpsynth.synthesis.spec import load_spec  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import metrics  # noqa: E402

@@ -16,13 +16,13 @@ kinematic chain is the stance (root) sole, the tip the *toe* of the swing foot (
 6-D task; for the ZMP shift in double support (report §5.4) the tip is the front sole, held
 still, and :math:`G_1` uses a "virtual" support polygon that moves along the ideal ZMP path.
 
-The result is a :class:`wpsynth.primitive.Primitive` (one quadratic Bezier segment per
+The result is a :class:`wpsynth.motion.primitive.Primitive` (one quadratic Bezier segment per
 integration step: the exact trajectory of the integrator, see below), so the *same* dense
-verifier (:func:`wpsynth.verify.verify`) and the same metrics apply to it as to wpsynth's own
+verifier (:func:`wpsynth.check.verify.verify`) and the same metrics apply to it as to wpsynth's own
 primitives. Numerics are pinocchio's: frame Jacobians (``LOCAL_WORLD_ALIGNED``) and their time
 variation (``getFrameJacobianTimeVariation``), the ZMP from the centroidal momentum rate
-(:func:`wpsynth.zmp.zmp_pinocchio`), the base state of the root-fixed tree from
-:func:`wpsynth.primitive.rooted_base_state` (the verifier's own).
+(:func:`wpsynth.model.zmp.zmp_pinocchio`), the base state of the root-fixed tree from
+:func:`wpsynth.motion.primitive.rooted_base_state` (the verifier's own).
 
 Where the report is vague or inconsistent, and what is done here:
 
@@ -114,15 +114,15 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..check.verify import CONTINUITY_Q_MAX, CONTINUITY_V_MAX
 from ..errors import SynthesisFailed
-from ..postures import LIMIT_MARGIN, PostureSolver, sole_centre
-from ..primitive import PhaseContact, Primitive, rooted_base_state
-from ..robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
-from ..spec import PrimitiveKind, StepSpec
-from ..synthesis import primitive_flags
-from ..trajectory import PiecewiseBezier
-from ..verify import CONTINUITY_Q_MAX, CONTINUITY_V_MAX
-from ..zmp import zmp_pinocchio
+from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
+from ..model.trajectory import PiecewiseBezier
+from ..model.zmp import zmp_pinocchio
+from ..motion.primitive import PhaseContact, Primitive, rooted_base_state
+from ..synthesis.nlp import primitive_flags
+from ..synthesis.postures import LIMIT_MARGIN, PostureSolver, sole_centre
+from ..synthesis.spec import PrimitiveKind, StepSpec
 
 LWA = pin.LOCAL_WORLD_ALIGNED
 BARRIER_EDGE = 0.05  # G1 is continued linearly from this fraction of the width off its edges
@@ -427,7 +427,7 @@ class IKResult:
 
     Attributes
     ----------
-    primitive: The trajectory as a :class:`~wpsynth.primitive.Primitive` (verify it).
+    primitive: The trajectory as a :class:`~wpsynth.motion.primitive.Primitive` (verify it).
     t: Step times [s] (N+1); q, qd: joint positions/velocities there; qdd: acceleration of the
         step ending there (qdd[0] = 0).
     zmp: ZMP [m] at each step time with the previous step's acceleration (App. B's).

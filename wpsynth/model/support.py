@@ -340,7 +340,7 @@ def sole_vertices(toe: float, heel: float, inner: float, outer: float, side: str
         Rows in the fixed order ``[(-heel, y_min), (+toe, y_min), (+toe, y_max), (-heel, y_max)]``:
         rows :data:`TOE` = (1, 2) are the toe edge, rows :data:`HEEL` = (3, 0) the heel edge.
         The two feet's vertex lists are y-mirrors of each other in reverse order (left vertex
-        i <-> right vertex 3 - i), which :mod:`wpsynth.mirror` relies on. This is the one
+        i <-> right vertex 3 - i), which :mod:`wpsynth.motion.mirror` relies on. This is the one
         definition of the sole corners (``FootGeometry.vertices`` calls it).
     """
     if side == "left":

@@ -17,7 +17,7 @@ from enum import Enum
 
 import numpy as np
 
-from .robot import Side
+from ..model.robot import Side
 
 RESOLUTION = 1e-4  # [m] lengths in flags are rounded to this
 

@@ -1,11 +1,11 @@
 """Dense verification of a walking primitive against the physical standard.
 
-The NLP of :mod:`wpsynth.synthesis` enforces its constraints at a few samples per phase only. This
+The NLP (:mod:`..synthesis.nlp`) enforces its constraints at a few samples per phase only. This
 module checks the result *densely* and *independently of the NLP graph*: pinocchio numerics only
 (``rnea``, ``centerOfMass``, frame placements, velocities and accelerations).
 
-* **Dense grid** (1 kHz by default): :func:`~wpsynth.primitive.sample_at` gives the state (the
-  root-sole-fixed base of :func:`~wpsynth.primitive.rooted_base_state`) and the contact-wrench
+* **Dense grid** (1 kHz by default): :func:`~..motion.primitive.sample_at` gives the state (the
+  root-sole-fixed base of :func:`~..motion.primitive.rooted_base_state`) and the contact-wrench
   split; everything else is recomputed here from that state.
 * **Stored samples** (if given) are checked *as data* in the same way.
 
@@ -89,9 +89,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .primitive import Primitive, rooted_base_state, sample_at
-from .robot import Biped, Side
-from .support import convex_hull
+from ..model.robot import Biped, Side
+from ..model.support import convex_hull
+from ..motion.primitive import Primitive, rooted_base_state, sample_at
 
 __all__ = ["CheckResult", "VerificationReport", "verify"]
 

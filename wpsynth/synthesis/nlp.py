@@ -46,16 +46,16 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..errors import SynthesisFailed
+from ..model.dynamics import SymbolicBiped
+from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
+from ..model.support import convex_hull
+from ..model.trajectory import PiecewiseBezier, bernstein_matrix, derivative_coefficients
+from ..motion.flags import PostureFlag, Weight
+from ..motion.primitive import PhaseContact, Primitive, pyramid_edges
 from .compiled import N_HALFSPACES, CompiledRobot
-from .dynamics import SymbolicBiped
-from .errors import SynthesisFailed
-from .flags import PostureFlag, Weight
 from .postures import Posture, PostureSolver
-from .primitive import PhaseContact, Primitive, pyramid_edges
-from .robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
 from .spec import PrimitiveKind, StepSpec
-from .support import convex_hull
-from .trajectory import PiecewiseBezier, bernstein_matrix, derivative_coefficients
 
 TORQUE_FRACTION = 0.98
 VELOCITY_FRACTION = 0.98
@@ -433,7 +433,7 @@ class StepSynthesizer:
         foot's edge-weight coefficients ``Lother`` ((d+1) x 4k) and their sampled forces ``Fo``
         (3k x N, lifted like ``Q``), the power slacks ``S`` (n x N). Every nonlinear term is a
         compiled per-sample function of one sample's column of ``Q, V, A, Lroot, Fo, S``
-        (:mod:`wpsynth.compiled`); the rest is linear in the variables (with the durations as
+        (:mod:`.compiled`); the rest is linear in the variables (with the durations as
         parameters). The constraint Jacobian and the Lagrangian Hessian are assembled from the
         per-sample compiled derivatives (samples share no variable, so the nonlinear Hessian is
         block diagonal) and handed to Ipopt as ``jac_g`` / ``hess_lag``: no expansion of the
@@ -729,7 +729,7 @@ class StepSynthesizer:
     def _other_corner_points(self, q_joints: np.ndarray, root: Side) -> np.ndarray:
         import pinocchio as pin
 
-        from .primitive import rooted_base_state
+        from ..motion.primitive import rooted_base_state
 
         b = self.biped
         qf, _, _ = rooted_base_state(b, root, q_joints, np.zeros(b.n_joints), np.zeros(b.n_joints))

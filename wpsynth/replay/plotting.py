@@ -1,6 +1,6 @@
 """Report-style figures of a walking primitive (matplotlib, no display needed).
 
-Every function takes a :class:`~wpsynth.primitive.Primitive`, its :class:`~wpsynth.robot.Biped`
+Every function takes a :class:`~..motion.primitive.Primitive`, its :class:`~..model.robot.Biped`
 and the samples of :meth:`Primitive.sample` (or of the HDF5 ``samples`` group) and returns a new
 :class:`matplotlib.figure.Figure`; nothing is shown and nothing is registered with pyplot, so a
 figure is freed when its last reference goes away (:func:`save_primitive_figures` writes PNGs).
@@ -31,9 +31,9 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the "3d" projection)
 
-from .primitive import Primitive
-from .robot import Biped, Side
-from .support import ConvexPolygon, convex_hull
+from ..model.robot import Biped, Side
+from ..model.support import ConvexPolygon, convex_hull
+from ..motion.primitive import Primitive
 
 __all__ = [
     "PHASE_COLORS",
@@ -514,7 +514,7 @@ def plot_gait_path(
     x(t) and y(t) of ZMP and FCoM with the primitive joins marked.
 
     ``samples``, ``footsteps`` and ``sequence`` are the datasets of ``/gaits/<name>`` (see
-    :func:`wpsynth.gait.read_gait`).
+    :func:`wpsynth.walk.gait.read_gait`).
     """
     fig = Figure(figsize=(12, 8), layout="constrained")
     gs = fig.add_gridspec(3, 1, height_ratios=[1.3, 1, 1])

@@ -29,10 +29,10 @@ from typing import Any
 import h5py
 import numpy as np
 
-from .errors import DatabaseError
-from .primitive import PhaseContact, Primitive
-from .robot import Biped, Side
-from .trajectory import PiecewiseBezier
+from ..errors import DatabaseError
+from ..model.robot import Biped, Side
+from ..model.trajectory import PiecewiseBezier
+from ..motion.primitive import PhaseContact, Primitive
 
 FORMAT = "wpsynth.primitives"
 FORMAT_VERSION = 1
@@ -260,7 +260,7 @@ def _prepare(biped: Biped, prim: Primitive, samples: Mapping, report: Any) -> _P
         verification = json.dumps(_report_dict(report), default=_json_default, sort_keys=True)
     except (TypeError, ValueError) as exc:
         raise DatabaseError(f"primitive {name!r}: report is not JSON serialisable: {exc}") from exc
-    from . import __version__
+    from .._version import __version__
 
     attrs: dict[str, Any] = {
         "kind": prim.kind.value if isinstance(prim.kind, Enum) else str(prim.kind),
@@ -309,7 +309,7 @@ def _write_dataset(
 
 
 def _write_root(f: h5py.File) -> None:
-    from . import __version__
+    from .._version import __version__
 
     f.attrs["format"] = FORMAT
     f.attrs["format_version"] = np.int64(FORMAT_VERSION)
@@ -528,7 +528,7 @@ def write_primitives(
     with atomic_replace(path, copy_existing=exists) as tmp:
         with h5py.File(tmp, "a" if exists else "w", libver=LIBVER) as f:
             if exists:
-                from . import __version__
+                from .._version import __version__
 
                 f.attrs["wpsynth_version"] = __version__
             else:
@@ -745,12 +745,6 @@ class PrimitiveDatabase:
     def successors(self, name: str) -> list[PrimitiveEntry]:
         """The primitives that may follow ``name``: their start flag is its end flag."""
         return self.filter(start_flag=self.entry(name).end_flag)
-
-    def flag_graph(self):  # -> wpsynth.planner.FlagGraph (imported lazily: no cycle)
-        """The flag graph of the stored primitives (:class:`wpsynth.planner.FlagGraph`)."""
-        from .planner import FlagGraph
-
-        return FlagGraph(self.entries())
 
     def spec_hashes(self) -> dict[str, str]:
         """Primitive name -> hash of the specification it was solved from."""

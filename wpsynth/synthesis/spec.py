@@ -32,11 +32,11 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
-from .errors import SpecError
-from .robot import Side
+from ..errors import SpecError
+from ..model.robot import Side
 
 MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase chain
-#: Version of the NLP formulation (wpsynth.synthesis), part of every spec hash: bump it when a
+#: Version of the NLP formulation (wpsynth.synthesis.nlp), part of every spec hash: bump it when a
 #: change alters solutions, so that a resumed ``wpsynth build`` re-solves stored entries.
 #: 2: mid-swing is a sample of every swing phase (the clearance holds exactly there).
 FORMULATION_VERSION = 2

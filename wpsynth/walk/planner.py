@@ -1,17 +1,10 @@
 """Step-sequence planning over the flag graph of a primitive database (report §1.3, §4.2.1).
 
-The **flag graph** has the boundary posture classes (flags, :mod:`wpsynth.flags`) as nodes and
-the stored primitives as edges (start flag -> end flag). Two primitives may follow each other
-exactly when the end flag of one is the start flag of the other.
-
-**Advance.** Every primitive moves at most one foot (its non-root foot). From the flags alone
-the forward position of that foot relative to the root foot is known at both ends (``+dx`` when
-it is the front foot, ``-dx`` when it is the rear one, ``0`` at ``stand``), so its forward
-displacement is ``advance = x_end - x_start`` (a step of length L: ``L/2 - (-L/2) = L``; a start
-or stop: ``L/2``; a ZMP shift: 0). A walk from ``stand`` to ``stand`` moves both feet by the
-same amount, so the *distance* walked (forward displacement of the feet from the first standing
-posture to the last) is half the sum of the advances: with a start of L, k steps of L and a
-stop, ``D = (k + 1) L / 2``.
+The **flag graph** (:mod:`..library.graph`) has the flags as nodes and the stored primitives
+as edges, each with its *advance*, the forward displacement of the foot it moves. A walk from
+``stand`` to ``stand`` moves both feet by the same amount, so the *distance* walked (forward
+displacement of the feet from the first standing posture to the last) is half the sum of the
+advances: with a start of L, k steps of L and a stop, ``D = (k + 1) L / 2``.
 
 **Search.** The walk is planned as a shortest path over states (flag, accumulated advance).
 Advances are integers in units of the greatest common divisor of all advances of the library
@@ -43,132 +36,15 @@ from __future__ import annotations
 
 import math
 import time
-from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .database import PrimitiveDatabase, PrimitiveEntry
-from .errors import WpsynthError
-from .flags import RESOLUTION, PostureFlag, Weight
-from .robot import Side
-
-
-class PlanningError(WpsynthError):
-    """No walk satisfies the request with this library."""
-
-
-def relative_x(flag: PostureFlag, root: Side) -> float:
-    """Forward position [m] of the non-root foot relative to the ``root`` foot at ``flag``."""
-    if flag.front is None:
-        return 0.0
-    return flag.dx if flag.front is not root else -flag.dx
-
-
-def advance(entry: PrimitiveEntry) -> float:
-    """Forward displacement [m] of the foot that primitive ``entry`` moves (see module doc)."""
-    a = PostureFlag.parse(entry.start_flag)
-    b = PostureFlag.parse(entry.end_flag)
-    return relative_x(b, entry.stance) - relative_x(a, entry.stance)
-
-
-def gait_length(flag: PostureFlag) -> float | None:
-    """Step length L [m] of the cyclic gait a double-support flag belongs to (2 dx)."""
-    return None if flag.front is None else 2.0 * flag.dx
-
-
-@dataclass(frozen=True)
-class Edge:
-    """A primitive as an edge of the flag graph."""
-
-    name: str
-    kind: str
-    start: str
-    end: str
-    stance: Side
-    advance: float  # [m]
-    energy: float  # [J]
-    duration: float  # [s]
-
-
-class FlagGraph:
-    """The flag graph of a set of primitives (see the module docstring).
-
-    Attributes
-    ----------
-    edges: Every primitive, by name.
-    out_edges: Flag -> primitives starting there.
-    in_edges: Flag -> primitives ending there.
-    """
-
-    def __init__(self, entries: Iterable[PrimitiveEntry]) -> None:
-        self.edges: dict[str, Edge] = {}
-        self.out_edges: dict[str, list[Edge]] = defaultdict(list)
-        self.in_edges: dict[str, list[Edge]] = defaultdict(list)
-        for e in entries:
-            edge = Edge(
-                e.name,
-                e.kind,
-                e.start_flag,
-                e.end_flag,
-                e.stance,
-                advance(e),
-                e.mechanical_energy,
-                e.duration,
-            )
-            self.edges[e.name] = edge
-            self.out_edges[e.start_flag].append(edge)
-            self.in_edges[e.end_flag].append(edge)
-        for lst in (*self.out_edges.values(), *self.in_edges.values()):
-            lst.sort(key=lambda x: x.name)
-
-    @classmethod
-    def from_database(cls, db: PrimitiveDatabase) -> FlagGraph:
-        """The flag graph of every primitive stored in ``db``."""
-        return cls(db.entry(n) for n in db.names())
-
-    @property
-    def flags(self) -> list[str]:
-        """Every flag (node), sorted."""
-        return sorted(set(self.out_edges) | set(self.in_edges))
-
-    def stand_flags(self) -> list[str]:
-        """The ``stand`` flags of the graph."""
-        return [f for f in self.flags if PostureFlag.parse(f).is_stand]
-
-    def successors(self, name: str) -> list[Edge]:
-        """Primitives that may follow primitive ``name`` (start flag = its end flag)."""
-        if name not in self.edges:
-            raise PlanningError(f"no primitive {name!r} in the flag graph")
-        return list(self.out_edges.get(self.edges[name].end, []))
-
-    def predecessors(self, name: str) -> list[Edge]:
-        """Primitives that may precede primitive ``name``."""
-        if name not in self.edges:
-            raise PlanningError(f"no primitive {name!r} in the flag graph")
-        return list(self.in_edges.get(self.edges[name].start, []))
-
-    def filter(
-        self, kind: str | None = None, start: str | None = None, end: str | None = None
-    ) -> list[Edge]:
-        """Primitives of a kind and/or with a given start or end flag."""
-        return [
-            e
-            for e in self.edges.values()
-            if (kind is None or e.kind == kind)
-            and (start is None or e.start == start)
-            and (end is None or e.end == end)
-        ]
-
-    def lengths(self) -> list[float]:
-        """Step lengths [m] of the gaits present (from the double-support flags)."""
-        out = set()
-        for f in self.flags:
-            L = gait_length(PostureFlag.parse(f))
-            if L is not None:
-                out.add(round(L, 4))
-        return sorted(out)
+from ..errors import PlanningError
+from ..library.graph import Edge, FlagGraph, gait_length
+from ..model.robot import Side
+from ..motion.flags import RESOLUTION, PostureFlag, Weight
 
 
 @dataclass
@@ -525,92 +401,3 @@ def _make_plan(graph: FlagGraph, seq: list[str], requested: float | None, dt: fl
         step_lengths=lengths,
         plan_time=dt,
     )
-
-
-def flag_entry(
-    name: str,
-    kind: str,
-    stance: Side,
-    start: PostureFlag,
-    end: PostureFlag,
-    energy: float,
-    duration: float = 1.0,
-) -> PrimitiveEntry:
-    """A primitive known by its flags only (no trajectory): for planning what-ifs and tests."""
-    return PrimitiveEntry(
-        name=name,
-        kind=kind,
-        start_flag=str(start),
-        end_flag=str(end),
-        stance=stance,
-        duration=duration,
-        mechanical_energy=energy,
-        min_zmp_margin=float("nan"),
-        solver_status="",
-        iterations=-1,
-        spec_hash="",
-        mirrored_from=None,
-        verified=False,
-        positive_work=float("nan"),
-        cost_of_transport=float("nan"),
-        solve_time=float("nan"),
-        build_time=float("nan"),
-        phase_names=(),
-        phase_times=(0.0, duration),
-    )
-
-
-def flags_only_library(
-    lengths: Sequence[float],
-    track_width: float = 0.16,
-    transitions: bool = True,
-    energy=None,
-) -> list[PrimitiveEntry]:
-    """Entries shaped like the default library, both feet: start, ZMP shift, step and stop at
-    every length and transitions between neighbouring lengths. ``energy(kind, L, L2=None)``
-    gives each one's energy [J] (default ``1 + L``, transitions 0.3 J more).
-    """
-    energy = energy or (lambda kind, L, L2=None: 1.0 + L + (0.3 if kind == "transition" else 0))
-    stand = PostureFlag(track_width)
-
-    def ds(front: Side, L: float, weight: Weight) -> PostureFlag:
-        return PostureFlag(track_width, front, L / 2, weight)
-
-    out = []
-    for s in Side:
-        o = s.other
-        for i, L in enumerate(lengths):
-            rear, front = ds(o, L, Weight.REAR), ds(o, L, Weight.FRONT)
-            # start (root s): o makes the half step, ending in front with the weight rear, on s
-            out.append(
-                flag_entry(f"start_{o.value}_{L}", "start", s, stand, rear, energy("start", L))
-            )
-            out.append(
-                flag_entry(
-                    f"shift_to_{o.value}_{L}", "zmp_shift", o, rear, front, energy("zmp_shift", L)
-                )
-            )
-            # from o in front carrying the weight: s steps past it, or comes beside it
-            out.append(
-                flag_entry(
-                    f"step_{s.value}_{L}",
-                    "step",
-                    o,
-                    front,
-                    ds(s, L, Weight.REAR),
-                    energy("step", L),
-                )
-            )
-            out.append(
-                flag_entry(f"stop_{s.value}_{L}", "stop", o, front, stand, energy("stop", L))
-            )
-            for j in (i - 1, i + 1) if transitions else ():
-                if 0 <= j < len(lengths):
-                    L2 = lengths[j]
-                    out.append(
-                        flag_entry(
-                            f"transition_{s.value}_{L}_to_{L2}", "transition", o, front,
-                            ds(s, L2, Weight.REAR), energy("transition", L, L2),
-                        )
-                    )  # fmt: skip
-    return out

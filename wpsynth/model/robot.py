@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import SpecError
+from ..errors import SpecError
 
 ERD_PREFIX = "example-robot-data:"
 
@@ -90,7 +90,7 @@ class FootGeometry:
         """Sole corners (4x2, counter-clockwise, in the sole frame) of the foot on ``side``.
 
         Order: heel-right, toe-right, toe-left, heel-left (so indices 1, 2 are the toe edge and
-        3, 0 the heel edge), see :func:`wpsynth.support.sole_vertices`.
+        3, 0 the heel edge), see :func:`wpsynth.model.support.sole_vertices`.
         """
         from .support import sole_vertices
 
@@ -107,8 +107,8 @@ class FootGeometry:
         return self.inner + self.outer
 
 
-TOE_VERTICES = (1, 2)  # = wpsynth.support.TOE
-HEEL_VERTICES = (3, 0)  # = wpsynth.support.HEEL
+TOE_VERTICES = (1, 2)  # = wpsynth.model.support.TOE
+HEEL_VERTICES = (3, 0)  # = wpsynth.model.support.HEEL
 
 
 @dataclass(frozen=True)

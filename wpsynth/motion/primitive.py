@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .robot import Biped, Side
-from .trajectory import PiecewiseBezier
+from ..model.robot import Biped, Side
+from ..model.trajectory import PiecewiseBezier
 
 GRAVITY_AXIS = 2
 
@@ -56,10 +56,10 @@ class Primitive:
     other_forces: Per phase, Bezier coefficients ((d+1) x 3k) of the world forces [N] at the
         other foot's contact corners (None where it has none).
     contacts: Per phase contact description.
-    start_flag, end_flag: Boundary posture classes (strings, see :mod:`wpsynth.flags`).
+    start_flag, end_flag: Boundary posture classes (strings, see :mod:`wpsynth.motion.flags`).
     spec_text, spec_hash: The specification it was solved from.
     stats: Solver statistics (status, iterations, build_time, solve_time, objective...).
-    verification: Report of the dense verifier (filled by :func:`wpsynth.verify.verify`).
+    verification: Report of the dense verifier (filled by :func:`wpsynth.check.verify.verify`).
     """
 
     name: str
@@ -130,7 +130,7 @@ def rooted_base_state(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pinocchio (q, v, a) with the ``root`` sole frame fixed at the world origin, flat.
 
-    Numeric counterpart of :meth:`wpsynth.dynamics.SymbolicBiped.stance_rooted`.
+    Numeric counterpart of :meth:`wpsynth.model.dynamics.SymbolicBiped.stance_rooted`.
     """
     m, d = biped.model, biped.data
     fid = biped.sole_frame_ids[root]

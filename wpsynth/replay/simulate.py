@@ -6,7 +6,7 @@ independent rigid-body simulator with compliant, frictional contacts and joint t
 at the URDF efforts, and what the floor does is measured.
 
 Model (:func:`mjcf_from_biped`). The MJCF is generated from the *reduced* pinocchio model of the
-:class:`~wpsynth.robot.Biped` (body tree, joint placements and axes, inertias): the joints that
+:class:`~..model.robot.Biped` (body tree, joint placements and axes, inertias): the joints that
 the robot file locks (Talos' arms, torso, head) were merged into their parent bodies by
 ``pinocchio.buildReducedModel`` and so are welded at their locked positions with no DoF. The
 base is a free joint; URDF meshes are ignored. The only collision geometry is one box per foot
@@ -92,9 +92,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import WpsynthError
-from .robot import Biped, Side
-from .support import convex_hull
+from ..errors import SimulationError
+from ..model.robot import Biped, Side
+from ..model.support import convex_hull
 
 __all__ = [
     "Criterion",
@@ -140,10 +140,6 @@ REQUIRED_SAMPLES = (
     "zmp",
     "com",
 )
-
-
-class SimulationError(WpsynthError):
-    """Samples unusable for a replay, or the MuJoCo model cannot be built."""
 
 
 @dataclass(frozen=True)
@@ -772,7 +768,7 @@ def replay(
     Parameters
     ----------
     biped
-        The robot (e.g. :func:`wpsynth.robot.load_robot_from_file`).
+        The robot (e.g. :func:`wpsynth.model.robot.load_robot_from_file`).
     samples
         Datasets of an HDF5 ``samples`` group (primitive or gait), see ``docs/format.md``.
     name
@@ -1222,7 +1218,7 @@ def select_runs(
     file has one, else every primitive. Unknown names are a :class:`SimulationError` naming the
     file; an unreadable or foreign file a :class:`~wpsynth.errors.DatabaseError`.
     """
-    from .database import open_database
+    from ..library.database import open_database
 
     with open_database(path) as db:
         have = db.names()
@@ -1248,7 +1244,7 @@ def run_samples(path: str | Path, kind: str, name: str) -> dict[str, np.ndarray]
     """The samples of a primitive or gait of :func:`select_runs`."""
     if kind == "gait":
         return read_gait_samples(path, name)
-    from .database import open_database
+    from ..library.database import open_database
 
     with open_database(path) as db:
         return db.samples(name)

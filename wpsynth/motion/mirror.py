@@ -13,10 +13,10 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..model.robot import Biped, Side
+from ..model.trajectory import PiecewiseBezier
 from .flags import PostureFlag
 from .primitive import PhaseContact, Primitive
-from .robot import Biped, Side
-from .trajectory import PiecewiseBezier
 
 _SIDE_WORDS = {"left": "right", "right": "left"}
 

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .errors import SpecError
-from .spec import PrimitiveKind, StepSpec, load_spec, parse_spec
+from ..errors import SpecError
+from ..synthesis.spec import PrimitiveKind, StepSpec, load_spec, parse_spec
 
 SAMPLE_DT = 0.005  # [s]
 
@@ -117,8 +117,8 @@ _SYNTH: dict[str, Any] = {}
 
 
 def _synthesizer(spec: StepSpec):
-    from .robot import load_robot
-    from .synthesis import StepSynthesizer
+    from ..model.robot import load_robot
+    from ..synthesis.nlp import StepSynthesizer
 
     key = str(spec.robot_path)
     if key not in _SYNTH:
@@ -154,13 +154,13 @@ def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, A
     in a worker process, so that the driver only checks and writes).
 
     Returns one record per candidate: ``prim``, ``samples``, ``report`` (a
-    :class:`~wpsynth.verify.VerificationReport`, None if the solve failed), ``joins`` (it
+    :class:`~wpsynth.check.verify.VerificationReport`, None if the solve failed), ``joins`` (it
     starts and ends at its flags' cached postures) and ``stats`` (solver statistics). A mirror
     image of an asymmetric robot that fails verification or does not join is re-solved here,
     started from the mirror image's joint trajectory.
     """
-    from .mirror import mirror_primitive
-    from .verify import verify
+    from ..check.verify import verify
+    from ..motion.mirror import mirror_primitive
 
     spec = parse_spec(text, path)
     prim, st = solve_in_worker(text, path)
@@ -249,9 +249,9 @@ def build_library(
     log: Callable[[str], None] | None = None,
 ) -> list[BuildRow]:
     """Build (or resume) the database of a robot folder; returns the summary rows."""
+    from ..model.robot import load_robot
+    from ..motion.mirror import mirror_name
     from .database import open_database, write_primitives
-    from .mirror import mirror_name
-    from .robot import load_robot
 
     log = log or (lambda m: print(m, file=sys.stderr, flush=True))
     specs = folder_specs(folder)
@@ -262,7 +262,7 @@ def build_library(
         with open_database(out) as db:
             done = db.spec_hashes()
     biped = load_robot(specs[0].robot_path)
-    from .postures import PostureSolver
+    from ..synthesis.postures import PostureSolver
 
     postures = PostureSolver(biped)
     rows: list[BuildRow] = []
@@ -281,7 +281,7 @@ def build_library(
         f"solving {n_total} on {'dask ' + scheduler if scheduler else f'{workers} processes'}"
     )
     # compile the per-sample functions once, here, before the workers load them
-    from .synthesis import LAYOUTS, StepSynthesizer, sample_kinds
+    from ..synthesis.nlp import LAYOUTS, StepSynthesizer, sample_kinds
 
     kinds = [kind for spec in todo for kind in sample_kinds(spec)]
     t_compile = StepSynthesizer(biped, postures).compiled.ensure(kinds)
@@ -346,7 +346,7 @@ def specs_to_mirror(specs: Iterable[StepSpec]) -> set[str]:
     specification of the mirror image's name is given explicitly (that one is solved instead,
     so two entries never compete for one name).
     """
-    from .mirror import mirror_name
+    from ..motion.mirror import mirror_name
 
     specs = list(specs)
     explicit = {s.name for s in specs}
@@ -364,7 +364,7 @@ def _joins_postures(prim, biped, postures) -> bool:
     """Whether the primitive starts and ends at its flags' cached postures (to 1e-9)."""
     import numpy as np
 
-    from .flags import PostureFlag
+    from ..motion.flags import PostureFlag
 
     for t, flag in ((0.0, prim.start_flag), (prim.duration, prim.end_flag)):
         q = postures.posture(PostureFlag.parse(flag)).q_joints

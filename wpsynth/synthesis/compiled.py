@@ -24,7 +24,7 @@ The cache lives in ``<cache_dir()>/compiled/<prefix>-<key>/`` (``$WPSYNTH_COMPIL
 instead of ``<cache_dir()>/compiled`` if set): ``eval.so``, ``jac.so``, ``hess.so`` and
 ``manifest.json``. The key hashes everything the code depends on: the robot model (URDF
 text, joints, locked joints, foot geometry, friction, mass, gravity), this module's and
-:mod:`wpsynth.dynamics`' source, the CasADi version, the compiler's version and flags. A
+:mod:`wpsynth.model.dynamics`' source, the CasADi version, the compiler's version and flags. A
 library is compiled in a private temporary folder that is renamed into place atomically (a
 concurrent compile of the same key loses the rename and uses the winner's; an advisory lock
 makes a second compiler wait for the first). Before a library is loaded its SHA-256 is
@@ -52,9 +52,10 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .dynamics import SymbolicBiped
-from .errors import WpsynthError
-from .robot import Biped, Side
+from ..errors import WpsynthError
+from ..model.dynamics import SymbolicBiped
+from ..model.robot import Biped, Side
+from ..motion.primitive import pyramid_edges
 
 CODEGEN_VERSION = 1
 COP_INSET = 0.004  # [m] root-foot corner forces act this far inside the sole edges
@@ -135,12 +136,6 @@ class SampleLayout:
     def ng(self) -> int:
         """Length of ``g``."""
         return 6 + 3 * self.n + N_HALFSPACES + 12
-
-
-def pyramid_edges(mu: float) -> np.ndarray:
-    """Edges (3 x 4, unit vertical component) of the friction pyramid inscribed in the cone."""
-    m = mu / np.sqrt(2.0)
-    return np.array([[m, -m, m, -m], [m, m, -m, -m], [1.0, 1.0, 1.0, 1.0]])
 
 
 def root_corners(biped: Biped, root: Side) -> np.ndarray:
@@ -287,8 +282,8 @@ def compiler_version() -> str:
 def _source_digest() -> str:
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for name in ("compiled.py", "dynamics.py"):
-        h.update((here / name).read_bytes())
+    for path in (here / "compiled.py", here.parent / "model" / "dynamics.py"):
+        h.update(path.read_bytes())
     return h.hexdigest()
 
 

@@ -8,7 +8,7 @@ floor z = 0); after each primitive the pose of the foot it moved becomes ``M_i *
 stored joints). Before a primitive is placed, ``M_i * T_i(0)`` must equal the pose the other foot
 already has (1e-6 m / 1e-6 rad), otherwise the sequence is refused.
 
-**World samples.** A primitive's samples (:func:`wpsynth.primitive.sample_at`) are mapped with
+**World samples.** A primitive's samples (:func:`..motion.primitive.sample_at`) are mapped with
 ``M = (R, o)``: positions ``R p + o``, orientations ``R · Q``, velocities and accelerations
 ``R v``, the ZMP as a point of the floor, and the contact wrenches ``f' = R f``,
 ``m' = R m + o × f'`` (moments about the world origin).
@@ -44,23 +44,7 @@ import h5py
 import numpy as np
 import pinocchio as pin
 
-from .database import (
-    LIBVER,
-    SAMPLE_FIELDS,
-    PrimitiveDatabase,
-    _one_line,
-    _write_dataset,
-    _write_robot,
-    _write_root,
-    atomic_replace,
-    open_database,
-)
-from .errors import WpsynthError
-from .planner import Plan
-from .primitive import Primitive, rooted_base_state, sample_at
-from .robot import Biped, Side
-from .support import convex_hull
-from .verify import (
+from ..check.verify import (
     COM_ERROR_MAX,
     FRICTION_SLACK,
     MM,
@@ -78,6 +62,22 @@ from .verify import (
     _add,
     _result,
 )
+from ..errors import GaitError
+from ..library.database import (
+    LIBVER,
+    SAMPLE_FIELDS,
+    PrimitiveDatabase,
+    _one_line,
+    _write_dataset,
+    _write_robot,
+    _write_root,
+    atomic_replace,
+    open_database,
+)
+from ..model.robot import Biped, Side
+from ..model.support import convex_hull
+from ..motion.primitive import Primitive, rooted_base_state, sample_at
+from .planner import Plan
 
 GAIT_DT = 0.005  # [s] the exported grid
 PLACEMENT_TOL = 1e-6  # [m], [rad]: the other foot is where the previous primitives left it
@@ -92,10 +92,6 @@ JOIN_A_MAX = 1e-4  # [rad/s^2]
 JOIN_TAU_MAX = 1e-3  # [N m]
 JOIN_WRENCH_MAX = 1e-3  # [N, N m]
 JOIN_BASE_MAX = 1e-6  # [m]
-
-
-class GaitError(WpsynthError):
-    """A primitive sequence that cannot be concatenated, or an unreadable gait file."""
 
 
 @dataclass(frozen=True)
@@ -377,7 +373,7 @@ def _swing_times(p: Primitive) -> tuple[float, float]:
 
 def build_gait(db: PrimitiveDatabase, plan: Plan | Sequence[str], name: str = "walk") -> Gait:
     """Place and concatenate the primitives of ``plan`` (a :class:`Plan` or a name list)."""
-    from .robot import load_robot_from_file
+    from ..model.robot import load_robot_from_file
 
     names = plan.names if isinstance(plan, Plan) else list(plan)
     biped = load_robot_from_file(db.path)
@@ -511,7 +507,7 @@ def _hull_margins(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """Signed margins of points (n x 2) in the convex hulls of per-sample point sets (n x m x 2)
     whose hull has the same vertex order as the first sample's (rigid feet move by < 1.5 mm).
     """
-    from .verify import _polygon_margins, _segment_margins
+    from ..check.verify import _polygon_margins, _segment_margins
 
     hull = convex_hull(P[0])
     order = [int(np.argmin(np.linalg.norm(P[0] - v, axis=1))) for v in hull.vertices]
@@ -649,7 +645,7 @@ def _write_gait_group(
     g.attrs["verification"] = json.dumps(report.to_dict(), sort_keys=True, default=float)
     g.attrs["dt"] = float(samples["t"][1] - samples["t"][0])
     g.attrs["notes"] = json.dumps(plan.notes if plan is not None else [])
-    from . import __version__
+    from .._version import __version__
 
     g.attrs["wpsynth_version"] = __version__
     s = g.create_group("samples")
@@ -773,7 +769,7 @@ def read_gait(path: str | Path, name: str | None = None, samples: bool = True) -
 
 def load_gait(path: str | Path, name: str | None = None) -> Gait:
     """Rebuild the :class:`Gait` of a gait file from its own ``/primitives`` and placements."""
-    from .robot import load_robot_from_file
+    from ..model.robot import load_robot_from_file
 
     gf = read_gait(path, name)
     biped = load_robot_from_file(path)

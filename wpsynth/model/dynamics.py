@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .errors import RobotModelError
+from ..errors import RobotModelError
 from .robot import Biped, Side
 
 Sym = ca.SX
@@ -135,7 +135,7 @@ class _Pass:
 
 
 class SymbolicBiped:
-    """CasADi functions of a :class:`~wpsynth.robot.Biped`'s floating-base model.
+    """CasADi functions of a :class:`~wpsynth.model.robot.Biped`'s floating-base model.
 
     Every ``*_fun`` builder returns a named ``ca.Function`` with named inputs and outputs.
     """

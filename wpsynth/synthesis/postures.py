@@ -24,10 +24,10 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .dynamics import SymbolicBiped
-from .errors import SynthesisFailed
-from .flags import PostureFlag, Weight
-from .robot import Biped, Side
+from ..errors import SynthesisFailed
+from ..model.dynamics import SymbolicBiped
+from ..model.robot import Biped, Side
+from ..motion.flags import PostureFlag, Weight
 
 LIMIT_MARGIN = 0.05  # [rad] kept from the position limits in boundary postures
 POSTURE_TOL = 1e-10
@@ -195,7 +195,7 @@ class PostureSolver:
         posture is that exact mirror image, so mirrored primitives join exactly; otherwise the
         flag gets its own solved posture.
         """
-        from .mirror import mirror_flag
+        from ..motion.mirror import mirror_flag
 
         if flag.front is None or flag.front is Side.LEFT:
             return None

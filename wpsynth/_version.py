@@ -1,0 +1,3 @@
+"""The package version (one definition; files record it)."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,1 @@
+"""Replaying and showing motions: the MuJoCo physics replay and the report-style figures."""
