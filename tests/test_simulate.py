@@ -11,7 +11,7 @@ import pytest
 from wpsynth.cli import main
 from wpsynth.library.database import write_primitives
 from wpsynth.model.robot import Biped, Side, load_robot_from_file
-from wpsynth.replay.simulate import (
+from wpsynth.replay import (
     SimulationParameters,
     build_sim_model,
     infer_contacts,

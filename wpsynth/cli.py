@@ -317,7 +317,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")  # headless OpenGL for MuJoCo's renderer
     from .errors import SimulationError
     from .model.robot import load_robot_from_file
-    from .replay.simulate import (
+    from .replay import (
         SimulationParameters,
         build_sim_model,
         replay,

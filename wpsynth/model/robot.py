@@ -48,6 +48,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import SpecError
+from .fields import number
 
 ERD_PREFIX = "example-robot-data:"
 
@@ -182,21 +183,10 @@ def _resolve_urdf(path: Path, value: str) -> Path:
     return p
 
 
-def _float(path: Path, fld: str, value: Any, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SpecError(path, fld, f"expected a number, got {value!r}")
-    v = float(value)
-    if not np.isfinite(v):
-        raise SpecError(path, fld, f"must be finite, got {v}")
-    if positive and v <= 0.0:
-        raise SpecError(path, fld, f"must be > 0, got {v}")
-    return v
-
-
 def _triple(path: Path, fld: str, value: Any) -> tuple[float, float, float]:
     if not isinstance(value, list) or len(value) != 3:
         raise SpecError(path, fld, f"expected a list of 3 numbers, got {value!r}")
-    return tuple(_float(path, f"{fld}[{i}]", v) for i, v in enumerate(value))  # type: ignore[return-value]
+    return tuple(number(path, f"{fld}[{i}]", v) for i, v in enumerate(value))  # type: ignore[return-value]
 
 
 def _table(path: Path, data: dict, key: str, required: bool = True) -> dict:
@@ -230,7 +220,7 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
     if not isinstance(urdf, str) or not urdf:
         raise SpecError(path, "urdf", "expected a path string")
     urdf_path = _resolve_urdf(path, urdf)
-    friction = _float(path, "friction", data.get("friction", None), positive=True)
+    friction = number(path, "friction", data.get("friction", None), 0.0, lo_open=True)
 
     soles_t = _table(path, data, "soles")
     soles: dict[Side, SoleSpec] = {}
@@ -255,12 +245,12 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
     foot_t = _table(path, data, "foot")
     foot = FootGeometry(
         **{
-            k: _float(path, f"foot.{k}", foot_t.get(k), positive=True)
+            k: number(path, f"foot.{k}", foot_t.get(k), 0.0, lo_open=True)
             for k in ("toe", "heel", "inner", "outer")
         }
     )
     locked = {
-        str(k): _float(path, f"locked.{k}", v)
+        str(k): number(path, f"locked.{k}", v)
         for k, v in _table(path, data, "locked", required=False).items()
     }
     mirror: dict[str, tuple[str, int]] = {}
@@ -274,7 +264,7 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
             raise SpecError(path, f"mirror.{k}", f"expected [joint_name, 1 or -1], got {v!r}")
         mirror[str(k)] = (v[0], int(v[1]))
     nominal = {
-        str(k): _float(path, f"nominal.{k}", v)
+        str(k): number(path, f"nominal.{k}", v)
         for k, v in _table(path, data, "nominal", required=False).items()
     }
     limits: dict[str, LimitOverride] = {}
@@ -292,12 +282,14 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
             pv = v["position"]
             if not isinstance(pv, list) or len(pv) != 2:
                 raise SpecError(path, f"{fld}.position", "expected [lower, upper]")
-            lo, hi = (_float(path, f"{fld}.position", x) for x in pv)
+            lo, hi = (number(path, f"{fld}.position", x) for x in pv)
             if not lo < hi:
                 raise SpecError(path, f"{fld}.position", f"lower {lo} must be < upper {hi}")
             pos = (lo, hi)
-        vel = _float(path, f"{fld}.velocity", v["velocity"], True) if "velocity" in v else None
-        eff = _float(path, f"{fld}.effort", v["effort"], True) if "effort" in v else None
+        vel, eff = (
+            number(path, f"{fld}.{key}", v[key], 0.0, lo_open=True) if key in v else None
+            for key in ("velocity", "effort")
+        )
         limits[str(k)] = LimitOverride(position=pos, velocity=vel, effort=eff)
     return RobotSpec(
         path=path,
@@ -313,7 +305,8 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
     )
 
 
-def _fmt(x: float) -> str:
+def xml_float(x: float) -> str:
+    """A float as URDF/MJCF attribute text, exactly (``repr``)."""
     return repr(float(x))
 
 
@@ -343,7 +336,10 @@ def prepare_urdf(spec: RobotSpec) -> str:
         ET.SubElement(j, "parent", link=sole.parent)
         ET.SubElement(j, "child", link=sole.frame)
         ET.SubElement(
-            j, "origin", xyz=" ".join(map(_fmt, sole.xyz)), rpy=" ".join(map(_fmt, sole.rpy))
+            j,
+            "origin",
+            xyz=" ".join(map(xml_float, sole.xyz)),
+            rpy=" ".join(map(xml_float, sole.rpy)),
         )
         links.add(sole.frame)
     for jname, lim in spec.limits.items():
@@ -354,12 +350,12 @@ def prepare_urdf(spec: RobotSpec) -> str:
         if le is None:
             le = ET.SubElement(el, "limit")
         if lim.position is not None:
-            le.set("lower", _fmt(lim.position[0]))
-            le.set("upper", _fmt(lim.position[1]))
+            le.set("lower", xml_float(lim.position[0]))
+            le.set("upper", xml_float(lim.position[1]))
         if lim.velocity is not None:
-            le.set("velocity", _fmt(lim.velocity))
+            le.set("velocity", xml_float(lim.velocity))
         if lim.effort is not None:
-            le.set("effort", _fmt(lim.effort))
+            le.set("effort", xml_float(lim.effort))
     return ET.tostring(root, encoding="unicode")
 
 

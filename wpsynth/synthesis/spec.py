@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SpecError
+from ..model.fields import integer, number
 from ..model.robot import Side
 
 MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase chain
@@ -168,28 +169,6 @@ class StepSpec:
         return replace(self, **changes)
 
 
-def _num(path: Path, fld: str, v: Any, lo: float, hi: float, lo_open: bool = True) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise SpecError(
-            path, fld, f"expected a number in {'(' if lo_open else '['}{lo}, {hi}], got {v!r}"
-        )
-    x = float(v)
-    ok = (x > lo if lo_open else x >= lo) and x <= hi
-    if not ok:
-        raise SpecError(
-            path, fld, f"{x} is outside the allowed range {'(' if lo_open else '['}{lo}, {hi}]"
-        )
-    return x
-
-
-def _int(path: Path, fld: str, v: Any, lo: int, hi: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise SpecError(path, fld, f"expected an integer in [{lo}, {hi}], got {v!r}")
-    if not lo <= v <= hi:
-        raise SpecError(path, fld, f"{v} is outside the allowed range [{lo}, {hi}]")
-    return v
-
-
 def load_spec(path: str | Path) -> StepSpec:
     """Parse and validate a primitive specification file."""
     path = Path(path)
@@ -266,14 +245,18 @@ def parse_spec(text: str, path: str | Path) -> StepSpec:
     if swing not in ("left", "right"):
         raise SpecError(path, side_field, f"expected 'left' or 'right', got {swing!r}")
     if kind is PrimitiveKind.TRANSITION:
-        step_length = _num(path, "from_step_length", data.get("from_step_length"), 0.0, 2.0)
-        end_length = _num(path, "to_step_length", data.get("to_step_length"), 0.0, 2.0)
+        step_length = number(
+            path, "from_step_length", data.get("from_step_length"), 0.0, 2.0, lo_open=True
+        )
+        end_length = number(
+            path, "to_step_length", data.get("to_step_length"), 0.0, 2.0, lo_open=True
+        )
     else:
-        step_length = _num(path, "step_length", data.get("step_length"), 0.0, 2.0)
+        step_length = number(path, "step_length", data.get("step_length"), 0.0, 2.0, lo_open=True)
         end_length = step_length
-    track = _num(path, "track_width", data.get("track_width"), 0.0, 1.0)
-    clearance = _num(path, "clearance", data.get("clearance", 0.03), 0.0, 0.5)
-    margin = _num(path, "zmp_margin", data.get("zmp_margin", 0.01), 0.0, 0.2, lo_open=False)
+    track = number(path, "track_width", data.get("track_width"), 0.0, 1.0, lo_open=True)
+    clearance = number(path, "clearance", data.get("clearance", 0.03), 0.0, 0.5, lo_open=True)
+    margin = number(path, "zmp_margin", data.get("zmp_margin", 0.01), 0.0, 0.2)
     names = PHASES_OF[kind]
     ph = data.get("phases")
     if not isinstance(ph, dict):
@@ -285,20 +268,20 @@ def parse_spec(text: str, path: str | Path) -> StepSpec:
         if not isinstance(t, dict):
             raise SpecError(path, f"phases.{name}", "missing table (duration, degree, samples)")
         phases[name] = PhaseSpec(
-            duration=_num(path, f"phases.{name}.duration", t.get("duration"), 0.0, 10.0),
-            degree=_int(path, f"phases.{name}.degree", t.get("degree"), min_degree, 20),
-            samples=_int(path, f"phases.{name}.samples", t.get("samples"), 3, 200),
+            duration=number(
+                path, f"phases.{name}.duration", t.get("duration"), 0.0, 10.0, lo_open=True
+            ),
+            degree=integer(path, f"phases.{name}.degree", t.get("degree"), min_degree, 20),
+            samples=integer(path, f"phases.{name}.samples", t.get("samples"), 3, 200),
         )
     for name in ph:
         if name not in names:
             raise SpecError(path, f"phases.{name}", f"unknown phase (allowed: {names})")
     w = data.get("weights", {})
     weights = Weights(
-        power=_num(path, "weights.power", w.get("power", 1.0), 0.0, 1e6, lo_open=False),
-        acceleration=_num(
-            path, "weights.acceleration", w.get("acceleration", 1e-4), 0.0, 1e6, lo_open=False
-        ),
-        force=_num(path, "weights.force", w.get("force", 1e-7), 0.0, 1e6, lo_open=False),
+        power=number(path, "weights.power", w.get("power", 1.0), 0.0, 1e6),
+        acceleration=number(path, "weights.acceleration", w.get("acceleration", 1e-4), 0.0, 1e6),
+        force=number(path, "weights.force", w.get("force", 1e-7), 0.0, 1e6),
     )
     ipopt = data.get("ipopt", {})
     if not isinstance(ipopt, dict):

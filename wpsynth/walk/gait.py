@@ -720,6 +720,21 @@ def gait_names(path: str | Path) -> list[str]:
         return sorted(g.keys()) if g is not None else []
 
 
+def read_gait_samples(path: str | Path, name: str) -> dict[str, np.ndarray]:
+    """Only the datasets of ``/gaits/<name>/samples`` (a primitive's samples layout): what a
+    replay needs, also of a file that holds nothing else.
+    """
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        key = f"gaits/{name}/samples"
+        if key not in f:
+            have = ", ".join(sorted(f["gaits"].keys())) if "gaits" in f else "none"
+            raise GaitError(f"{path}: no gait {name!r} (have: {have})")
+        g = f[key]
+        return {k: np.asarray(g[k][()]) for k in g}
+
+
 def read_gait(path: str | Path, name: str | None = None, samples: bool = True) -> GaitFile:
     """Read gait ``name`` (default: the only one) of a gait file (``samples=False``: attributes,
     sequence and footsteps only).
@@ -796,6 +811,7 @@ __all__ = [
     "Segment",
     "build_gait",
     "gait_names",
+    "read_gait_samples",
     "load_gait",
     "read_gait",
     "to_world",

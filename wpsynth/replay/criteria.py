@@ -1,0 +1,362 @@
+"""What a replay must show: the contacts the stored motion expects and the pass criteria.
+
+Contacts the motion expects are read off the samples themselves (so a concatenated gait, whose
+world frame is not a sole, works as well as a primitive): a stored sole corner is *in contact*
+when its height (pinocchio forward kinematics of the stored configuration) is within 1 mm of the
+floor and its foot's stored normal force exceeds ``1e-3 m g``; a foot *should be flat* when all
+four of its corners are in contact ("flat-loaded").
+
+Measures and pass criteria (:class:`ReplayReport`, one :class:`Criterion` each):
+
+* ``base_tilt``: angle between the simulated base z axis and the vertical < 0.5 rad; and
+  ``base_height_drop``: (stored - simulated) base height / stored base height < 30 %
+  (either one ends the run early: the robot fell);
+* ``sole_lift``: highest corner of a flat-loaded sole <= 2 mm above the floor (up to 1 mm of it
+  may be the stored motion itself: a stored corner within 1 mm of the floor counts as down);
+* ``sole_slip``: largest horizontal displacement of a corner of a flat-loaded sole from where it
+  was when the sole became flat-loaded (landing or first load) <= 2 mm;
+* ``cop_outside_support``: distance of the measured total CoP (all contact forces of both soles,
+  ``mj_contactForce``) outside the stored support polygon (convex hull of the in-contact stored
+  corners) <= 1 mm. The contact wrench is averaged over 5 ms (the stored sample step) first: a
+  soft-contact solver drops a lightly loaded corner for single 0.5 ms steps when it rises by a
+  few micrometres, which makes the one-step CoP jump by centimetres without any effect on the
+  motion. Instants are skipped when the measured normal force is below 5 % of the weight (the
+  CoP is then ill-defined, e.g. during an impact bounce), within 10 ms of the start (the contact
+  forces build up from zero in the first steps) and within 10 ms of a change of the stored
+  contact set: at a switch the stored polygon jumps while the simulated contact set follows the
+  tracked feet continuously, a few ms early or late;
+* ``final_base_error``: distance between the simulated and stored base positions at the end
+  <= 10 mm.
+
+Informational measures without a limit (diagnosis): measured CoP vs stored ZMP and per-foot
+normal-force error (both on the CoP instants), base orientation error, joint tracking error,
+time the torques spend at the effort limit and the peak applied torque relative to the effort.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..model.robot import Biped, Side
+from ..model.support import convex_hull
+from .mjcf import SimulationParameters
+
+# pass limits
+MAX_TILT = 0.5  # [rad]
+MAX_HEIGHT_DROP = 0.30  # [1] fraction of the stored base height
+MAX_SOLE_LIFT = 2e-3  # [m]
+MAX_SOLE_SLIP = 2e-3  # [m]
+COP_SLACK = 1e-3  # [m]
+MAX_FINAL_BASE_ERROR = 10e-3  # [m]
+
+
+# -------------------------------------------------------------------------------------------------
+# stored contacts
+# -------------------------------------------------------------------------------------------------
+@dataclass
+class StoredContacts:
+    """The contacts a sampled motion expects, per sample (inferred from its kinematics and forces).
+
+    Attributes
+    ----------
+    corners: (N, 2, 4, 3) world positions of the sole corners (foot order left, right) [m].
+    in_contact: (N, 2, 4) corner within ``contact_height`` of the floor on a loaded foot.
+    loaded: (N, 2) stored normal force above ``load_fraction`` of the weight.
+    flat: (N, 2) all four corners of the foot in contact.
+    normal_force: (N, 2) stored fz per foot [N].
+    """
+
+    corners: np.ndarray
+    in_contact: np.ndarray
+    loaded: np.ndarray
+    flat: np.ndarray
+    normal_force: np.ndarray
+
+    def support_polygon(self, i: int):
+        """Convex hull of the in-contact corners at sample ``i`` (None if there are none)."""
+        pts = self.corners[i][self.in_contact[i]][:, :2]
+        return convex_hull(pts) if len(pts) else None
+
+    def switch_indices(self) -> np.ndarray:
+        """Samples at which the set of in-contact corners differs from the previous sample's."""
+        c = self.in_contact.reshape(len(self.in_contact), -1)
+        return np.flatnonzero(np.any(c[1:] != c[:-1], axis=1)) + 1
+
+
+FEET = (Side.LEFT, Side.RIGHT)
+
+
+def infer_contacts(
+    biped: Biped, samples: Mapping[str, np.ndarray], params: SimulationParameters | None = None
+) -> StoredContacts:
+    """Stored contact state of every sample, see the module docstring."""
+    p = params or SimulationParameters()
+    m, d = biped.model, biped.model.createData()
+    P, Q, J = samples["base_position"], samples["base_quaternion"], samples["joint_position"]
+    N = len(P)
+    corners = np.zeros((N, 2, 4, 3))
+    verts = {s: np.column_stack([biped.foot.vertices(s), np.zeros(4)]) for s in FEET}
+    for i in range(N):
+        q = biped.configuration(J[i], P[i], Q[i] / np.linalg.norm(Q[i]))
+        pin.framesForwardKinematics(m, d, q)
+        for k, s in enumerate(FEET):
+            oMs = d.oMf[biped.sole_frame_ids[s]]
+            corners[i, k] = verts[s] @ oMs.rotation.T + oMs.translation
+    fz = np.column_stack(
+        [
+            np.asarray(samples["contact_wrench_left"])[:, 2],
+            np.asarray(samples["contact_wrench_right"])[:, 2],
+        ]
+    )
+    loaded = fz > p.load_fraction * biped.mass * biped.gravity
+    in_contact = (np.abs(corners[..., 2]) <= p.contact_height) & loaded[:, :, None]
+    return StoredContacts(corners, in_contact, loaded, in_contact.all(axis=2), fz)
+
+
+# -------------------------------------------------------------------------------------------------
+# report
+# -------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Criterion:
+    """One measured quantity of a replay: its worst value, the limit and when it occurred.
+
+    Attributes
+    ----------
+    name: Identifier (``sole_slip``, ...).
+    worst: Worst value over the run (in ``unit``); NaN when never evaluated.
+    limit: Pass limit (worst <= limit), None for informational measures.
+    time: Time of the worst value [s] (NaN if none).
+    unit: Unit of ``worst`` and ``limit``.
+    description: What it measures.
+    """
+
+    name: str
+    worst: float
+    limit: float | None
+    time: float
+    unit: str
+    description: str
+
+    @property
+    def passed(self) -> bool:
+        """Within the limit (informational measures and never-evaluated ones always pass)."""
+        if self.limit is None or math.isnan(self.worst):
+            return True
+        return self.worst <= self.limit
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python form."""
+        return {
+            "name": self.name,
+            "worst": self.worst,
+            "limit": self.limit,
+            "time": self.time,
+            "unit": self.unit,
+            "passed": self.passed,
+            "description": self.description,
+        }
+
+
+@dataclass
+class ReplayTrace:
+    """Time series recorded during a replay (at every timestep, forces at the step's start).
+
+    Attributes
+    ----------
+    t: (K,) times [s].
+    qpos: (K, nq) MuJoCo positions.
+    base_position: (K, 3) simulated base origin [m].
+    base_tilt: (K,) angle of the base z axis from the vertical [rad].
+    corners: (K, 2, 4, 3) simulated sole corners (left, right) [m].
+    foot_force: (K, 2, 3) floor force on each foot, world frame [N].
+    foot_moment: (K, 2, 3) its moment about the world origin [N m].
+    foot_cop: (K, 2, 2) CoP of each foot (NaN when unloaded) [m], of the wrench averaged over
+        ``force_window``.
+    cop: (K, 2) CoP of the total ground reaction, likewise (NaN when unloaded) [m].
+    joint_error: (K, n) q_ref - q [rad].
+    torque: (K, n) applied (clamped) joint torques [N m].
+    saturated: (K, n) the PD + feed-forward command exceeded the effort limit.
+    """
+
+    t: np.ndarray
+    qpos: np.ndarray
+    base_position: np.ndarray
+    base_tilt: np.ndarray
+    corners: np.ndarray
+    foot_force: np.ndarray
+    foot_moment: np.ndarray
+    foot_cop: np.ndarray
+    cop: np.ndarray
+    joint_error: np.ndarray
+    torque: np.ndarray
+    saturated: np.ndarray
+
+
+# -------------------------------------------------------------------------------------------------
+# measures
+# -------------------------------------------------------------------------------------------------
+def _hermite(ts: np.ndarray, y: np.ndarray, dy: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Cubic Hermite interpolation of samples ``y`` with slopes ``dy`` at times ``t``."""
+    i = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(ts) - 2)
+    h = (ts[i + 1] - ts[i])[:, None]
+    s = ((t - ts[i]) / (ts[i + 1] - ts[i]))[:, None]
+    h00 = 2 * s**3 - 3 * s**2 + 1
+    h10 = s**3 - 2 * s**2 + s
+    h01 = -2 * s**3 + 3 * s**2
+    h11 = s**3 - s**2
+    return h00 * y[i] + h10 * h * dy[i] + h01 * y[i + 1] + h11 * h * dy[i + 1]
+
+
+def _linear(ts: np.ndarray, y: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.interp(t, ts, y[:, j]) for j in range(y.shape[1])])
+
+
+def _window_mean(x: np.ndarray, window: float, dt: float) -> np.ndarray:
+    """Centred moving average along the first axis over ``window`` [s] (ends: shorter)."""
+    n = max(1, int(round(window / dt)) // 2 * 2 + 1)
+    if n == 1 or len(x) < 2:
+        return x.copy()
+    c = np.cumsum(np.concatenate([np.zeros((1, *x.shape[1:])), x]), axis=0)
+    k = np.arange(len(x))
+    lo, hi = np.clip(k - n // 2, 0, len(x)), np.clip(k + n // 2 + 1, 0, len(x))
+    shape = (-1,) + (1,) * (x.ndim - 1)
+    return (c[hi] - c[lo]) / (hi - lo).reshape(shape)
+
+
+def _foot_cop(force: np.ndarray, moment: np.ndarray, min_fz: float) -> np.ndarray:
+    fz = force[..., 2]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cop = np.stack([-moment[..., 1] / fz, moment[..., 0] / fz], axis=-1)
+    cop[fz <= min_fz] = np.nan
+    return cop
+
+
+def _worst(values: np.ndarray, t: np.ndarray) -> tuple[float, float]:
+    ok = np.isfinite(values)
+    if not ok.any():
+        return math.nan, math.nan
+    i = int(np.nanargmax(np.where(ok, values, -np.inf)))
+    return float(values[i]), float(t[i])
+
+
+def _evaluate(
+    biped: Biped,
+    s: dict[str, np.ndarray],
+    ts: np.ndarray,
+    contacts: StoredContacts,
+    tr: ReplayTrace,
+    p: SimulationParameters,
+    fell: bool,
+) -> tuple[Criterion, ...]:
+    t = tr.t
+    weight = biped.mass * biped.gravity
+    # nearest stored sample (the grid need not be uniform)
+    idx = np.clip(np.searchsorted(ts, t), 0, len(ts) - 1)
+    prev = np.clip(idx - 1, 0, len(ts) - 1)
+    idx = np.where(np.abs(ts[prev] - t) < np.abs(ts[idx] - t), prev, idx)
+    crit: list[Criterion] = []
+    # falls
+    base_z = np.interp(t, ts, s["base_position"][:, 2])
+    drop = (base_z - tr.base_position[:, 2]) / base_z
+    w, wt = _worst(tr.base_tilt, t)
+    crit.append(Criterion("base_tilt", w, MAX_TILT, wt, "rad", "base z axis from vertical"))
+    w, wt = _worst(drop, t)
+    crit.append(
+        Criterion("base_height_drop", w, MAX_HEIGHT_DROP, wt, "1", "stored - sim base height, rel.")
+    )
+    # flat-loaded soles: lift and slip
+    lift = np.full(len(t), np.nan)
+    slip = np.full(len(t), np.nan)
+    for j in range(2):
+        flat = contacts.flat[idx, j]
+        ref = None
+        for k in range(len(t)):
+            if not flat[k]:
+                ref = None
+                continue
+            xy = tr.corners[k, j, :, :2]
+            if ref is None:
+                ref = xy.copy()
+            lift[k] = np.nanmax([lift[k], tr.corners[k, j, :, 2].max()])
+            sl = float(np.linalg.norm(xy - ref, axis=1).max())
+            slip[k] = np.nanmax([slip[k], sl])
+    w, wt = _worst(lift, t)
+    crit.append(
+        Criterion("sole_lift", w, MAX_SOLE_LIFT, wt, "m", "max corner height, flat-loaded sole")
+    )
+    w, wt = _worst(slip, t)
+    crit.append(Criterion("sole_slip", w, MAX_SOLE_SLIP, wt, "m", "corner drift since flat-loaded"))
+    # CoP in the stored support polygon
+    switches = np.concatenate([[0.0], ts[contacts.switch_indices()]])
+    near_switch = (
+        np.min(np.abs(t[:, None] - switches[None, :]), axis=1) <= p.switch_window
+        if len(switches)
+        else np.zeros(len(t), bool)
+    )
+    fz_avg = _window_mean(tr.foot_force[:, :, 2], p.force_window, p.timestep)
+    fz = fz_avg.sum(axis=1)
+    check = (fz > p.cop_min_force_fraction * weight) & ~near_switch & np.isfinite(tr.cop[:, 0])
+    outside = np.full(len(t), np.nan)
+    hulls: dict[int, Any] = {}
+    for k in np.flatnonzero(check):
+        i = int(idx[k])
+        if i not in hulls:
+            hulls[i] = contacts.support_polygon(i)
+        h = hulls[i]
+        if h is not None:
+            outside[k] = -h.margin(tr.cop[k])
+    w, wt = _worst(outside, t)
+    crit.append(
+        Criterion(
+            "cop_outside_support", w, COP_SLACK, wt, "m", "measured CoP outside stored polygon"
+        )
+    )
+    # final base position
+    if fell:
+        err, te = math.inf, float(t[-1])
+    else:
+        err = float(np.linalg.norm(tr.base_position[-1] - s["base_position"][-1]))
+        te = float(t[-1])
+    crit.append(
+        Criterion("final_base_error", err, MAX_FINAL_BASE_ERROR, te, "m", "|base sim - stored|")
+    )
+    # informational
+    zmp = _linear(ts, s["zmp"], t)
+    dz = np.linalg.norm(tr.cop - zmp, axis=1)
+    dz[~check] = np.nan
+    w, wt = _worst(dz, t)
+    crit.append(Criterion("cop_vs_zmp", w, None, wt, "m", "|measured CoP - stored ZMP|"))
+    fz_ref = np.column_stack(
+        [_linear(ts, s[f"contact_wrench_{f.value}"][:, 2:3], t)[:, 0] for f in FEET]
+    )
+    fz_err = np.abs(fz_avg - fz_ref).max(axis=1) / weight
+    fz_err[near_switch] = np.nan
+    w, wt = _worst(fz_err, t)
+    crit.append(Criterion("foot_fz_error", w, None, wt, "1", "max |fz sim - stored| / weight"))
+    q_sim = tr.qpos[:, [4, 5, 6, 3]]  # MuJoCo w x y z -> x y z w
+    dots = np.abs(np.sum(q_sim * s["base_quaternion"][idx], axis=1))
+    dots /= np.linalg.norm(q_sim, axis=1) * np.linalg.norm(s["base_quaternion"][idx], axis=1)
+    w, wt = _worst(2.0 * np.arccos(np.clip(dots, -1.0, 1.0)), t)
+    crit.append(Criterion("base_rotation_error", w, None, wt, "rad", "sim vs stored base"))
+    w, wt = _worst(np.abs(tr.joint_error).max(axis=1), t)
+    crit.append(Criterion("joint_error", w, None, wt, "rad", "max |q_ref - q|"))
+    sat = tr.saturated.any(axis=1)
+    crit.append(
+        Criterion(
+            "torque_saturated",
+            float(sat.mean()),
+            None,
+            float(t[np.argmax(sat)]) if sat.any() else math.nan,
+            "1",
+            "fraction of time any torque is clamped",
+        )
+    )
+    w, wt = _worst((np.abs(tr.torque) / biped.limits.effort).max(axis=1), t)
+    crit.append(Criterion("torque_peak", w, None, wt, "1", "max |tau| / effort limit"))
+    return tuple(crit)

@@ -1,0 +1,372 @@
+"""The MuJoCo model of a biped: MJCF from the reduced pinocchio model, box soles, contact
+and integration parameters.
+
+Model (:func:`mjcf_from_biped`). The MJCF is generated from the *reduced* pinocchio model of the
+:class:`~..model.robot.Biped` (body tree, joint placements and axes, inertias): the joints that
+the robot file locks (Talos' arms, torso, head) were merged into their parent bodies by
+``pinocchio.buildReducedModel`` and so are welded at their locked positions with no DoF. The
+base is a free joint; URDF meshes are ignored. The only collision geometry is one box per foot
+whose bottom face is the foot polygon (``biped.foot.vertices(side)``) in the sole plane of the
+sole frame, and the floor plane z = 0; box-plane collision puts one contact at each bottom corner
+that touches the floor, i.e. exactly the corners the NLP uses. Joint ranges are the URDF's.
+
+Contact and integration parameters (:class:`SimulationParameters`, all documented there):
+
+* timestep 0.5 ms, ``implicitfast`` integrator (joint damping of the PD loop is integrated
+  implicitly; the light foot links make explicit integration of Kd unstable at this step). On
+  ``database/tulip.h5`` a 1 ms step lets the stiff PD + contact loop chatter (loaded soles slip
+  up to 16 mm), 0.25 ms changes the worst measures by < 0.5 mm (slip is about halved);
+* ``condim=3`` (normal + 2-D Coulomb friction, no torsional/rolling friction: with four corner
+  contacts per sole the yaw moment is carried by the corner forces), elliptic friction cone,
+  friction coefficient = the robot's ``friction`` on both the floor and the soles, ``impratio``
+  10 (stiff friction). MuJoCo's soft friction lets a loaded contact creep; with its defaults
+  (``solref`` 0.02, ``solimp`` 0.9/0.95, ``impratio`` 1) TULip's loaded soles creep 2-6 mm
+  per primitive, which is a property of the contact model, not of the motion;
+* ``solref = (0.005, 1)``: contact time constant 5 ms (10 timesteps, MuJoCo's stability bound is
+  2), critical damping; ``solimp = (0.95, 0.99, 0.001)``: impedance 0.95 at contact growing to
+  0.99 over 1 mm of penetration. A sole carrying the whole weight sinks about 0.2 mm, so the
+  measured sole heights (lift) are not dominated by contact softness.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import SimulationError
+from ..model.robot import Biped, Side, xml_float
+
+
+@dataclass(frozen=True)
+class SimulationParameters:
+    """Physics, control and contact-inference settings of a replay.
+
+    Attributes
+    ----------
+    timestep: Integration step [s].
+    kp_per_kg: Joint stiffness per kg of robot mass [N m/rad/kg].
+    kd_per_kg: Joint damping per kg of robot mass [N m s/rad/kg].
+    solref: MuJoCo contact ``solref`` (time constant [s], damping ratio [1]).
+    solimp: MuJoCo contact ``solimp`` (d0, d_width [1], width [m], midpoint, power).
+    condim: Contact dimensionality (3: normal + tangential friction).
+    impratio: Ratio of frictional to normal constraint impedance (elliptic cones) [1].
+    sole_thickness: Height of the foot collision box above the sole plane [m].
+    contact_height: A stored corner within this height of the floor may be in contact [m].
+    load_fraction: A foot is loaded when its stored fz exceeds this fraction of the weight [1].
+    cop_min_force_fraction: CoP checked only when the measured fz exceeds this fraction of the
+        weight [1].
+    switch_window: CoP not checked this close to a change of the stored contact set (or to
+        the start of the run) [s].
+    force_window: The measured contact wrenches are averaged over this centred window before
+        CoPs and force errors are computed [s] (the stored sample step).
+    """
+
+    timestep: float = 0.0005
+    kp_per_kg: float = 25.0
+    kd_per_kg: float = 1.0
+    solref: tuple[float, float] = (0.005, 1.0)
+    solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
+    condim: int = 3
+    impratio: float = 10.0
+    sole_thickness: float = 0.01
+    contact_height: float = 1e-3
+    load_fraction: float = 1e-3
+    cop_min_force_fraction: float = 0.05
+    switch_window: float = 0.01
+    force_window: float = 0.005
+
+
+# -------------------------------------------------------------------------------------------------
+# model
+# -------------------------------------------------------------------------------------------------
+def _vec(v: Any) -> str:
+    return " ".join(xml_float(x) for x in np.ravel(v))
+
+
+def _quat_wxyz(R: np.ndarray) -> np.ndarray:
+    x, y, z, w = pin.Quaternion(np.asarray(R, float)).coeffs()
+    return np.array([w, x, y, z])
+
+
+def _joint_axis(jm: Any) -> np.ndarray:
+    """Rotation axis of a 1-DoF revolute pinocchio joint, in its joint frame."""
+    jd = jm.createData()
+    jm.calc(jd, np.zeros(jm.nq))
+    S = np.asarray(jd.S).reshape(6, -1)[:, 0]
+    if np.linalg.norm(S[:3]) > 1e-12 or abs(np.linalg.norm(S[3:]) - 1.0) > 1e-9:
+        raise SimulationError(f"joint {jm.shortname()} is not a revolute joint")
+    return S[3:]
+
+
+def _body_names(model: pin.Model) -> dict[int, str]:
+    """Joint id -> name of the link it moves (its BODY frame at the joint), else the joint."""
+    names = {}
+    for f in model.frames:
+        if f.type == pin.FrameType.BODY and f.parentJoint not in names:
+            if f.placement.isIdentity(1e-12):
+                names[f.parentJoint] = f.name
+    return {j: names.get(j, model.names[j]) for j in range(1, model.njoints)}
+
+
+def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) -> str:
+    """MJCF text of the reduced biped: free base, hinge joints, inertias, sole boxes, floor.
+
+    Body ``k`` of the tree is pinocchio joint ``k``'s frame; MuJoCo joint names are the
+    pinocchio joint names, so qpos order follows :attr:`Biped.joint_names` (checked by
+    :func:`build_sim_model`). Each actuated joint has a ``general`` actuator (gain 1, affine
+    bias ``-Kp q - Kd qd``, force range ``+-effort``): its control is
+    ``tau_ff + Kp q_ref + Kd qd_ref``.
+    """
+    p = params or SimulationParameters()
+    model = biped.model
+    mu = float(biped.friction)
+    kp = p.kp_per_kg * biped.mass
+    kd = p.kd_per_kg * biped.mass
+    root = ET.Element("mujoco", model=str(biped.name))
+    ET.SubElement(
+        root,
+        "compiler",
+        angle="radian",
+        autolimits="true",
+        inertiafromgeom="false",
+        balanceinertia="false",
+    )
+    ET.SubElement(
+        root,
+        "option",
+        timestep=xml_float(p.timestep),
+        integrator="implicitfast",
+        cone="elliptic",
+        impratio=xml_float(p.impratio),
+        gravity=_vec([0.0, 0.0, -biped.gravity]),
+    )
+    vis = ET.SubElement(root, "visual")
+    ET.SubElement(vis, "global", offwidth="640", offheight="480")
+    ET.SubElement(vis, "headlight", ambient="0.5 0.5 0.5", diffuse="0.5 0.5 0.5")
+    asset = ET.SubElement(root, "asset")
+    ET.SubElement(
+        asset,
+        "texture",
+        name="grid",
+        type="2d",
+        builtin="checker",
+        width="256",
+        height="256",
+        rgb1="0.85 0.85 0.85",
+        rgb2="0.7 0.7 0.7",
+    )
+    ET.SubElement(asset, "material", name="grid", texture="grid", texrepeat="10 10")
+    default = ET.SubElement(root, "default")
+    ET.SubElement(default, "geom", contype="0", conaffinity="0", group="1", rgba="0.3 0.45 0.8 1")
+    world = ET.SubElement(root, "worldbody")
+    contact_attrs = {
+        "condim": str(p.condim),
+        "friction": f"{xml_float(mu)} 0.005 0.0001",
+        "solref": _vec(p.solref),
+        "solimp": _vec(p.solimp),
+    }
+    ET.SubElement(
+        world,
+        "geom",
+        name="floor",
+        type="plane",
+        size="0 0 0.05",
+        material="grid",
+        contype="1",
+        conaffinity="1",
+        group="0",
+        rgba="1 1 1 1",
+        **contact_attrs,
+    )
+    ET.SubElement(world, "light", pos="0 0 4", dir="0 0 -1", directional="true")
+    body_names = _body_names(model)
+    elems: dict[int, ET.Element] = {}
+    idx = {n: k for k, n in enumerate(biped.joint_names)}
+    for jid in range(1, model.njoints):
+        parent = elems.get(int(model.parents[jid]), world)
+        M = model.jointPlacements[jid]
+        attrs = {"name": body_names[jid]}
+        if jid > 1:
+            attrs.update(pos=_vec(M.translation), quat=_vec(_quat_wxyz(M.rotation)))
+        b = ET.SubElement(parent, "body", **attrs)
+        elems[jid] = b
+        jm = model.joints[jid]
+        if jid == 1:
+            ET.SubElement(b, "freejoint", name=model.names[jid])
+        else:
+            k = idx[model.names[jid]]
+            ET.SubElement(
+                b,
+                "joint",
+                name=model.names[jid],
+                type="hinge",
+                axis=_vec(_joint_axis(jm)),
+                range=f"{xml_float(biped.limits.lower[k])} {xml_float(biped.limits.upper[k])}",
+            )
+        inertia = model.inertias[jid]
+        if jid == 1:  # visual of the base: a sphere at its centre of mass
+            ET.SubElement(b, "geom", type="sphere", size="0.05", pos=_vec(inertia.lever))
+        mass = float(inertia.mass)
+        rot_inertia = np.asarray(inertia.inertia)
+        if mass < 1e-9:  # MuJoCo needs positive mass on moving bodies; 1 mg is negligible
+            mass, rot_inertia = 1e-6, 1e-12 * np.eye(3)
+        ET.SubElement(
+            b,
+            "inertial",
+            pos=_vec(inertia.lever),
+            mass=xml_float(mass),
+            fullinertia=_vec(rot_inertia[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]]),
+        )
+        # stick-figure visual from this joint to its children (no mass, no contact)
+        for cid in range(jid + 1, model.njoints):
+            if int(model.parents[cid]) == jid:
+                off = model.jointPlacements[cid].translation
+                if np.linalg.norm(off) > 1e-6:
+                    ET.SubElement(
+                        b, "geom", type="capsule", size="0.015", fromto=_vec([0, 0, 0, *off])
+                    )
+    for side in Side:
+        fid = biped.sole_frame_ids[side]
+        frame = model.frames[fid]
+        Ms = frame.placement
+        v = biped.foot.vertices(side)
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        h = p.sole_thickness
+        centre = Ms.act(np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * h]))
+        b = elems[int(frame.parentJoint)]
+        ET.SubElement(
+            b,
+            "geom",
+            name=f"{side.value}_sole",
+            type="box",
+            size=_vec([0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1]), 0.5 * h]),
+            pos=_vec(centre),
+            quat=_vec(_quat_wxyz(Ms.rotation)),
+            contype="1",
+            conaffinity="0",
+            group="0",
+            rgba="0.1 0.1 0.1 1",
+            **contact_attrs,
+        )
+        ET.SubElement(
+            b,
+            "site",
+            name=f"{side.value}_sole",
+            pos=_vec(Ms.translation),
+            quat=_vec(_quat_wxyz(Ms.rotation)),
+            size="0.005",
+        )
+    act = ET.SubElement(root, "actuator")
+    for k, n in enumerate(biped.joint_names):
+        e = float(biped.limits.effort[k])
+        ET.SubElement(
+            act,
+            "general",
+            name=n,
+            joint=n,
+            gaintype="fixed",
+            gainprm="1",
+            biastype="affine",
+            biasprm=f"0 {xml_float(-kp)} {xml_float(-kd)}",
+            ctrllimited="false",
+            forcelimited="true",
+            forcerange=f"{xml_float(-e)} {xml_float(e)}",
+        )
+    return ET.tostring(root, encoding="unicode")
+
+
+@dataclass
+class SimModel:
+    """A compiled MuJoCo model of a biped and the indices a replay needs.
+
+    Attributes
+    ----------
+    model: The ``mujoco.MjModel``.
+    qpos_adr, dof_adr: qpos / qvel index of each actuated joint (biped joint order).
+    actuator_ids: Actuator of each actuated joint (biped joint order).
+    sole_geom_ids, sole_site_ids: Collision box and sole-frame site of each foot.
+    base_body_id: The free-floating base body.
+    kp, kd: Joint gains used [N m/rad], [N m s/rad].
+    params: The parameters it was built with.
+    xml: The MJCF text.
+    """
+
+    model: Any
+    qpos_adr: np.ndarray
+    dof_adr: np.ndarray
+    actuator_ids: np.ndarray
+    sole_geom_ids: dict[Side, int]
+    sole_site_ids: dict[Side, int]
+    base_body_id: int
+    kp: float
+    kd: float
+    params: SimulationParameters
+    xml: str
+
+
+def build_sim_model(biped: Biped, params: SimulationParameters | None = None) -> SimModel:
+    """Compile :func:`mjcf_from_biped` and look up joint, actuator, geom and site indices."""
+    import mujoco
+
+    p = params or SimulationParameters()
+    xml = mjcf_from_biped(biped, p)
+    try:
+        m = mujoco.MjModel.from_xml_string(xml)
+    except Exception as exc:
+        raise SimulationError(f"MuJoCo cannot compile the model of {biped.name}: {exc}") from exc
+    jt = mujoco.mjtObj.mjOBJ_JOINT
+    jids = [mujoco.mj_name2id(m, jt, n) for n in biped.joint_names]
+    if min(jids) < 0:
+        raise SimulationError("MuJoCo model lacks actuated joints")
+    hinge_order = [
+        mujoco.mj_id2name(m, jt, j) for j in range(m.njnt) if m.jnt_type[j] != 0
+    ]  # 0 = free
+    if hinge_order != list(biped.joint_names):
+        raise SimulationError(f"MuJoCo joint order {hinge_order} differs from the biped's")
+    at = mujoco.mjtObj.mjOBJ_ACTUATOR
+    gt, st = mujoco.mjtObj.mjOBJ_GEOM, mujoco.mjtObj.mjOBJ_SITE
+    base = int(m.jnt_bodyid[[j for j in range(m.njnt) if m.jnt_type[j] == 0][0]])
+    return SimModel(
+        model=m,
+        qpos_adr=np.array([m.jnt_qposadr[j] for j in jids]),
+        dof_adr=np.array([m.jnt_dofadr[j] for j in jids]),
+        actuator_ids=np.array([mujoco.mj_name2id(m, at, n) for n in biped.joint_names]),
+        sole_geom_ids={s: mujoco.mj_name2id(m, gt, f"{s.value}_sole") for s in Side},
+        sole_site_ids={s: mujoco.mj_name2id(m, st, f"{s.value}_sole") for s in Side},
+        base_body_id=base,
+        kp=p.kp_per_kg * biped.mass,
+        kd=p.kd_per_kg * biped.mass,
+        params=p,
+        xml=xml,
+    )
+
+
+def set_state(
+    sim: SimModel,
+    data: Any,
+    base_position: np.ndarray,
+    base_quaternion_xyzw: np.ndarray,
+    q_joints: np.ndarray,
+    base_linear_velocity: np.ndarray | None = None,
+    base_angular_velocity: np.ndarray | None = None,
+    v_joints: np.ndarray | None = None,
+) -> None:
+    """Set MuJoCo ``qpos``/``qvel`` from a stored state (world-frame base velocities)."""
+    x, y, z, w = np.asarray(base_quaternion_xyzw, float)
+    quat = np.array([w, x, y, z]) / math.sqrt(w * w + x * x + y * y + z * z)
+    data.qpos[:3] = base_position
+    data.qpos[3:7] = quat
+    data.qpos[sim.qpos_adr] = q_joints
+    data.qvel[:] = 0.0
+    if base_linear_velocity is not None:
+        data.qvel[:3] = base_linear_velocity
+    if base_angular_velocity is not None:
+        R = pin.Quaternion(np.array([x, y, z, w]) / np.linalg.norm([x, y, z, w])).matrix()
+        data.qvel[3:6] = R.T @ np.asarray(base_angular_velocity, float)  # MuJoCo: body frame
+    if v_joints is not None:
+        data.qvel[sim.dof_adr] = v_joints

@@ -1,0 +1,385 @@
+"""Physics replay of stored primitives and gaits in MuJoCo: do they survive real contacts.
+
+The synthesised motions are checked by the dense verifier against the *model* the NLP used
+(rigid, perfectly tracked, contacts as constraints). Here the same motion is played back in an
+independent rigid-body simulator with compliant, frictional contacts and joint torques limited
+at the URDF efforts, and what the floor does is measured. The MJCF model is
+:mod:`.mjcf`, the contacts and pass criteria :mod:`.criteria`, videos :mod:`.video`.
+
+Control. Every actuated joint gets a torque actuator
+``tau = tau_ff(t) + Kp (q_ref(t) - q) + Kd (qd_ref(t) - qd)`` clamped at ``+-effort`` (the URDF
+effort limit, ``biped.limits.effort``); the NLP itself keeps ``|tau_ff| <= 0.98 effort``. The
+reference is the stored trajectory interpolated to the timestep (cubic Hermite in position using
+the stored velocities, Hermite in velocity using the stored accelerations when present, linear in
+torque). Gains are per kg of robot mass: ``Kp = 25 N m/rad/kg * m``, ``Kd = 1 N m s/rad/kg * m``
+by default (375 N m/rad and 15 N m s/rad for the 15 kg TULip). The run starts from the stored
+initial state (base pose, world-frame base velocities converted to MuJoCo's free-joint
+convention, joint positions and velocities).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import SimulationError
+from ..model.robot import Biped
+from ..walk.gait import gait_names, read_gait_samples
+from .criteria import (
+    FEET,
+    MAX_HEIGHT_DROP,
+    MAX_TILT,
+    Criterion,
+    ReplayTrace,
+    _evaluate,
+    _foot_cop,
+    _hermite,
+    _linear,
+    _window_mean,
+    infer_contacts,
+)
+from .mjcf import SimModel, SimulationParameters, build_sim_model, set_state
+
+REQUIRED_SAMPLES = (
+    "t",
+    "base_position",
+    "base_quaternion",
+    "base_linear_velocity",
+    "base_angular_velocity",
+    "joint_position",
+    "joint_velocity",
+    "joint_torque",
+    "contact_wrench_left",
+    "contact_wrench_right",
+    "zmp",
+    "com",
+)
+
+
+@dataclass
+class ReplayReport:
+    """Result of one physics replay.
+
+    Attributes
+    ----------
+    name: Primitive or gait name.
+    duration: Stored duration [s].
+    simulated: Simulated duration [s] (shorter than ``duration`` after a fall).
+    fell: The run stopped because the base tilted or dropped beyond the limits.
+    criteria: The measures, see the module docstring.
+    kp, kd: Gains used [N m/rad], [N m s/rad].
+    trace: Recorded time series (not in :meth:`to_dict`).
+    """
+
+    name: str
+    duration: float
+    simulated: float
+    fell: bool
+    criteria: tuple[Criterion, ...]
+    kp: float
+    kd: float
+    trace: ReplayTrace | None = field(default=None, repr=False)
+
+    @property
+    def passed(self) -> bool:
+        """No fall and every criterion within its limit."""
+        return not self.fell and all(c.passed for c in self.criteria)
+
+    def criterion(self, name: str) -> Criterion:
+        """The criterion called ``name``."""
+        for c in self.criteria:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+    def failures(self) -> list[str]:
+        """One line per failed criterion."""
+        out = [f"fell at t = {self.simulated:.3f} s"] if self.fell else []
+        for c in self.criteria:
+            if not c.passed:
+                out.append(
+                    f"{c.name} = {c.worst:.4g} {c.unit} > {c.limit:.4g} {c.unit} "
+                    f"at t = {c.time:.3f} s"
+                )
+        return out
+
+    def summary(self) -> str:
+        """A readable table of the criteria."""
+        lines = [
+            f"{self.name}: {'PASSED' if self.passed else 'FAILED'}  (simulated "
+            f"{self.simulated:.3f} of {self.duration:.3f} s, Kp {self.kp:.1f} N m/rad, "
+            f"Kd {self.kd:.2f} N m s/rad{', FELL' if self.fell else ''})",
+            f"  {'criterion':<22}{'worst':>11}{'limit':>11}  {'unit':<6}{'at t [s]':>9}  ok",
+        ]
+        for c in self.criteria:
+            lim = "-" if c.limit is None else f"{c.limit:.4g}"
+            tt = "-" if not math.isfinite(c.time) else f"{c.time:.3f}"
+            ok = "-" if c.limit is None else ("yes" if c.passed else "NO")
+            lines.append(f"  {c.name:<22}{c.worst:>11.4g}{lim:>11}  {c.unit:<6}{tt:>9}  {ok}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python form (JSON-serialisable)."""
+        return {
+            "name": self.name,
+            "duration": self.duration,
+            "simulated": self.simulated,
+            "fell": self.fell,
+            "passed": self.passed,
+            "kp": self.kp,
+            "kd": self.kd,
+            "criteria": {c.name: c.to_dict() for c in self.criteria},
+        }
+
+
+def check_samples(biped: Biped, samples: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The sample arrays as float arrays, after checking names, shapes and the time grid."""
+    missing = [k for k in REQUIRED_SAMPLES if k not in samples]
+    if missing:
+        raise SimulationError(f"samples lack {', '.join(missing)}")
+    s = {k: np.asarray(v, float) for k, v in samples.items()}
+    t = s["t"]
+    if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
+        raise SimulationError("samples 't' must be increasing with >= 2 times")
+    n = biped.n_joints
+    cols = {"base_quaternion": 4, "zmp": 2, "contact_wrench_left": 6, "contact_wrench_right": 6}
+    for k in REQUIRED_SAMPLES[1:]:
+        want = (t.size, n if k.startswith("joint_") else cols.get(k, 3))
+        if s[k].shape != want:
+            raise SimulationError(f"samples {k!r} has shape {s[k].shape}, expected {want}")
+    for k, v in s.items():
+        if not np.all(np.isfinite(v)):
+            raise SimulationError(f"samples {k!r} are not all finite")
+    return s
+
+
+def replay(
+    biped: Biped,
+    samples: Mapping[str, np.ndarray],
+    *,
+    name: str = "",
+    params: SimulationParameters | None = None,
+    sim: SimModel | None = None,
+    base_offset: np.ndarray | None = None,
+) -> ReplayReport:
+    """Play the sampled motion back in MuJoCo under PD + feed-forward torque control.
+
+    Parameters
+    ----------
+    biped
+        The robot (e.g. :func:`wpsynth.model.robot.load_robot_from_file`).
+    samples
+        Datasets of an HDF5 ``samples`` group (primitive or gait), see ``docs/format.md``.
+    name
+        Name used in the report.
+    params
+        Physics/control settings (default :class:`SimulationParameters`); ignored when ``sim``
+        is given (its own parameters are used).
+    sim
+        A model from :func:`build_sim_model` to reuse across replays.
+    base_offset
+        Added to the stored initial base position [m] (a perturbation for tests).
+
+    Returns
+    -------
+    ReplayReport
+        The criteria of the module docstring and the recorded :class:`ReplayTrace`.
+    """
+    import mujoco
+
+    s = check_samples(biped, samples)
+    sim = sim or build_sim_model(biped, params)
+    p = sim.params
+    m = sim.model
+    d = mujoco.MjData(m)
+    ts = s["t"] - s["t"][0]
+    T = float(ts[-1])
+    dt = p.timestep
+    n_steps = int(round(T / dt))
+    t_sim = np.arange(n_steps + 1) * dt
+    t_sim[-1] = min(t_sim[-1], T)
+    # reference at every timestep
+    qd_ref = (
+        _hermite(ts, s["joint_velocity"], s["joint_acceleration"], t_sim)
+        if "joint_acceleration" in s
+        else _linear(ts, s["joint_velocity"], t_sim)
+    )
+    q_ref = _hermite(ts, s["joint_position"], s["joint_velocity"], t_sim)
+    tau_ff = _linear(ts, s["joint_torque"], t_sim)
+    ctrl = tau_ff + sim.kp * q_ref + sim.kd * qd_ref
+    effort = biped.limits.effort
+
+    contacts = infer_contacts(biped, s, p)
+    weight = biped.mass * biped.gravity
+    base0 = s["base_position"][0] + (0.0 if base_offset is None else np.asarray(base_offset))
+    set_state(
+        sim,
+        d,
+        base0,
+        s["base_quaternion"][0],
+        s["joint_position"][0],
+        s["base_linear_velocity"][0],
+        s["base_angular_velocity"][0],
+        s["joint_velocity"][0],
+    )
+    mujoco.mj_forward(m, d)
+
+    K = n_steps + 1
+    nq = m.nq
+    rec_qpos = np.zeros((K, nq))
+    rec_base = np.zeros((K, 3))
+    rec_tilt = np.zeros(K)
+    rec_corners = np.zeros((K, 2, 4, 3))
+    rec_force = np.zeros((K, 2, 3))
+    rec_moment = np.zeros((K, 2, 3))
+    rec_qerr = np.zeros((K, biped.n_joints))
+    rec_tau = np.zeros((K, biped.n_joints))
+    rec_sat = np.zeros((K, biped.n_joints), bool)
+    verts = {s_: np.column_stack([biped.foot.vertices(s_), np.zeros(4)]) for s_ in FEET}
+    geom_foot = {sim.sole_geom_ids[f]: k for k, f in enumerate(FEET)}
+    base_ref_z = np.interp(t_sim, ts, s["base_position"][:, 2])
+    f6 = np.zeros(6)
+    fell = False
+    k_end = K - 1
+
+    def measure(k: int) -> None:
+        """Record the state of ``d`` (positions and contacts computed at time t_sim[k])."""
+        rec_base[k] = d.xpos[sim.base_body_id]
+        rec_tilt[k] = math.acos(max(-1.0, min(1.0, d.xmat[sim.base_body_id][8])))
+        for j, f in enumerate(FEET):
+            sid = sim.sole_site_ids[f]
+            R = d.site_xmat[sid].reshape(3, 3)
+            rec_corners[k, j] = verts[f] @ R.T + d.site_xpos[sid]
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if g2 in geom_foot:
+                j, sign = geom_foot[g2], 1.0  # the normal points from geom1 to geom2
+            elif g1 in geom_foot:
+                j, sign = geom_foot[g1], -1.0
+            else:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            fw = sign * (c.frame.reshape(3, 3).T @ f6[:3])
+            rec_force[k, j] += fw
+            rec_moment[k, j] += np.cross(c.pos, fw)
+
+    for k in range(K):
+        rec_qpos[k] = d.qpos
+        q = d.qpos[sim.qpos_adr].copy()
+        qd = d.qvel[sim.dof_adr].copy()
+        d.ctrl[sim.actuator_ids] = ctrl[min(k, K - 1)]
+        cmd = ctrl[k] - sim.kp * q - sim.kd * qd
+        rec_sat[k] = np.abs(cmd) > effort
+        rec_tau[k] = np.clip(cmd, -effort, effort)
+        rec_qerr[k] = q_ref[k] - q
+        if k < K - 1:
+            mujoco.mj_step(m, d)  # forward at t_k (contacts, xpos) then integrate to t_k+1
+        else:
+            mujoco.mj_forward(m, d)
+        measure(k)
+        drop = (base_ref_z[k] - rec_base[k, 2]) / max(base_ref_z[k], 1e-9)
+        if rec_tilt[k] >= MAX_TILT or drop >= MAX_HEIGHT_DROP or not np.all(np.isfinite(d.qpos)):
+            fell = True
+            k_end = k
+            break
+    sl = slice(0, k_end + 1)
+    trace_t = t_sim[sl]
+    avg_f, avg_m = (_window_mean(x[sl], p.force_window, dt) for x in (rec_force, rec_moment))
+    foot_cop = _foot_cop(avg_f, avg_m, 1e-3 * weight)
+    cop = _foot_cop(avg_f.sum(axis=1), avg_m.sum(axis=1), 1e-3 * weight)
+    trace = ReplayTrace(
+        t=trace_t,
+        qpos=rec_qpos[sl],
+        base_position=rec_base[sl],
+        base_tilt=rec_tilt[sl],
+        corners=rec_corners[sl],
+        foot_force=rec_force[sl],
+        foot_moment=rec_moment[sl],
+        foot_cop=foot_cop,
+        cop=cop,
+        joint_error=rec_qerr[sl],
+        torque=rec_tau[sl],
+        saturated=rec_sat[sl],
+    )
+    criteria = _evaluate(biped, s, ts, contacts, trace, p, fell)
+    return ReplayReport(
+        name=name,
+        duration=T,
+        simulated=float(trace_t[-1]),
+        fell=fell,
+        criteria=criteria,
+        kp=sim.kp,
+        kd=sim.kd,
+        trace=trace,
+    )
+
+
+# -------------------------------------------------------------------------------------------------
+# files (used by ``wpsynth simulate``)
+# -------------------------------------------------------------------------------------------------
+def select_runs(
+    path: str | Path,
+    names: list[str] | tuple[str, ...] = (),
+    gaits: list[str] | tuple[str, ...] = (),
+) -> list[tuple[str, str]]:
+    """``(kind, name)`` pairs to replay from a file, ``kind`` being ``"primitive"`` or ``"gait"``.
+
+    The given primitive ``names`` and ``gaits``; with neither, every gait of ``/gaits`` if the
+    file has one, else every primitive. Unknown names are a :class:`SimulationError` naming the
+    file; an unreadable or foreign file a :class:`~wpsynth.errors.DatabaseError`.
+    """
+    from ..library.database import open_database
+
+    with open_database(path) as db:
+        have = db.names()
+    have_gaits = gait_names(path)
+    for n in names:
+        if n not in have:
+            raise SimulationError(f"{path}: no primitive {n!r} (have: {', '.join(have) or 'none'})")
+    for g in gaits:
+        if g not in have_gaits:
+            raise SimulationError(
+                f"{path}: no gait {g!r} (have: {', '.join(have_gaits) or 'none'})"
+            )
+    if names or gaits:
+        return [("primitive", n) for n in names] + [("gait", g) for g in gaits]
+    if have_gaits:
+        return [("gait", g) for g in have_gaits]
+    if not have:
+        raise SimulationError(f"{path}: no primitives and no gaits to replay")
+    return [("primitive", n) for n in have]
+
+
+def run_samples(path: str | Path, kind: str, name: str) -> dict[str, np.ndarray]:
+    """The samples of a primitive or gait of :func:`select_runs`."""
+    if kind == "gait":
+        return read_gait_samples(path, name)
+    from ..library.database import open_database
+
+    with open_database(path) as db:
+        return db.samples(name)
+
+
+def video_paths(video: str | Path, names: list[str]) -> dict[str, Path]:
+    """Output file per run: ``video`` itself for one run, ``<stem>-<name><ext>`` for several.
+
+    Checked before any replay: the suffix must be ``.gif`` or ``.mp4`` (MP4 needs ffmpeg).
+    """
+    video = Path(video)
+    ext = video.suffix.lower()
+    if ext not in (".gif", ".mp4"):
+        raise SimulationError(f"{video}: video must be .gif or .mp4")
+    if ext == ".mp4":
+        import matplotlib.animation as animation
+
+        if not animation.FFMpegWriter.isAvailable():
+            raise SimulationError(f"{video}: writing MP4 needs ffmpeg on the PATH (use .gif)")
+    if len(names) == 1:
+        return {names[0]: video}
+    return {n: video.with_name(f"{video.stem}-{n}{video.suffix}") for n in names}
