@@ -108,16 +108,16 @@ def base_on_sole(biped: Biped, q_joints: np.ndarray, side: Side, oMs_target=None
 # ---------------------------------------------------------------------------------------------
 @pytest.fixture(scope="session")
 def tulip_synth(tulip: Biped):
-    from wpsynth.synthesis.nlp import StepSynthesizer
+    from wpsynth.synthesis.synthesizer import PrimitiveSynthesizer
 
-    return StepSynthesizer(tulip)
+    return PrimitiveSynthesizer(tulip)
 
 
 @pytest.fixture(scope="session")
 def talos_synth(talos: Biped):
-    from wpsynth.synthesis.nlp import StepSynthesizer
+    from wpsynth.synthesis.synthesizer import PrimitiveSynthesizer
 
-    return StepSynthesizer(talos)
+    return PrimitiveSynthesizer(talos)
 
 
 @pytest.fixture(scope="session")

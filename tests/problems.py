@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from wpsynth.synthesis.spec import PhaseSpec, StepSpec, load_spec
+from wpsynth.synthesis.spec import PhaseSpec, PrimitiveSpec, load_spec
 
 PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
 
@@ -12,14 +12,14 @@ PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
 SMALL_PHASES = {"pre_swing": (6, 6), "swing": (6, 10), "post_swing": (6, 6)}
 
 
-def small_step_spec(robot: str, **changes) -> StepSpec:
+def small_step_spec(robot: str, **changes) -> PrimitiveSpec:
     """The shipped 0.20 m step of ``robot`` with small degrees and few samples."""
     spec = load_spec(PROBLEMS / robot / "step_L0.20.toml")
     phases = {name: PhaseSpec(p.duration, *SMALL_PHASES[name]) for name, p in spec.phases.items()}
     return spec.with_changes(phases=phases, **changes)
 
 
-def small_shift_spec(robot: str, **changes) -> StepSpec:
+def small_shift_spec(robot: str, **changes) -> PrimitiveSpec:
     """The shipped ZMP shift of ``robot`` (weight rear -> front, L = 0.20 m), small degree."""
     spec = load_spec(PROBLEMS / robot / "zmp_shift_to_left_L0.20.toml")
     p = spec.phases["shift"]

@@ -25,7 +25,7 @@ from wpsynth.synthesis.compiled import (
     robot_digest,
     sample_functions_sx,
 )
-from wpsynth.synthesis.nlp import sample_kinds
+from wpsynth.synthesis.layouts import sample_kinds
 
 REL_TOL = 1e-10
 
@@ -72,13 +72,13 @@ def test_assembled_derivatives_equal_automatic_differentiation(tulip_synth):
     AD of the same NLP built on the SX reference functions."""
     import dataclasses
 
-    from wpsynth.synthesis.nlp import StepSynthesizer
+    from wpsynth.synthesis.synthesizer import PrimitiveSynthesizer
 
     spec = small_step_spec("tulip")
     built = tulip_synth.build(spec)
-    F = built["ipopt_functions"]
+    F = built.ipopt_functions
 
-    ref_synth = StepSynthesizer(tulip_synth.biped, tulip_synth.postures)
+    ref_synth = PrimitiveSynthesizer(tulip_synth.biped, tulip_synth.postures)
 
     def sx_functions(root, k):
         f = tulip_synth.compiled.functions(root, k)
@@ -86,9 +86,9 @@ def test_assembled_derivatives_equal_automatic_differentiation(tulip_synth):
         return dataclasses.replace(f, eval=s["eval"], jac=s["jac"], hess=s["hess"])
 
     ref_synth.compiled.functions = sx_functions
-    ref = ref_synth.build(spec)["nlp"]
+    ref = ref_synth.build(spec).problem
     x, p = ref["x"], ref["p"]
-    lf, lg = ca.MX.sym("lf"), ca.MX.sym("lg", built["ng"])
+    lf, lg = ca.MX.sym("lf"), ca.MX.sym("lg", built.ng)
     lag = lf * ref["f"] + ca.dot(lg, ref["g"])
     ad = ca.Function(
         "ad",
@@ -105,8 +105,8 @@ def test_assembled_derivatives_equal_automatic_differentiation(tulip_synth):
     rng = np.random.default_rng(3)
     x0 = tulip_synth.initial_guess(spec, built, Q0, Q3)
     for _ in range(2):
-        xv = x0 + 0.05 * rng.standard_normal(built["nx"])
-        lfv, lgv = rng.uniform(0.5, 2), rng.standard_normal(built["ng"])
+        xv = x0 + 0.05 * rng.standard_normal(built.nx)
+        lfv, lgv = rng.uniform(0.5, 2), rng.standard_normal(built.ng)
         g_ref, J_ref, grad_ref, H_ref = (ca.DM(v) for v in ad(xv, pv, lfv, lgv))
         g, J = F["jac_g"](xv, pv)
         _, grad = F["grad_f"](xv, pv)

@@ -19,7 +19,7 @@ from wpsynth.library.build import build_library, expand_library
 from wpsynth.library.database import open_database
 from wpsynth.motion.flags import PostureFlag
 from wpsynth.motion.mirror import mirror_flag, mirror_primitive
-from wpsynth.synthesis.nlp import primitive_flags
+from wpsynth.synthesis.layouts import primitive_flags
 
 TINY = """robot = "{robot}"
 step_lengths = [0.2]
@@ -35,10 +35,10 @@ samples = 6
 duration = 0.6
 degree = 6
 samples = 10
-[phases.post_swing]
-duration = 0.3
+[phases.post_swing]     # 8 samples: with 6 a local optimum of the stop left the support polygon
+duration = 0.3          # between samples (the verifier's -21 mm), depending on 1e-15 changes
 degree = 6
-samples = 6
+samples = 8
 [phases.zmp_shift]
 duration = 1.6
 degree = 7

@@ -16,7 +16,7 @@ from wpsynth.model.robot import Biped, Side
 from wpsynth.model.zmp import zmp_pinocchio
 from wpsynth.motion.flags import PostureFlag, Weight
 from wpsynth.synthesis.postures import (
-    LIMIT_MARGIN,
+    POSTURE_LIMIT_MARGIN,
     PostureSolver,
     cache_dir,
     fcom_target,
@@ -123,8 +123,8 @@ def test_posture_statically_stable_by_pinocchio(
     lo, hi = b.limits.lower, b.limits.upper
     assert np.all((qj > lo) & (qj < hi)), f"{robot=} {flag=} {qj=}"
     slack = 1e-6
-    assert np.all(qj >= lo + LIMIT_MARGIN - slack), f"{robot=} {flag=} margin {qj - lo=}"
-    assert np.all(qj <= hi - LIMIT_MARGIN + slack), f"{robot=} {flag=} margin {hi - qj=}"
+    assert np.all(qj >= lo + POSTURE_LIMIT_MARGIN - slack), f"{robot=} {flag=} margin {qj - lo=}"
+    assert np.all(qj <= hi - POSTURE_LIMIT_MARGIN + slack), f"{robot=} {flag=} margin {hi - qj=}"
     # statically stable: ZMP at rest = FCoM, inside the support (feet flat and axis-aligned)
     zero = np.zeros(model.nv)
     zmp = zmp_pinocchio(model, data, q, zero, zero)

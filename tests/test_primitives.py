@@ -54,7 +54,7 @@ def test_transition_spec_and_flags(tmp_path):
     spec = load_spec(PROBLEMS / "tulip" / "transition_left_L0.20_to_L0.25.toml")
     assert spec.kind is PrimitiveKind.TRANSITION
     assert spec.name == "transition_left_L0.200_to_L0.250"
-    from wpsynth.synthesis.nlp import primitive_flags
+    from wpsynth.synthesis.layouts import primitive_flags
 
     f0, f3 = primitive_flags(spec)
     assert "dx=0.1000" in str(f0) and "dx=0.1250" in str(f3)

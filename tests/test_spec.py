@@ -5,7 +5,7 @@ from __future__ import annotations
 from conftest import PROBLEMS
 
 from wpsynth.motion.flags import PostureFlag
-from wpsynth.synthesis.nlp import primitive_flags
+from wpsynth.synthesis.layouts import primitive_flags
 from wpsynth.synthesis.spec import load_spec
 
 

@@ -11,7 +11,7 @@ from problems import small_step_spec
 from wpsynth.errors import SpecError, SynthesisFailed
 from wpsynth.motion.flags import PostureFlag
 from wpsynth.motion.primitive import rooted_base_state
-from wpsynth.synthesis.nlp import step_flags
+from wpsynth.synthesis.layouts import primitive_flags
 from wpsynth.synthesis.spec import load_spec
 
 OBJ_TOL = 1e-4  # relative; Ipopt tol is 1e-6 on the scaled problem
@@ -103,7 +103,7 @@ def test_half_margin_never_costs_more(tulip_synth, tulip_step):
 
 def test_step_flags_are_canonical():
     spec = small_step_spec("tulip")
-    f0, f3 = step_flags(spec)
+    f0, f3 = primitive_flags(spec)
     assert str(f0) == "ds[front=right,dx=0.1000,w=0.1600,weight=front]"
     assert str(f3) == "ds[front=left,dx=0.1000,w=0.1600,weight=rear]"
 
@@ -174,9 +174,9 @@ def test_guess_from_a_primitive_is_its_joint_trajectory(tulip_synth, tulip_step)
     spec = small_step_spec("tulip")
     x0 = tulip_synth.guess_from(spec, prim)
     built = tulip_synth.build(spec)
-    idx = built["index"]
+    idx = built.index
     t0 = 0.0
-    for ip, ph in enumerate(built["phases"]):
+    for ip, ph in enumerate(built.phases):
         a, b = idx[f"Cq_{ph.name}"]
         C = x0[a:b].reshape(ph.degree + 1, -1, order="F")
         assert np.array_equal(C, prim.joints.coefficients[ip])

@@ -58,8 +58,9 @@ def bench_compile(robots: list[str]) -> None:
     import tempfile
 
     from .model.robot import load_robot
-    from .synthesis.nlp import StepSynthesizer, sample_kinds
+    from .synthesis.layouts import sample_kinds
     from .synthesis.spec import load_spec
+    from .synthesis.synthesizer import PrimitiveSynthesizer
 
     print("\ncompile once per robot (empty cache) and NLP ready from the cache:")
     old = os.environ.get("WPSYNTH_COMPILED_CACHE")
@@ -74,12 +75,12 @@ def bench_compile(robots: list[str]) -> None:
                 ]
                 biped = load_robot(specs[0].robot_path)
                 kinds = sorted({k for s in specs for k in sample_kinds(s)}, key=str)
-                syn = StepSynthesizer(biped)
+                syn = PrimitiveSynthesizer(biped)
                 t_compile = syn.compiled.ensure(kinds)
                 names = ", ".join(f"{r.value}/k{k}" for r, k in kinds)
                 ready = []
                 for spec in specs:
-                    fresh = StepSynthesizer(biped, syn.postures)
+                    fresh = PrimitiveSynthesizer(biped, syn.postures)
                     fresh.boundary(spec)
                     t0 = time.perf_counter()
                     fresh.prepare(spec)
@@ -101,8 +102,8 @@ def bench_kinds(robots: list[str]) -> None:
     """Cold solves of every shipped specification: iterations per kind, time split."""
     from .check.verify import verify
     from .model.robot import load_robot
-    from .synthesis.nlp import StepSynthesizer
     from .synthesis.spec import load_spec
+    from .synthesis.synthesizer import PrimitiveSynthesizer
 
     print("\nevery shipped specification, cold from the default initial guess:")
     hdr = (
@@ -117,7 +118,7 @@ def bench_kinds(robots: list[str]) -> None:
             if path.name in ("robot.toml", "library.toml"):
                 continue
             spec = load_spec(path)
-            syn = syn or StepSynthesizer(load_robot(spec.robot_path))
+            syn = syn or PrimitiveSynthesizer(load_robot(spec.robot_path))
             syn.boundary(spec)  # postures solved (and cached) before the timing
             syn.prepare(spec)
             tw = time.perf_counter()
@@ -146,13 +147,13 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
     """Time the step of ``robot`` at ``lengths``; returns one row per length."""
     from .check.verify import verify
     from .model.robot import load_robot
-    from .synthesis.nlp import StepSynthesizer
     from .synthesis.spec import load_spec
+    from .synthesis.synthesizer import PrimitiveSynthesizer
 
     spec0 = load_spec(PROBLEMS / robot / "step_L0.20.toml")
     t0 = time.perf_counter()
     biped = load_robot(spec0.robot_path)
-    syn = StepSynthesizer(biped)
+    syn = PrimitiveSynthesizer(biped)
     for L in lengths:
         syn.boundary(spec0.with_changes(step_length=L))
     t_post = time.perf_counter() - t0
@@ -162,8 +163,8 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
     t_build = time.perf_counter() - t0
     print(
         f"\n{robot}: {biped.n_joints} joints, postures {t_post:.2f} s, NLP build "
-        f"{t_build:.2f} s ({syn.build(spec0)['nx']} variables, "
-        f"{syn.build(spec0)['ng']} constraints)"
+        f"{t_build:.2f} s ({syn.build(spec0).nx} variables, "
+        f"{syn.build(spec0).ng} constraints)"
     )
     solved = {}
     for L in lengths:  # one cold solve per length: the neighbours to warm-start from
@@ -215,7 +216,7 @@ def bench_library(kinds: str, lengths: list[float]) -> None:
 
     from .library.build import build_library, expand_library
     from .model.robot import load_robot
-    from .synthesis.nlp import StepSynthesizer
+    from .synthesis.synthesizer import PrimitiveSynthesizer
 
     src = (PROBLEMS / "tulip" / "library.toml").read_text()
     with tempfile.TemporaryDirectory(prefix="wpsynth-bench-") as tmp:
@@ -231,7 +232,7 @@ def bench_library(kinds: str, lengths: list[float]) -> None:
         (folder / "library.toml").write_text("\n".join(lines) + "\n")
         specs = expand_library(folder / "library.toml")
         t0 = time.perf_counter()
-        syn = StepSynthesizer(load_robot(specs[0].robot_path))
+        syn = PrimitiveSynthesizer(load_robot(specs[0].robot_path))
         for spec in specs:
             syn.boundary(spec)
             syn.boundary(spec.with_changes(swing=spec.swing.other))

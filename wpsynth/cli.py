@@ -48,12 +48,12 @@ def cmd_robot(args: argparse.Namespace) -> int:
 def _solve_one(spec_path: str | Path):
     from .check.verify import verify
     from .model.robot import load_robot
-    from .synthesis.nlp import StepSynthesizer
     from .synthesis.spec import load_spec
+    from .synthesis.synthesizer import PrimitiveSynthesizer
 
     spec = load_spec(spec_path)
     biped = load_robot(spec.robot_path)
-    syn = StepSynthesizer(biped)
+    syn = PrimitiveSynthesizer(biped)
     _log(f"[wpsynth] {spec.name}: boundary postures ...")
     syn.boundary(spec)
     _log(f"[wpsynth] {spec.name}: building the NLP ...")
@@ -350,7 +350,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     from .library.build import folder_specs
     from .model.robot import load_robot
     from .synthesis.compiled import CompiledRobot
-    from .synthesis.nlp import sample_kinds
+    from .synthesis.layouts import sample_kinds
     from .synthesis.spec import load_spec
 
     path = Path(args.path)

@@ -221,15 +221,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     from .model.robot import load_robot
-    from .synthesis.nlp import StepSynthesizer
     from .synthesis.spec import load_spec
+    from .synthesis.synthesizer import PrimitiveSynthesizer
 
     rows: list[Row] = []
-    synths: dict[Path, StepSynthesizer] = {}
+    synths: dict[Path, PrimitiveSynthesizer] = {}
     for path in args.specs:
         spec = load_spec(path)
         if spec.robot_path not in synths:
-            synths[spec.robot_path] = StepSynthesizer(load_robot(spec.robot_path))
+            synths[spec.robot_path] = PrimitiveSynthesizer(load_robot(spec.robot_path))
         syn = synths[spec.robot_path]
         biped = syn.biped
         syn.boundary(spec)  # cached static postures, shared by both methods: not timed

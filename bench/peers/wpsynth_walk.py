@@ -32,8 +32,8 @@ import pinocchio as pin  # noqa: E402
 from wpsynth.check.verify import verify  # noqa: E402
 from wpsynth.model.robot import Side, load_robot  # noqa: E402
 from wpsynth.motion.primitive import rooted_base_state  # noqa: E402
-from wpsynth.synthesis.nlp import StepSynthesizer  # noqa: E402
 from wpsynth.synthesis.spec import load_spec  # noqa: E402
+from wpsynth.synthesis.synthesizer import PrimitiveSynthesizer  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import metrics  # noqa: E402
@@ -98,9 +98,8 @@ def bench_primitive(syn, spec, repeats: int, neighbour=None) -> tuple[dict, obje
     syn.boundary(spec)
     t_post = time.perf_counter() - t0
     t0 = time.perf_counter()
-    built = syn.build(spec)
+    built = syn.prepare(spec)  # the NLP (if not built yet) and its cold Ipopt instance
     t_graph = time.perf_counter() - t0
-    build_before = built["build_time"]
     cold, res = [], None
     for _ in range(repeats):
         prim, res = syn.solve(spec)
@@ -114,17 +113,18 @@ def bench_primitive(syn, spec, repeats: int, neighbour=None) -> tuple[dict, obje
         "cold": statistics.median(cold),
         "postures": t_post,
         "graph": t_graph,
-        "build_total": built["build_time"],  # graph + the cold Ipopt instance, once per structure
-        "build_here": built["build_time"] - build_before + t_graph,
+        "build_total": built.build_time + built.compile_time,  # once per structure
+        "build_here": t_graph,  # here: the NLP if new, and the cold Ipopt instance
         "duration": float(prim.duration),
         "phases": dict(zip(prim.phase_names, np.diff(prim.phase_times).tolist(), strict=True)),
-        "n_variables": built["nx"],
-        "n_constraints": built["ng"],
+        "n_variables": built.nx,
+        "n_constraints": built.ng,
     }
-    before_warm = built["build_time"]
+    t0 = time.perf_counter()
+    syn.prepare(spec, warm=True)
+    row["build_warm_instance"] = time.perf_counter() - t0  # WARM_IPOPT options
     _, rw = syn.solve(spec, warm_start=res)
     row.update(warm=rw.solve_time, iterations_warm=rw.iterations, status_warm=rw.status)
-    row["build_warm_instance"] = built["build_time"] - before_warm  # WARM_IPOPT options
     if neighbour is not None:
         _, rn = syn.solve(spec, warm_start=neighbour)
         row.update(
@@ -158,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     stems = args.only.split(",")
     biped = load_robot(TALOS / "robot.toml")
-    syn = StepSynthesizer(biped)
+    syn = PrimitiveSynthesizer(biped)
     rows, previous = [], {}
     for L in (float(x) for x in args.lengths.split(",")):
         for stem in stems:

@@ -27,7 +27,7 @@ variation (``getFrameJacobianTimeVariation``), the ZMP from the centroidal momen
 Where the report is vague or inconsistent, and what is done here:
 
 * **Boundary postures.** Q0 and Q3 are wpsynth's cached static postures for the spec's flags
-  (``StepSynthesizer.boundary``), so both methods start and end at the identical joint vector.
+  (``PrimitiveSynthesizer.boundary``), so both methods start and end at the identical joint vector.
   The report's intermediate postures Q1 (toe edge of the swing foot on the floor where it stood,
   end of pre-swing) and Q2 (heel edge where it lands, end of swing) are "statically stable" but
   their foot angles are not given (Fig. 5.2 only pictures them). Here: the swing sole pitched by
@@ -117,12 +117,11 @@ import pinocchio as pin
 from ..check.verify import CONTINUITY_Q_MAX, CONTINUITY_V_MAX
 from ..errors import SynthesisFailed
 from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
-from ..model.trajectory import PiecewiseBezier
 from ..model.zmp import zmp_pinocchio
 from ..motion.primitive import PhaseContact, Primitive, rooted_base_state
-from ..synthesis.nlp import primitive_flags
-from ..synthesis.postures import LIMIT_MARGIN, PostureSolver, sole_centre
-from ..synthesis.spec import PrimitiveKind, StepSpec
+from ..synthesis.layouts import assemble_primitive, primitive_flags
+from ..synthesis.postures import POSTURE_LIMIT_MARGIN, PostureSolver, sole_centre
+from ..synthesis.spec import PrimitiveKind, PrimitiveSpec
 
 LWA = pin.LOCAL_WORLD_ALIGNED
 BARRIER_EDGE = 0.05  # G1 is continued linearly from this fraction of the width off its edges
@@ -478,8 +477,8 @@ def solve_posture(
     m, d = kin.model, kin.data
     qj = np.array(q_start, float)
     n = kin.n
-    lo = kin.biped.limits.lower + LIMIT_MARGIN
-    hi = kin.biped.limits.upper - LIMIT_MARGIN
+    lo = kin.biped.limits.lower + POSTURE_LIMIT_MARGIN
+    hi = kin.biped.limits.upper - POSTURE_LIMIT_MARGIN
     err = np.inf
     for _ in range(max_iter):
         st = kin.evaluate(qj, np.zeros(n))
@@ -615,7 +614,7 @@ def _integrate(
 
 
 def _primitive(
-    spec: StepSpec, biped: Biped, phases: list[_Phase], run: dict[str, np.ndarray], stats: dict
+    spec: PrimitiveSpec, biped: Biped, phases: list[_Phase], run: dict[str, np.ndarray], stats: dict
 ) -> Primitive:
     """The integrator's exact trajectory: one quadratic Bezier segment per step."""
     t, q, qd = run["t"], run["q"], run["qd"]
@@ -636,20 +635,7 @@ def _primitive(
             for r, tt in enumerate((t[k], t[k + 1])):
                 C[r, 2::3] = ph.share(tt - t_phase[ip]) * mg / k_pts
         forces.append(C)
-    f0, f3 = primitive_flags(spec)
-    return Primitive(
-        name=spec.name,
-        kind=spec.kind.value,
-        root=spec.stance,
-        joints=PiecewiseBezier(t, coeffs),
-        other_forces=forces,
-        contacts=contacts,
-        start_flag=str(f0),
-        end_flag=str(f3),
-        spec_text=spec.text,
-        spec_hash=spec.spec_hash,
-        stats=stats,
-    )
+    return assemble_primitive(spec, t, list(coeffs), forces, contacts, stats)
 
 
 def _rectangle(lo: np.ndarray, hi: np.ndarray):
@@ -706,7 +692,7 @@ def _finish(spec, biped, phases, run, postures, q_end, t_start, extras) -> IKRes
 
 # -- the two primitives ---------------------------------------------------------------------------
 def step_baseline(
-    spec: StepSpec,
+    spec: PrimitiveSpec,
     biped: Biped,
     postures: PostureSolver | None = None,
     gains: IKGains | None = None,
@@ -801,7 +787,7 @@ def step_baseline(
 
 
 def shift_baseline(
-    spec: StepSpec,
+    spec: PrimitiveSpec,
     biped: Biped,
     postures: PostureSolver | None = None,
     gains: IKGains | None = None,
@@ -867,7 +853,7 @@ def shift_baseline(
 
 
 def run_ik_baseline(
-    spec: StepSpec,
+    spec: PrimitiveSpec,
     biped: Biped,
     postures: PostureSolver | None = None,
     gains: IKGains | None = None,

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SpecError
-from ..synthesis.spec import PrimitiveKind, StepSpec, load_spec, parse_spec
+from ..synthesis.spec import PrimitiveKind, PrimitiveSpec, load_spec, parse_spec
 
 SAMPLE_DT = 0.005  # [s]
 
@@ -37,7 +37,7 @@ def _phase_toml(name: str, ph: dict) -> str:
     )
 
 
-def expand_library(path: str | Path) -> list[StepSpec]:
+def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     """The left-foot specifications that a ``library.toml`` describes (rights are mirrored)."""
     path = Path(path)
     try:
@@ -96,7 +96,7 @@ def expand_library(path: str | Path) -> list[StepSpec]:
     return [parse_spec(t, path) for t in texts]
 
 
-def folder_specs(folder: str | Path) -> list[StepSpec]:
+def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
     """The specifications a robot folder defines (``library.toml``, else its ``*.toml``)."""
     folder = Path(folder)
     if not folder.is_dir():
@@ -116,27 +116,33 @@ def folder_specs(folder: str | Path) -> list[StepSpec]:
 _SYNTH: dict[str, Any] = {}
 
 
-def _synthesizer(spec: StepSpec):
+def _synthesizer(spec: PrimitiveSpec):
     from ..model.robot import load_robot
-    from ..synthesis.nlp import StepSynthesizer
+    from ..synthesis.synthesizer import PrimitiveSynthesizer
 
     key = str(spec.robot_path)
     if key not in _SYNTH:
-        _SYNTH[key] = StepSynthesizer(load_robot(spec.robot_path))
+        _SYNTH[key] = PrimitiveSynthesizer(load_robot(spec.robot_path))
     return _SYNTH[key]
 
 
-def solve_in_worker(text: str, path: str, guess: Any = None) -> tuple[Any, dict[str, Any]]:
+def solve_in_worker(
+    text: str, path: str, guess: Any = None, task_space: bool = False
+) -> tuple[Any, dict[str, Any]]:
     """Solve one specification (run in a worker process); returns (primitive, solver stats).
 
     ``guess``: a primitive of the same phase structure whose joint trajectory starts Ipopt
-    (:meth:`StepSynthesizer.guess_from`), e.g. the mirror image of the left-foot solution.
+    (:meth:`PrimitiveSynthesizer.guess_from`), e.g. the mirror image of the left-foot solution;
+    ``task_space``: start from the task-space guess instead of the default one.
     """
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     spec = parse_spec(text, path)
     syn = _synthesizer(spec)
     t0 = time.perf_counter()
-    x0 = syn.guess_from(spec, guess) if guess is not None else None
+    if guess is not None:
+        x0 = syn.guess_from(spec, guess)
+    else:
+        x0 = syn.task_space_guess(spec) if task_space else None
     prim, res = syn.solve(spec, warm_start=x0)
     stats = {
         "found": res.found,
@@ -149,45 +155,68 @@ def solve_in_worker(text: str, path: str, guess: Any = None) -> tuple[Any, dict[
     return prim, stats
 
 
+def _solved_and_verified(text: str, path: str, **start: Any) -> dict[str, Any]:
+    """Solve a specification, then sample and verify the result (in a worker): a record."""
+    prim, st = solve_in_worker(text, path, **start)
+    return _verified(prim, st, _synthesizer(parse_spec(text, path)))
+
+
+def _verified(prim, st: dict[str, Any], syn) -> dict[str, Any]:
+    from ..check.verify import verify
+
+    if not st["found"]:
+        return {"prim": prim, "samples": None, "report": None, "joins": False, "stats": st}
+    t0 = time.perf_counter()
+    samples = prim.sample(syn.biped, SAMPLE_DT)
+    rep = verify(prim, syn.biped, samples)
+    joins = _joins_postures(prim, syn.biped, syn.postures)
+    st = {**st, "verify_time": time.perf_counter() - t0}
+    return {"prim": prim, "samples": samples, "report": rep, "joins": joins, "stats": st}
+
+
+def _ok(rec: dict[str, Any]) -> bool:
+    return rec["report"] is not None and rec["report"].passed and rec["joins"]
+
+
+def _second_start(first: dict[str, Any], text: str, path: str, **start: Any) -> dict[str, Any]:
+    """When ``first`` failed, the record of a solve from another start, if that one passes."""
+    if _ok(first):
+        return first
+    again = _solved_and_verified(text, path, **start)
+    if not _ok(again):
+        return first
+    again["stats"] = {**again["stats"], "wall": first["stats"]["wall"] + again["stats"]["wall"]}
+    return again
+
+
 def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, Any]]:
     """Solve, sample and verify one specification and, with ``mirror``, its mirror image (run
     in a worker process, so that the driver only checks and writes).
 
     Returns one record per candidate: ``prim``, ``samples``, ``report`` (a
     :class:`~wpsynth.check.verify.VerificationReport`, None if the solve failed), ``joins`` (it
-    starts and ends at its flags' cached postures) and ``stats`` (solver statistics). A mirror
-    image of an asymmetric robot that fails verification or does not join is re-solved here,
-    started from the mirror image's joint trajectory.
+    starts and ends at its flags' cached postures) and ``stats`` (solver statistics, walls of
+    every solve it took summed). A primitive that fails verification is solved once more from
+    the task-space guess (another local optimum of the same NLP); a mirror image of an
+    asymmetric robot that fails verification or does not join is re-solved from the mirror
+    image's joint trajectory, and then from the task-space guess.
     """
-    from ..check.verify import verify
     from ..motion.mirror import mirror_primitive
 
     spec = parse_spec(text, path)
-    prim, st = solve_in_worker(text, path)
     syn = _synthesizer(spec)
-    biped = syn.biped
-    out = []
-    candidates = [prim] + ([mirror_primitive(prim, biped)] if mirror else [])
-    for cand in candidates:
-        if not st["found"]:
-            out.append({"prim": cand, "samples": None, "report": None, "joins": False, "stats": st})
-            continue
-        t0 = time.perf_counter()
-        samples = cand.sample(biped, SAMPLE_DT)
-        rep = verify(cand, biped, samples)
-        joins = _joins_postures(cand, biped, syn.postures)
-        st_row = {**st, "verify_time": time.perf_counter() - t0}
-        if cand.mirrored_from and (not rep.passed or not joins):
+    first = _second_start(_solved_and_verified(text, path), text, path, task_space=True)
+    out = [first]
+    if mirror and first["report"] is not None:
+        rec = _verified(mirror_primitive(first["prim"], syn.biped), first["stats"], syn)
+        if not _ok(rec):
             mspec = _mirror_spec(spec)
-            cand, st_row = solve_in_worker(mspec.text, str(mspec.path), cand)
-            t0 = time.perf_counter()
-            samples = cand.sample(biped, SAMPLE_DT)
-            rep = verify(cand, biped, samples)
-            joins = _joins_postures(cand, biped, syn.postures)
-            st_row["verify_time"] = time.perf_counter() - t0
-        out.append(
-            {"prim": cand, "samples": samples, "report": rep, "joins": joins, "stats": st_row}
-        )
+            mtext, mpath = mspec.text, str(mspec.path)
+            rec = _second_start(rec, mtext, mpath, guess=rec["prim"])
+            rec = _second_start(rec, mtext, mpath, task_space=True)
+        out.append(rec)
+    elif mirror:
+        out.append({**first, "prim": mirror_primitive(first["prim"], syn.biped)})
     return out
 
 
@@ -281,10 +310,11 @@ def build_library(
         f"solving {n_total} on {'dask ' + scheduler if scheduler else f'{workers} processes'}"
     )
     # compile the per-sample functions once, here, before the workers load them
-    from ..synthesis.nlp import LAYOUTS, StepSynthesizer, sample_kinds
+    from ..synthesis.layouts import LAYOUTS, sample_kinds
+    from ..synthesis.synthesizer import PrimitiveSynthesizer
 
     kinds = [kind for spec in todo for kind in sample_kinds(spec)]
-    t_compile = StepSynthesizer(biped, postures).compiled.ensure(kinds)
+    t_compile = PrimitiveSynthesizer(biped, postures).compiled.ensure(kinds)
     if t_compile:
         log(f"[build] compiled the per-sample functions of {biped.name} in {t_compile:.1f} s")
     pool = _Pool(workers, scheduler)
@@ -341,7 +371,7 @@ def build_library(
     return rows
 
 
-def specs_to_mirror(specs: Iterable[StepSpec]) -> set[str]:
+def specs_to_mirror(specs: Iterable[PrimitiveSpec]) -> set[str]:
     """Names of the specifications whose mirror image is built too: all, except where a
     specification of the mirror image's name is given explicitly (that one is solved instead,
     so two entries never compete for one name).
@@ -353,7 +383,7 @@ def specs_to_mirror(specs: Iterable[StepSpec]) -> set[str]:
     return {s.name for s in specs if mirror_name(s.name) not in explicit}
 
 
-def _mirror_spec(spec: StepSpec) -> StepSpec:
+def _mirror_spec(spec: PrimitiveSpec) -> PrimitiveSpec:
     side = spec.swing.other.value
     key = "front" if spec.kind is PrimitiveKind.ZMP_SHIFT else "swing"
     text = spec.text.replace(f'{key} = "{spec.swing.value}"', f'{key} = "{side}"')

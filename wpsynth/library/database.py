@@ -286,6 +286,10 @@ def _prepare(biped: Biped, prim: Primitive, samples: Mapping, report: Any) -> _P
     }
     if prim.mirrored_from is not None:
         attrs["mirrored_from"] = str(prim.mirrored_from)
+    if stats.get("objective_terms"):
+        attrs["objective_terms"] = json.dumps(
+            {str(k): float(v) for k, v in stats["objective_terms"].items()}, sort_keys=True
+        )
     return _Prepared(prim, s, attrs)
 
 
@@ -811,6 +815,11 @@ class PrimitiveDatabase:
                     "iterations": e.iterations,
                     "build_time": e.build_time,
                     "solve_time": e.solve_time,
+                    **(
+                        {"objective_terms": json.loads(_as_str(a["objective_terms"]))}
+                        if "objective_terms" in a
+                        else {}
+                    ),
                 },
                 verification=json.loads(_as_str(a["verification"])),
                 mirrored_from=e.mirrored_from,

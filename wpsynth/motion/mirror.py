@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..model.robot import Biped, Side
+from ..model.robot import Biped
 from ..model.trajectory import PiecewiseBezier
 from .flags import PostureFlag
 from .primitive import PhaseContact, Primitive
@@ -81,8 +81,3 @@ def mirror_primitive(prim: Primitive, biped: Biped) -> Primitive:
         stats=dict(prim.stats),
         mirrored_from=prim.name,
     )
-
-
-def mirror_side(side: Side) -> Side:
-    """The other leg."""
-    return side.other

@@ -1,22 +1,33 @@
-"""From a specification to a solved primitive: specs, boundary postures, the compiled per-sample
-functions, the polynomial-coefficient NLP and its Ipopt solve (report §4.2).
+"""From a specification to a solved primitive: specs, boundary postures, phase layouts, the
+compiled per-sample functions, the polynomial-coefficient NLP, its starting points and its Ipopt
+solve (report §4.2).
 """
 
 from .compiled import CompiledRobot
-from .nlp import SolveResult, StepSynthesizer, primitive_flags
+from .layouts import LAYOUTS, Contact, PhaseLayout, primitive_flags
+from .nlp import OBJECTIVE_TERMS, PrimitiveNLP, build_nlp
 from .postures import Posture, PostureSolver
-from .spec import PhaseSpec, PrimitiveKind, StepSpec, Weights, load_spec, parse_spec
+from .solve import DEFAULT_IPOPT, SolveResult
+from .spec import PhaseSpec, PrimitiveKind, PrimitiveSpec, Weights, load_spec, parse_spec
+from .synthesizer import PrimitiveSynthesizer
 
 __all__ = [
+    "DEFAULT_IPOPT",
+    "LAYOUTS",
+    "OBJECTIVE_TERMS",
     "CompiledRobot",
+    "Contact",
+    "PhaseLayout",
     "PhaseSpec",
     "Posture",
     "PostureSolver",
     "PrimitiveKind",
+    "PrimitiveNLP",
+    "PrimitiveSpec",
+    "PrimitiveSynthesizer",
     "SolveResult",
-    "StepSpec",
-    "StepSynthesizer",
     "Weights",
+    "build_nlp",
     "load_spec",
     "parse_spec",
     "primitive_flags",

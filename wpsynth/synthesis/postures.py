@@ -6,7 +6,7 @@ at ``stand``) as the root of the kinematic tree, its sole frame at the world ori
     min ||q - q_nominal||^2
     s.t. other sole frame at (+-dx, +-track_width, 0), flat, pointing along x,
          FCoM = centre of the loaded sole (or midway between the sole centres at stand),
-         joint limits shrunk by ``LIMIT_MARGIN``.
+         joint limits shrunk by ``POSTURE_LIMIT_MARGIN``.
 
 Zero velocity and acceleration make the ZMP equal to the FCoM (report §4.2.1). Because every
 primitive that names a flag takes the posture from here (never re-optimising it), every
@@ -29,7 +29,7 @@ from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
 from ..motion.flags import PostureFlag, Weight
 
-LIMIT_MARGIN = 0.05  # [rad] kept from the position limits in boundary postures
+POSTURE_LIMIT_MARGIN = 0.05  # [rad] kept from the position limits in boundary postures
 POSTURE_TOL = 1e-10
 
 
@@ -219,8 +219,8 @@ class PostureSolver:
         target = other_sole_target(flag, root)
         fcom = fcom_target(b, flag, root)
         par = np.concatenate([target, fcom, b.nominal_joints])
-        lo = b.limits.lower + LIMIT_MARGIN
-        hi = b.limits.upper - LIMIT_MARGIN
+        lo = b.limits.lower + POSTURE_LIMIT_MARGIN
+        hi = b.limits.upper - POSTURE_LIMIT_MARGIN
         x0 = np.clip(b.nominal_joints, lo, hi)
         sol = solver(x0=x0, p=par, lbx=lo, ubx=hi, lbg=np.zeros(ng), ubg=np.zeros(ng))
         stats = solver.stats()

@@ -40,7 +40,9 @@ MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase
 #: Version of the NLP formulation (wpsynth.synthesis.nlp), part of every spec hash: bump it when a
 #: change alters solutions, so that a resumed ``wpsynth build`` re-solves stored entries.
 #: 2: mid-swing is a sample of every swing phase (the clearance holds exactly there).
-FORMULATION_VERSION = 2
+#: 3: compiled per-sample functions; lifted torques and other-foot forces (the same feasible
+#:    set and objective, another path of Ipopt and so other local optima).
+FORMULATION_VERSION = 3
 
 
 class PrimitiveKind(str, Enum):
@@ -92,7 +94,7 @@ class Weights:
 
 
 @dataclass(frozen=True)
-class StepSpec:
+class PrimitiveSpec:
     """A step (report §4.2.2: pre-swing, swing, post-swing), a step-length transition
     ``step_length -> end_step_length`` (report Fig. 4.4, the same phases), or a ZMP shift in
     double support (report §5.4, one phase ``shift``; ``swing`` is then the front foot, which
@@ -162,14 +164,14 @@ class StepSpec:
         h.update(f"formulation {FORMULATION_VERSION}".encode())
         return h.hexdigest()
 
-    def with_changes(self, **changes: Any) -> StepSpec:
+    def with_changes(self, **changes: Any) -> PrimitiveSpec:
         """A copy with fields replaced (used for perturbed re-solves)."""
         from dataclasses import replace
 
         return replace(self, **changes)
 
 
-def load_spec(path: str | Path) -> StepSpec:
+def load_spec(path: str | Path) -> PrimitiveSpec:
     """Parse and validate a primitive specification file."""
     path = Path(path)
     if not path.is_file():
@@ -177,7 +179,7 @@ def load_spec(path: str | Path) -> StepSpec:
     return parse_spec(path.read_text(), path)
 
 
-def parse_spec(text: str, path: str | Path) -> StepSpec:
+def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
     """Parse and validate specification ``text``; ``path`` names it in errors and anchors the
     relative robot path.
     """
@@ -286,7 +288,7 @@ def parse_spec(text: str, path: str | Path) -> StepSpec:
     ipopt = data.get("ipopt", {})
     if not isinstance(ipopt, dict):
         raise SpecError(path, "ipopt", "expected a table of Ipopt options")
-    return StepSpec(
+    return PrimitiveSpec(
         path=path,
         text=text,
         robot_path=robot_path,

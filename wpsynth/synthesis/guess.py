@@ -1,0 +1,411 @@
+"""Starting points of the primitive NLP.
+
+The default guess (:func:`initial_guess`) is the joint-space smoothstep from Q0 to Q3 (sampled
+at the Greville abscissae of each phase's Bezier control points), the weight on the root corners
+moving to the other foot where the layout unloads the root. Its lifted torques are then the
+inverse dynamics of that motion and its power slacks ``|tau q'|`` (:func:`complete_guess`), so
+that Ipopt does not spend its first iterations there.
+
+The **task-space guess** (:func:`task_space_guess`) starts Ipopt elsewhere when a solve from the
+default one fails the dense verification (the NLP is non-convex: a local optimum can leave the
+support polygon between samples, and which one Ipopt finds changes with perturbations of
+1e-15). Measured as the default it changed which local optimum Ipopt found, cost iterations on 3
+of 5 TULip kinds and saved them on Talos, so it is the second start, not the first:
+
+1. **Task-space targets.** The other sole follows the phases' contacts: it rolls about its toe
+   edge in pre-swing (heel up by ``TOE_PITCH``), flies on a path whose lowest corner clears the
+   spec's clearance by ``CLEARANCE_EXTRA`` at mid-swing, and rolls down about its heel edge in
+   post-swing; it stands still where it is flat. The CoM (ground projection) moves between the
+   boundary postures' CoMs only in the phases where both feet are flat (the weight shift of a
+   start, stop or ZMP shift) and smoothly over the whole primitive otherwise.
+2. **Inverse kinematics** at a dense set of instants (Gauss-Newton on the sole pose, the CoM and
+   a light pull towards the joint-space smoothstep, warm-started instant to instant; report
+   §4.3 uses inverse kinematics for its whole method, we use it for a starting point only).
+3. **Bezier fit.** Per joint, an equality-constrained least-squares fit of the phase
+   polynomials to those joint positions, with the boundary postures and C2 continuity between
+   phases exactly as the NLP imposes them.
+4. **Forces.** At each sample the root corners' edge weights are the non-negative least-squares
+   fit of the ground wrench the motion needs (less the other foot's share in flat phases).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from scipy.optimize import nnls
+
+from ..model.robot import Biped, Side
+from ..model.trajectory import bernstein_matrix
+from ..motion.primitive import Primitive, _edge_wrenches, pyramid_edges, rooted_base_state
+from .compiled import CompiledRobot, root_corners
+from .layouts import Contact, PhaseStructure
+from .nlp import COEFFICIENT_LIMIT_MARGIN, PrimitiveNLP, phase_durations
+from .postures import Posture
+from .spec import PrimitiveSpec
+
+
+def smoothstep(s: np.ndarray) -> np.ndarray:
+    """C2 smoothstep ``10 s^3 - 15 s^4 + 6 s^5`` on [0, 1]."""
+    s = np.asarray(s, float)
+    return s**3 * (10 - 15 * s + 6 * s**2)
+
+
+def _smoothstep_clipped(s) -> np.ndarray:
+    return smoothstep(np.clip(np.asarray(s, float), 0.0, 1.0))
+
+
+def put_joints(nlp: PrimitiveNLP, x0: np.ndarray, ph: PhaseStructure, C, T: float) -> None:
+    """Write joint Bezier coefficients ``C`` of phase ``ph`` (duration ``T``) into a decision
+    vector: the coefficients and the lifted q, q', q'' at the phase's samples.
+    """
+    a, b = nlp.index[f"Cq_{ph.name}"]
+    x0[a:b] = np.asarray(C, float).ravel(order="F")
+    for r, nm in enumerate("QVA"):
+        a, b = nlp.index[f"{nm}_{ph.name}"]
+        x0[a:b] = (ph.B[r] @ C / T**r).T.ravel(order="F")
+
+
+def initial_guess(
+    nlp: PrimitiveNLP, biped: Biped, spec: PrimitiveSpec, Q0: Posture, Q3: Posture
+) -> np.ndarray:
+    """The default primal guess (module docstring), before :func:`complete_guess`."""
+    x0 = np.zeros(nlp.nx)
+    T = phase_durations(spec)
+    times = np.concatenate([[0.0], np.cumsum(T)])
+    weight = biped.mass * biped.gravity
+    for ip, ph in enumerate(nlp.phases):
+        d = ph.degree
+        s = (times[ip] + np.linspace(0, 1, d + 1) * T[ip]) / times[-1]
+        C = Q0.q_joints[None, :] + smoothstep(s)[:, None] * (Q3.q_joints - Q0.q_joints)[None, :]
+        put_joints(nlp, x0, ph, C, T[ip])
+        if ph.contact is Contact.FLAT:  # the weight moves between the feet
+            other = (1.0 - ph.layout.root_share(np.linspace(0, 1, d + 1))) / 16
+            L = np.zeros((d + 1, 4 * ph.n_other)) + other[:, None]
+            x0[slice(*nlp.index[f"Lother_{ph.name}"])] = L.ravel(order="F")
+            edges = np.kron(np.eye(ph.n_other), pyramid_edges(biped.friction))
+            Fo = ph.B[0] @ (L @ edges.T) * weight
+            x0[slice(*nlp.index[f"Fo_{ph.name}"])] = Fo.T.ravel(order="F")
+        # the root's share of the weight, spread over its 4 corners' 4 pyramid edges
+        share = ph.layout.root_share(ph.s)
+        x0[slice(*nlp.index[f"Lroot_{ph.name}"])] = (np.ones((16, 1)) * share[None, :] / 16).ravel(
+            order="F"
+        )
+    return x0
+
+
+def guess_from(
+    nlp: PrimitiveNLP, spec: PrimitiveSpec, prim: Primitive, x0: np.ndarray, n_joints: int
+) -> np.ndarray:
+    """``x0`` with the joint trajectory of ``prim`` (same phases and degrees), e.g. the mirror
+    image of a solved twin. Raises ``ValueError`` if the phase structure differs.
+    """
+    x0 = x0.copy()
+    T = phase_durations(spec)
+    if len(prim.joints.coefficients) != len(nlp.phases):
+        raise ValueError(
+            f"{prim.name}: {len(prim.joints.coefficients)} phases, spec has {len(nlp.phases)}"
+        )
+    for ip, ph in enumerate(nlp.phases):
+        C = np.asarray(prim.joints.coefficients[ip], float)
+        if C.shape != (ph.degree + 1, n_joints):
+            raise ValueError(f"{prim.name}: phase {ph.name} has coefficients {C.shape}")
+        put_joints(nlp, x0, ph, C, T[ip])
+    return x0
+
+
+def complete_guess(
+    nlp: PrimitiveNLP, compiled: CompiledRobot, x0: np.ndarray, p: np.ndarray
+) -> np.ndarray:
+    """``x0`` with each sample's lifted torques set to the inverse dynamics of its joint motion
+    and forces, and its power slacks to ``|tau q'|``.
+    """
+    x0 = x0.copy()
+    for ip, (ph, lay) in enumerate(zip(nlp.phases, nlp.sample_layouts, strict=True)):
+        Z = nlp.sample_vectors(x0, ph)
+        fn = compiled.functions(nlp.stance, ph.n_other)
+        G = np.asarray(fn.eval.map(len(ph.s))(Z, nlp.sample_parameters(p, ip))[0])
+        tau = Z[lay.z["tau"], :] + G[lay.g["tau"], :]
+        x0[slice(*nlp.index[f"Tau_{ph.name}"])] = tau.ravel(order="F")
+        x0[slice(*nlp.index[f"S_{ph.name}"])] = (
+            np.abs(tau * Z[lay.z["v"], :]).ravel(order="F") + 1e-6
+        )
+    return x0
+
+
+# ---------------------------------------------------------------------------------------------
+# the task-space guess
+# ---------------------------------------------------------------------------------------------
+TOE_PITCH = 0.12  # [rad] heel-up angle at lift-off, toe-up angle at touch-down
+CLEARANCE_EXTRA = 0.01  # [m] above the spec's clearance at mid-swing
+POSTURE_WEIGHT = 1e-2  # pull towards the joint-space smoothstep (nullspace of the tasks)
+FIT_POINTS_PER_COEFFICIENT = 3
+MOMENT_SCALE = 10.0  # [1/m] moments against forces in the wrench fit (0.1 m lever)
+
+
+def _rot_y(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _roll(M: pin.SE3, pivot: np.ndarray, angle: float) -> pin.SE3:
+    """``M`` rotated by ``angle`` about the lateral (y) axis through the world point ``pivot``."""
+    R = _rot_y(angle)
+    return pin.SE3(R @ M.rotation, pivot + R @ (M.translation - pivot))
+
+
+class RootedKinematics:
+    """Other-sole pose and CoM of a joint vector, the root sole fixed at the origin (pinocchio)."""
+
+    def __init__(self, biped: Biped, root: Side) -> None:
+        self.biped, self.root = biped, root
+        self.model = biped.model
+        self.data = biped.model.createData()
+        self.fid_root = biped.sole_frame_ids[root]
+        self.fid_other = biped.sole_frame_ids[root.other]
+
+    def __call__(self, qj: np.ndarray) -> tuple[pin.SE3, np.ndarray]:
+        """(other sole placement, CoM) in the root sole frame."""
+        q = self.biped.configuration(qj)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        inv = self.data.oMf[self.fid_root].inverse()
+        com = pin.centerOfMass(self.model, self.data, q, False)
+        return inv * self.data.oMf[self.fid_other], inv.act(com)
+
+
+def _task_residual(kin, qj, M_target, c_target, q_ref) -> np.ndarray:
+    M, com = kin(qj)
+    e_pos = M.translation - M_target.translation
+    e_rot = pin.log3(M.rotation @ M_target.rotation.T)
+    e_com = com[:2] - c_target
+    e_post = np.sqrt(POSTURE_WEIGHT) * (qj - q_ref)
+    return np.concatenate([e_pos, 0.1 * e_rot, e_com, e_post])
+
+
+def _ik(kin, q_start, M_target, c_target, q_ref, lo, hi, iterations: int = 8) -> np.ndarray:
+    """Gauss-Newton with forward-difference Jacobians, clipped to the joint limits."""
+    q = q_start.copy()
+    h = 1e-6
+    for _ in range(iterations):
+        r = _task_residual(kin, q, M_target, c_target, q_ref)
+        J = np.empty((r.size, q.size))
+        for i in range(q.size):
+            dq = q.copy()
+            dq[i] += h
+            J[:, i] = (_task_residual(kin, dq, M_target, c_target, q_ref) - r) / h
+        step = np.linalg.lstsq(J, -r, rcond=None)[0]
+        q = np.clip(q + step, lo, hi)
+        if np.abs(step).max() < 1e-7:
+            break
+    return q
+
+
+def _fit_bezier(
+    phases, T: np.ndarray, t_fit: list[np.ndarray], q_fit: list[np.ndarray], q0, q3
+) -> list[np.ndarray]:
+    """Per joint, least-squares Bezier coefficients of every phase through the IK points, with
+    the boundary postures (first/last three coefficients) and C2 continuity imposed exactly.
+    """
+    sizes = [ph.degree + 1 for ph in phases]
+    offs = np.concatenate([[0], np.cumsum(sizes)])
+    m = offs[-1]
+    rows_A, E_rows = [], []
+    for ip, ph in enumerate(phases):
+        B = bernstein_matrix(ph.degree, t_fit[ip] / T[ip], 0)
+        A = np.zeros((B.shape[0], m))
+        A[:, offs[ip] : offs[ip + 1]] = B
+        rows_A.append(A)
+    A = np.vstack(rows_A)
+    f_rows = []
+    n = q0.size
+    # boundary: first and last three coefficients equal the postures
+    for c in range(3):
+        e = np.zeros(m)
+        e[c] = 1.0
+        E_rows.append(e)
+        f_rows.append(("q0", None))
+        e = np.zeros(m)
+        e[offs[-1] - 1 - c] = 1.0
+        E_rows.append(e)
+        f_rows.append(("q3", None))
+    # continuity of position, velocity, acceleration (the NLP's cont0/1/2)
+    for ip in range(len(phases) - 1):
+        da, db = phases[ip].degree, phases[ip + 1].degree
+        Ta, Tb = T[ip], T[ip + 1]
+        a0, b0 = offs[ip], offs[ip + 1]
+        for coeffs_a, coeffs_b in (
+            ({da: 1.0}, {0: 1.0}),
+            ({da: da * Tb, da - 1: -da * Tb}, {1: db * Ta, 0: -db * Ta}),
+            (
+                {
+                    da: da * (da - 1) * Tb**2,
+                    da - 1: -2 * da * (da - 1) * Tb**2,
+                    da - 2: da * (da - 1) * Tb**2,
+                },
+                {2: db * (db - 1) * Ta**2, 1: -2 * db * (db - 1) * Ta**2, 0: db * (db - 1) * Ta**2},
+            ),
+        ):
+            e = np.zeros(m)
+            for i, v in coeffs_a.items():
+                e[a0 + i] += v
+            for i, v in coeffs_b.items():
+                e[b0 + i] -= v
+            E_rows.append(e)
+            f_rows.append(("zero", None))
+    E = np.array(E_rows)
+    K = np.block([[A.T @ A + 1e-9 * np.eye(m), E.T], [E, np.zeros((len(E), len(E)))]])
+    Y = np.vstack(q_fit)  # (points, n)
+    out = np.zeros((m, n))
+    for j in range(n):
+        f = np.array(
+            [q0[j] if kind == "q0" else q3[j] if kind == "q3" else 0.0 for kind, _ in f_rows]
+        )
+        sol = np.linalg.solve(K, np.concatenate([A.T @ Y[:, j], f]))
+        out[:, j] = sol[:m]
+    return [out[offs[ip] : offs[ip + 1], :] for ip in range(len(phases))]
+
+
+def joint_guess(biped: Biped, root: Side, phases, T, contacts, Q0, Q3, clearance: float):
+    """Bezier coefficients ((d+1) x n per phase) of the task-space initial guess."""
+    kin = RootedKinematics(biped, root)
+    M0, c0 = kin(Q0)
+    M3, c3 = kin(Q3)
+    lo = biped.limits.lower + COEFFICIENT_LIMIT_MARGIN
+    hi = biped.limits.upper - COEFFICIENT_LIMIT_MARGIN
+    times = np.concatenate([[0.0], np.cumsum(T)])
+    total = times[-1]
+    flat = [ip for ip, ph in enumerate(phases) if ph.contact is Contact.FLAT]
+    flat_time = sum(T[ip] for ip in flat)
+    # sole placements at the phase boundaries
+    ends: list[tuple[pin.SE3, pin.SE3]] = []
+    for ip, ph in enumerate(phases):
+        pts = contacts[ip].other_points
+        if ph.contact is Contact.TOE:
+            ends.append((M0, _roll(M0, pts.mean(axis=0), TOE_PITCH)))
+        elif ph.contact is Contact.HEEL:
+            ends.append((_roll(M3, pts.mean(axis=0), -TOE_PITCH), M3))
+        elif ph.contact is Contact.FLAT:
+            M = M0 if ip == 0 or not any(p.contact is Contact.AIR for p in phases[:ip]) else M3
+            ends.append((M, M))
+        else:
+            ends.append((None, None))
+    for ip, ph in enumerate(phases):  # the flight joins its neighbours' ends
+        if ph.contact is Contact.AIR:
+            start = ends[ip - 1][1] if ip > 0 else M0
+            end = ends[ip + 1][0] if ip + 1 < len(phases) else M3
+            ends[ip] = (start, end)
+    sole = biped.foot.vertices(root.other)
+    corners = np.column_stack([sole, np.zeros(4)])
+
+    def interpolate(ip: int, w: float) -> pin.SE3:
+        a, b = ends[ip]
+        p = (1 - w) * a.translation + w * b.translation
+        return pin.SE3(a.rotation @ pin.exp3(w * pin.log3(a.rotation.T @ b.rotation)), p)
+
+    lift = {}  # per flight: the bump that puts the lowest corner above the clearance at mid
+    for ip, ph in enumerate(phases):
+        if ph.contact is Contact.AIR:
+            mid = interpolate(ip, 0.5)
+            low = min(mid.act(c)[2] for c in corners)
+            lift[ip] = max(clearance + CLEARANCE_EXTRA - low, 0.0)
+
+    def sole_target(ip: int, s: float) -> pin.SE3:
+        a, b = ends[ip]
+        w = float(_smoothstep_clipped(s))
+        contact = phases[ip].contact
+        if contact is Contact.AIR:
+            M = interpolate(ip, w)
+            return pin.SE3(
+                M.rotation, M.translation + [0.0, 0.0, lift[ip] * np.sin(np.pi * s) ** 2]
+            )
+        if contact is Contact.TOE:
+            return _roll(a, contacts[ip].other_points.mean(axis=0), w * TOE_PITCH)
+        if contact is Contact.HEEL:
+            return _roll(b, contacts[ip].other_points.mean(axis=0), -(1 - w) * TOE_PITCH)
+        return a
+
+    def com_target(t: float) -> np.ndarray:
+        if not flat:
+            return c0[:2] + float(_smoothstep_clipped(t / total)) * (c3[:2] - c0[:2])
+        done = 0.0
+        for ip in flat:
+            if t >= times[ip + 1]:
+                done += T[ip]
+            elif t > times[ip]:
+                done += t - times[ip]
+        return c0[:2] + float(_smoothstep_clipped(done / flat_time)) * (c3[:2] - c0[:2])
+
+    t_fit, q_fit = [], []
+    q = Q0.copy()
+    for ip, ph in enumerate(phases):
+        npts = FIT_POINTS_PER_COEFFICIENT * (ph.degree + 1)
+        s = np.linspace(0.0, 1.0, npts)
+        if ph.contact is Contact.AIR and not np.any(np.isclose(s, 0.5)):
+            s = np.sort(np.append(s, 0.5))
+        qs = []
+        for si in s:
+            t = times[ip] + si * T[ip]
+            w = float(_smoothstep_clipped(t / total))
+            q_ref = Q0 + w * (Q3 - Q0)
+            q = _ik(kin, q, sole_target(ip, si), com_target(t), q_ref, lo, hi)
+            qs.append(q.copy())
+        t_fit.append(s * T[ip])
+        q_fit.append(np.array(qs))
+    return _fit_bezier(phases, T, t_fit, q_fit, Q0, Q3)
+
+
+def root_edge_weights(
+    biped: Biped,
+    root: Side,
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    root_points: np.ndarray,
+    other_wrench: np.ndarray,
+) -> np.ndarray:
+    """Non-negative root edge weights (16, units of the weight) whose wrench best matches the
+    ground wrench that the rooted motion ``(q, v, a)`` needs, less ``other_wrench``.
+    """
+    m, d = biped.model, biped.data
+    qf, vf, af = rooted_base_state(biped, root, q, v, a)
+    pin.forwardKinematics(m, d, qf, vf, af)
+    tau0 = pin.rnea(m, d, qf, vf, af)
+    W = d.oMi[1].act(pin.Force(tau0[:6])).vector - other_wrench
+    E = _edge_wrenches(root_points, pyramid_edges(biped.friction)) * biped.mass * biped.gravity
+    D = np.array([1.0, 1.0, 1.0, MOMENT_SCALE, MOMENT_SCALE, MOMENT_SCALE])
+    lam, _ = nnls(D[:, None] * E, D * W)
+    return lam
+
+
+def task_space_guess(
+    nlp: PrimitiveNLP,
+    biped: Biped,
+    spec: PrimitiveSpec,
+    Q0: Posture,
+    Q3: Posture,
+    contacts,
+) -> np.ndarray:
+    """The task-space primal guess (module docstring), before :func:`complete_guess`."""
+    b = biped
+    x0 = initial_guess(nlp, b, spec, Q0, Q3)  # the flat phases' shares of the weight
+    T = phase_durations(spec)
+    coeffs = joint_guess(
+        b, spec.stance, nlp.phases, T, contacts, Q0.q_joints, Q3.q_joints, spec.clearance
+    )
+    weight = b.mass * b.gravity
+    P_root = root_corners(b, spec.stance)
+    for ip, ph in enumerate(nlp.phases):
+        N = len(ph.s)
+        put_joints(nlp, x0, ph, coeffs[ip], T[ip])
+        W_other = np.zeros((N, 6))
+        if ph.contact is Contact.FLAT:
+            E = _edge_wrenches(contacts[ip].other_points, pyramid_edges(b.friction))
+            W_other = (ph.B[0] @ nlp.block(x0, "Lother", ph) @ E.T) * weight
+        Q, V, A = (nlp.block(x0, nm, ph) for nm in "QVA")
+        Lr = np.column_stack(
+            [
+                root_edge_weights(b, spec.stance, Q[:, j], V[:, j], A[:, j], P_root, W_other[j])
+                for j in range(N)
+            ]
+        )
+        x0[slice(*nlp.index[f"Lroot_{ph.name}"])] = Lr.ravel(order="F")
+    return x0

@@ -1,0 +1,207 @@
+"""Primitive kinds as phase layouts (report §4.2.1, §4.2.2, §5.2.2, Fig. 5.5).
+
+Every kind is a sequence of phases, each naming what the non-root (non-stance) foot touches and
+which loads vanish at its ends: a step is pre-swing (toe edge), swing (air) and post-swing
+(heel edge); a start adds a flat weight shift before, a stop one after; a ZMP shift is one flat
+phase. The flags of a primitive (its boundary postures) follow from its kind and lengths.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Side
+from ..model.trajectory import PiecewiseBezier, bernstein_matrix
+from ..motion.flags import PostureFlag, Weight
+from ..motion.primitive import PhaseContact, Primitive
+from .spec import PrimitiveKind, PrimitiveSpec
+
+
+class Contact(str, Enum):
+    """What the non-root foot touches in a phase."""
+
+    AIR = "air"
+    TOE = "toe"  # toe edge on the floor, the foot rotates about it
+    HEEL = "heel"  # heel edge on the floor
+    FLAT = "flat"  # whole sole flat on the floor
+
+
+CONTACT_VERTICES = {
+    Contact.AIR: (),
+    Contact.TOE: TOE_VERTICES,
+    Contact.HEEL: HEEL_VERTICES,
+    Contact.FLAT: (0, 1, 2, 3),
+}
+# Coordinates held per contact vertex (index into CONTACT_VERTICES): a rolling edge keeps one
+# corner fixed and the other's x and z (its y follows from the rigid edge; holding it too would
+# give a zero Jacobian row); a flat sole adds the z of a third corner: 5 and 6 equations.
+CONTACT_ROWS = {
+    Contact.AIR: (),
+    Contact.TOE: ((0, (0, 1, 2)), (1, (0, 2))),
+    Contact.HEEL: ((0, (0, 1, 2)), (1, (0, 2))),
+    Contact.FLAT: ((0, (0, 1, 2)), (3, (0, 2)), (1, (2,))),
+}
+
+
+@dataclass(frozen=True)
+class PhaseLayout:
+    """One phase of a primitive kind: its name, the other foot's contact, and the load
+    conditions at its ends (other foot unloaded at the start / end, root unloaded at the end).
+    """
+
+    name: str
+    contact: Contact
+    other_zero_start: bool = False
+    other_zero_end: bool = False
+    root_zero_end: bool = False
+    other_half_start: bool = False  # `stand`: each foot carries half the weight, centred
+    other_half_end: bool = False
+
+    def root_share(self, s: np.ndarray) -> np.ndarray:
+        """Fraction of the weight on the root foot along the phase (for the initial guess)."""
+        a = 0.5 if self.other_half_start else 1.0
+        b = 0.0 if self.root_zero_end else 0.5 if self.other_half_end else 1.0
+        if self.contact is not Contact.FLAT:
+            a = b = 1.0
+        return a + (b - a) * np.asarray(s)
+
+
+_STEP_LAYOUT = (
+    PhaseLayout("pre_swing", Contact.TOE, other_zero_start=True, other_zero_end=True),
+    PhaseLayout("swing", Contact.AIR),
+    PhaseLayout("post_swing", Contact.HEEL, other_zero_start=True, other_zero_end=True),
+)
+LAYOUTS: dict[PrimitiveKind, tuple[PhaseLayout, ...]] = {
+    PrimitiveKind.STEP: _STEP_LAYOUT,
+    PrimitiveKind.TRANSITION: _STEP_LAYOUT,
+    # start: from `stand` the weight moves onto the root foot, then the other makes a half step
+    PrimitiveKind.START: (
+        PhaseLayout("shift", Contact.FLAT, other_half_start=True, other_zero_end=True),
+        *_STEP_LAYOUT,
+    ),
+    # stop: the rear foot makes a half step beside the root foot, then the weight is centred
+    PrimitiveKind.STOP: (
+        *_STEP_LAYOUT,
+        PhaseLayout("shift", Contact.FLAT, other_zero_start=True, other_half_end=True),
+    ),
+    # ZMP shift (report §5.4): the weight goes from the root (rear) foot to the front one
+    PrimitiveKind.ZMP_SHIFT: (
+        PhaseLayout("shift", Contact.FLAT, other_zero_start=True, root_zero_end=True),
+    ),
+}
+
+
+def primitive_flags(spec: PrimitiveSpec) -> tuple[PostureFlag, PostureFlag]:
+    """Start and end flags of a primitive.
+
+    Step (and transition L1 -> L2): from the stance foot L1/2 ahead carrying the weight to the
+    swing foot L2/2 ahead, the weight still on the stance foot (now the rear one). ZMP shift:
+    the front foot stays ahead by L/2 and the weight moves from the rear foot onto it.
+    """
+    w = spec.track_width
+    half = spec.step_length / 2.0
+    if spec.kind is PrimitiveKind.START:
+        return PostureFlag(w), PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR)
+    if spec.kind is PrimitiveKind.STOP:
+        start = PostureFlag(w, front=spec.stance, dx=half, weight=Weight.FRONT)
+        return start.canonical(), PostureFlag(w).canonical()
+    if spec.kind is PrimitiveKind.ZMP_SHIFT:
+        half = spec.step_length / 2.0
+        start = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR)
+        end = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.FRONT)
+    else:
+        start = PostureFlag(w, front=spec.stance, dx=spec.step_length / 2.0, weight=Weight.FRONT)
+        end = PostureFlag(w, front=spec.swing, dx=spec.to_length / 2.0, weight=Weight.REAR)
+    return start.canonical(), end.canonical()
+
+
+def sample_kinds(spec: PrimitiveSpec) -> list[tuple[Side, int]]:
+    """The compiled per-sample functions ``(root, k)`` that ``spec``'s NLP needs."""
+    return [(spec.stance, len(CONTACT_VERTICES[lay.contact])) for lay in LAYOUTS[spec.kind]]
+
+
+class PhaseStructure:
+    """One phase of a built NLP: its layout, degree, samples (``s`` in [0, 1]), Bernstein
+    matrices of the samples, trapezoid weights and the instants where contacts are held.
+    """
+
+    def __init__(
+        self,
+        layout: PhaseLayout,
+        degree: int,
+        samples: int,
+        prev: Contact | None,
+        nxt: Contact | None,
+    ):
+        first, last = prev is None, nxt is None
+        c = layout.contact
+        # the contact at the phase start is already held (C2 continuity with a posture or with
+        # a phase holding the same foot flat), or held at the previous phase's last sample
+        pinned_start = first or (prev is Contact.FLAT and c is Contact.TOE)
+        touchdown_before = prev is Contact.AIR or (prev is Contact.HEEL and c is Contact.FLAT)
+        # a heel edge followed by a flat sole is held at its end by the flat phase
+        pinned_end = last or (c is Contact.HEEL and nxt is Contact.FLAT)
+        self.flat_touchdown_after = c is Contact.HEEL and nxt is Contact.FLAT
+        self.layout = layout
+        self.name = layout.name
+        self.contact = layout.contact
+        self.degree = degree
+        s = np.linspace(0.0, 1.0, samples)
+        if c is Contact.AIR and not np.any(np.isclose(s, 0.5)):
+            # the clearance is specified at mid-swing: make mid-swing a sample (an even number
+            # of samples would hold it only at the nearest one, ~3 mm lower for TULip)
+            s = np.sort(np.append(s, 0.5))
+        self.s = s if first else s[1:]
+        self.n_other = len(CONTACT_VERTICES[layout.contact])
+        self.B = [bernstein_matrix(degree, self.s, r) for r in range(3)]
+        # trapezoid weights on [0, 1] over the samples that belong to this phase
+        w = np.zeros(len(s))
+        h = np.diff(s)
+        w[:-1] += h / 2
+        w[1:] += h / 2
+        if not first:  # the first sample belongs to the previous phase: give it its share there
+            w = w[1:]
+            w[0] += h[0] / 2
+        self.quad = w
+        # Instants where the other foot's contact is held. A polynomial of degree d whose three
+        # end rows are pinned (by a boundary posture) at one end is constant iff its d - 2 other
+        # rows equal the pinned ones (d - 5 with both ends pinned), so holding the contact at
+        # more instants makes the constraints (nearly) linearly dependent and Ipopt's
+        # multipliers explode. Hold it at exactly that many instants, counting a touch-down
+        # instant held by the previous phase, spread over the samples not fixed by a posture.
+        m = degree + 1 - 3 * int(pinned_start) - 3 * int(pinned_end) - int(touchdown_before)
+        cand = np.arange(len(self.s))[(self.s > 0) & ((self.s < 1) | (not pinned_end))]
+        pick = np.unique(np.round(np.linspace(0, len(cand) - 1, max(min(m, len(cand)), 0))))
+        self.contact_idx = [int(cand[int(i)]) for i in pick] if m > 0 else []
+
+
+def assemble_primitive(
+    spec: PrimitiveSpec,
+    phase_times: np.ndarray,
+    joint_coefficients: list[np.ndarray],
+    other_forces: list[np.ndarray | None],
+    contacts: list[PhaseContact],
+    stats: dict[str, Any],
+) -> Primitive:
+    """The one way a synthesised primitive is made from a solution (the NLP's, or a baseline's):
+    Bezier pieces between ``phase_times`` [s], their joint coefficients and other-foot force
+    coefficients, the flags of ``spec``.
+    """
+    f0, f3 = primitive_flags(spec)
+    return Primitive(
+        name=spec.name,
+        kind=spec.kind.value,
+        root=spec.stance,
+        joints=PiecewiseBezier(np.asarray(phase_times, float), tuple(joint_coefficients)),
+        other_forces=list(other_forces),
+        contacts=list(contacts),
+        start_flag=str(f0),
+        end_flag=str(f3),
+        spec_text=spec.text,
+        spec_hash=spec.spec_hash,
+        stats=dict(stats),
+    )

@@ -1,0 +1,126 @@
+"""Solving a built primitive NLP with Ipopt: options, the solver instance, the raw result."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .nlp import PrimitiveNLP
+from .postures import Posture
+from .spec import PrimitiveSpec
+
+DEFAULT_IPOPT = {
+    "tol": 1e-6,
+    "constr_viol_tol": 1e-7,
+    "max_iter": 1000,
+    "mumps_pivot_order": 5,  # METIS: measured 6.3 s vs 23 s with 6 on TULip
+    "print_level": 0,
+    "sb": "yes",
+}
+
+WARM_IPOPT = {
+    "warm_start_init_point": "yes",
+    "mu_init": 1e-3,
+    "warm_start_bound_push": 1e-6,
+    "warm_start_slack_bound_push": 1e-6,
+    "warm_start_mult_bound_push": 1e-6,
+}
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """Raw solver outcome (in the spirit of ``qpsolvers.Solution``).
+
+    ``objective_terms``: each weighted term of the objective at ``x``
+    (:data:`~.nlp.OBJECTIVE_TERMS`); ``extras``: Ipopt's statistics and the multipliers.
+    """
+
+    found: bool
+    status: str
+    iterations: int
+    build_time: float
+    solve_time: float
+    objective: float
+    x: np.ndarray
+    extras: dict[str, Any]
+    objective_terms: dict[str, float] = field(default_factory=dict)
+
+
+def ipopt_options(spec: PrimitiveSpec, warm: bool) -> dict[str, Any]:
+    """Ipopt options of a solve: the defaults, the warm-start ones, then the spec's."""
+    out = dict(DEFAULT_IPOPT)
+    if warm:
+        out.update(WARM_IPOPT)
+    out.update(spec.ipopt)
+    return out
+
+
+def create_solver(nlp: PrimitiveNLP, ipopt: dict[str, Any]) -> ca.Function:
+    """An Ipopt ``nlpsol`` of ``nlp`` with our assembled derivatives (nothing to differentiate,
+    nothing to expand).
+    """
+    opts: dict[str, Any] = {"ipopt." + k: v for k, v in ipopt.items()}
+    opts.update(
+        {
+            "print_time": False,
+            "calc_lam_p": False,
+            "calc_lam_x": False,
+            "no_nlp_grad": True,
+            "expand": False,
+        }
+    )
+    opts.update(nlp.ipopt_functions)
+    return ca.nlpsol("primitive", "ipopt", nlp.problem, opts)
+
+
+def variable_bounds(nlp: PrimitiveNLP, Q0: Posture, Q3: Posture) -> tuple[np.ndarray, np.ndarray]:
+    """``nlp``'s bounds with the boundary postures: the first/last three coefficients of every
+    joint (position, zero velocity and acceleration) fixed.
+    """
+    lbx, ubx = nlp.lbx.copy(), nlp.ubx.copy()
+    first, last = nlp.phases[0], nlp.phases[-1]
+    a, _ = nlp.index[f"Cq_{first.name}"]
+    for j, q in enumerate(Q0.q_joints):
+        col = a + j * (first.degree + 1)
+        lbx[col : col + 3] = ubx[col : col + 3] = q
+    a, _ = nlp.index[f"Cq_{last.name}"]
+    for j, q in enumerate(Q3.q_joints):
+        col = a + j * (last.degree + 1) + last.degree - 2
+        lbx[col : col + 3] = ubx[col : col + 3] = q
+    return lbx, ubx
+
+
+def run(
+    solver: ca.Function,
+    nlp: PrimitiveNLP,
+    x0: np.ndarray,
+    p: np.ndarray,
+    bounds: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    duals: dict[str, np.ndarray],
+) -> SolveResult:
+    """One Ipopt run from ``x0`` (and ``duals`` for a warm start); ``bounds``: lbx, ubx, lbg,
+    ubg.
+    """
+    lbx, ubx, lbg, ubg = bounds
+    t0 = time.perf_counter()
+    sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **duals)
+    solve_time = time.perf_counter() - t0
+    stats = solver.stats()
+    return SolveResult(
+        found=bool(stats.get("success", False)),
+        status=str(stats.get("return_status", "unknown")),
+        iterations=int(stats.get("iter_count", -1)),
+        build_time=nlp.build_time,
+        solve_time=solve_time,
+        objective=float(sol["f"]),
+        x=np.array(sol["x"]).ravel(),
+        extras={
+            **{k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))},
+            "lam_x": np.array(sol["lam_x"]).ravel(),
+            "lam_g": np.array(sol["lam_g"]).ravel(),
+        },
+    )

@@ -1,0 +1,199 @@
+"""Synthesising primitives of one robot: boundary postures, cached NLPs and Ipopt instances.
+
+:class:`PrimitiveSynthesizer` ties the pieces together: the cached static postures of the flags
+(:mod:`.postures`), the compiled per-sample functions (:mod:`.compiled`), one built NLP per
+structure (:func:`.nlp.build_nlp`), one Ipopt instance per (structure, options)
+(:func:`.solve.create_solver`), the starting points (:mod:`.guess`), and the primitive made from
+a solution (:func:`.layouts.assemble_primitive`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from ..model.dynamics import SymbolicBiped
+from ..model.robot import Biped, Side
+from ..motion.primitive import PhaseContact, Primitive, pyramid_edges, rooted_base_state
+from . import guess
+from .compiled import CompiledRobot
+from .layouts import CONTACT_VERTICES, LAYOUTS, Contact, assemble_primitive, primitive_flags
+from .nlp import PrimitiveNLP, build_nlp, nlp_parameters, objective_terms, phase_durations
+from .postures import Posture, PostureSolver
+from .solve import SolveResult, create_solver, ipopt_options, run, variable_bounds
+from .spec import PrimitiveSpec
+
+
+class PrimitiveSynthesizer:
+    """Builds the NLP of a robot's primitives once per structure and solves specs with it."""
+
+    def __init__(self, biped: Biped, postures: PostureSolver | None = None) -> None:
+        self.biped = biped
+        self.sym = SymbolicBiped(biped)
+        self.postures = postures or PostureSolver(biped, self.sym)
+        self.compiled = CompiledRobot(biped, self.sym)
+        self._built: dict[tuple, PrimitiveNLP] = {}
+        self._solvers: dict[tuple, ca.Function] = {}
+        self.instance_time: dict[tuple, float] = {}  # seconds to create each Ipopt instance
+
+    # -- structure -----------------------------------------------------------------------------
+    def build(self, spec: PrimitiveSpec) -> PrimitiveNLP:
+        """The NLP of ``spec``'s structure (cached)."""
+        from .nlp import structure_key
+
+        key = structure_key(spec)
+        if key not in self._built:
+            self._built[key] = build_nlp(self.biped, self.compiled, spec)
+        return self._built[key]
+
+    def solver(self, nlp: PrimitiveNLP, ipopt: dict[str, Any]) -> ca.Function:
+        """The Ipopt instance of ``nlp`` with these options (cached)."""
+        key = (nlp.key, tuple(sorted(ipopt.items())))
+        if key not in self._solvers:
+            t0 = time.perf_counter()
+            self._solvers[key] = create_solver(nlp, ipopt)
+            self.instance_time[key] = time.perf_counter() - t0
+        return self._solvers[key]
+
+    def prepare(self, spec: PrimitiveSpec, warm: bool = False) -> PrimitiveNLP:
+        """Build ``spec``'s NLP and instantiate Ipopt with its (cold or warm-start) options, so
+        that a following :meth:`solve` only solves; returns the built NLP.
+        """
+        nlp = self.build(spec)
+        self.solver(nlp, ipopt_options(spec, warm))
+        return nlp
+
+    # -- numbers of a spec ---------------------------------------------------------------------
+    def boundary(self, spec: PrimitiveSpec) -> tuple[Posture, Posture]:
+        """Cached boundary postures Q0 and Q3 of ``spec``."""
+        f0, f3 = primitive_flags(spec)
+        return self.postures.posture(f0), self.postures.posture(f3)
+
+    def _other_corner_points(self, q_joints: np.ndarray, stance: Side) -> np.ndarray:
+        b = self.biped
+        qf, _, _ = rooted_base_state(
+            b, stance, q_joints, np.zeros(b.n_joints), np.zeros(b.n_joints)
+        )
+        pin.framesForwardKinematics(b.model, b.data, qf)
+        oMs = b.data.oMf[b.sole_frame_ids[stance.other]]
+        return np.array(
+            [oMs.act(np.array([v[0], v[1], 0.0])) for v in b.foot.vertices(stance.other)]
+        )
+
+    def contacts(self, spec: PrimitiveSpec, Q0: Posture, Q3: Posture) -> list[PhaseContact]:
+        """Per-phase contact description: where the other foot's contact vertices are.
+
+        A toe edge (or a flat sole) is where the foot stood at the start; a heel edge is where
+        the foot lands at the end.
+        """
+        c0 = self._other_corner_points(Q0.q_joints, spec.stance)
+        c3 = self._other_corner_points(Q3.q_joints, spec.stance)
+        out = []
+        for ip, lay in enumerate(LAYOUTS[spec.kind]):
+            verts = CONTACT_VERTICES[lay.contact]
+            landed = lay.contact is Contact.HEEL or (lay.contact is Contact.FLAT and ip > 0)
+            src = c3 if landed else c0
+            out.append(
+                PhaseContact(lay.name, verts, src[list(verts)] if verts else np.zeros((0, 3)))
+            )
+        return out
+
+    def durations(self, spec: PrimitiveSpec) -> np.ndarray:
+        """Phase durations [s] in layout order."""
+        return phase_durations(spec)
+
+    def parameters(
+        self, spec: PrimitiveSpec, nlp: PrimitiveNLP, contacts: list[PhaseContact]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Numeric parameter vector and constraint bounds ``(p, lbg, ubg)`` of ``spec``."""
+        return nlp_parameters(nlp, self.biped, spec, contacts)
+
+    # -- starting points -----------------------------------------------------------------------
+    def initial_guess(
+        self, spec: PrimitiveSpec, nlp: PrimitiveNLP, Q0: Posture, Q3: Posture
+    ) -> np.ndarray:
+        """The default primal guess (:func:`.guess.initial_guess`)."""
+        return guess.initial_guess(nlp, self.biped, spec, Q0, Q3)
+
+    def task_space_guess(self, spec: PrimitiveSpec) -> np.ndarray:
+        """The second start (:func:`.guess.task_space_guess`): inverse kinematics of the
+        contact sequence, for a solve whose default start ended in a primitive that fails the
+        dense verification.
+        """
+        Q0, Q3 = self.boundary(spec)
+        nlp = self.build(spec)
+        contacts = self.contacts(spec, Q0, Q3)
+        return guess.task_space_guess(nlp, self.biped, spec, Q0, Q3, contacts)
+
+    def guess_from(self, spec: PrimitiveSpec, prim: Primitive) -> np.ndarray:
+        """A primal starting point from ``prim``'s joint trajectory (same phases and degrees),
+        e.g. the mirror image of a solved twin; contact weights as in :meth:`initial_guess`.
+        Raises ``ValueError`` if the phase structure differs.
+        """
+        Q0, Q3 = self.boundary(spec)
+        nlp = self.build(spec)
+        x0 = self.initial_guess(spec, nlp, Q0, Q3)
+        return guess.guess_from(nlp, spec, prim, x0, self.biped.n_joints)
+
+    # -- solve ---------------------------------------------------------------------------------
+    def solve(
+        self, spec: PrimitiveSpec, warm_start: np.ndarray | SolveResult | None = None
+    ) -> tuple[Primitive, SolveResult]:
+        """Solve ``spec``; returns the primitive (unverified) and the raw result.
+
+        ``warm_start``: a decision vector, or a previous :class:`SolveResult` of the same
+        structure, whose primal and dual values then start Ipopt (``warm_start_init_point``
+        with a small initial barrier parameter, so the solve starts near the old optimum).
+        """
+        Q0, Q3 = self.boundary(spec)
+        nlp = self.build(spec)
+        warm = isinstance(warm_start, SolveResult)
+        solver = self.solver(nlp, ipopt_options(spec, warm))
+        contacts = self.contacts(spec, Q0, Q3)
+        p, lbg, ubg = self.parameters(spec, nlp, contacts)
+        lbx, ubx = variable_bounds(nlp, Q0, Q3)
+        duals = {}
+        if isinstance(warm_start, SolveResult):
+            duals = {"lam_x0": warm_start.extras["lam_x"], "lam_g0": warm_start.extras["lam_g"]}
+            x0 = np.clip(warm_start.x, lbx, ubx)
+        else:
+            x0 = warm_start if warm_start is not None else self.initial_guess(spec, nlp, Q0, Q3)
+            # a primal guess: make its lifted torques and power slacks consistent
+            x0 = np.clip(
+                guess.complete_guess(nlp, self.compiled, np.clip(x0, lbx, ubx), p), lbx, ubx
+            )
+        result = run(solver, nlp, x0, p, (lbx, ubx, lbg, ubg), duals)
+        terms = objective_terms(nlp, self.compiled, result.x, p)
+        result = dataclasses.replace(result, objective_terms=terms)
+        return self._primitive(spec, nlp, result, contacts), result
+
+    def _primitive(
+        self, spec: PrimitiveSpec, nlp: PrimitiveNLP, result: SolveResult, contacts
+    ) -> Primitive:
+        weight = self.biped.mass * self.biped.gravity
+        coeffs, forces = [], []
+        for ph in nlp.phases:
+            coeffs.append(nlp.block(result.x, "Cq", ph))
+            if ph.n_other:
+                edges = np.kron(np.eye(ph.n_other), pyramid_edges(self.biped.friction))
+                forces.append(weight * nlp.block(result.x, "Lother", ph) @ edges.T)
+            else:
+                forces.append(None)
+        stats = {
+            "status": result.status,
+            "found": result.found,
+            "iterations": result.iterations,
+            "build_time": result.build_time,
+            "solve_time": result.solve_time,
+            "objective": result.objective,
+            "objective_terms": dict(result.objective_terms),
+            "n_variables": nlp.nx,
+            "n_constraints": nlp.ng,
+        }
+        times = np.concatenate([[0.0], np.cumsum(phase_durations(spec))])
+        return assemble_primitive(spec, times, coeffs, forces, contacts, stats)
