@@ -130,26 +130,75 @@ def rooted_base_state(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pinocchio (q, v, a) with the ``root`` sole frame fixed at the world origin, flat.
 
-    Numeric counterpart of :meth:`wpsynth.dynamics.SymbolicBiped.stance_rooted`.
+    Numeric counterpart of :meth:`wpsynth.dynamics.SymbolicBiped.stance_rooted`; one sample of
+    :func:`rooted_base_states`.
+    """
+    q, v, a = rooted_base_states(biped, root, qj, vj, aj)
+    return q[0], v[0], a[0]
+
+
+def rooted_base_states(
+    biped: Biped, root: Side, Qj: np.ndarray, Vj: np.ndarray, Aj: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pinocchio states with the ``root`` sole frame fixed at the world origin, flat.
+
+    Parameters
+    ----------
+    biped
+        The robot.
+    root
+        The sole fixed at the world origin.
+    Qj, Vj, Aj
+        Joint positions, velocities and accelerations (N x n, or one sample of n).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``q`` (N x nq), ``v`` (N x nv), ``a`` (N x nv): the base placement is the inverse of the
+        sole's placement relative to the base, the base velocity and acceleration cancel the
+        sole's relative ones (pinocchio numerics).
     """
     m, d = biped.model, biped.data
     fid = biped.sole_frame_ids[root]
-    q = biped.configuration(qj)
-    pin.framesForwardKinematics(m, d, q)
-    bMs = d.oMf[fid].copy()
-    oMb = bMs.inverse()
-    v = np.concatenate([np.zeros(6), vj])
-    pin.forwardKinematics(m, d, q, v)
-    v_s_rel = pin.getFrameVelocity(m, d, fid, pin.LOCAL).vector
-    v_b = -bMs.act(pin.Motion(v_s_rel)).vector
-    v = np.concatenate([v_b, vj])
-    a = np.concatenate([np.zeros(6), aj])
-    pin.forwardKinematics(m, d, q, v, a)
-    a_s_rel = pin.getFrameAcceleration(m, d, fid, pin.LOCAL).vector
-    a_b = -bMs.act(pin.Motion(a_s_rel)).vector
-    quat = pin.Quaternion(oMb.rotation).coeffs()
-    qf = biped.configuration(qj, oMb.translation, quat)
-    return qf, v, np.concatenate([a_b, aj])
+    Qj, Vj, Aj = (np.atleast_2d(np.asarray(x, float)) for x in (Qj, Vj, Aj))
+    N = Qj.shape[0]
+    q0 = np.zeros((N, m.nq))
+    q0[:, 6] = 1.0  # base at the origin: the configuration relative to the base
+    q0[:, 7:] = Qj
+    q = q0.copy()
+    v = np.zeros((N, m.nv))
+    v[:, 6:] = Vj
+    a = np.zeros((N, m.nv))
+    a[:, 6:] = Aj
+    for i in range(N):
+        # the base velocity and acceleration are still zero here: relative motion of the sole
+        pin.forwardKinematics(m, d, q0[i], v[i])
+        bMs = pin.updateFramePlacement(m, d, fid).copy()
+        v[i, :6] = -bMs.act(pin.getFrameVelocity(m, d, fid, pin.LOCAL)).vector
+        pin.forwardKinematics(m, d, q0[i], v[i], a[i])
+        a[i, :6] = -bMs.act(pin.getFrameAcceleration(m, d, fid, pin.LOCAL)).vector
+        oMb = bMs.inverse()
+        q[i, :3] = oMb.translation
+        q[i, 3:7] = pin.Quaternion(oMb.rotation).coeffs()
+    return q, v, a
+
+
+def quaternion_matrices(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N x 3 x 3) of unit quaternions (N x 4, x y z w).
+
+    Eigen's ``toRotationMatrix`` term by term, so that the matrices equal pinocchio's bit for bit.
+    """
+    x, y, z, w = np.asarray(quat, float).T
+    tx, ty, tz = 2.0 * x, 2.0 * y, 2.0 * z
+    twx, twy, twz = tx * w, ty * w, tz * w
+    txx, txy, txz = tx * x, ty * x, tz * x
+    tyy, tyz, tzz = ty * y, tz * y, tz * z
+    rows = [
+        [1.0 - (tyy + tzz), txy - twz, txz + twy],
+        [txy + twz, 1.0 - (txx + tzz), tyz - twx],
+        [txz - twy, tyz + twx, 1.0 - (txx + tyy)],
+    ]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
 def pyramid_edges(mu: float) -> np.ndarray:
@@ -180,7 +229,7 @@ def split_ground_wrench(
     mu: float,
     weight: float,
 ) -> np.ndarray:
-    """Wrench of the other foot in double support, as close as possible to ``f_other``.
+    """Wrenches of the other foot in double support, as close as possible to ``f_other``.
 
     The NLP fixes the split of the ground wrench ``W`` between the feet at its samples (the
     polynomial other-foot corner forces ``f_other``); between samples the root foot's share
@@ -188,6 +237,25 @@ def split_ground_wrench(
     of friction-pyramid edges at both feet's contact corners that reproduces ``W`` and keeps the
     other foot's corner forces nearest to ``f_other`` (NNLS); where the NLP's split is feasible
     (at its samples) it is returned unchanged up to the NNLS tolerance.
+
+    Parameters
+    ----------
+    W
+        Ground wrenches the motion needs (N x 6, world, about the origin).
+    root_points, other_points
+        Contact corners of the root foot (4 x 3) and of the other foot (k x 3), fixed over the
+        N samples.
+    f_other
+        The NLP's corner forces of the other foot (N x k x 3) [N].
+    mu
+        Friction coefficient.
+    weight
+        The robot's weight m g [N].
+
+    Returns
+    -------
+    numpy.ndarray
+        The other foot's wrenches (N x 6, world, about the origin).
     """
     from scipy.optimize import nnls
 
@@ -195,39 +263,47 @@ def split_ground_wrench(
     # edge weights in units of the robot's weight: A @ lam = W / weight, G @ lam = f / weight
     A_root = _edge_wrenches(root_points, E)
     A_other = _edge_wrenches(other_points, E)
-    W_poly = _wrench_of_points(other_points, f_other)
+    f_other = np.asarray(f_other, float)
+    W_poly = wrench_of_points(other_points, f_other)
     scale = np.array([1, 1, 1, 10, 10, 10.0])  # moments [N m] vs forces [N]: ~0.1 m lever
-    # the NLP's own split, exactly, wherever the root foot can carry the remainder
-    _, r = nnls(scale[:, None] * A_root, scale * (W - W_poly) / weight, maxiter=2000)
-    if r < 1e-9:
-        return W_poly
-    k = len(other_points)
+    k, n_root = len(other_points), 4 * len(root_points)
     G_other = np.kron(np.eye(k), E)  # 3k x 4k: edge weights -> corner forces
     s = 1e4  # weight of the wrench equality
     M = np.block(
         [
             [s * scale[:, None] * A_root, s * scale[:, None] * A_other],
-            [np.zeros((3 * k, 4 * len(root_points))), G_other],
-            [1e-3 * np.eye(4 * len(root_points)), np.zeros((4 * len(root_points), 4 * k))],
+            [np.zeros((3 * k, n_root)), G_other],
+            [1e-3 * np.eye(n_root), np.zeros((n_root, 4 * k))],
         ]
     )
-    rhs = np.concatenate(
-        [s * scale * W / weight, f_other.ravel() / weight, np.zeros(4 * len(root_points))]
-    )
-    lam, _ = nnls(M, rhs, maxiter=2000)
-    return A_other @ lam[4 * len(root_points) :] * weight
+    A_feasible = scale[:, None] * A_root
+    b_feasible = scale * (W - W_poly) / weight
+    out = W_poly.copy()
+    for i in range(len(W)):
+        # the NLP's own split, exactly, wherever the root foot can carry the remainder
+        _, r = nnls(A_feasible, b_feasible[i], maxiter=2000)
+        if r < 1e-9:
+            continue
+        rhs = np.concatenate(
+            [s * scale * W[i] / weight, f_other[i].ravel() / weight, np.zeros(n_root)]
+        )
+        lam, _ = nnls(M, rhs, maxiter=2000)
+        out[i] = A_other @ lam[n_root:] * weight
+    return out
 
 
-def _wrench_of_points(points: np.ndarray, forces: np.ndarray) -> np.ndarray:
+def wrench_of_points(points: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """Wrench (force, moment about the origin) of forces (... x k x 3) at points (k x 3)."""
     P, f = np.asarray(points, float), np.asarray(forces, float)
-    mom = np.column_stack(
+    mom = np.stack(
         [
-            P[:, 1] * f[:, 2] - P[:, 2] * f[:, 1],
-            P[:, 2] * f[:, 0] - P[:, 0] * f[:, 2],
-            P[:, 0] * f[:, 1] - P[:, 1] * f[:, 0],
-        ]
-    ).sum(axis=0)
-    return np.concatenate([f.sum(axis=0), mom])
+            P[..., 1] * f[..., 2] - P[..., 2] * f[..., 1],
+            P[..., 2] * f[..., 0] - P[..., 0] * f[..., 2],
+            P[..., 0] * f[..., 1] - P[..., 1] * f[..., 0],
+        ],
+        axis=-1,
+    ).sum(axis=-2)
+    return np.concatenate([f.sum(axis=-2), mom], axis=-1)
 
 
 def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndarray]:
@@ -238,56 +314,60 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
     A = prim.joints.evaluate(t, 2)
     ph, f_other = prim.other_force_at(t)
     N, n = Q.shape
-    out = {
-        k: np.zeros((N, s))
-        for k, s in [
-            ("base_position", 3),
-            ("base_quaternion", 4),
-            ("base_linear_velocity", 3),
-            ("base_angular_velocity", 3),
-            ("base_linear_acceleration", 3),
-            ("base_angular_acceleration", 3),
-            ("joint_torque", n),
-            ("zmp", 2),
-            ("com", 3),
-            ("contact_wrench_left", 6),
-            ("contact_wrench_right", 6),
-        ]
-    }
+    q, v, a = rooted_base_states(biped, prim.root, Q, V, A)
+    sides = (prim.root, prim.other)
+    jids = [m.frames[biped.sole_frame_ids[s]].parentJoint for s in sides]
+    W = np.zeros((N, 6))  # ground wrench needed (world, origin)
+    com = np.zeros((N, 3))
+    oMj: list[list[pin.SE3]] = [[], []]
+    for i in range(N):
+        # data.oMi at the rooted configuration (pin.rnea does not update it)
+        pin.forwardKinematics(m, d, q[i])
+        com[i] = pin.centerOfMass(m, d, pin.KinematicLevel.POSITION, False)
+        tau0 = pin.rnea(m, d, q[i], v[i], a[i])
+        W[i] = d.oMi[1].act(pin.Force(tau0[:6])).vector
+        for k, j in enumerate(jids):
+            oMj[k].append(d.oMi[j].copy())
     weight = biped.mass * biped.gravity
     root_points = np.column_stack([biped.foot.vertices(prim.root), np.zeros(4)])
-    for i in range(N):
-        q, v, a = rooted_base_state(biped, prim.root, Q[i], V[i], A[i])
-        pin.forwardKinematics(m, d, q, v, a)  # data.oMi at the rooted configuration
-        tau0 = pin.rnea(m, d, q, v, a)
-        W = d.oMi[1].act(pin.Force(tau0[:6])).vector  # ground wrench needed (world, origin)
-        pts = prim.contacts[ph[i]].other_points
+    W_other = np.zeros((N, 6))
+    for p in np.unique(ph):
+        pts = prim.contacts[p].other_points
+        sel = np.flatnonzero(ph == p)
         if len(pts):
-            W_other = split_ground_wrench(W, root_points, pts, f_other[i], biped.friction, weight)
-        else:
-            W_other = np.zeros(6)
-        W_root = W - W_other
-        fext = [pin.Force.Zero() for _ in range(m.njoints)]
-        for side, w in ((prim.root, W_root), (prim.other, W_other)):
-            jid = m.frames[biped.sole_frame_ids[side]].parentJoint
-            fext[jid] = fext[jid] + d.oMi[jid].actInv(pin.Force(w))
-        tau = pin.rnea(m, d, q, v, a, fext)
-        R = pin.Quaternion(q[3:7]).toRotationMatrix()
-        vl, wl = v[:3], v[3:6]
-        al, wdl = a[:3], a[3:6]
-        out["base_position"][i] = q[:3]
-        out["base_quaternion"][i] = q[3:7]
-        out["base_linear_velocity"][i] = R @ vl
-        out["base_angular_velocity"][i] = R @ wl
-        out["base_linear_acceleration"][i] = R @ (al + np.cross(wl, vl))
-        out["base_angular_acceleration"][i] = R @ wdl
-        out["joint_torque"][i] = tau[6:]
-        out["zmp"][i] = [-W[4] / W[2], W[3] / W[2]]
-        out["com"][i] = pin.centerOfMass(m, d, q)
-        out[f"contact_wrench_{prim.root.value}"][i] = W_root
-        out[f"contact_wrench_{prim.other.value}"][i] = W_other
-    out["t"] = t
-    out["joint_position"] = Q
-    out["joint_velocity"] = V
-    out["joint_acceleration"] = A
-    return out
+            F = np.stack([f_other[i] for i in sel])
+            W_other[sel] = split_ground_wrench(W[sel], root_points, pts, F, biped.friction, weight)
+    W_root = W - W_other
+    tau = np.zeros((N, n))
+    fext = pin.StdVec_Force()
+    fext.extend(pin.Force.Zero() for _ in range(m.njoints))
+    for i in range(N):
+        for k, w in enumerate((W_root[i], W_other[i])):
+            fext[jids[k]] = oMj[k][i].actInv(pin.Force(w))
+        tau[i] = pin.rnea(m, d, q[i], v[i], a[i], fext)[6:]
+    R = quaternion_matrices(q[:, 3:7])
+    vl, wl = v[:, :3], v[:, 3:6]
+    al, wdl = a[:, :3], a[:, 3:6]
+    zmp = np.column_stack([-W[:, 4] / W[:, 2], W[:, 3] / W[:, 2]])
+    return {
+        "base_position": np.ascontiguousarray(q[:, :3]),
+        "base_quaternion": np.ascontiguousarray(q[:, 3:7]),
+        "base_linear_velocity": _rotate(R, vl),
+        "base_angular_velocity": _rotate(R, wl),
+        "base_linear_acceleration": _rotate(R, al + np.cross(wl, vl)),
+        "base_angular_acceleration": _rotate(R, wdl),
+        "joint_torque": tau,
+        "zmp": zmp,
+        "com": com,
+        f"contact_wrench_{prim.root.value}": W_root,
+        f"contact_wrench_{prim.other.value}": W_other,
+        "t": t,
+        "joint_position": Q,
+        "joint_velocity": V,
+        "joint_acceleration": A,
+    }
+
+
+def _rotate(R: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Rows ``R[i] @ x[i]`` (matmul on stacks: the same products as one sample at a time)."""
+    return np.matmul(R, x[:, :, None])[:, :, 0]
