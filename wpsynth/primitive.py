@@ -352,10 +352,10 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
     return {
         "base_position": np.ascontiguousarray(q[:, :3]),
         "base_quaternion": np.ascontiguousarray(q[:, 3:7]),
-        "base_linear_velocity": _rotate(R, vl),
-        "base_angular_velocity": _rotate(R, wl),
-        "base_linear_acceleration": _rotate(R, al + np.cross(wl, vl)),
-        "base_angular_acceleration": _rotate(R, wdl),
+        "base_linear_velocity": apply_rotations(R, vl),
+        "base_angular_velocity": apply_rotations(R, wl),
+        "base_linear_acceleration": apply_rotations(R, al + np.cross(wl, vl)),
+        "base_angular_acceleration": apply_rotations(R, wdl),
         "joint_torque": tau,
         "zmp": zmp,
         "com": com,
@@ -368,6 +368,10 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
     }
 
 
-def _rotate(R: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Rows ``R[i] @ x[i]`` (matmul on stacks: the same products as one sample at a time)."""
+def apply_rotations(R: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Rows ``R[i] @ x[i]`` of matrices (N x 3 x 3) and vectors (N x 3).
+
+    ``np.matmul`` on stacks, not ``einsum``: it forms the products as ``R[i] @ x[i]`` does, so
+    batched and per-sample results agree bit for bit.
+    """
     return np.matmul(R, x[:, :, None])[:, :, 0]

@@ -82,14 +82,19 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from .primitive import Primitive, rooted_base_state, sample_at
+from .primitive import (
+    Primitive,
+    apply_rotations,
+    quaternion_matrices,
+    rooted_base_state,
+    sample_at,
+)
 from .robot import Biped, Side
 from .support import convex_hull
 
@@ -307,16 +312,13 @@ class Recomputation:
     velocities/accelerations (module docstring); ``W`` is the ground wrench the motion needs
     (rnea base wrench to the world, about the origin), ``tau`` the torques with the samples'
     contact wrenches as external forces (zero wrenches if the samples have none), ``vertices``
-    the sole corners placed by forward kinematics, ``zmp`` that of ``W``. ``per_sample(i, model,
-    data)`` is called after the forward kinematics of sample ``i`` (velocities and
-    accelerations of frames are then available).
+    the sole corners placed by forward kinematics, ``zmp`` that of ``W``. With ``moving_sole``,
+    ``corner_speed`` and ``corner_accel`` are the largest speed and classical acceleration of
+    that sole's corners (from its frame velocity and acceleration).
     """
 
     def __init__(
-        self,
-        biped: Biped,
-        S: dict[str, np.ndarray],
-        per_sample: Callable[[int, pin.Model, pin.Data], None] | None = None,
+        self, biped: Biped, S: dict[str, np.ndarray], moving_sole: Side | None = None
     ) -> None:
         missing = [k for k in REQUIRED_KEYS if k not in S]
         if missing:
@@ -349,70 +351,67 @@ class Recomputation:
         }
         fids = biped.sole_frame_ids
         jids = {s: m.frames[fids[s]].parentJoint for s in Side}
-        verts = {s: biped.foot.vertices(s) for s in Side}
-        self.vertices = {s: np.zeros((N, 4, 3)) for s in Side}
+        quat = Qt / self.quat_norm[:, None]
+        Rt = np.swapaxes(quaternion_matrices(quat), 1, 2)
+        vl, wl = apply_rotations(Rt, Vw), apply_rotations(Rt, Ww)
+        al = apply_rotations(Rt, Aw) - _cross(wl, vl)
+        wdl = apply_rotations(Rt, Wdw)
+        q = np.hstack([P, quat, Qj])
+        v = np.hstack([vl, wl, Vj])
+        a = np.hstack([al, wdl, Aj])
         self.W = np.zeros((N, 6))  # ground wrench the motion needs (world, about the origin)
-        self.W_residual = np.zeros((N, 6))  # W - W_left - W_right
         self.com = np.zeros((N, 3))
         self.tau = np.zeros((N, n))
+        R_sole = {s: np.zeros((N, 3, 3)) for s in Side}
+        p_sole = {s: np.zeros((N, 3)) for s in Side}
+        motion = np.zeros((N, 12))  # moving sole: velocity, classical acceleration
+        fext = pin.StdVec_Force()
+        fext.extend(pin.Force.Zero() for _ in range(m.njoints))
         for i in range(N):
-            quat = Qt[i] / self.quat_norm[i]
-            R = pin.Quaternion(quat).toRotationMatrix()
-            vl, wl = R.T @ Vw[i], R.T @ Ww[i]
-            al = R.T @ Aw[i] - _cross(wl, vl)
-            wdl = R.T @ Wdw[i]
-            q = np.concatenate([P[i], quat, Qj[i]])
-            v = np.concatenate([vl, wl, Vj[i]])
-            a = np.concatenate([al, wdl, Aj[i]])
-            self.com[i] = pin.centerOfMass(m, d, q, False)
             # NB pin.rnea does not update data.oMi: the placements used below (base wrench to the
             # world, contact wrenches to the joints) come from this forward kinematics.
-            pin.forwardKinematics(m, d, q, v, a)
+            pin.forwardKinematics(m, d, q[i], v[i], a[i])
+            self.com[i] = pin.centerOfMass(m, d, pin.KinematicLevel.POSITION, False)
             for s in Side:
                 oMf = pin.updateFramePlacement(m, d, fids[s])
-                self.vertices[s][i] = oMf.translation + verts[s] @ oMf.rotation[:, :2].T
-            if per_sample is not None:
-                per_sample(i, m, d)
-            oMb = d.oMi[1].copy()
-            oMj = {s: d.oMi[jids[s]].copy() for s in Side}
-            tau0 = np.array(pin.rnea(m, d, q, v, a), copy=True)
-            W = oMb.act(pin.Force(tau0[:6])).vector
-            self.W[i] = W
-            fext = [pin.Force.Zero() for _ in range(m.njoints)]
+                R_sole[s][i] = oMf.rotation
+                p_sole[s][i] = oMf.translation
+            if moving_sole is not None:
+                fid = fids[moving_sole]
+                lwa = pin.LOCAL_WORLD_ALIGNED
+                motion[i, :6] = pin.getFrameVelocity(m, d, fid, lwa).vector
+                motion[i, 6:] = pin.getFrameClassicalAcceleration(m, d, fid, lwa).vector
+            tau0 = pin.rnea(m, d, q[i], v[i], a[i])
+            self.W[i] = d.oMi[1].act(pin.Force(tau0[:6])).vector
             for s in Side:
-                fext[jids[s]] = fext[jids[s]] + oMj[s].actInv(pin.Force(self.wrench[s][i]))
-            tau = np.array(pin.rnea(m, d, q, v, a, fext), copy=True)
-            self.W_residual[i] = W - self.wrench[Side.LEFT][i] - self.wrench[Side.RIGHT][i]
-            self.tau[i] = tau[6:]
+                fext[jids[s]] = d.oMi[jids[s]].actInv(pin.Force(self.wrench[s][i]))
+            self.tau[i] = pin.rnea(m, d, q[i], v[i], a[i], fext)[6:]
+        # sole-frame corner offsets in world axes
+        r = {
+            s: np.matmul(biped.foot.vertices(s)[None], np.swapaxes(R_sole[s][:, :, :2], 1, 2))
+            for s in Side
+        }
+        self.vertices = {s: p_sole[s][:, None, :] + r[s] for s in Side}
+        if moving_sole is not None:
+            rs = r[moving_sole]
+            w_, al_ = motion[:, None, 3:6], motion[:, None, 9:12]
+            pv = motion[:, None, :3] + _cross(w_, rs)
+            pa = motion[:, None, 6:9] + _cross(al_, rs) + _cross(w_, _cross(w_, rs))
+            self.corner_speed = np.linalg.norm(pv, axis=2).max(axis=1)
+            self.corner_accel = np.linalg.norm(pa, axis=2).max(axis=1)
+        self.W_residual = self.W - self.wrench[Side.LEFT] - self.wrench[Side.RIGHT]
         Fz = self.W[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             self.zmp = np.column_stack([-self.W[:, 4] / Fz, self.W[:, 3] / Fz])
 
 
 class _Eval(Recomputation):
-    """:class:`Recomputation` of a primitive's samples (root sole at the origin), plus the root
-    sole's corner speed and acceleration and each sample's phase and other-foot contacts.
+    """:class:`Recomputation` of a primitive's samples (root sole at the origin) with the root
+    sole's corner motion, plus each sample's phase and other-foot contacts.
     """
 
     def __init__(self, prim: Primitive, biped: Biped, S: dict[str, np.ndarray]) -> None:
-        N = np.asarray(S["t"]).size
-        self.root_speed = np.zeros(N)
-        self.root_accel = np.zeros(N)
-        fid = biped.sole_frame_ids[prim.root]
-        r_sole = biped.foot.vertices(prim.root)
-
-        def root_motion(i: int, m: pin.Model, d: pin.Data) -> None:
-            Rf = d.oMf[fid].rotation
-            r = r_sole @ Rf[:, :2].T  # (4 x 3) sole-frame corner offsets in world axes
-            vel = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
-            acc = pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
-            w_, al_ = vel.angular, acc.angular
-            pv = vel.linear + _cross(w_[None], r)
-            pa = acc.linear + _cross(al_[None], r) + _cross(w_[None], _cross(w_[None], r))
-            self.root_speed[i] = np.linalg.norm(pv, axis=1).max()
-            self.root_accel[i] = np.linalg.norm(pa, axis=1).max()
-
-        super().__init__(biped, S, root_motion)
+        super().__init__(biped, S, moving_sole=prim.root)
         self.phase = prim.joints.phase_of(self.t)
         self.contact_idx = [np.asarray(prim.contacts[p].other_vertices, int) for p in self.phase]
 
@@ -657,8 +656,10 @@ def _physical_checks(
             [root.value if a <= b else other.value for a, b in zip(zr, zo, strict=True)],
         ),
     )
-    _add(checks, _result(nm + "root_velocity", E.root_speed, t, ROOT_SPEED_MAX, "mm/s", "max", MM))
-    _add(checks, _result(nm + "root_acceleration", E.root_accel, t, ROOT_ACCEL_MAX, "m/s^2"))
+    _add(
+        checks, _result(nm + "root_velocity", E.corner_speed, t, ROOT_SPEED_MAX, "mm/s", "max", MM)
+    )
+    _add(checks, _result(nm + "root_acceleration", E.corner_accel, t, ROOT_ACCEL_MAX, "m/s^2"))
     airborne = np.array([prim.contacts[p].airborne for p in E.phase])
     _add(
         checks,
