@@ -59,7 +59,6 @@ from .errors import WpsynthError
 from .planner import Plan
 from .primitive import Primitive, rooted_base_state, sample_at
 from .robot import Biped, Side
-from .support import convex_hull
 from .verify import (
     COM_ERROR_MAX,
     FRICTION_SLACK,
@@ -76,6 +75,7 @@ from .verify import (
     Recomputation,
     VerificationReport,
     _add,
+    _hull_margins,
     _result,
 )
 
@@ -505,21 +505,6 @@ def _gait_checks(
     terr = (np.abs(S["joint_torque"] - E.tau) / lim.effort).max(1)
     _add(checks, _result(prefix + "torque_error", terr, t, TORQUE_ERROR_MAX, "x limit"))
     return checks
-
-
-def _hull_margins(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Signed margins of points (n x 2) in the convex hulls of per-sample point sets (n x m x 2)
-    whose hull has the same vertex order as the first sample's (rigid feet move by < 1.5 mm).
-    """
-    from .verify import _polygon_margins, _segment_margins
-
-    hull = convex_hull(P[0])
-    order = [int(np.argmin(np.linalg.norm(P[0] - v, axis=1))) for v in hull.vertices]
-    if len(order) >= 3:
-        return _polygon_margins(P[:, order], pts)
-    if len(order) == 2:
-        return _segment_margins(P[:, order[0]], P[:, order[1]], pts)
-    return -np.linalg.norm(pts - P[:, order[0]], axis=1)
 
 
 def _join_checks(gait: Gait) -> dict[str, CheckResult]:

@@ -82,6 +82,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -96,7 +97,7 @@ from .primitive import (
     sample_at,
 )
 from .robot import Biped, Side
-from .support import convex_hull
+from .support import HULL_TOL, convex_hull
 
 __all__ = ["CheckResult", "VerificationReport", "verify"]
 
@@ -407,13 +408,12 @@ class Recomputation:
 
 class _Eval(Recomputation):
     """:class:`Recomputation` of a primitive's samples (root sole at the origin) with the root
-    sole's corner motion, plus each sample's phase and other-foot contacts.
+    sole's corner motion, plus each sample's phase.
     """
 
     def __init__(self, prim: Primitive, biped: Biped, S: dict[str, np.ndarray]) -> None:
         super().__init__(biped, S, moving_sole=prim.root)
         self.phase = prim.joints.phase_of(self.t)
-        self.contact_idx = [np.asarray(prim.contacts[p].other_vertices, int) for p in self.phase]
 
 
 # -- check helpers --------------------------------------------------------------------------------
@@ -513,45 +513,115 @@ def _nnls(
     return float(np.linalg.norm(A @ x - b)), passive
 
 
+def _nnls_warm(A: np.ndarray, b: np.ndarray, passive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The warm start of :func:`_nnls` from ``passive`` on a stack of problems (n x r x c, n x r).
+
+    Returns whether it ends there (positive least-squares solution on the passive set, no
+    improving direction outside it: :func:`_nnls` would return that passive set) and the
+    residual it then returns.
+    """
+    n, r, c = A.shape
+    if passive.sum() > r:  # more passive columns than rows: not a passive set of _nnls
+        return np.zeros(n, bool), np.full(n, np.nan)
+    Ap = A[:, :, passive]
+    Qm, Rm = np.linalg.qr(Ap)
+    dR = np.abs(np.diagonal(Rm, axis1=1, axis2=2))
+    # a (nearly) dependent passive set is left to _nnls, which falls back on a cold start
+    ok = dR.min(axis=1) > 1e-10 * dR.max(axis=1)
+    Rm[~ok] = np.eye(Ap.shape[2])
+    z = np.linalg.solve(Rm, np.matmul(np.swapaxes(Qm, 1, 2), b[:, :, None]))[:, :, 0]
+    x = np.zeros((n, c))
+    x[:, passive] = z
+    r = b - np.matmul(A, x[:, :, None])[:, :, 0]
+    ok &= z.min(axis=1) > 0.0
+    if not passive.all():
+        w = np.matmul(np.swapaxes(A[:, :, ~passive], 1, 2), r[:, :, None])[:, :, 0]
+        tol = 1e-12 * np.maximum(1.0, np.abs(A).max(axis=(1, 2)) * c)
+        ok &= w.max(axis=1) <= tol
+    return ok, np.linalg.norm(r, axis=1)
+
+
+def _run_length(holds: Callable[[int, int], np.ndarray], i: int, n: int) -> int:
+    """Number of consecutive samples from ``i`` (< ``n``) for which ``holds(a, b)`` (a boolean
+    array over samples a..b-1) is true, asked in doubling windows (runs are long, mostly).
+    """
+    j, w = i, 32
+    while j < n:
+        ok = holds(j, min(n, j + w))
+        if not ok.all():
+            return j - i + int(np.argmin(ok))
+        j += ok.size
+        w *= 2
+    return j - i
+
+
+def _nnls_batch(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Residuals of ``min_{x >= 0} |A[i] x - b[i]|`` over a sequence of problems (n x r x c,
+    n x r), each one warm-started from the passive set of the one before, as :func:`_nnls`.
+
+    Runs of problems that the current passive set already solves are solved together
+    (:func:`_nnls_warm`); :func:`_nnls` takes the first one of each run where it changes.
+    """
+    n = b.shape[0]
+    res = np.full(n, np.nan)
+    passive: np.ndarray | None = None
+    i = 0
+    while i < n:
+        if passive is not None and passive.any():
+
+            def holds(j: int, k: int, passive: np.ndarray = passive) -> np.ndarray:
+                ok, res[j:k] = _nnls_warm(A[j:k], b[j:k], passive)
+                return ok
+
+            i += _run_length(holds, i, n)
+            if i == n:
+                break
+        res[i], passive = _nnls(A[i], b[i], passive)
+        i += 1
+    return res
+
+
 def _inflate(points: np.ndarray, delta: float) -> np.ndarray:
-    """Grow contact points (k x 3, on the floor) by ``delta`` in the floor plane.
+    """Grow contact points (... x k x 3, on the floor) by ``delta`` in the floor plane.
 
     A CCW convex polygon (k >= 3) is offset outwards, a segment (k = 2) becomes a thin rectangle,
     a point a square.
     """
     P = np.asarray(points, float)
-    k = P.shape[0]
+    k = P.shape[-2]
     if k >= 3:
-        xy = P[:, :2]
-        e = np.roll(xy, -1, axis=0) - xy
-        e /= np.linalg.norm(e, axis=1, keepdims=True)
-        n_out = np.column_stack([e[:, 1], -e[:, 0]])  # outward normal of edge i -> i+1
-        n_prev = np.roll(n_out, 1, axis=0)
-        off = (n_prev + n_out) / (1.0 + np.einsum("ij,ij->i", n_prev, n_out))[:, None]
+        xy = P[..., :2]
+        e = np.roll(xy, -1, axis=-2) - xy
+        e /= np.linalg.norm(e, axis=-1, keepdims=True)
+        n_out = np.stack([e[..., 1], -e[..., 0]], axis=-1)  # outward normal of edge i -> i+1
+        n_prev = np.roll(n_out, 1, axis=-2)
+        off = (n_prev + n_out) / (1.0 + np.einsum("...ij,...ij->...i", n_prev, n_out))[..., None]
         out = P.copy()
-        out[:, :2] += delta * off
+        out[..., :2] += delta * off
         return out
     if k == 2:
-        u = P[1, :2] - P[0, :2]
-        u /= np.linalg.norm(u)
-        nrm = np.array([-u[1], u[0]])
+        u = P[..., 1, :2] - P[..., 0, :2]
+        u /= np.linalg.norm(u, axis=-1, keepdims=True)
+        nrm = np.stack([-u[..., 1], u[..., 0]], axis=-1)
         out = []
-        for base, sgn in ((P[0], -1.0), (P[1], 1.0)):
+        for base, sgn in ((P[..., 0, :], -1.0), (P[..., 1, :], 1.0)):
             for side in (-1.0, 1.0):
                 q = base.copy()
-                q[:2] += delta * (sgn * u + side * nrm)
+                q[..., :2] += delta * (sgn * u + side * nrm)
                 out.append(q)
-        return np.array(out)
-    out = np.repeat(P, 4, axis=0)
-    out[:, :2] += delta * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], float)
+        return np.stack(out, axis=-2)
+    out = np.repeat(P, 4, axis=-2)
+    out[..., :2] += delta * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], float)
     return out
 
 
 def _cone_matrix(points: np.ndarray, gens: np.ndarray, L: float) -> np.ndarray:
-    """Columns [e; (p x e) / L] of the force edges ``gens`` at each of ``points``."""
-    P = np.repeat(points, gens.shape[0], axis=0)
-    G = np.tile(gens, (points.shape[0], 1))
-    return np.vstack([G.T, _cross(P, G).T / L])
+    """Columns [e; (p x e) / L] (... x 6 x k g) of the force edges ``gens`` (g x 3) at each of
+    ``points`` (... x k x 3).
+    """
+    P = np.repeat(points, gens.shape[0], axis=-2)
+    G = np.broadcast_to(np.tile(gens, (points.shape[-2], 1)), P.shape)
+    return np.concatenate([np.swapaxes(G, -1, -2), np.swapaxes(_cross(P, G), -1, -2) / L], -2)
 
 
 def _polygon_margins(verts: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -580,6 +650,52 @@ def _segment_margins(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarra
     return -np.linalg.norm(pts - (a + tpar[:, None] * ab), axis=1)
 
 
+def _spans(P: np.ndarray, order: list[int]) -> np.ndarray:
+    """Whether the polygons ``P[:, order]`` (K >= 3) are the convex hulls of the point sets
+    ``P`` (n x m x 2) up to the tolerance of :func:`~wpsynth.support.convex_hull`: corners
+    strictly convex and counter-clockwise, every other point inside or within the tolerance of
+    an edge line.
+    """
+    eps = HULL_TOL * np.maximum(1.0, np.abs(P).max(axis=(1, 2)))[:, None]
+    V = P[:, order]
+    prev, nxt = np.roll(V, 1, axis=1), np.roll(V, -1, axis=1)
+    a, c = V - prev, nxt - prev
+    turn = a[..., 0] * c[..., 1] - a[..., 1] * c[..., 0]
+    ok = (turn > eps * np.linalg.norm(c, axis=2)).all(axis=1)
+    rest = [j for j in range(P.shape[1]) if j not in order]
+    if rest:
+        e = nxt - V
+        d = P[:, None, rest] - V[:, :, None]  # n x K x r: edge k's start to point j
+        side = e[:, :, None, 0] * d[..., 1] - e[:, :, None, 1] * d[..., 0]
+        tol = eps[:, :, None] * np.linalg.norm(e, axis=2)[:, :, None]
+        ok &= (side >= -tol).all(axis=(1, 2))
+    return ok
+
+
+def _hull_margins(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Signed margins of points (n x 2) in the convex hulls of per-sample point sets (n x m x 2).
+
+    The hull (:func:`~wpsynth.support.convex_hull`) of a sample gives a vertex order that
+    serves the following samples as long as it still spans their points (:func:`_spans`; rigid
+    feet move by < 1.5 mm), so that the margins are those of batched polygons; a degenerate
+    hull (a segment or a point) is taken sample by sample.
+    """
+    n = P.shape[0]
+    out = np.zeros(n)
+    i = 0
+    while i < n:
+        hull = convex_hull(P[i])
+        if hull.n_vertices < 3:
+            out[i] = hull.margin(pts[i])
+            i += 1
+            continue
+        order = [int(np.argmin(np.linalg.norm(P[i] - v, axis=1))) for v in hull.vertices]
+        k = i + 1 + _run_length(lambda a, b, o=order: _spans(P[a:b], o), i + 1, n)
+        out[i:k] = _polygon_margins(P[i:k][:, order], pts[i:k])
+        i = k
+    return out
+
+
 # -- the checks -----------------------------------------------------------------------------------
 def _physical_checks(
     prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | None
@@ -596,7 +712,9 @@ def _physical_checks(
     root_ref = np.column_stack([biped.foot.vertices(root), np.zeros(4)])
     VR, VO = E.vertices[root], E.vertices[other]
     nm = prefix
-    has_other = np.array([c.size > 0 for c in E.contact_idx])
+    contact_idx = [np.asarray(c.other_vertices, int) for c in prim.contacts]
+    has_other = np.array([ci.size > 0 for ci in contact_idx])[E.phase]
+    phase_rows = [np.flatnonzero(E.phase == p) for p in range(len(prim.contacts))]
 
     # contact vertices: drift from their places
     dr = VR - root_ref[None]
@@ -605,11 +723,12 @@ def _physical_checks(
     labels = [f"{root.value} vertex {k}" for k in range(4)]
     do_xy = np.full((N, 4), np.nan)
     do_z = np.full((N, 4), np.nan)
-    for i in np.flatnonzero(has_other):
-        ci = E.contact_idx[i]
-        dd = VO[i, ci] - prim.contacts[E.phase[i]].other_points
-        do_xy[i, ci] = np.linalg.norm(dd[:, :2], axis=1)
-        do_z[i, ci] = np.abs(dd[:, 2])
+    for p, c in enumerate(prim.contacts):
+        ci, sel = contact_idx[p], phase_rows[p]
+        if ci.size and sel.size:
+            dd = VO[sel][:, ci] - c.other_points
+            do_xy[np.ix_(sel, ci)] = np.linalg.norm(dd[:, :, :2], axis=2)
+            do_z[np.ix_(sel, ci)] = np.abs(dd[:, :, 2])
     cand_xy.append(do_xy)
     cand_z.append(do_z)
     labels += [f"{other.value} vertex {k}" for k in range(4)]
@@ -660,7 +779,7 @@ def _physical_checks(
         checks, _result(nm + "root_velocity", E.corner_speed, t, ROOT_SPEED_MAX, "mm/s", "max", MM)
     )
     _add(checks, _result(nm + "root_acceleration", E.corner_accel, t, ROOT_ACCEL_MAX, "m/s^2"))
-    airborne = np.array([prim.contacts[p].airborne for p in E.phase])
+    airborne = np.array([c.airborne for c in prim.contacts])[E.phase]
     _add(
         checks,
         _result(
@@ -675,28 +794,37 @@ def _physical_checks(
     )
 
     # ZMP in the support polygon of the contact vertices on the floor (and the total wrench
-    # producible by some split over those vertices)
-    zmp_margin = np.zeros(N)
+    # producible by some split over those vertices), per run of samples with the same vertices on
+    # the floor
+    on_r = np.abs(VR[:, :, 2]) <= FLOOR_TOL
+    on_o = np.zeros((N, 4), bool)  # in the order of the phase's contact_idx
+    for p, ci in enumerate(contact_idx):
+        sel = phase_rows[p]
+        if ci.size and sel.size:
+            on_o[sel, : ci.size] = np.abs(VO[sel][:, ci, 2]) <= FLOOR_TOL
+    bits = 1 << np.arange(4)
+    key = (E.phase * 16 + on_r @ bits) * 16 + on_o @ bits
+    zmp_margin = np.full(N, UNDEFINED_ZMP_MARGIN)
     ground_cone = np.full(N, np.nan)
-    warm: dict[Any, np.ndarray] = {}
-    for i in range(N):
-        pts = [VR[i][np.abs(VR[i][:, 2]) <= FLOOR_TOL]]
-        if has_other[i]:
-            vo = VO[i, E.contact_idx[i]]
-            pts.append(vo[np.abs(vo[:, 2]) <= FLOOR_TOL])
-        on = np.vstack(pts)
-        if on.shape[0] == 0 or E.W[i, 2] <= 0.0 or not np.all(np.isfinite(E.zmp[i])):
-            zmp_margin[i] = UNDEFINED_ZMP_MARGIN
-        else:
-            zmp_margin[i] = convex_hull(on[:, :2]).margin(E.zmp[i])
-        gp = [_inflate(p, -COP_MARGIN_MIN) for p in pts if p.shape[0]]
+    defined = (E.W[:, 2] > 0.0) & np.all(np.isfinite(E.zmp), axis=1)
+    ground: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
+    starts = np.flatnonzero(np.diff(key, prepend=-1))
+    for i0, i1 in zip(starts, [*starts[1:], N], strict=True):
+        rows = np.arange(i0, i1)
+        ci = contact_idx[E.phase[i0]]
+        pts = [VR[i0:i1][:, on_r[i0]], VO[i0:i1][:, ci[on_o[i0, : ci.size]]]]
+        on = np.concatenate(pts, axis=1)
+        zrows = rows[defined[rows]]
+        if on.shape[1] and zrows.size:
+            zmp_margin[zrows] = _hull_margins(on[zrows - i0][:, :, :2], E.zmp[zrows])
+        gp = [_inflate(x, -COP_MARGIN_MIN) for x in pts if x.shape[1]]
         if gp:
-            A = _cone_matrix(np.vstack(gp), gens, L)
-            key = ("ground", A.shape[1])
-            w = E.W[i]
-            ground_cone[i], warm[key] = _nnls(
-                A, np.concatenate([w[:3], w[3:] / L]) / mg, warm.get(key)
-            )
+            A = _cone_matrix(np.concatenate(gp, axis=1), gens, L)
+            ground.setdefault(A.shape[2], []).append((rows, A))
+    b_ground = np.concatenate([E.W[:, :3], E.W[:, 3:] / L], axis=1) / mg
+    for parts in ground.values():
+        rows = np.concatenate([r for r, _ in parts])
+        ground_cone[rows] = _nnls_batch(np.concatenate([A for _, A in parts]), b_ground[rows])
     _add(checks, _result(nm + "zmp_margin", zmp_margin, t, ZMP_MARGIN_MIN, "mm", "min", MM))
     _add(checks, _result(nm + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min"))
     _add(
@@ -800,12 +928,15 @@ def _physical_checks(
         cop_o = np.column_stack([-WO[:, 4] / WO[:, 2], WO[:, 3] / WO[:, 2]])
     m_r = np.where(WR[:, 2] > load, _polygon_margins(VR[:, :, :2], np.nan_to_num(cop_r)), np.nan)
     m_o = np.full(N, np.nan)
-    for i in np.flatnonzero(has_other & (WO[:, 2] > load)):
-        pts = VO[i, E.contact_idx[i], :2]
-        if pts.shape[0] == 2:
-            m_o[i] = _segment_margins(pts[:1], pts[1:], cop_o[i : i + 1])[0]
+    for p, ci in enumerate(contact_idx):
+        sel = phase_rows[p][WO[phase_rows[p], 2] > load]
+        if not (ci.size and sel.size):
+            continue
+        pts = VO[sel][:, ci, :2]
+        if ci.size == 2:
+            m_o[sel] = _segment_margins(pts[:, 0], pts[:, 1], cop_o[sel])
         else:
-            m_o[i] = convex_hull(pts).margin(cop_o[i])
+            m_o[sel] = _hull_margins(pts, cop_o[sel])
     mc = np.column_stack([m_r, m_o])
     kc = np.argmin(np.nan_to_num(mc, nan=np.inf), axis=1)
     _add(
@@ -822,21 +953,20 @@ def _physical_checks(
         ),
     )
     # full wrench (incl. yaw moment) from forces at the (slack-inflated) contact vertices
-    cone = np.zeros((N, 2))
-    cone[:, 1] = np.nan
-    AR = None
-    for i in range(N):
-        if AR is None or not np.array_equal(VR[i], VR[i - 1]):
-            AR = _cone_matrix(_inflate(VR[i], -COP_MARGIN_MIN), gens, L)
-        w = WR[i]
-        cone[i, 0], warm["root"] = _nnls(
-            AR, np.concatenate([w[:3], w[3:] / L]) / mg, warm.get("root")
-        )
-        if has_other[i]:
-            A = _cone_matrix(_inflate(VO[i, E.contact_idx[i]], -COP_MARGIN_MIN), gens, L)
-            w = WO[i]
-            key = ("other", A.shape[1])
-            cone[i, 1], warm[key] = _nnls(A, np.concatenate([w[:3], w[3:] / L]) / mg, warm.get(key))
+    cone = np.full((N, 2), np.nan)
+    AR = _cone_matrix(_inflate(VR, -COP_MARGIN_MIN), gens, L)
+    cone[:, 0] = _nnls_batch(AR, np.concatenate([WR[:, :3], WR[:, 3:] / L], axis=1) / mg)
+    others: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
+    for p, ci in enumerate(contact_idx):
+        if ci.size and phase_rows[p].size:
+            A = _cone_matrix(_inflate(VO[phase_rows[p]][:, ci], -COP_MARGIN_MIN), gens, L)
+            others.setdefault(A.shape[2], []).append((phase_rows[p], A))
+    b_other = np.concatenate([WO[:, :3], WO[:, 3:] / L], axis=1) / mg
+    for parts in others.values():
+        rows = np.concatenate([r for r, _ in parts])
+        order = np.argsort(rows, kind="stable")  # warm starts follow the samples
+        A = np.concatenate([A for _, A in parts])[order]
+        cone[rows[order], 1] = _nnls_batch(A, b_other[rows[order]])
     kk = np.nanargmax(cone, axis=1)
     _add(
         checks,
