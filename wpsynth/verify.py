@@ -95,6 +95,7 @@ from .primitive import (
     quaternion_matrices,
     rooted_base_state,
     sample_at,
+    wrench_of_points,
 )
 from .robot import Biped, Side
 from .support import HULL_TOL, convex_hull
@@ -1046,17 +1047,28 @@ def _fd(y: np.ndarray, st: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
     return np.einsum("nk,nk...->n...", w, y[idx])
 
 
-def _fd_angular_velocity(quat: np.ndarray, st: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+def _fd_angular_velocity(
+    quat: np.ndarray, stencils: list[tuple[np.ndarray, np.ndarray]]
+) -> list[np.ndarray]:
     """World angular velocity from unit quaternions (x y z w) by finite differences.
 
-    Differentiates the rotation vectors ``log(R_k R_i^T)`` of the stencil around each sample.
+    Differentiates the rotation vectors ``log(R_k R_i^T)`` of each stencil around each sample;
+    the stencils share the logarithm of each pair of samples.
     """
-    idx, w = st
-    Rs = [pin.Quaternion(q / np.linalg.norm(q)).toRotationMatrix() for q in quat]
-    out = np.zeros((len(Rs), 3))
-    for i in range(len(Rs)):
-        r = np.array([pin.log3(Rs[k] @ Rs[i].T) for k in idx[i]])
-        out[i] = w[i] @ r
+    N = len(quat)
+    # row by row: the norm of one vector (a dot product) rounds unlike norm(axis=1), and these
+    # differences of nearby rotations are sensitive to the last bit
+    norms = np.array([np.linalg.norm(q) for q in quat])
+    Rs = quaternion_matrices(quat / norms[:, None])
+    keys = [np.arange(N)[:, None] * N + idx for idx, _ in stencils]  # pair (i, k): i N + k
+    pairs, inverse = np.unique(np.concatenate([k.ravel() for k in keys]), return_inverse=True)
+    rel = np.matmul(Rs[pairs % N], np.swapaxes(Rs[pairs // N], 1, 2))
+    logs = np.array([pin.log3(r) for r in rel]).reshape(-1, 3)
+    out, start = [], 0
+    for k, (idx, w) in zip(keys, stencils, strict=True):
+        r = logs[inverse[start : start + k.size]].reshape(N, idx.shape[1], 3)
+        out.append(np.matmul(w[:, None, :], r)[:, 0])
+        start += k.size
     return out
 
 
@@ -1157,7 +1169,7 @@ def _consistency_checks(
         def fd(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             return _fd(y, st5), _fd(y, st3)
 
-        fd_w = (_fd_angular_velocity(Qt, st5), _fd_angular_velocity(Qt, st3))
+        fd_w = tuple(_fd_angular_velocity(Qt, [st5, st3]))
         qj = np.asarray(S["joint_position"], float)
         vj = np.asarray(S["joint_velocity"], float)
         aj = np.asarray(S["joint_acceleration"], float)
@@ -1286,11 +1298,11 @@ def _nlp_split_checks(prim: Primitive, biped: Biped, E: _Eval) -> dict[str, Chec
     _, f_other = prim.other_force_at(t)
     W_other = np.zeros((N, 6))
     double = np.zeros(N, bool)
-    for i in range(N):
-        pts = prim.contacts[E.phase[i]].other_points
-        if len(pts):
-            double[i] = True
-            W_other[i] = np.concatenate([f_other[i].sum(axis=0), _cross(pts, f_other[i]).sum(0)])
+    for p, c in enumerate(prim.contacts):
+        sel = np.flatnonzero(E.phase == p)
+        if len(c.other_points) and sel.size:
+            double[sel] = True
+            W_other[sel] = wrench_of_points(c.other_points, np.stack([f_other[i] for i in sel]))
     W_root = E.W - W_other
     load = W_root[:, 2] > LOAD_FRACTION * mg
     with np.errstate(divide="ignore", invalid="ignore"):
