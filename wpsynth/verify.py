@@ -514,32 +514,38 @@ def _nnls(
     return float(np.linalg.norm(A @ x - b)), passive
 
 
-def _nnls_warm(A: np.ndarray, b: np.ndarray, passive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The warm start of :func:`_nnls` from ``passive`` on a stack of problems (n x r x c, n x r).
+def _nnls_warm(
+    A: np.ndarray, b: np.ndarray, tol: np.ndarray, passive: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The warm start of :func:`_nnls` from ``passive`` on a stack of problems (n x r x c, n x r;
+    ``tol``: :func:`_nnls`'s tolerance of each).
 
     Returns whether it ends there (positive least-squares solution on the passive set, no
     improving direction outside it: :func:`_nnls` would return that passive set) and the
     residual it then returns.
     """
-    n, r, c = A.shape
-    if passive.sum() > r:  # more passive columns than rows: not a passive set of _nnls
-        return np.zeros(n, bool), np.full(n, np.nan)
+    n, r, _ = A.shape
     Ap = A[:, :, passive]
-    Qm, Rm = np.linalg.qr(Ap)
-    dR = np.abs(np.diagonal(Rm, axis1=1, axis2=2))
-    # a (nearly) dependent passive set is left to _nnls, which falls back on a cold start
-    ok = dR.min(axis=1) > 1e-10 * dR.max(axis=1)
-    Rm[~ok] = np.eye(Ap.shape[2])
-    z = np.linalg.solve(Rm, np.matmul(np.swapaxes(Qm, 1, 2), b[:, :, None]))[:, :, 0]
-    x = np.zeros((n, c))
-    x[:, passive] = z
-    r = b - np.matmul(A, x[:, :, None])[:, :, 0]
+    p = Ap.shape[2]
+    if p > r:  # more passive columns than rows: not a passive set of _nnls
+        return np.zeros(n, bool), np.full(n, np.nan)
+    ok = np.ones(n, bool)
+    try:
+        if p < r:
+            raise np.linalg.LinAlgError
+        z = np.linalg.solve(Ap, b[:, :, None])[:, :, 0]
+    except np.linalg.LinAlgError:  # overdetermined or singular: QR, singular ones left to _nnls
+        Qm, Rm = np.linalg.qr(Ap)
+        dR = np.abs(np.diagonal(Rm, axis1=1, axis2=2))
+        ok = dR.min(axis=1) > 1e-10 * dR.max(axis=1)
+        Rm[~ok] = np.eye(p)
+        z = np.linalg.solve(Rm, np.matmul(np.swapaxes(Qm, 1, 2), b[:, :, None]))[:, :, 0]
+    res = b - np.matmul(Ap, z[:, :, None])[:, :, 0]
     ok &= z.min(axis=1) > 0.0
     if not passive.all():
-        w = np.matmul(np.swapaxes(A[:, :, ~passive], 1, 2), r[:, :, None])[:, :, 0]
-        tol = 1e-12 * np.maximum(1.0, np.abs(A).max(axis=(1, 2)) * c)
-        ok &= w.max(axis=1) <= tol
-    return ok, np.linalg.norm(r, axis=1)
+        w = np.einsum("nrc,nr->nc", A, res)
+        ok &= w[:, ~passive].max(axis=1) <= tol
+    return ok, np.linalg.norm(res, axis=1)
 
 
 def _run_length(holds: Callable[[int, int], np.ndarray], i: int, n: int) -> int:
@@ -563,15 +569,16 @@ def _nnls_batch(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     Runs of problems that the current passive set already solves are solved together
     (:func:`_nnls_warm`); :func:`_nnls` takes the first one of each run where it changes.
     """
-    n = b.shape[0]
+    n, _, c = A.shape
     res = np.full(n, np.nan)
+    tol = 1e-12 * np.maximum(1.0, np.abs(A).max(axis=(1, 2)) * c)
     passive: np.ndarray | None = None
     i = 0
     while i < n:
         if passive is not None and passive.any():
 
             def holds(j: int, k: int, passive: np.ndarray = passive) -> np.ndarray:
-                ok, res[j:k] = _nnls_warm(A[j:k], b[j:k], passive)
+                ok, res[j:k] = _nnls_warm(A[j:k], b[j:k], tol[j:k], passive)
                 return ok
 
             i += _run_length(holds, i, n)
@@ -620,9 +627,12 @@ def _cone_matrix(points: np.ndarray, gens: np.ndarray, L: float) -> np.ndarray:
     """Columns [e; (p x e) / L] (... x 6 x k g) of the force edges ``gens`` (g x 3) at each of
     ``points`` (... x k x 3).
     """
-    P = np.repeat(points, gens.shape[0], axis=-2)
-    G = np.broadcast_to(np.tile(gens, (points.shape[-2], 1)), P.shape)
-    return np.concatenate([np.swapaxes(G, -1, -2), np.swapaxes(_cross(P, G), -1, -2) / L], -2)
+    *lead, k, _ = points.shape
+    g = gens.shape[0]
+    out = np.empty((*lead, 6, k, g))
+    out[..., :3, :, :] = gens.T[:, None, :]
+    out[..., 3:, :, :] = np.moveaxis(_cross(points[..., :, None, :], gens), -1, -3) / L
+    return out.reshape(*lead, 6, k * g)
 
 
 def _polygon_margins(verts: np.ndarray, pts: np.ndarray) -> np.ndarray:
