@@ -319,15 +319,15 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
     jids = [m.frames[biped.sole_frame_ids[s]].parentJoint for s in sides]
     W = np.zeros((N, 6))  # ground wrench needed (world, origin)
     com = np.zeros((N, 3))
-    oMj: list[list[pin.SE3]] = [[], []]
+    oMj: list[list[pin.SE3]] = [[], []]  # sole joint placements, for the contact wrenches
+    oMi, position = d.oMi, pin.KinematicLevel.POSITION
     for i in range(N):
         # data.oMi at the rooted configuration (pin.rnea does not update it)
         pin.forwardKinematics(m, d, q[i])
-        com[i] = pin.centerOfMass(m, d, pin.KinematicLevel.POSITION, False)
-        tau0 = pin.rnea(m, d, q[i], v[i], a[i])
-        W[i] = d.oMi[1].act(pin.Force(tau0[:6])).vector
+        com[i] = pin.centerOfMass(m, d, position, False)
+        W[i] = oMi[1].act(pin.Force(pin.rnea(m, d, q[i], v[i], a[i])[:6])).vector
         for k, j in enumerate(jids):
-            oMj[k].append(d.oMi[j].copy())
+            oMj[k].append(oMi[j].copy())
     weight = biped.mass * biped.gravity
     root_points = np.column_stack([biped.foot.vertices(prim.root), np.zeros(4)])
     W_other = np.zeros((N, 6))

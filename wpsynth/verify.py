@@ -369,25 +369,29 @@ class Recomputation:
         motion = np.zeros((N, 12))  # moving sole: velocity, classical acceleration
         fext = pin.StdVec_Force()
         fext.extend(pin.Force.Zero() for _ in range(m.njoints))
+        # per-sample loop: plain locals, no enum iteration or dict look-ups
+        soles = [(fids[s], R_sole[s], p_sole[s]) for s in Side]
+        loads = [(jids[s], self.wrench[s]) for s in Side]
+        fid = None if moving_sole is None else fids[moving_sole]
+        W, com, tau, oMi = self.W, self.com, self.tau, d.oMi
+        lwa, position = pin.LOCAL_WORLD_ALIGNED, pin.KinematicLevel.POSITION
         for i in range(N):
+            qi, vi, ai = q[i], v[i], a[i]
             # NB pin.rnea does not update data.oMi: the placements used below (base wrench to the
             # world, contact wrenches to the joints) come from this forward kinematics.
-            pin.forwardKinematics(m, d, q[i], v[i], a[i])
-            self.com[i] = pin.centerOfMass(m, d, pin.KinematicLevel.POSITION, False)
-            for s in Side:
-                oMf = pin.updateFramePlacement(m, d, fids[s])
-                R_sole[s][i] = oMf.rotation
-                p_sole[s][i] = oMf.translation
-            if moving_sole is not None:
-                fid = fids[moving_sole]
-                lwa = pin.LOCAL_WORLD_ALIGNED
+            pin.forwardKinematics(m, d, qi, vi, ai)
+            com[i] = pin.centerOfMass(m, d, position, False)
+            for f, R_f, p_f in soles:
+                oMf = pin.updateFramePlacement(m, d, f)
+                R_f[i] = oMf.rotation
+                p_f[i] = oMf.translation
+            if fid is not None:
                 motion[i, :6] = pin.getFrameVelocity(m, d, fid, lwa).vector
                 motion[i, 6:] = pin.getFrameClassicalAcceleration(m, d, fid, lwa).vector
-            tau0 = pin.rnea(m, d, q[i], v[i], a[i])
-            self.W[i] = d.oMi[1].act(pin.Force(tau0[:6])).vector
-            for s in Side:
-                fext[jids[s]] = d.oMi[jids[s]].actInv(pin.Force(self.wrench[s][i]))
-            self.tau[i] = pin.rnea(m, d, q[i], v[i], a[i], fext)[6:]
+            W[i] = oMi[1].act(pin.Force(pin.rnea(m, d, qi, vi, ai)[:6])).vector
+            for j, w in loads:
+                fext[j] = oMi[j].actInv(pin.Force(w[i]))
+            tau[i] = pin.rnea(m, d, qi, vi, ai, fext)[6:]
         # sole-frame corner offsets in world axes
         r = {
             s: np.matmul(biped.foot.vertices(s)[None], np.swapaxes(R_sole[s][:, :, :2], 1, 2))
