@@ -82,13 +82,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from .nnls import nnls_residuals, run_length
 from .primitive import (
     Primitive,
     apply_rotations,
@@ -481,118 +481,6 @@ def _cone_generators(mu: float, k: int = CONE_EDGES) -> np.ndarray:
     return e / np.linalg.norm(e, axis=1, keepdims=True)
 
 
-def _nnls(
-    A: np.ndarray, b: np.ndarray, passive0: np.ndarray | None = None, max_iter: int = 300
-) -> tuple[float, np.ndarray]:
-    """Solve ``min_{x >= 0} |A x - b|`` (Lawson-Hanson); return the residual and passive set.
-
-    ``passive0`` (e.g. the previous sample's passive set) warm-starts the active-set iterations.
-    """
-    n = A.shape[1]
-    x = np.zeros(n)
-    passive = np.zeros(n, bool)
-    if passive0 is not None and passive0.any():
-        z = np.zeros(n)
-        z[passive0] = np.linalg.lstsq(A[:, passive0], b, rcond=None)[0]
-        if z[passive0].min() > 0.0:
-            x, passive = z, passive0.copy()
-    tol = 1e-12 * max(1.0, float(np.abs(A).max()) * n)
-    w = A.T @ (b - A @ x)
-    it = 0
-    while (~passive).any() and w[~passive].max() > tol and it < max_iter:
-        it += 1
-        j = int(np.argmax(np.where(passive, -np.inf, w)))
-        passive[j] = True
-        while True:
-            it += 1
-            z = np.zeros(n)
-            z[passive] = np.linalg.lstsq(A[:, passive], b, rcond=None)[0]
-            if z[passive].min() > 0.0 or it >= max_iter:
-                break
-            neg = passive & (z <= 0.0)
-            alpha = float(np.min(x[neg] / (x[neg] - z[neg])))
-            x = x + alpha * (z - x)
-            passive &= x > 1e-15
-        x = z
-        w = A.T @ (b - A @ x)
-    return float(np.linalg.norm(A @ x - b)), passive
-
-
-def _nnls_warm(
-    A: np.ndarray, b: np.ndarray, tol: np.ndarray, passive: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """The warm start of :func:`_nnls` from ``passive`` on a stack of problems (n x r x c, n x r;
-    ``tol``: :func:`_nnls`'s tolerance of each).
-
-    Returns whether it ends there (positive least-squares solution on the passive set, no
-    improving direction outside it: :func:`_nnls` would return that passive set) and the
-    residual it then returns.
-    """
-    n, r, _ = A.shape
-    Ap = A[:, :, passive]
-    p = Ap.shape[2]
-    if p > r:  # more passive columns than rows: not a passive set of _nnls
-        return np.zeros(n, bool), np.full(n, np.nan)
-    ok = np.ones(n, bool)
-    try:
-        if p < r:
-            raise np.linalg.LinAlgError
-        z = np.linalg.solve(Ap, b[:, :, None])[:, :, 0]
-    except np.linalg.LinAlgError:  # overdetermined or singular: QR, singular ones left to _nnls
-        Qm, Rm = np.linalg.qr(Ap)
-        dR = np.abs(np.diagonal(Rm, axis1=1, axis2=2))
-        ok = dR.min(axis=1) > 1e-10 * dR.max(axis=1)
-        Rm[~ok] = np.eye(p)
-        z = np.linalg.solve(Rm, np.matmul(np.swapaxes(Qm, 1, 2), b[:, :, None]))[:, :, 0]
-    res = b - np.matmul(Ap, z[:, :, None])[:, :, 0]
-    ok &= z.min(axis=1) > 0.0
-    if not passive.all():
-        w = np.einsum("nrc,nr->nc", A, res)
-        ok &= w[:, ~passive].max(axis=1) <= tol
-    return ok, np.linalg.norm(res, axis=1)
-
-
-def _run_length(holds: Callable[[int, int], np.ndarray], i: int, n: int) -> int:
-    """Number of consecutive samples from ``i`` (< ``n``) for which ``holds(a, b)`` (a boolean
-    array over samples a..b-1) is true, asked in doubling windows (runs are long, mostly).
-    """
-    j, w = i, 32
-    while j < n:
-        ok = holds(j, min(n, j + w))
-        if not ok.all():
-            return j - i + int(np.argmin(ok))
-        j += ok.size
-        w *= 2
-    return j - i
-
-
-def _nnls_batch(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Residuals of ``min_{x >= 0} |A[i] x - b[i]|`` over a sequence of problems (n x r x c,
-    n x r), each one warm-started from the passive set of the one before, as :func:`_nnls`.
-
-    Runs of problems that the current passive set already solves are solved together
-    (:func:`_nnls_warm`); :func:`_nnls` takes the first one of each run where it changes.
-    """
-    n, _, c = A.shape
-    res = np.full(n, np.nan)
-    tol = 1e-12 * np.maximum(1.0, np.abs(A).max(axis=(1, 2)) * c)
-    passive: np.ndarray | None = None
-    i = 0
-    while i < n:
-        if passive is not None and passive.any():
-
-            def holds(j: int, k: int, passive: np.ndarray = passive) -> np.ndarray:
-                ok, res[j:k] = _nnls_warm(A[j:k], b[j:k], tol[j:k], passive)
-                return ok
-
-            i += _run_length(holds, i, n)
-            if i == n:
-                break
-        res[i], passive = _nnls(A[i], b[i], passive)
-        i += 1
-    return res
-
-
 def _inflate(points: np.ndarray, delta: float) -> np.ndarray:
     """Grow contact points (... x k x 3, on the floor) by ``delta`` in the floor plane.
 
@@ -705,7 +593,7 @@ def _hull_margins(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
             i += 1
             continue
         order = [int(np.argmin(np.linalg.norm(P[i] - v, axis=1))) for v in hull.vertices]
-        k = i + 1 + _run_length(lambda a, b, o=order: _spans(P[a:b], o), i + 1, n)
+        k = i + 1 + run_length(lambda a, b, o=order: _spans(P[a:b], o), i + 1, n)
         out[i:k] = _polygon_margins(P[i:k][:, order], pts[i:k])
         i = k
     return out
@@ -839,7 +727,7 @@ def _physical_checks(
     b_ground = np.concatenate([E.W[:, :3], E.W[:, 3:] / L], axis=1) / mg
     for parts in ground.values():
         rows = np.concatenate([r for r, _ in parts])
-        ground_cone[rows] = _nnls_batch(np.concatenate([A for _, A in parts]), b_ground[rows])
+        ground_cone[rows] = nnls_residuals(np.concatenate([A for _, A in parts]), b_ground[rows])
     _add(checks, _result(nm + "zmp_margin", zmp_margin, t, ZMP_MARGIN_MIN, "mm", "min", MM))
     _add(checks, _result(nm + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min"))
     _add(
@@ -970,7 +858,7 @@ def _physical_checks(
     # full wrench (incl. yaw moment) from forces at the (slack-inflated) contact vertices
     cone = np.full((N, 2), np.nan)
     AR = _cone_matrix(_inflate(VR, -COP_MARGIN_MIN), gens, L)
-    cone[:, 0] = _nnls_batch(AR, np.concatenate([WR[:, :3], WR[:, 3:] / L], axis=1) / mg)
+    cone[:, 0] = nnls_residuals(AR, np.concatenate([WR[:, :3], WR[:, 3:] / L], axis=1) / mg)
     others: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
     for p, ci in enumerate(contact_idx):
         if ci.size and phase_rows[p].size:
@@ -981,7 +869,7 @@ def _physical_checks(
         rows = np.concatenate([r for r, _ in parts])
         order = np.argsort(rows, kind="stable")  # warm starts follow the samples
         A = np.concatenate([A for _, A in parts])[order]
-        cone[rows[order], 1] = _nnls_batch(A, b_other[rows[order]])
+        cone[rows[order], 1] = nnls_residuals(A, b_other[rows[order]])
     kk = np.nanargmax(cone, axis=1)
     _add(
         checks,
