@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .nnls import nnls_residuals
 from .robot import Biped, Side
 from .trajectory import PiecewiseBezier
 
@@ -276,14 +277,11 @@ def split_ground_wrench(
             [1e-3 * np.eye(n_root), np.zeros((n_root, 4 * k))],
         ]
     )
-    A_feasible = scale[:, None] * A_root
-    b_feasible = scale * (W - W_poly) / weight
+    # the NLP's own split, exactly, wherever the root foot can carry the remainder
+    A_feasible = np.broadcast_to(scale[:, None] * A_root, (len(W), *A_root.shape))
+    r = nnls_residuals(A_feasible, scale * (W - W_poly) / weight)
     out = W_poly.copy()
-    for i in range(len(W)):
-        # the NLP's own split, exactly, wherever the root foot can carry the remainder
-        _, r = nnls(A_feasible, b_feasible[i], maxiter=2000)
-        if r < 1e-9:
-            continue
+    for i in np.flatnonzero(~(r < 1e-9)):
         rhs = np.concatenate(
             [s * scale * W[i] / weight, f_other[i].ravel() / weight, np.zeros(n_root)]
         )
