@@ -912,16 +912,14 @@ def _stencils(
         seg = np.flatnonzero((t >= phase_times[p] - eps) & (t <= phase_times[p + 1] + eps))
         if seg.size < k:
             continue
-        for j, i in enumerate(seg):
-            if centred[i]:
-                continue
-            j0 = min(max(j - h, 0), seg.size - k)
-            idx[i] = seg[j0 : j0 + k]
-            done[i] = True
-            centred[i] = h <= j < seg.size - h
-    for i in np.flatnonzero(~done):  # phases with fewer than k samples: ignore the boundaries
-        j0 = min(max(i - h, 0), N - k)
-        idx[i] = np.arange(j0, j0 + k)
+        j = np.arange(seg.size)
+        free = ~centred[seg]  # a sample centred in the phase before keeps that stencil
+        j0 = np.clip(j - h, 0, seg.size - k)
+        idx[seg[free]] = seg[j0[free, None] + np.arange(k)]
+        done[seg[free]] = True
+        centred[seg[free]] = ((h <= j) & (j < seg.size - h))[free]
+    rest = np.flatnonzero(~done)  # phases with fewer than k samples: ignore the boundaries
+    idx[rest] = np.clip(rest - h, 0, N - k)[:, None] + np.arange(k)
     X = t[idx]  # N x k nodes
     x = t[:, None]
     w = np.zeros((N, k))
