@@ -82,16 +82,23 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from ..model.nnls import nnls_residuals, run_length
 from ..model.robot import Biped, Side
-from ..model.support import convex_hull
-from ..motion.primitive import Primitive, rooted_base_state, sample_at
+from ..model.support import HULL_TOL, convex_hull
+from ..motion.primitive import (
+    Primitive,
+    apply_rotations,
+    quaternion_matrices,
+    rooted_base_state,
+    sample_at,
+    wrench_of_points,
+)
 
 __all__ = ["CheckResult", "VerificationReport", "verify"]
 
@@ -307,16 +314,13 @@ class Recomputation:
     velocities/accelerations (module docstring); ``W`` is the ground wrench the motion needs
     (rnea base wrench to the world, about the origin), ``tau`` the torques with the samples'
     contact wrenches as external forces (zero wrenches if the samples have none), ``vertices``
-    the sole corners placed by forward kinematics, ``zmp`` that of ``W``. ``per_sample(i, model,
-    data)`` is called after the forward kinematics of sample ``i`` (velocities and
-    accelerations of frames are then available).
+    the sole corners placed by forward kinematics, ``zmp`` that of ``W``. With ``moving_sole``,
+    ``corner_speed`` and ``corner_accel`` are the largest speed and classical acceleration of
+    that sole's corners (from its frame velocity and acceleration).
     """
 
     def __init__(
-        self,
-        biped: Biped,
-        S: dict[str, np.ndarray],
-        per_sample: Callable[[int, pin.Model, pin.Data], None] | None = None,
+        self, biped: Biped, S: dict[str, np.ndarray], moving_sole: Side | None = None
     ) -> None:
         missing = [k for k in REQUIRED_KEYS if k not in S]
         if missing:
@@ -349,72 +353,72 @@ class Recomputation:
         }
         fids = biped.sole_frame_ids
         jids = {s: m.frames[fids[s]].parentJoint for s in Side}
-        verts = {s: biped.foot.vertices(s) for s in Side}
-        self.vertices = {s: np.zeros((N, 4, 3)) for s in Side}
+        quat = Qt / self.quat_norm[:, None]
+        Rt = np.swapaxes(quaternion_matrices(quat), 1, 2)
+        vl, wl = apply_rotations(Rt, Vw), apply_rotations(Rt, Ww)
+        al = apply_rotations(Rt, Aw) - _cross(wl, vl)
+        wdl = apply_rotations(Rt, Wdw)
+        q = np.hstack([P, quat, Qj])
+        v = np.hstack([vl, wl, Vj])
+        a = np.hstack([al, wdl, Aj])
         self.W = np.zeros((N, 6))  # ground wrench the motion needs (world, about the origin)
-        self.W_residual = np.zeros((N, 6))  # W - W_left - W_right
         self.com = np.zeros((N, 3))
         self.tau = np.zeros((N, n))
+        R_sole = {s: np.zeros((N, 3, 3)) for s in Side}
+        p_sole = {s: np.zeros((N, 3)) for s in Side}
+        motion = np.zeros((N, 12))  # moving sole: velocity, classical acceleration
+        fext = pin.StdVec_Force()
+        fext.extend(pin.Force.Zero() for _ in range(m.njoints))
+        # per-sample loop: plain locals, no enum iteration or dict look-ups
+        soles = [(fids[s], R_sole[s], p_sole[s]) for s in Side]
+        loads = [(jids[s], self.wrench[s]) for s in Side]
+        fid = None if moving_sole is None else fids[moving_sole]
+        W, com, tau, oMi = self.W, self.com, self.tau, d.oMi
+        lwa, position = pin.LOCAL_WORLD_ALIGNED, pin.KinematicLevel.POSITION
         for i in range(N):
-            quat = Qt[i] / self.quat_norm[i]
-            R = pin.Quaternion(quat).toRotationMatrix()
-            vl, wl = R.T @ Vw[i], R.T @ Ww[i]
-            al = R.T @ Aw[i] - _cross(wl, vl)
-            wdl = R.T @ Wdw[i]
-            q = np.concatenate([P[i], quat, Qj[i]])
-            v = np.concatenate([vl, wl, Vj[i]])
-            a = np.concatenate([al, wdl, Aj[i]])
-            self.com[i] = pin.centerOfMass(m, d, q, False)
+            qi, vi, ai = q[i], v[i], a[i]
             # NB pin.rnea does not update data.oMi: the placements used below (base wrench to the
             # world, contact wrenches to the joints) come from this forward kinematics.
-            pin.forwardKinematics(m, d, q, v, a)
-            for s in Side:
-                oMf = pin.updateFramePlacement(m, d, fids[s])
-                self.vertices[s][i] = oMf.translation + verts[s] @ oMf.rotation[:, :2].T
-            if per_sample is not None:
-                per_sample(i, m, d)
-            oMb = d.oMi[1].copy()
-            oMj = {s: d.oMi[jids[s]].copy() for s in Side}
-            tau0 = np.array(pin.rnea(m, d, q, v, a), copy=True)
-            W = oMb.act(pin.Force(tau0[:6])).vector
-            self.W[i] = W
-            fext = [pin.Force.Zero() for _ in range(m.njoints)]
-            for s in Side:
-                fext[jids[s]] = fext[jids[s]] + oMj[s].actInv(pin.Force(self.wrench[s][i]))
-            tau = np.array(pin.rnea(m, d, q, v, a, fext), copy=True)
-            self.W_residual[i] = W - self.wrench[Side.LEFT][i] - self.wrench[Side.RIGHT][i]
-            self.tau[i] = tau[6:]
+            pin.forwardKinematics(m, d, qi, vi, ai)
+            com[i] = pin.centerOfMass(m, d, position, False)
+            for f, R_f, p_f in soles:
+                oMf = pin.updateFramePlacement(m, d, f)
+                R_f[i] = oMf.rotation
+                p_f[i] = oMf.translation
+            if fid is not None:
+                motion[i, :6] = pin.getFrameVelocity(m, d, fid, lwa).vector
+                motion[i, 6:] = pin.getFrameClassicalAcceleration(m, d, fid, lwa).vector
+            W[i] = oMi[1].act(pin.Force(pin.rnea(m, d, qi, vi, ai)[:6])).vector
+            for j, w in loads:
+                fext[j] = oMi[j].actInv(pin.Force(w[i]))
+            tau[i] = pin.rnea(m, d, qi, vi, ai, fext)[6:]
+        # sole-frame corner offsets in world axes
+        r = {
+            s: np.matmul(biped.foot.vertices(s)[None], np.swapaxes(R_sole[s][:, :, :2], 1, 2))
+            for s in Side
+        }
+        self.vertices = {s: p_sole[s][:, None, :] + r[s] for s in Side}
+        if moving_sole is not None:
+            rs = r[moving_sole]
+            w_, al_ = motion[:, None, 3:6], motion[:, None, 9:12]
+            pv = motion[:, None, :3] + _cross(w_, rs)
+            pa = motion[:, None, 6:9] + _cross(al_, rs) + _cross(w_, _cross(w_, rs))
+            self.corner_speed = np.linalg.norm(pv, axis=2).max(axis=1)
+            self.corner_accel = np.linalg.norm(pa, axis=2).max(axis=1)
+        self.W_residual = self.W - self.wrench[Side.LEFT] - self.wrench[Side.RIGHT]
         Fz = self.W[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             self.zmp = np.column_stack([-self.W[:, 4] / Fz, self.W[:, 3] / Fz])
 
 
 class _Eval(Recomputation):
-    """:class:`Recomputation` of a primitive's samples (root sole at the origin), plus the root
-    sole's corner speed and acceleration and each sample's phase and other-foot contacts.
+    """:class:`Recomputation` of a primitive's samples (root sole at the origin) with the root
+    sole's corner motion, plus each sample's phase.
     """
 
     def __init__(self, prim: Primitive, biped: Biped, S: dict[str, np.ndarray]) -> None:
-        N = np.asarray(S["t"]).size
-        self.root_speed = np.zeros(N)
-        self.root_accel = np.zeros(N)
-        fid = biped.sole_frame_ids[prim.root]
-        r_sole = biped.foot.vertices(prim.root)
-
-        def root_motion(i: int, m: pin.Model, d: pin.Data) -> None:
-            Rf = d.oMf[fid].rotation
-            r = r_sole @ Rf[:, :2].T  # (4 x 3) sole-frame corner offsets in world axes
-            vel = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
-            acc = pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
-            w_, al_ = vel.angular, acc.angular
-            pv = vel.linear + _cross(w_[None], r)
-            pa = acc.linear + _cross(al_[None], r) + _cross(w_[None], _cross(w_[None], r))
-            self.root_speed[i] = np.linalg.norm(pv, axis=1).max()
-            self.root_accel[i] = np.linalg.norm(pa, axis=1).max()
-
-        super().__init__(biped, S, root_motion)
+        super().__init__(biped, S, moving_sole=prim.root)
         self.phase = prim.joints.phase_of(self.t)
-        self.contact_idx = [np.asarray(prim.contacts[p].other_vertices, int) for p in self.phase]
 
 
 # -- check helpers --------------------------------------------------------------------------------
@@ -477,82 +481,50 @@ def _cone_generators(mu: float, k: int = CONE_EDGES) -> np.ndarray:
     return e / np.linalg.norm(e, axis=1, keepdims=True)
 
 
-def _nnls(
-    A: np.ndarray, b: np.ndarray, passive0: np.ndarray | None = None, max_iter: int = 300
-) -> tuple[float, np.ndarray]:
-    """Solve ``min_{x >= 0} |A x - b|`` (Lawson-Hanson); return the residual and passive set.
-
-    ``passive0`` (e.g. the previous sample's passive set) warm-starts the active-set iterations.
-    """
-    n = A.shape[1]
-    x = np.zeros(n)
-    passive = np.zeros(n, bool)
-    if passive0 is not None and passive0.any():
-        z = np.zeros(n)
-        z[passive0] = np.linalg.lstsq(A[:, passive0], b, rcond=None)[0]
-        if z[passive0].min() > 0.0:
-            x, passive = z, passive0.copy()
-    tol = 1e-12 * max(1.0, float(np.abs(A).max()) * n)
-    w = A.T @ (b - A @ x)
-    it = 0
-    while (~passive).any() and w[~passive].max() > tol and it < max_iter:
-        it += 1
-        j = int(np.argmax(np.where(passive, -np.inf, w)))
-        passive[j] = True
-        while True:
-            it += 1
-            z = np.zeros(n)
-            z[passive] = np.linalg.lstsq(A[:, passive], b, rcond=None)[0]
-            if z[passive].min() > 0.0 or it >= max_iter:
-                break
-            neg = passive & (z <= 0.0)
-            alpha = float(np.min(x[neg] / (x[neg] - z[neg])))
-            x = x + alpha * (z - x)
-            passive &= x > 1e-15
-        x = z
-        w = A.T @ (b - A @ x)
-    return float(np.linalg.norm(A @ x - b)), passive
-
-
 def _inflate(points: np.ndarray, delta: float) -> np.ndarray:
-    """Grow contact points (k x 3, on the floor) by ``delta`` in the floor plane.
+    """Grow contact points (... x k x 3, on the floor) by ``delta`` in the floor plane.
 
     A CCW convex polygon (k >= 3) is offset outwards, a segment (k = 2) becomes a thin rectangle,
     a point a square.
     """
     P = np.asarray(points, float)
-    k = P.shape[0]
+    k = P.shape[-2]
     if k >= 3:
-        xy = P[:, :2]
-        e = np.roll(xy, -1, axis=0) - xy
-        e /= np.linalg.norm(e, axis=1, keepdims=True)
-        n_out = np.column_stack([e[:, 1], -e[:, 0]])  # outward normal of edge i -> i+1
-        n_prev = np.roll(n_out, 1, axis=0)
-        off = (n_prev + n_out) / (1.0 + np.einsum("ij,ij->i", n_prev, n_out))[:, None]
+        xy = P[..., :2]
+        e = np.roll(xy, -1, axis=-2) - xy
+        e /= np.linalg.norm(e, axis=-1, keepdims=True)
+        n_out = np.stack([e[..., 1], -e[..., 0]], axis=-1)  # outward normal of edge i -> i+1
+        n_prev = np.roll(n_out, 1, axis=-2)
+        off = (n_prev + n_out) / (1.0 + np.einsum("...ij,...ij->...i", n_prev, n_out))[..., None]
         out = P.copy()
-        out[:, :2] += delta * off
+        out[..., :2] += delta * off
         return out
     if k == 2:
-        u = P[1, :2] - P[0, :2]
-        u /= np.linalg.norm(u)
-        nrm = np.array([-u[1], u[0]])
+        u = P[..., 1, :2] - P[..., 0, :2]
+        u /= np.linalg.norm(u, axis=-1, keepdims=True)
+        nrm = np.stack([-u[..., 1], u[..., 0]], axis=-1)
         out = []
-        for base, sgn in ((P[0], -1.0), (P[1], 1.0)):
+        for base, sgn in ((P[..., 0, :], -1.0), (P[..., 1, :], 1.0)):
             for side in (-1.0, 1.0):
                 q = base.copy()
-                q[:2] += delta * (sgn * u + side * nrm)
+                q[..., :2] += delta * (sgn * u + side * nrm)
                 out.append(q)
-        return np.array(out)
-    out = np.repeat(P, 4, axis=0)
-    out[:, :2] += delta * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], float)
+        return np.stack(out, axis=-2)
+    out = np.repeat(P, 4, axis=-2)
+    out[..., :2] += delta * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], float)
     return out
 
 
 def _cone_matrix(points: np.ndarray, gens: np.ndarray, L: float) -> np.ndarray:
-    """Columns [e; (p x e) / L] of the force edges ``gens`` at each of ``points``."""
-    P = np.repeat(points, gens.shape[0], axis=0)
-    G = np.tile(gens, (points.shape[0], 1))
-    return np.vstack([G.T, _cross(P, G).T / L])
+    """Columns [e; (p x e) / L] (... x 6 x k g) of the force edges ``gens`` (g x 3) at each of
+    ``points`` (... x k x 3).
+    """
+    *lead, k, _ = points.shape
+    g = gens.shape[0]
+    out = np.empty((*lead, 6, k, g))
+    out[..., :3, :, :] = gens.T[:, None, :]
+    out[..., 3:, :, :] = np.moveaxis(_cross(points[..., :, None, :], gens), -1, -3) / L
+    return out.reshape(*lead, 6, k * g)
 
 
 def _polygon_margins(verts: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -581,6 +553,52 @@ def _segment_margins(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarra
     return -np.linalg.norm(pts - (a + tpar[:, None] * ab), axis=1)
 
 
+def _spans(P: np.ndarray, order: list[int]) -> np.ndarray:
+    """Whether the polygons ``P[:, order]`` (K >= 3) are the convex hulls of the point sets
+    ``P`` (n x m x 2) up to the tolerance of :func:`~wpsynth.support.convex_hull`: corners
+    strictly convex and counter-clockwise, every other point inside or within the tolerance of
+    an edge line.
+    """
+    eps = HULL_TOL * np.maximum(1.0, np.abs(P).max(axis=(1, 2)))[:, None]
+    V = P[:, order]
+    prev, nxt = np.roll(V, 1, axis=1), np.roll(V, -1, axis=1)
+    a, c = V - prev, nxt - prev
+    turn = a[..., 0] * c[..., 1] - a[..., 1] * c[..., 0]
+    ok = (turn > eps * np.linalg.norm(c, axis=2)).all(axis=1)
+    rest = [j for j in range(P.shape[1]) if j not in order]
+    if rest:
+        e = nxt - V
+        d = P[:, None, rest] - V[:, :, None]  # n x K x r: edge k's start to point j
+        side = e[:, :, None, 0] * d[..., 1] - e[:, :, None, 1] * d[..., 0]
+        tol = eps[:, :, None] * np.linalg.norm(e, axis=2)[:, :, None]
+        ok &= (side >= -tol).all(axis=(1, 2))
+    return ok
+
+
+def _hull_margins(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Signed margins of points (n x 2) in the convex hulls of per-sample point sets (n x m x 2).
+
+    The hull (:func:`~wpsynth.support.convex_hull`) of a sample gives a vertex order that
+    serves the following samples as long as it still spans their points (:func:`_spans`; rigid
+    feet move by < 1.5 mm), so that the margins are those of batched polygons; a degenerate
+    hull (a segment or a point) is taken sample by sample.
+    """
+    n = P.shape[0]
+    out = np.zeros(n)
+    i = 0
+    while i < n:
+        hull = convex_hull(P[i])
+        if hull.n_vertices < 3:
+            out[i] = hull.margin(pts[i])
+            i += 1
+            continue
+        order = [int(np.argmin(np.linalg.norm(P[i] - v, axis=1))) for v in hull.vertices]
+        k = i + 1 + run_length(lambda a, b, o=order: _spans(P[a:b], o), i + 1, n)
+        out[i:k] = _polygon_margins(P[i:k][:, order], pts[i:k])
+        i = k
+    return out
+
+
 # -- the checks -----------------------------------------------------------------------------------
 def _physical_checks(
     prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | None
@@ -597,7 +615,9 @@ def _physical_checks(
     root_ref = np.column_stack([biped.foot.vertices(root), np.zeros(4)])
     VR, VO = E.vertices[root], E.vertices[other]
     nm = prefix
-    has_other = np.array([c.size > 0 for c in E.contact_idx])
+    contact_idx = [np.asarray(c.other_vertices, int) for c in prim.contacts]
+    has_other = np.array([ci.size > 0 for ci in contact_idx])[E.phase]
+    phase_rows = [np.flatnonzero(E.phase == p) for p in range(len(prim.contacts))]
 
     # contact vertices: drift from their places
     dr = VR - root_ref[None]
@@ -606,11 +626,12 @@ def _physical_checks(
     labels = [f"{root.value} vertex {k}" for k in range(4)]
     do_xy = np.full((N, 4), np.nan)
     do_z = np.full((N, 4), np.nan)
-    for i in np.flatnonzero(has_other):
-        ci = E.contact_idx[i]
-        dd = VO[i, ci] - prim.contacts[E.phase[i]].other_points
-        do_xy[i, ci] = np.linalg.norm(dd[:, :2], axis=1)
-        do_z[i, ci] = np.abs(dd[:, 2])
+    for p, c in enumerate(prim.contacts):
+        ci, sel = contact_idx[p], phase_rows[p]
+        if ci.size and sel.size:
+            dd = VO[sel][:, ci] - c.other_points
+            do_xy[np.ix_(sel, ci)] = np.linalg.norm(dd[:, :, :2], axis=2)
+            do_z[np.ix_(sel, ci)] = np.abs(dd[:, :, 2])
     cand_xy.append(do_xy)
     cand_z.append(do_z)
     labels += [f"{other.value} vertex {k}" for k in range(4)]
@@ -657,9 +678,11 @@ def _physical_checks(
             [root.value if a <= b else other.value for a, b in zip(zr, zo, strict=True)],
         ),
     )
-    _add(checks, _result(nm + "root_velocity", E.root_speed, t, ROOT_SPEED_MAX, "mm/s", "max", MM))
-    _add(checks, _result(nm + "root_acceleration", E.root_accel, t, ROOT_ACCEL_MAX, "m/s^2"))
-    airborne = np.array([prim.contacts[p].airborne for p in E.phase])
+    _add(
+        checks, _result(nm + "root_velocity", E.corner_speed, t, ROOT_SPEED_MAX, "mm/s", "max", MM)
+    )
+    _add(checks, _result(nm + "root_acceleration", E.corner_accel, t, ROOT_ACCEL_MAX, "m/s^2"))
+    airborne = np.array([c.airborne for c in prim.contacts])[E.phase]
     _add(
         checks,
         _result(
@@ -674,28 +697,37 @@ def _physical_checks(
     )
 
     # ZMP in the support polygon of the contact vertices on the floor (and the total wrench
-    # producible by some split over those vertices)
-    zmp_margin = np.zeros(N)
+    # producible by some split over those vertices), per run of samples with the same vertices on
+    # the floor
+    on_r = np.abs(VR[:, :, 2]) <= FLOOR_TOL
+    on_o = np.zeros((N, 4), bool)  # in the order of the phase's contact_idx
+    for p, ci in enumerate(contact_idx):
+        sel = phase_rows[p]
+        if ci.size and sel.size:
+            on_o[sel, : ci.size] = np.abs(VO[sel][:, ci, 2]) <= FLOOR_TOL
+    bits = 1 << np.arange(4)
+    key = (E.phase * 16 + on_r @ bits) * 16 + on_o @ bits
+    zmp_margin = np.full(N, UNDEFINED_ZMP_MARGIN)
     ground_cone = np.full(N, np.nan)
-    warm: dict[Any, np.ndarray] = {}
-    for i in range(N):
-        pts = [VR[i][np.abs(VR[i][:, 2]) <= FLOOR_TOL]]
-        if has_other[i]:
-            vo = VO[i, E.contact_idx[i]]
-            pts.append(vo[np.abs(vo[:, 2]) <= FLOOR_TOL])
-        on = np.vstack(pts)
-        if on.shape[0] == 0 or E.W[i, 2] <= 0.0 or not np.all(np.isfinite(E.zmp[i])):
-            zmp_margin[i] = UNDEFINED_ZMP_MARGIN
-        else:
-            zmp_margin[i] = convex_hull(on[:, :2]).margin(E.zmp[i])
-        gp = [_inflate(p, -COP_MARGIN_MIN) for p in pts if p.shape[0]]
+    defined = (E.W[:, 2] > 0.0) & np.all(np.isfinite(E.zmp), axis=1)
+    ground: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
+    starts = np.flatnonzero(np.diff(key, prepend=-1))
+    for i0, i1 in zip(starts, [*starts[1:], N], strict=True):
+        rows = np.arange(i0, i1)
+        ci = contact_idx[E.phase[i0]]
+        pts = [VR[i0:i1][:, on_r[i0]], VO[i0:i1][:, ci[on_o[i0, : ci.size]]]]
+        on = np.concatenate(pts, axis=1)
+        zrows = rows[defined[rows]]
+        if on.shape[1] and zrows.size:
+            zmp_margin[zrows] = _hull_margins(on[zrows - i0][:, :, :2], E.zmp[zrows])
+        gp = [_inflate(x, -COP_MARGIN_MIN) for x in pts if x.shape[1]]
         if gp:
-            A = _cone_matrix(np.vstack(gp), gens, L)
-            key = ("ground", A.shape[1])
-            w = E.W[i]
-            ground_cone[i], warm[key] = _nnls(
-                A, np.concatenate([w[:3], w[3:] / L]) / mg, warm.get(key)
-            )
+            A = _cone_matrix(np.concatenate(gp, axis=1), gens, L)
+            ground.setdefault(A.shape[2], []).append((rows, A))
+    b_ground = np.concatenate([E.W[:, :3], E.W[:, 3:] / L], axis=1) / mg
+    for parts in ground.values():
+        rows = np.concatenate([r for r, _ in parts])
+        ground_cone[rows] = nnls_residuals(np.concatenate([A for _, A in parts]), b_ground[rows])
     _add(checks, _result(nm + "zmp_margin", zmp_margin, t, ZMP_MARGIN_MIN, "mm", "min", MM))
     _add(checks, _result(nm + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min"))
     _add(
@@ -799,12 +831,15 @@ def _physical_checks(
         cop_o = np.column_stack([-WO[:, 4] / WO[:, 2], WO[:, 3] / WO[:, 2]])
     m_r = np.where(WR[:, 2] > load, _polygon_margins(VR[:, :, :2], np.nan_to_num(cop_r)), np.nan)
     m_o = np.full(N, np.nan)
-    for i in np.flatnonzero(has_other & (WO[:, 2] > load)):
-        pts = VO[i, E.contact_idx[i], :2]
-        if pts.shape[0] == 2:
-            m_o[i] = _segment_margins(pts[:1], pts[1:], cop_o[i : i + 1])[0]
+    for p, ci in enumerate(contact_idx):
+        sel = phase_rows[p][WO[phase_rows[p], 2] > load]
+        if not (ci.size and sel.size):
+            continue
+        pts = VO[sel][:, ci, :2]
+        if ci.size == 2:
+            m_o[sel] = _segment_margins(pts[:, 0], pts[:, 1], cop_o[sel])
         else:
-            m_o[i] = convex_hull(pts).margin(cop_o[i])
+            m_o[sel] = _hull_margins(pts, cop_o[sel])
     mc = np.column_stack([m_r, m_o])
     kc = np.argmin(np.nan_to_num(mc, nan=np.inf), axis=1)
     _add(
@@ -821,21 +856,20 @@ def _physical_checks(
         ),
     )
     # full wrench (incl. yaw moment) from forces at the (slack-inflated) contact vertices
-    cone = np.zeros((N, 2))
-    cone[:, 1] = np.nan
-    AR = None
-    for i in range(N):
-        if AR is None or not np.array_equal(VR[i], VR[i - 1]):
-            AR = _cone_matrix(_inflate(VR[i], -COP_MARGIN_MIN), gens, L)
-        w = WR[i]
-        cone[i, 0], warm["root"] = _nnls(
-            AR, np.concatenate([w[:3], w[3:] / L]) / mg, warm.get("root")
-        )
-        if has_other[i]:
-            A = _cone_matrix(_inflate(VO[i, E.contact_idx[i]], -COP_MARGIN_MIN), gens, L)
-            w = WO[i]
-            key = ("other", A.shape[1])
-            cone[i, 1], warm[key] = _nnls(A, np.concatenate([w[:3], w[3:] / L]) / mg, warm.get(key))
+    cone = np.full((N, 2), np.nan)
+    AR = _cone_matrix(_inflate(VR, -COP_MARGIN_MIN), gens, L)
+    cone[:, 0] = nnls_residuals(AR, np.concatenate([WR[:, :3], WR[:, 3:] / L], axis=1) / mg)
+    others: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
+    for p, ci in enumerate(contact_idx):
+        if ci.size and phase_rows[p].size:
+            A = _cone_matrix(_inflate(VO[phase_rows[p]][:, ci], -COP_MARGIN_MIN), gens, L)
+            others.setdefault(A.shape[2], []).append((phase_rows[p], A))
+    b_other = np.concatenate([WO[:, :3], WO[:, 3:] / L], axis=1) / mg
+    for parts in others.values():
+        rows = np.concatenate([r for r, _ in parts])
+        order = np.argsort(rows, kind="stable")  # warm starts follow the samples
+        A = np.concatenate([A for _, A in parts])[order]
+        cone[rows[order], 1] = nnls_residuals(A, b_other[rows[order]])
     kk = np.nanargmax(cone, axis=1)
     _add(
         checks,
@@ -878,16 +912,14 @@ def _stencils(
         seg = np.flatnonzero((t >= phase_times[p] - eps) & (t <= phase_times[p + 1] + eps))
         if seg.size < k:
             continue
-        for j, i in enumerate(seg):
-            if centred[i]:
-                continue
-            j0 = min(max(j - h, 0), seg.size - k)
-            idx[i] = seg[j0 : j0 + k]
-            done[i] = True
-            centred[i] = h <= j < seg.size - h
-    for i in np.flatnonzero(~done):  # phases with fewer than k samples: ignore the boundaries
-        j0 = min(max(i - h, 0), N - k)
-        idx[i] = np.arange(j0, j0 + k)
+        j = np.arange(seg.size)
+        free = ~centred[seg]  # a sample centred in the phase before keeps that stencil
+        j0 = np.clip(j - h, 0, seg.size - k)
+        idx[seg[free]] = seg[j0[free, None] + np.arange(k)]
+        done[seg[free]] = True
+        centred[seg[free]] = ((h <= j) & (j < seg.size - h))[free]
+    rest = np.flatnonzero(~done)  # phases with fewer than k samples: ignore the boundaries
+    idx[rest] = np.clip(rest - h, 0, N - k)[:, None] + np.arange(k)
     X = t[idx]  # N x k nodes
     x = t[:, None]
     w = np.zeros((N, k))
@@ -915,17 +947,28 @@ def _fd(y: np.ndarray, st: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
     return np.einsum("nk,nk...->n...", w, y[idx])
 
 
-def _fd_angular_velocity(quat: np.ndarray, st: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+def _fd_angular_velocity(
+    quat: np.ndarray, stencils: list[tuple[np.ndarray, np.ndarray]]
+) -> list[np.ndarray]:
     """World angular velocity from unit quaternions (x y z w) by finite differences.
 
-    Differentiates the rotation vectors ``log(R_k R_i^T)`` of the stencil around each sample.
+    Differentiates the rotation vectors ``log(R_k R_i^T)`` of each stencil around each sample;
+    the stencils share the logarithm of each pair of samples.
     """
-    idx, w = st
-    Rs = [pin.Quaternion(q / np.linalg.norm(q)).toRotationMatrix() for q in quat]
-    out = np.zeros((len(Rs), 3))
-    for i in range(len(Rs)):
-        r = np.array([pin.log3(Rs[k] @ Rs[i].T) for k in idx[i]])
-        out[i] = w[i] @ r
+    N = len(quat)
+    # row by row: the norm of one vector (a dot product) rounds unlike norm(axis=1), and these
+    # differences of nearby rotations are sensitive to the last bit
+    norms = np.array([np.linalg.norm(q) for q in quat])
+    Rs = quaternion_matrices(quat / norms[:, None])
+    keys = [np.arange(N)[:, None] * N + idx for idx, _ in stencils]  # pair (i, k): i N + k
+    pairs, inverse = np.unique(np.concatenate([k.ravel() for k in keys]), return_inverse=True)
+    rel = np.matmul(Rs[pairs % N], np.swapaxes(Rs[pairs // N], 1, 2))
+    logs = np.array([pin.log3(r) for r in rel]).reshape(-1, 3)
+    out, start = [], 0
+    for k, (idx, w) in zip(keys, stencils, strict=True):
+        r = logs[inverse[start : start + k.size]].reshape(N, idx.shape[1], 3)
+        out.append(np.matmul(w[:, None, :], r)[:, 0])
+        start += k.size
     return out
 
 
@@ -1026,7 +1069,7 @@ def _consistency_checks(
         def fd(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             return _fd(y, st5), _fd(y, st3)
 
-        fd_w = (_fd_angular_velocity(Qt, st5), _fd_angular_velocity(Qt, st3))
+        fd_w = tuple(_fd_angular_velocity(Qt, [st5, st3]))
         qj = np.asarray(S["joint_position"], float)
         vj = np.asarray(S["joint_velocity"], float)
         aj = np.asarray(S["joint_acceleration"], float)
@@ -1155,11 +1198,11 @@ def _nlp_split_checks(prim: Primitive, biped: Biped, E: _Eval) -> dict[str, Chec
     _, f_other = prim.other_force_at(t)
     W_other = np.zeros((N, 6))
     double = np.zeros(N, bool)
-    for i in range(N):
-        pts = prim.contacts[E.phase[i]].other_points
-        if len(pts):
-            double[i] = True
-            W_other[i] = np.concatenate([f_other[i].sum(axis=0), _cross(pts, f_other[i]).sum(0)])
+    for p, c in enumerate(prim.contacts):
+        sel = np.flatnonzero(E.phase == p)
+        if len(c.other_points) and sel.size:
+            double[sel] = True
+            W_other[sel] = wrench_of_points(c.other_points, np.stack([f_other[i] for i in sel]))
     W_root = E.W - W_other
     load = W_root[:, 2] > LOAD_FRACTION * mg
     with np.errstate(divide="ignore", invalid="ignore"):
