@@ -99,45 +99,13 @@ from ..motion.primitive import (
     sample_at,
     wrench_of_points,
 )
+from .standard import MM, STANDARD
 
 __all__ = ["CheckResult", "VerificationReport", "verify"]
 
 # -- the physical standard ------------------------------------------------------------------------
-FLOOR_TOL = 1e-3  # [m] a vertex with |z| <= this is on the floor (support polygon)
-ZMP_MARGIN_MIN = -1e-3  # [m]
-SLIP_MAX = 1.5e-3  # [m] contact-vertex drift (xy and z separately)
-PENETRATION_MIN = -1e-3  # [m]
-ROOT_SPEED_MAX = 1e-3  # [m/s]
-ROOT_ACCEL_MAX = 1e-2  # [m/s^2]
-POSITION_SLACK = 1e-4  # [rad]
-VELOCITY_RATIO = 1.005
-TORQUE_RATIO = 1.005
-NORMAL_FORCE_MIN = -1e-6  # [N]
-FRICTION_SLACK = 1e-6  # [N]
-COP_MARGIN_MIN = -1e-3  # [m]
-LOAD_FRACTION = 1e-4  # a foot is loaded when F_z > this * m g (CoP defined)
-CONE_EDGES = 16
-CONE_RESIDUAL_MAX = 1e-4  # [m g]
-AIRBORNE_WRENCH_MAX = 1e-6  # [m g]
-CONTINUITY_Q_MAX = 1e-6  # [rad]
-CONTINUITY_V_MAX = 1e-4  # [rad/s]
 # stored vs recomputed
-ZMP_ERROR_MAX = 3e-3  # [m]
-COM_ERROR_MAX = 2e-3  # [m]
-TORQUE_ERROR_MAX = 0.02  # [fraction of the effort limit]
-WRENCH_FORCE_ERROR_MAX = 1e-3  # [m g]
-WRENCH_MOMENT_ERROR_MAX = 1e-3  # [m] moment error / (m g)
-QUATERNION_NORM_ERROR_MAX = 1e-6
-TIME_SPAN_ERROR_MAX = 1e-6  # [s]
-TIME_STEP_MIN = 1e-9  # [s] the sample times must increase
-FD_RELATIVE = 0.02
-FD_ABSOLUTE = 1e-3
-FD_POINTS = 5  # finite-difference stencil (4th order)
-FD_MAX_STEP = 0.02  # [s] coarser grids do not resolve the motion: no finite-difference checks
-COT_MIN_DISTANCE = 1e-3  # [m]
-UNDEFINED_ZMP_MARGIN = -1.0  # [m] counted for the ZMP where the ground force is not upward
 
-MM = 1e3
 
 REQUIRED_KEYS = (
     "t",
@@ -177,6 +145,47 @@ class CheckResult:
     where: float | None
     kind: str = "max"
     detail: str = ""
+
+    @classmethod
+    def from_series(
+        cls,
+        name: str,
+        values: np.ndarray,
+        t: np.ndarray,
+        limit: float | None,
+        unit: str,
+        kind: str = "max",
+        scale: float = 1.0,
+        details: list[str] | None = None,
+        where: bool = True,
+    ) -> CheckResult | None:
+        """The worst of ``values`` over the instants ``t`` (NaN = not applicable there) against
+        ``limit`` (``kind`` "max": values must stay <= it, "min": >=), reported in ``unit``
+        after multiplying by ``scale``; ``details[i]`` names what is worst at instant i. None
+        if nothing applies.
+        """
+        vals = np.asarray(values, float)
+        ok = ~np.isnan(vals)
+        if not ok.any():
+            return None
+        idx = np.flatnonzero(ok)
+        j = idx[np.argmax(vals[idx])] if kind == "max" else idx[np.argmin(vals[idx])]
+        worst = float(vals[j]) * scale
+        lim = None if limit is None else limit * scale
+        if lim is None:
+            passed = True
+        else:
+            passed = bool(worst <= lim) if kind == "max" else bool(worst >= lim)
+        return cls(
+            name=name,
+            worst=worst,
+            limit=lim,
+            passed=passed,
+            unit=unit,
+            where=float(t[j]) if where else None,
+            kind=kind,
+            detail=details[j] if details else "",
+        )
 
     def line(self) -> str:
         """One line: ``name: worst -3.2 mm at t=0.41 s (limit -1 mm)``."""
@@ -422,42 +431,6 @@ class _Eval(Recomputation):
 
 
 # -- check helpers --------------------------------------------------------------------------------
-def _result(
-    name: str,
-    values: np.ndarray,
-    t: np.ndarray,
-    limit: float | None,
-    unit: str,
-    kind: str = "max",
-    scale: float = 1.0,
-    details: list[str] | None = None,
-    where: bool = True,
-) -> CheckResult | None:
-    """Worst of ``values`` (NaN = not applicable) as a check; None if nothing applies."""
-    vals = np.asarray(values, float)
-    ok = ~np.isnan(vals)
-    if not ok.any():
-        return None
-    idx = np.flatnonzero(ok)
-    j = idx[np.argmax(vals[idx])] if kind == "max" else idx[np.argmin(vals[idx])]
-    worst = float(vals[j]) * scale
-    lim = None if limit is None else limit * scale
-    if lim is None:
-        passed = True
-    else:
-        passed = bool(worst <= lim) if kind == "max" else bool(worst >= lim)
-    return CheckResult(
-        name=name,
-        worst=worst,
-        limit=lim,
-        passed=passed,
-        unit=unit,
-        where=float(t[j]) if where else None,
-        kind=kind,
-        detail=details[j] if details else "",
-    )
-
-
 def _add(checks: dict[str, CheckResult], c: CheckResult | None) -> None:
     if c is not None:
         checks[c.name] = c
@@ -471,7 +444,7 @@ def _cross(p: np.ndarray, f: np.ndarray) -> np.ndarray:
     return np.stack([x, y, z], axis=-1)
 
 
-def _cone_generators(mu: float, k: int = CONE_EDGES) -> np.ndarray:
+def _cone_generators(mu: float, k: int = STANDARD.cone_edges) -> np.ndarray:
     """Return the unit edges (k x 3) of a k-sided pyramid inscribed in the friction cone.
 
     With k divisible by 4 the diagonal edges of the synthesis' friction pyramid are among them.
@@ -600,25 +573,77 @@ def _hull_margins(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
 
 
 # -- the checks -----------------------------------------------------------------------------------
-def _physical_checks(
-    prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | None
-) -> dict[str, CheckResult]:
-    """Check the physical standard on one grid (``stored``: the samples dict, if data)."""
-    checks: dict[str, CheckResult] = {}
-    t, N = E.t, E.t.size
-    root, other = prim.root, prim.other
-    mg = biped.mass * biped.gravity
-    mu = biped.friction
-    L = biped.foot.length
-    gens = _cone_generators(mu)
-    lim = biped.limits
-    root_ref = np.column_stack([biped.foot.vertices(root), np.zeros(4)])
-    VR, VO = E.vertices[root], E.vertices[other]
-    nm = prefix
-    contact_idx = [np.asarray(c.other_vertices, int) for c in prim.contacts]
-    has_other = np.array([ci.size > 0 for ci in contact_idx])[E.phase]
-    phase_rows = [np.flatnonzero(E.phase == p) for p in range(len(prim.contacts))]
+@dataclass(frozen=True)
+class _Grid:
+    """What every family of physical checks reads on one grid."""
 
+    prim: Primitive
+    biped: Biped
+    E: _Eval
+    stored: dict | None
+    t: np.ndarray
+    N: int
+    root: Side
+    other: Side
+    mg: float
+    mu: float
+    L: float
+    gens: np.ndarray
+    lim: Any
+    root_ref: np.ndarray
+    VR: np.ndarray
+    VO: np.ndarray
+    nm: str
+    contact_idx: list[np.ndarray]
+    has_other: np.ndarray
+    phase_rows: list[np.ndarray]
+
+
+def _grid(prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | None) -> _Grid:
+    root = prim.root
+    contact_idx = [np.asarray(c.other_vertices, int) for c in prim.contacts]
+    return _Grid(
+        prim=prim,
+        biped=biped,
+        E=E,
+        stored=stored,
+        t=E.t,
+        N=E.t.size,
+        root=root,
+        other=prim.other,
+        mg=biped.mass * biped.gravity,
+        mu=biped.friction,
+        L=biped.foot.length,
+        gens=_cone_generators(biped.friction),
+        lim=biped.limits,
+        root_ref=np.column_stack([biped.foot.vertices(root), np.zeros(4)]),
+        VR=E.vertices[root],
+        VO=E.vertices[prim.other],
+        nm=prefix,
+        contact_idx=contact_idx,
+        has_other=np.array([ci.size > 0 for ci in contact_idx])[E.phase],
+        phase_rows=[np.flatnonzero(E.phase == p) for p in range(len(prim.contacts))],
+    )
+
+
+def _contact_drift_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
+    """Contact vertices at their places (slip, penetration), the root sole still, the swing sole
+    above the floor.
+    """
+    prim, E, t, N, root, other, root_ref, VR, VO, nm, contact_idx, phase_rows = (
+        g.prim,
+        g.E,
+        g.t,
+        g.N,
+        g.root,
+        g.other,
+        g.root_ref,
+        g.VR,
+        g.VO,
+        g.nm,
+        g.contact_idx,
+        g.phase_rows,
+    )
     # contact vertices: drift from their places
     dr = VR - root_ref[None]
     cand_xy = [np.linalg.norm(dr[:, :, :2], axis=2)]
@@ -640,11 +665,11 @@ def _physical_checks(
     kx, kz = np.argmax(cxy, axis=1), np.argmax(cz, axis=1)
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             nm + "contact_slip_xy",
             cxy[np.arange(N), kx],
             t,
-            SLIP_MAX,
+            STANDARD.slip_max,
             "mm",
             "max",
             MM,
@@ -653,11 +678,11 @@ def _physical_checks(
     )
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             nm + "contact_slip_z",
             cz[np.arange(N), kz],
             t,
-            SLIP_MAX,
+            STANDARD.slip_max,
             "mm",
             "max",
             MM,
@@ -667,11 +692,11 @@ def _physical_checks(
     zr, zo = VR[:, :, 2].min(axis=1), VO[:, :, 2].min(axis=1)
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             nm + "penetration",
             np.minimum(zr, zo),
             t,
-            PENETRATION_MIN,
+            STANDARD.penetration_min,
             "mm",
             "min",
             MM,
@@ -679,35 +704,61 @@ def _physical_checks(
         ),
     )
     _add(
-        checks, _result(nm + "root_velocity", E.corner_speed, t, ROOT_SPEED_MAX, "mm/s", "max", MM)
+        checks,
+        CheckResult.from_series(
+            nm + "root_velocity", E.corner_speed, t, STANDARD.root_speed_max, "mm/s", "max", MM
+        ),
     )
-    _add(checks, _result(nm + "root_acceleration", E.corner_accel, t, ROOT_ACCEL_MAX, "m/s^2"))
+    _add(
+        checks,
+        CheckResult.from_series(
+            nm + "root_acceleration", E.corner_accel, t, STANDARD.root_accel_max, "m/s^2"
+        ),
+    )
     airborne = np.array([c.airborne for c in prim.contacts])[E.phase]
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             nm + "swing_min_height",
             np.where(airborne, zo, np.nan),
             t,
-            PENETRATION_MIN,
+            STANDARD.penetration_min,
             "mm",
             "min",
             MM,
         ),
     )
 
+
+def _zmp_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
+    """The ZMP in the support polygon of the vertices on the floor, the ground force upward, and
+    the whole ground wrench producible by some split over those vertices.
+    """
+    E, t, N, mg, L, gens, VR, VO, nm, contact_idx, phase_rows = (
+        g.E,
+        g.t,
+        g.N,
+        g.mg,
+        g.L,
+        g.gens,
+        g.VR,
+        g.VO,
+        g.nm,
+        g.contact_idx,
+        g.phase_rows,
+    )
     # ZMP in the support polygon of the contact vertices on the floor (and the total wrench
     # producible by some split over those vertices), per run of samples with the same vertices on
     # the floor
-    on_r = np.abs(VR[:, :, 2]) <= FLOOR_TOL
+    on_r = np.abs(VR[:, :, 2]) <= STANDARD.floor_tol
     on_o = np.zeros((N, 4), bool)  # in the order of the phase's contact_idx
     for p, ci in enumerate(contact_idx):
         sel = phase_rows[p]
         if ci.size and sel.size:
-            on_o[sel, : ci.size] = np.abs(VO[sel][:, ci, 2]) <= FLOOR_TOL
+            on_o[sel, : ci.size] = np.abs(VO[sel][:, ci, 2]) <= STANDARD.floor_tol
     bits = 1 << np.arange(4)
     key = (E.phase * 16 + on_r @ bits) * 16 + on_o @ bits
-    zmp_margin = np.full(N, UNDEFINED_ZMP_MARGIN)
+    zmp_margin = np.full(N, STANDARD.undefined_zmp_margin)
     ground_cone = np.full(N, np.nan)
     defined = (E.W[:, 2] > 0.0) & np.all(np.isfinite(E.zmp), axis=1)
     ground: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
@@ -720,7 +771,7 @@ def _physical_checks(
         zrows = rows[defined[rows]]
         if on.shape[1] and zrows.size:
             zmp_margin[zrows] = _hull_margins(on[zrows - i0][:, :, :2], E.zmp[zrows])
-        gp = [_inflate(x, -COP_MARGIN_MIN) for x in pts if x.shape[1]]
+        gp = [_inflate(x, -STANDARD.cop_margin_min) for x in pts if x.shape[1]]
         if gp:
             A = _cone_matrix(np.concatenate(gp, axis=1), gens, L)
             ground.setdefault(A.shape[2], []).append((rows, A))
@@ -728,21 +779,41 @@ def _physical_checks(
     for parts in ground.values():
         rows = np.concatenate([r for r, _ in parts])
         ground_cone[rows] = nnls_residuals(np.concatenate([A for _, A in parts]), b_ground[rows])
-    _add(checks, _result(nm + "zmp_margin", zmp_margin, t, ZMP_MARGIN_MIN, "mm", "min", MM))
-    _add(checks, _result(nm + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min"))
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
+            nm + "zmp_margin", zmp_margin, t, STANDARD.zmp_margin_min, "mm", "min", MM
+        ),
+    )
+    _add(
+        checks, CheckResult.from_series(nm + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min")
+    )
+    _add(
+        checks,
+        CheckResult.from_series(
             nm + "ground_wrench_cone",
             ground_cone,
             t,
-            CONE_RESIDUAL_MAX,
+            STANDARD.cone_residual_max,
             "x mg",
             "max",
             details=["some split over the contact vertices"] * N,
         ),
     )
 
+
+def _joint_limit_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
+    """Joint positions, velocities and torques within their limits (stored data: the stored
+    values themselves too).
+    """
+    biped, E, stored, t, lim, nm = (
+        g.biped,
+        g.E,
+        g.stored,
+        g.t,
+        g.lim,
+        g.nm,
+    )
     # joint limits (stored data: the stored joint values themselves)
     names = biped.joint_names
     qj, vj = E.qj, E.vj
@@ -752,11 +823,11 @@ def _physical_checks(
     exc = np.maximum(qj - lim.upper, lim.lower - qj)
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             nm + "joint_position",
             exc.max(axis=1),
             t,
-            POSITION_SLACK,
+            STANDARD.position_slack,
             "rad",
             details=[names[j] for j in np.argmax(exc, axis=1)],
         ),
@@ -764,11 +835,11 @@ def _physical_checks(
     rv = np.abs(vj) / lim.velocity
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             nm + "joint_velocity",
             rv.max(axis=1),
             t,
-            VELOCITY_RATIO,
+            STANDARD.velocity_ratio,
             "x limit",
             details=[names[j] for j in np.argmax(rv, axis=1)],
         ),
@@ -777,21 +848,41 @@ def _physical_checks(
         rt = np.abs(tau) / lim.effort
         _add(
             checks,
-            _result(
+            CheckResult.from_series(
                 nm + "joint_torque",
                 rt.max(axis=1),
                 t,
-                TORQUE_RATIO,
+                STANDARD.torque_ratio,
                 "x limit",
                 details=[names[j] for j in np.argmax(rt, axis=1)],
             ),
         )
-    if not E.has_wrenches:
-        return checks
 
+
+def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
+    """Each foot's contact wrench: unilateral, inside friction, its CoP in its own contact, its
+    whole wrench producible by its vertices; none on a foot in the air.
+    """
+    E, t, N, root, other, mg, mu, L, gens, VR, VO, nm, contact_idx, has_other, phase_rows = (
+        g.E,
+        g.t,
+        g.N,
+        g.root,
+        g.other,
+        g.mg,
+        g.mu,
+        g.L,
+        g.gens,
+        g.VR,
+        g.VO,
+        g.nm,
+        g.contact_idx,
+        g.has_other,
+        g.phase_rows,
+    )
     # contact wrenches: each one the foot can produce
     WR, WO = E.wrench[root], E.wrench[other]
-    load = LOAD_FRACTION * mg
+    load = STANDARD.load_fraction * mg
     normal = np.column_stack([WR[:, 2], np.where(has_other, WO[:, 2], np.nan)])
     ft = np.column_stack([np.hypot(WR[:, 0], WR[:, 1]), np.hypot(WO[:, 0], WO[:, 1])])
     fric = ft - mu * normal
@@ -800,11 +891,11 @@ def _physical_checks(
     kf = np.nanargmax(fric, axis=1)
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             nm + "normal_force",
             normal[np.arange(N), kn],
             t,
-            NORMAL_FORCE_MIN,
+            STANDARD.normal_force_min,
             "N",
             "min",
             details=[foot[k] for k in kn],
@@ -813,11 +904,11 @@ def _physical_checks(
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(normal > load, ft / normal, np.nan)
     rmax = float(np.nanmax(ratio)) if np.isfinite(ratio).any() else 0.0
-    c = _result(
+    c = CheckResult.from_series(
         nm + "friction",
         fric[np.arange(N), kf],
         t,
-        FRICTION_SLACK,
+        STANDARD.friction_slack,
         "N",
         "max",
         details=[foot[k] for k in kf],
@@ -844,11 +935,11 @@ def _physical_checks(
     kc = np.argmin(np.nan_to_num(mc, nan=np.inf), axis=1)
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             nm + "cop_margin",
             mc[np.arange(N), kc],
             t,
-            COP_MARGIN_MIN,
+            STANDARD.cop_margin_min,
             "mm",
             "min",
             MM,
@@ -857,12 +948,12 @@ def _physical_checks(
     )
     # full wrench (incl. yaw moment) from forces at the (slack-inflated) contact vertices
     cone = np.full((N, 2), np.nan)
-    AR = _cone_matrix(_inflate(VR, -COP_MARGIN_MIN), gens, L)
+    AR = _cone_matrix(_inflate(VR, -STANDARD.cop_margin_min), gens, L)
     cone[:, 0] = nnls_residuals(AR, np.concatenate([WR[:, :3], WR[:, 3:] / L], axis=1) / mg)
     others: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
     for p, ci in enumerate(contact_idx):
         if ci.size and phase_rows[p].size:
-            A = _cone_matrix(_inflate(VO[phase_rows[p]][:, ci], -COP_MARGIN_MIN), gens, L)
+            A = _cone_matrix(_inflate(VO[phase_rows[p]][:, ci], -STANDARD.cop_margin_min), gens, L)
             others.setdefault(A.shape[2], []).append((phase_rows[p], A))
     b_other = np.concatenate([WO[:, :3], WO[:, 3:] / L], axis=1) / mg
     for parts in others.values():
@@ -873,11 +964,11 @@ def _physical_checks(
     kk = np.nanargmax(cone, axis=1)
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             nm + "wrench_cone",
             cone[np.arange(N), kk],
             t,
-            CONE_RESIDUAL_MAX,
+            STANDARD.cone_residual_max,
             "x mg",
             "max",
             details=[foot[k] for k in kk],
@@ -888,12 +979,30 @@ def _physical_checks(
         np.nan,
         np.maximum(np.linalg.norm(WO[:, :3], axis=1), np.linalg.norm(WO[:, 3:], axis=1) / L) / mg,
     )
-    _add(checks, _result(nm + "airborne_wrench", air, t, AIRBORNE_WRENCH_MAX, "x mg"))
+    _add(
+        checks,
+        CheckResult.from_series(
+            nm + "airborne_wrench", air, t, STANDARD.airborne_wrench_max, "x mg"
+        ),
+    )
+
+
+def _physical_checks(
+    prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | None
+) -> dict[str, CheckResult]:
+    """Check the physical standard on one grid (``stored``: the samples dict, if data)."""
+    checks: dict[str, CheckResult] = {}
+    g = _grid(prim, biped, E, prefix, stored)
+    _contact_drift_checks(g, checks)
+    _zmp_checks(g, checks)
+    _joint_limit_checks(g, checks)
+    if E.has_wrenches:
+        _contact_wrench_checks(g, checks)
     return checks
 
 
 def _stencils(
-    t: np.ndarray, phase_times: np.ndarray, k: int = FD_POINTS
+    t: np.ndarray, phase_times: np.ndarray, k: int = STANDARD.fd_points
 ) -> tuple[np.ndarray, np.ndarray]:
     """Pick ``k`` neighbouring samples per sample, all inside one phase, and their weights.
 
@@ -990,10 +1099,12 @@ def _fd_check(
     if names is None:
         err = np.linalg.norm(data - fd5, axis=1) - np.linalg.norm(fd5 - fd3, axis=1)
         scale = float(np.max(np.linalg.norm(data, axis=1)))
-        return _result(name, err, t, FD_RELATIVE * scale + FD_ABSOLUTE, unit)
+        return CheckResult.from_series(
+            name, err, t, STANDARD.fd_relative * scale + STANDARD.fd_absolute, unit
+        )
     err = np.abs(data - fd5) - np.abs(fd5 - fd3)
-    lim = FD_RELATIVE * float(np.abs(data).max()) + FD_ABSOLUTE
-    return _result(
+    lim = STANDARD.fd_relative * float(np.abs(data).max()) + STANDARD.fd_absolute
+    return CheckResult.from_series(
         name, err.max(axis=1), t, lim, unit, details=[names[j] for j in np.argmax(err, axis=1)]
     )
 
@@ -1010,36 +1121,54 @@ def _consistency_checks(
         steps = np.diff(t)
         _add(
             checks,
-            _result(prefix + "time_grid", steps, t[1:], TIME_STEP_MIN, "s", "min", where=True),
+            CheckResult.from_series(
+                prefix + "time_grid", steps, t[1:], STANDARD.time_step_min, "s", "min", where=True
+            ),
         )
-    increasing = t.size < 2 or bool(np.all(np.diff(t) > TIME_STEP_MIN))
+    increasing = t.size < 2 or bool(np.all(np.diff(t) > STANDARD.time_step_min))
     span = np.array([abs(t[0]), abs(t[-1] - prim.duration)])
     _add(
         checks,
-        _result(prefix + "time_span", span, np.array([t[0], t[-1]]), TIME_SPAN_ERROR_MAX, "s"),
+        CheckResult.from_series(
+            prefix + "time_span", span, np.array([t[0], t[-1]]), STANDARD.time_span_error_max, "s"
+        ),
     )
     _add(
         checks,
-        _result(
-            prefix + "quaternion_norm", np.abs(E.quat_norm - 1.0), t, QUATERNION_NORM_ERROR_MAX, "-"
+        CheckResult.from_series(
+            prefix + "quaternion_norm",
+            np.abs(E.quat_norm - 1.0),
+            t,
+            STANDARD.quaternion_norm_error_max,
+            "-",
         ),
     )
     if "zmp" in S:
         err = np.linalg.norm(np.asarray(S["zmp"], float) - E.zmp, axis=1)
         err = np.where(np.isfinite(err), err, np.inf)
-        _add(checks, _result(prefix + "zmp_error", err, t, ZMP_ERROR_MAX, "mm", scale=MM))
+        _add(
+            checks,
+            CheckResult.from_series(
+                prefix + "zmp_error", err, t, STANDARD.zmp_error_max, "mm", scale=MM
+            ),
+        )
     if "com" in S:
         err = np.linalg.norm(np.asarray(S["com"], float) - E.com, axis=1)
-        _add(checks, _result(prefix + "com_error", err, t, COM_ERROR_MAX, "mm", scale=MM))
+        _add(
+            checks,
+            CheckResult.from_series(
+                prefix + "com_error", err, t, STANDARD.com_error_max, "mm", scale=MM
+            ),
+        )
     if "joint_torque" in S and E.has_wrenches:
         rel = np.abs(np.asarray(S["joint_torque"], float) - E.tau) / biped.limits.effort
         _add(
             checks,
-            _result(
+            CheckResult.from_series(
                 prefix + "torque_error",
                 rel.max(axis=1),
                 t,
-                TORQUE_ERROR_MAX,
+                STANDARD.torque_error_max,
                 "x limit",
                 details=[names[j] for j in np.argmax(rel, axis=1)],
             ),
@@ -1048,22 +1177,30 @@ def _consistency_checks(
         rf = np.linalg.norm(E.W_residual[:, :3], axis=1) / mg
         rm = np.linalg.norm(E.W_residual[:, 3:], axis=1) / mg
         _add(
-            checks, _result(prefix + "wrench_balance_force", rf, t, WRENCH_FORCE_ERROR_MAX, "x mg")
+            checks,
+            CheckResult.from_series(
+                prefix + "wrench_balance_force", rf, t, STANDARD.wrench_force_error_max, "x mg"
+            ),
         )
         _add(
             checks,
-            _result(
-                prefix + "wrench_balance_moment", rm, t, WRENCH_MOMENT_ERROR_MAX, "mm", scale=MM
+            CheckResult.from_series(
+                prefix + "wrench_balance_moment",
+                rm,
+                t,
+                STANDARD.wrench_moment_error_max,
+                "mm",
+                scale=MM,
             ),
         )
-    if t.size >= 3 and increasing and float(np.max(np.diff(t))) <= FD_MAX_STEP:
+    if t.size >= 3 and increasing and float(np.max(np.diff(t))) <= STANDARD.fd_max_step:
         P = np.asarray(S["base_position"], float)
         V = np.asarray(S["base_linear_velocity"], float)
         W = np.asarray(S["base_angular_velocity"], float)
         A = np.asarray(S["base_linear_acceleration"], float)
         Wd = np.asarray(S["base_angular_acceleration"], float)
         Qt = np.asarray(S["base_quaternion"], float)
-        st5 = _stencils(t, prim.phase_times, FD_POINTS)
+        st5 = _stencils(t, prim.phase_times, STANDARD.fd_points)
         st3 = _stencils(t, prim.phase_times, 3)
 
         def fd(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -1118,17 +1255,22 @@ def _continuity_checks(prim: Primitive, biped: Biped) -> dict[str, CheckResult]:
     tb_a = np.array(tb)
     _add(
         checks,
-        _result(
-            "joint_continuity_position", np.array(dq), tb_a, CONTINUITY_Q_MAX, "rad", details=det_q
+        CheckResult.from_series(
+            "joint_continuity_position",
+            np.array(dq),
+            tb_a,
+            STANDARD.continuity_q_max,
+            "rad",
+            details=det_q,
         ),
     )
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             "joint_continuity_velocity",
             np.array(dv),
             tb_a,
-            CONTINUITY_V_MAX,
+            STANDARD.continuity_v_max,
             "rad/s",
             details=det_v,
         ),
@@ -1157,7 +1299,7 @@ def _swing_clearance(prim: Primitive, biped: Biped) -> CheckResult | None:
         times.append(tm)
     if not vals:
         return None
-    return _result(
+    return CheckResult.from_series(
         "swing_clearance",
         np.array(vals),
         np.array(times),
@@ -1204,14 +1346,14 @@ def _nlp_split_checks(prim: Primitive, biped: Biped, E: _Eval) -> dict[str, Chec
             double[sel] = True
             W_other[sel] = wrench_of_points(c.other_points, np.stack([f_other[i] for i in sel]))
     W_root = E.W - W_other
-    load = W_root[:, 2] > LOAD_FRACTION * mg
+    load = W_root[:, 2] > STANDARD.load_fraction * mg
     with np.errstate(divide="ignore", invalid="ignore"):
         cop = np.column_stack([-W_root[:, 4] / W_root[:, 2], W_root[:, 3] / W_root[:, 2]])
     m = _polygon_margins(E.vertices[root][:, :, :2], np.nan_to_num(cop))
     m = np.where(double & load, m, np.nan)
     _add(
         checks,
-        _result(
+        CheckResult.from_series(
             "nlp_split_cop_margin",
             m,
             t,
@@ -1227,7 +1369,7 @@ def _nlp_split_checks(prim: Primitive, biped: Biped, E: _Eval) -> dict[str, Chec
         dev = np.maximum(np.linalg.norm(d[:, :3], axis=1), np.linalg.norm(d[:, 3:], axis=1) / L)
         _add(
             checks,
-            _result(
+            CheckResult.from_series(
                 "nlp_split_deviation",
                 np.where(double, dev / mg, np.nan),
                 t,
@@ -1286,7 +1428,7 @@ def verify(
     pos = float(np.trapezoid(np.maximum(power, 0.0).sum(axis=1), t))
     dist = float(E.com[-1, 0] - E.com[0, 0])
     mg = biped.mass * biped.gravity
-    cot = mech / (mg * abs(dist)) if abs(dist) >= COT_MIN_DISTANCE else None
+    cot = mech / (mg * abs(dist)) if abs(dist) >= STANDARD.cot_min_distance else None
     passed = all(c.passed for c in checks.values())
     min_margin = float(min(margins))
     return VerificationReport(

@@ -44,24 +44,13 @@ import h5py
 import numpy as np
 import pinocchio as pin
 
+from ..check.standard import MM, STANDARD
 from ..check.verify import (
-    COM_ERROR_MAX,
-    FRICTION_SLACK,
-    MM,
-    NORMAL_FORCE_MIN,
-    PENETRATION_MIN,
-    POSITION_SLACK,
-    SLIP_MAX,
-    TORQUE_ERROR_MAX,
-    TORQUE_RATIO,
-    VELOCITY_RATIO,
-    ZMP_ERROR_MAX,
     CheckResult,
     Recomputation,
     VerificationReport,
     _add,
     _hull_margins,
-    _result,
 )
 from ..errors import GaitError
 from ..library.database import (
@@ -80,18 +69,7 @@ from ..motion.primitive import Primitive, rooted_base_state, sample_at
 from .planner import Plan
 
 GAIT_DT = 0.005  # [s] the exported grid
-PLACEMENT_TOL = 1e-6  # [m], [rad]: the other foot is where the previous primitives left it
-ZMP_MARGIN_MIN = -1e-3  # [m] as the primitive verifier
-CONTACT_HEIGHT = 1e-3  # [m] a scheduled contact vertex must be this close to the floor
-LOAD_FRACTION = 1e-4  # a foot is loaded when F_z > this * m g
-COP_MARGIN_MIN = -1e-3  # [m]
 # a join: both sides of it must agree (the boundary postures are exact)
-JOIN_Q_MAX = 1e-8  # [rad]
-JOIN_V_MAX = 1e-6  # [rad/s]
-JOIN_A_MAX = 1e-4  # [rad/s^2]
-JOIN_TAU_MAX = 1e-3  # [N m]
-JOIN_WRENCH_MAX = 1e-3  # [N, N m]
-JOIN_BASE_MAX = 1e-6  # [m]
 
 
 @dataclass(frozen=True)
@@ -225,11 +203,11 @@ class Gait:
             M = poses[p.root] if placements is None else placements[k]
             if placements is not None:
                 err = np.abs(M.translation - poses[p.root].translation).max()
-                if err > PLACEMENT_TOL:
+                if err > STANDARD.placement_tol:
                     raise GaitError(f"{p.name}: stored placement is {err:.2e} m off its foot")
             start = M * _other_sole_pose(p, b, 0.0)
             dev = pin.log6(poses[p.other].actInv(start)).vector
-            if np.abs(dev).max() > PLACEMENT_TOL:
+            if np.abs(dev).max() > STANDARD.placement_tol:
                 prev = self.segments[-1].primitive.name if self.segments else "the start"
                 raise GaitError(
                     f"{p.name} does not continue {prev}: its {p.other.value} foot would start "
@@ -237,7 +215,9 @@ class Gait:
                 )
             self.segments.append(Segment(p, t, M))
             end = M * _other_sole_pose(p, b, p.duration)
-            moved = np.linalg.norm(pin.log6(poses[p.other].actInv(end)).vector) > PLACEMENT_TOL
+            moved = (
+                np.linalg.norm(pin.log6(poses[p.other].actInv(end)).vector) > STANDARD.placement_tol
+            )
             if moved:
                 lift, land = _swing_times(p)
                 old = steps[p.other]
@@ -414,9 +394,22 @@ def _gait_checks(
         floor_dev[sel] = np.abs(P[:, :, 2]).max(axis=1)
         margin[sel] = _hull_margins(P[:, :, :2], E.zmp[sel])
     margin[~(E.W[:, 2] > 0)] = -1.0
-    _add(checks, _result(prefix + "zmp_margin", margin, t, ZMP_MARGIN_MIN, "mm", "min", MM))
-    _add(checks, _result(prefix + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min"))
-    _add(checks, _result(prefix + "contact_height", floor_dev, t, CONTACT_HEIGHT, "mm", "max", MM))
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "zmp_margin", margin, t, STANDARD.zmp_margin_min, "mm", "min", MM
+        ),
+    )
+    _add(
+        checks,
+        CheckResult.from_series(prefix + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min"),
+    )
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "contact_height", floor_dev, t, STANDARD.contact_height, "mm", "max", MM
+        ),
+    )
     # slip: every scheduled contact vertex, over each contiguous interval it is scheduled down
     slip = np.zeros(N)
     det = [""] * N
@@ -430,28 +423,45 @@ def _gait_checks(
                 if dv[j] > slip[a + j]:
                     slip[a + j] = dv[j]
                     det[a + j] = f"{sd.value} corner {v} (down since t={t[a]:.3f} s)"
-    _add(checks, _result(prefix + "contact_slip_xy", slip, t, SLIP_MAX, "mm", "max", MM, det))
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "contact_slip_xy", slip, t, STANDARD.slip_max, "mm", "max", MM, det
+        ),
+    )
     low = np.minimum(E.vertices[Side.LEFT][:, :, 2].min(1), E.vertices[Side.RIGHT][:, :, 2].min(1))
-    _add(checks, _result(prefix + "penetration", low, t, PENETRATION_MIN, "mm", "min", MM))
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "penetration", low, t, STANDARD.penetration_min, "mm", "min", MM
+        ),
+    )
     # limits
     lim = b.limits
     qj, vj = S["joint_position"], S["joint_velocity"]
     past = np.maximum(lim.lower - qj, qj - lim.upper).max(axis=1)
-    _add(checks, _result(prefix + "joint_position", past, t, POSITION_SLACK, "rad"))
     _add(
         checks,
-        _result(
+        CheckResult.from_series(prefix + "joint_position", past, t, STANDARD.position_slack, "rad"),
+    )
+    _add(
+        checks,
+        CheckResult.from_series(
             prefix + "joint_velocity",
             (np.abs(vj) / lim.velocity).max(1),
             t,
-            VELOCITY_RATIO,
+            STANDARD.velocity_ratio,
             "x limit",
         ),
     )
     _add(
         checks,
-        _result(
-            prefix + "joint_torque", (np.abs(E.tau) / lim.effort).max(1), t, TORQUE_RATIO, "x limit"
+        CheckResult.from_series(
+            prefix + "joint_torque",
+            (np.abs(E.tau) / lim.effort).max(1),
+            t,
+            STANDARD.torque_ratio,
+            "x limit",
         ),
     )
     # per foot: normal force, friction, CoP in its own scheduled contact
@@ -469,7 +479,7 @@ def _gait_checks(
             vs = idx[sd]
             if not vs:
                 continue
-            loaded = sel[w[sel, 2] > LOAD_FRACTION * mg]
+            loaded = sel[w[sel, 2] > STANDARD.load_fraction * mg]
             if loaded.size == 0:
                 continue
             c = np.column_stack([-w[loaded, 4], w[loaded, 3]]) / w[loaded, 2][:, None]
@@ -478,28 +488,70 @@ def _gait_checks(
     nf[np.isinf(nf)] = np.nan
     fr[np.isinf(fr)] = np.nan
     cop[np.isinf(cop)] = np.nan
-    _add(checks, _result(prefix + "normal_force", nf, t, NORMAL_FORCE_MIN, "N", "min"))
-    _add(checks, _result(prefix + "friction", fr, t, FRICTION_SLACK, "N"))
-    _add(checks, _result(prefix + "cop_margin", cop, t, COP_MARGIN_MIN, "mm", "min", MM))
-    _add(checks, _result(prefix + "airborne_wrench", airborne, t, 1e-6, "x mg"))
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "normal_force", nf, t, STANDARD.normal_force_min, "N", "min"
+        ),
+    )
+    _add(checks, CheckResult.from_series(prefix + "friction", fr, t, STANDARD.friction_slack, "N"))
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "cop_margin", cop, t, STANDARD.cop_margin_min, "mm", "min", MM
+        ),
+    )
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "airborne_wrench", airborne, t, STANDARD.airborne_wrench_max, "x mg"
+        ),
+    )
     # the contact wrenches carry exactly the ground wrench the motion needs
     res = E.W - E.wrench[Side.LEFT] - E.wrench[Side.RIGHT]
     _add(
         checks,
-        _result(prefix + "wrench_sum_force", np.abs(res[:, :3]).max(1) / mg, t, 1e-3, "x mg"),
+        CheckResult.from_series(
+            prefix + "wrench_sum_force",
+            np.abs(res[:, :3]).max(1) / mg,
+            t,
+            STANDARD.wrench_force_error_max,
+            "x mg",
+        ),
     )
     _add(
         checks,
-        _result(prefix + "wrench_sum_moment", np.abs(res[:, 3:]).max(1) / mg, t, 1e-3, "m (x mg)"),
+        CheckResult.from_series(
+            prefix + "wrench_sum_moment",
+            np.abs(res[:, 3:]).max(1) / mg,
+            t,
+            STANDARD.wrench_moment_error_max,
+            "m (x mg)",
+        ),
     )
     # the samples against the recomputation
     with np.errstate(invalid="ignore"):
         zerr = np.linalg.norm(S["zmp"] - E.zmp, axis=1)
-    _add(checks, _result(prefix + "zmp_error", zerr, t, ZMP_ERROR_MAX, "mm", "max", MM))
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "zmp_error", zerr, t, STANDARD.zmp_error_max, "mm", "max", MM
+        ),
+    )
     cerr = np.linalg.norm(S["com"] - E.com, axis=1)
-    _add(checks, _result(prefix + "com_error", cerr, t, COM_ERROR_MAX, "mm", "max", MM))
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "com_error", cerr, t, STANDARD.com_error_max, "mm", "max", MM
+        ),
+    )
     terr = (np.abs(S["joint_torque"] - E.tau) / lim.effort).max(1)
-    _add(checks, _result(prefix + "torque_error", terr, t, TORQUE_ERROR_MAX, "x limit"))
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "torque_error", terr, t, STANDARD.torque_error_max, "x limit"
+        ),
+    )
     return checks
 
 
@@ -527,15 +579,15 @@ def _join_checks(gait: Gait) -> dict[str, CheckResult]:
         rows["base"].append(np.abs(A["base_position"] - B["base_position"]).max())
     t = np.array(tj)
     spec = {
-        "q": ("join_joint_position", JOIN_Q_MAX, "rad"),
-        "v": ("join_joint_velocity", JOIN_V_MAX, "rad/s"),
-        "a": ("join_joint_acceleration", JOIN_A_MAX, "rad/s^2"),
-        "tau": ("join_torque_jump", JOIN_TAU_MAX, "N m"),
-        "wrench": ("join_wrench_jump", JOIN_WRENCH_MAX, "N, N m"),
-        "base": ("join_base_position", JOIN_BASE_MAX, "m"),
+        "q": ("join_joint_position", STANDARD.join_q_max, "rad"),
+        "v": ("join_joint_velocity", STANDARD.join_v_max, "rad/s"),
+        "a": ("join_joint_acceleration", STANDARD.join_a_max, "rad/s^2"),
+        "tau": ("join_torque_jump", STANDARD.join_tau_max, "N m"),
+        "wrench": ("join_wrench_jump", STANDARD.join_wrench_max, "N, N m"),
+        "base": ("join_base_position", STANDARD.join_base_max, "m"),
     }
     for k, (name, lim, unit) in spec.items():
-        _add(checks, _result(name, np.array(rows[k]), t, lim, unit))
+        _add(checks, CheckResult.from_series(name, np.array(rows[k]), t, lim, unit))
     return checks
 
 
