@@ -127,7 +127,7 @@ def bench_kinds(robots: list[str]) -> None:
             fun, lin = _split(res)
             n_fact, its = factorisations(syn, spec)
             tv = time.perf_counter()
-            rep = verify(prim, syn.biped, prim.sample(syn.biped, 0.005))
+            rep = verify(prim, syn.biped, prim.sample(syn.biped))
             t_verify = time.perf_counter() - tv
             per_kind.setdefault(f"{robot} {spec.kind.value}", []).append(res.iterations)
             print(

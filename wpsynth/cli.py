@@ -9,8 +9,6 @@ from pathlib import Path
 
 from .errors import WpsynthError
 
-SAMPLE_DT = 0.005  # [s] stored sample grid
-
 
 def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
@@ -47,20 +45,19 @@ def cmd_robot(args: argparse.Namespace) -> int:
 
 def _solve_one(spec_path: str | Path):
     from .check.verify import verify
-    from .model.robot import load_robot
     from .synthesis.spec import load_spec
-    from .synthesis.synthesizer import PrimitiveSynthesizer
+    from .synthesis.synthesizer import synthesizer_for
 
     spec = load_spec(spec_path)
-    biped = load_robot(spec.robot_path)
-    syn = PrimitiveSynthesizer(biped)
+    syn = synthesizer_for(spec)
+    biped = syn.biped
     _log(f"[wpsynth] {spec.name}: boundary postures ...")
     syn.boundary(spec)
     _log(f"[wpsynth] {spec.name}: building the NLP ...")
     syn.build(spec)
     _log(f"[wpsynth] {spec.name}: solving with Ipopt ...")
     prim, res = syn.solve(spec)
-    samples = prim.sample(biped, SAMPLE_DT)
+    samples = prim.sample(biped)
     report = verify(prim, biped, samples)
     prim.verification = report.to_dict()
     return spec, biped, prim, res, samples, report

@@ -27,7 +27,6 @@ SPECS = (
     PROBLEMS / "tulip" / "step_L0.20.toml",
     PROBLEMS / "tulip" / "zmp_shift_to_left_L0.20.toml",
 )
-SAMPLE_DT = 0.005  # [s] stored-sample grid, as ``wpsynth solve`` stores it
 DENSE_DT = 1e-3  # [s] the verifier's dense grid
 MAX_FAILURES = 6  # failed checks listed per row
 
@@ -96,7 +95,7 @@ def mid_swing_clearance(prim, biped) -> float | None:
 def _judged(prim, biped):
     from .check.verify import verify
 
-    samples = prim.sample(biped, SAMPLE_DT)
+    samples = prim.sample(biped)
     return verify(prim, biped, samples)
 
 
@@ -220,17 +219,13 @@ def main(argv: list[str] | None = None) -> int:
         "--no-variants", action="store_true", help="only the baseline's defaults, no variants"
     )
     args = ap.parse_args(argv)
-    from .model.robot import load_robot
     from .synthesis.spec import load_spec
-    from .synthesis.synthesizer import PrimitiveSynthesizer
+    from .synthesis.synthesizer import synthesizer_for
 
     rows: list[Row] = []
-    synths: dict[Path, PrimitiveSynthesizer] = {}
     for path in args.specs:
         spec = load_spec(path)
-        if spec.robot_path not in synths:
-            synths[spec.robot_path] = PrimitiveSynthesizer(load_robot(spec.robot_path))
-        syn = synths[spec.robot_path]
+        syn = synthesizer_for(spec)
         biped = syn.biped
         syn.boundary(spec)  # cached static postures, shared by both methods: not timed
         print(f"[compare] {spec.name}: wpsynth ...", flush=True)

@@ -40,7 +40,6 @@ import metrics  # noqa: E402
 
 TALOS = Path(__file__).resolve().parents[2] / "problems" / "talos"
 PRIMITIVES = ("start_right", "zmp_shift_to_right", "step")  # file stems before _L<length>
-SAMPLE_DT = 0.005  # [s] as the CLI stores them
 FLOOR_TOL = 1e-3  # [m] a sole corner this close to the floor is in contact
 
 
@@ -130,7 +129,7 @@ def bench_primitive(syn, spec, repeats: int, neighbour=None) -> tuple[dict, obje
         row.update(
             warm_nb=rn.solve_time, iterations_warm_nb=rn.iterations, status_warm_nb=rn.status
         )
-    samples = prim.sample(biped, SAMPLE_DT)
+    samples = prim.sample(biped)
     report = verify(prim, biped, samples)
     row.update(
         verified=report.passed,

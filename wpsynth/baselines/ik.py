@@ -114,7 +114,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..check.verify import CONTINUITY_Q_MAX, CONTINUITY_V_MAX
+from ..check.standard import STANDARD
 from ..errors import SynthesisFailed
 from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
 from ..model.zmp import zmp_pinocchio
@@ -457,7 +457,9 @@ class IKResult:
     @property
     def reaches_end(self) -> bool:
         """Ends at its end posture, at rest, within the verifier's continuity tolerances."""
-        return self.end_position_error <= CONTINUITY_Q_MAX and self.end_velocity <= CONTINUITY_V_MAX
+        return self.end_position_error <= STANDARD.continuity_q_max and (
+            self.end_velocity <= STANDARD.continuity_v_max
+        )
 
 
 # -- postures -------------------------------------------------------------------------------------

@@ -94,6 +94,8 @@ from ..model.support import HULL_TOL, convex_hull
 from ..motion.primitive import (
     Primitive,
     apply_rotations,
+    mechanical_energy,
+    positive_work,
     quaternion_matrices,
     rooted_base_state,
     sample_at,
@@ -1423,9 +1425,8 @@ def verify(
         checks.update(_grid_checks(prim, biped, ES, samples, "stored."))
         margins.append(checks["stored.zmp_margin"].worst / MM)
     # energy on the dense grid (torques recomputed with the contact wrenches)
-    power = E.tau * E.vj
-    mech = float(np.trapezoid(np.abs(power).sum(axis=1), t))
-    pos = float(np.trapezoid(np.maximum(power, 0.0).sum(axis=1), t))
+    mech = mechanical_energy(t, E.tau, E.vj)
+    pos = positive_work(t, E.tau, E.vj)
     dist = float(E.com[-1, 0] - E.com[0, 0])
     mg = biped.mass * biped.gravity
     cot = mech / (mg * abs(dist)) if abs(dist) >= STANDARD.cot_min_distance else None

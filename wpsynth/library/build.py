@@ -23,8 +23,7 @@ from typing import Any
 
 from ..errors import SpecError
 from ..synthesis.spec import PrimitiveKind, PrimitiveSpec, load_spec, parse_spec
-
-SAMPLE_DT = 0.005  # [s]
+from ..synthesis.synthesizer import synthesizer_for
 
 
 # ---------------------------------------------------------------------------------------------
@@ -113,19 +112,6 @@ def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
 # ---------------------------------------------------------------------------------------------
 # workers
 # ---------------------------------------------------------------------------------------------
-_SYNTH: dict[str, Any] = {}
-
-
-def _synthesizer(spec: PrimitiveSpec):
-    from ..model.robot import load_robot
-    from ..synthesis.synthesizer import PrimitiveSynthesizer
-
-    key = str(spec.robot_path)
-    if key not in _SYNTH:
-        _SYNTH[key] = PrimitiveSynthesizer(load_robot(spec.robot_path))
-    return _SYNTH[key]
-
-
 def solve_in_worker(
     text: str, path: str, guess: Any = None, task_space: bool = False
 ) -> tuple[Any, dict[str, Any]]:
@@ -137,7 +123,7 @@ def solve_in_worker(
     """
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     spec = parse_spec(text, path)
-    syn = _synthesizer(spec)
+    syn = synthesizer_for(spec)
     t0 = time.perf_counter()
     if guess is not None:
         x0 = syn.guess_from(spec, guess)
@@ -158,7 +144,7 @@ def solve_in_worker(
 def _solved_and_verified(text: str, path: str, **start: Any) -> dict[str, Any]:
     """Solve a specification, then sample and verify the result (in a worker): a record."""
     prim, st = solve_in_worker(text, path, **start)
-    return _verified(prim, st, _synthesizer(parse_spec(text, path)))
+    return _verified(prim, st, synthesizer_for(parse_spec(text, path)))
 
 
 def _verified(prim, st: dict[str, Any], syn) -> dict[str, Any]:
@@ -167,7 +153,7 @@ def _verified(prim, st: dict[str, Any], syn) -> dict[str, Any]:
     if not st["found"]:
         return {"prim": prim, "samples": None, "report": None, "joins": False, "stats": st}
     t0 = time.perf_counter()
-    samples = prim.sample(syn.biped, SAMPLE_DT)
+    samples = prim.sample(syn.biped)
     rep = verify(prim, syn.biped, samples)
     joins = _joins_postures(prim, syn.biped, syn.postures)
     st = {**st, "verify_time": time.perf_counter() - t0}
@@ -204,7 +190,7 @@ def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, A
     from ..motion.mirror import mirror_primitive
 
     spec = parse_spec(text, path)
-    syn = _synthesizer(spec)
+    syn = synthesizer_for(spec)
     first = _second_start(_solved_and_verified(text, path), text, path, task_space=True)
     out = [first]
     if mirror and first["report"] is not None:

@@ -32,12 +32,13 @@ import numpy as np
 from ..errors import DatabaseError
 from ..model.robot import Biped, Side
 from ..model.trajectory import PiecewiseBezier
-from ..motion.primitive import PhaseContact, Primitive
+from ..motion.primitive import SAMPLE_DT, PhaseContact, Primitive
+from ..motion.primitive import mechanical_energy as primitive_energy
+from ..motion.primitive import positive_work as primitive_work
 
 FORMAT = "wpsynth.primitives"
 FORMAT_VERSION = 1
 SUPPORTED_VERSIONS = (1,)
-MAX_SAMPLE_DT = 0.005  # [s] coarsest stored sample grid
 BASIS = "bernstein"
 # HDF5 >= 1.8 object headers (dense attribute storage: attributes of any size), nothing newer
 # than HDF5 1.10 so that old h5dump/h5py builds still read the files.
@@ -116,25 +117,14 @@ def _str_list(values: Any) -> list[str]:
     return [_as_str(v) for v in np.atleast_1d(np.asarray(values, dtype=object))]
 
 
-def trapezoid(y: np.ndarray, t: np.ndarray) -> float:
-    """Trapezoidal-rule integral of samples ``y`` at times ``t``."""
-    y = np.asarray(y, dtype=float)
-    t = np.asarray(t, dtype=float)
-    if t.size < 2:
-        return 0.0
-    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
-
-
 def mechanical_energy(samples: Mapping[str, np.ndarray]) -> float:
-    """Integral of the absolute mechanical power ``sum_i |tau_i qd_i|`` over the samples [J]."""
-    p = np.abs(np.asarray(samples["joint_torque"]) * np.asarray(samples["joint_velocity"]))
-    return trapezoid(p.sum(axis=1), samples["t"])
+    """:func:`~..motion.primitive.mechanical_energy` of stored samples [J]."""
+    return primitive_energy(samples["t"], samples["joint_torque"], samples["joint_velocity"])
 
 
 def positive_work(samples: Mapping[str, np.ndarray]) -> float:
-    """Integral of the positive part of each joint's power ``sum_i max(tau_i qd_i, 0)`` [J]."""
-    p = np.asarray(samples["joint_torque"]) * np.asarray(samples["joint_velocity"])
-    return trapezoid(np.maximum(p, 0.0).sum(axis=1), samples["t"])
+    """:func:`~..motion.primitive.positive_work` of stored samples [J]."""
+    return primitive_work(samples["t"], samples["joint_torque"], samples["joint_velocity"])
 
 
 def _report_get(report: Any, key: str, default: Any = None) -> Any:
@@ -200,11 +190,11 @@ def _check_samples(name: str, prim: Primitive, n_joints: int, samples: Mapping) 
     if (
         abs(t[0]) > 1e-12
         or abs(t[-1] - prim.duration) > 1e-9
-        or dt.max() > MAX_SAMPLE_DT + 1e-12
+        or dt.max() > SAMPLE_DT + 1e-12
         or np.ptp(dt) > 1e-9
     ):
         raise DatabaseError(
-            f"primitive {name!r}: samples must be on a uniform grid of step <= {MAX_SAMPLE_DT} s "
+            f"primitive {name!r}: samples must be on a uniform grid of step <= {SAMPLE_DT} s "
             f"from 0 to the duration {prim.duration} s (got {t[0]}..{t[-1]} s, step "
             f"{dt.min()}..{dt.max()} s)"
         )

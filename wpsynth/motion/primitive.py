@@ -20,6 +20,7 @@ from ..model.robot import Biped, Side
 from ..model.trajectory import PiecewiseBezier
 
 GRAVITY_AXIS = 2
+SAMPLE_DT = 0.005  # [s] the grid of stored samples (primitives and gaits)
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,7 @@ class Primitive:
                 out[i] = v.reshape(-1, 3)
         return ph, out
 
-    def sample(self, biped: Biped, dt: float = 0.005) -> dict[str, np.ndarray]:
+    def sample(self, biped: Biped, dt: float = SAMPLE_DT) -> dict[str, np.ndarray]:
         """Sample on a uniform grid of step at most ``dt`` [s] including both ends.
 
         Returns the datasets of the HDF5 ``samples`` group (see the README), plus
@@ -200,6 +201,19 @@ def quaternion_matrices(quat: np.ndarray) -> np.ndarray:
         [txz - twy, tyz + twx, 1.0 - (txx + tyy)],
     ]
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def mechanical_energy(t: np.ndarray, tau: np.ndarray, qd: np.ndarray) -> float:
+    """``int sum_i |tau_i qd_i| dt`` [J] by the trapezoidal rule (report eq. 4.5), torques and
+    velocities N x n at the times ``t``.
+    """
+    return float(np.trapezoid(np.abs(np.asarray(tau) * np.asarray(qd)).sum(axis=1), t))
+
+
+def positive_work(t: np.ndarray, tau: np.ndarray, qd: np.ndarray) -> float:
+    """``int sum_i max(tau_i qd_i, 0) dt`` [J] by the trapezoidal rule."""
+    power = np.asarray(tau) * np.asarray(qd)
+    return float(np.trapezoid(np.maximum(power, 0.0).sum(axis=1), t))
 
 
 def pyramid_edges(mu: float) -> np.ndarray:

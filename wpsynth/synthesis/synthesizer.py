@@ -197,3 +197,19 @@ class PrimitiveSynthesizer:
         }
         times = np.concatenate([[0.0], np.cumsum(phase_durations(spec))])
         return assemble_primitive(spec, times, coeffs, forces, contacts, stats)
+
+
+_BY_ROBOT: dict[str, PrimitiveSynthesizer] = {}
+
+
+def synthesizer_for(spec: PrimitiveSpec) -> PrimitiveSynthesizer:
+    """The synthesiser of ``spec``'s robot in this process: the robot file is loaded, its
+    postures cached and its NLPs built once, whoever asks (the CLI, the library's workers, the
+    benchmarks, the comparison with the baseline).
+    """
+    from ..model.robot import load_robot
+
+    key = str(spec.robot_path)
+    if key not in _BY_ROBOT:
+        _BY_ROBOT[key] = PrimitiveSynthesizer(load_robot(spec.robot_path))
+    return _BY_ROBOT[key]

@@ -65,10 +65,16 @@ from ..library.database import (
     open_database,
 )
 from ..model.robot import Biped, Side
-from ..motion.primitive import Primitive, rooted_base_state, sample_at
+from ..motion.primitive import (
+    SAMPLE_DT,
+    Primitive,
+    mechanical_energy,
+    positive_work,
+    rooted_base_state,
+    sample_at,
+)
 from .planner import Plan
 
-GAIT_DT = 0.005  # [s] the exported grid
 # a join: both sides of it must agree (the boundary postures are exact)
 
 
@@ -260,7 +266,7 @@ class Gait:
             last[fs.side] = fs.position
         return float(np.mean([last[s][0] - first[s][0] for s in Side]))
 
-    def grid_step(self, dt: float = GAIT_DT) -> float:
+    def grid_step(self, dt: float = SAMPLE_DT) -> float:
         """Largest ``dt / k`` (k <= 50) dividing every primitive duration (module docstring)."""
         for k in range(1, 51):
             h = dt / k
@@ -272,7 +278,7 @@ class Gait:
             f"{sorted({round(s.primitive.duration, 6) for s in self.segments})})"
         )
 
-    def grid(self, dt: float = GAIT_DT) -> np.ndarray:
+    def grid(self, dt: float = SAMPLE_DT) -> np.ndarray:
         """The uniform time grid of step :meth:`grid_step` (0 and the end included)."""
         h = self.grid_step(dt)
         n = int(round(self.duration / h))
@@ -314,7 +320,7 @@ class Gait:
         out["t"] = t
         return out
 
-    def sample(self, dt: float = GAIT_DT) -> dict[str, np.ndarray]:
+    def sample(self, dt: float = SAMPLE_DT) -> dict[str, np.ndarray]:
         """Samples on :meth:`grid` (``dt`` <= 5 ms by default)."""
         return self.sample_at(self.grid(dt))
 
@@ -608,9 +614,8 @@ def verify_gait(
         n_stored = ES.t.size
         checks.update(_gait_checks(gait, samples, ES, "stored."))
         margins.append(checks["stored.zmp_margin"].worst / MM)
-    power = E.tau * dense["joint_velocity"]
-    mech = float(np.trapezoid(np.abs(power).sum(axis=1), t))
-    pos = float(np.trapezoid(np.maximum(power, 0.0).sum(axis=1), t))
+    mech = mechanical_energy(t, E.tau, dense["joint_velocity"])
+    pos = positive_work(t, E.tau, dense["joint_velocity"])
     dist = gait.distance
     mg = gait.biped.mass * gait.biped.gravity
     return VerificationReport(
