@@ -169,7 +169,7 @@ def test_primitive_group_with_plain_h5py(stored, tulip):
             assert _is_str(a[k]), k
         assert a["kind"] == "step"
         assert a["start_flag"] == prim.start_flag and a["end_flag"] == prim.end_flag
-        assert a["stance"] == "right" == prim.root.value
+        assert a["stance"] == "right" == prim.stance.value
         assert a["duration"] == pytest.approx(prim.duration)
         assert list(a["phase_names"]) == ["pre_swing", "swing", "post_swing"]
         np.testing.assert_array_equal(a["phase_times"], prim.phase_times)
@@ -349,7 +349,7 @@ def test_open_database_round_trip(stored, tulip):
 
         rebuilt = db.primitive(prim.name)
         assert db.verification(prim.name)["passed"] is True
-    assert rebuilt.name == prim.name and rebuilt.root is prim.root
+    assert rebuilt.name == prim.name and rebuilt.stance is prim.stance
     assert rebuilt.spec_text == prim.spec_text and rebuilt.spec_hash == prim.spec_hash
     assert rebuilt.phase_names == prim.phase_names
     rng = np.random.default_rng(1)

@@ -83,7 +83,7 @@ def test_default_library_is_closed():
 def test_mirroring_verifies_and_is_an_involution(tulip, tulip_step):
     prim, _ = tulip_step
     m = mirror_primitive(prim, tulip)
-    assert m.root is prim.root.other and m.mirrored_from == prim.name
+    assert m.stance is prim.stance.other and m.mirrored_from == prim.name
     assert m.name == prim.name.replace("left", "right")
     rep = verify(m, tulip, m.sample(tulip, 0.005))
     assert rep.passed, rep.failures()

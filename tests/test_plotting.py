@@ -59,7 +59,7 @@ def test_support_polygons(tulip, step):
     prim, _ = step
     polys = support_polygons(prim, tulip)
     assert len(polys) == len(prim.contacts)
-    root = tulip.foot.vertices(prim.root)
+    root = tulip.foot.vertices(prim.stance)
     for c, poly in zip(prim.contacts, polys, strict=True):
         pts = np.vstack([root, c.other_points[:, :2]]) if len(c.other_points) else root
         assert np.all(poly.margins(pts) > -1e-12)  # every contact point inside or on it
@@ -87,8 +87,8 @@ def test_plot_zmp(tulip, step, closing):
     assert fcom.get_linestyle() == "--"
     # both soles at every phase boundary; the root sole is the world frame, flat at the origin
     assert len(_lines(top, "sole:")) == 2 * len(prim.phase_times)
-    (root0,) = _lines(top, f"sole:{prim.root.value}:0")
-    v = tulip.foot.vertices(prim.root)
+    (root0,) = _lines(top, f"sole:{prim.stance.value}:0")
+    v = tulip.foot.vertices(prim.stance)
     np.testing.assert_allclose(np.column_stack(root0.get_data())[:4], v, atol=1e-9)
     assert prim.name in fig.get_suptitle()
     assert top.get_xlabel().endswith("(forward)") and "[m]" in top.get_ylabel()

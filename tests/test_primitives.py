@@ -7,7 +7,8 @@ import pytest
 
 from problems import PROBLEMS, small_shift_spec, small_step_spec
 from wpsynth.check.verify import verify
-from wpsynth.synthesis.spec import PhaseSpec, PrimitiveKind, load_spec
+from wpsynth.motion.primitive import PrimitiveKind
+from wpsynth.synthesis.spec import PhaseSpec, load_spec
 
 
 @pytest.fixture(scope="module")
@@ -23,12 +24,12 @@ def test_zmp_shift_solves_and_verifies(tulip, tulip_shift):
     rep = verify(prim, tulip, samples)
     assert rep.passed, rep.failures()
     # the ZMP travels from the centre of the rear (root) sole to the centre of the front one
-    c_root = tulip.foot.vertices(prim.root).mean(axis=0)
+    c_root = tulip.foot.vertices(prim.stance).mean(axis=0)
     c_other = prim.contacts[0].other_points[:, :2].mean(axis=0)
     assert np.linalg.norm(samples["zmp"][0] - c_root) < 1e-6
     assert np.linalg.norm(samples["zmp"][-1] - c_other) < 1e-6
     # ... and at the end the whole weight rests on the front foot
-    w_root = samples[f"contact_wrench_{prim.root.value}"]
+    w_root = samples[f"contact_wrench_{prim.stance.value}"]
     assert abs(w_root[-1, 2]) < 1e-6 * tulip.mass * tulip.gravity
 
 
@@ -36,7 +37,7 @@ def test_step_and_shift_join_exactly(tulip, tulip_step, tulip_shift):
     step, _ = tulip_step
     shift, _ = tulip_shift
     assert step.end_flag == shift.start_flag
-    assert step.root == shift.root  # both expressed in the right sole's frame
+    assert step.stance == shift.stance  # both expressed in the right sole's frame
     a = step.sample(tulip, 0.005)
     b = shift.sample(tulip, 0.005)
     for key in ("joint_position", "base_position", "base_quaternion", "com", "zmp"):

@@ -58,7 +58,7 @@ def test_swing_foot_moves_by_the_step_length(tulip, tulip_step):
     for t in (0.0, prim.duration):
         import pinocchio as pin
 
-        q, _, _ = rooted_base_state(tulip, prim.root, prim.joints.evaluate([t])[0], z, z)
+        q, _, _ = rooted_base_state(tulip, prim.stance, prim.joints.evaluate([t])[0], z, z)
         pin.framesForwardKinematics(tulip.model, tulip.data, q)
         ends.append(tulip.data.oMf[tulip.sole_frame_ids[prim.other]].translation.copy())
     dx = ends[1][0] - ends[0][0]

@@ -60,7 +60,7 @@ def phase_mask(c: Case, name: str, t: np.ndarray | None = None) -> np.ndarray:
 
 
 def root_key(c: Case) -> str:
-    return f"contact_wrench_{c.prim.root.value}"
+    return f"contact_wrench_{c.prim.stance.value}"
 
 
 def other_key(c: Case) -> str:
@@ -341,7 +341,7 @@ def test_negative_normal_force_is_rejected(case: Case) -> None:
     rep = verify(case.prim, case.biped, S, dt=COARSE)
     bad = failed(rep)
     assert "stored.normal_force" in bad
-    assert rep.checks["stored.normal_force"].detail == case.prim.root.value
+    assert rep.checks["stored.normal_force"].detail == case.prim.stance.value
     assert "stored.wrench_balance_force" not in bad
     assert "stored.wrench_balance_moment" not in bad
 

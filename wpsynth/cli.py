@@ -64,7 +64,7 @@ def _solve_one(spec_path: str | Path):
 
 
 def _print_solve_summary(prim, res, report) -> None:
-    print(f"primitive        {prim.name}  ({prim.kind}, stance {prim.root.value})")
+    print(f"primitive        {prim.name}  ({prim.kind}, stance {prim.stance.value})")
     print(f"flags            {prim.start_flag} -> {prim.end_flag}")
     print(f"solver           {res.status}, {res.iterations} iterations")
     print(f"time             build {res.build_time:.2f} s, solve {res.solve_time:.2f} s")
@@ -217,7 +217,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         x, y = sgm.placement.translation[:2]
         print(
             f"{i:>4}  {sgm.primitive.name:<34}{sgm.t0:>9.3f}{sgm.primitive.duration:>9.3f}  "
-            f"{sgm.primitive.root.value:<5} ({x:+.4f}, {y:+.4f})"
+            f"{sgm.primitive.stance.value:<5} ({x:+.4f}, {y:+.4f})"
         )
     _log(f"[wpsynth] sampling the gait on a {1e3 * gait.grid_step():.1f} ms grid ...")
     samples = gait.sample()

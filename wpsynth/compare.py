@@ -85,7 +85,7 @@ def mid_swing_clearance(prim, biped) -> float | None:
     tm = 0.5 * (prim.phase_times[idx[0]] + prim.phase_times[idx[-1] + 1])
     qj = prim.joints.evaluate(np.array([tm]))[0]
     z = np.zeros_like(qj)
-    q, _, _ = rooted_base_state(biped, prim.root, qj, z, z)
+    q, _, _ = rooted_base_state(biped, prim.stance, qj, z, z)
     pin.framesForwardKinematics(biped.model, biped.data, q)
     oMs = biped.data.oMf[biped.sole_frame_ids[prim.other]]
     verts = biped.foot.vertices(prim.other)
@@ -145,7 +145,7 @@ def run_wpsynth(spec, biped, syn) -> Row:
 def variants(spec) -> list[tuple[str, dict]]:
     """Variants of the baseline run besides its defaults (labels and keyword arguments)."""
     from .baselines.ik import IKGains
-    from .synthesis.spec import PrimitiveKind
+    from .motion.primitive import PrimitiveKind
 
     if spec.kind is PrimitiveKind.ZMP_SHIFT:
         return [("IK, no G1", {"gains": IKGains(k1=0.0)})]
@@ -157,7 +157,7 @@ def run_baseline(spec, biped, postures, label: str = "IK (report)", **options) -
     to :func:`~wpsynth.baselines.ik.step_baseline` / :func:`~wpsynth.baselines.ik.shift_baseline`.
     """
     from .baselines.ik import shift_baseline, step_baseline
-    from .synthesis.spec import PrimitiveKind
+    from .motion.primitive import PrimitiveKind
 
     run = shift_baseline if spec.kind is PrimitiveKind.ZMP_SHIFT else step_baseline
     res = run(spec, biped, postures, **options)

@@ -50,12 +50,14 @@ class SynthesisFailed(WpsynthError):
         super().__init__(msg)
 
 
-class VerificationFailed(WpsynthError):
-    """A trajectory violates the physical standard on the dense grid."""
-
-
 class DatabaseError(WpsynthError):
     """An HDF5 file is unreadable, truncated or not of the wpsynth.primitives format."""
+
+
+class VerificationFailed(DatabaseError):
+    """A primitive or walk that violates the physical standard on the dense grid was offered to a
+    file: it is refused (nothing is written), so a file holds verified motions only.
+    """
 
 
 class PlanningError(WpsynthError):

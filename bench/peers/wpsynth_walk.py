@@ -63,14 +63,14 @@ def measure(prim, biped, samples: dict) -> dict:
     for i in range(t.size):
         q, _, _ = rooted_base_state(
             biped,
-            prim.root,
+            prim.stance,
             samples["joint_position"][i],
             np.zeros(biped.n_joints),
             np.zeros(biped.n_joints),
         )
         pin.framesForwardKinematics(model, data, q)
         both = len(prim.contacts[phase[i]].other_vertices) > 0
-        feet = [prim.root, prim.other] if both else [prim.root]
+        feet = [prim.stance, prim.other] if both else [prim.stance]
         pts = []
         for side in feet:
             M = data.oMf[biped.sole_frame_ids[side]]

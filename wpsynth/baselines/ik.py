@@ -118,10 +118,10 @@ from ..check.standard import STANDARD
 from ..errors import SynthesisFailed
 from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
 from ..model.zmp import zmp_pinocchio
-from ..motion.primitive import PhaseContact, Primitive, rooted_base_state
+from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind, rooted_base_state
 from ..synthesis.layouts import assemble_primitive, primitive_flags
 from ..synthesis.postures import POSTURE_LIMIT_MARGIN, PostureSolver, sole_centre
-from ..synthesis.spec import PrimitiveKind, PrimitiveSpec
+from ..synthesis.spec import PrimitiveSpec
 
 LWA = pin.LOCAL_WORLD_ALIGNED
 BARRIER_EDGE = 0.05  # G1 is continued linearly from this fraction of the width off its edges

@@ -189,6 +189,27 @@ class CheckResult:
             detail=details[j] if details else "",
         )
 
+    @classmethod
+    def from_columns(
+        cls,
+        name: str,
+        values: np.ndarray,
+        labels: list[str],
+        t: np.ndarray,
+        limit: float | None,
+        unit: str,
+        kind: str = "max",
+        scale: float = 1.0,
+    ) -> CheckResult | None:
+        """:meth:`from_series` of the worst column of ``values`` (N x m) at every instant,
+        ``labels[c]`` naming column c (a joint, a foot); NaN entries do not count.
+        """
+        v = np.asarray(values, float)
+        pad = np.where(np.isnan(v), -np.inf if kind == "max" else np.inf, v)
+        k = np.argmax(pad, axis=1) if kind == "max" else np.argmin(pad, axis=1)
+        worst = v[np.arange(v.shape[0]), k]
+        return cls.from_series(name, worst, t, limit, unit, kind, scale, [labels[j] for j in k])
+
     def line(self) -> str:
         """One line: ``name: worst -3.2 mm at t=0.41 s (limit -1 mm)``."""
         s = f"{self.name}: worst {_fmt(self.worst)} {self.unit}"
@@ -428,7 +449,7 @@ class _Eval(Recomputation):
     """
 
     def __init__(self, prim: Primitive, biped: Biped, S: dict[str, np.ndarray]) -> None:
-        super().__init__(biped, S, moving_sole=prim.root)
+        super().__init__(biped, S, moving_sole=prim.stance)
         self.phase = prim.joints.phase_of(self.t)
 
 
@@ -602,7 +623,7 @@ class _Grid:
 
 
 def _grid(prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | None) -> _Grid:
-    root = prim.root
+    root = prim.stance
     contact_idx = [np.asarray(c.other_vertices, int) for c in prim.contacts]
     return _Grid(
         prim=prim,
@@ -825,38 +846,23 @@ def _joint_limit_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     exc = np.maximum(qj - lim.upper, lim.lower - qj)
     _add(
         checks,
-        CheckResult.from_series(
-            nm + "joint_position",
-            exc.max(axis=1),
-            t,
-            STANDARD.position_slack,
-            "rad",
-            details=[names[j] for j in np.argmax(exc, axis=1)],
+        CheckResult.from_columns(
+            nm + "joint_position", exc, names, t, STANDARD.position_slack, "rad"
         ),
     )
     rv = np.abs(vj) / lim.velocity
     _add(
         checks,
-        CheckResult.from_series(
-            nm + "joint_velocity",
-            rv.max(axis=1),
-            t,
-            STANDARD.velocity_ratio,
-            "x limit",
-            details=[names[j] for j in np.argmax(rv, axis=1)],
+        CheckResult.from_columns(
+            nm + "joint_velocity", rv, names, t, STANDARD.velocity_ratio, "x limit"
         ),
     )
     if E.has_wrenches or (stored is not None and "joint_torque" in stored):
         rt = np.abs(tau) / lim.effort
         _add(
             checks,
-            CheckResult.from_series(
-                nm + "joint_torque",
-                rt.max(axis=1),
-                t,
-                STANDARD.torque_ratio,
-                "x limit",
-                details=[names[j] for j in np.argmax(rt, axis=1)],
+            CheckResult.from_columns(
+                nm + "joint_torque", rt, names, t, STANDARD.torque_ratio, "x limit"
             ),
         )
 
@@ -889,32 +895,16 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     ft = np.column_stack([np.hypot(WR[:, 0], WR[:, 1]), np.hypot(WO[:, 0], WO[:, 1])])
     fric = ft - mu * normal
     foot = [root.value, other.value]
-    kn = np.nanargmin(normal, axis=1)
-    kf = np.nanargmax(fric, axis=1)
     _add(
         checks,
-        CheckResult.from_series(
-            nm + "normal_force",
-            normal[np.arange(N), kn],
-            t,
-            STANDARD.normal_force_min,
-            "N",
-            "min",
-            details=[foot[k] for k in kn],
+        CheckResult.from_columns(
+            nm + "normal_force", normal, foot, t, STANDARD.normal_force_min, "N", "min"
         ),
     )
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(normal > load, ft / normal, np.nan)
     rmax = float(np.nanmax(ratio)) if np.isfinite(ratio).any() else 0.0
-    c = CheckResult.from_series(
-        nm + "friction",
-        fric[np.arange(N), kf],
-        t,
-        STANDARD.friction_slack,
-        "N",
-        "max",
-        details=[foot[k] for k in kf],
-    )
+    c = CheckResult.from_columns(nm + "friction", fric, foot, t, STANDARD.friction_slack, "N")
     if c is not None:
         c = replace(c, detail=f"{c.detail}; max |Ft|/Fz = {rmax:.3f} (mu = {mu:g})")
     _add(checks, c)
@@ -934,18 +924,10 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
         else:
             m_o[sel] = _hull_margins(pts, cop_o[sel])
     mc = np.column_stack([m_r, m_o])
-    kc = np.argmin(np.nan_to_num(mc, nan=np.inf), axis=1)
     _add(
         checks,
-        CheckResult.from_series(
-            nm + "cop_margin",
-            mc[np.arange(N), kc],
-            t,
-            STANDARD.cop_margin_min,
-            "mm",
-            "min",
-            MM,
-            [foot[k] for k in kc],
+        CheckResult.from_columns(
+            nm + "cop_margin", mc, foot, t, STANDARD.cop_margin_min, "mm", "min", MM
         ),
     )
     # full wrench (incl. yaw moment) from forces at the (slack-inflated) contact vertices
@@ -963,17 +945,10 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
         order = np.argsort(rows, kind="stable")  # warm starts follow the samples
         A = np.concatenate([A for _, A in parts])[order]
         cone[rows[order], 1] = nnls_residuals(A, b_other[rows[order]])
-    kk = np.nanargmax(cone, axis=1)
     _add(
         checks,
-        CheckResult.from_series(
-            nm + "wrench_cone",
-            cone[np.arange(N), kk],
-            t,
-            STANDARD.cone_residual_max,
-            "x mg",
-            "max",
-            details=[foot[k] for k in kk],
+        CheckResult.from_columns(
+            nm + "wrench_cone", cone, foot, t, STANDARD.cone_residual_max, "x mg"
         ),
     )
     air = np.where(
@@ -1106,9 +1081,7 @@ def _fd_check(
         )
     err = np.abs(data - fd5) - np.abs(fd5 - fd3)
     lim = STANDARD.fd_relative * float(np.abs(data).max()) + STANDARD.fd_absolute
-    return CheckResult.from_series(
-        name, err.max(axis=1), t, lim, unit, details=[names[j] for j in np.argmax(err, axis=1)]
-    )
+    return CheckResult.from_columns(name, err, names, t, lim, unit)
 
 
 def _consistency_checks(
@@ -1166,13 +1139,8 @@ def _consistency_checks(
         rel = np.abs(np.asarray(S["joint_torque"], float) - E.tau) / biped.limits.effort
         _add(
             checks,
-            CheckResult.from_series(
-                prefix + "torque_error",
-                rel.max(axis=1),
-                t,
-                STANDARD.torque_error_max,
-                "x limit",
-                details=[names[j] for j in np.argmax(rel, axis=1)],
+            CheckResult.from_columns(
+                prefix + "torque_error", rel, names, t, STANDARD.torque_error_max, "x limit"
             ),
         )
     if E.has_wrenches:
@@ -1293,7 +1261,7 @@ def _swing_clearance(prim: Primitive, biped: Biped) -> CheckResult | None:
             continue
         tm = 0.5 * (pt[p] + pt[p + 1])
         qj = prim.joints.evaluate(np.array([tm]))[0]
-        q, _, _ = rooted_base_state(biped, prim.root, qj, np.zeros_like(qj), np.zeros_like(qj))
+        q, _, _ = rooted_base_state(biped, prim.stance, qj, np.zeros_like(qj), np.zeros_like(qj))
         pin.framesForwardKinematics(m, d, q)
         oMf = d.oMf[fid]
         z = (oMf.translation + verts @ oMf.rotation[:, :2].T)[:, 2]
@@ -1335,7 +1303,7 @@ def _nlp_split_checks(prim: Primitive, biped: Biped, E: _Eval) -> dict[str, Chec
     checks: dict[str, CheckResult] = {}
     if not any(len(c.other_vertices) for c in prim.contacts):
         return checks
-    root, other = prim.root, prim.other
+    root, other = prim.stance, prim.other
     t, N = E.t, E.t.size
     mg = biped.mass * biped.gravity
     L = biped.foot.length

@@ -22,7 +22,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SpecError
-from ..synthesis.spec import PrimitiveKind, PrimitiveSpec, load_spec, parse_spec
+from ..motion.primitive import PrimitiveKind
+from ..synthesis.spec import PrimitiveSpec, load_spec, parse_spec
 from ..synthesis.synthesizer import synthesizer_for
 
 

@@ -29,10 +29,10 @@ from typing import Any
 import h5py
 import numpy as np
 
-from ..errors import DatabaseError
+from ..errors import DatabaseError, VerificationFailed
 from ..model.robot import Biped, Side
 from ..model.trajectory import PiecewiseBezier
-from ..motion.primitive import SAMPLE_DT, PhaseContact, Primitive
+from ..motion.primitive import SAMPLE_DT, PhaseContact, Primitive, PrimitiveKind
 from ..motion.primitive import mechanical_energy as primitive_energy
 from ..motion.primitive import positive_work as primitive_work
 
@@ -222,7 +222,7 @@ def _prepare(biped: Biped, prim: Primitive, samples: Mapping, report: Any) -> _P
         raise DatabaseError(f"invalid primitive name {name!r} (non-empty, no '/')")
     passed = _report_get(report, "passed", False) if report is not None else False
     if not bool(passed):
-        raise DatabaseError(
+        raise VerificationFailed(
             f"primitive {name!r} did not pass verification; verified primitives only are stored"
         )
     n = biped.n_joints
@@ -256,7 +256,7 @@ def _prepare(biped: Biped, prim: Primitive, samples: Mapping, report: Any) -> _P
         "kind": prim.kind.value if isinstance(prim.kind, Enum) else str(prim.kind),
         "start_flag": str(prim.start_flag),
         "end_flag": str(prim.end_flag),
-        "stance": prim.root.value,
+        "stance": prim.stance.value,
         "duration": float(prim.duration),
         "phase_names": np.array(prim.phase_names, dtype=_STR),
         "phase_times": np.asarray(prim.phase_times, dtype=float),
@@ -791,8 +791,8 @@ class PrimitiveDatabase:
             a = g.attrs
             return Primitive(
                 name=name,
-                kind=e.kind,
-                root=e.stance,
+                kind=PrimitiveKind(e.kind),
+                stance=e.stance,
                 joints=PiecewiseBezier(np.asarray(e.phase_times, dtype=float), tuple(coeffs)),
                 other_forces=forces,
                 contacts=contacts,

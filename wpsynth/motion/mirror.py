@@ -70,7 +70,7 @@ def mirror_primitive(prim: Primitive, biped: Biped) -> Primitive:
     return Primitive(
         name=mirror_name(prim.name),
         kind=prim.kind,
-        root=prim.root.other,
+        stance=prim.stance.other,
         joints=joints,
         other_forces=forces,
         contacts=contacts,

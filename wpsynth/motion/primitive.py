@@ -10,6 +10,7 @@ the root foot carries the remainder of the ground wrench that the motion require
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,19 @@ from ..model.trajectory import PiecewiseBezier
 
 GRAVITY_AXIS = 2
 SAMPLE_DT = 0.005  # [s] the grid of stored samples (primitives and gaits)
+
+
+class PrimitiveKind(str, Enum):
+    """The kinds of walking primitive (report §4.2.1)."""
+
+    STEP = "step"
+    ZMP_SHIFT = "zmp_shift"
+    TRANSITION = "transition"
+    START = "start"
+    STOP = "stop"
+
+    def __str__(self) -> str:
+        return self.value
 
 
 @dataclass(frozen=True)
@@ -52,8 +66,9 @@ class Primitive:
 
     Attributes
     ----------
-    name, kind: Identification (kind: ``step``, ``zmp_shift``, ...).
-    root: The sole fixed at the world origin during the whole primitive (stance foot).
+    name, kind: Identification (:class:`PrimitiveKind`: step, zmp_shift, ...).
+    stance: The stance foot: its sole is fixed at the world origin during the whole primitive
+        (the root of the kinematic tree).
     joints: Joint positions [rad] as piecewise Bezier polynomials (columns = joint order).
     other_forces: Per phase, Bezier coefficients ((d+1) x 3k) of the world forces [N] at the
         other foot's contact corners (None where it has none).
@@ -65,8 +80,8 @@ class Primitive:
     """
 
     name: str
-    kind: str
-    root: Side
+    kind: PrimitiveKind
+    stance: Side
     joints: PiecewiseBezier
     other_forces: list[np.ndarray | None]
     contacts: list[PhaseContact]
@@ -95,8 +110,8 @@ class Primitive:
 
     @property
     def other(self) -> Side:
-        """The non-root foot."""
-        return self.root.other
+        """The non-stance foot."""
+        return self.stance.other
 
     def other_force_at(self, t: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
         """Other-contact corner forces at times ``t``: phase index per time and a list of
@@ -326,8 +341,8 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
     A = prim.joints.evaluate(t, 2)
     ph, f_other = prim.other_force_at(t)
     N, n = Q.shape
-    q, v, a = rooted_base_states(biped, prim.root, Q, V, A)
-    sides = (prim.root, prim.other)
+    q, v, a = rooted_base_states(biped, prim.stance, Q, V, A)
+    sides = (prim.stance, prim.other)
     jids = [m.frames[biped.sole_frame_ids[s]].parentJoint for s in sides]
     W = np.zeros((N, 6))  # ground wrench needed (world, origin)
     com = np.zeros((N, 3))
@@ -341,7 +356,7 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
         for k, j in enumerate(jids):
             oMj[k].append(oMi[j].copy())
     weight = biped.mass * biped.gravity
-    root_points = np.column_stack([biped.foot.vertices(prim.root), np.zeros(4)])
+    root_points = np.column_stack([biped.foot.vertices(prim.stance), np.zeros(4)])
     W_other = np.zeros((N, 6))
     for p in np.unique(ph):
         pts = prim.contacts[p].other_points
@@ -371,7 +386,7 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
         "joint_torque": tau,
         "zmp": zmp,
         "com": com,
-        f"contact_wrench_{prim.root.value}": W_root,
+        f"contact_wrench_{prim.stance.value}": W_root,
         f"contact_wrench_{prim.other.value}": W_other,
         "t": t,
         "joint_position": Q,

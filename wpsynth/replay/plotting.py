@@ -149,7 +149,7 @@ def support_polygons(prim: Primitive, biped: Biped) -> list[ConvexPolygon]:
     other foot's corners on the floor in that phase (:attr:`PhaseContact.other_points`: its
     toe or heel edge, all four corners when flat, none in the air).
     """
-    root = biped.foot.vertices(prim.root)
+    root = biped.foot.vertices(prim.stance)
     polys = []
     for c in prim.contacts:
         pts = root
@@ -239,7 +239,7 @@ def plot_zmp(prim: Primitive, biped: Biped, samples: dict[str, np.ndarray]) -> F
             )
     times = ", ".join(f"{tb:g}" for tb in T)
     for side in Side:
-        role = "root" if side is prim.root else "other"
+        role = "root" if side is prim.stance else "other"
         handles.append(
             Line2D([], [], color=SIDE_COLORS[side], lw=1.2, label=f"{side.value} sole ({role})")
         )
@@ -438,7 +438,7 @@ def plot_stick(
                 lw=1.6,
                 marker="o",
                 ms=2.5,
-                label=f"{s.value} leg" + (" (root)" if s is prim.root else ""),
+                label=f"{s.value} leg" + (" (root)" if s is prim.stance else ""),
             )
             for s in Side
         ],

@@ -3,12 +3,13 @@ compiled per-sample functions, the polynomial-coefficient NLP, its starting poin
 solve (report §4.2).
 """
 
+from ..motion.primitive import PrimitiveKind
 from .compiled import CompiledRobot
 from .layouts import LAYOUTS, Contact, PhaseLayout, primitive_flags
 from .nlp import OBJECTIVE_TERMS, PrimitiveNLP, build_nlp
 from .postures import Posture, PostureSolver
 from .solve import DEFAULT_IPOPT, SolveResult
-from .spec import PhaseSpec, PrimitiveKind, PrimitiveSpec, Weights, load_spec, parse_spec
+from .spec import PhaseSpec, PrimitiveSpec, Weights, load_spec, parse_spec
 from .synthesizer import PrimitiveSynthesizer
 
 __all__ = [

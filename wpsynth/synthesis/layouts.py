@@ -17,8 +17,8 @@ import numpy as np
 from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Side
 from ..model.trajectory import PiecewiseBezier, bernstein_matrix
 from ..motion.flags import PostureFlag, Weight
-from ..motion.primitive import PhaseContact, Primitive
-from .spec import PrimitiveKind, PrimitiveSpec
+from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind
+from .spec import PrimitiveSpec
 
 
 class Contact(str, Enum):
@@ -194,8 +194,8 @@ def assemble_primitive(
     f0, f3 = primitive_flags(spec)
     return Primitive(
         name=spec.name,
-        kind=spec.kind.value,
-        root=spec.stance,
+        kind=spec.kind,
+        stance=spec.stance,
         joints=PiecewiseBezier(np.asarray(phase_times, float), tuple(joint_coefficients)),
         other_forces=list(other_forces),
         contacts=list(contacts),

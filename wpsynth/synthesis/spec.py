@@ -28,13 +28,13 @@ from __future__ import annotations
 import hashlib
 import tomllib
 from dataclasses import dataclass, field
-from enum import Enum
 from pathlib import Path
 from typing import Any
 
 from ..errors import SpecError
 from ..model.fields import integer, number
 from ..model.robot import Side
+from ..motion.primitive import PrimitiveKind
 
 MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase chain
 #: Version of the NLP formulation (wpsynth.synthesis.nlp), part of every spec hash: bump it when a
@@ -43,16 +43,6 @@ MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase
 #: 3: compiled per-sample functions; lifted torques and other-foot forces (the same feasible
 #:    set and objective, another path of Ipopt and so other local optima).
 FORMULATION_VERSION = 3
-
-
-class PrimitiveKind(str, Enum):
-    """The kinds of walking primitive."""
-
-    STEP = "step"
-    ZMP_SHIFT = "zmp_shift"
-    TRANSITION = "transition"
-    START = "start"
-    STOP = "stop"
 
 
 STEP_PHASES = ("pre_swing", "swing", "post_swing")

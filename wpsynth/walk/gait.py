@@ -52,7 +52,7 @@ from ..check.verify import (
     _add,
     _hull_margins,
 )
-from ..errors import GaitError
+from ..errors import GaitError, VerificationFailed
 from ..library.database import (
     LIBVER,
     SAMPLE_FIELDS,
@@ -120,7 +120,7 @@ def _other_sole_pose(prim: Primitive, biped: Biped, t: float) -> pin.SE3:
     """Pose of the non-root sole in the root sole frame at time ``t`` (pinocchio FK)."""
     qj = prim.joints.evaluate([t])[0]
     z = np.zeros_like(qj)
-    q, _, _ = rooted_base_state(biped, prim.root, qj, z, z)
+    q, _, _ = rooted_base_state(biped, prim.stance, qj, z, z)
     d = biped.model.createData()
     pin.framesForwardKinematics(biped.model, d, q)
     return d.oMf[biped.sole_frame_ids[prim.other]].copy()
@@ -199,16 +199,16 @@ class Gait:
             root_pose = pin.SE3(np.eye(3), -mid)
         else:
             root_pose = placements[0]
-        poses = {first.root: root_pose, first.other: root_pose * T0}
+        poses = {first.stance: root_pose, first.other: root_pose * T0}
         steps: dict[Side, Footstep] = {}
-        for i, s in enumerate((first.root, first.other)):
+        for i, s in enumerate((first.stance, first.other)):
             steps[s] = Footstep(i, s, poses[s].translation.copy(), _yaw(poses[s]), 0.0, 0.0)
         done: list[Footstep] = []
         t = 0.0
         for k, p in enumerate(prims):
-            M = poses[p.root] if placements is None else placements[k]
+            M = poses[p.stance] if placements is None else placements[k]
             if placements is not None:
-                err = np.abs(M.translation - poses[p.root].translation).max()
+                err = np.abs(M.translation - poses[p.stance].translation).max()
                 if err > STANDARD.placement_tol:
                     raise GaitError(f"{p.name}: stored placement is {err:.2e} m off its foot")
             start = M * _other_sole_pose(p, b, 0.0)
@@ -339,7 +339,7 @@ class Gait:
             for k in np.unique(ph):
                 sel = m[ph == k]
                 out.append(
-                    (sel, {p.root: (0, 1, 2, 3), p.other: tuple(p.contacts[k].other_vertices)})
+                    (sel, {p.stance: (0, 1, 2, 3), p.other: tuple(p.contacts[k].other_vertices)})
                 )
         return out
 
@@ -656,7 +656,7 @@ def write_gait(
     path = Path(path)
     source = Path(source)
     if not report.passed:
-        raise GaitError(f"{path}: gait {gait.name!r} failed verification; not written")
+        raise VerificationFailed(f"{path}: gait {gait.name!r} failed verification; not written")
     if path.exists() and source.exists() and os.path.samefile(path, source):
         raise GaitError(f"{path}: is the database itself; write the gait to another file")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -699,7 +699,7 @@ def _write_gait_group(
     _write_dataset(q, "name", np.array([x.primitive.name for x in segs], dtype=object))
     _write_dataset(q, "t_start", np.array([x.t0 for x in segs]), "s")
     _write_dataset(q, "t_end", np.array([x.t1 for x in segs]), "s")
-    _write_dataset(q, "stance", np.array([x.primitive.root.value for x in segs], dtype=object))
+    _write_dataset(q, "stance", np.array([x.primitive.stance.value for x in segs], dtype=object))
     _write_dataset(q, "root_position", np.array([x.placement.translation for x in segs]), "m")
     _write_dataset(
         q,
