@@ -683,35 +683,14 @@ def _contact_drift_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     cand_xy.append(do_xy)
     cand_z.append(do_z)
     labels += [f"{other.value} vertex {k}" for k in range(4)]
-    cxy = np.nan_to_num(np.hstack(cand_xy), nan=-1.0)
-    cz = np.nan_to_num(np.hstack(cand_z), nan=-1.0)
-    kx, kz = np.argmax(cxy, axis=1), np.argmax(cz, axis=1)
-    _add(
-        checks,
-        CheckResult.from_series(
-            nm + "contact_slip_xy",
-            cxy[np.arange(N), kx],
-            t,
-            STANDARD.slip_max,
-            "mm",
-            "max",
-            MM,
-            [labels[k] for k in kx],
-        ),
-    )
-    _add(
-        checks,
-        CheckResult.from_series(
-            nm + "contact_slip_z",
-            cz[np.arange(N), kz],
-            t,
-            STANDARD.slip_max,
-            "mm",
-            "max",
-            MM,
-            [labels[k] for k in kz],
-        ),
-    )
+    # the root's vertices are always in contact: every instant has a worst vertex
+    for key, cand in (("contact_slip_xy", cand_xy), ("contact_slip_z", cand_z)):
+        _add(
+            checks,
+            CheckResult.from_columns(
+                nm + key, np.hstack(cand), labels, t, STANDARD.slip_max, "mm", "max", MM
+            ),
+        )
     zr, zo = VR[:, :, 2].min(axis=1), VO[:, :, 2].min(axis=1)
     _add(
         checks,
