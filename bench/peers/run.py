@@ -174,8 +174,9 @@ def notes(croc: dict, wp: dict, args) -> str:
             "guess); warm: re-solve from the solver's own solution (wpsynth: primal and dual, "
             "WARM_IPOPT); 'from prev L': wpsynth warm-started from the previous length's optimum.",
             f"build (excluded from cold/warm): Crocoddyl problem + solver + quasi-static guess "
-            f"{croc_build * 1e3:.0f} ms; wpsynth NLP graph + its Ipopt instance (CasADi SX "
-            f"expansion), once per structure, shared by all lengths: {build} (the warm-start "
+            f"{croc_build * 1e3:.0f} ms; wpsynth NLP assembly + its Ipopt instance (the robot's "
+            f"compiled functions cached), once per structure, shared by all lengths: {build} (the "
+            "warm-start "
             "options build one more Ipopt instance, also excluded).",
             "E: sum_t sum_j |tau_j qd_j| dt (Crocoddyl: us[k] . qd(xs[k]) x 0.03 s over the "
             "running knots; wpsynth: dense 1 kHz verification grid).",

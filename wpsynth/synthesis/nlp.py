@@ -75,9 +75,8 @@ FORCE_SCALE = 1e3  # the force term weighs w_f * FORCE_SCALE * |f / (m g)|^2
 class ObjectiveTerm:
     """One named, weighted term of the objective.
 
-    ``weight(weights, biped)`` gives its weight from the spec's :class:`~.spec.Weights`;
-    ``value(parts)`` its unweighted value from the per-sample pieces of a solution
-    (:meth:`PrimitiveNLP.objective_terms`).
+    ``weight(weights, biped)`` gives its weight from the spec's :class:`~.spec.Weights`; the
+    weighted value of every term at a solution is :func:`objective_terms`.
     """
 
     name: str

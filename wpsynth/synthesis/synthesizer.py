@@ -23,7 +23,14 @@ from ..motion.primitive import PhaseContact, Primitive, pyramid_edges, rooted_ba
 from . import guess
 from .compiled import CompiledRobot
 from .layouts import CONTACT_VERTICES, LAYOUTS, Contact, assemble_primitive, primitive_flags
-from .nlp import PrimitiveNLP, build_nlp, nlp_parameters, objective_terms, phase_durations
+from .nlp import (
+    PrimitiveNLP,
+    build_nlp,
+    nlp_parameters,
+    objective_terms,
+    phase_durations,
+    structure_key,
+)
 from .postures import Posture, PostureSolver
 from .solve import SolveResult, create_solver, ipopt_options, run, variable_bounds
 from .spec import PrimitiveSpec
@@ -44,8 +51,6 @@ class PrimitiveSynthesizer:
     # -- structure -----------------------------------------------------------------------------
     def build(self, spec: PrimitiveSpec) -> PrimitiveNLP:
         """The NLP of ``spec``'s structure (cached)."""
-        from .nlp import structure_key
-
         key = structure_key(spec)
         if key not in self._built:
             self._built[key] = build_nlp(self.biped, self.compiled, spec)
