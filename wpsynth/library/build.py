@@ -278,9 +278,6 @@ def build_library(
         with open_database(out) as db:
             done = db.spec_hashes()
     biped = load_robot(specs[0].robot_path)
-    from ..synthesis.postures import PostureSolver
-
-    postures = PostureSolver(biped)
     rows: list[BuildRow] = []
     todo = []
     mirrored = specs_to_mirror(specs) if mirror else set()
@@ -297,11 +294,11 @@ def build_library(
         f"solving {n_total} on {'dask ' + scheduler if scheduler else f'{workers} processes'}"
     )
     # compile the per-sample functions once, here, before the workers load them
+    from ..synthesis.compiled import CompiledRobot
     from ..synthesis.layouts import LAYOUTS, sample_kinds
-    from ..synthesis.synthesizer import PrimitiveSynthesizer
 
     kinds = [kind for spec in todo for kind in sample_kinds(spec)]
-    t_compile = PrimitiveSynthesizer(biped, postures).compiled.ensure(kinds)
+    t_compile = CompiledRobot(biped).ensure(kinds)
     if t_compile:
         log(f"[build] compiled the per-sample functions of {biped.name} in {t_compile:.1f} s")
     pool = _Pool(workers, scheduler)
