@@ -19,7 +19,7 @@ from wpsynth.cli import main
 from wpsynth.errors import GaitError, PlanningError
 from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph, flags_only_library
-from wpsynth.model.robot import Side, load_robot_from_file
+from wpsynth.model.robot import Side, load_robot_from_hdf5
 from wpsynth.motion.flags import PostureFlag
 from wpsynth.walk.gait import build_gait, load_gait, read_gait, verify_gait
 from wpsynth.walk.planner import plan_distance, plan_step_lengths
@@ -149,7 +149,7 @@ def _soles(biped, S, i):
 @walk_group
 def test_two_metre_walk_starts_and_ends_standing(walk, walk_db):
     plan, gait, S = walk
-    biped = load_robot_from_file(walk_db)
+    biped = load_robot_from_hdf5(walk_db)
     assert PostureFlag.parse(gait.segments[0].primitive.start_flag).is_stand
     assert PostureFlag.parse(gait.segments[-1].primitive.end_flag).is_stand
     first, last = _soles(biped, S, 0), _soles(biped, S, -1)

@@ -10,7 +10,7 @@ import pytest
 
 from wpsynth.cli import main
 from wpsynth.library.database import write_primitives
-from wpsynth.model.robot import Biped, Side, load_robot_from_file
+from wpsynth.model.robot import Biped, Side, load_robot_from_hdf5
 from wpsynth.replay import (
     SimulationParameters,
     build_sim_model,
@@ -197,7 +197,7 @@ def test_gait_file_replays_through_the_cli(tmp_path, tulip, tulip_step, tulip_sa
         g = f.create_group("gaits/walk/samples")
         for k, v in gait.items():
             g.create_dataset(k, data=v)
-    biped = load_robot_from_file(path)
+    biped = load_robot_from_hdf5(path)
     assert main(["simulate", str(path)]) == 0
     out = capsys.readouterr().out
     assert "gait walk: PASSED" in out and "1 of 1 replays passed" in out

@@ -102,13 +102,13 @@ def cmd_verify(args: argparse.Namespace) -> int:
     """Re-run the dense verification on the primitives (and gaits) of a file."""
     from .check.verify import verify
     from .library.database import open_database
-    from .model.robot import load_robot_from_file
+    from .model.robot import load_robot_from_hdf5
     from .walk.gait import gait_names, load_gait, read_gait, verify_gait
 
     worst = 0
     gaits = gait_names(args.file)
     with open_database(args.file) as db:
-        biped = load_robot_from_file(args.file)
+        biped = load_robot_from_hdf5(args.file)
         if args.name is None:
             names = db.names()
         else:
@@ -135,7 +135,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     """Draw the report-style figures of a primitive."""
     from .library.database import open_database
-    from .model.robot import load_robot_from_file
+    from .model.robot import load_robot_from_hdf5
     from .replay.plotting import save_primitive_figures
     from .walk.gait import gait_names
 
@@ -143,7 +143,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if gaits and (args.name is None or args.name in gaits):
         return _plot_gait(args, args.name or gaits[0])
     with open_database(args.file) as db:
-        biped = load_robot_from_file(args.file)
+        biped = load_robot_from_hdf5(args.file)
         if not db.names():
             print(f"error: {args.file}: no primitives to plot", file=sys.stderr)
             return 2
@@ -158,12 +158,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _plot_gait(args: argparse.Namespace, name: str) -> int:
-    from .model.robot import load_robot_from_file
+    from .model.robot import load_robot_from_hdf5
     from .replay.plotting import save_gait_figures
     from .walk.gait import read_gait
 
     gf = read_gait(args.file, name)
-    biped = load_robot_from_file(args.file)
+    biped = load_robot_from_hdf5(args.file)
     out = Path(args.output or ".")
     for p in save_gait_figures(biped, gf.samples, gf.footsteps, gf.sequence, out, name):
         print(p)
@@ -313,7 +313,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.video:
         os.environ.setdefault("MUJOCO_GL", "egl")  # headless OpenGL for MuJoCo's renderer
     from .errors import SimulationError
-    from .model.robot import load_robot_from_file
+    from .model.robot import load_robot_from_hdf5
     from .replay import (
         SimulationParameters,
         build_sim_model,
@@ -328,7 +328,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.kp_per_kg < 0 or args.kd_per_kg < 0:
         raise SimulationError(f"{args.db}: --kp-per-kg and --kd-per-kg must be >= 0")
     videos = video_paths(args.video, [n for _, n in runs]) if args.video else {}
-    biped = load_robot_from_file(args.db)
+    biped = load_robot_from_hdf5(args.db)
     params = SimulationParameters(kp_per_kg=args.kp_per_kg, kd_per_kg=args.kd_per_kg)
     sim = build_sim_model(biped, params)
     failed = 0

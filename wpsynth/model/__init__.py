@@ -3,7 +3,7 @@ the joint trajectories (report §3, §2.1.2).
 """
 
 from .dynamics import SymbolicBiped
-from .robot import Biped, FootGeometry, Side, load_robot, load_robot_from_file
+from .robot import Biped, FootGeometry, Side, load_robot, load_robot_from_hdf5
 from .support import ConvexPolygon, convex_hull, support_polygon
 from .trajectory import PiecewiseBezier
 
@@ -16,6 +16,6 @@ __all__ = [
     "SymbolicBiped",
     "convex_hull",
     "load_robot",
-    "load_robot_from_file",
+    "load_robot_from_hdf5",
     "support_polygon",
 ]

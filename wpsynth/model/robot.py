@@ -605,7 +605,9 @@ class Biped:
 
 
 def load_robot(path: str | Path) -> Biped:
-    """Load a robot file into a :class:`Biped`; errors name the file and the field."""
+    """Load a robot file (``problems/<robot>/robot.toml``) into a :class:`Biped`; errors name
+    the file and the field (:func:`load_robot_from_hdf5` rebuilds one from a wpsynth file).
+    """
     spec = parse_robot_file(path)
     text = prepare_urdf(spec)
     try:
@@ -617,7 +619,7 @@ def load_robot(path: str | Path) -> Biped:
     return Biped(spec, text, full)
 
 
-def load_robot_from_file(path: str | Path) -> Biped:
+def load_robot_from_hdf5(path: str | Path) -> Biped:
     """Rebuild the :class:`Biped` stored in the ``/robot`` group of a wpsynth HDF5 file.
 
     Uses only what the file states (URDF text with the limits used, locked joints, sole frames,

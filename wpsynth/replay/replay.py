@@ -172,7 +172,7 @@ def replay(
     Parameters
     ----------
     biped
-        The robot (e.g. :func:`wpsynth.model.robot.load_robot_from_file`).
+        The robot (e.g. :func:`wpsynth.model.robot.load_robot_from_hdf5`).
     samples
         Datasets of an HDF5 ``samples`` group (primitive or gait), see ``docs/format.md``.
     name

@@ -359,10 +359,10 @@ def _swing_times(p: Primitive) -> tuple[float, float]:
 
 def build_gait(db: PrimitiveDatabase, plan: Plan | Sequence[str], name: str = "walk") -> Gait:
     """Place and concatenate the primitives of ``plan`` (a :class:`Plan` or a name list)."""
-    from ..model.robot import load_robot_from_file
+    from ..model.robot import load_robot_from_hdf5
 
     names = plan.names if isinstance(plan, Plan) else list(plan)
-    biped = load_robot_from_file(db.path)
+    biped = load_robot_from_hdf5(db.path)
     cache: dict[str, Primitive] = {}
     prims = []
     for n in names:
@@ -826,10 +826,10 @@ def read_gait(path: str | Path, name: str | None = None, samples: bool = True) -
 
 def load_gait(path: str | Path, name: str | None = None) -> Gait:
     """Rebuild the :class:`Gait` of a gait file from its own ``/primitives`` and placements."""
-    from ..model.robot import load_robot_from_file
+    from ..model.robot import load_robot_from_hdf5
 
     gf = read_gait(path, name)
-    biped = load_robot_from_file(path)
+    biped = load_robot_from_hdf5(path)
     with open_database(path) as db:
         cache: dict[str, Primitive] = {}
         prims = []
