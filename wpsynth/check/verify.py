@@ -372,7 +372,11 @@ class Recomputation:
         Qj = np.asarray(S["joint_position"], float)
         Vj = np.asarray(S["joint_velocity"], float)
         Aj = np.asarray(S["joint_acceleration"], float)
-        self.qj, self.vj = Qj, Vj
+        self.qj, self.vj, self.aj = Qj, Vj, Aj
+        # the samples as float arrays, for the checks of the data against itself
+        self.base_position, self.base_quaternion = P, Qt
+        self.base_linear_velocity, self.base_angular_velocity = Vw, Ww
+        self.base_linear_acceleration, self.base_angular_acceleration = Aw, Wdw
         self.quat_norm = np.linalg.norm(Qt, axis=1)
         self.has_wrenches = all(f"contact_wrench_{s.value}" in S for s in Side)
         self.wrench = {
@@ -1143,12 +1147,9 @@ def _consistency_checks(
             ),
         )
     if t.size >= 3 and increasing and float(np.max(np.diff(t))) <= STANDARD.fd_max_step:
-        P = np.asarray(S["base_position"], float)
-        V = np.asarray(S["base_linear_velocity"], float)
-        W = np.asarray(S["base_angular_velocity"], float)
-        A = np.asarray(S["base_linear_acceleration"], float)
-        Wd = np.asarray(S["base_angular_acceleration"], float)
-        Qt = np.asarray(S["base_quaternion"], float)
+        P, Qt = E.base_position, E.base_quaternion
+        V, W = E.base_linear_velocity, E.base_angular_velocity
+        A, Wd = E.base_linear_acceleration, E.base_angular_acceleration
         st5 = _stencils(t, prim.phase_times, STANDARD.fd_points)
         st3 = _stencils(t, prim.phase_times, 3)
 
@@ -1156,9 +1157,7 @@ def _consistency_checks(
             return _fd(y, st5), _fd(y, st3)
 
         fd_w = tuple(_fd_angular_velocity(Qt, [st5, st3]))
-        qj = np.asarray(S["joint_position"], float)
-        vj = np.asarray(S["joint_velocity"], float)
-        aj = np.asarray(S["joint_acceleration"], float)
+        qj, vj, aj = E.qj, E.vj, E.aj
         for c in (
             _fd_check(prefix + "base_linear_velocity", V, fd(P), t, "m/s"),
             _fd_check(prefix + "base_angular_velocity", W, fd_w, t, "rad/s"),
