@@ -44,30 +44,31 @@ def cmd_robot(args: argparse.Namespace) -> int:
 
 
 def _solve_one(spec_path: str | Path):
-    from .check.verify import verify
+    from .library.build import solve_verified
     from .synthesis.spec import load_spec
     from .synthesis.synthesizer import synthesizer_for
 
     spec = load_spec(spec_path)
     syn = synthesizer_for(spec)
-    biped = syn.biped
     _log(f"[wpsynth] {spec.name}: boundary postures ...")
     syn.boundary(spec)
     _log(f"[wpsynth] {spec.name}: building the NLP ...")
     syn.build(spec)
-    _log(f"[wpsynth] {spec.name}: solving with Ipopt ...")
-    prim, res = syn.solve(spec)
-    samples = prim.sample(biped)
-    report = verify(prim, biped, samples)
-    prim.verification = report.to_dict()
-    return spec, biped, prim, res, samples, report
+    _log(f"[wpsynth] {spec.name}: solving with Ipopt and verifying ...")
+    rec = solve_verified(spec.text, str(spec.path))
+    prim, report = rec["prim"], rec["report"]
+    if report is not None:
+        prim.verification = report.to_dict()
+    return spec, syn.biped, prim, rec["stats"], rec["samples"], report
 
 
-def _print_solve_summary(prim, res, report) -> None:
+def _print_solve_summary(prim, stats, report) -> None:
     print(f"primitive        {prim.name}  ({prim.kind}, stance {prim.stance.value})")
     print(f"flags            {prim.start_flag} -> {prim.end_flag}")
-    print(f"solver           {res.status}, {res.iterations} iterations")
-    print(f"time             build {res.build_time:.2f} s, solve {res.solve_time:.2f} s")
+    print(f"solver           {stats['status']}, {stats['iterations']} iterations")
+    print(f"time             build {stats['build_time']:.2f} s, solve {stats['solve_time']:.2f} s")
+    if report is None:
+        return
     print(
         f"energy           {report.mechanical_energy:.3f} J mechanical, "
         f"{report.positive_work:.3f} J positive work"
@@ -82,10 +83,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
     """Solve one specification, verify it, write it if it passes."""
     from .library.database import write_primitives
 
-    spec, biped, prim, res, samples, report = _solve_one(args.spec)
-    _print_solve_summary(prim, res, report)
-    if not res.found:
-        print(f"error: Ipopt did not converge ({res.status}); nothing written", file=sys.stderr)
+    spec, biped, prim, stats, samples, report = _solve_one(args.spec)
+    _print_solve_summary(prim, stats, report)
+    if not stats["found"]:
+        print(
+            f"error: Ipopt did not converge ({stats['status']}); nothing written", file=sys.stderr
+        )
         return 2
     if not report.passed:
         for f in report.failures():

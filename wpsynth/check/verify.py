@@ -657,77 +657,69 @@ def _contact_drift_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     """Contact vertices at their places (slip, penetration), the root sole still, the swing sole
     above the floor.
     """
-    prim, E, t, N, root, other, root_ref, VR, VO, nm, contact_idx, phase_rows = (
-        g.prim,
-        g.E,
-        g.t,
-        g.N,
-        g.root,
-        g.other,
-        g.root_ref,
-        g.VR,
-        g.VO,
-        g.nm,
-        g.contact_idx,
-        g.phase_rows,
-    )
     # contact vertices: drift from their places
-    dr = VR - root_ref[None]
+    dr = g.VR - g.root_ref[None]
     cand_xy = [np.linalg.norm(dr[:, :, :2], axis=2)]
     cand_z = [np.abs(dr[:, :, 2])]
-    labels = [f"{root.value} vertex {k}" for k in range(4)]
-    do_xy = np.full((N, 4), np.nan)
-    do_z = np.full((N, 4), np.nan)
-    for p, c in enumerate(prim.contacts):
-        ci, sel = contact_idx[p], phase_rows[p]
+    labels = [f"{g.root.value} vertex {k}" for k in range(4)]
+    do_xy = np.full((g.N, 4), np.nan)
+    do_z = np.full((g.N, 4), np.nan)
+    for p, c in enumerate(g.prim.contacts):
+        ci, sel = g.contact_idx[p], g.phase_rows[p]
         if ci.size and sel.size:
-            dd = VO[sel][:, ci] - c.other_points
+            dd = g.VO[sel][:, ci] - c.other_points
             do_xy[np.ix_(sel, ci)] = np.linalg.norm(dd[:, :, :2], axis=2)
             do_z[np.ix_(sel, ci)] = np.abs(dd[:, :, 2])
     cand_xy.append(do_xy)
     cand_z.append(do_z)
-    labels += [f"{other.value} vertex {k}" for k in range(4)]
+    labels += [f"{g.other.value} vertex {k}" for k in range(4)]
     # the root's vertices are always in contact: every instant has a worst vertex
     for key, cand in (("contact_slip_xy", cand_xy), ("contact_slip_z", cand_z)):
         _add(
             checks,
             CheckResult.from_columns(
-                nm + key, np.hstack(cand), labels, t, STANDARD.slip_max, "mm", "max", MM
+                g.nm + key, np.hstack(cand), labels, g.t, STANDARD.slip_max, "mm", "max", MM
             ),
         )
-    zr, zo = VR[:, :, 2].min(axis=1), VO[:, :, 2].min(axis=1)
+    zr, zo = g.VR[:, :, 2].min(axis=1), g.VO[:, :, 2].min(axis=1)
     _add(
         checks,
         CheckResult.from_series(
-            nm + "penetration",
+            g.nm + "penetration",
             np.minimum(zr, zo),
-            t,
+            g.t,
             STANDARD.penetration_min,
             "mm",
             "min",
             MM,
-            [root.value if a <= b else other.value for a, b in zip(zr, zo, strict=True)],
+            [g.root.value if a <= b else g.other.value for a, b in zip(zr, zo, strict=True)],
         ),
     )
     _add(
         checks,
         CheckResult.from_series(
-            nm + "root_velocity", E.corner_speed, t, STANDARD.root_speed_max, "mm/s", "max", MM
+            g.nm + "root_velocity",
+            g.E.corner_speed,
+            g.t,
+            STANDARD.root_speed_max,
+            "mm/s",
+            "max",
+            MM,
         ),
     )
     _add(
         checks,
         CheckResult.from_series(
-            nm + "root_acceleration", E.corner_accel, t, STANDARD.root_accel_max, "m/s^2"
+            g.nm + "root_acceleration", g.E.corner_accel, g.t, STANDARD.root_accel_max, "m/s^2"
         ),
     )
-    airborne = np.array([c.airborne for c in prim.contacts])[E.phase]
+    airborne = np.array([c.airborne for c in g.prim.contacts])[g.E.phase]
     _add(
         checks,
         CheckResult.from_series(
-            nm + "swing_min_height",
+            g.nm + "swing_min_height",
             np.where(airborne, zo, np.nan),
-            t,
+            g.t,
             STANDARD.penetration_min,
             "mm",
             "min",
@@ -740,70 +732,58 @@ def _zmp_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     """The ZMP in the support polygon of the vertices on the floor, the ground force upward, and
     the whole ground wrench producible by some split over those vertices.
     """
-    E, t, N, mg, L, gens, VR, VO, nm, contact_idx, phase_rows = (
-        g.E,
-        g.t,
-        g.N,
-        g.mg,
-        g.L,
-        g.gens,
-        g.VR,
-        g.VO,
-        g.nm,
-        g.contact_idx,
-        g.phase_rows,
-    )
     # ZMP in the support polygon of the contact vertices on the floor (and the total wrench
     # producible by some split over those vertices), per run of samples with the same vertices on
     # the floor
-    on_r = np.abs(VR[:, :, 2]) <= STANDARD.floor_tol
-    on_o = np.zeros((N, 4), bool)  # in the order of the phase's contact_idx
-    for p, ci in enumerate(contact_idx):
-        sel = phase_rows[p]
+    on_r = np.abs(g.VR[:, :, 2]) <= STANDARD.floor_tol
+    on_o = np.zeros((g.N, 4), bool)  # in the order of the phase's contact_idx
+    for p, ci in enumerate(g.contact_idx):
+        sel = g.phase_rows[p]
         if ci.size and sel.size:
-            on_o[sel, : ci.size] = np.abs(VO[sel][:, ci, 2]) <= STANDARD.floor_tol
+            on_o[sel, : ci.size] = np.abs(g.VO[sel][:, ci, 2]) <= STANDARD.floor_tol
     bits = 1 << np.arange(4)
-    key = (E.phase * 16 + on_r @ bits) * 16 + on_o @ bits
-    zmp_margin = np.full(N, STANDARD.undefined_zmp_margin)
-    ground_cone = np.full(N, np.nan)
-    defined = (E.W[:, 2] > 0.0) & np.all(np.isfinite(E.zmp), axis=1)
+    key = (g.E.phase * 16 + on_r @ bits) * 16 + on_o @ bits
+    zmp_margin = np.full(g.N, STANDARD.undefined_zmp_margin)
+    ground_cone = np.full(g.N, np.nan)
+    defined = (g.E.W[:, 2] > 0.0) & np.all(np.isfinite(g.E.zmp), axis=1)
     ground: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
     starts = np.flatnonzero(np.diff(key, prepend=-1))
-    for i0, i1 in zip(starts, [*starts[1:], N], strict=True):
+    for i0, i1 in zip(starts, [*starts[1:], g.N], strict=True):
         rows = np.arange(i0, i1)
-        ci = contact_idx[E.phase[i0]]
-        pts = [VR[i0:i1][:, on_r[i0]], VO[i0:i1][:, ci[on_o[i0, : ci.size]]]]
+        ci = g.contact_idx[g.E.phase[i0]]
+        pts = [g.VR[i0:i1][:, on_r[i0]], g.VO[i0:i1][:, ci[on_o[i0, : ci.size]]]]
         on = np.concatenate(pts, axis=1)
         zrows = rows[defined[rows]]
         if on.shape[1] and zrows.size:
-            zmp_margin[zrows] = _hull_margins(on[zrows - i0][:, :, :2], E.zmp[zrows])
+            zmp_margin[zrows] = _hull_margins(on[zrows - i0][:, :, :2], g.E.zmp[zrows])
         gp = [_inflate(x, -STANDARD.cop_margin_min) for x in pts if x.shape[1]]
         if gp:
-            A = _cone_matrix(np.concatenate(gp, axis=1), gens, L)
+            A = _cone_matrix(np.concatenate(gp, axis=1), g.gens, g.L)
             ground.setdefault(A.shape[2], []).append((rows, A))
-    b_ground = np.concatenate([E.W[:, :3], E.W[:, 3:] / L], axis=1) / mg
+    b_ground = np.concatenate([g.E.W[:, :3], g.E.W[:, 3:] / g.L], axis=1) / g.mg
     for parts in ground.values():
         rows = np.concatenate([r for r, _ in parts])
         ground_cone[rows] = nnls_residuals(np.concatenate([A for _, A in parts]), b_ground[rows])
     _add(
         checks,
         CheckResult.from_series(
-            nm + "zmp_margin", zmp_margin, t, STANDARD.zmp_margin_min, "mm", "min", MM
+            g.nm + "zmp_margin", zmp_margin, g.t, STANDARD.zmp_margin_min, "mm", "min", MM
         ),
     )
     _add(
-        checks, CheckResult.from_series(nm + "ground_force", E.W[:, 2] / mg, t, 0.0, "x mg", "min")
+        checks,
+        CheckResult.from_series(g.nm + "ground_force", g.E.W[:, 2] / g.mg, g.t, 0.0, "x mg", "min"),
     )
     _add(
         checks,
         CheckResult.from_series(
-            nm + "ground_wrench_cone",
+            g.nm + "ground_wrench_cone",
             ground_cone,
-            t,
+            g.t,
             STANDARD.cone_residual_max,
             "x mg",
             "max",
-            details=["some split over the contact vertices"] * N,
+            details=["some split over the contact vertices"] * g.N,
         ),
     )
 
@@ -812,40 +792,32 @@ def _joint_limit_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     """Joint positions, velocities and torques within their limits (stored data: the stored
     values themselves too).
     """
-    biped, E, stored, t, lim, nm = (
-        g.biped,
-        g.E,
-        g.stored,
-        g.t,
-        g.lim,
-        g.nm,
-    )
     # joint limits (stored data: the stored joint values themselves)
-    names = biped.joint_names
-    qj, vj = E.qj, E.vj
-    tau = np.abs(E.tau) if E.has_wrenches else np.zeros_like(E.tau)
-    if stored is not None and "joint_torque" in stored:  # the data and the recomputation
-        tau = np.maximum(tau, np.abs(np.asarray(stored["joint_torque"], float)))
-    exc = np.maximum(qj - lim.upper, lim.lower - qj)
+    names = g.biped.joint_names
+    qj, vj = g.E.qj, g.E.vj
+    tau = np.abs(g.E.tau) if g.E.has_wrenches else np.zeros_like(g.E.tau)
+    if g.stored is not None and "joint_torque" in g.stored:  # the data and the recomputation
+        tau = np.maximum(tau, np.abs(np.asarray(g.stored["joint_torque"], float)))
+    exc = np.maximum(qj - g.lim.upper, g.lim.lower - qj)
     _add(
         checks,
         CheckResult.from_columns(
-            nm + "joint_position", exc, names, t, STANDARD.position_slack, "rad"
+            g.nm + "joint_position", exc, names, g.t, STANDARD.position_slack, "rad"
         ),
     )
-    rv = np.abs(vj) / lim.velocity
+    rv = np.abs(vj) / g.lim.velocity
     _add(
         checks,
         CheckResult.from_columns(
-            nm + "joint_velocity", rv, names, t, STANDARD.velocity_ratio, "x limit"
+            g.nm + "joint_velocity", rv, names, g.t, STANDARD.velocity_ratio, "x limit"
         ),
     )
-    if E.has_wrenches or (stored is not None and "joint_torque" in stored):
-        rt = np.abs(tau) / lim.effort
+    if g.E.has_wrenches or (g.stored is not None and "joint_torque" in g.stored):
+        rt = np.abs(tau) / g.lim.effort
         _add(
             checks,
             CheckResult.from_columns(
-                nm + "joint_torque", rt, names, t, STANDARD.torque_ratio, "x limit"
+                g.nm + "joint_torque", rt, names, g.t, STANDARD.torque_ratio, "x limit"
             ),
         )
 
@@ -854,54 +826,37 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     """Each foot's contact wrench: unilateral, inside friction, its CoP in its own contact, its
     whole wrench producible by its vertices; none on a foot in the air.
     """
-    E, t, N, root, other, mg, mu, L, gens, VR, VO, nm, contact_idx, has_other, phase_rows = (
-        g.E,
-        g.t,
-        g.N,
-        g.root,
-        g.other,
-        g.mg,
-        g.mu,
-        g.L,
-        g.gens,
-        g.VR,
-        g.VO,
-        g.nm,
-        g.contact_idx,
-        g.has_other,
-        g.phase_rows,
-    )
     # contact wrenches: each one the foot can produce
-    WR, WO = E.wrench[root], E.wrench[other]
-    load = STANDARD.load_fraction * mg
-    normal = np.column_stack([WR[:, 2], np.where(has_other, WO[:, 2], np.nan)])
+    WR, WO = g.E.wrench[g.root], g.E.wrench[g.other]
+    load = STANDARD.load_fraction * g.mg
+    normal = np.column_stack([WR[:, 2], np.where(g.has_other, WO[:, 2], np.nan)])
     ft = np.column_stack([np.hypot(WR[:, 0], WR[:, 1]), np.hypot(WO[:, 0], WO[:, 1])])
-    fric = ft - mu * normal
-    foot = [root.value, other.value]
+    fric = ft - g.mu * normal
+    foot = [g.root.value, g.other.value]
     _add(
         checks,
         CheckResult.from_columns(
-            nm + "normal_force", normal, foot, t, STANDARD.normal_force_min, "N", "min"
+            g.nm + "normal_force", normal, foot, g.t, STANDARD.normal_force_min, "N", "min"
         ),
     )
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(normal > load, ft / normal, np.nan)
     rmax = float(np.nanmax(ratio)) if np.isfinite(ratio).any() else 0.0
-    c = CheckResult.from_columns(nm + "friction", fric, foot, t, STANDARD.friction_slack, "N")
+    c = CheckResult.from_columns(g.nm + "friction", fric, foot, g.t, STANDARD.friction_slack, "N")
     if c is not None:
-        c = replace(c, detail=f"{c.detail}; max |Ft|/Fz = {rmax:.3f} (mu = {mu:g})")
+        c = replace(c, detail=f"{c.detail}; max |Ft|/Fz = {rmax:.3f} (mu = {g.mu:g})")
     _add(checks, c)
     # CoP in the foot's own contact: the root sole polygon, the other foot's edge segment
     with np.errstate(divide="ignore", invalid="ignore"):
         cop_r = np.column_stack([-WR[:, 4] / WR[:, 2], WR[:, 3] / WR[:, 2]])
         cop_o = np.column_stack([-WO[:, 4] / WO[:, 2], WO[:, 3] / WO[:, 2]])
-    m_r = np.where(WR[:, 2] > load, _polygon_margins(VR[:, :, :2], np.nan_to_num(cop_r)), np.nan)
-    m_o = np.full(N, np.nan)
-    for p, ci in enumerate(contact_idx):
-        sel = phase_rows[p][WO[phase_rows[p], 2] > load]
+    m_r = np.where(WR[:, 2] > load, _polygon_margins(g.VR[:, :, :2], np.nan_to_num(cop_r)), np.nan)
+    m_o = np.full(g.N, np.nan)
+    for p, ci in enumerate(g.contact_idx):
+        sel = g.phase_rows[p][WO[g.phase_rows[p], 2] > load]
         if not (ci.size and sel.size):
             continue
-        pts = VO[sel][:, ci, :2]
+        pts = g.VO[sel][:, ci, :2]
         if ci.size == 2:
             m_o[sel] = _segment_margins(pts[:, 0], pts[:, 1], cop_o[sel])
         else:
@@ -910,19 +865,21 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     _add(
         checks,
         CheckResult.from_columns(
-            nm + "cop_margin", mc, foot, t, STANDARD.cop_margin_min, "mm", "min", MM
+            g.nm + "cop_margin", mc, foot, g.t, STANDARD.cop_margin_min, "mm", "min", MM
         ),
     )
     # full wrench (incl. yaw moment) from forces at the (slack-inflated) contact vertices
-    cone = np.full((N, 2), np.nan)
-    AR = _cone_matrix(_inflate(VR, -STANDARD.cop_margin_min), gens, L)
-    cone[:, 0] = nnls_residuals(AR, np.concatenate([WR[:, :3], WR[:, 3:] / L], axis=1) / mg)
+    cone = np.full((g.N, 2), np.nan)
+    AR = _cone_matrix(_inflate(g.VR, -STANDARD.cop_margin_min), g.gens, g.L)
+    cone[:, 0] = nnls_residuals(AR, np.concatenate([WR[:, :3], WR[:, 3:] / g.L], axis=1) / g.mg)
     others: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
-    for p, ci in enumerate(contact_idx):
-        if ci.size and phase_rows[p].size:
-            A = _cone_matrix(_inflate(VO[phase_rows[p]][:, ci], -STANDARD.cop_margin_min), gens, L)
-            others.setdefault(A.shape[2], []).append((phase_rows[p], A))
-    b_other = np.concatenate([WO[:, :3], WO[:, 3:] / L], axis=1) / mg
+    for p, ci in enumerate(g.contact_idx):
+        if ci.size and g.phase_rows[p].size:
+            A = _cone_matrix(
+                _inflate(g.VO[g.phase_rows[p]][:, ci], -STANDARD.cop_margin_min), g.gens, g.L
+            )
+            others.setdefault(A.shape[2], []).append((g.phase_rows[p], A))
+    b_other = np.concatenate([WO[:, :3], WO[:, 3:] / g.L], axis=1) / g.mg
     for parts in others.values():
         rows = np.concatenate([r for r, _ in parts])
         order = np.argsort(rows, kind="stable")  # warm starts follow the samples
@@ -931,18 +888,19 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     _add(
         checks,
         CheckResult.from_columns(
-            nm + "wrench_cone", cone, foot, t, STANDARD.cone_residual_max, "x mg"
+            g.nm + "wrench_cone", cone, foot, g.t, STANDARD.cone_residual_max, "x mg"
         ),
     )
     air = np.where(
-        has_other,
+        g.has_other,
         np.nan,
-        np.maximum(np.linalg.norm(WO[:, :3], axis=1), np.linalg.norm(WO[:, 3:], axis=1) / L) / mg,
+        np.maximum(np.linalg.norm(WO[:, :3], axis=1), np.linalg.norm(WO[:, 3:], axis=1) / g.L)
+        / g.mg,
     )
     _add(
         checks,
         CheckResult.from_series(
-            nm + "airborne_wrench", air, t, STANDARD.airborne_wrench_max, "x mg"
+            g.nm + "airborne_wrench", air, g.t, STANDARD.airborne_wrench_max, "x mg"
         ),
     )
 

@@ -176,6 +176,15 @@ def _second_start(first: dict[str, Any], text: str, path: str, **start: Any) -> 
     return again
 
 
+def solve_verified(text: str, path: str) -> dict[str, Any]:
+    """Solve a specification, sample and verify the result; if it fails verification, solve it
+    once more from the task-space guess (another local optimum of the same NLP) and keep that
+    one if it passes. A record (see :func:`synthesise_in_worker`); used by ``wpsynth solve``
+    and the library build alike.
+    """
+    return _second_start(_solved_and_verified(text, path), text, path, task_space=True)
+
+
 def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, Any]]:
     """Solve, sample and verify one specification and, with ``mirror``, its mirror image (run
     in a worker process, so that the driver only checks and writes).
@@ -192,7 +201,7 @@ def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, A
 
     spec = parse_spec(text, path)
     syn = synthesizer_for(spec)
-    first = _second_start(_solved_and_verified(text, path), text, path, task_space=True)
+    first = solve_verified(text, path)
     out = [first]
     if mirror and first["report"] is not None:
         rec = _verified(mirror_primitive(first["prim"], syn.biped), first["stats"], syn)

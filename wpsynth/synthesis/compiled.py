@@ -437,7 +437,6 @@ class SampleFunctions:
     eval: ca.Function
     jac: ca.Function
     hess: ca.Function
-    folder: Path
 
 
 class CompiledRobot:
@@ -450,7 +449,6 @@ class CompiledRobot:
         self.sym = sym or SymbolicBiped(biped)
         self.verbose = verbose
         self._loaded: dict[tuple[Side, int], SampleFunctions] = {}
-        self.compile_seconds = 0.0
 
     def _folder(self, root: Side, k: int) -> tuple[Path, dict[str, str]]:
         key = cache_key(self.biped, root, k)
@@ -473,9 +471,7 @@ class CompiledRobot:
                 file=sys.stderr,
                 flush=True,
             )
-        dt = compile_cached(entries, jobs)
-        self.compile_seconds += dt
-        return dt
+        return compile_cached(entries, jobs)
 
     def functions(self, root: Side, k: int) -> SampleFunctions:
         """The loaded functions of ``(root, k)`` (compiled first if the cache lacks them)."""
@@ -488,6 +484,6 @@ class CompiledRobot:
         lay = SampleLayout(self.biped.n_joints, k)
         if funs["eval"].size_in(0) != (lay.nz, 1) or funs["eval"].size_in(1) != (lay.np, 1):
             raise CompileError(f"{folder}: signature {funs['eval']} does not match {lay}")
-        out = SampleFunctions(root, k, lay, funs["eval"], funs["jac"], funs["hess"], folder)
+        out = SampleFunctions(root, k, lay, funs["eval"], funs["jac"], funs["hess"])
         self._loaded[(root, k)] = out
         return out

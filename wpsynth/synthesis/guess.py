@@ -44,14 +44,10 @@ from .postures import Posture
 from .spec import PrimitiveSpec
 
 
-def smoothstep(s: np.ndarray) -> np.ndarray:
-    """C2 smoothstep ``10 s^3 - 15 s^4 + 6 s^5`` on [0, 1]."""
-    s = np.asarray(s, float)
+def smoothstep(s) -> np.ndarray:
+    """C2 smoothstep ``10 s^3 - 15 s^4 + 6 s^5``, 0 before 0 and 1 after 1."""
+    s = np.clip(np.asarray(s, float), 0.0, 1.0)
     return s**3 * (10 - 15 * s + 6 * s**2)
-
-
-def _smoothstep_clipped(s) -> np.ndarray:
-    return smoothstep(np.clip(np.asarray(s, float), 0.0, 1.0))
 
 
 def put_joints(nlp: PrimitiveNLP, x0: np.ndarray, ph: PhaseStructure, C, T: float) -> None:
@@ -310,7 +306,7 @@ def joint_guess(biped: Biped, root: Side, phases, T, contacts, Q0, Q3, clearance
 
     def sole_target(ip: int, s: float) -> pin.SE3:
         a, b = ends[ip]
-        w = float(_smoothstep_clipped(s))
+        w = float(smoothstep(s))
         contact = phases[ip].contact
         if contact is Contact.AIR:
             M = interpolate(ip, w)
@@ -325,14 +321,14 @@ def joint_guess(biped: Biped, root: Side, phases, T, contacts, Q0, Q3, clearance
 
     def com_target(t: float) -> np.ndarray:
         if not flat:
-            return c0[:2] + float(_smoothstep_clipped(t / total)) * (c3[:2] - c0[:2])
+            return c0[:2] + float(smoothstep(t / total)) * (c3[:2] - c0[:2])
         done = 0.0
         for ip in flat:
             if t >= times[ip + 1]:
                 done += T[ip]
             elif t > times[ip]:
                 done += t - times[ip]
-        return c0[:2] + float(_smoothstep_clipped(done / flat_time)) * (c3[:2] - c0[:2])
+        return c0[:2] + float(smoothstep(done / flat_time)) * (c3[:2] - c0[:2])
 
     t_fit, q_fit = [], []
     q = Q0.copy()
@@ -344,7 +340,7 @@ def joint_guess(biped: Biped, root: Side, phases, T, contacts, Q0, Q3, clearance
         qs = []
         for si in s:
             t = times[ip] + si * T[ip]
-            w = float(_smoothstep_clipped(t / total))
+            w = float(smoothstep(t / total))
             q_ref = Q0 + w * (Q3 - Q0)
             q = _ik(kin, q, sole_target(ip, si), com_target(t), q_ref, lo, hi)
             qs.append(q.copy())

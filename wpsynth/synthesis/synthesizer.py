@@ -10,7 +10,6 @@ a solution (:func:`.layouts.assemble_primitive`).
 from __future__ import annotations
 
 import dataclasses
-import time
 from typing import Any
 
 import casadi as ca
@@ -46,7 +45,6 @@ class PrimitiveSynthesizer:
         self.compiled = CompiledRobot(biped, self.sym)
         self._built: dict[tuple, PrimitiveNLP] = {}
         self._solvers: dict[tuple, ca.Function] = {}
-        self.instance_time: dict[tuple, float] = {}  # seconds to create each Ipopt instance
 
     # -- structure -----------------------------------------------------------------------------
     def build(self, spec: PrimitiveSpec) -> PrimitiveNLP:
@@ -60,9 +58,7 @@ class PrimitiveSynthesizer:
         """The Ipopt instance of ``nlp`` with these options (cached)."""
         key = (nlp.key, tuple(sorted(ipopt.items())))
         if key not in self._solvers:
-            t0 = time.perf_counter()
             self._solvers[key] = create_solver(nlp, ipopt)
-            self.instance_time[key] = time.perf_counter() - t0
         return self._solvers[key]
 
     def prepare(self, spec: PrimitiveSpec, warm: bool = False) -> PrimitiveNLP:
@@ -107,10 +103,6 @@ class PrimitiveSynthesizer:
                 PhaseContact(lay.name, verts, src[list(verts)] if verts else np.zeros((0, 3)))
             )
         return out
-
-    def durations(self, spec: PrimitiveSpec) -> np.ndarray:
-        """Phase durations [s] in layout order."""
-        return phase_durations(spec)
 
     def parameters(
         self, spec: PrimitiveSpec, nlp: PrimitiveNLP, contacts: list[PhaseContact]
