@@ -692,6 +692,23 @@ def _finish(spec, biped, phases, run, postures, q_end, t_start, extras) -> IKRes
     )
 
 
+def _begin(
+    spec: PrimitiveSpec,
+    biped: Biped,
+    postures: PostureSolver | None,
+    gains: IKGains | None,
+    kinds: tuple[PrimitiveKind, ...],
+) -> tuple[IKGains, np.ndarray, np.ndarray, float]:
+    """Check the kind; the gains, the boundary postures' joints and the start time."""
+    if spec.kind not in kinds:
+        want = " or ".join(k.value for k in kinds)
+        raise ValueError(f"the IK baseline of a {want} got a {spec.kind.value}")
+    postures = postures or PostureSolver(biped)
+    f0, f1 = primitive_flags(spec)
+    Q0, Q1 = postures.posture(f0).q_joints, postures.posture(f1).q_joints
+    return gains or IKGains(), Q0, Q1, time.perf_counter()
+
+
 # -- the two primitives ---------------------------------------------------------------------------
 def step_baseline(
     spec: PrimitiveSpec,
@@ -708,13 +725,9 @@ def step_baseline(
     (the default, where the report's single quintic gives exactly the clearance); below it the
     swing height goes through an apex at the clearance (:class:`ApexQuintic`), a variant.
     """
-    if spec.kind not in (PrimitiveKind.STEP, PrimitiveKind.TRANSITION):
-        raise ValueError(f"step_baseline needs a step, got {spec.kind.value}")
-    gains = gains or IKGains()
-    postures = postures or PostureSolver(biped)
-    f0, f3 = primitive_flags(spec)
-    Q0, Q3 = postures.posture(f0).q_joints, postures.posture(f3).q_joints
-    t_start = time.perf_counter()
+    gains, Q0, Q3, t_start = _begin(
+        spec, biped, postures, gains, (PrimitiveKind.STEP, PrimitiveKind.TRANSITION)
+    )
     root, swing = spec.stance, spec.swing
     foot = biped.foot
     yc = float(sole_centre(biped, swing)[1])
@@ -799,13 +812,7 @@ def shift_baseline(
 
     ``until`` [s]: stop the integration there (a truncated primitive, for tests).
     """
-    if spec.kind is not PrimitiveKind.ZMP_SHIFT:
-        raise ValueError(f"shift_baseline needs a zmp_shift, got {spec.kind.value}")
-    gains = gains or IKGains()
-    postures = postures or PostureSolver(biped)
-    f0, f1 = primitive_flags(spec)
-    Q0, Q1 = postures.posture(f0).q_joints, postures.posture(f1).q_joints
-    t_start = time.perf_counter()
+    gains, Q0, Q1, t_start = _begin(spec, biped, postures, gains, (PrimitiveKind.ZMP_SHIFT,))
     root, front = spec.stance, spec.swing
     kin = RootedKinematics(biped, root, np.zeros(3))
     st0 = kin.evaluate(Q0, np.zeros(kin.n))

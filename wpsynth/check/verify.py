@@ -1334,15 +1334,13 @@ def verify(
     dist = float(E.com[-1, 0] - E.com[0, 0])
     mg = biped.mass * biped.gravity
     cot = mech / (mg * abs(dist)) if abs(dist) >= STANDARD.cot_min_distance else None
-    passed = all(c.passed for c in checks.values())
-    min_margin = float(min(margins))
     return VerificationReport(
-        passed=passed,
+        passed=all(c.passed for c in checks.values()),
         checks=checks,
         mechanical_energy=mech,
         positive_work=pos,
         cost_of_transport=cot,
-        min_zmp_margin=min_margin,
+        min_zmp_margin=float(min(margins)),
         dt=float(t[1] - t[0]) if n > 1 else float(dt),
         n_dense=n,
         n_stored=n_stored,

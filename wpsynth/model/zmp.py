@@ -162,23 +162,10 @@ def zmp_from_momentum_rates(
 
     Parameters
     ----------
-    mass
-        Total mass [kg].
-    com
-        (3,) CoM position, world [m].
-    dP
-        (3,) rate of linear momentum, world [N].
-    dH_origin
-        (3,) rate of angular momentum about the world origin, world axes [N m].
-    g
-        Gravity magnitude [m/s^2].
+    mass, com, dP, dH_origin, g
+        As in :func:`ground_reaction_from_momentum_rates`.
     z_floor
-        Floor height [m].
-
-    Returns
-    -------
-    Expr
-        ZMP (x, y) in world [m].
+        Floor height [m]; the result is the ZMP (x, y), world [m].
     """
     force, moment = ground_reaction_from_momentum_rates(mass, com, dP, dH_origin, g)
     return zmp_from_wrench(force, moment, z_floor)
@@ -216,15 +203,8 @@ def zmp_cart_table(
         (3,) CoM position, world [m].
     com_acc
         (2,) or (3,) CoM acceleration, world [m/s^2]; only x and y are used.
-    g
-        Gravity magnitude [m/s^2].
-    z_floor
-        Floor height [m].
-
-    Returns
-    -------
-    Expr
-        ZMP (x, y) in world [m].
+    g, z_floor
+        Gravity magnitude [m/s^2] and floor height [m]; the result is the ZMP (x, y), world [m].
     """
     s = _is_casadi(com, com_acc)
     c_x, c_y, c_z = (_comp(com, i, s) for i in range(3))
@@ -265,15 +245,8 @@ def zmp_huang(
         n x 3 link CoM (classical) accelerations, world [m/s^2].
     dH_links
         n x 3 rates of link angular momentum about the link CoM, world axes [N m].
-    g
-        Gravity magnitude [m/s^2].
-    z_floor
-        Floor height [m].
-
-    Returns
-    -------
-    Expr
-        ZMP (x, y) in world [m].
+    g, z_floor
+        Gravity magnitude [m/s^2] and floor height [m]; the result is the ZMP (x, y), world [m].
     """
     s = _is_casadi(masses, positions, accelerations, dH_links)
     if s:

@@ -149,17 +149,8 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
     ET.SubElement(vis, "global", offwidth="640", offheight="480")
     ET.SubElement(vis, "headlight", ambient="0.5 0.5 0.5", diffuse="0.5 0.5 0.5")
     asset = ET.SubElement(root, "asset")
-    ET.SubElement(
-        asset,
-        "texture",
-        name="grid",
-        type="2d",
-        builtin="checker",
-        width="256",
-        height="256",
-        rgb1="0.85 0.85 0.85",
-        rgb2="0.7 0.7 0.7",
-    )
+    grid = {"name": "grid", "type": "2d", "builtin": "checker", "width": "256", "height": "256"}
+    ET.SubElement(asset, "texture", grid, rgb1="0.85 0.85 0.85", rgb2="0.7 0.7 0.7")
     ET.SubElement(asset, "material", name="grid", texture="grid", texrepeat="10 10")
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "geom", contype="0", conaffinity="0", group="1", rgba="0.3 0.45 0.8 1")
@@ -170,19 +161,9 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
         "solref": _vec(p.solref),
         "solimp": _vec(p.solimp),
     }
-    ET.SubElement(
-        world,
-        "geom",
-        name="floor",
-        type="plane",
-        size="0 0 0.05",
-        material="grid",
-        contype="1",
-        conaffinity="1",
-        group="0",
-        rgba="1 1 1 1",
-        **contact_attrs,
-    )
+    floor = {"name": "floor", "type": "plane", "size": "0 0 0.05", "material": "grid"}
+    collides = {"contype": "1", "conaffinity": "1", "group": "0", "rgba": "1 1 1 1"}
+    ET.SubElement(world, "geom", floor | collides, **contact_attrs)
     ET.SubElement(world, "light", pos="0 0 4", dir="0 0 -1", directional="true")
     body_names = _body_names(model)
     elems: dict[int, ET.Element] = {}
