@@ -7,6 +7,18 @@ weight is (on the front foot, the rear foot, or shared evenly at ``stand``). Len
 to 0.1 mm in the string, which is what makes flags canonical per robot.
 
 Examples: ``stand[w=0.1600]``, ``ds[front=right,dx=0.1000,w=0.1600,weight=rear]``.
+
+**Moving flags** (:class:`MovingFlag`, cyclic gaits, report §4.2.1 and Fig. 4.4) name a join
+*while the robot moves*: both feet flat on the floor, one of them unloaded, the joints moving. A
+moving flag names the feet (front foot, ``dx``, track width), the cyclic gait it belongs to
+(its step length ``L`` and cycle period ``T`` = step + double-support shift) and where in the
+cycle the join lies: ``liftoff`` (the rear foot is unloaded and about to roll onto its toe; the
+weight is on the front foot) or ``touchdown`` (the front foot has just landed flat, unloaded;
+the weight is on the rear foot). Example:
+``walk[front=right,dx=0.1000,w=0.1600,L=0.2000,T=0.7400,at=liftoff]``. Its boundary state
+(joint positions, velocities, accelerations and the foot wrenches) is solved once per robot
+and gait, from the periodic cycle of that gait (:mod:`..synthesis.cycle`), and cached; every
+primitive naming the flag starts or ends in exactly that state.
 """
 
 from __future__ import annotations
@@ -20,6 +32,13 @@ import numpy as np
 from ..model.robot import Side
 
 RESOLUTION = 1e-4  # [m] lengths in flags are rounded to this
+
+
+class Join(str, Enum):
+    """Where in a gait cycle a moving flag lies."""
+
+    LIFTOFF = "liftoff"  # the rear foot unloaded, about to lift; weight on the front foot
+    TOUCHDOWN = "touchdown"  # the front foot just landed, unloaded; weight on the rear foot
 
 
 class Weight(str, Enum):
@@ -103,3 +122,95 @@ class PostureFlag:
     def canonical(self) -> PostureFlag:
         """The same flag with lengths rounded as in its string form."""
         return PostureFlag.parse(str(self))
+
+
+@dataclass(frozen=True)
+class MovingFlag:
+    """A join of a cyclic gait while the robot moves (module docstring).
+
+    Attributes
+    ----------
+    track_width: Lateral distance between the two sole frame origins [m].
+    front: The foot ahead.
+    dx: Forward distance of the front sole frame ahead of the rear one [m] (``L / 2``).
+    step_length: The gait's step length ``L`` [m] (displacement of a swing sole).
+    period: The gait's cycle period ``T`` [s] (one step and the shift after it).
+    at: Where in the cycle the join lies.
+    """
+
+    track_width: float
+    front: Side
+    dx: float
+    step_length: float
+    period: float
+    at: Join
+
+    def __post_init__(self) -> None:
+        for name in ("track_width", "dx", "step_length", "period"):
+            val = getattr(self, name)
+            if not np.isfinite(val) or val < 0.5 * RESOLUTION:
+                raise ValueError(f"{name} must be finite and >= {RESOLUTION}, got {val}")
+
+    @property
+    def is_stand(self) -> bool:
+        """A moving flag is never a standing posture."""
+        return False
+
+    @property
+    def weight(self) -> Weight:
+        """Where the weight rests at the join."""
+        return Weight.FRONT if self.at is Join.LIFTOFF else Weight.REAR
+
+    @property
+    def loaded_side(self) -> Side:
+        """The foot carrying the whole weight."""
+        return self.front if self.at is Join.LIFTOFF else self.front.other
+
+    @property
+    def gait(self) -> str:
+        """The gait's name, e.g. ``L0.2000/T0.7400``."""
+        return f"L{self.step_length:.4f}/T{self.period:.4f}"
+
+    def __str__(self) -> str:
+        return (
+            f"walk[front={self.front.value},dx={self.dx:.4f},w={self.track_width:.4f},"
+            f"L={self.step_length:.4f},T={self.period:.4f},at={self.at.value}]"
+        )
+
+    @classmethod
+    def parse(cls, text: str) -> MovingFlag:
+        """Inverse of ``str()``."""
+        m = re.fullmatch(
+            r"walk\[front=(left|right),dx=([0-9.]+),w=([0-9.]+),L=([0-9.]+),T=([0-9.]+),"
+            r"at=(liftoff|touchdown)\]",
+            text,
+        )
+        if not m:
+            raise ValueError(f"not a moving flag: {text!r}")
+        return cls(
+            track_width=float(m.group(3)),
+            front=Side(m.group(1)),
+            dx=float(m.group(2)),
+            step_length=float(m.group(4)),
+            period=float(m.group(5)),
+            at=Join(m.group(6)),
+        )
+
+    def canonical(self) -> MovingFlag:
+        """The same flag with numbers rounded as in its string form."""
+        return MovingFlag.parse(str(self))
+
+
+Flag = PostureFlag | MovingFlag
+
+
+def parse_flag(text: str) -> Flag:
+    """A static (``stand[``, ``ds[``) or moving (``walk[``) flag from its string."""
+    if text.startswith("walk["):
+        return MovingFlag.parse(text)
+    return PostureFlag.parse(text)
+
+
+def is_moving(flag: str | Flag) -> bool:
+    """Whether ``flag`` names a moving join."""
+    return isinstance(flag, MovingFlag) or (isinstance(flag, str) and flag.startswith("walk["))

@@ -15,16 +15,16 @@ import numpy as np
 
 from ..model.robot import Biped
 from ..model.trajectory import PiecewiseBezier
-from .flags import PostureFlag
+from .flags import Flag, PostureFlag, parse_flag
 from .primitive import PhaseContact, Primitive
 
 _SIDE_WORDS = {"left": "right", "right": "left"}
 
 
-def mirror_flag(flag: PostureFlag | str) -> PostureFlag:
-    """The flag of the mirrored posture (front foot swapped; stand is its own mirror)."""
-    f = PostureFlag.parse(flag) if isinstance(flag, str) else flag
-    if f.front is None:
+def mirror_flag(flag: Flag | str) -> Flag:
+    """The flag of the mirrored posture or join (front foot swapped; stand is its own mirror)."""
+    f = parse_flag(flag) if isinstance(flag, str) else flag
+    if isinstance(f, PostureFlag) and f.front is None:
         return f
     return replace(f, front=f.front.other)
 

@@ -32,6 +32,9 @@ class PrimitiveKind(str, Enum):
     TRANSITION = "transition"
     START = "start"
     STOP = "stop"
+    #: the periodic step + double-support shift that defines a cyclic gait (solved once per
+    #: gait, never stored: it is stored as its step and its ZMP shift)
+    CYCLE = "cycle"
 
     def __str__(self) -> str:
         return self.value

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Side
 from ..model.trajectory import PiecewiseBezier, bernstein_matrix
-from ..motion.flags import PostureFlag, Weight
+from ..motion.flags import Flag, Join, MovingFlag, PostureFlag, Weight
 from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind
 from .spec import PrimitiveSpec
 
@@ -60,10 +60,11 @@ class PhaseLayout:
     root_zero_end: bool = False
     other_half_start: bool = False  # `stand`: each foot carries half the weight, centred
     other_half_end: bool = False
+    root_zero_start: bool = False  # the root foot unloaded at the start (it has just landed)
 
     def root_share(self, s: np.ndarray) -> np.ndarray:
         """Fraction of the weight on the root foot along the phase (for the initial guess)."""
-        a = 0.5 if self.other_half_start else 1.0
+        a = 0.5 if self.other_half_start else 0.0 if self.root_zero_start else 1.0
         b = 0.0 if self.root_zero_end else 0.5 if self.other_half_end else 1.0
         if self.contact is not Contact.FLAT:
             a = b = 1.0
@@ -95,7 +96,50 @@ LAYOUTS: dict[PrimitiveKind, tuple[PhaseLayout, ...]] = {
 }
 
 
-def primitive_flags(spec: PrimitiveSpec) -> tuple[PostureFlag, PostureFlag]:
+# moving gaits (cyclic, report §4.2.1): the step, then the double-support shift that moves the
+# weight onto the front foot and ends with the root (rear) foot unloaded, ready to lift off
+_SHIFT_TO_FRONT = PhaseLayout("shift", Contact.FLAT, other_zero_start=True, root_zero_end=True)
+_CYCLE_LAYOUT = (*_STEP_LAYOUT, _SHIFT_TO_FRONT)
+_STAND_TO_ROOT = PhaseLayout(
+    "stand_shift", Contact.FLAT, other_half_start=True, other_zero_end=True
+)
+_ROOT_TO_STAND = PhaseLayout(
+    "stand_shift", Contact.FLAT, other_zero_start=True, other_half_end=True
+)
+MOVING_LAYOUTS: dict[PrimitiveKind, tuple[PhaseLayout, ...]] = {
+    PrimitiveKind.CYCLE: _CYCLE_LAYOUT,
+    PrimitiveKind.STEP: _STEP_LAYOUT,
+    PrimitiveKind.ZMP_SHIFT: (_SHIFT_TO_FRONT,),
+    PrimitiveKind.TRANSITION: _CYCLE_LAYOUT,
+    PrimitiveKind.START: (_STAND_TO_ROOT, *_CYCLE_LAYOUT),
+    PrimitiveKind.STOP: (*_STEP_LAYOUT, _ROOT_TO_STAND),
+}
+# a stop from a touch-down: the root is the front foot that has just landed unloaded; the weight
+# moves onto it, then the rear foot steps beside it and the weight is centred
+_STOP_FROM_TOUCHDOWN = (
+    PhaseLayout("shift", Contact.FLAT, root_zero_start=True, other_zero_end=True),
+    *_STEP_LAYOUT,
+    _ROOT_TO_STAND,
+)
+
+
+def layout_of(spec: PrimitiveSpec) -> tuple[PhaseLayout, ...]:
+    """The phases of ``spec``'s primitive."""
+    if not spec.moving:
+        return LAYOUTS[spec.kind]
+    if spec.kind is PrimitiveKind.STOP and spec.join is Join.TOUCHDOWN:
+        return _STOP_FROM_TOUCHDOWN
+    return MOVING_LAYOUTS[spec.kind]
+
+
+def moving_flag(spec: PrimitiveSpec, front: Side, step_length: float, at: Join) -> MovingFlag:
+    """The moving flag of ``spec``'s gait of ``step_length`` (its cycle period) at ``at``."""
+    return MovingFlag(
+        spec.track_width, front, step_length / 2.0, step_length, spec.period, at
+    ).canonical()
+
+
+def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     """Start and end flags of a primitive.
 
     Step (and transition L1 -> L2): from the stance foot L1/2 ahead carrying the weight to the
@@ -104,6 +148,8 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[PostureFlag, PostureFlag]:
     """
     w = spec.track_width
     half = spec.step_length / 2.0
+    if spec.moving:
+        return _moving_flags(spec)
     if spec.kind is PrimitiveKind.START:
         return PostureFlag(w), PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR)
     if spec.kind is PrimitiveKind.STOP:
@@ -119,9 +165,32 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[PostureFlag, PostureFlag]:
     return start.canonical(), end.canonical()
 
 
+def _moving_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
+    """Flags of the moving kinds (see :mod:`..motion.flags`): a cycle goes from the lift-off
+    join with the stance foot in front to the mirrored one; its step ends at the touch-down of
+    the swing foot, its shift (``swing`` = the front foot) starts there.
+    """
+    L0, L1 = spec.step_length, spec.to_length
+    st, sw = spec.stance, spec.swing
+    lift, down = Join.LIFTOFF, Join.TOUCHDOWN
+    k = spec.kind
+    if k in (PrimitiveKind.CYCLE, PrimitiveKind.TRANSITION):
+        return moving_flag(spec, st, L0, lift), moving_flag(spec, sw, L1, lift)
+    if k is PrimitiveKind.STEP:
+        return moving_flag(spec, st, L0, lift), moving_flag(spec, sw, L0, down)
+    if k is PrimitiveKind.ZMP_SHIFT:
+        return moving_flag(spec, sw, L0, down), moving_flag(spec, sw, L0, lift)
+    stand = PostureFlag(spec.track_width).canonical()
+    if k is PrimitiveKind.START:
+        return stand, moving_flag(spec, sw, L0, lift)
+    # a stop: from lift-off the root (stance) is the front foot; from a touch-down too (it has
+    # just landed) and the rear foot steps beside it
+    return moving_flag(spec, st, L0, spec.join or lift), stand
+
+
 def sample_kinds(spec: PrimitiveSpec) -> list[tuple[Side, int]]:
     """The compiled per-sample functions ``(root, k)`` that ``spec``'s NLP needs."""
-    return [(spec.stance, len(CONTACT_VERTICES[lay.contact])) for lay in LAYOUTS[spec.kind]]
+    return [(spec.stance, len(CONTACT_VERTICES[lay.contact])) for lay in layout_of(spec)]
 
 
 class PhaseStructure:
@@ -136,12 +205,17 @@ class PhaseStructure:
         samples: int,
         prev: Contact | None,
         nxt: Contact | None,
+        first: bool | None = None,
     ):
-        first, last = prev is None, nxt is None
+        # prev / nxt None: the phase starts / ends at a pinned boundary state (a posture or a
+        # moving flag's state); ``first``: the phase owns its start sample (the first phase; a
+        # cycle's first phase has the cyclic predecessor ``prev`` and still owns it)
+        first = prev is None if first is None else first
+        last = nxt is None
         c = layout.contact
         # the contact at the phase start is already held (C2 continuity with a posture or with
         # a phase holding the same foot flat), or held at the previous phase's last sample
-        pinned_start = first or (prev is Contact.FLAT and c is Contact.TOE)
+        pinned_start = prev is None or (prev is Contact.FLAT and c is Contact.TOE)
         touchdown_before = prev is Contact.AIR or (prev is Contact.HEEL and c is Contact.FLAT)
         # a heel edge followed by a flat sole is held at its end by the flat phase
         pinned_end = last or (c is Contact.HEEL and nxt is Contact.FLAT)

@@ -58,9 +58,16 @@ from ..errors import SynthesisFailed
 from ..model.robot import Biped, Side
 from ..model.support import convex_hull
 from ..model.trajectory import derivative_coefficients
-from ..motion.primitive import PhaseContact, pyramid_edges
+from ..motion.primitive import PhaseContact, PrimitiveKind, pyramid_edges
 from .compiled import N_HALFSPACES, CompiledRobot, SampleLayout
-from .layouts import CONTACT_ROWS, CONTACT_VERTICES, LAYOUTS, Contact, PhaseStructure, sample_kinds
+from .layouts import (
+    CONTACT_ROWS,
+    CONTACT_VERTICES,
+    Contact,
+    PhaseStructure,
+    layout_of,
+    sample_kinds,
+)
 from .spec import PrimitiveSpec, Weights
 
 TORQUE_FRACTION = 0.98
@@ -102,13 +109,13 @@ OBJECTIVE_TERMS = (
 
 def phase_durations(spec: PrimitiveSpec) -> np.ndarray:
     """Phase durations [s] in layout order."""
-    return np.array([spec.phases[lay.name].duration for lay in LAYOUTS[spec.kind]])
+    return np.array([spec.phases[lay.name].duration for lay in layout_of(spec)])
 
 
 def structure_key(spec: PrimitiveSpec) -> tuple:
     """What the NLP structure depends on: layout, stance, and per phase degree and samples."""
-    layout = LAYOUTS[spec.kind]
-    return (layout, spec.stance) + tuple(
+    layout = layout_of(spec)
+    return (layout, spec.stance, spec.kind is PrimitiveKind.CYCLE) + tuple(
         (spec.phases[p.name].degree, spec.phases[p.name].samples) for p in layout
     )
 
@@ -247,6 +254,8 @@ def _phase_variables(v: _Variables, biped: Biped, ph: PhaseStructure) -> dict[st
     hi_r = np.full((16, N), np.inf)
     if ph.layout.root_zero_end:
         hi_r[:, N - 1] = 0.0  # the whole weight on the other foot at the end
+    if ph.layout.root_zero_start:
+        hi_r[:, 0] = 0.0  # the root has just landed: the whole weight on the other foot
     c["Lroot"] = v.add(f"Lroot_{ph.name}", (16, N), 0.0, hi_r)
     if k:
         lo_f = np.zeros((d + 1, 4 * k))
@@ -303,6 +312,35 @@ def _continuity(lin: _LinearRows, phases, cols, durations) -> None:
             - db * (db - 1) * (Cb[2, :] - 2 * Cb[1, :] + Cb[0, :]) * Ta**2,
             0, 0, "cont2",
         )  # fmt: skip
+
+
+def _periodicity(lin: _LinearRows, phases, cols, durations, biped: Biped) -> None:
+    """A cycle ends in the mirror image of its start: position, velocity and acceleration of
+    the joints at the end = the mirror map (joint permutation and signs) of those at the start.
+    """
+    perm, signs = biped.mirror_permutation, biped.mirror_signs
+    C0, C1 = lin.X(cols[0]["Cq"]), lin.X(cols[-1]["Cq"])
+    d0, d1 = phases[0].degree, phases[-1].degree
+    T0, T1 = durations[0], durations[-1]
+    M = np.zeros((biped.n_joints, biped.n_joints))
+    M[np.arange(biped.n_joints), perm] = signs  # (M q)_i = signs_i q_perm_i
+    Md = ca.DM(M)
+
+    def start(r: int) -> ca.SX:
+        return C0[r, :].T
+
+    end = [
+        C1[d1, :].T,
+        C1[d1, :].T - C1[d1 - 1, :].T,
+        C1[d1, :].T - 2 * C1[d1 - 1, :].T + C1[d1 - 2, :].T,
+    ]
+    beg = [start(0), start(1) - start(0), start(2) - 2 * start(1) + start(0)]
+    lin.add(end[0] - ca.mtimes(Md, beg[0]), 0, 0, "periodic0")
+    lin.add(d1 * end[1] * T0 - d0 * ca.mtimes(Md, beg[1]) * T1, 0, 0, "periodic1")
+    lin.add(
+        d1 * (d1 - 1) * end[2] * T0**2 - d0 * (d0 - 1) * ca.mtimes(Md, beg[2]) * T1**2,
+        0, 0, "periodic2",
+    )  # fmt: skip
 
 
 # ---------------------------------------------------------------------------------------------
@@ -570,15 +608,17 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
     lacks them).
     """
     t0 = time.perf_counter()
-    layout = LAYOUTS[spec.kind]
+    layout = layout_of(spec)
     P = len(layout)
+    cyclic = spec.kind is PrimitiveKind.CYCLE  # the end is the mirror image of the start
     phases = tuple(
         PhaseStructure(
             lay,
             spec.phases[lay.name].degree,
             spec.phases[lay.name].samples,
-            layout[i - 1].contact if i > 0 else None,
-            layout[i + 1].contact if i + 1 < P else None,
+            layout[i - 1].contact if i > 0 or cyclic else None,
+            layout[(i + 1) % P].contact if i + 1 < P or cyclic else None,
+            first=i == 0,
         )
         for i, lay in enumerate(layout)
     )
@@ -603,6 +643,8 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
         if ph.n_other:
             _force_lifting(lin, ph, c, biped)
     _continuity(lin, phases, cols, [lin.p[ip] for ip in range(P)])
+    if cyclic:
+        _periodicity(lin, phases, cols, [lin.p[ip] for ip in range(P)], biped)
     g_lin = ca.vertcat(*lin.rows)
     lin_fun = ca.Function("linear_constraints", [lin.x, lin.p], [g_lin], ["x", "p"], ["g"])
     lin_jac_fun = ca.Function(

@@ -10,7 +10,6 @@ import casadi as ca
 import numpy as np
 
 from .nlp import PrimitiveNLP
-from .postures import Posture
 from .spec import PrimitiveSpec
 
 DEFAULT_IPOPT = {
@@ -77,20 +76,57 @@ def create_solver(nlp: PrimitiveNLP, ipopt: dict[str, Any]) -> ca.Function:
     return ca.nlpsol("primitive", "ipopt", nlp.problem, opts)
 
 
-def variable_bounds(nlp: PrimitiveNLP, Q0: Posture, Q3: Posture) -> tuple[np.ndarray, np.ndarray]:
-    """``nlp``'s bounds with the boundary postures: the first/last three coefficients of every
-    joint (position, zero velocity and acceleration) fixed.
+@dataclass(frozen=True)
+class BoundaryState:
+    """The joint state a primitive starts or ends in: a static posture (zero velocity and
+    acceleration) or a moving flag's state; ``q_joints`` is also what the contact points of the
+    other foot are computed from.
+    """
+
+    q_joints: np.ndarray
+    v_joints: np.ndarray
+    a_joints: np.ndarray
+
+    @classmethod
+    def at_rest(cls, q: np.ndarray) -> BoundaryState:
+        """A static posture."""
+        q = np.asarray(q, float)
+        return cls(q, np.zeros_like(q), np.zeros_like(q))
+
+
+def boundary_rows(state: BoundaryState, degree: int, T: float, at_end: bool) -> np.ndarray:
+    """The three Bezier coefficient rows (3 x n) of a phase of ``degree`` and duration ``T``
+    that give ``state`` at its start (``c0 = q``, ``c1 = q + v T/d``,
+    ``c2 = q + 2 v T/d + a T^2/(d(d-1))``) or, ``at_end``, at its end (rows ``d-2 .. d``).
+    """
+    d = degree
+    q, v, a = state.q_joints, state.v_joints, state.a_joints
+    h1, h2 = T / d, T**2 / (d * (d - 1))
+    if at_end:
+        return np.vstack([q - 2 * v * h1 + a * h2, q - v * h1, q])
+    return np.vstack([q, q + v * h1, q + 2 * v * h1 + a * h2])
+
+
+def variable_bounds(
+    nlp: PrimitiveNLP,
+    start: BoundaryState | None,
+    end: BoundaryState | None,
+    durations: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``nlp``'s bounds with the boundary states: the first / last three coefficients of every
+    joint fixed (None: free, as at both ends of a cycle).
     """
     lbx, ubx = nlp.lbx.copy(), nlp.ubx.copy()
-    first, last = nlp.phases[0], nlp.phases[-1]
-    a, _ = nlp.index[f"Cq_{first.name}"]
-    for j, q in enumerate(Q0.q_joints):
-        col = a + j * (first.degree + 1)
-        lbx[col : col + 3] = ubx[col : col + 3] = q
-    a, _ = nlp.index[f"Cq_{last.name}"]
-    for j, q in enumerate(Q3.q_joints):
-        col = a + j * (last.degree + 1) + last.degree - 2
-        lbx[col : col + 3] = ubx[col : col + 3] = q
+    for state, ip, at_end in ((start, 0, False), (end, len(nlp.phases) - 1, True)):
+        if state is None:
+            continue
+        ph = nlp.phases[ip]
+        rows = boundary_rows(state, ph.degree, float(durations[ip]), at_end)
+        a, _ = nlp.index[f"Cq_{ph.name}"]
+        first_row = ph.degree - 2 if at_end else 0
+        for j in range(rows.shape[1]):
+            col = a + j * (ph.degree + 1) + first_row
+            lbx[col : col + 3] = ubx[col : col + 3] = rows[:, j]
     return lbx, ubx
 
 

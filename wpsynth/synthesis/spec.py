@@ -27,13 +27,14 @@ from __future__ import annotations
 
 import hashlib
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from ..errors import SpecError
 from ..model.fields import integer, number
 from ..model.robot import Side
+from ..motion.flags import Join
 from ..motion.primitive import PrimitiveKind
 
 MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase chain
@@ -53,6 +54,16 @@ PHASES_OF = {
     PrimitiveKind.ZMP_SHIFT: SHIFT_PHASES,
     PrimitiveKind.START: SHIFT_PHASES + STEP_PHASES,
     PrimitiveKind.STOP: STEP_PHASES + SHIFT_PHASES,
+}
+#: the cycle of a moving gait: a step and the double-support shift after it
+CYCLE_PHASES = STEP_PHASES + SHIFT_PHASES
+#: phases of the moving kinds (the cycle's four, and ``stand_shift`` for start and stop); the
+#: stored step and ZMP shift of a gait are the two parts of its solved cycle
+MOVING_PHASES_OF = {
+    PrimitiveKind.CYCLE: CYCLE_PHASES,
+    PrimitiveKind.TRANSITION: CYCLE_PHASES,
+    PrimitiveKind.START: ("stand_shift",) + CYCLE_PHASES,
+    PrimitiveKind.STOP: CYCLE_PHASES + ("stand_shift",),
 }
 
 
@@ -120,10 +131,23 @@ class PrimitiveSpec:
     ipopt: dict[str, Any] = field(default_factory=dict)
     kind: PrimitiveKind = PrimitiveKind.STEP
     end_step_length: float | None = None
+    moving: bool = False
+    join: Join | None = None
+
+    @property
+    def period(self) -> float:
+        """Cycle period of the moving gait(s) this spec joins [s]: its cycle phases' durations."""
+        return float(sum(self.phases[n].duration for n in CYCLE_PHASES))
 
     @property
     def name(self) -> str:
-        """Default primitive name, e.g. ``step_left_L0.200``."""
+        """Default primitive name, e.g. ``step_left_L0.200``; moving kinds start with ``walk_``."""
+        if self.moving:
+            static = replace(self, moving=False, join=None)
+            if self.kind is PrimitiveKind.CYCLE:
+                return f"cycle_{self.swing.value}_L{self.step_length:.3f}"
+            tail = "_from_touchdown" if self.join is Join.TOUCHDOWN else ""
+            return f"walk_{static.name}{tail}"
         if self.kind is PrimitiveKind.ZMP_SHIFT:
             return f"zmp_shift_to_{self.swing.value}_L{self.step_length:.3f}"
         if self.kind in (PrimitiveKind.START, PrimitiveKind.STOP):
@@ -156,9 +180,35 @@ class PrimitiveSpec:
 
     def with_changes(self, **changes: Any) -> PrimitiveSpec:
         """A copy with fields replaced (used for perturbed re-solves)."""
-        from dataclasses import replace
-
         return replace(self, **changes)
+
+    def phase_names(self) -> tuple[str, ...]:
+        """The phases of this spec's primitive, in order."""
+        if not self.moving:
+            return PHASES_OF[self.kind]
+        if self.kind is PrimitiveKind.STOP and self.join is Join.TOUCHDOWN:
+            return SHIFT_PHASES + STEP_PHASES + ("stand_shift",)
+        if self.kind is PrimitiveKind.STOP:
+            return STEP_PHASES + ("stand_shift",)
+        return MOVING_PHASES_OF[self.kind]
+
+    def cycle_spec(self, step_length: float | None = None) -> PrimitiveSpec:
+        """The cycle of the moving gait of ``step_length`` (default: this spec's) with this
+        spec's cycle phases, robot, track width, clearance, margin, weights and options; its
+        solution defines the gait's moving flags.
+        """
+        L = self.step_length if step_length is None else step_length
+        text = cycle_text(self, L)
+        return replace(
+            self,
+            text=text,
+            kind=PrimitiveKind.CYCLE,
+            step_length=L,
+            end_step_length=None,
+            join=None,
+            moving=True,
+            phases={n: self.phases[n] for n in CYCLE_PHASES},
+        )
 
 
 def load_spec(path: str | Path) -> PrimitiveSpec:
@@ -183,7 +233,29 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
     if kind not in kinds:
         raise SpecError(path, "kind", f"unknown kind {kind!r} (allowed: {', '.join(kinds)})")
     kind = PrimitiveKind(kind)
-    if kind not in PHASES_OF:
+    moving = data.get("moving", kind is PrimitiveKind.CYCLE)
+    if not isinstance(moving, bool):
+        raise SpecError(path, "moving", f"expected true or false, got {moving!r}")
+    if kind is PrimitiveKind.CYCLE and not moving:
+        raise SpecError(path, "moving", "a cycle is always moving")
+    if moving and kind not in MOVING_PHASES_OF:
+        raise SpecError(
+            path,
+            "moving",
+            f"a moving {kind.value} is the part of a solved cycle: give kind = 'cycle' "
+            f"(moving kinds: {', '.join(k.value for k in MOVING_PHASES_OF)})",
+        )
+    join = None
+    if "join" in data:
+        if not (moving and kind is PrimitiveKind.STOP):
+            raise SpecError(path, "join", "only a moving stop names the join it starts from")
+        if data["join"] not in [j.value for j in Join]:
+            got = data["join"]
+            raise SpecError(path, "join", f"expected 'liftoff' or 'touchdown', got {got!r}")
+        join = Join(data["join"])
+    elif moving and kind is PrimitiveKind.STOP:
+        join = Join.LIFTOFF
+    if not moving and kind not in PHASES_OF:
         raise SpecError(
             path,
             "kind",
@@ -205,6 +277,8 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
         "weights",
         "ipopt",
         "name",
+        "moving",
+        "join",
     }
     for key in data:
         if key not in allowed:
@@ -249,13 +323,17 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
     track = number(path, "track_width", data.get("track_width"), 0.0, 1.0, lo_open=True)
     clearance = number(path, "clearance", data.get("clearance", 0.03), 0.0, 0.5, lo_open=True)
     margin = number(path, "zmp_margin", data.get("zmp_margin", 0.01), 0.0, 0.2)
-    names = PHASES_OF[kind]
+    probe = PrimitiveSpec(path, "", robot_path, Side.LEFT, 1.0, 1.0, 0.0, 0.0, {}, kind=kind,
+                          moving=moving, join=join)  # fmt: skip
+    names = CYCLE_PHASES + ("stand_shift",) * (kind in _STANDING) if moving else PHASES_OF[kind]
+    names = tuple(dict.fromkeys(names + probe.phase_names()))
     ph = data.get("phases")
     if not isinstance(ph, dict):
         raise SpecError(path, "phases", f"missing table with {', '.join(names)}")
     phases: dict[str, PhaseSpec] = {}
-    min_degree = MIN_DEGREE + 1 if kind is PrimitiveKind.ZMP_SHIFT else MIN_DEGREE
     for name in names:
+        shift = name in ("shift", "stand_shift") or kind is PrimitiveKind.ZMP_SHIFT
+        min_degree = MIN_DEGREE + 1 if shift and not moving else MIN_DEGREE
         t = ph.get(name)
         if not isinstance(t, dict):
             raise SpecError(path, f"phases.{name}", "missing table (duration, degree, samples)")
@@ -287,6 +365,8 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
         # None except for transitions: then with_changes(step_length=L) changes both ends
         end_step_length=end_length if kind is PrimitiveKind.TRANSITION else None,
         kind=kind,
+        moving=moving,
+        join=join,
         track_width=track,
         clearance=clearance,
         zmp_margin=margin,
@@ -294,3 +374,44 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
         weights=weights,
         ipopt=dict(ipopt),
     )
+
+
+_STANDING = (PrimitiveKind.START, PrimitiveKind.STOP)
+
+
+def _phase_lines(name: str, ph: PhaseSpec) -> str:
+    return (
+        f"[phases.{name}]\nduration = {ph.duration!r}\ndegree = {ph.degree}\n"
+        f"samples = {ph.samples}\n"
+    )
+
+
+def cycle_text(spec: PrimitiveSpec, step_length: float) -> str:
+    """The TOML text of the cycle of ``spec``'s moving gait of ``step_length`` (what its hash,
+    and so its cached boundary states, depend on).
+    """
+    w = spec.weights
+    lines = [
+        "# the cycle of a moving gait (generated)",
+        'kind = "cycle"',
+        f'robot = "{spec.robot_path.name}"',
+        f'swing = "{spec.swing.value}"',
+        f"step_length = {step_length!r}",
+        f"track_width = {spec.track_width!r}",
+        f"clearance = {spec.clearance!r}",
+        f"zmp_margin = {spec.zmp_margin!r}",
+        "",
+        *(_phase_lines(n, spec.phases[n]) for n in CYCLE_PHASES),
+        "[weights]",
+        f"power = {w.power!r}",
+        f"acceleration = {w.acceleration!r}",
+        f"force = {w.force!r}",
+        "",
+        "[ipopt]",
+        *(
+            f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"'
+            for k, v in sorted(spec.ipopt.items())
+        ),  # fmt: skip
+        "",
+    ]
+    return "\n".join(lines)

@@ -18,10 +18,18 @@ import pinocchio as pin
 
 from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
-from ..motion.primitive import PhaseContact, Primitive, pyramid_edges, rooted_base_state
+from ..motion.flags import Flag, MovingFlag, PostureFlag, Weight
+from ..motion.primitive import (
+    PhaseContact,
+    Primitive,
+    PrimitiveKind,
+    pyramid_edges,
+    rooted_base_state,
+)
 from . import guess
 from .compiled import CompiledRobot
-from .layouts import CONTACT_VERTICES, LAYOUTS, Contact, assemble_primitive, primitive_flags
+from .cycle import moving_state
+from .layouts import CONTACT_VERTICES, Contact, assemble_primitive, layout_of, primitive_flags
 from .nlp import (
     PrimitiveNLP,
     build_nlp,
@@ -30,8 +38,15 @@ from .nlp import (
     phase_durations,
     structure_key,
 )
-from .postures import Posture, PostureSolver
-from .solve import SolveResult, create_solver, ipopt_options, run, variable_bounds
+from .postures import PostureSolver
+from .solve import (
+    BoundaryState,
+    SolveResult,
+    create_solver,
+    ipopt_options,
+    run,
+    variable_bounds,
+)
 from .spec import PrimitiveSpec
 
 
@@ -70,10 +85,23 @@ class PrimitiveSynthesizer:
         return nlp
 
     # -- numbers of a spec ---------------------------------------------------------------------
-    def boundary(self, spec: PrimitiveSpec) -> tuple[Posture, Posture]:
-        """Cached boundary postures Q0 and Q3 of ``spec``."""
-        f0, f3 = primitive_flags(spec)
-        return self.postures.posture(f0), self.postures.posture(f3)
+    def boundary(self, spec: PrimitiveSpec) -> tuple[BoundaryState, BoundaryState]:
+        """Boundary states Q0 and Q3 of ``spec``: cached static postures at rest, or cached
+        moving-flag states (:mod:`.cycle`). A cycle's ends are free: its Q0 and Q3 are then the
+        static postures with the same feet (what the initial guess and the contact points
+        start from).
+        """
+        if spec.kind is PrimitiveKind.CYCLE:
+            f0 = PostureFlag(spec.track_width, spec.stance, spec.step_length / 2, Weight.FRONT)
+            q0 = self.postures.posture(f0.canonical()).q_joints
+            return BoundaryState.at_rest(q0), BoundaryState.at_rest(self.biped.mirror_joints(q0))
+        return tuple(self.state(f, spec) for f in primitive_flags(spec))
+
+    def state(self, flag: Flag, spec: PrimitiveSpec) -> BoundaryState:
+        """The boundary state of ``flag`` (``spec`` names the gait discretisation)."""
+        if isinstance(flag, MovingFlag):
+            return moving_state(self.biped, spec, flag)
+        return BoundaryState.at_rest(self.postures.posture(flag).q_joints)
 
     def _other_corner_points(self, q_joints: np.ndarray, stance: Side) -> np.ndarray:
         b = self.biped
@@ -86,7 +114,9 @@ class PrimitiveSynthesizer:
             [oMs.act(np.array([v[0], v[1], 0.0])) for v in b.foot.vertices(stance.other)]
         )
 
-    def contacts(self, spec: PrimitiveSpec, Q0: Posture, Q3: Posture) -> list[PhaseContact]:
+    def contacts(
+        self, spec: PrimitiveSpec, Q0: BoundaryState, Q3: BoundaryState
+    ) -> list[PhaseContact]:
         """Per-phase contact description: where the other foot's contact vertices are.
 
         A toe edge (or a flat sole) is where the foot stood at the start; a heel edge is where
@@ -95,7 +125,7 @@ class PrimitiveSynthesizer:
         c0 = self._other_corner_points(Q0.q_joints, spec.stance)
         c3 = self._other_corner_points(Q3.q_joints, spec.stance)
         out = []
-        for ip, lay in enumerate(LAYOUTS[spec.kind]):
+        for ip, lay in enumerate(layout_of(spec)):
             verts = CONTACT_VERTICES[lay.contact]
             landed = lay.contact is Contact.HEEL or (lay.contact is Contact.FLAT and ip > 0)
             src = c3 if landed else c0
@@ -112,7 +142,7 @@ class PrimitiveSynthesizer:
 
     # -- starting points -----------------------------------------------------------------------
     def initial_guess(
-        self, spec: PrimitiveSpec, nlp: PrimitiveNLP, Q0: Posture, Q3: Posture
+        self, spec: PrimitiveSpec, nlp: PrimitiveNLP, Q0: BoundaryState, Q3: BoundaryState
     ) -> np.ndarray:
         """The default primal guess (:func:`.guess.initial_guess`)."""
         return guess.initial_guess(nlp, self.biped, spec, Q0, Q3)
@@ -153,7 +183,11 @@ class PrimitiveSynthesizer:
         solver = self.solver(nlp, ipopt_options(spec, warm))
         contacts = self.contacts(spec, Q0, Q3)
         p, lbg, ubg = self.parameters(spec, nlp, contacts)
-        lbx, ubx = variable_bounds(nlp, Q0, Q3)
+        durations = phase_durations(spec)
+        if spec.kind is PrimitiveKind.CYCLE:  # free ends, tied by the periodicity rows
+            lbx, ubx = variable_bounds(nlp, None, None, durations)
+        else:
+            lbx, ubx = variable_bounds(nlp, Q0, Q3, durations)
         duals = {}
         if isinstance(warm_start, SolveResult):
             duals = {"lam_x0": warm_start.extras["lam_x"], "lam_g0": warm_start.extras["lam_g"]}

@@ -1,0 +1,247 @@
+"""Cyclic gaits: the periodic cycle of a step length and the moving flags it defines.
+
+Report §4.2.1 and Fig. 4.4 name *cyclic gaits*, one per step length, joined by *transition
+primitives*; static postures are "typically" the boundaries, not necessarily. wpsynth's moving
+family follows it:
+
+* **The cycle** (:attr:`PrimitiveKind.CYCLE`) of a gait of step length ``L`` is one NLP over a
+  step (pre-swing, swing, post-swing) and the double-support shift after it, the same
+  constraints and objective as every primitive, whose start is free and whose end is the mirror
+  image of its start: joint positions, velocities and accelerations at the end = the robot's
+  mirror map of those at the start (linear rows ``periodic0..2``). The stance foot is the root
+  throughout; at the start it carries the whole weight and the rear foot is flat and unloaded
+  (it is about to lift off); at the end the mirror holds, so the new front foot carries the
+  weight and the root foot is unloaded. The other foot is held flat at the last sample, so the
+  feet are where the flag says at both ends (exactly at the end, through the mirror at the
+  start).
+* **Its joins** are two moving flags per side (:class:`~..motion.flags.MovingFlag`):
+  ``liftoff`` at the start (and, mirrored, at the end) and ``touchdown`` where the step ends
+  and the shift begins. Their boundary state is read off the solved cycle's coefficients; the
+  cycle is then split into its stored step and its stored ZMP shift, whose boundary rows are
+  rewritten from those states (a change at the level of Ipopt's linear-constraint tolerance,
+  ~1e-10 rad), so that every primitive naming a flag starts or ends in exactly its state.
+* **The split of the ground wrench** at every moving join is exact by construction: the
+  unloaded foot's edge weights are fixed to zero there, so the loaded foot carries the whole
+  ground wrench, which the joint state alone determines.
+* **Cache.** The states of a gait are a function of (robot, cycle spec): the solved, verified
+  cycle is stored once, as exact float64, under
+  ``$WPSYNTH_CACHE/gaits/<cycle name>-<spec hash>.npz`` (atomic write), and the states are read
+  off it by the same arithmetic in every process, so they agree bit for bit. A later solve of a
+  primitive that joins the gait pins its boundary to them; a cached cycle is never re-solved
+  (its parts would otherwise join other states than what is stored).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DatabaseError
+from ..model.robot import Biped, Side
+from ..model.trajectory import PiecewiseBezier
+from ..motion.flags import Join, MovingFlag
+from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind
+from .layouts import moving_flag, primitive_flags
+from .postures import cache_dir
+from .solve import BoundaryState, boundary_rows
+from .spec import PrimitiveSpec
+
+
+def mirror_state(biped: Biped, s: BoundaryState) -> BoundaryState:
+    """The left/right mirror image of a joint state."""
+    return BoundaryState(*(biped.mirror_joints(x) for x in (s.q_joints, s.v_joints, s.a_joints)))
+
+
+def phase_end_state(C: np.ndarray, T: float, at_end: bool) -> BoundaryState:
+    """Joint position, velocity and acceleration at the start (or ``at_end``) of one Bezier
+    phase of coefficients ``C`` ((d+1) x n) and duration ``T`` (the inverse of
+    :func:`.solve.boundary_rows`).
+    """
+    d = C.shape[0] - 1
+    c0, c1, c2 = (C[d], C[d - 1], C[d - 2]) if at_end else (C[0], C[1], C[2])
+    direction = -1.0 if at_end else 1.0  # the neighbouring coefficients lie back in time
+    v = direction * d * (c1 - c0) / T
+    a = d * (d - 1) * (c2 - 2 * c1 + c0) / T**2
+    return BoundaryState(c0.copy(), v, a)
+
+
+@dataclass(frozen=True)
+class GaitStates:
+    """The two joins of a solved cycle (its swing foot's side): ``liftoff`` with the stance foot
+    in front (the cycle's start) and ``touchdown`` with the swing foot in front (its step's end).
+    """
+
+    stance: Side
+    liftoff: BoundaryState
+    touchdown: BoundaryState
+
+    def state(self, biped: Biped, flag: MovingFlag) -> BoundaryState:
+        """The state of ``flag`` (mirrored where its front foot is the other one)."""
+        if flag.at is Join.LIFTOFF:
+            own = flag.front is self.stance
+            return self.liftoff if own else mirror_state(biped, self.liftoff)
+        own = flag.front is self.stance.other
+        return self.touchdown if own else mirror_state(biped, self.touchdown)
+
+
+def _cache_file(cycle: PrimitiveSpec) -> Path:
+    return cache_dir() / "gaits" / f"{cycle.name}-{cycle.spec_hash[:32]}.npz"
+
+
+def load_cycle(cycle: PrimitiveSpec) -> Primitive | None:
+    """The cached solved cycle of ``cycle`` (None when not solved yet)."""
+    f = _cache_file(cycle)
+    if not f.is_file():
+        return None
+    try:
+        with np.load(f, allow_pickle=False) as z:
+            if str(z["spec_hash"]) != cycle.spec_hash:
+                return None
+            P = int(z["n_phases"])
+            names = [str(n) for n in z["phase_names"]]
+            return Primitive(
+                name=cycle.name,
+                kind=PrimitiveKind.CYCLE,
+                stance=Side(str(z["stance"])),
+                joints=PiecewiseBezier(
+                    z["phase_times"].copy(), tuple(z[f"joints{k}"].copy() for k in range(P))
+                ),
+                other_forces=[
+                    z[f"forces{k}"].copy() if f"forces{k}" in z else None for k in range(P)
+                ],
+                contacts=[
+                    PhaseContact(
+                        names[k],
+                        tuple(int(v) for v in z[f"vertices{k}"]),
+                        z[f"points{k}"].reshape(-1, 3).copy(),
+                    )
+                    for k in range(P)
+                ],  # fmt: skip
+                start_flag=str(z["start_flag"]),
+                end_flag=str(z["end_flag"]),
+                spec_text=cycle.text,
+                spec_hash=cycle.spec_hash,
+                stats=json.loads(str(z["stats"])),
+            )
+    except (OSError, KeyError, ValueError) as exc:
+        raise DatabaseError(f"{f}: unreadable cached cycle ({exc}); delete it to re-solve") from exc
+
+
+def store_cycle(cycle: PrimitiveSpec, prim: Primitive) -> None:
+    """Cache a solved and verified cycle (atomic: a temporary file renamed into place)."""
+    f = _cache_file(cycle)
+    f.parent.mkdir(parents=True, exist_ok=True)
+    arrays: dict[str, np.ndarray] = {}
+    for k, (C, F, c) in enumerate(
+        zip(prim.joints.coefficients, prim.other_forces, prim.contacts, strict=True)
+    ):
+        arrays[f"joints{k}"] = np.asarray(C, float)
+        if F is not None:
+            arrays[f"forces{k}"] = np.asarray(F, float)
+        arrays[f"vertices{k}"] = np.asarray(c.other_vertices, np.int64)
+        arrays[f"points{k}"] = np.asarray(c.other_points, float).reshape(-1, 3)
+    stats = {k: v for k, v in prim.stats.items() if isinstance(v, (int, float, str, bool))}
+    fd, tmp = tempfile.mkstemp(dir=f.parent, suffix=".npz.tmp")
+    with os.fdopen(fd, "wb") as fh:
+        np.savez(
+            fh,
+            spec_hash=cycle.spec_hash,
+            stance=prim.stance.value,
+            n_phases=len(prim.joints.coefficients),
+            phase_names=np.array(prim.phase_names),
+            phase_times=np.asarray(prim.phase_times, float),
+            start_flag=prim.start_flag,
+            end_flag=prim.end_flag,
+            stats=json.dumps(stats),
+            **arrays,
+        )
+    os.replace(tmp, f)
+
+
+def gait_states(biped: Biped, cycle: PrimitiveSpec) -> GaitStates | None:
+    """The states of the moving flags of ``cycle``'s gait (None when it is not solved yet)."""
+    prim = load_cycle(cycle)
+    return None if prim is None else split_cycle(biped, cycle, prim)[0]
+
+
+def canonical_cycle(spec: PrimitiveSpec, step_length: float) -> PrimitiveSpec:
+    """The cycle that defines the gait of ``step_length`` that ``spec`` joins (left swing)."""
+    return spec.with_changes(swing=Side.LEFT).cycle_spec(step_length)
+
+
+def moving_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryState:
+    """The state of ``flag`` of ``spec``'s gait, from its cached cycle; raises
+    ``LookupError`` when that cycle has not been solved yet.
+    """
+    cycle = canonical_cycle(spec, flag.step_length)
+    states = gait_states(biped, cycle)
+    if states is None:
+        raise LookupError(
+            f"{spec.name}: the cycle of gait {flag.gait} ({cycle.name}) is not solved yet: "
+            "solve it first (wpsynth build solves cycles before the primitives that join them)"
+        )
+    return states.state(biped, flag)
+
+
+def _part(
+    cycle: Primitive, name: str, kind: PrimitiveKind, phases: slice, flags: tuple[str, str]
+) -> Primitive:
+    t = cycle.phase_times[phases.start : phases.stop + 1]
+    coeffs = cycle.joints.coefficients[phases]
+    return replace(
+        cycle,
+        name=name,
+        kind=kind,
+        joints=PiecewiseBezier(np.asarray(t - t[0], float), tuple(C.copy() for C in coeffs)),
+        other_forces=list(cycle.other_forces[phases]),
+        contacts=list(cycle.contacts[phases]),
+        start_flag=flags[0],
+        end_flag=flags[1],
+        stats=dict(cycle.stats, cycle=cycle.name),
+        verification={},
+    )
+
+
+def _pin(prim: Primitive, start: BoundaryState, end: BoundaryState) -> None:
+    """Rewrite the boundary rows of ``prim``'s coefficients from the two states (in place)."""
+    C = prim.joints.coefficients
+    T = np.diff(prim.phase_times)
+    d0, d1 = C[0].shape[0] - 1, C[-1].shape[0] - 1
+    C[0][:3] = boundary_rows(start, d0, float(T[0]), at_end=False)
+    C[-1][d1 - 2 :] = boundary_rows(end, d1, float(T[-1]), at_end=True)
+
+
+def split_cycle(
+    biped: Biped, spec: PrimitiveSpec, cycle: Primitive
+) -> tuple[GaitStates, Primitive, Primitive]:
+    """The states of a solved cycle and its two stored parts, the moving step and the moving
+    ZMP shift, with boundary rows rewritten from the states (module docstring).
+    """
+    n_step = 3
+    C, T = cycle.joints.coefficients, np.diff(cycle.phase_times)
+    lift = phase_end_state(C[0], float(T[0]), at_end=False)
+    down = phase_end_state(C[n_step - 1], float(T[n_step - 1]), at_end=True)
+    states = GaitStates(spec.stance, lift, down)
+    step_spec = spec.with_changes(kind=PrimitiveKind.STEP, phases=spec.phases)
+    shift_spec = spec.with_changes(kind=PrimitiveKind.ZMP_SHIFT)
+    step = _part(
+        cycle, step_spec.name, PrimitiveKind.STEP, slice(0, n_step),
+        tuple(str(f) for f in primitive_flags(step_spec)),
+    )  # fmt: skip
+    shift = _part(
+        cycle, shift_spec.name, PrimitiveKind.ZMP_SHIFT, slice(n_step, n_step + 1),
+        tuple(str(f) for f in primitive_flags(shift_spec)),
+    )  # fmt: skip
+    _pin(step, lift, down)
+    _pin(shift, down, mirror_state(biped, lift))
+    return states, step, shift
+
+
+def gait_flags(spec: PrimitiveSpec, step_length: float) -> list[MovingFlag]:
+    """The four moving flags of a gait (both joins, either foot in front)."""
+    return [moving_flag(spec, side, step_length, at) for at in Join for side in Side]
