@@ -93,7 +93,50 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
                     f'kind = "transition"\nswing = "left"\nfrom_step_length = {L1!r}\n'
                     f"to_step_length = {L2!r}\n{common}{step_ph}{weights}"
                 )
+    texts += _moving_texts(path, data.get("moving"), common, weights)
     return [parse_spec(t, path) for t in texts]
+
+
+JOIN_TOL = 1e-9  # [rad, rad/s, rad/s^2] a primitive's ends against its flags' states
+MOVING_PHASES = ("pre_swing", "swing", "post_swing", "shift", "stand_shift")
+
+
+def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str]:
+    """The moving family of a ``library.toml`` (its ``[moving]`` table): per step length a
+    cycle (stored as its moving step and ZMP shift), a start from ``stand``, a stop from each
+    join (lift-off, touch-down); transitions between neighbouring lengths both ways.
+    """
+    if table is None:
+        return []
+    if not isinstance(table, dict):
+        raise SpecError(path, "moving", "expected a table (step_lengths, phases)")
+    lengths = table.get("step_lengths")
+    if not isinstance(lengths, list) or not lengths:
+        raise SpecError(path, "moving.step_lengths", "expected a non-empty list of lengths [m]")
+    lengths = sorted(float(x) for x in lengths)
+    ph = table.get("phases", {})
+    for key in MOVING_PHASES:
+        if not isinstance(ph.get(key), dict):
+            raise SpecError(
+                path, f"moving.phases.{key}", "missing table (duration, degree, samples)"
+            )
+    phases = "".join(_phase_toml(n, ph[n]) for n in MOVING_PHASES)
+    head = f"moving = true\n{common}{phases}{weights}"
+    texts = []
+    for L in lengths:
+        texts.append(f'kind = "cycle"\nswing = "left"\nstep_length = {L!r}\n{head}')
+        texts.append(f'kind = "start"\nswing = "left"\nstep_length = {L!r}\n{head}')
+        for join in ("liftoff", "touchdown"):
+            texts.append(
+                f'kind = "stop"\njoin = "{join}"\nswing = "left"\nstep_length = {L!r}\n{head}'
+            )
+    for a, b in zip(lengths, lengths[1:], strict=False):
+        for L1, L2 in ((a, b), (b, a)):
+            texts.append(
+                f'kind = "transition"\nswing = "left"\nfrom_step_length = {L1!r}\n'
+                f"to_step_length = {L2!r}\n{head}"
+            )
+    return texts
 
 
 def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
@@ -145,10 +188,11 @@ def solve_in_worker(
 def _solved_and_verified(text: str, path: str, **start: Any) -> dict[str, Any]:
     """Solve a specification, then sample and verify the result (in a worker): a record."""
     prim, st = solve_in_worker(text, path, **start)
-    return _verified(prim, st, synthesizer_for(parse_spec(text, path)))
+    spec = parse_spec(text, path)
+    return _verified(prim, st, synthesizer_for(spec), spec)
 
 
-def _verified(prim, st: dict[str, Any], syn) -> dict[str, Any]:
+def _verified(prim, st: dict[str, Any], syn, spec: PrimitiveSpec) -> dict[str, Any]:
     from ..check.verify import verify
 
     if not st["found"]:
@@ -156,7 +200,7 @@ def _verified(prim, st: dict[str, Any], syn) -> dict[str, Any]:
     t0 = time.perf_counter()
     samples = prim.sample(syn.biped)
     rep = verify(prim, syn.biped, samples)
-    joins = _joins_postures(prim, syn.biped, syn.postures)
+    joins = _joins_flags(prim, syn, spec)
     st = {**st, "verify_time": time.perf_counter() - t0}
     return {"prim": prim, "samples": samples, "report": rep, "joins": joins, "stats": st}
 
@@ -201,12 +245,14 @@ def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, A
 
     spec = parse_spec(text, path)
     syn = synthesizer_for(spec)
+    if spec.kind is PrimitiveKind.CYCLE:
+        return _cycle_records(spec, syn, mirror)
     first = solve_verified(text, path)
     out = [first]
     if mirror and first["report"] is not None:
-        rec = _verified(mirror_primitive(first["prim"], syn.biped), first["stats"], syn)
+        mspec = _mirror_spec(spec)
+        rec = _verified(mirror_primitive(first["prim"], syn.biped), first["stats"], syn, mspec)
         if not _ok(rec):
-            mspec = _mirror_spec(spec)
             mtext, mpath = mspec.text, str(mspec.path)
             rec = _second_start(rec, mtext, mpath, guess=rec["prim"])
             rec = _second_start(rec, mtext, mpath, task_space=True)
@@ -214,6 +260,52 @@ def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, A
     elif mirror:
         out.append({**first, "prim": mirror_primitive(first["prim"], syn.biped)})
     return out
+
+
+def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any]]:
+    """A moving gait (in a worker): its cycle solved and verified once and cached (or read
+    from the cache), then split into the moving step and ZMP shift, each verified, with their
+    mirror images.
+    """
+    from ..motion.mirror import mirror_primitive
+    from ..synthesis.cycle import canonical_cycle, load_cycle, split_cycle, store_cycle
+
+    canon = canonical_cycle(spec, spec.step_length)
+    cycle = load_cycle(canon)
+    st: dict[str, Any]
+    if cycle is None:
+        rec = solve_verified(canon.text, str(canon.path))
+        if not _ok(rec):
+            return [rec]
+        cycle, st = rec["prim"], rec["stats"]
+        store_cycle(canon, cycle)
+    else:
+        st = {"found": True, "status": "cached cycle", "wall": 0.0, "solve_time": 0.0,
+              "build_time": 0.0, "iterations": int(cycle.stats.get("iterations", -1))}  # fmt: skip
+    _, step, shift = split_cycle(syn.biped, canon, cycle)
+    parts = [step, shift]
+    if mirror:
+        parts += [mirror_primitive(p, syn.biped) for p in (step, shift)]
+    return [_verified(p, st, syn, spec) for p in parts]
+
+
+def gaits_needed(spec: PrimitiveSpec) -> list[PrimitiveSpec]:
+    """The canonical cycles whose states ``spec``'s primitive joins (none for a static one)."""
+    from ..synthesis.cycle import canonical_cycle
+
+    if not spec.moving or spec.kind is PrimitiveKind.CYCLE:
+        return []
+    lengths = dict.fromkeys((spec.step_length, spec.to_length))
+    return [canonical_cycle(spec, L) for L in lengths]
+
+
+def stored_names(spec: PrimitiveSpec) -> list[str]:
+    """The database entries a specification writes (a cycle: its moving step and shift)."""
+    if spec.kind is PrimitiveKind.CYCLE:
+        return [
+            spec.with_changes(kind=k).name for k in (PrimitiveKind.STEP, PrimitiveKind.ZMP_SHIFT)
+        ]
+    return [spec.name]
 
 
 @dataclass
@@ -247,6 +339,15 @@ class _Pool:
         if self.dask is not None:
             return self.dask.submit(fn, *args, pure=False)
         return self.pool.submit(fn, *args)
+
+    def first_completed(self, futures: Iterable):
+        """One of ``futures`` that has finished (waits for the first)."""
+        if self.dask is not None:
+            from dask.distributed import wait
+        else:
+            from concurrent.futures import wait
+        done, _ = wait(list(futures), return_when="FIRST_COMPLETED")
+        return next(iter(done))
 
     def as_completed(self, futures: Iterable):
         if self.dask is not None:
@@ -291,9 +392,12 @@ def build_library(
     todo = []
     mirrored = specs_to_mirror(specs) if mirror else set()
     for spec in specs:
-        names = [spec.name] + ([mirror_name(spec.name)] if spec.name in mirrored else [])
+        own = stored_names(spec)
+        names = own + ([mirror_name(n) for n in own] if spec.name in mirrored else [])
         if all(done.get(n) == spec.spec_hash for n in names):
             rows.append(BuildRow(spec.name, "stored"))
+            if spec.kind is PrimitiveKind.CYCLE:
+                _restore_cycle(out, biped, spec)
             continue
         todo.append(spec)
     n_total = len(todo)
@@ -304,7 +408,8 @@ def build_library(
     )
     # compile the per-sample functions once, here, before the workers load them
     from ..synthesis.compiled import CompiledRobot
-    from ..synthesis.layouts import LAYOUTS, sample_kinds
+    from ..synthesis.cycle import load_cycle
+    from ..synthesis.layouts import layout_of, sample_kinds
 
     kinds = [kind for spec in todo for kind in sample_kinds(spec)]
     t_compile = CompiledRobot(biped).ensure(kinds)
@@ -313,15 +418,33 @@ def build_library(
     pool = _Pool(workers, scheduler)
     t_all = time.perf_counter()
     try:
-        # longest first (start and stop have four phases, a ZMP shift one), so that no
-        # worker is left with a long solve while the other has nothing to do
-        order = sorted(todo, key=lambda s: -sum(s.phases[p.name].samples for p in LAYOUTS[s.kind]))
-        futs = {
-            pool.submit(synthesise_in_worker, s.text, str(s.path), s.name in mirrored): s
-            for s in order
-        }
-        for k, fut in enumerate(pool.as_completed(futs), 1):
-            spec = futs[fut]
+        # cycles first (the moving primitives join their states), then longest first (start
+        # and stop have four or five phases, a ZMP shift one), so that no worker is left with
+        # a long solve while the other has nothing to do; a primitive that joins a moving gait
+        # waits until that gait's cycle is cached
+        order = sorted(
+            todo,
+            key=lambda s: (
+                s.kind is not PrimitiveKind.CYCLE,
+                -sum(s.phases[p.name].samples for p in layout_of(s)),
+            ),
+        )
+        pending = list(order)
+        running: dict[Any, PrimitiveSpec] = {}
+        k = 0
+        while pending or running:
+            for spec in [s for s in pending if all(load_cycle(c) for c in gaits_needed(s))]:
+                pending.remove(spec)
+                fut = pool.submit(synthesise_in_worker, spec.text, str(spec.path),
+                                  spec.name in mirrored)  # fmt: skip
+                running[fut] = spec
+            if not running:  # what is left joins a gait whose cycle failed
+                for spec in pending:
+                    rows.append(BuildRow(spec.name, "SKIPPED (its gait's cycle failed)"))
+                break
+            fut = pool.first_completed(running)
+            spec = running.pop(fut)
+            k += 1
             records = fut.result()
             entries = []
             st = records[0]["stats"]
@@ -338,6 +461,7 @@ def build_library(
                     )
                     continue
                 cand.spec_hash = spec.spec_hash
+                cand.spec_text = spec.text
                 cand.verification = rep.to_dict()
                 ok = rep.passed and rec["joins"]
                 rows.append(
@@ -364,6 +488,22 @@ def build_library(
     return rows
 
 
+def _restore_cycle(out: Path, biped, spec: PrimitiveSpec) -> None:
+    """Put a stored gait's cycle back into the cache when the cache lost it (a resumed build
+    on another machine): its moving step and shift, as stored, concatenated.
+    """
+    from ..synthesis.cycle import canonical_cycle, cycle_from_parts, load_cycle, store_cycle
+    from .database import open_database
+
+    canon = canonical_cycle(spec, spec.step_length)
+    if load_cycle(canon) is not None:
+        return
+    step_name, shift_name = stored_names(spec)
+    with open_database(out) as db:
+        step, shift = db.primitive(step_name), db.primitive(shift_name)
+    store_cycle(canon, cycle_from_parts(canon, step, shift))
+
+
 def specs_to_mirror(specs: Iterable[PrimitiveSpec]) -> set[str]:
     """Names of the specifications whose mirror image is built too: all, except where a
     specification of the mirror image's name is given explicitly (that one is solved instead,
@@ -383,14 +523,19 @@ def _mirror_spec(spec: PrimitiveSpec) -> PrimitiveSpec:
     return parse_spec(text, spec.path)
 
 
-def _joins_postures(prim, biped, postures) -> bool:
-    """Whether the primitive starts and ends at its flags' cached postures (to 1e-9)."""
+def _joins_flags(prim, syn, spec: PrimitiveSpec) -> bool:
+    """Whether the primitive starts and ends in its flags' states (to 1e-9 in joint position,
+    velocity and acceleration): the cached postures, or the moving flags' cycle states.
+    """
     import numpy as np
 
-    from ..motion.flags import PostureFlag
+    from ..motion.flags import parse_flag
 
+    if prim.kind is PrimitiveKind.CYCLE:
+        return True  # its ends define the flags
     for t, flag in ((0.0, prim.start_flag), (prim.duration, prim.end_flag)):
-        q = postures.posture(PostureFlag.parse(flag)).q_joints
-        if np.abs(prim.joints.evaluate([t])[0] - q).max() > 1e-9:
-            return False
+        state = syn.state(parse_flag(flag), spec)
+        for r, want in enumerate((state.q_joints, state.v_joints, state.a_joints)):
+            if np.abs(prim.joints.evaluate([t], r)[0] - want).max() > JOIN_TOL:
+                return False
     return True

@@ -242,6 +242,28 @@ def split_cycle(
     return states, step, shift
 
 
+def cycle_from_parts(cycle: PrimitiveSpec, step: Primitive, shift: Primitive) -> Primitive:
+    """A cycle put back together from its stored step and ZMP shift (the inverse of
+    :func:`split_cycle` up to the rewritten boundary rows).
+    """
+    t = np.concatenate([step.phase_times, step.phase_times[-1] + shift.phase_times[1:]])
+    return replace(
+        step,
+        name=cycle.name,
+        kind=PrimitiveKind.CYCLE,
+        joints=PiecewiseBezier(
+            t, tuple(step.joints.coefficients) + tuple(shift.joints.coefficients)
+        ),
+        other_forces=list(step.other_forces) + list(shift.other_forces),
+        contacts=list(step.contacts) + list(shift.contacts),
+        start_flag=step.start_flag,
+        end_flag=shift.end_flag,
+        spec_text=cycle.text,
+        spec_hash=cycle.spec_hash,
+        mirrored_from=None,
+    )
+
+
 def gait_flags(spec: PrimitiveSpec, step_length: float) -> list[MovingFlag]:
     """The four moving flags of a gait (both joins, either foot in front)."""
     return [moving_flag(spec, side, step_length, at) for at in Join for side in Side]

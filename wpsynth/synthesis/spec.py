@@ -325,13 +325,13 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
     margin = number(path, "zmp_margin", data.get("zmp_margin", 0.01), 0.0, 0.2)
     probe = PrimitiveSpec(path, "", robot_path, Side.LEFT, 1.0, 1.0, 0.0, 0.0, {}, kind=kind,
                           moving=moving, join=join)  # fmt: skip
-    names = CYCLE_PHASES + ("stand_shift",) * (kind in _STANDING) if moving else PHASES_OF[kind]
-    names = tuple(dict.fromkeys(names + probe.phase_names()))
+    names = tuple(dict.fromkeys((CYCLE_PHASES if moving else ()) + probe.phase_names()))
+    optional = ("stand_shift",) if moving and "stand_shift" not in names else ()
     ph = data.get("phases")
     if not isinstance(ph, dict):
         raise SpecError(path, "phases", f"missing table with {', '.join(names)}")
     phases: dict[str, PhaseSpec] = {}
-    for name in names:
+    for name in names + tuple(n for n in optional if n in (ph or {})):
         shift = name in ("shift", "stand_shift") or kind is PrimitiveKind.ZMP_SHIFT
         min_degree = MIN_DEGREE + 1 if shift and not moving else MIN_DEGREE
         t = ph.get(name)
@@ -345,8 +345,8 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
             samples=integer(path, f"phases.{name}.samples", t.get("samples"), 3, 200),
         )
     for name in ph:
-        if name not in names:
-            raise SpecError(path, f"phases.{name}", f"unknown phase (allowed: {names})")
+        if name not in names + optional:
+            raise SpecError(path, f"phases.{name}", f"unknown phase (allowed: {names + optional})")
     w = data.get("weights", {})
     weights = Weights(
         power=number(path, "weights.power", w.get("power", 1.0), 0.0, 1e6),
@@ -394,7 +394,7 @@ def cycle_text(spec: PrimitiveSpec, step_length: float) -> str:
     lines = [
         "# the cycle of a moving gait (generated)",
         'kind = "cycle"',
-        f'robot = "{spec.robot_path.name}"',
+        f'robot = "{spec.robot_path.resolve().as_posix()}"',
         f'swing = "{spec.swing.value}"',
         f"step_length = {step_length!r}",
         f"track_width = {spec.track_width!r}",
