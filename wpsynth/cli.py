@@ -253,7 +253,7 @@ def cmd_build(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         mirror=not args.no_mirror,
     )
-    print(f"{"primitive":<44}{"status":<22}{'iter':>6}{'time s':>8}{'energy J':>10}{'ZMP mm':>8}")
+    print(f"{'primitive':<44}{'status':<22}{'iter':>6}{'time s':>8}{'energy J':>10}{'ZMP mm':>8}")
     for r in rows:
         it = "" if r.iterations is None else str(r.iterations)
         sec = "" if r.seconds is None else f"{r.seconds:.1f}"
