@@ -176,7 +176,7 @@ def _plot_gait(args: argparse.Namespace, name: str) -> int:
 def cmd_plan(args: argparse.Namespace) -> int:
     """Plan a straight walk over a database, verify it densely, export it (HDF5 + CSV)."""
     from .library.database import open_database
-    from .library.graph import FlagGraph
+    from .library.graph import FlagGraph, gait_speeds
     from .walk.gait import build_gait, verify_gait, write_gait, write_gait_csv
     from .walk.planner import plan_distance, plan_step_lengths
 
@@ -188,9 +188,28 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print(f"error: {out}: is the database itself; write the gait elsewhere", file=sys.stderr)
         return 2
     with open_database(args.db) as db:
-        graph = FlagGraph.from_database(db)
+        full = FlagGraph.from_database(db)
+        family = "moving" if "moving" in full.families() and not args.static else "static"
+        graph = full.restricted(family)
+        step_length = args.step_length
+        if args.speed is not None:
+            speeds = gait_speeds(graph)
+            if not speeds:
+                print(
+                    f"error: --speed: {args.db} has no moving gait (build the [moving] family)",
+                    file=sys.stderr,
+                )
+                return 2
+            step_length = min(speeds, key=lambda L: abs(speeds[L] - args.speed))
+            print(
+                f"gait             L = {step_length:.3f} m at {speeds[step_length]:.3f} m/s "
+                f"(requested {args.speed:.3f} m/s; have "
+                + ", ".join(f"{v:.3f}" for v in sorted(speeds.values()))
+                + ")"
+            )
+        print(f"family           {family}")
         if args.distance is not None:
-            plan = plan_distance(graph, args.distance, args.step_length)
+            plan = plan_distance(graph, args.distance, step_length)
         else:
             try:
                 lengths = [float(x) for x in args.step_lengths.split(",") if x.strip()]
@@ -406,6 +425,14 @@ def build_parser() -> argparse.ArgumentParser:
     pn.add_argument("--distance", type=float, help="forward displacement of the feet [m]")
     pn.add_argument("--step-length", type=float, help="preferred step length [m]")
     pn.add_argument("--step-lengths", help="explicit step lengths [m], comma-separated")
+    pn.add_argument(
+        "--speed", type=float, help="walk the moving gait whose average speed is closest [m/s]"
+    )
+    pn.add_argument(
+        "--static",
+        action="store_true",
+        help="the static family: stop in a statically stable posture after every primitive",
+    )
     pn.add_argument("-o", "--output", default="gait.h5", help="gait file (default: gait.h5)")
     pn.add_argument("--csv", help="CSV file (default: the output with suffix .csv)")
     pn.add_argument("--name", default="walk", help="gait name in the file (default: walk)")

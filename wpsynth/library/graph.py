@@ -17,11 +17,11 @@ from dataclasses import dataclass
 
 from ..errors import PlanningError
 from ..model.robot import Side
-from ..motion.flags import PostureFlag, Weight
+from ..motion.flags import Flag, MovingFlag, PostureFlag, Weight, is_moving, parse_flag
 from .database import PrimitiveDatabase, PrimitiveEntry
 
 
-def relative_x(flag: PostureFlag, root: Side) -> float:
+def relative_x(flag: Flag, root: Side) -> float:
     """Forward position [m] of the non-root foot relative to the ``root`` foot at ``flag``."""
     if flag.front is None:
         return 0.0
@@ -30,14 +30,44 @@ def relative_x(flag: PostureFlag, root: Side) -> float:
 
 def advance(entry: PrimitiveEntry) -> float:
     """Forward displacement [m] of the foot that primitive ``entry`` moves (see module doc)."""
-    a = PostureFlag.parse(entry.start_flag)
-    b = PostureFlag.parse(entry.end_flag)
+    a = parse_flag(entry.start_flag)
+    b = parse_flag(entry.end_flag)
     return relative_x(b, entry.stance) - relative_x(a, entry.stance)
 
 
-def gait_length(flag: PostureFlag) -> float | None:
+def gait_length(flag: Flag) -> float | None:
     """Step length L [m] of the cyclic gait a double-support flag belongs to (2 dx)."""
     return None if flag.front is None else 2.0 * flag.dx
+
+
+FAMILIES = ("static", "moving")
+
+
+def in_family(entry: PrimitiveEntry | Edge, family: str | None) -> bool:
+    """Whether a primitive belongs to ``family`` (None: every primitive): a moving one names
+    a moving flag at one end at least; a static one names none.
+    """
+    if family is None:
+        return True
+    if family not in FAMILIES:
+        raise PlanningError(f"unknown family {family!r} (have: {', '.join(FAMILIES)})")
+    start = getattr(entry, "start_flag", None) or entry.start
+    end = getattr(entry, "end_flag", None) or entry.end
+    moving = is_moving(start) or is_moving(end)
+    return moving if family == "moving" else not moving
+
+
+def gait_speeds(graph: FlagGraph) -> dict[float, float]:
+    """Step length L [m] -> average forward speed [m/s] of each moving gait of ``graph`` over
+    its periodic part: a cycle (one step and its shift, period T) moves the feet by L/2 on
+    average, so ``v = L / (2 T)``.
+    """
+    out = {}
+    for f in graph.flags:
+        p = parse_flag(f)
+        if isinstance(p, MovingFlag):
+            out[round(p.step_length, 4)] = p.step_length / (2.0 * p.period)
+    return dict(sorted(out.items()))
 
 
 @dataclass(frozen=True)
@@ -52,6 +82,15 @@ class Edge:
     advance: float  # [m]
     energy: float  # [J]
     duration: float  # [s]
+
+
+class _EdgeEntry:
+    """An edge seen as the database entry it came from (for :meth:`FlagGraph.restricted`)."""
+
+    def __init__(self, e: Edge) -> None:
+        self.name, self.kind, self.stance = e.name, e.kind, e.stance
+        self.start_flag, self.end_flag = e.start, e.end
+        self.mechanical_energy, self.duration = e.energy, e.duration
 
 
 class FlagGraph:
@@ -86,9 +125,24 @@ class FlagGraph:
             lst.sort(key=lambda x: x.name)
 
     @classmethod
-    def from_database(cls, db: PrimitiveDatabase) -> FlagGraph:
-        """The flag graph of every primitive stored in ``db``."""
-        return cls(db.entry(n) for n in db.names())
+    def from_database(cls, db: PrimitiveDatabase, family: str | None = None) -> FlagGraph:
+        """The flag graph of the primitives stored in ``db``: every one, or one family
+        (``"static"``: those between static postures, the report's stop-after-every-primitive
+        walk; ``"moving"``: those that join the cyclic gaits, with their starts and stops).
+        """
+        return cls(e for e in (db.entry(n) for n in db.names()) if in_family(e, family))
+
+    def families(self) -> list[str]:
+        """The families present (``static``, ``moving``)."""
+        out = []
+        for fam in ("static", "moving"):
+            if any(in_family(e, fam) for e in self.edges.values()):
+                out.append(fam)
+        return out
+
+    def restricted(self, family: str) -> FlagGraph:
+        """The graph of one family's edges."""
+        return FlagGraph(_EdgeEntry(e) for e in self.edges.values() if in_family(e, family))
 
     @property
     def flags(self) -> list[str]:
@@ -97,7 +151,7 @@ class FlagGraph:
 
     def stand_flags(self) -> list[str]:
         """The ``stand`` flags of the graph."""
-        return [f for f in self.flags if PostureFlag.parse(f).is_stand]
+        return [f for f in self.flags if parse_flag(f).is_stand]
 
     def successors(self, name: str) -> list[Edge]:
         """Primitives that may follow primitive ``name`` (start flag = its end flag)."""
@@ -127,7 +181,7 @@ class FlagGraph:
         """Step lengths [m] of the gaits present (from the double-support flags)."""
         out = set()
         for f in self.flags:
-            L = gait_length(PostureFlag.parse(f))
+            L = gait_length(parse_flag(f))
             if L is not None:
                 out.add(round(L, 4))
         return sorted(out)

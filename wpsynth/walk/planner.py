@@ -44,7 +44,7 @@ import numpy as np
 from ..errors import PlanningError
 from ..library.graph import Edge, FlagGraph, gait_length
 from ..model.robot import Side
-from ..motion.flags import RESOLUTION, PostureFlag, Weight
+from ..motion.flags import RESOLUTION, Weight, parse_flag
 
 
 @dataclass
@@ -75,7 +75,7 @@ class Plan:
     @property
     def n_steps(self) -> int:
         """Primitives that move a foot (start, steps, transitions, stop)."""
-        return len([n for n in self.names if not n.startswith("zmp_shift")])
+        return len([n for n in self.names if "zmp_shift" not in n])
 
 
 def _units(graph: FlagGraph) -> tuple[float, dict[str, int]]:
@@ -91,7 +91,7 @@ def _units(graph: FlagGraph) -> tuple[float, dict[str, int]]:
 def _deviation(flag: str, L_req: float | None) -> float:
     if L_req is None:
         return 0.0
-    L = gait_length(PostureFlag.parse(flag))
+    L = gait_length(parse_flag(flag))
     return 0.0 if L is None else abs(L - L_req)
 
 
@@ -293,7 +293,7 @@ def plan_distance(
 
 
 def _is_bad_start(e: Edge, side: Side) -> bool:
-    return PostureFlag.parse(e.start).is_stand and e.stance is not side
+    return parse_flag(e.start).is_stand and e.stance is not side
 
 
 def plan_step_lengths(
@@ -355,7 +355,7 @@ def plan_step_lengths(
 
 
 def _is_front(flag: str, L: float) -> bool:
-    p = PostureFlag.parse(flag)
+    p = parse_flag(flag)
     return p.weight is Weight.FRONT and abs(2 * p.dx - L) <= 0.5 * RESOLUTION
 
 
@@ -375,7 +375,7 @@ def _route(graph: FlagGraph, start: str, goal, start_side: Side | None, first: b
         if f in seen:
             continue
         seen[f] = (n, en)
-        if path and PostureFlag.parse(f).is_stand:
+        if path and parse_flag(f).is_stand:
             continue
         for e in graph.out_edges.get(f, []):
             if first and start_side is not None and e.stance is not start_side:
@@ -389,7 +389,7 @@ def _make_plan(graph: FlagGraph, seq: list[str], requested: float | None, dt: fl
     edges = [graph.edges[n] for n in seq]
     lengths = []
     for e in edges:
-        p = PostureFlag.parse(e.end)
+        p = parse_flag(e.end)
         if p.weight is Weight.FRONT:
             lengths.append(round(2 * p.dx, 4))
     return Plan(
