@@ -369,6 +369,28 @@ class JointLimits:
     effort: np.ndarray
 
 
+def _locking(spec: RobotSpec, full_model: pin.Model) -> tuple[list[int], np.ndarray]:
+    """The (sorted) ids of the joints the robot file locks, and a configuration of the full model
+    that holds them at their locked positions (what ``pinocchio.buildReducedModel`` takes).
+    """
+    names = list(full_model.names)
+    for j in spec.locked:
+        if j not in names:
+            raise SpecError(spec.path, f"locked.{j}", f"no joint {j!r} in the model")
+    q_ref = pin.neutral(full_model)
+    lock_ids = []
+    for j, val in spec.locked.items():
+        jid = full_model.getJointId(j)
+        jm = full_model.joints[jid]
+        if jm.nq != 1:
+            raise SpecError(
+                spec.path, f"locked.{j}", f"only 1-DoF joints can be locked ({jm.shortname()})"
+            )
+        q_ref[jm.idx_q] = val
+        lock_ids.append(jid)
+    return sorted(lock_ids), q_ref
+
+
 class Biped:
     """A biped ready for synthesis: reduced floating-base model plus what the robot file says.
 
@@ -381,26 +403,10 @@ class Biped:
         self.spec = spec
         self.urdf_text = urdf_text
         path = spec.path
-        names = list(full_model.names)
-        for j in spec.locked:
-            if j not in names:
-                raise SpecError(path, f"locked.{j}", f"no joint {j!r} in the model")
-        q_ref = pin.neutral(full_model)
-        lock_ids = []
-        for j, val in spec.locked.items():
-            jid = full_model.getJointId(j)
-            jm = full_model.joints[jid]
-            if jm.nq != 1:
-                raise SpecError(
-                    path, f"locked.{j}", f"only 1-DoF joints can be locked ({jm.shortname()})"
-                )
-            q_ref[jm.idx_q] = val
-            lock_ids.append(jid)
+        lock_ids, q_ref = _locking(spec, full_model)
         self.locked_joint_names = list(spec.locked)
         self.locked_joint_positions = np.array([spec.locked[j] for j in self.locked_joint_names])
-        model = (
-            pin.buildReducedModel(full_model, sorted(lock_ids), q_ref) if lock_ids else full_model
-        )
+        model = pin.buildReducedModel(full_model, lock_ids, q_ref) if lock_ids else full_model
         self.model: pin.Model = model
         if model.joints[1].shortname() != "JointModelFreeFlyer":
             raise SpecError(path, "urdf", "model root is not a free flyer")
@@ -534,6 +540,30 @@ class Biped:
         oMb = target * oMs.inverse()
         quat = pin.Quaternion(oMb.rotation).coeffs()
         return self.configuration(q_joints, oMb.translation, quat)
+
+    def visual_model(self) -> pin.GeometryModel:
+        """The URDF's visual geometry (meshes where it names them, boxes, cylinders and spheres
+        otherwise) attached to :attr:`model`: rebuilt from :attr:`urdf_text` and reduced like the
+        model. ``package://`` meshes are looked up in example-robot-data's ``share`` folder and
+        relative ones beside the robot's file; a mesh that cannot be found is a ``SpecError``.
+        """
+        full = pin.buildModelFromXML(self.urdf_text, pin.JointModelFreeFlyer())
+        dirs = [str(self.spec.urdf_path.parent), str(self.spec.path.parent)]
+        try:
+            dirs.append(str(example_robot_data_dir().parent.parent))
+        except FileNotFoundError:  # pragma: no cover - a dependency
+            pass
+        try:
+            geom = pin.buildGeomFromUrdfString(full, self.urdf_text, pin.VISUAL, package_dirs=dirs)
+        except Exception as exc:  # pinocchio raises ValueError/RuntimeError on a missing mesh
+            msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise SpecError(
+                self.spec.path, "urdf", f"cannot load the visual geometry: {msg}"
+            ) from exc
+        lock_ids, q_ref = _locking(self.spec, full)
+        if lock_ids:
+            _, (geom,) = pin.buildReducedModel(full, [geom], lock_ids, q_ref)
+        return geom
 
     def _visual_tops(self) -> list[float]:
         """Approximate tops [m] of box/cylinder/sphere visuals at the current ``self.data``."""
