@@ -8,7 +8,8 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "wpsynth"
 
-# bottom to top: spec -> NLP -> solve -> verify -> store -> plan -> replay, then the tools
+# bottom to top: spec -> NLP -> solve -> verify -> store -> plan -> replay -> view/export,
+# then the tools
 ROOMS = (
     "_version",
     "errors",
@@ -19,6 +20,7 @@ ROOMS = (
     "library",
     "walk",
     "replay",
+    "view",
     "baselines",
     "compare",
     "bench",

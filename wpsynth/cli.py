@@ -1,4 +1,4 @@
-"""Command-line interface: ``wpsynth robot|solve|verify|plot|build|compile|ls|next|plan|...``."""
+"""Command-line interface: ``wpsynth robot|solve|verify|plot|build|ls|plan|view|export|...``."""
 
 from __future__ import annotations
 
@@ -295,6 +295,42 @@ def cmd_ls(args: argparse.Namespace) -> int:
     return 0
 
 
+def _rate(args: argparse.Namespace) -> float | None:
+    """``--rate``: keyframes per second, 0 for every stored sample."""
+    from .errors import ViewError
+
+    if args.rate < 0:
+        raise ViewError(
+            f"--rate: need keyframes per second >= 0 (0: every sample), got {args.rate}"
+        )
+    return None if args.rate == 0 else args.rate
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """Write the 3-D page of a primitive or gait, or serve a whole file's pages live."""
+    from .view.motion import load_motion
+    from .view.page import write_page
+
+    if args.serve:
+        from .view.serve import LibraryServer
+
+        server = LibraryServer(args.file, args.host, args.port, args.name, _rate(args))
+        print(f"serving          {args.file} at {server.url} (Ctrl-C ends)", flush=True)
+        try:
+            server.serve_forever()
+        finally:
+            server.close()
+        return 0
+    motion = load_motion(args.file, args.name)
+    out = Path(args.output or f"{motion.name}.html")
+    _log(f"[wpsynth] {motion.kind} {motion.name}: {len(motion.t)} samples, {motion.duration:.2f} s")
+    write_page(motion, out, _rate(args))
+    print(
+        f"written          {out} ({out.stat().st_size / 1e6:.1f} MB, {motion.kind} {motion.name})"
+    )
+    return 0
+
+
 def cmd_next(args: argparse.Namespace) -> int:
     """Primitives that may follow NAME (start flag = NAME's end flag)."""
     from .library.database import open_database
@@ -415,6 +451,17 @@ def build_parser() -> argparse.ArgumentParser:
     ls = sub.add_parser("ls", help="list the primitives of a database")
     ls.add_argument("db")
     ls.set_defaults(func=cmd_ls)
+    vw = sub.add_parser("view", help="3-D page of a primitive or gait (meshcat, opens offline)")
+    vw.add_argument("file", help="primitive database or gait file (HDF5)")
+    vw.add_argument("name", nargs="?", help="primitive or gait (default: the gait, else the first)")
+    vw.add_argument("-o", "--output", help="HTML page to write (default: <name>.html)")
+    vw.add_argument(
+        "--rate", type=float, default=50.0, help="keyframes per second (50; 0: every sample)"
+    )
+    vw.add_argument("--serve", action="store_true", help="serve every motion of FILE live")
+    vw.add_argument("--host", default="127.0.0.1", help="--serve: address (127.0.0.1)")
+    vw.add_argument("--port", type=int, default=8000, help="--serve: port (8000)")
+    vw.set_defaults(func=cmd_view)
     nx = sub.add_parser("next", help="primitives that may follow a primitive")
     nx.add_argument("db")
     nx.add_argument("name")

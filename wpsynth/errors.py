@@ -70,3 +70,7 @@ class GaitError(WpsynthError):
 
 class SimulationError(WpsynthError):
     """Samples unusable for a replay, or the MuJoCo model cannot be built."""
+
+
+class ViewError(WpsynthError):
+    """A motion that cannot be shown or exported (a name a file does not hold, a bad option)."""
