@@ -331,6 +331,21 @@ def cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """Export a primitive or gait for a robot: a ROS 2 bag."""
+    from .view.motion import load_motion
+    from .view.ros2 import TOPICS, write_ros2_bag
+
+    motion = load_motion(args.file, args.name)
+    out = write_ros2_bag(motion, args.ros2_bag, args.storage)
+    n = len(motion.t)
+    print(f"written          {out} (ROS 2 bag, {args.storage}; {motion.kind} {motion.name})")
+    for topic, kind in TOPICS.items():
+        count = n if topic in ("/joint_states", "/tf") else 1
+        print(f"  {topic:<20}{kind:<40}{count:>7} messages")
+    return 0
+
+
 def cmd_next(args: argparse.Namespace) -> int:
     """Primitives that may follow NAME (start flag = NAME's end flag)."""
     from .library.database import open_database
@@ -462,6 +477,12 @@ def build_parser() -> argparse.ArgumentParser:
     vw.add_argument("--host", default="127.0.0.1", help="--serve: address (127.0.0.1)")
     vw.add_argument("--port", type=int, default=8000, help="--serve: port (8000)")
     vw.set_defaults(func=cmd_view)
+    ex = sub.add_parser("export", help="export a primitive or gait as a ROS 2 bag")
+    ex.add_argument("file", help="primitive database or gait file (HDF5)")
+    ex.add_argument("name", nargs="?", help="primitive or gait (default: the gait, else the first)")
+    ex.add_argument("--ros2-bag", required=True, metavar="DIR", help="bag folder to create")
+    ex.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap", help="(mcap)")
+    ex.set_defaults(func=cmd_export)
     nx = sub.add_parser("next", help="primitives that may follow a primitive")
     nx.add_argument("db")
     nx.add_argument("name")
