@@ -29,6 +29,7 @@ import html
 import io
 import json
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -118,7 +119,9 @@ class PageBuilder:
     """
 
     def __init__(self) -> None:
-        import meshcat
+        with warnings.catch_warnings():  # meshcat's server module imports a deprecated ioloop
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
 
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
             self.vis = meshcat.Visualizer()
