@@ -188,3 +188,15 @@ def test_browser_pose_matches_pinocchio(gait_page, tmp_path, record_property):
             assert errors == [], errors
         finally:
             browser.close()
+
+
+def test_ls_json_lists_the_gait(gait_file, capsys):
+    import json
+
+    assert main(["ls", str(gait_file), "--json"]) == 0
+    (g,) = json.loads(capsys.readouterr().out)["gaits"]
+    gf = read_gait(gait_file, samples=False)
+    assert g["name"] == "walk" and g["verified"] is True
+    assert g["primitives"] == [str(n) for n in gf.sequence["name"]]
+    assert g["duration"] == float(gf.attrs["duration"])
+    assert g["distance"] == float(gf.attrs["distance"])

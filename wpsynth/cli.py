@@ -7,6 +7,8 @@ import os
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .errors import WpsynthError
 
 
@@ -265,32 +267,106 @@ def cmd_build(args: argparse.Namespace) -> int:
     return 3 if bad else 0
 
 
-def cmd_ls(args: argparse.Namespace) -> int:
-    """List the primitives (and gaits) of a file."""
-    from .library.database import open_database
+def _finite(x: float) -> float | None:
+    """A number for JSON: None for NaN or infinity."""
+    x = float(x)
+    return x if np.isfinite(x) else None
 
-    with open_database(args.db) as db:
-        print(
-            f"{'name':<36}{'kind':<11}{'duration':>9}{'energy J':>10}{'ZMP mm':>8}  "
-            "status / start flag -> end flag"
-        )
-        for name in db.names():
-            e = db.entry(name)
-            print(
-                f"{name:<36}{e.kind:<11}{e.duration:>9.2f}{e.mechanical_energy:>10.2f}"
-                f"{1000 * e.min_zmp_margin:>8.1f}  {e.solver_status}"
-                f"{' (mirrored)' if e.mirrored_from else ''}"
-            )
-            print(f"{'':<36}{e.start_flag} -> {e.end_flag}")
+
+def print_table(headers: list[str], rows: list[list[str]], right: set[int] = frozenset()) -> None:
+    """Print rows under headers in aligned columns (the columns of ``right`` right-aligned)."""
+    widths = [max([len(h)] + [len(r[j]) for r in rows]) for j, h in enumerate(headers)]
+
+    def line(cells: list[str]) -> str:
+        return "  ".join(
+            c.rjust(w) if j in right else c.ljust(w)
+            for j, (c, w) in enumerate(zip(cells, widths, strict=True))
+        ).rstrip()
+
+    print(line(headers))
+    for r in rows:
+        print(line(r))
+
+
+def ls_record(path: str | Path) -> dict:
+    """What ``wpsynth ls --json`` prints: the file's robot, primitives and gaits."""
+    from .library.database import open_database
     from .walk.gait import gait_names, read_gait
 
-    for g in gait_names(args.db):
-        a = read_gait(args.db, g, samples=False).attrs
-        ok = "verified" if a["verified"] else "NOT verified"
+    with open_database(path) as db:
+        prims = [
+            {
+                "name": e.name,
+                "kind": e.kind,
+                "stance": e.stance.value,
+                "duration": e.duration,
+                "mechanical_energy": _finite(e.mechanical_energy),
+                "min_zmp_margin": _finite(e.min_zmp_margin),
+                "solver_status": e.solver_status,
+                "iterations": e.iterations,
+                "verified": e.verified,
+                "mirrored_from": e.mirrored_from,
+                "start_flag": e.start_flag,
+                "end_flag": e.end_flag,
+            }
+            for e in (db.entry(n) for n in db.names())
+        ]
+        robot = db.robot_name
+    gaits = []
+    for g in gait_names(path):
+        gf = read_gait(path, g, samples=False)
+        a = gf.attrs
+        gaits.append(
+            {
+                "name": g,
+                "duration": float(a["duration"]),
+                "distance": float(a["distance"]),
+                "mechanical_energy": _finite(a["mechanical_energy"]),
+                "min_zmp_margin": _finite(a["min_zmp_margin"]),
+                "verified": bool(a["verified"]),
+                "primitives": [str(n) for n in gf.sequence["name"]],
+            }
+        )
+    return {"file": str(path), "robot": robot, "primitives": prims, "gaits": gaits}
+
+
+def cmd_ls(args: argparse.Namespace) -> int:
+    """List the primitives (and gaits) of a file: an aligned table, or JSON (``--json``)."""
+    import json
+
+    rec = ls_record(args.db)
+    if args.json:
+        print(json.dumps(rec, indent=2))
+        return 0
+
+    def num(x: float | None, fmt: str, scale: float = 1.0) -> str:
+        return "n/a" if x is None else format(scale * x, fmt)
+
+    rows = [
+        [
+            p["name"],
+            p["kind"],
+            p["stance"],
+            num(p["duration"], ".2f"),
+            num(p["mechanical_energy"], ".2f"),
+            num(p["min_zmp_margin"], ".1f", 1000.0),
+            p["solver_status"]
+            + (f" (mirror of {p['mirrored_from']})" if p["mirrored_from"] else ""),
+            f"{p['start_flag']} -> {p['end_flag']}",
+        ]
+        for p in rec["primitives"]
+    ]
+    print_table(
+        ["name", "kind", "stance", "T s", "energy J", "ZMP mm", "status", "start flag -> end flag"],
+        rows,
+        right={3, 4, 5},
+    )
+    for g in rec["gaits"]:
         print(
-            f"gait {g}: {float(a['duration']):.2f} s, {float(a['distance']):.4f} m, "
-            f"{float(a['mechanical_energy']):.2f} J, ZMP margin "
-            f"{1000 * float(a['min_zmp_margin']):.1f} mm, {ok}"
+            f"gait {g['name']}: {g['duration']:.2f} s, {g['distance']:.4f} m, "
+            f"{num(g['mechanical_energy'], '.2f')} J, ZMP margin "
+            f"{num(g['min_zmp_margin'], '.1f', 1000.0)} mm, {len(g['primitives'])} primitives, "
+            f"{'verified' if g['verified'] else 'NOT verified'}"
         )
     return 0
 
@@ -463,8 +539,9 @@ def build_parser() -> argparse.ArgumentParser:
     pn.add_argument("--no-verify", action="store_true", help="plan only; write nothing")
     pn.add_argument("-v", "--verbose", action="store_true", help="print every check")
     pn.set_defaults(func=cmd_plan)
-    ls = sub.add_parser("ls", help="list the primitives of a database")
+    ls = sub.add_parser("ls", help="list the primitives and gaits of a file (table or --json)")
     ls.add_argument("db")
+    ls.add_argument("--json", action="store_true", help="one JSON document, for scripts")
     ls.set_defaults(func=cmd_ls)
     vw = sub.add_parser("view", help="3-D page of a primitive or gait (meshcat, opens offline)")
     vw.add_argument("file", help="primitive database or gait file (HDF5)")

@@ -264,6 +264,76 @@ class _Pool:
             self.pool.shutdown(cancel_futures=True)
 
 
+def clock(seconds: float) -> str:
+    """``m:ss`` (or ``h:mm:ss``) of a duration [s]."""
+    sec = max(0, round(seconds))
+    h, rest = divmod(sec, 3600)
+    m, sec = divmod(rest, 60)
+    return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
+
+
+def progress_bar(done: int, total: int, elapsed: float, width: int = 24) -> str:
+    """One line of the build's progress: bar, done/total, elapsed time and the ETA (elapsed per
+    finished entry times the entries left; ``--:--`` before the first one).
+    """
+    frac = done / total if total else 1.0
+    fill = round(width * frac)
+    eta = clock(elapsed / done * (total - done)) if done else "--:--"
+    return (
+        f"[build] [{'#' * fill}{'.' * (width - fill)}] {done}/{total} "
+        f"{100 * frac:3.0f}%  elapsed {clock(elapsed)}  ETA {eta}"
+    )
+
+
+class BuildProgress:
+    """Reports a build on ``stream``: on a terminal, one line rewritten after a carriage return
+    (the bar of :func:`progress_bar` and the last entry), other messages printed above it;
+    elsewhere (logs, CI), or with a ``log`` function, the plain per-entry lines.
+    """
+
+    def __init__(self, total: int, log: Callable[[str], None] | None = None, stream: Any = None):
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = log is None and bool(getattr(self.stream, "isatty", lambda: False)())
+        self.log = log or (lambda m: print(m, file=self.stream, flush=True))
+        self.total = total
+        self.t0 = time.perf_counter()
+        self.shown = False
+        self.done, self.last = 0, ""
+
+    def message(self, msg: str) -> None:
+        """A line that stays (above the bar on a terminal)."""
+        if self.tty and self.shown:
+            self.stream.write("\r\x1b[K")
+        self.log(msg)
+        if self.tty and self.shown:
+            self._draw(self.last)
+
+    def entry(self, done: int, line: str, name: str, ok: bool = True) -> None:
+        """Entry ``done`` of ``total`` is finished: ``line`` in logs, the bar on a terminal (and
+        ``line`` above it when the entry failed).
+        """
+        if not self.tty:
+            self.log(line)
+            return
+        self.done, self.last = done, name
+        if not ok:
+            self.message(line)
+        self._draw(name)
+
+    def _draw(self, name: str) -> None:
+        bar = progress_bar(self.done, self.total, time.perf_counter() - self.t0)
+        self.stream.write(f"\r\x1b[K{bar}  {name}")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        """End the updating line."""
+        if self.tty and self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.shown = False
+
+
 def build_library(
     folder: str | Path,
     output: str | Path,
@@ -278,7 +348,6 @@ def build_library(
     from ..motion.mirror import mirror_name
     from .database import open_database, write_primitives
 
-    log = log or (lambda m: print(m, file=sys.stderr, flush=True))
     specs = folder_specs(folder)
     out = Path(output)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -297,6 +366,8 @@ def build_library(
             continue
         todo.append(spec)
     n_total = len(todo)
+    progress = BuildProgress(n_total, log)
+    log = progress.message
     workers = workers or max(1, min(os.cpu_count() or 1, n_total))
     log(
         f"[build] {len(specs)} specifications, {len(specs) - n_total} already stored; "
@@ -354,12 +425,16 @@ def build_library(
                     entries.append((cand, rec["samples"], rep))
             if entries:
                 write_primitives(out, biped, entries, replace=True)
-            log(
+            progress.entry(
+                k,
                 f"[build {k}/{n_total}] {spec.name}: {st['status']}, {st['iterations']} it, "
-                f"{st['wall']:.1f} s, {time.perf_counter() - t_all:.0f} s elapsed"
+                f"{st['wall']:.1f} s, {time.perf_counter() - t_all:.0f} s elapsed",
+                spec.name,
+                ok=len(entries) == len(records),
             )
     finally:
         pool.close()
+        progress.close()
     log(f"[build] done in {time.perf_counter() - t_all:.1f} s -> {out}")
     return rows
 
