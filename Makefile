@@ -16,7 +16,14 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# The browser test needs Chromium (Debian's package; Playwright's own download is not used):
+# installed here where the user may (root), never failing the target; skipped with a reason
+# where it is absent. .ci/run installs it, so CI never skips it.
 test: $(STAMP)
+	-@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && \
+		(apt-get install -y -qq chromium >/dev/null 2>&1 || \
+		 (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq chromium >/dev/null 2>&1)); } \
+		|| true
 	$(BIN)/python -m pytest -q -n 2 --dist loadgroup tests
 
 database: $(STAMP)
