@@ -75,6 +75,9 @@ class LibraryServer:
         max_rate: float | None = None,
     ) -> None:
         self.path = Path(path)
+        have = motion_names(self.path)
+        if first is not None and first not in have["gaits"] + have["primitives"]:
+            raise ViewError(f"{self.path}: no primitive or gait {first!r} to show first")
         self.index = picker_html(self.path, first).encode()
         self.pages: dict[str, bytes] = {}
         self.max_rate = max_rate
