@@ -1,4 +1,4 @@
-"""Command-line interface: ``wpsynth robot|solve|verify|plot|build|compile|ls|next|plan|...``."""
+"""Command-line interface: ``wpsynth robot|solve|verify|plot|build|ls|plan|view|export|...``."""
 
 from __future__ import annotations
 
@@ -6,6 +6,8 @@ import argparse
 import os
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from .errors import WpsynthError
 
@@ -284,33 +286,158 @@ def cmd_build(args: argparse.Namespace) -> int:
     return 3 if bad else 0
 
 
-def cmd_ls(args: argparse.Namespace) -> int:
-    """List the primitives (and gaits) of a file."""
-    from .library.database import open_database
+def _finite(x: float) -> float | None:
+    """A number for JSON: None for NaN or infinity."""
+    x = float(x)
+    return x if np.isfinite(x) else None
 
-    with open_database(args.db) as db:
-        print(
-            f"{'name':<36}{'kind':<11}{'duration':>9}{'energy J':>10}{'ZMP mm':>8}  "
-            "status / start flag -> end flag"
-        )
-        for name in db.names():
-            e = db.entry(name)
-            print(
-                f"{name:<36}{e.kind:<11}{e.duration:>9.2f}{e.mechanical_energy:>10.2f}"
-                f"{1000 * e.min_zmp_margin:>8.1f}  {e.solver_status}"
-                f"{' (mirrored)' if e.mirrored_from else ''}"
-            )
-            print(f"{'':<36}{e.start_flag} -> {e.end_flag}")
+
+def print_table(headers: list[str], rows: list[list[str]], right: set[int] = frozenset()) -> None:
+    """Print rows under headers in aligned columns (the columns of ``right`` right-aligned)."""
+    widths = [max([len(h)] + [len(r[j]) for r in rows]) for j, h in enumerate(headers)]
+
+    def line(cells: list[str]) -> str:
+        return "  ".join(
+            c.rjust(w) if j in right else c.ljust(w)
+            for j, (c, w) in enumerate(zip(cells, widths, strict=True))
+        ).rstrip()
+
+    print(line(headers))
+    for r in rows:
+        print(line(r))
+
+
+def ls_record(path: str | Path) -> dict:
+    """What ``wpsynth ls --json`` prints: the file's robot, primitives and gaits."""
+    from .library.database import open_database
     from .walk.gait import gait_names, read_gait
 
-    for g in gait_names(args.db):
-        a = read_gait(args.db, g, samples=False).attrs
-        ok = "verified" if a["verified"] else "NOT verified"
-        print(
-            f"gait {g}: {float(a['duration']):.2f} s, {float(a['distance']):.4f} m, "
-            f"{float(a['mechanical_energy']):.2f} J, ZMP margin "
-            f"{1000 * float(a['min_zmp_margin']):.1f} mm, {ok}"
+    with open_database(path) as db:
+        prims = [
+            {
+                "name": e.name,
+                "kind": e.kind,
+                "stance": e.stance.value,
+                "duration": e.duration,
+                "mechanical_energy": _finite(e.mechanical_energy),
+                "min_zmp_margin": _finite(e.min_zmp_margin),
+                "solver_status": e.solver_status,
+                "iterations": e.iterations,
+                "verified": e.verified,
+                "mirrored_from": e.mirrored_from,
+                "start_flag": e.start_flag,
+                "end_flag": e.end_flag,
+            }
+            for e in (db.entry(n) for n in db.names())
+        ]
+        robot = db.robot_name
+    gaits = []
+    for g in gait_names(path):
+        gf = read_gait(path, g, samples=False)
+        a = gf.attrs
+        gaits.append(
+            {
+                "name": g,
+                "duration": float(a["duration"]),
+                "distance": float(a["distance"]),
+                "mechanical_energy": _finite(a["mechanical_energy"]),
+                "min_zmp_margin": _finite(a["min_zmp_margin"]),
+                "verified": bool(a["verified"]),
+                "primitives": [str(n) for n in gf.sequence["name"]],
+            }
         )
+    return {"file": str(path), "robot": robot, "primitives": prims, "gaits": gaits}
+
+
+def cmd_ls(args: argparse.Namespace) -> int:
+    """List the primitives (and gaits) of a file: an aligned table, or JSON (``--json``)."""
+    import json
+
+    rec = ls_record(args.db)
+    if args.json:
+        print(json.dumps(rec, indent=2))
+        return 0
+
+    def num(x: float | None, fmt: str, scale: float = 1.0) -> str:
+        return "n/a" if x is None else format(scale * x, fmt)
+
+    rows = [
+        [
+            p["name"],
+            p["kind"],
+            p["stance"],
+            num(p["duration"], ".2f"),
+            num(p["mechanical_energy"], ".2f"),
+            num(p["min_zmp_margin"], ".1f", 1000.0),
+            p["solver_status"]
+            + (f" (mirror of {p['mirrored_from']})" if p["mirrored_from"] else ""),
+            f"{p['start_flag']} -> {p['end_flag']}",
+        ]
+        for p in rec["primitives"]
+    ]
+    print_table(
+        ["name", "kind", "stance", "T s", "energy J", "ZMP mm", "status", "start flag -> end flag"],
+        rows,
+        right={3, 4, 5},
+    )
+    for g in rec["gaits"]:
+        print(
+            f"gait {g['name']}: {g['duration']:.2f} s, {g['distance']:.4f} m, "
+            f"{num(g['mechanical_energy'], '.2f')} J, ZMP margin "
+            f"{num(g['min_zmp_margin'], '.1f', 1000.0)} mm, {len(g['primitives'])} primitives, "
+            f"{'verified' if g['verified'] else 'NOT verified'}"
+        )
+    return 0
+
+
+def _rate(args: argparse.Namespace) -> float | None:
+    """``--rate``: keyframes per second, 0 for every stored sample."""
+    from .errors import ViewError
+
+    if args.rate < 0:
+        raise ViewError(
+            f"--rate: need keyframes per second >= 0 (0: every sample), got {args.rate}"
+        )
+    return None if args.rate == 0 else args.rate
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """Write the 3-D page of a primitive or gait, or serve a whole file's pages live."""
+    from .view.motion import load_motion
+    from .view.page import write_page
+
+    if args.serve:
+        from .view.serve import LibraryServer
+
+        server = LibraryServer(args.file, args.host, args.port, args.name, _rate(args))
+        print(f"serving          {args.file} at {server.url} (Ctrl-C ends)", flush=True)
+        try:
+            server.serve_forever()
+        finally:
+            server.close()
+        return 0
+    motion = load_motion(args.file, args.name)
+    out = Path(args.output or f"{motion.name}.html")
+    _log(f"[wpsynth] {motion.kind} {motion.name}: {len(motion.t)} samples, {motion.duration:.2f} s")
+    write_page(motion, out, _rate(args))
+    print(
+        f"written          {out} ({out.stat().st_size / 1e6:.1f} MB, {motion.kind} {motion.name})"
+    )
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """Export a primitive or gait for a robot: a ROS 2 bag."""
+    from .view.motion import load_motion
+    from .view.ros2 import TOPICS, write_ros2_bag
+
+    motion = load_motion(args.file, args.name)
+    out = write_ros2_bag(motion, args.ros2_bag, args.storage)
+    n = len(motion.t)
+    print(f"written          {out} (ROS 2 bag, {args.storage}; {motion.kind} {motion.name})")
+    for topic, kind in TOPICS.items():
+        count = n if topic in ("/joint_states", "/tf") else 1
+        print(f"  {topic:<20}{kind:<40}{count:>7} messages")
     return 0
 
 
@@ -439,9 +566,27 @@ def build_parser() -> argparse.ArgumentParser:
     pn.add_argument("--no-verify", action="store_true", help="plan only; write nothing")
     pn.add_argument("-v", "--verbose", action="store_true", help="print every check")
     pn.set_defaults(func=cmd_plan)
-    ls = sub.add_parser("ls", help="list the primitives of a database")
+    ls = sub.add_parser("ls", help="list the primitives and gaits of a file (table or --json)")
     ls.add_argument("db")
+    ls.add_argument("--json", action="store_true", help="one JSON document, for scripts")
     ls.set_defaults(func=cmd_ls)
+    vw = sub.add_parser("view", help="3-D page of a primitive or gait (meshcat, opens offline)")
+    vw.add_argument("file", help="primitive database or gait file (HDF5)")
+    vw.add_argument("name", nargs="?", help="primitive or gait (default: the gait, else the first)")
+    vw.add_argument("-o", "--output", help="HTML page to write (default: <name>.html)")
+    vw.add_argument(
+        "--rate", type=float, default=50.0, help="keyframes per second (50; 0: every sample)"
+    )
+    vw.add_argument("--serve", action="store_true", help="serve every motion of FILE live")
+    vw.add_argument("--host", default="127.0.0.1", help="--serve: address (127.0.0.1)")
+    vw.add_argument("--port", type=int, default=8000, help="--serve: port (8000)")
+    vw.set_defaults(func=cmd_view)
+    ex = sub.add_parser("export", help="export a primitive or gait as a ROS 2 bag")
+    ex.add_argument("file", help="primitive database or gait file (HDF5)")
+    ex.add_argument("name", nargs="?", help="primitive or gait (default: the gait, else the first)")
+    ex.add_argument("--ros2-bag", required=True, metavar="DIR", help="bag folder to create")
+    ex.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap", help="(mcap)")
+    ex.set_defaults(func=cmd_export)
     nx = sub.add_parser("next", help="primitives that may follow a primitive")
     nx.add_argument("db")
     nx.add_argument("name")
