@@ -87,7 +87,9 @@ class SampleLayout:
 
     ``g``: ``res`` (6), ``tau`` (n: inverse-dynamics torque minus the lifted one),
     ``pow_pos`` and ``pow_neg`` (n each), ``zmp`` (N_HALFSPACES), ``corners`` (12: world x,
-    y, z of the other sole's four corners).
+    y, z of the other sole's four corners), ``rest_v`` and ``rest_a`` (6 each: the velocity and
+    acceleration coordinates :data:`REST_ROWS` of the other sole's corners, which vanish
+    together exactly when the other sole is at rest: where a moving join changes the root).
     """
 
     n: int
@@ -119,7 +121,7 @@ class SampleLayout:
         """Slices of the per-sample constraint vector."""
         n = self.n
         sizes = {"res": 6, "tau": n, "pow_pos": n, "pow_neg": n, "zmp": N_HALFSPACES}
-        sizes["corners"] = 12
+        sizes.update({"corners": 12, "rest_v": len(REST_ROWS), "rest_a": len(REST_ROWS)})
         return self._offsets(sizes)
 
     @property
@@ -135,7 +137,7 @@ class SampleLayout:
     @property
     def ng(self) -> int:
         """Length of ``g``."""
-        return 6 + 3 * self.n + N_HALFSPACES + 12
+        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS)
 
 
 def root_corners(biped: Biped, root: Side) -> np.ndarray:
@@ -156,6 +158,11 @@ def _wrench(points, forces, count: int):
             p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2], p[0] * f[1] - p[1] * f[0]
         )
     return w
+
+
+#: (corner, coordinates) whose velocity and acceleration vanish iff a rigid sole is at rest:
+#: corner 0 in x, y, z, corner 3 in x, z, corner 1 in z (six independent rows)
+REST_ROWS = ((0, 0), (0, 1), (0, 2), (3, 0), (3, 2), (1, 2))
 
 
 def sample_expressions(sym: SymbolicBiped, root: Side, k: int) -> dict[str, ca.SX]:
@@ -185,13 +192,20 @@ def sample_expressions(sym: SymbolicBiped, root: Side, k: int) -> dict[str, ca.S
     zmp = ca.vertcat(-W[4] / W[2], W[3] / W[2])
     A = ca.reshape(P["A"], N_HALFSPACES, 2)
     other_fid = b.sole_frame_ids[root.other]
-    corners = []
+    corners, vels, accs = [], [], []
     for vtx in b.foot.vertices(root.other):
-        pos, _, _, _ = sym.frame_kinematics(st, other_fid, np.array([vtx[0], vtx[1], 0.0]))
+        pos, vel, acc, _ = sym.frame_kinematics(st, other_fid, np.array([vtx[0], vtx[1], 0.0]))
         corners.append(pos)
+        vels.append(vel)
+        accs.append(acc)
     corners = ca.vertcat(*corners)
+    rest_v = ca.vertcat(*(vels[c][i] for c, i in REST_ROWS))
+    rest_a = ca.vertcat(*(accs[c][i] for c, i in REST_ROWS))
     power = Z["tau"] * Z["v"]
-    g = ca.vertcat(res, tau - Z["tau"], Z["s"] - power, Z["s"] + power, ca.mtimes(A, zmp), corners)
+    g = ca.vertcat(
+        res, tau - Z["tau"], Z["s"] - power, Z["s"] + power, ca.mtimes(A, zmp), corners,
+        rest_v, rest_a,
+    )  # fmt: skip
     lobj = (
         P["c_pow"] * ca.sum1(Z["s"])
         + P["c_acc"] * ca.sumsqr(Z["a"])

@@ -206,6 +206,8 @@ class PhaseStructure:
         prev: Contact | None,
         nxt: Contact | None,
         first: bool | None = None,
+        rest_start: bool = False,
+        rest_end: bool = False,
     ):
         # prev / nxt None: the phase starts / ends at a pinned boundary state (a posture or a
         # moving flag's state); ``first``: the phase owns its start sample (the first phase; a
@@ -215,10 +217,16 @@ class PhaseStructure:
         c = layout.contact
         # the contact at the phase start is already held (C2 continuity with a posture or with
         # a phase holding the same foot flat), or held at the previous phase's last sample
-        pinned_start = prev is None or (prev is Contact.FLAT and c is Contact.TOE)
-        touchdown_before = prev is Contact.AIR or (prev is Contact.HEEL and c is Contact.FLAT)
+        # ``rest_end``: the other sole is held at rest (position, velocity and acceleration) at
+        # the last sample, as where a moving join changes the root; ``rest_start``: the
+        # previous phase did so at its end. Either pins that end of the contact.
+        pinned_start = prev is None or (prev is Contact.FLAT and c is Contact.TOE) or rest_start
+        touchdown_before = (
+            prev is Contact.AIR or (prev is Contact.HEEL and c is Contact.FLAT)
+        ) and not rest_start
         # a heel edge followed by a flat sole is held at its end by the flat phase
-        pinned_end = last or (c is Contact.HEEL and nxt is Contact.FLAT)
+        pinned_end = last or (c is Contact.HEEL and nxt is Contact.FLAT) or rest_end
+        self.rest_end = rest_end
         self.flat_touchdown_after = c is Contact.HEEL and nxt is Contact.FLAT
         self.layout = layout
         self.name = layout.name

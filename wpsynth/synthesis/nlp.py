@@ -435,9 +435,20 @@ class SampleRows:
                 off = hold_next[cr]
                 rows[r] = _Row(label=f"touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
 
+    @staticmethod
+    def _rest(rows: list[_Row], g: dict[str, slice], ph: PhaseStructure, j: int) -> None:
+        """The other sole at rest at the last sample of a phase with ``rest_end``: its corner
+        velocities and accelerations (:data:`~.compiled.REST_ROWS`) vanish.
+        """
+        if not (ph.rest_end and j == len(ph.s) - 1):
+            return
+        for key in ("rest_v", "rest_a"):
+            for r in range(g[key].start, g[key].stop):
+                rows[r] = _Row(0.0, 0.0, key)
+
     def _rolling_contact(self, rows, g, ip, ph, phases, j) -> None:
-        """A foot on an edge or flat: held at its instants (and at a flat touch-down), its
-        corners above the floor at the other samples while it rolls.
+        """A foot on an edge or flat: held at its instants (and at a flat touch-down, and at a
+        rest end), its corners above the floor at the other samples while it rolls.
         """
         N, P = len(ph.s), len(phases)
         hold_here = self.hold_rows(ph.contact)
@@ -448,7 +459,8 @@ class SampleRows:
         )
         for cr in range(12):
             r, coord = g["corners"].start + cr, cr % 3
-            if j in ph.contact_idx and cr in hold_here:
+            rest_hold = ph.rest_end and not ph.flat_touchdown_after and j == N - 1
+            if (j in ph.contact_idx or rest_hold) and cr in hold_here:
                 off = hold_here[cr]
                 rows[r] = _Row(label=f"{ph.contact.value}{off // 3}", dynamic=("hold", (ip, off)))
             elif ph.flat_touchdown_after and j == N - 1 and cr in flat_next:
@@ -473,6 +485,7 @@ class SampleRows:
                 self._swing(rows, g, ip, ph, phases, j, side_sign)
             else:
                 self._rolling_contact(rows, g, ip, ph, phases, j)
+            self._rest(rows, g, ph, j)
             for r, row in enumerate(rows):
                 if row.label is None:
                     continue
@@ -619,6 +632,10 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
             layout[i - 1].contact if i > 0 or cyclic else None,
             layout[(i + 1) % P].contact if i + 1 < P or cyclic else None,
             first=i == 0,
+            # a cycle's joins change the root (a moving flag's next primitive may root at the
+            # other foot): the other sole at rest at its touch-down and at the end
+            rest_start=cyclic and i > 0 and layout[i - 1].contact is Contact.HEEL,
+            rest_end=cyclic and (lay.contact is Contact.HEEL or i == P - 1),
         )
         for i, lay in enumerate(layout)
     )
