@@ -32,6 +32,8 @@ import numpy as np
 from ..errors import DatabaseError, VerificationFailed
 from ..model.robot import Biped, Side
 from ..model.trajectory import PiecewiseBezier
+from ..motion.flags import advance as flag_advance
+from ..motion.flags import is_moving
 from ..motion.primitive import SAMPLE_DT, PhaseContact, Primitive, PrimitiveKind
 from ..motion.primitive import mechanical_energy as primitive_energy
 from ..motion.primitive import positive_work as primitive_work
@@ -274,6 +276,15 @@ def _prepare(biped: Biped, prim: Primitive, samples: Mapping, report: Any) -> _P
         "verification": verification,
         "wpsynth_version": __version__,
     }
+    # forward speed and cost of transport per the feet: d is the forward displacement of the
+    # midpoint of the two soles (half the advance of the foot the primitive moves)
+    d = 0.5 * flag_advance(prim.start_flag, prim.end_flag, prim.stance)
+    attrs["feet_displacement"] = float(d)
+    attrs["forward_speed"] = float(d / prim.duration)
+    mg = biped.mass * biped.gravity
+    attrs["feet_cost_of_transport"] = (
+        float(attrs["mechanical_energy"] / (mg * d)) if d > 1e-6 else float("nan")
+    )
     if prim.mirrored_from is not None:
         attrs["mirrored_from"] = str(prim.mirrored_from)
     if stats.get("objective_terms"):
@@ -533,8 +544,38 @@ def write_primitives(
                 if e.prim.name in prims:
                     del prims[e.prim.name]
                 _write_entry(prims, e)
+            _write_moving_flags(path, f, [e.prim for e in prepared])
             f.flush()
     return names
+
+
+MOVING_JOIN_TOL = 1e-9  # [rad, rad/s, rad/s^2] every primitive naming a moving flag, to its state
+
+
+def _write_moving_flags(path: Path, f: h5py.File, prims: list[Primitive]) -> None:
+    """``/flags/<moving flag>``: the joint state of every moving join, written by the first
+    primitive naming it; every later one must start or end in it (``MOVING_JOIN_TOL``).
+    """
+    flags = f.require_group("flags")
+    for prim in prims:
+        for flag, at_end in ((prim.start_flag, False), (prim.end_flag, True)):
+            if not is_moving(flag):
+                continue
+            state = dict(zip("qva", prim.boundary_state(at_end), strict=True))
+            if flag not in flags:
+                g = flags.create_group(flag)
+                for k, x in state.items():
+                    _write_dataset(g, k, x, units=("rad", "rad/s", "rad/s^2")["qva".index(k)])
+                g.attrs["first_named_by"] = prim.name
+                continue
+            g = flags[flag]
+            err = max(float(np.abs(g[k][()] - x).max()) for k, x in state.items())
+            if err > MOVING_JOIN_TOL:
+                raise DatabaseError(
+                    f"{path}: {prim.name} {'ends' if at_end else 'starts'} {err:.2e} away from "
+                    f"the stored state of {flag} (named by {_as_str(g.attrs['first_named_by'])}); "
+                    "a moving flag joins one state: write to a new file"
+                )
 
 
 # -------------------------------------------------------------------------------------------------

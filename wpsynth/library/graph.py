@@ -18,21 +18,13 @@ from dataclasses import dataclass
 from ..errors import PlanningError
 from ..model.robot import Side
 from ..motion.flags import Flag, MovingFlag, PostureFlag, Weight, is_moving, parse_flag
+from ..motion.flags import advance as flag_advance
 from .database import PrimitiveDatabase, PrimitiveEntry
-
-
-def relative_x(flag: Flag, root: Side) -> float:
-    """Forward position [m] of the non-root foot relative to the ``root`` foot at ``flag``."""
-    if flag.front is None:
-        return 0.0
-    return flag.dx if flag.front is not root else -flag.dx
 
 
 def advance(entry: PrimitiveEntry) -> float:
     """Forward displacement [m] of the foot that primitive ``entry`` moves (see module doc)."""
-    a = parse_flag(entry.start_flag)
-    b = parse_flag(entry.end_flag)
-    return relative_x(b, entry.stance) - relative_x(a, entry.stance)
+    return flag_advance(entry.start_flag, entry.end_flag, entry.stance)
 
 
 def gait_length(flag: Flag) -> float | None:

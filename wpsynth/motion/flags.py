@@ -214,3 +214,20 @@ def parse_flag(text: str) -> Flag:
 def is_moving(flag: str | Flag) -> bool:
     """Whether ``flag`` names a moving join."""
     return isinstance(flag, MovingFlag) or (isinstance(flag, str) and flag.startswith("walk["))
+
+
+def relative_x(flag: Flag, root: Side) -> float:
+    """Forward position [m] of the non-root foot relative to the ``root`` foot at ``flag``."""
+    if flag.front is None:
+        return 0.0
+    return flag.dx if flag.front is not root else -flag.dx
+
+
+def advance(start: str | Flag, end: str | Flag, stance: Side) -> float:
+    """Forward displacement [m] of the foot a primitive moves, from its flags: the non-root
+    foot is ``+dx`` ahead of the root when it is the front foot, ``-dx`` when it is the rear
+    one, level at ``stand`` (a step of length L: ``L``; a start or stop: ``L/2``; a shift: 0).
+    """
+    a = parse_flag(start) if isinstance(start, str) else start
+    b = parse_flag(end) if isinstance(end, str) else end
+    return relative_x(b, stance) - relative_x(a, stance)

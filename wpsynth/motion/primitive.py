@@ -40,6 +40,19 @@ class PrimitiveKind(str, Enum):
         return self.value
 
 
+def bezier_end_state(
+    C: np.ndarray, T: float, at_end: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity and acceleration at the start (or ``at_end``) of one Bezier phase of
+    coefficients ``C`` ((d+1) x n) and duration ``T``, from its three boundary rows.
+    """
+    C = np.asarray(C, float)
+    d = C.shape[0] - 1
+    c0, c1, c2 = (C[d], C[d - 1], C[d - 2]) if at_end else (C[0], C[1], C[2])
+    direction = -1.0 if at_end else 1.0  # the neighbouring coefficients lie back in time
+    return c0.copy(), direction * d * (c1 - c0) / T, d * (d - 1) * (c2 - 2 * c1 + c0) / T**2
+
+
 @dataclass(frozen=True)
 class PhaseContact:
     """Contacts of one phase besides the root sole (always flat on the floor).
@@ -100,6 +113,12 @@ class Primitive:
     def phase_times(self) -> np.ndarray:
         """Phase boundary times [s]."""
         return self.joints.phase_times
+
+    def boundary_state(self, at_end: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint position, velocity and acceleration at the start (or ``at_end``)."""
+        k = -1 if at_end else 0
+        T = float(np.diff(self.phase_times)[k])
+        return bezier_end_state(self.joints.coefficients[k], T, at_end)
 
     @property
     def phase_names(self) -> list[str]:

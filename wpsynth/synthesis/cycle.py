@@ -45,7 +45,7 @@ from ..errors import DatabaseError
 from ..model.robot import Biped, Side
 from ..model.trajectory import PiecewiseBezier
 from ..motion.flags import Join, MovingFlag
-from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind
+from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind, bezier_end_state
 from .layouts import moving_flag, primitive_flags
 from .postures import cache_dir
 from .solve import BoundaryState, boundary_rows
@@ -58,16 +58,10 @@ def mirror_state(biped: Biped, s: BoundaryState) -> BoundaryState:
 
 
 def phase_end_state(C: np.ndarray, T: float, at_end: bool) -> BoundaryState:
-    """Joint position, velocity and acceleration at the start (or ``at_end``) of one Bezier
-    phase of coefficients ``C`` ((d+1) x n) and duration ``T`` (the inverse of
+    """The joint state at the start (or ``at_end``) of one Bezier phase (the inverse of
     :func:`.solve.boundary_rows`).
     """
-    d = C.shape[0] - 1
-    c0, c1, c2 = (C[d], C[d - 1], C[d - 2]) if at_end else (C[0], C[1], C[2])
-    direction = -1.0 if at_end else 1.0  # the neighbouring coefficients lie back in time
-    v = direction * d * (c1 - c0) / T
-    a = d * (d - 1) * (c2 - 2 * c1 + c0) / T**2
-    return BoundaryState(c0.copy(), v, a)
+    return BoundaryState(*bezier_end_state(C, T, at_end))
 
 
 @dataclass(frozen=True)

@@ -61,6 +61,7 @@ class PhaseLayout:
     other_half_start: bool = False  # `stand`: each foot carries half the weight, centred
     other_half_end: bool = False
     root_zero_start: bool = False  # the root foot unloaded at the start (it has just landed)
+    rest_end: bool = False  # the other sole at rest at the end (a soft touch-down)
 
     def root_share(self, s: np.ndarray) -> np.ndarray:
         """Fraction of the weight on the root foot along the phase (for the initial guess)."""
@@ -99,7 +100,15 @@ LAYOUTS: dict[PrimitiveKind, tuple[PhaseLayout, ...]] = {
 # moving gaits (cyclic, report §4.2.1): the step, then the double-support shift that moves the
 # weight onto the front foot and ends with the root (rear) foot unloaded, ready to lift off
 _SHIFT_TO_FRONT = PhaseLayout("shift", Contact.FLAT, other_zero_start=True, root_zero_end=True)
-_CYCLE_LAYOUT = (*_STEP_LAYOUT, _SHIFT_TO_FRONT)
+# a moving step lands softly: the swing sole at rest when its heel touches down, and at rest
+# again when it is flat (its velocity would otherwise make a fast gait's landing slip)
+_MOVING_STEP = (
+    _STEP_LAYOUT[0],
+    PhaseLayout("swing", Contact.AIR, rest_end=True),
+    PhaseLayout("post_swing", Contact.HEEL, other_zero_start=True, other_zero_end=True,
+                rest_end=True),
+)  # fmt: skip
+_CYCLE_LAYOUT = (*_MOVING_STEP, _SHIFT_TO_FRONT)
 _STAND_TO_ROOT = PhaseLayout(
     "stand_shift", Contact.FLAT, other_half_start=True, other_zero_end=True
 )
@@ -108,17 +117,17 @@ _ROOT_TO_STAND = PhaseLayout(
 )
 MOVING_LAYOUTS: dict[PrimitiveKind, tuple[PhaseLayout, ...]] = {
     PrimitiveKind.CYCLE: _CYCLE_LAYOUT,
-    PrimitiveKind.STEP: _STEP_LAYOUT,
+    PrimitiveKind.STEP: _MOVING_STEP,
     PrimitiveKind.ZMP_SHIFT: (_SHIFT_TO_FRONT,),
     PrimitiveKind.TRANSITION: _CYCLE_LAYOUT,
     PrimitiveKind.START: (_STAND_TO_ROOT, *_CYCLE_LAYOUT),
-    PrimitiveKind.STOP: (*_STEP_LAYOUT, _ROOT_TO_STAND),
+    PrimitiveKind.STOP: (*_MOVING_STEP, _ROOT_TO_STAND),
 }
 # a stop from a touch-down: the root is the front foot that has just landed unloaded; the weight
 # moves onto it, then the rear foot steps beside it and the weight is centred
 _STOP_FROM_TOUCHDOWN = (
     PhaseLayout("shift", Contact.FLAT, root_zero_start=True, other_zero_end=True),
-    *_STEP_LAYOUT,
+    *_MOVING_STEP,
     _ROOT_TO_STAND,
 )
 

@@ -632,10 +632,10 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
             layout[i - 1].contact if i > 0 or cyclic else None,
             layout[(i + 1) % P].contact if i + 1 < P or cyclic else None,
             first=i == 0,
-            # a cycle's joins change the root (a moving flag's next primitive may root at the
-            # other foot): the other sole at rest at its touch-down and at the end
-            rest_start=cyclic and i > 0 and layout[i - 1].contact is Contact.HEEL,
-            rest_end=cyclic and (lay.contact is Contact.HEEL or i == P - 1),
+            # the other sole at rest where the layout says (a soft touch-down), and at a cycle's
+            # end: its join may change the root (the next primitive may root at the other foot)
+            rest_start=i > 0 and layout[i - 1].rest_end,
+            rest_end=lay.rest_end or (cyclic and i == P - 1),
         )
         for i, lay in enumerate(layout)
     )
