@@ -43,7 +43,9 @@ MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase
 #: 2: mid-swing is a sample of every swing phase (the clearance holds exactly there).
 #: 3: compiled per-sample functions; lifted torques and other-foot forces (the same feasible
 #:    set and objective, another path of Ipopt and so other local optima).
-FORMULATION_VERSION = 3
+#: 4: the moving family (cycles, moving flags, soft touch-downs; rest rows in the compiled
+#:    functions); the static family's NLP is unchanged.
+FORMULATION_VERSION = 4
 
 
 STEP_PHASES = ("pre_swing", "swing", "post_swing")

@@ -60,6 +60,7 @@ from ..library.database import (
     open_database,
 )
 from ..model.robot import Biped, Side
+from ..motion.flags import is_moving
 from ..motion.primitive import (
     SAMPLE_DT,
     Primitive,
@@ -201,6 +202,16 @@ class Gait:
         done: list[Footstep] = []
         t = 0.0
         for k, p in enumerate(prims):
+            if (
+                k
+                and prims[k - 1].end_flag != p.start_flag
+                and (is_moving(prims[k - 1].end_flag) or is_moving(p.start_flag))
+            ):
+                raise GaitError(
+                    f"{p.name} cannot follow {prims[k - 1].name}: a moving join needs one flag "
+                    f"on both sides, but {prims[k - 1].name} ends at {prims[k - 1].end_flag} "
+                    f"and {p.name} starts at {p.start_flag}"
+                )
             M = poses[p.stance] if placements is None else placements[k]
             if placements is not None:
                 err = np.abs(M.translation - poses[p.stance].translation).max()

@@ -1,0 +1,179 @@
+"""Cyclic gaits: periodic cycles, moving flags and their joins, stops from every join, a walk
+that changes speed twice, and a broken moving join refused.
+
+One small moving library (the shipped TULip moving phases, gaits of 0.20 and 0.30 m, no static
+family) is built once for the module; every check reads it back from the HDF5 file and
+recomputes what it checks (Bezier evaluation, pinocchio through the dense verifier), never what
+the build reported.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tomllib
+
+import h5py
+import numpy as np
+import pytest
+
+from wpsynth.check.standard import STANDARD
+from wpsynth.errors import GaitError
+from wpsynth.library.build import build_library
+from wpsynth.library.database import open_database
+from wpsynth.library.graph import FlagGraph, gait_speeds
+from wpsynth.model.robot import load_robot_from_hdf5
+from wpsynth.motion.flags import Join, MovingFlag, is_moving, parse_flag
+from wpsynth.motion.primitive import sample_at
+from wpsynth.walk.gait import Gait, build_gait, verify_gait
+from wpsynth.walk.planner import plan_distance, plan_step_lengths
+
+from .problems import PROBLEMS
+
+pytestmark = pytest.mark.xdist_group("cyclic")
+
+LENGTHS = (0.20, 0.30)
+
+
+def _library_toml() -> str:
+    data = tomllib.loads((PROBLEMS / "tulip" / "library.toml").read_text())
+    mv = data["moving"]["phases"]
+    lines = [
+        'robot = "robot.toml"',
+        "step_lengths = [0.2]",
+        "kinds = []",
+        f"track_width = {data['track_width']}",
+        f"clearance = {data['clearance']}",
+        f"zmp_margin = {data['zmp_margin']}",
+    ]
+    for name, ph in data["phases"].items():
+        lines += [f"[phases.{name}]", *(f"{k} = {v}" for k, v in ph.items())]
+    lines += ["[weights]", *(f"{k} = {v}" for k, v in data["weights"].items())]
+    lines += ["[moving]", f"step_lengths = {list(LENGTHS)}"]
+    for name, ph in mv.items():
+        lines += [f"[moving.phases.{name}]", *(f"{k} = {v}" for k, v in ph.items())]
+    return "\n".join(lines) + "\n"
+
+
+@pytest.fixture(scope="module")
+def moving_db(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("moving_lib")
+    for f in ("robot.toml", "tulip.urdf"):
+        shutil.copy(PROBLEMS / "tulip" / f, folder / f)
+    (folder / "library.toml").write_text(_library_toml())
+    out = folder / "moving.h5"
+    rows = build_library(folder, out, workers=2, log=lambda m: None)
+    bad = [(r.name, r.status) for r in rows if r.status not in ("verified", "stored")]
+    assert not bad, bad
+    return out
+
+
+@pytest.fixture(scope="module")
+def db(moving_db):
+    with open_database(moving_db) as d:
+        yield d
+
+
+def _state(prim, t: float) -> np.ndarray:
+    return np.vstack([prim.joints.evaluate(np.array([t]), r)[0] for r in range(3)])
+
+
+def test_cycle_end_is_the_mirror_of_its_start(db):
+    b = load_robot_from_hdf5(db.path)
+    for L in LENGTHS:
+        step = db.primitive(f"walk_step_left_L{L:.3f}")
+        shift = db.primitive(f"walk_zmp_shift_to_left_L{L:.3f}")
+        start = _state(step, 0.0)
+        end = _state(shift, shift.duration)
+        assert np.abs(end - b.mirror_joints(start)).max() < 1e-9
+        # it moves: the join is not a static posture
+        assert np.abs(start[1]).max() > 0.05
+        # the step ends where the shift starts
+        assert np.abs(_state(step, step.duration) - _state(shift, 0.0)).max() < 1e-9
+
+
+def test_every_moving_join_is_exact_in_state_split_and_torque(db):
+    b = load_robot_from_hdf5(db.path)
+    entries = db.entries()
+    by_start: dict[str, list] = {}
+    for e in entries:
+        by_start.setdefault(e.start_flag, []).append(e)
+    n = 0
+    with h5py.File(db.path, "r") as f:
+        stored = {k: {x: f["flags"][k][x][()] for x in "qva"} for k in f["flags"]}
+    for e in entries:
+        if not is_moving(e.end_flag):
+            continue
+        a = db.primitive(e.name)
+        sa = sample_at(a, b, np.array([a.duration]))
+        # the HDF5 round trip: the stored flag state equals the primitive's end
+        end = _state(a, a.duration)
+        assert np.abs(end - np.vstack([stored[e.end_flag][x] for x in "qva"])).max() < 1e-9
+        for nxt in by_start.get(e.end_flag, []):
+            p = db.primitive(nxt.name)
+            assert np.abs(end - _state(p, 0.0)).max() < 1e-9, (e.name, nxt.name)
+            # the split between the feet and the torques, in the world frame of a two-primitive
+            # gait (the later primitive may root at the other foot)
+            g = Gait("join", b, [a, p])
+            t = np.array([a.duration - 1e-12, a.duration])
+            w = g.sample_at(t)
+            for side in ("left", "right"):
+                k = f"contact_wrench_{side}"
+                assert np.abs(w[k][0] - w[k][1]).max() < 1e-6, (e.name, nxt.name, side)
+            assert np.abs(w["joint_torque"][0] - w["joint_torque"][1]).max() < 1e-6
+            del sa
+            n += 1
+    assert n >= 8
+
+
+def test_every_moving_flag_has_a_verified_stop(db):
+    graph = FlagGraph.from_database(db, "moving")
+    moving = [f for f in graph.flags if is_moving(f)]
+    assert len(moving) == 4 * len(LENGTHS)  # two joins, either foot in front, per gait
+    for f in moving:
+        stops = [e for e in graph.out_edges[f] if e.kind == "stop"]
+        assert stops, f
+        for e in stops:
+            assert db.entry(e.name).verified
+            assert parse_flag(e.end).is_stand
+    joins = {parse_flag(f).at for f in moving}
+    assert joins == {Join.LIFTOFF, Join.TOUCHDOWN}
+
+
+def test_gait_speeds_are_the_cycle_periods(db):
+    graph = FlagGraph.from_database(db, "moving")
+    speeds = gait_speeds(graph)
+    for L in LENGTHS:
+        step = db.entry(f"walk_step_left_L{L:.3f}")
+        shift = db.entry(f"walk_zmp_shift_to_left_L{L:.3f}")
+        T = step.duration + shift.duration
+        assert speeds[round(L, 4)] == pytest.approx(L / (2 * T), rel=1e-3)
+
+
+def test_a_walk_that_changes_speed_twice_verifies_densely(db):
+    graph = FlagGraph.from_database(db, "moving")
+    plan = plan_step_lengths(graph, [0.2, 0.2, 0.3, 0.3, 0.2])
+    names = plan.names
+    assert any("transition" in n and "L0.200_to_L0.300" in n for n in names)
+    assert any("transition" in n and "L0.300_to_L0.200" in n for n in names)
+    assert all(n.startswith("walk_") for n in names)
+    gait = build_gait(db, plan, "speeds")
+    report = verify_gait(gait)
+    assert report.passed, report.failures()
+    assert report.checks["join_torque_jump"].worst <= STANDARD.join_tau_max
+
+
+def test_moving_walk_is_faster_than_the_static_family_allows(db):
+    graph = FlagGraph.from_database(db, "moving")
+    plan = plan_distance(graph, 1.0, 0.3)
+    assert plan.distance == pytest.approx(1.0, abs=1e-3)
+    assert plan.distance / plan.duration > 0.1
+
+
+def test_a_broken_moving_join_is_refused(db):
+    start = db.primitive("walk_start_left_L0.200")
+    # the start ends at the lift-off of the 0.20 m gait; the 0.30 m step starts at another one
+    wrong = db.primitive("walk_step_right_L0.300")
+    assert isinstance(parse_flag(start.end_flag), MovingFlag)
+    b = load_robot_from_hdf5(db.path)
+    with pytest.raises(GaitError, match="moving join"):
+        Gait("broken", b, [start, wrong])
