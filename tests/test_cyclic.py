@@ -16,6 +16,7 @@ import h5py
 import numpy as np
 import pytest
 
+from problems import PROBLEMS
 from wpsynth.check.standard import STANDARD
 from wpsynth.errors import GaitError
 from wpsynth.library.build import build_library
@@ -23,11 +24,8 @@ from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph, gait_speeds
 from wpsynth.model.robot import load_robot_from_hdf5
 from wpsynth.motion.flags import Join, MovingFlag, is_moving, parse_flag
-from wpsynth.motion.primitive import sample_at
 from wpsynth.walk.gait import Gait, build_gait, verify_gait
 from wpsynth.walk.planner import plan_distance, plan_step_lengths
-
-from .problems import PROBLEMS
 
 pytestmark = pytest.mark.xdist_group("cyclic")
 
@@ -77,8 +75,8 @@ def _state(prim, t: float) -> np.ndarray:
     return np.vstack([prim.joints.evaluate(np.array([t]), r)[0] for r in range(3)])
 
 
-def test_cycle_end_is_the_mirror_of_its_start(db):
-    b = load_robot_from_hdf5(db.path)
+def test_cycle_end_is_the_mirror_of_its_start(db, tulip):
+    b = tulip  # the robot file's mirror map (the HDF5 robot record does not hold it)
     for L in LENGTHS:
         step = db.primitive(f"walk_step_left_L{L:.3f}")
         shift = db.primitive(f"walk_zmp_shift_to_left_L{L:.3f}")
@@ -104,7 +102,6 @@ def test_every_moving_join_is_exact_in_state_split_and_torque(db):
         if not is_moving(e.end_flag):
             continue
         a = db.primitive(e.name)
-        sa = sample_at(a, b, np.array([a.duration]))
         # the HDF5 round trip: the stored flag state equals the primitive's end
         end = _state(a, a.duration)
         assert np.abs(end - np.vstack([stored[e.end_flag][x] for x in "qva"])).max() < 1e-9
@@ -120,7 +117,6 @@ def test_every_moving_join_is_exact_in_state_split_and_torque(db):
                 k = f"contact_wrench_{side}"
                 assert np.abs(w[k][0] - w[k][1]).max() < 1e-6, (e.name, nxt.name, side)
             assert np.abs(w["joint_torque"][0] - w["joint_torque"][1]).max() < 1e-6
-            del sa
             n += 1
     assert n >= 8
 

@@ -290,6 +290,75 @@ def bench_planner(repeats: int = 20) -> None:
             )
 
 
+def walk_row(db, family: str, distance: float, replay_dt: float | None = None) -> dict | None:
+    """Plan, build and verify the fastest ``distance`` walk of one family of ``db``: its
+    average speed (start and stop included), periodic speed, cost of transport per metre, peak
+    torque / limit, smallest ZMP margin and (with ``replay_dt``) the MuJoCo replay's verdict.
+    """
+    from .library.graph import FlagGraph, gait_speeds
+    from .walk.gait import build_gait, verify_gait
+    from .walk.planner import plan_distance
+
+    graph = FlagGraph.from_database(db, family)
+    if not graph.edges:
+        return None
+    speeds = gait_speeds(graph)
+    L = max(speeds, key=speeds.get) if speeds else max(graph.lengths())
+    plan = plan_distance(graph, distance, L)
+    gait = build_gait(db, plan, f"{family}_walk")
+    rep = verify_gait(gait)
+    mg = gait.biped.mass * gait.biped.gravity
+    row = {
+        "family": family,
+        "L": L,
+        "primitives": len(plan.names),
+        "duration": gait.duration,
+        "distance": plan.distance,
+        "speed": plan.distance / gait.duration,
+        "periodic": speeds.get(L, float("nan")),
+        "cot": rep.mechanical_energy / (mg * plan.distance),
+        "torque": rep.checks["joint_torque"].worst,
+        "zmp": rep.min_zmp_margin,
+        "verified": rep.passed,
+        "replay": None,
+    }
+    if replay_dt is not None:
+        from .replay.mjcf import SimulationParameters
+        from .replay.replay import replay
+
+        params = SimulationParameters(timestep=replay_dt)
+        row["replay"] = replay(gait.biped, gait.sample(), name=gait.name, params=params).passed
+    return row
+
+
+def bench_walks(distance: float = 4.0) -> None:
+    """The static and the moving family side by side: the fastest ``distance`` walk of each."""
+    from .library.database import open_database
+
+    db_path = PROBLEMS.parent / "database" / "tulip.h5"
+    if not db_path.exists():
+        print("\nwalks: database/tulip.h5 not built (make database); skipped")
+        return
+    print(f"\nwalks: the fastest {distance:.0f} m walk of each family of database/tulip.h5")
+    hdr = (
+        f"  {'family':<8}{'L m':>6}{'prims':>6}{'T s':>7}{'v m/s':>7}{'v_per':>7}{'CoT':>7}"
+        f"{'tau/lim':>8}{'ZMP mm':>8}  verified  replay 0.5 ms / 1 ms"
+    )
+    print(hdr)
+    with open_database(db_path) as db:
+        for family in ("static", "moving"):
+            rows = [walk_row(db, family, distance, dt) for dt in (5e-4, 1e-3)]
+            if rows[0] is None:
+                continue
+            r = rows[0]
+            print(
+                f"  {family:<8}{r['L']:>6.2f}{r['primitives']:>6}{r['duration']:>7.1f}"
+                f"{r['speed']:>7.3f}{r['periodic']:>7.3f}{r['cot']:>7.3f}{r['torque']:>8.2f}"
+                f"{1e3 * r['zmp']:>8.1f}  {str(r['verified']):<9} "
+                f"{rows[0]['replay']} / {rows[1]['replay']}"
+            )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the table."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -297,7 +366,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robots", default="tulip,talos")
     ap.add_argument("--lengths", default="0.10,0.15,0.20,0.25,0.30")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--sections", default="compile,kinds,steps,planner,library")
+    ap.add_argument("--sections", default="compile,kinds,steps,planner,walks,library")
     ap.add_argument("--library-kinds", default="step,zmp_shift")
     args = ap.parse_args(argv)
     lengths = [float(x) for x in args.lengths.split(",")]
@@ -309,6 +378,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_kinds(robots)
     if "planner" in sections:
         bench_planner()
+    if "walks" in sections:
+        bench_walks()
     if "library" in sections:
         bench_library(args.library_kinds, lengths)
     if "steps" not in sections:

@@ -45,12 +45,15 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise SpecError(path, "<file>", f"cannot read the library file: {exc}") from exc
     lengths = data.get("step_lengths")
-    if not isinstance(lengths, list) or not lengths:
+    only_moving = lengths is None and "moving" in data  # a moving family alone
+    if only_moving:
+        lengths = []
+    elif not isinstance(lengths, list) or not lengths:
         raise SpecError(path, "step_lengths", "expected a non-empty list of step lengths [m]")
     lengths = sorted(float(x) for x in lengths)
     ph = data.get("phases", {})
     for key in ("pre_swing", "swing", "post_swing", "zmp_shift", "stand_shift"):
-        if not isinstance(ph.get(key), dict):
+        if not only_moving and not isinstance(ph.get(key), dict):
             raise SpecError(path, f"phases.{key}", "missing table (duration, degree, samples)")
     robot = data.get("robot")
     if not isinstance(robot, str):
@@ -63,7 +66,9 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     )
     w = data.get("weights", {})
     weights = "[weights]\n" + "".join(f"{k} = {float(v)!r}\n" for k, v in w.items())
-    step_ph = "".join(_phase_toml(n, ph[n]) for n in ("pre_swing", "swing", "post_swing"))
+    step_ph = "".join(
+        _phase_toml(n, ph[n]) for n in ("pre_swing", "swing", "post_swing") if n in ph
+    )
     all_kinds = [k.value for k in PrimitiveKind]
     kinds = data.get("kinds", all_kinds)
     if not isinstance(kinds, list) or any(k not in all_kinds for k in kinds):
@@ -140,14 +145,24 @@ def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str
 
 
 def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
-    """The specifications a robot folder defines (``library.toml``, else its ``*.toml``)."""
+    """The specifications a robot folder defines: ``library.toml``, else its ``*.toml``
+    specifications and the moving family of its ``moving.toml`` (a library file with only the
+    common fields and a ``[moving]`` table).
+    """
     folder = Path(folder)
     if not folder.is_dir():
         raise SpecError(folder, "<folder>", "not a directory")
     lib = folder / "library.toml"
     if lib.is_file():
         return expand_library(lib)
-    specs = [load_spec(f) for f in sorted(folder.glob("*.toml")) if f.name != "robot.toml"]
+    moving = folder / "moving.toml"  # a moving family beside the explicit specifications
+    specs = [
+        load_spec(f)
+        for f in sorted(folder.glob("*.toml"))
+        if f.name not in ("robot.toml", "moving.toml")
+    ]
+    if moving.is_file():
+        specs += expand_library(moving)
     if not specs:
         raise SpecError(folder, "<folder>", "no primitive specifications (*.toml) found")
     return specs
