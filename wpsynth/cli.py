@@ -286,8 +286,10 @@ def cmd_build(args: argparse.Namespace) -> int:
     return 3 if bad else 0
 
 
-def _finite(x: float) -> float | None:
-    """A number for JSON: None for NaN or infinity."""
+def _finite(x: float | None) -> float | None:
+    """A number for JSON: None for NaN, infinity or a missing value."""
+    if x is None:
+        return None
     x = float(x)
     return x if np.isfinite(x) else None
 
@@ -310,12 +312,14 @@ def print_table(headers: list[str], rows: list[list[str]], right: set[int] = fro
 def ls_record(path: str | Path) -> dict:
     """What ``wpsynth ls --json`` prints: the file's robot, primitives and gaits."""
     from .library.database import open_database
+    from .library.graph import in_family
     from .walk.gait import gait_names, read_gait
 
     with open_database(path) as db:
         prims = [
             {
                 "name": e.name,
+                "family": "moving" if in_family(e, "moving") else "static",
                 "kind": e.kind,
                 "stance": e.stance.value,
                 "duration": e.duration,
@@ -327,6 +331,8 @@ def ls_record(path: str | Path) -> dict:
                 "mirrored_from": e.mirrored_from,
                 "start_flag": e.start_flag,
                 "end_flag": e.end_flag,
+                "forward_speed": _finite(db.attribute(e.name, "forward_speed")),
+                "feet_cost_of_transport": _finite(db.attribute(e.name, "feet_cost_of_transport")),
             }
             for e in (db.entry(n) for n in db.names())
         ]
@@ -364,6 +370,7 @@ def cmd_ls(args: argparse.Namespace) -> int:
     rows = [
         [
             p["name"],
+            p["family"],
             p["kind"],
             p["stance"],
             num(p["duration"], ".2f"),
@@ -376,9 +383,19 @@ def cmd_ls(args: argparse.Namespace) -> int:
         for p in rec["primitives"]
     ]
     print_table(
-        ["name", "kind", "stance", "T s", "energy J", "ZMP mm", "status", "start flag -> end flag"],
+        [
+            "name",
+            "family",
+            "kind",
+            "stance",
+            "T s",
+            "energy J",
+            "ZMP mm",
+            "status",
+            "start flag -> end flag",
+        ],
         rows,
-        right={3, 4, 5},
+        right={4, 5, 6},
     )
     for g in rec["gaits"]:
         print(

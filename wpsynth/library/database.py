@@ -756,6 +756,11 @@ class PrimitiveDatabase:
         except Exception as exc:
             raise self._fail(name, exc) from exc
 
+    def attribute(self, name: str, key: str, default: Any = None) -> Any:
+        """An attribute of primitive ``name`` that older files may lack (``default`` then)."""
+        a = self._group(name).attrs
+        return a[key].item() if key in a and hasattr(a[key], "item") else a.get(key, default)
+
     def entries(self) -> list[PrimitiveEntry]:
         """Every stored primitive's attributes, sorted by name."""
         return [self.entry(n) for n in self.names()]
