@@ -166,3 +166,24 @@ def test_accepted_flag_round_trips_or_is_rejected(kwargs: dict) -> None:
     except ValueError:
         return  # rejecting such lengths up front is a valid fix
     assert PostureFlag.parse(str(flag)) == flag.canonical()
+
+
+def test_moving_flag_round_trip_mirror_and_advance():
+    from wpsynth.model.robot import Side
+    from wpsynth.motion.flags import Join, MovingFlag, advance, is_moving, parse_flag
+    from wpsynth.motion.mirror import mirror_flag
+
+    f = MovingFlag(0.16, Side.RIGHT, 0.1, 0.2, 0.74, Join.LIFTOFF)
+    text = str(f)
+    assert text == "walk[front=right,dx=0.1000,w=0.1600,L=0.2000,T=0.7400,at=liftoff]"
+    assert parse_flag(text) == f and is_moving(text) and not is_moving("stand[w=0.1600]")
+    m = mirror_flag(text)
+    assert m.front is Side.LEFT and m.at is Join.LIFTOFF and mirror_flag(m) == f
+    assert f.loaded_side is Side.RIGHT
+    down = MovingFlag(0.16, Side.LEFT, 0.1, 0.2, 0.74, Join.TOUCHDOWN)
+    assert down.loaded_side is Side.RIGHT
+    # a step rooted at the right foot: the left foot goes from L/2 behind to L/2 ahead
+    assert advance(f, down, Side.RIGHT) == pytest.approx(0.2)
+    for bad in ("walk[front=up,dx=0.1,w=0.16,L=0.2,T=0.7,at=liftoff]", "walk[]"):
+        with pytest.raises(ValueError, match="not a moving flag"):
+            parse_flag(bad)

@@ -124,6 +124,12 @@ class PostureFlag:
         return PostureFlag.parse(str(self))
 
 
+_MOVING_FLAG = re.compile(
+    r"walk\[front=(?P<front>left|right),dx=(?P<dx>[0-9.]+),w=(?P<track_width>[0-9.]+),"
+    r"L=(?P<step_length>[0-9.]+),T=(?P<period>[0-9.]+),at=(?P<at>liftoff|touchdown)\]"
+)
+
+
 @dataclass(frozen=True)
 class MovingFlag:
     """A join of a cyclic gait while the robot moves (module docstring).
@@ -180,21 +186,12 @@ class MovingFlag:
     @classmethod
     def parse(cls, text: str) -> MovingFlag:
         """Inverse of ``str()``."""
-        m = re.fullmatch(
-            r"walk\[front=(left|right),dx=([0-9.]+),w=([0-9.]+),L=([0-9.]+),T=([0-9.]+),"
-            r"at=(liftoff|touchdown)\]",
-            text,
-        )
+        m = _MOVING_FLAG.fullmatch(text)
         if not m:
             raise ValueError(f"not a moving flag: {text!r}")
-        return cls(
-            track_width=float(m.group(3)),
-            front=Side(m.group(1)),
-            dx=float(m.group(2)),
-            step_length=float(m.group(4)),
-            period=float(m.group(5)),
-            at=Join(m.group(6)),
-        )
+        g = m.groupdict()
+        front, at = Side(g.pop("front")), Join(g.pop("at"))
+        return cls(front=front, at=at, **{k: float(v) for k, v in g.items()})
 
     def canonical(self) -> MovingFlag:
         """The same flag with numbers rounded as in its string form."""
