@@ -21,8 +21,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import SpecError
+from ..errors import DatabaseError, SpecError
 from ..motion.primitive import PrimitiveKind
+from ..synthesis.postures import cache_dir
 from ..synthesis.spec import PrimitiveSpec, load_spec, parse_spec
 from ..synthesis.synthesizer import synthesizer_for
 
@@ -126,7 +127,13 @@ def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str
                 path, f"moving.phases.{key}", "missing table (duration, degree, samples)"
             )
     phases = "".join(_phase_toml(n, ph[n]) for n in MOVING_PHASES)
-    head = f"moving = true\n{common}{phases}{weights}"
+    ipopt = table.get("ipopt", {})
+    if not isinstance(ipopt, dict):
+        raise SpecError(path, "moving.ipopt", "expected a table of Ipopt options")
+    options = "[ipopt]\n" + "".join(
+        f'{k} = "{v}"\n' if isinstance(v, str) else f"{k} = {v!r}\n" for k, v in ipopt.items()
+    )
+    head = f"moving = true\n{common}{phases}{weights}{options}"
     texts = []
     for L in lengths:
         texts.append(f'kind = "cycle"\nswing = "left"\nstep_length = {L!r}\n{head}')
@@ -291,6 +298,8 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
     if cycle is None:
         rec = solve_verified(canon.text, str(canon.path))
         if not _ok(rec):
+            rec = _cycle_from_neighbours(canon, syn, rec)
+        if not _ok(rec):
             return [rec]
         cycle, st = rec["prim"], rec["stats"]
         store_cycle(canon, cycle)
@@ -302,6 +311,35 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
     if mirror:
         parts += [mirror_primitive(p, syn.biped) for p in (step, shift)]
     return [_verified(p, st, syn, spec) for p in parts]
+
+
+def _cycle_from_neighbours(canon: PrimitiveSpec, syn, first: dict[str, Any]) -> dict[str, Any]:
+    """A cycle whose default and task-space starts failed, solved once more from each cached
+    cycle of the same robot and phases, nearest step length first (its joint trajectory as the
+    starting point); the first that passes, else ``first``.
+    """
+    import re
+
+    from ..synthesis.cycle import canonical_cycle, load_cycle
+
+    cached = []
+    for f in (cache_dir() / "gaits").glob("cycle_left_L*.npz"):
+        m = re.match(r"cycle_left_L([0-9.]+)-", f.name)
+        if m and abs(float(m.group(1)) - canon.step_length) > 1e-6:
+            cached.append(float(m.group(1)))
+    for L in sorted(set(cached), key=lambda x: abs(x - canon.step_length)):
+        other = load_cycle(canonical_cycle(canon, L))
+        if other is None:  # another robot or discretisation
+            continue
+        t0 = time.perf_counter()
+        prim, res = syn.solve(canon, warm_start=syn.guess_from(canon, other))
+        st = {"found": res.found, "status": res.status, "iterations": res.iterations,
+              "solve_time": res.solve_time, "build_time": res.build_time,
+              "wall": first["stats"]["wall"] + time.perf_counter() - t0}  # fmt: skip
+        rec = _verified(prim, st, syn, canon)
+        if _ok(rec):
+            return rec
+    return first
 
 
 def gaits_needed(spec: PrimitiveSpec) -> list[PrimitiveSpec]:
@@ -563,7 +601,13 @@ def build_library(
                 if ok:
                     entries.append((cand, rec["samples"], rep))
             if entries:
-                write_primitives(out, biped, entries, replace=True)
+                try:
+                    write_primitives(out, biped, entries, replace=True)
+                except DatabaseError as exc:  # e.g. a moving flag whose stored state differs
+                    log(f"[build] {spec.name}: not written: {exc}")
+                    for cand, _, _ in entries:
+                        row = next(r for r in reversed(rows) if r.name == cand.name)
+                        row.status = "FAILED (not written)"
             progress.entry(
                 k,
                 f"[build {k}/{n_total}] {spec.name}: {st['status']}, {st['iterations']} it, "
