@@ -493,9 +493,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     runs = select_runs(args.db, args.names, args.gait or ())
     if args.kp_per_kg < 0 or args.kd_per_kg < 0:
         raise SimulationError(f"{args.db}: --kp-per-kg and --kd-per-kg must be >= 0")
+    if not 0 < args.timestep <= 0.005:
+        raise SimulationError(f"{args.db}: --timestep must be in (0, 0.005] s, got {args.timestep}")
     videos = video_paths(args.video, [n for _, n in runs]) if args.video else {}
     biped = load_robot_from_hdf5(args.db)
-    params = SimulationParameters(kp_per_kg=args.kp_per_kg, kd_per_kg=args.kd_per_kg)
+    params = SimulationParameters(
+        kp_per_kg=args.kp_per_kg, kd_per_kg=args.kd_per_kg, timestep=args.timestep
+    )
     sim = build_sim_model(biped, params)
     failed = 0
     for kind, name in runs:
@@ -615,6 +619,9 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--kp-per-kg", type=float, default=25.0, help="N m/rad per kg (25)")
     sm.add_argument("--kd-per-kg", type=float, default=1.0, help="N m s/rad per kg (1)")
     sm.add_argument("--video", help="write the replay as out.gif or out.mp4")
+    sm.add_argument(
+        "--timestep", type=float, default=0.0005, help="MuJoCo integration step [s] (0.0005)"
+    )
     sm.set_defaults(func=cmd_simulate)
     return p
 
