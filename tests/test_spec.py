@@ -21,3 +21,38 @@ def test_a_transition_keeps_its_two_lengths():
     assert (spec.step_length, spec.to_length) == (0.2, 0.25)
     start, end = primitive_flags(spec)
     assert (start.dx, end.dx) == (0.1, 0.125)
+
+
+def _moving_text(kind: str, extra: str = "") -> str:
+    phases = "".join(
+        f"[phases.{n}]\nduration = 0.1\ndegree = 6\nsamples = 5\n"
+        for n in ("pre_swing", "swing", "post_swing", "shift", "stand_shift")
+    )
+    return (
+        f'kind = "{kind}"\nrobot = "{(PROBLEMS / "tulip" / "robot.toml").as_posix()}"\n'
+        f'swing = "left"\nstep_length = 0.2\ntrack_width = 0.16\nmoving = true\n{extra}{phases}'
+    )
+
+
+def test_moving_specs_name_their_flags_and_reject_bad_fields(tmp_path):
+    import pytest
+
+    from wpsynth.errors import SpecError
+    from wpsynth.motion.flags import Join, MovingFlag
+    from wpsynth.synthesis.spec import parse_spec
+
+    stop = parse_spec(_moving_text("stop", 'join = "touchdown"\n'), tmp_path / "s.toml")
+    f0, f1 = primitive_flags(stop)
+    assert isinstance(f0, MovingFlag) and f0.at is Join.TOUCHDOWN and f1.is_stand
+    assert f0.front is stop.stance  # rooted at the foot that has just landed
+    assert f0.period == pytest.approx(0.4)  # the cycle's four phases
+    assert stop.name == "walk_stop_left_L0.200_from_touchdown"
+    cycle = parse_spec(_moving_text("cycle"), tmp_path / "c.toml")
+    a, b = primitive_flags(cycle)
+    assert a.at is b.at is Join.LIFTOFF and a.front is cycle.stance and b.front is cycle.swing
+    with pytest.raises(SpecError, match="moving"):
+        parse_spec(_moving_text("step"), tmp_path / "x.toml")
+    with pytest.raises(SpecError, match="join"):
+        parse_spec(_moving_text("start", 'join = "liftoff"\n'), tmp_path / "y.toml")
+    with pytest.raises(SpecError, match="join"):
+        parse_spec(_moving_text("stop", 'join = "midair"\n'), tmp_path / "z.toml")
