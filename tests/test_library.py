@@ -19,6 +19,7 @@ from wpsynth.library.build import build_library, expand_library
 from wpsynth.library.database import open_database
 from wpsynth.motion.flags import PostureFlag
 from wpsynth.motion.mirror import mirror_flag, mirror_primitive
+from wpsynth.motion.primitive import PrimitiveKind
 from wpsynth.synthesis.layouts import primitive_flags
 
 TINY = """robot = "{robot}"
@@ -62,11 +63,19 @@ def test_default_library_is_closed():
     specs = expand_library(PROBLEMS / "tulip" / "library.toml")
     edges = []
     for s in specs:
-        f0, f1 = (str(f) for f in primitive_flags(s))
-        edges.append((s.name, f0, f1))
-        edges.append(("mirror of " + s.name, str(mirror_flag(f0)), str(mirror_flag(f1))))
+        # a cycle is stored as its moving step and ZMP shift (joined at the touch-down)
+        parts = (
+            [s.with_changes(kind=PrimitiveKind.STEP), s.with_changes(kind=PrimitiveKind.ZMP_SHIFT)]
+            if s.kind is PrimitiveKind.CYCLE
+            else [s]
+        )
+        for part in parts:
+            f0, f1 = (str(f) for f in primitive_flags(part))
+            edges.append((part.name, f0, f1))
+            edges.append(("mirror of " + part.name, str(mirror_flag(f0)), str(mirror_flag(f1))))
     kinds = {s.kind.value for s in specs}
-    assert kinds == {"step", "zmp_shift", "transition", "start", "stop"}
+    assert kinds == {"step", "zmp_shift", "transition", "start", "stop", "cycle"}
+    assert {s.moving for s in specs} == {False, True}  # both families
     lengths = sorted({round(s.step_length, 3) for s in specs})
     assert lengths == [0.1, 0.15, 0.2, 0.25, 0.3]
     stand = str(PostureFlag(0.16))

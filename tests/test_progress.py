@@ -76,7 +76,7 @@ def test_ls_table_and_json(walk_db, capsys):
     assert rec["gaits"] == []
     assert main(["ls", str(walk_db)]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].split()[:3] == ["name", "kind", "stance"]
+    assert lines[0].split()[:4] == ["name", "family", "kind", "stance"]
     assert len(lines) == 1 + len(rec["primitives"])
     # aligned: every row's kind column starts where the header's does
     col = lines[0].index("kind")
