@@ -24,7 +24,8 @@ from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph, gait_speeds
 from wpsynth.model.robot import load_robot_from_hdf5
 from wpsynth.motion.flags import Join, MovingFlag, is_moving, parse_flag
-from wpsynth.walk.gait import Gait, build_gait, verify_gait
+from wpsynth.motion.primitive import sample_at
+from wpsynth.walk.gait import Gait, build_gait, to_world, verify_gait
 from wpsynth.walk.planner import plan_distance, plan_step_lengths
 
 pytestmark = pytest.mark.xdist_group("cyclic")
@@ -49,6 +50,7 @@ def _library_toml() -> str:
     lines += ["[moving]", f"step_lengths = {list(LENGTHS)}"]
     for name, ph in mv.items():
         lines += [f"[moving.phases.{name}]", *(f"{k} = {v}" for k, v in ph.items())]
+    lines += ["[moving.ipopt]", *(f"{k} = {v!r}" for k, v in data["moving"]["ipopt"].items())]
     return "\n".join(lines) + "\n"
 
 
@@ -108,15 +110,17 @@ def test_every_moving_join_is_exact_in_state_split_and_torque(db):
         for nxt in by_start.get(e.end_flag, []):
             p = db.primitive(nxt.name)
             assert np.abs(end - _state(p, 0.0)).max() < 1e-9, (e.name, nxt.name)
-            # the split between the feet and the torques, in the world frame of a two-primitive
-            # gait (the later primitive may root at the other foot)
+            # the split between the feet and the torques on both sides of the join, in the
+            # world frame of a two-primitive gait (the later primitive may root at the other
+            # foot): each side evaluated in its own primitive
             g = Gait("join", b, [a, p])
-            t = np.array([a.duration - 1e-12, a.duration])
-            w = g.sample_at(t)
+            A = to_world(sample_at(a, b, np.array([a.duration])), g.segments[0].placement)
+            B = to_world(sample_at(p, b, np.array([0.0])), g.segments[1].placement)
             for side in ("left", "right"):
                 k = f"contact_wrench_{side}"
-                assert np.abs(w[k][0] - w[k][1]).max() < 1e-6, (e.name, nxt.name, side)
-            assert np.abs(w["joint_torque"][0] - w["joint_torque"][1]).max() < 1e-6
+                assert np.abs(A[k] - B[k]).max() < 1e-6, (e.name, nxt.name, side)
+            assert np.abs(A["joint_torque"] - B["joint_torque"]).max() < 1e-6, (e.name, nxt.name)
+            assert np.abs(A["base_position"] - B["base_position"]).max() < 1e-9
             n += 1
     assert n >= 8
 
