@@ -50,7 +50,11 @@ def _library_toml() -> str:
     lines += ["[moving]", f"step_lengths = {list(LENGTHS)}"]
     for name, ph in mv.items():
         lines += [f"[moving.phases.{name}]", *(f"{k} = {v}" for k, v in ph.items())]
-    lines += ["[moving.ipopt]", *(f"{k} = {v!r}" for k, v in data["moving"]["ipopt"].items())]
+    # the soles' rest rows hold to Ipopt's constraint tolerance, and so does the split of the
+    # ground wrench across a join that changes the root: 3e-6 N at the default 1e-7, below
+    # 1e-9 N at 1e-9 (the shipped library keeps the default, see the README)
+    ipopt = data["moving"].get("ipopt", {}) | {"constr_viol_tol": 1e-9}
+    lines += ["[moving.ipopt]", *(f"{k} = {v!r}" for k, v in ipopt.items())]
     return "\n".join(lines) + "\n"
 
 
