@@ -82,7 +82,10 @@ def _state(prim, t: float) -> np.ndarray:
 
 
 def test_cycle_end_is_the_mirror_of_its_start(db, tulip):
-    b = tulip  # the robot file's mirror map (the HDF5 robot record does not hold it)
+    b = load_robot_from_hdf5(db.path)
+    # the file holds the robot file's mirror map
+    assert np.array_equal(b.mirror_permutation, tulip.mirror_permutation)
+    assert np.array_equal(b.mirror_signs, tulip.mirror_signs)
     for L in LENGTHS:
         step = db.primitive(f"walk_step_left_L{L:.3f}")
         shift = db.primitive(f"walk_zmp_shift_to_left_L{L:.3f}")

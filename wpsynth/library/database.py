@@ -355,6 +355,10 @@ def _write_robot(f: h5py.File, biped: Biped) -> None:
         _write_dataset(
             g, f"{side}_foot_polygon", r[f"{side}_foot_polygon"], "m", frame=r[f"{side}_sole_frame"]
         )
+    # the left/right mirror map (optional: older files lack it and read with the identity)
+    mirrored = [biped.joint_names[int(k)] for k in biped.mirror_permutation]
+    _write_dataset(g, "mirror_joint_names", np.array(mirrored, dtype=object))
+    _write_dataset(g, "mirror_signs", np.asarray(biped.mirror_signs, dtype=float))
 
 
 def _read_robot(path: Path, g: h5py.Group) -> dict[str, Any]:

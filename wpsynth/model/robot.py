@@ -653,8 +653,9 @@ def load_robot_from_hdf5(path: str | Path) -> Biped:
     """Rebuild the :class:`Biped` stored in the ``/robot`` group of a wpsynth HDF5 file.
 
     Uses only what the file states (URDF text with the limits used, locked joints, sole frames,
-    foot polygons, friction), so a stored primitive can be verified without its robot file. The
-    mirror map is not stored; the rebuilt biped has the identity map and a zero nominal posture.
+    foot polygons, friction, the mirror map), so a stored primitive can be verified without its
+    robot file. Files written before the mirror map was stored give the identity map; the
+    rebuilt biped has a zero nominal posture.
     """
     import h5py
 
@@ -673,6 +674,13 @@ def load_robot_from_hdf5(path: str | Path) -> Biped:
         left_poly = np.asarray(g["left_foot_polygon"][()], float)
         friction = float(g.attrs.get("friction", 0.7))
         name = str(g.attrs.get("name", path.stem))
+        mirror = {n: (n, 1) for n in names}  # files written before the map was stored
+        if "mirror_joint_names" in g and "mirror_signs" in g:
+            other = [
+                m.decode() if isinstance(m, bytes) else str(m) for m in g["mirror_joint_names"][()]
+            ]
+            signs = np.asarray(g["mirror_signs"][()], float)
+            mirror = {n: (o, int(round(sg))) for n, o, sg in zip(names, other, signs, strict=True)}
     foot = FootGeometry(
         toe=float(left_poly[:, 0].max()),
         heel=float(-left_poly[:, 0].min()),
@@ -687,7 +695,7 @@ def load_robot_from_hdf5(path: str | Path) -> Biped:
         soles={Side.LEFT: SoleSpec(left_frame), Side.RIGHT: SoleSpec(right_frame)},
         foot=foot,
         locked=dict(zip(locked_names, locked_pos.tolist(), strict=True)),
-        mirror={n: (n, 1) for n in names},
+        mirror=mirror,
         nominal={},
         limits={},
     )
