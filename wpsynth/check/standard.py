@@ -49,6 +49,8 @@ class Standard:
     contact_height: float = 1e-3  #: [m] a gait's scheduled contact vertex this close to the floor
     placement_tol: float = 1e-6  #: [m], [rad] a gait's feet where the previous primitive left them
     join_q_max: float = 1e-8  #: [rad] both sides of a gait's join
+    #: [rad, rad/s, rad/s^2] a primitive's ends against its flags' states (postures, moving joins)
+    flag_state_max: float = 1e-9
     join_v_max: float = 1e-6  #: [rad/s]
     join_a_max: float = 1e-4  #: [rad/s^2]
     join_tau_max: float = 1e-3  #: [N m]

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..check.standard import STANDARD
 from ..errors import DatabaseError, SpecError
 from ..motion.primitive import PrimitiveKind
 from ..synthesis.postures import cache_dir
@@ -103,7 +104,6 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     return [parse_spec(t, path) for t in texts]
 
 
-JOIN_TOL = 1e-9  # [rad, rad/s, rad/s^2] a primitive's ends against its flags' states
 MOVING_PHASES = ("pre_swing", "swing", "post_swing", "shift", "stand_shift")
 
 
@@ -670,6 +670,6 @@ def _joins_flags(prim, syn, spec: PrimitiveSpec) -> bool:
     for t, flag in ((0.0, prim.start_flag), (prim.duration, prim.end_flag)):
         state = syn.state(parse_flag(flag), spec)
         for r, want in enumerate((state.q_joints, state.v_joints, state.a_joints)):
-            if np.abs(prim.joints.evaluate([t], r)[0] - want).max() > JOIN_TOL:
+            if np.abs(prim.joints.evaluate([t], r)[0] - want).max() > STANDARD.flag_state_max:
                 return False
     return True

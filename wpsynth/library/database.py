@@ -29,6 +29,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from ..check.standard import STANDARD
 from ..errors import DatabaseError, VerificationFailed
 from ..model.robot import Biped, Side
 from ..model.trajectory import PiecewiseBezier
@@ -553,12 +554,11 @@ def write_primitives(
     return names
 
 
-MOVING_JOIN_TOL = 1e-9  # [rad, rad/s, rad/s^2] every primitive naming a moving flag, to its state
 
 
 def _write_moving_flags(path: Path, f: h5py.File, prims: list[Primitive]) -> None:
     """``/flags/<moving flag>``: the joint state of every moving join, written by the first
-    primitive naming it; every later one must start or end in it (``MOVING_JOIN_TOL``).
+    primitive naming it; every later one must start or end in it (``STANDARD.flag_state_max``).
     """
     flags = f.require_group("flags")
     for prim in prims:
@@ -574,7 +574,7 @@ def _write_moving_flags(path: Path, f: h5py.File, prims: list[Primitive]) -> Non
                 continue
             g = flags[flag]
             err = max(float(np.abs(g[k][()] - x).max()) for k, x in state.items())
-            if err > MOVING_JOIN_TOL:
+            if err > STANDARD.flag_state_max:
                 raise DatabaseError(
                     f"{path}: {prim.name} {'ends' if at_end else 'starts'} {err:.2e} away from "
                     f"the stored state of {flag} (named by {_as_str(g.attrs['first_named_by'])}); "
