@@ -24,7 +24,6 @@ from typing import Any
 from ..check.standard import STANDARD
 from ..errors import DatabaseError, SpecError
 from ..motion.primitive import PrimitiveKind
-from ..synthesis.postures import cache_dir
 from ..synthesis.spec import PrimitiveSpec, load_spec, parse_spec
 from ..synthesis.synthesizer import synthesizer_for
 
@@ -196,15 +195,19 @@ def solve_in_worker(
     else:
         x0 = syn.task_space_guess(spec) if task_space else None
     prim, res = syn.solve(spec, warm_start=x0)
-    stats = {
+    return prim, _solve_stats(res, time.perf_counter() - t0)
+
+
+def _solve_stats(res, wall: float) -> dict[str, Any]:
+    """The record's solver statistics of one solve (``wall``: its wall time [s])."""
+    return {
         "found": res.found,
         "status": res.status,
         "iterations": res.iterations,
         "solve_time": res.solve_time,
         "build_time": res.build_time,
-        "wall": time.perf_counter() - t0,
+        "wall": wall,
     }
-    return prim, stats
 
 
 def _solved_and_verified(text: str, path: str, **start: Any) -> dict[str, Any]:
@@ -318,24 +321,15 @@ def _cycle_from_neighbours(canon: PrimitiveSpec, syn, first: dict[str, Any]) -> 
     cycle of the same robot and phases, nearest step length first (its joint trajectory as the
     starting point); the first that passes, else ``first``.
     """
-    import re
+    from ..synthesis.cycle import cached_cycle_lengths, canonical_cycle, load_cycle
 
-    from ..synthesis.cycle import canonical_cycle, load_cycle
-
-    cached = []
-    for f in (cache_dir() / "gaits").glob("cycle_left_L*.npz"):
-        m = re.match(r"cycle_left_L([0-9.]+)-", f.name)
-        if m and abs(float(m.group(1)) - canon.step_length) > 1e-6:
-            cached.append(float(m.group(1)))
-    for L in sorted(set(cached), key=lambda x: abs(x - canon.step_length)):
+    for L in cached_cycle_lengths(canon):
         other = load_cycle(canonical_cycle(canon, L))
         if other is None:  # another robot or discretisation
             continue
         t0 = time.perf_counter()
         prim, res = syn.solve(canon, warm_start=syn.guess_from(canon, other))
-        st = {"found": res.found, "status": res.status, "iterations": res.iterations,
-              "solve_time": res.solve_time, "build_time": res.build_time,
-              "wall": first["stats"]["wall"] + time.perf_counter() - t0}  # fmt: skip
+        st = _solve_stats(res, first["stats"]["wall"] + time.perf_counter() - t0)
         rec = _verified(prim, st, syn, canon)
         if _ok(rec):
             return rec
@@ -532,7 +526,7 @@ def build_library(
     )
     # compile the per-sample functions once, here, before the workers load them
     from ..synthesis.compiled import CompiledRobot
-    from ..synthesis.cycle import load_cycle
+    from ..synthesis.cycle import is_cycle_cached
     from ..synthesis.layouts import layout_of, sample_kinds
 
     kinds = [kind for spec in todo for kind in sample_kinds(spec)]
@@ -557,7 +551,7 @@ def build_library(
         running: dict[Any, PrimitiveSpec] = {}
         k = 0
         while pending or running:
-            for spec in [s for s in pending if all(load_cycle(c) for c in gaits_needed(s))]:
+            for spec in [s for s in pending if all(map(is_cycle_cached, gaits_needed(s)))]:
                 pending.remove(spec)
                 fut = pool.submit(synthesise_in_worker, spec.text, str(spec.path),
                                   spec.name in mirrored)  # fmt: skip

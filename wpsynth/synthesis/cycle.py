@@ -87,11 +87,44 @@ def _cache_file(cycle: PrimitiveSpec) -> Path:
     return cache_dir() / "gaits" / f"{cycle.name}-{cycle.spec_hash[:32]}.npz"
 
 
+def is_cycle_cached(cycle: PrimitiveSpec) -> bool:
+    """Whether ``cycle`` has been solved and cached (a stat, no read)."""
+    return _cache_file(cycle).is_file()
+
+
+def cached_cycle_lengths(cycle: PrimitiveSpec) -> list[float]:
+    """Step lengths of the cached cycles named like ``cycle`` (another length, maybe another
+    discretisation: :func:`load_cycle` of :func:`canonical_cycle` tells), nearest first.
+    """
+    out = set()
+    for f in (cache_dir() / "gaits").glob(f"cycle_{cycle.swing.value}_L*-*.npz"):
+        L = float(f.name.split("_L", 1)[1].split("-", 1)[0])
+        if abs(L - cycle.step_length) > 1e-6:
+            out.add(L)
+    return sorted(out, key=lambda x: abs(x - cycle.step_length))
+
+
+_LOADED: dict[tuple[str, int, int], Primitive] = {}
+
+
 def load_cycle(cycle: PrimitiveSpec) -> Primitive | None:
-    """The cached solved cycle of ``cycle`` (None when not solved yet)."""
+    """The cached solved cycle of ``cycle`` (None when not solved yet); read once per process
+    and file version (callers must not modify it).
+    """
     f = _cache_file(cycle)
     if not f.is_file():
         return None
+    st = f.stat()
+    key = (str(f), st.st_mtime_ns, st.st_size)
+    if key not in _LOADED:
+        prim = _read_cycle(f, cycle)
+        if prim is None:
+            return None
+        _LOADED[key] = prim
+    return _LOADED[key]
+
+
+def _read_cycle(f: Path, cycle: PrimitiveSpec) -> Primitive | None:
     try:
         with np.load(f, allow_pickle=False) as z:
             if str(z["spec_hash"]) != cycle.spec_hash:
@@ -221,7 +254,7 @@ def split_cycle(
     lift = phase_end_state(C[0], float(T[0]), at_end=False)
     down = phase_end_state(C[n_step - 1], float(T[n_step - 1]), at_end=True)
     states = GaitStates(spec.stance, lift, down)
-    step_spec = spec.with_changes(kind=PrimitiveKind.STEP, phases=spec.phases)
+    step_spec = spec.with_changes(kind=PrimitiveKind.STEP)
     shift_spec = spec.with_changes(kind=PrimitiveKind.ZMP_SHIFT)
     step = _part(
         cycle, step_spec.name, PrimitiveKind.STEP, slice(0, n_step),
