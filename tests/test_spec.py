@@ -56,3 +56,20 @@ def test_moving_specs_name_their_flags_and_reject_bad_fields(tmp_path):
         parse_spec(_moving_text("start", 'join = "liftoff"\n'), tmp_path / "y.toml")
     with pytest.raises(SpecError, match="join"):
         parse_spec(_moving_text("stop", 'join = "midair"\n'), tmp_path / "z.toml")
+
+
+def test_phase_names_are_the_layouts_phases(tmp_path):
+    from wpsynth.synthesis.layouts import layout_of
+    from wpsynth.synthesis.spec import parse_spec
+
+    for kind, extra in (
+        ("cycle", ""),
+        ("start", ""),
+        ("stop", ""),
+        ("stop", 'join = "touchdown"\n'),
+    ):
+        spec = parse_spec(_moving_text(kind, extra), tmp_path / "m.toml")
+        assert spec.phase_names() == tuple(lay.name for lay in layout_of(spec)), (kind, extra)
+    for name in ("step_L0.20.toml", "start_left_L0.20.toml", "stop_left_L0.20.toml"):
+        spec = load_spec(PROBLEMS / "tulip" / name)
+        assert spec.phase_names() == tuple(lay.name for lay in layout_of(spec))

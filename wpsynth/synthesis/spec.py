@@ -65,8 +65,17 @@ MOVING_PHASES_OF = {
     PrimitiveKind.CYCLE: CYCLE_PHASES,
     PrimitiveKind.TRANSITION: CYCLE_PHASES,
     PrimitiveKind.START: ("stand_shift",) + CYCLE_PHASES,
-    PrimitiveKind.STOP: CYCLE_PHASES + ("stand_shift",),
+    PrimitiveKind.STOP: STEP_PHASES + ("stand_shift",),  # from lift-off
 }
+
+
+def phase_names(kind: PrimitiveKind, moving: bool, join: Join | None) -> tuple[str, ...]:
+    """The phases of a primitive of ``kind`` (static, or moving from ``join``), in order."""
+    if not moving:
+        return PHASES_OF[kind]
+    if kind is PrimitiveKind.STOP and join is Join.TOUCHDOWN:
+        return SHIFT_PHASES + STEP_PHASES + ("stand_shift",)
+    return MOVING_PHASES_OF[kind]
 
 
 @dataclass(frozen=True)
@@ -186,13 +195,7 @@ class PrimitiveSpec:
 
     def phase_names(self) -> tuple[str, ...]:
         """The phases of this spec's primitive, in order."""
-        if not self.moving:
-            return PHASES_OF[self.kind]
-        if self.kind is PrimitiveKind.STOP and self.join is Join.TOUCHDOWN:
-            return SHIFT_PHASES + STEP_PHASES + ("stand_shift",)
-        if self.kind is PrimitiveKind.STOP:
-            return STEP_PHASES + ("stand_shift",)
-        return MOVING_PHASES_OF[self.kind]
+        return phase_names(self.kind, self.moving, self.join)
 
     def cycle_spec(self, step_length: float | None = None) -> PrimitiveSpec:
         """The cycle of the moving gait of ``step_length`` (default: this spec's) with this
@@ -325,9 +328,7 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
     track = number(path, "track_width", data.get("track_width"), 0.0, 1.0, lo_open=True)
     clearance = number(path, "clearance", data.get("clearance", 0.03), 0.0, 0.5, lo_open=True)
     margin = number(path, "zmp_margin", data.get("zmp_margin", 0.01), 0.0, 0.2)
-    probe = PrimitiveSpec(path, "", robot_path, Side.LEFT, 1.0, 1.0, 0.0, 0.0, {}, kind=kind,
-                          moving=moving, join=join)  # fmt: skip
-    names = tuple(dict.fromkeys((CYCLE_PHASES if moving else ()) + probe.phase_names()))
+    names = tuple(dict.fromkeys((CYCLE_PHASES if moving else ()) + phase_names(kind, moving, join)))
     optional = ("stand_shift",) if moving and "stand_shift" not in names else ()
     ph = data.get("phases")
     if not isinstance(ph, dict):
