@@ -60,7 +60,6 @@ from ..library.database import (
     open_database,
 )
 from ..model.robot import Biped, Side
-from ..motion.flags import is_moving
 from ..motion.primitive import (
     SAMPLE_DT,
     Primitive,
@@ -176,6 +175,11 @@ class Gait:
     ) -> None:
         if not primitives:
             raise GaitError("a gait needs at least one primitive")
+        for a, b in zip(primitives, primitives[1:], strict=False):
+            if a.end_flag != b.start_flag:  # a static posture or a moving join: one flag
+                raise GaitError(
+                    f"{a.name} ends at {a.end_flag} but {b.name} starts at {b.start_flag}"
+                )
         self.name = name
         self.biped = biped
         self.plan = plan
@@ -202,16 +206,6 @@ class Gait:
         done: list[Footstep] = []
         t = 0.0
         for k, p in enumerate(prims):
-            if (
-                k
-                and prims[k - 1].end_flag != p.start_flag
-                and (is_moving(prims[k - 1].end_flag) or is_moving(p.start_flag))
-            ):
-                raise GaitError(
-                    f"{p.name} cannot follow {prims[k - 1].name}: a moving join needs one flag "
-                    f"on both sides, but {prims[k - 1].name} ends at {prims[k - 1].end_flag} "
-                    f"and {p.name} starts at {p.start_flag}"
-                )
             M = poses[p.stance] if placements is None else placements[k]
             if placements is not None:
                 err = np.abs(M.translation - poses[p.stance].translation).max()
@@ -375,9 +369,6 @@ def build_gait(db: PrimitiveDatabase, plan: Plan | Sequence[str], name: str = "w
         if n not in cache:
             cache[n] = db.primitive(n)
         prims.append(cache[n])
-    for a, b in zip(prims, prims[1:], strict=False):
-        if a.end_flag != b.start_flag:
-            raise GaitError(f"{a.name} ends at {a.end_flag} but {b.name} starts at {b.start_flag}")
     return Gait(name, biped, prims, plan if isinstance(plan, Plan) else None)
 
 
