@@ -43,9 +43,8 @@ def in_family(entry: PrimitiveEntry | Edge, family: str | None) -> bool:
         return True
     if family not in FAMILIES:
         raise PlanningError(f"unknown family {family!r} (have: {', '.join(FAMILIES)})")
-    start = getattr(entry, "start_flag", None) or entry.start
-    end = getattr(entry, "end_flag", None) or entry.end
-    moving = is_moving(start) or is_moving(end)
+    edge = entry if isinstance(entry, Edge) else Edge.of(entry)
+    moving = is_moving(edge.start) or is_moving(edge.end)
     return moving if family == "moving" else not moving
 
 
@@ -75,14 +74,13 @@ class Edge:
     energy: float  # [J]
     duration: float  # [s]
 
-
-class _EdgeEntry:
-    """An edge seen as the database entry it came from (for :meth:`FlagGraph.restricted`)."""
-
-    def __init__(self, e: Edge) -> None:
-        self.name, self.kind, self.stance = e.name, e.kind, e.stance
-        self.start_flag, self.end_flag = e.start, e.end
-        self.mechanical_energy, self.duration = e.energy, e.duration
+    @classmethod
+    def of(cls, e: PrimitiveEntry) -> Edge:
+        """The edge of a stored primitive."""
+        return cls(
+            e.name, e.kind, e.start_flag, e.end_flag, e.stance, advance(e),
+            e.mechanical_energy, e.duration,
+        )  # fmt: skip
 
 
 class FlagGraph:
@@ -95,24 +93,15 @@ class FlagGraph:
     in_edges: Flag -> primitives ending there.
     """
 
-    def __init__(self, entries: Iterable[PrimitiveEntry]) -> None:
+    def __init__(self, entries: Iterable[PrimitiveEntry | Edge]) -> None:
         self.edges: dict[str, Edge] = {}
         self.out_edges: dict[str, list[Edge]] = defaultdict(list)
         self.in_edges: dict[str, list[Edge]] = defaultdict(list)
         for e in entries:
-            edge = Edge(
-                e.name,
-                e.kind,
-                e.start_flag,
-                e.end_flag,
-                e.stance,
-                advance(e),
-                e.mechanical_energy,
-                e.duration,
-            )
+            edge = e if isinstance(e, Edge) else Edge.of(e)
             self.edges[e.name] = edge
-            self.out_edges[e.start_flag].append(edge)
-            self.in_edges[e.end_flag].append(edge)
+            self.out_edges[edge.start].append(edge)
+            self.in_edges[edge.end].append(edge)
         for lst in (*self.out_edges.values(), *self.in_edges.values()):
             lst.sort(key=lambda x: x.name)
 
@@ -134,7 +123,7 @@ class FlagGraph:
 
     def restricted(self, family: str) -> FlagGraph:
         """The graph of one family's edges."""
-        return FlagGraph(_EdgeEntry(e) for e in self.edges.values() if in_family(e, family))
+        return FlagGraph(e for e in self.edges.values() if in_family(e, family))
 
     @property
     def flags(self) -> list[str]:
