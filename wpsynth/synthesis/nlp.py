@@ -298,49 +298,40 @@ def _force_lifting(lin: _LinearRows, ph: PhaseStructure, c: dict, biped: Biped) 
     lin.add(lin.X(c["Fo"]) - ca.mtimes(ca.DM(ph.B[0]), Cf).T, 0, 0, "lift_fo")
 
 
+def _join(lin: _LinearRows, Ca, da: int, Ta, Cb, db: int, Tb, label: str, M=None) -> None:
+    """Rows ``label0..2``: position, velocity and acceleration at the end of Bezier phase
+    ``(Ca, da, Ta)`` equal ``M`` times those at the start of ``(Cb, db, Tb)`` (``M`` None: the
+    identity), each side's boundary differences scaled to derivatives (``d / T``,
+    ``d (d-1) / T^2``) and multiplied through by the durations.
+    """
+    e0, e1, e2 = (Ca[da - r, :].T for r in range(3))
+    b0, b1, b2 = (Cb[r, :].T for r in range(3))
+    beg = [b0, b1 - b0, b2 - 2 * b1 + b0]
+    if M is not None:
+        beg = [ca.mtimes(ca.DM(M), x) for x in beg]
+    lin.add(e0 - beg[0], 0, 0, label + "0")
+    lin.add(da * (e0 - e1) * Tb - db * beg[1] * Ta, 0, 0, label + "1")
+    lin.add(da * (da - 1) * (e0 - 2 * e1 + e2) * Tb**2 - db * (db - 1) * beg[2] * Ta**2,
+            0, 0, label + "2")  # fmt: skip
+
+
 def _continuity(lin: _LinearRows, phases, cols, durations) -> None:
     """Position, velocity and acceleration continuity between consecutive phases."""
     for ip in range(len(phases) - 1):
-        Ca, Cb = lin.X(cols[ip]["Cq"]), lin.X(cols[ip + 1]["Cq"])
-        da, db = phases[ip].degree, phases[ip + 1].degree
-        Ta, Tb = durations[ip], durations[ip + 1]
-        lin.add(Ca[da, :] - Cb[0, :], 0, 0, "cont0")
-        lin.add(da * (Ca[da, :] - Ca[da - 1, :]) * Tb - db * (Cb[1, :] - Cb[0, :]) * Ta, 0, 0,
-                "cont1")  # fmt: skip
-        lin.add(
-            da * (da - 1) * (Ca[da, :] - 2 * Ca[da - 1, :] + Ca[da - 2, :]) * Tb**2
-            - db * (db - 1) * (Cb[2, :] - 2 * Cb[1, :] + Cb[0, :]) * Ta**2,
-            0, 0, "cont2",
-        )  # fmt: skip
+        a, b = ip, ip + 1
+        _join(lin, lin.X(cols[a]["Cq"]), phases[a].degree, durations[a],
+              lin.X(cols[b]["Cq"]), phases[b].degree, durations[b], "cont")  # fmt: skip
 
 
 def _periodicity(lin: _LinearRows, phases, cols, durations, biped: Biped) -> None:
     """A cycle ends in the mirror image of its start: position, velocity and acceleration of
     the joints at the end = the mirror map (joint permutation and signs) of those at the start.
     """
-    perm, signs = biped.mirror_permutation, biped.mirror_signs
-    C0, C1 = lin.X(cols[0]["Cq"]), lin.X(cols[-1]["Cq"])
-    d0, d1 = phases[0].degree, phases[-1].degree
-    T0, T1 = durations[0], durations[-1]
-    M = np.zeros((biped.n_joints, biped.n_joints))
-    M[np.arange(biped.n_joints), perm] = signs  # (M q)_i = signs_i q_perm_i
-    Md = ca.DM(M)
-
-    def start(r: int) -> ca.SX:
-        return C0[r, :].T
-
-    end = [
-        C1[d1, :].T,
-        C1[d1, :].T - C1[d1 - 1, :].T,
-        C1[d1, :].T - 2 * C1[d1 - 1, :].T + C1[d1 - 2, :].T,
-    ]
-    beg = [start(0), start(1) - start(0), start(2) - 2 * start(1) + start(0)]
-    lin.add(end[0] - ca.mtimes(Md, beg[0]), 0, 0, "periodic0")
-    lin.add(d1 * end[1] * T0 - d0 * ca.mtimes(Md, beg[1]) * T1, 0, 0, "periodic1")
-    lin.add(
-        d1 * (d1 - 1) * end[2] * T0**2 - d0 * (d0 - 1) * ca.mtimes(Md, beg[2]) * T1**2,
-        0, 0, "periodic2",
-    )  # fmt: skip
+    n = biped.n_joints
+    M = np.zeros((n, n))
+    M[np.arange(n), biped.mirror_permutation] = biped.mirror_signs  # (M q)_i = s_i q_perm_i
+    _join(lin, lin.X(cols[-1]["Cq"]), phases[-1].degree, durations[-1],
+          lin.X(cols[0]["Cq"]), phases[0].degree, durations[0], "periodic", M)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------------------------
