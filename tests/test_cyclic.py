@@ -18,6 +18,7 @@ import pytest
 
 from problems import PROBLEMS
 from wpsynth.check.standard import STANDARD
+from wpsynth.check.verify import verify
 from wpsynth.errors import GaitError
 from wpsynth.library.build import build_library
 from wpsynth.library.database import open_database
@@ -133,6 +134,7 @@ def test_every_moving_join_is_exact_in_state_split_and_torque(db):
 
 
 def test_every_moving_flag_has_a_verified_stop(db):
+    b = load_robot_from_hdf5(db.path)
     graph = FlagGraph.from_database(db, "moving")
     moving = [f for f in graph.flags if is_moving(f)]
     assert len(moving) == 4 * len(LENGTHS)  # two joins, either foot in front, per gait
@@ -140,7 +142,8 @@ def test_every_moving_flag_has_a_verified_stop(db):
         stops = [e for e in graph.out_edges[f] if e.kind == "stop"]
         assert stops, f
         for e in stops:
-            assert db.entry(e.name).verified
+            # recomputed here on the dense grid, not read from the stored verdict
+            assert verify(db.primitive(e.name), b).passed, e.name
             assert parse_flag(e.end).is_stand
     joins = {parse_flag(f).at for f in moving}
     assert joins == {Join.LIFTOFF, Join.TOUCHDOWN}
@@ -169,11 +172,18 @@ def test_a_walk_that_changes_speed_twice_verifies_densely(db):
     assert report.checks["join_torque_jump"].worst <= STANDARD.join_tau_max
 
 
-def test_moving_walk_is_faster_than_the_static_family_allows(db):
+def test_a_moving_walk_keeps_the_gait_speed(db):
+    # 1 m at the 0.30 m gait: its average speed, start and stop included, recomputed from the
+    # placed gait, lies between the start's and the periodic speed L / (2 T)
     graph = FlagGraph.from_database(db, "moving")
-    plan = plan_distance(graph, 1.0, 0.3)
-    assert plan.distance == pytest.approx(1.0, abs=1e-3)
-    assert plan.distance / plan.duration > 0.1
+    plan = plan_distance(graph, 1.05, 0.3)
+    gait = build_gait(db, plan, "fast")
+    first = gait.footsteps[0].position[0] + gait.footsteps[1].position[0]
+    last = gait.footsteps[-1].position[0] + gait.footsteps[-2].position[0]
+    travelled = 0.5 * (last - first)
+    assert travelled == pytest.approx(1.05, abs=1e-6)
+    periodic = gait_speeds(graph)[0.3]
+    assert 0.5 * periodic < travelled / gait.duration < periodic
 
 
 def test_a_broken_moving_join_is_refused(db):
@@ -182,5 +192,26 @@ def test_a_broken_moving_join_is_refused(db):
     wrong = db.primitive("walk_step_right_L0.300")
     assert isinstance(parse_flag(start.end_flag), MovingFlag)
     b = load_robot_from_hdf5(db.path)
-    with pytest.raises(GaitError, match="moving join"):
+    with pytest.raises(GaitError, match="ends at walk.* but walk_step_right_L0.300 starts at walk"):
         Gait("broken", b, [start, wrong])
+
+
+def test_a_stored_gait_is_restored_into_an_empty_cache(moving_db, db, tulip, wpsynth_cache):
+    from wpsynth.library.build import _restore_cycle, folder_specs
+    from wpsynth.synthesis.cycle import canonical_cycle, gait_flags, gait_states, is_cycle_cached
+
+    cycles = [s for s in folder_specs(moving_db.parent) if s.kind.value == "cycle"]
+    for f in (wpsynth_cache / "gaits").glob("cycle_*.npz"):
+        f.unlink()
+    with h5py.File(moving_db, "r") as f:
+        stored = {k: np.vstack([f["flags"][k][x][()] for x in "qva"]) for k in f["flags"]}
+    for spec in cycles:
+        canon = canonical_cycle(spec, spec.step_length)
+        assert not is_cycle_cached(canon)
+        _restore_cycle(moving_db, tulip, spec)
+        states = gait_states(tulip, canon)
+        for flag in (str(x) for x in gait_flags(spec, spec.step_length)):
+            s = states.state(tulip, parse_flag(flag))
+            want = stored[flag]
+            got = np.vstack([s.q_joints, s.v_joints, s.a_joints])
+            assert np.abs(got - want).max() < 1e-9, flag
