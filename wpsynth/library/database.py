@@ -554,8 +554,6 @@ def write_primitives(
     return names
 
 
-
-
 def _write_moving_flags(path: Path, f: h5py.File, prims: list[Primitive]) -> None:
     """``/flags/<moving flag>``: the joint state of every moving join, written by the first
     primitive naming it; every later one must start or end in it (``STANDARD.flag_state_max``).
