@@ -8,6 +8,15 @@ to 0.1 mm in the string, which is what makes flags canonical per robot.
 
 Examples: ``stand[w=0.1600]``, ``ds[front=right,dx=0.1000,w=0.1600,weight=rear]``.
 
+**Relative pose of the feet** (turning and side steps): a double-support flag names the pose of
+the *front* sole frame in the *rear* sole frame, ``(dx, s w, yaw)`` with ``s`` = +1 when the
+left foot is in front and -1 when the right one is (the front foot is on its own side, ``w``
+away), and ``yaw`` the front foot's rotation about the vertical relative to the rear foot [deg,
+rounded to 0.01 deg in the string, written only when it is not zero:
+``ds[front=left,dx=0.1000,w=0.1600,yaw=+20.00,weight=rear]``]. So ``dx`` and ``w`` are measured
+along and across the rear foot. :func:`relative_pose` is the one definition of that geometry
+(the postures are solved to it and the planner places feet by it). ``stand`` has parallel feet.
+
 **Moving flags** (:class:`MovingFlag`, cyclic gaits, report §4.2.1 and Fig. 4.4) name a join
 *while the robot moves*: both feet flat on the floor, one of them unloaded, the joints moving. A
 moving flag names the feet (front foot, ``dx``, track width), the cyclic gait it belongs to
@@ -32,6 +41,8 @@ import numpy as np
 from ..model.robot import Side
 
 RESOLUTION = 1e-4  # [m] lengths in flags are rounded to this
+YAW_RESOLUTION = 0.01  # [deg] relative yaws in flags are rounded to this
+MAX_YAW = 90.0  # [deg] largest relative yaw of the feet a flag may name
 
 
 class Join(str, Enum):
@@ -57,17 +68,25 @@ class PostureFlag:
     ----------
     track_width: Lateral distance between the two sole frame origins [m].
     front: The foot ahead (None when the feet are side by side, ``dx == 0``).
-    dx: Forward distance of the front sole frame ahead of the rear one [m] (>= 0).
+    dx: Forward distance of the front sole frame ahead of the rear one [m] (>= 0), along the
+        rear foot.
     weight: FRONT/REAR (whole weight on that foot, ZMP = FCoM at its sole centre) or BOTH
         (``stand``: weight shared evenly, FCoM midway between the two sole centres).
+    yaw: Rotation of the front sole frame about the vertical relative to the rear one [deg]
+        (0: parallel feet; positive: counter-clockwise seen from above).
     """
 
     track_width: float
     front: Side | None = None
     dx: float = 0.0
     weight: Weight = Weight.BOTH
+    yaw: float = 0.0
 
     def __post_init__(self) -> None:
+        if not np.isfinite(self.yaw) or abs(self.yaw) > MAX_YAW:
+            raise ValueError(f"yaw must be within +-{MAX_YAW} deg, got {self.yaw}")
+        if self.front is None and self.yaw != 0.0:
+            raise ValueError("'stand' has parallel feet (yaw 0)")
         for name in ("track_width", "dx"):
             val = getattr(self, name)
             if not np.isfinite(val):
@@ -99,7 +118,11 @@ class PostureFlag:
         w = f"w={self.track_width:.4f}"
         if self.front is None:
             return f"stand[{w}]"
-        return f"ds[front={self.front.value},dx={self.dx:.4f},{w},weight={self.weight.value}]"
+        yaw = round(self.yaw / YAW_RESOLUTION) * YAW_RESOLUTION
+        turn = f"yaw={yaw:+.2f}," if abs(yaw) >= 0.5 * YAW_RESOLUTION else ""
+        return (
+            f"ds[front={self.front.value},dx={self.dx:.4f},{w},{turn}weight={self.weight.value}]"
+        )
 
     @classmethod
     def parse(cls, text: str) -> PostureFlag:
@@ -108,7 +131,9 @@ class PostureFlag:
         if m:
             return cls(track_width=float(m.group(1)))
         m = re.fullmatch(
-            r"ds\[front=(left|right),dx=([0-9.]+),w=([0-9.]+),weight=(front|rear)\]", text
+            r"ds\[front=(left|right),dx=([0-9.]+),w=([0-9.]+),(?:yaw=([+-][0-9.]+),)?"
+            r"weight=(front|rear)\]",
+            text,
         )
         if not m:
             raise ValueError(f"not a posture flag: {text!r}")
@@ -116,7 +141,8 @@ class PostureFlag:
             track_width=float(m.group(3)),
             front=Side(m.group(1)),
             dx=float(m.group(2)),
-            weight=Weight(m.group(4)),
+            weight=Weight(m.group(5)),
+            yaw=float(m.group(4) or 0.0),
         )
 
     def canonical(self) -> PostureFlag:
@@ -213,11 +239,34 @@ def is_moving(flag: str | Flag) -> bool:
     return isinstance(flag, MovingFlag) or (isinstance(flag, str) and flag.startswith("walk["))
 
 
+def flag_yaw(flag: Flag) -> float:
+    """Relative yaw of the front foot [deg] (0 for moving flags and ``stand``)."""
+    return float(getattr(flag, "yaw", 0.0))
+
+
+def relative_pose(flag: Flag, root: Side) -> tuple[float, float, float]:
+    """Pose ``(x, y, yaw)`` [m, m, rad] of the non-root sole frame in the ``root`` sole frame
+    at ``flag`` (module docstring): the front foot at ``(dx, s w, yaw)`` in the rear foot's
+    frame, or the inverse of that when the root is the front foot; side by side at ``stand``.
+    """
+    other = root.other
+    if flag.front is None:
+        return 0.0, other.lateral_sign * flag.track_width, 0.0
+    x, y, a = flag.dx, flag.front.lateral_sign * flag.track_width, np.radians(flag_yaw(flag))
+    if flag.front is other:
+        return float(x), float(y), float(a)
+    c, s = np.cos(a), np.sin(a)  # inverse of (R(a), p): (R(-a), -R(-a) p)
+    return float(-(c * x + s * y)), float(s * x - c * y), float(-a)
+
+
 def relative_x(flag: Flag, root: Side) -> float:
     """Forward position [m] of the non-root foot relative to the ``root`` foot at ``flag``."""
-    if flag.front is None:
-        return 0.0
-    return flag.dx if flag.front is not root else -flag.dx
+    return relative_pose(flag, root)[0]
+
+
+def is_straight(flag: Flag) -> bool:
+    """Parallel feet (no relative yaw)."""
+    return flag_yaw(flag) == 0.0
 
 
 def advance(start: str | Flag, end: str | Flag, stance: Side) -> float:

@@ -22,10 +22,14 @@ _SIDE_WORDS = {"left": "right", "right": "left"}
 
 
 def mirror_flag(flag: Flag | str) -> Flag:
-    """The flag of the mirrored posture or join (front foot swapped; stand is its own mirror)."""
+    """The flag of the mirrored posture or join (front foot swapped, relative yaw negated;
+    stand is its own mirror).
+    """
     f = parse_flag(flag) if isinstance(flag, str) else flag
     if isinstance(f, PostureFlag) and f.front is None:
         return f
+    if isinstance(f, PostureFlag):
+        return replace(f, front=f.front.other, yaw=-f.yaw).canonical()
     return replace(f, front=f.front.other)
 
 

@@ -57,7 +57,7 @@ from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
 from ..motion.primitive import pyramid_edges
 
-CODEGEN_VERSION = 1
+CODEGEN_VERSION = 2  # 2: the collision rows ``coll`` (a separating line per sample)
 COP_INSET = 0.004  # [m] root-foot corner forces act this far inside the sole edges
 N_HALFSPACES = 10  # support-polygon rows per sample (unused rows padded with 0 <= 1)
 CC_FLAGS = ("-O1", "-fPIC", "-shared")
@@ -83,13 +83,17 @@ class SampleLayout:
 
     ``p``: ``po`` (3k other points [m]), ``A`` (N_HALFSPACES x 2, column-major), ``target``
     and ``pen`` (12 each: contact-penalty targets of the other sole's corner coordinates and
-    their weights), ``c_pow``, ``c_acc``, ``c_force`` (objective weights of this sample).
+    their weights), ``c_pow``, ``c_acc``, ``c_force`` (objective weights of this sample),
+    ``n_coll`` (2: the unit normal of this sample's line separating the other sole from the
+    root sole, pointing away from the root sole).
 
     ``g``: ``res`` (6), ``tau`` (n: inverse-dynamics torque minus the lifted one),
     ``pow_pos`` and ``pow_neg`` (n each), ``zmp`` (N_HALFSPACES), ``corners`` (12: world x,
     y, z of the other sole's four corners), ``rest_v`` and ``rest_a`` (6 each: the velocity and
     acceleration coordinates :data:`REST_ROWS` of the other sole's corners, which vanish
-    together exactly when the other sole is at rest: where a moving join changes the root).
+    together exactly when the other sole is at rest: where a moving join changes the root),
+    ``coll`` (4: ``n_coll . (x, y)`` of the other sole's corners, bounded below in the swing
+    phase so that a line separates the soles: no foot collision, turned feet included).
     """
 
     n: int
@@ -113,7 +117,7 @@ class SampleLayout:
         """Slices of the per-sample parameter vector."""
         k = self.k
         sizes = {"po": 3 * k, "A": 2 * N_HALFSPACES, "target": 12, "pen": 12}
-        sizes.update({"c_pow": 1, "c_acc": 1, "c_force": 1})
+        sizes.update({"c_pow": 1, "c_acc": 1, "c_force": 1, "n_coll": 2})
         return self._offsets(sizes)
 
     @property
@@ -122,6 +126,7 @@ class SampleLayout:
         n = self.n
         sizes = {"res": 6, "tau": n, "pow_pos": n, "pow_neg": n, "zmp": N_HALFSPACES}
         sizes.update({"corners": 12, "rest_v": len(REST_ROWS), "rest_a": len(REST_ROWS)})
+        sizes["coll"] = 4
         return self._offsets(sizes)
 
     @property
@@ -132,12 +137,12 @@ class SampleLayout:
     @property
     def np(self) -> int:
         """Length of ``p``."""
-        return 3 * self.k + 2 * N_HALFSPACES + 24 + 3
+        return 3 * self.k + 2 * N_HALFSPACES + 24 + 3 + 2
 
     @property
     def ng(self) -> int:
         """Length of ``g``."""
-        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS)
+        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS) + 4
 
 
 def root_corners(biped: Biped, root: Side) -> np.ndarray:
@@ -198,13 +203,15 @@ def sample_expressions(sym: SymbolicBiped, root: Side, k: int) -> dict[str, ca.S
         corners.append(pos)
         vels.append(vel)
         accs.append(acc)
+    corners4 = list(corners)
     corners = ca.vertcat(*corners)
     rest_v = ca.vertcat(*(vels[c][i] for c, i in REST_ROWS))
     rest_a = ca.vertcat(*(accs[c][i] for c, i in REST_ROWS))
     power = Z["tau"] * Z["v"]
+    coll = ca.vertcat(*(P["n_coll"][0] * c[0] + P["n_coll"][1] * c[1] for c in corners4))
     g = ca.vertcat(
         res, tau - Z["tau"], Z["s"] - power, Z["s"] + power, ca.mtimes(A, zmp), corners,
-        rest_v, rest_a,
+        rest_v, rest_a, coll,
     )  # fmt: skip
     lobj = (
         P["c_pow"] * ca.sum1(Z["s"])

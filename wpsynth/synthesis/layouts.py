@@ -152,8 +152,9 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     """Start and end flags of a primitive.
 
     Step (and transition L1 -> L2): from the stance foot L1/2 ahead carrying the weight to the
-    swing foot L2/2 ahead, the weight still on the stance foot (now the rear one). ZMP shift:
-    the front foot stays ahead by L/2 and the weight moves from the rear foot onto it.
+    swing foot L2/2 ahead, the weight still on the stance foot (now the rear one); a turning
+    step names the relative yaws at both ends, a side step the track width at the end. ZMP
+    shift: the front foot stays ahead by L/2 and the weight moves from the rear foot onto it.
     """
     w = spec.track_width
     half = spec.step_length / 2.0
@@ -164,13 +165,18 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     if spec.kind is PrimitiveKind.STOP:
         start = PostureFlag(w, front=spec.stance, dx=half, weight=Weight.FRONT)
         return start.canonical(), PostureFlag(w).canonical()
+    a, b = spec.start_yaw, spec.end_yaw
     if spec.kind is PrimitiveKind.ZMP_SHIFT:
-        half = spec.step_length / 2.0
-        start = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR)
-        end = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.FRONT)
+        start = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR, yaw=a)
+        end = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.FRONT, yaw=b)
     else:
-        start = PostureFlag(w, front=spec.stance, dx=spec.step_length / 2.0, weight=Weight.FRONT)
-        end = PostureFlag(w, front=spec.swing, dx=spec.to_length / 2.0, weight=Weight.REAR)
+        # a turning step: the front (stance) foot at yaw a relative to the rear (swing) one,
+        # the swing foot lands at yaw b relative to the stance foot: it turns by a + b
+        start = PostureFlag(w, front=spec.stance, dx=half, weight=Weight.FRONT, yaw=a)
+        end = PostureFlag(
+            spec.to_track_width, front=spec.swing, dx=spec.to_length / 2.0,
+            weight=Weight.REAR, yaw=b,
+        )  # fmt: skip
     return start.canonical(), end.canonical()
 
 

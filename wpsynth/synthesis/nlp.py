@@ -66,6 +66,7 @@ from .layouts import (
     Contact,
     PhaseStructure,
     layout_of,
+    primitive_flags,
     sample_kinds,
 )
 from .spec import PrimitiveSpec, Weights
@@ -370,7 +371,7 @@ class SampleRows:
         self.lb: list[float] = []
         self.ub: list[float] = []
         self.dynamic: dict[str, list[tuple[int, Any]]] = {
-            k: [] for k in ("zmp", "clearance", "coll_lo", "coll_hi", "hold")
+            k: [] for k in ("zmp", "clearance", "collision", "hold")
         }
 
     @staticmethod
@@ -419,12 +420,13 @@ class SampleRows:
                 rows[r] = _Row(0.0, np.inf, "swing_z")
                 if j == mid:
                     rows[r] = _Row(0.0, np.inf, "clearance", ("clearance", None))
-            if coord == 1:
-                kind = "coll_lo" if side_sign > 0 else "coll_hi"
-                rows[r] = _Row(label="collision", dynamic=(kind, None))
             if touchdown and j == N - 1 and cr in hold_next:
                 off = hold_next[cr]
                 rows[r] = _Row(label=f"touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
+        # no foot collision: every corner beyond this sample's separating line (bound filled
+        # in per sample by :func:`separating_lines`)
+        for r in range(g["coll"].start, g["coll"].stop):
+            rows[r] = _Row(label="collision", dynamic=("collision", (ip, j)))
 
     @staticmethod
     def _rest(rows: list[_Row], g: dict[str, slice], ph: PhaseStructure, j: int) -> None:
@@ -494,7 +496,7 @@ class SampleRows:
         first: int,
         zmp_b: list[np.ndarray],
         clearance: float,
-        y_inner: float,
+        collision: dict[tuple[int, int], float],
         points: list[np.ndarray],
     ) -> tuple[np.ndarray, np.ndarray]:
         """Numeric bounds of the nonlinear rows (global rows ``first ..``)."""
@@ -504,10 +506,8 @@ class SampleRows:
             ub[row - first] = zmp_b[ip][i]
         for row, _ in self.dynamic["clearance"]:
             lb[row - first] = max(0.0, clearance)
-        for row, _ in self.dynamic["coll_lo"]:
-            lb[row - first] = y_inner
-        for row, _ in self.dynamic["coll_hi"]:
-            ub[row - first] = -y_inner
+        for row, at in self.dynamic["collision"]:
+            lb[row - first] = collision[at]
         for row, (ip, off) in self.dynamic["hold"]:
             lb[row - first] = ub[row - first] = points[ip][off]
         return lb, ub
@@ -700,6 +700,63 @@ def halfspaces(points_xy: np.ndarray, margin: float) -> tuple[np.ndarray, np.nda
     return np.vstack([A, np.zeros((pad, 2))]), np.concatenate([bb, np.ones(pad)])
 
 
+def _separation(normal: np.ndarray, swing_xy: np.ndarray, stance_xy: np.ndarray) -> float:
+    """Gap [m] between two point sets along ``normal`` (negative: the line does not separate)."""
+    return float((swing_xy @ normal).min() - (stance_xy @ normal).max())
+
+
+def separating_line_angle(biped: Biped, spec: PrimitiveSpec, flag) -> float:
+    """Direction [rad] of the line that separates the swing sole at ``flag`` (its footprint at
+    the flag's relative pose) from the stance sole best: 0 (the line along the stance foot)
+    whenever that leaves 2 ``FOOT_GAP``, else the angle in [-60, 60] deg with the widest gap.
+    """
+    from ..motion.flags import relative_pose
+
+    x, y, a = relative_pose(flag, spec.stance)
+    c, s_ = np.cos(a), np.sin(a)
+    sw = biped.foot.vertices(spec.swing) @ np.array([[c, s_], [-s_, c]]) + [x, y]
+    st = biped.foot.vertices(spec.stance)
+    side = spec.swing.lateral_sign
+
+    def gap(th: float) -> float:
+        return _separation(side * np.array([-np.sin(th), np.cos(th)]), sw, st)
+
+    if gap(0.0) >= 2 * FOOT_GAP:
+        return 0.0
+    grid = np.radians(np.linspace(-60.0, 60.0, 241))
+    return float(grid[int(np.argmax([gap(t) for t in grid]))])
+
+
+def separating_lines(
+    nlp: PrimitiveNLP, biped: Biped, spec: PrimitiveSpec
+) -> dict[tuple[int, int], tuple[np.ndarray, float]]:
+    """Per swing sample ``(phase, sample)``: the unit normal ``n`` of a line that separates the
+    soles and the lower bound ``c`` of ``n . corner`` for every swing corner (no collision).
+
+    Any line with the stance sole (and ``FOOT_GAP``) on its other side is a sufficient condition
+    for the soles not to overlap, which keeps the rows smooth (the exact condition, outside a
+    rectangle, is a disjunction). The line turns with the swing: from the direction that
+    separates the swing sole at the start flag best to the one at the end flag
+    (:func:`separating_line_angle`), linearly over the swing phase. For parallel feet both are 0
+    and this is the report's lateral condition: swing corners ``FOOT_GAP`` beyond the stance
+    sole's inner edge.
+    """
+    f0, f3 = primitive_flags(spec)
+    th0 = separating_line_angle(biped, spec, f0) if not f0.is_stand else 0.0
+    th1 = separating_line_angle(biped, spec, f3) if not f3.is_stand else 0.0
+    st = biped.foot.vertices(spec.stance)
+    side = spec.swing.lateral_sign
+    out = {}
+    for ip, ph in enumerate(nlp.phases):
+        if ph.contact is not Contact.AIR:
+            continue
+        for j, sj in enumerate(ph.s):
+            th = th0 + (th1 - th0) * float(sj)
+            n = side * np.array([-np.sin(th), np.cos(th)])
+            out[(ip, j)] = (n, float((st @ n).max()) + FOOT_GAP)
+    return out
+
+
 def nlp_parameters(
     nlp: PrimitiveNLP, biped: Biped, spec: PrimitiveSpec, contacts: list[PhaseContact]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -709,7 +766,7 @@ def nlp_parameters(
     polys = [np.vstack([stance_xy, c.other_points[:, :2]]) for c in contacts]
     As, bs = zip(*(halfspaces(P, spec.zmp_margin) for P in polys), strict=True)
     points = [c.other_points.ravel() for c in contacts]
-    y_inner = b.foot.inner + FOOT_GAP  # swing corners stay beyond the stance sole's inner edge
+    lines = separating_lines(nlp, b, spec)
     w = spec.weights
     T = phase_durations(spec)
     weight = b.mass * b.gravity
@@ -731,8 +788,12 @@ def nlp_parameters(
         Pm[sl["c_pow"], :] = term["power"] * ph.quad * T[ip]
         Pm[sl["c_acc"], :] = term["acceleration"] * ph.quad * T[ip]
         Pm[sl["c_force"], :] = term["force"] / weight**2
+        for j in range(N):
+            if (ip, j) in lines:
+                Pm[sl["n_coll"], j] = lines[(ip, j)][0]
         parts.append(Pm.ravel(order="F"))
-    lb, ub = nlp.rows.bounds(len(nlp.lin_lbg), list(bs), spec.clearance, y_inner, points)
+    offsets = {at: c for at, (_, c) in lines.items()}
+    lb, ub = nlp.rows.bounds(len(nlp.lin_lbg), list(bs), spec.clearance, offsets, points)
     return (
         np.concatenate(parts),
         np.concatenate([nlp.lin_lbg, lb]),

@@ -4,7 +4,8 @@ The posture of a flag is found with the *loaded* foot (the one carrying the weig
 at ``stand``) as the root of the kinematic tree, its sole frame at the world origin:
 
     min ||q - q_nominal||^2
-    s.t. other sole frame at (+-dx, +-track_width, 0), flat, pointing along x,
+    s.t. other sole frame at the flag's relative pose (:func:`..motion.flags.relative_pose`:
+         position and yaw), flat,
          FCoM = centre of the loaded sole (or midway between the sole centres at stand),
          joint limits shrunk by ``POSTURE_LIMIT_MARGIN``.
 
@@ -27,7 +28,7 @@ import numpy as np
 from ..errors import SynthesisFailed
 from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
-from ..motion.flags import PostureFlag, Weight
+from ..motion.flags import PostureFlag, Weight, relative_pose
 
 POSTURE_LIMIT_MARGIN = 0.05  # [rad] kept from the position limits in boundary postures
 POSTURE_TOL = 1e-10
@@ -60,13 +61,13 @@ def root_of(flag: PostureFlag) -> Side:
 
 def other_sole_target(flag: PostureFlag, root: Side) -> np.ndarray:
     """World position of the non-root sole frame, root sole frame at the origin [m]."""
-    other = root.other
-    y = other.lateral_sign * flag.track_width
-    if flag.front is None:
-        x = 0.0
-    else:
-        x = flag.dx if flag.front is other else -flag.dx
+    x, y, _ = relative_pose(flag, root)
     return np.array([x, y, 0.0])
+
+
+def other_sole_yaw(flag: PostureFlag, root: Side) -> float:
+    """Yaw [rad] of the non-root sole frame, root sole frame at the origin."""
+    return relative_pose(flag, root)[2]
 
 
 def sole_centre(biped: Biped, side: Side) -> np.ndarray:
@@ -119,12 +120,12 @@ class PostureSolver:
         other_fid = b.sole_frame_ids[root.other]
         p_other, _, _, R_other = S.frame_kinematics(st, other_fid)
         com, _, _ = S.com_and_momentum_rate(st)
-        par = ca.SX.sym("p", 3 + 2 + n)
-        target, fcom, q_nom = par[:3], par[3:5], par[5:]
-        # flat and pointing along x: R[0,2] = R[1,2] = R[1,0] = 0 (with R[2,2] > 0)
-        g = ca.vertcat(
-            p_other - target, R_other[0, 2], R_other[1, 2], R_other[1, 0], com[:2] - fcom
-        )
+        par = ca.SX.sym("p", 3 + 2 + 2 + n)
+        target, fcom, cs, q_nom = par[:3], par[3:5], par[5:7], par[7:]
+        # flat (R[0,2] = R[1,2] = 0, with R[2,2] > 0) and its x axis at the yaw (c, s):
+        # -s R[0,0] + c R[1,0] = 0 (at yaw 0: R[1,0] = 0)
+        heading = -cs[1] * R_other[0, 0] + cs[0] * R_other[1, 0]
+        g = ca.vertcat(p_other - target, R_other[0, 2], R_other[1, 2], heading, com[:2] - fcom)
         w = ca.DM(np.ones(n))
         f = ca.sumsqr(w * (q - q_nom))
         nlp = {"x": q, "p": par, "f": f, "g": g}
@@ -137,7 +138,10 @@ class PostureSolver:
             "ipopt.sb": "yes",
         }
         solver = ca.nlpsol(f"posture_{root.value}", "ipopt", nlp, opts)
-        post = ca.Function("posture_eval", [q], [p_other, com], ["q"], ["other_sole", "com"])
+        yaw = ca.atan2(R_other[1, 0], R_other[0, 0])
+        post = ca.Function(
+            "posture_eval", [q], [p_other, com, yaw], ["q"], ["other_sole", "com", "yaw"]
+        )
         self._nlp[root] = (solver, post, g.numel())
         return self._nlp[root]
 
@@ -172,7 +176,7 @@ class PostureSolver:
         else:
             q = self._solve(flag, root, solver, ng)
             self._store(key, q)
-        p_other, com = (np.array(x).ravel() for x in post(q))
+        p_other, com, _ = (np.array(x).ravel() for x in post(q))
         pst = Posture(flag=flag, root=root, q_joints=q, other_sole_position=p_other, com=com)
         self._memo[key] = pst
         return pst
@@ -204,9 +208,10 @@ class PostureSolver:
         except SynthesisFailed:
             return None  # solve this flag on its own (and report it by its own name)
         q = self.biped.mirror_joints(twin.q_joints)
-        p_other, com = (np.array(x).ravel() for x in post(q))
+        p_other, com, yaw = (np.array(x).ravel() for x in post(q))
         err = max(
             float(np.abs(p_other - other_sole_target(flag, root)).max()),
+            abs(float(yaw[0]) - other_sole_yaw(flag, root)),
             float(np.abs(com[:2] - fcom_target(self.biped, flag, root)).max()),
         )
         lo, hi = self.biped.limits.lower, self.biped.limits.upper
@@ -218,7 +223,8 @@ class PostureSolver:
         b = self.biped
         target = other_sole_target(flag, root)
         fcom = fcom_target(b, flag, root)
-        par = np.concatenate([target, fcom, b.nominal_joints])
+        a = other_sole_yaw(flag, root)
+        par = np.concatenate([target, fcom, [np.cos(a), np.sin(a)], b.nominal_joints])
         lo = b.limits.lower + POSTURE_LIMIT_MARGIN
         hi = b.limits.upper - POSTURE_LIMIT_MARGIN
         x0 = np.clip(b.nominal_joints, lo, hi)

@@ -21,6 +21,14 @@ A step specification (``problems/<robot>/step_L0.20.toml``)::
     acceleration = 1e-4           # regularisation: integral of |q''|^2
     [ipopt]                       # any Ipopt option, passed through
     max_iter = 500
+
+Turning and side steps (static steps and transitions, :mod:`..motion.flags` for the geometry)::
+
+    from_yaw = 0.0                # [deg] yaw of the front foot relative to the rear one at the start
+    to_yaw = 20.0                 # [deg] the same at the end (the swing foot turns by the sum)
+    to_track_width = 0.21         # [m] track width at the end (a side step; default: unchanged)
+
+and a ZMP shift between turned feet has ``yaw = 20.0``. ``name`` overrides the default name.
 """
 
 from __future__ import annotations
@@ -45,7 +53,9 @@ MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase
 #:    set and objective, another path of Ipopt and so other local optima).
 #: 4: the moving family (cycles, moving flags, soft touch-downs; rest rows in the compiled
 #:    functions); the static family's NLP is unchanged.
-FORMULATION_VERSION = 4
+#: 5: turning and side steps: the collision rows are a separating line per swing sample
+#:    (the same feasible set for parallel feet).
+FORMULATION_VERSION = 5
 
 
 STEP_PHASES = ("pre_swing", "swing", "post_swing")
@@ -144,6 +154,20 @@ class PrimitiveSpec:
     end_step_length: float | None = None
     moving: bool = False
     join: Join | None = None
+    start_yaw: float = 0.0
+    end_yaw: float = 0.0
+    end_track_width: float | None = None
+    explicit_name: str | None = None
+
+    @property
+    def to_track_width(self) -> float:
+        """Track width at the end [m] (= ``track_width`` except for side steps)."""
+        return self.track_width if self.end_track_width is None else self.end_track_width
+
+    @property
+    def is_turning(self) -> bool:
+        """Whether the feet are turned or the track width changes (not a straight primitive)."""
+        return bool(self.start_yaw or self.end_yaw or self.to_track_width != self.track_width)
 
     @property
     def period(self) -> float:
@@ -152,7 +176,12 @@ class PrimitiveSpec:
 
     @property
     def name(self) -> str:
-        """Default primitive name, e.g. ``step_left_L0.200``; moving kinds start with ``walk_``."""
+        """Default primitive name, e.g. ``step_left_L0.200``; moving kinds start with ``walk_``;
+        turning steps end in ``_yaw+0.0_to_yaw+20.0``, side steps in ``_w0.160_to_w0.210``,
+        ZMP shifts between turned feet in ``_yaw+20.0`` (``name`` in the file overrides it).
+        """
+        if self.explicit_name:
+            return self.explicit_name
         if self.moving:
             static = replace(self, moving=False, join=None)
             if self.kind is PrimitiveKind.CYCLE:
@@ -160,12 +189,19 @@ class PrimitiveSpec:
             tail = "_from_touchdown" if self.join is Join.TOUCHDOWN else ""
             return f"walk_{static.name}{tail}"
         if self.kind is PrimitiveKind.ZMP_SHIFT:
-            return f"zmp_shift_to_{self.swing.value}_L{self.step_length:.3f}"
+            tail = f"_yaw{self.end_yaw:+.1f}" if self.end_yaw else ""
+            return f"zmp_shift_to_{self.swing.value}_L{self.step_length:.3f}{tail}"
         if self.kind in (PrimitiveKind.START, PrimitiveKind.STOP):
             return f"{self.kind.value}_{self.swing.value}_L{self.step_length:.3f}"
+        tail = ""
+        if self.start_yaw or self.end_yaw:
+            tail += f"_yaw{self.start_yaw:+.1f}_to_yaw{self.end_yaw:+.1f}"
+        if self.to_track_width != self.track_width:
+            tail += f"_w{self.track_width:.3f}_to_w{self.to_track_width:.3f}"
         if self.kind is PrimitiveKind.TRANSITION:
-            return f"transition_{self.swing.value}_L{self.step_length:.3f}_to_L{self.to_length:.3f}"
-        return f"step_{self.swing.value}_L{self.step_length:.3f}"
+            L = f"L{self.step_length:.3f}_to_L{self.to_length:.3f}"
+            return f"transition_{self.swing.value}_{L}{tail}"
+        return f"step_{self.swing.value}_L{self.step_length:.3f}{tail}"
 
     @property
     def to_length(self) -> float:
@@ -284,6 +320,10 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
         "name",
         "moving",
         "join",
+        "from_yaw",
+        "to_yaw",
+        "to_track_width",
+        "yaw",
     }
     for key in data:
         if key not in allowed:
@@ -326,6 +366,11 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
         step_length = number(path, "step_length", data.get("step_length"), 0.0, 2.0, lo_open=True)
         end_length = step_length
     track = number(path, "track_width", data.get("track_width"), 0.0, 1.0, lo_open=True)
+    start_yaw, end_yaw, end_track = _turning(path, data, kind, moving, track)
+    explicit = data.get("name")
+    if explicit is not None and (not isinstance(explicit, str) or not explicit.isidentifier()):
+        got = explicit
+        raise SpecError(path, "name", f"expected a name of letters, digits and _, got {got!r}")
     clearance = number(path, "clearance", data.get("clearance", 0.03), 0.0, 0.5, lo_open=True)
     margin = number(path, "zmp_margin", data.get("zmp_margin", 0.01), 0.0, 0.2)
     names = tuple(dict.fromkeys((CYCLE_PHASES if moving else ()) + phase_names(kind, moving, join)))
@@ -376,7 +421,40 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
         phases=phases,
         weights=weights,
         ipopt=dict(ipopt),
+        start_yaw=start_yaw,
+        end_yaw=end_yaw,
+        end_track_width=end_track,
+        explicit_name=explicit,
     )
+
+
+def _turning(
+    path: Path, data: dict, kind: PrimitiveKind, moving: bool, track: float
+) -> tuple[float, float, float | None]:
+    """The turning fields (``from_yaw``/``to_yaw``/``to_track_width`` of a static step or
+    transition, ``yaw`` of a static ZMP shift), validated; yaws in degrees.
+    """
+    steps = (PrimitiveKind.STEP, PrimitiveKind.TRANSITION)
+    for key in ("from_yaw", "to_yaw", "to_track_width", "yaw"):
+        if key not in data:
+            continue
+        ok = kind is PrimitiveKind.ZMP_SHIFT if key == "yaw" else kind in steps
+        if moving or not ok:
+            whose = "a static ZMP shift" if key == "yaw" else "a static step or transition"
+            raise SpecError(path, key, f"only {whose} names it (kind {kind.value!r})")
+    lim = MAX_TURN
+    if kind is PrimitiveKind.ZMP_SHIFT:
+        yaw = number(path, "yaw", data.get("yaw", 0.0), -lim, lim)
+        return yaw, yaw, None
+    a = number(path, "from_yaw", data.get("from_yaw", 0.0), -lim, lim)
+    b = number(path, "to_yaw", data.get("to_yaw", 0.0), -lim, lim)
+    w1 = data.get("to_track_width")
+    w1 = None if w1 is None else number(path, "to_track_width", w1, 0.0, 1.0, lo_open=True)
+    return a, b, (None if w1 == track else w1)
+
+
+#: [deg] largest relative yaw of the feet a specification may name
+MAX_TURN = 45.0
 
 
 _STANDING = (PrimitiveKind.START, PrimitiveKind.STOP)
