@@ -5,7 +5,8 @@ what it produced against the one :data:`.standard.STANDARD`: the ZMP in the supp
 the scheduled contact vertices, ground force, contact height, slip of every contact vertex over
 each contiguous interval it is down (across joins), penetration, joint limits and torques, per
 foot normal force, friction and CoP, the contact wrenches against the ground wrench, the samples
-against the recomputation, and both sides of every join.
+against the recomputation, the separation of the two soles' floor projections (no foot
+collision) and both sides of every join.
 """
 
 from __future__ import annotations
@@ -79,6 +80,19 @@ def gait_checks(
         checks,
         CheckResult.from_series(
             prefix + "contact_slip_xy", slip, t, STANDARD.slip_max, "mm", "max", MM, det
+        ),
+    )
+    # no foot collision: the floor projections of the two soles stay apart at every instant
+    _add(
+        checks,
+        CheckResult.from_series(
+            prefix + "foot_separation",
+            sole_separation(E.vertices[Side.LEFT][:, :, :2], E.vertices[Side.RIGHT][:, :, :2]),
+            t,
+            STANDARD.foot_separation_min,
+            "mm",
+            "min",
+            MM,
         ),
     )
     low = np.minimum(E.vertices[Side.LEFT][:, :, 2].min(1), E.vertices[Side.RIGHT][:, :, 2].min(1))
@@ -207,11 +221,55 @@ def gait_checks(
     return checks
 
 
+def _edge_normals(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edges ``P[k] -> P[k+1]`` and their unit outward normals of convex polygons (N x K x 2,
+    either orientation).
+    """
+    e = np.roll(P, -1, axis=1) - P
+    x, y = P[..., 0], P[..., 1]
+    area2 = np.sum(x * np.roll(y, -1, 1) - np.roll(x, -1, 1) * y, axis=1)
+    n = np.stack([e[..., 1], -e[..., 0]], axis=2) * np.sign(area2)[:, None, None]
+    return e, n / np.linalg.norm(n, axis=2, keepdims=True)
+
+
+def _points_to_edges(pts: np.ndarray, P: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Smallest distance of points (N x M x 2) to the edges ``P[k] + s e[k]`` (N x K x 2)."""
+    d = pts[:, :, None, :] - P[:, None, :, :]  # N x M x K x 2
+    ee = np.einsum("nki,nki->nk", e, e)[:, None, :]
+    s = np.clip(np.einsum("nmki,nki->nmk", d, e) / ee, 0.0, 1.0)
+    return np.linalg.norm(d - s[..., None] * e[:, None], axis=3).min(axis=(1, 2))
+
+
+def sole_separation(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Signed separation [m] of two convex polygons per sample (N x K x 2 each, e.g. the floor
+    projections of the two soles' corners): the distance between them when they are apart,
+    minus the depth of their overlap (the smallest translation that separates them) otherwise.
+
+    By the separating-axis theorem two convex polygons overlap exactly when no edge normal of
+    either separates them; the largest gap along those normals is then minus the overlap depth
+    (exact for parallelograms, such as the projections of rectangular soles; for other convex
+    polygons at least the depth).
+    """
+    gaps = []
+    for P, Q in ((A, B), (B, A)):
+        _, n = _edge_normals(P)
+        # along P's outward normal k: Q's nearest point beyond P's edge k
+        proj_q = np.einsum("nki,nmi->nkm", n, Q).min(axis=2)
+        proj_p = np.einsum("nki,nki->nk", n, P)
+        gaps.append((proj_q - proj_p).max(axis=1))
+    sat = np.maximum(*gaps)
+    eA, _ = _edge_normals(A)
+    eB, _ = _edge_normals(B)
+    dist = np.minimum(_points_to_edges(A, B, eB), _points_to_edges(B, A, eA))
+    return np.where(sat > 0.0, dist, sat)
+
+
 def join_checks(
     joins: list[tuple[float, dict[str, np.ndarray], dict[str, np.ndarray]]],
 ) -> dict[str, CheckResult]:
-    """Both sides of every join (time, world samples at the end of the earlier primitive, at the
-    start of the later one): joint state, torque, contact wrenches and base position.
+    """Both sides of every join (time, samples at the end of the earlier primitive and at the
+    start of the later one, both in one frame): joint state, torque, contact wrenches and base
+    position.
     """
     checks: dict[str, CheckResult] = {}
     if not joins:

@@ -47,6 +47,8 @@ class Standard:
     cot_min_distance: float = 1e-3  #: [m] cost of transport only beyond this displacement
     undefined_zmp_margin: float = -1.0  #: [m] counted where the ground force is not upward
     contact_height: float = 1e-3  #: [m] a gait's scheduled contact vertex this close to the floor
+    #: [m] gap between the floor projections of a gait's two soles (negative: overlap depth)
+    foot_separation_min: float = 0.0
     placement_tol: float = 1e-6  #: [m], [rad] a gait's feet where the previous primitive left them
     join_q_max: float = 1e-8  #: [rad] both sides of a gait's join
     #: [rad, rad/s, rad/s^2] a primitive's ends against its flags' states (postures, moving joins)

@@ -510,8 +510,9 @@ def plot_gait_path(
     footsteps: dict[str, np.ndarray],
     sequence: dict[str, np.ndarray] | None = None,
 ) -> Figure:
-    """Top view of a walk: every footprint, the ZMP path and the FCoM path (world frame); below,
-    x(t) and y(t) of ZMP and FCoM with the primitive joins marked.
+    """Top view of a walk: every footprint at its yaw, the support polygons, the ZMP path and
+    the FCoM path (world frame, equal axis scales); below, x(t) and y(t) of ZMP and FCoM with
+    the primitive joins marked.
 
     ``samples``, ``footsteps`` and ``sequence`` are the datasets of ``/gaits/<name>`` (see
     :func:`wpsynth.walk.gait.read_gait`).
@@ -526,12 +527,13 @@ def plot_gait_path(
         c, sn = np.cos(yaw), np.sin(yaw)
         v = biped.foot.vertices(s) @ np.array([[c, sn], [-sn, c]]) + p[:2]
         ax.fill(v[:, 0], v[:, 1], color=SIDE_COLORS[s], alpha=0.18, lw=0)
-        ax.plot(*np.vstack([v, v[:1]]).T, color=SIDE_COLORS[s], lw=0.8)
+        ax.plot(*np.vstack([v, v[:1]]).T, color=SIDE_COLORS[s], lw=0.8, gid=f"footstep:{i}")
         ax.annotate(str(i), p[:2], fontsize=6, ha="center", va="center", color=SIDE_COLORS[s])
+    n_support = _draw_support_polygons(ax, biped, samples)
     zmp, com = samples["zmp"], samples["com"]
-    ax.plot(zmp[:, 0], zmp[:, 1], color="k", lw=1.0, label="ZMP")
-    ax.plot(com[:, 0], com[:, 1], color="tab:green", lw=1.0, ls="--", label="FCoM")
-    ax.set_aspect("equal")
+    ax.plot(zmp[:, 0], zmp[:, 1], color="k", lw=1.0, label="ZMP", gid="zmp")
+    ax.plot(com[:, 0], com[:, 1], color="tab:green", lw=1.0, ls="--", label="FCoM", gid="fcom")
+    ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(
@@ -540,10 +542,16 @@ def plot_gait_path(
             Patch(color=SIDE_COLORS[Side.RIGHT], alpha=0.4, label="right footprints"),
             Line2D([], [], color="k", label="ZMP"),
             Line2D([], [], color="tab:green", ls="--", label="FCoM"),
+            Patch(
+                facecolor=_DOUBLE_SUPPORT,
+                edgecolor=_DOUBLE_SUPPORT,
+                alpha=0.5,
+                label=f"support polygons ({n_support}; dotted: one foot)",
+            ),
         ],
         loc="upper left",
         fontsize=8,
-        ncols=4,
+        ncols=5,
     )
     ax.set_title(f"{biped.name}: footprints, ZMP and FCoM over the walk")
     t = samples["t"]
@@ -559,6 +567,45 @@ def plot_gait_path(
         if k == 1:
             a.set_xlabel("t [s] (grey: joins between primitives)")
     return fig
+
+
+_DOUBLE_SUPPORT = "tab:purple"
+
+
+def _draw_support_polygons(ax: Axes, biped: Biped, samples: dict[str, np.ndarray]) -> int:
+    """Draw every distinct support polygon of a walk (world xy) and return how many.
+
+    The polygon of an instant is the convex hull of the sole corners in contact then (stored
+    kinematics and forces, :func:`..replay.criteria.infer_contacts`); it is drawn once per run
+    of samples with the same contact set, at the run's middle sample: shaded when both feet
+    carry it (gid ``"support:<k>:double"``), a dotted outline in the foot's colour when one foot
+    does (``"support:<k>:<side>"``).
+    """
+    from .criteria import FEET, infer_contacts
+
+    c = infer_contacts(biped, samples)
+    n = len(c.in_contact)
+    edges = np.concatenate([[0], c.switch_indices(), [n]])
+    drawn: list[np.ndarray] = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        i = int((a + b - 1) // 2)
+        hull = c.support_polygon(i)
+        if hull is None or hull.n_vertices < 3:
+            continue
+        v = np.asarray(hull.vertices, float)
+        if any(len(d) == len(v) and np.abs(d - v).max() < 1e-4 for d in drawn):
+            continue
+        drawn.append(v)
+        feet = [f for j, f in enumerate(FEET) if c.in_contact[i, j].any()]
+        closed = np.vstack([v, v[:1]])
+        k = len(drawn) - 1
+        if len(feet) == 2:
+            ax.fill(v[:, 0], v[:, 1], color=_DOUBLE_SUPPORT, alpha=0.10, lw=0, zorder=1)
+            ax.plot(*closed.T, color=_DOUBLE_SUPPORT, lw=0.6, alpha=0.6, gid=f"support:{k}:double")
+        else:
+            col = SIDE_COLORS[feet[0]]
+            ax.plot(*closed.T, color=col, lw=0.9, ls=":", gid=f"support:{k}:{feet[0].value}")
+    return len(drawn)
 
 
 def plot_gait_joints(

@@ -2,11 +2,13 @@
 
 **Placement.** Each primitive is stored in the frame of its root sole. A gait places primitive
 *i* by the world pose ``M_i`` of that sole, known from the accumulated foot placements: the walk
-begins at ``stand`` with the world origin midway between the two sole frames (x forward, z up,
-floor z = 0); after each primitive the pose of the foot it moved becomes ``M_i * T_i(T)``, with
-``T_i(t)`` the pose of the non-root sole in the root frame (pinocchio forward kinematics of the
-stored joints). Before a primitive is placed, ``M_i * T_i(0)`` must equal the pose the other foot
-already has (1e-6 m / 1e-6 rad), otherwise the sequence is refused.
+begins at ``stand`` with its *stand frame* (:func:`stand_frame`: origin midway between the two
+sole frames, x along their mean heading, z up, floor z = 0) at the world pose ``start``
+(``(x, y, yaw)``; by default the world origin, x forward); after each primitive the pose of
+the foot it moved becomes ``M_i * T_i(T)``, with ``T_i(t)`` the pose of the non-root sole in
+the root frame (pinocchio forward kinematics of the stored joints). Before a primitive is
+placed, ``M_i * T_i(0)`` must equal the pose the other foot already has (1e-6 m / 1e-6 rad),
+otherwise the sequence is refused.
 
 **World samples.** A primitive's samples (:func:`..motion.primitive.sample_at`) are mapped with
 ``M = (R, o)``: positions ``R p + o``, orientations ``R · Q``, velocities and accelerations
@@ -126,6 +128,31 @@ def _yaw(M: pin.SE3) -> float:
     return float(np.arctan2(R[1, 0], R[0, 0]))
 
 
+def _wrap(angle: float) -> float:
+    """``angle`` in [-pi, pi) [rad]."""
+    return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+def floor_pose(x: float, y: float, yaw: float) -> pin.SE3:
+    """The pose of a frame on the floor at ``(x, y)`` [m], turned by ``yaw`` [rad] about z."""
+    return pin.SE3(pin.utils.rotate("z", float(yaw)), np.array([float(x), float(y), 0.0]))
+
+
+def planar_pose(M: pin.SE3) -> tuple[float, float, float]:
+    """``(x, y, yaw)`` [m, m, rad] of a pose on the floor (the inverse of :func:`floor_pose`)."""
+    return float(M.translation[0]), float(M.translation[1]), _yaw(M)
+
+
+def stand_frame(left: pin.SE3, right: pin.SE3) -> pin.SE3:
+    """The frame of a pair of feet: origin midway between the sole frames, on the floor plane of
+    the soles' mean height, x along their mean heading (the bisector of the two yaws).
+    """
+    yl = _yaw(left)
+    yaw = yl + 0.5 * _wrap(_yaw(right) - yl)
+    mid = 0.5 * (left.translation + right.translation)
+    return pin.SE3(pin.utils.rotate("z", yaw), mid)
+
+
 def to_world(samples: dict[str, np.ndarray], M: pin.SE3) -> dict[str, np.ndarray]:
     """Map samples of a primitive (root frame) to the world by the root sole pose ``M``."""
     R, o = M.rotation, M.translation
@@ -163,6 +190,7 @@ class Gait:
     segments: The placed primitives in order.
     footsteps: Every foot placement with the interval it is on the floor.
     plan: The plan it came from (None if built from a sequence).
+    start_pose: World pose of the stand frame of the first posture (:func:`stand_frame`).
     """
 
     def __init__(
@@ -172,6 +200,7 @@ class Gait:
         primitives: Sequence[Primitive],
         plan: Plan | None = None,
         placements: Sequence[pin.SE3] | None = None,
+        start: pin.SE3 | tuple[float, float, float] | None = None,
     ) -> None:
         if not primitives:
             raise GaitError("a gait needs at least one primitive")
@@ -186,20 +215,31 @@ class Gait:
         self._cache: dict[tuple[str, bytes], dict[str, np.ndarray]] = {}
         self.segments: list[Segment] = []
         self.footsteps: list[Footstep] = []
-        self._place(list(primitives), placements)
+        if placements is not None and start is not None:
+            raise GaitError("give the start pose or the placements, not both")
+        if start is not None and not isinstance(start, pin.SE3):
+            start = floor_pose(*start)
+        self._place(list(primitives), placements, start)
 
     # -- construction ----------------------------------------------------------------------
-    def _place(self, prims: list[Primitive], placements: Sequence[pin.SE3] | None) -> None:
+    def _place(
+        self,
+        prims: list[Primitive],
+        placements: Sequence[pin.SE3] | None,
+        start: pin.SE3 | None,
+    ) -> None:
         b = self.biped
         first = prims[0]
         T0 = _other_sole_pose(first, b, 0.0)
         if placements is None:
-            # world origin midway between the two soles of the first posture, x forward
-            mid = 0.5 * T0.translation
-            root_pose = pin.SE3(np.eye(3), -mid)
+            # the stand frame of the first posture at ``start`` (default: the world origin)
+            sides = {first.stance: pin.SE3.Identity(), first.other: T0}
+            mid = stand_frame(sides[Side.LEFT], sides[Side.RIGHT])
+            root_pose = (start or pin.SE3.Identity()) * mid.inverse()
         else:
             root_pose = placements[0]
         poses = {first.stance: root_pose, first.other: root_pose * T0}
+        self.start_pose = stand_frame(poses[Side.LEFT], poses[Side.RIGHT])
         steps: dict[Side, Footstep] = {}
         for i, s in enumerate((first.stance, first.other)):
             steps[s] = Footstep(i, s, poses[s].translation.copy(), _yaw(poses[s]), 0.0, 0.0)
@@ -258,13 +298,21 @@ class Gait:
         return [s.primitive.name for s in self.segments]
 
     @property
+    def end_pose(self) -> pin.SE3:
+        """World pose of the stand frame (:func:`stand_frame`) of the feet at the end."""
+        return stand_frame(self._final_poses[Side.LEFT], self._final_poses[Side.RIGHT])
+
+    @property
+    def displacement(self) -> tuple[float, float, float]:
+        """``(dx, dy, dyaw)`` [m, m, rad] of the end stand frame in the start stand frame."""
+        return planar_pose(self.start_pose.actInv(self.end_pose))
+
+    @property
     def distance(self) -> float:
-        """Forward displacement of the feet (mean of the two feet) from start to end [m]."""
-        first = {fs.side: fs.position for fs in self.footsteps if fs.index < 2}
-        last: dict[Side, np.ndarray] = {}
-        for fs in self.footsteps:
-            last[fs.side] = fs.position
-        return float(np.mean([last[s][0] - first[s][0] for s in Side]))
+        """Forward displacement of the feet (the stand frame, midway between them) from start to
+        end, along the start heading [m].
+        """
+        return self.displacement[0]
 
     def grid_step(self, dt: float = SAMPLE_DT) -> float:
         """Largest ``dt / k`` (k <= 50) dividing every primitive duration (module docstring)."""
@@ -357,8 +405,16 @@ def _swing_times(p: Primitive) -> tuple[float, float]:
     return float(T[air[0]]), float(T[air[-1] + 1])
 
 
-def build_gait(db: PrimitiveDatabase, plan: Plan | Sequence[str], name: str = "walk") -> Gait:
-    """Place and concatenate the primitives of ``plan`` (a :class:`Plan` or a name list)."""
+def build_gait(
+    db: PrimitiveDatabase,
+    plan: Plan | Sequence[str],
+    name: str = "walk",
+    start: pin.SE3 | tuple[float, float, float] | None = None,
+) -> Gait:
+    """Place and concatenate the primitives of ``plan`` (a :class:`Plan` or a name list), the
+    first standing posture's stand frame at the world pose ``start`` (``(x, y, yaw)`` [m, m,
+    rad] or an SE3; default the world origin, x forward).
+    """
     from ..model.robot import load_robot_from_hdf5
 
     names = plan.names if isinstance(plan, Plan) else list(plan)
@@ -369,18 +425,22 @@ def build_gait(db: PrimitiveDatabase, plan: Plan | Sequence[str], name: str = "w
         if n not in cache:
             cache[n] = db.primitive(n)
         prims.append(cache[n])
-    return Gait(name, biped, prims, plan if isinstance(plan, Plan) else None)
+    return Gait(name, biped, prims, plan if isinstance(plan, Plan) else None, start=start)
 
 
 # -------------------------------------------------------------------------------------------------
 # verification
 # -------------------------------------------------------------------------------------------------
 def _join_states(gait: Gait) -> list[tuple[float, dict[str, np.ndarray], dict[str, np.ndarray]]]:
-    """Both sides of every join in the world frame: (t, end of the earlier, start of the later)."""
+    """Both sides of every join: (t, end of the earlier, start of the later), placed by the
+    gait's placements but expressed in the later primitive's root sole frame (moments about its
+    origin), so that what is compared does not depend on where in the world the join is.
+    """
     out = []
     for a, b in zip(gait.segments, gait.segments[1:], strict=False):
-        A = to_world(gait._local(a.primitive, np.array([a.primitive.duration])), a.placement)
-        B = to_world(gait._local(b.primitive, np.array([0.0])), b.placement)
+        a_in_b = b.placement.actInv(a.placement)
+        A = to_world(gait._local(a.primitive, np.array([a.primitive.duration])), a_in_b)
+        B = to_world(gait._local(b.primitive, np.array([0.0])), pin.SE3.Identity())
         out.append((b.t0, A, B))
     return out
 
@@ -417,7 +477,11 @@ def verify_gait(
         n_dense=t.size,
         n_stored=n_stored,
         verify_time=time.perf_counter() - t0,
-        extras={"distance": dist, "com_displacement": float(E.com[-1, 0] - E.com[0, 0])},
+        extras={
+            "distance": dist,
+            # along the start heading, like the distance
+            "com_displacement": float(gait.start_pose.rotation[:, 0] @ (E.com[-1] - E.com[0])),
+        },
     )
 
 
@@ -640,10 +704,13 @@ __all__ = [
     "GaitFile",
     "Segment",
     "build_gait",
+    "floor_pose",
     "gait_names",
     "read_gait_samples",
     "load_gait",
+    "planar_pose",
     "read_gait",
+    "stand_frame",
     "to_world",
     "verify_gait",
     "write_gait",
