@@ -179,12 +179,22 @@ def cmd_plan(args: argparse.Namespace) -> int:
     """Plan a straight walk over a database, verify it densely, export it (HDF5 + CSV)."""
     from .library.database import open_database
     from .library.graph import FlagGraph, gait_speeds
-    from .walk.gait import build_gait, verify_gait, write_gait, write_gait_csv
+    from .walk.gait import build_gait, planar_pose, verify_gait, write_gait, write_gait_csv
     from .walk.planner import plan_distance, plan_step_lengths
 
     if (args.distance is None) == (args.step_lengths is None):
         print("error: give exactly one of --distance and --step-lengths", file=sys.stderr)
         return 2
+    start = None
+    if args.start is not None:
+        try:
+            x, y, yaw_deg = (float(v) for v in args.start.split(","))
+        except ValueError:
+            print(
+                f"error: --start: expected X,Y,YAW (m, m, deg), got {args.start!r}", file=sys.stderr
+            )
+            return 2
+        start = (x, y, np.radians(yaw_deg))
     out = Path(args.output)
     if out.exists() and Path(args.db).exists() and os.path.samefile(out, args.db):
         print(f"error: {out}: is the database itself; write the gait elsewhere", file=sys.stderr)
@@ -235,13 +245,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print(f"energy           {plan.energy:.2f} J (sum of the stored primitives)")
         for note in plan.notes:
             print(f"note             {note}")
-        gait = build_gait(db, plan, args.name)
-    print(f"{'#':>4}  {'primitive':<34}{'t start':>9}{'duration':>9}  stance root at (x, y)")
+        gait = build_gait(db, plan, args.name, start=start)
+    print(f"{'#':>4}  {'primitive':<34}{'t start':>9}{'duration':>9}  stance root at (x, y, yaw)")
     for i, sgm in enumerate(gait.segments):
-        x, y = sgm.placement.translation[:2]
+        x, y, yaw = planar_pose(sgm.placement)
         print(
             f"{i:>4}  {sgm.primitive.name:<34}{sgm.t0:>9.3f}{sgm.primitive.duration:>9.3f}  "
-            f"{sgm.primitive.stance.value:<5} ({x:+.4f}, {y:+.4f})"
+            f"{sgm.primitive.stance.value:<5} ({x:+.4f}, {y:+.4f}, {np.degrees(yaw):+.2f} deg)"
         )
     _log(f"[wpsynth] sampling the gait on a {1e3 * gait.grid_step():.1f} ms grid ...")
     samples = gait.sample()
@@ -580,6 +590,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--static",
         action="store_true",
         help="the static family: stop in a statically stable posture after every primitive",
+    )
+    pn.add_argument(
+        "--start",
+        metavar="X,Y,YAW",
+        help="world pose of the first standing posture (midway between the feet) [m, m, deg]",
     )
     pn.add_argument("-o", "--output", default="gait.h5", help="gait file (default: gait.h5)")
     pn.add_argument("--csv", help="CSV file (default: the output with suffix .csv)")

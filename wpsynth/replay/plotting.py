@@ -600,7 +600,7 @@ def _draw_support_polygons(ax: Axes, biped: Biped, samples: dict[str, np.ndarray
         closed = np.vstack([v, v[:1]])
         k = len(drawn) - 1
         if len(feet) == 2:
-            ax.fill(v[:, 0], v[:, 1], color=_DOUBLE_SUPPORT, alpha=0.10, lw=0, zorder=1)
+            ax.fill(v[:, 0], v[:, 1], color=_DOUBLE_SUPPORT, alpha=0.06, lw=0, zorder=1)
             ax.plot(*closed.T, color=_DOUBLE_SUPPORT, lw=0.6, alpha=0.6, gid=f"support:{k}:double")
         else:
             col = SIDE_COLORS[feet[0]]

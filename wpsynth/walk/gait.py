@@ -533,6 +533,8 @@ def _write_gait_group(
         plan.requested if plan is not None and plan.requested is not None else np.nan
     )
     g.attrs["duration"] = float(gait.duration)
+    g.attrs["start_pose"] = np.array(planar_pose(gait.start_pose))
+    g.attrs["end_pose"] = np.array(planar_pose(gait.end_pose))
     g.attrs["mechanical_energy"] = float(report.mechanical_energy)
     g.attrs["min_zmp_margin"] = float(report.min_zmp_margin)
     g.attrs["verified"] = bool(report.passed)
