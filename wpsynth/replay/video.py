@@ -59,7 +59,9 @@ def _render_mujoco(sim: SimModel, tr: ReplayTrace, frames_k: list[int], size) ->
     d = mujoco.MjData(m)
     renderer = mujoco.Renderer(m, size[1], size[0])
     cam = mujoco.MjvCamera()
-    cam.distance, cam.elevation, cam.azimuth = 1.8 * _height(tr), -15.0, 120.0
+    # the same view of the robot at any heading: the azimuth turns with the initial base yaw
+    cam.distance, cam.elevation = 1.8 * _height(tr), -15.0
+    cam.azimuth = 120.0 + _heading_deg(tr)
     frames = []
     try:
         for k in frames_k:
@@ -71,6 +73,12 @@ def _render_mujoco(sim: SimModel, tr: ReplayTrace, frames_k: list[int], size) ->
     finally:
         renderer.close()
     return frames
+
+
+def _heading_deg(tr: ReplayTrace) -> float:
+    """Yaw of the simulated base at the start [deg] (MuJoCo quaternion w x y z)."""
+    w, x, y, z = tr.qpos[0, 3:7]
+    return float(np.degrees(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))))
 
 
 def _height(tr: ReplayTrace) -> float:
@@ -128,6 +136,7 @@ def _render_matplotlib(
     ax.set_zlim(0.0, _height(tr))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+    ax.view_init(elev=30.0, azim=-60.0 + _heading_deg(tr))  # matplotlib's default at heading 0
     title = ax.set_title("")
 
     def draw(k: int):
