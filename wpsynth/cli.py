@@ -249,9 +249,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
     print(f"{'#':>4}  {'primitive':<34}{'t start':>9}{'duration':>9}  stance root at (x, y, yaw)")
     for i, sgm in enumerate(gait.segments):
         x, y, yaw = planar_pose(sgm.placement)
+        deg = round(np.degrees(yaw), 2) + 0.0  # in (-180, 180], no "-0.00"
+        deg = deg + 360.0 if deg <= -180.0 else deg
         print(
             f"{i:>4}  {sgm.primitive.name:<34}{sgm.t0:>9.3f}{sgm.primitive.duration:>9.3f}  "
-            f"{sgm.primitive.stance.value:<5} ({x:+.4f}, {y:+.4f}, {np.degrees(yaw):+.2f} deg)"
+            f"{sgm.primitive.stance.value:<5} ({x:+.4f}, {y:+.4f}, {deg:+.2f} deg)"
         )
     _log(f"[wpsynth] sampling the gait on a {1e3 * gait.grid_step():.1f} ms grid ...")
     samples = gait.sample()
