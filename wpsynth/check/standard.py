@@ -26,6 +26,7 @@ class Standard:
     normal_force_min: float = -1e-6  #: [N] per foot
     friction_slack: float = 1e-6  #: [N] |F_t| - mu F_z
     cop_margin_min: float = -1e-3  #: [m] each foot's CoP in its own contact
+    foot_separation_min: float = 0.0  #: [m] floor projections of the two soles never overlap
     load_fraction: float = 1e-4  #: a foot is loaded (CoP defined) when F_z > this * m g
     cone_edges: int = 16  #: generators of the linearised friction cone
     cone_residual_max: float = 1e-4  #: [x mg] wrench not producible by the contact vertices

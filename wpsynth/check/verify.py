@@ -38,6 +38,8 @@ the vertices *in contact* are the root foot's four and the other foot's
 ``root_acceleration``       (<= 0.01 m/s^2): the contact the ground wrench relies on.
 ``swing_min_height``        lowest swing-sole corner while airborne (>= -1 mm).
 ``swing_clearance``         reported only: lowest swing-sole corner at mid-swing.
+``foot_separation``         no foot collision: the floor projections of the two soles do not
+                            overlap (separating-axis gap >= 0; turned feet included).
 ``joint_position``          at most 1e-4 rad past a position limit.
 ``joint_velocity``          ``|qd| <= 1.005`` x the velocity limit.
 ``joint_torque``            ``|tau| <= 1.005`` x the effort limit.
@@ -905,6 +907,36 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     )
 
 
+def sole_separation(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Gap [m] between the floor projections of two soles at each instant, by the separating
+    axis theorem: the largest gap along the edge normals of either convex quadrilateral
+    (``A``, ``B``: (N, 4, >=2) corners in order). Positive: the soles do not overlap (and are at
+    least that far apart); negative: they overlap.
+    """
+    A, B = np.asarray(A, float)[..., :2], np.asarray(B, float)[..., :2]
+    edges = np.concatenate([np.roll(A, -1, axis=1) - A, np.roll(B, -1, axis=1) - B], axis=1)
+    n = np.stack([-edges[..., 1], edges[..., 0]], axis=-1)
+    n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
+    pa = np.einsum("nkd,nvd->nkv", n, A)  # (N, axes, vertices)
+    pb = np.einsum("nkd,nvd->nkv", n, B)
+    gap = np.maximum(pb.min(axis=2) - pa.max(axis=2), pa.min(axis=2) - pb.max(axis=2))
+    return gap.max(axis=1)
+
+
+def _collision_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
+    """No foot collision: the floor projections of the two soles never overlap (turned feet
+    included; the NLP keeps its swing corners beyond a separating line at the samples).
+    """
+    gap = sole_separation(g.VO, g.VR)
+    _add(
+        checks,
+        CheckResult.from_series(
+            g.nm + "foot_separation", gap, g.t, STANDARD.foot_separation_min, "mm", "min", MM,
+            details=[f"{g.other.value} sole from the {g.root.value} sole"] * g.N,
+        ),
+    )  # fmt: skip
+
+
 def _physical_checks(
     prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | None
 ) -> dict[str, CheckResult]:
@@ -912,6 +944,7 @@ def _physical_checks(
     checks: dict[str, CheckResult] = {}
     g = _grid(prim, biped, E, prefix, stored)
     _contact_drift_checks(g, checks)
+    _collision_checks(g, checks)
     _zmp_checks(g, checks)
     _joint_limit_checks(g, checks)
     if E.has_wrenches:

@@ -13,6 +13,7 @@ database and a rerun skips every entry whose spec hash is already stored.
 from __future__ import annotations
 
 import os
+import re
 import sys
 import time
 import tomllib
@@ -23,8 +24,9 @@ from typing import Any
 
 from ..check.standard import STANDARD
 from ..errors import DatabaseError, SpecError
+from ..model.fields import number
 from ..motion.primitive import PrimitiveKind
-from ..synthesis.spec import PrimitiveSpec, load_spec, parse_spec
+from ..synthesis.spec import MAX_TURN, PrimitiveSpec, load_spec, parse_spec
 from ..synthesis.synthesizer import synthesizer_for
 
 
@@ -100,7 +102,76 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
                     f"to_step_length = {L2!r}\n{common}{step_ph}{weights}"
                 )
     texts += _moving_texts(path, data.get("moving"), common, weights)
+    if "turning" in data:
+        zmp_ph = _phase_toml("shift", ph["zmp_shift"]) if "zmp_shift" in ph else ""
+        texts += _turning_texts(path, data["turning"], common, step_ph, zmp_ph, weights)
     return [parse_spec(t, path) for t in texts]
+
+
+def _turning_texts(
+    path: Path, table: Any, common: str, step_ph: str, zmp_ph: str, weights: str
+) -> list[str]:
+    """Turning and side steps of a ``library.toml`` (its ``[turning]`` table; static family).
+
+    Per yaw psi (left-foot specifications; the mirror images turn the other way): the
+    *opening* step, whose swing foot lands turned by +psi (a left turn starts with the left
+    foot), the ZMP shift between the turned feet, and the *closing* step that brings the rear
+    foot parallel again (as a left-foot step it closes a right turn, from yaw -psi; its mirror
+    closes the left turn): two steps turn the robot by psi. Per lateral move d: a step that
+    widens the track by d, the ZMP shift at the wide track, and a step that narrows it back (as
+    a left-foot step from the wide track; its mirror follows the widening left step): the
+    robot moves sideways by d per pair.
+    """
+    if not isinstance(table, dict):
+        raise SpecError(path, "turning", "expected a table (step_length, yaws, side_steps)")
+    allowed = {"step_length", "yaws", "side_step_length", "side_steps"}
+    for key in table:
+        if key not in allowed:
+            raise SpecError(path, f"turning.{key}", f"unknown field (allowed: {sorted(allowed)})")
+    if not step_ph or not zmp_ph:
+        raise SpecError(path, "phases", "turning needs phases.pre_swing/swing/post_swing/zmp_shift")
+    L = number(path, "turning.step_length", table.get("step_length", 0.2), 0.0, 2.0, lo_open=True)
+    yaws = _number_list(path, "turning.yaws", table.get("yaws", []), 0.0, MAX_TURN)
+    Ls = number(
+        path, "turning.side_step_length", table.get("side_step_length", L), 0.0, 2.0,
+        lo_open=True,
+    )  # fmt: skip
+    sides = _number_list(path, "turning.side_steps", table.get("side_steps", []), 0.0, 0.5)
+    w = float(re.search(r"track_width = (.*)", common).group(1))
+    texts = []
+    for psi in yaws:
+        for a, b in ((0.0, psi), (-psi, 0.0)):
+            texts.append(
+                f'kind = "step"\nswing = "left"\nstep_length = {L!r}\nfrom_yaw = {a!r}\n'
+                f"to_yaw = {b!r}\n{common}{step_ph}{weights}"
+            )
+        texts.append(
+            f'kind = "zmp_shift"\nfront = "left"\nstep_length = {L!r}\nyaw = {psi!r}\n'
+            f"{common}{zmp_ph}{weights}"
+        )
+    for d in sides:
+        wide = round(w + d, 4)
+        wide_common = common.replace(f"track_width = {w!r}", f"track_width = {wide!r}")
+        texts.append(
+            f'kind = "step"\nswing = "left"\nstep_length = {Ls!r}\nto_track_width = {wide!r}\n'
+            f"{common}{step_ph}{weights}"
+        )
+        texts.append(
+            f'kind = "zmp_shift"\nfront = "left"\nstep_length = {Ls!r}\n'
+            f'name = "zmp_shift_to_left_L{Ls:.3f}_w{wide:.3f}"\n{wide_common}{zmp_ph}{weights}'
+        )
+        texts.append(
+            f'kind = "step"\nswing = "left"\nstep_length = {Ls!r}\nto_track_width = {w!r}\n'
+            f"{wide_common}{step_ph}{weights}"
+        )
+    return texts
+
+
+def _number_list(path: Path, fld: str, value: Any, lo: float, hi: float) -> list[float]:
+    """A list of numbers in ``lo < x <= hi``, sorted."""
+    if not isinstance(value, list):
+        raise SpecError(path, fld, "expected a list of numbers")
+    return sorted(number(path, f"{fld}[{i}]", v, lo, hi, lo_open=True) for i, v in enumerate(value))
 
 
 MOVING_PHASES = ("pre_swing", "swing", "post_swing", "shift", "stand_shift")
@@ -645,9 +716,18 @@ def specs_to_mirror(specs: Iterable[PrimitiveSpec]) -> set[str]:
 
 
 def _mirror_spec(spec: PrimitiveSpec) -> PrimitiveSpec:
+    """The specification of ``spec``'s mirror image: the other foot, yaws negated, the name
+    mirrored.
+    """
+    from ..motion.mirror import mirror_name
+
     side = spec.swing.other.value
     key = "front" if spec.kind is PrimitiveKind.ZMP_SHIFT else "swing"
     text = spec.text.replace(f'{key} = "{spec.swing.value}"', f'{key} = "{side}"')
+    text = re.sub(
+        r"^((?:from_|to_)?yaw) = (.*)$", lambda m: f"{m[1]} = {-float(m[2]) + 0.0!r}", text, flags=re.M
+    )
+    text = re.sub(r'^name = "(.*)"$', lambda m: f'name = "{mirror_name(m[1])}"', text, flags=re.M)
     return parse_spec(text, spec.path)
 
 

@@ -34,9 +34,20 @@ def mirror_flag(flag: Flag | str) -> Flag:
 
 
 def mirror_name(name: str) -> str:
-    """``step_left_L0.200`` -> ``step_right_L0.200`` (every side word swapped)."""
+    """``step_left_L0.200`` -> ``step_right_L0.200`` (every side word swapped, the signs of
+    yaw words negated: ``yaw+20.0`` -> ``yaw-20.0``).
+    """
     parts = name.split("_")
-    return "_".join(_SIDE_WORDS.get(p, p) for p in parts)
+    return "_".join(_mirror_word(p) for p in parts)
+
+
+def _mirror_word(word: str) -> str:
+    if word in _SIDE_WORDS:
+        return _SIDE_WORDS[word]
+    if word.startswith("yaw") and word[3:4] in "+-" and len(word) > 4:
+        value = -float(word[3:])
+        return f"yaw{value + 0.0:+.1f}"  # + 0.0: no "-0.0"
+    return word
 
 
 def _mirror_points(points: np.ndarray) -> np.ndarray:

@@ -34,6 +34,7 @@ and a ZMP shift between turned feet has ``yaw = 20.0``. ``name`` overrides the d
 from __future__ import annotations
 
 import hashlib
+import re
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -368,9 +369,11 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
     track = number(path, "track_width", data.get("track_width"), 0.0, 1.0, lo_open=True)
     start_yaw, end_yaw, end_track = _turning(path, data, kind, moving, track)
     explicit = data.get("name")
-    if explicit is not None and (not isinstance(explicit, str) or not explicit.isidentifier()):
+    if explicit is not None and (
+        not isinstance(explicit, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_.+-]*", explicit)
+    ):
         got = explicit
-        raise SpecError(path, "name", f"expected a name of letters, digits and _, got {got!r}")
+        raise SpecError(path, "name", f"expected a name of letters, digits and _.+-, got {got!r}")
     clearance = number(path, "clearance", data.get("clearance", 0.03), 0.0, 0.5, lo_open=True)
     margin = number(path, "zmp_margin", data.get("zmp_margin", 0.01), 0.0, 0.2)
     names = tuple(dict.fromkeys((CYCLE_PHASES if moving else ()) + phase_names(kind, moving, join)))
@@ -444,10 +447,10 @@ def _turning(
             raise SpecError(path, key, f"only {whose} names it (kind {kind.value!r})")
     lim = MAX_TURN
     if kind is PrimitiveKind.ZMP_SHIFT:
-        yaw = number(path, "yaw", data.get("yaw", 0.0), -lim, lim)
+        yaw = number(path, "yaw", data.get("yaw", 0.0), -lim, lim) + 0.0  # no -0.0
         return yaw, yaw, None
-    a = number(path, "from_yaw", data.get("from_yaw", 0.0), -lim, lim)
-    b = number(path, "to_yaw", data.get("to_yaw", 0.0), -lim, lim)
+    a = number(path, "from_yaw", data.get("from_yaw", 0.0), -lim, lim) + 0.0
+    b = number(path, "to_yaw", data.get("to_yaw", 0.0), -lim, lim) + 0.0
     w1 = data.get("to_track_width")
     w1 = None if w1 is None else number(path, "to_track_width", w1, 0.0, 1.0, lo_open=True)
     return a, b, (None if w1 == track else w1)
