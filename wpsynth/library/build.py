@@ -48,15 +48,19 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise SpecError(path, "<file>", f"cannot read the library file: {exc}") from exc
     lengths = data.get("step_lengths")
-    only_moving = lengths is None and "moving" in data  # a moving family alone
-    if only_moving:
+    # a moving family or turning steps alone (moving.toml, turning.toml beside explicit specs)
+    only_family = lengths is None and ("moving" in data or "turning" in data)
+    if only_family:
         lengths = []
     elif not isinstance(lengths, list) or not lengths:
         raise SpecError(path, "step_lengths", "expected a non-empty list of step lengths [m]")
     lengths = sorted(float(x) for x in lengths)
     ph = data.get("phases", {})
-    for key in ("pre_swing", "swing", "post_swing", "zmp_shift", "stand_shift"):
-        if not only_moving and not isinstance(ph.get(key), dict):
+    needed = ("pre_swing", "swing", "post_swing", "zmp_shift", "stand_shift")
+    if only_family:
+        needed = ("pre_swing", "swing", "post_swing", "zmp_shift") if "turning" in data else ()
+    for key in needed:
+        if not isinstance(ph.get(key), dict):
             raise SpecError(path, f"phases.{key}", "missing table (duration, degree, samples)")
     robot = data.get("robot")
     if not isinstance(robot, str):
@@ -223,8 +227,9 @@ def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str
 
 def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
     """The specifications a robot folder defines: ``library.toml``, else its ``*.toml``
-    specifications and the moving family of its ``moving.toml`` (a library file with only the
-    common fields and a ``[moving]`` table).
+    specifications, the moving family of its ``moving.toml`` (a library file with only the
+    common fields and a ``[moving]`` table) and the turning steps of its ``turning.toml`` (the
+    common fields, the step and ZMP-shift phases and a ``[turning]`` table).
     """
     folder = Path(folder)
     if not folder.is_dir():
@@ -232,14 +237,15 @@ def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
     lib = folder / "library.toml"
     if lib.is_file():
         return expand_library(lib)
-    moving = folder / "moving.toml"  # a moving family beside the explicit specifications
+    families = ("moving.toml", "turning.toml")  # library files beside the explicit specs
     specs = [
         load_spec(f)
         for f in sorted(folder.glob("*.toml"))
-        if f.name not in ("robot.toml", "moving.toml")
+        if f.name not in ("robot.toml", *families)
     ]
-    if moving.is_file():
-        specs += expand_library(moving)
+    for name in families:
+        if (folder / name).is_file():
+            specs += expand_library(folder / name)
     if not specs:
         raise SpecError(folder, "<folder>", "no primitive specifications (*.toml) found")
     return specs
