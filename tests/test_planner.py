@@ -10,6 +10,8 @@ feet planted) and against deliberately broken placements.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import h5py
 import numpy as np
 import pinocchio as pin
@@ -115,6 +117,35 @@ def test_plan_errors():
         plan_distance(no_stop, 1.0)
     with pytest.raises(PlanningError, match="stand"):
         plan_distance(FlagGraph([e for e in entries if e.kind == "zmp_shift"]), 1.0)
+
+
+def test_distance_plans_ignore_turning_and_side_steps():
+    """A library with turning and side-step entries plans the same straight walks as the
+    library without them (the turning edges are left out, not merely unused by chance).
+    """
+    lengths = [0.1, 0.15, 0.2, 0.25, 0.3]
+    plain = FlagGraph(flags_only_library(lengths, W))
+    full = FlagGraph(flags_only_library(lengths, W, turns=(10, 20, 30), side_steps=(0.05,)))
+    assert len(full.edges) > len(plain.edges)
+    # the same with turning and side steps far cheaper than straight steps: a planner that
+    # kept them would take them (a side step advances like a straight step of its length)
+    entries = flags_only_library(lengths, W, turns=(10,), side_steps=(0.05,))
+    cheap = FlagGraph(
+        replace(e, mechanical_energy=0.01) if ("turn" in e.name or "side" in e.name) else e
+        for e in entries
+    )
+    for distance, L in ((2.0, 0.2), (1.05, 0.1), (3.3, None), (0.75, 0.25)):
+        for ref_graph, g in ((plain, full), (plain, cheap)):
+            ref = plan_distance(ref_graph, distance, L)
+            p = plan_distance(g, distance, L)
+            assert p.distance == pytest.approx(ref.distance, abs=1e-9)
+            assert p.energy == pytest.approx(ref.energy, abs=1e-9)
+            assert not [n for n in p.names if "turn" in n or "side" in n], p.names
+    p = plan_step_lengths(full, [0.1, 0.2, 0.2])
+    assert not [n for n in p.names if "turn" in n or "side" in n], p.names
+    assert not full.edges["turn_open_left_10"].straight
+    assert not full.edges["side_widen_left_0.05"].straight
+    assert full.edges["step_left_0.2"].straight
 
 
 def test_hundred_step_plan():

@@ -17,7 +17,15 @@ from dataclasses import dataclass
 
 from ..errors import PlanningError
 from ..model.robot import Side
-from ..motion.flags import Flag, MovingFlag, PostureFlag, Weight, is_moving, parse_flag
+from ..motion.flags import (
+    Flag,
+    MovingFlag,
+    PostureFlag,
+    Weight,
+    is_moving,
+    is_straight,
+    parse_flag,
+)
 from ..motion.flags import advance as flag_advance
 from .database import PrimitiveDatabase, PrimitiveEntry
 
@@ -82,6 +90,14 @@ class Edge:
             e.mechanical_energy, e.duration,
         )  # fmt: skip
 
+    @property
+    def straight(self) -> bool:
+        """Walks straight ahead: both flags have parallel feet and one track width (no turning
+        or side step); the straight-walk planners use only these edges.
+        """
+        a, b = parse_flag(self.start), parse_flag(self.end)
+        return is_straight(a) and is_straight(b) and a.track_width == b.track_width
+
 
 class FlagGraph:
     """The flag graph of a set of primitives (see the module docstring).
@@ -124,6 +140,10 @@ class FlagGraph:
     def restricted(self, family: str) -> FlagGraph:
         """The graph of one family's edges."""
         return FlagGraph(e for e in self.edges.values() if in_family(e, family))
+
+    def straight(self) -> FlagGraph:
+        """The graph of the edges that walk straight ahead (:attr:`Edge.straight`)."""
+        return FlagGraph(e for e in self.edges.values() if e.straight)
 
     @property
     def flags(self) -> list[str]:
@@ -201,21 +221,47 @@ def flag_entry(
     )
 
 
+STATIC_DURATIONS = {"start": 2.2, "stop": 2.2, "step": 1.2, "transition": 1.2, "zmp_shift": 1.6}
+"""Durations [s] of the default TULip static primitives per kind (``problems/tulip/library.toml``:
+a swing of 0.3 + 0.6 + 0.3 s, a ZMP shift of 1.6 s, a start or stop adds a 1.0 s shift)."""
+
+
 def flags_only_library(
     lengths: Sequence[float],
     track_width: float = 0.16,
     transitions: bool = True,
     energy=None,
+    *,
+    duration=None,
+    turns: Sequence[float] = (),
+    turn_length: float = 0.20,
+    side_steps: Sequence[float] = (),
+    side_length: float = 0.10,
 ) -> list[PrimitiveEntry]:
     """Entries shaped like the default library, both feet: start, ZMP shift, step and stop at
     every length and transitions between neighbouring lengths. ``energy(kind, L, L2=None)``
-    gives each one's energy [J] (default ``1 + L``, transitions 0.3 J more).
+    gives each one's energy [J] (default ``1 + L``, transitions 0.3 J more); ``duration(kind)``
+    each one's duration [s] (default 1 s; :data:`STATIC_DURATIONS` is the real library's).
+
+    With ``turns`` (relative yaws [deg] > 0) at step length ``turn_length`` (one of ``lengths``)
+    and per foot ``s`` (a left turn opens with the left foot, a right turn with the right one):
+    an opening step of ``s`` from the gait posture with the other foot in front carrying the
+    weight, landing turned by ``+-psi`` (``yaw=+-psi`` on the end flag), its ZMP shift, and the
+    closing step of the other foot that lands parallel again (a ``turn_length`` step). With
+    ``side_steps`` (lateral displacements [m] > 0) at ``side_length``: a widening step of ``s``
+    that lands ``d`` further out (end flag ``w + d``), its ZMP shift, and the narrowing step of
+    the other foot back to ``w`` (the walk moves ``d`` towards ``s``). Their energies are the
+    straight step's times ``1 + |psi| / 100`` and ``1 + d / 0.1``.
     """
     energy = energy or (lambda kind, L, L2=None: 1.0 + L + (0.3 if kind == "transition" else 0))
+    duration = duration or (lambda kind: 1.0)
     stand = PostureFlag(track_width)
 
-    def ds(front: Side, L: float, weight: Weight) -> PostureFlag:
-        return PostureFlag(track_width, front, L / 2, weight)
+    def ds(front: Side, L: float, weight: Weight, w: float = track_width, yaw: float = 0.0):
+        return PostureFlag(w, front, L / 2, weight, yaw)
+
+    def entry(name: str, kind: str, stance: Side, a: PostureFlag, b: PostureFlag, en: float):
+        return flag_entry(name, kind, stance, a, b, en, duration(kind))
 
     out = []
     for s in Side:
@@ -223,35 +269,46 @@ def flags_only_library(
         for i, L in enumerate(lengths):
             rear, front = ds(o, L, Weight.REAR), ds(o, L, Weight.FRONT)
             # start (root s): o makes the half step, ending in front with the weight rear, on s
-            out.append(
-                flag_entry(f"start_{o.value}_{L}", "start", s, stand, rear, energy("start", L))
-            )
-            out.append(
-                flag_entry(
-                    f"shift_to_{o.value}_{L}", "zmp_shift", o, rear, front, energy("zmp_shift", L)
-                )
-            )
+            out.append(entry(f"start_{o.value}_{L}", "start", s, stand, rear, energy("start", L)))
+            e_shift = energy("zmp_shift", L)
+            out.append(entry(f"shift_to_{o.value}_{L}", "zmp_shift", o, rear, front, e_shift))
             # from o in front carrying the weight: s steps past it, or comes beside it
             out.append(
-                flag_entry(
-                    f"step_{s.value}_{L}",
-                    "step",
-                    o,
-                    front,
-                    ds(s, L, Weight.REAR),
-                    energy("step", L),
-                )
-            )
-            out.append(
-                flag_entry(f"stop_{s.value}_{L}", "stop", o, front, stand, energy("stop", L))
-            )
+                entry(f"step_{s.value}_{L}", "step", o, front, ds(s, L, Weight.REAR),
+                      energy("step", L))
+            )  # fmt: skip
+            out.append(entry(f"stop_{s.value}_{L}", "stop", o, front, stand, energy("stop", L)))
             for j in (i - 1, i + 1) if transitions else ():
                 if 0 <= j < len(lengths):
                     L2 = lengths[j]
                     out.append(
-                        flag_entry(
+                        entry(
                             f"transition_{s.value}_{L}_to_{L2}", "transition", o, front,
                             ds(s, L2, Weight.REAR), energy("transition", L, L2),
                         )
                     )  # fmt: skip
+        L = turn_length
+        e_step = energy("step", L)
+        for psi in turns:
+            yaw = s.lateral_sign * abs(psi)
+            opened = (ds(s, L, Weight.REAR, yaw=yaw), ds(s, L, Weight.FRONT, yaw=yaw))
+            e = e_step * (1 + abs(psi) / 100)
+            tag = f"{s.value}_{abs(psi):g}"
+            out += [
+                entry(f"turn_open_{tag}", "step", o, ds(o, L, Weight.FRONT), opened[0], e),
+                entry(f"turn_shift_{tag}", "zmp_shift", s, *opened, energy("zmp_shift", L)),
+                entry(f"turn_close_{tag}", "step", s, opened[1], ds(o, L, Weight.REAR), e),
+            ]
+        L = side_length
+        e_step = energy("step", L)
+        for d in side_steps:
+            w2 = track_width + abs(d)
+            wide = (ds(s, L, Weight.REAR, w=w2), ds(s, L, Weight.FRONT, w=w2))
+            e = e_step * (1 + abs(d) / 0.1)
+            tag = f"{s.value}_{abs(d):g}"
+            out += [
+                entry(f"side_widen_{tag}", "step", o, ds(o, L, Weight.FRONT), wide[0], e),
+                entry(f"side_shift_{tag}", "zmp_shift", s, *wide, energy("zmp_shift", L)),
+                entry(f"side_narrow_{tag}", "step", s, wide[1], ds(o, L, Weight.REAR), e),
+            ]
     return out

@@ -26,6 +26,10 @@ each flag it can reach), so every edge of the programme advances; the states of 
 ``stand``) depend only on earlier ones and are computed together with numpy. Planning a
 100-step walk takes a few milliseconds (``make bench``).
 
+Both plan straight walks: edges that turn or change the track width (:attr:`..library.graph.
+Edge.straight` false) are left out, so a library with turning and side steps plans the same
+straight walks (:mod:`.goal` plans to a pose with them).
+
 With an explicit list of step lengths the planner follows it instead: ``start`` with half the
 first length, then per listed length a step (or the transition from the previous length), each
 followed by its ZMP shift, and a ``stop``; where the library has no direct transition between two
@@ -167,6 +171,7 @@ def plan_distance(
         raise PlanningError(f"distance must be a positive number of metres, got {distance}")
     if step_length is not None and (not np.isfinite(step_length) or step_length <= 0.0):
         raise PlanningError(f"step length must be a positive number of metres, got {step_length}")
+    graph = graph.straight()  # turning and side steps are for plan_goal
     stand = _stand(graph, stand)
     quantum, adv = _units(graph)
     if any(a < 0 for a in adv.values()):
@@ -310,6 +315,7 @@ def plan_step_lengths(
     for L in lengths:
         if not np.isfinite(L) or L <= 0.0:
             raise PlanningError(f"step lengths must be positive numbers of metres, got {L}")
+    graph = graph.straight()
     stand = _stand(graph, stand)
     have = graph.lengths()
 
