@@ -3,14 +3,22 @@
 """
 
 from .gait import Gait, build_gait, load_gait, read_gait, verify_gait
-from .planner import Plan, plan_distance, plan_step_lengths
+from .goal import plan_goal
+from .obstacles import Disc, Obstacles, Rectangle, load_obstacles
+from .planner import FootPose, Plan, plan_distance, plan_step_lengths
 
 __all__ = [
+    "Disc",
+    "FootPose",
     "Gait",
+    "Obstacles",
     "Plan",
+    "Rectangle",
     "build_gait",
     "load_gait",
+    "load_obstacles",
     "plan_distance",
+    "plan_goal",
     "plan_step_lengths",
     "read_gait",
     "verify_gait",

@@ -49,6 +49,26 @@ from ..errors import PlanningError
 from ..library.graph import Edge, FlagGraph, gait_length
 from ..model.robot import Side
 from ..motion.flags import RESOLUTION, Weight, parse_flag
+from .obstacles import Obstacles
+
+
+@dataclass(frozen=True)
+class FootPose:
+    """A planned foot placement: the world pose of a sole frame (gait world frame).
+
+    Attributes
+    ----------
+    side: The foot.
+    x, y: Position of the sole frame origin [m].
+    yaw: Heading of the sole frame about z [rad].
+    primitive: The primitive that placed it ('' for the initial feet).
+    """
+
+    side: Side
+    x: float
+    y: float
+    yaw: float
+    primitive: str = ""
 
 
 @dataclass
@@ -58,13 +78,21 @@ class Plan:
     Attributes
     ----------
     names: The primitive sequence.
-    distance: Distance walked [m] (half the sum of the advances).
+    distance: Distance walked [m] (half the sum of the advances; to a goal: the straight-line
+        displacement of the mid-frame).
     requested: The requested distance [m] (None for a list of step lengths).
     energy: Sum of the stored primitives' mechanical energies [J].
     duration: Sum of their durations [s].
     step_lengths: Gait step length [m] of each double-support posture the walk passes through.
     plan_time: Wall time of the search [s].
-    notes: What the planner had to change (closest distance, inserted transitions).
+    notes: What the planner had to change (closest distance, inserted transitions, the
+        nearest standing pose instead of the goal).
+    goal: The requested final mid-frame ``(x [m], y [m], yaw [deg])`` (:func:`.goal.plan_goal`;
+        None for straight walks).
+    achieved: The planned final mid-frame, same units (None for straight walks).
+    footsteps: World poses of the foot placements (initial soles first; goal plans only).
+    expansions, generated: States the goal search expanded and generated.
+    obstacles: The obstacles the walk was planned around (None: none).
     """
 
     names: list[str]
@@ -75,6 +103,23 @@ class Plan:
     step_lengths: list[float]
     plan_time: float
     notes: list[str] = field(default_factory=list)
+    goal: tuple[float, float, float] | None = None
+    achieved: tuple[float, float, float] | None = None
+    footsteps: list[FootPose] = field(default_factory=list)
+    expansions: int = 0
+    generated: int = 0
+    obstacles: Obstacles | None = None
+
+    @property
+    def goal_error(self) -> tuple[float, float] | None:
+        """Position [m] and yaw [deg] errors of the achieved pose (None without a goal)."""
+        if self.goal is None or self.achieved is None:
+            return None
+        dyaw = (self.achieved[2] - self.goal[2] + 180.0) % 360.0 - 180.0
+        return (
+            math.hypot(self.achieved[0] - self.goal[0], self.achieved[1] - self.goal[1]),
+            abs(dyaw),
+        )
 
     @property
     def n_steps(self) -> int:

@@ -1,0 +1,314 @@
+"""Obstacles on the floor for goal planning: rectangles and discs that no footprint may come
+closer to than a clearance, read from a TOML file.
+
+**File format** (all lengths in metres, angles in degrees, in the world frame of the gait: the
+origin midway between the soles of the first standing posture, x forward, y to the left)::
+
+    clearance = 0.05            # [m] >= 0, optional (default 0.05)
+
+    [[rectangle]]               # any number of them
+    center = [1.0, 0.0]         # [m] x, y of its centre
+    size = [0.3, 0.3]           # [m] side lengths along its own x and y, > 0
+    yaw = 0.0                   # [deg] rotation about the vertical, optional (default 0)
+
+    [[disc]]                    # any number of them
+    center = [2.0, -0.5]        # [m]
+    radius = 0.2                # [m] > 0
+
+**Meaning.** A placed sole (its rectangle, :class:`..model.robot.FootGeometry`) is clear when
+its distance to every obstacle is at least ``clearance``: no point of the sole, in particular no
+corner, lies inside an obstacle inflated by the clearance. The swing foot's sweep between its
+two footprints is taken as the convex hull of the two soles' corners (conservative: it holds
+every intermediate pose on the straight interpolation between them), and must be clear too.
+
+Errors name the file, the field and the reason (:class:`..errors.SpecError`), e.g.
+``room.toml: rectangle[1].size: expected a list of 2 numbers > 0, got [0.3]``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import SpecError
+from ..model.fields import number
+
+DEFAULT_CLEARANCE = 0.05  # [m]
+
+
+@dataclass(frozen=True)
+class Rectangle:
+    """A rectangular obstacle.
+
+    Attributes
+    ----------
+    center: World position of its centre ``(x, y)`` [m].
+    size: Side lengths along its own x and y axes [m].
+    yaw: Rotation of its x axis from the world x axis, counter-clockwise [deg].
+    """
+
+    center: tuple[float, float]
+    size: tuple[float, float]
+    yaw: float = 0.0
+
+    def corners(self) -> np.ndarray:
+        """The four corners (4 x 2, counter-clockwise) in the world [m]."""
+        hx, hy = 0.5 * self.size[0], 0.5 * self.size[1]
+        c, s = math.cos(math.radians(self.yaw)), math.sin(math.radians(self.yaw))
+        local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+        return local @ np.array([[c, s], [-s, c]]) + np.asarray(self.center)
+
+    @property
+    def radius(self) -> float:
+        """Radius of its circumscribed circle [m]."""
+        return 0.5 * math.hypot(*self.size)
+
+    def distance(self, polygon: np.ndarray) -> float:
+        """Distance [m] from a convex polygon (k x 2, counter-clockwise) to the rectangle (0 when
+        they overlap).
+        """
+        return convex_distance(polygon, self.corners())
+
+    def point_distance(self, points: np.ndarray) -> np.ndarray:
+        """Distance [m] of each point (n x 2) to the rectangle (0 inside)."""
+        c, s = math.cos(math.radians(self.yaw)), math.sin(math.radians(self.yaw))
+        d = np.asarray(points, float) - np.asarray(self.center)
+        u = np.abs(d[..., 0] * c + d[..., 1] * s) - 0.5 * self.size[0]
+        v = np.abs(-d[..., 0] * s + d[..., 1] * c) - 0.5 * self.size[1]
+        return np.hypot(np.maximum(u, 0.0), np.maximum(v, 0.0))
+
+
+@dataclass(frozen=True)
+class Disc:
+    """A circular obstacle.
+
+    Attributes
+    ----------
+    center: World position of its centre ``(x, y)`` [m].
+    radius: Its radius [m].
+    """
+
+    center: tuple[float, float]
+    radius: float
+
+    def distance(self, polygon: np.ndarray) -> float:
+        """Distance [m] from a convex polygon (k x 2, counter-clockwise) to the disc."""
+        return max(point_polygon_distance(np.asarray(self.center), polygon) - self.radius, 0.0)
+
+    def point_distance(self, points: np.ndarray) -> np.ndarray:
+        """Distance [m] of each point (n x 2) to the disc (0 inside)."""
+        d = np.linalg.norm(np.asarray(points, float) - np.asarray(self.center), axis=-1)
+        return np.maximum(d - self.radius, 0.0)
+
+
+Shape = Rectangle | Disc
+
+
+@dataclass(frozen=True)
+class Obstacles:
+    """The obstacles of a room and the clearance every footprint keeps from them.
+
+    Attributes
+    ----------
+    clearance: Smallest distance [m] of any sole point from any obstacle.
+    rectangles, discs: The obstacles, in file order.
+    source: The file they were read from ('' if built in code).
+    """
+
+    clearance: float = DEFAULT_CLEARANCE
+    rectangles: tuple[Rectangle, ...] = ()
+    discs: tuple[Disc, ...] = ()
+    source: str = ""
+
+    @property
+    def shapes(self) -> tuple[Shape, ...]:
+        """Every obstacle, rectangles first."""
+        return (*self.rectangles, *self.discs)
+
+    def __len__(self) -> int:
+        return len(self.rectangles) + len(self.discs)
+
+    def describe(self, shape: Shape) -> str:
+        """``rectangle[i]`` or ``disc[i]`` (0-based, file order) of one of the obstacles."""
+        if isinstance(shape, Rectangle):
+            return f"rectangle[{self.rectangles.index(shape)}]"
+        return f"disc[{self.discs.index(shape)}]"
+
+    def blocking(self, polygon: np.ndarray) -> Shape | None:
+        """The first obstacle closer than the clearance to a convex polygon (k x 2,
+        counter-clockwise, world) [m], or None when the polygon is clear.
+        """
+        for sh in self.shapes:
+            if sh.distance(polygon) < self.clearance:
+                return sh
+        return None
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (Andrew's monotone chain) of points (n x 2)."""
+    pts = sorted(map(tuple, np.asarray(points, float)))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def half(seq):
+        out: list[tuple[float, float]] = []
+        for p in seq:
+            while len(out) >= 2:
+                (ax, ay), (bx, by) = out[-2], out[-1]
+                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 1e-15:
+                    break
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(reversed(pts))
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def point_polygon_distance(p: np.ndarray, polygon: np.ndarray) -> float:
+    """Distance [m] of point ``p`` to a convex polygon (k x 2, counter-clockwise; 0 inside)."""
+    a = polygon
+    b = np.roll(polygon, -1, axis=0)
+    e = b - a
+    w = p - a
+    if np.all(e[:, 0] * w[:, 1] - e[:, 1] * w[:, 0] >= 0.0):
+        return 0.0
+    t = np.clip(np.einsum("ij,ij->i", w, e) / np.einsum("ij,ij->i", e, e), 0.0, 1.0)
+    return float(np.sqrt(np.min(np.sum((w - t[:, None] * e) ** 2, axis=1))))
+
+
+def _separated(P: np.ndarray, Q: np.ndarray) -> bool:
+    """Whether an edge normal of ``P`` separates the two convex polygons."""
+    e = np.roll(P, -1, axis=0) - P
+    n = np.column_stack([e[:, 1], -e[:, 0]])  # outward normals of a counter-clockwise polygon
+    sp = np.einsum("ij,ij->i", n, P)
+    return bool(np.any((Q @ n.T).min(axis=0) > sp))
+
+
+def convex_distance(P: np.ndarray, Q: np.ndarray) -> float:
+    """Distance [m] between two convex polygons (counter-clockwise, k x 2), 0 when they overlap.
+
+    Separating axes decide overlap; otherwise the distance is attained between a vertex of one
+    and an edge of the other.
+    """
+    if not (_separated(P, Q) or _separated(Q, P)):
+        return 0.0
+
+    def vertex_edge(V: np.ndarray, W: np.ndarray) -> float:
+        a = W
+        e = np.roll(W, -1, axis=0) - W
+        w = V[:, None, :] - a[None, :, :]
+        t = np.clip(np.einsum("ijk,jk->ij", w, e) / np.einsum("jk,jk->j", e, e), 0.0, 1.0)
+        return float(np.sqrt(np.min(np.sum((w - t[..., None] * e[None]) ** 2, axis=2))))
+
+    return min(vertex_edge(P, Q), vertex_edge(Q, P))
+
+
+# -------------------------------------------------------------------------------------------------
+# the file
+# -------------------------------------------------------------------------------------------------
+def _pair(path: Path, fld: str, value: Any, positive: bool = False) -> tuple[float, float]:
+    what = "2 numbers > 0" if positive else "2 numbers"
+    if not isinstance(value, list) or len(value) != 2:
+        raise SpecError(path, fld, f"expected a list of {what}, got {value!r}")
+    lo = 0.0 if positive else -math.inf
+    x = tuple(number(path, f"{fld}[{i}]", v, lo, lo_open=positive) for i, v in enumerate(value))
+    return x  # type: ignore[return-value]
+
+
+def _tables(path: Path, data: dict, key: str) -> list[dict]:
+    val = data.get(key, [])
+    if not isinstance(val, list) or not all(isinstance(t, dict) for t in val):
+        raise SpecError(path, key, f"expected an array of tables [[{key}]], got {val!r}")
+    return val
+
+
+def _only(path: Path, fld: str, table: dict, allowed: Iterable[str]) -> None:
+    allowed = tuple(allowed)
+    for k in table:
+        if k not in allowed:
+            raise SpecError(path, f"{fld}.{k}" if fld else k, f"unknown field (have: "
+                            f"{', '.join(allowed)})")  # fmt: skip
+
+
+def parse_obstacles(data: dict, path: str | Path = "<obstacles>") -> Obstacles:
+    """Type-check the parsed TOML of an obstacle file (module docstring)."""
+    path = Path(path)
+    _only(path, "", data, ("clearance", "rectangle", "disc"))
+    clearance = number(path, "clearance", data.get("clearance", DEFAULT_CLEARANCE), 0.0)
+    rects = []
+    for i, t in enumerate(_tables(path, data, "rectangle")):
+        fld = f"rectangle[{i}]"
+        _only(path, fld, t, ("center", "size", "yaw"))
+        for k in ("center", "size"):
+            if k not in t:
+                raise SpecError(path, f"{fld}.{k}", "missing")
+        yaw = number(path, f"{fld}.yaw", t.get("yaw", 0.0), -360.0, 360.0)
+        rects.append(
+            Rectangle(_pair(path, f"{fld}.center", t["center"]),
+                      _pair(path, f"{fld}.size", t["size"], positive=True), yaw)
+        )  # fmt: skip
+    discs = []
+    for i, t in enumerate(_tables(path, data, "disc")):
+        fld = f"disc[{i}]"
+        _only(path, fld, t, ("center", "radius"))
+        for k in ("center", "radius"):
+            if k not in t:
+                raise SpecError(path, f"{fld}.{k}", "missing")
+        r = number(path, f"{fld}.radius", t["radius"], 0.0, lo_open=True)
+        discs.append(Disc(_pair(path, f"{fld}.center", t["center"]), r))
+    return Obstacles(clearance, tuple(rects), tuple(discs), str(path))
+
+
+def load_obstacles(path: str | Path) -> Obstacles:
+    """Read an obstacle file (module docstring); errors are one-line :class:`SpecError`."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise SpecError(path, "<file>", f"cannot read the obstacle file: {exc.strerror}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(path, "<file>", f"not valid TOML: {exc}") from exc
+    return parse_obstacles(data, path)
+
+
+# -------------------------------------------------------------------------------------------------
+# in a gait file: /gaits/<name>/obstacles
+# -------------------------------------------------------------------------------------------------
+def write_obstacles(group, obstacles: Obstacles) -> None:
+    """Store ``obstacles`` as ``group/obstacles`` (``docs/format.md``): attribute
+    ``clearance`` [m], datasets ``rectangles`` (R x 5: x, y, size x, size y [m], yaw [deg]) and
+    ``discs`` (D x 3: x, y, radius [m]).
+    """
+    g = group.create_group("obstacles")
+    g.attrs["clearance"] = float(obstacles.clearance)
+    g.attrs["source"] = obstacles.source
+    r = np.array([[*o.center, *o.size, o.yaw] for o in obstacles.rectangles], float)
+    d = np.array([[*o.center, o.radius] for o in obstacles.discs], float)
+    g.create_dataset("rectangles", data=r.reshape(-1, 5))
+    g["rectangles"].attrs["columns"] = "x y size_x size_y yaw"
+    g["rectangles"].attrs["units"] = "m, m, m, m, deg"
+    g.create_dataset("discs", data=d.reshape(-1, 3))
+    g["discs"].attrs["columns"] = "x y radius"
+    g["discs"].attrs["units"] = "m"
+
+
+def read_obstacles(group) -> Obstacles | None:
+    """The obstacles stored under ``group/obstacles`` (None when there are none)."""
+    if "obstacles" not in group:
+        return None
+    g = group["obstacles"]
+    rects = tuple(
+        Rectangle((float(a), float(b)), (float(c), float(d)), float(e))
+        for a, b, c, d, e in np.asarray(g["rectangles"][()]).reshape(-1, 5)
+    )
+    rows = np.asarray(g["discs"][()]).reshape(-1, 3)
+    discs = tuple(Disc((float(a), float(b)), float(c)) for a, b, c in rows)
+    src = g.attrs.get("source", "")
+    return Obstacles(float(g.attrs["clearance"]), rects, discs, str(src))
