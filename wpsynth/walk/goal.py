@@ -365,7 +365,7 @@ def plan_goal(
                 f"the goal ({gx:.3f}, {gy:.3f}, {gyaw:.1f} deg) is enclosed by obstacles: no "
                 f"free path for the soles within {margin:.1f} m of the start and goal"
             )
-    if math.isinf(weights[-1][1]) and abs(_wrap(G[2])) > tol[1]:
+    if not any(m.rotation > 0 for m in macros) and abs(_wrap(G[2])) > tol[1]:
         raise PlanningError("the library has no turning primitive: the goal yaw is unreachable")
 
     search = _Search(graph, macros, stand, box, obst, resolution)
