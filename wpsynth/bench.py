@@ -15,6 +15,13 @@ library (about a quarter of an hour per build on 2 cores).
 
 ``--sections planner`` times planning walks of 10 and 100 steps over the flag graph of
 ``database/tulip.h5`` (if built) and of a synthetic flags-only library of the same shape.
+
+``--sections goal`` times planning to a goal pose (:func:`wpsynth.walk.goal.plan_goal`, default
+settings) on a flags-only library shaped like the TULip one with its turning family (start,
+stop, steps of 0.10-0.30 m, transitions, ZMP shifts, turns of +-10/20/30 deg at 0.20 m, side
+steps of 0.05 m at 0.10 m; the real durations): the (2.0 m, 1.0 m, +90 deg) goal (target
+<= 50 ms), the goal behind (-1.0 m, 0, 180 deg), a 0.3 m box 1 m ahead on the way to (2, 0, 0),
+and the first goal among three obstacles (target <= 500 ms); medians, expansions, errors.
 """
 
 from __future__ import annotations
@@ -290,6 +297,63 @@ def bench_planner(repeats: int = 20) -> None:
             )
 
 
+def goal_library():
+    """The flags-only library of ``--sections goal`` (module docstring)."""
+    from .library.graph import STATIC_DURATIONS, FlagGraph, flags_only_library
+
+    def energy(kind: str, L: float, L2: float | None = None) -> float:
+        base = {"start": 0.6, "stop": 0.6, "zmp_shift": 0.3}.get(kind, 0.45 + 5.0 * L)
+        return base + (0.1 if kind == "transition" else 0.0)
+
+    return FlagGraph(
+        flags_only_library(
+            [0.10, 0.15, 0.20, 0.25, 0.30], 0.16, energy=energy,
+            duration=lambda kind: STATIC_DURATIONS[kind], turns=(10, 20, 30), turn_length=0.20,
+            side_steps=(0.05,), side_length=0.10,
+        )
+    )  # fmt: skip
+
+
+def bench_goal(repeats: int = 20) -> None:
+    """Median planning time to the goal poses of the issue (module docstring)."""
+    from .errors import PlanningError
+    from .model.robot import FootGeometry
+    from .walk.goal import plan_goal
+    from .walk.obstacles import Disc, Obstacles, Rectangle
+
+    g = goal_library()
+    foot = FootGeometry(0.10, 0.06, 0.045, 0.045)  # problems/tulip/robot.toml
+    box = Rectangle((1.0, 0.0), (0.3, 0.3))
+    three = Obstacles(
+        0.05, (box, Rectangle((2.0, 0.3), (0.4, 0.1), 30.0)), (Disc((1.5, 0.6), 0.15),)
+    )
+    cases = [
+        ("(2.0, 1.0, +90)", (2.0, 1.0, 90.0), None, 50),
+        ("(-1.0, 0, 180)", (-1.0, 0.0, 180.0), None, None),
+        ("(2.0, 0, 0), box 1 m ahead", (2.0, 0.0, 0.0), Obstacles(0.05, (box,)), None),
+        ("(2.0, 1.0, +90), 3 obstacles", (2.0, 1.0, 90.0), three, 500),
+    ]
+    print(f"\ngoal planning, flags-only TULip-shaped library ({len(g.edges)} primitives), "
+          f"median of {repeats}:")  # fmt: skip
+    for label, goal, obst, target in cases:
+        ts = []
+        try:
+            for _ in range(repeats):
+                p = plan_goal(g, goal, obst, foot=foot)
+                ts.append(p.plan_time)
+        except PlanningError as exc:
+            print(f"  {label:<30} error: {exc}")
+            continue
+        e_pos, e_yaw = p.goal_error
+        tgt = f" (target <= {target} ms)" if target else ""
+        print(
+            f"  {label:<30} {1e3 * statistics.median(ts):8.1f} ms{tgt}, {p.expansions} expanded, "
+            f"{p.generated} generated, error {1e3 * e_pos:.1f} mm {e_yaw:.2f} deg, "
+            f"{len(p.names)} primitives, {p.duration:.1f} s"
+            + (f"; {p.notes[0]}" if p.notes else "")
+        )
+
+
 def walk_row(db, family: str, distance: float, replay_dt: float | None = None) -> dict | None:
     """Plan, build and verify the fastest ``distance`` walk of one family of ``db``: its
     average speed (start and stop included), periodic speed, cost of transport per metre, peak
@@ -366,7 +430,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robots", default="tulip,talos")
     ap.add_argument("--lengths", default="0.10,0.15,0.20,0.25,0.30")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--sections", default="compile,kinds,steps,planner,walks,library")
+    ap.add_argument("--sections", default="compile,kinds,steps,planner,goal,walks,library")
     ap.add_argument("--library-kinds", default="step,zmp_shift")
     args = ap.parse_args(argv)
     lengths = [float(x) for x in args.lengths.split(",")]
@@ -378,6 +442,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_kinds(robots)
     if "planner" in sections:
         bench_planner()
+    if "goal" in sections:
+        bench_goal()
     if "walks" in sections:
         bench_walks()
     if "library" in sections:

@@ -166,11 +166,13 @@ def _plot_gait(args: argparse.Namespace, name: str) -> int:
     from .model.robot import load_robot_from_hdf5
     from .replay.plotting import save_gait_figures
     from .walk.gait import read_gait
+    from .walk.obstacles import read_gait_obstacles
 
     gf = read_gait(args.file, name)
     biped = load_robot_from_hdf5(args.file)
     out = Path(args.output or ".")
-    for p in save_gait_figures(biped, gf.samples, gf.footsteps, gf.sequence, out, name):
+    obst = read_gait_obstacles(args.file, name)
+    for p in save_gait_figures(biped, gf.samples, gf.footsteps, gf.sequence, out, name, obst):
         print(p)
     return 0
 
@@ -182,9 +184,24 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .walk.gait import build_gait, verify_gait, write_gait, write_gait_csv
     from .walk.planner import plan_distance, plan_step_lengths
 
-    if (args.distance is None) == (args.step_lengths is None):
-        print("error: give exactly one of --distance and --step-lengths", file=sys.stderr)
+    given = [a for a in (args.distance, args.step_lengths, args.goal) if a is not None]
+    if len(given) != 1:
+        print("error: give exactly one of --distance, --step-lengths and --goal", file=sys.stderr)
         return 2
+    if args.obstacles is not None and args.goal is None:
+        print("error: --obstacles needs --goal", file=sys.stderr)
+        return 2
+    goal = None
+    if args.goal is not None:
+        try:
+            goal = tuple(float(x) for x in args.goal.split(","))
+        except ValueError:
+            goal = ()
+        if len(goal) != 3:
+            print(
+                f"error: --goal: expected X,Y,YAW (m, m, deg), got {args.goal!r}", file=sys.stderr
+            )
+            return 2
     out = Path(args.output)
     if out.exists() and Path(args.db).exists() and os.path.samefile(out, args.db):
         print(f"error: {out}: is the database itself; write the gait elsewhere", file=sys.stderr)
@@ -192,6 +209,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     with open_database(args.db) as db:
         full = FlagGraph.from_database(db)
         family = "moving" if "moving" in full.families() and not args.static else "static"
+        if goal is not None:
+            family = "static"  # the turning and side steps are static primitives
         graph = full.restricted(family)
         step_length = args.step_length
         if args.speed is not None:
@@ -210,7 +229,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 + ")"
             )
         print(f"family           {family}")
-        if args.distance is not None:
+        if goal is not None:
+            plan = _plan_goal(args, graph, goal)
+        elif args.distance is not None:
             plan = plan_distance(graph, args.distance, step_length)
         else:
             try:
@@ -228,7 +249,17 @@ def cmd_plan(args: argparse.Namespace) -> int:
             f"plan             {len(plan.names)} primitives, {plan.n_steps} that move a foot, "
             f"{plan.duration:.2f} s, planned in {1e3 * plan.plan_time:.1f} ms"
         )
-        print(f"distance         {plan.distance:.4f} m{req}")
+        if plan.goal is not None and plan.achieved is not None and plan.goal_error is not None:
+            gx, gy, gyaw = plan.goal
+            ax, ay, ayaw = plan.achieved
+            print(f"goal             ({gx:+.4f}, {gy:+.4f}) m, {gyaw:+.2f} deg")
+            print(f"achieved         ({ax:+.4f}, {ay:+.4f}) m, {ayaw:+.2f} deg")
+            print(
+                f"error            {1e3 * plan.goal_error[0]:.1f} mm, {plan.goal_error[1]:.2f} deg"
+            )
+            print(f"search           {plan.expansions} expanded, {plan.generated} generated")
+        else:
+            print(f"distance         {plan.distance:.4f} m{req}")
         print(
             f"step lengths     {', '.join(f'{L:.3f}' for L in dict.fromkeys(plan.step_lengths))} m"
         )
@@ -261,6 +292,22 @@ def cmd_plan(args: argparse.Namespace) -> int:
     write_gait_csv(csv_path, gait.biped, samples)
     print(f"written          {out}:/gaits/{gait.name} ({samples['t'].size} samples), {csv_path}")
     return 0
+
+
+def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...]):
+    """The plan of ``wpsynth plan --goal`` (with ``--obstacles``)."""
+    from .model.robot import load_robot_from_hdf5
+    from .walk.goal import plan_goal
+    from .walk.obstacles import load_obstacles
+
+    obstacles = load_obstacles(args.obstacles) if args.obstacles is not None else None
+    foot = load_robot_from_hdf5(args.db).foot
+    if obstacles is not None:
+        print(
+            f"obstacles        {len(obstacles.rectangles)} rectangles, {len(obstacles.discs)} "
+            f"discs, clearance {obstacles.clearance:.3f} m ({args.obstacles})"
+        )
+    return plan_goal(graph, goal, obstacles, foot=foot)
 
 
 def cmd_build(args: argparse.Namespace) -> int:
@@ -568,9 +615,16 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("path", help="robot folder (problems/<robot>) or one specification")
     c.add_argument("--both-sides", action="store_true", help="also the mirror side's root")
     c.set_defaults(func=cmd_compile)
-    pn = sub.add_parser("plan", help="plan, verify and export a straight walk")
+    pn = sub.add_parser("plan", help="plan, verify and export a walk (a distance or a goal pose)")
     pn.add_argument("db", help="primitive database (wpsynth build)")
     pn.add_argument("--distance", type=float, help="forward displacement of the feet [m]")
+    pn.add_argument(
+        "--goal",
+        metavar="X,Y,YAW",
+        help="stand at this pose (m, m, deg; world frame of the first standing posture), "
+        "static family",
+    )
+    pn.add_argument("--obstacles", metavar="FILE", help="--goal: obstacles (TOML) to walk around")
     pn.add_argument("--step-length", type=float, help="preferred step length [m]")
     pn.add_argument("--step-lengths", help="explicit step lengths [m], comma-separated")
     pn.add_argument(

@@ -34,6 +34,7 @@ from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the "3d" proje
 from ..model.robot import Biped, Side
 from ..model.support import ConvexPolygon, convex_hull
 from ..motion.primitive import Primitive
+from .floor import draw_obstacles
 
 __all__ = [
     "PHASE_COLORS",
@@ -509,8 +510,10 @@ def plot_gait_path(
     samples: dict[str, np.ndarray],
     footsteps: dict[str, np.ndarray],
     sequence: dict[str, np.ndarray] | None = None,
+    obstacles=None,
 ) -> Figure:
-    """Top view of a walk: every footprint, the ZMP path and the FCoM path (world frame); below,
+    """Top view of a walk: every footprint, the ZMP path and the FCoM path (world frame), the
+    obstacles it was planned around (:func:`.floor.draw_obstacles`); below,
     x(t) and y(t) of ZMP and FCoM with the primitive joins marked.
 
     ``samples``, ``footsteps`` and ``sequence`` are the datasets of ``/gaits/<name>`` (see
@@ -528,6 +531,8 @@ def plot_gait_path(
         ax.fill(v[:, 0], v[:, 1], color=SIDE_COLORS[s], alpha=0.18, lw=0)
         ax.plot(*np.vstack([v, v[:1]]).T, color=SIDE_COLORS[s], lw=0.8)
         ax.annotate(str(i), p[:2], fontsize=6, ha="center", va="center", color=SIDE_COLORS[s])
+    if obstacles is not None:
+        draw_obstacles(ax, obstacles)
     zmp, com = samples["zmp"], samples["com"]
     ax.plot(zmp[:, 0], zmp[:, 1], color="k", lw=1.0, label="ZMP")
     ax.plot(com[:, 0], com[:, 1], color="tab:green", lw=1.0, ls="--", label="FCoM")
@@ -597,13 +602,14 @@ def save_gait_figures(
     sequence: dict[str, np.ndarray] | None,
     out_dir: str | Path,
     stem: str,
+    obstacles=None,
 ) -> list[Path]:
-    """Write ``{stem}_path.png`` (footprints, ZMP, FCoM) and ``{stem}_joints.png``."""
+    """Write ``{stem}_path.png`` (footprints, ZMP, FCoM, obstacles) and ``{stem}_joints.png``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for suffix, fig in (
-        ("path", plot_gait_path(biped, samples, footsteps, sequence)),
+        ("path", plot_gait_path(biped, samples, footsteps, sequence, obstacles)),
         ("joints", plot_gait_joints(biped, samples, sequence)),
     ):
         path = out / f"{stem}_{suffix}.png"

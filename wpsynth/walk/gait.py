@@ -475,6 +475,13 @@ def _write_gait_group(
     g.attrs["verification"] = json.dumps(report.to_dict(), sort_keys=True, default=float)
     g.attrs["dt"] = float(samples["t"][1] - samples["t"][0])
     g.attrs["notes"] = json.dumps(plan.notes if plan is not None else [])
+    if plan is not None and plan.goal is not None:  # a walk to a goal pose (walk/goal.py)
+        from .obstacles import write_obstacles
+
+        g.attrs["goal"] = np.array(plan.goal, float)
+        g.attrs["achieved"] = np.array(plan.achieved, float)
+        if plan.obstacles is not None:
+            write_obstacles(g, plan.obstacles)
     from .._version import __version__
 
     g.attrs["wpsynth_version"] = __version__

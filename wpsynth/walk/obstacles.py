@@ -312,3 +312,12 @@ def read_obstacles(group) -> Obstacles | None:
     discs = tuple(Disc((float(a), float(b)), float(c)) for a, b, c in rows)
     src = g.attrs.get("source", "")
     return Obstacles(float(g.attrs["clearance"]), rects, discs, str(src))
+
+
+def read_gait_obstacles(path: str | Path, name: str) -> Obstacles | None:
+    """The obstacles stored with gait ``name`` of a gait file (None when there are none)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        g = f.get(f"gaits/{name}")
+        return None if g is None else read_obstacles(g)
