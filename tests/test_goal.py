@@ -387,3 +387,52 @@ def test_obstacle_file_errors(tmp_path, text, field, why):
     assert exc.value.field == field and why in msg and str(p) in msg and "\n" not in msg
     with pytest.raises(SpecError, match="cannot read"):
         load_obstacles(tmp_path / "missing.toml")
+
+
+# -------------------------------------------------------------------------------------------------
+# the CLI on a small real library (straight steps only: a goal straight ahead)
+# -------------------------------------------------------------------------------------------------
+@pytest.mark.xdist_group("walk")
+def test_plan_goal_cli(walk_db, tmp_path, capsys):
+    import h5py
+
+    from wpsynth.cli import main
+    from wpsynth.walk.gait import read_gait
+
+    room = _write(tmp_path, "clearance = 0.05\n[[disc]]\ncenter = [0.3, 0.6]\nradius = 0.1\n"
+                  "[[rectangle]]\ncenter = [0.2, -0.5]\nsize = [0.2, 0.1]\nyaw = 20\n",
+                  "room.toml")  # fmt: skip
+    out = tmp_path / "goal.h5"
+    rc = main(["plan", str(walk_db), "--goal", "0.4,0,0", "--obstacles", str(room), "-o", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    assert "achieved" in text and "expanded" in text and "error" in text
+    gf = read_gait(out, samples=False)
+    assert np.allclose(gf.attrs["goal"], [0.4, 0.0, 0.0])
+    assert np.abs(gf.attrs["achieved"] - [0.4, 0.0, 0.0]).max() < 1e-3
+    # the placed feet (pinocchio, stored footsteps) stand at the goal
+    last = {str(s): p for s, p in zip(gf.footsteps["side"], gf.footsteps["position"], strict=True)}
+    assert abs(0.5 * (last["left"][0] + last["right"][0]) - 0.4) < 0.01
+    with h5py.File(out) as f:
+        o = f["gaits/walk/obstacles"]
+        assert o.attrs["clearance"] == 0.05 and o["discs"].shape == (1, 3)
+        assert o["rectangles"].shape == (1, 5)
+    assert main(["plot", str(out), "-o", str(tmp_path / "figs")]) == 0
+    assert (tmp_path / "figs" / "walk_path.png").stat().st_size > 10_000
+    capsys.readouterr()
+    # errors: one line, exit 2, nothing written
+    bad = tmp_path / "bad.h5"
+    inside = _write(tmp_path, "[[disc]]\ncenter = [0.4, 0.0]\nradius = 0.05\n", "inside.toml")
+    broken = _write(tmp_path, "[[disc]]\ncenter = [0.4]\nradius = 0.05\n", "broken.toml")
+    for argv, needle in (
+        (["--goal", "0.4,0"], "--goal"),
+        (["--goal", "a,b,c"], "--goal"),
+        (["--goal", "0.4,0,0", "--distance", "1"], "exactly one"),
+        (["--distance", "1", "--obstacles", str(room)], "needs --goal"),
+        (["--goal", "0.4,0,0", "--obstacles", str(inside)], "unreachable"),
+        (["--goal", "0.4,0,0", "--obstacles", str(broken)], "disc[0].center"),
+    ):
+        assert main(["plan", str(walk_db), *argv, "-o", str(bad)]) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], (argv, err)
+        assert not bad.exists()
