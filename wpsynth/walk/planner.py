@@ -26,6 +26,10 @@ each flag it can reach), so every edge of the programme advances; the states of 
 ``stand``) depend only on earlier ones and are computed together with numpy. Planning a
 100-step walk takes a few milliseconds (``make bench``).
 
+Both plan straight walks: edges that turn or change the track width (:attr:`..library.graph.
+Edge.straight` false) are left out, so a library with turning and side steps plans the same
+straight walks (:mod:`.goal` plans to a pose with them).
+
 With an explicit list of step lengths the planner follows it instead: ``start`` with half the
 first length, then per listed length a step (or the transition from the previous length), each
 followed by its ZMP shift, and a ``stop``; where the library has no direct transition between two
@@ -45,6 +49,26 @@ from ..errors import PlanningError
 from ..library.graph import Edge, FlagGraph, gait_length
 from ..model.robot import Side
 from ..motion.flags import RESOLUTION, Weight, parse_flag
+from .obstacles import Obstacles
+
+
+@dataclass(frozen=True)
+class FootPose:
+    """A planned foot placement: the world pose of a sole frame (gait world frame).
+
+    Attributes
+    ----------
+    side: The foot.
+    x, y: Position of the sole frame origin [m].
+    yaw: Heading of the sole frame about z [rad].
+    primitive: The primitive that placed it ('' for the initial feet).
+    """
+
+    side: Side
+    x: float
+    y: float
+    yaw: float
+    primitive: str = ""
 
 
 @dataclass
@@ -54,13 +78,21 @@ class Plan:
     Attributes
     ----------
     names: The primitive sequence.
-    distance: Distance walked [m] (half the sum of the advances).
+    distance: Distance walked [m] (half the sum of the advances; to a goal: the straight-line
+        displacement of the mid-frame).
     requested: The requested distance [m] (None for a list of step lengths).
     energy: Sum of the stored primitives' mechanical energies [J].
     duration: Sum of their durations [s].
     step_lengths: Gait step length [m] of each double-support posture the walk passes through.
     plan_time: Wall time of the search [s].
-    notes: What the planner had to change (closest distance, inserted transitions).
+    notes: What the planner had to change (closest distance, inserted transitions, the
+        nearest standing pose instead of the goal).
+    goal: The requested final mid-frame ``(x [m], y [m], yaw [deg])`` (:func:`.goal.plan_goal`;
+        None for straight walks).
+    achieved: The planned final mid-frame, same units (None for straight walks).
+    footsteps: World poses of the foot placements (initial soles first; goal plans only).
+    expansions, generated: States the goal search expanded and generated.
+    obstacles: The obstacles the walk was planned around (None: none).
     """
 
     names: list[str]
@@ -71,6 +103,23 @@ class Plan:
     step_lengths: list[float]
     plan_time: float
     notes: list[str] = field(default_factory=list)
+    goal: tuple[float, float, float] | None = None
+    achieved: tuple[float, float, float] | None = None
+    footsteps: list[FootPose] = field(default_factory=list)
+    expansions: int = 0
+    generated: int = 0
+    obstacles: Obstacles | None = None
+
+    @property
+    def goal_error(self) -> tuple[float, float] | None:
+        """Position [m] and yaw [deg] errors of the achieved pose (None without a goal)."""
+        if self.goal is None or self.achieved is None:
+            return None
+        dyaw = (self.achieved[2] - self.goal[2] + 180.0) % 360.0 - 180.0
+        return (
+            math.hypot(self.achieved[0] - self.goal[0], self.achieved[1] - self.goal[1]),
+            abs(dyaw),
+        )
 
     @property
     def n_steps(self) -> int:
@@ -167,6 +216,7 @@ def plan_distance(
         raise PlanningError(f"distance must be a positive number of metres, got {distance}")
     if step_length is not None and (not np.isfinite(step_length) or step_length <= 0.0):
         raise PlanningError(f"step length must be a positive number of metres, got {step_length}")
+    graph = graph.straight()  # turning and side steps are for plan_goal
     stand = _stand(graph, stand)
     quantum, adv = _units(graph)
     if any(a < 0 for a in adv.values()):
@@ -310,6 +360,7 @@ def plan_step_lengths(
     for L in lengths:
         if not np.isfinite(L) or L <= 0.0:
             raise PlanningError(f"step lengths must be positive numbers of metres, got {L}")
+    graph = graph.straight()
     stand = _stand(graph, stand)
     have = graph.lengths()
 
