@@ -14,8 +14,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wpsynth.check.gait import gait_checks, sole_separation
-from wpsynth.check.verify import Recomputation
+from wpsynth.check.gait import gait_checks
+from wpsynth.check.verify import Recomputation, sole_separation
 from wpsynth.cli import main
 from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph

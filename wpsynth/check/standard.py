@@ -26,6 +26,7 @@ class Standard:
     normal_force_min: float = -1e-6  #: [N] per foot
     friction_slack: float = 1e-6  #: [N] |F_t| - mu F_z
     cop_margin_min: float = -1e-3  #: [m] each foot's CoP in its own contact
+    foot_separation_min: float = 0.0  #: [m] floor projections of the two soles never overlap
     load_fraction: float = 1e-4  #: a foot is loaded (CoP defined) when F_z > this * m g
     cone_edges: int = 16  #: generators of the linearised friction cone
     cone_residual_max: float = 1e-4  #: [x mg] wrench not producible by the contact vertices
@@ -47,8 +48,6 @@ class Standard:
     cot_min_distance: float = 1e-3  #: [m] cost of transport only beyond this displacement
     undefined_zmp_margin: float = -1.0  #: [m] counted where the ground force is not upward
     contact_height: float = 1e-3  #: [m] a gait's scheduled contact vertex this close to the floor
-    #: [m] gap between the floor projections of a gait's two soles (negative: overlap depth)
-    foot_separation_min: float = 0.0
     placement_tol: float = 1e-6  #: [m], [rad] a gait's feet where the previous primitive left them
     join_q_max: float = 1e-8  #: [rad] both sides of a gait's join
     #: [rad, rad/s, rad/s^2] a primitive's ends against its flags' states (postures, moving joins)

@@ -38,6 +38,8 @@ the vertices *in contact* are the root foot's four and the other foot's
 ``root_acceleration``       (<= 0.01 m/s^2): the contact the ground wrench relies on.
 ``swing_min_height``        lowest swing-sole corner while airborne (>= -1 mm).
 ``swing_clearance``         reported only: lowest swing-sole corner at mid-swing.
+``foot_separation``         no foot collision: the floor projections of the two soles do not
+                            overlap (separating-axis gap >= 0; turned feet included).
 ``joint_position``          at most 1e-4 rad past a position limit.
 ``joint_velocity``          ``|qd| <= 1.005`` x the velocity limit.
 ``joint_torque``            ``|tau| <= 1.005`` x the effort limit.
@@ -905,6 +907,65 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     )
 
 
+def _edge_normals(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edges ``P[k] -> P[k+1]`` and their unit outward normals of convex polygons (N x K x 2,
+    either orientation).
+    """
+    e = np.roll(P, -1, axis=1) - P
+    x, y = P[..., 0], P[..., 1]
+    area2 = np.sum(x * np.roll(y, -1, 1) - np.roll(x, -1, 1) * y, axis=1)
+    n = np.stack([e[..., 1], -e[..., 0]], axis=2) * np.sign(area2)[:, None, None]
+    return e, n / np.linalg.norm(n, axis=2, keepdims=True)
+
+
+def _points_to_edges(pts: np.ndarray, P: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Smallest distance of points (N x M x 2) to the edges ``P[k] + s e[k]`` (N x K x 2)."""
+    d = pts[:, :, None, :] - P[:, None, :, :]  # N x M x K x 2
+    ee = np.einsum("nki,nki->nk", e, e)[:, None, :]
+    s = np.clip(np.einsum("nmki,nki->nmk", d, e) / ee, 0.0, 1.0)
+    return np.linalg.norm(d - s[..., None] * e[:, None], axis=3).min(axis=(1, 2))
+
+
+def sole_separation(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Signed separation [m] of two convex polygons per sample (N x K x >=2 each, e.g. the
+    floor projections of the two soles' corners, in order): the distance between them when they
+    are apart, minus the depth of their overlap (the smallest translation that separates them)
+    otherwise.
+
+    By the separating-axis theorem two convex polygons overlap exactly when no edge normal of
+    either separates them; the largest gap along those normals is then minus the overlap depth
+    (exact for parallelograms, such as the projections of rectangular soles; for other convex
+    polygons at least the depth).
+    """
+    A, B = np.asarray(A, float)[..., :2], np.asarray(B, float)[..., :2]
+    gaps = []
+    for P, Q in ((A, B), (B, A)):
+        _, n = _edge_normals(P)
+        # along P's outward normal k: Q's nearest point beyond P's edge k
+        proj_q = np.einsum("nki,nmi->nkm", n, Q).min(axis=2)
+        proj_p = np.einsum("nki,nki->nk", n, P)
+        gaps.append((proj_q - proj_p).max(axis=1))
+    sat = np.maximum(*gaps)
+    eA, _ = _edge_normals(A)
+    eB, _ = _edge_normals(B)
+    dist = np.minimum(_points_to_edges(A, B, eB), _points_to_edges(B, A, eA))
+    return np.where(sat > 0.0, dist, sat)
+
+
+def _collision_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
+    """No foot collision: the floor projections of the two soles never overlap (turned feet
+    included; the NLP keeps its swing corners beyond a separating line at the samples).
+    """
+    gap = sole_separation(g.VO, g.VR)
+    _add(
+        checks,
+        CheckResult.from_series(
+            g.nm + "foot_separation", gap, g.t, STANDARD.foot_separation_min, "mm", "min", MM,
+            details=[f"{g.other.value} sole from the {g.root.value} sole"] * g.N,
+        ),
+    )  # fmt: skip
+
+
 def _physical_checks(
     prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | None
 ) -> dict[str, CheckResult]:
@@ -912,6 +973,7 @@ def _physical_checks(
     checks: dict[str, CheckResult] = {}
     g = _grid(prim, biped, E, prefix, stored)
     _contact_drift_checks(g, checks)
+    _collision_checks(g, checks)
     _zmp_checks(g, checks)
     _joint_limit_checks(g, checks)
     if E.has_wrenches:

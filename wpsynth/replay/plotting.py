@@ -34,6 +34,7 @@ from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the "3d" proje
 from ..model.robot import Biped, Side
 from ..model.support import ConvexPolygon, convex_hull
 from ..motion.primitive import Primitive
+from .floor import draw_obstacles
 
 __all__ = [
     "PHASE_COLORS",
@@ -509,10 +510,12 @@ def plot_gait_path(
     samples: dict[str, np.ndarray],
     footsteps: dict[str, np.ndarray],
     sequence: dict[str, np.ndarray] | None = None,
+    obstacles=None,
 ) -> Figure:
     """Top view of a walk: every footprint at its yaw, the support polygons, the ZMP path and
-    the FCoM path (world frame, equal axis scales); below, x(t) and y(t) of ZMP and FCoM with
-    the primitive joins marked.
+    the FCoM path (world frame, equal axis scales), the obstacles it was planned around
+    (:func:`.floor.draw_obstacles`); below, x(t) and y(t) of ZMP and FCoM with the primitive
+    joins marked.
 
     ``samples``, ``footsteps`` and ``sequence`` are the datasets of ``/gaits/<name>`` (see
     :func:`wpsynth.walk.gait.read_gait`).
@@ -530,6 +533,8 @@ def plot_gait_path(
         ax.plot(*np.vstack([v, v[:1]]).T, color=SIDE_COLORS[s], lw=0.8, gid=f"footstep:{i}")
         ax.annotate(str(i), p[:2], fontsize=6, ha="center", va="center", color=SIDE_COLORS[s])
     n_support = _draw_support_polygons(ax, biped, samples)
+    if obstacles is not None:
+        draw_obstacles(ax, obstacles)
     zmp, com = samples["zmp"], samples["com"]
     ax.plot(zmp[:, 0], zmp[:, 1], color="k", lw=1.0, label="ZMP", gid="zmp")
     ax.plot(com[:, 0], com[:, 1], color="tab:green", lw=1.0, ls="--", label="FCoM", gid="fcom")
@@ -644,13 +649,14 @@ def save_gait_figures(
     sequence: dict[str, np.ndarray] | None,
     out_dir: str | Path,
     stem: str,
+    obstacles=None,
 ) -> list[Path]:
-    """Write ``{stem}_path.png`` (footprints, ZMP, FCoM) and ``{stem}_joints.png``."""
+    """Write ``{stem}_path.png`` (footprints, ZMP, FCoM, obstacles) and ``{stem}_joints.png``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for suffix, fig in (
-        ("path", plot_gait_path(biped, samples, footsteps, sequence)),
+        ("path", plot_gait_path(biped, samples, footsteps, sequence, obstacles)),
         ("joints", plot_gait_joints(biped, samples, sequence)),
     ):
         path = out / f"{stem}_{suffix}.png"
