@@ -287,28 +287,25 @@ def flags_only_library(
                             ds(s, L2, Weight.REAR), energy("transition", L, L2),
                         )
                     )  # fmt: skip
-        L = turn_length
-        e_step = energy("step", L)
+        def pair(words: tuple[str, str, str], tag: str, L: float, extra: float, **moved):
+            """The two steps and the shift between them of a turn or side move: the ``s``
+            foot lands at the ``moved`` flag change, the ``o`` foot brings it back.
+            """
+            apart = (ds(s, L, Weight.REAR, **moved), ds(s, L, Weight.FRONT, **moved))
+            e = energy("step", L) * (1 + extra)
+            a, b, c = (f"{w}_{s.value}_{tag}" for w in words)
+            return [
+                entry(a, "step", o, ds(o, L, Weight.FRONT), apart[0], e),
+                entry(b, "zmp_shift", s, *apart, energy("zmp_shift", L)),
+                entry(c, "step", s, apart[1], ds(o, L, Weight.REAR), e),
+            ]
+
         for psi in turns:
+            words = ("turn_open", "turn_shift", "turn_close")
             yaw = s.lateral_sign * abs(psi)
-            opened = (ds(s, L, Weight.REAR, yaw=yaw), ds(s, L, Weight.FRONT, yaw=yaw))
-            e = e_step * (1 + abs(psi) / 100)
-            tag = f"{s.value}_{abs(psi):g}"
-            out += [
-                entry(f"turn_open_{tag}", "step", o, ds(o, L, Weight.FRONT), opened[0], e),
-                entry(f"turn_shift_{tag}", "zmp_shift", s, *opened, energy("zmp_shift", L)),
-                entry(f"turn_close_{tag}", "step", s, opened[1], ds(o, L, Weight.REAR), e),
-            ]
-        L = side_length
-        e_step = energy("step", L)
+            out += pair(words, f"{abs(psi):g}", turn_length, abs(psi) / 100, yaw=yaw)
         for d in side_steps:
+            words = ("side_widen", "side_shift", "side_narrow")
             w2 = track_width + abs(d)
-            wide = (ds(s, L, Weight.REAR, w=w2), ds(s, L, Weight.FRONT, w=w2))
-            e = e_step * (1 + abs(d) / 0.1)
-            tag = f"{s.value}_{abs(d):g}"
-            out += [
-                entry(f"side_widen_{tag}", "step", o, ds(o, L, Weight.FRONT), wide[0], e),
-                entry(f"side_shift_{tag}", "zmp_shift", s, *wide, energy("zmp_shift", L)),
-                entry(f"side_narrow_{tag}", "step", s, wide[1], ds(o, L, Weight.REAR), e),
-            ]
+            out += pair(words, f"{abs(d):g}", side_length, abs(d) / 0.1, w=w2)
     return out
