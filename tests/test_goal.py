@@ -436,3 +436,32 @@ def test_plan_goal_cli(walk_db, tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and needle in err[0], (argv, err)
         assert not bad.exists()
+
+
+def test_cheap_obstacle_bounds_agree_with_the_exact_distance():
+    """``blocking`` decides with separating-axis bounds where it can: on random sweeps near
+    random rectangles and discs it must give the verdict of the exact distances.
+    """
+    from wpsynth.walk.obstacles import Disc, Obstacles, Rectangle, convex_hull
+
+    rng = np.random.default_rng(7)
+    decided = 0
+    for _ in range(400):
+        shapes = (
+            Rectangle(tuple(rng.uniform(-0.3, 0.3, 2)), tuple(rng.uniform(0.05, 0.4, 2)),
+                      float(rng.uniform(-90, 90))),
+            Disc(tuple(rng.uniform(-0.3, 0.3, 2)), float(rng.uniform(0.02, 0.2))),
+        )  # fmt: skip
+        obst = Obstacles(clearance=float(rng.uniform(0.0, 0.08)), rectangles=(shapes[0],),
+                         discs=(shapes[1],))  # fmt: skip
+        pts = rng.uniform(-0.12, 0.12, (8, 2)) + rng.uniform(-0.6, 0.6, 2)
+        poly = convex_hull(pts)
+        exact = [sh.distance(poly) for sh in obst.shapes]
+        want = next((sh for sh, d in zip(obst.shapes, exact, strict=True)
+                     if d < obst.clearance), None)  # fmt: skip
+        assert obst.blocking(poly) == want
+        for sh, d in zip(obst.shapes, exact, strict=True):
+            lo = sh.edge_gap([tuple(p) for p in poly])
+            assert lo <= d + 1e-12  # a lower bound of the distance
+        decided += want is None
+    assert 50 < decided < 350  # both verdicts were exercised

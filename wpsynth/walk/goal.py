@@ -69,6 +69,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -159,6 +160,18 @@ class _Macro:
 
 def _cost(e: Edge) -> float:
     return e.duration + ENERGY_WEIGHT * e.energy
+
+
+_MACROS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _cached_macros(graph: FlagGraph, foot: FootGeometry | None) -> list[_Macro]:
+    """:func:`_macros`, computed once per graph and sole geometry (graphs are not changed
+    after they are built)."""
+    per_graph = _MACROS.setdefault(graph, {})
+    if foot not in per_graph:
+        per_graph[foot] = _macros(graph, foot)
+    return per_graph[foot]
 
 
 def _macros(graph: FlagGraph, foot: FootGeometry | None) -> list[_Macro]:
@@ -294,11 +307,12 @@ def plan_goal(
     stand: str | None = None,
     tolerance: tuple[float, float] = (0.01, 1.0),
     accept: tuple[float, float] = (0.05, 5.0),
-    weight: float = 1.5,
+    weight: float | None = None,
     perimeter: int = 2000,
     resolution: tuple[float, float] = (0.005, 0.1),
     margin: float = 1.0,
     max_expansions: int = 100_000,
+    first_pass: tuple[float, int] | None = (2.0, 300),
 ) -> Plan:
     """Plan a walk from standing at the origin to standing at ``goal`` (module docstring).
 
@@ -319,8 +333,14 @@ def plan_goal(
     accept
         Largest errors [m, deg] of the nearest standing pose planned when no goal state is found.
     weight
-        Heuristic weight ``w >= 1``: 1 is A* (a cheapest walk); above 1 the walk found costs at
-        most ``w`` times the cheapest (weighted A*) and the search expands far fewer states.
+        Heuristic weight ``w >= 1`` of the search: 1 is A* (a cheapest walk); above 1 the walk
+        found costs at most ``w`` times the cheapest (weighted A*) and the search expands far
+        fewer states. None: 1.5, after ``first_pass``.
+    first_pass
+        ``(weight, expansions)`` of a greedier search tried first (default ``(2.0, 300)``: most
+        goals without obstacles are found in tens of expansions there, the walk within twice
+        the cheapest); the search with ``weight`` runs only when it finds no goal state. None,
+        or an explicit ``weight``: one search.
     perimeter
         States of the backward search around the goal (module docstring); 0: none.
     resolution
@@ -334,14 +354,17 @@ def plan_goal(
     gx, gy, gyaw = (float(v) for v in goal)
     if not all(map(math.isfinite, (gx, gy, gyaw))):
         raise PlanningError(f"the goal must be three finite numbers (x, y, yaw), got {goal}")
-    if not weight >= 1.0:
-        raise PlanningError(f"the heuristic weight must be >= 1, got {weight}")
+    passes = [(1.5 if weight is None else float(weight), int(max_expansions))]
+    if weight is None and first_pass is not None:
+        passes.insert(0, (float(first_pass[0]), int(first_pass[1])))
+    if not all(w >= 1.0 for w, _ in passes):
+        raise PlanningError(f"the heuristic weight must be >= 1, got {[w for w, _ in passes]}")
     if obstacles is not None and len(obstacles) and foot is None:
         raise PlanningError("planning around obstacles needs the sole geometry (foot=)")
     stand = _stand(graph, stand)
     G: Pose = (gx, gy, math.radians(gyaw))
     tol = (float(tolerance[0]), math.radians(tolerance[1]))
-    macros = _macros(graph, foot)
+    macros = _cached_macros(graph, foot)
     if not macros:
         raise PlanningError("the library has no primitive that moves a foot")
     weights = heuristic_weights(macros)
@@ -370,9 +393,14 @@ def plan_goal(
 
     search = _Search(graph, macros, stand, box, obst, resolution)
     back = search.backward(goal_soles, perimeter)
-    found, nearest, expansions, generated = search.forward(
-        start, G, tol, weights, weight, back, max_expansions
-    )
+    expansions = generated = 0
+    for w, budget in passes:
+        search.S = []
+        found, nearest, n_exp, n_gen = search.forward(start, G, tol, weights, w, back, budget)
+        expansions, generated = expansions + n_exp, generated + n_gen
+        if found is not None:
+            break
+    max_expansions = budget
     seq = search.walk(found if found is not None else nearest, back)
     dt = time.perf_counter() - t0
     notes: list[str] = []

@@ -27,9 +27,10 @@ Errors name the file, the field and the reason (:class:`..errors.SpecError`), e.
 
 from __future__ import annotations
 
+import functools
 import math
 import tomllib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -69,6 +70,37 @@ class Rectangle:
         """Radius of its circumscribed circle [m]."""
         return 0.5 * math.hypot(*self.size)
 
+    def axis_gap(self, points: Sequence[tuple[float, float]]) -> float:
+        """Gap [m] between the points and the rectangle along the rectangle's own two axes (the
+        separating-axis bound: never more than the true distance of their convex hull, so a gap
+        at least the clearance proves the hull clear without :meth:`distance`).
+        """
+        c, s = math.cos(math.radians(self.yaw)), math.sin(math.radians(self.yaw))
+        ox, oy = self.center
+        hx, hy = 0.5 * self.size[0], 0.5 * self.size[1]
+        us = [(x - ox) * c + (y - oy) * s for x, y in points]
+        vs = [-(x - ox) * s + (y - oy) * c for x, y in points]
+        return max(min(us) - hx, -hx - max(us), min(vs) - hy, -hy - max(vs))
+
+    @functools.cached_property
+    def _corner_tuples(self) -> list[tuple[float, float]]:
+        return [(float(x), float(y)) for x, y in self.corners()]
+
+    def edge_gap(self, polygon: Sequence[tuple[float, float]]) -> float:
+        """The separating-axis gap [m] along the edge normals of a convex polygon
+        (counter-clockwise) and the rectangle's own axes: a lower bound of their distance.
+        """
+        best = self.axis_gap(polygon)
+        corners = self._corner_tuples
+        n = len(polygon)
+        for i in range(n):
+            (ax, ay), (bx, by) = polygon[i], polygon[(i + 1) % n]
+            ex, ey = bx - ax, by - ay
+            norm = math.hypot(ex, ey)
+            if norm > 0.0:
+                best = max(best, min(ey * (x - ax) - ex * (y - ay) for x, y in corners) / norm)
+        return best
+
     def distance(self, polygon: np.ndarray) -> float:
         """Distance [m] from a convex polygon (k x 2, counter-clockwise) to the rectangle (0 when
         they overlap).
@@ -100,6 +132,22 @@ class Disc:
     def distance(self, polygon: np.ndarray) -> float:
         """Distance [m] from a convex polygon (k x 2, counter-clockwise) to the disc."""
         return max(point_polygon_distance(np.asarray(self.center), polygon) - self.radius, 0.0)
+
+    def edge_gap(self, polygon: Sequence[tuple[float, float]]) -> float:
+        """Lower bound [m] of the distance of a convex polygon (counter-clockwise) to the disc:
+        the centre's largest distance outside an edge line, less the radius (the true distance
+        is at least the distance to any line that has the polygon on its other side).
+        """
+        cx, cy = self.center
+        best = -math.inf
+        n = len(polygon)
+        for i in range(n):
+            (ax, ay), (bx, by) = polygon[i], polygon[(i + 1) % n]
+            ex, ey = bx - ax, by - ay
+            norm = math.hypot(ex, ey)
+            if norm > 0.0:
+                best = max(best, (ey * (cx - ax) - ex * (cy - ay)) / norm)
+        return best - self.radius
 
     def point_distance(self, points: np.ndarray) -> np.ndarray:
         """Distance [m] of each point (n x 2) to the disc (0 inside)."""
@@ -144,8 +192,20 @@ class Obstacles:
         """The first obstacle closer than the clearance to a convex polygon (k x 2,
         counter-clockwise, world) [m], or None when the polygon is clear.
         """
+        pts = None
         for sh in self.shapes:
-            if sh.distance(polygon) < self.clearance:
+            pts = pts if pts is not None else [tuple(p) for p in np.asarray(polygon, float)]
+            # cheap bounds first: the separating-axis gaps are lower bounds of the distance
+            # (clear when at least the clearance); a negative full gap (the rectangle's axes and
+            # the polygon's edge normals, or the disc's centre inside every edge) is an overlap
+            cheap = sh.axis_gap(pts) if isinstance(sh, Rectangle) else -math.inf
+            if cheap >= self.clearance:
+                continue
+            gap = sh.edge_gap(pts)
+            if gap >= self.clearance:
+                continue
+            overlap = gap < 0.0 if isinstance(sh, Rectangle) else gap < -sh.radius
+            if overlap or sh.distance(polygon) < self.clearance:
                 return sh
         return None
 
