@@ -17,11 +17,12 @@ library (about a quarter of an hour per build on 2 cores).
 ``database/tulip.h5`` (if built) and of a synthetic flags-only library of the same shape.
 
 ``--sections goal`` times planning to a goal pose (:func:`wpsynth.walk.goal.plan_goal`, default
-settings) on a flags-only library shaped like the TULip one with its turning family (start,
-stop, steps of 0.10-0.30 m, transitions, ZMP shifts, turns of +-10/20/30 deg at 0.20 m, side
-steps of 0.05 m at 0.10 m; the real durations): the (2.0 m, 1.0 m, +90 deg) goal (target
-<= 50 ms), the goal behind (-1.0 m, 0, 180 deg), a 0.3 m box 1 m ahead on the way to (2, 0, 0),
-and the first goal among three obstacles (target <= 500 ms); medians, expansions, errors.
+settings) on the static family of ``database/tulip.h5`` when it is built, else on a flags-only
+library of the same shape (start, stop, steps of 0.10-0.30 m, transitions, ZMP shifts, turns of
++-10/20/30 deg at 0.20 m, side steps of 0.05 m at 0.10 m; the real durations): the (2.0 m,
+1.0 m, +90 deg) goal (target <= 50 ms), the goal behind (-1.0 m, 0, 180 deg), the 0.3 m box 1 m
+ahead of ``problems/tulip/box.toml`` on the way to (2, 0, 0), and the first goal among the three
+obstacles of ``problems/tulip/room.toml`` (target <= 500 ms); medians, expansions, errors.
 """
 
 from __future__ import annotations
@@ -319,22 +320,32 @@ def bench_goal(repeats: int = 20) -> None:
     from .errors import PlanningError
     from .model.robot import FootGeometry
     from .walk.goal import plan_goal
-    from .walk.obstacles import Disc, Obstacles, Rectangle
+    from .walk.obstacles import load_obstacles
 
-    g = goal_library()
-    foot = FootGeometry(0.10, 0.06, 0.045, 0.045)  # problems/tulip/robot.toml
-    box = Rectangle((1.0, 0.0), (0.3, 0.3))
-    three = Obstacles(
-        0.05, (box, Rectangle((2.0, 0.3), (0.4, 0.1), 30.0)), (Disc((1.5, 0.6), 0.15),)
-    )
+    shipped = Path("database/tulip.h5")
+    if shipped.is_file():  # the library `make database` built: its static family
+        from .library.database import open_database
+        from .library.graph import FlagGraph
+        from .model.robot import load_robot_from_hdf5
+
+        with open_database(shipped) as db:
+            g = FlagGraph.from_database(db, "static")
+        foot = load_robot_from_hdf5(shipped).foot
+        what = f"{shipped}, static family"
+    else:
+        g = goal_library()
+        foot = FootGeometry(0.10, 0.06, 0.045, 0.045)  # problems/tulip/robot.toml
+        what = "flags-only TULip-shaped library"
+    problems = Path(__file__).resolve().parents[1] / "problems" / "tulip"
+    box = load_obstacles(problems / "box.toml")
+    three = load_obstacles(problems / "room.toml")
     cases = [
         ("(2.0, 1.0, +90)", (2.0, 1.0, 90.0), None, 50),
         ("(-1.0, 0, 180)", (-1.0, 0.0, 180.0), None, None),
-        ("(2.0, 0, 0), box 1 m ahead", (2.0, 0.0, 0.0), Obstacles(0.05, (box,)), None),
+        ("(2.0, 0, 0), box 1 m ahead", (2.0, 0.0, 0.0), box, None),
         ("(2.0, 1.0, +90), 3 obstacles", (2.0, 1.0, 90.0), three, 500),
     ]
-    print(f"\ngoal planning, flags-only TULip-shaped library ({len(g.edges)} primitives), "
-          f"median of {repeats}:")  # fmt: skip
+    print(f"\ngoal planning, {what} ({len(g.edges)} primitives), median of {repeats}:")
     for label, goal, obst, target in cases:
         ts = []
         try:
