@@ -420,6 +420,30 @@ def test_plan_goal_cli(walk_db, tmp_path, capsys):
     assert main(["plot", str(out), "-o", str(tmp_path / "figs")]) == 0
     assert (tmp_path / "figs" / "walk_path.png").stat().st_size > 10_000
     capsys.readouterr()
+    # --start: the goal and the room in the world frame of a turned start pose give the same
+    # walk, placed there (the room moved by hand: p -> R(30 deg) p + (1, 2))
+    c, s = math.cos(math.radians(30)), math.sin(math.radians(30))
+
+    def move(x, y):
+        return f"[{c * x - s * y + 1.0!r}, {s * x + c * y + 2.0!r}]"
+
+    moved_room = _write(tmp_path, f"clearance = 0.05\n[[disc]]\ncenter = {move(0.3, 0.6)}\n"
+                        f"radius = 0.1\n[[rectangle]]\ncenter = {move(0.2, -0.5)}\n"
+                        "size = [0.2, 0.1]\nyaw = 50\n", "moved.toml")  # fmt: skip
+    goal = (1.0 + 0.4 * c, 2.0 + 0.4 * s, 30.0)
+    out2 = tmp_path / "goal_start.h5"
+    rc = main(["plan", str(walk_db), "--goal", ",".join(map(repr, goal)), "--start", "1,2,30",
+               "--obstacles", str(moved_room), "-o", str(out2)])  # fmt: skip
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    g2 = read_gait(out2, samples=False)
+    assert list(g2.sequence["name"]) == list(gf.sequence["name"])
+    assert np.abs(g2.attrs["achieved"][:2] - goal[:2]).max() < 1e-2
+    assert np.abs(g2.attrs["goal"] - goal).max() < 1e-12
+    feet = {str(s_): p for s_, p in zip(g2.footsteps["side"], g2.footsteps["position"],
+                                        strict=True)}  # fmt: skip
+    mid = 0.5 * (feet["left"][:2] + feet["right"][:2])
+    assert np.abs(mid - goal[:2]).max() < 0.01
     # errors: one line, exit 2, nothing written
     bad = tmp_path / "bad.h5"
     inside = _write(tmp_path, "[[disc]]\ncenter = [0.4, 0.0]\nradius = 0.05\n", "inside.toml")
@@ -465,3 +489,21 @@ def test_cheap_obstacle_bounds_agree_with_the_exact_distance():
             assert lo <= d + 1e-12  # a lower bound of the distance
         decided += want is None
     assert 50 < decided < 350  # both verdicts were exercised
+
+
+def test_moved_obstacles_keep_their_distances():
+    from wpsynth.walk.obstacles import convex_hull
+
+    rng = np.random.default_rng(3)
+    room = Obstacles(0.05, (Rectangle((0.3, -0.2), (0.3, 0.1), 25.0),), (Disc((-0.4, 0.5), 0.1),))
+    x, y, a = 1.5, -0.7, math.radians(140.0)
+    moved = room.moved(x, y, a)
+    c, s = math.cos(a), math.sin(a)
+    for _ in range(50):
+        poly = convex_hull(rng.uniform(-0.8, 0.8, (6, 2)))
+        poly2 = poly @ np.array([[c, s], [-s, c]]) + [x, y]
+        for sh, sh2 in zip(room.shapes, moved.shapes, strict=True):
+            assert sh2.distance(poly2) == pytest.approx(sh.distance(poly), abs=1e-12)
+    back = moved.moved(-(c * x + s * y), s * x - c * y, -a)
+    for sh, sh2 in zip(room.shapes, back.shapes, strict=True):
+        assert np.allclose(sh.center, sh2.center, atol=1e-12)

@@ -202,13 +202,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 f"error: --goal: expected X,Y,YAW (m, m, deg), got {args.goal!r}", file=sys.stderr
             )
             return 2
-    if args.start is not None and args.goal is not None:
-        # the goal and the obstacles are in the frame of the first standing posture
-        print(
-            "error: --start cannot be combined with --goal (a goal is relative to the start)",
-            file=sys.stderr,
-        )
-        return 2
     start = None
     if args.start is not None:
         try:
@@ -247,7 +240,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
             )
         print(f"family           {family}")
         if goal is not None:
-            plan = _plan_goal(args, graph, goal)
+            plan = _plan_goal(args, graph, goal, start)
         elif args.distance is not None:
             plan = plan_distance(graph, args.distance, step_length)
         else:
@@ -313,8 +306,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...]):
-    """The plan of ``wpsynth plan --goal`` (with ``--obstacles``)."""
+def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...], start=None):
+    """The plan of ``wpsynth plan --goal`` (with ``--obstacles``). With ``--start`` the goal
+    and the obstacles are in the world frame of the start pose, like the walk: they are planned
+    in the frame of the first standing posture and the plan's goal, achieved pose and obstacles
+    are mapped back.
+    """
+    import math
+
     from .model.robot import load_robot_from_hdf5
     from .walk.goal import plan_goal
     from .walk.obstacles import load_obstacles
@@ -326,7 +325,19 @@ def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...]):
             f"obstacles        {len(obstacles.rectangles)} rectangles, {len(obstacles.discs)} "
             f"discs, clearance {obstacles.clearance:.3f} m ({args.obstacles})"
         )
-    return plan_goal(graph, goal, obstacles, foot=foot)
+    if start is None:
+        return plan_goal(graph, goal, obstacles, foot=foot)
+    sx, sy, sa = start
+    c, s = math.cos(sa), math.sin(sa)
+    dx, dy = goal[0] - sx, goal[1] - sy  # the goal in the frame of the start pose
+    local = (c * dx + s * dy, -s * dx + c * dy, goal[2] - math.degrees(sa))
+    inner = None if obstacles is None else obstacles.moved(-(c * sx + s * sy), s * sx - c * sy, -sa)
+    plan = plan_goal(graph, local, inner, foot=foot)
+    ax, ay, ayaw = plan.achieved
+    plan.goal = tuple(float(v) for v in goal)
+    plan.achieved = (sx + c * ax - s * ay, sy + s * ax + c * ay, ayaw + math.degrees(sa))
+    plan.obstacles = obstacles
+    return plan
 
 
 def cmd_build(args: argparse.Namespace) -> int:

@@ -182,6 +182,21 @@ class Obstacles:
     def __len__(self) -> int:
         return len(self.rectangles) + len(self.discs)
 
+    def moved(self, x: float, y: float, yaw: float) -> Obstacles:
+        """The same obstacles seen from another frame: each point ``p`` becomes
+        ``R(yaw) p + (x, y)`` (``yaw`` [rad]), rectangles turn by ``yaw``.
+        """
+        c, s = math.cos(yaw), math.sin(yaw)
+
+        def move(p: tuple[float, float]) -> tuple[float, float]:
+            return (c * p[0] - s * p[1] + x, s * p[0] + c * p[1] + y)
+
+        rects = tuple(
+            Rectangle(move(r.center), r.size, r.yaw + math.degrees(yaw)) for r in self.rectangles
+        )
+        discs = tuple(Disc(move(d.center), d.radius) for d in self.discs)
+        return Obstacles(self.clearance, rects, discs, self.source)
+
     def describe(self, shape: Shape) -> str:
         """``rectangle[i]`` or ``disc[i]`` (0-based, file order) of one of the obstacles."""
         if isinstance(shape, Rectangle):
