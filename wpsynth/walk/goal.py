@@ -495,6 +495,17 @@ class _Search:
             new = (nx, ny, _wrap(P[2] + rel[2]))
             yield m, f2, c, (L, new) if left_stance else (new, R)
 
+    def improving(self, table, f: int, L: Pose, R: Pose, g: float, best: dict):
+        """(macro, flag, left, right, cost) of the moves from a state that reach their key at a
+        lower cost than known so far (``best`` is updated).
+        """
+        for m, f2, c, (L2, R2) in self.successors(table, f, L, R):
+            k2 = self.key(f2, L2)
+            g2 = g + c
+            if g2 < best.get(k2, math.inf):
+                best[k2] = g2
+                yield m, f2, L2, R2, g2
+
     def backward(self, goal_soles: dict[Side, Pose], budget: int) -> dict:
         """Dijkstra backwards from the goal ``stand`` over ``budget`` states: per state the
         cost to the goal and the goal mid-frame in its left sole frame, hashed by (flag, left
@@ -519,12 +530,7 @@ class _Search:
             n += 1
             if f == self.stand and i != 0:
                 continue  # a walk does not pass through 'stand' on its last leg
-            for m, f2, c, (L2, R2) in self.successors(self.bwd, f, L, R):
-                k2 = self.key(f2, L2)
-                g2 = g + c
-                if g2 >= best.get(k2, math.inf):
-                    continue
-                best[k2] = g2
+            for m, f2, L2, R2, g2 in self.improving(self.bwd, f, L, R, g, best):
                 nodes.append((f2, L2, R2, g2, i, m))
                 heapq.heappush(heap, (g2, len(nodes) - 1))
         table: dict[tuple[int, int, int, int], list[tuple[int, Pose]]] = {}
@@ -569,12 +575,7 @@ class _Search:
             if expansions >= max_expansions:
                 break
             expansions += 1
-            for m, f2, c, (L2, R2) in self.successors(self.fwd, f, L, R):
-                k2 = self.key(f2, L2)
-                g2 = g + c
-                if g2 >= best.get(k2, math.inf):
-                    continue
-                best[k2] = g2
+            for m, f2, L2, R2, g2 in self.improving(self.fwd, f, L, R, g, best):
                 generated += 1
                 S.append((f2, L2, R2, g2, sid, m))
                 sid2 = len(S) - 1

@@ -90,16 +90,7 @@ class Rectangle:
         """The separating-axis gap [m] along the edge normals of a convex polygon
         (counter-clockwise) and the rectangle's own axes: a lower bound of their distance.
         """
-        best = self.axis_gap(polygon)
-        corners = self._corner_tuples
-        n = len(polygon)
-        for i in range(n):
-            (ax, ay), (bx, by) = polygon[i], polygon[(i + 1) % n]
-            ex, ey = bx - ax, by - ay
-            norm = math.hypot(ex, ey)
-            if norm > 0.0:
-                best = max(best, min(ey * (x - ax) - ex * (y - ay) for x, y in corners) / norm)
-        return best
+        return max(self.axis_gap(polygon), _edge_separation(polygon, self._corner_tuples))
 
     def distance(self, polygon: np.ndarray) -> float:
         """Distance [m] from a convex polygon (k x 2, counter-clockwise) to the rectangle (0 when
@@ -138,16 +129,7 @@ class Disc:
         the centre's largest distance outside an edge line, less the radius (the true distance
         is at least the distance to any line that has the polygon on its other side).
         """
-        cx, cy = self.center
-        best = -math.inf
-        n = len(polygon)
-        for i in range(n):
-            (ax, ay), (bx, by) = polygon[i], polygon[(i + 1) % n]
-            ex, ey = bx - ax, by - ay
-            norm = math.hypot(ex, ey)
-            if norm > 0.0:
-                best = max(best, (ey * (cx - ax) - ex * (cy - ay)) / norm)
-        return best - self.radius
+        return _edge_separation(polygon, [tuple(self.center)]) - self.radius
 
     def point_distance(self, points: np.ndarray) -> np.ndarray:
         """Distance [m] of each point (n x 2) to the disc (0 inside)."""
@@ -223,6 +205,24 @@ class Obstacles:
             if overlap or sh.distance(polygon) < self.clearance:
                 return sh
         return None
+
+
+def _edge_separation(
+    polygon: Sequence[tuple[float, float]], points: Sequence[tuple[float, float]]
+) -> float:
+    """The largest distance, over the edges of a convex polygon (counter-clockwise), by which
+    every one of ``points`` lies outside that edge's line (negative: some point is inside every
+    edge's half-plane). A lower bound of the distance between the polygon and the points' hull.
+    """
+    best = -math.inf
+    n = len(polygon)
+    for i in range(n):
+        (ax, ay), (bx, by) = polygon[i], polygon[(i + 1) % n]
+        ex, ey = bx - ax, by - ay
+        norm = math.hypot(ex, ey)
+        if norm > 0.0:
+            best = max(best, min(ey * (x - ax) - ex * (y - ay) for x, y in points) / norm)
+    return best
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
