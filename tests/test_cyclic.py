@@ -23,7 +23,7 @@ from wpsynth.errors import GaitError
 from wpsynth.library.build import build_library
 from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph, gait_speeds
-from wpsynth.model.robot import load_robot_from_hdf5
+from wpsynth.model.robot import Side, load_robot_from_hdf5
 from wpsynth.motion.flags import Join, MovingFlag, is_moving, parse_flag
 from wpsynth.motion.primitive import sample_at
 from wpsynth.walk.gait import Gait, build_gait, to_world, verify_gait
@@ -32,6 +32,9 @@ from wpsynth.walk.planner import plan_distance, plan_step_lengths
 pytestmark = pytest.mark.xdist_group("cyclic")
 
 LENGTHS = (0.20, 0.30)
+TURN = 12.0  # [deg] the turn while walking at 0.20 m (an opening and a closing per side)
+OPEN = "walk_transition_{}_L0.200_to_L0.200_yaw+0.0_to_yaw{:+.1f}"
+CLOSE = "walk_transition_{}_L0.200_to_L0.200_yaw{:+.1f}_to_yaw+0.0"
 
 
 def _library_toml() -> str:
@@ -56,6 +59,7 @@ def _library_toml() -> str:
     # 1e-9 N at 1e-9 (the shipped library keeps the default, see the README)
     ipopt = data["moving"].get("ipopt", {}) | {"constr_viol_tol": 1e-9}
     lines += ["[moving.ipopt]", *(f"{k} = {v!r}" for k, v in ipopt.items())]
+    lines += ["[moving.turning]", f"step_length = {LENGTHS[0]}", f"yaws = [{TURN}]"]
     return "\n".join(lines) + "\n"
 
 
@@ -137,7 +141,9 @@ def test_every_moving_flag_has_a_verified_stop(db):
     b = load_robot_from_hdf5(db.path)
     graph = FlagGraph.from_database(db, "moving")
     moving = [f for f in graph.flags if is_moving(f)]
-    assert len(moving) == 4 * len(LENGTHS)  # two joins, either foot in front, per gait
+    turned = [f for f in moving if parse_flag(f).yaw]
+    assert len(moving) - len(turned) == 4 * len(LENGTHS)  # two joins, either foot in front
+    assert len(turned) == 2  # the turned lift-off join, either way
     for f in moving:
         stops = [e for e in graph.out_edges[f] if e.kind == "stop"]
         assert stops, f
@@ -215,3 +221,50 @@ def test_a_stored_gait_is_restored_into_an_empty_cache(moving_db, db, tulip, wps
             want = stored[flag]
             got = np.vstack([s.q_joints, s.v_joints, s.a_joints])
             assert np.abs(got - want).max() < 1e-9, flag
+
+
+def test_turn_while_walking_joins_exactly(db, tulip):
+    """The opening of a left turn ends where its closing starts (the turned join), to 1e-9 in
+    q, q', q'' by Bezier evaluation; the turned join is the mirror image of the canonical
+    closing's free start; the soles are at rest there and the left foot lands turned by 12 deg
+    (pinocchio forward kinematics of the stored joints).
+    """
+    import pinocchio as pin
+
+    from wpsynth.motion.primitive import rooted_base_state
+
+    opening = db.primitive(OPEN.format("left", TURN))
+    closing = db.primitive(CLOSE.format("right", TURN))  # the mirror of the canonical closing
+    canonical = db.primitive(CLOSE.format("left", -TURN))
+    assert opening.end_flag == closing.start_flag and parse_flag(opening.end_flag).yaw == TURN
+    end, start = _state(opening, opening.duration), _state(closing, 0.0)
+    for a, b in zip(end, start, strict=True):
+        assert np.abs(a - b).max() <= STANDARD.flag_state_max
+    for a, b in zip(start, _state(canonical, 0.0), strict=True):
+        assert np.abs(a - tulip.mirror_joints(b)).max() <= STANDARD.flag_state_max
+    assert np.abs(end[1]).max() > 1e-2  # the joints move through the join
+    qj = end[0]
+    q, _, _ = rooted_base_state(tulip, opening.stance, qj, 0 * qj, 0 * qj)
+    d = tulip.model.createData()
+    pin.framesForwardKinematics(tulip.model, d, q)
+    M = d.oMf[tulip.sole_frame_ids[opening.stance]].actInv(d.oMf[tulip.sole_frame_ids[Side.LEFT]])
+    assert np.degrees(np.arctan2(M.rotation[1, 0], M.rotation[0, 0])) == pytest.approx(TURN)
+    assert abs(M.rotation[2, 2] - 1.0) < 1e-9 and abs(M.translation[2]) < 1e-9  # flat
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_moving_turns_walk_a_curve(db, side):
+    """Three turns while walking, either way, between a start and a stop: the walk verifies
+    densely in the world frame and its heading ends turned by three times the yaw.
+    """
+    other = "right" if side == "left" else "left"
+    sign = 1.0 if side == "left" else -1.0
+    seq = [f"walk_start_{side}_L0.200", f"walk_step_{other}_L0.200",
+           f"walk_zmp_shift_to_{other}_L0.200"]  # fmt: skip
+    seq += [OPEN.format(side, sign * TURN), CLOSE.format(other, sign * TURN)] * 3
+    seq += [f"walk_stop_{side}_L0.200"]
+    gait = Gait("curve", load_robot_from_hdf5(db.path), [db.primitive(n) for n in seq])
+    yaw = np.degrees(np.arctan2(gait.end_pose.rotation[1, 0], gait.end_pose.rotation[0, 0]))
+    assert yaw == pytest.approx(sign * 3 * TURN, abs=1e-6)
+    rep = verify_gait(gait, gait.sample())
+    assert rep.passed, rep.failures()

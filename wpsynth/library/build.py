@@ -25,6 +25,7 @@ from typing import Any
 from ..check.standard import STANDARD
 from ..errors import DatabaseError, SpecError
 from ..model.fields import number
+from ..model.robot import Side
 from ..motion.primitive import PrimitiveKind
 from ..synthesis.spec import MAX_TURN, PrimitiveSpec, load_spec, parse_spec
 from ..synthesis.synthesizer import synthesizer_for
@@ -222,6 +223,42 @@ def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str
                 f'kind = "transition"\nswing = "left"\nfrom_step_length = {L1!r}\n'
                 f"to_step_length = {L2!r}\n{head}"
             )
+    texts += _moving_turn_texts(path, table.get("turning"), head, lengths)
+    return texts
+
+
+def _moving_turn_texts(path: Path, table: Any, head: str, lengths: list[float]) -> list[str]:
+    """Turns while walking (``[moving.turning]``: ``step_length`` of a gait of the family,
+    ``yaws`` [deg]): per yaw the opening (the left foot lands turned) and the closing (as a
+    left-foot step it closes a right turn, from yaw -psi; its mirror image closes the left
+    turn; its start defines the turned join, so it is solved first), and a stop from the
+    turned join (every moving flag stops within one step). Mirror images turn the other way.
+    """
+    if table is None:
+        return []
+    if not isinstance(table, dict):
+        raise SpecError(path, "moving.turning", "expected a table (step_length, yaws)")
+    for key in table:
+        if key not in ("step_length", "yaws"):
+            raise SpecError(path, f"moving.turning.{key}", "unknown field (step_length, yaws)")
+    L = number(path, "moving.turning.step_length", table.get("step_length"), 0.0, 2.0,
+               lo_open=True)  # fmt: skip
+    if not any(abs(L - x) < 1e-9 for x in lengths):
+        raise SpecError(
+            path, "moving.turning.step_length", f"{L} is not a gait of moving.step_lengths"
+        )
+    yaws = _number_list(path, "moving.turning.yaws", table.get("yaws", []), 0.0, MAX_TURN)
+    texts = []
+    for psi in yaws:
+        for a, b in ((0.0, psi), (-psi, 0.0)):
+            texts.append(
+                f'kind = "transition"\nswing = "left"\nfrom_step_length = {L!r}\n'
+                f"to_step_length = {L!r}\nfrom_yaw = {a!r}\nto_yaw = {b!r}\n{head}"
+            )
+        # the emergency stop from the turned join (as a left-foot stop: of a right turn)
+        texts.append(
+            f'kind = "stop"\nswing = "left"\nstep_length = {L!r}\nfrom_yaw = {-psi!r}\n{head}'
+        )
     return texts
 
 
@@ -350,6 +387,12 @@ def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, A
     if spec.kind is PrimitiveKind.CYCLE:
         return _cycle_records(spec, syn, mirror)
     first = solve_verified(text, path)
+    if spec.is_turn_closing and _ok(first):  # its start defines the turned join: cache it
+        from ..synthesis.cycle import is_cycle_cached, store_cycle
+
+        canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
+        if spec.swing is Side.LEFT and not is_cycle_cached(canon):
+            store_cycle(canon, first["prim"])
     out = [first]
     if mirror and first["report"] is not None:
         mspec = _mirror_spec(spec)
@@ -420,7 +463,18 @@ def gaits_needed(spec: PrimitiveSpec) -> list[PrimitiveSpec]:
     if not spec.moving or spec.kind is PrimitiveKind.CYCLE:
         return []
     lengths = dict.fromkeys((spec.step_length, spec.to_length))
-    return [canonical_cycle(spec, L) for L in lengths]
+    from ..motion.flags import MovingFlag
+    from ..synthesis.layouts import primitive_flags
+
+    out = [canonical_cycle(spec, L) for L in lengths]
+    flags = primitive_flags(spec)
+    if spec.is_turn_closing:
+        flags = flags[1:]  # its own start defines its turned join
+    for f in flags:  # a turned join: the closing of that turn defines it
+        if isinstance(f, MovingFlag) and f.yaw:
+            yaw = f.yaw if f.front is Side.RIGHT else -f.yaw
+            out.append(spec.turn_closing_spec(f.step_length, yaw))
+    return out
 
 
 def stored_names(spec: PrimitiveSpec) -> list[str]:
@@ -591,6 +645,8 @@ def build_library(
             rows.append(BuildRow(spec.name, "stored"))
             if spec.kind is PrimitiveKind.CYCLE:
                 _restore_cycle(out, biped, spec)
+            if spec.is_turn_closing and spec.swing is Side.LEFT:
+                _restore_turn_closing(out, spec)
             continue
         todo.append(spec)
     n_total = len(todo)
@@ -693,6 +749,18 @@ def build_library(
     return rows
 
 
+def _restore_turn_closing(out: Path, spec: PrimitiveSpec) -> None:
+    """Put a stored turn closing back into the cache when the cache lost it (the openings
+    join the state its start defines)."""
+    from ..synthesis.cycle import is_cycle_cached, store_cycle
+    from .database import open_database
+
+    canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
+    if not is_cycle_cached(canon):
+        with open_database(out) as db:
+            store_cycle(canon, db.primitive(spec.name))
+
+
 def _restore_cycle(out: Path, biped, spec: PrimitiveSpec) -> None:
     """Put a stored gait's cycle back into the cache when the cache lost it (a resumed build
     on another machine): its moving step and shift, as stored, concatenated.
@@ -747,7 +815,10 @@ def _joins_flags(prim, syn, spec: PrimitiveSpec) -> bool:
 
     if prim.kind is PrimitiveKind.CYCLE:
         return True  # its ends define the flags
-    for t, flag in ((0.0, prim.start_flag), (prim.duration, prim.end_flag)):
+    ends = [(0.0, prim.start_flag), (prim.duration, prim.end_flag)]
+    if spec.is_turn_closing:
+        ends = ends[1:]  # its start defines the turned join
+    for t, flag in ends:
         state = syn.state(parse_flag(flag), spec)
         for r, want in enumerate((state.q_joints, state.v_joints, state.a_joints)):
             if np.abs(prim.joints.evaluate([t], r)[0] - want).max() > STANDARD.flag_state_max:

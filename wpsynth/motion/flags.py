@@ -45,6 +45,12 @@ YAW_RESOLUTION = 0.01  # [deg] relative yaws in flags are rounded to this
 MAX_YAW = 90.0  # [deg] largest relative yaw of the feet a flag may name
 
 
+def _yaw_field(yaw: float) -> str:
+    """``yaw=+20.00,`` (rounded to :data:`YAW_RESOLUTION`), or nothing for parallel feet."""
+    y = round(yaw / YAW_RESOLUTION) * YAW_RESOLUTION
+    return f"yaw={y:+.2f}," if abs(y) >= 0.5 * YAW_RESOLUTION else ""
+
+
 class Join(str, Enum):
     """Where in a gait cycle a moving flag lies."""
 
@@ -118,8 +124,7 @@ class PostureFlag:
         w = f"w={self.track_width:.4f}"
         if self.front is None:
             return f"stand[{w}]"
-        yaw = round(self.yaw / YAW_RESOLUTION) * YAW_RESOLUTION
-        turn = f"yaw={yaw:+.2f}," if abs(yaw) >= 0.5 * YAW_RESOLUTION else ""
+        turn = _yaw_field(self.yaw)
         return (
             f"ds[front={self.front.value},dx={self.dx:.4f},{w},{turn}weight={self.weight.value}]"
         )
@@ -152,6 +157,7 @@ class PostureFlag:
 
 _MOVING_FLAG = re.compile(
     r"walk\[front=(?P<front>left|right),dx=(?P<dx>[0-9.]+),w=(?P<track_width>[0-9.]+),"
+    r"(?:yaw=(?P<yaw>[+-][0-9.]+),)?"
     r"L=(?P<step_length>[0-9.]+),T=(?P<period>[0-9.]+),at=(?P<at>liftoff|touchdown)\]"
 )
 
@@ -168,6 +174,9 @@ class MovingFlag:
     step_length: The gait's step length ``L`` [m] (displacement of a swing sole).
     period: The gait's cycle period ``T`` [s] (one step and the shift after it).
     at: Where in the cycle the join lies.
+    yaw: Relative yaw of the front foot [deg] (as :class:`PostureFlag`): a join in the middle
+        of a turn while walking (the state is the end of the gait's turning step, see
+        :mod:`..synthesis.cycle`); 0 for the joins of the straight cycles.
     """
 
     track_width: float
@@ -176,12 +185,15 @@ class MovingFlag:
     step_length: float
     period: float
     at: Join
+    yaw: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("track_width", "dx", "step_length", "period"):
             val = getattr(self, name)
             if not np.isfinite(val) or val < 0.5 * RESOLUTION:
                 raise ValueError(f"{name} must be finite and >= {RESOLUTION}, got {val}")
+        if not np.isfinite(self.yaw) or abs(self.yaw) > MAX_YAW:
+            raise ValueError(f"yaw must be within +-{MAX_YAW} deg, got {self.yaw}")
 
     @property
     def is_stand(self) -> bool:
@@ -206,7 +218,8 @@ class MovingFlag:
     def __str__(self) -> str:
         return (
             f"walk[front={self.front.value},dx={self.dx:.4f},w={self.track_width:.4f},"
-            f"L={self.step_length:.4f},T={self.period:.4f},at={self.at.value}]"
+            f"{_yaw_field(self.yaw)}L={self.step_length:.4f},T={self.period:.4f},"
+            f"at={self.at.value}]"
         )
 
     @classmethod
@@ -217,7 +230,8 @@ class MovingFlag:
             raise ValueError(f"not a moving flag: {text!r}")
         g = m.groupdict()
         front, at = Side(g.pop("front")), Join(g.pop("at"))
-        return cls(front=front, at=at, **{k: float(v) for k, v in g.items()})
+        yaw = float(g.pop("yaw") or 0.0)
+        return cls(front=front, at=at, yaw=yaw, **{k: float(v) for k, v in g.items()})
 
     def canonical(self) -> MovingFlag:
         """The same flag with numbers rounded as in its string form."""

@@ -28,9 +28,7 @@ def mirror_flag(flag: Flag | str) -> Flag:
     f = parse_flag(flag) if isinstance(flag, str) else flag
     if isinstance(f, PostureFlag) and f.front is None:
         return f
-    if isinstance(f, PostureFlag):
-        return replace(f, front=f.front.other, yaw=-f.yaw).canonical()
-    return replace(f, front=f.front.other)
+    return replace(f, front=f.front.other, yaw=-f.yaw + 0.0).canonical()
 
 
 def mirror_name(name: str) -> str:

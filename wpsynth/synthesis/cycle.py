@@ -23,6 +23,15 @@ family follows it:
 * **The split of the ground wrench** at every moving join is exact by construction: the
   unloaded foot's edge weights are fixed to zero there, so the loaded foot carries the whole
   ground wrench, which the joint state alone determines.
+* **Turns while walking.** A turn by psi is two moving transitions between lift-off joins of
+  one gait: the *opening* (the left foot lands turned by psi, at the turned join
+  ``walk[front=left,...,yaw=+psi,...,at=liftoff]``) and the *closing* (the right foot lands
+  parallel again). The closing's start is free (the soles at rest there) and defines the turned
+  join (cached like a cycle); the opening is pinned at both ends. (A free end of the opening
+  satisfies only its own last phase's constraints: the closing's first samples, with their
+  smaller support polygon, were then infeasible.)
+  A mirror-periodic cycle cannot turn (the mirror image of a left turn is a right turn), so a
+  turning gait is these pairs, one after another.
 * **Cache.** The states of a gait are a function of (robot, cycle spec): the solved, verified
   cycle is stored once, as exact float64, under
   ``$WPSYNTH_CACHE/gaits/<cycle name>-<spec hash>.npz`` (atomic write), and the states are read
@@ -201,10 +210,31 @@ def canonical_cycle(spec: PrimitiveSpec, step_length: float) -> PrimitiveSpec:
     return spec.with_changes(swing=Side.LEFT).cycle_spec(step_length)
 
 
-def moving_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryState:
-    """The state of ``flag`` of ``spec``'s gait, from its cached cycle; raises
-    ``LookupError`` when that cycle has not been solved yet.
+def turn_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryState:
+    """The state of a turned lift-off join (``flag.yaw`` not 0): the start of the canonical
+    closing of that turn (:meth:`~.spec.PrimitiveSpec.turn_closing_spec`, a left-foot moving
+    transition to the gait's straight lift-off whose start is free), mirrored where the flag's
+    front foot is the left one; raises ``LookupError`` when that closing is not solved yet.
     """
+    yaw = flag.yaw if flag.front is Side.RIGHT else -flag.yaw
+    closing = spec.turn_closing_spec(flag.step_length, yaw)
+    prim = load_cycle(closing)
+    if prim is None:
+        raise LookupError(
+            f"{spec.name}: the turn closing {closing.name} that defines {flag} is not solved "
+            "yet: solve it first (wpsynth build solves it before the primitives that join it)"
+        )
+    T = float(prim.phase_times[1] - prim.phase_times[0])
+    state = phase_end_state(prim.joints.coefficients[0], T, at_end=False)
+    return state if flag.front is Side.RIGHT else mirror_state(biped, state)
+
+
+def moving_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryState:
+    """The state of ``flag`` of ``spec``'s gait, from its cached cycle (or, for a turned
+    join, its cached turn opening); raises ``LookupError`` when that has not been solved yet.
+    """
+    if flag.yaw:
+        return turn_state(biped, spec, flag)
     cycle = canonical_cycle(spec, flag.step_length)
     states = gait_states(biped, cycle)
     if states is None:

@@ -141,10 +141,13 @@ def layout_of(spec: PrimitiveSpec) -> tuple[PhaseLayout, ...]:
     return MOVING_LAYOUTS[spec.kind]
 
 
-def moving_flag(spec: PrimitiveSpec, front: Side, step_length: float, at: Join) -> MovingFlag:
-    """The moving flag of ``spec``'s gait of ``step_length`` (its cycle period) at ``at``."""
+def moving_flag(
+    spec: PrimitiveSpec, front: Side, step_length: float, at: Join, yaw: float = 0.0
+) -> MovingFlag:
+    """The moving flag of ``spec``'s gait of ``step_length`` (its cycle period) at ``at``, the
+    front foot turned by ``yaw`` [deg] (a join in the middle of a turn)."""
     return MovingFlag(
-        spec.track_width, front, step_length / 2.0, step_length, spec.period, at
+        spec.track_width, front, step_length / 2.0, step_length, spec.period, at, yaw
     ).canonical()
 
 
@@ -189,7 +192,12 @@ def _moving_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     st, sw = spec.stance, spec.swing
     lift, down = Join.LIFTOFF, Join.TOUCHDOWN
     k = spec.kind
-    if k in (PrimitiveKind.CYCLE, PrimitiveKind.TRANSITION):
+    if k is PrimitiveKind.TRANSITION:  # a turn opens (to_yaw) or closes (from_yaw) too
+        return (
+            moving_flag(spec, st, L0, lift, spec.start_yaw),
+            moving_flag(spec, sw, L1, lift, spec.end_yaw),
+        )
+    if k is PrimitiveKind.CYCLE:
         return moving_flag(spec, st, L0, lift), moving_flag(spec, sw, L1, lift)
     if k is PrimitiveKind.STEP:
         return moving_flag(spec, st, L0, lift), moving_flag(spec, sw, L0, down)
@@ -200,7 +208,7 @@ def _moving_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
         return stand, moving_flag(spec, sw, L0, lift)
     # a stop: from lift-off the root (stance) is the front foot; from a touch-down too (it has
     # just landed) and the rear foot steps beside it
-    return moving_flag(spec, st, L0, spec.join or lift), stand
+    return moving_flag(spec, st, L0, spec.join or lift, spec.start_yaw), stand
 
 
 def sample_kinds(spec: PrimitiveSpec) -> list[tuple[Side, int]]:
@@ -223,6 +231,7 @@ class PhaseStructure:
         first: bool | None = None,
         rest_start: bool = False,
         rest_end: bool = False,
+        rest_first: bool = False,
     ):
         # prev / nxt None: the phase starts / ends at a pinned boundary state (a posture or a
         # moving flag's state); ``first``: the phase owns its start sample (the first phase; a
@@ -242,6 +251,7 @@ class PhaseStructure:
         # a heel edge followed by a flat sole is held at its end by the flat phase
         pinned_end = last or (c is Contact.HEEL and nxt is Contact.FLAT) or rest_end
         self.rest_end = rest_end
+        self.rest_first = rest_first  # the other sole at rest at the first sample (a free start)
         self.flat_touchdown_after = c is Contact.HEEL and nxt is Contact.FLAT
         self.layout = layout
         self.name = layout.name

@@ -55,7 +55,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SynthesisFailed
-from ..model.robot import Biped, Side
+from ..model.robot import HEEL_VERTICES, Biped, Side
 from ..model.support import convex_hull
 from ..model.trajectory import derivative_coefficients
 from ..motion.primitive import PhaseContact, PrimitiveKind, pyramid_edges
@@ -116,7 +116,7 @@ def phase_durations(spec: PrimitiveSpec) -> np.ndarray:
 def structure_key(spec: PrimitiveSpec) -> tuple:
     """What the NLP structure depends on: layout, stance, and per phase degree and samples."""
     layout = layout_of(spec)
-    return (layout, spec.stance, spec.kind is PrimitiveKind.CYCLE) + tuple(
+    return (layout, spec.stance, spec.kind is PrimitiveKind.CYCLE, spec.is_turn_closing) + tuple(
         (spec.phases[p.name].degree, spec.phases[p.name].samples) for p in layout
     )
 
@@ -433,7 +433,7 @@ class SampleRows:
         """The other sole at rest at the last sample of a phase with ``rest_end``: its corner
         velocities and accelerations (:data:`~.compiled.REST_ROWS`) vanish.
         """
-        if not (ph.rest_end and j == len(ph.s) - 1):
+        if not ((ph.rest_end and j == len(ph.s) - 1) or (ph.rest_first and j == 0)):
             return
         for key in ("rest_v", "rest_a"):
             for r in range(g[key].start, g[key].stop):
@@ -446,16 +446,23 @@ class SampleRows:
         N, P = len(ph.s), len(phases)
         hold_here = self.hold_rows(ph.contact)
         flat_next = self.hold_rows(Contact.FLAT)
-        fixed = ph.s[j] == 0.0 or (ip == P - 1 and ph.s[j] == 1.0)
+        # a free start (``rest_first``): the contact held at the first sample too, and the sole
+        # flat there (one heel corner on the floor besides the held toe edge)
+        start_hold = ph.rest_first and j == 0
+        fixed = (ph.s[j] == 0.0 and not start_hold) or (ip == P - 1 and ph.s[j] == 1.0)
         free = (
             j not in ph.contact_idx and not fixed and not (ph.flat_touchdown_after and j == N - 1)
-        )
+            and not start_hold
+        )  # fmt: skip
+        heel_z = 3 * HEEL_VERTICES[0] + 2
         for cr in range(12):
             r, coord = g["corners"].start + cr, cr % 3
             rest_hold = ph.rest_end and not ph.flat_touchdown_after and j == N - 1
-            if (j in ph.contact_idx or rest_hold) and cr in hold_here:
+            if (j in ph.contact_idx or rest_hold or start_hold) and cr in hold_here:
                 off = hold_here[cr]
                 rows[r] = _Row(label=f"{ph.contact.value}{off // 3}", dynamic=("hold", (ip, off)))
+            elif start_hold and ph.contact is Contact.TOE and cr == heel_z:
+                rows[r] = _Row(0.0, 0.0, "flat_start")
             elif ph.flat_touchdown_after and j == N - 1 and cr in flat_next:
                 off = flat_next[cr]
                 rows[r] = _Row(label=f"flat_touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
@@ -615,6 +622,7 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
     layout = layout_of(spec)
     P = len(layout)
     cyclic = spec.kind is PrimitiveKind.CYCLE  # the end is the mirror image of the start
+    free_start = spec.is_turn_closing  # the start defines a turned join: free, soles at rest
     phases = tuple(
         PhaseStructure(
             lay,
@@ -627,6 +635,7 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
             # end: its join may change the root (the next primitive may root at the other foot)
             rest_start=i > 0 and layout[i - 1].rest_end,
             rest_end=lay.rest_end or (cyclic and i == P - 1),
+            rest_first=free_start and i == 0,
         )
         for i, lay in enumerate(layout)
     )

@@ -171,6 +171,38 @@ class PrimitiveSpec:
         return bool(self.start_yaw or self.end_yaw or self.to_track_width != self.track_width)
 
     @property
+    def is_turn_closing(self) -> bool:
+        """A moving transition from a turned lift-off join to a straight one: its start is free
+        (its start state *defines* the turned join, :mod:`.cycle`)."""
+        return (
+            self.moving and self.kind is PrimitiveKind.TRANSITION
+            and bool(self.start_yaw) and not self.end_yaw
+        )  # fmt: skip
+
+    def turn_closing_spec(self, step_length: float, yaw: float) -> PrimitiveSpec:
+        """The canonical (left-foot) closing of a turn while walking the gait of
+        ``step_length`` with this spec's cycle phases, from the join whose front (stance) foot
+        is turned by ``yaw`` [deg]: its solution defines that turned join.
+        """
+        L = step_length
+        text = cycle_text(self, L, turn=yaw)
+        return replace(
+            self,
+            text=text,
+            kind=PrimitiveKind.TRANSITION,
+            swing=Side.LEFT,
+            step_length=L,
+            end_step_length=L,
+            join=None,
+            moving=True,
+            start_yaw=float(yaw) + 0.0,
+            end_yaw=0.0,
+            end_track_width=None,
+            explicit_name=None,
+            phases={n: self.phases[n] for n in CYCLE_PHASES},
+        )
+
+    @property
     def period(self) -> float:
         """Cycle period of the moving gait(s) this spec joins [s]: its cycle phases' durations."""
         return float(sum(self.phases[n].duration for n in CYCLE_PHASES))
@@ -193,7 +225,8 @@ class PrimitiveSpec:
             tail = f"_yaw{self.end_yaw:+.1f}" if self.end_yaw else ""
             return f"zmp_shift_to_{self.swing.value}_L{self.step_length:.3f}{tail}"
         if self.kind in (PrimitiveKind.START, PrimitiveKind.STOP):
-            return f"{self.kind.value}_{self.swing.value}_L{self.step_length:.3f}"
+            tail = f"_yaw{self.start_yaw:+.1f}" if self.start_yaw else ""
+            return f"{self.kind.value}_{self.swing.value}_L{self.step_length:.3f}{tail}"
         tail = ""
         if self.start_yaw or self.end_yaw:
             tail += f"_yaw{self.start_yaw:+.1f}_to_yaw{self.end_yaw:+.1f}"
@@ -442,15 +475,29 @@ def _turning(
         if key not in data:
             continue
         ok = kind is PrimitiveKind.ZMP_SHIFT if key == "yaw" else kind in steps
-        if moving or not ok:
-            whose = "a static ZMP shift" if key == "yaw" else "a static step or transition"
+        if moving:  # a turn while walking: a moving transition (lift-off to lift-off), or a
+            # stop from a turned lift-off join
+            ok = (kind is PrimitiveKind.TRANSITION and key in ("from_yaw", "to_yaw")) or (
+                kind is PrimitiveKind.STOP and key == "from_yaw"
+                and data.get("join", "liftoff") == "liftoff"
+            )  # fmt: skip
+        if not ok:
+            whose = (
+                "a static ZMP shift" if key == "yaw"
+                else "a static step or transition" if key == "to_track_width"
+                else "a step or transition (static), or a moving transition"
+            )  # fmt: skip
             raise SpecError(path, key, f"only {whose} names it (kind {kind.value!r})")
     lim = MAX_TURN
-    if kind is PrimitiveKind.ZMP_SHIFT:
+    if kind is PrimitiveKind.ZMP_SHIFT and not moving:
         yaw = number(path, "yaw", data.get("yaw", 0.0), -lim, lim) + 0.0  # no -0.0
         return yaw, yaw, None
     a = number(path, "from_yaw", data.get("from_yaw", 0.0), -lim, lim) + 0.0
     b = number(path, "to_yaw", data.get("to_yaw", 0.0), -lim, lim) + 0.0
+    if moving and a and b:
+        raise SpecError(
+            path, "to_yaw", "a moving turn opens (from_yaw 0) or closes (to_yaw 0), not both"
+        )
     w1 = data.get("to_track_width")
     w1 = None if w1 is None else number(path, "to_track_width", w1, 0.0, 1.0, lo_open=True)
     return a, b, (None if w1 == track else w1)
@@ -470,17 +517,25 @@ def _phase_lines(name: str, ph: PhaseSpec) -> str:
     )
 
 
-def cycle_text(spec: PrimitiveSpec, step_length: float) -> str:
+def cycle_text(spec: PrimitiveSpec, step_length: float, turn: float | None = None) -> str:
     """The TOML text of the cycle of ``spec``'s moving gait of ``step_length`` (what its hash,
-    and so its cached boundary states, depend on).
+    and so its cached boundary states, depend on); with ``turn`` [deg] that of the canonical
+    closing of a turn while walking that gait, from the front foot turned by it (a left-foot
+    moving transition).
     """
     w = spec.weights
+    if turn is None:
+        head = ["# the cycle of a moving gait (generated)", 'kind = "cycle"']
+        length = [f'swing = "{spec.swing.value}"', f"step_length = {step_length!r}"]
+    else:
+        head = ["# the closing of a turn while walking (generated)", 'kind = "transition"',
+                "moving = true"]  # fmt: skip
+        length = ['swing = "left"', f"from_step_length = {step_length!r}",
+                  f"to_step_length = {step_length!r}", f"from_yaw = {float(turn) + 0.0!r}"]  # fmt: skip
     lines = [
-        "# the cycle of a moving gait (generated)",
-        'kind = "cycle"',
+        *head,
         f'robot = "{spec.robot_path.resolve().as_posix()}"',
-        f'swing = "{spec.swing.value}"',
-        f"step_length = {step_length!r}",
+        *length,
         f"track_width = {spec.track_width!r}",
         f"clearance = {spec.clearance!r}",
         f"zmp_margin = {spec.zmp_margin!r}",

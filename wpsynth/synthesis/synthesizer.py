@@ -95,7 +95,12 @@ class PrimitiveSynthesizer:
             f0 = PostureFlag(spec.track_width, spec.stance, spec.step_length / 2, Weight.FRONT)
             q0 = self.postures.posture(f0.canonical()).q_joints
             return BoundaryState.at_rest(q0), BoundaryState.at_rest(self.biped.mirror_joints(q0))
-        return tuple(self.state(f, spec) for f in primitive_flags(spec))
+        f0, f3 = primitive_flags(spec)
+        if spec.is_turn_closing:  # a free start: the static posture of its feet (guess, contacts)
+            twin = PostureFlag(f0.track_width, f0.front, f0.dx, Weight.FRONT, yaw=f0.yaw)
+            q0 = self.postures.posture(twin.canonical()).q_joints
+            return BoundaryState.at_rest(q0), self.state(f3, spec)
+        return self.state(f0, spec), self.state(f3, spec)
 
     def state(self, flag: Flag, spec: PrimitiveSpec) -> BoundaryState:
         """The boundary state of ``flag`` (``spec`` names the gait discretisation)."""
@@ -186,6 +191,8 @@ class PrimitiveSynthesizer:
         durations = phase_durations(spec)
         if spec.kind is PrimitiveKind.CYCLE:  # free ends, tied by the periodicity rows
             lbx, ubx = variable_bounds(nlp, None, None, durations)
+        elif spec.is_turn_closing:  # its start defines the turned join
+            lbx, ubx = variable_bounds(nlp, None, Q3, durations)
         else:
             lbx, ubx = variable_bounds(nlp, Q0, Q3, durations)
         duals = {}
