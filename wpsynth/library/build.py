@@ -145,11 +145,8 @@ def _turning_texts(
     w = float(re.search(r"track_width = (.*)", common).group(1))
     texts = []
     for psi in yaws:
-        for a, b in ((0.0, psi), (-psi, 0.0)):
-            texts.append(
-                f'kind = "step"\nswing = "left"\nstep_length = {L!r}\nfrom_yaw = {a!r}\n'
-                f"to_yaw = {b!r}\n{common}{step_ph}{weights}"
-            )
+        texts += _turn_pair_texts("step", f"step_length = {L!r}\n", psi,
+                                  f"{common}{step_ph}{weights}")  # fmt: skip
         texts.append(
             f'kind = "zmp_shift"\nfront = "left"\nstep_length = {L!r}\nyaw = {psi!r}\n'
             f"{common}{zmp_ph}{weights}"
@@ -170,6 +167,14 @@ def _turning_texts(
             f"{wide_common}{step_ph}{weights}"
         )
     return texts
+
+
+def _turn_pair_texts(kind: str, lengths: str, psi: float, rest: str) -> list[str]:
+    """The left-foot opening (yaw 0 to +psi) and closing (-psi to 0) of a turn by ``psi``."""
+    return [
+        f'kind = "{kind}"\nswing = "left"\n{lengths}from_yaw = {a!r}\nto_yaw = {b!r}\n{rest}'
+        for a, b in ((0.0, psi), (-psi, 0.0))
+    ]
 
 
 def _number_list(path: Path, fld: str, value: Any, lo: float, hi: float) -> list[float]:
@@ -250,11 +255,8 @@ def _moving_turn_texts(path: Path, table: Any, head: str, lengths: list[float]) 
     yaws = _number_list(path, "moving.turning.yaws", table.get("yaws", []), 0.0, MAX_TURN)
     texts = []
     for psi in yaws:
-        for a, b in ((0.0, psi), (-psi, 0.0)):
-            texts.append(
-                f'kind = "transition"\nswing = "left"\nfrom_step_length = {L!r}\n'
-                f"to_step_length = {L!r}\nfrom_yaw = {a!r}\nto_yaw = {b!r}\n{head}"
-            )
+        lengths_lines = f"from_step_length = {L!r}\nto_step_length = {L!r}\n"
+        texts += _turn_pair_texts("transition", lengths_lines, psi, head)
         # the emergency stop from the turned join (as a left-foot stop: of a right turn)
         texts.append(
             f'kind = "stop"\nswing = "left"\nstep_length = {L!r}\nfrom_yaw = {-psi!r}\n{head}'
@@ -751,7 +753,8 @@ def build_library(
 
 def _restore_turn_closing(out: Path, spec: PrimitiveSpec) -> None:
     """Put a stored turn closing back into the cache when the cache lost it (the openings
-    join the state its start defines)."""
+    join the state its start defines).
+    """
     from ..synthesis.cycle import is_cycle_cached, store_cycle
     from .database import open_database
 
@@ -799,7 +802,10 @@ def _mirror_spec(spec: PrimitiveSpec) -> PrimitiveSpec:
     key = "front" if spec.kind is PrimitiveKind.ZMP_SHIFT else "swing"
     text = spec.text.replace(f'{key} = "{spec.swing.value}"', f'{key} = "{side}"')
     text = re.sub(
-        r"^((?:from_|to_)?yaw) = (.*)$", lambda m: f"{m[1]} = {-float(m[2]) + 0.0!r}", text, flags=re.M
+        r"^((?:from_|to_)?yaw) = (.*)$",
+        lambda m: f"{m[1]} = {-float(m[2]) + 0.0!r}",
+        text,
+        flags=re.M,
     )
     text = re.sub(r'^name = "(.*)"$', lambda m: f'name = "{mirror_name(m[1])}"', text, flags=re.M)
     return parse_spec(text, spec.path)

@@ -287,7 +287,9 @@ def flags_only_library(
                             ds(s, L2, Weight.REAR), energy("transition", L, L2),
                         )
                     )  # fmt: skip
-        def pair(words: tuple[str, str, str], tag: str, L: float, extra: float, **moved):
+
+        def pair(words: tuple[str, str, str], tag: str, L: float, extra: float, s=s, o=o,
+                 **moved):  # fmt: skip
             """The two steps and the shift between them of a turn or side move: the ``s``
             foot lands at the ``moved`` flag change, the ``o`` foot brings it back.
             """

@@ -125,9 +125,7 @@ class PostureFlag:
         if self.front is None:
             return f"stand[{w}]"
         turn = _yaw_field(self.yaw)
-        return (
-            f"ds[front={self.front.value},dx={self.dx:.4f},{w},{turn}weight={self.weight.value}]"
-        )
+        return f"ds[front={self.front.value},dx={self.dx:.4f},{w},{turn}weight={self.weight.value}]"
 
     @classmethod
     def parse(cls, text: str) -> PostureFlag:

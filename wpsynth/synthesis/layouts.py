@@ -145,7 +145,8 @@ def moving_flag(
     spec: PrimitiveSpec, front: Side, step_length: float, at: Join, yaw: float = 0.0
 ) -> MovingFlag:
     """The moving flag of ``spec``'s gait of ``step_length`` (its cycle period) at ``at``, the
-    front foot turned by ``yaw`` [deg] (a join in the middle of a turn)."""
+    front foot turned by ``yaw`` [deg] (a join in the middle of a turn).
+    """
     return MovingFlag(
         spec.track_width, front, step_length / 2.0, step_length, spec.period, at, yaw
     ).canonical()

@@ -24,7 +24,7 @@ A step specification (``problems/<robot>/step_L0.20.toml``)::
 
 Turning and side steps (static steps and transitions, :mod:`..motion.flags` for the geometry)::
 
-    from_yaw = 0.0                # [deg] yaw of the front foot relative to the rear one at the start
+    from_yaw = 0.0                # [deg] yaw of the front foot relative to the rear at the start
     to_yaw = 20.0                 # [deg] the same at the end (the swing foot turns by the sum)
     to_track_width = 0.21         # [m] track width at the end (a side step; default: unchanged)
 
@@ -173,7 +173,8 @@ class PrimitiveSpec:
     @property
     def is_turn_closing(self) -> bool:
         """A moving transition from a turned lift-off join to a straight one: its start is free
-        (its start state *defines* the turned join, :mod:`.cycle`)."""
+        (its start state *defines* the turned join, :mod:`.cycle`).
+        """
         return (
             self.moving and self.kind is PrimitiveKind.TRANSITION
             and bool(self.start_yaw) and not self.end_yaw
@@ -530,8 +531,12 @@ def cycle_text(spec: PrimitiveSpec, step_length: float, turn: float | None = Non
     else:
         head = ["# the closing of a turn while walking (generated)", 'kind = "transition"',
                 "moving = true"]  # fmt: skip
-        length = ['swing = "left"', f"from_step_length = {step_length!r}",
-                  f"to_step_length = {step_length!r}", f"from_yaw = {float(turn) + 0.0!r}"]  # fmt: skip
+        length = [
+            'swing = "left"',
+            f"from_step_length = {step_length!r}",
+            f"to_step_length = {step_length!r}",
+            f"from_yaw = {float(turn) + 0.0!r}",
+        ]
     lines = [
         *head,
         f'robot = "{spec.robot_path.resolve().as_posix()}"',

@@ -167,7 +167,8 @@ _MACROS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def _cached_macros(graph: FlagGraph, foot: FootGeometry | None) -> list[_Macro]:
     """:func:`_macros`, computed once per graph and sole geometry (graphs are not changed
-    after they are built)."""
+    after they are built).
+    """
     per_graph = _MACROS.setdefault(graph, {})
     if foot not in per_graph:
         per_graph[foot] = _macros(graph, foot)
