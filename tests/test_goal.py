@@ -466,7 +466,8 @@ def test_cheap_obstacle_bounds_agree_with_the_exact_distance():
     """``blocking`` decides with separating-axis bounds where it can: on random sweeps near
     random rectangles and discs it must give the verdict of the exact distances.
     """
-    from wpsynth.walk.obstacles import Disc, Obstacles, Rectangle, convex_hull
+    from wpsynth.model.support import convex_hull
+    from wpsynth.walk.obstacles import Disc, Obstacles, Rectangle
 
     rng = np.random.default_rng(7)
     decided = 0
@@ -479,7 +480,7 @@ def test_cheap_obstacle_bounds_agree_with_the_exact_distance():
         obst = Obstacles(clearance=float(rng.uniform(0.0, 0.08)), rectangles=(shapes[0],),
                          discs=(shapes[1],))  # fmt: skip
         pts = rng.uniform(-0.12, 0.12, (8, 2)) + rng.uniform(-0.6, 0.6, 2)
-        poly = convex_hull(pts)
+        poly = convex_hull(pts).vertices
         exact = [sh.distance(poly) for sh in obst.shapes]
         want = next((sh for sh, d in zip(obst.shapes, exact, strict=True)
                      if d < obst.clearance), None)  # fmt: skip
@@ -492,7 +493,7 @@ def test_cheap_obstacle_bounds_agree_with_the_exact_distance():
 
 
 def test_moved_obstacles_keep_their_distances():
-    from wpsynth.walk.obstacles import convex_hull
+    from wpsynth.model.support import convex_hull
 
     rng = np.random.default_rng(3)
     room = Obstacles(0.05, (Rectangle((0.3, -0.2), (0.3, 0.1), 25.0),), (Disc((-0.4, 0.5), 0.1),))
@@ -500,7 +501,7 @@ def test_moved_obstacles_keep_their_distances():
     moved = room.moved(x, y, a)
     c, s = math.cos(a), math.sin(a)
     for _ in range(50):
-        poly = convex_hull(rng.uniform(-0.8, 0.8, (6, 2)))
+        poly = convex_hull(rng.uniform(-0.8, 0.8, (6, 2))).vertices
         poly2 = poly @ np.array([[c, s], [-s, c]]) + [x, y]
         for sh, sh2 in zip(room.shapes, moved.shapes, strict=True):
             assert sh2.distance(poly2) == pytest.approx(sh.distance(poly), abs=1e-12)

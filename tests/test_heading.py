@@ -15,11 +15,12 @@ import pinocchio as pin
 import pytest
 
 from wpsynth.check.gait import gait_checks
-from wpsynth.check.verify import Recomputation, sole_separation
+from wpsynth.check.verify import Recomputation
 from wpsynth.cli import main
 from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph
 from wpsynth.model.robot import Side
+from wpsynth.model.support import polygon_separation
 from wpsynth.walk.gait import (
     build_gait,
     load_gait,
@@ -374,7 +375,7 @@ def test_sole_separation_against_brute_force():
         A.append(a)
         B.append(pb)
         want.append(_brute_separation(a, pb))
-    got = sole_separation(np.array(A), np.array(B))
+    got = polygon_separation(np.array(A), np.array(B))
     want = np.array(want)
     apart = want > 0
     assert apart.sum() > 10 and (~apart).sum() > 10
@@ -383,7 +384,7 @@ def test_sole_separation_against_brute_force():
     assert np.abs(got[apart] - want[apart]).max() < 1e-3
     assert np.all(got[apart] <= want[apart] + 1e-12)
     # overlap depth of two parallel soles 2 cm into each other
-    d = sole_separation(sole[None], (sole + [0.0, 0.07])[None])
+    d = polygon_separation(sole[None], (sole + [0.0, 0.07])[None])
     assert d[0] == pytest.approx(-0.02, abs=1e-12)
 
 

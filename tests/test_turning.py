@@ -10,10 +10,11 @@ import pinocchio as pin
 import pytest
 
 from problems import PROBLEMS, small_step_spec
-from wpsynth.check.verify import sole_separation, verify
+from wpsynth.check.verify import verify
 from wpsynth.errors import SpecError
 from wpsynth.library.build import _mirror_spec, expand_library
 from wpsynth.model.robot import Side
+from wpsynth.model.support import polygon_separation
 from wpsynth.motion.flags import PostureFlag, Weight, parse_flag, relative_pose
 from wpsynth.motion.mirror import mirror_flag, mirror_name, mirror_primitive
 from wpsynth.motion.primitive import rooted_base_state
@@ -85,12 +86,12 @@ def test_turned_posture_by_forward_kinematics(tulip):
 def test_sole_separation_closed_forms():
     sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
     # apart by 0.5 along x, overlapping by 0.25
-    assert sole_separation(sq[None], (sq + [1.5, 0])[None])[0] == pytest.approx(0.5)
-    assert sole_separation(sq[None], (sq + [0.75, 0.2])[None])[0] == pytest.approx(-0.25)
+    assert polygon_separation(sq[None], (sq + [1.5, 0])[None])[0] == pytest.approx(0.5)
+    assert polygon_separation(sq[None], (sq + [0.75, 0.2])[None])[0] == pytest.approx(-0.25)
     # a diamond (the square turned 45 deg) whose left corner is 0.2 right of the square
     h = np.sqrt(0.5)
     diamond = np.array([[0, 0], [h, -h], [2 * h, 0], [h, h]]) + [1.2, 0.5]
-    assert sole_separation(sq[None], diamond[None])[0] == pytest.approx(0.2)
+    assert polygon_separation(sq[None], diamond[None])[0] == pytest.approx(0.2)
 
 
 @pytest.mark.parametrize("a,b", [(0.0, 30.0), (-30.0, 0.0)])

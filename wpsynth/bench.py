@@ -318,6 +318,7 @@ def goal_library():
 def bench_goal(repeats: int = 20) -> None:
     """Median planning time to the goal poses of the issue (module docstring)."""
     from .errors import PlanningError
+    from .library.graph import FlagGraph
     from .model.robot import FootGeometry
     from .walk.goal import plan_goal
     from .walk.obstacles import load_obstacles
@@ -325,7 +326,6 @@ def bench_goal(repeats: int = 20) -> None:
     shipped = Path("database/tulip.h5")
     if shipped.is_file():  # the library `make database` built: its static family
         from .library.database import open_database
-        from .library.graph import FlagGraph
         from .model.robot import load_robot_from_hdf5
 
         with open_database(shipped) as db:
@@ -350,7 +350,9 @@ def bench_goal(repeats: int = 20) -> None:
         ts = []
         try:
             for _ in range(repeats):
-                p = plan_goal(g, goal, obst, foot=foot)
+                # a fresh graph each time: its macro edges are built again, as in a
+                # `wpsynth plan` run (plan_goal caches them per graph)
+                p = plan_goal(FlagGraph(g.edges.values()), goal, obst, foot=foot)
                 ts.append(p.plan_time)
         except PlanningError as exc:
             print(f"  {label:<30} error: {exc}")

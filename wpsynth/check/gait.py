@@ -14,8 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.robot import Biped, Side
+from ..model.support import polygon_separation
 from .standard import MM, STANDARD
-from .verify import CheckResult, Recomputation, _add, _hull_margins, sole_separation
+from .verify import CheckResult, Recomputation, _add, _hull_margins
 
 
 def gait_checks(
@@ -87,7 +88,7 @@ def gait_checks(
         checks,
         CheckResult.from_series(
             prefix + "foot_separation",
-            sole_separation(E.vertices[Side.LEFT][:, :, :2], E.vertices[Side.RIGHT][:, :, :2]),
+            polygon_separation(E.vertices[Side.LEFT][:, :, :2], E.vertices[Side.RIGHT][:, :, :2]),
             t,
             STANDARD.foot_separation_min,
             "mm",

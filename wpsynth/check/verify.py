@@ -92,7 +92,7 @@ import pinocchio as pin
 
 from ..model.nnls import nnls_residuals, run_length
 from ..model.robot import Biped, Side
-from ..model.support import HULL_TOL, convex_hull
+from ..model.support import HULL_TOL, convex_hull, polygon_separation
 from ..motion.primitive import (
     Primitive,
     apply_rotations,
@@ -907,56 +907,11 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     )
 
 
-def _edge_normals(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Edges ``P[k] -> P[k+1]`` and their unit outward normals of convex polygons (N x K x 2,
-    either orientation).
-    """
-    e = np.roll(P, -1, axis=1) - P
-    x, y = P[..., 0], P[..., 1]
-    area2 = np.sum(x * np.roll(y, -1, 1) - np.roll(x, -1, 1) * y, axis=1)
-    n = np.stack([e[..., 1], -e[..., 0]], axis=2) * np.sign(area2)[:, None, None]
-    return e, n / np.linalg.norm(n, axis=2, keepdims=True)
-
-
-def _points_to_edges(pts: np.ndarray, P: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """Smallest distance of points (N x M x 2) to the edges ``P[k] + s e[k]`` (N x K x 2)."""
-    d = pts[:, :, None, :] - P[:, None, :, :]  # N x M x K x 2
-    ee = np.einsum("nki,nki->nk", e, e)[:, None, :]
-    s = np.clip(np.einsum("nmki,nki->nmk", d, e) / ee, 0.0, 1.0)
-    return np.linalg.norm(d - s[..., None] * e[:, None], axis=3).min(axis=(1, 2))
-
-
-def sole_separation(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """Signed separation [m] of two convex polygons per sample (N x K x >=2 each, e.g. the
-    floor projections of the two soles' corners, in order): the distance between them when they
-    are apart, minus the depth of their overlap (the smallest translation that separates them)
-    otherwise.
-
-    By the separating-axis theorem two convex polygons overlap exactly when no edge normal of
-    either separates them; the largest gap along those normals is then minus the overlap depth
-    (exact for parallelograms, such as the projections of rectangular soles; for other convex
-    polygons at least the depth).
-    """
-    A, B = np.asarray(A, float)[..., :2], np.asarray(B, float)[..., :2]
-    gaps = []
-    for P, Q in ((A, B), (B, A)):
-        _, n = _edge_normals(P)
-        # along P's outward normal k: Q's nearest point beyond P's edge k
-        proj_q = np.einsum("nki,nmi->nkm", n, Q).min(axis=2)
-        proj_p = np.einsum("nki,nki->nk", n, P)
-        gaps.append((proj_q - proj_p).max(axis=1))
-    sat = np.maximum(*gaps)
-    eA, _ = _edge_normals(A)
-    eB, _ = _edge_normals(B)
-    dist = np.minimum(_points_to_edges(A, B, eB), _points_to_edges(B, A, eA))
-    return np.where(sat > 0.0, dist, sat)
-
-
 def _collision_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     """No foot collision: the floor projections of the two soles never overlap (turned feet
     included; the NLP keeps its swing corners beyond a separating line at the samples).
     """
-    gap = sole_separation(g.VO, g.VR)
+    gap = polygon_separation(g.VO, g.VR)
     _add(
         checks,
         CheckResult.from_series(

@@ -16,6 +16,8 @@ __all__ = [
     "convex_hull",
     "heel_edge",
     "place_sole",
+    "polygon_distance",
+    "polygon_separation",
     "sole_vertices",
     "support_polygon",
     "toe_edge",
@@ -362,6 +364,64 @@ def toe_edge(toe: float, heel: float, inner: float, outer: float, side: str) -> 
 def heel_edge(toe: float, heel: float, inner: float, outer: float, side: str) -> np.ndarray:
     """Heel-edge corners (x = -heel) of :func:`sole_vertices` in the sole frame [m], shape 2 x 2."""
     return sole_vertices(toe, heel, inner, outer, side)[list(HEEL)]
+
+
+def _edge_normals(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edges ``P[k] -> P[k+1]`` and their unit outward normals of convex polygons (N x K x 2,
+    either orientation).
+    """
+    e = np.roll(P, -1, axis=1) - P
+    x, y = P[..., 0], P[..., 1]
+    area2 = np.sum(x * np.roll(y, -1, 1) - np.roll(x, -1, 1) * y, axis=1)
+    n = np.stack([e[..., 1], -e[..., 0]], axis=2) * np.sign(area2)[:, None, None]
+    return e, n / np.linalg.norm(n, axis=2, keepdims=True)
+
+
+def _points_to_edges(pts: np.ndarray, P: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Smallest distance of points (N x M x 2) to the edges ``P[k] + s e[k]`` (N x K x 2)."""
+    d = pts[:, :, None, :] - P[:, None, :, :]  # N x M x K x 2
+    ee = np.einsum("nki,nki->nk", e, e)[:, None, :]
+    s = np.clip(np.einsum("nmki,nki->nmk", d, e) / ee, 0.0, 1.0)
+    return np.linalg.norm(d - s[..., None] * e[:, None], axis=3).min(axis=(1, 2))
+
+
+def polygon_separation(A: ArrayLike, B: ArrayLike) -> np.ndarray:
+    """Signed separation [m] of two convex polygons per sample (N x K x >=2 each, vertices in
+    order, either orientation; e.g. the floor projections of the two soles' corners at every
+    instant, or a footprint and an obstacle): the distance between them when they are apart,
+    minus the depth of their overlap (the smallest translation that separates them) otherwise.
+
+    By the separating-axis theorem two convex polygons overlap exactly when no edge normal of
+    either separates them; the largest gap along those normals is then minus the overlap depth
+    (exact for parallelograms, such as the projections of rectangular soles; for other convex
+    polygons at least the depth).
+    """
+    A, B = np.asarray(A, float)[..., :2], np.asarray(B, float)[..., :2]
+    if A.ndim == 2:  # one pair
+        return polygon_separation(A[None], B[None])
+    (eA, nA), (eB, nB) = _edge_normals(A), _edge_normals(B)
+    gaps = []
+    for P, n, Q in ((A, nA, B), (B, nB, A)):
+        # along P's outward normal k: Q's nearest point beyond P's edge k
+        proj_q = np.einsum("nki,nmi->nkm", n, Q).min(axis=2)
+        proj_p = np.einsum("nki,nki->nk", n, P)
+        gaps.append((proj_q - proj_p).max(axis=1))
+    sat = np.maximum(*gaps)
+    return np.where(sat > 0.0, polygon_distance(A, B), sat)
+
+
+def polygon_distance(A: ArrayLike, B: ArrayLike) -> np.ndarray:
+    """Distance [m] between two convex polygons that do not overlap, per sample (N x K x 2 and
+    N x M x 2, vertices in order; M = 1 is a point): the smallest vertex-to-edge distance
+    either way (where two disjoint convex polygons are closest). One pair: K x 2 and M x 2.
+    """
+    A, B = np.asarray(A, float)[..., :2], np.asarray(B, float)[..., :2]
+    if A.ndim == 2:
+        return polygon_distance(A[None], B[None])
+    d = _points_to_edges(B, A, np.roll(A, -1, axis=1) - A)
+    if B.shape[1] > 1:
+        d = np.minimum(d, _points_to_edges(A, B, np.roll(B, -1, axis=1) - B))
+    return d
 
 
 def place_sole(vertices_sole: ArrayLike, position_world: ArrayLike, yaw: float = 0.0) -> np.ndarray:

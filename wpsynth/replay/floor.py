@@ -6,7 +6,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.patches import Circle, Polygon
 
-from ..walk.obstacles import Obstacles, convex_hull
+from ..model.support import convex_hull
+from ..walk.obstacles import Obstacles
 
 
 def draw_obstacles(ax: Axes, obstacles: Obstacles) -> None:
@@ -22,7 +23,7 @@ def draw_obstacles(ax: Axes, obstacles: Obstacles) -> None:
             )
             a = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
             ring = np.vstack([p + c * np.column_stack([np.cos(a), np.sin(a)]) for p in v])
-            hull = convex_hull(ring)
+            hull = convex_hull(ring).vertices
             ax.add_patch(
                 Polygon(hull, closed=True, fill=False, ls="--", lw=0.7, ec="0.4",
                         gid=f"clearance:{i}")

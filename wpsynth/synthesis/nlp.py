@@ -56,7 +56,7 @@ import numpy as np
 
 from ..errors import SynthesisFailed
 from ..model.robot import HEEL_VERTICES, Biped, Side
-from ..model.support import convex_hull
+from ..model.support import convex_hull, place_sole
 from ..model.trajectory import derivative_coefficients
 from ..motion.primitive import PhaseContact, PrimitiveKind, pyramid_edges
 from .compiled import N_HALFSPACES, CompiledRobot, SampleLayout
@@ -722,8 +722,7 @@ def separating_line_angle(biped: Biped, spec: PrimitiveSpec, flag) -> float:
     from ..motion.flags import relative_pose
 
     x, y, a = relative_pose(flag, spec.stance)
-    c, s_ = np.cos(a), np.sin(a)
-    sw = biped.foot.vertices(spec.swing) @ np.array([[c, s_], [-s_, c]]) + [x, y]
+    sw = place_sole(biped.foot.vertices(spec.swing), (x, y), a)
     st = biped.foot.vertices(spec.stance)
     side = spec.swing.lateral_sign
 

@@ -78,8 +78,9 @@ import numpy as np
 from ..errors import PlanningError
 from ..library.graph import Edge, FlagGraph
 from ..model.robot import FootGeometry, Side
+from ..model.support import convex_hull, place_sole
 from ..motion.flags import parse_flag, relative_pose
-from .obstacles import Obstacles, convex_hull
+from .obstacles import Obstacles
 from .planner import FootPose, Plan, _make_plan, _stand
 
 ENERGY_WEIGHT = 1e-3  # [s/J] energy tie-break in the cost
@@ -187,8 +188,8 @@ def _macros(graph: FlagGraph, foot: FootGeometry | None) -> list[_Macro]:
         hull, hc, hr = None, (0.0, 0.0), 0.0
         if foot is not None:
             v = foot.vertices(e.stance.other)
-            pts = np.vstack([_place(v, a), _place(v, b)])
-            hull = convex_hull(pts)
+            pts = np.vstack([place_sole(v, a[:2], a[2]), place_sole(v, b[:2], b[2])])
+            hull = convex_hull(pts).vertices
             hc = tuple(0.5 * (pts.min(axis=0) + pts.max(axis=0)))
             hr = float(np.max(np.linalg.norm(pts - np.asarray(hc), axis=1)))
         # the cheapest chains of non-moving primitives after e (Dijkstra over their cost)
@@ -215,11 +216,6 @@ def _macros(graph: FlagGraph, foot: FootGeometry | None) -> list[_Macro]:
                            0.5 * abs(_wrap(b[2] - a[2])), hull, hc, hr)
                 )  # fmt: skip
     return out
-
-
-def _place(v: np.ndarray, P: Pose) -> np.ndarray:
-    c, s = math.cos(P[2]), math.sin(P[2])
-    return v @ np.array([[c, s], [-s, c]]) + np.array(P[:2])
 
 
 def heuristic_weights(macros: Sequence[_Macro]) -> list[tuple[float, float]]:
@@ -256,10 +252,6 @@ def heuristic(
         v = (a * D if D > 0 else 0.0) + (b * F if F > 0 else 0.0)
         h = v if v > h else h
     return h
-
-
-def _clear(obstacles: Obstacles, polygon: np.ndarray) -> bool:
-    return obstacles.blocking(polygon) is None
 
 
 def _box(goal: Pose, margin: float) -> tuple[float, float, float, float]:
@@ -365,19 +357,20 @@ def plan_goal(
     stand = _stand(graph, stand)
     G: Pose = (gx, gy, math.radians(gyaw))
     tol = (float(tolerance[0]), math.radians(tolerance[1]))
-    macros = _cached_macros(graph, foot)
+    obst = obstacles if obstacles is not None and len(obstacles) else None
+    # the swing sweeps (the macros' hulls) are only needed around obstacles
+    macros = _cached_macros(graph, foot if obst is not None else None)
     if not macros:
         raise PlanningError("the library has no primitive that moves a foot")
     weights = heuristic_weights(macros)
     box = _box(G, margin)
-    obst = obstacles if obstacles is not None and len(obstacles) else None
     start = _stand_soles(stand, (0.0, 0.0, 0.0))
     goal_soles = _stand_soles(stand, G)
     if obst is not None:
         assert foot is not None
         for where, soles in (("start", start), ("goal", goal_soles)):
             for side, P in soles.items():
-                hit = obst.blocking(_place(foot.vertices(side), P))
+                hit = obst.blocking(place_sole(foot.vertices(side), P[:2], P[2]))
                 if hit is not None:
                     raise PlanningError(
                         f"the {where} pose is unreachable: its {side.value} sole is within the "
@@ -401,7 +394,7 @@ def plan_goal(
         expansions, generated = expansions + n_exp, generated + n_gen
         if found is not None:
             break
-    max_expansions = budget
+    bounded = n_exp >= budget  # the last search stopped at its bound, not at the box's end
     seq = search.walk(found if found is not None else nearest, back)
     dt = time.perf_counter() - t0
     notes: list[str] = []
@@ -418,8 +411,8 @@ def plan_goal(
     e_yaw = math.degrees(abs(_wrap(achieved[2] - G[2])))
     if found is None:
         why = (
-            f"the search bound ({max_expansions} expansions)"
-            if expansions >= max_expansions
+            f"the search bound ({budget} expansions)"
+            if bounded
             else f"every state within {margin:.1f} m of the start and goal"
         )
         if e_pos > accept[0] or e_yaw > accept[1]:
@@ -491,7 +484,7 @@ class _Search:
                 cy = P[1] + sp * hc[0] + cp * hc[1]
                 reach = m.hull_radius
                 if any(hypot(cx - ox, cy - oy) < reach + ro for ox, oy, ro in circles):
-                    if not _clear(obst, _place(m.hull, P)):
+                    if obst.blocking(place_sole(m.hull, P[:2], P[2])) is not None:
                         continue
             new = (nx, ny, _wrap(P[2] + rel[2]))
             yield m, f2, c, (L, new) if left_stance else (new, R)

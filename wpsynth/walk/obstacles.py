@@ -39,6 +39,7 @@ import numpy as np
 
 from ..errors import SpecError
 from ..model.fields import number
+from ..model.support import polygon_distance, polygon_separation
 
 DEFAULT_CLEARANCE = 0.05  # [m]
 
@@ -96,7 +97,7 @@ class Rectangle:
         """Distance [m] from a convex polygon (k x 2, counter-clockwise) to the rectangle (0 when
         they overlap).
         """
-        return convex_distance(polygon, self.corners())
+        return max(float(polygon_separation(polygon, self.corners())[0]), 0.0)
 
     def point_distance(self, points: np.ndarray) -> np.ndarray:
         """Distance [m] of each point (n x 2) to the rectangle (0 inside)."""
@@ -122,7 +123,10 @@ class Disc:
 
     def distance(self, polygon: np.ndarray) -> float:
         """Distance [m] from a convex polygon (k x 2, counter-clockwise) to the disc."""
-        return max(point_polygon_distance(np.asarray(self.center), polygon) - self.radius, 0.0)
+        pts = [tuple(p) for p in np.asarray(polygon, float)]
+        if _edge_separation(pts, [tuple(self.center)]) <= 0.0:
+            return 0.0  # the centre is inside the polygon
+        return max(float(polygon_distance(polygon, [self.center])[0]) - self.radius, 0.0)
 
     def edge_gap(self, polygon: Sequence[tuple[float, float]]) -> float:
         """Lower bound [m] of the distance of a convex polygon (counter-clockwise) to the disc:
@@ -201,8 +205,14 @@ class Obstacles:
             gap = sh.edge_gap(pts)
             if gap >= self.clearance:
                 continue
-            overlap = gap < 0.0 if isinstance(sh, Rectangle) else gap < -sh.radius
-            if overlap or sh.distance(polygon) < self.clearance:
+            if gap < 0.0 if isinstance(sh, Rectangle) else gap < -sh.radius:
+                return sh  # they overlap
+            # apart: the exact distance decides (a rectangle's full gap >= 0 means disjoint)
+            exact = (
+                float(polygon_distance(polygon, sh.corners())[0]) if isinstance(sh, Rectangle)
+                else sh.distance(polygon)
+            )  # fmt: skip
+            if exact < self.clearance:
                 return sh
         return None
 
@@ -223,66 +233,6 @@ def _edge_separation(
         if norm > 0.0:
             best = max(best, min(ey * (x - ax) - ex * (y - ay) for x, y in points) / norm)
     return best
-
-
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (Andrew's monotone chain) of points (n x 2)."""
-    pts = sorted(map(tuple, np.asarray(points, float)))
-    if len(pts) <= 2:
-        return np.array(pts)
-
-    def half(seq):
-        out: list[tuple[float, float]] = []
-        for p in seq:
-            while len(out) >= 2:
-                (ax, ay), (bx, by) = out[-2], out[-1]
-                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 1e-15:
-                    break
-                out.pop()
-            out.append(p)
-        return out
-
-    lower, upper = half(pts), half(reversed(pts))
-    return np.array(lower[:-1] + upper[:-1])
-
-
-def point_polygon_distance(p: np.ndarray, polygon: np.ndarray) -> float:
-    """Distance [m] of point ``p`` to a convex polygon (k x 2, counter-clockwise; 0 inside)."""
-    a = polygon
-    b = np.roll(polygon, -1, axis=0)
-    e = b - a
-    w = p - a
-    if np.all(e[:, 0] * w[:, 1] - e[:, 1] * w[:, 0] >= 0.0):
-        return 0.0
-    t = np.clip(np.einsum("ij,ij->i", w, e) / np.einsum("ij,ij->i", e, e), 0.0, 1.0)
-    return float(np.sqrt(np.min(np.sum((w - t[:, None] * e) ** 2, axis=1))))
-
-
-def _separated(P: np.ndarray, Q: np.ndarray) -> bool:
-    """Whether an edge normal of ``P`` separates the two convex polygons."""
-    e = np.roll(P, -1, axis=0) - P
-    n = np.column_stack([e[:, 1], -e[:, 0]])  # outward normals of a counter-clockwise polygon
-    sp = np.einsum("ij,ij->i", n, P)
-    return bool(np.any((Q @ n.T).min(axis=0) > sp))
-
-
-def convex_distance(P: np.ndarray, Q: np.ndarray) -> float:
-    """Distance [m] between two convex polygons (counter-clockwise, k x 2), 0 when they overlap.
-
-    Separating axes decide overlap; otherwise the distance is attained between a vertex of one
-    and an edge of the other.
-    """
-    if not (_separated(P, Q) or _separated(Q, P)):
-        return 0.0
-
-    def vertex_edge(V: np.ndarray, W: np.ndarray) -> float:
-        a = W
-        e = np.roll(W, -1, axis=0) - W
-        w = V[:, None, :] - a[None, :, :]
-        t = np.clip(np.einsum("ijk,jk->ij", w, e) / np.einsum("jk,jk->j", e, e), 0.0, 1.0)
-        return float(np.sqrt(np.min(np.sum((w - t[..., None] * e[None]) ** 2, axis=2))))
-
-    return min(vertex_edge(P, Q), vertex_edge(Q, P))
 
 
 # -------------------------------------------------------------------------------------------------
