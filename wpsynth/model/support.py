@@ -399,7 +399,7 @@ def polygon_separation(A: ArrayLike, B: ArrayLike) -> np.ndarray:
     A, B = np.asarray(A, float)[..., :2], np.asarray(B, float)[..., :2]
     if A.ndim == 2:  # one pair
         return polygon_separation(A[None], B[None])
-    (eA, nA), (eB, nB) = _edge_normals(A), _edge_normals(B)
+    (_, nA), (_, nB) = _edge_normals(A), _edge_normals(B)
     gaps = []
     for P, n, Q in ((A, nA, B), (B, nB, A)):
         # along P's outward normal k: Q's nearest point beyond P's edge k
