@@ -315,7 +315,7 @@ def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...], start=N
     import math
 
     from .model.robot import load_robot_from_hdf5
-    from .walk.goal import plan_goal
+    from .walk.goal import compose, plan_goal, relative_to
     from .walk.obstacles import load_obstacles
 
     obstacles = load_obstacles(args.obstacles) if args.obstacles is not None else None
@@ -327,15 +327,13 @@ def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...], start=N
         )
     if start is None:
         return plan_goal(graph, goal, obstacles, foot=foot)
-    sx, sy, sa = start
-    c, s = math.cos(sa), math.sin(sa)
-    dx, dy = goal[0] - sx, goal[1] - sy  # the goal in the frame of the start pose
-    local = (c * dx + s * dy, -s * dx + c * dy, goal[2] - math.degrees(sa))
-    inner = None if obstacles is None else obstacles.moved(-(c * sx + s * sy), s * sx - c * sy, -sa)
-    plan = plan_goal(graph, local, inner, foot=foot)
-    ax, ay, ayaw = plan.achieved
+    # the goal and the obstacles in the frame of the start pose, the achieved pose back
+    gx, gy, gyaw = relative_to(start, (goal[0], goal[1], math.radians(goal[2])))
+    inner = None if obstacles is None else obstacles.moved(*relative_to(start, (0.0, 0.0, 0.0)))
+    plan = plan_goal(graph, (gx, gy, math.degrees(gyaw)), inner, foot=foot)
+    ax, ay, ayaw = compose(start, (*plan.achieved[:2], math.radians(plan.achieved[2])))
     plan.goal = tuple(float(v) for v in goal)
-    plan.achieved = (sx + c * ax - s * ay, sy + s * ax + c * ay, ayaw + math.degrees(sa))
+    plan.achieved = (ax, ay, math.degrees(ayaw))
     plan.obstacles = obstacles
     return plan
 

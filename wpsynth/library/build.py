@@ -388,13 +388,10 @@ def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, A
     syn = synthesizer_for(spec)
     if spec.kind is PrimitiveKind.CYCLE:
         return _cycle_records(spec, syn, mirror)
-    first = solve_verified(text, path)
-    if spec.is_turn_closing and _ok(first):  # its start defines the turned join: cache it
-        from ..synthesis.cycle import is_cycle_cached, store_cycle
-
-        canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
-        if spec.swing is Side.LEFT and not is_cycle_cached(canon):
-            store_cycle(canon, first["prim"])
+    if _defines_its_start(spec):
+        first = _turn_closing_record(spec, syn, text, path)
+    else:
+        first = solve_verified(text, path)
     out = [first]
     if mirror and first["report"] is not None:
         mspec = _mirror_spec(spec)
@@ -438,6 +435,34 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
     return [_verified(p, st, syn, spec) for p in parts]
 
 
+def _defines_its_start(spec: PrimitiveSpec) -> bool:
+    """Whether ``spec`` is a canonical (left-foot) turn closing, whose free start defines its
+    turned join (its mirror image must start in that join's mirrored state like any other).
+    """
+    return spec.is_turn_closing and spec.swing is Side.LEFT
+
+
+def _turn_closing_record(spec: PrimitiveSpec, syn, text: str, path: str) -> dict[str, Any]:
+    """A canonical turn closing (in a worker), like a cycle: solved, verified and cached once;
+    a cached one is never solved again (the primitives that join its turned join are pinned to
+    the cached state).
+    """
+    from dataclasses import replace
+
+    from ..synthesis.cycle import load_cycle, store_cycle
+
+    canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
+    cached = load_cycle(canon)
+    if cached is None:
+        rec = solve_verified(text, path)
+        if _ok(rec):
+            store_cycle(canon, rec["prim"])
+        return rec
+    st = {"found": True, "status": "cached turn closing", "wall": 0.0, "solve_time": 0.0,
+          "build_time": 0.0, "iterations": int(cached.stats.get("iterations", -1))}  # fmt: skip
+    return _verified(replace(cached, name=spec.name), st, syn, spec)
+
+
 def _cycle_from_neighbours(canon: PrimitiveSpec, syn, first: dict[str, Any]) -> dict[str, Any]:
     """A cycle whose default and task-space starts failed, solved once more from each cached
     cycle of the same robot and phases, nearest step length first (its joint trajectory as the
@@ -459,23 +484,21 @@ def _cycle_from_neighbours(canon: PrimitiveSpec, syn, first: dict[str, Any]) -> 
 
 
 def gaits_needed(spec: PrimitiveSpec) -> list[PrimitiveSpec]:
-    """The canonical cycles whose states ``spec``'s primitive joins (none for a static one)."""
-    from ..synthesis.cycle import canonical_cycle
+    """The cached solutions whose states ``spec``'s primitive joins (none for a static one):
+    the canonical cycles of its gaits and, for a turned join, the canonical turn closing that
+    defines it.
+    """
+    from ..motion.flags import MovingFlag
+    from ..synthesis.cycle import canonical_cycle, turn_closing_of
+    from ..synthesis.layouts import primitive_flags
 
     if not spec.moving or spec.kind is PrimitiveKind.CYCLE:
         return []
-    lengths = dict.fromkeys((spec.step_length, spec.to_length))
-    from ..motion.flags import MovingFlag
-    from ..synthesis.layouts import primitive_flags
-
-    out = [canonical_cycle(spec, L) for L in lengths]
+    out = [canonical_cycle(spec, L) for L in dict.fromkeys((spec.step_length, spec.to_length))]
     flags = primitive_flags(spec)
-    if spec.is_turn_closing:
+    if _defines_its_start(spec):
         flags = flags[1:]  # its own start defines its turned join
-    for f in flags:  # a turned join: the closing of that turn defines it
-        if isinstance(f, MovingFlag) and f.yaw:
-            yaw = f.yaw if f.front is Side.RIGHT else -f.yaw
-            out.append(spec.turn_closing_spec(f.step_length, yaw))
+    out += [turn_closing_of(spec, f) for f in flags if isinstance(f, MovingFlag) and f.yaw]
     return out
 
 
@@ -647,7 +670,7 @@ def build_library(
             rows.append(BuildRow(spec.name, "stored"))
             if spec.kind is PrimitiveKind.CYCLE:
                 _restore_cycle(out, biped, spec)
-            if spec.is_turn_closing and spec.swing is Side.LEFT:
+            if _defines_its_start(spec):
                 _restore_turn_closing(out, spec)
             continue
         todo.append(spec)
@@ -822,7 +845,7 @@ def _joins_flags(prim, syn, spec: PrimitiveSpec) -> bool:
     if prim.kind is PrimitiveKind.CYCLE:
         return True  # its ends define the flags
     ends = [(0.0, prim.start_flag), (prim.duration, prim.end_flag)]
-    if spec.is_turn_closing:
+    if _defines_its_start(spec):
         ends = ends[1:]  # its start defines the turned join
     for t, flag in ends:
         state = syn.state(parse_flag(flag), spec)

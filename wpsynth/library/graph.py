@@ -263,6 +263,20 @@ def flags_only_library(
     def entry(name: str, kind: str, stance: Side, a: PostureFlag, b: PostureFlag, en: float):
         return flag_entry(name, kind, stance, a, b, en, duration(kind))
 
+    def pair(s: Side, words: tuple[str, str, str], tag: str, L: float, extra: float, **moved):
+        """The two steps and the shift between them of a turn or side move: the ``s`` foot
+        lands at the ``moved`` flag change, the other foot brings it back.
+        """
+        o = s.other
+        apart = (ds(s, L, Weight.REAR, **moved), ds(s, L, Weight.FRONT, **moved))
+        e = energy("step", L) * (1 + extra)
+        a, b, c = (f"{w}_{s.value}_{tag}" for w in words)
+        return [
+            entry(a, "step", o, ds(o, L, Weight.FRONT), apart[0], e),
+            entry(b, "zmp_shift", s, *apart, energy("zmp_shift", L)),
+            entry(c, "step", s, apart[1], ds(o, L, Weight.REAR), e),
+        ]
+
     out = []
     for s in Side:
         o = s.other
@@ -288,26 +302,12 @@ def flags_only_library(
                         )
                     )  # fmt: skip
 
-        def pair(words: tuple[str, str, str], tag: str, L: float, extra: float, s=s, o=o,
-                 **moved):  # fmt: skip
-            """The two steps and the shift between them of a turn or side move: the ``s``
-            foot lands at the ``moved`` flag change, the ``o`` foot brings it back.
-            """
-            apart = (ds(s, L, Weight.REAR, **moved), ds(s, L, Weight.FRONT, **moved))
-            e = energy("step", L) * (1 + extra)
-            a, b, c = (f"{w}_{s.value}_{tag}" for w in words)
-            return [
-                entry(a, "step", o, ds(o, L, Weight.FRONT), apart[0], e),
-                entry(b, "zmp_shift", s, *apart, energy("zmp_shift", L)),
-                entry(c, "step", s, apart[1], ds(o, L, Weight.REAR), e),
-            ]
-
         for psi in turns:
             words = ("turn_open", "turn_shift", "turn_close")
             yaw = s.lateral_sign * abs(psi)
-            out += pair(words, f"{abs(psi):g}", turn_length, abs(psi) / 100, yaw=yaw)
+            out += pair(s, words, f"{abs(psi):g}", turn_length, abs(psi) / 100, yaw=yaw)
         for d in side_steps:
             words = ("side_widen", "side_shift", "side_narrow")
             w2 = track_width + abs(d)
-            out += pair(words, f"{abs(d):g}", side_length, abs(d) / 0.1, w=w2)
+            out += pair(s, words, f"{abs(d):g}", side_length, abs(d) / 0.1, w=w2)
     return out

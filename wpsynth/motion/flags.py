@@ -173,8 +173,8 @@ class MovingFlag:
     period: The gait's cycle period ``T`` [s] (one step and the shift after it).
     at: Where in the cycle the join lies.
     yaw: Relative yaw of the front foot [deg] (as :class:`PostureFlag`): a join in the middle
-        of a turn while walking (the state is the end of the gait's turning step, see
-        :mod:`..synthesis.cycle`); 0 for the joins of the straight cycles.
+        of a turn while walking (its state is the free start of the gait's canonical turn
+        closing, see :mod:`..synthesis.cycle`); 0 for the joins of the straight cycles.
     """
 
     track_width: float
@@ -251,11 +251,6 @@ def is_moving(flag: str | Flag) -> bool:
     return isinstance(flag, MovingFlag) or (isinstance(flag, str) and flag.startswith("walk["))
 
 
-def flag_yaw(flag: Flag) -> float:
-    """Relative yaw of the front foot [deg] (0 for moving flags and ``stand``)."""
-    return float(getattr(flag, "yaw", 0.0))
-
-
 def relative_pose(flag: Flag, root: Side) -> tuple[float, float, float]:
     """Pose ``(x, y, yaw)`` [m, m, rad] of the non-root sole frame in the ``root`` sole frame
     at ``flag`` (module docstring): the front foot at ``(dx, s w, yaw)`` in the rear foot's
@@ -264,7 +259,7 @@ def relative_pose(flag: Flag, root: Side) -> tuple[float, float, float]:
     other = root.other
     if flag.front is None:
         return 0.0, other.lateral_sign * flag.track_width, 0.0
-    x, y, a = flag.dx, flag.front.lateral_sign * flag.track_width, np.radians(flag_yaw(flag))
+    x, y, a = flag.dx, flag.front.lateral_sign * flag.track_width, np.radians(flag.yaw)
     if flag.front is other:
         return float(x), float(y), float(a)
     c, s = np.cos(a), np.sin(a)  # inverse of (R(a), p): (R(-a), -R(-a) p)
@@ -278,7 +273,7 @@ def relative_x(flag: Flag, root: Side) -> float:
 
 def is_straight(flag: Flag) -> bool:
     """Parallel feet (no relative yaw)."""
-    return flag_yaw(flag) == 0.0
+    return flag.yaw == 0.0
 
 
 def advance(start: str | Flag, end: str | Flag, stance: Side) -> float:

@@ -118,7 +118,8 @@ _LOADED: dict[tuple[str, int, int], Primitive] = {}
 
 def load_cycle(cycle: PrimitiveSpec) -> Primitive | None:
     """The cached solved cycle of ``cycle`` (None when not solved yet); read once per process
-    and file version (callers must not modify it).
+    and file version (callers must not modify it). The cache holds every solution whose ends
+    define moving flags: the cycles and the canonical turn closings.
     """
     f = _cache_file(cycle)
     if not f.is_file():
@@ -142,7 +143,7 @@ def _read_cycle(f: Path, cycle: PrimitiveSpec) -> Primitive | None:
             names = [str(n) for n in z["phase_names"]]
             return Primitive(
                 name=cycle.name,
-                kind=PrimitiveKind.CYCLE,
+                kind=cycle.kind,
                 stance=Side(str(z["stance"])),
                 joints=PiecewiseBezier(
                     z["phase_times"].copy(), tuple(z[f"joints{k}"].copy() for k in range(P))
@@ -210,14 +211,22 @@ def canonical_cycle(spec: PrimitiveSpec, step_length: float) -> PrimitiveSpec:
     return spec.with_changes(swing=Side.LEFT).cycle_spec(step_length)
 
 
+def turn_closing_of(spec: PrimitiveSpec, flag: MovingFlag) -> PrimitiveSpec:
+    """The canonical (left-foot) turn closing whose start defines the turned join ``flag``
+    (``spec`` names the gait discretisation): the closing from the right foot in front turned
+    by the flag's yaw, or, for the left foot in front, the mirror image's.
+    """
+    yaw = flag.yaw if flag.front is Side.RIGHT else -flag.yaw
+    return spec.turn_closing_spec(flag.step_length, yaw)
+
+
 def turn_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryState:
     """The state of a turned lift-off join (``flag.yaw`` not 0): the start of the canonical
     closing of that turn (:meth:`~.spec.PrimitiveSpec.turn_closing_spec`, a left-foot moving
     transition to the gait's straight lift-off whose start is free), mirrored where the flag's
     front foot is the left one; raises ``LookupError`` when that closing is not solved yet.
     """
-    yaw = flag.yaw if flag.front is Side.RIGHT else -flag.yaw
-    closing = spec.turn_closing_spec(flag.step_length, yaw)
+    closing = turn_closing_of(spec, flag)
     prim = load_cycle(closing)
     if prim is None:
         raise LookupError(
@@ -231,7 +240,7 @@ def turn_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryS
 
 def moving_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryState:
     """The state of ``flag`` of ``spec``'s gait, from its cached cycle (or, for a turned
-    join, its cached turn opening); raises ``LookupError`` when that has not been solved yet.
+    join, its cached turn closing); raises ``LookupError`` when that has not been solved yet.
     """
     if flag.yaw:
         return turn_state(biped, spec, flag)

@@ -252,7 +252,12 @@ class PhaseStructure:
         # a heel edge followed by a flat sole is held at its end by the flat phase
         pinned_end = last or (c is Contact.HEEL and nxt is Contact.FLAT) or rest_end
         self.rest_end = rest_end
-        self.rest_first = rest_first  # the other sole at rest at the first sample (a free start)
+        # the other sole at rest, and flat, at the first sample (a free start): its toe edge
+        # held there and one heel corner on the floor; with its rest rows that is as many rows
+        # as a pinned start, so ``pinned_start`` counts it
+        if rest_first and c is not Contact.TOE:
+            raise ValueError(f"a free start needs a toe phase first, not {c.value}")
+        self.rest_first = rest_first
         self.flat_touchdown_after = c is Contact.HEEL and nxt is Contact.FLAT
         self.layout = layout
         self.name = layout.name

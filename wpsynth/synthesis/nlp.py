@@ -406,7 +406,7 @@ class SampleRows:
         for i, r in enumerate(range(g["zmp"].start, g["zmp"].stop)):
             rows[r] = _Row(label="zmp", dynamic=("zmp", (ip, i)))
 
-    def _swing(self, rows, g, ip, ph, phases, j, side_sign) -> None:
+    def _swing(self, rows, g, ip, ph, phases, j) -> None:
         """A foot in the air: corners above the floor, above the clearance at mid-swing, clear
         of the stance sole laterally, and down where the next phase holds it at the end.
         """
@@ -430,8 +430,9 @@ class SampleRows:
 
     @staticmethod
     def _rest(rows: list[_Row], g: dict[str, slice], ph: PhaseStructure, j: int) -> None:
-        """The other sole at rest at the last sample of a phase with ``rest_end``: its corner
-        velocities and accelerations (:data:`~.compiled.REST_ROWS`) vanish.
+        """The other sole at rest at the last sample of a phase with ``rest_end`` (and at the
+        first sample of a free start, ``rest_first``): its corner velocities and accelerations
+        (:data:`~.compiled.REST_ROWS`) vanish.
         """
         if not ((ph.rest_end and j == len(ph.s) - 1) or (ph.rest_first and j == 0)):
             return
@@ -470,7 +471,7 @@ class SampleRows:
                 rows[r] = _Row(0.0, np.inf, "rolling_z")
 
     # -- numbering -----------------------------------------------------------------------------
-    def add_phase(self, ip: int, phases, lay: SampleLayout, side_sign: float) -> None:
+    def add_phase(self, ip: int, phases, lay: SampleLayout) -> None:
         """Number the rows of phase ``ip``, sample by sample."""
         ph = phases[ip]
         g = lay.g
@@ -482,7 +483,7 @@ class SampleRows:
             self._power(rows, g)
             self._zmp(rows, g, ip)
             if ph.contact is Contact.AIR:
-                self._swing(rows, g, ip, ph, phases, j, side_sign)
+                self._swing(rows, g, ip, ph, phases, j)
             else:
                 self._rolling_contact(rows, g, ip, ph, phases, j)
             self._rest(rows, g, ph, j)
@@ -670,7 +671,7 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
 
     rows = SampleRows(g_lin.numel())
     for ip in range(P):
-        rows.add_phase(ip, phases, funs[ip].layout, spec.stance.other.lateral_sign)
+        rows.add_phase(ip, phases, funs[ip].layout)
     problem, ipopt_functions = _assemble(
         lin_fun, lin_jac_fun, phases, cols, funs, rows, variables.n, npar, p_index
     )

@@ -180,6 +180,14 @@ class PrimitiveSpec:
             and bool(self.start_yaw) and not self.end_yaw
         )  # fmt: skip
 
+    @property
+    def free_ends(self) -> tuple[bool, bool]:
+        """Whether the start and the end are free (not pinned to a flag's state): a cycle's
+        both (its periodicity ties them), a turn closing's start (it defines its turned join).
+        """
+        cycle = self.kind is PrimitiveKind.CYCLE
+        return cycle or self.is_turn_closing, cycle
+
     def turn_closing_spec(self, step_length: float, yaw: float) -> PrimitiveSpec:
         """The canonical (left-foot) closing of a turn while walking the gait of
         ``step_length`` with this spec's cycle phases, from the join whose front (stance) foot
@@ -486,7 +494,8 @@ def _turning(
             whose = (
                 "a static ZMP shift" if key == "yaw"
                 else "a static step or transition" if key == "to_track_width"
-                else "a step or transition (static), or a moving transition"
+                else "a step or transition, or a moving stop from lift-off" if key == "from_yaw"
+                else "a step or transition"
             )  # fmt: skip
             raise SpecError(path, key, f"only {whose} names it (kind {kind.value!r})")
     lim = MAX_TURN

@@ -22,7 +22,6 @@ from ..motion.flags import Flag, MovingFlag, PostureFlag, Weight
 from ..motion.primitive import (
     PhaseContact,
     Primitive,
-    PrimitiveKind,
     pyramid_edges,
     rooted_base_state,
 )
@@ -87,20 +86,24 @@ class PrimitiveSynthesizer:
     # -- numbers of a spec ---------------------------------------------------------------------
     def boundary(self, spec: PrimitiveSpec) -> tuple[BoundaryState, BoundaryState]:
         """Boundary states Q0 and Q3 of ``spec``: cached static postures at rest, or cached
-        moving-flag states (:mod:`.cycle`). A cycle's ends are free: its Q0 and Q3 are then the
-        static postures with the same feet (what the initial guess and the contact points
-        start from).
+        moving-flag states (:mod:`.cycle`). A free start (a cycle's, a turn closing's) and a
+        free end (a cycle's) are then the static postures with the same feet (what the initial
+        guess and the contact points start from).
         """
-        if spec.kind is PrimitiveKind.CYCLE:
-            f0 = PostureFlag(spec.track_width, spec.stance, spec.step_length / 2, Weight.FRONT)
-            q0 = self.postures.posture(f0.canonical()).q_joints
-            return BoundaryState.at_rest(q0), BoundaryState.at_rest(self.biped.mirror_joints(q0))
         f0, f3 = primitive_flags(spec)
-        if spec.is_turn_closing:  # a free start: the static posture of its feet (guess, contacts)
-            twin = PostureFlag(f0.track_width, f0.front, f0.dx, Weight.FRONT, yaw=f0.yaw)
-            q0 = self.postures.posture(twin.canonical()).q_joints
-            return BoundaryState.at_rest(q0), self.state(f3, spec)
-        return self.state(f0, spec), self.state(f3, spec)
+        free_start, free_end = spec.free_ends
+        if not free_start:
+            return self.state(f0, spec), self.state(f3, spec)
+        # a free start: the static posture of its feet (the front one loaded), for the guess
+        # and the contact points; a cycle's free end is its mirror image
+        twin = PostureFlag(f0.track_width, f0.front, f0.dx, Weight.FRONT, yaw=f0.yaw)
+        q0 = self.postures.posture(twin.canonical()).q_joints
+        Q3 = (
+            BoundaryState.at_rest(self.biped.mirror_joints(q0))
+            if free_end
+            else self.state(f3, spec)
+        )
+        return BoundaryState.at_rest(q0), Q3
 
     def state(self, flag: Flag, spec: PrimitiveSpec) -> BoundaryState:
         """The boundary state of ``flag`` (``spec`` names the gait discretisation)."""
@@ -189,12 +192,10 @@ class PrimitiveSynthesizer:
         contacts = self.contacts(spec, Q0, Q3)
         p, lbg, ubg = self.parameters(spec, nlp, contacts)
         durations = phase_durations(spec)
-        if spec.kind is PrimitiveKind.CYCLE:  # free ends, tied by the periodicity rows
-            lbx, ubx = variable_bounds(nlp, None, None, durations)
-        elif spec.is_turn_closing:  # its start defines the turned join
-            lbx, ubx = variable_bounds(nlp, None, Q3, durations)
-        else:
-            lbx, ubx = variable_bounds(nlp, Q0, Q3, durations)
+        free_start, free_end = spec.free_ends  # a cycle's, tied by its periodicity rows
+        lbx, ubx = variable_bounds(
+            nlp, None if free_start else Q0, None if free_end else Q3, durations
+        )
         duals = {}
         if isinstance(warm_start, SolveResult):
             duals = {"lam_x0": warm_start.extras["lam_x"], "lam_g0": warm_start.extras["lam_g"]}

@@ -532,7 +532,7 @@ class _Search:
         for i, (f, L, _R, g, _, _) in enumerate(nodes):
             if g > best[self.key(f, L)]:
                 continue
-            T = _relative(L, G)
+            T = relative_to(L, G)
             table.setdefault(cell(f, L), []).append((i, T))
         return {"nodes": nodes, "table": table}
 
@@ -614,7 +614,7 @@ class _Search:
         return seq
 
 
-def _relative(P: Pose, Q: Pose) -> Pose:
+def relative_to(P: Pose, Q: Pose) -> Pose:
     """The pose ``Q`` in the frame ``P`` (``P^-1 Q``)."""
     c, s = math.cos(P[2]), math.sin(P[2])
     dx, dy = Q[0] - P[0], Q[1] - P[1]
