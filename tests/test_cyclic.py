@@ -268,3 +268,22 @@ def test_moving_turns_walk_a_curve(db, side):
     assert yaw == pytest.approx(sign * 3 * TURN, abs=1e-6)
     rep = verify_gait(gait, gait.sample())
     assert rep.passed, rep.failures()
+
+
+def test_a_cached_turn_closing_is_not_solved_again(moving_db):
+    """The canonical closing defines its turned join: once cached, a build takes it from the
+    cache (as a cycle), so the openings pinned to that state keep joining it.
+    """
+    from wpsynth.library.build import expand_library, synthesise_in_worker
+    from wpsynth.synthesis.cycle import load_cycle
+
+    folder = moving_db.parent
+    spec = next(s for s in expand_library(folder / "library.toml")
+                if s.name == CLOSE.format("left", -TURN))  # fmt: skip
+    canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
+    cached = load_cycle(canon)
+    assert cached is not None
+    rec = synthesise_in_worker(spec.text, str(spec.path), False)[0]
+    assert rec["stats"]["status"] == "cached turn closing" and rec["report"].passed
+    for a, b in zip(rec["prim"].joints.coefficients, cached.joints.coefficients, strict=True):
+        assert np.array_equal(a, b)
