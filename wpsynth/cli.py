@@ -315,8 +315,9 @@ def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...], start=N
     import math
 
     from .model.robot import load_robot_from_hdf5
-    from .walk.goal import compose, plan_goal, relative_to
+    from .walk.goal import plan_goal
     from .walk.obstacles import load_obstacles
+    from .walk.poses import compose, relative_to
 
     obstacles = load_obstacles(args.obstacles) if args.obstacles is not None else None
     foot = load_robot_from_hdf5(args.db).foot

@@ -71,6 +71,7 @@ from ..motion.primitive import (
     sample_at,
 )
 from .planner import Plan
+from .poses import mid_frame
 
 # a join: both sides of it must agree (the boundary postures are exact)
 
@@ -128,11 +129,6 @@ def _yaw(M: pin.SE3) -> float:
     return float(np.arctan2(R[1, 0], R[0, 0]))
 
 
-def _wrap(angle: float) -> float:
-    """``angle`` in [-pi, pi) [rad]."""
-    return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
-
-
 def floor_pose(x: float, y: float, yaw: float) -> pin.SE3:
     """The pose of a frame on the floor at ``(x, y)`` [m], turned by ``yaw`` [rad] about z."""
     return pin.SE3(pin.utils.rotate("z", float(yaw)), np.array([float(x), float(y), 0.0]))
@@ -144,13 +140,12 @@ def planar_pose(M: pin.SE3) -> tuple[float, float, float]:
 
 
 def stand_frame(left: pin.SE3, right: pin.SE3) -> pin.SE3:
-    """The frame of a pair of feet: origin midway between the sole frames, on the floor plane of
-    the soles' mean height, x along their mean heading (the bisector of the two yaws).
+    """The frame of a pair of feet (:func:`.poses.mid_frame`): origin midway between the sole
+    frames, on the floor plane of the soles' mean height, x along their mean heading.
     """
-    yl = _yaw(left)
-    yaw = yl + 0.5 * _wrap(_yaw(right) - yl)
-    mid = 0.5 * (left.translation + right.translation)
-    return pin.SE3(pin.utils.rotate("z", yaw), mid)
+    x, y, yaw = mid_frame(planar_pose(left), planar_pose(right))
+    z = 0.5 * (left.translation[2] + right.translation[2])
+    return pin.SE3(pin.utils.rotate("z", yaw), np.array([x, y, z]))
 
 
 def to_world(samples: dict[str, np.ndarray], M: pin.SE3) -> dict[str, np.ndarray]:

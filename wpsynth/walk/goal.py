@@ -82,31 +82,11 @@ from ..model.support import convex_hull, place_sole
 from ..motion.flags import parse_flag, relative_pose
 from .obstacles import Obstacles
 from .planner import FootPose, Plan, _make_plan, _stand
+from .poses import TWO_PI, Pose, compose, mid_frame, relative_to
+from .poses import wrap as _wrap
 
 ENERGY_WEIGHT = 1e-3  # [s/J] energy tie-break in the cost
 NEAREST_RADIUS = 0.2  # [m/rad] yaw error's weight when choosing the nearest standing pose
-_TWO_PI = 2.0 * math.pi
-
-Pose = tuple[float, float, float]  # x [m], y [m], yaw [rad]
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % _TWO_PI - math.pi
-
-
-def compose(P: Pose, Q: Pose) -> Pose:
-    """The pose ``Q`` (given in the frame ``P``) in the frame ``P`` is given in."""
-    c, s = math.cos(P[2]), math.sin(P[2])
-    return (P[0] + c * Q[0] - s * Q[1], P[1] + s * Q[0] + c * Q[1], _wrap(P[2] + Q[2]))
-
-
-def mid_frame(left: Pose, right: Pose) -> Pose:
-    """The mid-frame of two sole poses (module docstring)."""
-    return (
-        0.5 * (left[0] + right[0]),
-        0.5 * (left[1] + right[1]),
-        _wrap(left[2] + 0.5 * _wrap(right[2] - left[2])),
-    )
 
 
 def _stand_soles(flag: str, mid: Pose) -> dict[Side, Pose]:
@@ -458,7 +438,7 @@ class _Search:
         )
         self.res_p = float(resolution[0])
         self.res_y = math.radians(resolution[1])
-        self.n_yaw = max(int(round(_TWO_PI / self.res_y)), 1)
+        self.n_yaw = max(int(round(TWO_PI / self.res_y)), 1)
         # states: flag, left, right, g, parent, macro
         self.S: list[tuple[int, Pose, Pose, float, int, _Macro | None]] = []
 
@@ -612,13 +592,6 @@ class _Search:
             seq += list(m.names)
             b = nodes[b][4]
         return seq
-
-
-def relative_to(P: Pose, Q: Pose) -> Pose:
-    """The pose ``Q`` in the frame ``P`` (``P^-1 Q``)."""
-    c, s = math.cos(P[2]), math.sin(P[2])
-    dx, dy = Q[0] - P[0], Q[1] - P[1]
-    return (c * dx + s * dy, -s * dx + c * dy, _wrap(Q[2] - P[2]))
 
 
 def _pose_error(mid: Pose, goal: Pose) -> float:
