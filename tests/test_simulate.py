@@ -210,3 +210,52 @@ def test_cli_bad_input(tmp_path, capsys):
     assert main(["simulate", str(tmp_path / "missing.h5")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and "missing.h5" in err[0]
+
+
+@pytest.mark.parametrize("robot", ["tulip", "talos"])
+def test_damping_armature_is_in_the_mass_matrix(robot, request):
+    """Euler: the mass matrix the contact solver sees is pinocchio's (CRBA) plus ``h Kd`` on
+    every actuated joint, the implicit damping of the PD loop (implicitfast: pinocchio's alone).
+    """
+    biped: Biped = request.getfixturevalue(robot)
+    rng = np.random.default_rng(3)
+    qj = rng.uniform(biped.limits.lower, biped.limits.upper)
+    qq = biped.configuration(qj, np.array([0.1, -0.2, 0.8]), np.array([0.1, 0.2, -0.1, 0.97]))
+    qq[3:7] /= np.linalg.norm(qq[3:7])
+    M_pin = pin.crba(biped.model, biped.model.createData(), qq)
+    M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
+    for integrator, dt in (("Euler", 0.0005), ("Euler", 0.001), ("implicitfast", 0.0005)):
+        sim = build_sim_model(biped, SimulationParameters(timestep=dt, integrator=integrator))
+        m, d = sim.model, mujoco.MjData(sim.model)
+        set_state(sim, d, qq[:3], qq[3:7], qq[7:])
+        mujoco.mj_forward(m, d)
+        M = np.zeros((m.nv, m.nv))
+        col = np.zeros(m.nv)
+        for i in range(m.nv):  # column by column: M e_i
+            mujoco.mj_mulM(m, d, col, np.ascontiguousarray(np.eye(m.nv)[i]))
+            M[:, i] = col
+        arm = dt * 1.0 * biped.mass if integrator == "Euler" else 0.0
+        # pinocchio's free-flyer velocity is (v local, w local), MuJoCo's (v world, w local):
+        # compare the joint block and the joint-joint coupling only
+        err = np.abs(M[6:, 6:] - (M_pin[6:, 6:] + arm * np.eye(biped.n_joints))).max()
+        assert err < 1e-8 * max(1.0, np.abs(M_pin).max()), f"{robot=} {integrator=} {dt=} {err=}"
+
+
+def test_loaded_sole_sticks_at_1ms(tulip, tulip_samples):
+    """Coulomb friction: a flat-loaded sole far inside its friction cone does not move. Under
+    the default Euler scheme the stance sole of a step replayed at 1 ms stays within 0.3 mm;
+    MuJoCo's implicitfast (damping applied after the contact solve) lets it drift further.
+    """
+    reps = {
+        integ: replay(
+            tulip,
+            tulip_samples,
+            name=integ,
+            params=SimulationParameters(timestep=0.001, integrator=integ),
+        )
+        for integ in ("Euler", "implicitfast")
+    }
+    euler, old = (reps[k].criterion("sole_slip").worst for k in ("Euler", "implicitfast"))
+    assert euler < 0.3e-3, reps["Euler"].summary()
+    assert old > 2 * euler, f"{euler=} {old=}"
+    assert reps["Euler"].passed, reps["Euler"].summary()

@@ -574,7 +574,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     videos = video_paths(args.video, [n for _, n in runs]) if args.video else {}
     biped = load_robot_from_hdf5(args.db)
     params = SimulationParameters(
-        kp_per_kg=args.kp_per_kg, kd_per_kg=args.kd_per_kg, timestep=args.timestep
+        kp_per_kg=args.kp_per_kg,
+        kd_per_kg=args.kd_per_kg,
+        timestep=args.timestep,
+        integrator=args.integrator,
     )
     sim = build_sim_model(biped, params)
     failed = 0
@@ -709,6 +712,13 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--video", help="write the replay as out.gif or out.mp4")
     sm.add_argument(
         "--timestep", type=float, default=0.0005, help="MuJoCo integration step [s] (0.0005)"
+    )
+    sm.add_argument(
+        "--integrator",
+        choices=("Euler", "implicitfast"),
+        default="Euler",
+        help="Euler: PD damping as joint armature, seen by the contact solver (default); "
+        "implicitfast: MuJoCo's implicit damping after the contact solve (soles drift)",
     )
     sm.set_defaults(func=cmd_simulate)
     return p

@@ -12,10 +12,20 @@ that touches the floor, i.e. exactly the corners the NLP uses. Joint ranges are 
 
 Contact and integration parameters (:class:`SimulationParameters`, all documented there):
 
-* timestep 0.5 ms, ``implicitfast`` integrator (joint damping of the PD loop is integrated
-  implicitly; the light foot links make explicit integration of Kd unstable at this step). On
-  ``database/tulip.h5`` a 1 ms step lets the stiff PD + contact loop chatter (loaded soles slip
-  up to 16 mm), 0.25 ms changes the worst measures by < 0.5 mm (slip is about halved);
+* timestep 0.5 ms, semi-implicit ``Euler`` integrator with the PD loop's damping in the mass
+  matrix: every actuated joint gets an ``armature`` of ``timestep * Kd``. That is implicit Euler
+  for the damping (``(M + h Kd) (v+ - v) / h = f - Kd v`` is the implicit update of
+  ``M dv/dt = f - Kd v``, which the light foot links need at this step) written so that the
+  contact solver sees it. MuJoCo's ``implicitfast`` integrates the same damping implicitly but
+  *after* the constraint solve, so the contact forces are sized for the smaller inertia ``M``
+  and a loaded sole drifts at a velocity proportional to ``h Kd`` (MuJoCo issue #3443): on
+  ``database/tulip.h5``'s 2 m moving walk the stance soles slid ~1 mm sideways per 0.8 s stance
+  at 6 % of the friction limit, independently of ``impratio`` (1, 10, 100) and
+  ``noslip_iterations``, and the base ended 17 mm off; with the armature the slide is 0.05 mm
+  per stance and the base ends 3.3 mm off, at 0.5 ms and at 1 ms steps alike. The replay adds
+  ``h Kd qdd_ref`` to the feed-forward torque, so that the reference motion sees the robot's
+  own inertia and not the integrator's (``integrator="implicitfast"`` keeps the old scheme
+  for comparison, without armature or compensation);
 * ``condim=3`` (normal + 2-D Coulomb friction, no torsional/rolling friction: with four corner
   contacts per sole the yaw moment is carried by the corner forces), elliptic friction cone,
   friction coefficient = the robot's ``friction`` on both the floor and the soles, ``impratio``
@@ -55,6 +65,10 @@ class SimulationParameters:
     solimp: MuJoCo contact ``solimp`` (d0, d_width [1], width [m], midpoint, power).
     condim: Contact dimensionality (3: normal + tangential friction).
     impratio: Ratio of frictional to normal constraint impedance (elliptic cones) [1].
+    noslip_iterations: MuJoCo's post-solve no-slip passes (0: none; they do not remove the
+        drift that ``implicitfast`` causes, see the module docstring).
+    integrator: ``"Euler"`` (the PD damping as joint armature ``timestep * Kd``, default) or
+        ``"implicitfast"`` (MuJoCo's implicit damping after the contact solve).
     sole_thickness: Height of the foot collision box above the sole plane [m].
     contact_height: A stored corner within this height of the floor may be in contact [m].
     load_fraction: A foot is loaded when its stored fz exceeds this fraction of the weight [1].
@@ -73,12 +87,26 @@ class SimulationParameters:
     solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
     condim: int = 3
     impratio: float = 10.0
+    noslip_iterations: int = 0
+    integrator: str = "Euler"
     sole_thickness: float = 0.01
     contact_height: float = 1e-3
     load_fraction: float = 1e-3
     cop_min_force_fraction: float = 0.05
     switch_window: float = 0.01
     force_window: float = 0.005
+
+
+INTEGRATORS = ("Euler", "implicitfast")
+
+
+def damping_armature(p: SimulationParameters, biped: Biped) -> float:
+    """Armature of every actuated joint [kg m^2]: ``timestep * Kd`` under ``Euler`` (the PD
+    damping integrated implicitly inside the contact solve, see the module docstring), else 0.
+    """
+    if p.integrator not in INTEGRATORS:
+        raise SimulationError(f"integrator must be one of {INTEGRATORS}, got {p.integrator!r}")
+    return p.timestep * p.kd_per_kg * biped.mass if p.integrator == "Euler" else 0.0
 
 
 # -------------------------------------------------------------------------------------------------
@@ -140,9 +168,10 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
         root,
         "option",
         timestep=xml_float(p.timestep),
-        integrator="implicitfast",
+        integrator=p.integrator,
         cone="elliptic",
         impratio=xml_float(p.impratio),
+        noslip_iterations=str(p.noslip_iterations),
         gravity=_vec([0.0, 0.0, -biped.gravity]),
     )
     vis = ET.SubElement(root, "visual")
@@ -188,6 +217,7 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
                 type="hinge",
                 axis=_vec(_joint_axis(jm)),
                 range=f"{xml_float(biped.limits.lower[k])} {xml_float(biped.limits.upper[k])}",
+                armature=xml_float(damping_armature(p, biped)),
             )
         inertia = model.inertias[jid]
         if jid == 1:  # visual of the base: a sphere at its centre of mass

@@ -12,7 +12,9 @@ effort limit, ``biped.limits.effort``); the NLP itself keeps ``|tau_ff| <= 0.98 
 reference is the stored trajectory interpolated to the timestep (cubic Hermite in position using
 the stored velocities, Hermite in velocity using the stored accelerations when present, linear in
 torque). Gains are per kg of robot mass: ``Kp = 25 N m/rad/kg * m``, ``Kd = 1 N m s/rad/kg * m``
-by default (375 N m/rad and 15 N m s/rad for the 15 kg TULip). The run starts from the stored
+by default (375 N m/rad and 15 N m s/rad for the 15 kg TULip), plus ``h Kd qdd_ref`` under the
+default ``Euler`` integrator, whose joint armature ``h Kd`` carries the implicit damping
+(:mod:`.mjcf`). The run starts from the stored
 initial state (base pose, world-frame base velocities converted to MuJoCo's free-joint
 convention, joint positions and velocities).
 """
@@ -43,7 +45,7 @@ from .criteria import (
     _window_mean,
     infer_contacts,
 )
-from .mjcf import SimModel, SimulationParameters, build_sim_model, set_state
+from .mjcf import SimModel, SimulationParameters, build_sim_model, damping_armature, set_state
 
 REQUIRED_SAMPLES = (
     "t",
@@ -211,6 +213,9 @@ def replay(
     )
     q_ref = _hermite(ts, s["joint_position"], s["joint_velocity"], t_sim)
     tau_ff = _linear(ts, s["joint_torque"], t_sim)
+    armature = damping_armature(p, biped)
+    if armature and "joint_acceleration" in s:  # the integrator's inertia, not the robot's
+        tau_ff = tau_ff + armature * _linear(ts, s["joint_acceleration"], t_sim)
     ctrl = tau_ff + sim.kp * q_ref + sim.kd * qd_ref
     effort = biped.limits.effort
 
