@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import TULIP_URDF, tulip_toml_text
+from conftest import TULIP_TOML, TULIP_URDF, tulip_toml_text
 
 from wpsynth.errors import SpecError
 from wpsynth.model.robot import Biped, Side, load_robot
@@ -151,6 +151,26 @@ def test_mirror_symmetry_of_sole_placements(robot: str, request: pytest.FixtureR
 def test_tulip_mirror_symmetric_nominal(tulip: Biped) -> None:
     err = np.max(np.abs(tulip.mirror_joints(tulip.nominal_joints) - tulip.nominal_joints))
     assert err == 0.0, f"robot='tulip' {err=}"
+
+
+def test_mirror_dynamics_symmetry(tmp_path: Path, tulip: Biped, talos: Biped) -> None:
+    """TULip's dynamics are exactly mirror-symmetric, Talos' are not (its URDF's legs differ),
+    and 1 % more mass on one TULip knee is detected: the mirror image of a motion is then not
+    the robot's own, so the moving family solves both feet.
+    """
+    assert tulip.is_mirror_symmetric, f"{tulip.mirror_dynamics_error=}"
+    assert tulip.mirror_dynamics_error < 1e-10, f"{tulip.mirror_dynamics_error=}"
+    assert not talos.is_mirror_symmetric and talos.mirror_dynamics_error > 0.1
+    urdf = TULIP_URDF.read_text()
+    knee = urdf.index('<link name="left_knee_link">')
+    at = urdf.index('<mass value="0.75"/>', knee)
+    (tmp_path / "tulip.urdf").write_text(
+        urdf[:at] + '<mass value="0.7575"/>' + urdf[at + len('<mass value="0.75"/>') :]
+    )
+    (tmp_path / "robot.toml").write_text(TULIP_TOML.read_text())
+    heavy = load_robot(tmp_path / "robot.toml")
+    assert abs(heavy.mass - tulip.mass - 0.0075) < 1e-12
+    assert not heavy.is_mirror_symmetric, f"{heavy.mirror_dynamics_error=}"
 
 
 # ---------------------------------------------------------------------------------------------

@@ -511,6 +511,40 @@ class Biped:
         q_joints = np.asarray(q_joints)
         return q_joints[..., self.mirror_permutation] * self.mirror_signs
 
+    @cached_property
+    def mirror_dynamics_error(self) -> float:
+        """How far the robot is from mirror symmetry [N m]: the largest difference, over three
+        seeded random joint states (q in the limits, standard normal qd and qdd, base at rest
+        at the origin), between pinocchio's inverse dynamics of the mirrored state and the
+        mirror image of the inverse dynamics (joint torques and the base wrench reflected in the
+        sagittal plane). 3e-14 N m for TULip, 2.2 N m for Talos.
+        """
+        m, d = self.model, self.model.createData()
+        rng = np.random.default_rng(0)
+        reflect = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+        worst = 0.0
+        for _ in range(3):
+            qj = rng.uniform(self.limits.lower, self.limits.upper)
+            vj, aj = rng.normal(size=(2, self.n_joints))
+            tau = []
+            for x in ((qj, vj, aj), tuple(self.mirror_joints(y) for y in (qj, vj, aj))):
+                zero = np.zeros(6)
+                q = self.configuration(x[0])
+                tau.append(pin.rnea(m, d, q, np.r_[zero, x[1]], np.r_[zero, x[2]]).copy())
+            worst = max(
+                worst,
+                float(np.abs(self.mirror_joints(tau[0][6:]) - tau[1][6:]).max()),
+                float(np.abs(reflect * tau[0][:6] - tau[1][:6]).max()),
+            )
+        return worst
+
+    @property
+    def is_mirror_symmetric(self) -> bool:
+        """Whether mirror images of this robot's motions are its own motions, torques
+        included (:attr:`mirror_dynamics_error` within 1e-10 of the weight times 1 m).
+        """
+        return self.mirror_dynamics_error <= 1e-10 * self.mass * self.gravity
+
     def configuration(
         self, q_joints: np.ndarray, base_position=(0.0, 0.0, 0.0), base_quaternion=(0, 0, 0, 1)
     ) -> np.ndarray:
