@@ -104,6 +104,13 @@ def test_cycle_end_is_the_mirror_of_its_start(db, tulip):
 
 
 def test_every_moving_join_is_exact_in_state_split_and_torque(db):
+    assert _exact_joins(db) >= 8
+
+
+def _exact_joins(db) -> int:
+    """Check every moving join of ``db`` (state, split, torques; HDF5 round trip); returns
+    how many joins it checked.
+    """
     b = load_robot_from_hdf5(db.path)
     entries = db.entries()
     by_start: dict[str, list] = {}
@@ -134,7 +141,41 @@ def test_every_moving_join_is_exact_in_state_split_and_torque(db):
             assert np.abs(A["joint_torque"] - B["joint_torque"]).max() < 1e-6, (e.name, nxt.name)
             assert np.abs(A["base_position"] - B["base_position"]).max() < 1e-9
             n += 1
-    assert n >= 8
+    return n
+
+
+def test_asymmetric_robot_solves_both_halves_of_its_gait(tmp_path):
+    """A robot whose dynamics are not mirror-symmetric (TULip with 1 % more mass on its left
+    knee): the right-foot moving entries are solved, not mirrored (a mirror image's torques
+    are another robot's), the right half of the gait joins the cycle at both lift-offs, and
+    every moving join is exact in state, split and torques.
+    """
+    urdf = (PROBLEMS / "tulip" / "tulip.urdf").read_text()
+    knee = urdf.index('<link name="left_knee_link">')
+    at = urdf.index('<mass value="0.75"/>', knee)
+    urdf = urdf[:at] + '<mass value="0.7575"/>' + urdf[at + len('<mass value="0.75"/>') :]
+    (tmp_path / "tulip.urdf").write_text(urdf)
+    shutil.copy(PROBLEMS / "tulip" / "robot.toml", tmp_path / "robot.toml")
+    text = _library_toml().split("[moving.turning]")[0]
+    text = text.replace(f"step_lengths = {list(LENGTHS)}", "step_lengths = [0.2]")
+    (tmp_path / "library.toml").write_text(text)
+    out = tmp_path / "asym.h5"
+    rows = build_library(tmp_path, out, workers=2, log=lambda m: None)
+    bad = [(r.name, r.status) for r in rows if r.status not in ("verified", "stored")]
+    assert not bad, bad
+    with open_database(out) as d:
+        assert not load_robot_from_hdf5(d.path).is_mirror_symmetric
+        names = {e.name for e in d.entries()}
+        for n in ("walk_step_right_L0.200", "walk_zmp_shift_to_right_L0.200",
+                  "walk_start_right_L0.200", "walk_stop_right_L0.200"):  # fmt: skip
+            assert n in names, sorted(names)
+            assert d.primitive(n).mirrored_from is None, n
+        assert _exact_joins(d) >= 6
+        # the periodic walk verifies densely (both halves, joins included)
+        graph = FlagGraph.from_database(d, "moving")
+        gait = build_gait(d, plan_distance(graph, 1.0, 0.2), "asym")
+        rep = verify_gait(gait)
+        assert rep.passed, rep.summary()
 
 
 def test_every_moving_flag_has_a_verified_stop(db):

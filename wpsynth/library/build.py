@@ -396,6 +396,9 @@ def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, A
     if mirror and first["report"] is not None:
         mspec = _mirror_spec(spec)
         rec = _verified(mirror_primitive(first["prim"], syn.biped), first["stats"], syn, mspec)
+        if spec.moving and not syn.biped.is_mirror_symmetric:
+            # its torques and split at a moving join are not the robot's own (synthesis.cycle)
+            rec["joins"] = False
         if not _ok(rec):
             mtext, mpath = mspec.text, str(mspec.path)
             rec = _second_start(rec, mtext, mpath, guess=rec["prim"])
@@ -429,9 +432,53 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
         st = {"found": True, "status": "cached cycle", "wall": 0.0, "solve_time": 0.0,
               "build_time": 0.0, "iterations": int(cycle.stats.get("iterations", -1))}  # fmt: skip
     _, step, shift = split_cycle(syn.biped, canon, cycle)
-    parts = [step, shift]
-    if mirror:
-        parts += [mirror_primitive(p, syn.biped) for p in (step, shift)]
+    out = [_verified(p, st, syn, spec) for p in (step, shift)]
+    if mirror and syn.biped.is_mirror_symmetric:
+        out += [_verified(mirror_primitive(p, syn.biped), st, syn, spec) for p in (step, shift)]
+    elif mirror:
+        out += _right_half_records(canon, cycle, syn, spec)
+    return out
+
+
+def _right_half_records(canon: PrimitiveSpec, cycle, syn, spec) -> list[dict[str, Any]]:
+    """The other foot's half of a gait of a robot that is not mirror-symmetric (in a
+    worker): the right half (:func:`~..synthesis.cycle.right_half`) solved from the mirror
+    image of the cycle (cached like it, never solved again), split into the right-foot moving
+    step and ZMP shift, each verified.
+    """
+    from ..motion.mirror import mirror_primitive
+    from ..synthesis.cycle import (
+        load_cycle,
+        mirror_state,
+        right_half,
+        split_cycle,
+        split_parts,
+        store_cycle,
+    )
+
+    right = right_half(canon)
+    prim = load_cycle(right)
+    if prim is None:
+        guess = mirror_primitive(cycle, syn.biped)
+        rec = _second_start(
+            {"prim": guess, "samples": None, "report": None, "joins": False,
+             "stats": {"found": False, "status": "mirror image", "wall": 0.0,
+                       "iterations": -1, "solve_time": 0.0, "build_time": 0.0}},
+            right.text, str(right.path), guess=guess,
+        )  # fmt: skip
+        if not _ok(rec):
+            rec = _second_start(rec, right.text, str(right.path), task_space=True)
+        if not _ok(rec):
+            return [rec]
+        prim, st = rec["prim"], rec["stats"]
+        store_cycle(right, prim)
+    else:
+        st = {"found": True, "status": "cached cycle", "wall": 0.0, "solve_time": 0.0,
+              "build_time": 0.0, "iterations": int(prim.stats.get("iterations", -1))}  # fmt: skip
+    lift = split_cycle(syn.biped, canon, cycle)[0].liftoff  # the right half ends there
+    parts = split_parts(
+        canon.with_changes(swing=Side.RIGHT), prim, mirror_state(syn.biped, lift), lift
+    )
     return [_verified(p, st, syn, spec) for p in parts]
 
 
@@ -483,18 +530,20 @@ def _cycle_from_neighbours(canon: PrimitiveSpec, syn, first: dict[str, Any]) -> 
     return first
 
 
-def gaits_needed(spec: PrimitiveSpec) -> list[PrimitiveSpec]:
+def gaits_needed(spec: PrimitiveSpec, symmetric: bool = True) -> list[PrimitiveSpec]:
     """The cached solutions whose states ``spec``'s primitive joins (none for a static one):
-    the canonical cycles of its gaits and, for a turned join, the canonical turn closing that
-    defines it.
+    the canonical cycles of its gaits (and, for a robot that is not ``symmetric``, their right
+    cycles) and, for a turned join, the canonical turn closing that defines it.
     """
     from ..motion.flags import MovingFlag
-    from ..synthesis.cycle import canonical_cycle, turn_closing_of
+    from ..synthesis.cycle import canonical_cycle, right_half, turn_closing_of
     from ..synthesis.layouts import primitive_flags
 
     if not spec.moving or spec.kind is PrimitiveKind.CYCLE:
         return []
     out = [canonical_cycle(spec, L) for L in dict.fromkeys((spec.step_length, spec.to_length))]
+    if not symmetric:
+        out += [right_half(c) for c in out]
     flags = primitive_flags(spec)
     if _defines_its_start(spec):
         flags = flags[1:]  # its own start defines its turned join
@@ -692,6 +741,7 @@ def build_library(
     if t_compile:
         log(f"[build] compiled the per-sample functions of {biped.name} in {t_compile:.1f} s")
     pool = _Pool(workers, scheduler)
+    symmetric = biped.is_mirror_symmetric
     t_all = time.perf_counter()
     try:
         # cycles first (the moving primitives join their states), then longest first (start
@@ -709,7 +759,8 @@ def build_library(
         running: dict[Any, PrimitiveSpec] = {}
         k = 0
         while pending or running:
-            for spec in [s for s in pending if all(map(is_cycle_cached, gaits_needed(s)))]:
+            ready = [s for s in pending if all(map(is_cycle_cached, gaits_needed(s, symmetric)))]
+            for spec in ready:
                 pending.remove(spec)
                 fut = pool.submit(synthesise_in_worker, spec.text, str(spec.path),
                                   spec.name in mirrored)  # fmt: skip
@@ -791,16 +842,26 @@ def _restore_cycle(out: Path, biped, spec: PrimitiveSpec) -> None:
     """Put a stored gait's cycle back into the cache when the cache lost it (a resumed build
     on another machine): its moving step and shift, as stored, concatenated.
     """
-    from ..synthesis.cycle import canonical_cycle, cycle_from_parts, load_cycle, store_cycle
+    from ..motion.mirror import mirror_name
+    from ..synthesis.cycle import (
+        canonical_cycle,
+        cycle_from_parts,
+        load_cycle,
+        right_half,
+        store_cycle,
+    )
     from .database import open_database
 
     canon = canonical_cycle(spec, spec.step_length)
-    if load_cycle(canon) is not None:
-        return
-    step_name, shift_name = stored_names(spec)
-    with open_database(out) as db:
-        step, shift = db.primitive(step_name), db.primitive(shift_name)
-    store_cycle(canon, cycle_from_parts(canon, step, shift))
+    halves = [(canon, stored_names(spec))]
+    if not biped.is_mirror_symmetric:  # its right half is stored as the right-foot parts
+        halves.append((right_half(canon), [mirror_name(n) for n in stored_names(spec)]))
+    for cycle, (step_name, shift_name) in halves:
+        if load_cycle(cycle) is not None:
+            continue
+        with open_database(out) as db:
+            step, shift = db.primitive(step_name), db.primitive(shift_name)
+        store_cycle(cycle, cycle_from_parts(cycle, step, shift))
 
 
 def specs_to_mirror(specs: Iterable[PrimitiveSpec]) -> set[str]:

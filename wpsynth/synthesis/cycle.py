@@ -32,6 +32,24 @@ family follows it:
   smaller support polygon, were then infeasible.)
   A mirror-periodic cycle cannot turn (the mirror image of a left turn is a right turn), so a
   turning gait is these pairs, one after another.
+* **Robots that are not mirror-symmetric** (Talos: the mirror image of a state's inverse
+  dynamics is off by up to 2.2 N m, :attr:`~..model.robot.Biped.mirror_dynamics_error`). A
+  mirror image is then a motion of another robot: its joint states are the robot's, its
+  torques and forces are not, so a mirrored part would join the solved one with a torque jump.
+  The other foot's half of the gait is therefore solved too: the *right half*
+  (:func:`right_half`), a moving transition of the right foot from the gait's lift-off join
+  with the left foot in front (the left cycle's end) to the one with the right foot in front
+  (the left cycle's start), pinned at both ends like every transition, so both halves join at
+  lift-off in the same states; its own touch-down state is the right-front ``touchdown`` join
+  (not the mirror of the left one). Its end is pinned rather than periodic: the left cycle's
+  start is the mirror image of its end, whose soles are at rest under the robot's own
+  kinematics, so under the mirrored kinematics the start's soles move by ~1e-8 m/s, and a
+  periodic right cycle's rest rows could not hold at its end (Ipopt stalled at 3e-8 of primal
+  infeasibility; the pinned transition solves in 61 iterations from the mirror image at
+  L = 0.40 m). Every other moving
+  primitive of such a robot is solved for each foot (the library build re-solves the mirror
+  images from their joint trajectories), so the torques and the split at every join are the
+  robot's own dynamics of the join's state.
 * **Cache.** The states of a gait are a function of (robot, cycle spec): the solved, verified
   cycle is stored once, as exact float64, under
   ``$WPSYNTH_CACHE/gaits/<cycle name>-<spec hash>.npz`` (atomic write), and the states are read
@@ -58,7 +76,7 @@ from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind, bezier_en
 from .layouts import moving_flag, primitive_flags
 from .postures import cache_dir
 from .solve import BoundaryState, boundary_rows
-from .spec import PrimitiveSpec
+from .spec import PrimitiveSpec, cycle_text, parse_spec
 
 
 def mirror_state(biped: Biped, s: BoundaryState) -> BoundaryState:
@@ -82,14 +100,25 @@ class GaitStates:
     stance: Side
     liftoff: BoundaryState
     touchdown: BoundaryState
+    other_touchdown: BoundaryState | None = None  #: of the right half (module docstring)
 
     def state(self, biped: Biped, flag: MovingFlag) -> BoundaryState:
-        """The state of ``flag`` (mirrored where its front foot is the other one)."""
+        """The state of ``flag`` (mirrored where its front foot is the other one; the right
+        cycle's touch-down for a robot that is not mirror-symmetric, module docstring).
+        """
         if flag.at is Join.LIFTOFF:
             own = flag.front is self.stance
             return self.liftoff if own else mirror_state(biped, self.liftoff)
-        own = flag.front is self.stance.other
-        return self.touchdown if own else mirror_state(biped, self.touchdown)
+        if flag.front is self.stance.other:
+            return self.touchdown
+        if biped.is_mirror_symmetric:
+            return mirror_state(biped, self.touchdown)
+        if self.other_touchdown is None:
+            raise LookupError(
+                f"{flag}: {biped.name} is not mirror-symmetric and the right cycle that defines "
+                "this touch-down is not solved yet (wpsynth build solves it with the cycle)"
+            )
+        return self.other_touchdown
 
 
 def _cache_file(cycle: PrimitiveSpec) -> Path:
@@ -201,14 +230,47 @@ def store_cycle(cycle: PrimitiveSpec, prim: Primitive) -> None:
 
 
 def gait_states(biped: Biped, cycle: PrimitiveSpec) -> GaitStates | None:
-    """The states of the moving flags of ``cycle``'s gait (None when it is not solved yet)."""
+    """The states of the moving flags of ``cycle``'s gait (None when it is not solved yet);
+    for a robot that is not mirror-symmetric with the right half's touch-down once that is
+    solved.
+    """
     prim = load_cycle(cycle)
-    return None if prim is None else split_cycle(biped, cycle, prim)[0]
+    if prim is None:
+        return None
+    states = split_cycle(biped, cycle, prim)[0]
+    if biped.is_mirror_symmetric:
+        return states
+    other = load_cycle(right_half(cycle))
+    if other is None:
+        return states
+    C, T = other.joints.coefficients, np.diff(other.phase_times)
+    return replace(
+        states, other_touchdown=phase_end_state(C[N_STEP - 1], float(T[N_STEP - 1]), True)
+    )
 
 
 def canonical_cycle(spec: PrimitiveSpec, step_length: float) -> PrimitiveSpec:
     """The cycle that defines the gait of ``step_length`` that ``spec`` joins (left swing)."""
     return spec.with_changes(swing=Side.LEFT).cycle_spec(step_length)
+
+
+def right_half(cycle: PrimitiveSpec) -> PrimitiveSpec:
+    """The right-foot half of ``cycle``'s gait, solved for robots that are not
+    mirror-symmetric (module docstring): the moving transition of the right foot from the
+    gait's lift-off join to itself, ``walk_transition_right_L<L>_to_L<L>``, with the cycle's
+    phases, weights and options.
+    """
+    L = cycle.step_length
+    text = cycle_text(cycle, L)
+    for old, new in (
+        ('kind = "cycle"', 'kind = "transition"\nmoving = true'),
+        ('swing = "left"', 'swing = "right"'),
+        (f"step_length = {L!r}", f"from_step_length = {L!r}\nto_step_length = {L!r}"),
+    ):
+        if old not in text:
+            raise ValueError(f"{cycle.name}: its cycle text lacks {old!r}")
+        text = text.replace(old, new, 1)
+    return parse_spec(text, cycle.path)
 
 
 def turn_closing_of(spec: PrimitiveSpec, flag: MovingFlag) -> PrimitiveSpec:
@@ -282,17 +344,41 @@ def _pin(prim: Primitive, start: BoundaryState, end: BoundaryState) -> None:
     C[-1][d1 - 2 :] = boundary_rows(end, d1, float(T[-1]), at_end=True)
 
 
+N_STEP = 3  #: phases of the step of a cycle (pre-swing, swing, post-swing); then the shift
+
+
+def touchdown_state(prim: Primitive) -> BoundaryState:
+    """The joint state where the step of a cycle (or of a right half) ends: its touch-down."""
+    C, T = prim.joints.coefficients, np.diff(prim.phase_times)
+    return phase_end_state(C[N_STEP - 1], float(T[N_STEP - 1]), at_end=True)
+
+
 def split_cycle(
     biped: Biped, spec: PrimitiveSpec, cycle: Primitive
 ) -> tuple[GaitStates, Primitive, Primitive]:
     """The states of a solved cycle and its two stored parts, the moving step and the moving
     ZMP shift, with boundary rows rewritten from the states (module docstring).
     """
-    n_step = 3
     C, T = cycle.joints.coefficients, np.diff(cycle.phase_times)
     lift = phase_end_state(C[0], float(T[0]), at_end=False)
-    down = phase_end_state(C[n_step - 1], float(T[n_step - 1]), at_end=True)
-    states = GaitStates(spec.stance, lift, down)
+    states = GaitStates(
+        spec.stance, lift, phase_end_state(C[N_STEP - 1], float(T[N_STEP - 1]), True)
+    )
+    step, shift = split_parts(spec, cycle, lift, mirror_state(biped, lift))
+    return states, step, shift
+
+
+def split_parts(
+    spec: PrimitiveSpec, prim: Primitive, lift: BoundaryState, end: BoundaryState
+) -> tuple[Primitive, Primitive]:
+    """The moving step and ZMP shift of ``spec``'s gait (a cycle spec, its swing foot's)
+    cut from ``prim`` (a cycle, or the right half of an asymmetric robot's gait) at its
+    touch-down, their boundary rows rewritten from the lift-off states ``lift`` and ``end`` and
+    the touch-down state read off ``prim``.
+    """
+    n_step = N_STEP
+    down = touchdown_state(prim)
+    cycle = prim
     step_spec = spec.with_changes(kind=PrimitiveKind.STEP)
     shift_spec = spec.with_changes(kind=PrimitiveKind.ZMP_SHIFT)
     step = _part(
@@ -304,8 +390,8 @@ def split_cycle(
         tuple(str(f) for f in primitive_flags(shift_spec)),
     )  # fmt: skip
     _pin(step, lift, down)
-    _pin(shift, down, mirror_state(biped, lift))
-    return states, step, shift
+    _pin(shift, down, end)
+    return step, shift
 
 
 def cycle_from_parts(cycle: PrimitiveSpec, step: Primitive, shift: Primitive) -> Primitive:
@@ -316,7 +402,7 @@ def cycle_from_parts(cycle: PrimitiveSpec, step: Primitive, shift: Primitive) ->
     return replace(
         step,
         name=cycle.name,
-        kind=PrimitiveKind.CYCLE,
+        kind=cycle.kind,
         joints=PiecewiseBezier(
             t, tuple(step.joints.coefficients) + tuple(shift.joints.coefficients)
         ),
