@@ -379,9 +379,20 @@ def walk_row(db, family: str, distance: float, replay_dt: float | None = None) -
     graph = FlagGraph.from_database(db, family)
     if not graph.edges:
         return None
+    from .errors import PlanningError
+
     speeds = gait_speeds(graph)
-    L = max(speeds, key=speeds.get) if speeds else max(graph.lengths())
-    plan = plan_distance(graph, distance, L)
+    # the fastest length the library can walk (start and stop of that length included)
+    order = sorted(speeds, key=speeds.get) if speeds else sorted(graph.lengths())
+    plan = None
+    for L in reversed(order):
+        try:
+            plan = plan_distance(graph, distance, L)
+            break
+        except PlanningError:
+            continue
+    if plan is None:
+        return None
     gait = build_gait(db, plan, f"{family}_walk")
     rep = verify_gait(gait)
     mg = gait.biped.mass * gait.biped.gravity
@@ -408,32 +419,36 @@ def walk_row(db, family: str, distance: float, replay_dt: float | None = None) -
     return row
 
 
-def bench_walks(distance: float = 4.0) -> None:
-    """The static and the moving family side by side: the fastest ``distance`` walk of each."""
+def bench_walks(distance: float = 4.0, robots: tuple[str, ...] = ("tulip", "talos")) -> None:
+    """The static and the moving family side by side: the fastest ``distance`` walk of each,
+    for every robot whose library is in ``database/`` (``make database`` builds TULip's;
+    Talos' is ``wpsynth build problems/talos -o database/talos.h5``).
+    """
     from .library.database import open_database
 
-    db_path = PROBLEMS.parent / "database" / "tulip.h5"
-    if not db_path.exists():
-        print("\nwalks: database/tulip.h5 not built (make database); skipped")
-        return
-    print(f"\nwalks: the fastest {distance:.0f} m walk of each family of database/tulip.h5")
+    print(f"\nwalks: the fastest {distance:.0f} m walk of each family of database/<robot>.h5")
     hdr = (
-        f"  {'family':<8}{'L m':>6}{'prims':>6}{'T s':>7}{'v m/s':>7}{'v_per':>7}{'CoT':>7}"
-        f"{'tau/lim':>8}{'ZMP mm':>8}  verified  replay 0.5 ms / 1 ms"
+        f"  {'robot':<7}{'family':<8}{'L m':>6}{'prims':>6}{'T s':>7}{'v m/s':>7}{'v_per':>7}"
+        f"{'CoT':>7}{'tau/lim':>8}{'ZMP mm':>8}  verified  replay 0.5 ms / 1 ms"
     )
     print(hdr)
-    with open_database(db_path) as db:
-        for family in ("static", "moving"):
-            rows = [walk_row(db, family, distance, dt) for dt in (5e-4, 1e-3)]
-            if rows[0] is None:
-                continue
-            r = rows[0]
-            print(
-                f"  {family:<8}{r['L']:>6.2f}{r['primitives']:>6}{r['duration']:>7.1f}"
-                f"{r['speed']:>7.3f}{r['periodic']:>7.3f}{r['cot']:>7.3f}{r['torque']:>8.2f}"
-                f"{1e3 * r['zmp']:>8.1f}  {str(r['verified']):<9} "
-                f"{rows[0]['replay']} / {rows[1]['replay']}"
-            )
+    for robot in robots:
+        db_path = PROBLEMS.parent / "database" / f"{robot}.h5"
+        if not db_path.exists():
+            print(f"  {robot:<7}database/{robot}.h5 not built; skipped")
+            continue
+        with open_database(db_path) as db:
+            for family in ("static", "moving"):
+                rows = [walk_row(db, family, distance, dt) for dt in (5e-4, 1e-3)]
+                if rows[0] is None:
+                    continue
+                r = rows[0]
+                print(
+                    f"  {robot:<7}{family:<8}{r['L']:>6.2f}{r['primitives']:>6}"
+                    f"{r['duration']:>7.1f}{r['speed']:>7.3f}{r['periodic']:>7.3f}"
+                    f"{r['cot']:>7.3f}{r['torque']:>8.2f}{1e3 * r['zmp']:>8.1f}  "
+                    f"{str(r['verified']):<9} {rows[0]['replay']} / {rows[1]['replay']}"
+                )
 
 
 def main(argv: list[str] | None = None) -> int:
