@@ -415,22 +415,17 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
     mirror images.
     """
     from ..motion.mirror import mirror_primitive
-    from ..synthesis.cycle import canonical_cycle, load_cycle, split_cycle, store_cycle
+    from ..synthesis.cycle import canonical_cycle, split_cycle
 
     canon = canonical_cycle(spec, spec.step_length)
-    cycle = load_cycle(canon)
-    st: dict[str, Any]
-    if cycle is None:
+
+    def solve() -> dict[str, Any]:
         rec = solve_verified(canon.text, str(canon.path))
-        if not _ok(rec):
-            rec = _cycle_from_neighbours(canon, syn, rec)
-        if not _ok(rec):
-            return [rec]
-        cycle, st = rec["prim"], rec["stats"]
-        store_cycle(canon, cycle)
-    else:
-        st = {"found": True, "status": "cached cycle", "wall": 0.0, "solve_time": 0.0,
-              "build_time": 0.0, "iterations": int(cycle.stats.get("iterations", -1))}  # fmt: skip
+        return rec if _ok(rec) else _cycle_from_neighbours(canon, syn, rec)
+
+    cycle, st, failed = _cached_or_solved(canon, solve)
+    if failed is not None:
+        return [failed]
     _, step, shift = split_cycle(syn.biped, canon, cycle)
     out = [_verified(p, st, syn, spec) for p in (step, shift)]
     if mirror and syn.biped.is_mirror_symmetric:
@@ -440,6 +435,31 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
     return out
 
 
+def _cached_or_solved(
+    spec: PrimitiveSpec, solve: Callable[[], dict[str, Any]]
+) -> tuple[Any, dict[str, Any], dict[str, Any] | None]:
+    """A solution that defines moving joins (a cycle, a right half): from the cache, else
+    ``solve()``d and, if it passes, cached (never solved again). Returns ``(primitive, stats,
+    None)``, or ``(None, stats, failed record)``.
+    """
+    from ..synthesis.cycle import load_cycle, store_cycle
+
+    prim = load_cycle(spec)
+    if prim is not None:
+        return prim, _cached_stats(prim, "cached cycle"), None
+    rec = solve()
+    if not _ok(rec):
+        return None, rec["stats"], rec
+    store_cycle(spec, rec["prim"])
+    return rec["prim"], rec["stats"], None
+
+
+def _cached_stats(prim, status: str) -> dict[str, Any]:
+    """The solver statistics of a record taken from the cache (no solve, no time)."""
+    return {"found": True, "status": status, "wall": 0.0, "solve_time": 0.0, "build_time": 0.0,
+            "iterations": int(prim.stats.get("iterations", -1))}  # fmt: skip
+
+
 def _right_half_records(canon: PrimitiveSpec, cycle, syn, spec) -> list[dict[str, Any]]:
     """The other foot's half of a gait of a robot that is not mirror-symmetric (in a
     worker): the right half (:func:`~..synthesis.cycle.right_half`) solved from the mirror
@@ -447,18 +467,11 @@ def _right_half_records(canon: PrimitiveSpec, cycle, syn, spec) -> list[dict[str
     step and ZMP shift, each verified.
     """
     from ..motion.mirror import mirror_primitive
-    from ..synthesis.cycle import (
-        load_cycle,
-        mirror_state,
-        right_half,
-        split_cycle,
-        split_parts,
-        store_cycle,
-    )
+    from ..synthesis.cycle import mirror_state, right_half, split_cycle, split_parts
 
     right = right_half(canon)
-    prim = load_cycle(right)
-    if prim is None:
+
+    def solve() -> dict[str, Any]:
         guess = mirror_primitive(cycle, syn.biped)
         rec = _second_start(
             {"prim": guess, "samples": None, "report": None, "joins": False,
@@ -466,15 +479,11 @@ def _right_half_records(canon: PrimitiveSpec, cycle, syn, spec) -> list[dict[str
                        "iterations": -1, "solve_time": 0.0, "build_time": 0.0}},
             right.text, str(right.path), guess=guess,
         )  # fmt: skip
-        if not _ok(rec):
-            rec = _second_start(rec, right.text, str(right.path), task_space=True)
-        if not _ok(rec):
-            return [rec]
-        prim, st = rec["prim"], rec["stats"]
-        store_cycle(right, prim)
-    else:
-        st = {"found": True, "status": "cached cycle", "wall": 0.0, "solve_time": 0.0,
-              "build_time": 0.0, "iterations": int(prim.stats.get("iterations", -1))}  # fmt: skip
+        return _second_start(rec, right.text, str(right.path), task_space=True)
+
+    prim, st, failed = _cached_or_solved(right, solve)
+    if failed is not None:
+        return [failed]
     lift = split_cycle(syn.biped, canon, cycle)[0].liftoff  # the right half ends there
     parts = split_parts(
         canon.with_changes(swing=Side.RIGHT), prim, mirror_state(syn.biped, lift), lift
@@ -505,8 +514,7 @@ def _turn_closing_record(spec: PrimitiveSpec, syn, text: str, path: str) -> dict
         if _ok(rec):
             store_cycle(canon, rec["prim"])
         return rec
-    st = {"found": True, "status": "cached turn closing", "wall": 0.0, "solve_time": 0.0,
-          "build_time": 0.0, "iterations": int(cached.stats.get("iterations", -1))}  # fmt: skip
+    st = _cached_stats(cached, "cached turn closing")
     return _verified(replace(cached, name=spec.name), st, syn, spec)
 
 
