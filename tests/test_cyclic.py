@@ -146,9 +146,9 @@ def _exact_joins(db) -> int:
 
 def test_asymmetric_robot_solves_both_halves_of_its_gait(tmp_path):
     """A robot whose dynamics are not mirror-symmetric (TULip with 1 % more mass on its left
-    knee): the right-foot moving entries are solved, not mirrored (a mirror image's torques
-    are another robot's), the right half of the gait joins the cycle at both lift-offs, and
-    every moving join is exact in state, split and torques.
+    knee): the right half of the gait is solved, not mirrored (a mirror image's stored forces
+    are another robot's), it joins the cycle at both lift-offs, and every moving join of the
+    library, mirror images that were kept included, is exact in state, split and torques.
     """
     urdf = (PROBLEMS / "tulip" / "tulip.urdf").read_text()
     knee = urdf.index('<link name="left_knee_link">')
@@ -166,10 +166,10 @@ def test_asymmetric_robot_solves_both_halves_of_its_gait(tmp_path):
     with open_database(out) as d:
         assert not load_robot_from_hdf5(d.path).is_mirror_symmetric
         names = {e.name for e in d.entries()}
-        for n in ("walk_step_right_L0.200", "walk_zmp_shift_to_right_L0.200",
-                  "walk_start_right_L0.200", "walk_stop_right_L0.200"):  # fmt: skip
+        for n in ("walk_step_right_L0.200", "walk_zmp_shift_to_right_L0.200"):
             assert n in names, sorted(names)
             assert d.primitive(n).mirrored_from is None, n
+        assert {"walk_start_right_L0.200", "walk_stop_right_L0.200"} <= names
         assert _exact_joins(d) >= 6
         # the periodic walk verifies densely (both halves, joins included)
         graph = FlagGraph.from_database(d, "moving")

@@ -234,7 +234,8 @@ def test_damping_armature_is_in_the_mass_matrix(robot, request):
         for i in range(m.nv):  # column by column: M e_i
             mujoco.mj_mulM(m, d, col, np.ascontiguousarray(np.eye(m.nv)[i]))
             M[:, i] = col
-        arm = dt * 1.0 * biped.mass if integrator == "Euler" else 0.0
+        kd = SimulationParameters().kd_per_kg * biped.mass  # [N m s/rad]
+        arm = dt * kd if integrator == "Euler" else 0.0
         # pinocchio's free-flyer velocity is (v local, w local), MuJoCo's (v world, w local):
         # compare the joint block and the joint-joint coupling only
         err = np.abs(M[6:, 6:] - (M_pin[6:, 6:] + arm * np.eye(biped.n_joints))).max()

@@ -618,6 +618,8 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wpsynth``."""
+    from .replay.mjcf import INTEGRATORS
+
     p = argparse.ArgumentParser(prog="wpsynth", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("robot", help="print a robot summary")
@@ -715,7 +717,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sm.add_argument(
         "--integrator",
-        choices=("Euler", "implicitfast"),
+        choices=INTEGRATORS,
         default="Euler",
         help="Euler: PD damping as joint armature, seen by the contact solver (default); "
         "implicitfast: MuJoCo's implicit damping after the contact solve (soles drift)",

@@ -396,9 +396,6 @@ def synthesise_in_worker(text: str, path: str, mirror: bool) -> list[dict[str, A
     if mirror and first["report"] is not None:
         mspec = _mirror_spec(spec)
         rec = _verified(mirror_primitive(first["prim"], syn.biped), first["stats"], syn, mspec)
-        if spec.moving and not syn.biped.is_mirror_symmetric:
-            # its torques and split at a moving join are not the robot's own (synthesis.cycle)
-            rec["joins"] = False
         if not _ok(rec):
             mtext, mpath = mspec.text, str(mspec.path)
             rec = _second_start(rec, mtext, mpath, guess=rec["prim"])
@@ -423,9 +420,9 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
         rec = solve_verified(canon.text, str(canon.path))
         return rec if _ok(rec) else _cycle_from_neighbours(canon, syn, rec)
 
-    cycle, st, failed = _cached_or_solved(canon, solve)
-    if failed is not None:
-        return [failed]
+    cycle, st, rec = _cached_or_solved(canon, solve, "cached cycle")
+    if cycle is None:
+        return [rec]
     _, step, shift = split_cycle(syn.biped, canon, cycle)
     out = [_verified(p, st, syn, spec) for p in (step, shift)]
     if mirror and syn.biped.is_mirror_symmetric:
@@ -436,28 +433,25 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
 
 
 def _cached_or_solved(
-    spec: PrimitiveSpec, solve: Callable[[], dict[str, Any]]
+    spec: PrimitiveSpec, solve: Callable[[], dict[str, Any]], status: str
 ) -> tuple[Any, dict[str, Any], dict[str, Any] | None]:
-    """A solution that defines moving joins (a cycle, a right half): from the cache, else
-    ``solve()``d and, if it passes, cached (never solved again). Returns ``(primitive, stats,
-    None)``, or ``(None, stats, failed record)``.
+    """A solution that defines moving joins (a cycle, a right half, a turn closing): from the
+    cache, else ``solve()``d (a record) and, if it passes, cached (never solved again).
+    Returns ``(primitive or None if the solve failed, stats, the solve's record or None if
+    cached)``; a cached one's stats say ``status``.
     """
     from ..synthesis.cycle import load_cycle, store_cycle
 
     prim = load_cycle(spec)
     if prim is not None:
-        return prim, _cached_stats(prim, "cached cycle"), None
+        st = {"found": True, "status": status, "wall": 0.0, "solve_time": 0.0,
+              "build_time": 0.0, "iterations": int(prim.stats.get("iterations", -1))}  # fmt: skip
+        return prim, st, None
     rec = solve()
     if not _ok(rec):
         return None, rec["stats"], rec
     store_cycle(spec, rec["prim"])
-    return rec["prim"], rec["stats"], None
-
-
-def _cached_stats(prim, status: str) -> dict[str, Any]:
-    """The solver statistics of a record taken from the cache (no solve, no time)."""
-    return {"found": True, "status": status, "wall": 0.0, "solve_time": 0.0, "build_time": 0.0,
-            "iterations": int(prim.stats.get("iterations", -1))}  # fmt: skip
+    return rec["prim"], rec["stats"], rec
 
 
 def _right_half_records(canon: PrimitiveSpec, cycle, syn, spec) -> list[dict[str, Any]]:
@@ -472,18 +466,13 @@ def _right_half_records(canon: PrimitiveSpec, cycle, syn, spec) -> list[dict[str
     right = right_half(canon)
 
     def solve() -> dict[str, Any]:
-        guess = mirror_primitive(cycle, syn.biped)
-        rec = _second_start(
-            {"prim": guess, "samples": None, "report": None, "joins": False,
-             "stats": {"found": False, "status": "mirror image", "wall": 0.0,
-                       "iterations": -1, "solve_time": 0.0, "build_time": 0.0}},
-            right.text, str(right.path), guess=guess,
-        )  # fmt: skip
-        return _second_start(rec, right.text, str(right.path), task_space=True)
+        text, path = right.text, str(right.path)
+        rec = _solved_and_verified(text, path, guess=mirror_primitive(cycle, syn.biped))
+        return _second_start(rec, text, path, task_space=True)
 
-    prim, st, failed = _cached_or_solved(right, solve)
-    if failed is not None:
-        return [failed]
+    prim, st, rec = _cached_or_solved(right, solve, "cached right half")
+    if prim is None:
+        return [rec]
     lift = split_cycle(syn.biped, canon, cycle)[0].liftoff  # the right half ends there
     parts = split_parts(
         canon.with_changes(swing=Side.RIGHT), prim, mirror_state(syn.biped, lift), lift
@@ -505,16 +494,11 @@ def _turn_closing_record(spec: PrimitiveSpec, syn, text: str, path: str) -> dict
     """
     from dataclasses import replace
 
-    from ..synthesis.cycle import load_cycle, store_cycle
-
     canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
-    cached = load_cycle(canon)
-    if cached is None:
-        rec = solve_verified(text, path)
-        if _ok(rec):
-            store_cycle(canon, rec["prim"])
+    cached, st, rec = _cached_or_solved(canon, lambda: solve_verified(text, path),
+                                        "cached turn closing")  # fmt: skip
+    if rec is not None:  # solved here (passed or not)
         return rec
-    st = _cached_stats(cached, "cached turn closing")
     return _verified(replace(cached, name=spec.name), st, syn, spec)
 
 
@@ -905,20 +889,41 @@ def _mirror_spec(spec: PrimitiveSpec) -> PrimitiveSpec:
 
 def _joins_flags(prim, syn, spec: PrimitiveSpec) -> bool:
     """Whether the primitive starts and ends in its flags' states (to 1e-9 in joint position,
-    velocity and acceleration): the cached postures, or the moving flags' cycle states.
+    velocity and acceleration): the cached postures, or the moving flags' cycle states; at a
+    moving join with its unloaded foot carrying nothing (:func:`_unloaded_at_join`).
     """
     import numpy as np
 
-    from ..motion.flags import parse_flag
+    from ..motion.flags import MovingFlag, parse_flag
 
     if prim.kind is PrimitiveKind.CYCLE:
         return True  # its ends define the flags
     ends = [(0.0, prim.start_flag), (prim.duration, prim.end_flag)]
     if _defines_its_start(spec):
         ends = ends[1:]  # its start defines the turned join
-    for t, flag in ends:
-        state = syn.state(parse_flag(flag), spec)
+    for t, name in ends:
+        flag = parse_flag(name)
+        state = syn.state(flag, spec)
         for r, want in enumerate((state.q_joints, state.v_joints, state.a_joints)):
             if np.abs(prim.joints.evaluate([t], r)[0] - want).max() > STANDARD.flag_state_max:
                 return False
+        if isinstance(flag, MovingFlag) and not _unloaded_at_join(prim, syn.biped, t, flag):
+            return False
     return True
+
+
+def _unloaded_at_join(prim, biped, t: float, flag) -> bool:
+    """Whether the foot that the moving ``flag`` unloads carries no wrench in ``prim`` at ``t``
+    (within the gait's join limit; the root sole's wrench is what the motion needs less the
+    stored forces of the other foot, recomputed with pinocchio). With that foot unloaded the
+    join's state alone fixes the split and the torques, so both sides of the join agree. A
+    mirror image of a robot that is not mirror-symmetric fails here where the stored forces
+    carry the weight (Talos: 8.8 N at the end of a mirrored ZMP shift), and is then solved.
+    """
+    import numpy as np
+
+    from ..motion.primitive import sample_at
+
+    S = sample_at(prim, biped, np.array([t]))
+    wrench = np.asarray(S[f"contact_wrench_{flag.loaded_side.other.value}"])
+    return bool(np.abs(wrench).max() <= STANDARD.join_wrench_max)

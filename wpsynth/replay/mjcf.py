@@ -65,8 +65,6 @@ class SimulationParameters:
     solimp: MuJoCo contact ``solimp`` (d0, d_width [1], width [m], midpoint, power).
     condim: Contact dimensionality (3: normal + tangential friction).
     impratio: Ratio of frictional to normal constraint impedance (elliptic cones) [1].
-    noslip_iterations: MuJoCo's post-solve no-slip passes (0: none; they do not remove the
-        drift that ``implicitfast`` causes, see the module docstring).
     integrator: ``"Euler"`` (the PD damping as joint armature ``timestep * Kd``, default) or
         ``"implicitfast"`` (MuJoCo's implicit damping after the contact solve).
     sole_thickness: Height of the foot collision box above the sole plane [m].
@@ -87,7 +85,6 @@ class SimulationParameters:
     solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
     condim: int = 3
     impratio: float = 10.0
-    noslip_iterations: int = 0
     integrator: str = "Euler"
     sole_thickness: float = 0.01
     contact_height: float = 1e-3
@@ -171,7 +168,6 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
         integrator=p.integrator,
         cone="elliptic",
         impratio=xml_float(p.impratio),
-        noslip_iterations=str(p.noslip_iterations),
         gravity=_vec([0.0, 0.0, -biped.gravity]),
     )
     vis = ET.SubElement(root, "visual")

@@ -45,11 +45,11 @@ family follows it:
   start is the mirror image of its end, whose soles are at rest under the robot's own
   kinematics, so under the mirrored kinematics the start's soles move by ~1e-8 m/s, and a
   periodic right cycle's rest rows could not hold at its end (Ipopt stalled at 3e-8 of primal
-  infeasibility; the pinned transition solves in 61 iterations from the mirror image at
-  L = 0.40 m). Every other moving
-  primitive of such a robot is solved for each foot (the library build re-solves the mirror
-  images from their joint trajectories), so the torques and the split at every join are the
-  robot's own dynamics of the join's state.
+  infeasibility; the pinned transition solves in 61-62 iterations from the mirror image at
+  L = 0.40 m). Every other mirror image of such a robot is kept only where its unloaded foot
+  carries nothing at its moving joins (the library build's join check; its root wrench and
+  torques are recomputed with the robot's own dynamics anyway), else solved from its joint
+  trajectory, so the split and the torques at every join are the robot's own.
 * **Cache.** The states of a gait are a function of (robot, cycle spec): the solved, verified
   cycle is stored once, as exact float64, under
   ``$WPSYNTH_CACHE/gaits/<cycle name>-<spec hash>.npz`` (atomic write), and the states are read
@@ -104,7 +104,7 @@ class GaitStates:
 
     def state(self, biped: Biped, flag: MovingFlag) -> BoundaryState:
         """The state of ``flag`` (mirrored where its front foot is the other one; the right
-        cycle's touch-down for a robot that is not mirror-symmetric, module docstring).
+        half's touch-down for a robot that is not mirror-symmetric, module docstring).
         """
         if flag.at is Join.LIFTOFF:
             own = flag.front is self.stance
@@ -115,7 +115,7 @@ class GaitStates:
             return mirror_state(biped, self.touchdown)
         if self.other_touchdown is None:
             raise LookupError(
-                f"{flag}: {biped.name} is not mirror-symmetric and the right cycle that defines "
+                f"{flag}: {biped.name} is not mirror-symmetric and the right half that defines "
                 "this touch-down is not solved yet (wpsynth build solves it with the cycle)"
             )
         return self.other_touchdown
@@ -243,10 +243,7 @@ def gait_states(biped: Biped, cycle: PrimitiveSpec) -> GaitStates | None:
     other = load_cycle(right_half(cycle))
     if other is None:
         return states
-    C, T = other.joints.coefficients, np.diff(other.phase_times)
-    return replace(
-        states, other_touchdown=phase_end_state(C[N_STEP - 1], float(T[N_STEP - 1]), True)
-    )
+    return replace(states, other_touchdown=touchdown_state(other))
 
 
 def canonical_cycle(spec: PrimitiveSpec, step_length: float) -> PrimitiveSpec:
@@ -295,8 +292,7 @@ def turn_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryS
             f"{spec.name}: the turn closing {closing.name} that defines {flag} is not solved "
             "yet: solve it first (wpsynth build solves it before the primitives that join it)"
         )
-    T = float(prim.phase_times[1] - prim.phase_times[0])
-    state = phase_end_state(prim.joints.coefficients[0], T, at_end=False)
+    state = start_state(prim)
     return state if flag.front is Side.RIGHT else mirror_state(biped, state)
 
 
@@ -347,6 +343,12 @@ def _pin(prim: Primitive, start: BoundaryState, end: BoundaryState) -> None:
 N_STEP = 3  #: phases of the step of a cycle (pre-swing, swing, post-swing); then the shift
 
 
+def start_state(prim: Primitive) -> BoundaryState:
+    """The joint state where ``prim`` starts (read off its first phase's coefficients)."""
+    T = float(prim.phase_times[1] - prim.phase_times[0])
+    return phase_end_state(prim.joints.coefficients[0], T, at_end=False)
+
+
 def touchdown_state(prim: Primitive) -> BoundaryState:
     """The joint state where the step of a cycle (or of a right half) ends: its touch-down."""
     C, T = prim.joints.coefficients, np.diff(prim.phase_times)
@@ -359,11 +361,8 @@ def split_cycle(
     """The states of a solved cycle and its two stored parts, the moving step and the moving
     ZMP shift, with boundary rows rewritten from the states (module docstring).
     """
-    C, T = cycle.joints.coefficients, np.diff(cycle.phase_times)
-    lift = phase_end_state(C[0], float(T[0]), at_end=False)
-    states = GaitStates(
-        spec.stance, lift, phase_end_state(C[N_STEP - 1], float(T[N_STEP - 1]), True)
-    )
+    lift = start_state(cycle)
+    states = GaitStates(spec.stance, lift, touchdown_state(cycle))
     step, shift = split_parts(spec, cycle, lift, mirror_state(biped, lift))
     return states, step, shift
 
@@ -376,17 +375,15 @@ def split_parts(
     touch-down, their boundary rows rewritten from the lift-off states ``lift`` and ``end`` and
     the touch-down state read off ``prim``.
     """
-    n_step = N_STEP
     down = touchdown_state(prim)
-    cycle = prim
     step_spec = spec.with_changes(kind=PrimitiveKind.STEP)
     shift_spec = spec.with_changes(kind=PrimitiveKind.ZMP_SHIFT)
     step = _part(
-        cycle, step_spec.name, PrimitiveKind.STEP, slice(0, n_step),
+        prim, step_spec.name, PrimitiveKind.STEP, slice(0, N_STEP),
         tuple(str(f) for f in primitive_flags(step_spec)),
     )  # fmt: skip
     shift = _part(
-        cycle, shift_spec.name, PrimitiveKind.ZMP_SHIFT, slice(n_step, n_step + 1),
+        prim, shift_spec.name, PrimitiveKind.ZMP_SHIFT, slice(N_STEP, N_STEP + 1),
         tuple(str(f) for f in primitive_flags(shift_spec)),
     )  # fmt: skip
     _pin(step, lift, down)
