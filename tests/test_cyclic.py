@@ -328,3 +328,22 @@ def test_a_cached_turn_closing_is_not_solved_again(moving_db):
     assert rec["stats"]["status"] == "cached turn closing" and rec["report"].passed
     for a, b in zip(rec["prim"].joints.coefficients, cached.joints.coefficients, strict=True):
         assert np.array_equal(a, b)
+
+
+def test_join_check_sees_stored_forces_that_are_not_the_robots(db, tulip):
+    """At the end of a moving ZMP shift the root (rear) sole is unloaded and the front foot's
+    stored forces carry the weight: 1 % less stored force leaves ~1.5 N on the unloaded sole
+    (the sampled split is the feasible one nearest the stored forces), which the build's join
+    check refuses, as it does a mirror image of an asymmetric robot.
+    """
+    from dataclasses import replace
+
+    from wpsynth.library.build import _unloaded_at_join
+
+    shift = db.primitive("walk_zmp_shift_to_left_L0.200")
+    end = parse_flag(shift.end_flag)
+    assert _unloaded_at_join(shift, tulip, shift.duration, end)
+    lighter = replace(
+        shift, other_forces=[None if f is None else 0.99 * f for f in shift.other_forces]
+    )
+    assert not _unloaded_at_join(lighter, tulip, shift.duration, end)

@@ -914,8 +914,9 @@ def _joins_flags(prim, syn, spec: PrimitiveSpec) -> bool:
 
 def _unloaded_at_join(prim, biped, t: float, flag) -> bool:
     """Whether the foot that the moving ``flag`` unloads carries no wrench in ``prim`` at ``t``
-    (within the gait's join limit; the root sole's wrench is what the motion needs less the
-    stored forces of the other foot, recomputed with pinocchio). With that foot unloaded the
+    (within the gait's join limit; as sampled: the root sole carries what the motion needs,
+    recomputed with pinocchio, less the other foot's share, the feasible split nearest its
+    stored forces, :func:`~..motion.primitive.split_ground_wrench`). With that foot unloaded the
     join's state alone fixes the split and the torques, so both sides of the join agree. A
     mirror image of a robot that is not mirror-symmetric fails here where the stored forces
     carry the weight (Talos: 8.8 N at the end of a mirrored ZMP shift), and is then solved.
