@@ -257,17 +257,7 @@ def right_half(cycle: PrimitiveSpec) -> PrimitiveSpec:
     gait's lift-off join to itself, ``walk_transition_right_L<L>_to_L<L>``, with the cycle's
     phases, weights and options.
     """
-    L = cycle.step_length
-    text = cycle_text(cycle, L)
-    for old, new in (
-        ('kind = "cycle"', 'kind = "transition"\nmoving = true'),
-        ('swing = "left"', 'swing = "right"'),
-        (f"step_length = {L!r}", f"from_step_length = {L!r}\nto_step_length = {L!r}"),
-    ):
-        if old not in text:
-            raise ValueError(f"{cycle.name}: its cycle text lacks {old!r}")
-        text = text.replace(old, new, 1)
-    return parse_spec(text, cycle.path)
+    return parse_spec(cycle_text(cycle, cycle.step_length, right_half=True), cycle.path)
 
 
 def turn_closing_of(spec: PrimitiveSpec, flag: MovingFlag) -> PrimitiveSpec:

@@ -527,24 +527,31 @@ def _phase_lines(name: str, ph: PhaseSpec) -> str:
     )
 
 
-def cycle_text(spec: PrimitiveSpec, step_length: float, turn: float | None = None) -> str:
+def cycle_text(
+    spec: PrimitiveSpec, step_length: float, turn: float | None = None, right_half: bool = False
+) -> str:
     """The TOML text of the cycle of ``spec``'s moving gait of ``step_length`` (what its hash,
     and so its cached boundary states, depend on); with ``turn`` [deg] that of the canonical
     closing of a turn while walking that gait, from the front foot turned by it (a left-foot
-    moving transition).
+    moving transition); with ``right_half`` that of the gait's right half (a right-foot moving
+    transition from its lift-off join to itself, :func:`.cycle.right_half`).
     """
     w = spec.weights
-    if turn is None:
+    if turn is None and not right_half:
         head = ["# the cycle of a moving gait (generated)", 'kind = "cycle"']
         length = [f'swing = "{spec.swing.value}"', f"step_length = {step_length!r}"]
     else:
-        head = ["# the closing of a turn while walking (generated)", 'kind = "transition"',
-                "moving = true"]  # fmt: skip
+        what = (
+            "the right half of a moving gait"
+            if right_half
+            else "the closing of a turn while walking"
+        )
+        head = [f"# {what} (generated)", 'kind = "transition"', "moving = true"]
         length = [
-            'swing = "left"',
+            f'swing = "{"right" if right_half else "left"}"',
             f"from_step_length = {step_length!r}",
             f"to_step_length = {step_length!r}",
-            f"from_yaw = {float(turn) + 0.0!r}",
+            *([] if turn is None else [f"from_yaw = {float(turn) + 0.0!r}"]),
         ]
     lines = [
         *head,
