@@ -94,12 +94,19 @@ def measure(model: pin.Model, solver) -> dict:
     energy_segments = [0.0, 0.0]
     energy_mean_v = 0.0
     segment = 0
+    # forward displacement of the midpoint of the soles (as wpsynth's walks count distance):
+    # at the start, at the first touch-down impulse (end of the right half step) and at the end
+    midpoints = [_sole_midpoint_x(model, data, q0, fid)]
+    t_impulse = None
     zmp_sole, zmp_box, cop_box = [], [], []
     fz_ds = {"left": [], "right": []}
     torque_ratio = 0.0
     t = 0.0
     for k, (m, d) in enumerate(zip(problem.runningModels, problem.runningDatas, strict=True)):
         if not hasattr(m, "differential"):  # impulse (touch-down) knot: dt = 0
+            if segment == 0:
+                midpoints.append(_sole_midpoint_x(model, data, xs[k][:nq], fid))
+                t_impulse = t
             segment = 1
             continue
         dt = m.dt
@@ -136,8 +143,18 @@ def measure(model: pin.Model, solver) -> dict:
                 fz_ds[side].append(fz)
         zmp_sole.append(metrics.polygon_margin(metrics.convex_hull_2d(np.vstack(sole_pts)), zmp))
         zmp_box.append(metrics.polygon_margin(metrics.convex_hull_2d(np.vstack(box_pts)), zmp))
+    midpoints.append(_sole_midpoint_x(model, data, xs[-1][:nq], fid))
+    distance = midpoints[-1] - midpoints[0]
     return {
         "duration": t,
+        # the families row of wpsynth's README: distance, speed over the whole walk (it starts
+        # at rest and ends at the left touch-down, not at rest), the speed of its second step
+        # (a full stride L; the closest it has to a periodic part) and E / (m g d)
+        "feet_displacement": distance,
+        "speed": distance / t,
+        "second_step_speed": (midpoints[-1] - midpoints[1]) / (t - t_impulse),
+        "cost_of_transport": sum(energy_segments)
+        / (float(pin.computeTotalMass(model)) * float(np.linalg.norm(model.gravity.linear)) * distance),
         "energy_segments": energy_segments,
         "energy_total": sum(energy_segments),
         "energy_total_mean_v": energy_mean_v,
@@ -148,6 +165,12 @@ def measure(model: pin.Model, solver) -> dict:
         "min_fz_ds_right": metrics.nanmin(fz_ds["right"]),
         "max_torque_ratio": torque_ratio,
     }
+
+
+def _sole_midpoint_x(model: pin.Model, data: pin.Data, q: np.ndarray, fid: dict) -> float:
+    """Forward (x) position of the midpoint of the two sole frames at configuration ``q``."""
+    pin.framesForwardKinematics(model, data, q)
+    return float(np.mean([data.oMf[f].translation[0] for f in fid.values()]))
 
 
 def bench(robot: str, length: float, repeats: int, threads: list[int]) -> dict:

@@ -129,6 +129,31 @@ def table(croc: dict, wp: dict, lengths: list[float], args) -> str:
     return "\n".join(out)
 
 
+def family_rows(croc: dict) -> str:
+    """Crocoddyl's walks in the row format of the README's families table (``make bench``,
+    section ``walks``): gait L, duration, speed, the closest to a periodic speed, cost of
+    transport E / (m g d) with d the forward displacement of the midpoint of the soles, peak
+    torque / limit and the ZMP margin against the 0.2 x 0.1 m soles. Crocoddyl's walk is one
+    right half step and one left step from rest to the left touch-down: wpsynth's dense
+    verifier and MuJoCo replay do not apply to it.
+    """
+    hdr = (
+        f"  {'solver':<34}{'L m':>6}{'T s':>7}{'d m':>7}{'v m/s':>7}{'v_2nd':>7}{'CoT':>7}"
+        f"{'tau/lim':>8}{'ZMP mm':>8}"
+    )
+    out = ["families-table rows (v_2nd: speed of the second step, a full stride L)", hdr]
+    for r in croc["rows"]:
+        if "speed" not in r:
+            continue
+        name = f"crocoddyl {r['robot']} {r['mass']:.1f} kg"
+        out.append(
+            f"  {name:<34}{r['L']:>6.2f}{r['duration']:>7.2f}{r['feet_displacement']:>7.3f}"
+            f"{r['speed']:>7.3f}{r['second_step_speed']:>7.3f}{r['cost_of_transport']:>7.3f}"
+            f"{r['max_torque_ratio']:>8.2f}{_f(r['zmp_margin_sole'], '.1f', 1e3):>8}"
+        )
+    return "\n".join(out)
+
+
 def durations(croc: dict, wp: dict) -> str:
     """How the phases of the two formulations map onto each other."""
     first = {}
@@ -245,6 +270,7 @@ def main(argv: list[str] | None = None) -> int:
         f"wpsynth Talos {wp['robot_mass']:.1f} kg, {wp['n_joints']} joints, {t_wp:.0f} s wall\n"
     )
     print(table(croc, wp, lengths, args))
+    print(family_rows(croc) + "\n")
     print(durations(croc, wp))
     print(notes(croc, wp, args))
     return 0
