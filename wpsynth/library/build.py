@@ -100,12 +100,7 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
                     f"{shift}{step_ph}{weights}"
                 )
     if "transition" in kinds:
-        for a, b in zip(lengths, lengths[1:], strict=False):
-            for L1, L2 in ((a, b), (b, a)):
-                texts.append(
-                    f'kind = "transition"\nswing = "left"\nfrom_step_length = {L1!r}\n'
-                    f"to_step_length = {L2!r}\n{common}{step_ph}{weights}"
-                )
+        texts += _transition_texts(lengths, f"{common}{step_ph}{weights}")
     texts += _moving_texts(path, data.get("moving"), common, weights)
     if "turning" in data:
         zmp_ph = _phase_toml("shift", ph["zmp_shift"]) if "zmp_shift" in ph else ""
@@ -187,6 +182,18 @@ def _number_list(path: Path, fld: str, value: Any, lo: float, hi: float) -> list
 MOVING_PHASES = ("pre_swing", "swing", "post_swing", "shift", "stand_shift")
 
 
+def _transition_texts(lengths: list[float], body: str) -> list[str]:
+    """The left-foot transitions between neighbouring ``lengths``, both ways (``body``: the
+    rest of each specification's text).
+    """
+    return [
+        f'kind = "transition"\nswing = "left"\nfrom_step_length = {L1!r}\n'
+        f"to_step_length = {L2!r}\n{body}"
+        for a, b in zip(lengths, lengths[1:], strict=False)
+        for L1, L2 in ((a, b), (b, a))
+    ]
+
+
 def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str]:
     """The moving family of a ``library.toml`` (its ``[moving]`` table): per step length a
     cycle (stored as its moving step and ZMP shift), a start from ``stand``, a stop from each
@@ -222,12 +229,7 @@ def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str
             texts.append(
                 f'kind = "stop"\njoin = "{join}"\nswing = "left"\nstep_length = {L!r}\n{head}'
             )
-    for a, b in zip(lengths, lengths[1:], strict=False):
-        for L1, L2 in ((a, b), (b, a)):
-            texts.append(
-                f'kind = "transition"\nswing = "left"\nfrom_step_length = {L1!r}\n'
-                f"to_step_length = {L2!r}\n{head}"
-            )
+    texts += _transition_texts(lengths, head)
     texts += _moving_turn_texts(path, table.get("turning"), head, lengths)
     return texts
 
