@@ -145,6 +145,7 @@ def measure(model: pin.Model, solver) -> dict:
         zmp_box.append(metrics.polygon_margin(metrics.convex_hull_2d(np.vstack(box_pts)), zmp))
     midpoints.append(_sole_midpoint_x(model, data, xs[-1][:nq], fid))
     distance = midpoints[-1] - midpoints[0]
+    weight = float(pin.computeTotalMass(model)) * float(np.linalg.norm(model.gravity.linear))
     return {
         "duration": t,
         # the families row of wpsynth's README: distance, speed over the whole walk (it starts
@@ -153,8 +154,7 @@ def measure(model: pin.Model, solver) -> dict:
         "feet_displacement": distance,
         "speed": distance / t,
         "second_step_speed": (midpoints[-1] - midpoints[1]) / (t - t_impulse),
-        "cost_of_transport": sum(energy_segments)
-        / (float(pin.computeTotalMass(model)) * float(np.linalg.norm(model.gravity.linear)) * distance),
+        "cost_of_transport": sum(energy_segments) / (weight * distance),
         "energy_segments": energy_segments,
         "energy_total": sum(energy_segments),
         "energy_total_mean_v": energy_mean_v,
