@@ -578,6 +578,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         kd_per_kg=args.kd_per_kg,
         timestep=args.timestep,
         integrator=args.integrator,
+        stabilise=args.stabilise,
     )
     sim = build_sim_model(biped, params)
     failed = 0
@@ -721,6 +722,13 @@ def build_parser() -> argparse.ArgumentParser:
         default="Euler",
         help="Euler: PD damping as joint armature, seen by the contact solver (default); "
         "implicitfast: MuJoCo's implicit damping after the contact solve (soles drift)",
+    )
+    sm.add_argument(
+        "--stabilise",
+        action="store_true",
+        help="re-anchor the leg references to the world (swing soles follow their stored world "
+        "path, stance legs carry the base to its stored pose from the actual sole); default: "
+        "the open-loop replay",
     )
     sm.set_defaults(func=cmd_simulate)
     return p

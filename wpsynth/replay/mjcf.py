@@ -76,6 +76,10 @@ class SimulationParameters:
         the start of the run) [s].
     force_window: The measured contact wrenches are averaged over this centred window before
         CoPs and force errors are computed [s] (the stored sample step).
+    stabilise: Re-anchor the leg references to the world (:mod:`.stabiliser`: swing soles
+        follow their stored world trajectory, stance legs carry the base to its stored world
+        pose from where the sole is); off by default (the open-loop replay).
+    anchor_ramp: Blend time of the re-anchoring at a change of the stored load [s].
     """
 
     timestep: float = 0.0005
@@ -92,6 +96,8 @@ class SimulationParameters:
     cop_min_force_fraction: float = 0.05
     switch_window: float = 0.01
     force_window: float = 0.005
+    stabilise: bool = False
+    anchor_ramp: float = 0.03
 
 
 INTEGRATORS = ("Euler", "implicitfast")

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from ..errors import SimulationError
 from ..model.robot import Biped
@@ -46,6 +47,7 @@ from .criteria import (
     infer_contacts,
 )
 from .mjcf import SimModel, SimulationParameters, build_sim_model, damping_armature, set_state
+from .stabiliser import FootAnchoring
 
 REQUIRED_SAMPLES = (
     "t",
@@ -220,6 +222,9 @@ def replay(
     effort = biped.limits.effort
 
     contacts = infer_contacts(biped, s, p)
+    anchoring = (
+        FootAnchoring(biped, s, contacts, t_sim, q_ref, ramp=p.anchor_ramp) if p.stabilise else None
+    )
     weight = biped.mass * biped.gravity
     base0 = s["base_position"][0] + (0.0 if base_offset is None else np.asarray(base_offset))
     set_state(
@@ -278,8 +283,20 @@ def replay(
         rec_qpos[k] = d.qpos
         q = d.qpos[sim.qpos_adr].copy()
         qd = d.qvel[sim.dof_adr].copy()
-        d.ctrl[sim.actuator_ids] = ctrl[min(k, K - 1)]
-        cmd = ctrl[k] - sim.kp * q - sim.kd * qd
+        ctrl_k = ctrl[k]
+        if anchoring is not None:  # d.xpos/xmat: the kinematics of the previous step's start
+            bid = sim.base_body_id
+            base_sim = pin.SE3(d.xmat[bid].reshape(3, 3).copy(), d.xpos[bid].copy())
+            soles = tuple(
+                pin.SE3(
+                    d.site_xmat[sim.sole_site_ids[f]].reshape(3, 3).copy(),
+                    d.site_xpos[sim.sole_site_ids[f]].copy(),
+                )
+                for f in FEET
+            )
+            ctrl_k = ctrl_k + sim.kp * anchoring.offset(k, base_sim, soles)
+        d.ctrl[sim.actuator_ids] = ctrl_k
+        cmd = ctrl_k - sim.kp * q - sim.kd * qd
         rec_sat[k] = np.abs(cmd) > effort
         rec_tau[k] = np.clip(cmd, -effort, effort)
         rec_qerr[k] = q_ref[k] - q

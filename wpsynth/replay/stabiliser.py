@@ -1,0 +1,138 @@
+"""Opt-in foot-placement re-anchoring for the physics replay (``wpsynth simulate --stabilise``).
+
+Why. The open-loop PD + feed-forward replay has no notion of where the robot is in the world:
+a foot lands where the joints put it relative to the (slightly wrong) body, and every later
+step is built on that foot. Foot placement is therefore a neutral (integrating) mode of the
+replayed walk, and on Talos' 4 m walk a lateral sway of the body about the stance ankle
+(ankle/hip roll, locked to the gait period, the base leaning outward over the stance foot by
+up to 7 mm at mid stance) tilts and lifts the swing foot, which then lands up to 90 ms late,
+tilted and forward; the landing errors accumulate to ~15 mm (see the brief of the replay
+study in the commit history).
+
+What. The standard remedy of walking controllers (footstep re-targeting in the world / odometry
+frame, e.g. Kajita et al., *Introduction to Humanoid Robotics*, 2014, ch. 4; Englsberger et al.,
+2015, foot placement in the world frame) in joint-reference form. Each leg's reference
+relative pose base -> sole (forward kinematics of ``q_ref``) is replaced by
+
+* swing (stored foot unloaded): ``T_wb_sim^-1 * T_wf_ref``, the sole follows its *stored world*
+  trajectory whatever the base does (lands where and when planned, flat);
+* stance (stored foot loaded): ``T_wb_ref^-1 * T_wf_sim``, the base is carried to its stored
+  world pose from where the sole actually is (re-anchored at touch-down);
+
+blended over ``ramp`` seconds after each change of the stored load so that the reference is
+continuous. The change of relative pose (6-D, sole frame) is mapped to the leg's joints with
+the leg Jacobian at ``q_ref`` (damped least squares). No gain: the correction is kinematic and
+the joint PD gains stay the replay's own. The default replay does not use it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+import pinocchio as pin
+
+from ..model.robot import Biped
+from .criteria import FEET, StoredContacts, _hermite
+
+#: blend time of the swing/stance switch [s]
+DEFAULT_RAMP = 0.03
+_DAMPING = 1e-6  # damped least squares [1] (the legs are far from singular when walking)
+
+
+class FootAnchoring:
+    """Joint-reference offsets that re-anchor the legs to the world, see the module docstring.
+
+    Parameters
+    ----------
+    biped: The robot.
+    samples: Checked samples (``check_samples``).
+    contacts: :func:`~.criteria.infer_contacts` of the samples.
+    t_sim: Simulation times [s] (from 0).
+    q_ref: (K, n) joint references at ``t_sim``.
+    ramp: Blend time of a swing/stance switch [s].
+    """
+
+    def __init__(
+        self,
+        biped: Biped,
+        samples: Mapping[str, np.ndarray],
+        contacts: StoredContacts,
+        t_sim: np.ndarray,
+        q_ref: np.ndarray,
+        ramp: float = DEFAULT_RAMP,
+    ) -> None:
+        self.biped = biped
+        self.model = biped.model
+        self.data = biped.model.createData()
+        ts = samples["t"] - samples["t"][0]
+        self.q_ref = q_ref
+        self.base_p = _hermite(ts, samples["base_position"], samples["base_linear_velocity"], t_sim)
+        Q = samples["base_quaternion"] / np.linalg.norm(samples["base_quaternion"], axis=1)[:, None]
+        self.base_q = np.column_stack([np.interp(t_sim, ts, Q[:, i]) for i in range(4)])
+        self.base_q /= np.linalg.norm(self.base_q, axis=1)[:, None]
+        # stance weight per foot: 1 while the stored foot is loaded, ramped over ``ramp``
+        loaded = contacts.loaded.astype(float)
+        w = np.zeros((len(t_sim), 2))
+        for j in range(2):
+            lo = np.interp(t_sim, ts, loaded[:, j]) > 0.5
+            w[:, j] = _ramped(lo, t_sim, ramp)
+        self.stance = w
+        nq0 = self.model.nq - biped.n_joints  # 7: free flyer
+        nv0 = self.model.nv - biped.n_joints  # 6
+        self.leg_cols: list[np.ndarray] = []
+        self.leg_joints: list[np.ndarray] = []
+        for s in FEET:
+            fid = biped.sole_frame_ids[s]
+            jid = self.model.frames[fid].parentJoint
+            chain = []
+            while jid > 1:
+                chain.append(jid)
+                jid = self.model.parents[jid]
+            vs = sorted(self.model.joints[j].idx_v - nv0 for j in chain)
+            self.leg_cols.append(np.array(vs) + nv0)
+            self.leg_joints.append(np.array(vs))
+        self._nq0 = nq0
+
+    def offset(self, k: int, base_sim: pin.SE3, soles_sim: tuple[pin.SE3, pin.SE3]) -> np.ndarray:
+        """Joint-reference offset [rad] at step ``k`` given the simulated base and sole poses."""
+        m, d = self.model, self.data
+        q = self.biped.configuration(self.q_ref[k], self.base_p[k], self.base_q[k])
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        base_ref = d.oMi[1]
+        dq = np.zeros(self.biped.n_joints)
+        for j, s in enumerate(FEET):
+            fid = self.biped.sole_frame_ids[s]
+            sole_ref = d.oMf[fid]
+            rel_ref = base_ref.actInv(sole_ref)
+            w = self.stance[k, j]
+            # swing target and stance target of the relative pose, blended in the tangent space
+            swing = base_sim.actInv(sole_ref)
+            stance = base_ref.actInv(soles_sim[j])
+            e = (1.0 - w) * pin.log6(rel_ref.actInv(swing)).vector + w * pin.log6(
+                rel_ref.actInv(stance)
+            ).vector
+            J = pin.getFrameJacobian(m, d, fid, pin.ReferenceFrame.LOCAL)[:, self.leg_cols[j]]
+            # J maps leg joint velocities to the sole twist relative to the (fixed) base, in
+            # the sole frame, which is the tangent of ``rel`` at ``rel_ref``
+            A = J.T @ J + _DAMPING * np.eye(J.shape[1])
+            dq[self.leg_joints[j]] = np.linalg.solve(A, J.T @ e)
+        return dq
+
+
+def _ramped(on: np.ndarray, t: np.ndarray, ramp: float) -> np.ndarray:
+    """0/1 signal ``on`` with each switch turned into a linear ramp of ``ramp`` seconds."""
+    out = on.astype(float)
+    if ramp <= 0 or len(t) < 2:
+        return out
+    last_switch, state_before = -math.inf, float(on[0])
+    for k in range(len(t)):
+        if k and on[k] != on[k - 1]:
+            # a new switch starts from the current (possibly still ramping) value
+            state_before = out[k - 1]
+            last_switch = t[k]
+        a = min(1.0, (t[k] - last_switch) / ramp)
+        out[k] = state_before + a * (float(on[k]) - state_before)
+    return out
