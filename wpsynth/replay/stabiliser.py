@@ -6,8 +6,10 @@ step is built on that foot. Foot placement is therefore a neutral (integrating) 
 replayed walk, and on Talos' 4 m walk a lateral sway of the body about the stance ankle
 (ankle/hip roll, locked to the gait period, the base leaning outward over the stance foot by
 up to 7 mm at mid stance) tilts and lifts the swing foot, which then lands up to 90 ms late,
-tilted and forward; the landing errors accumulate to ~15 mm (see the brief of the replay
-study in the commit history).
+tilted and forward; the landing errors accumulate to ~15 mm (open loop at 0.5 ms: sole lift
+5.8 mm, slip 2.7 mm, CoP 11.9 mm outside, final base error 16.5 mm; re-anchored: 1.4 mm,
+0.3 mm, inside, 0.4 mm). Doubling Kd (or Kp) also removes the sway, i.e. the mode is a
+lightly damped one the PD gains alone do not hold down on a 90 kg robot.
 
 What. The standard remedy of walking controllers (footstep re-targeting in the world / odometry
 frame, e.g. Kajita et al., *Introduction to Humanoid Robotics*, 2014, ch. 4; Englsberger et al.,
