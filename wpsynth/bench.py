@@ -367,10 +367,16 @@ def bench_goal(repeats: int = 20) -> None:
         )
 
 
-def walk_row(db, family: str, distance: float, replay_dt: float | None = None) -> dict | None:
+#: the replays of a walk in ``make bench``: (MuJoCo step [s], with the re-anchoring stabiliser)
+WALK_REPLAYS = ((5e-4, False), (1e-3, False), (5e-4, True), (1e-3, True))
+
+
+def walk_row(db, family: str, distance: float, replays=WALK_REPLAYS) -> dict | None:
     """Plan, build and verify the fastest ``distance`` walk of one family of ``db``: its
     average speed (start and stop included), periodic speed, cost of transport per metre, peak
-    torque / limit, smallest ZMP margin and (with ``replay_dt``) the MuJoCo replay's verdict.
+    torque / limit, smallest ZMP margin and the MuJoCo replay's verdict for each (step,
+    stabilised) of ``replays`` (``row["replay"]``, keyed by them; the open-loop replay and the
+    one with :mod:`wpsynth.replay.stabiliser`).
     """
     from .library.graph import FlagGraph, gait_speeds
     from .walk.gait import build_gait, verify_gait
@@ -408,14 +414,16 @@ def walk_row(db, family: str, distance: float, replay_dt: float | None = None) -
         "torque": rep.checks["joint_torque"].worst,
         "zmp": rep.min_zmp_margin,
         "verified": rep.passed,
-        "replay": None,
+        "replay": {},
     }
-    if replay_dt is not None:
-        from .replay.mjcf import SimulationParameters
-        from .replay.replay import replay
+    from .replay.mjcf import SimulationParameters
+    from .replay.replay import replay
 
-        params = SimulationParameters(timestep=replay_dt)
-        row["replay"] = replay(gait.biped, gait.sample(), name=gait.name, params=params).passed
+    samples = gait.sample()
+    for dt, stabilise in replays:
+        params = SimulationParameters(timestep=dt, stabilise=stabilise)
+        run = replay(gait.biped, samples, name=gait.name, params=params)
+        row["replay"][dt, stabilise] = run.passed
     return row
 
 
@@ -429,7 +437,8 @@ def bench_walks(distance: float = 4.0, robots: tuple[str, ...] = ("tulip", "talo
     print(f"\nwalks: the fastest {distance:.0f} m walk of each family of database/<robot>.h5")
     hdr = (
         f"  {'robot':<7}{'family':<8}{'L m':>6}{'prims':>6}{'T s':>7}{'v m/s':>7}{'v_per':>7}"
-        f"{'CoT':>7}{'tau/lim':>8}{'ZMP mm':>8}  verified  replay 0.5 ms / 1 ms"
+        f"{'CoT':>7}{'tau/lim':>8}{'ZMP mm':>8}  verified  replay 0.5 ms / 1 ms: open loop;"
+        " stabilised"
     )
     print(hdr)
     for robot in robots:
@@ -439,15 +448,16 @@ def bench_walks(distance: float = 4.0, robots: tuple[str, ...] = ("tulip", "talo
             continue
         with open_database(db_path) as db:
             for family in ("static", "moving"):
-                rows = [walk_row(db, family, distance, dt) for dt in (5e-4, 1e-3)]
-                if rows[0] is None:
+                r = walk_row(db, family, distance)
+                if r is None:
                     continue
-                r = rows[0]
+                v = r["replay"]
                 print(
                     f"  {robot:<7}{family:<8}{r['L']:>6.2f}{r['primitives']:>6}"
                     f"{r['duration']:>7.1f}{r['speed']:>7.3f}{r['periodic']:>7.3f}"
                     f"{r['cot']:>7.3f}{r['torque']:>8.2f}{1e3 * r['zmp']:>8.1f}  "
-                    f"{str(r['verified']):<9} {rows[0]['replay']} / {rows[1]['replay']}"
+                    f"{str(r['verified']):<9} {v[5e-4, False]} / {v[1e-3, False]}; "
+                    f"{v[5e-4, True]} / {v[1e-3, True]}"
                 )
 
 
