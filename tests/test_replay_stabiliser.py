@@ -12,7 +12,7 @@ from wpsynth.model.robot import Biped
 from wpsynth.replay import SimulationParameters, infer_contacts, replay
 from wpsynth.replay.criteria import FEET
 from wpsynth.replay.replay import check_samples
-from wpsynth.replay.stabiliser import FootAnchoring, _ramped
+from wpsynth.replay.stabiliser import FootAnchoring, load_share
 
 SAMPLE_DT = 0.005
 
@@ -25,7 +25,7 @@ def samples(tulip, tulip_step):
 
 def _anchoring(biped: Biped, s: dict) -> FootAnchoring:
     ts = s["t"] - s["t"][0]
-    return FootAnchoring(biped, s, infer_contacts(biped, s), ts, s["joint_position"], ramp=0.0)
+    return FootAnchoring(biped, s, infer_contacts(biped, s), ts, s["joint_position"])
 
 
 def _poses(biped: Biped, q: np.ndarray) -> tuple[pin.SE3, tuple[pin.SE3, pin.SE3]]:
@@ -34,11 +34,16 @@ def _poses(biped: Biped, q: np.ndarray) -> tuple[pin.SE3, tuple[pin.SE3, pin.SE3
     return d.oMi[1].copy(), tuple(d.oMf[biped.sole_frame_ids[f]].copy() for f in FEET)
 
 
-def test_ramp():
-    t = np.arange(10) * 0.01
-    on = np.array([0, 0, 1, 1, 1, 1, 0, 0, 0, 0], bool)
-    w = _ramped(on, t, 0.03)
-    assert np.allclose(w, [0, 0, 0, 1 / 3, 2 / 3, 1, 1, 2 / 3, 1 / 3, 0]), w
+def test_load_share(tulip, samples):
+    c = infer_contacts(tulip, samples)
+    w = load_share(c)
+    fz = c.normal_force
+    assert np.all((w >= 0) & (w <= 1))
+    both = c.loaded.all(axis=1)
+    assert both.any() and (~both).any()  # the step has double and single support
+    assert np.allclose(w[both], fz[both] / fz[both].sum(axis=1, keepdims=True))
+    one = c.loaded.sum(axis=1) == 1
+    assert np.array_equal(w[one], c.loaded[one].astype(float))  # 1 on the stance foot, 0 swing
 
 
 def test_offset_is_zero_on_the_reference(tulip, samples):
@@ -58,7 +63,8 @@ def test_offset_moves_the_soles_to_their_targets(tulip, samples):
     at its stored world pose seen from the displaced sole (to first order in the error).
     """
     a = _anchoring(tulip, samples)
-    i = len(samples["t"]) // 2
+    single = np.flatnonzero(np.all((a.stance == 0) | (a.stance == 1), axis=1))
+    i = single[len(single) // 2]  # a single-support sample: pure swing and pure stance targets
     qj = samples["joint_position"][i]
     q = tulip.configuration(qj, samples["base_position"][i], samples["base_quaternion"][i])
     base_ref, soles_ref = _poses(tulip, q)
@@ -77,6 +83,55 @@ def test_offset_moves_the_soles_to_their_targets(tulip, samples):
         e = np.abs(pin.log6(want.actInv(rel_new)).vector).max()
         moved = np.abs(pin.log6(base_ref.actInv(soles_ref[j]).actInv(want)).vector).max()
         assert moved > 1e-3 and e < 2e-2 * moved, f"{j=} {e=} {moved=}"
+
+
+def _free_sole_drift(tulip, a: FootAnchoring, i: int, j: int, n: int) -> np.ndarray:
+    """Sole error (6-D, sole frame) of leg ``j`` over ``n`` passes of the loop of a sole the
+    floor does not hold: the base is displaced and stays, the sole goes where forward kinematics
+    of the corrected joints puts it from the actual base, and is fed back as ``soles_sim``."""
+    qj = a.q_ref[i]
+    q = tulip.configuration(qj, a.base_p[i], a.base_q[i])
+    base_ref, soles_ref = _poses(tulip, q)
+    base_sim = base_ref * pin.exp6(np.array([1e-3, -1e-3, 0.5e-3, 0, 0, 2e-3]))
+    soles = list(soles_ref)
+    out = []
+    for _ in range(n):
+        dq = a.offset(i, base_sim, tuple(soles))
+        _, soles_new = _poses(tulip, tulip.configuration(qj + dq, q[:3], q[3:7]))
+        rel = base_ref.actInv(soles_new[j])  # the relative pose the corrected joints give
+        soles[j] = base_sim * rel
+        out.append(pin.log6(soles_ref[j].actInv(soles[j])).vector)
+    return np.array(out)
+
+
+def test_free_sole_does_not_integrate_the_base_error(tulip, samples):
+    """The failure of the binary stance weight (TULip's static walk fell at 56.4 s): a sole
+    the stored contacts call loaded but the floor does not hold (a lightly loaded foot that
+    bounced after the heel strike) had a stance target that followed the sole, so the base error
+    was added to the sole at every pass, without bound. With the load share ``w`` the increments
+    shrink by ``w`` per pass and the sole settles at ``w / (1 - w)`` times the base error seen
+    at the sole (closed form of the linearised loop), checked here by forward kinematics.
+    """
+    a = _anchoring(tulip, samples)
+    w = a.stance
+    light = np.flatnonzero((w.min(axis=1) > 0.05) & (w.min(axis=1) < 0.3))
+    assert len(light), "the step has a double support with a lightly loaded foot"
+    i = light[len(light) // 2]
+    j = int(np.argmin(w[i]))
+    wj = w[i, j]
+    e = _free_sole_drift(tulip, a, i, j, 40)
+    inc = np.linalg.norm(np.diff(e, axis=0), axis=1)
+    assert np.allclose(inc[1:6] / inc[:5], wj, rtol=0.05), (wj, inc[:6])
+    # base error seen at the sole: the first swing-only pass moves the sole by (1 - w) of it
+    beta = e[0] / wj  # first pass from the stored sole: e_1 = w * beta
+    assert np.allclose(e[-1], wj / (1 - wj) * beta, atol=0.05 * np.abs(beta).max() * wj)
+    # the former binary weight on the same foot: the sole drifts by the whole base error per pass
+    a.stance = a.stance.copy()
+    a.stance[i, j] = 1.0
+    e1 = _free_sole_drift(tulip, a, i, j, 10)
+    inc1 = np.linalg.norm(np.diff(e1, axis=0), axis=1)
+    assert np.all(inc1 > 0.95 * np.linalg.norm(e1[0])), inc1  # no decay: a neutral mode
+    assert np.linalg.norm(e1[-1]) > 9 * np.linalg.norm(e1[0])
 
 
 def test_stabilised_replay_passes_and_is_opt_in(tmp_path, tulip, tulip_step, samples, capsys):

@@ -78,8 +78,8 @@ class SimulationParameters:
         CoPs and force errors are computed [s] (the stored sample step).
     stabilise: Re-anchor the leg references to the world (:mod:`.stabiliser`: swing soles
         follow their stored world trajectory, stance legs carry the base to its stored world
-        pose from where the sole is); off by default (the open-loop replay).
-    anchor_ramp: Blend time of the re-anchoring at a change of the stored load [s].
+        pose from where the sole is, weighted by the stored share of the load); off by default
+        (the open-loop replay).
     """
 
     timestep: float = 0.0005
@@ -97,7 +97,6 @@ class SimulationParameters:
     switch_window: float = 0.01
     force_window: float = 0.005
     stabilise: bool = False
-    anchor_ramp: float = 0.03
 
 
 INTEGRATORS = ("Euler", "implicitfast")

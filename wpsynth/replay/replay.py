@@ -222,9 +222,7 @@ def replay(
     effort = biped.limits.effort
 
     contacts = infer_contacts(biped, s, p)
-    anchoring = (
-        FootAnchoring(biped, s, contacts, t_sim, q_ref, ramp=p.anchor_ramp) if p.stabilise else None
-    )
+    anchoring = FootAnchoring(biped, s, contacts, t_sim, q_ref) if p.stabilise else None
     weight = biped.mass * biped.gravity
     base0 = s["base_position"][0] + (0.0 if base_offset is None else np.asarray(base_offset))
     set_state(

@@ -21,15 +21,35 @@ relative pose base -> sole (forward kinematics of ``q_ref``) is replaced by
 * stance (stored foot loaded): ``T_wb_ref^-1 * T_wf_sim``, the base is carried to its stored
   world pose from where the sole actually is (re-anchored at touch-down);
 
-blended over ``ramp`` seconds after each change of the stored load so that the reference is
-continuous. The change of relative pose (6-D, sole frame) is mapped to the leg's joints with
-the leg Jacobian at ``q_ref`` (damped least squares). No gain: the correction is kinematic and
-the joint PD gains stay the replay's own. The default replay does not use it.
+blended in the tangent space with the foot's *stored share of the load*
+``w = fz_foot / (fz_left + fz_right)`` (stored normal forces; 1 in single support, 0 in swing,
+moving with the ZMP in double support). The change of relative pose (6-D, sole frame) is mapped
+to the leg's joints with the leg Jacobian at ``q_ref`` (damped least squares). No gain: the
+correction is kinematic and the joint PD gains stay the replay's own. The default replay does
+not use it.
+
+Why the load share and not the loaded/unloaded switch. The stance target assumes that the floor
+holds the sole where it is. A sole the floor does not hold (in the air, bouncing, or touching
+with a load too small for friction to resist the leg) has ``T_wf_sim = T_wb_sim * FK(q)``: the
+stance target then follows the leg's own motion, the PD stiffness of that leg cancels and the
+base error is integrated into the sole pose at about ``Kp/Kd = 25 /s`` times the base error. A
+binary weight (stance as soon as the stored fz exceeds ``1e-3 m g``, ramped over 30 ms) makes
+that the rule on TULip's static walk: after each heel strike the stored foot carries 0.1-2 % of
+the weight for ~0.3 s while the ZMP waits, the simulated sole bounced (measured fz 0 for
+~250 ms at 0.5 ms steps) and drifted by up to 8 mm and 16 mrad of yaw before it settled; the
+next footprint inherited the drift, the base error it caused drove the next landing, and the
+footprint error grew by ~1.3x per step (left-foot yaw 0.9, 1.5, 2.9, ... 20 mrad) until the
+robot fell at 56.4 s. With the load share an unloaded or lightly loaded sole keeps (1 - w) of
+its full stiffness towards its stored world pose (in the fixed point of the free-sole loop the
+sole error is ``w / (1 - w)`` times the base error instead of unbounded), and a foot anchors
+the body in proportion to the load it actually carries. The weight changes as fast as the
+stored load and no faster (largest change of a share between 5 ms samples: 0.11 on TULip's
+static walk, 0.19 on its moving walk, 0.54 in Talos' ~50 ms double support), so no separate
+blend time is needed.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -38,8 +58,6 @@ import pinocchio as pin
 from ..model.robot import Biped
 from .criteria import FEET, StoredContacts, _hermite
 
-#: blend time of the swing/stance switch [s]
-DEFAULT_RAMP = 0.03
 _DAMPING = 1e-6  # damped least squares [1] (the legs are far from singular when walking)
 
 
@@ -53,7 +71,6 @@ class FootAnchoring:
     contacts: :func:`~.criteria.infer_contacts` of the samples.
     t_sim: Simulation times [s] (from 0).
     q_ref: (K, n) joint references at ``t_sim``.
-    ramp: Blend time of a swing/stance switch [s].
     """
 
     def __init__(
@@ -63,7 +80,6 @@ class FootAnchoring:
         contacts: StoredContacts,
         t_sim: np.ndarray,
         q_ref: np.ndarray,
-        ramp: float = DEFAULT_RAMP,
     ) -> None:
         self.biped = biped
         self.model = biped.model
@@ -74,13 +90,8 @@ class FootAnchoring:
         Q = samples["base_quaternion"] / np.linalg.norm(samples["base_quaternion"], axis=1)[:, None]
         self.base_q = np.column_stack([np.interp(t_sim, ts, Q[:, i]) for i in range(4)])
         self.base_q /= np.linalg.norm(self.base_q, axis=1)[:, None]
-        # stance weight per foot: 1 while the stored foot is loaded, ramped over ``ramp``
-        loaded = contacts.loaded.astype(float)
-        w = np.zeros((len(t_sim), 2))
-        for j in range(2):
-            lo = np.interp(t_sim, ts, loaded[:, j]) > 0.5
-            w[:, j] = _ramped(lo, t_sim, ramp)
-        self.stance = w
+        # stance weight per foot: its stored share of the load (module docstring)
+        self.stance = np.column_stack([np.interp(t_sim, ts, w) for w in load_share(contacts).T])
         nq0 = self.model.nq - biped.n_joints  # 7: free flyer
         nv0 = self.model.nv - biped.n_joints  # 6
         self.leg_cols: list[np.ndarray] = []
@@ -124,17 +135,12 @@ class FootAnchoring:
         return dq
 
 
-def _ramped(on: np.ndarray, t: np.ndarray, ramp: float) -> np.ndarray:
-    """0/1 signal ``on`` with each switch turned into a linear ramp of ``ramp`` seconds."""
-    out = on.astype(float)
-    if ramp <= 0 or len(t) < 2:
-        return out
-    last_switch, state_before = -math.inf, float(on[0])
-    for k in range(len(t)):
-        if k and on[k] != on[k - 1]:
-            # a new switch starts from the current (possibly still ramping) value
-            state_before = out[k - 1]
-            last_switch = t[k]
-        a = min(1.0, (t[k] - last_switch) / ramp)
-        out[k] = state_before + a * (float(on[k]) - state_before)
-    return out
+def load_share(contacts: StoredContacts) -> np.ndarray:
+    """(N, 2) stored share of the normal load per foot, ``fz_j / (fz_left + fz_right)``.
+
+    Feet that are not loaded (stored fz at most ``load_fraction`` of the weight, see
+    :func:`~.criteria.infer_contacts`) count as 0; both are 0 when neither foot is loaded.
+    """
+    fz = np.where(contacts.loaded, np.clip(contacts.normal_force, 0.0, None), 0.0)
+    total = fz.sum(axis=1, keepdims=True)
+    return np.divide(fz, total, out=np.zeros_like(fz), where=total > 0)
