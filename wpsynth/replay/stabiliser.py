@@ -7,8 +7,8 @@ replayed walk, and on Talos' 4 m walk a lateral sway of the body about the stanc
 (ankle/hip roll, locked to the gait period, the base leaning outward over the stance foot by
 up to 7 mm at mid stance) tilts and lifts the swing foot, which then lands up to 90 ms late,
 tilted and forward; the landing errors accumulate to ~15 mm (open loop at 0.5 ms: sole lift
-5.8 mm, slip 2.7 mm, CoP 11.9 mm outside, final base error 16.5 mm; re-anchored: 1.4 mm,
-0.3 mm, inside, 0.4 mm). Doubling Kd (or Kp) also removes the sway, i.e. the mode is a
+5.8 mm, slip 2.7 mm, CoP 11.9 mm outside, final base error 16.5 mm; re-anchored: 1.3 mm,
+0.3 mm, 10.1 mm inside, 0.3 mm). Doubling Kd (or Kp) also removes the sway, i.e. the mode is a
 lightly damped one the PD gains alone do not hold down on a 90 kg robot.
 
 What. The standard remedy of walking controllers (footstep re-targeting in the world / odometry
