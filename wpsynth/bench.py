@@ -59,6 +59,20 @@ def factorisations(syn, spec) -> tuple[int, int]:
     return text.count("Calling MUMPS-2 for numerical factorization"), res.iterations
 
 
+def shipped_spec_files(robot: str) -> list[Path]:
+    """The explicit primitive specifications of ``problems/<robot>/``: its TOML files that name
+    a ``kind`` (not the robot file, the library and family files such as ``moving.toml``, nor
+    obstacle files such as ``box.toml``).
+    """
+    import tomllib
+
+    return [
+        p
+        for p in sorted((PROBLEMS / robot).glob("*.toml"))
+        if "kind" in tomllib.loads(p.read_text())
+    ]
+
+
 def bench_compile(robots: list[str]) -> None:
     """Compile each robot's per-sample functions into an empty cache, then time getting an NLP
     ready (build + Ipopt instance) from the warm cache in a fresh synthesiser.
@@ -76,11 +90,7 @@ def bench_compile(robots: list[str]) -> None:
         os.environ["WPSYNTH_COMPILED_CACHE"] = tmp
         try:
             for robot in robots:
-                specs = [
-                    load_spec(p)
-                    for p in sorted((PROBLEMS / robot).glob("*.toml"))
-                    if p.name not in ("robot.toml", "library.toml")
-                ]
+                specs = [load_spec(p) for p in shipped_spec_files(robot)]
                 biped = load_robot(specs[0].robot_path)
                 kinds = sorted({k for s in specs for k in sample_kinds(s)}, key=str)
                 syn = PrimitiveSynthesizer(biped)
@@ -122,9 +132,7 @@ def bench_kinds(robots: list[str]) -> None:
     per_kind: dict[str, list[int]] = {}
     for robot in robots:
         syn = None
-        for path in sorted((PROBLEMS / robot).glob("*.toml")):
-            if path.name in ("robot.toml", "library.toml"):
-                continue
+        for path in shipped_spec_files(robot):
             spec = load_spec(path)
             syn = syn or PrimitiveSynthesizer(load_robot(spec.robot_path))
             syn.boundary(spec)  # postures solved (and cached) before the timing

@@ -16,9 +16,13 @@ root side and each number ``k`` of other-foot contact points (0: air, 2: an edge
 * ``hess``: ``(z, p, sigma, mu) -> triu(d^2 (sigma l + mu' g) / dz^2)``,
 
 with CasADi's SX algorithmic differentiation (``cse`` on), generates C for them and compiles it
-with ``gcc -O1`` into a shared library. A per-sample Hessian is ~10^5 instructions (Talos),
+with ``gcc -Og`` into a shared library. A per-sample Hessian is ~10^5 instructions (Talos),
 where the expanded whole-NLP Hessian was ~5 * 10^6 in the SX virtual machine; ``-O1`` code is
 ~10x faster than that virtual machine and ~4x faster than ``-O0`` code, at 3x its compile time.
+``-Og`` runs as fast as ``-O1`` on these straight-line functions (Talos: the Hessian 138 / 170
+against 119 / 186 us per call in two runs, the 0.20 m step's function evaluations 0.57-0.60 s
+against 0.56 s) and compiles in 70 % of its time (Talos' Hessian 10 s against 13 s, its
+Jacobian 3.6 s against 5.7 s), which takes Talos' six sets from 67 s to 50 s on 2 cores.
 
 The cache lives in ``<cache_dir()>/compiled/<prefix>-<key>/`` (``$WPSYNTH_COMPILED_CACHE``
 instead of ``<cache_dir()>/compiled`` if set): ``eval.so``, ``jac.so``, ``hess.so`` and
@@ -60,7 +64,7 @@ from ..motion.primitive import pyramid_edges
 CODEGEN_VERSION = 2  # 2: the collision rows ``coll`` (a separating line per sample)
 COP_INSET = 0.004  # [m] root-foot corner forces act this far inside the sole edges
 N_HALFSPACES = 10  # support-polygon rows per sample (unused rows padded with 0 <= 1)
-CC_FLAGS = ("-O1", "-fPIC", "-shared")
+CC_FLAGS = ("-Og", "-fPIC", "-shared")
 KINDS_OF_CONTACT = (0, 2, 4)  # other-foot contact points: air, an edge, flat
 
 
@@ -399,9 +403,10 @@ def compile_cached(
     ``key``; returns the wall time [s] (0 if nothing was missing).
 
     ``functions()`` gives the CasADi functions of an entry by file stem; each becomes
-    ``<stem>.so`` exporting the function under its own name. The C code of every missing
-    entry is generated first, then compiled by ``jobs`` concurrent compiler processes (default:
-    one per core), the largest files first; each folder is installed atomically.
+    ``<stem>.so`` exporting the function under its own name. The C code of each missing entry
+    is generated in turn and handed at once to ``jobs`` concurrent compiler processes (default:
+    one per core), its largest files first, so that generating the next entry overlaps with
+    compiling this one; each folder is installed atomically once everything is compiled.
     """
     if all(_valid_entry(f, k) for f, k, _fac in entries):
         return 0.0
@@ -418,21 +423,24 @@ def _compile_entries(
 ) -> None:
     tmps: list[tuple[Path, list[str]]] = []
     try:
-        for final, _key, factory in todo:
-            final.parent.mkdir(parents=True, exist_ok=True)
-            tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}-", dir=final.parent))
-            names = []
-            for stem, fun in factory().items():
-                gen = ca.CodeGenerator(f"src_{stem}.c", {"with_header": False})
-                gen.add(fun)
-                gen.generate(str(tmp) + os.sep)
-                names.append(stem)
-            tmps.append((tmp, names))
-        tasks = [(tmp, stem) for tmp, names in tmps for stem in names]
-        tasks.sort(key=lambda t: -(t[0] / f"src_{t[1]}.c").stat().st_size)
-        # the compiler runs in subprocesses, so threads suffice
+        # the compiler runs in subprocesses, so threads suffice; each entry's files go to the
+        # compilers as soon as they are generated (largest first), so that generating the next
+        # entry's expressions (~2 s of Python each) overlaps with compiling this one's
         with ThreadPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as ex:
-            for fut in [ex.submit(_gcc, tmp, stem) for tmp, stem in tasks]:
+            futures = []
+            for final, _key, factory in todo:
+                final.parent.mkdir(parents=True, exist_ok=True)
+                tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}-", dir=final.parent))
+                names = []
+                for stem, fun in factory().items():
+                    gen = ca.CodeGenerator(f"src_{stem}.c", {"with_header": False})
+                    gen.add(fun)
+                    gen.generate(str(tmp) + os.sep)
+                    names.append(stem)
+                tmps.append((tmp, names))
+                by_size = sorted(names, key=lambda n: -(tmp / f"src_{n}.c").stat().st_size)
+                futures += [ex.submit(_gcc, tmp, stem) for stem in by_size]
+            for fut in futures:
                 fut.result()
         for (tmp, names), (final, key, _f) in zip(tmps, todo, strict=True):
             _install(tmp, final, key, names)
