@@ -16,7 +16,6 @@ import os
 import re
 import sys
 import time
-import tomllib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +23,7 @@ from typing import Any
 
 from ..check.standard import STANDARD
 from ..errors import DatabaseError, SpecError
-from ..model.fields import number
+from ..model.fields import number, read_toml
 from ..model.robot import Side
 from ..motion.primitive import PrimitiveKind
 from ..synthesis.spec import MAX_TURN, PrimitiveSpec, load_spec, parse_spec
@@ -44,10 +43,7 @@ def _phase_toml(name: str, ph: dict) -> str:
 def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     """The left-foot specifications that a ``library.toml`` describes (rights are mirrored)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise SpecError(path, "<file>", f"cannot read the library file: {exc}") from exc
+    data = read_toml(path, "library file")
     lengths = data.get("step_lengths")
     # a moving family or turning steps alone (moving.toml, turning.toml beside explicit specs)
     only_family = lengths is None and ("moving" in data or "turning" in data)

@@ -5,10 +5,37 @@
 from __future__ import annotations
 
 import math
+import tomllib
 from pathlib import Path
 from typing import Any
 
 from ..errors import SpecError
+
+
+def parse_toml(text: str, path: str | Path) -> dict[str, Any]:
+    """The table of TOML ``text``; ``path`` names it in the error if it is not valid TOML."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(path, "<file>", f"not valid TOML: {exc}") from exc
+
+
+def read_text(path: str | Path, what: str) -> str:
+    """The text of the file ``path``, ``what`` it is in the errors (e.g. "robot file"): one
+    :class:`~..errors.SpecError` if it is missing or unreadable.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise SpecError(path, "<file>", f"{what} not found (cannot read it)")
+    try:
+        return path.read_text()
+    except OSError as exc:
+        raise SpecError(path, "<file>", f"cannot read the {what}: {exc.strerror}") from exc
+
+
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """The table of the TOML file ``path`` (:func:`read_text`, then :func:`parse_toml`)."""
+    return parse_toml(read_text(path, what), path)
 
 
 def _interval(lo: float, hi: float, lo_open: bool) -> str:

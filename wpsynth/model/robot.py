@@ -36,7 +36,6 @@ URDF stored with every result states the frames and limits that were used.
 from __future__ import annotations
 
 import importlib.metadata
-import tomllib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from enum import Enum
@@ -48,7 +47,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import SpecError
-from .fields import number
+from .fields import number, read_toml
 
 ERD_PREFIX = "example-robot-data:"
 
@@ -203,12 +202,7 @@ def _table(path: Path, data: dict, key: str, required: bool = True) -> dict:
 def parse_robot_file(path: str | Path) -> RobotSpec:
     """Read and type-check a robot file (model-independent checks only)."""
     path = Path(path)
-    if not path.is_file():
-        raise SpecError(path, "<file>", "robot file not found")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(path, "<file>", f"not valid TOML: {exc}") from exc
+    data = read_toml(path, "robot file")
     known = {"name", "urdf", "friction", "soles", "foot", "locked", "mirror", "nominal", "limits"}
     for key in data:
         if key not in known:

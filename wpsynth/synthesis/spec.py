@@ -35,13 +35,12 @@ from __future__ import annotations
 
 import hashlib
 import re
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from ..errors import SpecError
-from ..model.fields import integer, number
+from ..model.fields import integer, number, parse_toml, read_text
 from ..model.robot import Side
 from ..motion.flags import Join
 from ..motion.primitive import PrimitiveKind
@@ -297,10 +296,7 @@ class PrimitiveSpec:
 
 def load_spec(path: str | Path) -> PrimitiveSpec:
     """Parse and validate a primitive specification file."""
-    path = Path(path)
-    if not path.is_file():
-        raise SpecError(path, "<file>", "specification file not found")
-    return parse_spec(path.read_text(), path)
+    return parse_spec(read_text(path, "specification file"), Path(path))
 
 
 def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
@@ -308,10 +304,7 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
     relative robot path.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(path, "<file>", f"not valid TOML: {exc}") from exc
+    data = parse_toml(text, path)
     kind = data.get("kind")
     kinds = [k.value for k in PrimitiveKind]
     if kind not in kinds:

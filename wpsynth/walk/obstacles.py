@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import functools
 import math
-import tomllib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import SpecError
-from ..model.fields import number
+from ..model.fields import number, read_toml
 from ..model.support import polygon_distance, polygon_separation
 
 DEFAULT_CLEARANCE = 0.05  # [m]
@@ -293,14 +292,7 @@ def parse_obstacles(data: dict, path: str | Path = "<obstacles>") -> Obstacles:
 
 def load_obstacles(path: str | Path) -> Obstacles:
     """Read an obstacle file (module docstring); errors are one-line :class:`SpecError`."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise SpecError(path, "<file>", f"cannot read the obstacle file: {exc.strerror}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(path, "<file>", f"not valid TOML: {exc}") from exc
-    return parse_obstacles(data, path)
+    return parse_obstacles(read_toml(path, "obstacle file"), path)
 
 
 # -------------------------------------------------------------------------------------------------
