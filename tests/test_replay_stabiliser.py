@@ -153,3 +153,27 @@ def test_stabilised_replay_passes_and_is_opt_in(tmp_path, tulip, tulip_step, sam
     write_primitives(path, tulip, [(prim, samples, _Passed())])
     assert main(["simulate", str(path), "--stabilise"]) == 0
     assert "1 of 1 replays passed" in capsys.readouterr().out
+
+
+def test_base_reference_ignores_the_quaternion_sign(tulip, samples):
+    """``q`` and ``-q`` are one rotation, and a stored walk may switch between them (the goal
+    behind the robot does, at a heading of 180 deg). The re-anchoring's interpolated base
+    orientation must not pass through the zero quaternion there: with the stored signs flipped
+    from the middle on, its rotations equal those of the unflipped samples (rotation matrices
+    compared, so the sign does not matter).
+    """
+    from wpsynth.motion.primitive import quaternion_matrices
+
+    flipped = dict(samples)
+    Q = samples["base_quaternion"].copy()
+    Q[len(Q) // 2 :] *= -1.0
+    flipped["base_quaternion"] = Q
+    ts = samples["t"] - samples["t"][0]
+    t_mid = 0.5 * (ts[1:] + ts[:-1])  # between the samples, where the sign matters
+    q_ref = samples["joint_position"][:-1]
+    a, b = (
+        FootAnchoring(tulip, s, infer_contacts(tulip, s), t_mid, q_ref) for s in (samples, flipped)
+    )
+    R_a, R_b = quaternion_matrices(a.base_q), quaternion_matrices(b.base_q)
+    assert np.abs(R_a - R_b).max() < 1e-12
+    assert np.all(np.sum(b.base_q[1:] * b.base_q[:-1], axis=1) > 0.99)

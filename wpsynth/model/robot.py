@@ -500,6 +500,28 @@ class Biped:
         """Column of joint ``name`` in joint arrays."""
         return self.joint_names.index(name)
 
+    @cached_property
+    def leg_chains(self) -> dict[Side, list[int]]:
+        """Joint ids from the floating base (id 1) down to the sole's parent joint, per leg."""
+        chains: dict[Side, list[int]] = {}
+        for side in Side:
+            jid = self.model.frames[self.sole_frame_ids[side]].parentJoint
+            chain = []
+            while jid > 0:
+                chain.append(int(jid))
+                jid = self.model.parents[jid]
+            chains[side] = chain[::-1]
+        return chains
+
+    @cached_property
+    def leg_joint_columns(self) -> dict[Side, list[int]]:
+        """Columns of the actuated joints of each leg in joint arrays, from hip to ankle."""
+        names = self.model.names
+        return {
+            side: [self.joint_index(names[j]) for j in chain if names[j] in self.joint_names]
+            for side, chain in self.leg_chains.items()
+        }
+
     def mirror_joints(self, q_joints: np.ndarray) -> np.ndarray:
         """Left/right mirror image of joint arrays (last axis = joints)."""
         q_joints = np.asarray(q_joints)

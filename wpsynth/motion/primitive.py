@@ -222,6 +222,21 @@ def rooted_base_states(
     return q, v, a
 
 
+def continuous_quaternions(quat: np.ndarray) -> np.ndarray:
+    """Unit quaternions (N x 4) with signs flipped so that each is in the hemisphere of the one
+    before (``q`` and ``-q`` are the same rotation; pinocchio's conversion from a rotation matrix
+    picks either, e.g. when a walk's heading passes 180 deg), so that interpolating neighbours
+    takes the short way.
+    """
+    quat = np.array(quat, float)
+    if len(quat) < 2:
+        return quat
+    flip = np.sum(quat[1:] * quat[:-1], axis=-1) < 0
+    sign = np.cumprod(np.where(flip, -1.0, 1.0))
+    quat[1:] *= sign[:, None]
+    return quat
+
+
 def quaternion_matrices(quat: np.ndarray) -> np.ndarray:
     """Rotation matrices (N x 3 x 3) of unit quaternions (N x 4, x y z w).
 

@@ -102,32 +102,6 @@ def phase_sample_bounds(t: np.ndarray, phase_times: np.ndarray) -> list[tuple[in
     return [(starts[p], max(starts[p], starts[p + 1])) for p in range(len(phase_times) - 1)]
 
 
-def _leg_chains(biped: Biped) -> dict[Side, list[int]]:
-    """Joint ids from the floating base (id 1) down to the sole's parent joint, per leg."""
-    model = biped.model
-    chains: dict[Side, list[int]] = {}
-    for side in Side:
-        jid = model.frames[biped.sole_frame_ids[side]].parentJoint
-        chain = []
-        while jid > 0:
-            chain.append(int(jid))
-            jid = model.parents[jid]
-        chains[side] = chain[::-1]
-    return chains
-
-
-def _leg_joint_columns(biped: Biped) -> dict[Side, list[int]]:
-    """Columns of the actuated joints of each leg in joint arrays, from hip to ankle."""
-    model = biped.model
-    chains = _leg_chains(biped)
-    return {
-        side: [
-            biped.joint_index(model.names[j]) for j in chain if model.names[j] in biped.joint_names
-        ]
-        for side, chain in chains.items()
-    }
-
-
 def _short_joint_name(name: str, side: Side) -> str:
     for token in (f"{side.value}_", f"_{side.value}"):
         if token in name:
@@ -324,7 +298,7 @@ def plot_joints(prim: Primitive, biped: Biped, samples: dict[str, np.ndarray]) -
             True,
         ),
     )
-    cols = _leg_joint_columns(biped)
+    cols = biped.leg_joint_columns
     groups: list[tuple[str, list[int], Side | None]] = [
         (f"{s.value} leg", cols[s], s) for s in Side
     ]
@@ -386,7 +360,7 @@ def plot_stick(
     model = biped.model
     data = model.createData()
     t = np.asarray(samples["t"], float)
-    chains = _leg_chains(biped)
+    chains = biped.leg_chains
     frames = _stick_frames(len(t), n_frames)
     shades = np.linspace(0.35, 1.0, len(frames)) if len(frames) > 1 else np.array([1.0])
 
@@ -617,7 +591,7 @@ def plot_gait_joints(
     biped: Biped, samples: dict[str, np.ndarray], sequence: dict[str, np.ndarray] | None = None
 ) -> Figure:
     """Joint angles and torques of a walk against time, per leg, joins marked."""
-    cols = _leg_joint_columns(biped)
+    cols = biped.leg_joint_columns
     fig = Figure(figsize=(12, 8), layout="constrained")
     axs = fig.subplots(2, 2, sharex=True, squeeze=False)
     t = samples["t"]

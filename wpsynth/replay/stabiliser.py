@@ -56,6 +56,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.robot import Biped
+from ..motion.primitive import continuous_quaternions
 from .criteria import FEET, StoredContacts, _hermite
 
 _DAMPING = 1e-6  # damped least squares [1] (the legs are far from singular when walking)
@@ -87,26 +88,14 @@ class FootAnchoring:
         ts = samples["t"] - samples["t"][0]
         self.q_ref = q_ref
         self.base_p = _hermite(ts, samples["base_position"], samples["base_linear_velocity"], t_sim)
-        Q = samples["base_quaternion"] / np.linalg.norm(samples["base_quaternion"], axis=1)[:, None]
+        Q = continuous_quaternions(samples["base_quaternion"])  # interpolated the short way
+        Q /= np.linalg.norm(Q, axis=1)[:, None]
         self.base_q = np.column_stack([np.interp(t_sim, ts, Q[:, i]) for i in range(4)])
         self.base_q /= np.linalg.norm(self.base_q, axis=1)[:, None]
         # stance weight per foot: its stored share of the load (module docstring)
         self.stance = np.column_stack([np.interp(t_sim, ts, w) for w in load_share(contacts).T])
-        nq0 = self.model.nq - biped.n_joints  # 7: free flyer
-        nv0 = self.model.nv - biped.n_joints  # 6
-        self.leg_cols: list[np.ndarray] = []
-        self.leg_joints: list[np.ndarray] = []
-        for s in FEET:
-            fid = biped.sole_frame_ids[s]
-            jid = self.model.frames[fid].parentJoint
-            chain = []
-            while jid > 1:
-                chain.append(jid)
-                jid = self.model.parents[jid]
-            vs = sorted(self.model.joints[j].idx_v - nv0 for j in chain)
-            self.leg_cols.append(np.array(vs) + nv0)
-            self.leg_joints.append(np.array(vs))
-        self._nq0 = nq0
+        # each leg's columns in joint arrays; the model's velocity columns are 6 further on
+        self.leg_joints = [np.array(biped.leg_joint_columns[f]) for f in FEET]
 
     def offset(self, k: int, base_sim: pin.SE3, soles_sim: tuple[pin.SE3, pin.SE3]) -> np.ndarray:
         """Joint-reference offset [rad] at step ``k`` given the simulated base and sole poses."""
@@ -127,7 +116,7 @@ class FootAnchoring:
             e = (1.0 - w) * pin.log6(rel_ref.actInv(swing)).vector + w * pin.log6(
                 rel_ref.actInv(stance)
             ).vector
-            J = pin.getFrameJacobian(m, d, fid, pin.ReferenceFrame.LOCAL)[:, self.leg_cols[j]]
+            J = pin.getFrameJacobian(m, d, fid, pin.ReferenceFrame.LOCAL)[:, 6 + self.leg_joints[j]]
             # J maps leg joint velocities to the sole twist relative to the (fixed) base, in
             # the sole frame, which is the tangent of ``rel`` at ``rel_ref``
             A = J.T @ J + _DAMPING * np.eye(J.shape[1])

@@ -38,6 +38,7 @@ import pinocchio as pin
 
 from ..errors import ViewError
 from ..model.robot import Side
+from ..motion.primitive import continuous_quaternions
 from .motion import Motion
 
 ROBOT_NODE = "robot"
@@ -87,11 +88,7 @@ def geometry_placements(
             pos[g, k] = M.translation
             quat[g, k] = pin.Quaternion(M.rotation).coeffs()
     # one hemisphere from keyframe to keyframe, so that slerp takes the short way
-    for g in range(geom.ngeoms):
-        for k in range(1, len(indices)):
-            if quat[g, k] @ quat[g, k - 1] < 0:
-                quat[g, k] *= -1
-    return pos, quat
+    return pos, np.array([continuous_quaternions(q) for q in quat]).reshape(quat.shape)
 
 
 def _fan(polygon_xyz: np.ndarray) -> np.ndarray:
