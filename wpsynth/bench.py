@@ -64,12 +64,10 @@ def shipped_spec_files(robot: str) -> list[Path]:
     a ``kind`` (not the robot file, the library and family files such as ``moving.toml``, nor
     obstacle files such as ``box.toml``).
     """
-    import tomllib
+    from .model.fields import read_toml
 
     return [
-        p
-        for p in sorted((PROBLEMS / robot).glob("*.toml"))
-        if "kind" in tomllib.loads(p.read_text())
+        p for p in sorted((PROBLEMS / robot).glob("*.toml")) if "kind" in read_toml(p, "TOML file")
     ]
 
 

@@ -846,12 +846,13 @@ def _restore_cycle(out: Path, biped, spec: PrimitiveSpec) -> None:
     halves = [(canon, stored_names(spec))]
     if not biped.is_mirror_symmetric:  # its right half is stored as the right-foot parts
         halves.append((right_half(canon), [mirror_name(n) for n in stored_names(spec)]))
-    for cycle, (step_name, shift_name) in halves:
-        if load_cycle(cycle) is not None:
-            continue
-        with open_database(out) as db:
+    missing = [(cycle, names) for cycle, names in halves if load_cycle(cycle) is None]
+    if not missing:
+        return
+    with open_database(out) as db:
+        for cycle, (step_name, shift_name) in missing:
             step, shift = db.primitive(step_name), db.primitive(shift_name)
-        store_cycle(cycle, cycle_from_parts(cycle, step, shift))
+            store_cycle(cycle, cycle_from_parts(cycle, step, shift))
 
 
 def specs_to_mirror(specs: Iterable[PrimitiveSpec]) -> set[str]:
