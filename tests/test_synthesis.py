@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from problems import small_step_spec
+from problems import small_shift_spec, small_step_spec
 from wpsynth.errors import SpecError, SynthesisFailed
 from wpsynth.motion.flags import PostureFlag
 from wpsynth.motion.primitive import rooted_base_state
@@ -193,3 +193,38 @@ def test_guess_from_a_primitive_is_its_joint_trajectory(tulip_synth, tulip_step)
     bad = spec.with_changes(phases={**spec.phases, "swing": PhaseSpec(sw.duration, 7, sw.samples)})
     with pytest.raises(ValueError, match="coefficients"):
         tulip_synth.guess_from(bad, prim)
+
+
+def test_continued_start_meets_the_new_boundary_and_linear_rows(tulip_synth, tulip_step):
+    """A neighbour's optimum continued to another step length (the warm start of
+    ``solve(warm_start=Neighbour(...))``) meets the new spec's boundary bounds and every linear
+    equality row (lifting, continuity) as CasADi's own graph of ``g`` evaluates them; the
+    optimum merely clipped to the new bounds does not."""
+    import casadi as ca
+
+    from wpsynth.synthesis import guess
+    from wpsynth.synthesis.nlp import phase_durations
+    from wpsynth.synthesis.solve import Neighbour, variable_bounds
+
+    _, res = tulip_step
+    near, spec = small_step_spec("tulip"), small_step_spec("tulip", step_length=0.23)
+    nlp = tulip_synth.build(spec)
+    Q0, Q3 = tulip_synth.boundary(spec)
+    lbx, ubx = variable_bounds(nlp, Q0, Q3, phase_durations(spec))
+    x = guess.continued_guess(nlp, spec, res.x, tulip_synth.boundary(near), (Q0, Q3), (lbx, ubx))
+    fixed = lbx == ubx
+    assert np.abs(x[fixed] - lbx[fixed]).max() < 1e-12
+    p, _, _ = tulip_synth.parameters(spec, nlp, tulip_synth.contacts(spec, Q0, Q3))
+    g = ca.Function("g", [nlp.problem["x"], nlp.problem["p"]], [nlp.problem["g"]])
+    eq = np.flatnonzero(nlp.lin_lbg == nlp.lin_ubg)  # lifting, continuity, held contacts
+
+    def violation(z):
+        rows = np.asarray(g(z, p)).ravel()[eq]
+        return np.abs(rows - nlp.lin_lbg[eq]).max()
+
+    assert violation(x) < 1e-9
+    assert violation(np.clip(res.x, lbx, ubx)) > 1e-4
+    prim, warm = tulip_synth.solve(spec, warm_start=Neighbour(near, res))
+    assert warm.found, warm.status
+    with pytest.raises(ValueError, match="another NLP structure"):
+        tulip_synth.solve(small_shift_spec("tulip"), warm_start=Neighbour(near, res))

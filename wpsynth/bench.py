@@ -1,8 +1,9 @@
 """``make bench``: step-synthesis timings on the shipped robots (medians and ratios printed).
 
 For each robot and step length: the median cold solve time, the median warm-started solve time
-(from the optimum of the nearest other length, primal and dual values: the iterations saved
-by warm-starting each primitive from its nearest solved neighbour), iterations, where the time
+(the optimum of the nearest other length continued to this one, :class:`~.synthesis.solve.
+Neighbour`, with its multipliers: the iterations saved by warm-starting each primitive from its
+nearest solved neighbour), iterations, where the time
 goes (compiled / virtual-machine function evaluations, Ipopt's own linear algebra and
 bookkeeping, Python around the call), the dense-grid mechanical energy and minimum ZMP margin.
 Build time (postures, NLP graph, Ipopt instance) is reported separately, once per robot.
@@ -161,6 +162,7 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
     """Time the step of ``robot`` at ``lengths``; returns one row per length."""
     from .check.verify import verify
     from .model.robot import load_robot
+    from .synthesis.solve import Neighbour
     from .synthesis.spec import load_spec
     from .synthesis.synthesizer import PrimitiveSynthesizer
 
@@ -195,9 +197,11 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
             wall = time.perf_counter() - tw
             cold.append((res, wall))
             tw = time.perf_counter()
-            _, resw = syn.solve(spec, warm_start=solved[near])
+            primw, resw = syn.solve(
+                spec, warm_start=Neighbour(spec0.with_changes(step_length=near), solved[near])
+            )
             warm.append((resw, time.perf_counter() - tw))
-        rep = verify(prim, biped, None)
+        rep, repw = verify(prim, biped, None), verify(primw, biped, None)
         med = statistics.median(r.solve_time for r, _ in cold)
         medw = statistics.median(r.solve_time for r, _ in warm)
         res = cold[-1][0]
@@ -219,6 +223,8 @@ def bench_robot(robot: str, lengths: list[float], repeats: int) -> list[dict]:
                 "energy": rep.mechanical_energy,
                 "margin": rep.min_zmp_margin,
                 "verified": rep.passed,
+                "energy_warm": repw.mechanical_energy,
+                "verified_warm": repw.passed,
             }
         )
     return rows
@@ -500,8 +506,8 @@ def main(argv: list[str] | None = None) -> int:
     hdr = (
         f"{'robot':<7}{'L m':>6}{'iter':>6}{'cold s':>8}{'from':>6}{'iter_w':>7}{'saved':>6}"
         f"{'warm s':>8}"
-        f"{'warm/cold':>10}{'fun s':>7}{'ipopt s':>8}{'py s':>6}{'E J':>8}"
-        f"{'ZMP mm':>8}  verified / status"
+        f"{'warm/cold':>10}{'fun s':>7}{'ipopt s':>8}{'py s':>6}{'E J':>8}{'E_w/E':>7}"
+        f"{'ZMP mm':>8}  verified (cold, warm) / status"
     )
     print("\n" + hdr)
     print("-" * len(hdr))
@@ -510,14 +516,16 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['robot']:<7}{r['L']:>6.2f}{r['it']:>6}{r['cold']:>8.2f}{r['from']:>6.2f}{r['it_warm']:>7}"
             f"{r['it'] - r['it_warm']:>6}"
             f"{r['warm']:>8.2f}{r['warm'] / r['cold']:>10.2f}{r['fun']:>7.2f}{r['ipopt']:>8.2f}"
-            f"{r['python']:>6.2f}{r['energy']:>8.2f}{1000 * r['margin']:>8.1f}  "
-            f"{'yes' if r['verified'] else 'NO'} / {r['status']}"
+            f"{r['python']:>6.2f}{r['energy']:>8.2f}{r['energy_warm'] / r['energy']:>7.3f}"
+            f"{1000 * r['margin']:>8.1f}  {'yes' if r['verified'] else 'NO'}, "
+            f"{'yes' if r['verified_warm'] else 'NO'} / {r['status']}"
         )
     print(
         "\ncold/warm: median of",
         args.repeats,
-        "solves; warm: started from the optimum of the length in 'from' (its nearest solved "
-        "neighbour), 'saved' = iterations saved; fun = NLP function and derivative "
+        "solves; warm: the optimum of the length in 'from' (its nearest solved neighbour) "
+        "continued to this length, with its multipliers, 'saved' = iterations saved, E_w/E = "
+        "the warm solve's verified energy over the cold one's; fun = NLP function and derivative "
         "evaluations (compiled per-sample functions mapped by CasADi), ipopt = Ipopt's own work "
         "(MUMPS and bookkeeping), py = Python around the call (guess, parameters; one cold "
         "solve).",

@@ -8,7 +8,7 @@ from .compiled import CompiledRobot
 from .layouts import LAYOUTS, Contact, PhaseLayout, primitive_flags
 from .nlp import OBJECTIVE_TERMS, PrimitiveNLP, build_nlp
 from .postures import Posture, PostureSolver
-from .solve import DEFAULT_IPOPT, SolveResult
+from .solve import DEFAULT_IPOPT, Neighbour, SolveResult
 from .spec import PhaseSpec, PrimitiveSpec, Weights, load_spec, parse_spec
 from .synthesizer import PrimitiveSynthesizer
 
@@ -18,6 +18,7 @@ __all__ = [
     "OBJECTIVE_TERMS",
     "CompiledRobot",
     "Contact",
+    "Neighbour",
     "PhaseLayout",
     "PhaseSpec",
     "Posture",

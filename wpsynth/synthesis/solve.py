@@ -23,6 +23,10 @@ DEFAULT_IPOPT = {
 
 WARM_IPOPT = {
     "warm_start_init_point": "yes",
+    # continued starts (Neighbour; TULip step both ways, stop, start, transition, Talos step):
+    # 1e-3 lands on the cold solve's optimum (energy within 0.3 % on 5 of 6, +2.2 % on the
+    # stop) in 56-126 iterations against 92-239 cold; 1e-5 took fewer (29-98) but found other
+    # optima (-2 % .. +12 %)
     "mu_init": 1e-3,
     "warm_start_bound_push": 1e-6,
     "warm_start_slack_bound_push": 1e-6,
@@ -47,6 +51,20 @@ class SolveResult:
     x: np.ndarray
     extras: dict[str, Any]
     objective_terms: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Neighbour:
+    """A solved primitive's spec and result: the warm start of a solve of the same NLP structure
+    at nearby parameters (another step length, say).
+
+    :meth:`~.synthesizer.PrimitiveSynthesizer.solve` continues it: its optimum displaced by the
+    change of the default guess between the two specs (:func:`.guess.continued_guess`), so that
+    it meets the new boundary states exactly, with its multipliers and a small barrier parameter.
+    """
+
+    spec: PrimitiveSpec
+    result: SolveResult
 
 
 def ipopt_options(spec: PrimitiveSpec, warm: bool) -> dict[str, Any]:

@@ -40,6 +40,7 @@ from .nlp import (
 from .postures import PostureSolver
 from .solve import (
     BoundaryState,
+    Neighbour,
     SolveResult,
     create_solver,
     ipopt_options,
@@ -177,17 +178,27 @@ class PrimitiveSynthesizer:
 
     # -- solve ---------------------------------------------------------------------------------
     def solve(
-        self, spec: PrimitiveSpec, warm_start: np.ndarray | SolveResult | None = None
+        self,
+        spec: PrimitiveSpec,
+        warm_start: np.ndarray | SolveResult | Neighbour | None = None,
     ) -> tuple[Primitive, SolveResult]:
         """Solve ``spec``; returns the primitive (unverified) and the raw result.
 
-        ``warm_start``: a decision vector, or a previous :class:`SolveResult` of the same
-        structure, whose primal and dual values then start Ipopt (``warm_start_init_point``
-        with a small initial barrier parameter, so the solve starts near the old optimum).
+        ``warm_start``: a decision vector (a primal guess); a :class:`~.solve.Neighbour`, a
+        solved spec of the same structure, continued to ``spec``
+        (:func:`.guess.continued_guess`) and started with its multipliers
+        (``warm_start_init_point`` with a small initial barrier parameter); or a previous
+        :class:`SolveResult` of the same structure, whose primal and dual values start Ipopt
+        as they are (clipped to the new bounds).
         """
         Q0, Q3 = self.boundary(spec)
         nlp = self.build(spec)
-        warm = isinstance(warm_start, SolveResult)
+        if isinstance(warm_start, Neighbour) and structure_key(warm_start.spec) != nlp.key:
+            raise ValueError(
+                f"{spec.name}: warm start from {warm_start.spec.name}, another NLP structure "
+                f"({structure_key(warm_start.spec)} vs {nlp.key})"
+            )
+        warm = isinstance(warm_start, (SolveResult, Neighbour))
         solver = self.solver(nlp, ipopt_options(spec, warm))
         contacts = self.contacts(spec, Q0, Q3)
         p, lbg, ubg = self.parameters(spec, nlp, contacts)
@@ -201,7 +212,14 @@ class PrimitiveSynthesizer:
             duals = {"lam_x0": warm_start.extras["lam_x"], "lam_g0": warm_start.extras["lam_g"]}
             x0 = np.clip(warm_start.x, lbx, ubx)
         else:
-            x0 = warm_start if warm_start is not None else self.initial_guess(spec, nlp, Q0, Q3)
+            if isinstance(warm_start, Neighbour):
+                nb = warm_start.result
+                duals = {"lam_x0": nb.extras["lam_x"], "lam_g0": nb.extras["lam_g"]}
+                x0 = guess.continued_guess(
+                    nlp, spec, nb.x, self.boundary(warm_start.spec), (Q0, Q3), (lbx, ubx)
+                )
+            else:
+                x0 = warm_start if warm_start is not None else self.initial_guess(spec, nlp, Q0, Q3)
             # a primal guess: make its lifted torques and power slacks consistent
             x0 = np.clip(
                 guess.complete_guess(nlp, self.compiled, np.clip(x0, lbx, ubx), p), lbx, ubx
