@@ -201,3 +201,33 @@ def test_explicit_specs_win_over_mirror_images():
     assert "step_left_L0.200" in m  # no explicit right step: mirrored
     tulip = folder_specs(PROBLEMS / "tulip")
     assert specs_to_mirror(tulip) == {s.name for s in tulip}
+
+
+def test_continuation_order_chains_each_family_from_its_middle():
+    from wpsynth.library.build import continuation_order, folder_specs
+
+    order = continuation_order(folder_specs(PROBLEMS / "tulip"))
+    # steps 0.10 ... 0.30: 0.20 cold, then outwards one length at a time
+    assert order["step_left_L0.100"] == "step_left_L0.150"
+    assert order["step_left_L0.150"] == "step_left_L0.200"
+    assert order["step_left_L0.300"] == "step_left_L0.250"
+    assert "step_left_L0.200" not in order
+    # transitions up and down are families of their own
+    assert order["transition_left_L0.250_to_L0.300"] == "transition_left_L0.200_to_L0.250"
+    assert order["transition_left_L0.300_to_L0.250"] == "transition_left_L0.250_to_L0.200"
+    # cycles and turn closings define moving joins: never continued; nor lone turning steps
+    assert not [n for n in order if n.startswith("cycle_") or "yaw" in n or "_w0." in n]
+    assert all(order[n].split("_L")[0] == n.split("_L")[0] for n in order)
+
+
+def test_build_with_continuation_stores_verified_continued_entries(tmp_path):
+    folder = _tiny(tmp_path, '["zmp_shift"]')
+    lib = folder / "library.toml"
+    lib.write_text(lib.read_text().replace("step_lengths = [0.2]", "step_lengths = [0.18, 0.2]"))
+    out = tmp_path / "cont.h5"
+    rows = build_library(folder, out, workers=2, continuation=True)
+    assert {r.status for r in rows} == {"verified"}, rows
+    with h5py.File(out) as f:
+        starts = {n: f["primitives"][n].attrs["solver_start"] for n in f["primitives"]}
+    assert starts["zmp_shift_to_left_L0.180"] == "default"
+    assert starts["zmp_shift_to_left_L0.200"] == "continued from zmp_shift_to_left_L0.180"

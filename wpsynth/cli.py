@@ -349,6 +349,7 @@ def cmd_build(args: argparse.Namespace) -> int:
         workers=args.workers,
         scheduler=args.scheduler,
         mirror=not args.no_mirror,
+        continuation=args.continue_,
     )
     print(f"{'primitive':<44}{'status':<22}{'iter':>6}{'time s':>8}{'energy J':>10}{'ZMP mm':>8}")
     for r in rows:
@@ -645,6 +646,13 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     b.add_argument("--scheduler", default=None, help="Dask distributed scheduler address")
     b.add_argument("--no-mirror", action="store_true", help="solve right primitives too")
+    b.add_argument(
+        "--continue",
+        dest="continue_",
+        action="store_true",
+        help="start each step length from its neighbour's optimum, continued (the middle "
+        "length of a family cold): faster, other local optima (README)",
+    )
     b.set_defaults(func=cmd_build)
     c = sub.add_parser("compile", help="compile a robot's per-sample NLP functions (cached)")
     c.add_argument("path", help="robot folder (problems/<robot>) or one specification")

@@ -288,6 +288,8 @@ def _prepare(biped: Biped, prim: Primitive, samples: Mapping, report: Any) -> _P
     )
     if prim.mirrored_from is not None:
         attrs["mirrored_from"] = str(prim.mirrored_from)
+    if stats.get("start"):
+        attrs["solver_start"] = str(stats["start"])
     if stats.get("objective_terms"):
         attrs["objective_terms"] = json.dumps(
             {str(k): float(v) for k, v in stats["objective_terms"].items()}, sort_keys=True
