@@ -42,13 +42,13 @@ def _random_state(biped, seed):
     return qj, rng.standard_normal(biped.n_joints), rng.standard_normal(biped.n_joints)
 
 
-def _toe_kinematics(biped, root=Side.RIGHT):
-    return RootedKinematics(biped, root, np.array([biped.foot.toe, 0.0, 0.0]))
+def _toe_kinematics(biped, stance=Side.RIGHT):
+    return RootedKinematics(biped, stance, np.array([biped.foot.toe, 0.0, 0.0]))
 
 
 def _tip_velocity(kin, qj, vj):
     """World (linear, angular) velocity of the tip from pinocchio FK at the rooted state."""
-    q, v, _ = rooted_base_state(kin.biped, kin.root, qj, vj, np.zeros_like(qj))
+    q, v, _ = rooted_base_state(kin.biped, kin.stance, qj, vj, np.zeros_like(qj))
     pin.forwardKinematics(kin.model, kin.data, q, v)
     return pin.getFrameVelocity(kin.model, kin.data, kin.tip_id, LWA).vector
 
@@ -87,7 +87,7 @@ def test_toe_off_angle_gives_the_clearance(tulip):
     assert abs(0.5 * tulip.foot.length * np.sin(theta) - 0.03) < 1e-12
 
 
-# -- kinematics of the root-fixed tree ------------------------------------------------------------
+# -- kinematics of the tree rooted at the stance sole ---------------------------------------------
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_rooted_state_matches_the_verifiers(tulip, seed):
     kin = _toe_kinematics(tulip)

@@ -33,7 +33,7 @@ REL_TOL = 1e-10
 def _random_inputs(lay: SampleLayout, rng: np.random.Generator, fun: ca.Function) -> list:
     """Random local variables and parameters with a positive vertical ground force."""
     z = rng.uniform(-0.5, 0.5, lay.nz)
-    z[lay.z["lr"]] = rng.uniform(0.01, 0.1, 16)  # root edge weights >= 0: W_z > 0
+    z[lay.z["ls"]] = rng.uniform(0.01, 0.1, 16)  # stance edge weights >= 0: W_z > 0
     z[lay.z["fo"]] = rng.uniform(-20, 20, 3 * lay.k)
     z[lay.z["fo"]][2::3] = rng.uniform(10, 50, lay.k)
     p = rng.uniform(-1, 1, lay.np)
@@ -54,9 +54,9 @@ def test_compiled_functions_equal_the_sx_reference(robot, request):
     """eval, jac and hess of the compiled libraries against CasADi SX on random inputs."""
     synth = request.getfixturevalue(f"{robot}_synth")
     rng = np.random.default_rng(7)
-    for root, k in dict.fromkeys(sample_kinds(small_step_spec(robot))):
-        ref = sample_functions_sx(synth.sym, root, k)
-        got = synth.compiled.functions(root, k)
+    for stance, k in dict.fromkeys(sample_kinds(small_step_spec(robot))):
+        ref = sample_functions_sx(synth.sym, stance, k)
+        got = synth.compiled.functions(stance, k)
         for name in ("eval", "jac", "hess"):
             f_ref, f_got = ref[name], getattr(got, name)
             for _ in range(5):
@@ -64,7 +64,7 @@ def test_compiled_functions_equal_the_sx_reference(robot, request):
                 for a, b in zip(_outputs(f_got, args), _outputs(f_ref, args), strict=True):
                     a, b = ca.DM(a).full(), ca.DM(b).full()
                     err = np.abs(a - b).max() / (1.0 + np.abs(b).max())
-                    assert err < REL_TOL, f"{robot=} {root=} {k=} {name=} {err=}"
+                    assert err < REL_TOL, f"{robot=} {stance=} {k=} {name=} {err=}"
 
 
 def test_assembled_derivatives_equal_automatic_differentiation(tulip_synth):
@@ -80,9 +80,9 @@ def test_assembled_derivatives_equal_automatic_differentiation(tulip_synth):
 
     ref_synth = PrimitiveSynthesizer(tulip_synth.biped, tulip_synth.postures)
 
-    def sx_functions(root, k):
-        f = tulip_synth.compiled.functions(root, k)
-        s = sample_functions_sx(tulip_synth.sym, root, k)
+    def sx_functions(stance, k):
+        f = tulip_synth.compiled.functions(stance, k)
+        s = sample_functions_sx(tulip_synth.sym, stance, k)
         return dataclasses.replace(f, eval=s["eval"], jac=s["jac"], hess=s["hess"])
 
     ref_synth.compiled.functions = sx_functions

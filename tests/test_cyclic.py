@@ -55,7 +55,7 @@ def _library_toml() -> str:
     for name, ph in mv.items():
         lines += [f"[moving.phases.{name}]", *(f"{k} = {v}" for k, v in ph.items())]
     # the soles' rest rows hold to Ipopt's constraint tolerance, and so does the split of the
-    # ground wrench across a join that changes the root: 3e-6 N at the default 1e-7, below
+    # ground wrench across a join that changes the stance foot: 3e-6 N at the default 1e-7, below
     # 1e-9 N at 1e-9 (the shipped library keeps the default, see the README)
     ipopt = data["moving"].get("ipopt", {}) | {"constr_viol_tol": 1e-9}
     lines += ["[moving.ipopt]", *(f"{k} = {v!r}" for k, v in ipopt.items())]
@@ -130,8 +130,8 @@ def _exact_joins(db) -> int:
             p = db.primitive(nxt.name)
             assert np.abs(end - _state(p, 0.0)).max() < 1e-9, (e.name, nxt.name)
             # the split between the feet and the torques on both sides of the join, in the
-            # world frame of a two-primitive gait (the later primitive may root at the other
-            # foot): each side evaluated in its own primitive
+            # world frame of a two-primitive gait (the later primitive may be rooted at the
+            # other foot): each side evaluated in its own primitive
             g = Gait("join", b, [a, p])
             A = to_world(sample_at(a, b, np.array([a.duration])), g.segments[0].placement)
             B = to_world(sample_at(p, b, np.array([0.0])), g.segments[1].placement)
@@ -331,7 +331,7 @@ def test_a_cached_turn_closing_is_not_solved_again(moving_db):
 
 
 def test_join_check_sees_stored_forces_that_are_not_the_robots(db, tulip):
-    """At the end of a moving ZMP shift the root (rear) sole is unloaded and the front foot's
+    """At the end of a moving ZMP shift the stance (rear) sole is unloaded and the front foot's
     stored forces carry the weight: 1 % less stored force leaves ~1.5 N on the unloaded sole
     (the sampled split is the feasible one nearest the stored forces), which the build's join
     check refuses, as it does a mirror image of an asymmetric robot.

@@ -443,12 +443,12 @@ def test_rooted_state_helpers_match_pinocchio(dsym: SymbolicBiped) -> None:
     robot = b.name
     data = model.createData()
     n = b.n_joints
-    root = Side.LEFT
+    stance = Side.LEFT
     qj, vj, aj = ca.SX.sym("qj", n), ca.SX.sym("vj", n), ca.SX.sym("aj", n)
     wl, wr = ca.SX.sym("wl", 6), ca.SX.sym("wr", 6)
-    st = dsym.rooted_state(root, qj, vj, aj)
-    other_fid = b.sole_frame_ids[root.other]
-    point = _points(b, root.other)["toe_corner"]
+    st = dsym.rooted_state(stance, qj, vj, aj)
+    other_fid = b.sole_frame_ids[stance.other]
+    point = _points(b, stance.other)["toe_corner"]
     pos, vel, acc, R_o = dsym.frame_kinematics(st, other_fid, point)
     com, h, dh = dsym.com_and_momentum_rate(st)
     base_res, tau_j = dsym.rooted_inverse_dynamics(st, qj, {Side.LEFT: wl, Side.RIGHT: wr})
@@ -490,8 +490,8 @@ def test_rooted_state_helpers_match_pinocchio(dsym: SymbolicBiped) -> None:
         q, v, a = _full_state(R_b, p_b, v_b, a_b, qjv, vjv, ajv)
         pin.forwardKinematics(model, data, q, v, a)
         pin.updateFramePlacements(model, data)
-        M_root = data.oMf[b.sole_frame_ids[root]]
-        upd("root sole at origin", _err(M_root.homogeneous, np.eye(4)))
+        M_stance = data.oMf[b.sole_frame_ids[stance]]
+        upd("stance sole at origin", _err(M_stance.homogeneous, np.eye(4)))
         jid = fr.parentJoint
         upd("point position", _err(pos_v.ravel(), (data.oMi[jid] * placement).translation))
         upd(

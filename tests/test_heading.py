@@ -211,7 +211,7 @@ def test_turned_walk_verifies_alike(walks, key):
 
 def test_join_check_does_not_depend_on_where_the_walk_is(walks, walk_db):
     """Far from the origin the contact moments about it are large; the joins compare each side
-    in the later primitive's root frame, so the jump is the same as near the origin.
+    in the later primitive's stance sole frame, so the jump is the same as near the origin.
     """
     plan, w = walks
     with open_database(walk_db) as db:
@@ -223,7 +223,7 @@ def test_join_check_does_not_depend_on_where_the_walk_is(walks, walk_db):
 
 
 def test_broken_turned_placement_is_caught(walks):
-    """A segment turned by 0.5 deg about its root sole: the feet slip and the joins do not meet."""
+    """A segment turned by 0.5 deg about its stance sole: the feet slip, the joins do not meet."""
     from dataclasses import replace
 
     _, w = walks

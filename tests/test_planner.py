@@ -10,6 +10,7 @@ feet planted) and against deliberately broken placements.
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import replace
 
 import h5py
@@ -23,7 +24,7 @@ from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph, flags_only_library
 from wpsynth.model.robot import Side, load_robot_from_hdf5
 from wpsynth.motion.flags import PostureFlag
-from wpsynth.walk.gait import build_gait, load_gait, read_gait, verify_gait
+from wpsynth.walk.gait import build_gait, load_gait, read_gait, verify_gait, write_gait
 from wpsynth.walk.planner import plan_distance, plan_step_lengths
 
 W = 0.16
@@ -230,6 +231,35 @@ def test_broken_placement_is_caught(walk):
     assert not rep.passed
     failed = {c.name for c in rep.checks.values() if not c.passed}
     assert "contact_slip_xy" in failed and "join_base_position" in failed
+
+
+@walk_group
+def test_gait_file_stance_poses_and_old_names(walk, walk_db, tmp_path):
+    """Each segment's stance-sole world pose is written as ``stance_position`` /
+    ``stance_quaternion``; a file with the older names ``root_position`` / ``root_quaternion``
+    is still read (under the new names) and rebuilds the same gait.
+    """
+    plan, gait, S = walk
+    out = tmp_path / "gait.h5"
+    write_gait(out, gait, walk_db, S, verify_gait(gait, S, dt=5e-3))
+    with h5py.File(out) as f:
+        names = set(f["gaits/walk/sequence"])
+    assert {"stance_position", "stance_quaternion"} <= names
+    assert not {"root_position", "root_quaternion"} & names
+    old = tmp_path / "old.h5"
+    shutil.copy(out, old)
+    with h5py.File(old, "a") as f:
+        seq = f["gaits/walk/sequence"]
+        seq.move("stance_position", "root_position")
+        seq.move("stance_quaternion", "root_quaternion")
+    gf = read_gait(old, samples=False)
+    assert {"stance_position", "stance_quaternion"} <= set(gf.sequence)
+    assert not {"root_position", "root_quaternion"} & set(gf.sequence)
+    a, b = load_gait(out), load_gait(old)
+    assert len(a.segments) == len(b.segments) == len(gait.segments)
+    for sa, sb, sg in zip(a.segments, b.segments, gait.segments, strict=True):
+        assert np.array_equal(sa.placement.homogeneous, sb.placement.homogeneous)
+        assert np.abs(sa.placement.homogeneous - sg.placement.homogeneous).max() < 1e-12
 
 
 @walk_group

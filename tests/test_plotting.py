@@ -59,15 +59,15 @@ def test_support_polygons(tulip, step):
     prim, _ = step
     polys = support_polygons(prim, tulip)
     assert len(polys) == len(prim.contacts)
-    root = tulip.foot.vertices(prim.stance)
+    stance_pts = tulip.foot.vertices(prim.stance)
     for c, poly in zip(prim.contacts, polys, strict=True):
-        pts = np.vstack([root, c.other_points[:, :2]]) if len(c.other_points) else root
+        pts = np.vstack([stance_pts, c.other_points[:, :2]]) if len(c.other_points) else stance_pts
         assert np.all(poly.margins(pts) > -1e-12)  # every contact point inside or on it
         # and every polygon vertex is one of the contact points
         d = np.linalg.norm(poly.vertices[:, None, :] - pts[None, :, :], axis=2)
         assert np.all(d.min(axis=1) < 1e-12)
         if c.airborne:
-            np.testing.assert_allclose(np.sort(poly.vertices, 0), np.sort(root, 0))
+            np.testing.assert_allclose(np.sort(poly.vertices, 0), np.sort(stance_pts, 0))
 
 
 def test_plot_zmp(tulip, step, closing):
@@ -85,11 +85,11 @@ def test_plot_zmp(tulip, step, closing):
     (fcom,) = _lines(top, "fcom")
     np.testing.assert_allclose(np.column_stack(fcom.get_data()), samples["com"][:, :2])
     assert fcom.get_linestyle() == "--"
-    # both soles at every phase boundary; the root sole is the world frame, flat at the origin
+    # both soles at every phase boundary; the stance sole is the world frame, flat at the origin
     assert len(_lines(top, "sole:")) == 2 * len(prim.phase_times)
-    (root0,) = _lines(top, f"sole:{prim.stance.value}:0")
+    (stance0,) = _lines(top, f"sole:{prim.stance.value}:0")
     v = tulip.foot.vertices(prim.stance)
-    np.testing.assert_allclose(np.column_stack(root0.get_data())[:4], v, atol=1e-9)
+    np.testing.assert_allclose(np.column_stack(stance0.get_data())[:4], v, atol=1e-9)
     assert prim.name in fig.get_suptitle()
     assert top.get_xlabel().endswith("(forward)") and "[m]" in top.get_ylabel()
 

@@ -21,7 +21,7 @@ from wpsynth.synthesis.postures import (
     cache_dir,
     fcom_target,
     other_sole_target,
-    root_of,
+    stance_of,
 )
 
 TOL = 1e-8
@@ -51,7 +51,7 @@ def make_flag(b: Biped, kind: str, dx: float = DX) -> PostureFlag:
     raise ValueError(kind)
 
 
-# expected by hand: (root = loaded foot or left at stand, other sole target / (dx, tw) factors)
+# expected by hand: (stance = loaded foot or left at stand, other sole target / (dx, tw) factors)
 EXPECTED = {
     "stand": (Side.LEFT, (0.0, -1.0)),  # right sole beside the left one, at -y
     "front_left_rear": (Side.RIGHT, (1.0, 1.0)),  # left (front) sole ahead, at +y
@@ -84,30 +84,30 @@ def test_posture_statically_stable_by_pinocchio(
     post = solver.posture(flag)
     flag_c = flag.canonical()
     tw, dx = flag_c.track_width, flag_c.dx
-    root, (fx, fy) = EXPECTED[kind]
-    assert post.root is root and root_of(flag_c) is root, f"{robot=} {flag=} {post.root=}"
+    stance, (fx, fy) = EXPECTED[kind]
+    assert post.stance is stance and stance_of(flag_c) is stance, f"{robot=} {flag=} {post.stance=}"
     assert post.flag == flag_c, f"{robot=} {post.flag=}"
     target = np.array([fx * dx, fy * tw, 0.0])
-    assert np.array_equal(other_sole_target(flag_c, root), target), f"{robot=} {flag=}"
+    assert np.array_equal(other_sole_target(flag_c, stance), target), f"{robot=} {flag=}"
     # FCoM target: loaded sole centre, or midway between the sole centres at stand
-    c_root = _sole_centre(b, root)
+    c_stance = _sole_centre(b, stance)
     if kind == "stand":
-        fcom_ref = 0.5 * (c_root + target[:2] + _sole_centre(b, root.other))
+        fcom_ref = 0.5 * (c_stance + target[:2] + _sole_centre(b, stance.other))
     else:
-        fcom_ref = c_root
-    fcom_wp = fcom_target(b, flag_c, root)
+        fcom_ref = c_stance
+    fcom_wp = fcom_target(b, flag_c, stance)
     assert np.max(np.abs(fcom_wp - fcom_ref)) < 1e-15, f"{robot=} {flag=} {fcom_wp=} {fcom_ref=}"
 
-    # pinocchio only from here: root sole at the origin, flat
+    # pinocchio only from here: stance sole at the origin, flat
     qj = post.q_joints
     model = b.model
     data = model.createData()
-    q = base_on_sole(b, qj, root)
+    q = base_on_sole(b, qj, stance)
     pin.framesForwardKinematics(model, data, q)
-    M_root = data.oMf[b.sole_frame_ids[root]]
-    err = np.max(np.abs(M_root.homogeneous - np.eye(4)))
-    assert err < 1e-12, f"{robot=} {flag=} quantity='root sole at origin' {err=}"
-    M_other = data.oMf[b.sole_frame_ids[root.other]]
+    M_stance = data.oMf[b.sole_frame_ids[stance]]
+    err = np.max(np.abs(M_stance.homogeneous - np.eye(4)))
+    assert err < 1e-12, f"{robot=} {flag=} quantity='stance sole at origin' {err=}"
+    M_other = data.oMf[b.sole_frame_ids[stance.other]]
     err = np.max(np.abs(M_other.translation - target))
     assert err < TOL, f"{robot=} {flag=} quantity='other sole position' {err=}"
     err = np.max(np.abs(M_other.rotation - np.eye(3)))
@@ -129,7 +129,7 @@ def test_posture_statically_stable_by_pinocchio(
     zero = np.zeros(model.nv)
     zmp = zmp_pinocchio(model, data, q, zero, zero)
     assert np.max(np.abs(zmp - com[:2])) < 1e-10, f"{robot=} {flag=} {zmp=} {com=}"
-    loaded = [root] if kind != "stand" else [Side.LEFT, Side.RIGHT]
+    loaded = [stance] if kind != "stand" else [Side.LEFT, Side.RIGHT]
     xs, ys = [], []
     for side in loaded:
         M = data.oMf[b.sole_frame_ids[side]]
@@ -164,7 +164,7 @@ def test_second_solver_reads_identical_posture_from_cache(solver: PostureSolver,
     assert second.q_joints.tobytes() == first.q_joints.tobytes(), (
         f"{robot=} {flag=} quantity='cached joints' diff={second.q_joints - first.q_joints}"
     )
-    assert np.array_equal(second.com, first.com) and second.root is first.root
+    assert np.array_equal(second.com, first.com) and second.stance is first.stance
 
 
 def test_memo_and_canonical_flag(solver: PostureSolver) -> None:

@@ -23,14 +23,14 @@ def test_zmp_shift_solves_and_verifies(tulip, tulip_shift):
     samples = prim.sample(tulip, 0.005)
     rep = verify(prim, tulip, samples)
     assert rep.passed, rep.failures()
-    # the ZMP travels from the centre of the rear (root) sole to the centre of the front one
-    c_root = tulip.foot.vertices(prim.stance).mean(axis=0)
+    # the ZMP travels from the centre of the rear (stance) sole to the centre of the front one
+    c_stance = tulip.foot.vertices(prim.stance).mean(axis=0)
     c_other = prim.contacts[0].other_points[:, :2].mean(axis=0)
-    assert np.linalg.norm(samples["zmp"][0] - c_root) < 1e-6
+    assert np.linalg.norm(samples["zmp"][0] - c_stance) < 1e-6
     assert np.linalg.norm(samples["zmp"][-1] - c_other) < 1e-6
     # ... and at the end the whole weight rests on the front foot
-    w_root = samples[f"contact_wrench_{prim.stance.value}"]
-    assert abs(w_root[-1, 2]) < 1e-6 * tulip.mass * tulip.gravity
+    w_stance = samples[f"contact_wrench_{prim.stance.value}"]
+    assert abs(w_stance[-1, 2]) < 1e-6 * tulip.mass * tulip.gravity
 
 
 def test_step_and_shift_join_exactly(tulip, tulip_step, tulip_shift):

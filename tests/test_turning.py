@@ -63,24 +63,24 @@ def test_flag_strings_with_yaw():
 
 def test_turned_posture_by_forward_kinematics(tulip):
     """The solved posture of a turned flag puts the other sole where the flag says (pinocchio
-    forward kinematics of the joints, root sole at the origin) and the FCoM on the loaded sole.
+    forward kinematics of the joints, stance sole at the origin) and the FCoM on the loaded sole.
     """
     flag = PostureFlag(0.16, Side.LEFT, 0.1, Weight.REAR, yaw=25.0)
     post = PostureSolver(tulip).posture(flag)
-    root = post.root
-    assert root is Side.RIGHT
-    q, _, _ = rooted_base_state(tulip, root, post.q_joints, 0 * post.q_joints, 0 * post.q_joints)
+    stance = post.stance
+    assert stance is Side.RIGHT
+    q, _, _ = rooted_base_state(tulip, stance, post.q_joints, 0 * post.q_joints, 0 * post.q_joints)
     d = tulip.model.createData()
     pin.framesForwardKinematics(tulip.model, d, q)
-    M_root = d.oMf[tulip.sole_frame_ids[root]]
-    M_other = M_root.actInv(d.oMf[tulip.sole_frame_ids[root.other]])
+    M_stance = d.oMf[tulip.sole_frame_ids[stance]]
+    M_other = M_stance.actInv(d.oMf[tulip.sole_frame_ids[stance.other]])
     R = M_other.rotation
     assert np.degrees(np.arctan2(R[1, 0], R[0, 0])) == pytest.approx(25.0, abs=1e-6)
     assert abs(R[2, 2] - 1.0) < 1e-9  # flat
     assert M_other.translation[:2] == pytest.approx([0.1, 0.16], abs=1e-7)
     com = pin.centerOfMass(tulip.model, d, q)
-    c = M_root.actInv(pin.SE3(np.eye(3), com)).translation
-    assert c[:2] == pytest.approx(sole_centre(tulip, root), abs=1e-7)
+    c = M_stance.actInv(pin.SE3(np.eye(3), com)).translation
+    assert c[:2] == pytest.approx(sole_centre(tulip, stance), abs=1e-7)
 
 
 def test_sole_separation_closed_forms():
@@ -130,7 +130,7 @@ def turning_step(tulip):
 
 
 def _end_yaw(biped, prim) -> float:
-    """Yaw [deg] of the non-root sole in the root sole frame at the end (pinocchio)."""
+    """Yaw [deg] of the non-stance sole in the stance sole frame at the end (pinocchio)."""
     qj = prim.joints.evaluate(np.array([prim.duration]))[0]
     q, _, _ = rooted_base_state(biped, prim.stance, qj, 0 * qj, 0 * qj)
     d = biped.model.createData()

@@ -59,7 +59,7 @@ def phase_mask(c: Case, name: str, t: np.ndarray | None = None) -> np.ndarray:
     return (t > t0 + 0.2 * (t1 - t0)) & (t < t1 - 0.2 * (t1 - t0))
 
 
-def root_key(c: Case) -> str:
+def stance_key(c: Case) -> str:
     return f"contact_wrench_{c.prim.stance.value}"
 
 
@@ -328,15 +328,15 @@ def test_torque_limit_on_the_dense_grid(case: Case) -> None:
 
 
 def test_negative_normal_force_is_rejected(case: Case) -> None:
-    # pre-swing: move 110 % of the root foot's normal force, at its CoP, to the other foot; the
-    # sum is unchanged, but the root foot would have to pull on the floor
+    # pre-swing: move 110 % of the stance foot's normal force, at its CoP, to the other foot; the
+    # sum is unchanged, but the stance foot would have to pull on the floor
     S = copied(case.samples)
     m = phase_mask(case, "pre_swing")
-    W = S[root_key(case)][m]
+    W = S[stance_key(case)][m]
     fz = W[:, 2] * 1.1
     cx, cy = -W[:, 4] / W[:, 2], W[:, 3] / W[:, 2]
     dW = np.column_stack([0 * fz, 0 * fz, fz, cy * fz, -cx * fz, 0 * fz])
-    S[root_key(case)][m] -= dW
+    S[stance_key(case)][m] -= dW
     S[other_key(case)][m] += dW
     rep = verify(case.prim, case.biped, S, dt=COARSE)
     bad = failed(rep)
@@ -347,13 +347,13 @@ def test_negative_normal_force_is_rejected(case: Case) -> None:
 
 
 def test_cop_outside_the_foot_is_rejected(case: Case) -> None:
-    # pre-swing: a 0.1 m forward CoP shift of the root foot, compensated by the other foot (the
+    # pre-swing: a 0.1 m forward CoP shift of the stance foot, compensated by the other foot (the
     # sum, hence the motion, is unchanged)
     S = copied(case.samples)
     m = phase_mask(case, "pre_swing")
     dM = np.zeros((m.sum(), 6))
-    dM[:, 4] = -0.1 * S[root_key(case)][m, 2]
-    S[root_key(case)][m] += dM
+    dM[:, 4] = -0.1 * S[stance_key(case)][m, 2]
+    S[stance_key(case)][m] += dM
     S[other_key(case)][m] -= dM
     rep = verify(case.prim, case.biped, S, dt=COARSE)
     bad = failed(rep)
@@ -366,7 +366,7 @@ def test_yaw_moment_beyond_the_foot_is_rejected(case: Case) -> None:
     # single support: a yaw moment the sole cannot hold by friction; CoP and |F_t| untouched
     S = copied(case.samples)
     m = phase_mask(case, "swing")
-    W = S[root_key(case)]
+    W = S[stance_key(case)]
     W[m, 5] += 2.0 * case.biped.friction * W[m, 2] * case.biped.foot.length
     rep = verify(case.prim, case.biped, S, dt=COARSE)
     bad = failed(rep)
@@ -378,7 +378,7 @@ def test_yaw_moment_beyond_the_foot_is_rejected(case: Case) -> None:
 def test_friction_beyond_the_cone_is_rejected(case: Case) -> None:
     S = copied(case.samples)
     m = phase_mask(case, "swing")
-    S[root_key(case)][m, 0] += 1.5 * case.biped.friction * S[root_key(case)][m, 2]
+    S[stance_key(case)][m, 0] += 1.5 * case.biped.friction * S[stance_key(case)][m, 2]
     bad = failed(verify(case.prim, case.biped, S, dt=COARSE))
     assert {"stored.friction", "stored.wrench_cone"} <= bad
 
@@ -386,8 +386,8 @@ def test_friction_beyond_the_cone_is_rejected(case: Case) -> None:
 def test_load_on_the_airborne_foot_is_rejected(case: Case) -> None:
     S = copied(case.samples)
     m = phase_mask(case, "swing")
-    share = 0.1 * S[root_key(case)][m]
-    S[root_key(case)][m] -= share
+    share = 0.1 * S[stance_key(case)][m]
+    S[stance_key(case)][m] -= share
     S[other_key(case)][m] += share
     bad = failed(verify(case.prim, case.biped, S, dt=COARSE))
     assert "stored.airborne_wrench" in bad
@@ -396,7 +396,7 @@ def test_load_on_the_airborne_foot_is_rejected(case: Case) -> None:
 
 def test_wrenches_not_summing_to_the_dynamics(case: Case) -> None:
     S = copied(case.samples)
-    S[root_key(case)][:, 2] *= 0.95
+    S[stance_key(case)][:, 2] *= 0.95
     bad = failed(verify(case.prim, case.biped, S, dt=COARSE))
     assert "stored.wrench_balance_force" in bad
 

@@ -64,7 +64,7 @@ def test_motion_of_a_gait_and_of_a_primitive(gait_file, walk_db):
     assert names["gaits"] == []
     step = next(n for n in names["primitives"] if n.startswith("step_left"))
     p = load_motion(walk_db, step)
-    # root foot throughout, the swing foot before lift-off and after touch-down
+    # stance foot throughout, the swing foot before lift-off and after touch-down
     assert len(p.footprints) == 3
     assert p.footprints[0].t_from == 0.0 and p.footprints[0].t_to == pytest.approx(p.duration)
     assert np.allclose(p.footprints[0].corners[:, 2], 0.0)

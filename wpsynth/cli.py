@@ -277,7 +277,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         for note in plan.notes:
             print(f"note             {note}")
         gait = build_gait(db, plan, args.name, start=start)
-    print(f"{'#':>4}  {'primitive':<34}{'t start':>9}{'duration':>9}  stance root at (x, y, yaw)")
+    print(f"{'#':>4}  {'primitive':<34}{'t start':>9}{'duration':>9}  stance sole at (x, y, yaw)")
     for i, sgm in enumerate(gait.segments):
         x, y, yaw = planar_pose(sgm.placement)
         deg = round(np.degrees(yaw), 2) + 0.0  # in (-180, 180], no "-0.00"
@@ -611,9 +611,9 @@ def cmd_compile(args: argparse.Namespace) -> int:
         )
     comp = CompiledRobot(biped)
     dt = comp.ensure(kinds)
-    for root, k in kinds:
-        folder, _ = comp._folder(root, k)  # noqa: SLF001
-        print(f"{biped.name} root {root.value}, {k} contact points: {folder}")
+    for stance, k in kinds:
+        folder, _ = comp._folder(stance, k)  # noqa: SLF001
+        print(f"{biped.name} stance {stance.value}, {k} contact points: {folder}")
     print(f"{'compiled in ' + format(dt, '.1f') + ' s' if dt else 'all cached'}")
     return 0
 
@@ -656,7 +656,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=cmd_build)
     c = sub.add_parser("compile", help="compile a robot's per-sample NLP functions (cached)")
     c.add_argument("path", help="robot folder (problems/<robot>) or one specification")
-    c.add_argument("--both-sides", action="store_true", help="also the mirror side's root")
+    c.add_argument("--both-sides", action="store_true", help="also the mirror side's stance")
     c.set_defaults(func=cmd_compile)
     pn = sub.add_parser("plan", help="plan, verify and export a walk (a distance or a goal pose)")
     pn.add_argument("db", help="primitive database (wpsynth build)")

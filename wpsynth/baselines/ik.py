@@ -12,7 +12,7 @@ Report §4.3.4 eq. (4.39), §5.2 and Appendix B: at every integration step
 with :math:`G = k_1 G_1 + k_2 G_2 + k_3 G_3` (report eq. 5.4): :math:`G_1` the ZMP-in-support
 penalty (eq. 4.26), :math:`G_2 = (Q - q)^T (Q - q)` towards the end posture of the current phase
 (eq. 4.27), :math:`G_3 = \dot q^T \dot q` (eq. 5.3); then Euler integration. The base of the
-kinematic chain is the stance (root) sole, the tip the *toe* of the swing foot (report §5.2.2),
+kinematic chain is the stance sole, the tip the *toe* of the swing foot (report §5.2.2),
 6-D task; for the ZMP shift in double support (report §5.4) the tip is the front sole, held
 still, and :math:`G_1` uses a "virtual" support polygon that moves along the ideal ZMP path.
 
@@ -21,7 +21,7 @@ integration step: the exact trajectory of the integrator, see below), so the *sa
 verifier (:func:`wpsynth.check.verify.verify`) and the same metrics apply to it as to wpsynth's own
 primitives. Numerics are pinocchio's: frame Jacobians (``LOCAL_WORLD_ALIGNED``) and their time
 variation (``getFrameJacobianTimeVariation``), the ZMP from the centroidal momentum rate
-(:func:`wpsynth.model.zmp.zmp_pinocchio`), the base state of the root-fixed tree from
+(:func:`wpsynth.model.zmp.zmp_pinocchio`), the base state of the tree rooted at the stance sole from
 :func:`wpsynth.motion.primitive.rooted_base_state` (the verifier's own).
 
 Where the report is vague or inconsistent, and what is done here:
@@ -51,7 +51,8 @@ Where the report is vague or inconsistent, and what is done here:
   ``J qd``, an angular velocity; the two agree only for small angles).
 * **J-dot.** App. B differentiates J by a backward difference; here pinocchio's exact
   ``getFrameJacobianTimeVariation``, with the stance-sole constraint (base velocity and
-  acceleration from ``J_root v = 0`` and ``J_root a + Jdot_root v = 0``) folded into J and Jdot q.
+  acceleration from ``J_stance v = 0`` and ``J_stance a + Jdot_stance v = 0``) folded into J and
+  Jdot q.
 * **Penalty gradient.** App. B writes ``qdd_alpha = -(k_a1 dG/dq + k_a2 dG/dqd + k_a3 dG/dqdd)``
   with ``dG/dq`` the element-wise ratio of the changes of G and q between the last two steps,
   which is undefined for a joint that did not move. Here the true partial derivatives, at the
@@ -242,14 +243,14 @@ class TaskReference:
         return p, R, np.concatenate([v, w]), np.concatenate([a, wd])
 
 
-# -- kinematics of the root-fixed tree ------------------------------------------------------------
+# -- kinematics of the tree rooted at the stance sole ---------------------------------------------
 @dataclass(frozen=True)
 class TaskState:
-    """The tip at one state of the root-fixed tree.
+    """The tip at one state of the tree rooted at the stance sole.
 
     Attributes
     ----------
-    q, v: Pinocchio configuration and velocity (root sole fixed at the world origin).
+    q, v: Pinocchio configuration and velocity (stance sole fixed at the world origin).
     position, rotation: World placement of the tip frame.
     jacobian: (6, n) map from joint velocities to the tip's (linear, angular) world velocity.
     drift: (6,) ``Jdot qd`` of report eq. (4.31): tip acceleration at zero joint acceleration.
@@ -272,33 +273,33 @@ class TaskState:
 
 
 class RootedKinematics:
-    """Kinematics of a biped whose root sole is fixed, flat, at the world origin.
+    """Kinematics of a biped rooted at the stance sole (fixed, flat, at the world origin).
 
     The model is a copy of the biped's with one extra frame ``ik_tip`` on the other foot at
     ``tip_in_sole`` (sole-frame coordinates [m]): the end-effector of report §4.3.
     """
 
-    def __init__(self, biped: Biped, root: Side, tip_in_sole: np.ndarray) -> None:
+    def __init__(self, biped: Biped, stance: Side, tip_in_sole: np.ndarray) -> None:
         self.biped = biped
-        self.root = root
+        self.stance = stance
         self.n = biped.n_joints
         self.model = pin.Model(biped.model)
-        sole_id = biped.sole_frame_ids[root.other]
+        sole_id = biped.sole_frame_ids[stance.other]
         sole = self.model.frames[sole_id]
         placement = sole.placement * pin.SE3(np.eye(3), np.asarray(tip_in_sole, float))
         self.tip_id = self.model.addFrame(
             pin.Frame("ik_tip", sole.parentJoint, sole_id, placement, pin.FrameType.OP_FRAME),
             False,
         )
-        self.root_id = biped.sole_frame_ids[root]
+        self.stance_id = biped.sole_frame_ids[stance]
         self.data = self.model.createData()
 
     def configuration(self, qj: np.ndarray) -> np.ndarray:
-        """Pinocchio configuration with the root sole frame at the world origin."""
+        """Pinocchio configuration with the stance sole frame at the world origin."""
         m, d = self.model, self.data
         q = self.biped.configuration(qj)
         pin.framesForwardKinematics(m, d, q)
-        oMb = d.oMf[self.root_id].inverse()
+        oMb = d.oMf[self.stance_id].inverse()
         return self.biped.configuration(qj, oMb.translation, pin.Quaternion(oMb.rotation).coeffs())
 
     def evaluate(self, qj: np.ndarray, vj: np.ndarray) -> TaskState:
@@ -307,12 +308,12 @@ class RootedKinematics:
         q = self.configuration(qj)
         pin.computeJointJacobians(m, d, q)
         pin.updateFramePlacements(m, d)
-        Js = pin.getFrameJacobian(m, d, self.root_id, LWA)
+        Js = pin.getFrameJacobian(m, d, self.stance_id, LWA)
         Jt = pin.getFrameJacobian(m, d, self.tip_id, LWA)
         B = -np.linalg.solve(Js[:, :6], Js[:, 6:])
         v = np.concatenate([B @ vj, vj])
         pin.computeJointJacobiansTimeVariation(m, d, q, v)
-        dJs = pin.getFrameJacobianTimeVariation(m, d, self.root_id, LWA)
+        dJs = pin.getFrameJacobianTimeVariation(m, d, self.stance_id, LWA)
         dJt = pin.getFrameJacobianTimeVariation(m, d, self.tip_id, LWA)
         a_b = -np.linalg.solve(Js[:, :6], dJs @ v)
         oMt = d.oMf[self.tip_id]
@@ -329,7 +330,7 @@ class RootedKinematics:
 
     def zmp(self, qj: np.ndarray, vj: np.ndarray, aj: np.ndarray) -> np.ndarray:
         """ZMP (x, y) [m] from pinocchio's centroidal momentum rate at the rooted state."""
-        q, v, a = rooted_base_state(self.biped, self.root, qj, vj, aj)
+        q, v, a = rooted_base_state(self.biped, self.stance, qj, vj, aj)
         return zmp_pinocchio(self.model, self.data, q, v, a)
 
     def zmp_jacobian(
@@ -645,8 +646,8 @@ def _rectangle(lo: np.ndarray, hi: np.ndarray):
     return lambda _t: (lo, hi)
 
 
-def _root_rectangle(biped: Biped, root: Side) -> tuple[np.ndarray, np.ndarray]:
-    v = biped.foot.vertices(root)
+def _stance_rectangle(biped: Biped, stance: Side) -> tuple[np.ndarray, np.ndarray]:
+    v = biped.foot.vertices(stance)
     return v.min(axis=0), v.max(axis=0)
 
 
@@ -728,12 +729,12 @@ def step_baseline(
     gains, Q0, Q3, t_start = _begin(
         spec, biped, postures, gains, (PrimitiveKind.STEP, PrimitiveKind.TRANSITION)
     )
-    root, swing = spec.stance, spec.swing
+    stance, swing = spec.stance, spec.swing
     foot = biped.foot
     yc = float(sole_centre(biped, swing)[1])
     toe_local = np.array([foot.toe, yc, 0.0])
     heel_local = np.array([-foot.heel, yc, 0.0])
-    kin = RootedKinematics(biped, root, toe_local)
+    kin = RootedKinematics(biped, stance, toe_local)
     theta_c = toe_off_angle(biped, spec.clearance)
     theta = theta_c if toe_off is None else min(float(toe_off), theta_c)
     # tip (toe) placements at the four postures
@@ -745,7 +746,7 @@ def step_baseline(
     toe1 = st0.position
     heel3 = st3.position + st3.rotation @ (heel_local - toe_local)
     toe2 = heel3 + R2 @ (toe_local - heel_local)
-    fcom = sole_centre(biped, root)
+    fcom = sole_centre(biped, stance)
     Q1 = solve_posture(kin, toe1, R1, fcom, Q0, biped.nominal_joints)
     Q2 = solve_posture(kin, toe2, R2, fcom, Q3, biped.nominal_joints)
     T = np.array([spec.phases[p].duration for p in ("pre_swing", "swing", "post_swing")])
@@ -776,7 +777,7 @@ def step_baseline(
     )
     c0 = _sole_corners(kin, Q0, swing)
     c3 = _sole_corners(kin, Q3, swing)
-    rect = _rectangle(*_root_rectangle(biped, root))
+    rect = _rectangle(*_stance_rectangle(biped, stance))
     phases = [
         _Phase(
             "pre_swing",
@@ -813,8 +814,8 @@ def shift_baseline(
     ``until`` [s]: stop the integration there (a truncated primitive, for tests).
     """
     gains, Q0, Q1, t_start = _begin(spec, biped, postures, gains, (PrimitiveKind.ZMP_SHIFT,))
-    root, front = spec.stance, spec.swing
-    kin = RootedKinematics(biped, root, np.zeros(3))
+    stance, front = spec.stance, spec.swing
+    kin = RootedKinematics(biped, stance, np.zeros(3))
     st0 = kin.evaluate(Q0, np.zeros(kin.n))
     T = spec.phases["shift"].duration
     rpy0 = _rpy(st0.rotation)

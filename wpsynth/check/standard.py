@@ -18,8 +18,8 @@ class Standard:
     zmp_margin_min: float = -1e-3  #: [m] ZMP inside the support polygon (signed margin)
     slip_max: float = 1.5e-3  #: [m] contact-vertex drift (xy and z separately)
     penetration_min: float = -1e-3  #: [m] lowest sole corner
-    root_speed_max: float = 1e-3  #: [m/s] root sole corners
-    root_accel_max: float = 1e-2  #: [m/s^2] root sole corners
+    stance_speed_max: float = 1e-3  #: [m/s] stance sole corners
+    stance_accel_max: float = 1e-2  #: [m/s^2] stance sole corners
     position_slack: float = 1e-4  #: [rad] beyond the joint position limits
     velocity_ratio: float = 1.005  #: of the joint velocity limits
     torque_ratio: float = 1.005  #: of the joint effort limits

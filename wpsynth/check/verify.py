@@ -5,8 +5,8 @@ module checks the result *densely* and *independently of the NLP graph*: pinocch
 (``rnea``, ``centerOfMass``, frame placements, velocities and accelerations).
 
 * **Dense grid** (1 kHz by default): :func:`~..motion.primitive.sample_at` gives the state (the
-  root-sole-fixed base of :func:`~..motion.primitive.rooted_base_state`) and the contact-wrench
-  split; everything else is recomputed here from that state.
+  base of the tree rooted at the stance sole, :func:`~..motion.primitive.rooted_base_state`) and
+  the contact-wrench split; everything else is recomputed here from that state.
 * **Stored samples** (if given) are checked *as data* in the same way.
 
 Both grids are treated alike: the pinocchio state ``(q, v, a)`` is rebuilt from the base pose,
@@ -17,9 +17,9 @@ of a fresh forward kinematics (``pin.rnea`` does not update ``data.oMi``). Torqu
 with the contact wrenches as external forces (``fext[j] = oMi[j].actInv(wrench)`` on each sole's
 parent joint). Checks on the stored samples carry the prefix ``stored.``.
 
-The physical standard (root sole frame at the world origin, floor z = 0, gravity -z; a contact
+The physical standard (stance sole frame at the world origin, floor z = 0, gravity -z; a contact
 vertex is a corner of ``FootGeometry.vertices`` placed with the sole frame's pinocchio placement;
-the vertices *in contact* are the root foot's four and the other foot's
+the vertices *in contact* are the stance foot's four and the other foot's
 ``contacts[p].other_vertices``; lengths are reported in mm):
 
 ==========================  =================================================================
@@ -30,12 +30,12 @@ the vertices *in contact* are the root foot's four and the other foot's
 ``ground_wrench_cone``      the whole ground wrench is producible by *some* split over those
                             vertices (diagnostic of the motion itself, see ``wrench_cone``).
 ``contact_slip_xy/_z``      every contact vertex within 1.5 mm (horizontally / vertically) of
-                            its place: the root's at its sole-frame corner (the root sole is
-                            the world origin), the other foot's at ``contacts[p].other_points``
-                            (their positions at the phase start).
+                            its place: the stance foot's at its sole-frame corner (the stance
+                            sole is the world origin), the other foot's at
+                            ``contacts[p].other_points`` (their positions at the phase start).
 ``penetration``             no vertex of either sole below z = -1 mm.
-``root_velocity``,          root-sole vertices at rest (<= 1 mm/s) and not accelerating
-``root_acceleration``       (<= 0.01 m/s^2): the contact the ground wrench relies on.
+``stance_velocity``,        stance-sole vertices at rest (<= 1 mm/s) and not accelerating
+``stance_acceleration``     (<= 0.01 m/s^2): the contact the ground wrench relies on.
 ``swing_min_height``        lowest swing-sole corner while airborne (>= -1 mm).
 ``swing_clearance``         reported only: lowest swing-sole corner at mid-swing.
 ``foot_separation``         no foot collision: the floor projections of the two soles do not
@@ -47,7 +47,7 @@ the vertices *in contact* are the root foot's four and the other foot's
 ``friction``                each foot in contact: ``|F_t| - mu F_z <= 1e-6 N``.
 ``cop_margin``              each loaded foot (F_z > 1e-4 m g): its CoP ``(-M_y/F_z, M_x/F_z)``
                             (a force on the floor plane, moment about the origin) inside its own
-                            contact (root: its sole polygon; other foot: the toe/heel edge
+                            contact (stance: its sole polygon; other foot: the toe/heel edge
                             segment): margin >= -1 mm.
 ``wrench_cone``             each foot's full wrench (yaw moment included) is a non-negative
                             combination of forces inside 16-sided pyramids inscribed in the
@@ -58,9 +58,9 @@ the vertices *in contact* are the root foot's four and the other foot's
                             at the phase boundaries (no impact).
 ``finite``                  no NaN/inf anywhere.
 ``nlp_split_*``             reported only: the NLP's own double-support split (polynomial
-                            other-foot forces, the root carrying the rest), which it enforces at
-                            its samples only: the root CoP margin under it, and how far the
-                            ``sample_at`` split departs from it.
+                            other-foot forces, the stance foot carrying the rest), which it
+                            enforces at its samples only: the stance foot's CoP margin under it,
+                            and how far the ``sample_at`` split departs from it.
 ==========================  =================================================================
 
 Besides the physical standard (joint limits on the joint data, torque limits on both the data
@@ -342,7 +342,7 @@ def _jsonable(v: Any) -> Any:
 # -- per-sample recomputation ---------------------------------------------------------------------
 class Recomputation:
     """Quantities recomputed with pinocchio from one samples dict (N points), in whatever world
-    frame the samples are expressed (a primitive's root sole frame, or a gait's world).
+    frame the samples are expressed (a primitive's stance sole frame, or a gait's world).
 
     The pinocchio state ``(q, v, a)`` is rebuilt from the base pose and the world-frame base
     velocities/accelerations (module docstring); ``W`` is the ground wrench the motion needs
@@ -450,7 +450,7 @@ class Recomputation:
 
 
 class _Eval(Recomputation):
-    """:class:`Recomputation` of a primitive's samples (root sole at the origin) with the root
+    """:class:`Recomputation` of a primitive's samples (stance sole at the origin) with the stance
     sole's corner motion, plus each sample's phase.
     """
 
@@ -612,15 +612,15 @@ class _Grid:
     stored: dict | None
     t: np.ndarray
     N: int
-    root: Side
+    stance: Side
     other: Side
     mg: float
     mu: float
     L: float
     gens: np.ndarray
     lim: Any
-    root_ref: np.ndarray
-    VR: np.ndarray
+    stance_ref: np.ndarray
+    VS: np.ndarray
     VO: np.ndarray
     nm: str
     contact_idx: list[np.ndarray]
@@ -629,7 +629,7 @@ class _Grid:
 
 
 def _grid(prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | None) -> _Grid:
-    root = prim.stance
+    stance = prim.stance
     contact_idx = [np.asarray(c.other_vertices, int) for c in prim.contacts]
     return _Grid(
         prim=prim,
@@ -638,15 +638,15 @@ def _grid(prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | N
         stored=stored,
         t=E.t,
         N=E.t.size,
-        root=root,
+        stance=stance,
         other=prim.other,
         mg=biped.mass * biped.gravity,
         mu=biped.friction,
         L=biped.foot.length,
         gens=_cone_generators(biped.friction),
         lim=biped.limits,
-        root_ref=np.column_stack([biped.foot.vertices(root), np.zeros(4)]),
-        VR=E.vertices[root],
+        stance_ref=np.column_stack([biped.foot.vertices(stance), np.zeros(4)]),
+        VS=E.vertices[stance],
         VO=E.vertices[prim.other],
         nm=prefix,
         contact_idx=contact_idx,
@@ -656,14 +656,14 @@ def _grid(prim: Primitive, biped: Biped, E: _Eval, prefix: str, stored: dict | N
 
 
 def _contact_drift_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
-    """Contact vertices at their places (slip, penetration), the root sole still, the swing sole
+    """Contact vertices at their places (slip, penetration), the stance sole still, the swing sole
     above the floor.
     """
     # contact vertices: drift from their places
-    dr = g.VR - g.root_ref[None]
-    cand_xy = [np.linalg.norm(dr[:, :, :2], axis=2)]
-    cand_z = [np.abs(dr[:, :, 2])]
-    labels = [f"{g.root.value} vertex {k}" for k in range(4)]
+    ds = g.VS - g.stance_ref[None]
+    cand_xy = [np.linalg.norm(ds[:, :, :2], axis=2)]
+    cand_z = [np.abs(ds[:, :, 2])]
+    labels = [f"{g.stance.value} vertex {k}" for k in range(4)]
     do_xy = np.full((g.N, 4), np.nan)
     do_z = np.full((g.N, 4), np.nan)
     for p, c in enumerate(g.prim.contacts):
@@ -675,7 +675,7 @@ def _contact_drift_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     cand_xy.append(do_xy)
     cand_z.append(do_z)
     labels += [f"{g.other.value} vertex {k}" for k in range(4)]
-    # the root's vertices are always in contact: every instant has a worst vertex
+    # the stance foot's vertices are always in contact: every instant has a worst vertex
     for key, cand in (("contact_slip_xy", cand_xy), ("contact_slip_z", cand_z)):
         _add(
             checks,
@@ -683,27 +683,27 @@ def _contact_drift_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
                 g.nm + key, np.hstack(cand), labels, g.t, STANDARD.slip_max, "mm", "max", MM
             ),
         )
-    zr, zo = g.VR[:, :, 2].min(axis=1), g.VO[:, :, 2].min(axis=1)
+    zs, zo = g.VS[:, :, 2].min(axis=1), g.VO[:, :, 2].min(axis=1)
     _add(
         checks,
         CheckResult.from_series(
             g.nm + "penetration",
-            np.minimum(zr, zo),
+            np.minimum(zs, zo),
             g.t,
             STANDARD.penetration_min,
             "mm",
             "min",
             MM,
-            [g.root.value if a <= b else g.other.value for a, b in zip(zr, zo, strict=True)],
+            [g.stance.value if a <= b else g.other.value for a, b in zip(zs, zo, strict=True)],
         ),
     )
     _add(
         checks,
         CheckResult.from_series(
-            g.nm + "root_velocity",
+            g.nm + "stance_velocity",
             g.E.corner_speed,
             g.t,
-            STANDARD.root_speed_max,
+            STANDARD.stance_speed_max,
             "mm/s",
             "max",
             MM,
@@ -712,7 +712,7 @@ def _contact_drift_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     _add(
         checks,
         CheckResult.from_series(
-            g.nm + "root_acceleration", g.E.corner_accel, g.t, STANDARD.root_accel_max, "m/s^2"
+            g.nm + "stance_acceleration", g.E.corner_accel, g.t, STANDARD.stance_accel_max, "m/s^2"
         ),
     )
     airborne = np.array([c.airborne for c in g.prim.contacts])[g.E.phase]
@@ -737,14 +737,14 @@ def _zmp_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     # ZMP in the support polygon of the contact vertices on the floor (and the total wrench
     # producible by some split over those vertices), per run of samples with the same vertices on
     # the floor
-    on_r = np.abs(g.VR[:, :, 2]) <= STANDARD.floor_tol
+    on_s = np.abs(g.VS[:, :, 2]) <= STANDARD.floor_tol
     on_o = np.zeros((g.N, 4), bool)  # in the order of the phase's contact_idx
     for p, ci in enumerate(g.contact_idx):
         sel = g.phase_rows[p]
         if ci.size and sel.size:
             on_o[sel, : ci.size] = np.abs(g.VO[sel][:, ci, 2]) <= STANDARD.floor_tol
     bits = 1 << np.arange(4)
-    key = (g.E.phase * 16 + on_r @ bits) * 16 + on_o @ bits
+    key = (g.E.phase * 16 + on_s @ bits) * 16 + on_o @ bits
     zmp_margin = np.full(g.N, STANDARD.undefined_zmp_margin)
     ground_cone = np.full(g.N, np.nan)
     defined = (g.E.W[:, 2] > 0.0) & np.all(np.isfinite(g.E.zmp), axis=1)
@@ -753,7 +753,7 @@ def _zmp_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     for i0, i1 in zip(starts, [*starts[1:], g.N], strict=True):
         rows = np.arange(i0, i1)
         ci = g.contact_idx[g.E.phase[i0]]
-        pts = [g.VR[i0:i1][:, on_r[i0]], g.VO[i0:i1][:, ci[on_o[i0, : ci.size]]]]
+        pts = [g.VS[i0:i1][:, on_s[i0]], g.VO[i0:i1][:, ci[on_o[i0, : ci.size]]]]
         on = np.concatenate(pts, axis=1)
         zrows = rows[defined[rows]]
         if on.shape[1] and zrows.size:
@@ -829,12 +829,12 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     whole wrench producible by its vertices; none on a foot in the air.
     """
     # contact wrenches: each one the foot can produce
-    WR, WO = g.E.wrench[g.root], g.E.wrench[g.other]
+    WS, WO = g.E.wrench[g.stance], g.E.wrench[g.other]
     load = STANDARD.load_fraction * g.mg
-    normal = np.column_stack([WR[:, 2], np.where(g.has_other, WO[:, 2], np.nan)])
-    ft = np.column_stack([np.hypot(WR[:, 0], WR[:, 1]), np.hypot(WO[:, 0], WO[:, 1])])
+    normal = np.column_stack([WS[:, 2], np.where(g.has_other, WO[:, 2], np.nan)])
+    ft = np.column_stack([np.hypot(WS[:, 0], WS[:, 1]), np.hypot(WO[:, 0], WO[:, 1])])
     fric = ft - g.mu * normal
-    foot = [g.root.value, g.other.value]
+    foot = [g.stance.value, g.other.value]
     _add(
         checks,
         CheckResult.from_columns(
@@ -848,11 +848,11 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     if c is not None:
         c = replace(c, detail=f"{c.detail}; max |Ft|/Fz = {rmax:.3f} (mu = {g.mu:g})")
     _add(checks, c)
-    # CoP in the foot's own contact: the root sole polygon, the other foot's edge segment
+    # CoP in the foot's own contact: the stance sole polygon, the other foot's edge segment
     with np.errstate(divide="ignore", invalid="ignore"):
-        cop_r = np.column_stack([-WR[:, 4] / WR[:, 2], WR[:, 3] / WR[:, 2]])
+        cop_s = np.column_stack([-WS[:, 4] / WS[:, 2], WS[:, 3] / WS[:, 2]])
         cop_o = np.column_stack([-WO[:, 4] / WO[:, 2], WO[:, 3] / WO[:, 2]])
-    m_r = np.where(WR[:, 2] > load, _polygon_margins(g.VR[:, :, :2], np.nan_to_num(cop_r)), np.nan)
+    m_s = np.where(WS[:, 2] > load, _polygon_margins(g.VS[:, :, :2], np.nan_to_num(cop_s)), np.nan)
     m_o = np.full(g.N, np.nan)
     for p, ci in enumerate(g.contact_idx):
         sel = g.phase_rows[p][WO[g.phase_rows[p], 2] > load]
@@ -863,7 +863,7 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
             m_o[sel] = _segment_margins(pts[:, 0], pts[:, 1], cop_o[sel])
         else:
             m_o[sel] = _hull_margins(pts, cop_o[sel])
-    mc = np.column_stack([m_r, m_o])
+    mc = np.column_stack([m_s, m_o])
     _add(
         checks,
         CheckResult.from_columns(
@@ -872,8 +872,8 @@ def _contact_wrench_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     )
     # full wrench (incl. yaw moment) from forces at the (slack-inflated) contact vertices
     cone = np.full((g.N, 2), np.nan)
-    AR = _cone_matrix(_inflate(g.VR, -STANDARD.cop_margin_min), g.gens, g.L)
-    cone[:, 0] = nnls_residuals(AR, np.concatenate([WR[:, :3], WR[:, 3:] / g.L], axis=1) / g.mg)
+    AS = _cone_matrix(_inflate(g.VS, -STANDARD.cop_margin_min), g.gens, g.L)
+    cone[:, 0] = nnls_residuals(AS, np.concatenate([WS[:, :3], WS[:, 3:] / g.L], axis=1) / g.mg)
     others: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
     for p, ci in enumerate(g.contact_idx):
         if ci.size and g.phase_rows[p].size:
@@ -911,12 +911,12 @@ def _collision_checks(g: _Grid, checks: dict[str, CheckResult]) -> None:
     """No foot collision: the floor projections of the two soles never overlap (turned feet
     included; the NLP keeps its swing corners beyond a separating line at the samples).
     """
-    gap = polygon_separation(g.VO, g.VR)
+    gap = polygon_separation(g.VO, g.VS)
     _add(
         checks,
         CheckResult.from_series(
             g.nm + "foot_separation", gap, g.t, STANDARD.foot_separation_min, "mm", "min", MM,
-            details=[f"{g.other.value} sole from the {g.root.value} sole"] * g.N,
+            details=[f"{g.other.value} sole from the {g.stance.value} sole"] * g.N,
         ),
     )  # fmt: skip
 
@@ -1249,14 +1249,14 @@ def _nlp_split_checks(prim: Primitive, biped: Biped, E: _Eval) -> dict[str, Chec
     """Report the NLP's own split in double support (informational).
 
     The NLP fixes the other foot's corner forces as polynomials (``prim.other_force_at``) and
-    the root foot carries the rest of the ground wrench; it enforces that split at its samples
-    only. Reported: the root foot's CoP margin in its sole under that split, and how far the
+    the stance foot carries the rest of the ground wrench; it enforces that split at its samples
+    only. Reported: the stance foot's CoP margin in its sole under that split, and how far the
     sampled split (``sample_at``) departs from it.
     """
     checks: dict[str, CheckResult] = {}
     if not any(len(c.other_vertices) for c in prim.contacts):
         return checks
-    root, other = prim.stance, prim.other
+    stance, other = prim.stance, prim.other
     t, N = E.t, E.t.size
     mg = biped.mass * biped.gravity
     L = biped.foot.length
@@ -1268,11 +1268,11 @@ def _nlp_split_checks(prim: Primitive, biped: Biped, E: _Eval) -> dict[str, Chec
         if len(c.other_points) and sel.size:
             double[sel] = True
             W_other[sel] = wrench_of_points(c.other_points, np.stack([f_other[i] for i in sel]))
-    W_root = E.W - W_other
-    load = W_root[:, 2] > STANDARD.load_fraction * mg
+    W_stance = E.W - W_other
+    load = W_stance[:, 2] > STANDARD.load_fraction * mg
     with np.errstate(divide="ignore", invalid="ignore"):
-        cop = np.column_stack([-W_root[:, 4] / W_root[:, 2], W_root[:, 3] / W_root[:, 2]])
-    m = _polygon_margins(E.vertices[root][:, :, :2], np.nan_to_num(cop))
+        cop = np.column_stack([-W_stance[:, 4] / W_stance[:, 2], W_stance[:, 3] / W_stance[:, 2]])
+    m = _polygon_margins(E.vertices[stance][:, :, :2], np.nan_to_num(cop))
     m = np.where(double & load, m, np.nan)
     _add(
         checks,
@@ -1284,7 +1284,7 @@ def _nlp_split_checks(prim: Primitive, biped: Biped, E: _Eval) -> dict[str, Chec
             "mm",
             "min",
             MM,
-            details=[f"{root.value} sole, polynomial {other.value} forces"] * N,
+            details=[f"{stance.value} sole, polynomial {other.value} forces"] * N,
         ),
     )
     if E.has_wrenches:
@@ -1315,7 +1315,7 @@ def verify(
     Parameters
     ----------
     prim
-        The primitive (root sole at the world origin).
+        The primitive (stance sole at the world origin).
     biped
         The robot it was synthesised for.
     samples

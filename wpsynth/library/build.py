@@ -1003,7 +1003,7 @@ def _joins_flags(prim, syn, spec: PrimitiveSpec) -> bool:
 
 def _unloaded_at_join(prim, biped, t: float, flag) -> bool:
     """Whether the foot that the moving ``flag`` unloads carries no wrench in ``prim`` at ``t``
-    (within the gait's join limit; as sampled: the root sole carries what the motion needs,
+    (within the gait's join limit; as sampled: the stance sole carries what the motion needs,
     recomputed with pinocchio, less the other foot's share, the feasible split nearest its
     stored forces, :func:`~..motion.primitive.split_ground_wrench`). With that foot unloaded the
     join's state alone fixes the split and the torques, so both sides of the join agree. A

@@ -2,8 +2,8 @@
 primitives as edges (start flag -> end flag); two primitives may follow each other exactly when
 the end flag of one is the start flag of the other (report §4.2.1).
 
-**Advance.** Every primitive moves at most one foot (its non-root foot). From the flags alone
-the forward position of that foot relative to the root foot is known at both ends (``+dx`` when
+**Advance.** Every primitive moves at most one foot (its non-stance foot). From the flags alone
+the forward position of that foot relative to the stance foot is known at both ends (``+dx`` when
 it is the front foot, ``-dx`` when it is the rear one, ``0`` at ``stand``), so its forward
 displacement is ``advance = x_end - x_start`` (a step of length L: ``L/2 - (-L/2) = L``; a start
 or stop: ``L/2``; a ZMP shift: 0).
@@ -282,7 +282,7 @@ def flags_only_library(
         o = s.other
         for i, L in enumerate(lengths):
             rear, front = ds(o, L, Weight.REAR), ds(o, L, Weight.FRONT)
-            # start (root s): o makes the half step, ending in front with the weight rear, on s
+            # start (stance s): o makes the half step, ending in front with the weight rear, on s
             out.append(entry(f"start_{o.value}_{L}", "start", s, stand, rear, energy("start", L)))
             e_shift = energy("zmp_shift", L)
             out.append(entry(f"shift_to_{o.value}_{L}", "zmp_shift", o, rear, front, e_shift))

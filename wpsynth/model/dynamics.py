@@ -365,9 +365,11 @@ class SymbolicBiped:
         a_base = -bMs.act_motion(a_s_rel)
         return oMb.R, oMb.p, v_base, a_base
 
-    def rooted_state(self, root: Side, qj, vj, aj) -> RootedState:
-        """Whole-body passes with the ``root`` sole frame fixed at the world origin, flat."""
-        R, p, vb, ab = self.stance_rooted(root, ca.DM.eye(3), ca.DM.zeros(3), qj, vj, aj)
+    def rooted_state(self, stance: Side, qj, vj, aj) -> RootedState:
+        """Whole-body passes of the model rooted at the ``stance`` sole (its frame fixed at the
+        world origin, flat).
+        """
+        R, p, vb, ab = self.stance_rooted(stance, ca.DM.eye(3), ca.DM.zeros(3), qj, vj, aj)
         kin = self._forward(R, p, vb, ab, qj, vj, aj, False)
         dyn = self._forward(R, p, vb, ab, qj, vj, aj, True)
         return RootedState(R, p, vb, ab, kin, dyn)
@@ -382,11 +384,14 @@ class SymbolicBiped:
         return pos, vel, acc, oMf.R
 
     def com_and_momentum_rate(self, st: RootedState):
-        """CoM and momentum / momentum rate about the world origin of a rooted state."""
+        """CoM and momentum / momentum rate about the world origin of a state rooted at the stance
+        sole.
+        """
         return self._com_momentum(st.kin, st.kin)
 
     def rooted_inverse_dynamics(self, st: RootedState, qj, wrenches: dict[Side, object]):
-        """``(base residual (6), joint torques)`` of a rooted state under sole wrenches.
+        """``(base residual (6), joint torques)`` of a state rooted at the stance sole under sole
+        wrenches.
 
         ``wrenches[side]`` is the world wrench [force; moment about the world origin] the floor
         applies to that foot.
@@ -407,7 +412,7 @@ class SymbolicBiped:
 
 @dataclass
 class RootedState:
-    """Symbolic whole-body state with the root sole fixed at the world origin.
+    """Symbolic whole-body state of the model rooted at the stance sole (fixed at the world origin).
 
     ``kin``: forward pass without gravity (true accelerations); ``dyn``: with gravity, ready
     for the RNEA backward pass; base quantities as in :meth:`SymbolicBiped.stance_rooted`.

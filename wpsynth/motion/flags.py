@@ -251,12 +251,12 @@ def is_moving(flag: str | Flag) -> bool:
     return isinstance(flag, MovingFlag) or (isinstance(flag, str) and flag.startswith("walk["))
 
 
-def relative_pose(flag: Flag, root: Side) -> tuple[float, float, float]:
-    """Pose ``(x, y, yaw)`` [m, m, rad] of the non-root sole frame in the ``root`` sole frame
+def relative_pose(flag: Flag, stance: Side) -> tuple[float, float, float]:
+    """Pose ``(x, y, yaw)`` [m, m, rad] of the non-stance sole frame in the ``stance`` sole frame
     at ``flag`` (module docstring): the front foot at ``(dx, s w, yaw)`` in the rear foot's
-    frame, or the inverse of that when the root is the front foot; side by side at ``stand``.
+    frame, or the inverse of that when the stance foot is the front foot; side by side at ``stand``.
     """
-    other = root.other
+    other = stance.other
     if flag.front is None:
         return 0.0, other.lateral_sign * flag.track_width, 0.0
     x, y, a = flag.dx, flag.front.lateral_sign * flag.track_width, np.radians(flag.yaw)
@@ -266,9 +266,9 @@ def relative_pose(flag: Flag, root: Side) -> tuple[float, float, float]:
     return float(-(c * x + s * y)), float(s * x - c * y), float(-a)
 
 
-def relative_x(flag: Flag, root: Side) -> float:
-    """Forward position [m] of the non-root foot relative to the ``root`` foot at ``flag``."""
-    return relative_pose(flag, root)[0]
+def relative_x(flag: Flag, stance: Side) -> float:
+    """Forward position [m] of the non-stance foot relative to the ``stance`` foot at ``flag``."""
+    return relative_pose(flag, stance)[0]
 
 
 def is_straight(flag: Flag) -> bool:
@@ -277,8 +277,8 @@ def is_straight(flag: Flag) -> bool:
 
 
 def advance(start: str | Flag, end: str | Flag, stance: Side) -> float:
-    """Forward displacement [m] of the foot a primitive moves, from its flags: the non-root
-    foot is ``+dx`` ahead of the root when it is the front foot, ``-dx`` when it is the rear
+    """Forward displacement [m] of the foot a primitive moves, from its flags: the non-stance
+    foot is ``+dx`` ahead of the stance foot when it is the front foot, ``-dx`` when it is the rear
     one, level at ``stand`` (a step of length L: ``L``; a start or stop: ``L/2``; a shift: 0).
     """
     a = parse_flag(start) if isinstance(start, str) else start

@@ -1,7 +1,7 @@
 """Left/right mirroring of postures, flags and primitives (report §4.2.3, "WP mapping").
 
 The mirror image swaps the legs through the robot file's joint map (with its sign flips) and
-reflects the world in the sagittal plane (y -> -y). A primitive's world frame is its root sole
+reflects the world in the sagittal plane (y -> -y). A primitive's world frame is its stance sole
 frame, so the mirrored primitive lives in the other sole's frame with the same convention.
 Where the robot is exactly symmetric the mirror image of a valid primitive is valid; wpsynth
 never assumes it: a mirrored primitive is verified like any other.

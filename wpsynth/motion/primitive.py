@@ -1,10 +1,11 @@
 """The result of a synthesis: a walking primitive that can be sampled at any rate.
 
-A primitive is stored in the frame of its *root* sole (the stance foot of a step): world origin at
-that sole frame, x forward, z up, floor z = 0. Its joints are piecewise Bezier polynomials; the
-floating base follows from the joints with the root sole fixed (pinocchio numerics here); in
-phases with a second contact, the forces at that contact's sole corners are polynomials too, and
-the root foot carries the remainder of the ground wrench that the motion requires.
+A primitive is stored in the frame of its *stance* sole (the supporting foot of a step; the
+kinematic tree is rooted at it): world origin at that sole frame, x forward, z up, floor z = 0.
+Its joints are piecewise Bezier polynomials; the floating base follows from the joints with the
+stance sole fixed (pinocchio numerics here); in phases with a second contact, the forces at that
+contact's sole corners are polynomials too, and the stance foot carries the remainder of the
+ground wrench that the motion requires.
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ def bezier_end_state(
 
 @dataclass(frozen=True)
 class PhaseContact:
-    """Contacts of one phase besides the root sole (always flat on the floor).
+    """Contacts of one phase besides the stance sole (always flat on the floor).
 
     Attributes
     ----------
@@ -84,7 +85,7 @@ class Primitive:
     ----------
     name, kind: Identification (:class:`PrimitiveKind`: step, zmp_shift, ...).
     stance: The stance foot: its sole is fixed at the world origin during the whole primitive
-        (the root of the kinematic tree).
+        (the kinematic tree is rooted at it).
     joints: Joint positions [rad] as piecewise Bezier polynomials (columns = joint order).
     other_forces: Per phase, Bezier coefficients ((d+1) x 3k) of the world forces [N] at the
         other foot's contact corners (None where it has none).
@@ -165,28 +166,30 @@ class Primitive:
 
 
 def rooted_base_state(
-    biped: Biped, root: Side, qj: np.ndarray, vj: np.ndarray, aj: np.ndarray
+    biped: Biped, stance: Side, qj: np.ndarray, vj: np.ndarray, aj: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pinocchio (q, v, a) with the ``root`` sole frame fixed at the world origin, flat.
+    """Pinocchio (q, v, a) of the model rooted at the ``stance`` sole (its frame fixed at the world
+    origin, flat).
 
     Numeric counterpart of :meth:`wpsynth.model.dynamics.SymbolicBiped.stance_rooted`; one sample of
     :func:`rooted_base_states`.
     """
-    q, v, a = rooted_base_states(biped, root, qj, vj, aj)
+    q, v, a = rooted_base_states(biped, stance, qj, vj, aj)
     return q[0], v[0], a[0]
 
 
 def rooted_base_states(
-    biped: Biped, root: Side, Qj: np.ndarray, Vj: np.ndarray, Aj: np.ndarray
+    biped: Biped, stance: Side, Qj: np.ndarray, Vj: np.ndarray, Aj: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pinocchio states with the ``root`` sole frame fixed at the world origin, flat.
+    """Pinocchio states of the model rooted at the ``stance`` sole (its frame fixed at the world
+    origin, flat).
 
     Parameters
     ----------
     biped
         The robot.
-    root
-        The sole fixed at the world origin.
+    stance
+        The stance sole, fixed at the world origin.
     Qj, Vj, Aj
         Joint positions, velocities and accelerations (N x n, or one sample of n).
 
@@ -198,7 +201,7 @@ def rooted_base_states(
         sole's relative ones (pinocchio numerics).
     """
     m, d = biped.model, biped.data
-    fid = biped.sole_frame_ids[root]
+    fid = biped.sole_frame_ids[stance]
     Qj, Vj, Aj = (np.atleast_2d(np.asarray(x, float)) for x in (Qj, Vj, Aj))
     N = Qj.shape[0]
     q0 = np.zeros((N, m.nq))
@@ -290,7 +293,7 @@ def _edge_wrenches(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
 
 def split_ground_wrench(
     W: np.ndarray,
-    root_points: np.ndarray,
+    stance_points: np.ndarray,
     other_points: np.ndarray,
     f_other: np.ndarray,
     mu: float,
@@ -299,8 +302,8 @@ def split_ground_wrench(
     """Wrenches of the other foot in double support, as close as possible to ``f_other``.
 
     The NLP fixes the split of the ground wrench ``W`` between the feet at its samples (the
-    polynomial other-foot corner forces ``f_other``); between samples the root foot's share
-    ``W - W_other`` could leave the root sole. Here the split is the non-negative combination
+    polynomial other-foot corner forces ``f_other``); between samples the stance foot's share
+    ``W - W_other`` could leave the stance sole. Here the split is the non-negative combination
     of friction-pyramid edges at both feet's contact corners that reproduces ``W`` and keeps the
     other foot's corner forces nearest to ``f_other`` (NNLS); where the NLP's split is feasible
     (at its samples) it is returned unchanged up to the NNLS tolerance.
@@ -309,8 +312,8 @@ def split_ground_wrench(
     ----------
     W
         Ground wrenches the motion needs (N x 6, world, about the origin).
-    root_points, other_points
-        Contact corners of the root foot (4 x 3) and of the other foot (k x 3), fixed over the
+    stance_points, other_points
+        Contact corners of the stance foot (4 x 3) and of the other foot (k x 3), fixed over the
         N samples.
     f_other
         The NLP's corner forces of the other foot (N x k x 3) [N].
@@ -328,31 +331,31 @@ def split_ground_wrench(
 
     E = pyramid_edges(mu)
     # edge weights in units of the robot's weight: A @ lam = W / weight, G @ lam = f / weight
-    A_root = _edge_wrenches(root_points, E)
+    A_stance = _edge_wrenches(stance_points, E)
     A_other = _edge_wrenches(other_points, E)
     f_other = np.asarray(f_other, float)
     W_poly = wrench_of_points(other_points, f_other)
     scale = np.array([1, 1, 1, 10, 10, 10.0])  # moments [N m] vs forces [N]: ~0.1 m lever
-    k, n_root = len(other_points), 4 * len(root_points)
+    k, n_stance = len(other_points), 4 * len(stance_points)
     G_other = np.kron(np.eye(k), E)  # 3k x 4k: edge weights -> corner forces
     s = 1e4  # weight of the wrench equality
     M = np.block(
         [
-            [s * scale[:, None] * A_root, s * scale[:, None] * A_other],
-            [np.zeros((3 * k, n_root)), G_other],
-            [1e-3 * np.eye(n_root), np.zeros((n_root, 4 * k))],
+            [s * scale[:, None] * A_stance, s * scale[:, None] * A_other],
+            [np.zeros((3 * k, n_stance)), G_other],
+            [1e-3 * np.eye(n_stance), np.zeros((n_stance, 4 * k))],
         ]
     )
-    # the NLP's own split, exactly, wherever the root foot can carry the remainder
-    A_feasible = np.broadcast_to(scale[:, None] * A_root, (len(W), *A_root.shape))
+    # the NLP's own split, exactly, wherever the stance foot can carry the remainder
+    A_feasible = np.broadcast_to(scale[:, None] * A_stance, (len(W), *A_stance.shape))
     r = nnls_residuals(A_feasible, scale * (W - W_poly) / weight)
     out = W_poly.copy()
     for i in np.flatnonzero(~(r < 1e-9)):
         rhs = np.concatenate(
-            [s * scale * W[i] / weight, f_other[i].ravel() / weight, np.zeros(n_root)]
+            [s * scale * W[i] / weight, f_other[i].ravel() / weight, np.zeros(n_stance)]
         )
         lam, _ = nnls(M, rhs, maxiter=2000)
-        out[i] = A_other @ lam[n_root:] * weight
+        out[i] = A_other @ lam[n_stance:] * weight
     return out
 
 
@@ -393,20 +396,22 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
         for k, j in enumerate(jids):
             oMj[k].append(oMi[j].copy())
     weight = biped.mass * biped.gravity
-    root_points = np.column_stack([biped.foot.vertices(prim.stance), np.zeros(4)])
+    stance_points = np.column_stack([biped.foot.vertices(prim.stance), np.zeros(4)])
     W_other = np.zeros((N, 6))
     for p in np.unique(ph):
         pts = prim.contacts[p].other_points
         sel = np.flatnonzero(ph == p)
         if len(pts):
             F = np.stack([f_other[i] for i in sel])
-            W_other[sel] = split_ground_wrench(W[sel], root_points, pts, F, biped.friction, weight)
-    W_root = W - W_other
+            W_other[sel] = split_ground_wrench(
+                W[sel], stance_points, pts, F, biped.friction, weight
+            )
+    W_stance = W - W_other
     tau = np.zeros((N, n))
     fext = pin.StdVec_Force()
     fext.extend(pin.Force.Zero() for _ in range(m.njoints))
     for i in range(N):
-        for k, w in enumerate((W_root[i], W_other[i])):
+        for k, w in enumerate((W_stance[i], W_other[i])):
             fext[jids[k]] = oMj[k][i].actInv(pin.Force(w))
         tau[i] = pin.rnea(m, d, q[i], v[i], a[i], fext)[6:]
     R = quaternion_matrices(q[:, 3:7])
@@ -423,7 +428,7 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
         "joint_torque": tau,
         "zmp": zmp,
         "com": com,
-        f"contact_wrench_{prim.stance.value}": W_root,
+        f"contact_wrench_{prim.stance.value}": W_stance,
         f"contact_wrench_{prim.other.value}": W_other,
         "t": t,
         "joint_position": Q,

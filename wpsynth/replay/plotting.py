@@ -14,7 +14,7 @@ figure is freed when its last reference goes away (:func:`save_primitive_figures
 * :func:`plot_stick` -- stick figure of the motion in a sagittal (x-z) and a 3-D view, as in
   report Figs. 5.6-5.8.
 
-The primitive lives in the frame of its root sole: world origin at the root sole frame, x
+The primitive lives in the frame of its stance sole: world origin at the stance sole frame, x
 forward, y left, z up, floor z = 0. Lengths are in m, times in s, angles in rad.
 """
 
@@ -120,17 +120,17 @@ def _sole_outline(biped: Biped, data: pin.Data, side: Side) -> np.ndarray:
 def support_polygons(prim: Primitive, biped: Biped) -> list[ConvexPolygon]:
     """Support polygon (world xy [m]) of each phase of ``prim``.
 
-    Convex hull of the root sole's four corners (the root sole is the world frame, flat) and the
-    other foot's corners on the floor in that phase (:attr:`PhaseContact.other_points`: its
+    Convex hull of the stance sole's four corners (the stance sole is the world frame, flat) and
+    the other foot's corners on the floor in that phase (:attr:`PhaseContact.other_points`: its
     toe or heel edge, all four corners when flat, none in the air).
     """
-    root = biped.foot.vertices(prim.stance)
+    stance_pts = biped.foot.vertices(prim.stance)
     polys = []
     for c in prim.contacts:
-        pts = root
+        pts = stance_pts
         other = np.asarray(c.other_points, float).reshape(-1, 3)
         if len(other):
-            pts = np.vstack([root, other[:, :2]])
+            pts = np.vstack([stance_pts, other[:, :2]])
         polys.append(convex_hull(pts))
     return polys
 
@@ -214,7 +214,7 @@ def plot_zmp(prim: Primitive, biped: Biped, samples: dict[str, np.ndarray]) -> F
             )
     times = ", ".join(f"{tb:g}" for tb in T)
     for side in Side:
-        role = "root" if side is prim.stance else "other"
+        role = "stance" if side is prim.stance else "other"
         handles.append(
             Line2D([], [], color=SIDE_COLORS[side], lw=1.2, label=f"{side.value} sole ({role})")
         )
@@ -413,7 +413,7 @@ def plot_stick(
                 lw=1.6,
                 marker="o",
                 ms=2.5,
-                label=f"{s.value} leg" + (" (root)" if s is prim.stance else ""),
+                label=f"{s.value} leg" + (" (stance)" if s is prim.stance else ""),
             )
             for s in Side
         ],

@@ -3,13 +3,13 @@
 Every nonlinear term of the walking-primitive NLP (report §4.2) lives at one time sample and
 depends only on that sample's *local* decision variables
 
-    z = [q (n), q' (n), q'' (n), root edge weights (16), other-foot corner forces (3k), slack (n)]
+    z = [q (n), q' (n), q'' (n), stance edge weights (16), other-foot corner forces (3k), slack (n)]
 
 and on numeric per-sample parameters ``p`` (the other foot's contact points, the support
 polygon's halfspace normals, contact-penalty targets and weights, objective weights). So the
 whole NLP is a linear map of the decision vector into per-sample vectors, a *map* of one small
 function over the samples, and linear constraints. This module builds, for a robot, each
-root side and each number ``k`` of other-foot contact points (0: air, 2: an edge, 4: flat):
+stance side and each number ``k`` of other-foot contact points (0: air, 2: an edge, 4: flat):
 
 * ``eval``: ``(z, p) -> (g, l)``, the sample's constraint rows and objective contribution;
 * ``jac``: ``(z, p) -> (dg/dz, dl/dz)``;
@@ -62,7 +62,7 @@ from ..model.robot import Biped, Side
 from ..motion.primitive import pyramid_edges
 
 CODEGEN_VERSION = 2  # 2: the collision rows ``coll`` (a separating line per sample)
-COP_INSET = 0.004  # [m] root-foot corner forces act this far inside the sole edges
+COP_INSET = 0.004  # [m] stance-foot corner forces act this far inside the sole edges
 N_HALFSPACES = 10  # support-polygon rows per sample (unused rows padded with 0 <= 1)
 CC_FLAGS = ("-Og", "-fPIC", "-shared")
 KINDS_OF_CONTACT = (0, 2, 4)  # other-foot contact points: air, an edge, flat
@@ -79,7 +79,7 @@ class CompileError(WpsynthError):
 class SampleLayout:
     """Sizes and offsets of one sample's local vectors for ``n`` joints, ``k`` contact points.
 
-    ``z``: ``q, v, a`` (n each), ``lr`` (16 pyramid-edge weights of the root corners, in units
+    ``z``: ``q, v, a`` (n each), ``ls`` (16 pyramid-edge weights of the stance corners, in units
     of the robot's weight), ``fo`` (3k world forces [N] at the other foot's points), ``s`` (n
     power slacks), ``tau`` (n joint torques [N m], lifted: the torque limits are then simple
     bounds and each power row touches three variables, which keeps the KKT system sparse:
@@ -89,13 +89,13 @@ class SampleLayout:
     and ``pen`` (12 each: contact-penalty targets of the other sole's corner coordinates and
     their weights), ``c_pow``, ``c_acc``, ``c_force`` (objective weights of this sample),
     ``n_coll`` (2: the unit normal of this sample's line separating the other sole from the
-    root sole, pointing away from the root sole).
+    stance sole, pointing away from the stance sole).
 
     ``g``: ``res`` (6), ``tau`` (n: inverse-dynamics torque minus the lifted one),
     ``pow_pos`` and ``pow_neg`` (n each), ``zmp`` (N_HALFSPACES), ``corners`` (12: world x,
     y, z of the other sole's four corners), ``rest_v`` and ``rest_a`` (6 each: the velocity and
     acceleration coordinates :data:`REST_ROWS` of the other sole's corners, which vanish
-    together exactly when the other sole is at rest: where a moving join changes the root),
+    together exactly when the other sole is at rest: where a moving join changes the stance foot),
     ``coll`` (4: ``n_coll . (x, y)`` of the other sole's corners, bounded below in the swing
     phase so that a line separates the soles: no foot collision, turned feet included).
     """
@@ -114,7 +114,7 @@ class SampleLayout:
     def z(self) -> dict[str, slice]:
         """Slices of the local decision vector."""
         n, k = self.n, self.k
-        return self._offsets({"q": n, "v": n, "a": n, "lr": 16, "fo": 3 * k, "s": n, "tau": n})
+        return self._offsets({"q": n, "v": n, "a": n, "ls": 16, "fo": 3 * k, "s": n, "tau": n})
 
     @property
     def p(self) -> dict[str, slice]:
@@ -149,9 +149,9 @@ class SampleLayout:
         return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS) + 4
 
 
-def root_corners(biped: Biped, root: Side) -> np.ndarray:
-    """World positions (4 x 3) of the inset root-sole corners (root sole at the origin)."""
-    v = biped.foot.vertices(root)
+def stance_corners(biped: Biped, stance: Side) -> np.ndarray:
+    """World positions (4 x 3) of the inset stance-sole corners (stance sole at the origin)."""
+    v = biped.foot.vertices(stance)
     d = v - v.mean(axis=0)
     inset = v - np.sign(d) * COP_INSET
     return np.column_stack([inset, np.zeros(4)])
@@ -174,13 +174,13 @@ def _wrench(points, forces, count: int):
 REST_ROWS = ((0, 0), (0, 1), (0, 2), (3, 0), (3, 2), (1, 2))
 
 
-def sample_expressions(sym: SymbolicBiped, root: Side, k: int) -> dict[str, ca.SX]:
+def sample_expressions(sym: SymbolicBiped, stance: Side, k: int) -> dict[str, ca.SX]:
     """Symbolic ``z, p, g, l`` of one sample (see :class:`SampleLayout`).
 
     ``g``: base residual of the rooted inverse dynamics with the contact forces (6), its joint
     torques minus the lifted ones, ``s -+ tau * q'`` (the slack form of ``s >= |tau q'|``,
     report eq. 4.5), the support-polygon rows ``A zmp`` and the other sole's corner positions.
-    ``l``: ``c_pow sum s + c_acc |q''|^2 + c_force (|f_root|^2 + |f_other|^2)`` plus the contact
+    ``l``: ``c_pow sum s + c_acc |q''|^2 + c_force (|f_stance|^2 + |f_other|^2)`` plus the contact
     penalty ``sum pen * (corners - target)^2``.
     """
     b = sym.biped
@@ -192,17 +192,17 @@ def sample_expressions(sym: SymbolicBiped, root: Side, k: int) -> dict[str, ca.S
     P = {name: p[s] for name, s in lay.p.items()}
     weight = b.mass * b.gravity
     edges = ca.DM(np.kron(np.eye(4), pyramid_edges(b.friction)))
-    f_root = ca.mtimes(edges, Z["lr"]) * weight
-    st = sym.rooted_state(root, Z["q"], Z["v"], Z["a"])
-    W_root = _wrench(ca.DM(root_corners(b, root).ravel()), f_root, 4)
+    f_stance = ca.mtimes(edges, Z["ls"]) * weight
+    st = sym.rooted_state(stance, Z["q"], Z["v"], Z["a"])
+    W_stance = _wrench(ca.DM(stance_corners(b, stance).ravel()), f_stance, 4)
     W_other = _wrench(P["po"], Z["fo"], k)
-    res, tau = sym.rooted_inverse_dynamics(st, Z["q"], {root: W_root, root.other: W_other})
-    W = W_root + W_other
+    res, tau = sym.rooted_inverse_dynamics(st, Z["q"], {stance: W_stance, stance.other: W_other})
+    W = W_stance + W_other
     zmp = ca.vertcat(-W[4] / W[2], W[3] / W[2])
     A = ca.reshape(P["A"], N_HALFSPACES, 2)
-    other_fid = b.sole_frame_ids[root.other]
+    other_fid = b.sole_frame_ids[stance.other]
     corners, vels, accs = [], [], []
-    for vtx in b.foot.vertices(root.other):
+    for vtx in b.foot.vertices(stance.other):
         pos, vel, acc, _ = sym.frame_kinematics(st, other_fid, np.array([vtx[0], vtx[1], 0.0]))
         corners.append(pos)
         vels.append(vel)
@@ -220,21 +220,21 @@ def sample_expressions(sym: SymbolicBiped, root: Side, k: int) -> dict[str, ca.S
     lobj = (
         P["c_pow"] * ca.sum1(Z["s"])
         + P["c_acc"] * ca.sumsqr(Z["a"])
-        + P["c_force"] * (ca.sumsqr(f_root) + ca.sumsqr(Z["fo"]))
+        + P["c_force"] * (ca.sumsqr(f_stance) + ca.sumsqr(Z["fo"]))
         + ca.dot(P["pen"], (corners - P["target"]) ** 2)
     )
     return {"z": z, "p": p, "g": g, "l": lobj}
 
 
-def sample_functions_sx(sym: SymbolicBiped, root: Side, k: int) -> dict[str, ca.Function]:
+def sample_functions_sx(sym: SymbolicBiped, stance: Side, k: int) -> dict[str, ca.Function]:
     """The SX reference functions ``eval``, ``jac`` and ``hess`` of one sample kind."""
-    e = sample_expressions(sym, root, k)
+    e = sample_expressions(sym, stance, k)
     z, p, g, lobj = e["z"], e["p"], e["g"], e["l"]
     sigma = ca.SX.sym("sigma")
     mu = ca.SX.sym("mu", g.numel())
     lag = sigma * lobj + ca.dot(mu, g)
     H, _ = ca.hessian(lag, z)
-    prefix = _prefix(root, k)
+    prefix = _prefix(stance, k)
     opts = {"cse": True}
     return {
         "eval": ca.Function(f"{prefix}_eval", [z, p], [g, lobj], ["z", "p"], ["g", "l"], opts),
@@ -257,8 +257,8 @@ def sample_functions_sx(sym: SymbolicBiped, root: Side, k: int) -> dict[str, ca.
     }
 
 
-def _prefix(root: Side, k: int) -> str:
-    return f"wps_{root.value}_k{k}"
+def _prefix(stance: Side, k: int) -> str:
+    return f"wps_{stance.value}_k{k}"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -322,11 +322,11 @@ def robot_digest(biped: Biped) -> str:
     return h.hexdigest()
 
 
-def cache_key(biped: Biped, root: Side, k: int) -> dict[str, str]:
-    """Everything the compiled library of ``(biped, root, k)`` depends on."""
+def cache_key(biped: Biped, stance: Side, k: int) -> dict[str, str]:
+    """Everything the compiled library of ``(biped, stance, k)`` depends on."""
     return {
         "robot": robot_digest(biped),
-        "root": root.value,
+        "stance": stance.value,
         "k": str(k),
         "codegen_version": str(CODEGEN_VERSION),
         "source": _source_digest(),
@@ -458,9 +458,9 @@ def load_cached(folder: Path, key: dict[str, str], names: dict[str, str]) -> dic
 
 @dataclass(frozen=True)
 class SampleFunctions:
-    """The compiled ``eval``, ``jac`` and ``hess`` of one (robot, root, k)."""
+    """The compiled ``eval``, ``jac`` and ``hess`` of one (robot, stance, k)."""
 
-    root: Side
+    stance: Side
     k: int
     layout: SampleLayout
     eval: ca.Function
@@ -479,19 +479,19 @@ class CompiledRobot:
         self.verbose = verbose
         self._loaded: dict[tuple[Side, int], SampleFunctions] = {}
 
-    def _folder(self, root: Side, k: int) -> tuple[Path, dict[str, str]]:
-        key = cache_key(self.biped, root, k)
-        return cache_root() / f"{_prefix(root, k)}-{_key_digest(key)}", key
+    def _folder(self, stance: Side, k: int) -> tuple[Path, dict[str, str]]:
+        key = cache_key(self.biped, stance, k)
+        return cache_root() / f"{_prefix(stance, k)}-{_key_digest(key)}", key
 
     def ensure(self, kinds: list[tuple[Side, int]], jobs: int | None = None) -> float:
-        """Compile the missing libraries of ``kinds`` ``(root, k)``; returns the wall time [s].
+        """Compile the missing libraries of ``kinds`` ``(stance, k)``; returns the wall time [s].
 
         Says so on stderr when it compiles (once per robot and cache: tens of seconds).
         """
         entries = []
-        for root, k in dict.fromkeys(kinds):
-            folder, key = self._folder(root, k)
-            entries.append((folder, key, partial(sample_functions_sx, self.sym, root, k)))
+        for stance, k in dict.fromkeys(kinds):
+            folder, key = self._folder(stance, k)
+            entries.append((folder, key, partial(sample_functions_sx, self.sym, stance, k)))
         missing = [f.name for f, key, _ in entries if not _valid_entry(f, key)]
         if missing and self.verbose:
             print(
@@ -502,17 +502,17 @@ class CompiledRobot:
             )
         return compile_cached(entries, jobs)
 
-    def functions(self, root: Side, k: int) -> SampleFunctions:
-        """The loaded functions of ``(root, k)`` (compiled first if the cache lacks them)."""
-        if (root, k) in self._loaded:
-            return self._loaded[(root, k)]
-        folder, key = self._folder(root, k)
-        self.ensure([(root, k)])
-        prefix = _prefix(root, k)
+    def functions(self, stance: Side, k: int) -> SampleFunctions:
+        """The loaded functions of ``(stance, k)`` (compiled first if the cache lacks them)."""
+        if (stance, k) in self._loaded:
+            return self._loaded[(stance, k)]
+        folder, key = self._folder(stance, k)
+        self.ensure([(stance, k)])
+        prefix = _prefix(stance, k)
         funs = load_cached(folder, key, {f: f"{prefix}_{f}" for f in FUNCTIONS})
         lay = SampleLayout(self.biped.n_joints, k)
         if funs["eval"].size_in(0) != (lay.nz, 1) or funs["eval"].size_in(1) != (lay.np, 1):
             raise CompileError(f"{folder}: signature {funs['eval']} does not match {lay}")
-        out = SampleFunctions(root, k, lay, funs["eval"], funs["jac"], funs["hess"])
-        self._loaded[(root, k)] = out
+        out = SampleFunctions(stance, k, lay, funs["eval"], funs["jac"], funs["hess"])
+        self._loaded[(stance, k)] = out
         return out

@@ -8,12 +8,12 @@ family follows it:
   step (pre-swing, swing, post-swing) and the double-support shift after it, the same
   constraints and objective as every primitive, whose start is free and whose end is the mirror
   image of its start: joint positions, velocities and accelerations at the end = the robot's
-  mirror map of those at the start (linear rows ``periodic0..2``). The stance foot is the root
-  throughout; at the start it carries the whole weight and the rear foot is flat and unloaded
-  (it is about to lift off); at the end the mirror holds, so the new front foot carries the
-  weight and the root foot is unloaded. The other foot is held flat at the last sample, so the
-  feet are where the flag says at both ends (exactly at the end, through the mirror at the
-  start).
+  mirror map of those at the start (linear rows ``periodic0..2``). The kinematic tree is rooted
+  at the stance sole throughout; at the start the stance foot carries the whole weight and the
+  rear foot is flat and unloaded (it is about to lift off); at the end the mirror holds, so the
+  new front foot carries the weight and the stance foot is unloaded. The other foot is held flat
+  at the last sample, so the feet are where the flag says at both ends (exactly at the end,
+  through the mirror at the start).
 * **Its joins** are two moving flags per side (:class:`~..motion.flags.MovingFlag`):
   ``liftoff`` at the start (and, mirrored, at the end) and ``touchdown`` where the step ends
   and the shift begins. Their boundary state is read off the solved cycle's coefficients; the
@@ -47,7 +47,7 @@ family follows it:
   periodic right cycle's rest rows could not hold at its end (Ipopt stalled at 3e-8 of primal
   infeasibility; the pinned transition solves in 61-62 iterations from the mirror image at
   L = 0.40 m). Every other mirror image of such a robot is kept only where its unloaded foot
-  carries nothing at its moving joins (the library build's join check; its root wrench and
+  carries nothing at its moving joins (the library build's join check; its stance wrench and
   torques are recomputed with the robot's own dynamics anyway), else solved from its joint
   trajectory, so the split and the torques at every join are the robot's own.
 * **Cache.** The states of a gait are a function of (robot, cycle spec): the solved, verified

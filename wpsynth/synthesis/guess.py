@@ -1,8 +1,8 @@
 """Starting points of the primitive NLP.
 
 The default guess (:func:`initial_guess`) is the joint-space smoothstep from Q0 to Q3 (sampled
-at the Greville abscissae of each phase's Bezier control points), the weight on the root corners
-moving to the other foot where the layout unloads the root. Its lifted torques are then the
+at the Greville abscissae of each phase's Bezier control points), the weight on the stance corners
+moving to the other foot where the layout unloads the stance foot. Its lifted torques are then the
 inverse dynamics of that motion and its power slacks ``|tau q'|`` (:func:`complete_guess`), so
 that Ipopt does not spend its first iterations there.
 
@@ -24,7 +24,7 @@ of 5 TULip kinds and saved them on Talos, so it is the second start, not the fir
 3. **Bezier fit.** Per joint, an equality-constrained least-squares fit of the phase
    polynomials to those joint positions, with the boundary postures and C2 continuity between
    phases exactly as the NLP imposes them.
-4. **Forces.** At each sample the root corners' edge weights are the non-negative least-squares
+4. **Forces.** At each sample the stance corners' edge weights are the non-negative least-squares
    fit of the ground wrench the motion needs (less the other foot's share in flat phases).
 """
 
@@ -37,7 +37,7 @@ from scipy.optimize import nnls
 from ..model.robot import Biped, Side
 from ..model.trajectory import bernstein_matrix
 from ..motion.primitive import Primitive, _edge_wrenches, pyramid_edges, rooted_base_state
-from .compiled import CompiledRobot, root_corners
+from .compiled import CompiledRobot, stance_corners
 from .layouts import Contact, PhaseStructure
 from .nlp import COEFFICIENT_LIMIT_MARGIN, PrimitiveNLP, phase_durations
 from .postures import Posture
@@ -76,17 +76,17 @@ def initial_guess(
         C = Q0.q_joints[None, :] + smoothstep(s)[:, None] * (Q3.q_joints - Q0.q_joints)[None, :]
         put_joints(nlp, x0, ph, C, T[ip])
         if ph.contact is Contact.FLAT:  # the weight moves between the feet
-            other = (1.0 - ph.layout.root_share(np.linspace(0, 1, d + 1))) / 16
+            other = (1.0 - ph.layout.stance_share(np.linspace(0, 1, d + 1))) / 16
             L = np.zeros((d + 1, 4 * ph.n_other)) + other[:, None]
             x0[slice(*nlp.index[f"Lother_{ph.name}"])] = L.ravel(order="F")
             edges = np.kron(np.eye(ph.n_other), pyramid_edges(biped.friction))
             Fo = ph.B[0] @ (L @ edges.T) * weight
             x0[slice(*nlp.index[f"Fo_{ph.name}"])] = Fo.T.ravel(order="F")
-        # the root's share of the weight, spread over its 4 corners' 4 pyramid edges
-        share = ph.layout.root_share(ph.s)
-        x0[slice(*nlp.index[f"Lroot_{ph.name}"])] = (np.ones((16, 1)) * share[None, :] / 16).ravel(
-            order="F"
-        )
+        # the stance foot's share of the weight, spread over its 4 corners' 4 pyramid edges
+        share = ph.layout.stance_share(ph.s)
+        x0[slice(*nlp.index[f"Lstance_{ph.name}"])] = (
+            np.ones((16, 1)) * share[None, :] / 16
+        ).ravel(order="F")
     return x0
 
 
@@ -217,20 +217,22 @@ def _roll(M: pin.SE3, pivot: np.ndarray, angle: float) -> pin.SE3:
 
 
 class RootedKinematics:
-    """Other-sole pose and CoM of a joint vector, the root sole fixed at the origin (pinocchio)."""
+    """Other-sole pose and CoM of a joint vector, the model rooted at the stance sole (fixed at
+    the origin; pinocchio).
+    """
 
-    def __init__(self, biped: Biped, root: Side) -> None:
-        self.biped, self.root = biped, root
+    def __init__(self, biped: Biped, stance: Side) -> None:
+        self.biped, self.stance = biped, stance
         self.model = biped.model
         self.data = biped.model.createData()
-        self.fid_root = biped.sole_frame_ids[root]
-        self.fid_other = biped.sole_frame_ids[root.other]
+        self.fid_stance = biped.sole_frame_ids[stance]
+        self.fid_other = biped.sole_frame_ids[stance.other]
 
     def __call__(self, qj: np.ndarray) -> tuple[pin.SE3, np.ndarray]:
-        """(other sole placement, CoM) in the root sole frame."""
+        """(other sole placement, CoM) in the stance sole frame."""
         q = self.biped.configuration(qj)
         pin.framesForwardKinematics(self.model, self.data, q)
-        inv = self.data.oMf[self.fid_root].inverse()
+        inv = self.data.oMf[self.fid_stance].inverse()
         com = pin.centerOfMass(self.model, self.data, q, False)
         return inv * self.data.oMf[self.fid_other], inv.act(com)
 
@@ -327,9 +329,9 @@ def _fit_bezier(
     return [out[offs[ip] : offs[ip + 1], :] for ip in range(len(phases))]
 
 
-def joint_guess(biped: Biped, root: Side, phases, T, contacts, Q0, Q3, clearance: float):
+def joint_guess(biped: Biped, stance: Side, phases, T, contacts, Q0, Q3, clearance: float):
     """Bezier coefficients ((d+1) x n per phase) of the task-space initial guess."""
-    kin = RootedKinematics(biped, root)
+    kin = RootedKinematics(biped, stance)
     M0, c0 = kin(Q0)
     M3, c3 = kin(Q3)
     lo = biped.limits.lower + COEFFICIENT_LIMIT_MARGIN
@@ -356,7 +358,7 @@ def joint_guess(biped: Biped, root: Side, phases, T, contacts, Q0, Q3, clearance
             start = ends[ip - 1][1] if ip > 0 else M0
             end = ends[ip + 1][0] if ip + 1 < len(phases) else M3
             ends[ip] = (start, end)
-    sole = biped.foot.vertices(root.other)
+    sole = biped.foot.vertices(stance.other)
     corners = np.column_stack([sole, np.zeros(4)])
 
     def interpolate(ip: int, w: float) -> pin.SE3:
@@ -416,24 +418,25 @@ def joint_guess(biped: Biped, root: Side, phases, T, contacts, Q0, Q3, clearance
     return _fit_bezier(phases, T, t_fit, q_fit, Q0, Q3)
 
 
-def root_edge_weights(
+def stance_edge_weights(
     biped: Biped,
-    root: Side,
+    stance: Side,
     q: np.ndarray,
     v: np.ndarray,
     a: np.ndarray,
-    root_points: np.ndarray,
+    stance_points: np.ndarray,
     other_wrench: np.ndarray,
 ) -> np.ndarray:
-    """Non-negative root edge weights (16, units of the weight) whose wrench best matches the
-    ground wrench that the rooted motion ``(q, v, a)`` needs, less ``other_wrench``.
+    """Non-negative stance edge weights (16, units of the weight) whose wrench best matches the
+    ground wrench that the motion ``(q, v, a)`` rooted at the stance sole needs, less
+    ``other_wrench``.
     """
     m, d = biped.model, biped.data
-    qf, vf, af = rooted_base_state(biped, root, q, v, a)
+    qf, vf, af = rooted_base_state(biped, stance, q, v, a)
     pin.forwardKinematics(m, d, qf, vf, af)
     tau0 = pin.rnea(m, d, qf, vf, af)
     W = d.oMi[1].act(pin.Force(tau0[:6])).vector - other_wrench
-    E = _edge_wrenches(root_points, pyramid_edges(biped.friction)) * biped.mass * biped.gravity
+    E = _edge_wrenches(stance_points, pyramid_edges(biped.friction)) * biped.mass * biped.gravity
     D = np.array([1.0, 1.0, 1.0, MOMENT_SCALE, MOMENT_SCALE, MOMENT_SCALE])
     lam, _ = nnls(D[:, None] * E, D * W)
     return lam
@@ -455,7 +458,7 @@ def task_space_guess(
         b, spec.stance, nlp.phases, T, contacts, Q0.q_joints, Q3.q_joints, spec.clearance
     )
     weight = b.mass * b.gravity
-    P_root = root_corners(b, spec.stance)
+    P_stance = stance_corners(b, spec.stance)
     for ip, ph in enumerate(nlp.phases):
         N = len(ph.s)
         put_joints(nlp, x0, ph, coeffs[ip], T[ip])
@@ -464,11 +467,11 @@ def task_space_guess(
             E = _edge_wrenches(contacts[ip].other_points, pyramid_edges(b.friction))
             W_other = (ph.B[0] @ nlp.block(x0, "Lother", ph) @ E.T) * weight
         Q, V, A = (nlp.block(x0, nm, ph) for nm in "QVA")
-        Lr = np.column_stack(
+        Ls = np.column_stack(
             [
-                root_edge_weights(b, spec.stance, Q[:, j], V[:, j], A[:, j], P_root, W_other[j])
+                stance_edge_weights(b, spec.stance, Q[:, j], V[:, j], A[:, j], P_stance, W_other[j])
                 for j in range(N)
             ]
         )
-        x0[slice(*nlp.index[f"Lroot_{ph.name}"])] = Lr.ravel(order="F")
+        x0[slice(*nlp.index[f"Lstance_{ph.name}"])] = Ls.ravel(order="F")
     return x0

@@ -1,6 +1,6 @@
 """Primitive kinds as phase layouts (report §4.2.1, §4.2.2, §5.2.2, Fig. 5.5).
 
-Every kind is a sequence of phases, each naming what the non-root (non-stance) foot touches and
+Every kind is a sequence of phases, each naming what the non-stance foot touches and
 which loads vanish at its ends: a step is pre-swing (toe edge), swing (air) and post-swing
 (heel edge); a start adds a flat weight shift before, a stop one after; a ZMP shift is one flat
 phase. The flags of a primitive (its boundary postures) follow from its kind and lengths.
@@ -22,7 +22,7 @@ from .spec import PrimitiveSpec
 
 
 class Contact(str, Enum):
-    """What the non-root foot touches in a phase."""
+    """What the non-stance foot touches in a phase."""
 
     AIR = "air"
     TOE = "toe"  # toe edge on the floor, the foot rotates about it
@@ -50,23 +50,24 @@ CONTACT_ROWS = {
 @dataclass(frozen=True)
 class PhaseLayout:
     """One phase of a primitive kind: its name, the other foot's contact, and the load
-    conditions at its ends (other foot unloaded at the start / end, root unloaded at the end).
+    conditions at its ends (other foot unloaded at the start / end, stance foot unloaded at the
+    end).
     """
 
     name: str
     contact: Contact
     other_zero_start: bool = False
     other_zero_end: bool = False
-    root_zero_end: bool = False
+    stance_zero_end: bool = False
     other_half_start: bool = False  # `stand`: each foot carries half the weight, centred
     other_half_end: bool = False
-    root_zero_start: bool = False  # the root foot unloaded at the start (it has just landed)
+    stance_zero_start: bool = False  # the stance foot unloaded at the start (it has just landed)
     rest_end: bool = False  # the other sole at rest at the end (a soft touch-down)
 
-    def root_share(self, s: np.ndarray) -> np.ndarray:
-        """Fraction of the weight on the root foot along the phase (for the initial guess)."""
-        a = 0.5 if self.other_half_start else 0.0 if self.root_zero_start else 1.0
-        b = 0.0 if self.root_zero_end else 0.5 if self.other_half_end else 1.0
+    def stance_share(self, s: np.ndarray) -> np.ndarray:
+        """Fraction of the weight on the stance foot along the phase (for the initial guess)."""
+        a = 0.5 if self.other_half_start else 0.0 if self.stance_zero_start else 1.0
+        b = 0.0 if self.stance_zero_end else 0.5 if self.other_half_end else 1.0
         if self.contact is not Contact.FLAT:
             a = b = 1.0
         return a + (b - a) * np.asarray(s)
@@ -80,26 +81,26 @@ _STEP_LAYOUT = (
 LAYOUTS: dict[PrimitiveKind, tuple[PhaseLayout, ...]] = {
     PrimitiveKind.STEP: _STEP_LAYOUT,
     PrimitiveKind.TRANSITION: _STEP_LAYOUT,
-    # start: from `stand` the weight moves onto the root foot, then the other makes a half step
+    # start: from `stand` the weight moves onto the stance foot, then the other makes a half step
     PrimitiveKind.START: (
         PhaseLayout("shift", Contact.FLAT, other_half_start=True, other_zero_end=True),
         *_STEP_LAYOUT,
     ),
-    # stop: the rear foot makes a half step beside the root foot, then the weight is centred
+    # stop: the rear foot makes a half step beside the stance foot, then the weight is centred
     PrimitiveKind.STOP: (
         *_STEP_LAYOUT,
         PhaseLayout("shift", Contact.FLAT, other_zero_start=True, other_half_end=True),
     ),
-    # ZMP shift (report §5.4): the weight goes from the root (rear) foot to the front one
+    # ZMP shift (report §5.4): the weight goes from the stance (rear) foot to the front one
     PrimitiveKind.ZMP_SHIFT: (
-        PhaseLayout("shift", Contact.FLAT, other_zero_start=True, root_zero_end=True),
+        PhaseLayout("shift", Contact.FLAT, other_zero_start=True, stance_zero_end=True),
     ),
 }
 
 
 # moving gaits (cyclic, report §4.2.1): the step, then the double-support shift that moves the
-# weight onto the front foot and ends with the root (rear) foot unloaded, ready to lift off
-_SHIFT_TO_FRONT = PhaseLayout("shift", Contact.FLAT, other_zero_start=True, root_zero_end=True)
+# weight onto the front foot and ends with the stance (rear) foot unloaded, ready to lift off
+_SHIFT_TO_FRONT = PhaseLayout("shift", Contact.FLAT, other_zero_start=True, stance_zero_end=True)
 # a moving step lands softly: the swing sole at rest when its heel touches down, and at rest
 # again when it is flat (its velocity would otherwise make a fast gait's landing slip)
 _MOVING_STEP = (
@@ -109,10 +110,10 @@ _MOVING_STEP = (
                 rest_end=True),
 )  # fmt: skip
 _CYCLE_LAYOUT = (*_MOVING_STEP, _SHIFT_TO_FRONT)
-_STAND_TO_ROOT = PhaseLayout(
+_STAND_TO_STANCE = PhaseLayout(
     "stand_shift", Contact.FLAT, other_half_start=True, other_zero_end=True
 )
-_ROOT_TO_STAND = PhaseLayout(
+_STANCE_TO_STAND = PhaseLayout(
     "stand_shift", Contact.FLAT, other_zero_start=True, other_half_end=True
 )
 MOVING_LAYOUTS: dict[PrimitiveKind, tuple[PhaseLayout, ...]] = {
@@ -120,15 +121,15 @@ MOVING_LAYOUTS: dict[PrimitiveKind, tuple[PhaseLayout, ...]] = {
     PrimitiveKind.STEP: _MOVING_STEP,
     PrimitiveKind.ZMP_SHIFT: (_SHIFT_TO_FRONT,),
     PrimitiveKind.TRANSITION: _CYCLE_LAYOUT,
-    PrimitiveKind.START: (_STAND_TO_ROOT, *_CYCLE_LAYOUT),
-    PrimitiveKind.STOP: (*_MOVING_STEP, _ROOT_TO_STAND),
+    PrimitiveKind.START: (_STAND_TO_STANCE, *_CYCLE_LAYOUT),
+    PrimitiveKind.STOP: (*_MOVING_STEP, _STANCE_TO_STAND),
 }
-# a stop from a touch-down: the root is the front foot that has just landed unloaded; the weight
-# moves onto it, then the rear foot steps beside it and the weight is centred
+# a stop from a touch-down: the stance foot is the front foot that has just landed unloaded; the
+# weight moves onto it, then the rear foot steps beside it and the weight is centred
 _STOP_FROM_TOUCHDOWN = (
-    PhaseLayout("shift", Contact.FLAT, root_zero_start=True, other_zero_end=True),
+    PhaseLayout("shift", Contact.FLAT, stance_zero_start=True, other_zero_end=True),
     *_MOVING_STEP,
-    _ROOT_TO_STAND,
+    _STANCE_TO_STAND,
 )
 
 
@@ -207,13 +208,13 @@ def _moving_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     stand = PostureFlag(spec.track_width).canonical()
     if k is PrimitiveKind.START:
         return stand, moving_flag(spec, sw, L0, lift)
-    # a stop: from lift-off the root (stance) is the front foot; from a touch-down too (it has
+    # a stop: from lift-off the stance foot is the front foot; from a touch-down too (it has
     # just landed) and the rear foot steps beside it
     return moving_flag(spec, st, L0, spec.join or lift, spec.start_yaw), stand
 
 
 def sample_kinds(spec: PrimitiveSpec) -> list[tuple[Side, int]]:
-    """The compiled per-sample functions ``(root, k)`` that ``spec``'s NLP needs."""
+    """The compiled per-sample functions ``(stance, k)`` that ``spec``'s NLP needs."""
     return [(spec.stance, len(CONTACT_VERTICES[lay.contact])) for lay in layout_of(spec)]
 
 
@@ -243,7 +244,7 @@ class PhaseStructure:
         # the contact at the phase start is already held (C2 continuity with a posture or with
         # a phase holding the same foot flat), or held at the previous phase's last sample
         # ``rest_end``: the other sole is held at rest (position, velocity and acceleration) at
-        # the last sample, as where a moving join changes the root; ``rest_start``: the
+        # the last sample, as where a moving join changes the stance foot; ``rest_start``: the
         # previous phase did so at its end. Either pins that end of the contact.
         pinned_start = prev is None or (prev is Contact.FLAT and c is Contact.TOE) or rest_start
         touchdown_before = (

@@ -6,11 +6,11 @@ Formulation (a step; report §4.2.2 with the postures of §5.2.2):
   (report eq. 4.6, same polynomial space, better conditioned basis); the sampled joint positions,
   velocities and accelerations *lifted* as variables tied to the coefficients by linear
   equalities; the pyramid-edge weights of the forces at the four (slightly inset) sole corners
-  of the root foot at every sample; in phases with a second contact (toe edge in pre-swing, heel
+  of the stance foot at every sample; in phases with a second contact (toe edge in pre-swing, heel
   edge in post-swing, a flat sole in a weight shift) Bernstein coefficients of the edge weights
   at that contact's corners, with their sampled forces lifted too; the joint torques and the
   power slacks at every sample. Lifting keeps every nonlinear term local to one sample.
-* **Root.** The kinematic tree is rooted at the stance sole (exactly fixed, flat, at the world
+* **Stance.** The kinematic tree is rooted at the stance sole (exactly fixed, flat, at the world
   origin): the floating base follows from the joints, so the stance-foot constraint holds at
   every instant, not only at samples.
 * **Objective** (:data:`OBJECTIVE_TERMS`, each named and weighted, reported per term):
@@ -131,10 +131,10 @@ class PrimitiveNLP:
     Attributes
     ----------
     key: Its structure (:func:`structure_key`).
-    stance: The root (stance) foot.
+    stance: The stance foot (the kinematic tree is rooted at its sole).
     phases: Per phase its structure (samples, Bernstein matrices, held instants).
     sample_layouts: Per phase the compiled per-sample function's layout.
-    index: Variable block name (``Cq_<phase>``, ``Q_``, ``V_``, ``A_``, ``Lroot_``,
+    index: Variable block name (``Cq_<phase>``, ``Q_``, ``V_``, ``A_``, ``Lstance_``,
         ``Lother_``, ``Fo_``, ``S_``, ``Tau_``) -> slice bounds in the decision vector.
     p_index: Parameter block name (``T``, ``samples_<phase>``) -> slice bounds.
     lbx, ubx: Static variable bounds (the boundary postures are set per solve).
@@ -184,7 +184,7 @@ class PrimitiveNLP:
 
     def sample_vectors(self, x: np.ndarray, phase: PhaseStructure) -> np.ndarray:
         """The compiled function's local vectors ``z`` (nz x N) of ``phase``'s samples."""
-        names = ["Q", "V", "A", "Lroot"] + (["Fo"] if phase.n_other else []) + ["S", "Tau"]
+        names = ["Q", "V", "A", "Lstance"] + (["Fo"] if phase.n_other else []) + ["S", "Tau"]
         return np.vstack([self.block(x, nm, phase) for nm in names])
 
     def sample_parameters(self, p: np.ndarray, ip: int) -> np.ndarray:
@@ -193,7 +193,7 @@ class PrimitiveNLP:
         return p[a:b].reshape(self.sample_layouts[ip].np, -1, order="F")
 
 
-_SAMPLED = {"Q", "V", "A", "Lroot", "Fo", "S", "Tau"}
+_SAMPLED = {"Q", "V", "A", "Lstance", "Fo", "S", "Tau"}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -252,12 +252,12 @@ def _phase_variables(v: _Variables, biped: Biped, ph: PhaseStructure) -> dict[st
     c = {"Cq": v.add(f"Cq_{ph.name}", (d + 1, n), lo_q, hi_q)}
     for nm in ("Q", "V", "A"):
         c[nm] = v.add(f"{nm}_{ph.name}", (n, N))
-    hi_r = np.full((16, N), np.inf)
-    if ph.layout.root_zero_end:
-        hi_r[:, N - 1] = 0.0  # the whole weight on the other foot at the end
-    if ph.layout.root_zero_start:
-        hi_r[:, 0] = 0.0  # the root has just landed: the whole weight on the other foot
-    c["Lroot"] = v.add(f"Lroot_{ph.name}", (16, N), 0.0, hi_r)
+    hi_s = np.full((16, N), np.inf)
+    if ph.layout.stance_zero_end:
+        hi_s[:, N - 1] = 0.0  # the whole weight on the other foot at the end
+    if ph.layout.stance_zero_start:
+        hi_s[:, 0] = 0.0  # the stance foot has just landed: the whole weight on the other foot
+    c["Lstance"] = v.add(f"Lstance_{ph.name}", (16, N), 0.0, hi_s)
     if k:
         lo_f = np.zeros((d + 1, 4 * k))
         hi_f = np.full((d + 1, 4 * k), np.inf)
@@ -539,7 +539,7 @@ def _sparse_mx(nrow: int, ncol: int, rows: list, cols: list, nonzeros: list) -> 
 
 def _gather(c: dict[str, np.ndarray]) -> np.ndarray:
     """Global indices (nz x N) of every sample's local vector ``z`` (SampleLayout order)."""
-    names = ["Q", "V", "A", "Lroot"] + (["Fo"] if "Fo" in c else []) + ["S", "Tau"]
+    names = ["Q", "V", "A", "Lstance"] + (["Fo"] if "Fo" in c else []) + ["S", "Tau"]
     return np.vstack([c[nm] for nm in names])
 
 
@@ -633,7 +633,8 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
             layout[(i + 1) % P].contact if i + 1 < P or cyclic else None,
             first=i == 0,
             # the other sole at rest where the layout says (a soft touch-down), and at a cycle's
-            # end: its join may change the root (the next primitive may root at the other foot)
+            # end: its join may change the stance foot (the next primitive may be rooted at the
+            # other foot)
             rest_start=i > 0 and layout[i - 1].rest_end,
             rest_end=lay.rest_end or (cyclic and i == P - 1),
             rest_first=free_start and i == 0,
@@ -820,10 +821,10 @@ def objective_terms(
         fn = compiled.functions(nlp.stance, ph.n_other)
         G = np.asarray(fn.eval.map(len(ph.s))(Z, Pm)[0])
         edges = np.kron(np.eye(4), pyramid_edges(compiled.biped.friction))
-        f_root = edges @ Z[lay.z["lr"], :] * compiled.biped.mass * compiled.biped.gravity
+        f_stance = edges @ Z[lay.z["ls"], :] * compiled.biped.mass * compiled.biped.gravity
         out["power"] += float(np.sum(Pm[lay.p["c_pow"], :] * Z[lay.z["s"], :].sum(axis=0)))
         out["acceleration"] += float(np.sum(Pm[lay.p["c_acc"], :] * (Z[lay.z["a"], :] ** 2).sum(0)))
-        f2 = (f_root**2).sum(axis=0) + (Z[lay.z["fo"], :] ** 2).sum(axis=0)
+        f2 = (f_stance**2).sum(axis=0) + (Z[lay.z["fo"], :] ** 2).sum(axis=0)
         out["force"] += float(np.sum(Pm[lay.p["c_force"], :] * f2))
         drift = G[lay.g["corners"], :] - Pm[lay.p["target"], :]
         out["contact_drift"] += float(np.sum(Pm[lay.p["pen"], :] * drift**2))

@@ -1,7 +1,8 @@
 """Statically stable boundary postures: one small NLP per (robot, flag), solved once and cached.
 
-The posture of a flag is found with the *loaded* foot (the one carrying the weight; the left one
-at ``stand``) as the root of the kinematic tree, its sole frame at the world origin:
+The posture of a flag is found with the kinematic tree rooted at the *loaded* foot's sole (the
+stance sole: the foot carrying the weight; the left one at ``stand``), its sole frame at the
+world origin:
 
     min ||q - q_nominal||^2
     s.t. other sole frame at the flag's relative pose (:func:`..motion.flags.relative_pose`:
@@ -41,33 +42,33 @@ class Posture:
     Attributes
     ----------
     flag: Its flag.
-    root: The sole at the world origin when the posture was solved (the loaded foot).
+    stance: The sole at the world origin when the posture was solved (the loaded foot).
     q_joints: Joint positions [rad] (order of ``Biped.joint_names``).
-    other_sole_position: World position of the other sole frame [m] (root sole at origin).
+    other_sole_position: World position of the other sole frame [m] (stance sole at origin).
     com: World CoM [m].
     """
 
     flag: PostureFlag
-    root: Side
+    stance: Side
     q_joints: np.ndarray
     other_sole_position: np.ndarray
     com: np.ndarray
 
 
-def root_of(flag: PostureFlag) -> Side:
-    """The foot used as root: the loaded one, or the left one at stand."""
+def stance_of(flag: PostureFlag) -> Side:
+    """The stance foot of a posture: the loaded one, or the left one at stand."""
     return flag.loaded_side or Side.LEFT
 
 
-def other_sole_target(flag: PostureFlag, root: Side) -> np.ndarray:
-    """World position of the non-root sole frame, root sole frame at the origin [m]."""
-    x, y, _ = relative_pose(flag, root)
+def other_sole_target(flag: PostureFlag, stance: Side) -> np.ndarray:
+    """World position of the non-stance sole frame, stance sole frame at the origin [m]."""
+    x, y, _ = relative_pose(flag, stance)
     return np.array([x, y, 0.0])
 
 
-def other_sole_yaw(flag: PostureFlag, root: Side) -> float:
-    """Yaw [rad] of the non-root sole frame, root sole frame at the origin."""
-    return relative_pose(flag, root)[2]
+def other_sole_yaw(flag: PostureFlag, stance: Side) -> float:
+    """Yaw [rad] of the non-stance sole frame, stance sole frame at the origin."""
+    return relative_pose(flag, stance)[2]
 
 
 def sole_centre(biped: Biped, side: Side) -> np.ndarray:
@@ -75,13 +76,13 @@ def sole_centre(biped: Biped, side: Side) -> np.ndarray:
     return biped.foot.vertices(side).mean(axis=0)
 
 
-def fcom_target(biped: Biped, flag: PostureFlag, root: Side) -> np.ndarray:
-    """Where the FCoM must be for ``flag`` (world xy, root sole at origin)."""
-    c_root = sole_centre(biped, root)
+def fcom_target(biped: Biped, flag: PostureFlag, stance: Side) -> np.ndarray:
+    """Where the FCoM must be for ``flag`` (world xy, stance sole at origin)."""
+    c_stance = sole_centre(biped, stance)
     if flag.weight is not Weight.BOTH:
-        return c_root
-    c_other = other_sole_target(flag, root)[:2] + sole_centre(biped, root.other)
-    return 0.5 * (c_root + c_other)
+        return c_stance
+    c_other = other_sole_target(flag, stance)[:2] + sole_centre(biped, stance.other)
+    return 0.5 * (c_stance + c_other)
 
 
 def _robot_key(biped: Biped) -> str:
@@ -109,15 +110,15 @@ class PostureSolver:
         self._nlp: dict[Side, ca.Function] = {}
         self._key = _robot_key(biped)
 
-    def _solver(self, root: Side):
-        if root in self._nlp:
-            return self._nlp[root]
+    def _solver(self, stance: Side):
+        if stance in self._nlp:
+            return self._nlp[stance]
         b, S = self.biped, self.sym
         n = b.n_joints
         q = ca.SX.sym("q", n)
         z = ca.SX.zeros(n)
-        st = S.rooted_state(root, q, z, z)
-        other_fid = b.sole_frame_ids[root.other]
+        st = S.rooted_state(stance, q, z, z)
+        other_fid = b.sole_frame_ids[stance.other]
         p_other, _, _, R_other = S.frame_kinematics(st, other_fid)
         com, _, _ = S.com_and_momentum_rate(st)
         par = ca.SX.sym("p", 3 + 2 + 2 + n)
@@ -137,13 +138,13 @@ class PostureSolver:
             "ipopt.max_iter": 300,
             "ipopt.sb": "yes",
         }
-        solver = ca.nlpsol(f"posture_{root.value}", "ipopt", nlp, opts)
+        solver = ca.nlpsol(f"posture_{stance.value}", "ipopt", nlp, opts)
         yaw = ca.atan2(R_other[1, 0], R_other[0, 0])
         post = ca.Function(
             "posture_eval", [q], [p_other, com, yaw], ["q"], ["other_sole", "com", "yaw"]
         )
-        self._nlp[root] = (solver, post, g.numel())
-        return self._nlp[root]
+        self._nlp[stance] = (solver, post, g.numel())
+        return self._nlp[stance]
 
     def _cache_file(self) -> Path:
         return cache_dir() / "postures" / f"{self.biped.name}-{self._key}.json"
@@ -163,10 +164,10 @@ class PostureSolver:
         key = str(flag)
         if key in self._memo:
             return self._memo[key]
-        root = root_of(flag)
-        solver, post, ng = self._solver(root)
+        stance = stance_of(flag)
+        solver, post, ng = self._solver(stance)
         disk = self._load_disk()
-        mirrored = self._mirrored(flag, root, post)
+        mirrored = self._mirrored(flag, stance, post)
         if mirrored is not None:
             q = mirrored
             if key not in disk:
@@ -174,10 +175,10 @@ class PostureSolver:
         elif key in disk:
             q = np.array(disk[key])
         else:
-            q = self._solve(flag, root, solver, ng)
+            q = self._solve(flag, stance, solver, ng)
             self._store(key, q)
         p_other, com, _ = (np.array(x).ravel() for x in post(q))
-        pst = Posture(flag=flag, root=root, q_joints=q, other_sole_position=p_other, com=com)
+        pst = Posture(flag=flag, stance=stance, q_joints=q, other_sole_position=p_other, com=com)
         self._memo[key] = pst
         return pst
 
@@ -191,7 +192,7 @@ class PostureSolver:
         tmp.write_text(json.dumps(disk, indent=1))
         os.replace(tmp, f)
 
-    def _mirrored(self, flag: PostureFlag, root: Side, post) -> np.ndarray | None:
+    def _mirrored(self, flag: PostureFlag, stance: Side, post) -> np.ndarray | None:
         """The exact mirror image of the left-front twin's posture, if it is valid here.
 
         Flags with the right foot in front are the mirror images of left-front ones. Where the
@@ -210,20 +211,20 @@ class PostureSolver:
         q = self.biped.mirror_joints(twin.q_joints)
         p_other, com, yaw = (np.array(x).ravel() for x in post(q))
         err = max(
-            float(np.abs(p_other - other_sole_target(flag, root)).max()),
-            abs(float(yaw[0]) - other_sole_yaw(flag, root)),
-            float(np.abs(com[:2] - fcom_target(self.biped, flag, root)).max()),
+            float(np.abs(p_other - other_sole_target(flag, stance)).max()),
+            abs(float(yaw[0]) - other_sole_yaw(flag, stance)),
+            float(np.abs(com[:2] - fcom_target(self.biped, flag, stance)).max()),
         )
         lo, hi = self.biped.limits.lower, self.biped.limits.upper
         if err < 1e-10 and np.all(q >= lo) and np.all(q <= hi):
             return q
         return None
 
-    def _solve(self, flag: PostureFlag, root: Side, solver, ng: int) -> np.ndarray:
+    def _solve(self, flag: PostureFlag, stance: Side, solver, ng: int) -> np.ndarray:
         b = self.biped
-        target = other_sole_target(flag, root)
-        fcom = fcom_target(b, flag, root)
-        a = other_sole_yaw(flag, root)
+        target = other_sole_target(flag, stance)
+        fcom = fcom_target(b, flag, stance)
+        a = other_sole_yaw(flag, stance)
         par = np.concatenate([target, fcom, [np.cos(a), np.sin(a)], b.nominal_joints])
         lo = b.limits.lower + POSTURE_LIMIT_MARGIN
         hi = b.limits.upper - POSTURE_LIMIT_MARGIN

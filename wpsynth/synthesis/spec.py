@@ -252,8 +252,8 @@ class PrimitiveSpec:
 
     @property
     def stance(self) -> Side:
-        """The root foot: the stance foot of a step, the initially loaded (rear) foot of a ZMP
-        shift.
+        """The stance foot (the kinematic tree is rooted at its sole): the supporting foot of a
+        step, the initially loaded (rear) foot of a ZMP shift.
         """
         return self.swing.other
 

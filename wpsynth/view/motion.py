@@ -1,7 +1,7 @@
 """What a viewer or an exporter shows of a stored motion: a primitive or a gait of a wpsynth file,
 with its samples, footprints and the support polygon of every phase, in one world frame.
 
-A primitive is shown in its own world frame (its root sole frame, ``docs/format.md``), a gait in
+A primitive is shown in its own world frame (its stance sole frame, ``docs/format.md``), a gait in
 the gait's world frame. The samples are those of the file, unchanged.
 """
 
@@ -88,7 +88,7 @@ def _corners(biped: Biped, side: Side, M: pin.SE3) -> np.ndarray:
 
 
 def _primitive_footprints(biped: Biped, prim: Primitive, samples: dict) -> list[Footprint]:
-    """The root foot for the whole primitive; the other foot where it starts, until it lifts
+    """The stance foot for the whole primitive; the other foot where it starts, until it lifts
     off, and where it ends, from its touch-down (once if it never lifts off).
     """
     T = float(prim.duration)

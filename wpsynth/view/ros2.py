@@ -33,7 +33,7 @@ from ..model.robot import Side
 from .motion import Motion
 
 WORLD_FRAME = "world"
-"""Frame id of the world: the primitive's root sole frame, or the gait's world frame."""
+"""Frame id of the world: the primitive's stance sole frame, or the gait's world frame."""
 
 FOOTSTEP_THICKNESS = 0.004
 """Height of a footstep marker [m] (it lies on the floor: its centre at half that height)."""

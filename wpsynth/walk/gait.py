@@ -1,12 +1,12 @@
 """A walk: planned primitives placed in the world, concatenated, verified and exported.
 
-**Placement.** Each primitive is stored in the frame of its root sole. A gait places primitive
+**Placement.** Each primitive is stored in the frame of its stance sole. A gait places primitive
 *i* by the world pose ``M_i`` of that sole, known from the accumulated foot placements: the walk
 begins at ``stand`` with its *stand frame* (:func:`stand_frame`: origin midway between the two
 sole frames, x along their mean heading, z up, floor z = 0) at the world pose ``start``
 (``(x, y, yaw)``; by default the world origin, x forward); after each primitive the pose of
-the foot it moved becomes ``M_i * T_i(T)``, with ``T_i(t)`` the pose of the non-root sole in
-the root frame (pinocchio forward kinematics of the stored joints). Before a primitive is
+the foot it moved becomes ``M_i * T_i(T)``, with ``T_i(t)`` the pose of the non-stance sole in
+the stance sole frame (pinocchio forward kinematics of the stored joints). Before a primitive is
 placed, ``M_i * T_i(0)`` must equal the pose the other foot already has (1e-6 m / 1e-6 rad),
 otherwise the sequence is refused.
 
@@ -102,7 +102,7 @@ class Footstep:
 
 @dataclass(frozen=True)
 class Segment:
-    """One placed primitive: ``primitive`` runs from ``t0`` with its root sole at ``placement``."""
+    """One placed primitive: ``primitive`` runs from ``t0``, its stance sole at ``placement``."""
 
     primitive: Primitive
     t0: float
@@ -115,7 +115,7 @@ class Segment:
 
 
 def _other_sole_pose(prim: Primitive, biped: Biped, t: float) -> pin.SE3:
-    """Pose of the non-root sole in the root sole frame at time ``t`` (pinocchio FK)."""
+    """Pose of the non-stance sole in the stance sole frame at time ``t`` (pinocchio FK)."""
     qj = prim.joints.evaluate([t])[0]
     z = np.zeros_like(qj)
     q, _, _ = rooted_base_state(biped, prim.stance, qj, z, z)
@@ -149,7 +149,7 @@ def stand_frame(left: pin.SE3, right: pin.SE3) -> pin.SE3:
 
 
 def to_world(samples: dict[str, np.ndarray], M: pin.SE3) -> dict[str, np.ndarray]:
-    """Map samples of a primitive (root frame) to the world by the root sole pose ``M``."""
+    """Map samples of a primitive (stance sole frame) to the world by the stance sole pose ``M``."""
     R, o = M.rotation, M.translation
     out = dict(samples)
     out["base_position"] = samples["base_position"] @ R.T + o
@@ -230,10 +230,10 @@ class Gait:
             # the stand frame of the first posture at ``start`` (default: the world origin)
             sides = {first.stance: pin.SE3.Identity(), first.other: T0}
             mid = stand_frame(sides[Side.LEFT], sides[Side.RIGHT])
-            root_pose = (start or pin.SE3.Identity()) * mid.inverse()
+            stance_pose = (start or pin.SE3.Identity()) * mid.inverse()
         else:
-            root_pose = placements[0]
-        poses = {first.stance: root_pose, first.other: root_pose * T0}
+            stance_pose = placements[0]
+        poses = {first.stance: stance_pose, first.other: stance_pose * T0}
         self.start_pose = stand_frame(poses[Side.LEFT], poses[Side.RIGHT])
         steps: dict[Side, Footstep] = {}
         for i, s in enumerate((first.stance, first.other)):
@@ -369,7 +369,7 @@ class Gait:
 
     def contact_groups(self, t: np.ndarray) -> list[tuple[np.ndarray, dict[Side, tuple[int, ...]]]]:
         """The times ``t`` grouped by (primitive, phase): per group the sample indices and the
-        indices of each foot's sole corners scheduled on the floor (root: all four).
+        indices of each foot's sole corners scheduled on the floor (stance: all four).
         """
         t = np.atleast_1d(np.asarray(t, float))
         seg = self.segment_of(t)
@@ -428,7 +428,7 @@ def build_gait(
 # -------------------------------------------------------------------------------------------------
 def _join_states(gait: Gait) -> list[tuple[float, dict[str, np.ndarray], dict[str, np.ndarray]]]:
     """Both sides of every join: (t, end of the earlier, start of the later), placed by the
-    gait's placements but expressed in the later primitive's root sole frame (moments about its
+    gait's placements but expressed in the later primitive's stance sole frame (moments about its
     origin), so that what is compared does not depend on where in the world the join is.
     """
     out = []
@@ -556,10 +556,10 @@ def _write_gait_group(
     _write_dataset(q, "t_start", np.array([x.t0 for x in segs]), "s")
     _write_dataset(q, "t_end", np.array([x.t1 for x in segs]), "s")
     _write_dataset(q, "stance", np.array([x.primitive.stance.value for x in segs], dtype=object))
-    _write_dataset(q, "root_position", np.array([x.placement.translation for x in segs]), "m")
+    _write_dataset(q, "stance_position", np.array([x.placement.translation for x in segs]), "m")
     _write_dataset(
         q,
-        "root_quaternion",
+        "stance_quaternion",
         np.array([pin.Quaternion(x.placement.rotation).coeffs() for x in segs]),
         "1",
         columns="x y z w",
@@ -633,6 +633,26 @@ def read_gait_samples(path: str | Path, name: str) -> dict[str, np.ndarray]:
         return {k: np.asarray(g[k][()]) for k in g}
 
 
+#: Datasets of ``/gaits/<name>/sequence`` renamed since (old name -> new name): gait files
+#: written before the rename are still read, under the new names.
+_OLD_SEQUENCE_NAMES = {
+    "root_position": "stance_position",
+    "root_quaternion": "stance_quaternion",
+}
+
+
+def _sequence_names(sequence: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """``sequence`` under the current dataset names (older files: ``root_position`` and
+    ``root_quaternion``, each segment's stance-sole world pose, read as ``stance_position`` and
+    ``stance_quaternion``).
+    """
+    out = dict(sequence)
+    for old, new in _OLD_SEQUENCE_NAMES.items():
+        if old in out and new not in out:
+            out[new] = out.pop(old)
+    return out
+
+
 def read_gait(path: str | Path, name: str | None = None, samples: bool = True) -> GaitFile:
     """Read gait ``name`` (default: the only one) of a gait file (``samples=False``: attributes,
     sequence and footsteps only).
@@ -670,7 +690,7 @@ def read_gait(path: str | Path, name: str | None = None, samples: bool = True) -
                 name,
                 attrs,
                 read(gg["samples"]) if samples else {},
-                read(gg["sequence"]),
+                _sequence_names(read(gg["sequence"])),
                 read(gg["footsteps"]),
                 json.loads(str(attrs.get("notes", "[]"))),
             )
@@ -696,7 +716,9 @@ def load_gait(path: str | Path, name: str | None = None) -> Gait:
             prims.append(cache[n])
     pl = [
         pin.SE3(pin.Quaternion(np.asarray(qq, float)).toRotationMatrix(), np.asarray(p, float))
-        for p, qq in zip(gf.sequence["root_position"], gf.sequence["root_quaternion"], strict=True)
+        for p, qq in zip(
+            gf.sequence["stance_position"], gf.sequence["stance_quaternion"], strict=True
+        )
     ]
     return Gait(gf.name, biped, prims, None, pl)
 

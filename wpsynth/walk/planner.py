@@ -209,7 +209,7 @@ def plan_distance(
     stand
         The stand flag to start and end at (default: the library's only one).
     start_side
-        Only starts whose root (loaded) foot is this side; None: either.
+        Only starts whose stance (loaded) foot is this side; None: either.
     """
     t0 = time.perf_counter()
     if not np.isfinite(distance) or distance <= 0.0:
