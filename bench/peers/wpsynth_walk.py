@@ -9,8 +9,9 @@ specifications (``step_length`` and ``end_step_length`` replaced) and flagged ``
 Times: ``cold`` is the median Ipopt call from wpsynth's own initial guess; ``build`` the NLP
 graph plus the Ipopt instance (once per structure, shared by every length); ``warm`` a re-solve
 started from the primitive's own optimum (primal and dual), ``warm_nb`` (``--warm-neighbour``)
-from the previous length's optimum of the same primitive. Measures come from the verified samples
-(``prim.sample(biped)``: contact_wrench_left/right) with the yardsticks of ``metrics.py``.
+from the previous length's optimum of the same primitive, continued (``Neighbour``). Measures
+come from the verified samples (``prim.sample(biped)``: contact_wrench_left/right) with the
+yardsticks of ``metrics.py``.
 
 Prints one JSON document on stdout, or writes it to ``--json``.
 """
@@ -32,6 +33,7 @@ import pinocchio as pin  # noqa: E402
 from wpsynth.check.verify import verify  # noqa: E402
 from wpsynth.model.robot import Side, load_robot  # noqa: E402
 from wpsynth.motion.primitive import rooted_base_state  # noqa: E402
+from wpsynth.synthesis.solve import Neighbour  # noqa: E402
 from wpsynth.synthesis.spec import load_spec  # noqa: E402
 from wpsynth.synthesis.synthesizer import PrimitiveSynthesizer  # noqa: E402
 
@@ -173,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
             row.update(side="wpsynth", primitive=stem, L=L, derived=derived)
             row["wall"] = time.perf_counter() - t0
             if res is not None and res.found:
-                previous[stem] = res
+                previous[stem] = Neighbour(spec, res)
             print(
                 f"[wpsynth]   {row.get('status', row.get('error'))}, cold "
                 f"{row.get('cold', float('nan')):.2f} s, verified {row.get('verified')}, "
