@@ -231,3 +231,8 @@ def test_build_with_continuation_stores_verified_continued_entries(tmp_path):
         starts = {n: f["primitives"][n].attrs["solver_start"] for n in f["primitives"]}
     assert starts["zmp_shift_to_left_L0.180"] == "default"
     assert starts["zmp_shift_to_left_L0.200"] == "continued from zmp_shift_to_left_L0.180"
+    with open_database(out) as db:  # read back into the primitive's stats
+        assert (
+            db.primitive("zmp_shift_to_left_L0.200").stats["start"]
+            == starts["zmp_shift_to_left_L0.200"]
+        )

@@ -759,7 +759,7 @@ def build_library(
     (:func:`continuation_order`; the default guess is the second start, the task-space guess
     the third). A neighbour stored by an earlier run is not continued from (its multipliers
     are not stored). Measured on the default TULip library (16 Dec 2026, 2 cores, empty
-    cache): 296 s against 359 s cold, 15 % fewer iterations; the 76 entries solved cold are
+    cache): 296 s against 337 s cold, 15 % fewer iterations; the 76 entries solved cold are
     identical, of the 76 continued ones 20 have more than 1 % more energy than cold (up to
     +16 %, a moving stop from touch-down at 0.10 m) and 10 less (down to -12 %): the
     continuation follows another local optimum, so it is not the default.

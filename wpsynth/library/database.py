@@ -860,6 +860,7 @@ class PrimitiveDatabase:
                         if "objective_terms" in a
                         else {}
                     ),
+                    **({"start": _as_str(a["solver_start"])} if "solver_start" in a else {}),
                 },
                 verification=json.loads(_as_str(a["verification"])),
                 mirrored_from=e.mirrored_from,
