@@ -2,6 +2,7 @@
 
 from ._version import __version__
 from .errors import (
+    CompileError,
     DatabaseError,
     GaitError,
     PlanningError,
@@ -21,6 +22,7 @@ from .walk.planner import Plan, plan_distance, plan_step_lengths
 
 __all__ = [
     "Biped",
+    "CompileError",
     "DatabaseError",
     "FlagGraph",
     "FootGeometry",

@@ -50,6 +50,12 @@ class SynthesisFailed(WpsynthError):
         super().__init__(msg)
 
 
+class CompileError(WpsynthError):
+    """The C compiler failed on generated code (its output is in the message), or a cached
+    compiled library is missing, corrupt or of another key.
+    """
+
+
 class DatabaseError(WpsynthError):
     """An HDF5 file is unreadable, truncated or not of the wpsynth.primitives format."""
 

@@ -56,7 +56,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..errors import WpsynthError
+from ..errors import CompileError
 from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
 from ..motion.primitive import pyramid_edges
@@ -66,10 +66,6 @@ COP_INSET = 0.004  # [m] stance-foot corner forces act this far inside the sole 
 N_HALFSPACES = 10  # support-polygon rows per sample (unused rows padded with 0 <= 1)
 CC_FLAGS = ("-Og", "-fPIC", "-shared")
 KINDS_OF_CONTACT = (0, 2, 4)  # other-foot contact points: air, an edge, flat
-
-
-class CompileError(WpsynthError):
-    """The C compiler failed on generated code (its output is in the message)."""
 
 
 # ---------------------------------------------------------------------------------------------
