@@ -825,6 +825,7 @@ def build_library(
         pending = list(order)
         running: dict[Any, PrimitiveSpec] = {}
         neighbour_of = continuation_order(todo) if continuation else {}
+        starts_others = set(neighbour_of.values())
         finished: set[str] = set()
         optima: dict[str, tuple[str, str, Any]] = {}  # name -> (text, path, SolveResult)
 
@@ -851,8 +852,9 @@ def build_library(
             k += 1
             records = fut.result()
             finished.add(spec.name)
-            if _ok(records[0]) and records[0].get("result") is not None:
-                optima[spec.name] = (spec.text, str(spec.path), records[0].pop("result"))
+            result = records[0].pop("result", None)
+            if _ok(records[0]) and result is not None and spec.name in starts_others:
+                optima[spec.name] = (spec.text, str(spec.path), result)
             entries = []
             st = records[0]["stats"]
             for rec in records:
