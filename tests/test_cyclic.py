@@ -20,7 +20,7 @@ from problems import PROBLEMS
 from wpsynth.check.standard import STANDARD
 from wpsynth.check.verify import verify
 from wpsynth.errors import GaitError
-from wpsynth.library.build import build_library
+from wpsynth.library.build import build_library, expand_library
 from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph, gait_speeds
 from wpsynth.model.robot import Side, load_robot_from_hdf5
@@ -159,6 +159,12 @@ def test_asymmetric_robot_solves_both_halves_of_its_gait(tmp_path):
     text = _library_toml().split("[moving.turning]")[0]
     text = text.replace(f"step_lengths = {list(LENGTHS)}", "step_lengths = [0.2]")
     (tmp_path / "library.toml").write_text(text)
+    # the gait, its start and its stop from lift-off as explicit specifications (the stop from
+    # touch-down adds two full-size solves and nothing this test checks)
+    for spec in expand_library(tmp_path / "library.toml"):
+        if spec.join is not Join.TOUCHDOWN:
+            (tmp_path / f"{spec.name}.toml").write_text(spec.text)
+    (tmp_path / "library.toml").unlink()
     out = tmp_path / "asym.h5"
     rows = build_library(tmp_path, out, workers=2, log=lambda m: None)
     bad = [(r.name, r.status) for r in rows if r.status not in ("verified", "stored")]
