@@ -62,6 +62,9 @@ def test_quintic_boundary_conditions():
         for got, ref, what in zip(seg(t), want, ("x", "v", "a"), strict=True):
             err = np.abs(got - ref).max()
             assert err < 1e-9, f"{t=} {what=} {err=}"
+    # the vectorised positions (the warm start's displacement) are the same polynomial
+    t = np.linspace(0.4, 1.1, 9)
+    assert np.abs(seg.positions(t) - np.array([seg(ti)[0] for ti in t])).max() < 1e-12
 
 
 def test_rest_to_rest_quintic_is_the_closed_form():

@@ -118,6 +118,7 @@ import pinocchio as pin
 from ..check.standard import STANDARD
 from ..errors import SynthesisFailed
 from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Biped, Side
+from ..model.trajectory import QuinticSegment
 from ..model.zmp import zmp_pinocchio
 from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind, rooted_base_state
 from ..synthesis.layouts import assemble_primitive, primitive_flags
@@ -129,50 +130,6 @@ BARRIER_EDGE = 0.05  # G1 is continued linearly from this fraction of the width 
 VIRTUAL_HALF_WIDTH = (0.02, 0.02)  # [m] virtual support polygon of the ZMP shift (x, y)
 DIVERGED_SPEED = 1e3  # [rad/s] the integration is stopped (diverged) beyond this joint speed
 FD_STEP = 1e-6  # central differences of the ZMP in q [rad], qd [rad/s], qdd [rad/s^2]
-
-
-# -- quintic interpolation ------------------------------------------------------------------------
-@dataclass(frozen=True)
-class QuinticSegment:
-    """Fifth-order polynomial ``x(t) = sum_i c_i (t - t0)^i`` on [t0, t1] (report §5.2.2 fn. n).
-
-    Attributes
-    ----------
-    t0, t1: Start and end time [s].
-    coefficients: (6, dim) monomial coefficients in ``tau = t - t0``.
-    """
-
-    t0: float
-    t1: float
-    coefficients: np.ndarray
-
-    @classmethod
-    def from_boundary(cls, t0, t1, x0, v0, a0, x1, v1, a1) -> QuinticSegment:
-        """The quintic with position, velocity and acceleration given at both ends."""
-        x0, v0, a0, x1, v1, a1 = (
-            np.atleast_1d(np.asarray(z, float)) for z in (x0, v0, a0, x1, v1, a1)
-        )
-        T = float(t1 - t0)
-        h = x1 - x0
-        c3 = (20 * h - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T**2) / (2 * T**3)
-        c4 = (-30 * h + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T**2) / (2 * T**4)
-        c5 = (12 * h - 6 * (v1 + v0) * T + (a1 - a0) * T**2) / (2 * T**5)
-        return cls(float(t0), float(t1), np.vstack([x0, v0, a0 / 2, c3, c4, c5]))
-
-    @classmethod
-    def rest_to_rest(cls, t0, t1, x0, x1) -> QuinticSegment:
-        """From ``x0`` at rest at ``t0`` to ``x1`` at rest at ``t1``."""
-        z = np.zeros_like(np.atleast_1d(np.asarray(x0, float)))
-        return cls.from_boundary(t0, t1, x0, z, z, x1, z, z)
-
-    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position, velocity and acceleration at ``t`` (clamped to [t0, t1])."""
-        tau = float(np.clip(t, self.t0, self.t1)) - self.t0
-        c = self.coefficients
-        p = np.array([tau**i for i in range(6)])
-        dp = np.array([i * tau ** (i - 1) if i else 0.0 for i in range(6)])
-        ddp = np.array([i * (i - 1) * tau ** (i - 2) if i > 1 else 0.0 for i in range(6)])
-        return p @ c, dp @ c, ddp @ c
 
 
 @dataclass(frozen=True)

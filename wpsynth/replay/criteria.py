@@ -201,7 +201,7 @@ class ReplayTrace:
 # -------------------------------------------------------------------------------------------------
 # measures
 # -------------------------------------------------------------------------------------------------
-def _hermite(ts: np.ndarray, y: np.ndarray, dy: np.ndarray, t: np.ndarray) -> np.ndarray:
+def cubic_hermite(ts: np.ndarray, y: np.ndarray, dy: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Cubic Hermite interpolation of samples ``y`` with slopes ``dy`` at times ``t``."""
     i = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(ts) - 2)
     h = (ts[i + 1] - ts[i])[:, None]

@@ -41,9 +41,9 @@ from .criteria import (
     ReplayTrace,
     _evaluate,
     _foot_cop,
-    _hermite,
     _linear,
     _window_mean,
+    cubic_hermite,
     infer_contacts,
 )
 from .mjcf import SimModel, SimulationParameters, build_sim_model, damping_armature, set_state
@@ -209,11 +209,11 @@ def replay(
     t_sim[-1] = min(t_sim[-1], T)
     # reference at every timestep
     qd_ref = (
-        _hermite(ts, s["joint_velocity"], s["joint_acceleration"], t_sim)
+        cubic_hermite(ts, s["joint_velocity"], s["joint_acceleration"], t_sim)
         if "joint_acceleration" in s
         else _linear(ts, s["joint_velocity"], t_sim)
     )
-    q_ref = _hermite(ts, s["joint_position"], s["joint_velocity"], t_sim)
+    q_ref = cubic_hermite(ts, s["joint_position"], s["joint_velocity"], t_sim)
     tau_ff = _linear(ts, s["joint_torque"], t_sim)
     armature = damping_armature(p, biped)
     if armature and "joint_acceleration" in s:  # the integrator's inertia, not the robot's

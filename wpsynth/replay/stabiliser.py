@@ -57,7 +57,7 @@ import pinocchio as pin
 
 from ..model.robot import Biped
 from ..motion.primitive import continuous_quaternions
-from .criteria import FEET, StoredContacts, _hermite
+from .criteria import FEET, StoredContacts, cubic_hermite
 
 _DAMPING = 1e-6  # damped least squares [1] (the legs are far from singular when walking)
 
@@ -87,7 +87,9 @@ class FootAnchoring:
         self.data = biped.model.createData()
         ts = samples["t"] - samples["t"][0]
         self.q_ref = q_ref
-        self.base_p = _hermite(ts, samples["base_position"], samples["base_linear_velocity"], t_sim)
+        self.base_p = cubic_hermite(
+            ts, samples["base_position"], samples["base_linear_velocity"], t_sim
+        )
         Q = continuous_quaternions(samples["base_quaternion"])  # interpolated the short way
         Q /= np.linalg.norm(Q, axis=1)[:, None]
         self.base_q = np.column_stack([np.interp(t_sim, ts, Q[:, i]) for i in range(4)])

@@ -35,7 +35,7 @@ import pinocchio as pin
 from scipy.optimize import nnls
 
 from ..model.robot import Biped, Side
-from ..model.trajectory import bernstein_matrix
+from ..model.trajectory import QuinticSegment, bernstein_matrix
 from ..motion.primitive import Primitive, _edge_wrenches, pyramid_edges, rooted_base_state
 from .compiled import CompiledRobot, stance_corners
 from .layouts import Contact, PhaseStructure
@@ -110,28 +110,6 @@ def guess_from(
     return x0
 
 
-def hermite_displacement(
-    start: tuple[np.ndarray, np.ndarray, np.ndarray],
-    end: tuple[np.ndarray, np.ndarray, np.ndarray],
-    T: float,
-    t: np.ndarray,
-) -> np.ndarray:
-    """The quintic (len(t) x n) with value, velocity and acceleration ``start`` = (q, v, a) at 0
-    and ``end`` at ``T``: a smooth joint-space displacement between two boundary changes.
-    """
-    s = np.asarray(t, float)[:, None] / T
-    s2, s3, s4, s5 = s**2, s**3, s**4, s**5
-    (q0, v0, a0), (q1, v1, a1) = start, end
-    return (
-        (1 - 10 * s3 + 15 * s4 - 6 * s5) * q0
-        + (s - 6 * s3 + 8 * s4 - 3 * s5) * T * v0
-        + (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * T**2 * a0
-        + (10 * s3 - 15 * s4 + 6 * s5) * q1
-        + (-4 * s3 + 7 * s4 - 3 * s5) * T * v1
-        + (0.5 * s3 - s4 + 0.5 * s5) * T**2 * a1
-    )
-
-
 def continued_guess(
     nlp: PrimitiveNLP,
     spec: PrimitiveSpec,
@@ -142,9 +120,9 @@ def continued_guess(
 ) -> np.ndarray:
     """A neighbour's optimum ``x_neighbour`` (same structure, same phase durations) continued to
     ``spec``: its joint trajectory plus the quintic that carries the neighbour's boundary states
-    ``(Q0, Q3)`` to ``spec``'s (:func:`hermite_displacement`, written exactly in each phase's
-    Bezier basis: every degree is >= 5), clipped to ``spec``'s bounds ``(lbx, ubx)`` and lifted
-    (:func:`put_joints`); forces as the neighbour's.
+    ``(Q0, Q3)`` to ``spec``'s (:class:`~..model.trajectory.QuinticSegment`, written exactly in
+    each phase's Bezier basis: every degree is at least :data:`.spec.MIN_DEGREE` = 5), clipped to
+    ``spec``'s bounds ``(lbx, ubx)`` and lifted (:func:`put_joints`); forces as the neighbour's.
 
     So the start meets the new boundary states and every lifting and continuity row (to
     rounding); the neighbour's optimum merely clipped to the new bounds breaks them at both
@@ -162,12 +140,16 @@ def continued_guess(
             new.a_joints - old.a_joints,
         )
 
-    start = change(states[0], neighbour_states[0])
-    end = change(states[1], neighbour_states[1])
+    shift = QuinticSegment.from_boundary(
+        0.0,
+        times[-1],
+        *change(states[0], neighbour_states[0]),
+        *change(states[1], neighbour_states[1]),
+    )
     x = np.array(x_neighbour, float, copy=True)
     for ip, ph in enumerate(nlp.phases):
         nodes = np.linspace(0.0, 1.0, ph.degree + 1)
-        D = hermite_displacement(start, end, times[-1], times[ip] + nodes * T[ip])
+        D = shift.positions(times[ip] + nodes * T[ip])
         a, b = nlp.index[f"Cq_{ph.name}"]
         C = x[a:b].reshape(ph.degree + 1, -1, order="F")
         C = C + np.linalg.solve(bernstein_matrix(ph.degree, nodes), D)

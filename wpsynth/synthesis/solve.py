@@ -58,9 +58,10 @@ class Neighbour:
     """A solved primitive's spec and result: the warm start of a solve of the same NLP structure
     at nearby parameters (another step length, say).
 
-    :meth:`~.synthesizer.PrimitiveSynthesizer.solve` continues it: its optimum displaced by the
-    change of the default guess between the two specs (:func:`.guess.continued_guess`), so that
-    it meets the new boundary states exactly, with its multipliers and a small barrier parameter.
+    :meth:`~.synthesizer.PrimitiveSynthesizer.solve` continues it: its joint trajectory plus the
+    quintic that carries its boundary states to the new ones (:func:`.guess.continued_guess`),
+    so that the start meets the new boundary states and the linear rows exactly, with its
+    multipliers and a small barrier parameter (``WARM_IPOPT``).
     """
 
     spec: PrimitiveSpec

@@ -193,10 +193,10 @@ class PrimitiveSynthesizer:
         """
         Q0, Q3 = self.boundary(spec)
         nlp = self.build(spec)
-        if isinstance(warm_start, Neighbour) and structure_key(warm_start.spec) != nlp.key:
+        if isinstance(warm_start, Neighbour) and (key := structure_key(warm_start.spec)) != nlp.key:
             raise ValueError(
                 f"{spec.name}: warm start from {warm_start.spec.name}, another NLP structure "
-                f"({structure_key(warm_start.spec)} vs {nlp.key})"
+                f"({key} vs {nlp.key})"
             )
         warm = isinstance(warm_start, (SolveResult, Neighbour))
         solver = self.solver(nlp, ipopt_options(spec, warm))
