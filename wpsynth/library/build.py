@@ -466,6 +466,8 @@ def synthesise_in_worker(
         out.append(rec)
     elif mirror:
         out.append({**first, "prim": mirror_primitive(first["prim"], syn.biped)})
+    for rec in out[1:]:  # only the first's raw result may be continued from
+        rec.pop("result", None)
     return out
 
 
