@@ -148,7 +148,18 @@ def test_build_writes_verified_entries_and_resumes(built_db, capsys):
 def test_killed_build_leaves_a_readable_database_and_resumes(built_db, tmp_path):
     folder, ref, _ = built_db
     out = tmp_path / "crash.h5"
-    cmd = [sys.executable, "-m", "wpsynth", "build", str(folder), "-o", str(out), "--workers", "1"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "wpsynth",
+        "build",
+        str(folder),
+        "-o",
+        str(out),
+        "--workers",
+        "1",
+        "--fresh",
+    ]  # fmt: skip  (solve, do not take built_db's solutions from the cache)
     proc = subprocess.Popen(
         cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
     )
@@ -167,6 +178,61 @@ def test_killed_build_leaves_a_readable_database_and_resumes(built_db, tmp_path)
     build_library(folder, out, workers=2)
     with open_database(out) as db, open_database(ref) as dref:
         assert set(db.names()) == set(dref.names())
+
+
+def test_second_build_takes_verified_solutions_from_the_cache(built_db, tmp_path):
+    """A build into a new file takes built_db's solutions from the cache of solved primitives
+    (no Ipopt), verifies them again and stores the same entries; a corrupt or foreign cache
+    file is solved again; ``reuse=False`` (``--fresh``) solves again."""
+    from wpsynth.library.solved import _file, load_solved, solved_key
+    from wpsynth.model.robot import load_robot
+    from wpsynth.synthesis.spec import parse_spec
+
+    folder, ref, _ = built_db
+    logs: list[str] = []
+    out = tmp_path / "again.h5"
+    rows = build_library(folder, out, workers=2, log=logs.append)
+    assert {r.status for r in rows} == {"verified"}, rows
+    cached = [m for m in logs if "from the cache of solved primitives" in m]
+    assert len(cached) == 2 and not [m for m in logs if "Solve_Succeeded" in m], logs
+    with open_database(out) as db, open_database(ref) as dref:
+        assert set(db.names()) == set(dref.names())
+        for name in dref.names():
+            a, b = db.primitive(name), dref.primitive(name)
+            for ca, cb in zip(a.joints.coefficients, b.joints.coefficients, strict=True):
+                assert np.array_equal(ca, cb)
+            # verified again: the report is recomputed by the verifier, equal to the first
+            assert db.entry(name).verified
+            assert np.isclose(
+                db.entry(name).mechanical_energy, dref.entry(name).mechanical_energy, rtol=1e-12
+            )
+    # the key: the mirror flag and the specification text change it
+    with open_database(ref) as dref:
+        text = dref.primitive("step_left_L0.200").spec_text
+    spec = parse_spec(text, str(folder / "library.toml"))
+    biped = load_robot(spec.robot_path)
+    assert solved_key(spec, biped, True) != solved_key(spec, biped, False)
+    other = parse_spec(text.replace("clearance = 0.03", "clearance = 0.031"), str(folder))
+    assert solved_key(other, biped, True) != solved_key(spec, biped, True)
+    # corrupt: solved again, and the cache file rewritten
+    f = _file(spec, solved_key(spec, biped, True))
+    assert load_solved(spec, biped, True) is not None
+    f.write_bytes(f.read_bytes()[:200])
+    assert load_solved(spec, biped, True) is None
+    logs.clear()
+    rows = build_library(folder, tmp_path / "third.h5", workers=2, log=logs.append)
+    assert {r.status for r in rows} == {"verified"}, rows
+    assert [m for m in logs if "step_left_L0.200: Solve_Succeeded" in m], logs
+    assert load_solved(spec, biped, True) is not None
+    # foreign: a file of another key at this name is not loaded
+    g = _file(other, solved_key(other, biped, True))
+    g.parent.mkdir(parents=True, exist_ok=True)
+    g.write_bytes(f.read_bytes())
+    assert load_solved(other, biped, True) is None
+    # --fresh
+    logs.clear()
+    build_library(folder, tmp_path / "fresh.h5", workers=2, reuse=False, log=logs.append)
+    assert not [m for m in logs if "from the cache" in m], logs
 
 
 def test_dask_local_cluster(tmp_path):

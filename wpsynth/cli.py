@@ -350,6 +350,7 @@ def cmd_build(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         mirror=not args.no_mirror,
         continuation=args.continue_,
+        reuse=not args.fresh,
     )
     print(f"{'primitive':<44}{'status':<22}{'iter':>6}{'time s':>8}{'energy J':>10}{'ZMP mm':>8}")
     for r in rows:
@@ -652,6 +653,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="start each step length from its neighbour's optimum, continued (the middle "
         "length of a family cold): faster, other local optima (README)",
+    )
+    b.add_argument(
+        "--fresh",
+        action="store_true",
+        help="solve every specification again, even when the cache of solved primitives has "
+        "it (cached ones are verified again before they are written)",
     )
     b.set_defaults(func=cmd_build)
     c = sub.add_parser("compile", help="compile a robot's per-sample NLP functions (cached)")

@@ -431,7 +431,11 @@ def continuation_order(specs: Iterable[PrimitiveSpec]) -> dict[str, str]:
 
 
 def synthesise_in_worker(
-    text: str, path: str, mirror: bool, neighbour: tuple[str, str, Any] | None = None
+    text: str,
+    path: str,
+    mirror: bool,
+    neighbour: tuple[str, str, Any] | None = None,
+    reuse: bool = False,
 ) -> list[dict[str, Any]]:
     """Solve, sample and verify one specification and, with ``mirror``, its mirror image (run
     in a worker process, so that the driver only checks and writes).
@@ -444,13 +448,22 @@ def synthesise_in_worker(
     asymmetric robot that fails verification or does not join is re-solved from the mirror
     image's joint trajectory, and then from the task-space guess. ``neighbour``: see
     :func:`solve_verified`; the first record keeps the raw result of its solve (``result``).
+    ``reuse``: take the primitives from the cache of solved primitives (:mod:`.solved`) when it
+    has them, verified again, and store them there once they pass (not for continued solves,
+    cycles and turn closings).
     """
     from ..motion.mirror import mirror_primitive
+    from .solved import store_solved
 
     spec = parse_spec(text, path)
     syn = synthesizer_for(spec)
     if spec.kind is PrimitiveKind.CYCLE:
         return _cycle_records(spec, syn, mirror)
+    reuse = reuse and neighbour is None and not _defines_its_start(spec)
+    if reuse:
+        cached = _solved_records(spec, syn, mirror)
+        if cached is not None:
+            return cached
     if _defines_its_start(spec):
         first = _turn_closing_record(spec, syn, text, path)
     else:
@@ -468,6 +481,31 @@ def synthesise_in_worker(
         out.append({**first, "prim": mirror_primitive(first["prim"], syn.biped)})
     for rec in out[1:]:  # only the first's raw result may be continued from
         rec.pop("result", None)
+    if reuse and all(map(_ok, out)):
+        store_solved(spec, syn.biped, mirror, [rec["prim"] for rec in out])
+    return out
+
+
+def _solved_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any]] | None:
+    """The records of ``spec``'s primitives from the cache of solved primitives, sampled and
+    verified again (in a worker); None when the cache lacks them or one of them no longer
+    passes (then it is solved again).
+    """
+    from .solved import load_solved
+
+    prims = load_solved(spec, syn.biped, mirror)
+    if prims is None:
+        return None
+    out = []
+    for i, prim in enumerate(prims):
+        ps = prim.stats
+        st = {"found": True, "status": str(ps.get("status", "")),
+              "iterations": int(ps.get("iterations", -1)), "solve_time": 0.0,
+              "build_time": 0.0, "wall": 0.0, "cached": True}  # fmt: skip
+        rec = _verified(prim, st, syn, spec if i == 0 else _mirror_spec(spec))
+        if not _ok(rec):
+            return None
+        out.append(rec)
     return out
 
 
@@ -752,6 +790,7 @@ def build_library(
     scheduler: str | None = None,
     mirror: bool = True,
     continuation: bool = False,
+    reuse: bool = True,
     log: Callable[[str], None] | None = None,
 ) -> list[BuildRow]:
     """Build (or resume) the database of a robot folder; returns the summary rows.
@@ -765,6 +804,10 @@ def build_library(
     identical, of the 76 continued ones 20 have more than 1 % more energy than cold (up to
     +16 %, a moving stop from touch-down at 0.10 m) and 10 less (down to -12 %): the
     continuation follows another local optimum, so it is not the default.
+
+    ``reuse`` (default; ``wpsynth build --fresh`` turns it off): a specification whose solved
+    primitives are in the cache of solved primitives (:mod:`.solved`, same specification, robot
+    and code) is not solved again; they are sampled and verified again and written.
     """
     from ..model.robot import load_robot
     from ..motion.mirror import mirror_name
@@ -843,7 +886,7 @@ def build_library(
                 pending.remove(spec)
                 nb = optima.get(neighbour_of.get(spec.name, ""))
                 fut = pool.submit(synthesise_in_worker, spec.text, str(spec.path),
-                                  spec.name in mirrored, nb)  # fmt: skip
+                                  spec.name in mirrored, nb, reuse)  # fmt: skip
                 running[fut] = spec
             if not running:  # what is left joins a gait whose cycle failed
                 for spec in pending:
@@ -897,8 +940,14 @@ def build_library(
                         row.status = "FAILED (not written)"
             progress.entry(
                 k,
-                f"[build {k}/{n_total}] {spec.name}: {st['status']}, {st['iterations']} it, "
-                f"{st['wall']:.1f} s, {time.perf_counter() - t_all:.0f} s elapsed",
+                f"[build {k}/{n_total}] {spec.name}: "
+                + (
+                    f"from the cache of solved primitives ({st['iterations']} it when solved), "
+                    "verified again"
+                    if st.get("cached")
+                    else f"{st['status']}, {st['iterations']} it, {st['wall']:.1f} s"
+                )
+                + f", {time.perf_counter() - t_all:.0f} s elapsed",
                 spec.name,
                 ok=len(entries) == len(records),
             )

@@ -10,6 +10,7 @@ ground wrench that the motion requires.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
@@ -444,3 +445,83 @@ def apply_rotations(R: np.ndarray, x: np.ndarray) -> np.ndarray:
     batched and per-sample results agree bit for bit.
     """
     return np.matmul(R, x[:, :, None])[:, :, 0]
+
+
+# ---------------------------------------------------------------------------------------------
+# a primitive as flat numpy arrays (the caches' .npz files)
+# ---------------------------------------------------------------------------------------------
+def primitive_arrays(prim: Primitive, prefix: str = "") -> dict[str, np.ndarray]:
+    """``prim`` as named arrays (keys start with ``prefix``), for ``np.savez``: what
+    :func:`primitive_from_arrays` needs to rebuild it exactly (the verification report is not
+    kept: a cached primitive is verified again before it is stored).
+    """
+    out: dict[str, Any] = {
+        "name": prim.name,
+        "kind": prim.kind.value,
+        "stance": prim.stance.value,
+        "n_phases": len(prim.joints.coefficients),
+        "phase_names": np.array(prim.phase_names),
+        "phase_times": np.asarray(prim.phase_times, float),
+        "start_flag": prim.start_flag,
+        "end_flag": prim.end_flag,
+        "mirrored_from": prim.mirrored_from or "",
+        "stats": json.dumps(
+            {k: v for k, v in prim.stats.items() if isinstance(v, (int, float, str, bool))}
+        ),
+    }
+    for k, (C, F, c) in enumerate(
+        zip(prim.joints.coefficients, prim.other_forces, prim.contacts, strict=True)
+    ):
+        out[f"joints{k}"] = np.asarray(C, float)
+        if F is not None:
+            out[f"forces{k}"] = np.asarray(F, float)
+        out[f"vertices{k}"] = np.asarray(c.other_vertices, np.int64)
+        out[f"points{k}"] = np.asarray(c.other_points, float).reshape(-1, 3)
+    return {prefix + k: np.asarray(v) for k, v in out.items()}
+
+
+def primitive_from_arrays(
+    z: Any, spec_text: str, spec_hash: str, prefix: str = "", name: str | None = None,
+    kind: PrimitiveKind | None = None,
+) -> Primitive:  # fmt: skip
+    """The primitive of :func:`primitive_arrays` (``z``: a mapping, e.g. an open ``.npz``);
+    ``name`` / ``kind`` where the arrays lack them (files written before they were kept).
+    Raises ``KeyError`` / ``ValueError`` for arrays that are not such a primitive.
+    """
+
+    def get(key: str) -> Any:
+        return z[prefix + key]
+
+    keys = set(z.keys()) if hasattr(z, "keys") else set(z.files)
+    P = int(get("n_phases"))
+    names = [str(n) for n in get("phase_names")]
+    if prefix + "name" in keys:
+        name, kind = str(get("name")), PrimitiveKind(str(get("kind")))
+    if name is None or kind is None:
+        raise KeyError("name/kind")
+    mirrored = str(get("mirrored_from")) if prefix + "mirrored_from" in keys else ""
+    return Primitive(
+        name=name,
+        kind=kind,
+        stance=Side(str(get("stance"))),
+        joints=PiecewiseBezier(
+            get("phase_times").copy(), tuple(get(f"joints{k}").copy() for k in range(P))
+        ),
+        other_forces=[
+            get(f"forces{k}").copy() if prefix + f"forces{k}" in keys else None for k in range(P)
+        ],
+        contacts=[
+            PhaseContact(
+                names[k],
+                tuple(int(v) for v in get(f"vertices{k}")),
+                get(f"points{k}").reshape(-1, 3).copy(),
+            )
+            for k in range(P)
+        ],
+        start_flag=str(get("start_flag")),
+        end_flag=str(get("end_flag")),
+        spec_text=spec_text,
+        spec_hash=spec_hash,
+        stats=json.loads(str(get("stats"))),
+        mirrored_from=mirrored or None,
+    )

@@ -60,9 +60,9 @@ family follows it:
 
 from __future__ import annotations
 
-import json
 import os
 import tempfile
+import zipfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -72,7 +72,13 @@ from ..errors import DatabaseError
 from ..model.robot import Biped, Side
 from ..model.trajectory import PiecewiseBezier
 from ..motion.flags import Join, MovingFlag
-from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind, bezier_end_state
+from ..motion.primitive import (
+    Primitive,
+    PrimitiveKind,
+    bezier_end_state,
+    primitive_arrays,
+    primitive_from_arrays,
+)
 from .layouts import moving_flag, primitive_flags
 from .postures import cache_dir
 from .solve import BoundaryState, boundary_rows
@@ -168,64 +174,21 @@ def _read_cycle(f: Path, cycle: PrimitiveSpec) -> Primitive | None:
         with np.load(f, allow_pickle=False) as z:
             if str(z["spec_hash"]) != cycle.spec_hash:
                 return None
-            P = int(z["n_phases"])
-            names = [str(n) for n in z["phase_names"]]
-            return Primitive(
-                name=cycle.name,
-                kind=cycle.kind,
-                stance=Side(str(z["stance"])),
-                joints=PiecewiseBezier(
-                    z["phase_times"].copy(), tuple(z[f"joints{k}"].copy() for k in range(P))
-                ),
-                other_forces=[
-                    z[f"forces{k}"].copy() if f"forces{k}" in z else None for k in range(P)
-                ],
-                contacts=[
-                    PhaseContact(
-                        names[k],
-                        tuple(int(v) for v in z[f"vertices{k}"]),
-                        z[f"points{k}"].reshape(-1, 3).copy(),
-                    )
-                    for k in range(P)
-                ],  # fmt: skip
-                start_flag=str(z["start_flag"]),
-                end_flag=str(z["end_flag"]),
-                spec_text=cycle.text,
-                spec_hash=cycle.spec_hash,
-                stats=json.loads(str(z["stats"])),
-            )
-    except (OSError, KeyError, ValueError) as exc:
+            prim = primitive_from_arrays(z, cycle.text, cycle.spec_hash, name=cycle.name,
+                                         kind=cycle.kind)  # fmt: skip
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise DatabaseError(f"{f}: unreadable cached cycle ({exc}); delete it to re-solve") from exc
+    prim.name, prim.kind = cycle.name, cycle.kind
+    return prim
 
 
 def store_cycle(cycle: PrimitiveSpec, prim: Primitive) -> None:
     """Cache a solved and verified cycle (atomic: a temporary file renamed into place)."""
     f = _cache_file(cycle)
     f.parent.mkdir(parents=True, exist_ok=True)
-    arrays: dict[str, np.ndarray] = {}
-    for k, (C, F, c) in enumerate(
-        zip(prim.joints.coefficients, prim.other_forces, prim.contacts, strict=True)
-    ):
-        arrays[f"joints{k}"] = np.asarray(C, float)
-        if F is not None:
-            arrays[f"forces{k}"] = np.asarray(F, float)
-        arrays[f"vertices{k}"] = np.asarray(c.other_vertices, np.int64)
-        arrays[f"points{k}"] = np.asarray(c.other_points, float).reshape(-1, 3)
-    stats = {k: v for k, v in prim.stats.items() if isinstance(v, (int, float, str, bool))}
     fd, tmp = tempfile.mkstemp(dir=f.parent, suffix=".npz.tmp")
     with os.fdopen(fd, "wb") as fh:
-        np.savez(
-            fh,
-            spec_hash=cycle.spec_hash,
-            stance=prim.stance.value,
-            n_phases=len(prim.joints.coefficients),
-            phase_names=np.array(prim.phase_names),
-            phase_times=np.asarray(prim.phase_times, float),
-            start_flag=prim.start_flag,
-            end_flag=prim.end_flag,
-            stats=json.dumps(stats),
-            **arrays,
-        )
+        np.savez(fh, spec_hash=cycle.spec_hash, **primitive_arrays(prim))
     os.replace(tmp, f)
 
 

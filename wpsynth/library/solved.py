@@ -1,0 +1,123 @@
+"""The cache of solved primitives: a second build of the same specifications does not solve them
+again.
+
+``wpsynth build`` stores, after a specification's primitives pass the dense verifier and join
+their flags, what its worker produced (the solved primitive and, where it is mirrored, the
+mirror image or the re-solved right-foot twin) in
+``<cache_dir()>/solved/<name>-<key[:32]>.npz`` (``$WPSYNTH_CACHE``, default
+``~/.cache/wpsynth``). A later build of a specification with the same key, into any database
+file, takes them from there instead of running Ipopt, and **samples and verifies them again**
+before they are written: a cached primitive is never stored unverified, and one that fails (a
+verifier that became stricter, say) is solved again.
+
+The key hashes everything the solve depends on: the specification's hash (its text, the robot
+file it names, :data:`~..synthesis.spec.FORMULATION_VERSION`), whether the mirror image is
+included, the robot model (:func:`~..synthesis.compiled.robot_digest`: URDF text, joints,
+locked joints, feet, friction, mass), the source of every module a solve runs
+(``wpsynth/model``, ``wpsynth/motion``, ``wpsynth/synthesis``), and the versions of wpsynth,
+CasADi (which ships Ipopt and MUMPS) and NumPy. Any change of the code or the robot therefore
+solves again; a file whose stored key differs, or that cannot be read, is ignored and
+overwritten (written to a temporary name, then renamed atomically, so two workers that store the
+same key both leave a complete file). Deleting the folder is always safe; ``wpsynth build
+--fresh`` ignores it.
+
+Continued solves (``wpsynth build --continue``) depend on their neighbour and are neither read
+from nor written to this cache; cycles and turn closings have their own cache
+(:mod:`..synthesis.cycle`), which their moving flags are read from.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+import zipfile
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from ..model.robot import Biped
+from ..motion.primitive import Primitive, primitive_arrays, primitive_from_arrays
+from ..synthesis.postures import cache_dir
+from ..synthesis.spec import PrimitiveSpec
+
+
+@cache
+def _code_digest() -> str:
+    """Hash of the source of the modules a solve runs, and of the library versions."""
+    import casadi
+
+    from .._version import __version__
+
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256(f"wpsynth {__version__} casadi {casadi.__version__}".encode())
+    h.update(f"numpy {np.__version__}".encode())
+    for sub in ("model", "motion", "synthesis"):
+        for path in sorted((root / sub).glob("*.py")):
+            h.update(path.name.encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def solved_key(spec: PrimitiveSpec, biped: Biped, mirror: bool) -> str:
+    """The cache key of ``spec``'s solved primitives (module docstring)."""
+    from ..synthesis.compiled import robot_digest
+
+    h = hashlib.sha256(spec.spec_hash.encode())
+    h.update(f"mirror {bool(mirror)}".encode())
+    h.update(robot_digest(biped).encode())
+    h.update(_code_digest().encode())
+    return h.hexdigest()
+
+
+def _file(spec: PrimitiveSpec, key: str) -> Path:
+    return cache_dir() / "solved" / f"{spec.name}-{key[:32]}.npz"
+
+
+def load_solved(spec: PrimitiveSpec, biped: Biped, mirror: bool) -> list[Primitive] | None:
+    """The cached primitives of ``spec`` (in the order they were stored), or None when there
+    are none with its key or the file is unreadable (it is then solved again and overwritten).
+    The caller verifies them before it uses them.
+    """
+    key = solved_key(spec, biped, mirror)
+    f = _file(spec, key)
+    if not f.is_file():
+        return None
+    try:
+        with np.load(f, allow_pickle=False) as z:
+            if str(z["key"]) != key:
+                return None
+            texts = [str(t) for t in z["spec_texts"]]
+            hashes = [str(t) for t in z["spec_hashes"]]
+            return [
+                primitive_from_arrays(z, texts[i], hashes[i], prefix=f"p{i}_")
+                for i in range(int(z["count"]))
+            ]
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):
+        return None
+
+
+def store_solved(spec: PrimitiveSpec, biped: Biped, mirror: bool, prims: list[Primitive]) -> None:
+    """Cache ``spec``'s verified primitives (atomic: a temporary file renamed into place)."""
+    key = solved_key(spec, biped, mirror)
+    f = _file(spec, key)
+    f.parent.mkdir(parents=True, exist_ok=True)
+    arrays: dict[str, np.ndarray] = {}
+    for i, prim in enumerate(prims):
+        arrays.update(primitive_arrays(prim, prefix=f"p{i}_"))
+    fd, tmp = tempfile.mkstemp(dir=f.parent, suffix=".npz.tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(
+                fh,
+                key=key,
+                count=len(prims),
+                spec_texts=np.array([p.spec_text for p in prims]),
+                spec_hashes=np.array([p.spec_hash for p in prims]),
+                **arrays,
+            )
+        os.replace(tmp, f)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
