@@ -9,10 +9,13 @@ bookkeeping, Python around the call), the dense-grid mechanical energy and minim
 Build time (postures, NLP graph, Ipopt instance) is reported separately, once per robot.
 
 ``--sections library`` times ``wpsynth build`` of a TULip library with one and with two worker
-processes (parallel efficiency = T1 / (2 T2)); the boundary postures are solved and cached
-first, so the numbers are the synthesis itself. By default it is the steps and ZMP shifts of
-the five default lengths (``--library-kinds``); ``--library-kinds all`` builds the whole default
-library (about a quarter of an hour per build on 2 cores).
+processes (parallel efficiency = T1 / (2 T2)), both solving every specification
+(``reuse=False``); the boundary postures are solved and cached first, so the numbers are the
+synthesis itself. Then a third build into a new file takes the solutions from the cache of
+solved primitives (:mod:`.library.solved`) and verifies them again: the second build with warm
+caches. By default it is the steps and ZMP shifts of the five default lengths
+(``--library-kinds``); ``--library-kinds all`` builds the whole default library (about 10 min
+per build with one worker, 5-6 min with two, on 2 cores).
 
 ``--sections planner`` times planning walks of 10 and 100 steps over the flag graph of
 ``database/tulip.h5`` (if built) and of a synthetic flags-only library of the same shape.
@@ -245,10 +248,13 @@ def bench_library(kinds: str, lengths: list[float]) -> None:
         text = src.replace(
             'robot = "robot.toml"', f'robot = "{(PROBLEMS / "tulip" / "robot.toml").as_posix()}"'
         )
-        if kinds != "all":
-            text = f"kinds = {[k.strip() for k in kinds.split(',')]!r}\n".replace("'", '"') + text
-        lines = [ln for ln in text.splitlines() if not ln.startswith("step_lengths")]
-        lines.insert(0, f"step_lengths = {lengths!r}")
+        lines = text.splitlines()
+        if kinds != "all":  # the static family's kinds only: no moving family, no turning steps
+            tables = [i for i, ln in enumerate(lines) if ln.startswith(("[moving", "[turning"))]
+            lines = lines[: min(tables, default=len(lines))]
+            lines.insert(0, f"kinds = {[k.strip() for k in kinds.split(',')]!r}".replace("'", '"'))
+        top = next(i for i, ln in enumerate(lines) if ln.startswith("step_lengths"))
+        lines[top] = f"step_lengths = {lengths!r}"  # the static family's (not [moving]'s)
         (folder / "library.toml").write_text("\n".join(lines) + "\n")
         specs = expand_library(folder / "library.toml")
         t0 = time.perf_counter()
@@ -263,10 +269,10 @@ def bench_library(kinds: str, lengths: list[float]) -> None:
         )
         times = {}
         quiet = lambda m: None  # noqa: E731
-        for w in (1, 2):
+        for w in (1, 2):  # every specification solved (not read from the cache of solved ones)
             out = Path(tmp) / f"lib{w}.h5"
             t0 = time.perf_counter()
-            rows = build_library(folder, out, workers=w, log=quiet)
+            rows = build_library(folder, out, workers=w, reuse=False, log=quiet)
             times[w] = time.perf_counter() - t0
             ok = sum(r.status == "verified" for r in rows)
             its = sum(r.iterations or 0 for r in rows)
@@ -278,6 +284,14 @@ def bench_library(kinds: str, lengths: list[float]) -> None:
         print(
             f"  speed-up {times[1] / times[2]:.2f}x, parallel efficiency {100 * eff:.0f} % "
             "(target >= 85 %)"
+        )
+        t0 = time.perf_counter()
+        rows = build_library(folder, Path(tmp) / "again.h5", workers=2, log=quiet)
+        ok = sum(r.status == "verified" for r in rows)
+        print(
+            f"  second build into a new file, caches warm (the cache of solved primitives): "
+            f"{time.perf_counter() - t0:.1f} s with 2 workers, {ok}/{len(rows)} verified again "
+            "(target <= 60 s for the default library)"
         )
 
 

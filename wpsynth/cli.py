@@ -658,7 +658,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--fresh",
         action="store_true",
         help="solve every specification again, even when the cache of solved primitives has "
-        "it (cached ones are verified again before they are written)",
+        "it (and refresh the cache); cached ones are verified again before they are written",
     )
     b.set_defaults(func=cmd_build)
     c = sub.add_parser("compile", help="compile a robot's per-sample NLP functions (cached)")

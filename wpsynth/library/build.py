@@ -449,8 +449,8 @@ def synthesise_in_worker(
     image's joint trajectory, and then from the task-space guess. ``neighbour``: see
     :func:`solve_verified`; the first record keeps the raw result of its solve (``result``).
     ``reuse``: take the primitives from the cache of solved primitives (:mod:`.solved`) when it
-    has them, verified again, and store them there once they pass (not for continued solves,
-    cycles and turn closings).
+    has them, verified again. Solved ones are stored there once they pass, with or without
+    ``reuse`` (not continued solves, cycles and turn closings).
     """
     from ..motion.mirror import mirror_primitive
     from .solved import store_solved
@@ -459,8 +459,8 @@ def synthesise_in_worker(
     syn = synthesizer_for(spec)
     if spec.kind is PrimitiveKind.CYCLE:
         return _cycle_records(spec, syn, mirror)
-    reuse = reuse and neighbour is None and not _defines_its_start(spec)
-    if reuse:
+    cacheable = neighbour is None and not _defines_its_start(spec)
+    if reuse and cacheable:
         cached = _solved_records(spec, syn, mirror)
         if cached is not None:
             return cached
@@ -481,7 +481,7 @@ def synthesise_in_worker(
         out.append({**first, "prim": mirror_primitive(first["prim"], syn.biped)})
     for rec in out[1:]:  # only the first's raw result may be continued from
         rec.pop("result", None)
-    if reuse and all(map(_ok, out)):
+    if cacheable and all(map(_ok, out)):
         store_solved(spec, syn.biped, mirror, [rec["prim"] for rec in out])
     return out
 
@@ -807,7 +807,8 @@ def build_library(
 
     ``reuse`` (default; ``wpsynth build --fresh`` turns it off): a specification whose solved
     primitives are in the cache of solved primitives (:mod:`.solved`, same specification, robot
-    and code) is not solved again; they are sampled and verified again and written.
+    and code) is not solved again; they are sampled and verified again and written. Without it
+    every specification is solved, and the cache is refreshed with the results.
     """
     from ..model.robot import load_robot
     from ..motion.mirror import mirror_name

@@ -19,7 +19,7 @@ CasADi (which ships Ipopt and MUMPS) and NumPy. Any change of the code or the ro
 solves again; a file whose stored key differs, or that cannot be read, is ignored and
 overwritten (written to a temporary name, then renamed atomically, so two workers that store the
 same key both leave a complete file). Deleting the folder is always safe; ``wpsynth build
---fresh`` ignores it.
+--fresh`` does not read it (it solves everything and refreshes the cache).
 
 Continued solves (``wpsynth build --continue``) depend on their neighbour and are neither read
 from nor written to this cache; cycles and turn closings have their own cache
