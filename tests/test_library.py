@@ -290,6 +290,11 @@ def test_build_with_continuation_stores_verified_continued_entries(tmp_path):
     folder = _tiny(tmp_path, '["zmp_shift"]')
     lib = folder / "library.toml"
     lib.write_text(lib.read_text().replace("step_lengths = [0.2]", "step_lengths = [0.18, 0.2]"))
+    # a cold build first fills the cache of solved primitives: a continued family is solved
+    # all the same (its members need their neighbour's raw result)
+    assert {r.status for r in build_library(folder, tmp_path / "cold.h5", workers=2)} == {
+        "verified"
+    }
     out = tmp_path / "cont.h5"
     rows = build_library(folder, out, workers=2, continuation=True)
     assert {r.status for r in rows} == {"verified"}, rows

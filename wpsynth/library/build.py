@@ -808,7 +808,9 @@ def build_library(
     ``reuse`` (default; ``wpsynth build --fresh`` turns it off): a specification whose solved
     primitives are in the cache of solved primitives (:mod:`.solved`, same specification, robot
     and code) is not solved again; they are sampled and verified again and written. Without it
-    every specification is solved, and the cache is refreshed with the results.
+    every specification is solved, and the cache is refreshed with the results. With
+    ``continuation`` the members of a continued family are always solved (they need their
+    neighbour's raw result, multipliers included, which the cache does not keep).
     """
     from ..model.robot import load_robot
     from ..motion.mirror import mirror_name
@@ -886,8 +888,10 @@ def build_library(
             for spec in [s for s in pending if ready(s)]:
                 pending.remove(spec)
                 nb = optima.get(neighbour_of.get(spec.name, ""))
+                # a continued family is solved, not read: its members need the raw results
+                in_family = spec.name in neighbour_of or spec.name in starts_others
                 fut = pool.submit(synthesise_in_worker, spec.text, str(spec.path),
-                                  spec.name in mirrored, nb, reuse)  # fmt: skip
+                                  spec.name in mirrored, nb, reuse and not in_family)  # fmt: skip
                 running[fut] = spec
             if not running:  # what is left joins a gait whose cycle failed
                 for spec in pending:
