@@ -73,3 +73,45 @@ def test_phase_names_are_the_layouts_phases(tmp_path):
     for name in ("step_L0.20.toml", "start_left_L0.20.toml", "stop_left_L0.20.toml"):
         spec = load_spec(PROBLEMS / "tulip" / name)
         assert spec.phase_names() == tuple(lay.name for lay in layout_of(spec))
+
+
+def test_a_start_with_its_own_final_shift_joins_the_same_gait(tmp_path):
+    """``[gait.phases.shift]``: the start's own shift is denser, its gait (cycle, joins, period)
+    is the one every other primitive of the family joins; the library file's
+    ``[moving.start.phases]`` writes it (Talos: 17 own samples, the gait's 13)."""
+    import pytest
+
+    from wpsynth.errors import SpecError
+    from wpsynth.library.build import folder_specs, gaits_needed
+    from wpsynth.synthesis.cycle import canonical_cycle
+    from wpsynth.synthesis.spec import parse_spec
+
+    gait = "[gait.phases.shift]\nduration = 0.1\ndegree = 6\nsamples = 5\n"
+    dense = _moving_text("start").replace(
+        "[phases.shift]\nduration = 0.1\ndegree = 6\nsamples = 5\n",
+        "[phases.shift]\nduration = 0.1\ndegree = 6\nsamples = 9\n",
+    )
+    start = parse_spec(dense + gait, tmp_path / "s.toml")
+    plain = parse_spec(_moving_text("start"), tmp_path / "p.toml")
+    stop = parse_spec(_moving_text("stop"), tmp_path / "q.toml")
+    assert start.phases["shift"].samples == 9 and start.gait_phase("shift").samples == 5
+    assert start.spec_hash != plain.spec_hash
+    c = canonical_cycle(start, 0.2)
+    assert (
+        c.spec_hash == canonical_cycle(plain, 0.2).spec_hash == canonical_cycle(stop, 0.2).spec_hash
+    )
+    assert c.phases["shift"].samples == 5 and start.period == plain.period
+    # without the gait table the start's own shift would define another gait
+    other = parse_spec(dense, tmp_path / "o.toml")
+    assert canonical_cycle(other, 0.2).spec_hash != c.spec_hash
+    with pytest.raises(SpecError, match=r"gait\.phases\.stand_shift"):
+        parse_spec(dense + gait.replace("gait.phases.shift", "gait.phases.stand_shift"), tmp_path)
+    with pytest.raises(SpecError, match="gait"):
+        step = load_spec(PROBLEMS / "tulip" / "step_L0.20.toml")
+        parse_spec(step.text + gait, step.path)
+    # the shipped Talos family: the starts' own 17, the gait's 13, the same gaits as the stops
+    specs = {s.name: s for s in folder_specs(PROBLEMS / "talos")}
+    s, t = specs["walk_start_left_L0.400"], specs["walk_stop_left_L0.400"]
+    assert (s.phases["shift"].samples, t.phases["shift"].samples) == (17, 13)
+    needed = [[g.spec_hash for g in gaits_needed(x, False)] for x in (s, t)]
+    assert needed[0] == needed[1]

@@ -26,6 +26,7 @@ from ..errors import DatabaseError, SpecError
 from ..model.fields import number, read_toml
 from ..model.robot import Side
 from ..motion.primitive import PrimitiveKind
+from ..synthesis.spec import CYCLE_PHASES as CYCLE
 from ..synthesis.spec import MAX_TURN, PrimitiveSpec, load_spec, parse_spec
 from ..synthesis.synthesizer import synthesizer_for
 
@@ -33,9 +34,9 @@ from ..synthesis.synthesizer import synthesizer_for
 # ---------------------------------------------------------------------------------------------
 # library.toml -> specifications
 # ---------------------------------------------------------------------------------------------
-def _phase_toml(name: str, ph: dict) -> str:
+def _phase_toml(name: str, ph: dict, table: str = "phases") -> str:
     return (
-        f"[phases.{name}]\nduration = {float(ph['duration'])!r}\n"
+        f"[{table}.{name}]\nduration = {float(ph['duration'])!r}\n"
         f"degree = {int(ph['degree'])}\nsamples = {int(ph['samples'])}\n"
     )
 
@@ -194,6 +195,10 @@ def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str
     """The moving family of a ``library.toml`` (its ``[moving]`` table): per step length a
     cycle (stored as its moving step and ZMP shift), a start from ``stand``, a stop from each
     join (lift-off, touch-down); transitions between neighbouring lengths both ways.
+
+    ``[moving.start.phases.<name>]`` gives the starts their own discretisation of a phase (e.g.
+    a denser final double-support shift); their texts then name the gait's in
+    ``[gait.phases.<name>]``, so they join the same gaits as every other primitive.
     """
     if table is None:
         return []
@@ -210,6 +215,18 @@ def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str
                 path, f"moving.phases.{key}", "missing table (duration, degree, samples)"
             )
     phases = "".join(_phase_toml(n, ph[n]) for n in MOVING_PHASES)
+    start = table.get("start", {})
+    if not isinstance(start, dict) or set(start) - {"phases"}:
+        raise SpecError(path, "moving.start", "expected a table with a phases table")
+    own = start.get("phases", {})
+    for key, t in own.items():
+        if key not in MOVING_PHASES or not isinstance(t, dict):
+            raise SpecError(
+                path, f"moving.start.phases.{key}", f"expected a table of one of {MOVING_PHASES}"
+            )
+    start_phases = "".join(_phase_toml(n, own.get(n, ph[n])) for n in MOVING_PHASES) + "".join(
+        _phase_toml(n, ph[n], "gait.phases") for n in MOVING_PHASES if n in own and n in CYCLE
+    )
     ipopt = table.get("ipopt", {})
     if not isinstance(ipopt, dict):
         raise SpecError(path, "moving.ipopt", "expected a table of Ipopt options")
@@ -217,10 +234,11 @@ def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str
         f'{k} = "{v}"\n' if isinstance(v, str) else f"{k} = {v!r}\n" for k, v in ipopt.items()
     )
     head = f"moving = true\n{common}{phases}{weights}{options}"
+    start_head = f"moving = true\n{common}{start_phases}{weights}{options}"
     texts = []
     for L in lengths:
         texts.append(f'kind = "cycle"\nswing = "left"\nstep_length = {L!r}\n{head}')
-        texts.append(f'kind = "start"\nswing = "left"\nstep_length = {L!r}\n{head}')
+        texts.append(f'kind = "start"\nswing = "left"\nstep_length = {L!r}\n{start_head}')
         for join in ("liftoff", "touchdown"):
             texts.append(
                 f'kind = "stop"\njoin = "{join}"\nswing = "left"\nstep_length = {L!r}\n{head}'

@@ -137,6 +137,10 @@ class PrimitiveSpec:
     phases: Phase name -> discretisation.
     weights: Objective weights.
     ipopt: Extra Ipopt options.
+    gait_phases: A moving primitive's ``[gait.phases.<name>]``: the discretisation of a cycle
+        phase of the gait it joins where it differs from this primitive's own phase of that
+        name (e.g. a start whose final double-support shift is sampled more densely than the
+        gait's); the gait, its cycle and its joins are those of :meth:`gait_phase`.
     """
 
     path: Path
@@ -158,6 +162,11 @@ class PrimitiveSpec:
     end_yaw: float = 0.0
     end_track_width: float | None = None
     explicit_name: str | None = None
+    gait_phases: dict[str, PhaseSpec] = field(default_factory=dict)
+
+    def gait_phase(self, name: str) -> PhaseSpec:
+        """The discretisation of cycle phase ``name`` of the gait this spec joins."""
+        return self.gait_phases.get(name) or self.phases[name]
 
     @property
     def to_track_width(self) -> float:
@@ -207,13 +216,14 @@ class PrimitiveSpec:
             end_yaw=0.0,
             end_track_width=None,
             explicit_name=None,
-            phases={n: self.phases[n] for n in CYCLE_PHASES},
+            phases={n: self.gait_phase(n) for n in CYCLE_PHASES},
+            gait_phases={},
         )
 
     @property
     def period(self) -> float:
         """Cycle period of the moving gait(s) this spec joins [s]: its cycle phases' durations."""
-        return float(sum(self.phases[n].duration for n in CYCLE_PHASES))
+        return float(sum(self.gait_phase(n).duration for n in CYCLE_PHASES))
 
     @property
     def name(self) -> str:
@@ -290,7 +300,8 @@ class PrimitiveSpec:
             end_step_length=None,
             join=None,
             moving=True,
-            phases={n: self.phases[n] for n in CYCLE_PHASES},
+            phases={n: self.gait_phase(n) for n in CYCLE_PHASES},
+            gait_phases={},
         )
 
 
@@ -360,6 +371,7 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
         "to_yaw",
         "to_track_width",
         "yaw",
+        "gait",
     }
     for key in data:
         if key not in allowed:
@@ -420,19 +432,11 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
     for name in names + tuple(n for n in optional if n in (ph or {})):
         shift = name in ("shift", "stand_shift") or kind is PrimitiveKind.ZMP_SHIFT
         min_degree = MIN_DEGREE + 1 if shift and not moving else MIN_DEGREE
-        t = ph.get(name)
-        if not isinstance(t, dict):
-            raise SpecError(path, f"phases.{name}", "missing table (duration, degree, samples)")
-        phases[name] = PhaseSpec(
-            duration=number(
-                path, f"phases.{name}.duration", t.get("duration"), 0.0, 10.0, lo_open=True
-            ),
-            degree=integer(path, f"phases.{name}.degree", t.get("degree"), min_degree, 20),
-            samples=integer(path, f"phases.{name}.samples", t.get("samples"), 3, 200),
-        )
+        phases[name] = _phase_spec(path, f"phases.{name}", ph.get(name), min_degree)
     for name in ph:
         if name not in names + optional:
             raise SpecError(path, f"phases.{name}", f"unknown phase (allowed: {names + optional})")
+    gait_phases = _gait_phases(path, data.get("gait"), moving)
     w = data.get("weights", {})
     weights = Weights(
         power=number(path, "weights.power", w.get("power", 1.0), 0.0, 1e6),
@@ -463,7 +467,40 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
         end_yaw=end_yaw,
         end_track_width=end_track,
         explicit_name=explicit,
+        gait_phases=gait_phases,
     )
+
+
+def _phase_spec(path: Path, fld: str, t: Any, min_degree: int) -> PhaseSpec:
+    """One ``[phases.<name>]`` (or ``[gait.phases.<name>]``) table."""
+    if not isinstance(t, dict):
+        raise SpecError(path, fld, "missing table (duration, degree, samples)")
+    return PhaseSpec(
+        duration=number(path, f"{fld}.duration", t.get("duration"), 0.0, 10.0, lo_open=True),
+        degree=integer(path, f"{fld}.degree", t.get("degree"), min_degree, 20),
+        samples=integer(path, f"{fld}.samples", t.get("samples"), 3, 200),
+    )
+
+
+def _gait_phases(path: Path, table: Any, moving: bool) -> dict[str, PhaseSpec]:
+    """``[gait.phases.<name>]`` of a moving primitive (see ``PrimitiveSpec.gait_phases``)."""
+    if table is None:
+        return {}
+    if not moving:
+        raise SpecError(path, "gait", "only a moving primitive joins a gait")
+    if not isinstance(table, dict) or set(table) - {"phases"}:
+        raise SpecError(path, "gait", "expected a table with a phases table")
+    ph = table.get("phases", {})
+    if not isinstance(ph, dict):
+        raise SpecError(path, "gait.phases", "expected a table of cycle phases")
+    out = {}
+    for name, t in ph.items():
+        if name not in CYCLE_PHASES:
+            raise SpecError(
+                path, f"gait.phases.{name}", f"not a cycle phase (allowed: {CYCLE_PHASES})"
+            )
+        out[name] = _phase_spec(path, f"gait.phases.{name}", t, MIN_DEGREE)
+    return out
 
 
 def _turning(
@@ -554,7 +591,7 @@ def cycle_text(
         f"clearance = {spec.clearance!r}",
         f"zmp_margin = {spec.zmp_margin!r}",
         "",
-        *(_phase_lines(n, spec.phases[n]) for n in CYCLE_PHASES),
+        *(_phase_lines(n, spec.gait_phase(n)) for n in CYCLE_PHASES),
         "[weights]",
         f"power = {w.power!r}",
         f"acceleration = {w.acceleration!r}",
