@@ -14,7 +14,8 @@ The key hashes everything the solve depends on: the specification's hash (its te
 file it names, :data:`~..synthesis.spec.FORMULATION_VERSION`), whether the mirror image is
 included, the robot model (:func:`~..synthesis.compiled.robot_digest`: URDF text, joints,
 locked joints, feet, friction, mass), the source of every module a solve runs
-(``wpsynth/model``, ``wpsynth/motion``, ``wpsynth/synthesis``), and the versions of wpsynth,
+(``wpsynth/model``, ``wpsynth/motion``, ``wpsynth/synthesis``, and ``wpsynth/library/build.py``,
+which decides the starts a failed solve is tried again from), and the versions of wpsynth,
 CasADi (which ships Ipopt and MUMPS) and NumPy. Any change of the code or the robot therefore
 solves again; a file whose stored key differs, or that cannot be read, is ignored and
 overwritten (written to a temporary name, then renamed atomically, so two workers that store the
@@ -53,10 +54,12 @@ def _code_digest() -> str:
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256(f"wpsynth {__version__} casadi {casadi.__version__}".encode())
     h.update(f"numpy {np.__version__}".encode())
-    for sub in ("model", "motion", "synthesis"):
-        for path in sorted((root / sub).glob("*.py")):
-            h.update(path.name.encode())
-            h.update(path.read_bytes())
+    paths = [
+        p for sub in ("model", "motion", "synthesis") for p in sorted((root / sub).glob("*.py"))
+    ]
+    for path in paths + [root / "library" / "build.py"]:  # build.py: which starts are tried
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
     return h.hexdigest()
 
 
