@@ -26,8 +26,7 @@ from ..errors import DatabaseError, SpecError
 from ..model.fields import number, read_toml
 from ..model.robot import Side
 from ..motion.primitive import PrimitiveKind
-from ..synthesis.spec import CYCLE_PHASES as CYCLE
-from ..synthesis.spec import MAX_TURN, PrimitiveSpec, load_spec, parse_spec
+from ..synthesis.spec import CYCLE_PHASES, MAX_TURN, PrimitiveSpec, load_spec, parse_spec
 from ..synthesis.synthesizer import synthesizer_for
 
 
@@ -224,9 +223,9 @@ def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str
             raise SpecError(
                 path, f"moving.start.phases.{key}", f"expected a table of one of {MOVING_PHASES}"
             )
-    start_phases = "".join(_phase_toml(n, own.get(n, ph[n])) for n in MOVING_PHASES) + "".join(
-        _phase_toml(n, ph[n], "gait.phases") for n in MOVING_PHASES if n in own and n in CYCLE
-    )
+    start_phases = "".join(_phase_toml(n, own.get(n, ph[n])) for n in MOVING_PHASES)
+    # the gait's own discretisation of the cycle phases the starts sample differently
+    start_phases += "".join(_phase_toml(n, ph[n], "gait.phases") for n in CYCLE_PHASES if n in own)
     ipopt = table.get("ipopt", {})
     if not isinstance(ipopt, dict):
         raise SpecError(path, "moving.ipopt", "expected a table of Ipopt options")
@@ -504,6 +503,14 @@ def synthesise_in_worker(
     return out
 
 
+def _cached_stats(prim, status: str) -> dict[str, Any]:
+    """The record's statistics of a primitive read from a cache (no solve now; ``iterations``
+    are those of the solve that produced it, its stored statistics keep the rest).
+    """
+    return {"found": True, "status": status, "wall": 0.0, "solve_time": 0.0, "build_time": 0.0,
+            "iterations": int(prim.stats.get("iterations", -1))}  # fmt: skip
+
+
 def _solved_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any]] | None:
     """The records of ``spec``'s primitives from the cache of solved primitives, sampled and
     verified again (in a worker); None when the cache lacks them or one of them no longer
@@ -516,10 +523,7 @@ def _solved_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, An
         return None
     out = []
     for i, prim in enumerate(prims):
-        ps = prim.stats
-        st = {"found": True, "status": str(ps.get("status", "")),
-              "iterations": int(ps.get("iterations", -1)), "solve_time": 0.0,
-              "build_time": 0.0, "wall": 0.0, "cached": True}  # fmt: skip
+        st = _cached_stats(prim, "from the cache of solved primitives (verified again)")
         rec = _verified(prim, st, syn, spec if i == 0 else _mirror_spec(spec))
         if not _ok(rec):
             return None
@@ -565,9 +569,7 @@ def _cached_or_solved(
 
     prim = load_cycle(spec)
     if prim is not None:
-        st = {"found": True, "status": status, "wall": 0.0, "solve_time": 0.0,
-              "build_time": 0.0, "iterations": int(prim.stats.get("iterations", -1))}  # fmt: skip
-        return prim, st, None
+        return prim, _cached_stats(prim, status), None
     rec = solve()
     if not _ok(rec):
         return None, rec["stats"], rec
@@ -963,14 +965,8 @@ def build_library(
                         row.status = "FAILED (not written)"
             progress.entry(
                 k,
-                f"[build {k}/{n_total}] {spec.name}: "
-                + (
-                    f"from the cache of solved primitives ({st['iterations']} it when solved), "
-                    "verified again"
-                    if st.get("cached")
-                    else f"{st['status']}, {st['iterations']} it, {st['wall']:.1f} s"
-                )
-                + f", {time.perf_counter() - t_all:.0f} s elapsed",
+                f"[build {k}/{n_total}] {spec.name}: {st['status']}, {st['iterations']} it, "
+                f"{st['wall']:.1f} s, {time.perf_counter() - t_all:.0f} s elapsed",
                 spec.name,
                 ok=len(entries) == len(records),
             )

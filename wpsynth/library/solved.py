@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.robot import Biped
+from ..motion.mirror import mirror_name
 from ..motion.primitive import Primitive, primitive_arrays, primitive_from_arrays
 from ..synthesis.postures import cache_dir
 from ..synthesis.spec import PrimitiveSpec
@@ -91,11 +92,10 @@ def load_solved(spec: PrimitiveSpec, biped: Biped, mirror: bool) -> list[Primiti
         with np.load(f, allow_pickle=False) as z:
             if str(z["key"]) != key:
                 return None
-            texts = [str(t) for t in z["spec_texts"]]
-            hashes = [str(t) for t in z["spec_hashes"]]
+            names = [spec.name, mirror_name(spec.name)][: int(z["count"])]
             return [
-                primitive_from_arrays(z, texts[i], hashes[i], prefix=f"p{i}_")
-                for i in range(int(z["count"]))
+                primitive_from_arrays(z, nm, spec.kind, spec.text, spec.spec_hash, f"p{i}_")
+                for i, nm in enumerate(names)
             ]
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):
         return None
@@ -116,8 +116,6 @@ def store_solved(spec: PrimitiveSpec, biped: Biped, mirror: bool, prims: list[Pr
                 fh,
                 key=key,
                 count=len(prims),
-                spec_texts=np.array([p.spec_text for p in prims]),
-                spec_hashes=np.array([p.spec_hash for p in prims]),
                 **arrays,
             )
         os.replace(tmp, f)

@@ -456,8 +456,6 @@ def primitive_arrays(prim: Primitive, prefix: str = "") -> dict[str, np.ndarray]
     kept: a cached primitive is verified again before it is stored).
     """
     out: dict[str, Any] = {
-        "name": prim.name,
-        "kind": prim.kind.value,
         "stance": prim.stance.value,
         "n_phases": len(prim.joints.coefficients),
         "phase_names": np.array(prim.phase_names),
@@ -481,24 +479,19 @@ def primitive_arrays(prim: Primitive, prefix: str = "") -> dict[str, np.ndarray]
 
 
 def primitive_from_arrays(
-    z: Any, spec_text: str, spec_hash: str, prefix: str = "", name: str | None = None,
-    kind: PrimitiveKind | None = None,
-) -> Primitive:  # fmt: skip
-    """The primitive of :func:`primitive_arrays` (``z``: a mapping, e.g. an open ``.npz``);
-    ``name`` / ``kind`` where the arrays lack them (files written before they were kept).
-    Raises ``KeyError`` / ``ValueError`` for arrays that are not such a primitive.
+    z: Any, name: str, kind: PrimitiveKind, spec_text: str, spec_hash: str, prefix: str = ""
+) -> Primitive:
+    """The primitive of :func:`primitive_arrays` (``z``: a mapping, e.g. an open ``.npz``),
+    named ``name``, of ``kind`` and solved from that specification (what a cache's key already
+    says is not stored). Raises ``KeyError`` / ``ValueError`` for arrays that are not one.
     """
 
     def get(key: str) -> Any:
         return z[prefix + key]
 
-    keys = set(z.keys()) if hasattr(z, "keys") else set(z.files)
+    keys = set(z.keys())
     P = int(get("n_phases"))
     names = [str(n) for n in get("phase_names")]
-    if prefix + "name" in keys:
-        name, kind = str(get("name")), PrimitiveKind(str(get("kind")))
-    if name is None or kind is None:
-        raise KeyError("name/kind")
     mirrored = str(get("mirrored_from")) if prefix + "mirrored_from" in keys else ""
     return Primitive(
         name=name,

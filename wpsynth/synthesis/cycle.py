@@ -174,12 +174,9 @@ def _read_cycle(f: Path, cycle: PrimitiveSpec) -> Primitive | None:
         with np.load(f, allow_pickle=False) as z:
             if str(z["spec_hash"]) != cycle.spec_hash:
                 return None
-            prim = primitive_from_arrays(z, cycle.text, cycle.spec_hash, name=cycle.name,
-                                         kind=cycle.kind)  # fmt: skip
+            return primitive_from_arrays(z, cycle.name, cycle.kind, cycle.text, cycle.spec_hash)
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise DatabaseError(f"{f}: unreadable cached cycle ({exc}); delete it to re-solve") from exc
-    prim.name, prim.kind = cycle.name, cycle.kind
-    return prim
 
 
 def store_cycle(cycle: PrimitiveSpec, prim: Primitive) -> None:
