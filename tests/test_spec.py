@@ -115,3 +115,36 @@ def test_a_start_with_its_own_final_shift_joins_the_same_gait(tmp_path):
     assert (s.phases["shift"].samples, t.phases["shift"].samples) == (17, 13)
     needed = [[g.spec_hash for g in gaits_needed(x, False)] for x in (s, t)]
     assert needed[0] == needed[1]
+
+
+def test_the_spec_hash_follows_the_urdf_the_robot_file_names(tmp_path):
+    """Editing the URDF under an unchanged robot file makes every stored primitive of that
+    robot stale (a resumed build compares spec hashes) and leaves its cached cycles unused
+    (their files are named by the hash).
+    """
+    import re
+    import shutil
+
+    from wpsynth.synthesis.cycle import canonical_cycle
+
+    for f in ("robot.toml", "tulip.urdf", "step_L0.20.toml"):
+        shutil.copy(PROBLEMS / "tulip" / f, tmp_path / f)
+    text = (tmp_path / "step_L0.20.toml").read_text()
+    text = re.sub(r'(?m)^robot = ".*"$', 'robot = "robot.toml"', text)
+    (tmp_path / "step_L0.20.toml").write_text(text)
+    before = load_spec(tmp_path / "step_L0.20.toml").spec_hash
+    # the same files elsewhere: the same hash (it hashes contents, not paths)
+    assert before == load_spec(PROBLEMS / "tulip" / "step_L0.20.toml").spec_hash
+    moving = tmp_path / "stop.toml"
+    moving.write_text(
+        _moving_text("stop").replace((PROBLEMS / "tulip").as_posix(), tmp_path.as_posix())
+    )
+    cycle = canonical_cycle(load_spec(moving), 0.2).spec_hash
+    urdf = tmp_path / "tulip.urdf"
+    heavier = re.sub(r'<mass value="([0-9.]+)"', r'<mass value="\g<1>1"', urdf.read_text(), count=1)
+    assert heavier != urdf.read_text()
+    urdf.write_text(heavier)
+    after = load_spec(tmp_path / "step_L0.20.toml")
+    assert after.robot_path.read_bytes() == (PROBLEMS / "tulip" / "robot.toml").read_bytes()
+    assert after.spec_hash != before
+    assert canonical_cycle(load_spec(moving), 0.2).spec_hash != cycle

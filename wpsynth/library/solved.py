@@ -11,7 +11,7 @@ before they are written: a cached primitive is never stored unverified, and one 
 verifier that became stricter, say) is solved again.
 
 The key hashes everything the solve depends on: the specification's hash (its text, the robot
-file it names, :data:`~..synthesis.spec.FORMULATION_VERSION`), whether the mirror image is
+file it names and that file's URDF, :data:`~..synthesis.spec.FORMULATION_VERSION`), whether the mirror image is
 included, the robot model (:func:`~..synthesis.compiled.robot_digest`: URDF text, joints,
 locked joints, feet, friction, mass), the source of every module a solve runs
 (``wpsynth/model``, ``wpsynth/motion``, ``wpsynth/synthesis``, and ``wpsynth/library/build.py``,

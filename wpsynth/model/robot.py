@@ -35,6 +35,8 @@ URDF stored with every result states the frames and limits that were used.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import importlib.metadata
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -47,7 +49,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import SpecError
-from .fields import number, read_toml
+from .fields import number, read_toml, sha256_file
 
 ERD_PREFIX = "example-robot-data:"
 
@@ -297,6 +299,38 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
         nominal=nominal,
         limits=limits,
     )
+
+
+@functools.lru_cache(maxsize=64)
+def _file_sha256(path: str, mtime_ns: int, size: int) -> str:
+    return sha256_file(path)
+
+
+def _cached_sha256(path: Path) -> str:
+    """:func:`~.fields.sha256_file`, read again only when the file's modification time or
+    size changes.
+    """
+    st = path.stat()
+    return _file_sha256(str(path.resolve()), st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=64)
+def _urdf_named_by(path: str, mtime_ns: int, size: int) -> Path:
+    return parse_robot_file(path).urdf_path
+
+
+def robot_files_digest(path: str | Path) -> str:
+    """SHA-256 of what a robot model is read from: the robot file's bytes and those of the
+    URDF it names (a file of this project or of the installed example-robot-data). Part of
+    every spec hash, so that editing the URDF under an unchanged robot file makes stored
+    primitives and cached cycles of that robot stale. Raises :class:`SpecError` naming the
+    robot file if it does not parse.
+    """
+    path = Path(path)
+    st = path.stat()
+    urdf = _urdf_named_by(str(path.resolve()), st.st_mtime_ns, st.st_size)
+    h = hashlib.sha256(f"robot {_cached_sha256(path)}\nurdf {_cached_sha256(urdf)}".encode())
+    return h.hexdigest()
 
 
 def xml_float(x: float) -> str:

@@ -58,6 +58,7 @@ import numpy as np
 
 from ..errors import CompileError
 from ..model.dynamics import SymbolicBiped
+from ..model.fields import sha256_file
 from ..model.robot import Biped, Side
 from ..motion.primitive import pyramid_edges
 
@@ -336,14 +337,6 @@ def _key_digest(key: dict[str, str]) -> str:
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:20]
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 FUNCTIONS = ("eval", "jac", "hess")
 
 
@@ -354,7 +347,7 @@ def _valid_entry(folder: Path, key: dict[str, str]) -> bool:
         if manifest.get("key") != key:
             return False
         sums = manifest["sha256"]
-        return bool(sums) and all(sums[f] == _sha256(folder / f"{f}.so") for f in sums)
+        return bool(sums) and all(sums[f] == sha256_file(folder / f"{f}.so") for f in sums)
     except (OSError, ValueError, KeyError, TypeError):
         return False
 
@@ -371,7 +364,7 @@ def _gcc(folder: Path, name: str) -> None:
 
 def _install(tmp: Path, final: Path, key: dict[str, str], names: list[str]) -> None:
     """Write the manifest and rename ``tmp`` to ``final`` atomically (or keep a valid winner)."""
-    sums = {f: _sha256(tmp / f"{f}.so") for f in names}
+    sums = {f: sha256_file(tmp / f"{f}.so") for f in names}
     manifest = {"key": key, "sha256": sums}
     (tmp / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True))
     if final.exists() and not _valid_entry(final, key):

@@ -41,7 +41,7 @@ from typing import Any
 
 from ..errors import SpecError
 from ..model.fields import integer, number, parse_toml, read_text
-from ..model.robot import Side
+from ..model.robot import Side, robot_files_digest
 from ..motion.flags import Join
 from ..motion.primitive import PrimitiveKind
 
@@ -269,11 +269,12 @@ class PrimitiveSpec:
 
     @property
     def spec_hash(self) -> str:
-        """SHA-256 of the specification text, of the robot file it names and of the NLP
-        formulation version (:data:`FORMULATION_VERSION`).
+        """SHA-256 of the specification text, of the robot file it names and the URDF that
+        file names (:func:`~..model.robot.robot_files_digest`), and of the NLP formulation
+        version (:data:`FORMULATION_VERSION`).
         """
         h = hashlib.sha256(self.text.encode())
-        h.update(self.robot_path.read_bytes())
+        h.update(robot_files_digest(self.robot_path).encode())
         h.update(f"formulation {FORMULATION_VERSION}".encode())
         return h.hexdigest()
 
