@@ -184,7 +184,7 @@ def test_second_build_takes_verified_solutions_from_the_cache(built_db, tmp_path
     """A build into a new file takes built_db's solutions from the cache of solved primitives
     (no Ipopt), verifies them again and stores the same entries; a corrupt or foreign cache
     file is solved again; ``reuse=False`` (``--fresh``) solves again."""
-    from wpsynth.library.solved import _file, load_solved, solved_key
+    from wpsynth.library.solved import _file, load_solved, solved_key, unusable_files
     from wpsynth.model.robot import load_robot
     from wpsynth.synthesis.spec import parse_spec
 
@@ -217,6 +217,7 @@ def test_second_build_takes_verified_solutions_from_the_cache(built_db, tmp_path
     # corrupt: solved again, and the cache file rewritten
     f = _file(spec, solved_key(spec, biped, True))
     assert load_solved(spec, biped, True) is not None
+    assert f not in unusable_files()  # stored by this code: `wpsynth cache --prune` keeps it
     f.write_bytes(f.read_bytes()[:200])
     assert load_solved(spec, biped, True) is None
     logs.clear()

@@ -619,6 +619,29 @@ def cmd_compile(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_cache(args: argparse.Namespace) -> int:
+    """What the caches hold; ``--prune`` deletes the entries this code can never use."""
+    from .library.caches import cache_usage, prune
+
+    usage = cache_usage()
+    mb = 1e-6
+    print(f"{'cache':9s} {'entries':>7s} {'MB':>8s} {'unusable':>8s} {'MB':>8s}  folder")
+    for u in usage:
+        print(
+            f"{u.name:9s} {u.entries:7d} {u.size * mb:8.1f} {len(u.unusable):8d} "
+            f"{u.unusable_size * mb:8.1f}  {u.folder}"
+        )
+    if args.prune:
+        count, freed = prune(usage)
+        print(f"pruned {count} unusable entries, {freed * mb:.1f} MB freed")
+    elif any(u.unusable for u in usage):
+        print(
+            "unusable: made by other code or versions, unreadable, or left over; "
+            "--prune deletes them"
+        )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wpsynth``."""
     from .replay.mjcf import INTEGRATORS
@@ -661,6 +684,14 @@ def build_parser() -> argparse.ArgumentParser:
         "it (and refresh the cache); cached ones are verified again before they are written",
     )
     b.set_defaults(func=cmd_build)
+    ca_ = sub.add_parser("cache", help="what the caches hold (--prune: delete unusable entries)")
+    ca_.add_argument(
+        "--prune",
+        action="store_true",
+        help="delete the entries this code can never use (other code or versions, unreadable, "
+        "left over from interrupted writes more than an hour ago)",
+    )
+    ca_.set_defaults(func=cmd_cache)
     c = sub.add_parser("compile", help="compile a robot's per-sample NLP functions (cached)")
     c.add_argument("path", help="robot folder (problems/<robot>) or one specification")
     c.add_argument("--both-sides", action="store_true", help="also the mirror side's stance")

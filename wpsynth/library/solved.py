@@ -11,16 +11,18 @@ before they are written: a cached primitive is never stored unverified, and one 
 verifier that became stricter, say) is solved again.
 
 The key hashes everything the solve depends on: the specification's hash (its text, the robot
-file it names and that file's URDF, :data:`~..synthesis.spec.FORMULATION_VERSION`), whether the mirror image is
-included, the robot model (:func:`~..synthesis.compiled.robot_digest`: URDF text, joints,
-locked joints, feet, friction, mass), the source of every module a solve runs
+file it names and that file's URDF, :data:`~..synthesis.spec.FORMULATION_VERSION`), whether the
+mirror image is included, the robot model (:func:`~..synthesis.compiled.robot_digest`: URDF
+text, joints, locked joints, feet, friction, mass), the source of every module a solve runs
 (``wpsynth/model``, ``wpsynth/motion``, ``wpsynth/synthesis``, and ``wpsynth/library/build.py``,
 which decides the starts a failed solve is tried again from), and the versions of wpsynth,
 CasADi (which ships Ipopt and MUMPS) and NumPy. Any change of the code or the robot therefore
 solves again; a file whose stored key differs, or that cannot be read, is ignored and
 overwritten (written to a temporary name, then renamed atomically, so two workers that store the
 same key both leave a complete file). Deleting the folder is always safe; ``wpsynth build
---fresh`` does not read it (it solves everything and refreshes the cache).
+--fresh`` does not read it (it solves everything and refreshes the cache). Every file records
+the code digest it was stored by, so that ``wpsynth cache --prune`` (:mod:`.caches`) can delete
+those no build of this code will read.
 
 Continued solves (``wpsynth build --continue``) depend on their neighbour and are neither read
 from nor written to this cache; cycles and turn closings have their own cache
@@ -112,13 +114,30 @@ def store_solved(spec: PrimitiveSpec, biped: Biped, mirror: bool, prims: list[Pr
     fd, tmp = tempfile.mkstemp(dir=f.parent, suffix=".npz.tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
-            np.savez(
-                fh,
-                key=key,
-                count=len(prims),
-                **arrays,
-            )
+            np.savez(fh, key=key, code=_code_digest(), count=len(prims), **arrays)
         os.replace(tmp, f)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def unusable_files() -> list[Path]:
+    """Files of this cache that this code can never load: those stored by other code or other
+    library versions (their ``code`` differs from :func:`_code_digest`, or they have none: they
+    were stored before it was recorded) and unreadable ones. A file of the current code stays,
+    whatever its robot or specification (they cannot be judged from here); temporary files
+    (``*.tmp``) are not listed.
+    """
+    folder = cache_dir() / "solved"
+    if not folder.is_dir():
+        return []
+    code = _code_digest()
+    out = []
+    for f in sorted(folder.glob("*.npz")):
+        try:
+            with np.load(f, allow_pickle=False) as z:
+                if str(z["code"]) != code:
+                    out.append(f)
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):
+            out.append(f)
+    return out

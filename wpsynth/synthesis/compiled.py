@@ -319,18 +319,45 @@ def robot_digest(biped: Biped) -> str:
     return h.hexdigest()
 
 
-def cache_key(biped: Biped, stance: Side, k: int) -> dict[str, str]:
-    """Everything the compiled library of ``(biped, stance, k)`` depends on."""
+def _toolchain_key() -> dict[str, str]:
+    """The part of every cache key that does not depend on the robot: the code that defines
+    the functions, CasADi, the compiler and its flags.
+    """
     return {
-        "robot": robot_digest(biped),
-        "stance": stance.value,
-        "k": str(k),
         "codegen_version": str(CODEGEN_VERSION),
         "source": _source_digest(),
         "casadi": ca.__version__,
         "compiler": compiler_version(),
         "flags": " ".join(CC_FLAGS),
     }
+
+
+def cache_key(biped: Biped, stance: Side, k: int) -> dict[str, str]:
+    """Everything the compiled library of ``(biped, stance, k)`` depends on."""
+    return {"robot": robot_digest(biped), "stance": stance.value, "k": str(k), **_toolchain_key()}
+
+
+def unusable_entries(root: Path | None = None) -> list[Path]:
+    """Entries of the compiled cache that this code can never load: folders whose manifest is
+    missing or unreadable, or whose key was made by other code, another CasADi, compiler or
+    flags (:func:`_toolchain_key`). Entries of other robots are kept (a robot digest cannot be
+    judged without the robot); temporary folders (``.<name>-*``, ``*.bad-*``) are not listed.
+    """
+    root = root or cache_root()
+    if not root.is_dir():
+        return []
+    tool = _toolchain_key()
+    out = []
+    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
+        if folder.name.startswith(".") or ".bad-" in folder.name:
+            continue
+        try:
+            key = json.loads((folder / "manifest.json").read_text())["key"]
+            if any(key.get(k) != v for k, v in tool.items()):
+                out.append(folder)
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            out.append(folder)
+    return out
 
 
 def _key_digest(key: dict[str, str]) -> str:
