@@ -53,10 +53,14 @@ def test_prune_deletes_exactly_the_unusable_entries(tmp_path, monkeypatch, capsy
     np.savez(sv / "step_left_L0.200-cccc.npz", key="k", count=1)  # stored before `code`
     (sv / "step_left_L0.200-dddd.npz").write_bytes(b"truncated")
     drop += [sv / f"step_left_L0.200-{x}.npz" for x in ("bbbb", "cccc", "dddd")]
-    tmp = sv / "x.npz.tmp"
-    tmp.write_bytes(b"partial")
-    os.utime(tmp, (old, old))
-    drop.append(tmp)
+    for name in ("x.npz.tmp", "step_left_L0.200-ffff.npz.tmp-4242"):  # earlier and current names
+        tmp = sv / name
+        tmp.write_bytes(b"partial")
+        os.utime(tmp, (old, old))
+        drop.append(tmp)
+    young = sv / "step_left_L0.200-ffff.npz.tmp-4343"  # a write under way
+    young.write_bytes(b"partial")
+    keep.append(young)
 
     gaits = cache / "gaits"
     gaits.mkdir()
@@ -67,7 +71,7 @@ def test_prune_deletes_exactly_the_unusable_entries(tmp_path, monkeypatch, capsy
     out = capsys.readouterr().out
     rows = {line.split()[0]: line.split()[1:5] for line in out.splitlines()[1:5]}
     assert rows["compiled"][:3:2] == ["4", "4"]  # 4 entries (no temporaries), 4 unusable
-    assert rows["solved"][:3:2] == ["4", "4"]
+    assert rows["solved"][:3:2] == ["4", "5"]  # 3 stale files and 2 old temporaries
     assert rows["gaits"][:3:2] == ["1", "0"]
     assert all(p.exists() for p in keep + drop)  # listing deletes nothing
 

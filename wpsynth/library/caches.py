@@ -28,6 +28,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..files import TEMPORARY_SUFFIX
 from ..synthesis.compiled import cache_root, unusable_entries
 from ..synthesis.postures import cache_dir
 from .solved import unusable_files
@@ -54,11 +55,17 @@ def _size(path: Path) -> int:
 
 
 def _temporary(path: Path) -> bool:
-    """A file or folder of an unfinished write: ``*.tmp`` files, ``.<entry>-*`` compile folders,
+    """A file or folder of an unfinished write: :func:`~..files.atomic_replace`'s
+    ``<name>.tmp-<pid>`` (and ``*.tmp`` of earlier versions), ``.<entry>-*`` compile folders,
     ``*.bad-*`` folders moved aside.
     """
     name = path.name
-    return name.endswith(".tmp") or ".bad-" in name or (path.is_dir() and name.startswith("."))
+    return (
+        TEMPORARY_SUFFIX in name
+        or name.endswith(".tmp")
+        or ".bad-" in name
+        or (path.is_dir() and name.startswith("."))
+    )
 
 
 def cache_usage(now: float | None = None) -> list[CacheUsage]:

@@ -15,12 +15,9 @@ module writes and reads it.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
-import os
-import shutil
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -31,6 +28,7 @@ import numpy as np
 
 from ..check.standard import STANDARD
 from ..errors import DatabaseError, VerificationFailed
+from ..files import atomic_replace, one_line
 from ..model.robot import Biped, Side
 from ..model.trajectory import PiecewiseBezier
 from ..motion.flags import advance as flag_advance
@@ -104,10 +102,6 @@ _PRIMITIVE_ATTRS = (
 # -------------------------------------------------------------------------------------------------
 # small helpers
 # -------------------------------------------------------------------------------------------------
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__
-
-
 def _as_str(value: Any) -> str:
     if isinstance(value, bytes | np.bytes_):
         return bytes(value).decode("utf-8")
@@ -436,52 +430,6 @@ def _write_entry(prims: h5py.Group, e: _Prepared) -> None:
     _write_samples(g.create_group("samples"), e.samples)
 
 
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover - platforms without directory fds
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover
-        pass
-    finally:
-        os.close(fd)
-
-
-@contextlib.contextmanager
-def atomic_replace(
-    path: Path, error: type[Exception] = DatabaseError, copy_existing: bool = False
-) -> Iterator[Path]:
-    """Write a file atomically: yield a temporary path beside ``path`` to write; on success it is
-    fsynced and moved onto ``path`` (``os.replace``) and the directory fsynced; on any error it is
-    removed, ``path`` is untouched, and an ``OSError`` becomes one line of ``error`` naming
-    ``path``. ``copy_existing``: the temporary file starts as a byte copy of ``path``.
-    """
-    tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
-    try:
-        if copy_existing:
-            shutil.copyfile(path, tmp)
-            shutil.copymode(path, tmp)
-        yield tmp
-        _fsync(tmp)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        tmp.unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise error(f"{path}: writing failed: {_one_line(exc)}") from exc
-        raise
-    _fsync_dir(path.parent)
-
-
 def write_primitives(
     path: str | Path,
     biped: Biped,
@@ -630,7 +578,7 @@ class PrimitiveDatabase:
         except DatabaseError:
             raise
         except Exception as exc:
-            raise DatabaseError(f"{path}: /robot is unreadable: {_one_line(exc)}") from exc
+            raise DatabaseError(f"{path}: /robot is unreadable: {one_line(exc)}") from exc
 
     # -- context manager ---------------------------------------------------------------------
     def __enter__(self) -> PrimitiveDatabase:
@@ -721,7 +669,7 @@ class PrimitiveDatabase:
         return g[name]
 
     def _fail(self, name: str, exc: Exception) -> DatabaseError:
-        return DatabaseError(f"{self.path}: primitive {name!r} is unreadable: {_one_line(exc)}")
+        return DatabaseError(f"{self.path}: primitive {name!r} is unreadable: {one_line(exc)}")
 
     def entry(self, name: str) -> PrimitiveEntry:
         """Return the attributes of primitive ``name``."""
@@ -909,7 +857,7 @@ def open_database(path: str | Path) -> PrimitiveDatabase:
         f = h5py.File(path, "r")
     except Exception as exc:
         what = "unreadable HDF5 file" if _has_hdf5_signature(path) else "not an HDF5 file"
-        raise DatabaseError(f"{path}: {what} ({_one_line(exc)})") from exc
+        raise DatabaseError(f"{path}: {what} ({one_line(exc)})") from exc
     try:
         fmt = f.attrs.get("format")
         if fmt is None:
@@ -934,4 +882,4 @@ def open_database(path: str | Path) -> PrimitiveDatabase:
         raise
     except Exception as exc:
         f.close()
-        raise DatabaseError(f"{path}: unreadable: {_one_line(exc)}") from exc
+        raise DatabaseError(f"{path}: unreadable: {one_line(exc)}") from exc

@@ -32,14 +32,13 @@ from nor written to this cache; cycles and turn closings have their own cache
 from __future__ import annotations
 
 import hashlib
-import os
-import tempfile
 import zipfile
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 
+from ..files import atomic_replace
 from ..model.robot import Biped
 from ..motion.mirror import mirror_name
 from ..motion.primitive import Primitive, primitive_arrays, primitive_from_arrays
@@ -111,14 +110,8 @@ def store_solved(spec: PrimitiveSpec, biped: Biped, mirror: bool, prims: list[Pr
     arrays: dict[str, np.ndarray] = {}
     for i, prim in enumerate(prims):
         arrays.update(primitive_arrays(prim, prefix=f"p{i}_"))
-    fd, tmp = tempfile.mkstemp(dir=f.parent, suffix=".npz.tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, key=key, code=_code_digest(), count=len(prims), **arrays)
-        os.replace(tmp, f)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_replace(f) as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, key=key, code=_code_digest(), count=len(prims), **arrays)
 
 
 def unusable_files() -> list[Path]:

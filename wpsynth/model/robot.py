@@ -49,7 +49,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import SpecError
-from .fields import number, read_toml, sha256_file
+from ..files import sha256_file
+from .fields import number, read_toml
 
 ERD_PREFIX = "example-robot-data:"
 
@@ -307,7 +308,7 @@ def _file_sha256(path: str, mtime_ns: int, size: int) -> str:
 
 
 def _cached_sha256(path: Path) -> str:
-    """:func:`~.fields.sha256_file`, read again only when the file's modification time or
+    """:func:`~..files.sha256_file`, read again only when the file's modification time or
     size changes.
     """
     st = path.stat()

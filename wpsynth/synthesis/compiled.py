@@ -57,8 +57,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import CompileError
+from ..files import sha256_file
 from ..model.dynamics import SymbolicBiped
-from ..model.fields import sha256_file
 from ..model.robot import Biped, Side
 from ..motion.primitive import pyramid_edges
 

@@ -60,8 +60,6 @@ family follows it:
 
 from __future__ import annotations
 
-import os
-import tempfile
 import zipfile
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -69,6 +67,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DatabaseError
+from ..files import atomic_replace
 from ..model.robot import Biped, Side
 from ..model.trajectory import PiecewiseBezier
 from ..motion.flags import Join, MovingFlag
@@ -183,10 +182,8 @@ def store_cycle(cycle: PrimitiveSpec, prim: Primitive) -> None:
     """Cache a solved and verified cycle (atomic: a temporary file renamed into place)."""
     f = _cache_file(cycle)
     f.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=f.parent, suffix=".npz.tmp")
-    with os.fdopen(fd, "wb") as fh:
+    with atomic_replace(f) as tmp, open(tmp, "wb") as fh:
         np.savez(fh, spec_hash=cycle.spec_hash, **primitive_arrays(prim))
-    os.replace(tmp, f)
 
 
 def gait_states(biped: Biped, cycle: PrimitiveSpec) -> GaitStates | None:

@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SynthesisFailed
+from ..files import atomic_replace
 from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
 from ..motion.flags import PostureFlag, Weight, relative_pose
@@ -188,9 +189,8 @@ class PostureSolver:
         disk[key] = q.tolist()
         f = self._cache_file()
         f.parent.mkdir(parents=True, exist_ok=True)
-        tmp = f.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(disk, indent=1))
-        os.replace(tmp, f)
+        with atomic_replace(f) as tmp:
+            tmp.write_text(json.dumps(disk, indent=1))
 
     def _mirrored(self, flag: PostureFlag, stance: Side, post) -> np.ndarray | None:
         """The exact mirror image of the left-front twin's posture, if it is valid here.

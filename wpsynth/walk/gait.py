@@ -50,15 +50,14 @@ from ..check.gait import gait_checks, join_checks
 from ..check.standard import MM, STANDARD
 from ..check.verify import Recomputation, VerificationReport
 from ..errors import GaitError, VerificationFailed
+from ..files import atomic_replace, one_line
 from ..library.database import (
     LIBVER,
     SAMPLE_FIELDS,
     PrimitiveDatabase,
-    _one_line,
     _write_dataset,
     _write_robot,
     _write_root,
-    atomic_replace,
     open_database,
 )
 from ..model.robot import Biped, Side
@@ -697,7 +696,7 @@ def read_gait(path: str | Path, name: str | None = None, samples: bool = True) -
         except GaitError:
             raise
         except Exception as exc:
-            raise GaitError(f"{path}: gait {name!r} is unreadable: {_one_line(exc)}") from exc
+            raise GaitError(f"{path}: gait {name!r} is unreadable: {one_line(exc)}") from exc
 
 
 def load_gait(path: str | Path, name: str | None = None) -> Gait:
