@@ -13,6 +13,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "wpsynth"
 ROOMS = (
     "_version",
     "errors",
+    "files",
     "model",
     "motion",
     "synthesis",
