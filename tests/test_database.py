@@ -14,6 +14,7 @@ import pinocchio as pin
 import pytest
 
 import wpsynth
+from wpsynth import files
 from wpsynth.errors import DatabaseError
 from wpsynth.library import database
 from wpsynth.library.database import FORMAT, PrimitiveEntry, open_database, write_primitives
@@ -442,7 +443,7 @@ def test_os_error_during_replace_is_a_database_error(stored, copy_of_stored, tul
     def no_replace(src, dst):
         raise PermissionError(13, "Permission denied", str(dst))
 
-    monkeypatch.setattr(database.os, "replace", no_replace)
+    monkeypatch.setattr(files.os, "replace", no_replace)
     with pytest.raises(DatabaseError, match=re.escape(str(copy_of_stored))):
         write_primitives(
             copy_of_stored, tulip, [(dataclasses.replace(prim, name="x"), samples, report)]
