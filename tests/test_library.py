@@ -308,3 +308,33 @@ def test_build_with_continuation_stores_verified_continued_entries(tmp_path):
             db.primitive("zmp_shift_to_left_L0.200").stats["start"]
             == starts["zmp_shift_to_left_L0.200"]
         )
+
+
+def test_a_cache_that_cannot_be_written_costs_no_solution(built_db, monkeypatch, capsys):
+    """A failed write of the cache of solved primitives (read-only, full) is one warning line;
+    nothing half-written is left and the file stored before is untouched."""
+    from wpsynth import files
+    from wpsynth.library.solved import _file, load_solved, solved_key, store_solved
+    from wpsynth.model.robot import load_robot
+    from wpsynth.motion.mirror import mirror_name
+    from wpsynth.synthesis.spec import parse_spec
+
+    folder, ref, _ = built_db
+    with open_database(ref) as db:
+        prims = [db.primitive(n) for n in ("step_left_L0.200", mirror_name("step_left_L0.200"))]
+    spec = parse_spec(prims[0].spec_text, str(folder / "library.toml"))
+    biped = load_robot(spec.robot_path)
+    f = _file(spec, solved_key(spec, biped, True))
+    assert store_solved(spec, biped, True, prims)
+    before = f.read_bytes()
+
+    def full(src, dst):
+        raise OSError(28, "No space left on device", str(dst))
+
+    monkeypatch.setattr(files.os, "replace", full)
+    assert not store_solved(spec, biped, True, prims)
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(f) in err and "No space left on device" in err
+    assert f.read_bytes() == before and not list(f.parent.glob(f"{f.name}.tmp-*"))
+    monkeypatch.undo()
+    assert load_solved(spec, biped, True) is not None

@@ -32,13 +32,15 @@ from nor written to this cache; cycles and turn closings have their own cache
 from __future__ import annotations
 
 import hashlib
+import sys
 import zipfile
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 
-from ..files import atomic_replace
+from ..errors import DatabaseError
+from ..files import atomic_replace, one_line
 from ..model.robot import Biped
 from ..motion.mirror import mirror_name
 from ..motion.primitive import Primitive, primitive_arrays, primitive_from_arrays
@@ -102,16 +104,27 @@ def load_solved(spec: PrimitiveSpec, biped: Biped, mirror: bool) -> list[Primiti
         return None
 
 
-def store_solved(spec: PrimitiveSpec, biped: Biped, mirror: bool, prims: list[Primitive]) -> None:
-    """Cache ``spec``'s verified primitives (atomic: a temporary file renamed into place)."""
+def store_solved(spec: PrimitiveSpec, biped: Biped, mirror: bool, prims: list[Primitive]) -> bool:
+    """Cache ``spec``'s verified primitives (atomic: a temporary file renamed into place).
+
+    Best effort: a cache that cannot be written (read-only, full) must not cost a build its
+    verified solution, so a failed write prints one warning line naming the file and returns
+    False (nothing half-written is left; a previous file of the key stays as it was).
+    """
     key = solved_key(spec, biped, mirror)
     f = _file(spec, key)
-    f.parent.mkdir(parents=True, exist_ok=True)
     arrays: dict[str, np.ndarray] = {}
     for i, prim in enumerate(prims):
         arrays.update(primitive_arrays(prim, prefix=f"p{i}_"))
-    with atomic_replace(f) as tmp, open(tmp, "wb") as fh:
-        np.savez(fh, key=key, code=_code_digest(), count=len(prims), **arrays)
+    try:
+        f.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_replace(f) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, key=key, code=_code_digest(), count=len(prims), **arrays)
+    except (OSError, DatabaseError) as exc:
+        msg = exc if isinstance(exc, DatabaseError) else f"{f}: writing failed: {one_line(exc)}"
+        print(f"warning: {msg} (the cache of solved primitives is not updated)", file=sys.stderr)
+        return False
+    return True
 
 
 def unusable_files() -> list[Path]:
