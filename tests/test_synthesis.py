@@ -228,3 +228,34 @@ def test_continued_start_meets_the_new_boundary_and_linear_rows(tulip_synth, tul
     assert warm.found, warm.status
     with pytest.raises(ValueError, match="another NLP structure"):
         tulip_synth.solve(small_shift_spec("tulip"), warm_start=Neighbour(near, res))
+
+
+def test_large_freed_blocks_stay_in_the_heap():
+    """After :func:`keep_freed_memory` an 8 MB block (MUMPS's factor workspace is 5-10 MB) comes
+    from the heap, not from a fresh ``mmap`` that page-faults in at every factorisation
+    (glibc's ``mallinfo2``: ``hblkhd`` counts the bytes in mmapped blocks)."""
+    import ctypes
+
+    from wpsynth.synthesis.solve import keep_freed_memory
+
+    libc = ctypes.CDLL(None)
+    if not hasattr(libc, "mallinfo2"):
+        pytest.skip("not glibc >= 2.33")
+
+    names = "arena ordblks smblks hblks hblkhd usmblks fsmblks uordblks fordblks keepcost"
+
+    class Mallinfo2(ctypes.Structure):
+        _fields_ = [(n, ctypes.c_size_t) for n in names.split()]
+
+    libc.mallinfo2.restype = Mallinfo2
+    libc.malloc.restype = ctypes.c_void_p
+    libc.free.argtypes = [ctypes.c_void_p]
+    size = 8 << 20
+    assert keep_freed_memory()
+    mapped = libc.mallinfo2().hblkhd
+    block = libc.malloc(size)
+    try:
+        assert libc.mallinfo2().hblkhd < mapped + size  # not mmapped
+        assert libc.mallinfo2().uordblks >= size  # in the heap's arena
+    finally:
+        libc.free(block)
