@@ -166,8 +166,9 @@ def keep_freed_memory() -> bool:
     search direction's wall time on the Talos step went to the kernel (Ipopt's timing
     statistics). With an mmap threshold of 1 GiB and a trim threshold of 1 GiB the blocks are
     reused: 6 % (Talos 0.20 m step, 2.70 -> 2.53 s) and 7 % (TULip stop, 12.6 -> 11.7 s) less
-    wall time, medians of 6 solves, with the same iterates to the last digit. The price is that
-    a process keeps its peak heap. Elsewhere than glibc this does nothing.
+    wall time, medians of 6 solves, with the same iterates to the last digit; in the 2-worker
+    library build the gain was within the noise (345 s against 349 s). The price is that a
+    process keeps its peak heap. Elsewhere than glibc this does nothing.
     """
     try:
         mallopt = ctypes.CDLL(None).mallopt
