@@ -338,3 +338,38 @@ def test_a_cache_that_cannot_be_written_costs_no_solution(built_db, monkeypatch,
     assert f.read_bytes() == before and not list(f.parent.glob(f"{f.name}.tmp-*"))
     monkeypatch.undo()
     assert load_solved(spec, biped, True) is not None
+
+
+@pytest.mark.parametrize(
+    ("table", "edit", "field", "why"),
+    [
+        ("phases.swing", ("samples = ", "sample = "), "phases.swing.sample", "unknown field"),
+        ("moving.phases.shift", ("samples = 13", ""), "moving.phases.shift.samples", "missing"),
+        (
+            "moving.start.phases.shift",
+            ("samples = 17", "samples = 17.5"),
+            "moving.start.phases.shift.samples",
+            "expected an integer",
+        ),
+        ("moving.start.phases.shift", ("duration = ", "duration = '0.05' #"), None, "a number"),
+    ],
+)
+def test_a_bad_phase_table_of_a_library_file_is_one_error_line(tmp_path, table, edit, field, why):
+    """Every phase table of a library file is checked where it is read: a missing, unknown or
+    mistyped field is a SpecError naming the file and the field (it was a KeyError)."""
+    from wpsynth.errors import SpecError
+
+    src = PROBLEMS / ("tulip/library.toml" if table.startswith("phases") else "talos/moving.toml")
+    robot = (src.parent / "robot.toml").as_posix()
+    text = src.read_text().replace('robot = "robot.toml"', f'robot = "{robot}"')
+    head = f"[{table}]\n"
+    i = text.index(head) + len(head)
+    j = text.find("\n[", i)
+    body = text[i:j] if j >= 0 else text[i:]
+    assert edit[0] in body, (table, body)
+    f = tmp_path / "library.toml"
+    f.write_text(text[:i] + body.replace(edit[0], edit[1], 1) + (text[j:] if j >= 0 else ""))
+    with pytest.raises(SpecError, match=why) as err:
+        expand_library(f)
+    assert str(f) in str(err.value) and (field or table) in str(err.value)
+    assert "\n" not in str(err.value)

@@ -29,15 +29,36 @@ from ..motion.primitive import PrimitiveKind
 from ..synthesis.spec import CYCLE_PHASES, MAX_TURN, PrimitiveSpec, load_spec, parse_spec
 from ..synthesis.synthesizer import synthesizer_for
 
-
 # ---------------------------------------------------------------------------------------------
 # library.toml -> specifications
 # ---------------------------------------------------------------------------------------------
-def _phase_toml(name: str, ph: dict, table: str = "phases") -> str:
-    return (
-        f"[{table}.{name}]\nduration = {float(ph['duration'])!r}\n"
-        f"degree = {int(ph['degree'])}\nsamples = {int(ph['samples'])}\n"
-    )
+PHASE_FIELDS = {"duration": float, "degree": int, "samples": int}
+
+
+def _phase_toml(path: Path, fld: str, name: str, ph: Any, table: str = "phases") -> str:
+    """The ``[<table>.<name>]`` table of a generated specification, from the library file's
+    table ``fld`` (its fields present and numbers here; their ranges are checked when the
+    generated specification is parsed).
+    """
+    if not isinstance(ph, dict):
+        raise SpecError(path, fld, "missing table (duration, degree, samples)")
+    for key in ph:
+        if key not in PHASE_FIELDS:
+            raise SpecError(
+                path, f"{fld}.{key}", f"unknown field (allowed: {', '.join(PHASE_FIELDS)})"
+            )
+    lines = [f"[{table}.{name}]"]
+    for key, kind in PHASE_FIELDS.items():
+        v = ph.get(key)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or kind(v) != v:
+            why = (
+                "missing"
+                if key not in ph
+                else f"expected {'an integer' if kind is int else 'a number'}, got {v!r}"
+            )
+            raise SpecError(path, f"{fld}.{key}", why)
+        lines.append(f"{key} = {kind(v)!r}")
+    return "\n".join(lines) + "\n"
 
 
 def expand_library(path: str | Path) -> list[PrimitiveSpec]:
@@ -71,7 +92,9 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     w = data.get("weights", {})
     weights = "[weights]\n" + "".join(f"{k} = {float(v)!r}\n" for k, v in w.items())
     step_ph = "".join(
-        _phase_toml(n, ph[n]) for n in ("pre_swing", "swing", "post_swing") if n in ph
+        _phase_toml(path, f"phases.{n}", n, ph[n])
+        for n in ("pre_swing", "swing", "post_swing")
+        if n in ph
     )
     all_kinds = [k.value for k in PrimitiveKind]
     kinds = data.get("kinds", all_kinds)
@@ -86,11 +109,11 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
         if "zmp_shift" in kinds:
             texts.append(
                 f'kind = "zmp_shift"\nfront = "left"\nstep_length = {L!r}\n{common}'
-                f"{_phase_toml('shift', ph['zmp_shift'])}{weights}"
+                f"{_phase_toml(path, 'phases.zmp_shift', 'shift', ph['zmp_shift'])}{weights}"
             )
         for kind in ("start", "stop"):
             if kind in kinds:
-                shift = _phase_toml("shift", ph["stand_shift"])
+                shift = _phase_toml(path, "phases.stand_shift", "shift", ph["stand_shift"])
                 texts.append(
                     f'kind = "{kind}"\nswing = "left"\nstep_length = {L!r}\n{common}'
                     f"{shift}{step_ph}{weights}"
@@ -99,7 +122,11 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
         texts += _transition_texts(lengths, f"{common}{step_ph}{weights}")
     texts += _moving_texts(path, data.get("moving"), common, weights)
     if "turning" in data:
-        zmp_ph = _phase_toml("shift", ph["zmp_shift"]) if "zmp_shift" in ph else ""
+        zmp_ph = (
+            _phase_toml(path, "phases.zmp_shift", "shift", ph["zmp_shift"])
+            if "zmp_shift" in ph
+            else ""
+        )
         texts += _turning_texts(path, data["turning"], common, step_ph, zmp_ph, weights)
     return [parse_spec(t, path) for t in texts]
 
@@ -208,24 +235,28 @@ def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str
         raise SpecError(path, "moving.step_lengths", "expected a non-empty list of lengths [m]")
     lengths = sorted(float(x) for x in lengths)
     ph = table.get("phases", {})
-    for key in MOVING_PHASES:
-        if not isinstance(ph.get(key), dict):
-            raise SpecError(
-                path, f"moving.phases.{key}", "missing table (duration, degree, samples)"
-            )
-    phases = "".join(_phase_toml(n, ph[n]) for n in MOVING_PHASES)
+    phases = "".join(_phase_toml(path, f"moving.phases.{n}", n, ph.get(n)) for n in MOVING_PHASES)
     start = table.get("start", {})
     if not isinstance(start, dict) or set(start) - {"phases"}:
         raise SpecError(path, "moving.start", "expected a table with a phases table")
     own = start.get("phases", {})
-    for key, t in own.items():
-        if key not in MOVING_PHASES or not isinstance(t, dict):
-            raise SpecError(
-                path, f"moving.start.phases.{key}", f"expected a table of one of {MOVING_PHASES}"
-            )
-    start_phases = "".join(_phase_toml(n, own.get(n, ph[n])) for n in MOVING_PHASES)
+    if not isinstance(own, dict):
+        raise SpecError(path, "moving.start.phases", "expected a table of phases")
+    for key in own:
+        if key not in MOVING_PHASES:
+            raise SpecError(path, f"moving.start.phases.{key}", f"not one of {MOVING_PHASES}")
+    start_phases = "".join(
+        _phase_toml(path, f"moving.start.phases.{n}", n, own[n])
+        if n in own
+        else _phase_toml(path, f"moving.phases.{n}", n, ph[n])
+        for n in MOVING_PHASES
+    )
     # the gait's own discretisation of the cycle phases the starts sample differently
-    start_phases += "".join(_phase_toml(n, ph[n], "gait.phases") for n in CYCLE_PHASES if n in own)
+    start_phases += "".join(
+        _phase_toml(path, f"moving.phases.{n}", n, ph[n], "gait.phases")
+        for n in CYCLE_PHASES
+        if n in own
+    )
     ipopt = table.get("ipopt", {})
     if not isinstance(ipopt, dict):
         raise SpecError(path, "moving.ipopt", "expected a table of Ipopt options")
