@@ -8,7 +8,7 @@ import contextlib
 import hashlib
 import os
 import shutil
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from .errors import DatabaseError
@@ -29,6 +29,31 @@ def sha256_file(path: str | Path) -> str:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+def sources_digest(paths: Iterable[Path], *extra: str) -> str:
+    """SHA-256 of files' names and bytes, and of ``extra`` strings (versions): the key part that
+    says which code made a cache entry.
+    """
+    h = hashlib.sha256("\n".join(extra).encode())
+    for path in paths:
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def is_temporary(path: Path) -> bool:
+    """Whether ``path`` is a file or folder of an unfinished write: :func:`atomic_replace`'s
+    ``<name>.tmp-<pid>`` (and the ``*.tmp`` of earlier versions), a compile under way
+    (``.<entry>-*`` folders of the compiled cache) or an entry moved aside (``*.bad-*``).
+    """
+    name = path.name
+    return (
+        TEMPORARY_SUFFIX in name
+        or name.endswith(".tmp")
+        or ".bad-" in name
+        or (path.is_dir() and name.startswith("."))
+    )
 
 
 def _fsync(path: Path) -> None:

@@ -28,7 +28,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..files import TEMPORARY_SUFFIX
+from ..files import is_temporary
 from ..synthesis.compiled import cache_root, unusable_entries
 from ..synthesis.postures import cache_dir
 from .solved import unusable_files
@@ -54,20 +54,6 @@ def _size(path: Path) -> int:
     return path.stat().st_size if path.exists() else 0
 
 
-def _temporary(path: Path) -> bool:
-    """A file or folder of an unfinished write: :func:`~..files.atomic_replace`'s
-    ``<name>.tmp-<pid>`` (and ``*.tmp`` of earlier versions), ``.<entry>-*`` compile folders,
-    ``*.bad-*`` folders moved aside.
-    """
-    name = path.name
-    return (
-        TEMPORARY_SUFFIX in name
-        or name.endswith(".tmp")
-        or ".bad-" in name
-        or (path.is_dir() and name.startswith("."))
-    )
-
-
 def cache_usage(now: float | None = None) -> list[CacheUsage]:
     """The four caches (module docstring), in the order compiled, solved, gaits, postures."""
     now = time.time() if now is None else now
@@ -80,8 +66,10 @@ def cache_usage(now: float | None = None) -> list[CacheUsage]:
     out = []
     for name, (folder, judge) in folders.items():
         items = sorted(folder.iterdir()) if folder.is_dir() else []
-        entries = [p for p in items if not _temporary(p) and p.name != ".lock"]
-        left_over = [p for p in items if _temporary(p) and now - p.stat().st_mtime > TEMPORARY_AGE]
+        entries = [p for p in items if not is_temporary(p) and p.name != ".lock"]
+        left_over = [
+            p for p in items if is_temporary(p) and now - p.stat().st_mtime > TEMPORARY_AGE
+        ]
         unusable = tuple(judge() if entries else []) + tuple(left_over)
         out.append(
             CacheUsage(

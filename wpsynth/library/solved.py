@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DatabaseError
-from ..files import atomic_replace, one_line
+from ..files import atomic_replace, one_line, sources_digest
 from ..model.robot import Biped
 from ..motion.mirror import mirror_name
 from ..motion.primitive import Primitive, primitive_arrays, primitive_from_arrays
@@ -56,15 +56,12 @@ def _code_digest() -> str:
     from .._version import __version__
 
     root = Path(__file__).resolve().parent.parent
-    h = hashlib.sha256(f"wpsynth {__version__} casadi {casadi.__version__}".encode())
-    h.update(f"numpy {np.__version__}".encode())
     paths = [
         p for sub in ("model", "motion", "synthesis") for p in sorted((root / sub).glob("*.py"))
     ]
-    for path in paths + [root / "library" / "build.py"]:  # build.py: which starts are tried
-        h.update(path.name.encode())
-        h.update(path.read_bytes())
-    return h.hexdigest()
+    paths.append(root / "library" / "build.py")  # build.py: which starts are tried
+    versions = (f"wpsynth {__version__}", f"casadi {casadi.__version__}", f"numpy {np.__version__}")
+    return sources_digest(paths, *versions)
 
 
 def solved_key(spec: PrimitiveSpec, biped: Biped, mirror: bool) -> str:

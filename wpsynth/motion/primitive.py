@@ -492,7 +492,6 @@ def primitive_from_arrays(
     keys = set(z.keys())
     P = int(get("n_phases"))
     names = [str(n) for n in get("phase_names")]
-    mirrored = str(get("mirrored_from")) if prefix + "mirrored_from" in keys else ""
     return Primitive(
         name=name,
         kind=kind,
@@ -516,5 +515,5 @@ def primitive_from_arrays(
         spec_text=spec_text,
         spec_hash=spec_hash,
         stats=json.loads(str(get("stats"))),
-        mirrored_from=mirrored or None,
+        mirrored_from=str(get("mirrored_from")) or None,
     )

@@ -57,7 +57,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import CompileError
-from ..files import sha256_file
+from ..files import is_temporary, sha256_file, sources_digest
 from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
 from ..motion.primitive import pyramid_edges
@@ -303,10 +303,7 @@ def compiler_version() -> str:
 @cache
 def _source_digest() -> str:
     here = Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    for path in (here / "compiled.py", here.parent / "model" / "dynamics.py"):
-        h.update(path.read_bytes())
-    return h.hexdigest()
+    return sources_digest((here / "compiled.py", here.parent / "model" / "dynamics.py"))
 
 
 def robot_digest(biped: Biped) -> str:
@@ -341,7 +338,7 @@ def unusable_entries(root: Path | None = None) -> list[Path]:
     """Entries of the compiled cache that this code can never load: folders whose manifest is
     missing or unreadable, or whose key was made by other code, another CasADi, compiler or
     flags (:func:`_toolchain_key`). Entries of other robots are kept (a robot digest cannot be
-    judged without the robot); temporary folders (``.<name>-*``, ``*.bad-*``) are not listed.
+    judged without the robot); temporary folders (:func:`~..files.is_temporary`) are not listed.
     """
     root = root or cache_root()
     if not root.is_dir():
@@ -349,7 +346,7 @@ def unusable_entries(root: Path | None = None) -> list[Path]:
     tool = _toolchain_key()
     out = []
     for folder in sorted(p for p in root.iterdir() if p.is_dir()):
-        if folder.name.startswith(".") or ".bad-" in folder.name:
+        if is_temporary(folder):
             continue
         try:
             key = json.loads((folder / "manifest.json").read_text())["key"]
