@@ -148,3 +148,16 @@ def test_the_spec_hash_follows_the_urdf_the_robot_file_names(tmp_path):
     assert after.robot_path.read_bytes() == (PROBLEMS / "tulip" / "robot.toml").read_bytes()
     assert after.spec_hash != before
     assert canonical_cycle(load_spec(moving), 0.2).spec_hash != cycle
+    # files removed after they were read: one error line naming the robot file, no traceback
+    import pytest
+
+    from wpsynth.errors import SpecError
+    from wpsynth.model.robot import robot_files_digest
+
+    robot_files_digest(tmp_path / "robot.toml")  # its URDF's name is now cached
+    urdf.unlink()
+    with pytest.raises(SpecError, match=r"robot\.toml: urdf: URDF file cannot be read: .*tulip"):
+        robot_files_digest(tmp_path / "robot.toml")
+    (tmp_path / "robot.toml").unlink()
+    with pytest.raises(SpecError, match=r"robot\.toml: robot: robot file cannot be read: No such"):
+        robot_files_digest(tmp_path / "robot.toml")

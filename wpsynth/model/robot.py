@@ -325,12 +325,20 @@ def robot_files_digest(path: str | Path) -> str:
     URDF it names (a file of this project or of the installed example-robot-data). Part of
     every spec hash, so that editing the URDF under an unchanged robot file makes stored
     primitives and cached cycles of that robot stale. Raises :class:`SpecError` naming the
-    robot file if it does not parse.
+    robot file if it does not parse, or if it or its URDF cannot be read (e.g. removed after
+    the specification was read).
     """
     path = Path(path)
-    st = path.stat()
+    try:
+        st = path.stat()
+        robot = _cached_sha256(path)
+    except OSError as exc:
+        raise SpecError(path, "robot", f"robot file cannot be read: {exc.strerror}") from exc
     urdf = _urdf_named_by(str(path.resolve()), st.st_mtime_ns, st.st_size)
-    h = hashlib.sha256(f"robot {_cached_sha256(path)}\nurdf {_cached_sha256(urdf)}".encode())
+    try:
+        h = hashlib.sha256(f"robot {robot}\nurdf {_cached_sha256(urdf)}".encode())
+    except OSError as exc:
+        raise SpecError(path, "urdf", f"URDF file cannot be read: {urdf}: {exc.strerror}") from exc
     return h.hexdigest()
 
 
