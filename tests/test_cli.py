@@ -117,6 +117,10 @@ def test_corrupted_file_is_one_clear_line(tmp_path, capsys):
             "to_step_length: conflicts",
         ),
         (lambda t: t.replace("track_width = 0.16", "track_width = 0.0"), "track_width"),
+        (
+            lambda t: t.replace("[phases.swing]\n", "[phases.swing]\nsampels = 3\n"),
+            "phases.swing.sampels: unknown field",
+        ),
     ],
 )
 def test_bad_spec_fields_are_one_line_errors(tmp_path, capsys, edit, needle):

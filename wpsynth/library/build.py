@@ -26,15 +26,20 @@ from ..errors import DatabaseError, SpecError
 from ..model.fields import number, read_toml
 from ..model.robot import Side
 from ..motion.primitive import PrimitiveKind
-from ..synthesis.spec import CYCLE_PHASES, MAX_TURN, PrimitiveSpec, load_spec, parse_spec
+from ..synthesis.spec import (
+    CYCLE_PHASES,
+    MAX_TURN,
+    PHASE_FIELDS,
+    PrimitiveSpec,
+    load_spec,
+    parse_spec,
+)
 from ..synthesis.synthesizer import synthesizer_for
+
 
 # ---------------------------------------------------------------------------------------------
 # library.toml -> specifications
 # ---------------------------------------------------------------------------------------------
-PHASE_FIELDS = {"duration": float, "degree": int, "samples": int}
-
-
 def _phase_toml(path: Path, fld: str, name: str, ph: Any, table: str = "phases") -> str:
     """The ``[<table>.<name>]`` table of a generated specification, from the library file's
     table ``fld`` (its fields present and numbers here; their ranges are checked when the

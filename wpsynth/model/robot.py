@@ -331,7 +331,7 @@ def robot_files_digest(path: str | Path) -> str:
     path = Path(path)
     try:
         st = path.stat()
-        robot = _cached_sha256(path)
+        robot = _file_sha256(str(path.resolve()), st.st_mtime_ns, st.st_size)
     except OSError as exc:
         raise SpecError(path, "robot", f"robot file cannot be read: {exc.strerror}") from exc
     urdf = _urdf_named_by(str(path.resolve()), st.st_mtime_ns, st.st_size)

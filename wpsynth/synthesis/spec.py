@@ -472,10 +472,19 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
     )
 
 
+#: The fields of a phase table and their types (a library file's tables have the same).
+PHASE_FIELDS = {"duration": float, "degree": int, "samples": int}
+
+
 def _phase_spec(path: Path, fld: str, t: Any, min_degree: int) -> PhaseSpec:
     """One ``[phases.<name>]`` (or ``[gait.phases.<name>]``) table."""
     if not isinstance(t, dict):
         raise SpecError(path, fld, "missing table (duration, degree, samples)")
+    for key in t:
+        if key not in PHASE_FIELDS:
+            raise SpecError(
+                path, f"{fld}.{key}", f"unknown field (allowed: {', '.join(PHASE_FIELDS)})"
+            )
     return PhaseSpec(
         duration=number(path, f"{fld}.duration", t.get("duration"), 0.0, 10.0, lo_open=True),
         degree=integer(path, f"{fld}.degree", t.get("degree"), min_degree, 20),
