@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export OMP_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
-.PHONY: install test database bench bench-peers compare lint notebooks clean
+.PHONY: install test database bench check-bench bench-peers compare lint notebooks clean
 
 install: $(STAMP)
 
@@ -31,6 +31,11 @@ database: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m wpsynth.bench
+
+# re-solve a quick subset of the TULip library and diff it against bench/expected/tulip.json
+# (written by make bench from database/tulip.h5): shows a change that moves optima
+check-bench: $(STAMP)
+	$(BIN)/python -m wpsynth.bench --check
 
 # wpsynth against the report's inverse-kinematics method (TULip step and ZMP shift)
 compare: $(STAMP)

@@ -487,6 +487,81 @@ def bench_walks(distance: float = 4.0, robots: tuple[str, ...] = ("tulip", "talo
                 )
 
 
+EXPECTED = Path(__file__).resolve().parents[1] / "bench" / "expected"
+DATABASE = Path(__file__).resolve().parents[1] / "database"
+#: the entries ``make check-bench`` re-solves (cold, from the default start, as the build did):
+#: one per static kind of the TULip library, a few minutes on one core
+QUICK = {
+    "tulip": (
+        "step_left_L0.200",
+        "zmp_shift_to_left_L0.200",
+        "transition_left_L0.200_to_L0.250",
+        "start_left_L0.150",
+    ),
+}
+
+
+def bench_expected(robots: list[str]) -> None:
+    """Write ``bench/expected/<robot>.json`` from ``database/<robot>.h5`` where it is built
+    (:mod:`.library.expected`).
+    """
+    from .library.expected import write_expected
+
+    for robot in robots:
+        db = DATABASE / f"{robot}.h5"
+        if not db.is_file():
+            print(f"\nexpected results: {db} is not built; {robot} skipped")
+            continue
+        out = EXPECTED / f"{robot}.json"
+        n = write_expected(db, out, robot)
+        print(f"\nexpected results: {n} entries of {db} written to {out}")
+
+
+def check_bench(robot: str = "tulip", names: tuple[str, ...] | None = None) -> int:
+    """Re-solve :data:`QUICK` (or ``names``) of ``robot``'s library cold and diff them against
+    ``bench/expected/<robot>.json``; 0 if they agree, 1 if not (one line per difference).
+    """
+    from .check.verify import verify
+    from .library.build import folder_specs
+    from .library.database import mechanical_energy
+    from .library.expected import diff_records, read_expected
+    from .synthesis.synthesizer import synthesizer_for
+
+    expected = read_expected(EXPECTED / f"{robot}.json")
+    names = names or QUICK[robot]
+    specs = {s.name: s for s in folder_specs(PROBLEMS / robot)}
+    actual = {}
+    for name in names:
+        if name not in specs:
+            print(f"check-bench: {name} is no specification of problems/{robot}")
+            return 1
+        t0 = time.perf_counter()
+        spec = specs[name]
+        syn = synthesizer_for(spec)
+        prim, res = syn.solve(spec)
+        samples = prim.sample(syn.biped)
+        actual[name] = {
+            "kind": spec.kind.value,
+            "status": res.status,
+            "iterations": res.iterations,
+            "energy": mechanical_energy(samples),
+            "verified": bool(verify(prim, syn.biped, samples).passed),
+        }
+        a = actual[name]
+        print(
+            f"  {name}: {a['status']}, {a['iterations']} it, {a['energy']:.4f} J, "
+            f"{'verified' if a['verified'] else 'NOT verified'} ({time.perf_counter() - t0:.1f} s)"
+        )
+    lines = diff_records(expected, actual, names=list(names))
+    for line in lines:
+        print(f"  differs: {line}")
+    print(
+        f"check-bench: {len(names) - len({ln.split(':')[0] for ln in lines})} of {len(names)} "
+        f"entries as in bench/expected/{robot}.json"
+    )
+    return 1 if lines else 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the table."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -494,12 +569,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robots", default="tulip,talos")
     ap.add_argument("--lengths", default="0.10,0.15,0.20,0.25,0.30")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--sections", default="compile,kinds,steps,planner,goal,walks,library")
+    ap.add_argument("--sections", default="compile,kinds,steps,planner,goal,walks,library,expected")
+    ap.add_argument(
+        "--check", action="store_true", help="re-solve a quick subset and diff bench/expected"
+    )
     ap.add_argument("--library-kinds", default="step,zmp_shift")
     args = ap.parse_args(argv)
     lengths = [float(x) for x in args.lengths.split(",")]
     sections = set(args.sections.split(","))
     robots = args.robots.split(",")
+    if args.check:
+        return check_bench()
+    if "expected" in sections:
+        bench_expected(robots)
     if "compile" in sections:
         bench_compile(robots)
     if "kinds" in sections:
