@@ -1,4 +1,25 @@
-"""wpsynth: walking-primitive synthesis for ZMP-stable biped walking."""
+"""wpsynth: walking-primitive synthesis for ZMP-stable biped walking.
+
+The pipeline, in the order a user meets it (each name is importable from ``wpsynth``)::
+
+    robot     load_robot, Biped, Side, FootGeometry
+    spec      load_spec, parse_spec, PrimitiveSpec, PrimitiveKind
+    solve     PrimitiveSynthesizer, synthesizer_for, Neighbour, SolveResult
+    verify    verify, VerificationReport
+    store     write_primitives, open_database, PrimitiveDatabase
+    build     build_library, expand_library
+    plan      FlagGraph, plan_distance, plan_step_lengths, plan_goal, Plan, load_obstacles,
+              build_gait, verify_gait, load_gait, read_gait, Gait
+    simulate  replay
+
+The names are loaded on first use (PEP 562), so ``import wpsynth`` stays light: CasADi and
+MuJoCo are imported only by the parts that need them.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
 
 from ._version import __version__
 from .errors import (
@@ -12,13 +33,58 @@ from .errors import (
     VerificationFailed,
     WpsynthError,
 )
-from .library.database import PrimitiveDatabase, open_database
-from .library.graph import FlagGraph
-from .model.robot import Biped, FootGeometry, Side, load_robot
-from .walk.gait import Gait, build_gait, load_gait, read_gait, verify_gait
-from .walk.goal import plan_goal
-from .walk.obstacles import Obstacles, load_obstacles
-from .walk.planner import Plan, plan_distance, plan_step_lengths
+
+#: public name -> the module that defines it
+_LAZY = {
+    "Biped": ".model.robot",
+    "FootGeometry": ".model.robot",
+    "Side": ".model.robot",
+    "load_robot": ".model.robot",
+    "PrimitiveKind": ".motion.primitive",
+    "Primitive": ".motion.primitive",
+    "PrimitiveSpec": ".synthesis.spec",
+    "load_spec": ".synthesis.spec",
+    "parse_spec": ".synthesis.spec",
+    "Neighbour": ".synthesis.solve",
+    "SolveResult": ".synthesis.solve",
+    "PrimitiveSynthesizer": ".synthesis.synthesizer",
+    "synthesizer_for": ".synthesis.synthesizer",
+    "VerificationReport": ".check.verify",
+    "verify": ".check.verify",
+    "PrimitiveDatabase": ".library.database",
+    "open_database": ".library.database",
+    "write_primitives": ".library.database",
+    "FlagGraph": ".library.graph",
+    "build_library": ".library.build",
+    "expand_library": ".library.build",
+    "Gait": ".walk.gait",
+    "build_gait": ".walk.gait",
+    "load_gait": ".walk.gait",
+    "read_gait": ".walk.gait",
+    "verify_gait": ".walk.gait",
+    "plan_goal": ".walk.goal",
+    "Obstacles": ".walk.obstacles",
+    "load_obstacles": ".walk.obstacles",
+    "Plan": ".walk.planner",
+    "plan_distance": ".walk.planner",
+    "plan_step_lengths": ".walk.planner",
+    "replay": ".replay.replay",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """Load a public name of the pipeline on first use."""
+    where = _LAZY.get(name)
+    if where is None:
+        raise AttributeError(f"module 'wpsynth' has no attribute {name!r}")
+    value = getattr(import_module(where, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "Biped",
@@ -28,25 +94,40 @@ __all__ = [
     "FootGeometry",
     "Gait",
     "GaitError",
+    "Neighbour",
     "Obstacles",
     "Plan",
     "PlanningError",
+    "Primitive",
     "PrimitiveDatabase",
+    "PrimitiveKind",
+    "PrimitiveSpec",
+    "PrimitiveSynthesizer",
     "RobotModelError",
     "Side",
+    "SolveResult",
     "SpecError",
     "SynthesisFailed",
     "VerificationFailed",
+    "VerificationReport",
     "WpsynthError",
     "__version__",
     "build_gait",
+    "build_library",
+    "expand_library",
     "load_gait",
     "load_obstacles",
     "load_robot",
+    "load_spec",
     "open_database",
+    "parse_spec",
     "plan_distance",
     "plan_goal",
     "plan_step_lengths",
     "read_gait",
+    "replay",
+    "synthesizer_for",
+    "verify",
     "verify_gait",
+    "write_primitives",
 ]
