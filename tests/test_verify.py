@@ -154,11 +154,11 @@ def test_ground_wrench_matches_centroidal_dynamics(case: Case) -> None:
     # momentum rate: W = [dh_lin + m g e_z; dh_ang + c x F] about the origin
     import pinocchio as pin
 
-    from wpsynth.check.verify import _Eval
+    from wpsynth.check.verify import PrimitiveRecomputation
 
     b = case.biped
     S = {k: v[::20] for k, v in case.samples.items()}
-    E = _Eval(case.prim, b, S)
+    E = PrimitiveRecomputation(case.prim, b, S)
     d = b.model.createData()
     mg = b.mass * b.gravity
     for i in range(S["t"].size):

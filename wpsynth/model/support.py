@@ -1,4 +1,11 @@
-"""Support polygons of the biped's contact modes: convex hulls, margins and half-spaces."""
+"""Planar geometry of the soles and their supports: convex hulls, support polygons of the contact
+modes, margins, half-spaces, and the batched per-sample margins, separations and offsets the
+verifier (:mod:`wpsynth.check`) and the walk planner use.
+
+Everything is in the floor plane (world xy) [m]. The batched functions take one polygon per
+sample (N x K x 2) and are written so that the same sample gives the same bits whatever the
+batch: the verifier's reported margins do not depend on how its samples are grouped.
+"""
 
 from __future__ import annotations
 
@@ -8,16 +15,26 @@ from enum import Enum
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .nnls import run_length
+
 __all__ = [
     "HEEL",
+    "HULL_TOL",
     "TOE",
     "ContactMode",
     "ConvexPolygon",
     "convex_hull",
+    "cross2",
+    "edge_distances",
     "heel_edge",
+    "hull_margins",
+    "hull_spans",
+    "offset_polygon",
     "place_sole",
     "polygon_distance",
+    "polygon_margins",
     "polygon_separation",
+    "segment_margins",
     "sole_vertices",
     "support_polygon",
     "toe_edge",
@@ -33,19 +50,14 @@ TOE: tuple[int, int] = (1, 2)
 """Row indices of the toe-edge corners in the output of :func:`sole_vertices`."""
 
 
-def _cross2(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    """Z-component of (a - o) x (b - o) [m^2]; positive for a counter-clockwise turn o->a->b."""
-    return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
-
-
-def _segment_distances(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Euclidean distances [m] of the N x 2 ``points`` to the segment [a, b] (a may equal b)."""
-    ab = b - a
-    length_sq = float(ab @ ab)
-    if length_sq == 0.0:
-        return np.linalg.norm(points - a, axis=1)
-    t = np.clip((points - a) @ ab / length_sq, 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+def cross2(o: ArrayLike, a: ArrayLike, b: ArrayLike) -> np.ndarray:
+    """Z-component of ``(a - o) x (b - o)`` [m^2] along the last axis (... x 2 each, broadcast);
+    positive for a counter-clockwise turn o -> a -> b.
+    """
+    o, a, b = np.asarray(o), np.asarray(a), np.asarray(b)
+    return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (
+        b[..., 0] - o[..., 0]
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,7 +86,7 @@ class ConvexPolygon:
             raise ValueError("a segment needs two distinct vertices")
         if k >= 3:
             for i in range(k):
-                if _cross2(v[i - 1], v[i], v[(i + 1) % k]) <= 0.0:
+                if float(cross2(v[i - 1], v[i], v[(i + 1) % k])) <= 0.0:
                     raise ValueError(
                         "vertices must be strictly convex and counter-clockwise "
                         f"(turn at vertex {i} is not a left turn); use convex_hull()"
@@ -167,16 +179,10 @@ class ConvexPolygon:
         k = self.n_vertices
         if k == 1:
             return -np.linalg.norm(p - v[0], axis=1)
+        n = p.shape[0]
         if k == 2:
-            return -_segment_distances(p, v[0], v[1])
-        a_mat, b = self.halfspaces()
-        slack = b[None, :] - p @ a_mat.T  # N x K, >= 0 on the inner side of each edge line
-        inside_margin = slack.min(axis=1)
-        dist = np.min(
-            np.column_stack([_segment_distances(p, v[i], v[(i + 1) % k]) for i in range(k)]),
-            axis=1,
-        )
-        return np.where(inside_margin >= 0.0, inside_margin, -dist)
+            return segment_margins(np.broadcast_to(v[0], (n, 2)), np.broadcast_to(v[1], (n, 2)), p)
+        return polygon_margins(np.broadcast_to(v, (n, k, 2)), p)
 
     def margin(self, point: ArrayLike) -> float:
         """Signed Euclidean distance [m] of one point (2,) to the boundary; see :meth:`margins`."""
@@ -224,27 +230,14 @@ def convex_hull(points: ArrayLike, tol: float = HULL_TOL) -> ConvexPolygon:
     try:
         from scipy.spatial import ConvexHull, QhullError
 
-        uniq: list[np.ndarray] = []
-        for p in snapped[np.lexsort((snapped[:, 1], snapped[:, 0]))]:
-            if not uniq or np.min(np.linalg.norm(np.asarray(uniq) - p, axis=1)) > eps:
-                uniq.append(p)
-        u = np.asarray(uniq)
+        u = np.asarray(_merge_close(snapped, eps))
         try:
             qh = ConvexHull(u) if len(u) >= 3 else None
         except QhullError:
             qh = None
         if qh is not None and qh.volume > eps * float(np.ptp(u, axis=0).max()):
             hv = [u[i] for i in qh.vertices]  # counter-clockwise in 2-D
-            changed = True
-            while changed and len(hv) > 3:
-                changed = False
-                for i in range(len(hv)):
-                    o, a, b = hv[i - 1], hv[i], hv[(i + 1) % len(hv)]
-                    if _cross2(o, a, b) <= eps * float(np.linalg.norm(b - o)):
-                        del hv[i]
-                        changed = True
-                        break
-            verts = np.asarray(hv)
+            verts = np.asarray(_drop_collinear(hv, eps, 3))
             start = int(np.lexsort((verts[:, 1], verts[:, 0]))[0])
             verts = np.roll(verts, -start, axis=0)
             return ConvexPolygon(np.array([original[tuple(v)] for v in verts], float))
@@ -253,29 +246,51 @@ def convex_hull(points: ArrayLike, tol: float = HULL_TOL) -> ConvexPolygon:
     return _hull_of_snapped(snapped, eps, original)
 
 
+def _merge_close(pts: np.ndarray, eps: float) -> list[np.ndarray]:
+    """The points in lexicographic order, each one closer than ``eps`` to a kept one dropped
+    (near-duplicates need not be adjacent after sorting).
+    """
+    unique: list[np.ndarray] = []
+    for p in pts[np.lexsort((pts[:, 1], pts[:, 0]))]:
+        if not unique or np.min(np.linalg.norm(np.asarray(unique) - p, axis=1)) > eps:
+            unique.append(p)
+    return unique
+
+
+def _left_turn(o: np.ndarray, a: np.ndarray, b: np.ndarray, eps: float) -> bool:
+    """Whether o -> a -> b turns left by more than ``eps`` from the line o-b (keep a)."""
+    return float(cross2(o, a, b)) > eps * float(np.linalg.norm(b - o))
+
+
+def _drop_collinear(hull: list[np.ndarray], eps: float, keep: int) -> list[np.ndarray]:
+    """Drop, one at a time and cyclically, the vertices of a CCW ring that do not turn left by
+    more than ``eps`` (:func:`_left_turn`), while more than ``keep`` remain.
+    """
+    changed = True
+    while changed and len(hull) > keep:
+        changed = False
+        for i in range(len(hull)):
+            if not _left_turn(hull[i - 1], hull[i], hull[(i + 1) % len(hull)], eps):
+                del hull[i]
+                changed = True
+                break
+    return hull
+
+
 def _hull_of_snapped(pts: np.ndarray, eps: float, original: dict) -> ConvexPolygon:
     """Monotone chain on grid-snapped points; vertices mapped back through ``original``."""
 
     def back(vs) -> np.ndarray:
         return np.array([original[tuple(v)] for v in np.atleast_2d(vs)], float)
 
-    # Lexicographic sort, then merge near-duplicates (they need not be adjacent after sorting).
-    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
-    unique: list[np.ndarray] = []
-    for p in pts:
-        if not unique or np.min(np.linalg.norm(np.asarray(unique) - p, axis=1)) > eps:
-            unique.append(p)
+    unique = _merge_close(pts, eps)
     if len(unique) == 1:
         return ConvexPolygon(back(unique[0][None, :]))
-
-    def keep_turn(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
-        # Keep a only if it is a left turn by more than eps from the line o-b.
-        return _cross2(o, a, b) > eps * float(np.linalg.norm(b - o))
 
     def chain(seq: list[np.ndarray]) -> list[np.ndarray]:
         out: list[np.ndarray] = []
         for p in seq:
-            while len(out) >= 2 and not keep_turn(out[-2], out[-1], p):
+            while len(out) >= 2 and not _left_turn(out[-2], out[-1], p, eps):
                 out.pop()
             out.append(p)
         return out
@@ -285,15 +300,7 @@ def _hull_of_snapped(pts: np.ndarray, eps: float, original: dict) -> ConvexPolyg
     hull = lower[:-1] + upper[:-1]
 
     # Cyclic clean-up of near-collinear vertices at the chain junctions.
-    changed = True
-    while changed and len(hull) >= 3:
-        changed = False
-        for i in range(len(hull)):
-            k = len(hull)
-            if not keep_turn(hull[i - 1], hull[i], hull[(i + 1) % k]):
-                del hull[i]
-                changed = True
-                break
+    hull = _drop_collinear(hull, eps, 2)
     if len(hull) < 3:
         # Collinear set: the point farthest from any point is an end point, and the point
         # farthest from that end point is the other one (robust to noise on vertical lines).
@@ -377,12 +384,20 @@ def _edge_normals(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e, n / np.linalg.norm(n, axis=2, keepdims=True)
 
 
+def edge_distances(d: np.ndarray, e: np.ndarray, ee: np.ndarray) -> np.ndarray:
+    """Distances [m] of points to segments, given ``d`` the points minus the segments' starts
+    (... x 2), ``e`` the segments (... x 2, broadcast against ``d``) and ``ee`` their squared
+    lengths (...): ``|d - s e|`` with ``s = clip(d . e / ee, 0, 1)``.
+    """
+    s = np.clip(np.einsum("...i,...i->...", d, e) / ee, 0.0, 1.0)
+    return np.linalg.norm(d - s[..., None] * e, axis=-1)
+
+
 def _points_to_edges(pts: np.ndarray, P: np.ndarray, e: np.ndarray) -> np.ndarray:
     """Smallest distance of points (N x M x 2) to the edges ``P[k] + s e[k]`` (N x K x 2)."""
     d = pts[:, :, None, :] - P[:, None, :, :]  # N x M x K x 2
     ee = np.einsum("nki,nki->nk", e, e)[:, None, :]
-    s = np.clip(np.einsum("nmki,nki->nmk", d, e) / ee, 0.0, 1.0)
-    return np.linalg.norm(d - s[..., None] * e[:, None], axis=3).min(axis=(1, 2))
+    return edge_distances(d, e[:, None], ee).min(axis=(1, 2))
 
 
 def polygon_separation(A: ArrayLike, B: ArrayLike) -> np.ndarray:
@@ -489,3 +504,109 @@ def support_polygon(
     else:
         extra = swing[list(HEEL)]
     return convex_hull(np.vstack([stance, extra]), tol=tol)
+
+
+# -- batched margins: one polygon per sample ------------------------------------------------------
+def polygon_margins(verts: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Signed margins [m] of points (N x 2) in per-sample CCW convex polygons (N x K x 2).
+
+    Inside: the distance to the nearest edge; outside: minus the distance to the polygon.
+    A point far away or not finite (a ZMP where the normal force vanishes) gives a large
+    negative or NaN margin without floating-point warnings. :meth:`ConvexPolygon.margins` of
+    K >= 3 vertices.
+    """
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        e = np.roll(verts, -1, axis=1) - verts
+        ln = np.linalg.norm(e, axis=2)
+        nrm = np.stack([e[..., 1], -e[..., 0]], axis=2) / ln[..., None]
+        slack = np.einsum("nki,nki->nk", nrm, verts - pts[:, None, :])
+        inside = slack.min(axis=1)
+        dist = edge_distances(pts[:, None, :] - verts, e, ln**2).min(axis=1)
+        return np.where(inside >= 0.0, inside, -dist)
+
+
+def segment_margins(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Minus the distances [m] of points (N x 2) to per-sample segments [a, b] (N x 2 each,
+    a != b): the margins of :meth:`ConvexPolygon.margins` for a segment.
+    """
+    ab = b - a
+    tpar = np.clip(np.einsum("ni,ni->n", pts - a, ab) / np.einsum("ni,ni->n", ab, ab), 0, 1)
+    return -np.linalg.norm(pts - (a + tpar[:, None] * ab), axis=1)
+
+
+def hull_spans(P: np.ndarray, order: list[int]) -> np.ndarray:
+    """Whether the polygons ``P[:, order]`` (K >= 3) are the convex hulls of the point sets
+    ``P`` (n x m x 2) up to the tolerance of :func:`convex_hull`: corners strictly convex and
+    counter-clockwise, every other point inside or within the tolerance of an edge line.
+    """
+    eps = HULL_TOL * np.maximum(1.0, np.abs(P).max(axis=(1, 2)))[:, None]
+    V = P[:, order]
+    prev, nxt = np.roll(V, 1, axis=1), np.roll(V, -1, axis=1)
+    ok = (cross2(prev, V, nxt) > eps * np.linalg.norm(nxt - prev, axis=2)).all(axis=1)
+    rest = [j for j in range(P.shape[1]) if j not in order]
+    if rest:
+        # n x K x r: point j against edge k (from V[k] to nxt[k])
+        side = cross2(V[:, :, None], nxt[:, :, None], P[:, None, rest])
+        tol = eps[:, :, None] * np.linalg.norm(nxt - V, axis=2)[:, :, None]
+        ok &= (side >= -tol).all(axis=(1, 2))
+    return ok
+
+
+def hull_margins(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Signed margins [m] of points (n x 2) in the convex hulls of per-sample point sets
+    (n x m x 2).
+
+    The hull (:func:`convex_hull`) of a sample gives a vertex order that serves the following
+    samples as long as it still spans their points (:func:`hull_spans`; rigid feet move by
+    < 1.5 mm), so that the margins are those of batched polygons (:func:`polygon_margins`); a
+    degenerate hull (a segment or a point) is taken sample by sample.
+    """
+    n = P.shape[0]
+    out = np.zeros(n)
+    i = 0
+    while i < n:
+        hull = convex_hull(P[i])
+        if hull.n_vertices < 3:
+            out[i] = hull.margin(pts[i])
+            i += 1
+            continue
+        order = [int(np.argmin(np.linalg.norm(P[i] - v, axis=1))) for v in hull.vertices]
+        k = i + 1 + run_length(lambda a, b, o=order: hull_spans(P[a:b], o), i + 1, n)
+        out[i:k] = polygon_margins(P[i:k][:, order], pts[i:k])
+        i = k
+    return out
+
+
+def offset_polygon(points: np.ndarray, delta: float) -> np.ndarray:
+    """Grow contact points (... x k x 3, on the floor) by ``delta`` [m] in the floor plane.
+
+    A CCW convex polygon (k >= 3) is offset outwards (its corners moved along the bisectors so
+    that every edge moves by ``delta``), a segment (k = 2) becomes a thin rectangle, a point a
+    square; z is kept.
+    """
+    P = np.asarray(points, float)
+    k = P.shape[-2]
+    if k >= 3:
+        xy = P[..., :2]
+        e = np.roll(xy, -1, axis=-2) - xy
+        e /= np.linalg.norm(e, axis=-1, keepdims=True)
+        n_out = np.stack([e[..., 1], -e[..., 0]], axis=-1)  # outward normal of edge i -> i+1
+        n_prev = np.roll(n_out, 1, axis=-2)
+        off = (n_prev + n_out) / (1.0 + np.einsum("...ij,...ij->...i", n_prev, n_out))[..., None]
+        out = P.copy()
+        out[..., :2] += delta * off
+        return out
+    if k == 2:
+        u = P[..., 1, :2] - P[..., 0, :2]
+        u /= np.linalg.norm(u, axis=-1, keepdims=True)
+        nrm = np.stack([-u[..., 1], u[..., 0]], axis=-1)
+        out = []
+        for base, sgn in ((P[..., 0, :], -1.0), (P[..., 1, :], 1.0)):
+            for side in (-1.0, 1.0):
+                q = base.copy()
+                q[..., :2] += delta * (sgn * u + side * nrm)
+                out.append(q)
+        return np.stack(out, axis=-2)
+    out = np.repeat(P, 4, axis=-2)
+    out[..., :2] += delta * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], float)
+    return out

@@ -1,0 +1,159 @@
+"""What every check reads: one grid of recomputed samples and its contact schedule.
+
+A :class:`Grid` is the same for a primitive (its stance sole frame, :func:`primitive_grid`) and
+for a placed walk (the world frame, :func:`walk_grid`): the samples, their recomputation, and
+the *schedule*, groups of sample rows with, per foot, the sole corners scheduled on the floor
+(a primitive's contact phases; a walk's (primitive, phase) pairs). From the schedule come
+
+* ``anchors``: where each scheduled corner should be (N x 4 x 3 per foot, NaN where the corner
+  is not scheduled). A primitive's stance corners at their sole-frame places (the stance sole is
+  the origin), its other foot's at ``contacts[p].other_points``; a walk's corner where it was
+  when it went down (xy; z = 0, the floor), for every contiguous interval it stays down, across
+  joins;
+* ``in_contact``: the foot has a scheduled corner (N, per foot); ``airborne``: the foot is in
+  the air (a primitive: its contact phase says so; a walk: no corner scheduled).
+
+``feet`` orders the per-foot columns of the checks (a primitive: stance, other; a walk: left,
+right): it decides which foot a tie names, nothing else.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.robot import Biped, Side
+from ..motion.primitive import Primitive
+from .recompute import PrimitiveRecomputation, Recomputation
+
+__all__ = ["SUBJECTS", "Grid", "Schedule", "primitive_grid", "primitive_schedule", "walk_grid"]
+
+SUBJECTS = ("primitive", "walk")
+"""What a grid samples: one primitive, or a placed walk of primitives."""
+
+Schedule = list[tuple[np.ndarray, dict[Side, tuple[int, ...]]]]
+"""Groups of sample rows and, per foot (in order), the sole corners scheduled on the floor."""
+
+
+@dataclass(frozen=True)
+class Grid:
+    """One grid of samples with its recomputation and contact schedule (module docstring).
+
+    Attributes
+    ----------
+    subject: ``"primitive"`` or ``"walk"`` (:data:`SUBJECTS`).
+    biped: The robot.
+    E: The recomputation of ``S``.
+    S: The samples, checked as data against ``E``.
+    groups: The contact schedule (:data:`Schedule`).
+    feet: Column order of the per-foot checks.
+    anchors, in_contact, airborne: Per foot (module docstring).
+    dense: The verifier's own dense grid (False: stored samples, checked as data).
+    prim: The primitive (None for a walk).
+    """
+
+    subject: str
+    biped: Biped
+    E: Recomputation
+    S: dict[str, np.ndarray]
+    groups: Schedule
+    feet: tuple[Side, Side]
+    anchors: dict[Side, np.ndarray]
+    in_contact: dict[Side, np.ndarray]
+    airborne: dict[Side, np.ndarray]
+    dense: bool = True
+    prim: Primitive | None = None
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times [s]."""
+        return self.E.t
+
+    @property
+    def N(self) -> int:  # noqa: N802 - the grid size, as in the formulas
+        """Number of samples."""
+        return int(self.E.t.size)
+
+    @property
+    def mg(self) -> float:
+        """The robot's weight [N]."""
+        return self.biped.mass * self.biped.gravity
+
+    def foot_groups(self, foot: Side) -> list[tuple[np.ndarray, tuple[int, ...]]]:
+        """The schedule's groups in which ``foot`` has corners down: (rows, corners), in order."""
+        return [(rows, idx[foot]) for rows, idx in self.groups if idx[foot] and rows.size]
+
+
+def _schedule_arrays(
+    groups: Schedule, N: int
+) -> tuple[dict[Side, np.ndarray], dict[Side, np.ndarray]]:
+    """Per foot, the N x 4 mask of scheduled corners and the N mask of a corner scheduled."""
+    on = {s: np.zeros((N, 4), dtype=bool) for s in Side}
+    for rows, idx in groups:
+        for s, vs in idx.items():
+            on[s][np.ix_(rows, list(vs))] = True
+    return on, {s: on[s].any(axis=1) for s in Side}
+
+
+def primitive_schedule(prim: Primitive, phase: np.ndarray) -> Schedule:
+    """A primitive's contact phases as a schedule: per phase its rows, the stance foot's four
+    corners and the other foot's ``other_vertices`` (in their order).
+    """
+    stance, other = prim.stance, prim.other
+    return [
+        (np.flatnonzero(phase == p), {stance: (0, 1, 2, 3), other: tuple(c.other_vertices)})
+        for p, c in enumerate(prim.contacts)
+    ]
+
+
+def primitive_grid(
+    prim: Primitive,
+    biped: Biped,
+    E: PrimitiveRecomputation,
+    S: dict[str, np.ndarray],
+    dense: bool = True,
+) -> Grid:
+    """The grid of a primitive's samples ``S`` (stance sole at the origin), recomputed as ``E``."""
+    N = E.t.size
+    stance, other = prim.stance, prim.other
+    groups = primitive_schedule(prim, E.phase)
+    anchors = {s: np.full((N, 4, 3), np.nan) for s in Side}
+    anchors[stance][:] = np.column_stack([biped.foot.vertices(stance), np.zeros(4)])
+    for (rows, idx), c in zip(groups, prim.contacts, strict=True):
+        ci = list(idx[other])
+        if ci and rows.size:
+            anchors[other][np.ix_(rows, ci)] = c.other_points
+    _, in_contact = _schedule_arrays(groups, N)
+    airborne = {
+        stance: np.zeros(N, dtype=bool),
+        other: np.array([c.airborne for c in prim.contacts])[E.phase],
+    }
+    return Grid(
+        "primitive", biped, E, S, groups, (stance, other), anchors, in_contact, airborne,
+        dense=dense, prim=prim,
+    )  # fmt: skip
+
+
+def walk_grid(
+    biped: Biped,
+    groups: Schedule,
+    E: Recomputation,
+    S: dict[str, np.ndarray],
+    dense: bool = True,
+) -> Grid:
+    """The grid of a walk's world-frame samples ``S``, recomputed as ``E``, with its schedule."""
+    N = E.t.size
+    on, in_contact = _schedule_arrays(groups, N)
+    anchors = {s: np.full((N, 4, 3), np.nan) for s in Side}
+    for s in Side:
+        for v in range(4):
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], on[s][:, v].astype(int), [0]])))
+            for a, z in zip(edges[::2], edges[1::2], strict=True):
+                anchors[s][a:z, v, :2] = E.vertices[s][a, v, :2]
+                anchors[s][a:z, v, 2] = 0.0
+    airborne = {s: ~in_contact[s] for s in Side}
+    return Grid(
+        "walk", biped, E, S, groups, (Side.LEFT, Side.RIGHT), anchors, in_contact, airborne,
+        dense=dense,
+    )  # fmt: skip
