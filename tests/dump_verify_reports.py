@@ -42,14 +42,19 @@ def _walks(path: str, db, out: dict) -> None:
             continue
         plan = plan_distance(full.restricted(family), dist)
         gait = build_gait(db, plan, name=name)
-        out[f"walk:{name}"] = {"plan": list(plan.names), **_report(verify_gait(gait, gait.sample()))}
+        out[f"walk:{name}"] = {
+            "plan": list(plan.names),
+            **_report(verify_gait(gait, gait.sample())),
+        }
 
 
 def dump(path: str, target: str, walks: bool) -> None:
+    import wpsynth
     from wpsynth.check.verify import verify
     from wpsynth.library.database import open_database
     from wpsynth.model.robot import load_robot_from_hdf5
 
+    print(f"wpsynth from {wpsynth.__file__}")
     t0 = time.perf_counter()
     out: dict = {}
     with open_database(path) as db:

@@ -376,3 +376,97 @@ def test_hull_of_side_by_side_soles_with_solver_tolerance():
     assert hull.n_vertices == 4, hull.vertices
     assert abs(hull.area - 0.16 * 0.25) < 1e-9
     assert hull.margin(np.array([0.0755, -0.0324])) > 0.012
+
+
+# --------------------------------------------------------------------------------------------
+# batched per-sample geometry (the verifier's): against brute force and closed forms
+# --------------------------------------------------------------------------------------------
+def _brute_margin(poly: np.ndarray, p: np.ndarray, n: int = 4001) -> float:
+    """Signed distance by dense sampling of the boundary; the sign by the half-spaces."""
+    k = len(poly)
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    edges = [poly[i] + s * (poly[(i + 1) % k] - poly[i]) for i in range(k)]
+    d = np.min(np.linalg.norm(np.vstack(edges) - p, axis=1))
+    inside = all(
+        (poly[(i + 1) % k, 0] - poly[i, 0]) * (p[1] - poly[i, 1])
+        - (poly[(i + 1) % k, 1] - poly[i, 1]) * (p[0] - poly[i, 0])
+        >= 0.0
+        for i in range(k)
+    )
+    return d if inside else -d
+
+
+def _random_sole_polygons(rng: np.random.Generator, n: int) -> np.ndarray:
+    """n rotated, shifted 0.2 x 0.1 m rectangles (CCW), as the soles' floor projections."""
+    base = np.array([[-0.05, -0.05], [0.15, -0.05], [0.15, 0.05], [-0.05, 0.05]])
+    yaw = rng.uniform(-np.pi, np.pi, n)
+    R = np.stack([np.cos(yaw), -np.sin(yaw), np.sin(yaw), np.cos(yaw)], 1).reshape(n, 2, 2)
+    return np.einsum("nij,kj->nki", R, base) + rng.uniform(-0.3, 0.3, (n, 1, 2))
+
+
+def test_polygon_margins_match_brute_force_and_convex_polygon():
+    from wpsynth.model.support import polygon_margins
+
+    rng = np.random.default_rng(3)
+    P = _random_sole_polygons(rng, 60)
+    pts = P.mean(axis=1) + rng.uniform(-0.2, 0.2, (60, 2))
+    m = polygon_margins(P, pts)
+    brute = np.array([_brute_margin(P[i], pts[i]) for i in range(60)])
+    np.testing.assert_allclose(m, brute, atol=1e-4)  # the sampling's resolution
+    assert (m > 0).any() and (m < 0).any()
+    one = np.array([ConvexPolygon(P[i]).margin(pts[i]) for i in range(60)])
+    np.testing.assert_allclose(m, one, rtol=0, atol=1e-15)
+
+
+def test_segment_margins_closed_form():
+    from wpsynth.model.support import segment_margins
+
+    a = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    b = np.array([[1.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
+    pts = np.array([[0.5, 0.3], [-0.3, 0.4], [1.6, -0.8]])
+    np.testing.assert_allclose(segment_margins(a, b, pts), [-0.3, -0.5, -1.0])
+
+
+def test_hull_margins_equal_per_sample_hulls():
+    from wpsynth.model.support import hull_margins
+
+    rng = np.random.default_rng(5)
+    # a rigid set of six points (two soles' corners) drifting slowly, as in a contact phase
+    base = np.vstack([np.array(UNIT_SQUARE) * 0.1, [[0.2, 0.02], [0.25, 0.08]]])
+    P = base[None] + np.cumsum(rng.normal(0, 1e-4, (50, 1, 2)), axis=0)
+    pts = rng.uniform(-0.05, 0.3, (50, 2))
+    ref = np.array([convex_hull(P[i]).margin(pts[i]) for i in range(50)])
+    np.testing.assert_allclose(hull_margins(P, pts), ref, rtol=0, atol=1e-15)
+    # degenerate sets (a segment of two points) are taken sample by sample
+    seg = np.array([[[0.0, 0.0], [1.0, 0.0]]] * 3)
+    np.testing.assert_allclose(
+        hull_margins(seg, np.array([[0.5, 0.2], [2.0, 0.0], [-1.0, 0.0]])), [-0.2, -1.0, -1.0]
+    )
+
+
+def test_hull_spans():
+    from wpsynth.model.support import hull_spans
+
+    P = np.array([UNIT_SQUARE + [[0.5, 0.5]], UNIT_SQUARE + [[1.5, 0.5]]], float)
+    # the square is the hull of the first set (its fifth point inside) but not of the second
+    assert hull_spans(P, [0, 1, 2, 3]).tolist() == [True, False]
+    assert hull_spans(P[:1], [0, 3, 2, 1]).tolist() == [False]  # clockwise
+
+
+def test_offset_polygon_closed_forms():
+    from wpsynth.model.support import offset_polygon
+
+    sq = np.column_stack([np.array(UNIT_SQUARE), np.zeros(4)])
+    grown = offset_polygon(sq, 0.1)
+    assert_same_cycle(
+        grown[:, :2], [[-0.1, -0.1], [1.1, -0.1], [1.1, 1.1], [-0.1, 1.1]], "grown square"
+    )
+    shrunk = offset_polygon(sq[None], -0.25)[0]
+    assert_same_cycle(
+        shrunk[:, :2], [[0.25, 0.25], [0.75, 0.25], [0.75, 0.75], [0.25, 0.75]], "shrunk"
+    )
+    seg = offset_polygon(np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]]), 0.1)
+    np.testing.assert_allclose(np.sort(seg[:, 0]), [-0.1, -0.1, 2.1, 2.1])
+    np.testing.assert_allclose(np.sort(seg[:, 1]), [-0.1, -0.1, 0.1, 0.1])
+    pt = offset_polygon(np.array([[1.0, 1.0, 0.0]]), 0.1)
+    np.testing.assert_allclose(np.abs(pt[:, :2] - 1.0), 0.1)

@@ -176,6 +176,87 @@ def test_ground_wrench_matches_centroidal_dynamics(case: Case) -> None:
         np.testing.assert_allclose(E.W[i], np.concatenate([F, M]), atol=1e-8 * mg)
 
 
+# -------------------------------------------------------------------------------------------------
+# one registry for primitives and walks
+# -------------------------------------------------------------------------------------------------
+SHARED = (
+    "finite",
+    "penetration",
+    "swing_min_height",
+    "foot_separation",
+    "zmp_margin",
+    "ground_force",
+    "ground_wrench_cone",
+    "joint_position",
+    "joint_velocity",
+    "joint_torque",
+    "normal_force",
+    "cop_margin",
+    "wrench_cone",
+    "airborne_wrench",
+    "time_grid",
+    "quaternion_norm",
+    "zmp_error",
+    "com_error",
+    "torque_error",
+    "wrench_balance_force",
+    "wrench_balance_moment",
+)
+
+
+def test_walk_grid_of_a_primitive_gives_its_checks(case: Case) -> None:
+    # the primitive's samples read as a one-primitive walk (the walk's grid, schedule built by
+    # the walk's own code path) give the same worst values as the primitive's verification:
+    # the same check functions, whatever the subject
+    from wpsynth.check.checks import run_checks
+    from wpsynth.check.grid import primitive_grid, primitive_schedule, walk_grid
+    from wpsynth.check.verify import PrimitiveRecomputation
+
+    b, S = case.biped, case.samples
+    E = PrimitiveRecomputation(case.prim, b, S)
+    prim_checks = run_checks(primitive_grid(case.prim, b, E, S, dense=False))
+    walk = run_checks(walk_grid(b, primitive_schedule(case.prim, E.phase), E, S, dense=False))
+    assert set(SHARED) <= set(walk) & set(prim_checks)
+    for name in SHARED:
+        a, w = prim_checks[name], walk[name]
+        assert (a.worst, a.passed) == pytest.approx((w.worst, w.passed), rel=1e-12, abs=1e-18), name
+    # what only one subject has
+    assert {"stance_velocity", "time_span", "base_linear_velocity"} <= set(prim_checks) - set(walk)
+    assert "contact_height" in set(walk) - set(prim_checks)
+    # a walk's slip is measured from where each corner went down (the primitive's: from the
+    # NLP's contact points), both well inside the standard
+    assert walk["contact_slip_xy"].passed and prim_checks["contact_slip_xy"].passed
+
+
+def test_a_registered_check_runs_where_it_applies(case: Case) -> None:
+    from wpsynth.check.checks import PRIMITIVE, REGISTRY, WALK, Check, run_checks
+    from wpsynth.check.grid import primitive_grid
+    from wpsynth.check.verify import PrimitiveRecomputation
+
+    seen = []
+
+    def heel_height(g, std):
+        seen.append((g.subject, g.dense))
+        z = g.E.vertices[g.prim.other][:, 0, 2]
+        return [CheckResult.from_series("heel_height", z, g.t, -std.penetration_min, "mm")]
+
+    registry = (
+        *REGISTRY,
+        Check("heel_height", heel_height, PRIMITIVE),
+        Check("walk_only", lambda g, std: pytest.fail("ran on a primitive"), WALK),
+        Check("dense_only", lambda g, std: pytest.fail("ran on stored samples"), stored=False),
+    )
+    b, S = case.biped, case.samples
+    E = PrimitiveRecomputation(case.prim, b, S)
+    out = run_checks(
+        primitive_grid(case.prim, b, E, S, dense=False), prefix="stored.", registry=registry
+    )
+    c = out["stored.heel_height"]
+    assert c.name == "stored.heel_height" and seen == [("primitive", False)]
+    assert c.worst == pytest.approx(1e3 * E.vertices[case.prim.other][:, 0, 2].max())
+    assert list(out)[-1] == "stored.heel_height"  # report order is registry order
+
+
 def test_failure_line_format() -> None:
     c = CheckResult("zmp_margin", -3.2, -1.0, False, "mm", 0.41, kind="min")
     assert c.line() == "zmp_margin: worst -3.2 mm at t=0.410 s (limit -1 mm)"

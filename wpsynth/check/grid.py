@@ -96,6 +96,10 @@ def _schedule_arrays(
     return on, {s: on[s].any(axis=1) for s in Side}
 
 
+def _no_anchors(N: int) -> dict[Side, np.ndarray]:
+    return {s: np.full((N, 4, 3), np.nan) for s in Side}
+
+
 def primitive_schedule(prim: Primitive, phase: np.ndarray) -> Schedule:
     """A primitive's contact phases as a schedule: per phase its rows, the stance foot's four
     corners and the other foot's ``other_vertices`` (in their order).
@@ -118,21 +122,19 @@ def primitive_grid(
     N = E.t.size
     stance, other = prim.stance, prim.other
     groups = primitive_schedule(prim, E.phase)
-    anchors = {s: np.full((N, 4, 3), np.nan) for s in Side}
+    anchors = _no_anchors(N)
     anchors[stance][:] = np.column_stack([biped.foot.vertices(stance), np.zeros(4)])
     for (rows, idx), c in zip(groups, prim.contacts, strict=True):
         ci = list(idx[other])
         if ci and rows.size:
             anchors[other][np.ix_(rows, ci)] = c.other_points
-    _, in_contact = _schedule_arrays(groups, N)
     airborne = {
         stance: np.zeros(N, dtype=bool),
         other: np.array([c.airborne for c in prim.contacts])[E.phase],
     }
-    return Grid(
-        "primitive", biped, E, S, groups, (stance, other), anchors, in_contact, airborne,
-        dense=dense, prim=prim,
-    )  # fmt: skip
+    in_contact = _schedule_arrays(groups, N)[1]
+    feet = (stance, other)
+    return Grid("primitive", biped, E, S, groups, feet, anchors, in_contact, airborne, dense, prim)
 
 
 def walk_grid(
@@ -145,7 +147,7 @@ def walk_grid(
     """The grid of a walk's world-frame samples ``S``, recomputed as ``E``, with its schedule."""
     N = E.t.size
     on, in_contact = _schedule_arrays(groups, N)
-    anchors = {s: np.full((N, 4, 3), np.nan) for s in Side}
+    anchors = _no_anchors(N)
     for s in Side:
         for v in range(4):
             edges = np.flatnonzero(np.diff(np.concatenate([[0], on[s][:, v].astype(int), [0]])))
@@ -153,7 +155,5 @@ def walk_grid(
                 anchors[s][a:z, v, :2] = E.vertices[s][a, v, :2]
                 anchors[s][a:z, v, 2] = 0.0
     airborne = {s: ~in_contact[s] for s in Side}
-    return Grid(
-        "walk", biped, E, S, groups, (Side.LEFT, Side.RIGHT), anchors, in_contact, airborne,
-        dense=dense,
-    )  # fmt: skip
+    feet = (Side.LEFT, Side.RIGHT)
+    return Grid("walk", biped, E, S, groups, feet, anchors, in_contact, airborne, dense)

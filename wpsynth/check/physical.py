@@ -313,7 +313,8 @@ def wrench_cone(g: Grid, std: Standard) -> Rows:
         by_count: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
         for rows, vs in g.foot_groups(f):
             P = offset_polygon(g.E.vertices[f][rows][:, list(vs)], -std.cop_margin_min)
-            by_count.setdefault(len(vs), []).append((rows, cone_matrix(P, gens, L)))
+            A = cone_matrix(P, gens, L)  # a grown segment has four corners, like a sole
+            by_count.setdefault(A.shape[2], []).append((rows, A))
         b = np.concatenate([w[:, :3], w[:, 3:] / L], axis=1) / g.mg
         for parts in by_count.values():
             rows, res = _cone_residuals(parts, b)

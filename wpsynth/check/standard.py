@@ -1,8 +1,8 @@
 """The physical standard every stored primitive and gait is held to: one frozen set of limits.
 
 Lengths in m, speeds in m/s, forces in N unless the field says otherwise; ``x mg`` means a
-multiple of the robot's weight. The checks that use each limit are in :mod:`.verify` (primitives)
-and :mod:`wpsynth.walk.gait` (walks).
+multiple of the robot's weight. Every check receives the standard as an argument; the checks that
+use each limit are listed in :mod:`.checks`' registry (a table in :mod:`.verify`'s docstring).
 """
 
 from __future__ import annotations

@@ -14,13 +14,9 @@ module checks the result *densely* and *independently of the NLP graph*: pinocch
   the contact-wrench split; everything else is recomputed here from that state.
 * **Stored samples** (if given) are checked *as data* in the same way.
 
-Both grids are treated alike: the pinocchio state ``(q, v, a)`` is rebuilt from the base pose,
-the world-frame base velocities/accelerations (``v_lin = R^T v_world``, ``w = R^T w_world``,
-``a_lin = R^T a_world - w x v_lin``, ``wd = R^T wd_world``) and the joints. The ground wrench the
-motion needs is the rnea base wrench mapped to the world (about the origin) with the placements
-of a fresh forward kinematics (``pin.rnea`` does not update ``data.oMi``). Torques come from rnea
-with the contact wrenches as external forces (``fext[j] = oMi[j].actInv(wrench)`` on each sole's
-parent joint). Checks on the stored samples carry the prefix ``stored.``.
+Both grids are treated alike (:class:`~.recompute.Recomputation` rebuilds the pinocchio state,
+the ground wrench and the torques from the samples alone). Checks on the stored samples carry
+the prefix ``stored.``.
 
 The physical standard (stance sole frame at the world origin, floor z = 0, gravity -z; a contact
 vertex is a corner of ``FootGeometry.vertices`` placed with the sole frame's pinocchio placement;
