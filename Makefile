@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export OMP_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
-.PHONY: install test database bench bench-peers compare lint notebooks clean
+.PHONY: install test test-fast database bench bench-peers compare lint notebooks clean
 
 install: $(STAMP)
 
@@ -25,6 +25,10 @@ test: $(STAMP)
 		 (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq chromium >/dev/null 2>&1)); } \
 		|| true
 	$(BIN)/python -m pytest -q -n 2 --dist loadgroup tests
+
+# The inner loop: every test not marked slow (pyproject.toml's markers), on one process.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow" tests
 
 database: $(STAMP)
 	$(BIN)/wpsynth build problems/tulip -o database/tulip.h5
