@@ -1,4 +1,5 @@
-"""docs/cli.md against the parser of ``wpsynth`` (wpsynth.cli.build_parser).
+"""docs/cli.md against the parser of ``wpsynth`` (wpsynth.cli.build_parser); the links of the
+README and docs/ resolve.
 
 docs/cli.md has one section ``## `wpsynth <command>` `` per subcommand, each with a table whose
 first column names its arguments in backticks (`` `FOLDER` ``, `` `-o`, `--output` ``). The test
@@ -96,6 +97,33 @@ def test_the_reader_sees_a_missing_and_an_extra_option():
     edited = text.replace("| `--fresh` |", "| `--freshly` |")
     build = documented_arguments(edited)["build"]
     assert "--fresh" in parsed["build"] - build and "--freshly" in build - parsed["build"]
+
+
+def _anchors(path: Path) -> set[str]:
+    """GitHub's anchors of a Markdown file's headings (lower case, punctuation dropped)."""
+    out = set()
+    for line in path.read_text().splitlines():
+        if line.startswith("#"):
+            title = line.lstrip("#").strip().lower()
+            out.add(re.sub(r"[^\w\- ]", "", title).replace(" ", "-"))
+    return out
+
+
+def test_relative_links_of_the_readme_and_docs_resolve():
+    repo = CLI_MD.parents[1]
+    pages = [repo / "README.md", *sorted((repo / "docs").glob("*.md"))]
+    broken = []
+    for page in pages:
+        for link in re.findall(r"\]\(([^)\s]+)\)", page.read_text()):
+            if re.match(r"[a-z]+:", link):
+                continue
+            file, _, anchor = link.partition("#")
+            target = (page.parent / file) if file else page
+            if not target.exists():
+                broken.append(f"{page.name}: {link} (no such file)")
+            elif anchor and target.suffix == ".md" and anchor not in _anchors(target):
+                broken.append(f"{page.name}: {link} (no such heading)")
+    assert not broken, broken
 
 
 def skeleton() -> str:

@@ -174,10 +174,15 @@ def test_killed_build_leaves_a_readable_database_and_resumes(built_db, tmp_path)
     with open_database(out) as db:  # readable, only complete entries
         for name in db.names():
             assert len(db.samples(name)["t"]) > 10
-    assert not [p for p in tmp_path.iterdir() if ".tmp-" in p.name and p.stat().st_size and False]
+    # the only file the kill may leave beside the database is the killed writer's own temporary
+    # file (atomic_replace's <name>.tmp-<pid>: SIGKILL runs no clean-up), never a second database
+    left = {p.name for p in tmp_path.iterdir()} - {out.name}
+    assert left <= {f"{out.name}.tmp-{proc.pid}"}, left
     build_library(folder, out, workers=2)
     with open_database(out) as db, open_database(ref) as dref:
         assert set(db.names()) == set(dref.names())
+    # the resumed build's writes all completed: none of its temporary files is left
+    assert not [p for p in tmp_path.iterdir() if ".tmp-" in p.name and p.name not in left]
 
 
 def test_second_build_takes_verified_solutions_from_the_cache(built_db, tmp_path):
