@@ -1,0 +1,251 @@
+"""``wpsynth robot init``, second half: the nominal posture (inverse kinematics), the whole run
+(:func:`init_robot`) and the commented robot file it writes (:func:`robot_file_text`). The
+guesses themselves are documented in :mod:`.robot_init`.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from scipy.optimize import least_squares
+
+from ..errors import SpecError
+from .robot import ERD_PREFIX, Biped, RobotSpec, Side, example_robot_data_dir, prepare_urdf
+from .robot_init import (
+    HIP_HEIGHT_RATIO,
+    MIRROR_TOL,
+    InitOptions,
+    RobotInit,
+    check_limits,
+    choose_soles,
+    find_legs,
+    find_srdf,
+    foot_rectangle,
+    full_model,
+    locked_joints,
+    mirror_error,
+    mirror_sign,
+    pair_joints,
+    reference_posture,
+    reflection,
+    resolve_source,
+    world_axes,
+)
+
+KNEE_START = 0.4  # [rad] the knees' bend the IK starts from (without an SRDF posture)
+
+
+def _biped(spec: RobotSpec) -> Biped:
+    text = prepare_urdf(spec)
+    try:
+        full = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+    except Exception as exc:  # pragma: no cover - read once already
+        raise SpecError(spec.urdf_path, "urdf", f"pinocchio cannot read it: {exc}") from exc
+    return Biped(spec, text, full)
+
+
+def _hip_height(b: Biped, qj: np.ndarray) -> float:
+    """Mean height of the two hips (first leg joints) with the left sole on the floor."""
+    q = b.standing_base_on_soles(qj)
+    pin.forwardKinematics(b.model, b.data, q)
+    return float(np.mean([b.data.oMi[b.leg_chains[s][1]].translation[2] for s in Side]))
+
+
+def knee_start(b: Biped) -> np.ndarray:
+    """Leg joints the IK starts from: zero, with each leg's knee (the joint whose origin is
+    farthest from the line of its hip and ankle) bent by :data:`KNEE_START` in the direction
+    that moves the ankle backwards, clipped to its limits.
+    """
+    qj = np.zeros(b.n_joints)
+    pin.forwardKinematics(b.model, b.data, b.configuration(qj))
+    pin.computeJointJacobians(b.model, b.data, b.configuration(qj))
+    forward = b.standing_base_on_soles(qj)  # base rotation that makes the soles level
+    R0 = pin.Quaternion(forward[3:7]).matrix()
+    fwd = R0.T @ np.array([1.0, 0.0, 0.0])  # world x, seen from the base
+    for s in Side:
+        chain = b.leg_chains[s][1:]
+        hip, ankle = (b.data.oMi[chain[k]].translation for k in (0, -1))
+        u = (ankle - hip) / np.linalg.norm(ankle - hip)
+        dist = [np.linalg.norm(np.cross(b.data.oMi[j].translation - hip, u)) for j in chain]
+        knee = chain[int(np.argmax(dist))]
+        axis = pin.getJointJacobian(b.model, b.data, knee, pin.ReferenceFrame.WORLD)[3:, b.model.joints[knee].idx_v]
+        sign = -1.0 if np.cross(axis, ankle - b.data.oMi[knee].translation) @ fwd > 0 else 1.0
+        c = b.joint_index(b.model.names[knee])
+        qj[c] = np.clip(sign * KNEE_START, b.limits.lower[c], b.limits.upper[c])
+    return qj
+
+
+def nominal_posture(
+    b: Biped, track: float, ratio: float, start: np.ndarray, where: str, notes: list[str]
+) -> np.ndarray:
+    """Leg joints of the nominal posture (see :mod:`.robot_init`): both soles level on the
+    floor at ``y = +-track/2`` (x = 0), the CoM above the origin, the hips at ``ratio`` of their
+    straight-leg height; base yaw and pitch as at zero and the posture its own mirror image as
+    far as the robot allows (weighted 1e-3). Bounded least squares within the limits, from
+    ``start``; a :class:`SpecError` if the soles, CoM or hips miss by more than 1e-8.
+    """
+    q_zero = b.standing_base_on_soles(np.zeros(b.n_joints))
+    R0 = pin.Quaternion(q_zero[3:7]).matrix()
+    h = ratio * _hip_height(b, np.zeros(b.n_joints))
+    targets = {s: pin.SE3(np.eye(3), np.array([0.0, s.lateral_sign * track / 2, 0.0])) for s in Side}
+    m, d = b.model, b.model.createData()
+    legs = [c for cols in b.leg_joint_columns.values() for c in cols]
+
+    def config(x: np.ndarray) -> np.ndarray:
+        quat = pin.Quaternion(R0 @ pin.rpy.rpyToMatrix(*x[3:6])).coeffs()
+        return b.configuration(x[6:], x[:3], quat)
+
+    def hard(x: np.ndarray) -> np.ndarray:
+        q = config(x)
+        pin.framesForwardKinematics(m, d, q)
+        com = pin.centerOfMass(m, d, q, False)
+        r = [pin.log6(targets[s].actInv(d.oMf[b.sole_frame_ids[s]])).vector for s in Side]
+        hips = np.mean([d.oMi[b.leg_chains[s][1]].translation[2] for s in Side])
+        return np.concatenate(r + [com[:2], [hips - h]])
+
+    def resid(x: np.ndarray) -> np.ndarray:
+        soft = np.concatenate([x[4:6], (x[6:] - b.mirror_joints(x[6:]))[legs]])
+        return np.concatenate([hard(x), 1e-3 * soft])
+
+    lo = np.r_[np.full(6, -np.inf), b.limits.lower]
+    hi = np.r_[np.full(6, np.inf), b.limits.upper]
+    x0 = np.r_[q_zero[:3], np.zeros(3), np.clip(start, b.limits.lower, b.limits.upper)]
+    x0[2] -= (1.0 - ratio) * h / ratio
+    sol = least_squares(resid, x0, bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=4000)
+    # polish the hard part alone (the soft terms pull it by ~1e-8 on an asymmetric robot)
+    x1 = np.clip(sol.x, lo + 1e-12, hi - 1e-12)
+    sol = least_squares(hard, x1, bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=400)
+    miss = float(np.abs(hard(sol.x)).max())
+    at = [b.joint_names[k] for k in range(b.n_joints)
+          if min(sol.x[6 + k] - b.limits.lower[k], b.limits.upper[k] - sol.x[6 + k]) < 1e-6]  # fmt: skip
+    if miss > 1e-8:
+        raise SpecError(
+            where,
+            "nominal",
+            f"the nominal posture cannot be reached within the limits: soles level at track "
+            f"{track:.3f} m, CoM above their midpoint, hips at {ratio:.3f} of their straight "
+            f"height miss by {miss:.2e} (at a limit: {', '.join(at) or 'none'}; try "
+            "--hip-height-ratio or --track-width)",
+        )
+    asym = float(np.abs(sol.x[6:] - b.mirror_joints(sol.x[6:])).max())
+    notes.append(
+        f"IK: soles level at track {track:.4f} m, CoM above their midpoint, hips "
+        f"{h:.4f} m ({ratio:.3f} of straight), residual {miss:.1e}; base pitch "
+        f"{sol.x[4]:+.2e} yaw {sol.x[5]:+.2e} rad; mirror asymmetry {asym:.1e} rad"
+        + (f"; at a limit: {', '.join(at)}" if at else "")
+    )
+    return sol.x[6:]
+
+
+def _urdf_field(source: str, urdf: Path, out: Path) -> str:
+    if source.startswith(ERD_PREFIX):
+        return source
+    return Path(os.path.relpath(urdf.resolve(), out.resolve().parent)).as_posix()
+
+
+def _geometry(model: pin.Model, urdf: Path, kind) -> pin.GeometryModel | None:
+    dirs = [str(urdf.parent), str(urdf.parent.parent)]
+    try:
+        dirs.append(str(example_robot_data_dir().parent.parent))
+    except FileNotFoundError:  # pragma: no cover - a dependency
+        pass
+    try:
+        return pin.buildGeomFromUrdf(model, str(urdf), kind, package_dirs=dirs)
+    except Exception:  # a missing mesh: try the other kind
+        return None
+
+
+def _foot_geometry(model: pin.Model, urdf: Path, ankles: list[int]) -> tuple[pin.GeometryModel, str]:
+    """The collision geometry if it has objects on both ankle joints, else the visual one."""
+    for kind, what in ((pin.COLLISION, "collision"), (pin.VISUAL, "visual")):
+        g = _geometry(model, urdf, kind)
+        if g is not None and all(any(o.parentJoint == j for o in g.geometryObjects) for j in ankles):
+            return g, what
+    raise SpecError(urdf, "foot", "no collision or visual geometry on the ankle joints (or a mesh is missing)")
+
+
+def _locked_symmetry(model, legs, locked: dict[str, float], refl) -> list[str]:
+    """Locked joints whose values are not the mirror image of their partner's (a centre
+    joint is its own partner): they make the upper body asymmetric.
+    """
+    from .robot_init import swapped_names
+
+    axes = world_axes(model, list(locked))
+    out = []
+    for n, v in locked.items():
+        partner = next((p for p in swapped_names(n) if p in locked), n)
+        d = mirror_sign(refl, axes[n], axes[partner])
+        if abs(abs(d) - 1.0) < 1e-6 and abs(locked[partner] - np.sign(d) * v) > 1e-9:
+            out.append(f"{n} = {v:g} (mirror of {partner} = {locked[partner]:g} is {np.sign(d) * locked[partner]:g})")
+    return out
+
+
+def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) -> RobotInit:
+    """Work out a robot file for the URDF ``source`` (to be written at ``out``): see
+    :mod:`.robot_init`. Raises one :class:`SpecError` per refusal.
+    """
+    from dataclasses import replace
+
+    opts = opts or InitOptions()
+    out = Path(out)
+    urdf = resolve_source(source)
+    where = str(urdf)
+    model = full_model(urdf)
+    srdf = find_srdf(urdf) if opts.srdf is None else (Path(opts.srdf) if opts.srdf else None)
+    q_ref, ref_why = reference_posture(model, srdf)
+    legs = find_legs(model, where, opts)
+    notes: dict[str, list[str]] = {"legs": [], "soles": [], "foot": [], "mirror": [], "locked": [],
+                                   "limits": [], "nominal": []}  # fmt: skip
+    for s, leg in legs.items():
+        notes["legs"].append(f"{s.value}: {' -> '.join(leg.joints)} (foot {leg.foot_link}; side {leg.why_side})")
+    geom, what = _foot_geometry(model, urdf, [leg.ankle_id for leg in legs.values()])
+    notes["soles"].append(f"foot geometry: the URDF's {what} geometry")
+    soles, faces = choose_soles(model, geom, legs, where, opts, notes["soles"])
+    foot = foot_rectangle(faces, opts.inset, where, notes["foot"])
+    refl = reflection(model, legs)
+    mirror = pair_joints(model, legs, refl, where, opts, notes["mirror"])
+    locked = locked_joints(model, legs, q_ref, where, opts)
+    notes["locked"].append(f"{len(locked)} joints outside the legs, at {ref_why}"
+                           + (f"; given by --lock: {', '.join(opts.lock)}" if opts.lock else ""))  # fmt: skip
+    for line in _locked_symmetry(model, legs, locked, refl):
+        notes["locked"].append(f"asymmetric: {line}")
+    check_limits(model, legs, where, opts, notes["limits"])
+    spec = RobotSpec(
+        path=out, name=opts.name or out.resolve().parent.name, urdf_path=urdf,
+        friction=opts.friction, soles=soles, foot=foot, locked=locked, mirror=mirror,
+        nominal={}, limits=dict(opts.limits),
+    )  # fmt: skip
+    lim = {n: (model.lowerPositionLimit[model.joints[model.getJointId(n)].idx_q],
+                  model.upperPositionLimit[model.joints[model.getJointId(n)].idx_q]) for n in mirror}
+    for n, o in opts.limits.items():
+        if n in lim and o.position is not None:
+            lim[n] = o.position
+    zero = {n: float(np.clip(0.0, *lim[n])) for n in mirror}  # the loader wants one in the limits
+    b = _biped(replace(spec, nominal=zero))
+    err = mirror_error(b, refl)
+    notes["mirror"].append(
+        f"checked: mirrored random leg configurations reflect joint origins and soles to "
+        f"{err:.1e} m ({'symmetric' if err <= MIRROR_TOL else 'ASYMMETRIC kinematics'})"
+    )
+    pin.framesForwardKinematics(b.model, b.data, b.configuration(np.zeros(b.n_joints)))
+    ys = [b.data.oMf[b.sole_frame_ids[s]].translation for s in Side]
+    track = opts.track_width or float(np.linalg.norm((ys[0] - ys[1])[:2]))
+    has_ref = srdf is not None and not ref_why.startswith("zero")
+    start = knee_start(b)
+    ratio = HIP_HEIGHT_RATIO
+    if has_ref:
+        ref_legs = np.array([q_ref[model.joints[model.getJointId(n)].idx_q] for n in b.joint_names])
+        ref_ratio = _hip_height(b, ref_legs) / _hip_height(b, np.zeros(b.n_joints))
+        if ref_ratio < ratio:
+            start, ratio = ref_legs, ref_ratio
+        notes["nominal"].append(f"{ref_why} has the hips at {ref_ratio:.3f} of their straight height")
+    if opts.hip_height_ratio is not None:
+        ratio = opts.hip_height_ratio
+    nominal = nominal_posture(b, track, ratio, start, where, notes["nominal"])
+    spec = replace(spec, nominal={n: float(round(v, 9)) for n, v in zip(b.joint_names, nominal, strict=True)})
+    b = _biped(spec)
+    notes["mirror"].append(f"inverse dynamics of mirrored states differ by {b.mirror_dynamics_error:.2e} N m")
+    return RobotInit(source, urdf, spec, legs, faces, notes, biped=b, track=track)
