@@ -16,9 +16,95 @@ def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def _pairs(values: list[str], flag: str, conv=float) -> dict:
+    out = {}
+    for v in values or []:
+        k, sep, x = v.partition("=")
+        if not sep or not k:
+            raise WpsynthError(f"{flag} {v!r}: expected NAME=VALUE")
+        try:
+            out[k] = conv(x)
+        except ValueError as exc:
+            raise WpsynthError(f"{flag} {v!r}: {exc}") from exc
+    return out
+
+
+def _init_options(args: argparse.Namespace):
+    from .model.robot import LimitOverride
+    from .model.robot_init import InitOptions
+
+    limits: dict[str, dict] = {}
+    for flag, key, conv in (
+        ("--position", "position", lambda x: tuple(float(y) for y in x.split(","))),
+        ("--velocity", "velocity", float),
+        ("--effort", "effort", float),
+    ):
+        for j, v in _pairs(getattr(args, key), flag, conv).items():
+            limits.setdefault(j, {})[key] = v
+    two = lambda v, flag: tuple(v.split(",")) if v else None  # noqa: E731
+    for flag, v in (("--feet", args.feet), ("--sole-frames", args.sole_frames)):
+        if v and len(v.split(",")) != 2:
+            raise WpsynthError(f"{flag} {v!r}: expected LEFT,RIGHT")
+    return InitOptions(
+        name=args.name,
+        srdf=("" if args.no_srdf else args.srdf),
+        feet=two(args.feet, "--feet"),
+        sole_frames=two(args.sole_frames, "--sole-frames"),
+        sole_from_geometry=args.sole_from_geometry,
+        inset=None if args.inset is None else args.inset / 1000.0,
+        pairs=_pairs(args.pair, "--pair", str),
+        lock=_pairs(args.lock, "--lock"),
+        mirror_locked=args.mirror_locked,
+        track_width=args.track_width,
+        hip_height_ratio=args.hip_height_ratio,
+        limits={j: LimitOverride(**v) for j, v in limits.items()},
+        friction=args.friction,
+    )
+
+
+def cmd_robot_init(args: argparse.Namespace) -> int:
+    """``wpsynth robot init SOURCE -o FILE``: work out and write a robot file."""
+    from .model.robot_init_file import init_robot, robot_file_text
+
+    if not args.source or not args.output:
+        raise WpsynthError("usage: wpsynth robot init SOURCE -o problems/<name>/robot.toml")
+    out = Path(args.output)
+    if out.exists() and not args.force:
+        raise WpsynthError(f"{out}: exists (give --force to overwrite)")
+    res = init_robot(args.source, out, _init_options(args))
+    for topic, lines in res.notes.items():
+        for line in lines:
+            print(f"{topic:8s} {line}")
+    command = "wpsynth robot init " + " ".join(sys.argv[3:] if len(sys.argv) > 3 else [args.source])
+    text = robot_file_text(res, out, command)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    print(f"wrote {out}; check it with: wpsynth robot {out}")
+    return 0
+
+
+def cmd_library(args: argparse.Namespace) -> int:
+    """``wpsynth library init FOLDER``: write FOLDER/library.toml scaled to its robot."""
+    from .library.scaling import library_text
+
+    out = Path(args.folder) / "library.toml"
+    if out.exists() and not args.force:
+        raise WpsynthError(f"{out}: exists (give --force to overwrite)")
+    text = library_text(args.folder)
+    out.write_text(text)
+    print("".join(ln[2:] + "\n" for ln in text.splitlines() if ln.startswith("# ")), end="")
+    print(f"wrote {out}")
+    return 0
+
+
 def cmd_robot(args: argparse.Namespace) -> int:
-    """Print a robot summary."""
+    """Print a robot summary (``wpsynth robot init ...`` writes a robot file)."""
     from .model.robot import load_robot
+
+    if args.robot == "init":
+        return cmd_robot_init(args)
+    if args.source:
+        raise WpsynthError(f"wpsynth robot: unexpected argument {args.source!r}")
 
     b = load_robot(args.robot)
     s = b.summary()
@@ -642,15 +728,49 @@ def cmd_cache(args: argparse.Namespace) -> int:
     return 0
 
 
+def _robot_init_flags(g) -> None:
+    g.add_argument("-o", "--output", help="robot file to write (problems/<name>/robot.toml)")
+    g.add_argument("--force", action="store_true", help="overwrite an existing file")
+    g.add_argument("--name", help="robot name (default: the output folder's name)")
+    g.add_argument("--srdf", help="SRDF with the reference posture (default: found beside)")
+    g.add_argument("--no-srdf", action="store_true", help="lock at zero, ignore any SRDF")
+    g.add_argument("--feet", metavar="LEFT,RIGHT", help="the links that end the two legs")
+    g.add_argument("--sole-frames", metavar="LEFT,RIGHT", help="existing sole frames to use")
+    g.add_argument("--sole-from-geometry", action="store_true",
+                   help="new sole frames on the feet's lowest faces, not the URDF's")  # fmt: skip
+    g.add_argument("--inset", type=float, metavar="MM",
+                   help="foot rectangle inset from the face's hull [mm] (mesh 3, box 0)")  # fmt: skip
+    g.add_argument("--pair", action="append", metavar="LEFT=RIGHT", help="mirror partner")
+    g.add_argument("--lock", action="append", metavar="JOINT=RAD", help="locked position")
+    g.add_argument("--mirror-locked", action="store_true",
+                   help="lock right and centre joints at the mirror image of the left ones")  # fmt: skip
+    g.add_argument("--track-width", type=float, metavar="M", help="nominal track width [m]")
+    g.add_argument("--hip-height-ratio", type=float, metavar="R",
+                   help="nominal hip height / straight-leg hip height (default 0.953)")  # fmt: skip
+    g.add_argument("--position", action="append", metavar="JOINT=LO,HI", help="limit override")
+    g.add_argument("--velocity", action="append", metavar="JOINT=RAD_S", help="limit override")
+    g.add_argument("--effort", action="append", metavar="JOINT=NM", help="limit override")
+    g.add_argument("--friction", type=float, default=0.7, help="friction coefficient (0.7)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wpsynth``."""
     from .replay.mjcf import INTEGRATORS
 
     p = argparse.ArgumentParser(prog="wpsynth", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("robot", help="print a robot summary")
-    r.add_argument("robot", help="robot file (problems/<robot>/robot.toml)")
+    r = sub.add_parser(
+        "robot", help="print a robot summary, or `robot init SOURCE -o FILE` to write a robot file"
+    )
+    r.add_argument("robot", help="robot file (problems/<robot>/robot.toml), or `init`")
+    r.add_argument("source", nargs="?", help="init: a URDF path or example-robot-data:<path>")
+    _robot_init_flags(r.add_argument_group("robot init (every guess is printed; see the file)"))
     r.set_defaults(func=cmd_robot)
+    li = sub.add_parser("library", help="`library init FOLDER`: a library.toml scaled to its robot")
+    li.add_argument("action", choices=["init"])
+    li.add_argument("folder", help="robot folder with a robot.toml (problems/<robot>)")
+    li.add_argument("--force", action="store_true", help="overwrite an existing library.toml")
+    li.set_defaults(func=cmd_library)
     s = sub.add_parser("solve", help="synthesise, verify and store one primitive")
     s.add_argument("spec", help="primitive specification (TOML)")
     s.add_argument("-o", "--output", help="HDF5 file to write (only if verified)")

@@ -73,6 +73,7 @@ class InitOptions:
     inset: float | None = None  # [m] of the foot rectangle
     pairs: dict[str, str] = field(default_factory=dict)  # left joint -> right joint
     lock: dict[str, float] = field(default_factory=dict)
+    mirror_locked: bool = False  # right/centre locked joints at the mirror of the left's
     track_width: float | None = None  # [m]
     hip_height_ratio: float | None = None
     limits: dict[str, LimitOverride] = field(default_factory=dict)
@@ -479,8 +480,9 @@ def pair_joints(
         sign = 1 if d > 0 else -1
         if abs(abs(d) - 1.0) > 1e-6:
             notes.append(f"{j} / {r}: axes are not mirror images (|b.(-Sa)| = {abs(d):.6f})")
-        mirror[j], mirror[r] = (r, sign), (j, sign)
+        mirror[j] = (r, sign)
         notes.append(f"{j} <-> {r} by {how}, sign {sign:+d} (b.(-Sa) = {d:+.6f})")
+    mirror.update({r: (j, sg) for j, (r, sg) in list(mirror.items())})  # left rows first
     spare = [r for r in right if r not in taken]
     if spare:
         raise SpecError(
@@ -537,6 +539,16 @@ def locked_joints(
         if jm.nq != 1:
             raise SpecError(where, f"locked.{n}", f"only 1-DoF joints can be locked ({jm.shortname()})")
         out[n] = float(opts.lock.get(n, q_ref[jm.idx_q]))
+    if opts.mirror_locked:
+        refl = reflection(model, legs)
+        axes = world_axes(model, list(out))
+        for n in out:
+            if n in opts.lock or name_side(n) is Side.LEFT:
+                continue
+            partner = next((p for p in swapped_names(n) if p in out), n)
+            d = mirror_sign(refl, axes[partner], axes[n])
+            if abs(abs(d) - 1.0) < 1e-6:
+                out[n] = 0.0 if partner == n and d < 0 else float(np.sign(d) * out[partner])
     for n in opts.lock:
         if n not in out:
             raise SpecError(where, f"locked.{n}", "--lock: not a joint outside the legs")

@@ -209,7 +209,9 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
     mirror = pair_joints(model, legs, refl, where, opts, notes["mirror"])
     locked = locked_joints(model, legs, q_ref, where, opts)
     notes["locked"].append(f"{len(locked)} joints outside the legs, at {ref_why}"
-                           + (f"; given by --lock: {', '.join(opts.lock)}" if opts.lock else ""))  # fmt: skip
+                           + (f"; given by --lock: {', '.join(opts.lock)}" if opts.lock else "")
+                           + ("; right and centre joints at the mirror image of the left"
+                              " (--mirror-locked)" if opts.mirror_locked else ""))  # fmt: skip
     for line in _locked_symmetry(model, legs, locked, refl):
         notes["locked"].append(f"asymmetric: {line}")
     check_limits(model, legs, where, opts, notes["limits"])
@@ -249,3 +251,68 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
     b = _biped(spec)
     notes["mirror"].append(f"inverse dynamics of mirrored states differ by {b.mirror_dynamics_error:.2e} N m")
     return RobotInit(source, urdf, spec, legs, faces, notes, biped=b, track=track)
+
+
+def _fmt(x: float) -> str:
+    return repr(float(round(x, 9)) + 0.0)
+
+
+def _section(lines: list[str], notes: list[str]) -> None:
+    lines += [f"# {n}" for n in notes]
+
+
+def robot_file_text(res: RobotInit, out: str | Path, command: str = "") -> str:
+    """The commented robot file of ``res`` (the format of :mod:`.robot`), to be written at
+    ``out``: every section says what was chosen and why (the lines of ``res.notes``).
+    """
+    spec, notes = res.spec, res.notes
+    L: list[str] = [
+        f"# Robot file of {spec.name}, written by `wpsynth robot init` from {res.source}.",
+        *([f"# Command: {command}"] if command else []),
+        "# Every value below is a guess the tool printed with its reason; edit it, or rerun",
+        "# with the flags (wpsynth robot init --help). Check: wpsynth robot <this file>.",
+        *[f"# legs: {n}" for n in notes["legs"]],
+        f'name = "{spec.name}"',
+        f'urdf = "{_urdf_field(res.source, res.urdf_path, Path(out))}"',
+        f"friction = {spec.friction!r}",
+        "",
+    ]
+    _section(L, notes["soles"])
+    for s in Side:
+        sole = spec.soles[s]
+        L.append(f"[soles.{s.value}]")
+        if sole.parent is None:
+            L.append(f'frame = "{sole.frame}"')
+        else:
+            L += [f'frame = "{sole.frame}"', f'parent = "{sole.parent}"',
+                  f"xyz = [{', '.join(map(_fmt, sole.xyz))}]",
+                  f"rpy = [{', '.join(map(_fmt, sole.rpy))}]"]  # fmt: skip
+        L.append("")
+    _section(L, notes["foot"])
+    f = spec.foot
+    L += ["[foot]", f"toe = {f.toe!r}", f"heel = {f.heel!r}", f"inner = {f.inner!r}",
+          f"outer = {f.outer!r}", ""]  # fmt: skip
+    _section(L, notes["locked"])
+    L.append("[locked]")
+    L += [f"{n} = {_fmt(v)}" for n, v in spec.locked.items()]
+    L.append("")
+    _section(L, notes["mirror"])
+    L.append("[mirror]")
+    L += [f'{n} = ["{o}", {sg}]' for n, (o, sg) in spec.mirror.items()]
+    L.append("")
+    _section(L, notes["nominal"])
+    L.append("[nominal]")
+    L += [f"{n} = {_fmt(v)}" for n, v in spec.nominal.items()]
+    if spec.limits:
+        L.append("")
+        _section(L, notes["limits"])
+        for n, o in spec.limits.items():
+            L.append(f"[limits.{n}]")
+            if o.position is not None:
+                L.append(f"position = [{_fmt(o.position[0])}, {_fmt(o.position[1])}]")
+            for k in ("velocity", "effort"):
+                if getattr(o, k) is not None:
+                    L.append(f"{k} = {_fmt(getattr(o, k))}")
+    elif notes["limits"]:
+        L += [""] + [f"# limits: {n}" for n in notes["limits"]]
+    return "\n".join(L) + "\n"
