@@ -711,7 +711,7 @@ class Biped:
             "mass": self.mass,
             "height": max(zs),
             "n_joints": self.n_joints,
-            "leg_dof": {s.value: sum(1 for n in self.joint_names if s.value in n) for s in Side},
+            "leg_dof": {s.value: len(self.leg_joint_columns[s]) for s in Side},
             "foot_size": (self.foot.length, self.foot.width),
             "com": com,
             "sole_z": z_soles,

@@ -24,7 +24,8 @@ overridden by a flag of :class:`InitOptions` or by editing the written file):
 * **Locked joints.** Every joint that is not a leg joint, at the SRDF's ``half_sitting`` (or
   its first reference posture) where the URDF has an SRDF beside it, else at zero.
 * **Nominal posture.** Both soles level on the floor at the track width (the soles' distance
-  at zero), base yaw and pitch as at zero, the whole-body CoM above the soles' midpoint, the
+  at zero), base yaw and pitch as at zero, the whole-body CoM above the centre of the two
+  feet's rectangles, the
   hips at :data:`HIP_HEIGHT_RATIO` (TULip's 0.953) of their height with straight legs or
   lower if the SRDF's posture is lower (Talos: 0.921), the two knees each other's mirror image:
   solved by bounded least squares (scipy) within the joint limits.

@@ -82,7 +82,9 @@ def nominal_posture(
     b: Biped, track: float, ratio: float, start: np.ndarray, where: str, notes: list[str]
 ) -> np.ndarray:
     """Leg joints of the nominal posture (see :mod:`.robot_init`): both soles level on the
-    floor at ``y = +-track/2`` (x = 0), the CoM above the origin, the hips at ``ratio`` of their
+    floor at ``y = +-track/2`` (x = 0), the CoM above the centre of the double-support
+    rectangle (``x = (toe - heel) / 2``: not the sole origins, which may lie near the heel, as
+    iCub's do, 9.4 mm from it), the hips at ``ratio`` of their
     straight-leg height; base yaw and pitch as at zero and the posture its own mirror image as
     far as the robot allows (weighted 1e-3). Bounded least squares within the limits, from
     ``start``; a :class:`SpecError` if the soles, CoM or hips miss by more than 1e-8.
@@ -91,6 +93,7 @@ def nominal_posture(
     R0 = pin.Quaternion(q_zero[3:7]).matrix()
     h = ratio * _hip_height(b, np.zeros(b.n_joints))
     targets = {s: pin.SE3(np.eye(3), np.array([0.0, s.lateral_sign * track / 2, 0.0])) for s in Side}
+    cx = 0.5 * (b.foot.toe - b.foot.heel)  # the rectangles' centre ahead of the sole origins
     m, d = b.model, b.model.createData()
     legs = [c for cols in b.leg_joint_columns.values() for c in cols]
 
@@ -104,7 +107,7 @@ def nominal_posture(
         com = pin.centerOfMass(m, d, q, False)
         r = [pin.log6(targets[s].actInv(d.oMf[b.sole_frame_ids[s]])).vector for s in Side]
         hips = np.mean([d.oMi[b.leg_chains[s][1]].translation[2] for s in Side])
-        return np.concatenate(r + [com[:2], [hips - h]])
+        return np.concatenate(r + [com[:2] - [cx, 0.0], [hips - h]])
 
     def resid(x: np.ndarray) -> np.ndarray:
         soft = np.concatenate([x[4:6], (x[6:] - b.mirror_joints(x[6:]))[legs]])
@@ -132,7 +135,8 @@ def nominal_posture(
         )
     asym = float(np.abs(sol.x[6:] - b.mirror_joints(sol.x[6:])).max())
     notes.append(
-        f"IK: soles level at track {track:.4f} m, CoM above their midpoint, hips "
+        f"IK: soles level at track {track:.4f} m, CoM above the support rectangle's centre "
+        f"({cx:+.4f} m ahead of the soles), hips "
         f"{h:.4f} m ({ratio:.3f} of straight), residual {miss:.1e}; base pitch "
         f"{sol.x[4]:+.2e} yaw {sol.x[5]:+.2e} rad; mirror asymmetry {asym:.1e} rad"
         + (f"; at a limit: {', '.join(at)}" if at else "")

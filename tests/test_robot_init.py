@@ -1,0 +1,251 @@
+"""``wpsynth robot init`` / ``library init``: the hand-written TULip and Talos robot files are
+reproduced (sole placements by pinocchio FK, foot rectangles, mirror maps, locked joints), the
+mesh readers agree with coal, and each refusal is one SpecError line with nothing written.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from wpsynth.cli import main
+from wpsynth.errors import SpecError
+from wpsynth.library.build import expand_library
+from wpsynth.library.scaling import library_text
+from wpsynth.model.footprint import MESH_INSET, mesh_vertices
+from wpsynth.model.robot import LimitOverride, Side, load_robot
+from wpsynth.model.robot_init import InitOptions, name_side, swapped_names
+from wpsynth.model.robot_init_file import init_robot, robot_file_text
+
+ROOT = Path(__file__).resolve().parents[1]
+TALOS = "example-robot-data:talos_data/robots/talos_reduced.urdf"
+
+
+def _written(tmp_path: Path, source: str, name: str, opts: InitOptions | None = None):
+    out = tmp_path / name / "robot.toml"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    res = init_robot(source, out, opts)
+    out.write_text(robot_file_text(res, out))
+    return res, load_robot(out)
+
+
+def _sole_error(a, b, seeds: int = 4) -> float:
+    """Largest difference of the two bipeds' sole placements at the same random joints."""
+    assert a.joint_names == b.joint_names
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for _ in range(seeds):
+        qj = rng.uniform(a.limits.lower, a.limits.upper)
+        for s in Side:
+            Ma = a.sole_placement(a.configuration(qj), s)
+            Mb = b.sole_placement(b.configuration(qj), s)
+            worst = max(worst, float(np.abs(Ma.homogeneous - Mb.homogeneous).max()))
+    return worst
+
+
+@pytest.fixture(scope="module")
+def tulip(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("tulip")
+    return _written(tmp, str(ROOT / "problems/tulip/tulip.urdf"), "tulip"), load_robot(
+        ROOT / "problems/tulip/robot.toml"
+    )
+
+
+@pytest.fixture(scope="module")
+def talos(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("talos")
+    return _written(tmp, TALOS, "talos"), load_robot(ROOT / "problems/talos/robot.toml")
+
+
+def test_side_tokens():
+    assert name_side("leg_left_1_joint") is Side.LEFT
+    assert name_side("r_knee") is Side.RIGHT
+    assert name_side("LKneePitch") is Side.LEFT
+    assert name_side("RollJoint") is None and name_side("leg_1") is None
+    assert "RHipYaw" in swapped_names("LHipYaw")
+    assert "leg_right_4_joint" in swapped_names("leg_left_4_joint")
+    assert "l_ankle_roll" in swapped_names("r_ankle_roll")
+
+
+@pytest.mark.parametrize("which", ["tulip", "talos"])
+def test_reproduces_hand_written_file(which, request):
+    (res, new), hand = request.getfixturevalue(which)
+    assert _sole_error(new, hand) < 1e-6
+    assert dict(new.spec.mirror) == dict(hand.spec.mirror)
+    assert list(new.spec.locked) == list(hand.spec.locked)
+    assert np.allclose(list(new.spec.locked.values()), list(hand.spec.locked.values()), atol=1e-12)
+    # the nominal posture: level soles at the hand-written track width, within the limits
+    s = new.summary()
+    assert s["sole_tilt"] < 1e-8 and max(abs(z) for z in s["sole_z"]) < 1e-8
+    track = {"tulip": 0.16, "talos": 0.17}[which]  # the hand files' (their soles at zero)
+    assert res.track == pytest.approx(track, abs=1e-9)
+    assert s["track_width"] == pytest.approx(track, abs=1e-8)
+    assert s["statically_stable"]
+
+
+def test_tulip_foot_and_geometry_soles(tulip, tmp_path):
+    (res, new), hand = tulip
+    for k in ("toe", "heel", "inner", "outer"):  # a box: its bottom face exactly
+        assert getattr(new.foot, k) == pytest.approx(getattr(hand.foot, k), abs=1e-9)
+    # new sole frames from the foot box's lowest face: TULip's own sole links, to 1e-6 m
+    _, geo = _written(tmp_path, str(ROOT / "problems/tulip/tulip.urdf"), "tulip_geo",
+                      InitOptions(sole_from_geometry=True))  # fmt: skip
+    assert geo.spec.soles[Side.LEFT].parent == "left_ankle_roll_link"
+    assert _sole_error(geo, hand) < 1e-6
+
+
+def _hull_distance(points: np.ndarray, p: np.ndarray) -> float:
+    """Signed distance of ``p`` inside the convex hull of ``points`` (scipy-free half-planes)."""
+    from scipy.spatial import ConvexHull
+
+    h = ConvexHull(points)
+    return float(-(h.equations[:, :2] @ p + h.equations[:, 2]).max())
+
+
+def test_talos_foot_inside_its_chamfered_footprint(talos):
+    """Talos' hand rectangle (toe 0.095, heel 0.105, 0.055 each side) was shifted and rounded
+    by eye from a nominal 0.2 x 0.1 m; the rule here (largest rectangle inside the 3 mm-inset
+    footprint hull) gives each edge within 2.5 mm of it, with a larger area, and every corner
+    3 mm inside the footprint (checked with scipy's hull, independent of footprint.py).
+    """
+    (res, new), hand = talos
+    for k in ("toe", "heel", "inner", "outer"):
+        assert abs(getattr(new.foot, k) - getattr(hand.foot, k)) < 2.5e-3
+    assert new.foot.length * new.foot.width >= hand.foot.length * hand.foot.width
+    for s in Side:
+        for v in new.foot.vertices(s):
+            assert _hull_distance(res.faces[s].points, v) >= MESH_INSET - 1e-6
+
+
+def test_mesh_readers_agree_with_coal():
+    """STL and Z_UP Collada vertices are coal's; Y_UP Collada ones are coal's turned onto z
+    up (coal ignores <up_axis>): iCub's foot is then 15.6 cm long along x, not across.
+    """
+    from wpsynth.model.robot import example_robot_data_dir
+
+    base = example_robot_data_dir()
+    cases = [
+        ("talos_data/meshes/v2/ankle_X_collision.stl", np.eye(3)),
+        ("romeo_description/meshes/V1/collision/LAnkleRoll.dae", np.eye(3)),
+        ("icub_description/meshes/upmc/collision/icub_simple_collision_l_foot.dae",
+         np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])),
+    ]  # fmt: skip
+    import coal
+
+    for rel, R in cases:
+        loader = coal.MeshLoader()
+        ref = np.array(loader.load(str(base / rel)).vertices()) @ R.T
+        mine = mesh_vertices(base / rel)
+        from scipy.spatial import cKDTree
+
+        assert cKDTree(ref).query(mine)[0].max() < 1e-6, rel  # every point of one in the other
+        assert cKDTree(mine).query(ref)[0].max() < 1e-6, rel
+
+
+# ---------------------------------------------------------------------------------------------
+# refusals
+# ---------------------------------------------------------------------------------------------
+def _leg(side: str, y: float, foot: str, names=("hip", "knee", "ankle"), extra: bool = False) -> str:
+    joints, parent = [], "base"
+    zs = [(0.0, y, -0.05), (0.0, 0.0, -0.25), (0.0, 0.0, -0.25)]
+    all_names = list(names) + (["toe"] if extra else [])
+    for k, nm in enumerate(all_names):
+        link = f"{side}_{nm}_link"
+        xyz = zs[k] if k < 3 else (0.0, 0.0, -0.02)
+        inertial = ('<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" '
+                    'ixy="0" ixz="0" iyz="0"/></inertial>')  # fmt: skip
+        geom = ""
+        if k == len(all_names) - 1:
+            geom = f"<collision><origin xyz='0.03 0 -0.05'/><geometry>{foot}</geometry></collision>"
+        joints.append(
+            f'<link name="{link}">{inertial}{geom}</link>'
+            f'<joint name="{side}_{nm}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="{link}"/><origin xyz="{xyz[0]} {xyz[1]} {xyz[2]}"/>'
+            f'<axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="10" velocity="5"/></joint>'
+        )
+        parent = link
+    return "".join(joints)
+
+
+def _urdf(tmp_path: Path, legs: str) -> Path:
+    p = tmp_path / "robot.urdf"
+    p.write_text(
+        '<robot name="t"><link name="base"><inertial><mass value="5"/><inertia ixx="0.1" '
+        f'iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>{legs}</robot>'
+    )
+    return p
+
+
+BOX = '<box size="0.16 0.08 0.02"/>'
+
+
+def _refused(tmp_path: Path, urdf: Path, *flags: str) -> str:
+    out = tmp_path / "new" / "robot.toml"
+    assert main(["robot", "init", str(urdf), "-o", str(out), *flags]) == 2
+    assert not out.exists()
+    with pytest.raises(SpecError) as exc:
+        init_robot(str(urdf), out)  # without the flags: the same refusal for these cases
+    return str(exc.value)
+
+
+def test_refuses_unreadable_urdf(tmp_path, capsys):
+    p = tmp_path / "bad.urdf"
+    p.write_text("<robot name='x'><link name='a'/><joint name='j' type='revolute'>")
+    msg = _refused(tmp_path, p)
+    assert "pinocchio cannot read it" in msg and str(p) in msg
+    assert capsys.readouterr().err.count("\n") == 1  # one line
+
+
+def test_refuses_one_leg(tmp_path):
+    msg = _refused(tmp_path, _urdf(tmp_path, _leg("left", 0.1, BOX)))
+    assert "no two leg chains" in msg and "left_ankle_link" in msg
+
+
+def test_refuses_foot_without_flat_face(tmp_path):
+    ball = '<sphere radius="0.04"/>'
+    msg = _refused(tmp_path, _urdf(tmp_path, _leg("left", 0.1, ball) + _leg("right", -0.1, ball)))
+    assert "no flat face" in msg and "sphere" in msg
+
+
+def test_refuses_open_mirror_map(tmp_path):
+    legs = _leg("left", 0.1, BOX) + _leg("right", -0.1, BOX, extra=True)
+    msg = _refused(tmp_path, _urdf(tmp_path, legs))
+    assert "mirror map does not close" in msg and "right_toe" in msg
+
+
+def test_refuses_unreachable_nominal(tmp_path):
+    urdf = ROOT / "problems/tulip/tulip.urdf"
+    out = tmp_path / "t" / "robot.toml"
+    args = ["robot", "init", str(urdf), "-o", str(out)]
+    stiff = ["--position", "left_knee=0,0.01", "--position", "right_knee=0,0.01"]
+    assert main(args + stiff) == 2 and not out.exists()
+    knees = {j: LimitOverride(position=(0.0, 0.01)) for j in ("left_knee", "right_knee")}
+    with pytest.raises(SpecError, match="cannot be reached within the limits"):
+        init_robot(str(urdf), out, InitOptions(limits=knees))
+
+
+def test_cli_writes_a_loadable_file(tmp_path, capsys):
+    out = tmp_path / "tulip2" / "robot.toml"
+    assert main(["robot", "init", str(ROOT / "problems/tulip/tulip.urdf"), "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "mirror" in printed and "IK:" in printed
+    assert load_robot(out).n_joints == 12
+    assert main(["robot", "init", str(ROOT / "problems/tulip/tulip.urdf"), "-o", str(out)]) == 2
+
+
+def test_library_init_is_tulip_at_tulip_scale(tmp_path):
+    """At TULip's own leg length the scaled library is TULip's library: the same
+    specifications (texts) as problems/tulip/library.toml.
+    """
+    lib = ROOT / "problems/tulip/library.toml"
+    gen = ROOT / "problems/tulip/_library_init_test.toml"
+    gen.write_text(library_text(ROOT / "problems/tulip"))
+    try:
+        a = sorted(s.text for s in expand_library(gen))
+    finally:
+        gen.unlink()
+    b = sorted(s.text for s in expand_library(lib))
+    assert a == b
