@@ -79,7 +79,8 @@ def test_reproduces_hand_written_file(which, request):
     assert np.allclose(list(new.spec.locked.values()), list(hand.spec.locked.values()), atol=1e-12)
     # the nominal posture: level soles at the hand-written track width, within the limits
     s = new.summary()
-    assert s["sole_tilt"] < 1e-8 and max(abs(z) for z in s["sole_z"]) < 1e-8
+    # (the tilt is an arccos: resolution 2e-8 rad; the file rounds joints to 1e-9 rad)
+    assert s["sole_tilt"] < 1e-7 and max(abs(z) for z in s["sole_z"]) < 1e-8
     track = {"tulip": 0.16, "talos": 0.17}[which]  # the hand files' (their soles at zero)
     assert res.track == pytest.approx(track, abs=1e-9)
     assert s["track_width"] == pytest.approx(track, abs=1e-8)

@@ -6,6 +6,8 @@ guesses themselves are documented in :mod:`.robot_init`.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -78,22 +80,28 @@ def knee_start(b: Biped) -> np.ndarray:
     return qj
 
 
-def nominal_posture(
-    b: Biped, track: float, ratio: float, start: np.ndarray, where: str, notes: list[str]
-) -> np.ndarray:
-    """Leg joints of the nominal posture (see :mod:`.robot_init`): both soles level on the
-    floor at ``y = +-track/2`` (x = 0), the CoM above the centre of the double-support
-    rectangle (``x = (toe - heel) / 2``: not the sole origins, which may lie near the heel, as
-    iCub's do, 9.4 mm from it), the hips at ``ratio`` of their
-    straight-leg height; base yaw and pitch as at zero and the posture its own mirror image as
-    far as the robot allows (weighted 1e-3). Bounded least squares within the limits, from
-    ``start``; a :class:`SpecError` if the soles, CoM or hips miss by more than 1e-8.
+@dataclass
+class Stance:
+    """A solved standing posture: base position, base rpy (from the zero posture's), joints."""
+
+    x: np.ndarray
+    miss: float  # largest residual of the soles, CoM and hips [m, rad]
+    at_limit: list[str]
+    evaluations: tuple[int, int]
+
+
+def solve_stance(
+    b: Biped, track: float, h: float | None, com_xy: np.ndarray, start: np.ndarray
+) -> tuple[Stance, Callable[[np.ndarray], np.ndarray]]:
+    """Both soles level on the floor at ``y = +-track/2`` (x = 0), the CoM above ``com_xy``,
+    the mean hip height ``h`` (free if None); base yaw and pitch as at zero and the posture its own mirror
+    image as far as the robot allows (weighted 1e-3, then the hard part polished alone).
+    Bounded least squares within the joint limits from ``start``; returns the stance and the
+    map from its vector to a pinocchio configuration.
     """
     q_zero = b.standing_base_on_soles(np.zeros(b.n_joints))
     R0 = pin.Quaternion(q_zero[3:7]).matrix()
-    h = ratio * _hip_height(b, np.zeros(b.n_joints))
     targets = {s: pin.SE3(np.eye(3), np.array([0.0, s.lateral_sign * track / 2, 0.0])) for s in Side}
-    cx = 0.5 * (b.foot.toe - b.foot.heel)  # the rectangles' centre ahead of the sole origins
     m, d = b.model, b.model.createData()
     legs = [c for cols in b.leg_joint_columns.values() for c in cols]
 
@@ -107,41 +115,118 @@ def nominal_posture(
         com = pin.centerOfMass(m, d, q, False)
         r = [pin.log6(targets[s].actInv(d.oMf[b.sole_frame_ids[s]])).vector for s in Side]
         hips = np.mean([d.oMi[b.leg_chains[s][1]].translation[2] for s in Side])
-        return np.concatenate(r + [com[:2] - [cx, 0.0], [hips - h]])
+        return np.concatenate(r + [com[:2] - com_xy] + ([[hips - h]] if h is not None else []))
+
+    def hard_jac(x: np.ndarray) -> np.ndarray:
+        """d hard / d x: pinocchio's Jacobians (in v) times d v / d x."""
+        q = config(x)
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        rows = []
+        for s in Side:
+            M = targets[s].actInv(d.oMf[b.sole_frame_ids[s]])
+            J = pin.getFrameJacobian(m, d, b.sole_frame_ids[s], pin.ReferenceFrame.LOCAL)
+            rows.append(pin.Jlog6(M) @ J)
+        rows.append(pin.jacobianCenterOfMass(m, d, q, False)[:2])
+        if h is not None:
+            hip = [pin.getJointJacobian(m, d, b.leg_chains[s][1], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[2] for s in Side]
+            rows.append(np.mean(hip, axis=0)[None, :])
+        R = pin.Quaternion(q[3:7]).matrix()
+        dvdx = np.eye(m.nv)
+        dvdx[:3, :3] = R.T
+        dvdx[3:6, 3:6] = pin.rpy.computeRpyJacobian(x[3:6], pin.ReferenceFrame.LOCAL)
+        return np.vstack(rows) @ dvdx
+
+    mirror_rows = (np.eye(b.n_joints) - np.eye(b.n_joints)[b.mirror_permutation] * b.mirror_signs[:, None])[legs]
 
     def resid(x: np.ndarray) -> np.ndarray:
         soft = np.concatenate([x[4:6], (x[6:] - b.mirror_joints(x[6:]))[legs]])
         return np.concatenate([hard(x), 1e-3 * soft])
 
+    def resid_jac(x: np.ndarray) -> np.ndarray:
+        soft = np.zeros((2 + len(legs), len(x)))
+        soft[0, 4] = soft[1, 5] = 1.0
+        soft[2:, 6:] = mirror_rows
+        return np.vstack([hard_jac(x), 1e-3 * soft])
+
     lo = np.r_[np.full(6, -np.inf), b.limits.lower]
     hi = np.r_[np.full(6, np.inf), b.limits.upper]
     x0 = np.r_[q_zero[:3], np.zeros(3), np.clip(start, b.limits.lower, b.limits.upper)]
-    x0[2] -= (1.0 - ratio) * h / ratio
-    sol = least_squares(resid, x0, bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=4000)
-    # polish the hard part alone (the soft terms pull it by ~1e-8 on an asymmetric robot)
-    x1 = np.clip(sol.x, lo + 1e-12, hi - 1e-12)
-    sol = least_squares(hard, x1, bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=400)
-    miss = float(np.abs(hard(sol.x)).max())
+    x0[2] -= _hip_height(b, np.zeros(b.n_joints)) - (h if h is not None else _hip_height(b, start))
+    tol = dict(xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    sol = least_squares(resid, x0, jac=resid_jac, bounds=(lo, hi), max_nfev=300, **tol)
+    first = sol.nfev
+    # polish the hard part alone (the soft terms pull it off by ~1e-6 on an asymmetric robot):
+    # Gauss-Newton with least-norm steps, clipped to the limits
+    x, polish = np.clip(sol.x, lo, hi), 0
+    for polish in range(1, 51):
+        r = hard(x)
+        if np.abs(r).max() < 1e-14:
+            break
+        x = np.clip(x + np.linalg.lstsq(hard_jac(x), -r, rcond=None)[0], lo, hi)
+    sol.x = x
+    sol.nfev = polish
     at = [b.joint_names[k] for k in range(b.n_joints)
           if min(sol.x[6 + k] - b.limits.lower[k], b.limits.upper[k] - sol.x[6 + k]) < 1e-6]  # fmt: skip
-    if miss > 1e-8:
+    return Stance(sol.x, float(np.abs(hard(sol.x)).max()), at, (first, sol.nfev)), config
+
+
+def static_torque_ratio(b: Biped, q: np.ndarray, side: Side) -> tuple[float, str]:
+    """Largest |joint torque| / effort limit, and its joint, holding configuration ``q`` at
+    rest on the sole of ``side`` alone: ``g(q) = S^T tau + J^T f`` with the sole wrench ``f``
+    from the base rows.
+    """
+    m, d = b.model, b.model.createData()
+    g = pin.computeGeneralizedGravity(m, d, q)
+    pin.computeJointJacobians(m, d, q)
+    pin.updateFramePlacements(m, d)
+    J = pin.getFrameJacobian(m, d, b.sole_frame_ids[side], pin.ReferenceFrame.LOCAL)
+    f = np.linalg.solve(J[:, :6].T, g[:6])
+    tau = g[6:] - J[:, 6:].T @ f
+    r = np.abs(tau) / b.limits.effort
+    k = int(np.argmax(r))
+    return float(r[k]), b.joint_names[k]
+
+
+def nominal_posture(
+    b: Biped, track: float, ratio: float, start: np.ndarray, where: str, notes: list[str]
+) -> np.ndarray:
+    """Leg joints of the nominal posture (see :mod:`.robot_init`): :func:`solve_stance` with the
+    CoM above the centre of the double-support rectangle (``x = (toe - heel) / 2``, not the
+    sole origins, which may lie near the heel: iCub's are 9.4 mm from it) and the hips at
+    ``ratio`` of their straight-leg height; a :class:`SpecError` if the soles, CoM or hips miss
+    by more than 1e-8. Reported, not enforced: whether the same hip height lets the CoM stand
+    above the left foot's rectangle centre, and the largest share of a joint's effort limit
+    that holding it there statically takes.
+    """
+    h0 = _hip_height(b, np.zeros(b.n_joints))
+    cx = 0.5 * (b.foot.toe - b.foot.heel)  # the rectangles' centre ahead of the sole origins
+    cy = track / 2 + 0.5 * (b.foot.outer - b.foot.inner)  # the left one's, from the midpoint
+    st, config = solve_stance(b, track, ratio * h0, np.array([cx, 0.0]), start)
+    if st.miss > 1e-8:
         raise SpecError(
             where,
             "nominal",
-            f"the nominal posture cannot be reached within the limits: soles level at track "
-            f"{track:.3f} m, CoM above their midpoint, hips at {ratio:.3f} of their straight "
-            f"height miss by {miss:.2e} (at a limit: {', '.join(at) or 'none'}; try "
-            "--hip-height-ratio or --track-width)",
+            f"the nominal posture cannot be reached within the limits: soles level at "
+            f"track {track:.3f} m, CoM above their rectangles' centre, hips at {ratio:.3f} "
+            f"of their straight height miss by {st.miss:.2e} (at a limit: "
+            f"{', '.join(st.at_limit) or 'none'}; try --hip-height-ratio or --track-width)",
         )
-    asym = float(np.abs(sol.x[6:] - b.mirror_joints(sol.x[6:])).max())
+    asym = float(np.abs(st.x[6:] - b.mirror_joints(st.x[6:])).max())
     notes.append(
         f"IK: soles level at track {track:.4f} m, CoM above the support rectangle's centre "
-        f"({cx:+.4f} m ahead of the soles), hips "
-        f"{h:.4f} m ({ratio:.3f} of straight), residual {miss:.1e}; base pitch "
-        f"{sol.x[4]:+.2e} yaw {sol.x[5]:+.2e} rad; mirror asymmetry {asym:.1e} rad"
-        + (f"; at a limit: {', '.join(at)}" if at else "")
+        f"({cx:+.4f} m ahead of the soles), hips {ratio * h0:.4f} m ({ratio:.3f} of straight), "
+        f"residual {st.miss:.1e}; base pitch {st.x[4]:+.2e} yaw {st.x[5]:+.2e} rad; mirror "
+        f"asymmetry {asym:.1e} rad ({st.evaluations[0]} + {st.evaluations[1]} evaluations)"
+        + (f"; at a limit: {', '.join(st.at_limit)}" if st.at_limit else "")
     )
-    return sol.x[6:]
+    one, _ = solve_stance(b, track, ratio * h0, np.array([cx, cy]), st.x[6:])
+    share, joint = static_torque_ratio(b, config(one.x), Side.LEFT)
+    where_com = "above the left rectangle's centre" if one.miss <= 1e-8 else (
+        f"as near the left rectangle's centre as the limits allow (misses by {one.miss:.1e})")
+    notes.append(f"at this hip height, CoM {where_com}: on the left leg alone {joint} needs "
+                 f"{share:.2f} of its effort limit, statically")  # fmt: skip
+    return st.x[6:]
 
 
 def _urdf_field(source: str, urdf: Path, out: Path) -> str:
