@@ -8,7 +8,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from wpsynth.cli import main
@@ -92,8 +91,12 @@ def test_tulip_foot_and_geometry_soles(tulip, tmp_path):
     for k in ("toe", "heel", "inner", "outer"):  # a box: its bottom face exactly
         assert getattr(new.foot, k) == pytest.approx(getattr(hand.foot, k), abs=1e-9)
     # new sole frames from the foot box's lowest face: TULip's own sole links, to 1e-6 m
-    _, geo = _written(tmp_path, str(ROOT / "problems/tulip/tulip.urdf"), "tulip_geo",
-                      InitOptions(sole_from_geometry=True))  # fmt: skip
+    _, geo = _written(
+        tmp_path,
+        str(ROOT / "problems/tulip/tulip.urdf"),
+        "tulip_geo",
+        InitOptions(sole_from_geometry=True),
+    )
     assert geo.spec.soles[Side.LEFT].parent == "left_ankle_roll_link"
     assert _sole_error(geo, hand) < 1e-6
 
@@ -131,9 +134,11 @@ def test_mesh_readers_agree_with_coal():
     cases = [
         ("talos_data/meshes/v2/ankle_X_collision.stl", np.eye(3)),
         ("romeo_description/meshes/V1/collision/LAnkleRoll.dae", np.eye(3)),
-        ("icub_description/meshes/upmc/collision/icub_simple_collision_l_foot.dae",
-         np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])),
-    ]  # fmt: skip
+        (
+            "icub_description/meshes/upmc/collision/icub_simple_collision_l_foot.dae",
+            np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),
+        ),
+    ]
     import coal
 
     for rel, R in cases:
@@ -149,15 +154,19 @@ def test_mesh_readers_agree_with_coal():
 # ---------------------------------------------------------------------------------------------
 # refusals
 # ---------------------------------------------------------------------------------------------
-def _leg(side: str, y: float, foot: str, names=("hip", "knee", "ankle"), extra: bool = False) -> str:
+def _leg(
+    side: str, y: float, foot: str, names=("hip", "knee", "ankle"), extra: bool = False
+) -> str:
     joints, parent = [], "base"
     zs = [(0.0, y, -0.05), (0.0, 0.0, -0.25), (0.0, 0.0, -0.25)]
     all_names = list(names) + (["toe"] if extra else [])
     for k, nm in enumerate(all_names):
         link = f"{side}_{nm}_link"
         xyz = zs[k] if k < 3 else (0.0, 0.0, -0.02)
-        inertial = ('<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" '
-                    'ixy="0" ixz="0" iyz="0"/></inertial>')  # fmt: skip
+        inertial = (
+            '<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" '
+            'ixy="0" ixz="0" iyz="0"/></inertial>'
+        )
         geom = ""
         if k == len(all_names) - 1:
             geom = f"<collision><origin xyz='0.03 0 -0.05'/><geometry>{foot}</geometry></collision>"

@@ -728,37 +728,8 @@ def cmd_cache(args: argparse.Namespace) -> int:
     return 0
 
 
-def _robot_init_flags(g) -> None:
-    g.add_argument("-o", "--output", help="robot file to write (problems/<name>/robot.toml)")
-    g.add_argument("--force", action="store_true", help="overwrite an existing file")
-    g.add_argument("--name", help="robot name (default: the output folder's name)")
-    g.add_argument("--srdf", help="SRDF with the reference posture (default: found beside)")
-    g.add_argument("--no-srdf", action="store_true", help="lock at zero, ignore any SRDF")
-    g.add_argument("--feet", metavar="LEFT,RIGHT", help="the links that end the two legs")
-    g.add_argument("--sole-frames", metavar="LEFT,RIGHT", help="existing sole frames to use")
-    g.add_argument("--sole-from-geometry", action="store_true",
-                   help="new sole frames on the feet's lowest faces, not the URDF's")  # fmt: skip
-    g.add_argument("--inset", type=float, metavar="MM",
-                   help="foot rectangle inset from the face's hull [mm] (mesh 3, box 0)")  # fmt: skip
-    g.add_argument("--pair", action="append", metavar="LEFT=RIGHT", help="mirror partner")
-    g.add_argument("--lock", action="append", metavar="JOINT=RAD", help="locked position")
-    g.add_argument("--mirror-locked", action="store_true",
-                   help="lock right and centre joints at the mirror image of the left ones")  # fmt: skip
-    g.add_argument("--track-width", type=float, metavar="M", help="nominal track width [m]")
-    g.add_argument("--hip-height-ratio", type=float, metavar="R",
-                   help="nominal hip height / straight-leg hip height (default 0.953)")  # fmt: skip
-    g.add_argument("--position", action="append", metavar="JOINT=LO,HI", help="limit override")
-    g.add_argument("--velocity", action="append", metavar="JOINT=RAD_S", help="limit override")
-    g.add_argument("--effort", action="append", metavar="JOINT=NM", help="limit override")
-    g.add_argument("--friction", type=float, default=0.7, help="friction coefficient (0.7)")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``wpsynth``."""
-    from .replay.mjcf import INTEGRATORS
-
-    p = argparse.ArgumentParser(prog="wpsynth", description=__doc__)
-    sub = p.add_subparsers(dest="command", required=True)
+def _robot_and_library_parsers(sub) -> None:
+    """``wpsynth robot [init]`` and ``wpsynth library init``."""
     r = sub.add_parser(
         "robot", help="print a robot summary, or `robot init SOURCE -o FILE` to write a robot file"
     )
@@ -771,6 +742,44 @@ def build_parser() -> argparse.ArgumentParser:
     li.add_argument("folder", help="robot folder with a robot.toml (problems/<robot>)")
     li.add_argument("--force", action="store_true", help="overwrite an existing library.toml")
     li.set_defaults(func=cmd_library)
+
+
+def _robot_init_flags(g) -> None:
+    g.add_argument("-o", "--output", help="robot file to write (problems/<name>/robot.toml)")
+    g.add_argument("--force", action="store_true", help="overwrite an existing file")
+    g.add_argument("--name", help="robot name (default: the output folder's name)")
+    g.add_argument("--srdf", help="SRDF with the reference posture (default: found beside)")
+    g.add_argument("--no-srdf", action="store_true", help="lock at zero, ignore any SRDF")
+    g.add_argument("--feet", metavar="LEFT,RIGHT", help="the links that end the two legs")
+    g.add_argument("--sole-frames", metavar="LEFT,RIGHT", help="existing sole frames to use")
+    g.add_argument(
+        "--sole-from-geometry", action="store_true", help="new sole frames on the feet's faces"
+    )
+    g.add_argument(
+        "--inset", type=float, metavar="MM", help="foot rectangle inset [mm] (mesh 3, box 0)"
+    )
+    g.add_argument("--pair", action="append", metavar="LEFT=RIGHT", help="mirror partner")
+    g.add_argument("--lock", action="append", metavar="JOINT=RAD", help="locked position")
+    g.add_argument(
+        "--mirror-locked", action="store_true", help="right/centre locks: mirror of the left's"
+    )
+    g.add_argument("--track-width", type=float, metavar="M", help="nominal track width [m]")
+    g.add_argument(
+        "--hip-height-ratio", type=float, metavar="R", help="nominal / straight hip height (0.953)"
+    )
+    g.add_argument("--position", action="append", metavar="JOINT=LO,HI", help="limit override")
+    g.add_argument("--velocity", action="append", metavar="JOINT=RAD_S", help="limit override")
+    g.add_argument("--effort", action="append", metavar="JOINT=NM", help="limit override")
+    g.add_argument("--friction", type=float, default=0.7, help="friction coefficient (0.7)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``wpsynth``."""
+    from .replay.mjcf import INTEGRATORS
+
+    p = argparse.ArgumentParser(prog="wpsynth", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+    _robot_and_library_parsers(sub)
     s = sub.add_parser("solve", help="synthesise, verify and store one primitive")
     s.add_argument("spec", help="primitive specification (TOML)")
     s.add_argument("-o", "--output", help="HDF5 file to write (only if verified)")

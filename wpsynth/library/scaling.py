@@ -26,13 +26,19 @@ TULIP_LEG = 0.58  # [m] TULip's straight-leg hip height (problems/tulip/tulip.ur
 TULIP_FOOT_WIDTH = 0.09  # [m]
 TULIP_STEPS = (0.10, 0.15, 0.20, 0.25, 0.30)  # [m] static and moving step lengths
 TULIP_STATIC = {  # phase: (duration [s], degree, samples)
-    "pre_swing": (0.3, 6, 8), "swing": (0.6, 7, 16), "post_swing": (0.3, 6, 8),
-    "zmp_shift": (1.6, 9, 16), "stand_shift": (1.0, 8, 12),
-}  # fmt: skip
+    "pre_swing": (0.3, 6, 8),
+    "swing": (0.6, 7, 16),
+    "post_swing": (0.3, 6, 8),
+    "zmp_shift": (1.6, 9, 16),
+    "stand_shift": (1.0, 8, 12),
+}
 TULIP_MOVING = {
-    "pre_swing": (0.08, 5, 8), "swing": (0.5, 7, 14), "post_swing": (0.1, 5, 9),
-    "shift": (0.06, 6, 9), "stand_shift": (0.8, 8, 12),
-}  # fmt: skip
+    "pre_swing": (0.08, 5, 8),
+    "swing": (0.5, 7, 14),
+    "post_swing": (0.1, 5, 9),
+    "shift": (0.06, 6, 9),
+    "stand_shift": (0.8, 8, 12),
+}
 TULIP_CLEARANCE = 0.03  # [m]
 TULIP_ZMP_MARGIN = 0.01  # [m]
 TULIP_TURN_STEP = 0.20  # [m]
@@ -51,8 +57,12 @@ def leg_length(b: Biped) -> float:
 def _phases(table: str, phases: dict, t: float) -> list[str]:
     out = []
     for name, (dur, deg, n) in phases.items():
-        out += [f"[{table}.{name}]", f"duration = {round(dur * t, 2)!r}", f"degree = {deg}",
-                f"samples = {n}"]  # fmt: skip
+        out += [
+            f"[{table}.{name}]",
+            f"duration = {round(dur * t, 2)!r}",
+            f"degree = {deg}",
+            f"samples = {n}",
+        ]
     return out
 
 
@@ -61,7 +71,9 @@ def library_text(folder: str | Path) -> str:
     folder = Path(folder)
     robot = folder / "robot.toml"
     if not robot.is_file():
-        raise SpecError(folder, "robot.toml", "no robot file in the folder (wpsynth robot init first)")
+        raise SpecError(
+            folder, "robot.toml", "no robot file in the folder (wpsynth robot init first)"
+        )
     b = load_robot(robot)
     s_len = leg_length(b) / TULIP_LEG
     s_time = math.sqrt(s_len)
@@ -69,12 +81,14 @@ def library_text(folder: str | Path) -> str:
     steps = [round(L * s_len, 2) for L in TULIP_STEPS]
     margin = round(TULIP_ZMP_MARGIN * b.foot.width / TULIP_FOOT_WIDTH, 3)
     lines = [
-        f"# Primitive library of {b.name}, written by `wpsynth library init` (wpsynth.library.scaling).",
-        f"# Scaled from TULip's problems/tulip/library.toml (which builds and verifies) at equal",
+        f"# Primitive library of {b.name}, written by `wpsynth library init`",
+        "# (wpsynth.library.scaling).",
+        "# Scaled from TULip's problems/tulip/library.toml (which builds and verifies) at equal",
         f"# Froude number: leg length {leg_length(b):.4f} m against TULip's {TULIP_LEG} m, so",
         f"# lengths x {s_len:.3f} (rounded to 1 cm), durations x sqrt = {s_time:.3f} (10 ms);",
-        f"# track width from the robot file's nominal posture; ZMP margin x foot width",
-        f"# {b.foot.width:.4f} / {TULIP_FOOT_WIDTH} m; degrees, samples, weights and yaws are TULip's.",
+        "# track width from the robot file's nominal posture; ZMP margin x foot width",
+        f"# {b.foot.width:.4f} / {TULIP_FOOT_WIDTH} m; degrees, samples, weights and yaws are",
+        "# TULip's.",
         'robot = "robot.toml"',
         f"step_lengths = [{', '.join(map(repr, steps))}]   # [m]",
         f"track_width = {round(track, 4)!r}   # [m]",
@@ -101,7 +115,7 @@ def library_text(folder: str | Path) -> str:
         f"side_steps = [{round(TULIP_SIDE_STEP[1] * s_len, 2)!r}]   # [m]",
         "",
         "[moving.turning]",
-        f"step_length = {round(TULIP_TURN_STEP * s_len, 2)!r}   # [m] a gait of moving.step_lengths",
+        f"step_length = {round(TULIP_TURN_STEP * s_len, 2)!r}   # [m] one of moving.step_lengths",
         "yaws = [12.0]   # [deg]",
     ]
     return "\n".join(lines) + "\n"

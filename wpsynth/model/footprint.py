@@ -56,7 +56,9 @@ def read_stl(path: Path) -> np.ndarray:
 
 def read_obj(path: Path) -> np.ndarray:
     """Vertices (n x 3) of a Wavefront OBJ file (its ``v`` lines)."""
-    pts = [ln.split()[1:4] for ln in path.read_text(errors="replace").splitlines() if ln[:2] == "v "]
+    pts = [
+        ln.split()[1:4] for ln in path.read_text(errors="replace").splitlines() if ln[:2] == "v "
+    ]
     return np.array(pts, float).reshape(-1, 3)
 
 
@@ -79,7 +81,9 @@ def _node_matrix(node: ET.Element) -> np.ndarray:
         elif el.tag == "scale":
             M[:3, :3] = np.diag(vals)
         elif el.tag == "rotate":
-            M[:3, :3] = pin.AngleAxis(np.deg2rad(vals[3]), vals[:3] / np.linalg.norm(vals[:3])).matrix()
+            M[:3, :3] = pin.AngleAxis(
+                np.deg2rad(vals[3]), vals[:3] / np.linalg.norm(vals[:3])
+            ).matrix()
         else:
             continue
         T = T @ M
@@ -280,7 +284,9 @@ def _inset_bounds(hull: np.ndarray, inset: float, xs: np.ndarray) -> tuple[np.nd
     return lo, hi
 
 
-def contact_rectangle(face: FootFace, inset: float | None = None) -> tuple[float, float, float, float]:
+def contact_rectangle(
+    face: FootFace, inset: float | None = None
+) -> tuple[float, float, float, float]:
     """(x_min, x_max, y_min, y_max) of the largest axis-aligned rectangle inside the face's
     convex hull inset by ``inset`` (:data:`MESH_INSET` for a mesh, 0 for an exact face by
     default). A rectangle lies in a convex polygon iff its corners do, so for each pair of

@@ -51,7 +51,6 @@ from .robot import (
     Side,
     SoleSpec,
     example_robot_data_dir,
-    prepare_urdf,
 )
 
 FOOT_LEVEL = 0.05  # [m] the two feet's lowest frames at zero are this close in height
@@ -213,7 +212,9 @@ def _chain(model: pin.Model, jid: int) -> list[int]:
 
 
 def _body_frames(model: pin.Model) -> list[int]:
-    return [i for i, f in enumerate(model.frames) if f.type == pin.FrameType.BODY and f.parentJoint > 1]
+    return [
+        i for i, f in enumerate(model.frames) if f.type == pin.FrameType.BODY and f.parentJoint > 1
+    ]
 
 
 def _legs_from_feet(model: pin.Model, feet: tuple[int, int], where: str) -> list[list[int]]:
@@ -310,9 +311,13 @@ def _existing_sole(model: pin.Model, data, jid: int, given: str | None) -> str |
 
 
 def choose_soles(
-    model: pin.Model, geom: pin.GeometryModel, legs: dict[Side, Leg], where: str,
-    opts: InitOptions, init_notes: list[str],
-) -> tuple[dict[Side, SoleSpec], dict[Side, FootFace]]:  # fmt: skip
+    model: pin.Model,
+    geom: pin.GeometryModel,
+    legs: dict[Side, Leg],
+    where: str,
+    opts: InitOptions,
+    init_notes: list[str],
+) -> tuple[dict[Side, SoleSpec], dict[Side, FootFace]]:
     """Sole frames and lowest faces of both feet (see the module docstring)."""
     data = model.createData()
     pin.framesForwardKinematics(model, data, pin.neutral(model))
@@ -366,7 +371,8 @@ def _sole_from_geometry(model, data, geom, leg: Leg, where: str, init_notes: lis
     if model.existFrame(frame):
         frame = f"{leg.side.value}_sole_wpsynth"
     init_notes.append(
-        f"{leg.side.value}: new frame {frame} on {parent}, {-(oMs.translation[2] - oMj.translation[2]):.4f} m "
+        f"{leg.side.value}: new frame {frame} on {parent}, "
+        f"{oMj.translation[2] - oMs.translation[2]:.4f} m "
         f"straight below {model.names[jid]}, on the lowest face{turned}"
     )
     xyz = tuple(float(round(v, 9)) for v in lMs.translation)
@@ -420,8 +426,10 @@ def reflection(model: pin.Model, legs: dict[Side, Leg]) -> Reflection:
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
     ids = {s: (model.getJointId(leg.joints[0]), leg.ankle_id) for s, leg in legs.items()}
-    n = sum(data.oMi[ids[Side.LEFT][k]].translation - data.oMi[ids[Side.RIGHT][k]].translation
-            for k in (0, 1))  # fmt: skip
+    n = sum(
+        data.oMi[ids[Side.LEFT][k]].translation - data.oMi[ids[Side.RIGHT][k]].translation
+        for k in (0, 1)
+    )
     n = n / np.linalg.norm(n)
     c = 0.5 * (data.oMi[ids[Side.LEFT][0]].translation + data.oMi[ids[Side.RIGHT][0]].translation)
     return Reflection(np.eye(3) - 2.0 * np.outer(n, n), c)
@@ -448,9 +456,13 @@ def mirror_sign(refl: Reflection, a: np.ndarray, b: np.ndarray) -> float:
 
 
 def pair_joints(
-    model: pin.Model, legs: dict[Side, Leg], refl: Reflection, where: str, opts: InitOptions,
+    model: pin.Model,
+    legs: dict[Side, Leg],
+    refl: Reflection,
+    where: str,
+    opts: InitOptions,
     notes: list[str],
-) -> dict[str, tuple[str, int]]:  # fmt: skip
+) -> dict[str, tuple[str, int]]:
     """The mirror map of the leg joints (an involution with signs)."""
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
@@ -487,9 +499,11 @@ def pair_joints(
     spare = [r for r in right if r not in taken]
     if spare:
         raise SpecError(
-            where, f"mirror.{spare[0]}", f"the mirror map does not close: {spare[0]} has no "
+            where,
+            f"mirror.{spare[0]}",
+            f"the mirror map does not close: {spare[0]} has no "
             f"partner in the left leg ({', '.join(left)})",
-        )  # fmt: skip
+        )
     return mirror
 
 
@@ -502,8 +516,12 @@ def mirror_error(biped: Biped, refl: Reflection, seeds: int = 5) -> float:
     rng = np.random.default_rng(0)
     legs = [j for cols in biped.leg_joint_columns.values() for j in cols]
     jids = [m.getJointId(biped.joint_names[c]) for c in legs]
-    mirror_of = {m.getJointId(biped.joint_names[c]): m.getJointId(
-        biped.joint_names[biped.mirror_permutation[c]]) for c in legs}  # fmt: skip
+    mirror_of = {
+        m.getJointId(biped.joint_names[c]): m.getJointId(
+            biped.joint_names[biped.mirror_permutation[c]]
+        )
+        for c in legs
+    }
     worst = 0.0
     for _ in range(seeds):
         qj = rng.uniform(biped.limits.lower, biped.limits.upper)
@@ -512,7 +530,9 @@ def mirror_error(biped: Biped, refl: Reflection, seeds: int = 5) -> float:
         sole = {s: d.oMf[biped.sole_frame_ids[s]].copy() for s in Side}
         pin.framesForwardKinematics(m, d, biped.configuration(biped.mirror_joints(qj)))
         for j in jids:
-            worst = max(worst, float(np.linalg.norm(refl.point(pos[j]) - d.oMi[mirror_of[j]].translation)))
+            worst = max(
+                worst, float(np.linalg.norm(refl.point(pos[j]) - d.oMi[mirror_of[j]].translation))
+            )
         for s in Side:
             M = d.oMf[biped.sole_frame_ids[s.other]]
             worst = max(
@@ -538,7 +558,9 @@ def locked_joints(
             continue
         jm = model.joints[jid]
         if jm.nq != 1:
-            raise SpecError(where, f"locked.{n}", f"only 1-DoF joints can be locked ({jm.shortname()})")
+            raise SpecError(
+                where, f"locked.{n}", f"only 1-DoF joints can be locked ({jm.shortname()})"
+            )
         out[n] = float(opts.lock.get(n, q_ref[jm.idx_q]))
     if opts.mirror_locked:
         refl = reflection(model, legs)
@@ -556,8 +578,9 @@ def locked_joints(
     return out
 
 
-def check_limits(model: pin.Model, legs: dict[Side, Leg], where: str, opts: InitOptions,
-                 notes: list[str]) -> None:  # fmt: skip
+def check_limits(
+    model: pin.Model, legs: dict[Side, Leg], where: str, opts: InitOptions, notes: list[str]
+) -> None:
     """Leg joints need finite position, velocity and effort limits (from the URDF or the
     overrides); joints without an effort limit are reported (refused if they are leg joints).
     """
@@ -573,7 +596,10 @@ def check_limits(model: pin.Model, legs: dict[Side, Leg], where: str, opts: Init
             missing.append(n)
         if n not in leg:
             continue
-        lo, hi = o.position or (model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q])
+        lo, hi = o.position or (
+            model.lowerPositionLimit[jm.idx_q],
+            model.upperPositionLimit[jm.idx_q],
+        )
         vel = o.velocity if o.velocity is not None else float(model.velocityLimit[jm.idx_v])
         for what, ok, flag in (
             ("position", np.isfinite(lo) and np.isfinite(hi) and lo < hi, f"--position {n}=LO,HI"),
@@ -581,7 +607,11 @@ def check_limits(model: pin.Model, legs: dict[Side, Leg], where: str, opts: Init
             ("effort", np.isfinite(eff) and eff > 0, f"--effort {n}=NM"),
         ):
             if not ok:
-                raise SpecError(where, f"limits.{n}.{what}", f"leg joint has no {what} limit in the URDF (give {flag})")
+                raise SpecError(
+                    where,
+                    f"limits.{n}.{what}",
+                    f"leg joint has no {what} limit in the URDF (give {flag})",
+                )
     if missing:
         notes.append(f"no effort limit in the URDF: {', '.join(missing)} (locked, not used)")
     for n, o in opts.limits.items():

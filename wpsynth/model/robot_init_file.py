@@ -73,7 +73,9 @@ def knee_start(b: Biped) -> np.ndarray:
         u = (ankle - hip) / np.linalg.norm(ankle - hip)
         dist = [np.linalg.norm(np.cross(b.data.oMi[j].translation - hip, u)) for j in chain]
         knee = chain[int(np.argmax(dist))]
-        axis = pin.getJointJacobian(b.model, b.data, knee, pin.ReferenceFrame.WORLD)[3:, b.model.joints[knee].idx_v]
+        axis = pin.getJointJacobian(b.model, b.data, knee, pin.ReferenceFrame.WORLD)[
+            3:, b.model.joints[knee].idx_v
+        ]
         sign = -1.0 if np.cross(axis, ankle - b.data.oMi[knee].translation) @ fwd > 0 else 1.0
         c = b.joint_index(b.model.names[knee])
         qj[c] = np.clip(sign * KNEE_START, b.limits.lower[c], b.limits.upper[c])
@@ -94,14 +96,17 @@ def solve_stance(
     b: Biped, track: float, h: float | None, com_xy: np.ndarray, start: np.ndarray
 ) -> tuple[Stance, Callable[[np.ndarray], np.ndarray]]:
     """Both soles level on the floor at ``y = +-track/2`` (x = 0), the CoM above ``com_xy``,
-    the mean hip height ``h`` (free if None); base yaw and pitch as at zero and the posture its own mirror
+    the mean hip height ``h`` (free if None); base yaw and pitch as at zero and the posture its
+    own mirror
     image as far as the robot allows (weighted 1e-3, then the hard part polished alone).
     Bounded least squares within the joint limits from ``start``; returns the stance and the
     map from its vector to a pinocchio configuration.
     """
     q_zero = b.standing_base_on_soles(np.zeros(b.n_joints))
     R0 = pin.Quaternion(q_zero[3:7]).matrix()
-    targets = {s: pin.SE3(np.eye(3), np.array([0.0, s.lateral_sign * track / 2, 0.0])) for s in Side}
+    targets = {
+        s: pin.SE3(np.eye(3), np.array([0.0, s.lateral_sign * track / 2, 0.0])) for s in Side
+    }
     m, d = b.model, b.model.createData()
     legs = [c for cols in b.leg_joint_columns.values() for c in cols]
 
@@ -118,7 +123,7 @@ def solve_stance(
         return np.concatenate(r + [com[:2] - com_xy] + ([[hips - h]] if h is not None else []))
 
     def hard_jac(x: np.ndarray) -> np.ndarray:
-        """d hard / d x: pinocchio's Jacobians (in v) times d v / d x."""
+        """D hard / d x: pinocchio's Jacobians (in v) times d v / d x."""
         q = config(x)
         pin.computeJointJacobians(m, d, q)
         pin.updateFramePlacements(m, d)
@@ -129,7 +134,12 @@ def solve_stance(
             rows.append(pin.Jlog6(M) @ J)
         rows.append(pin.jacobianCenterOfMass(m, d, q, False)[:2])
         if h is not None:
-            hip = [pin.getJointJacobian(m, d, b.leg_chains[s][1], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[2] for s in Side]
+            hip = [
+                pin.getJointJacobian(
+                    m, d, b.leg_chains[s][1], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+                )[2]
+                for s in Side
+            ]
             rows.append(np.mean(hip, axis=0)[None, :])
         R = pin.Quaternion(q[3:7]).matrix()
         dvdx = np.eye(m.nv)
@@ -137,7 +147,9 @@ def solve_stance(
         dvdx[3:6, 3:6] = pin.rpy.computeRpyJacobian(x[3:6], pin.ReferenceFrame.LOCAL)
         return np.vstack(rows) @ dvdx
 
-    mirror_rows = (np.eye(b.n_joints) - np.eye(b.n_joints)[b.mirror_permutation] * b.mirror_signs[:, None])[legs]
+    mirror_rows = (
+        np.eye(b.n_joints) - np.eye(b.n_joints)[b.mirror_permutation] * b.mirror_signs[:, None]
+    )[legs]
 
     def resid(x: np.ndarray) -> np.ndarray:
         soft = np.concatenate([x[4:6], (x[6:] - b.mirror_joints(x[6:]))[legs]])
@@ -159,15 +171,15 @@ def solve_stance(
     # polish the hard part alone (the soft terms pull it off by ~1e-6 on an asymmetric robot):
     # Gauss-Newton with least-norm steps, clipped to the limits
     x, polish = np.clip(sol.x, lo, hi), 0
-    for polish in range(1, 51):
-        r = hard(x)
-        if np.abs(r).max() < 1e-14:
-            break
-        x = np.clip(x + np.linalg.lstsq(hard_jac(x), -r, rcond=None)[0], lo, hi)
-    sol.x = x
-    sol.nfev = polish
-    at = [b.joint_names[k] for k in range(b.n_joints)
-          if min(sol.x[6 + k] - b.limits.lower[k], b.limits.upper[k] - sol.x[6 + k]) < 1e-6]  # fmt: skip
+    while polish < 50 and np.abs(hard(x)).max() >= 1e-14:
+        x = np.clip(x + np.linalg.lstsq(hard_jac(x), -hard(x), rcond=None)[0], lo, hi)
+        polish += 1
+    sol.x, sol.nfev = x, polish
+    at = [
+        b.joint_names[k]
+        for k in range(b.n_joints)
+        if min(sol.x[6 + k] - b.limits.lower[k], b.limits.upper[k] - sol.x[6 + k]) < 1e-6
+    ]
     return Stance(sol.x, float(np.abs(hard(sol.x)).max()), at, (first, sol.nfev)), config
 
 
@@ -222,10 +234,15 @@ def nominal_posture(
     )
     one, _ = solve_stance(b, track, ratio * h0, np.array([cx, cy]), st.x[6:])
     share, joint = static_torque_ratio(b, config(one.x), Side.LEFT)
-    where_com = "above the left rectangle's centre" if one.miss <= 1e-8 else (
-        f"as near the left rectangle's centre as the limits allow (misses by {one.miss:.1e})")
-    notes.append(f"at this hip height, CoM {where_com}: on the left leg alone {joint} needs "
-                 f"{share:.2f} of its effort limit, statically")  # fmt: skip
+    where_com = (
+        "above the left rectangle's centre"
+        if one.miss <= 1e-8
+        else (f"as near the left rectangle's centre as the limits allow (misses by {one.miss:.1e})")
+    )
+    notes.append(
+        f"at this hip height, CoM {where_com}: on the left leg alone {joint} needs "
+        f"{share:.2f} of its effort limit, statically"
+    )
     return st.x[6:]
 
 
@@ -247,13 +264,19 @@ def _geometry(model: pin.Model, urdf: Path, kind) -> pin.GeometryModel | None:
         return None
 
 
-def _foot_geometry(model: pin.Model, urdf: Path, ankles: list[int]) -> tuple[pin.GeometryModel, str]:
+def _foot_geometry(
+    model: pin.Model, urdf: Path, ankles: list[int]
+) -> tuple[pin.GeometryModel, str]:
     """The collision geometry if it has objects on both ankle joints, else the visual one."""
     for kind, what in ((pin.COLLISION, "collision"), (pin.VISUAL, "visual")):
         g = _geometry(model, urdf, kind)
-        if g is not None and all(any(o.parentJoint == j for o in g.geometryObjects) for j in ankles):
+        if g is not None and all(
+            any(o.parentJoint == j for o in g.geometryObjects) for j in ankles
+        ):
             return g, what
-    raise SpecError(urdf, "foot", "no collision or visual geometry on the ankle joints (or a mesh is missing)")
+    raise SpecError(
+        urdf, "foot", "no collision or visual geometry on the ankle joints (or a mesh is missing)"
+    )
 
 
 def _locked_symmetry(model, legs, locked: dict[str, float], refl) -> list[str]:
@@ -268,7 +291,10 @@ def _locked_symmetry(model, legs, locked: dict[str, float], refl) -> list[str]:
         partner = next((p for p in swapped_names(n) if p in locked), n)
         d = mirror_sign(refl, axes[n], axes[partner])
         if abs(abs(d) - 1.0) < 1e-6 and abs(locked[partner] - np.sign(d) * v) > 1e-9:
-            out.append(f"{n} = {v:g} (mirror of {partner} = {locked[partner]:g} is {np.sign(d) * locked[partner]:g})")
+            out.append(
+                f"{n} = {v:g} (mirror of {partner} = {locked[partner]:g} is "
+                f"{np.sign(d) * locked[partner]:g})"
+            )
     return out
 
 
@@ -286,10 +312,19 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
     srdf = find_srdf(urdf) if opts.srdf is None else (Path(opts.srdf) if opts.srdf else None)
     q_ref, ref_why = reference_posture(model, srdf)
     legs = find_legs(model, where, opts)
-    notes: dict[str, list[str]] = {"legs": [], "soles": [], "foot": [], "mirror": [], "locked": [],
-                                   "limits": [], "nominal": []}  # fmt: skip
+    notes: dict[str, list[str]] = {
+        "legs": [],
+        "soles": [],
+        "foot": [],
+        "mirror": [],
+        "locked": [],
+        "limits": [],
+        "nominal": [],
+    }
     for s, leg in legs.items():
-        notes["legs"].append(f"{s.value}: {' -> '.join(leg.joints)} (foot {leg.foot_link}; side {leg.why_side})")
+        notes["legs"].append(
+            f"{s.value}: {' -> '.join(leg.joints)} (foot {leg.foot_link}; side {leg.why_side})"
+        )
     geom, what = _foot_geometry(model, urdf, [leg.ankle_id for leg in legs.values()])
     notes["soles"].append(f"foot geometry: the URDF's {what} geometry")
     soles, faces = choose_soles(model, geom, legs, where, opts, notes["soles"])
@@ -297,20 +332,37 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
     refl = reflection(model, legs)
     mirror = pair_joints(model, legs, refl, where, opts, notes["mirror"])
     locked = locked_joints(model, legs, q_ref, where, opts)
-    notes["locked"].append(f"{len(locked)} joints outside the legs, at {ref_why}"
-                           + (f"; given by --lock: {', '.join(opts.lock)}" if opts.lock else "")
-                           + ("; right and centre joints at the mirror image of the left"
-                              " (--mirror-locked)" if opts.mirror_locked else ""))  # fmt: skip
+    notes["locked"].append(
+        f"{len(locked)} joints outside the legs, at {ref_why}"
+        + (f"; given by --lock: {', '.join(opts.lock)}" if opts.lock else "")
+        + (
+            "; right and centre joints at the mirror image of the left (--mirror-locked)"
+            if opts.mirror_locked
+            else ""
+        )
+    )
     for line in _locked_symmetry(model, legs, locked, refl):
         notes["locked"].append(f"asymmetric: {line}")
     check_limits(model, legs, where, opts, notes["limits"])
     spec = RobotSpec(
-        path=out, name=opts.name or out.resolve().parent.name, urdf_path=urdf,
-        friction=opts.friction, soles=soles, foot=foot, locked=locked, mirror=mirror,
-        nominal={}, limits=dict(opts.limits),
-    )  # fmt: skip
-    lim = {n: (model.lowerPositionLimit[model.joints[model.getJointId(n)].idx_q],
-                  model.upperPositionLimit[model.joints[model.getJointId(n)].idx_q]) for n in mirror}
+        path=out,
+        name=opts.name or out.resolve().parent.name,
+        urdf_path=urdf,
+        friction=opts.friction,
+        soles=soles,
+        foot=foot,
+        locked=locked,
+        mirror=mirror,
+        nominal={},
+        limits=dict(opts.limits),
+    )
+    lim = {
+        n: (
+            model.lowerPositionLimit[model.joints[model.getJointId(n)].idx_q],
+            model.upperPositionLimit[model.joints[model.getJointId(n)].idx_q],
+        )
+        for n in mirror
+    }
     for n, o in opts.limits.items():
         if n in lim and o.position is not None:
             lim[n] = o.position
@@ -332,13 +384,19 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
         ref_ratio = _hip_height(b, ref_legs) / _hip_height(b, np.zeros(b.n_joints))
         if ref_ratio < ratio:
             start, ratio = ref_legs, ref_ratio
-        notes["nominal"].append(f"{ref_why} has the hips at {ref_ratio:.3f} of their straight height")
+        notes["nominal"].append(
+            f"{ref_why} has the hips at {ref_ratio:.3f} of their straight height"
+        )
     if opts.hip_height_ratio is not None:
         ratio = opts.hip_height_ratio
     nominal = nominal_posture(b, track, ratio, start, where, notes["nominal"])
-    spec = replace(spec, nominal={n: float(round(v, 9)) for n, v in zip(b.joint_names, nominal, strict=True)})
+    spec = replace(
+        spec, nominal={n: float(round(v, 9)) for n, v in zip(b.joint_names, nominal, strict=True)}
+    )
     b = _biped(spec)
-    notes["mirror"].append(f"inverse dynamics of mirrored states differ by {b.mirror_dynamics_error:.2e} N m")
+    notes["mirror"].append(
+        f"inverse dynamics of mirrored states differ by {b.mirror_dynamics_error:.2e} N m"
+    )
     return RobotInit(source, urdf, spec, legs, faces, notes, biped=b, track=track)
 
 
@@ -373,14 +431,23 @@ def robot_file_text(res: RobotInit, out: str | Path, command: str = "") -> str:
         if sole.parent is None:
             L.append(f'frame = "{sole.frame}"')
         else:
-            L += [f'frame = "{sole.frame}"', f'parent = "{sole.parent}"',
-                  f"xyz = [{', '.join(map(_fmt, sole.xyz))}]",
-                  f"rpy = [{', '.join(map(_fmt, sole.rpy))}]"]  # fmt: skip
+            L += [
+                f'frame = "{sole.frame}"',
+                f'parent = "{sole.parent}"',
+                f"xyz = [{', '.join(map(_fmt, sole.xyz))}]",
+                f"rpy = [{', '.join(map(_fmt, sole.rpy))}]",
+            ]
         L.append("")
     _section(L, notes["foot"])
     f = spec.foot
-    L += ["[foot]", f"toe = {f.toe!r}", f"heel = {f.heel!r}", f"inner = {f.inner!r}",
-          f"outer = {f.outer!r}", ""]  # fmt: skip
+    L += [
+        "[foot]",
+        f"toe = {f.toe!r}",
+        f"heel = {f.heel!r}",
+        f"inner = {f.inner!r}",
+        f"outer = {f.outer!r}",
+        "",
+    ]
     _section(L, notes["locked"])
     L.append("[locked]")
     L += [f"{n} = {_fmt(v)}" for n, v in spec.locked.items()]
