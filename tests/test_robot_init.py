@@ -259,3 +259,21 @@ def test_library_init_is_tulip_at_tulip_scale(tmp_path):
         gen.unlink()
     b = sorted(s.text for s in expand_library(lib))
     assert a == b
+
+
+def test_mirror_check_measures_asymmetry(tulip, tmp_path):
+    """The FK mirror check: 0 for TULip; a right knee 1 mm lower than the left one is found
+    (the leg joints' origins move by 1 mm under the mirror) and reported, not hidden.
+    """
+    from wpsynth.model.robot_init import mirror_error, reflection
+
+    (res, new), _ = tulip
+    assert mirror_error(new, reflection(res.biped.model, res.legs)) < 1e-9
+    legs = _leg("left", 0.1, BOX) + _leg("right", -0.1, BOX)
+    knee = 'child link="right_knee_link"/><origin xyz="0.0 0.0 -0.25"'
+    urdf = _urdf(tmp_path, legs.replace(knee, knee.replace("-0.25", "-0.251")))
+    assert "-0.251" in urdf.read_text()
+    res2 = init_robot(str(urdf), tmp_path / "a" / "robot.toml")
+    err = mirror_error(res2.biped, reflection(res2.biped.model, res2.legs))
+    assert 5e-4 < err < 2.5e-3
+    assert any("ASYMMETRIC" in n for n in res2.notes["mirror"])

@@ -422,7 +422,7 @@ class Reflection:
 
 
 def reflection(model: pin.Model, legs: dict[Side, Leg]) -> Reflection:
-    """The plane half-way between the two legs' first joints and ankles at zero."""
+    """The vertical plane half-way between the two legs' first joints and ankles at zero."""
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
     ids = {s: (model.getJointId(leg.joints[0]), leg.ankle_id) for s, leg in legs.items()}
@@ -430,6 +430,7 @@ def reflection(model: pin.Model, legs: dict[Side, Leg]) -> Reflection:
         data.oMi[ids[Side.LEFT][k]].translation - data.oMi[ids[Side.RIGHT][k]].translation
         for k in (0, 1)
     )
+    n[2] = 0.0  # the sagittal plane is vertical (the feet may differ in height)
     n = n / np.linalg.norm(n)
     c = 0.5 * (data.oMi[ids[Side.LEFT][0]].translation + data.oMi[ids[Side.RIGHT][0]].translation)
     return Reflection(np.eye(3) - 2.0 * np.outer(n, n), c)
