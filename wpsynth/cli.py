@@ -75,7 +75,8 @@ def cmd_robot_init(args: argparse.Namespace) -> int:
     for topic, lines in res.notes.items():
         for line in lines:
             print(f"{topic:8s} {line}")
-    command = "wpsynth robot init " + " ".join(sys.argv[3:] if len(sys.argv) > 3 else [args.source])
+    argv = sys.argv[3:] if sys.argv[1:3] == ["robot", "init"] else [args.source, "..."]
+    command = "wpsynth robot init " + " ".join(argv)
     text = robot_file_text(res, out, command)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text)

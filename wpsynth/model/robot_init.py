@@ -22,13 +22,17 @@ overridden by a flag of :class:`InitOptions` or by editing the written file):
   reflects to one about ``-S a``). It is then checked: at seeded random leg configurations, the
   joint origins and sole placements of the mirrored configuration are the reflected ones.
 * **Locked joints.** Every joint that is not a leg joint, at the SRDF's ``half_sitting`` (or
-  its first reference posture) where the URDF has an SRDF beside it, else at zero.
+  its first reference posture) where the URDF has an SRDF beside it, else at zero. Locked
+  values that are not the mirror image of their partner's are reported; ``--mirror-locked``
+  puts right and centre joints at the mirror image of the left ones (Romeo's SRDF gives both
+  wrists the same roll -0.4, iCub's a torso yaw of -0.052).
 * **Nominal posture.** Both soles level on the floor at the track width (the soles' distance
   at zero), base yaw and pitch as at zero, the whole-body CoM above the centre of the two
-  feet's rectangles, the
-  hips at :data:`HIP_HEIGHT_RATIO` (TULip's 0.953) of their height with straight legs or
-  lower if the SRDF's posture is lower (Talos: 0.921), the two knees each other's mirror image:
-  solved by bounded least squares (scipy) within the joint limits.
+  feet's rectangles, the hips at :data:`HIP_HEIGHT_RATIO` (TULip's 0.953) of their height
+  with straight legs, or lower if the SRDF's posture is lower (Talos: 0.921), the posture its
+  own mirror image as far as the robot allows: bounded least squares (scipy, pinocchio's
+  Jacobians) within the joint limits. Reported with it: the static torque share of holding
+  the weight on one leg at that height (Romeo's hip roll: 0.79 of its 46.6 N m).
 """
 
 from __future__ import annotations

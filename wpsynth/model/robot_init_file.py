@@ -404,8 +404,12 @@ def _fmt(x: float) -> str:
     return repr(float(round(x, 9)) + 0.0)
 
 
-def _section(lines: list[str], notes: list[str]) -> None:
-    lines += [f"# {n}" for n in notes]
+def _section(lines: list[str], notes: list[str], prefix: str = "") -> None:
+    """The notes as comment lines wrapped at 96 characters."""
+    import textwrap
+
+    for n in notes:
+        lines += [f"# {w}" for w in textwrap.wrap(prefix + n, 94, subsequent_indent="    ")]
 
 
 def robot_file_text(res: RobotInit, out: str | Path, command: str = "") -> str:
@@ -414,11 +418,14 @@ def robot_file_text(res: RobotInit, out: str | Path, command: str = "") -> str:
     """
     spec, notes = res.spec, res.notes
     L: list[str] = [
-        f"# Robot file of {spec.name}, written by `wpsynth robot init` from {res.source}.",
-        *([f"# Command: {command}"] if command else []),
+        f"# Robot file of {spec.name}, written by `wpsynth robot init` from",
+        f"# {res.source}.",
         "# Every value below is a guess the tool printed with its reason; edit it, or rerun",
         "# with the flags (wpsynth robot init --help). Check: wpsynth robot <this file>.",
-        *[f"# legs: {n}" for n in notes["legs"]],
+    ]
+    _section(L, [command] if command else [], "Command: ")
+    _section(L, notes["legs"], "legs: ")
+    L += [
         f'name = "{spec.name}"',
         f'urdf = "{_urdf_field(res.source, res.urdf_path, Path(out))}"',
         f"friction = {spec.friction!r}",
@@ -470,5 +477,6 @@ def robot_file_text(res: RobotInit, out: str | Path, command: str = "") -> str:
                 if getattr(o, k) is not None:
                     L.append(f"{k} = {_fmt(getattr(o, k))}")
     elif notes["limits"]:
-        L += [""] + [f"# limits: {n}" for n in notes["limits"]]
+        L.append("")
+        _section(L, notes["limits"], "limits: ")
     return "\n".join(L) + "\n"
