@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from wpsynth.cli import main
@@ -277,3 +278,30 @@ def test_mirror_check_measures_asymmetry(tulip, tmp_path):
     err = mirror_error(res2.biped, reflection(res2.biped.model, res2.legs))
     assert 5e-4 < err < 2.5e-3
     assert any("ASYMMETRIC" in n for n in res2.notes["mirror"])
+
+
+def test_static_torques_against_rnea_with_contact_force(tulip):
+    """The one-leg static torques (from the base rows of g = S^T tau + J^T f) are those of
+    pinocchio's RNEA at rest with the sole wrench applied as an external force: the base rows
+    balance to zero and the joint torques agree.
+    """
+    from wpsynth.model.robot_init_file import solve_stance, static_torque_shares
+
+    (res, b), _ = tulip
+    st, config = solve_stance(b, 0.16, 0.55, np.array([0.02, 0.08]), b.nominal_joints)
+    assert st.miss < 1e-10
+    q = config(st.x)
+    m, d = b.model, b.model.createData()
+    shares = static_torque_shares(b, q, Side.LEFT)
+    g = pin.computeGeneralizedGravity(m, d, q)
+    pin.computeJointJacobians(m, d, q)
+    pin.updateFramePlacements(m, d)
+    fid = b.sole_frame_ids[Side.LEFT]
+    J = pin.getFrameJacobian(m, d, fid, pin.ReferenceFrame.LOCAL)
+    f = np.linalg.solve(J[:, :6].T, g[:6])  # the sole wrench, sole frame
+    assert f[2] == pytest.approx(b.mass * b.gravity, rel=1e-9)  # it carries the weight
+    fext = [pin.Force.Zero() for _ in range(m.njoints)]
+    fext[m.frames[fid].parentJoint] = m.frames[fid].placement.act(pin.Force(f))
+    tau = pin.rnea(m, d, q, np.zeros(m.nv), np.zeros(m.nv), fext)
+    assert np.abs(tau[:6]).max() < 1e-9
+    assert np.allclose(np.abs(tau[6:]) / b.limits.effort, shares, atol=1e-9)

@@ -38,6 +38,13 @@ from .robot_init import (
 )
 
 KNEE_START = 0.4  # [rad] the knees' bend the IK starts from (without an SRDF posture)
+# The crouch: hips raised until holding the weight on one leg statically takes at most this
+# share of the knee's effort limit. Measured: TULip 0.18 at 0.953, iCub 0.36 at 0.953 and
+# Talos 0.41 at its SRDF's 0.921 solve and verify; Romeo needs 0.77 at its SRDF's 0.946,
+# where its 0.18 m static step was Infeasible_Problem_Detected, and 0.27 at 0.975, where the
+# same step solved (127 iterations) and verified.
+KNEE_SHARE = 0.42
+MAX_HIP_RATIO = 0.985
 
 
 def _biped(spec: RobotSpec) -> Biped:
@@ -56,10 +63,24 @@ def _hip_height(b: Biped, qj: np.ndarray) -> float:
     return float(np.mean([b.data.oMi[b.leg_chains[s][1]].translation[2] for s in Side]))
 
 
+def knees(b: Biped) -> dict[Side, int]:
+    """Per leg, the model joint id of the knee: the leg joint whose origin is farthest from
+    both the leg's first and its last joint (the larger of the two distances' minimum).
+    """
+    pin.forwardKinematics(b.model, b.data, b.configuration(np.zeros(b.n_joints)))
+    out = {}
+    for s in Side:
+        chain = b.leg_chains[s][1:]
+        hip, ankle = (b.data.oMi[chain[k]].translation for k in (0, -1))
+        p = [b.data.oMi[j].translation for j in chain]
+        dist = [min(np.linalg.norm(x - hip), np.linalg.norm(x - ankle)) for x in p]
+        out[s] = chain[int(np.argmax(dist))]
+    return out
+
+
 def knee_start(b: Biped) -> np.ndarray:
-    """Leg joints the IK starts from: zero, with each leg's knee (the joint whose origin is
-    farthest from the line of its hip and ankle) bent by :data:`KNEE_START` in the direction
-    that moves the ankle backwards, clipped to its limits.
+    """Leg joints the IK starts from: zero, with each leg's knee (:func:`knees`) bent by
+    :data:`KNEE_START` in the direction that moves the ankle backwards, within its limits.
     """
     qj = np.zeros(b.n_joints)
     pin.forwardKinematics(b.model, b.data, b.configuration(qj))
@@ -67,15 +88,10 @@ def knee_start(b: Biped) -> np.ndarray:
     forward = b.standing_base_on_soles(qj)  # base rotation that makes the soles level
     R0 = pin.Quaternion(forward[3:7]).matrix()
     fwd = R0.T @ np.array([1.0, 0.0, 0.0])  # world x, seen from the base
-    for s in Side:
-        chain = b.leg_chains[s][1:]
-        hip, ankle = (b.data.oMi[chain[k]].translation for k in (0, -1))
-        u = (ankle - hip) / np.linalg.norm(ankle - hip)
-        dist = [np.linalg.norm(np.cross(b.data.oMi[j].translation - hip, u)) for j in chain]
-        knee = chain[int(np.argmax(dist))]
-        axis = pin.getJointJacobian(b.model, b.data, knee, pin.ReferenceFrame.WORLD)[
-            3:, b.model.joints[knee].idx_v
-        ]
+    for s, knee in knees(b).items():
+        ankle = b.data.oMi[b.leg_chains[s][-1]].translation
+        J = pin.getJointJacobian(b.model, b.data, knee, pin.ReferenceFrame.WORLD)
+        axis = J[3:, b.model.joints[knee].idx_v]
         sign = -1.0 if np.cross(axis, ankle - b.data.oMi[knee].translation) @ fwd > 0 else 1.0
         c = b.joint_index(b.model.names[knee])
         qj[c] = np.clip(sign * KNEE_START, b.limits.lower[c], b.limits.upper[c])
@@ -183,10 +199,9 @@ def solve_stance(
     return Stance(sol.x, float(np.abs(hard(sol.x)).max()), at, (first, sol.nfev)), config
 
 
-def static_torque_ratio(b: Biped, q: np.ndarray, side: Side) -> tuple[float, str]:
-    """Largest |joint torque| / effort limit, and its joint, holding configuration ``q`` at
-    rest on the sole of ``side`` alone: ``g(q) = S^T tau + J^T f`` with the sole wrench ``f``
-    from the base rows.
+def static_torque_shares(b: Biped, q: np.ndarray, side: Side) -> np.ndarray:
+    """|joint torque| / effort limit of every joint holding configuration ``q`` at rest on the
+    sole of ``side`` alone: ``g(q) = S^T tau + J^T f``, the sole wrench ``f`` from the base rows.
     """
     m, d = b.model, b.model.createData()
     g = pin.computeGeneralizedGravity(m, d, q)
@@ -194,10 +209,7 @@ def static_torque_ratio(b: Biped, q: np.ndarray, side: Side) -> tuple[float, str
     pin.updateFramePlacements(m, d)
     J = pin.getFrameJacobian(m, d, b.sole_frame_ids[side], pin.ReferenceFrame.LOCAL)
     f = np.linalg.solve(J[:, :6].T, g[:6])
-    tau = g[6:] - J[:, 6:].T @ f
-    r = np.abs(tau) / b.limits.effort
-    k = int(np.argmax(r))
-    return float(r[k]), b.joint_names[k]
+    return np.abs(g[6:] - J[:, 6:].T @ f) / b.limits.effort
 
 
 def nominal_posture(
@@ -206,24 +218,36 @@ def nominal_posture(
     """Leg joints of the nominal posture (see :mod:`.robot_init`): :func:`solve_stance` with the
     CoM above the centre of the double-support rectangle (``x = (toe - heel) / 2``, not the
     sole origins, which may lie near the heel: iCub's are 9.4 mm from it) and the hips at
-    ``ratio`` of their straight-leg height; a :class:`SpecError` if the soles, CoM or hips miss
-    by more than 1e-8. Reported, not enforced: whether the same hip height lets the CoM stand
-    above the left foot's rectangle centre, and the largest share of a joint's effort limit
-    that holding it there statically takes.
+    ``ratio`` of their straight-leg height. The hips are then raised by 0.005 of that height at
+    a time (to :data:`MAX_HIP_RATIO`) while the same hip height with the CoM above the left
+    rectangle's centre, right foot unloaded, needs more than :data:`KNEE_SHARE` of the knee's
+    effort limit statically. A :class:`SpecError` if the soles, CoM or hips miss by more than
+    1e-8.
     """
     h0 = _hip_height(b, np.zeros(b.n_joints))
     cx = 0.5 * (b.foot.toe - b.foot.heel)  # the rectangles' centre ahead of the sole origins
     cy = track / 2 + 0.5 * (b.foot.outer - b.foot.inner)  # the left one's, from the midpoint
-    st, config = solve_stance(b, track, ratio * h0, np.array([cx, 0.0]), start)
-    if st.miss > 1e-8:
-        raise SpecError(
-            where,
-            "nominal",
-            f"the nominal posture cannot be reached within the limits: soles level at "
-            f"track {track:.3f} m, CoM above their rectangles' centre, hips at {ratio:.3f} "
-            f"of their straight height miss by {st.miss:.2e} (at a limit: "
-            f"{', '.join(st.at_limit) or 'none'}; try --hip-height-ratio or --track-width)",
+    knee = b.joint_index(b.model.names[knees(b)[Side.LEFT]])
+    while True:
+        st, config = solve_stance(b, track, ratio * h0, np.array([cx, 0.0]), start)
+        if st.miss > 1e-8:
+            raise SpecError(
+                where,
+                "nominal",
+                f"the nominal posture cannot be reached within the limits: soles level at "
+                f"track {track:.3f} m, CoM above their rectangles' centre, hips at {ratio:.3f} "
+                f"of their straight height miss by {st.miss:.2e} (at a limit: "
+                f"{', '.join(st.at_limit) or 'none'}; try --hip-height-ratio or --track-width)",
+            )
+        one, _ = solve_stance(b, track, ratio * h0, np.array([cx, cy]), st.x[6:])
+        shares = static_torque_shares(b, config(one.x), Side.LEFT)
+        if shares[knee] <= KNEE_SHARE or ratio >= MAX_HIP_RATIO or one.miss > 1e-8:
+            break
+        notes.append(
+            f"hips at {ratio:.3f}: on one leg {b.joint_names[knee]} needs {shares[knee]:.2f} "
+            f"of its effort limit (> {KNEE_SHARE}), hips raised"
         )
+        ratio, start = round(ratio + 0.005, 3), st.x[6:]
     asym = float(np.abs(st.x[6:] - b.mirror_joints(st.x[6:])).max())
     notes.append(
         f"IK: soles level at track {track:.4f} m, CoM above the support rectangle's centre "
@@ -232,16 +256,16 @@ def nominal_posture(
         f"asymmetry {asym:.1e} rad ({st.evaluations[0]} + {st.evaluations[1]} evaluations)"
         + (f"; at a limit: {', '.join(st.at_limit)}" if st.at_limit else "")
     )
-    one, _ = solve_stance(b, track, ratio * h0, np.array([cx, cy]), st.x[6:])
-    share, joint = static_torque_ratio(b, config(one.x), Side.LEFT)
+    k = int(np.argmax(shares))
     where_com = (
         "above the left rectangle's centre"
         if one.miss <= 1e-8
-        else (f"as near the left rectangle's centre as the limits allow (misses by {one.miss:.1e})")
+        else f"as near the left rectangle's centre as the limits allow (misses by {one.miss:.1e})"
     )
     notes.append(
-        f"at this hip height, CoM {where_com}: on the left leg alone {joint} needs "
-        f"{share:.2f} of its effort limit, statically"
+        f"at this hip height, CoM {where_com}: on the left leg alone, statically, "
+        f"{b.joint_names[knee]} needs {shares[knee]:.2f} of its effort limit, the most loaded "
+        f"{b.joint_names[k]} {shares[k]:.2f}"
     )
     return st.x[6:]
 
