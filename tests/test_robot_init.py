@@ -170,7 +170,11 @@ def _leg(
         )
         geom = ""
         if k == len(all_names) - 1:
-            geom = f"<collision><origin xyz='0.03 0 -0.05'/><geometry>{foot}</geometry></collision>"
+            parts = foot if isinstance(foot, list) else [("0.03 0 -0.05", foot)]
+            geom = "".join(
+                f"<collision><origin xyz='{o}'/><geometry>{g}</geometry></collision>"
+                for o, g in parts
+            )
         joints.append(
             f'<link name="{link}">{inertial}{geom}</link>'
             f'<joint name="{side}_{nm}" type="revolute"><parent link="{parent}"/>'
@@ -305,3 +309,21 @@ def test_static_torques_against_rnea_with_contact_force(tulip):
     tau = pin.rnea(m, d, q, np.zeros(m.nv), np.zeros(m.nv), fext)
     assert np.abs(tau[:6]).max() < 1e-9
     assert np.allclose(np.abs(tau[6:]) / b.limits.effort, shares, atol=1e-9)
+
+
+def test_four_spheres_make_a_sole(tmp_path):
+    """A foot of four contact spheres (as G1's): the sole is level at the spheres' lowest
+    points, straight below the ankle, and the rectangle has the spheres' centres as corners.
+    """
+    r, z = 0.01, -0.04
+    corners = [(0.12, 0.03), (0.12, -0.03), (-0.05, 0.03), (-0.05, -0.03)]
+    foot = [(f"{x} {y} {z}", f'<sphere radius="{r}"/>') for x, y in corners]
+    res = init_robot(
+        str(_urdf(tmp_path, _leg("left", 0.1, foot) + _leg("right", -0.1, foot))),
+        tmp_path / "s" / "robot.toml",
+    )
+    sole = res.spec.soles[Side.LEFT]
+    assert sole.parent == "left_ankle_link"
+    assert np.allclose(sole.xyz, (0.0, 0.0, z - r), atol=1e-12)
+    f = res.spec.foot
+    assert (f.toe, f.heel, f.inner, f.outer) == pytest.approx((0.12, 0.05, 0.03, 0.03), abs=1e-9)

@@ -10,8 +10,9 @@ long and 6 cm wide as Collada defines them.
 The rule, stated once:
 
 * **Lowest face.** In the sole frame the face is the set of the geometry's points within
-  :data:`FACE_BAND` (3 mm) of its lowest point. A sphere, capsule or lying cylinder has none
-  with an extent of :data:`MIN_FACE` (2 cm) both ways: "no flat face".
+  :data:`FACE_BAND` (3 mm) of its lowest point (a sphere contributes its lowest point, so
+  several spheres make a face of contact points). One sphere, a lying cylinder or a rounded
+  mesh has none with an extent of :data:`MIN_FACE` (2 cm) both ways: "no flat face".
 * **Inset.** A box's or cylinder's face is exact, so the rectangle may reach its edges. A
   mesh's lowest face is a tessellated pad whose edges are rounded or chamfered (Talos' sole
   rises 2.6 mm across it), so its convex hull is inset by :data:`MESH_INSET` (3 mm), the
@@ -173,9 +174,10 @@ class FootFace:
 
 
 def _primitive_points(geo, M: pin.SE3) -> tuple[np.ndarray, bool] | None:
-    """Points of a box / cylinder in the frame ``M`` maps them into, and whether that shape
-    has a flat bottom there (a box or cylinder whose own axes are upright); None for shapes
-    that are not boxes or cylinders.
+    """Points of a primitive shape in the frame ``M`` maps them into, and whether they are
+    exact contact points there: a box (with an upright axis) or upright cylinder, the lowest
+    point of a sphere, those of a capsule's end spheres (G1's feet are four spheres); None for
+    meshes.
     """
     name = type(geo).__name__
     upright = abs(abs(M.rotation[2, 2]) - 1.0) < 1e-6
@@ -189,9 +191,13 @@ def _primitive_points(geo, M: pin.SE3) -> tuple[np.ndarray, bool] | None:
         r, hl = float(geo.radius), float(geo.halfLength)
         local = np.array([[r * np.cos(t), r * np.sin(t), s * hl] for t in a for s in (-1, 1)])
         return np.array([M.act(p) for p in local]), upright
-    if name in ("Sphere", "Capsule", "Cone", "Ellipsoid"):
-        centre = M.translation
-        return np.array([centre]), False
+    if name == "Sphere":  # its lowest point: a contact point (four of them make a sole)
+        return np.array([M.translation - [0.0, 0.0, float(geo.radius)]]), True
+    if name == "Capsule":  # the lowest points of its two end spheres
+        ends = [M.act(np.array([0.0, 0.0, s * float(geo.halfLength)])) for s in (-1, 1)]
+        return np.array([e - [0.0, 0.0, float(geo.radius)] for e in ends]), True
+    if name in ("Cone", "Ellipsoid"):
+        return np.array([M.translation]), False
     return None
 
 

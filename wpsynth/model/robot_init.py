@@ -58,6 +58,7 @@ from .robot import (
 )
 
 FOOT_LEVEL = 0.05  # [m] the two feet's lowest frames at zero are this close in height
+MIN_LEG_JOINTS = 3  # a leg has at least this many joints below the branch point
 SOLE_PLANE = 3e-3  # [m] an existing sole frame this close to the lowest face is used
 LEVEL_TOL = 1e-3  # [rad] an existing sole frame this close to level is used
 HIP_HEIGHT_RATIO = 0.953  # nominal hip height / straight-leg hip height: TULip's (0.5528/0.58)
@@ -228,12 +229,12 @@ def _legs_from_feet(model: pin.Model, feet: tuple[int, int], where: str) -> list
         common += 1
     legs = [c[common:] for c in chains]
     for f, c in zip(feet, legs, strict=True):
-        if len(c) < 3:
+        if len(c) < MIN_LEG_JOINTS:
             raise SpecError(
                 where,
                 "legs",
                 f"no two leg chains: the chain to {model.frames[f].name} has "
-                f"{len(c)} joint(s) of its own (need at least 3)",
+                f"{len(c)} joint(s) of its own (need at least {MIN_LEG_JOINTS})",
             )
     return legs
 
@@ -251,28 +252,43 @@ def find_legs(model: pin.Model, where: str, opts: InitOptions) -> dict[Side, Leg
         feet = (ids[0], ids[1])
         why_feet = "given by --feet"
     else:
-        bodies = sorted(_body_frames(model), key=lambda f: data.oMf[f].translation[2])
+
+        def chain(f: int) -> list[int]:
+            return _chain(model, model.frames[f].parentJoint)
+
+        # lowest first; among links at one height (1 mm) the one deepest in the tree
+        bodies = sorted(
+            _body_frames(model),
+            key=lambda f: (round(float(data.oMf[f].translation[2]), 3), -len(chain(f))),
+        )
         if not bodies:
             raise SpecError(where, "legs", "no two leg chains: the URDF has no moving link")
-        f1 = bodies[0]
-        c1 = set(_chain(model, model.frames[f1].parentJoint))
+        f1, c1 = bodies[0], chain(bodies[0])
         z1 = data.oMf[f1].translation[2]
-        others = [f for f in bodies if model.frames[f].parentJoint not in c1]
+
+        def own(c: list[int]) -> tuple[int, int]:
+            k = 0
+            while k < min(len(c), len(c1)) and c[k] == c1[k]:
+                k += 1
+            return len(c1) - k, len(c) - k
+
+        others = [f for f in bodies[1:] if min(own(chain(f))) >= MIN_LEG_JOINTS]
         if not others or data.oMf[others[0]].translation[2] - z1 > FOOT_LEVEL:
             what = (
                 f"the lowest other is {model.frames[others[0]].name} "
                 f"{data.oMf[others[0]].translation[2] - z1:.3f} m higher"
                 if others
-                else "every link hangs from its chain"
+                else "none has a chain of its own"
             )
             raise SpecError(
                 where,
                 "legs",
                 f"no two leg chains: the lowest link at zero is {model.frames[f1].name}, and no "
-                f"link outside its chain is within {FOOT_LEVEL} m of its height ({what})",
+                f"link on another branch of at least {MIN_LEG_JOINTS} joints is within "
+                f"{FOOT_LEVEL} m of its height ({what})",
             )
         feet = (f1, others[0])
-        why_feet = "the lowest link at zero and the lowest one outside its chain"
+        why_feet = "the lowest link at zero and the lowest one on another branch"
     chains = _legs_from_feet(model, feet, where)
     names = [[model.names[j] for j in c] for c in chains]
     sides = []
