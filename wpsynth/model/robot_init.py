@@ -321,7 +321,7 @@ def _link_of_joint(model: pin.Model, jid: int) -> str:
     return cands[0].name
 
 
-def _existing_sole(model: pin.Model, data, jid: int, given: str | None) -> str | None:
+def _existing_sole(model: pin.Model, jid: int, given: str | None) -> str | None:
     if given is not None:
         return given
     for f in model.frames:
@@ -346,7 +346,7 @@ def choose_soles(
         jid = leg.ankle_id
         oMj = data.oMi[jid]
         given = opts.sole_frames[0 if side is Side.LEFT else 1] if opts.sole_frames else None
-        name = None if opts.sole_from_geometry else _existing_sole(model, data, jid, given)
+        name = None if opts.sole_from_geometry else _existing_sole(model, jid, given)
         if name is not None:
             if not model.existFrame(name):
                 raise SpecError(where, f"soles.{side.value}", f"no frame {name!r} in the URDF")

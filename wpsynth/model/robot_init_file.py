@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +34,7 @@ from .robot_init import (
     reference_posture,
     reflection,
     resolve_source,
+    swapped_names,
     world_axes,
 )
 
@@ -213,15 +214,22 @@ def static_torque_shares(b: Biped, q: np.ndarray, side: Side) -> np.ndarray:
 
 
 def nominal_posture(
-    b: Biped, track: float, ratio: float, start: np.ndarray, where: str, notes: list[str]
+    b: Biped,
+    track: float,
+    ratio: float,
+    start: np.ndarray,
+    where: str,
+    notes: list[str],
+    raise_hips: bool = True,
 ) -> np.ndarray:
     """Leg joints of the nominal posture (see :mod:`.robot_init`): :func:`solve_stance` with the
     CoM above the centre of the double-support rectangle (``x = (toe - heel) / 2``, not the
     sole origins, which may lie near the heel: iCub's are 9.4 mm from it) and the hips at
-    ``ratio`` of their straight-leg height. The hips are then raised by 0.005 of that height at
-    a time (to :data:`MAX_HIP_RATIO`) while the same hip height with the CoM above the left
-    rectangle's centre, right foot unloaded, needs more than :data:`KNEE_SHARE` of the knee's
-    effort limit statically. A :class:`SpecError` if the soles, CoM or hips miss by more than
+    ``ratio`` of their straight-leg height. Unless ``raise_hips`` is false (a ratio given by
+    --hip-height-ratio), the hips are then raised by 0.005 of that height at a time (to
+    :data:`MAX_HIP_RATIO`) while the same hip height with the CoM above the left rectangle's
+    centre, right foot unloaded, needs more than :data:`KNEE_SHARE` of the knee's effort
+    limit statically. A :class:`SpecError` if the soles, CoM or hips miss by more than
     1e-8.
     """
     h0 = _hip_height(b, np.zeros(b.n_joints))
@@ -241,7 +249,8 @@ def nominal_posture(
             )
         one, _ = solve_stance(b, track, ratio * h0, np.array([cx, cy]), st.x[6:])
         shares = static_torque_shares(b, config(one.x), Side.LEFT)
-        if shares[knee] <= KNEE_SHARE or ratio >= MAX_HIP_RATIO or one.miss > 1e-8:
+        done = shares[knee] <= KNEE_SHARE or ratio >= MAX_HIP_RATIO or one.miss > 1e-8
+        if done or not raise_hips:
             break
         notes.append(
             f"hips at {ratio:.3f}: on one leg {b.joint_names[knee]} needs {shares[knee]:.2f} "
@@ -307,8 +316,6 @@ def _locked_symmetry(model, legs, locked: dict[str, float], refl) -> list[str]:
     """Locked joints whose values are not the mirror image of their partner's (a centre
     joint is its own partner): they make the upper body asymmetric.
     """
-    from .robot_init import swapped_names
-
     axes = world_axes(model, list(locked))
     out = []
     for n, v in locked.items():
@@ -326,8 +333,6 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
     """Work out a robot file for the URDF ``source`` (to be written at ``out``): see
     :mod:`.robot_init`. Raises one :class:`SpecError` per refusal.
     """
-    from dataclasses import replace
-
     opts = opts or InitOptions()
     out = Path(out)
     urdf = resolve_source(source)
@@ -413,7 +418,9 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
         )
     if opts.hip_height_ratio is not None:
         ratio = opts.hip_height_ratio
-    nominal = nominal_posture(b, track, ratio, start, where, notes["nominal"])
+    nominal = nominal_posture(
+        b, track, ratio, start, where, notes["nominal"], opts.hip_height_ratio is None
+    )
     spec = replace(
         spec, nominal={n: float(round(v, 9)) for n, v in zip(b.joint_names, nominal, strict=True)}
     )
