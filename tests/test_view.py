@@ -200,3 +200,32 @@ def test_ls_json_lists_the_gait(gait_file, capsys):
     assert g["primitives"] == [str(n) for n in gf.sequence["name"]]
     assert g["duration"] == float(gf.attrs["duration"])
     assert g["distance"] == float(gf.attrs["distance"])
+
+
+def test_view_of_a_robot_file_is_its_nominal_posture():
+    """``wpsynth view robot.toml``: both soles flat on the floor (pinocchio FK of the shown
+    configuration), the CoM of that configuration, its floor projection inside the hull of the
+    eight sole corners."""
+    import pinocchio as pin
+    from scipy.spatial import ConvexHull, Delaunay
+
+    from wpsynth.model.robot import load_robot
+    from wpsynth.view.motion import load_motion
+
+    robot_file = Path(__file__).resolve().parents[1] / "problems" / "tulip" / "robot.toml"
+    m = load_motion(robot_file)
+    assert m.kind == "posture" and len(m.t) == 2
+    biped = load_robot(robot_file)
+    q = m.configuration(0)
+    data = biped.model.createData()
+    pin.framesForwardKinematics(biped.model, data, q)
+    corners = []
+    for fp in m.footprints:
+        M = data.oMf[biped.sole_frame_ids[fp.side]]
+        assert abs(M.translation[2]) < 1e-9 and np.allclose(M.rotation[:, 2], [0, 0, 1], atol=1e-9)
+        assert np.allclose(fp.corners[:, 2], 0.0, atol=1e-9)
+        corners.append(fp.corners[:, :2])
+    com = pin.centerOfMass(biped.model, biped.model.createData(), q)
+    assert np.allclose(m.samples["com"][0], com, atol=1e-12)
+    pts = np.vstack(corners)
+    assert Delaunay(pts[ConvexHull(pts).vertices]).find_simplex(com[:2]) >= 0

@@ -862,7 +862,9 @@ def build_parser() -> argparse.ArgumentParser:
     ls.add_argument("--json", action="store_true", help="one JSON document, for scripts")
     ls.set_defaults(func=cmd_ls)
     vw = sub.add_parser("view", help="3-D page of a primitive or gait (meshcat, opens offline)")
-    vw.add_argument("file", help="primitive database or gait file (HDF5)")
+    vw.add_argument(
+        "file", help="primitive database or gait file (HDF5), or a robot file (nominal posture)"
+    )
     vw.add_argument("name", nargs="?", help="primitive or gait (default: the gait, else the first)")
     vw.add_argument("-o", "--output", help="HTML page to write (default: <name>.html)")
     vw.add_argument(

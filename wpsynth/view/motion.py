@@ -15,7 +15,8 @@ import pinocchio as pin
 
 from ..errors import ViewError
 from ..library.database import open_database
-from ..model.robot import Biped, Side, load_robot_from_hdf5
+from ..model.robot import Biped, Side, load_robot, load_robot_from_hdf5
+from ..model.support import convex_hull
 from ..motion.primitive import Primitive
 from ..replay.plotting import _configuration, support_polygons
 from ..walk.gait import gait_names, load_gait, read_gait
@@ -154,11 +155,38 @@ def _load_gait(path: Path, name: str) -> Motion:
     return Motion(path, "gait", gf.name, biped, gf.samples, footprints, phases)
 
 
+def posture_motion(robot_file: str | Path, seconds: float = 1.0) -> Motion:
+    """The nominal posture of a robot file, standing still for ``seconds`` (``wpsynth view
+    problems/<robot>/robot.toml``: what ``wpsynth robot init`` chose, in 3-D): the left sole on
+    the floor at the origin as in the robot summary, both footprints, the double-support polygon,
+    and the CoM with its floor projection (the ZMP of a posture at rest).
+    """
+    biped = load_robot(robot_file)
+    q = biped.standing_base_on_soles(biped.nominal_joints)
+    com = np.asarray(pin.centerOfMass(biped.model, biped.model.createData(), q), float)
+    corners = {s: _corners(biped, s, biped.sole_placement(q, s)) for s in Side}
+    t = np.array([0.0, float(seconds)])
+    samples = {
+        "t": t,
+        "base_position": np.tile(q[:3], (2, 1)),
+        "base_quaternion": np.tile(q[3:7], (2, 1)),
+        "joint_position": np.tile(q[7:], (2, 1)),
+        "com": np.tile(com, (2, 1)),
+        "zmp": np.tile(com[:2], (2, 1)),
+    }
+    prints = [Footprint(s, c, 0.0, float(seconds)) for s, c in corners.items()]
+    hull = convex_hull(np.vstack([c[:, :2] for c in corners.values()]))
+    phases = [SupportPhase("double support", 0.0, float(seconds), hull.vertices)]
+    return Motion(Path(robot_file), "posture", "nominal", biped, samples, prints, phases)
+
+
 def load_motion(path: str | Path, name: str | None = None) -> Motion:
     """The gait or primitive ``name`` of a wpsynth file; without a name, the file's only gait,
-    else its first primitive. An unknown name is a :class:`ViewError` listing what there is.
+    else its first primitive; for a robot file (``.toml``), its nominal posture. An unknown name is a :class:`ViewError` listing what there is.
     """
     path = Path(path)
+    if path.suffix == ".toml":  # a robot file: its nominal posture
+        return posture_motion(path)
     have = motion_names(path)
     if name is None:
         if have["gaits"]:
