@@ -182,7 +182,8 @@ def posture_motion(robot_file: str | Path, seconds: float = 1.0) -> Motion:
 
 def load_motion(path: str | Path, name: str | None = None) -> Motion:
     """The gait or primitive ``name`` of a wpsynth file; without a name, the file's only gait,
-    else its first primitive; for a robot file (``.toml``), its nominal posture. An unknown name is a :class:`ViewError` listing what there is.
+    else its first primitive; for a robot file (``.toml``), its nominal posture. An unknown
+    name is a :class:`ViewError` listing what there is.
     """
     path = Path(path)
     if path.suffix == ".toml":  # a robot file: its nominal posture
