@@ -327,3 +327,28 @@ def test_four_spheres_make_a_sole(tmp_path):
     assert np.allclose(sole.xyz, (0.0, 0.0, z - r), atol=1e-12)
     f = res.spec.foot
     assert (f.toe, f.heel, f.inner, f.outer) == pytest.approx((0.12, 0.05, 0.03, 0.03), abs=1e-9)
+
+
+def test_turning_yaws_fit_the_hip_yaw_joints():
+    """Romeo's hip yaws (+-0.262 rad, 0.32 rad/s): each kept yaw, split over the two hips as a
+    rest-to-rest quintic over the swing, stays within the share of the range and of the speed
+    limit (peak speed measured on a dense grid, not the 15/8 the code uses); TULip keeps all."""
+    from wpsynth.library.scaling import YAW_SHARE, turning_yaws
+    from wpsynth.model.robot import load_robot
+
+    romeo = load_robot(ROOT / "problems" / "romeo" / "robot.toml")
+    for swing in (0.4, 0.62, 1.0):
+        yaws = turning_yaws(romeo, (10.0, 20.0, 30.0), swing)
+        assert yaws, swing
+        for y in yaws:
+            amp = np.radians(y) / 2
+            s = np.linspace(0.0, 1.0, 20001)
+            pos = amp * (10 * s**3 - 15 * s**4 + 6 * s**5)
+            peak = np.max(np.abs(np.gradient(pos, s * swing)))
+            assert amp <= YAW_SHARE * 0.262 + 1e-9
+            assert peak <= YAW_SHARE * 0.32 * (1 + 1e-6), (swing, y, peak)
+        if len(yaws) == 1 and yaws[0] not in (10.0, 20.0, 30.0):  # the largest whole degree
+            amp = np.radians(yaws[0] + 1) / 2
+            assert 1.875 * amp / swing > YAW_SHARE * 0.32 or amp > YAW_SHARE * 0.262
+    tulip = load_robot(ROOT / "problems" / "tulip" / "robot.toml")
+    assert turning_yaws(tulip, (10.0, 20.0, 30.0), 0.6) == [10.0, 20.0, 30.0]

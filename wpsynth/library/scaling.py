@@ -7,9 +7,13 @@ length of TULip's library (step lengths, clearance, side steps) is multiplied by
 by ``sqrt(s)`` and the Froude number is TULip's. Lengths are rounded to 1 cm (clearance to
 1 mm), durations to 10 ms. Exceptions: the track width is the robot file's nominal one; the
 ZMP margin scales with the foot's width (TULip: 0.01 m in a 0.09 m foot), not its leg;
-degrees, samples per phase, weights and turning angles are TULip's (the same shapes, sampled
-as finely per phase). TULip's library is the calibration: all of it builds and verifies
+degrees, samples per phase and weights are TULip's (the same shapes, sampled as finely per
+phase). TULip's library is the calibration: all of it builds and verifies
 (``problems/tulip/library.toml``).
+
+Turning angles are not scaled (angles are dimensionless) but capped by what the hip yaw joints
+allow (:func:`turning_yaws`): Romeo's hip yaws turn +-0.26 rad at 0.32 rad/s, so TULip's 20 and
+30 degree turns would need more than its joints can give.
 """
 
 from __future__ import annotations
@@ -54,6 +58,60 @@ def leg_length(b: Biped) -> float:
     return float(np.mean([b.data.oMi[b.leg_chains[s][1]].translation[2] for s in Side]))
 
 
+#: share of a hip yaw joint's position range (from the nominal posture) and velocity limit that a
+#: turn may plan for: the rest is left to the other motions of the step
+YAW_SHARE = 0.8
+#: peak over mean speed of a rest-to-rest quintic (15/8): the swing's yaw profile
+QUINTIC_PEAK = 1.875
+TULIP_YAWS = (10.0, 20.0, 30.0)  # [deg] static turning steps
+TULIP_MOVING_YAWS = (12.0,)  # [deg] turns while walking
+
+
+def hip_yaw_columns(b: Biped) -> dict[Side, int]:
+    """Per leg, the column of the joint nearest the base whose axis is vertical (within 25 deg)
+    at the nominal posture: the hip yaw.
+    """
+    import pinocchio as pin
+
+    q = b.standing_base_on_soles(b.nominal_joints)
+    pin.computeJointJacobians(b.model, b.data, q)
+    out = {}
+    for side, chain in b.leg_chains.items():
+        for jid in chain[1:]:
+            iv = b.model.joints[jid].idx_v
+            J = pin.getJointJacobian(b.model, b.data, jid, pin.LOCAL_WORLD_ALIGNED)
+            axis = J[3:, iv]  # the joint's axis in the world (any URDF axis, aligned or not)
+            if abs(axis[2]) > math.cos(math.radians(25)) * np.linalg.norm(axis):
+                out[side] = b.joint_index(b.model.names[jid])
+                break
+    return out
+
+
+def turning_yaws(b: Biped, yaws: tuple[float, ...], swing: float) -> list[float]:
+    """The yaws [deg] of ``yaws`` that both hip yaw joints can turn within a swing of ``swing``
+    seconds: each hip takes half the relative yaw of the feet, within :data:`YAW_SHARE` of its
+    range from the nominal posture, and at a quintic's peak speed (:data:`QUINTIC_PEAK` times
+    the mean) within that share of its velocity limit. If none of ``yaws`` fits, the largest
+    whole number of degrees (at least 2) that does; none if not even 2 degrees fit (a robot
+    without hip yaw: no turning primitives).
+    """
+    cols = hip_yaw_columns(b)
+    if len(cols) < 2:
+        return []
+    lim = b.limits
+    half = min(
+        min(lim.upper[c] - b.nominal_joints[c], b.nominal_joints[c] - lim.lower[c])
+        for c in cols.values()
+    )
+    speed = min(lim.velocity[c] for c in cols.values())
+    max_half = YAW_SHARE * min(half, speed * swing / QUINTIC_PEAK)  # [rad] per hip
+    max_yaw = math.degrees(2 * max_half)
+    keep = [y for y in yaws if y <= max_yaw + 1e-9]
+    if keep:
+        return keep
+    return [float(math.floor(max_yaw))] if max_yaw >= 2.0 else []
+
+
 def _phases(table: str, phases: dict, t: float) -> list[str]:
     out = []
     for name, (dur, deg, n) in phases.items():
@@ -80,6 +138,8 @@ def library_text(folder: str | Path) -> str:
     track = float(b.summary()["track_width"])
     steps = [round(L * s_len, 2) for L in TULIP_STEPS]
     margin = round(TULIP_ZMP_MARGIN * b.foot.width / TULIP_FOOT_WIDTH, 3)
+    static_yaws = turning_yaws(b, TULIP_YAWS, TULIP_STATIC["swing"][0] * s_time)
+    moving_yaws = turning_yaws(b, TULIP_MOVING_YAWS, TULIP_MOVING["swing"][0] * s_time)
     lines = [
         f"# Primitive library of {b.name}, written by `wpsynth library init`",
         "# (wpsynth.library.scaling).",
@@ -87,8 +147,9 @@ def library_text(folder: str | Path) -> str:
         f"# Froude number: leg length {leg_length(b):.4f} m against TULip's {TULIP_LEG} m, so",
         f"# lengths x {s_len:.3f} (rounded to 1 cm), durations x sqrt = {s_time:.3f} (10 ms);",
         "# track width from the robot file's nominal posture; ZMP margin x foot width",
-        f"# {b.foot.width:.4f} / {TULIP_FOOT_WIDTH} m; degrees, samples, weights and yaws are",
-        "# TULip's.",
+        f"# {b.foot.width:.4f} / {TULIP_FOOT_WIDTH} m; degrees, samples and weights are TULip's;",
+        "# TULip's yaws kept where the hip yaw joints' range and speed allow them",
+        f"# (wpsynth.library.scaling.turning_yaws: static {static_yaws}, moving {moving_yaws}).",
         'robot = "robot.toml"',
         f"step_lengths = [{', '.join(map(repr, steps))}]   # [m]",
         f"track_width = {round(track, 4)!r}   # [m]",
@@ -110,12 +171,12 @@ def library_text(folder: str | Path) -> str:
         "",
         "[turning]",
         f"step_length = {round(TULIP_TURN_STEP * s_len, 2)!r}   # [m]",
-        "yaws = [10.0, 20.0, 30.0]   # [deg]",
+        f"yaws = {static_yaws!r}   # [deg]",
         f"side_step_length = {round(TULIP_SIDE_STEP[0] * s_len, 2)!r}   # [m]",
         f"side_steps = [{round(TULIP_SIDE_STEP[1] * s_len, 2)!r}]   # [m]",
         "",
         "[moving.turning]",
         f"step_length = {round(TULIP_TURN_STEP * s_len, 2)!r}   # [m] one of moving.step_lengths",
-        "yaws = [12.0]   # [deg]",
+        f"yaws = {moving_yaws!r}   # [deg]",
     ]
     return "\n".join(lines) + "\n"
