@@ -163,7 +163,7 @@ def test_asymmetric_robot_solves_both_halves_of_its_gait(tmp_path):
     # touch-down adds two full-size solves and nothing this test checks)
     for spec in expand_library(tmp_path / "library.toml"):
         if spec.join is not Join.TOUCHDOWN:
-            (tmp_path / f"{spec.name}.toml").write_text(spec.text)
+            (tmp_path / f"{spec.name}.toml").write_text(spec.to_toml())
     (tmp_path / "library.toml").unlink()
     out = tmp_path / "asym.h5"
     rows = build_library(tmp_path, out, workers=2, log=lambda m: None)
@@ -330,7 +330,7 @@ def test_a_cached_turn_closing_is_not_solved_again(moving_db):
     canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
     cached = load_cycle(canon)
     assert cached is not None
-    rec = synthesise_in_worker(spec.text, str(spec.path), False)[0]
+    rec = synthesise_in_worker(spec, False)[0]
     assert rec["stats"]["status"] == "cached turn closing" and rec["report"].passed
     for a, b in zip(rec["prim"].joints.coefficients, cached.joints.coefficients, strict=True):
         assert np.array_equal(a, b)

@@ -108,7 +108,7 @@ def test_a_start_with_its_own_final_shift_joins_the_same_gait(tmp_path):
         parse_spec(dense + gait.replace("gait.phases.shift", "gait.phases.stand_shift"), tmp_path)
     with pytest.raises(SpecError, match="gait"):
         step = load_spec(PROBLEMS / "tulip" / "step_L0.20.toml")
-        parse_spec(step.text + gait, step.path)
+        parse_spec(step.to_toml() + gait, step.path)
     # the shipped Talos family: the starts' own 17, the gait's 13, the same gaits as the stops
     specs = {s.name: s for s in folder_specs(PROBLEMS / "talos")}
     s, t = specs["walk_start_left_L0.400"], specs["walk_stop_left_L0.400"]

@@ -12,7 +12,7 @@ import pytest
 from problems import PROBLEMS, small_step_spec
 from wpsynth.check.verify import verify
 from wpsynth.errors import SpecError
-from wpsynth.library.build import _mirror_spec, expand_library
+from wpsynth.library.build import expand_library
 from wpsynth.model.robot import Side
 from wpsynth.model.support import polygon_separation
 from wpsynth.motion.flags import PostureFlag, Weight, parse_flag, relative_pose
@@ -175,11 +175,11 @@ def test_library_turning_table_and_mirror_specs():
         assert f"zmp_shift_to_left_L0.200_yaw+{psi}.0" in names
     assert {"step_left_L0.100_w0.160_to_w0.210", "step_left_L0.100_w0.210_to_w0.160"} <= names
     by = {s.name: s for s in specs}
-    m = _mirror_spec(by["step_left_L0.200_yaw+0.0_to_yaw+20.0"])
+    m = by["step_left_L0.200_yaw+0.0_to_yaw+20.0"].mirrored()
     assert m.name == "step_right_L0.200_yaw+0.0_to_yaw-20.0" and m.end_yaw == -20.0
     f0, f1 = primitive_flags(m)
     assert str(f1) == str(mirror_flag(primitive_flags(by[mirror_name(m.name)])[1]))
-    sh = _mirror_spec(by["zmp_shift_to_left_L0.100_w0.210"])
+    sh = by["zmp_shift_to_left_L0.100_w0.210"].mirrored()
     assert sh.name == "zmp_shift_to_right_L0.100_w0.210" and sh.track_width == 0.21
 
 

@@ -57,7 +57,7 @@ def _solve_one(spec_path: str | Path):
     _log(f"[wpsynth] {spec.name}: building the NLP ...")
     syn.build(spec)
     _log(f"[wpsynth] {spec.name}: solving with Ipopt and verifying ...")
-    rec = solve_verified(spec.text, str(spec.path))
+    rec = solve_verified(spec)
     prim, report = rec["prim"], rec["report"]
     if report is not None:
         prim.verification = report.to_dict()

@@ -1,10 +1,10 @@
-"""The primitive library: expansion of ``library.toml``, parallel build, flag graph and lookup.
+"""The primitive library's build: the solve-verify-retry policy, the workers and the driver.
 
 ``wpsynth build problems/<robot>`` synthesises the library of a robot folder into one HDF5
 database: from ``library.toml`` if the folder has one (see ``problems/tulip/library.toml``),
-otherwise from every primitive specification in it. Workers (a process pool on this machine's
-cores, or a Dask distributed cluster with ``--scheduler ADDRESS``) solve, mirror, sample and
-verify (re-solving a mirror image that fails); the driver compiles the robot's per-sample
+otherwise from every primitive specification in it (:mod:`.expand` makes the specs). Workers
+(a process pool on this machine's cores, or a Dask distributed cluster with ``--scheduler
+ADDRESS``) receive specs (frozen values, pickled) and solve, mirror, sample and verify (re-solving a mirror image that fails); the driver compiles the robot's per-sample
 functions once before the workers start, and then only checks and writes, as the single
 writer, each entry atomically as soon as it is ready, so an interrupted build leaves a valid
 database and a rerun skips every entry whose spec hash is already stored.
@@ -13,7 +13,6 @@ database and a rerun skips every entry whose spec hash is already stored.
 from __future__ import annotations
 
 import os
-import re
 import sys
 import time
 from collections.abc import Callable, Iterable
@@ -22,334 +21,40 @@ from pathlib import Path
 from typing import Any
 
 from ..check.standard import STANDARD
-from ..errors import DatabaseError, SpecError
-from ..model.fields import number, read_toml
+from ..errors import DatabaseError
 from ..model.robot import Side
 from ..motion.primitive import PrimitiveKind
-from ..synthesis.spec import (
-    CYCLE_PHASES,
-    MAX_TURN,
-    PHASE_FIELDS,
-    PrimitiveSpec,
-    load_spec,
-    parse_spec,
-)
+from ..synthesis.spec import PrimitiveSpec
 from ..synthesis.synthesizer import synthesizer_for
+from .expand import expand_library, folder_specs
 
-
-# ---------------------------------------------------------------------------------------------
-# library.toml -> specifications
-# ---------------------------------------------------------------------------------------------
-def _phase_toml(path: Path, fld: str, name: str, ph: Any, table: str = "phases") -> str:
-    """The ``[<table>.<name>]`` table of a generated specification, from the library file's
-    table ``fld`` (its fields present and numbers here; their ranges are checked when the
-    generated specification is parsed).
-    """
-    if not isinstance(ph, dict):
-        raise SpecError(path, fld, "missing table (duration, degree, samples)")
-    for key in ph:
-        if key not in PHASE_FIELDS:
-            raise SpecError(
-                path, f"{fld}.{key}", f"unknown field (allowed: {', '.join(PHASE_FIELDS)})"
-            )
-    lines = [f"[{table}.{name}]"]
-    for key, kind in PHASE_FIELDS.items():
-        v = ph.get(key)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or kind(v) != v:
-            why = (
-                "missing"
-                if key not in ph
-                else f"expected {'an integer' if kind is int else 'a number'}, got {v!r}"
-            )
-            raise SpecError(path, f"{fld}.{key}", why)
-        lines.append(f"{key} = {kind(v)!r}")
-    return "\n".join(lines) + "\n"
-
-
-def expand_library(path: str | Path) -> list[PrimitiveSpec]:
-    """The left-foot specifications that a ``library.toml`` describes (rights are mirrored)."""
-    path = Path(path)
-    data = read_toml(path, "library file")
-    lengths = data.get("step_lengths")
-    # a moving family or turning steps alone (moving.toml, turning.toml beside explicit specs)
-    only_family = lengths is None and ("moving" in data or "turning" in data)
-    if only_family:
-        lengths = []
-    elif not isinstance(lengths, list) or not lengths:
-        raise SpecError(path, "step_lengths", "expected a non-empty list of step lengths [m]")
-    lengths = sorted(float(x) for x in lengths)
-    ph = data.get("phases", {})
-    needed = ("pre_swing", "swing", "post_swing", "zmp_shift", "stand_shift")
-    if only_family:
-        needed = ("pre_swing", "swing", "post_swing", "zmp_shift") if "turning" in data else ()
-    for key in needed:
-        if not isinstance(ph.get(key), dict):
-            raise SpecError(path, f"phases.{key}", "missing table (duration, degree, samples)")
-    robot = data.get("robot")
-    if not isinstance(robot, str):
-        raise SpecError(path, "robot", "expected the path of a robot file")
-    common = (
-        f'robot = "{(path.parent / robot).resolve().as_posix()}"\n'
-        f"track_width = {float(data.get('track_width', 0.0))!r}\n"
-        f"clearance = {float(data.get('clearance', 0.03))!r}\n"
-        f"zmp_margin = {float(data.get('zmp_margin', 0.01))!r}\n"
-    )
-    w = data.get("weights", {})
-    weights = "[weights]\n" + "".join(f"{k} = {float(v)!r}\n" for k, v in w.items())
-    step_ph = "".join(
-        _phase_toml(path, f"phases.{n}", n, ph[n])
-        for n in ("pre_swing", "swing", "post_swing")
-        if n in ph
-    )
-    all_kinds = [k.value for k in PrimitiveKind]
-    kinds = data.get("kinds", all_kinds)
-    if not isinstance(kinds, list) or any(k not in all_kinds for k in kinds):
-        raise SpecError(path, "kinds", f"expected a list of kinds from {all_kinds}")
-    texts: list[str] = []
-    for L in lengths:
-        if "step" in kinds:
-            texts.append(
-                f'kind = "step"\nswing = "left"\nstep_length = {L!r}\n{common}{step_ph}{weights}'
-            )
-        if "zmp_shift" in kinds:
-            texts.append(
-                f'kind = "zmp_shift"\nfront = "left"\nstep_length = {L!r}\n{common}'
-                f"{_phase_toml(path, 'phases.zmp_shift', 'shift', ph['zmp_shift'])}{weights}"
-            )
-        for kind in ("start", "stop"):
-            if kind in kinds:
-                shift = _phase_toml(path, "phases.stand_shift", "shift", ph["stand_shift"])
-                texts.append(
-                    f'kind = "{kind}"\nswing = "left"\nstep_length = {L!r}\n{common}'
-                    f"{shift}{step_ph}{weights}"
-                )
-    if "transition" in kinds:
-        texts += _transition_texts(lengths, f"{common}{step_ph}{weights}")
-    texts += _moving_texts(path, data.get("moving"), common, weights)
-    if "turning" in data:
-        zmp_ph = (
-            _phase_toml(path, "phases.zmp_shift", "shift", ph["zmp_shift"])
-            if "zmp_shift" in ph
-            else ""
-        )
-        texts += _turning_texts(path, data["turning"], common, step_ph, zmp_ph, weights)
-    return [parse_spec(t, path) for t in texts]
-
-
-def _turning_texts(
-    path: Path, table: Any, common: str, step_ph: str, zmp_ph: str, weights: str
-) -> list[str]:
-    """Turning and side steps of a ``library.toml`` (its ``[turning]`` table; static family).
-
-    Per yaw psi (left-foot specifications; the mirror images turn the other way): the
-    *opening* step, whose swing foot lands turned by +psi (a left turn starts with the left
-    foot), the ZMP shift between the turned feet, and the *closing* step that brings the rear
-    foot parallel again (as a left-foot step it closes a right turn, from yaw -psi; its mirror
-    closes the left turn): two steps turn the robot by psi. Per lateral move d: a step that
-    widens the track by d, the ZMP shift at the wide track, and a step that narrows it back (as
-    a left-foot step from the wide track; its mirror follows the widening left step): the
-    robot moves sideways by d per pair.
-    """
-    if not isinstance(table, dict):
-        raise SpecError(path, "turning", "expected a table (step_length, yaws, side_steps)")
-    allowed = {"step_length", "yaws", "side_step_length", "side_steps"}
-    for key in table:
-        if key not in allowed:
-            raise SpecError(path, f"turning.{key}", f"unknown field (allowed: {sorted(allowed)})")
-    if not step_ph or not zmp_ph:
-        raise SpecError(path, "phases", "turning needs phases.pre_swing/swing/post_swing/zmp_shift")
-    L = number(path, "turning.step_length", table.get("step_length", 0.2), 0.0, 2.0, lo_open=True)
-    yaws = _number_list(path, "turning.yaws", table.get("yaws", []), 0.0, MAX_TURN)
-    Ls = number(
-        path, "turning.side_step_length", table.get("side_step_length", L), 0.0, 2.0,
-        lo_open=True,
-    )  # fmt: skip
-    sides = _number_list(path, "turning.side_steps", table.get("side_steps", []), 0.0, 0.5)
-    w = float(re.search(r"track_width = (.*)", common).group(1))
-    texts = []
-    for psi in yaws:
-        texts += _turn_pair_texts("step", f"step_length = {L!r}\n", psi,
-                                  f"{common}{step_ph}{weights}")  # fmt: skip
-        texts.append(
-            f'kind = "zmp_shift"\nfront = "left"\nstep_length = {L!r}\nyaw = {psi!r}\n'
-            f"{common}{zmp_ph}{weights}"
-        )
-    for d in sides:
-        wide = round(w + d, 4)
-        wide_common = common.replace(f"track_width = {w!r}", f"track_width = {wide!r}")
-        texts.append(
-            f'kind = "step"\nswing = "left"\nstep_length = {Ls!r}\nto_track_width = {wide!r}\n'
-            f"{common}{step_ph}{weights}"
-        )
-        texts.append(
-            f'kind = "zmp_shift"\nfront = "left"\nstep_length = {Ls!r}\n'
-            f'name = "zmp_shift_to_left_L{Ls:.3f}_w{wide:.3f}"\n{wide_common}{zmp_ph}{weights}'
-        )
-        texts.append(
-            f'kind = "step"\nswing = "left"\nstep_length = {Ls!r}\nto_track_width = {w!r}\n'
-            f"{wide_common}{step_ph}{weights}"
-        )
-    return texts
-
-
-def _turn_pair_texts(kind: str, lengths: str, psi: float, rest: str) -> list[str]:
-    """The left-foot opening (yaw 0 to +psi) and closing (-psi to 0) of a turn by ``psi``."""
-    return [
-        f'kind = "{kind}"\nswing = "left"\n{lengths}from_yaw = {a!r}\nto_yaw = {b!r}\n{rest}'
-        for a, b in ((0.0, psi), (-psi, 0.0))
-    ]
-
-
-def _number_list(path: Path, fld: str, value: Any, lo: float, hi: float) -> list[float]:
-    """A list of numbers in ``lo < x <= hi``, sorted."""
-    if not isinstance(value, list):
-        raise SpecError(path, fld, "expected a list of numbers")
-    return sorted(number(path, f"{fld}[{i}]", v, lo, hi, lo_open=True) for i, v in enumerate(value))
-
-
-MOVING_PHASES = ("pre_swing", "swing", "post_swing", "shift", "stand_shift")
-
-
-def _transition_texts(lengths: list[float], body: str) -> list[str]:
-    """The left-foot transitions between neighbouring ``lengths``, both ways (``body``: the
-    rest of each specification's text).
-    """
-    return [
-        f'kind = "transition"\nswing = "left"\nfrom_step_length = {L1!r}\n'
-        f"to_step_length = {L2!r}\n{body}"
-        for a, b in zip(lengths, lengths[1:], strict=False)
-        for L1, L2 in ((a, b), (b, a))
-    ]
-
-
-def _moving_texts(path: Path, table: Any, common: str, weights: str) -> list[str]:
-    """The moving family of a ``library.toml`` (its ``[moving]`` table): per step length a
-    cycle (stored as its moving step and ZMP shift), a start from ``stand``, a stop from each
-    join (lift-off, touch-down); transitions between neighbouring lengths both ways.
-
-    ``[moving.start.phases.<name>]`` gives the starts their own discretisation of a phase (e.g.
-    a denser final double-support shift); their texts then name the gait's in
-    ``[gait.phases.<name>]``, so they join the same gaits as every other primitive.
-    """
-    if table is None:
-        return []
-    if not isinstance(table, dict):
-        raise SpecError(path, "moving", "expected a table (step_lengths, phases)")
-    lengths = table.get("step_lengths")
-    if not isinstance(lengths, list) or not lengths:
-        raise SpecError(path, "moving.step_lengths", "expected a non-empty list of lengths [m]")
-    lengths = sorted(float(x) for x in lengths)
-    ph = table.get("phases", {})
-    phases = "".join(_phase_toml(path, f"moving.phases.{n}", n, ph.get(n)) for n in MOVING_PHASES)
-    start = table.get("start", {})
-    if not isinstance(start, dict) or set(start) - {"phases"}:
-        raise SpecError(path, "moving.start", "expected a table with a phases table")
-    own = start.get("phases", {})
-    if not isinstance(own, dict):
-        raise SpecError(path, "moving.start.phases", "expected a table of phases")
-    for key in own:
-        if key not in MOVING_PHASES:
-            raise SpecError(path, f"moving.start.phases.{key}", f"not one of {MOVING_PHASES}")
-    start_phases = "".join(
-        _phase_toml(path, f"moving.start.phases.{n}", n, own[n])
-        if n in own
-        else _phase_toml(path, f"moving.phases.{n}", n, ph[n])
-        for n in MOVING_PHASES
-    )
-    # the gait's own discretisation of the cycle phases the starts sample differently
-    start_phases += "".join(
-        _phase_toml(path, f"moving.phases.{n}", n, ph[n], "gait.phases")
-        for n in CYCLE_PHASES
-        if n in own
-    )
-    ipopt = table.get("ipopt", {})
-    if not isinstance(ipopt, dict):
-        raise SpecError(path, "moving.ipopt", "expected a table of Ipopt options")
-    options = "[ipopt]\n" + "".join(
-        f'{k} = "{v}"\n' if isinstance(v, str) else f"{k} = {v!r}\n" for k, v in ipopt.items()
-    )
-    head = f"moving = true\n{common}{phases}{weights}{options}"
-    start_head = f"moving = true\n{common}{start_phases}{weights}{options}"
-    texts = []
-    for L in lengths:
-        texts.append(f'kind = "cycle"\nswing = "left"\nstep_length = {L!r}\n{head}')
-        texts.append(f'kind = "start"\nswing = "left"\nstep_length = {L!r}\n{start_head}')
-        for join in ("liftoff", "touchdown"):
-            texts.append(
-                f'kind = "stop"\njoin = "{join}"\nswing = "left"\nstep_length = {L!r}\n{head}'
-            )
-    texts += _transition_texts(lengths, head)
-    texts += _moving_turn_texts(path, table.get("turning"), head, lengths)
-    return texts
-
-
-def _moving_turn_texts(path: Path, table: Any, head: str, lengths: list[float]) -> list[str]:
-    """Turns while walking (``[moving.turning]``: ``step_length`` of a gait of the family,
-    ``yaws`` [deg]): per yaw the opening (the left foot lands turned) and the closing (as a
-    left-foot step it closes a right turn, from yaw -psi; its mirror image closes the left
-    turn; its start defines the turned join, so it is solved first), and a stop from the
-    turned join (every moving flag stops within one step). Mirror images turn the other way.
-    """
-    if table is None:
-        return []
-    if not isinstance(table, dict):
-        raise SpecError(path, "moving.turning", "expected a table (step_length, yaws)")
-    for key in table:
-        if key not in ("step_length", "yaws"):
-            raise SpecError(path, f"moving.turning.{key}", "unknown field (step_length, yaws)")
-    L = number(path, "moving.turning.step_length", table.get("step_length"), 0.0, 2.0,
-               lo_open=True)  # fmt: skip
-    if not any(abs(L - x) < 1e-9 for x in lengths):
-        raise SpecError(
-            path, "moving.turning.step_length", f"{L} is not a gait of moving.step_lengths"
-        )
-    yaws = _number_list(path, "moving.turning.yaws", table.get("yaws", []), 0.0, MAX_TURN)
-    texts = []
-    for psi in yaws:
-        lengths_lines = f"from_step_length = {L!r}\nto_step_length = {L!r}\n"
-        texts += _turn_pair_texts("transition", lengths_lines, psi, head)
-        # the emergency stop from the turned join (as a left-foot stop: of a right turn)
-        texts.append(
-            f'kind = "stop"\nswing = "left"\nstep_length = {L!r}\nfrom_yaw = {-psi!r}\n{head}'
-        )
-    return texts
-
-
-def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
-    """The specifications a robot folder defines: ``library.toml``, else its ``*.toml``
-    specifications, the moving family of its ``moving.toml`` (a library file with only the
-    common fields and a ``[moving]`` table) and the turning steps of its ``turning.toml`` (the
-    common fields, the step and ZMP-shift phases and a ``[turning]`` table).
-    """
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise SpecError(folder, "<folder>", "not a directory")
-    lib = folder / "library.toml"
-    if lib.is_file():
-        return expand_library(lib)
-    families = ("moving.toml", "turning.toml")  # library files beside the explicit specs
-    specs = [
-        load_spec(f)
-        for f in sorted(folder.glob("*.toml"))
-        if f.name not in ("robot.toml", *families)
-    ]
-    for name in families:
-        if (folder / name).is_file():
-            specs += expand_library(folder / name)
-    if not specs:
-        raise SpecError(folder, "<folder>", "no primitive specifications (*.toml) found")
-    return specs
+__all__ = [
+    "BuildProgress",
+    "BuildRow",
+    "build_library",
+    "clock",
+    "continuation_family",
+    "continuation_order",
+    "expand_library",
+    "folder_specs",
+    "gaits_needed",
+    "progress_bar",
+    "solve_in_worker",
+    "solve_verified",
+    "specs_to_mirror",
+    "stored_names",
+    "synthesise_in_worker",
+]
 
 
 # ---------------------------------------------------------------------------------------------
 # workers
 # ---------------------------------------------------------------------------------------------
 def solve_in_worker(
-    text: str,
-    path: str,
+    spec: PrimitiveSpec,
     guess: Any = None,
     task_space: bool = False,
-    neighbour: tuple[str, str, Any] | None = None,
+    neighbour: tuple[PrimitiveSpec, Any] | None = None,
 ) -> tuple[Any, dict[str, Any], Any]:
     """Solve one specification (run in a worker process); returns (primitive, solver stats,
     the raw :class:`~..synthesis.solve.SolveResult`).
@@ -357,20 +62,19 @@ def solve_in_worker(
     ``guess``: a primitive of the same phase structure whose joint trajectory starts Ipopt
     (:meth:`PrimitiveSynthesizer.guess_from`), e.g. the mirror image of the left-foot solution;
     ``task_space``: start from the task-space guess instead of the default one; ``neighbour``:
-    ``(text, path, result)`` of a solved specification of the same family
+    ``(spec, result)`` of a solved specification of the same family
     (:func:`continuation_family`), whose optimum is continued to this one
     (:class:`~..synthesis.solve.Neighbour`).
     """
     from ..synthesis.solve import Neighbour
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    spec = parse_spec(text, path)
     syn = synthesizer_for(spec)
     t0 = time.perf_counter()
     start = "default"
     if neighbour is not None:
-        nb_spec = parse_spec(neighbour[0], neighbour[1])
-        x0, start = Neighbour(nb_spec, neighbour[2]), f"continued from {nb_spec.name}"
+        nb_spec, nb_result = neighbour
+        x0, start = Neighbour(nb_spec, nb_result), f"continued from {nb_spec.name}"
     elif guess is not None:
         x0, start = syn.guess_from(spec, guess), f"joints of {guess.name}"
     else:
@@ -393,12 +97,11 @@ def _solve_stats(res, wall: float) -> dict[str, Any]:
     }
 
 
-def _solved_and_verified(text: str, path: str, **start: Any) -> dict[str, Any]:
+def _solved_and_verified(spec: PrimitiveSpec, **start: Any) -> dict[str, Any]:
     """Solve a specification, then sample and verify the result (in a worker): a record, with
     the raw solve result under ``result``.
     """
-    prim, st, res = solve_in_worker(text, path, **start)
-    spec = parse_spec(text, path)
+    prim, st, res = solve_in_worker(spec, **start)
     return {**_verified(prim, st, synthesizer_for(spec), spec), "result": res}
 
 
@@ -419,11 +122,11 @@ def _ok(rec: dict[str, Any]) -> bool:
     return rec["report"] is not None and rec["report"].passed and rec["joins"]
 
 
-def _second_start(first: dict[str, Any], text: str, path: str, **start: Any) -> dict[str, Any]:
+def _second_start(first: dict[str, Any], spec: PrimitiveSpec, **start: Any) -> dict[str, Any]:
     """When ``first`` failed, the record of a solve from another start, if that one passes."""
     if _ok(first):
         return first
-    again = _solved_and_verified(text, path, **start)
+    again = _solved_and_verified(spec, **start)
     if not _ok(again):
         return first
     again["stats"] = {**again["stats"], "wall": first["stats"]["wall"] + again["stats"]["wall"]}
@@ -431,7 +134,7 @@ def _second_start(first: dict[str, Any], text: str, path: str, **start: Any) -> 
 
 
 def solve_verified(
-    text: str, path: str, neighbour: tuple[str, str, Any] | None = None
+    spec: PrimitiveSpec, neighbour: tuple[PrimitiveSpec, Any] | None = None
 ) -> dict[str, Any]:
     """Solve a specification, sample and verify the result; if it fails verification, solve it
     once more from the task-space guess (another local optimum of the same NLP) and keep that
@@ -440,10 +143,10 @@ def solve_verified(
     :func:`synthesise_in_worker`); used by ``wpsynth solve`` and the library build alike.
     """
     if neighbour is None:
-        first = _solved_and_verified(text, path)
+        first = _solved_and_verified(spec)
     else:
-        first = _second_start(_solved_and_verified(text, path, neighbour=neighbour), text, path)
-    return _second_start(first, text, path, task_space=True)
+        first = _second_start(_solved_and_verified(spec, neighbour=neighbour), spec)
+    return _second_start(first, spec, task_space=True)
 
 
 def continuation_family(spec: PrimitiveSpec) -> str | None:
@@ -454,14 +157,14 @@ def continuation_family(spec: PrimitiveSpec) -> str | None:
     The library build solves the middle length of a family cold and continues its optimum
     outwards, length by length (:func:`continuation_order`).
     """
-    from dataclasses import replace
+    import json
 
     if spec.kind is PrimitiveKind.CYCLE or spec.is_turn_closing:
         return None
     change = None if spec.end_step_length is None else spec.end_step_length - spec.step_length
-    key = replace(spec, path=Path(), text="", step_length=0.0, explicit_name=None,
-                  end_step_length=None if change is None else round(change, 9))  # fmt: skip
-    return repr(key)
+    key = spec.with_changes(step_length=0.0, explicit_name=None,
+                            end_step_length=None if change is None else round(change, 9))  # fmt: skip
+    return json.dumps(key.to_data(), sort_keys=True)
 
 
 def continuation_order(specs: Iterable[PrimitiveSpec]) -> dict[str, str]:
@@ -484,10 +187,9 @@ def continuation_order(specs: Iterable[PrimitiveSpec]) -> dict[str, str]:
 
 
 def synthesise_in_worker(
-    text: str,
-    path: str,
+    spec: PrimitiveSpec,
     mirror: bool,
-    neighbour: tuple[str, str, Any] | None = None,
+    neighbour: tuple[PrimitiveSpec, Any] | None = None,
     reuse: bool = False,
 ) -> list[dict[str, Any]]:
     """Solve, sample and verify one specification and, with ``mirror``, its mirror image (run
@@ -508,7 +210,6 @@ def synthesise_in_worker(
     from ..motion.mirror import mirror_primitive
     from .solved import store_solved
 
-    spec = parse_spec(text, path)
     syn = synthesizer_for(spec)
     if spec.kind is PrimitiveKind.CYCLE:
         return _cycle_records(spec, syn, mirror)
@@ -518,17 +219,16 @@ def synthesise_in_worker(
         if cached is not None:
             return cached
     if _defines_its_start(spec):
-        first = _turn_closing_record(spec, syn, text, path)
+        first = _turn_closing_record(spec, syn)
     else:
-        first = solve_verified(text, path, neighbour)
+        first = solve_verified(spec, neighbour)
     out = [first]
     if mirror and first["report"] is not None:
-        mspec = _mirror_spec(spec)
+        mspec = spec.mirrored()
         rec = _verified(mirror_primitive(first["prim"], syn.biped), first["stats"], syn, mspec)
         if not _ok(rec):
-            mtext, mpath = mspec.text, str(mspec.path)
-            rec = _second_start(rec, mtext, mpath, guess=rec["prim"])
-            rec = _second_start(rec, mtext, mpath, task_space=True)
+            rec = _second_start(rec, mspec, guess=rec["prim"])
+            rec = _second_start(rec, mspec, task_space=True)
         out.append(rec)
     elif mirror:
         out.append({**first, "prim": mirror_primitive(first["prim"], syn.biped)})
@@ -560,7 +260,7 @@ def _solved_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, An
     out = []
     for i, prim in enumerate(prims):
         st = _cached_stats(prim, "from the cache of solved primitives (verified again)")
-        rec = _verified(prim, st, syn, spec if i == 0 else _mirror_spec(spec))
+        rec = _verified(prim, st, syn, spec if i == 0 else spec.mirrored())
         if not _ok(rec):
             return None
         out.append(rec)
@@ -578,7 +278,7 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
     canon = canonical_cycle(spec, spec.step_length)
 
     def solve() -> dict[str, Any]:
-        rec = solve_verified(canon.text, str(canon.path))
+        rec = solve_verified(canon)
         return rec if _ok(rec) else _cycle_from_neighbours(canon, syn, rec)
 
     cycle, st, rec = _cached_or_solved(canon, solve, "cached cycle")
@@ -625,9 +325,8 @@ def _right_half_records(canon: PrimitiveSpec, cycle, syn, spec) -> list[dict[str
     right = right_half(canon)
 
     def solve() -> dict[str, Any]:
-        text, path = right.text, str(right.path)
-        rec = _solved_and_verified(text, path, guess=mirror_primitive(cycle, syn.biped))
-        return _second_start(rec, text, path, task_space=True)
+        rec = _solved_and_verified(right, guess=mirror_primitive(cycle, syn.biped))
+        return _second_start(rec, right, task_space=True)
 
     prim, st, rec = _cached_or_solved(right, solve, "cached right half")
     if prim is None:
@@ -646,7 +345,7 @@ def _defines_its_start(spec: PrimitiveSpec) -> bool:
     return spec.is_turn_closing and spec.swing is Side.LEFT
 
 
-def _turn_closing_record(spec: PrimitiveSpec, syn, text: str, path: str) -> dict[str, Any]:
+def _turn_closing_record(spec: PrimitiveSpec, syn) -> dict[str, Any]:
     """A canonical turn closing (in a worker), like a cycle: solved, verified and cached once;
     a cached one is never solved again (the primitives that join its turned join are pinned to
     the cached state).
@@ -654,7 +353,7 @@ def _turn_closing_record(spec: PrimitiveSpec, syn, text: str, path: str) -> dict
     from dataclasses import replace
 
     canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
-    cached, st, rec = _cached_or_solved(canon, lambda: solve_verified(text, path),
+    cached, st, rec = _cached_or_solved(canon, lambda: solve_verified(spec),
                                         "cached turn closing")  # fmt: skip
     if rec is not None:  # solved here (passed or not)
         return rec
@@ -931,7 +630,7 @@ def build_library(
         neighbour_of = continuation_order(todo) if continuation else {}
         starts_others = set(neighbour_of.values())
         finished: set[str] = set()
-        optima: dict[str, tuple[str, str, Any]] = {}  # name -> (text, path, SolveResult)
+        optima: dict[str, tuple[PrimitiveSpec, Any]] = {}  # name -> (spec, SolveResult)
 
         def ready(s: PrimitiveSpec) -> bool:
             nb = neighbour_of.get(s.name)
@@ -946,8 +645,8 @@ def build_library(
                 nb = optima.get(neighbour_of.get(spec.name, ""))
                 # a continued family is solved, not read: its members need the raw results
                 in_family = spec.name in neighbour_of or spec.name in starts_others
-                fut = pool.submit(synthesise_in_worker, spec.text, str(spec.path),
-                                  spec.name in mirrored, nb, reuse and not in_family)  # fmt: skip
+                fut = pool.submit(synthesise_in_worker, spec, spec.name in mirrored, nb,
+                                  reuse and not in_family)  # fmt: skip
                 running[fut] = spec
             if not running:  # what is left joins a gait whose cycle failed
                 for spec in pending:
@@ -960,7 +659,7 @@ def build_library(
             finished.add(spec.name)
             result = records[0].pop("result", None)
             if _ok(records[0]) and result is not None and spec.name in starts_others:
-                optima[spec.name] = (spec.text, str(spec.path), result)
+                optima[spec.name] = (spec, result)
             entries = []
             st = records[0]["stats"]
             for rec in records:
@@ -976,7 +675,7 @@ def build_library(
                     )
                     continue
                 cand.spec_hash = spec.spec_hash
-                cand.spec_text = spec.text
+                cand.spec_text = spec.to_toml()
                 cand.verification = rep.to_dict()
                 ok = rep.passed and rec["joins"]
                 rows.append(
@@ -1063,25 +762,6 @@ def specs_to_mirror(specs: Iterable[PrimitiveSpec]) -> set[str]:
     specs = list(specs)
     explicit = {s.name for s in specs}
     return {s.name for s in specs if mirror_name(s.name) not in explicit}
-
-
-def _mirror_spec(spec: PrimitiveSpec) -> PrimitiveSpec:
-    """The specification of ``spec``'s mirror image: the other foot, yaws negated, the name
-    mirrored.
-    """
-    from ..motion.mirror import mirror_name
-
-    side = spec.swing.other.value
-    key = "front" if spec.kind is PrimitiveKind.ZMP_SHIFT else "swing"
-    text = spec.text.replace(f'{key} = "{spec.swing.value}"', f'{key} = "{side}"')
-    text = re.sub(
-        r"^((?:from_|to_)?yaw) = (.*)$",
-        lambda m: f"{m[1]} = {-float(m[2]) + 0.0!r}",
-        text,
-        flags=re.M,
-    )
-    text = re.sub(r'^name = "(.*)"$', lambda m: f'name = "{mirror_name(m[1])}"', text, flags=re.M)
-    return parse_spec(text, spec.path)
 
 
 def _joins_flags(prim, syn, spec: PrimitiveSpec) -> bool:

@@ -94,7 +94,7 @@ def load_solved(spec: PrimitiveSpec, biped: Biped, mirror: bool) -> list[Primiti
                 return None
             names = [spec.name, mirror_name(spec.name)][: int(z["count"])]
             return [
-                primitive_from_arrays(z, nm, spec.kind, spec.text, spec.spec_hash, f"p{i}_")
+                primitive_from_arrays(z, nm, spec.kind, spec.to_toml(), spec.spec_hash, f"p{i}_")
                 for i, nm in enumerate(names)
             ]
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):

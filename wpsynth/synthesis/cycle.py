@@ -81,7 +81,7 @@ from ..motion.primitive import (
 from .layouts import moving_flag, primitive_flags
 from .postures import cache_dir
 from .solve import BoundaryState, boundary_rows
-from .spec import PrimitiveSpec, cycle_text, parse_spec
+from .spec import PrimitiveSpec
 
 
 def mirror_state(biped: Biped, s: BoundaryState) -> BoundaryState:
@@ -173,7 +173,7 @@ def _read_cycle(f: Path, cycle: PrimitiveSpec) -> Primitive | None:
         with np.load(f, allow_pickle=False) as z:
             if str(z["spec_hash"]) != cycle.spec_hash:
                 return None
-            return primitive_from_arrays(z, cycle.name, cycle.kind, cycle.text, cycle.spec_hash)
+            return primitive_from_arrays(z, cycle.name, cycle.kind, cycle.to_toml(), cycle.spec_hash)
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise DatabaseError(f"{f}: unreadable cached cycle ({exc}); delete it to re-solve") from exc
 
@@ -214,7 +214,7 @@ def right_half(cycle: PrimitiveSpec) -> PrimitiveSpec:
     gait's lift-off join to itself, ``walk_transition_right_L<L>_to_L<L>``, with the cycle's
     phases, weights and options.
     """
-    return parse_spec(cycle_text(cycle, cycle.step_length, right_half=True), cycle.path)
+    return cycle.right_half_spec()
 
 
 def turn_closing_of(spec: PrimitiveSpec, flag: MovingFlag) -> PrimitiveSpec:
@@ -354,7 +354,7 @@ def cycle_from_parts(cycle: PrimitiveSpec, step: Primitive, shift: Primitive) ->
         contacts=list(step.contacts) + list(shift.contacts),
         start_flag=step.start_flag,
         end_flag=shift.end_flag,
-        spec_text=cycle.text,
+        spec_text=cycle.to_toml(),
         spec_hash=cycle.spec_hash,
         mirrored_from=None,
     )

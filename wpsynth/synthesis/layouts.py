@@ -315,7 +315,7 @@ def assemble_primitive(
         contacts=list(contacts),
         start_flag=str(f0),
         end_flag=str(f3),
-        spec_text=spec.text,
+        spec_text=spec.to_toml(),
         spec_hash=spec.spec_hash,
         stats=dict(stats),
     )

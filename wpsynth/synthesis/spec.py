@@ -29,23 +29,41 @@ Turning and side steps (static steps and transitions, :mod:`..motion.flags` for 
     to_track_width = 0.21         # [m] track width at the end (a side step; default: unchanged)
 
 and a ZMP shift between turned feet has ``yaw = 20.0``. ``name`` overrides the default name.
+
+Every field is declared once, with its type, range, default and meaning, in :data:`SPEC_FIELDS`,
+:data:`PHASE_FIELDS` and :data:`WEIGHT_FIELDS`; a library file (:mod:`..library.expand`) reads
+its common fields and phase tables with the same declarations. A parsed spec is a frozen value
+whose identity is its canonical data (:meth:`PrimitiveSpec.to_data`), not the file's text.
 """
 
 from __future__ import annotations
 
 import hashlib
-import re
-from dataclasses import dataclass, field, replace
+import json
+from dataclasses import asdict, dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 from ..errors import SpecError
-from ..model.fields import integer, number, parse_toml, read_text
+from ..model.fields import (
+    Field,
+    FrozenMap,
+    check_keys,
+    dump_toml,
+    fields_by_key,
+    parse_toml,
+    read_table,
+    read_text,
+)
 from ..model.robot import Side, robot_files_digest
 from ..motion.flags import Join
+from ..motion.mirror import mirror_name
 from ..motion.primitive import PrimitiveKind
 
 MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase chain
+#: [deg] largest relative yaw of the feet a specification may name
+MAX_TURN = 45.0
 #: Version of the NLP formulation (wpsynth.synthesis.nlp), part of every spec hash: bump it when a
 #: change alters solutions, so that a resumed ``wpsynth build`` re-solves stored entries.
 #: 2: mid-swing is a sample of every swing phase (the clearance holds exactly there).
@@ -56,6 +74,61 @@ MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase
 #: 5: turning and side steps: the collision rows are a separating line per swing sample
 #:    (the same feasible set for parallel feet).
 FORMULATION_VERSION = 5
+
+# ---------------------------------------------------------------------------------------------
+# the field table (specification files and library files alike)
+# ---------------------------------------------------------------------------------------------
+_SIDES = tuple(s.value for s in Side)
+_LENGTH = Field("step_length", float, "forward displacement of the swing sole frame [m]",
+                0.0, 2.0, lo_open=True)  # fmt: skip
+_YAW = Field("yaw", float, "yaw of the front foot relative to the rear [deg]", -MAX_TURN,
+             MAX_TURN, default=0.0)  # fmt: skip
+#: The top-level fields of a specification file. A library file reads ``robot``,
+#: ``track_width``, ``clearance``, ``zmp_margin`` (and its lengths) with the same fields.
+SPEC_FIELDS = fields_by_key(
+    Field("kind", str, "the primitive's kind", choices=tuple(k.value for k in PrimitiveKind)),
+    Field("robot", str, "the path of a robot file, relative to this file"),
+    Field("swing", str, "the swing foot", choices=_SIDES),
+    Field("front", str, "the front foot of a ZMP shift, which receives the weight",
+          choices=_SIDES),  # fmt: skip
+    _LENGTH,
+    replace(_LENGTH, key="from_step_length", doc="step length of the gait a transition leaves [m]"),
+    replace(_LENGTH, key="to_step_length", doc="step length of the gait a transition joins [m]"),
+    Field("track_width", float, "lateral distance between the sole frame origins [m]", 0.0, 1.0,
+          lo_open=True),  # fmt: skip
+    Field("clearance", float, "height of every swing sole corner at mid-swing [m]", 0.0, 0.5,
+          lo_open=True, default=0.03),  # fmt: skip
+    Field("zmp_margin", float, "ZMP distance inside the support polygon at the samples [m]",
+          0.0, 0.2, default=0.01),  # fmt: skip
+    Field("name", str, "a name of letters, digits and _.+-", default=None,
+          pattern=r"[A-Za-z][A-Za-z0-9_.+-]*"),  # fmt: skip
+    Field("moving", bool, "whether it joins a moving gait (default: a cycle only)",
+          default=False),  # fmt: skip
+    Field("join", str, "the join a moving stop starts from", default="liftoff",
+          choices=tuple(j.value for j in Join)),  # fmt: skip
+    replace(_YAW, key="from_yaw", doc="yaw of the front foot relative to the rear at the start [deg]"),
+    replace(_YAW, key="to_yaw", doc="yaw of the front foot relative to the rear at the end [deg]"),
+    _YAW,
+    Field("to_track_width", float, "track width at the end [m] (default: unchanged)", 0.0, 1.0,
+          lo_open=True, default=None),  # fmt: skip
+    Field("phases", dict, "one table per phase: duration, degree, samples"),
+    Field("weights", dict, "objective weights", default={}),
+    Field("ipopt", dict, "Ipopt options, passed through", default={}),
+    Field("gait", dict, "the phases of the gait a moving primitive joins", default=None),
+)
+#: The fields of a phase table (``[phases.<name>]``; a library file's phase tables alike). A
+#: static shift phase needs degree >= 6 (:func:`phase_spec`).
+PHASE_FIELDS = fields_by_key(
+    Field("duration", float, "phase duration [s]", 0.0, 10.0, lo_open=True),
+    Field("degree", int, "degree of the joint polynomials", MIN_DEGREE, 20),
+    Field("samples", int, "constraint samples, both ends included", 3, 200),
+)
+#: The fields of ``[weights]`` (a library file's alike).
+WEIGHT_FIELDS = fields_by_key(
+    Field("power", float, "on the integral of |mechanical power| [1/J]", 0.0, 1e6, default=1.0),
+    Field("acceleration", float, "on the integral of |q''|^2", 0.0, 1e6, default=1e-4),
+    Field("force", float, "on the squared contact forces", 0.0, 1e6, default=1e-7),
+)
 
 
 STEP_PHASES = ("pre_swing", "swing", "post_swing")
@@ -103,6 +176,13 @@ class PhaseSpec:
     degree: int
     samples: int
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "duration", float(self.duration))
+
+    def to_data(self) -> dict[str, Any]:
+        """The phase table (:data:`PHASE_FIELDS`)."""
+        return {"duration": self.duration, "degree": int(self.degree), "samples": int(self.samples)}
+
 
 @dataclass(frozen=True)
 class Weights:
@@ -114,6 +194,14 @@ class Weights:
     acceleration: float = 1e-4
     force: float = 1e-7
 
+    def __post_init__(self) -> None:
+        for key in ("power", "acceleration", "force"):
+            object.__setattr__(self, key, float(getattr(self, key)))
+
+
+def _as_float(x: float | None) -> float | None:
+    return None if x is None else float(x) + 0.0  # + 0.0: no -0.0
+
 
 @dataclass(frozen=True)
 class PrimitiveSpec:
@@ -122,10 +210,16 @@ class PrimitiveSpec:
     double support (report §5.4, one phase ``shift``; ``swing`` is then the front foot, which
     receives the weight).
 
+    A frozen value: two specs are equal when their fields are (``path``, where it was read,
+    excepted), and its identity is its canonical data (:meth:`to_data`, :meth:`to_toml`,
+    :attr:`spec_hash`), not the text of the file it came from: comments and layout of the file
+    do not count. The constructor normalises (the robot path resolved, numbers as floats, the
+    tables frozen, a ``to_track_width`` equal to ``track_width`` dropped), so that
+    :meth:`with_changes` and the derived specs (:meth:`cycle_spec`, :meth:`mirrored`, ...) are
+    the same values as the specs parsed from files that say the same.
+
     Attributes
     ----------
-    path: The TOML file.
-    text: The TOML text (stored with results).
     robot_path: The robot file.
     swing: The swing foot.
     step_length: Forward displacement of the swing sole frame [m]; the feet are L/2 apart at
@@ -141,10 +235,9 @@ class PrimitiveSpec:
         phase of the gait it joins where it differs from this primitive's own phase of that
         name (e.g. a start whose final double-support shift is sampled more densely than the
         gait's); the gait, its cycle and its joins are those of :meth:`gait_phase`.
+    path: The file it was read from (errors name it), not part of its identity.
     """
 
-    path: Path
-    text: str
     robot_path: Path
     swing: Side
     step_length: float
@@ -163,7 +256,108 @@ class PrimitiveSpec:
     end_track_width: float | None = None
     explicit_name: str | None = None
     gait_phases: dict[str, PhaseSpec] = field(default_factory=dict)
+    path: Path = field(default=Path("<spec>"), compare=False, repr=False)
 
+    def __post_init__(self) -> None:
+        put = object.__setattr__
+        put(self, "robot_path", Path(self.robot_path).resolve())
+        put(self, "path", Path(self.path))
+        put(self, "swing", Side(self.swing))
+        put(self, "kind", PrimitiveKind(self.kind))
+        put(self, "join", None if self.join is None else Join(self.join))
+        for key in ("step_length", "track_width", "clearance", "zmp_margin", "start_yaw",
+                    "end_yaw", "end_step_length", "end_track_width"):  # fmt: skip
+            put(self, key, _as_float(getattr(self, key)))
+        if self.end_track_width == self.track_width:
+            put(self, "end_track_width", None)
+        put(self, "moving", bool(self.moving))
+        for key in ("phases", "gait_phases", "ipopt"):
+            put(self, key, FrozenMap(sorted(dict(getattr(self, key)).items())))
+
+    # -- identity ---------------------------------------------------------------------------
+    def to_data(self) -> dict[str, Any]:
+        """The canonical data: the table of the specification file that says exactly this
+        spec (:data:`SPEC_FIELDS`), with every default written out and only the fields its
+        kind takes (a yaw only when not zero, ``join`` for a moving stop, ``name`` when
+        explicit). ``parse_spec(spec.to_toml(), path) == spec`` for every spec a file or a
+        library file gives (not for the internal parts of a cycle, a moving step or shift).
+        """
+        k = self.kind
+        d: dict[str, Any] = {"kind": k.value, "robot": self.robot_path.as_posix()}
+        d["front" if k is PrimitiveKind.ZMP_SHIFT else "swing"] = self.swing.value
+        if k is PrimitiveKind.TRANSITION:
+            d["from_step_length"], d["to_step_length"] = self.step_length, self.to_length
+        else:
+            d["step_length"] = self.step_length
+        d.update(track_width=self.track_width, clearance=self.clearance,
+                 zmp_margin=self.zmp_margin, moving=self.moving)  # fmt: skip
+        if self.moving and k is PrimitiveKind.STOP:
+            d["join"] = (self.join or Join.LIFTOFF).value
+        if k is PrimitiveKind.ZMP_SHIFT and not self.moving:
+            if self.end_yaw:
+                d["yaw"] = self.end_yaw
+        else:
+            if self.start_yaw:
+                d["from_yaw"] = self.start_yaw
+            if self.end_yaw:
+                d["to_yaw"] = self.end_yaw
+        if self.end_track_width is not None:
+            d["to_track_width"] = self.end_track_width
+        if self.explicit_name:
+            d["name"] = self.explicit_name
+        d["phases"] = {n: p.to_data() for n, p in self.phases.items()}
+        if self.gait_phases:
+            d["gait"] = {"phases": {n: p.to_data() for n, p in self.gait_phases.items()}}
+        d["weights"] = asdict(self.weights)
+        if self.ipopt:
+            d["ipopt"] = dict(self.ipopt)
+        return d
+
+    def to_toml(self) -> str:
+        """The canonical TOML text of :meth:`to_data` (keys sorted, floats exact; the robot
+        file as an absolute path): stored with every solved entry, and parsed back by
+        :func:`parse_spec` to an equal spec.
+        """
+        return f"# {self.name} (canonical form)\n" + dump_toml(self.to_data())
+
+    @cached_property
+    def _identity(self) -> str:
+        data = self.to_data()
+        del data["robot"]  # the robot counts by its files' contents (spec_hash)
+        return json.dumps(data, sort_keys=True)
+
+    @property
+    def spec_hash(self) -> str:
+        """SHA-256 of the canonical data (:meth:`to_data`, the robot path left out), of the
+        robot file it names and the URDF that file names
+        (:func:`~..model.robot.robot_files_digest`: their contents, wherever they are), and of
+        the NLP formulation version (:data:`FORMULATION_VERSION`). Comments and the layout of
+        the file it was read from do not change it.
+        """
+        h = hashlib.sha256(self._identity.encode())
+        h.update(robot_files_digest(self.robot_path).encode())
+        h.update(f"formulation {FORMULATION_VERSION}".encode())
+        return h.hexdigest()
+
+    def with_changes(self, **changes: Any) -> PrimitiveSpec:
+        """A copy with fields replaced (a new value: its name, canonical data and hash are its
+        own, e.g. ``with_changes(step_length=0.15)`` is the spec a file with
+        ``step_length = 0.15`` gives). A transition's ``end_step_length`` is kept (None for
+        other kinds: then ``step_length`` changes both ends).
+        """
+        return replace(self, **changes)
+
+    def mirrored(self) -> PrimitiveSpec:
+        """The specification of the mirror image: the other foot, the yaws negated, an explicit
+        name mirrored (:func:`~..motion.mirror.mirror_name`).
+        """
+        name = self.explicit_name
+        return self.with_changes(
+            swing=self.swing.other, start_yaw=-self.start_yaw, end_yaw=-self.end_yaw,
+            explicit_name=None if name is None else mirror_name(name),
+        )  # fmt: skip
+
+    # -- derived fields ---------------------------------------------------------------------
     def gait_phase(self, name: str) -> PhaseSpec:
         """The discretisation of cycle phase ``name`` of the gait this spec joins."""
         return self.gait_phases.get(name) or self.phases[name]
@@ -195,30 +389,6 @@ class PrimitiveSpec:
         """
         cycle = self.kind is PrimitiveKind.CYCLE
         return cycle or self.is_turn_closing, cycle
-
-    def turn_closing_spec(self, step_length: float, yaw: float) -> PrimitiveSpec:
-        """The canonical (left-foot) closing of a turn while walking the gait of
-        ``step_length`` with this spec's cycle phases, from the join whose front (stance) foot
-        is turned by ``yaw`` [deg]: its solution defines that turned join.
-        """
-        L = step_length
-        text = cycle_text(self, L, turn=yaw)
-        return replace(
-            self,
-            text=text,
-            kind=PrimitiveKind.TRANSITION,
-            swing=Side.LEFT,
-            step_length=L,
-            end_step_length=L,
-            join=None,
-            moving=True,
-            start_yaw=float(yaw) + 0.0,
-            end_yaw=0.0,
-            end_track_width=None,
-            explicit_name=None,
-            phases={n: self.gait_phase(n) for n in CYCLE_PHASES},
-            gait_phases={},
-        )
 
     @property
     def period(self) -> float:
@@ -267,45 +437,51 @@ class PrimitiveSpec:
         """
         return self.swing.other
 
-    @property
-    def spec_hash(self) -> str:
-        """SHA-256 of the specification text, of the robot file it names and the URDF that
-        file names (:func:`~..model.robot.robot_files_digest`), and of the NLP formulation
-        version (:data:`FORMULATION_VERSION`).
-        """
-        h = hashlib.sha256(self.text.encode())
-        h.update(robot_files_digest(self.robot_path).encode())
-        h.update(f"formulation {FORMULATION_VERSION}".encode())
-        return h.hexdigest()
-
-    def with_changes(self, **changes: Any) -> PrimitiveSpec:
-        """A copy with fields replaced (used for perturbed re-solves)."""
-        return replace(self, **changes)
-
     def phase_names(self) -> tuple[str, ...]:
         """The phases of this spec's primitive, in order."""
         return phase_names(self.kind, self.moving, self.join)
 
+    # -- the specs that define moving joins ---------------------------------------------------
     def cycle_spec(self, step_length: float | None = None) -> PrimitiveSpec:
         """The cycle of the moving gait of ``step_length`` (default: this spec's) with this
         spec's cycle phases, robot, track width, clearance, margin, weights and options; its
         solution defines the gait's moving flags.
         """
         L = self.step_length if step_length is None else step_length
-        text = cycle_text(self, L)
-        return replace(
-            self,
-            text=text,
-            kind=PrimitiveKind.CYCLE,
-            step_length=L,
-            end_step_length=None,
-            join=None,
-            moving=True,
-            phases={n: self.gait_phase(n) for n in CYCLE_PHASES},
-            gait_phases={},
-        )
+        return self._gait_spec(PrimitiveKind.CYCLE, self.swing, L, None)
+
+    def turn_closing_spec(self, step_length: float, yaw: float) -> PrimitiveSpec:
+        """The canonical (left-foot) closing of a turn while walking the gait of
+        ``step_length`` with this spec's cycle phases, from the join whose front (stance) foot
+        is turned by ``yaw`` [deg]: its solution defines that turned join.
+        """
+        return self._gait_spec(PrimitiveKind.TRANSITION, Side.LEFT, step_length, yaw)
+
+    def right_half_spec(self) -> PrimitiveSpec:
+        """The right half of this cycle's gait (a right-foot moving transition from the gait's
+        lift-off join to itself, :func:`.cycle.right_half`).
+        """
+        return self._gait_spec(PrimitiveKind.TRANSITION, Side.RIGHT, self.step_length, None)
+
+    def _gait_spec(
+        self, kind: PrimitiveKind, swing: Side, L: float, yaw: float | None
+    ) -> PrimitiveSpec:
+        """A spec of the gait of ``L`` with this spec's gait phases, robot, track width,
+        clearance, margin, weights and options, and nothing else of it (no yaw, side step or
+        name: every spec of the family names the same gait): its cycle, or a moving transition
+        from its lift-off join (turned by ``yaw`` [deg]) to its straight one.
+        """
+        return self.with_changes(
+            kind=kind, swing=swing, step_length=L, moving=True, join=None,
+            end_step_length=None if kind is PrimitiveKind.CYCLE else L,
+            start_yaw=yaw or 0.0, end_yaw=0.0, end_track_width=None, explicit_name=None,
+            phases={n: self.gait_phase(n) for n in CYCLE_PHASES}, gait_phases={},
+        )  # fmt: skip
 
 
+# ---------------------------------------------------------------------------------------------
+# specification files
+# ---------------------------------------------------------------------------------------------
 def load_spec(path: str | Path) -> PrimitiveSpec:
     """Parse and validate a primitive specification file."""
     return parse_spec(read_text(path, "specification file"), Path(path))
@@ -316,15 +492,55 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
     relative robot path.
     """
     path = Path(path)
-    data = parse_toml(text, path)
-    kind = data.get("kind")
-    kinds = [k.value for k in PrimitiveKind]
-    if kind not in kinds:
-        raise SpecError(path, "kind", f"unknown kind {kind!r} (allowed: {', '.join(kinds)})")
-    kind = PrimitiveKind(kind)
-    moving = data.get("moving", kind is PrimitiveKind.CYCLE)
-    if not isinstance(moving, bool):
-        raise SpecError(path, "moving", f"expected true or false, got {moving!r}")
+    return spec_from_data(parse_toml(text, path), path)
+
+
+def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
+    """The spec of the table of a specification file (:data:`SPEC_FIELDS`), validated: one
+    :class:`~..errors.SpecError` naming ``path``, the field and the reason.
+    """
+    path = Path(path)
+    F = SPEC_FIELDS
+    check_keys(path, data, F)
+    kind, moving, join = _kind(path, data)
+    robot = F["robot"].read(path, data)
+    robot_path = (path.parent / robot) if not Path(robot).is_absolute() else Path(robot)
+    if not robot_path.is_file():
+        raise SpecError(path, "robot", f"robot file not found: {robot_path}")
+    swing = _side(path, data, kind)
+    step_length, end_length = _lengths(path, data, kind)
+    track = F["track_width"].read(path, data)
+    start_yaw, end_yaw, end_track = _turning(path, data, kind, moving, track)
+    weights = read_table(path, F["weights"].read(path, data), WEIGHT_FIELDS, "weights")
+    return PrimitiveSpec(
+        path=path,
+        robot_path=robot_path,
+        swing=Side(swing),
+        step_length=step_length,
+        # None except for transitions: then with_changes(step_length=L) changes both ends
+        end_step_length=end_length,
+        kind=kind,
+        moving=moving,
+        join=join,
+        track_width=track,
+        clearance=F["clearance"].read(path, data),
+        zmp_margin=F["zmp_margin"].read(path, data),
+        phases=_phases(path, data, kind, moving, join),
+        weights=Weights(**weights),
+        ipopt=F["ipopt"].read(path, data),
+        start_yaw=start_yaw,
+        end_yaw=end_yaw,
+        end_track_width=end_track,
+        explicit_name=F["name"].read(path, data),
+        gait_phases=_gait_phases(path, data.get("gait"), moving),
+    )
+
+
+def _kind(path: Path, data: dict[str, Any]) -> tuple[PrimitiveKind, bool, Join | None]:
+    """``kind``, ``moving`` and ``join``, checked against each other."""
+    F = SPEC_FIELDS
+    kind = PrimitiveKind(F["kind"].read(path, data))
+    moving = F["moving"].read(path, data, default=kind is PrimitiveKind.CYCLE)
     if kind is PrimitiveKind.CYCLE and not moving:
         raise SpecError(path, "moving", "a cycle is always moving")
     if moving and kind not in MOVING_PHASES_OF:
@@ -334,16 +550,9 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
             f"a moving {kind.value} is the part of a solved cycle: give kind = 'cycle' "
             f"(moving kinds: {', '.join(k.value for k in MOVING_PHASES_OF)})",
         )
-    join = None
-    if "join" in data:
-        if not (moving and kind is PrimitiveKind.STOP):
-            raise SpecError(path, "join", "only a moving stop names the join it starts from")
-        if data["join"] not in [j.value for j in Join]:
-            got = data["join"]
-            raise SpecError(path, "join", f"expected 'liftoff' or 'touchdown', got {got!r}")
-        join = Join(data["join"])
-    elif moving and kind is PrimitiveKind.STOP:
-        join = Join.LIFTOFF
+    stop = moving and kind is PrimitiveKind.STOP
+    if "join" in data and not stop:
+        raise SpecError(path, "join", "only a moving stop names the join it starts from")
     if not moving and kind not in PHASES_OF:
         raise SpecError(
             path,
@@ -351,38 +560,11 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
             f"kind {kind.value!r} is not implemented yet "
             f"(implemented: {', '.join(k.value for k in PHASES_OF)})",
         )
-    allowed = {
-        "kind",
-        "robot",
-        "swing",
-        "front",
-        "step_length",
-        "from_step_length",
-        "to_step_length",
-        "track_width",
-        "clearance",
-        "zmp_margin",
-        "phases",
-        "weights",
-        "ipopt",
-        "name",
-        "moving",
-        "join",
-        "from_yaw",
-        "to_yaw",
-        "to_track_width",
-        "yaw",
-        "gait",
-    }
-    for key in data:
-        if key not in allowed:
-            raise SpecError(path, key, f"unknown field (allowed: {', '.join(sorted(allowed))})")
-    robot = data.get("robot")
-    if not isinstance(robot, str):
-        raise SpecError(path, "robot", "expected the path of a robot file")
-    robot_path = (path.parent / robot) if not Path(robot).is_absolute() else Path(robot)
-    if not robot_path.is_file():
-        raise SpecError(path, "robot", f"robot file not found: {robot_path}")
+    return kind, moving, Join(F["join"].read(path, data)) if stop else None
+
+
+def _side(path: Path, data: dict[str, Any], kind: PrimitiveKind) -> str:
+    """The foot: ``front`` of a ZMP shift, ``swing`` of every other kind."""
     side_field = "front" if kind is PrimitiveKind.ZMP_SHIFT else "swing"
     wrong = "swing" if kind is PrimitiveKind.ZMP_SHIFT else "front"
     if wrong in data:  # a foot named twice: the boundary flags would be ambiguous
@@ -391,104 +573,58 @@ def parse_spec(text: str, path: str | Path) -> PrimitiveSpec:
             wrong,
             f"conflicts with kind {kind.value!r}, whose foot is given by {side_field!r}",
         )
-    wrong_len = (
-        ("step_length",)
-        if kind is PrimitiveKind.TRANSITION
-        else ("from_step_length", "to_step_length")
-    )
-    for key in wrong_len:
+    return SPEC_FIELDS[side_field].read(path, data)
+
+
+def _lengths(path: Path, data: dict[str, Any], kind: PrimitiveKind) -> tuple[float, float | None]:
+    """``step_length`` (None), or a transition's ``from_step_length`` and ``to_step_length``."""
+    transition = kind is PrimitiveKind.TRANSITION
+    wrong = ("step_length",) if transition else ("from_step_length", "to_step_length")
+    for key in wrong:
         if key in data:
             raise SpecError(
                 path, key, f"conflicts with kind {kind.value!r} (not one of its fields)"
             )
-    swing = data.get(side_field)
-    if swing not in ("left", "right"):
-        raise SpecError(path, side_field, f"expected 'left' or 'right', got {swing!r}")
-    if kind is PrimitiveKind.TRANSITION:
-        step_length = number(
-            path, "from_step_length", data.get("from_step_length"), 0.0, 2.0, lo_open=True
-        )
-        end_length = number(
-            path, "to_step_length", data.get("to_step_length"), 0.0, 2.0, lo_open=True
-        )
-    else:
-        step_length = number(path, "step_length", data.get("step_length"), 0.0, 2.0, lo_open=True)
-        end_length = step_length
-    track = number(path, "track_width", data.get("track_width"), 0.0, 1.0, lo_open=True)
-    start_yaw, end_yaw, end_track = _turning(path, data, kind, moving, track)
-    explicit = data.get("name")
-    if explicit is not None and (
-        not isinstance(explicit, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_.+-]*", explicit)
-    ):
-        got = explicit
-        raise SpecError(path, "name", f"expected a name of letters, digits and _.+-, got {got!r}")
-    clearance = number(path, "clearance", data.get("clearance", 0.03), 0.0, 0.5, lo_open=True)
-    margin = number(path, "zmp_margin", data.get("zmp_margin", 0.01), 0.0, 0.2)
+    F = SPEC_FIELDS
+    if transition:
+        return F["from_step_length"].read(path, data), F["to_step_length"].read(path, data)
+    return F["step_length"].read(path, data), None
+
+
+def _phases(
+    path: Path, data: dict[str, Any], kind: PrimitiveKind, moving: bool, join: Join | None
+) -> dict[str, PhaseSpec]:
+    """``[phases.<name>]``: the kind's phases (a moving one's with the cycle's, and
+    ``stand_shift`` optional)."""
     names = tuple(dict.fromkeys((CYCLE_PHASES if moving else ()) + phase_names(kind, moving, join)))
     optional = ("stand_shift",) if moving and "stand_shift" not in names else ()
     ph = data.get("phases")
     if not isinstance(ph, dict):
         raise SpecError(path, "phases", f"missing table with {', '.join(names)}")
     phases: dict[str, PhaseSpec] = {}
-    for name in names + tuple(n for n in optional if n in (ph or {})):
+    for name in names + tuple(n for n in optional if n in ph):
         shift = name in ("shift", "stand_shift") or kind is PrimitiveKind.ZMP_SHIFT
         min_degree = MIN_DEGREE + 1 if shift and not moving else MIN_DEGREE
-        phases[name] = _phase_spec(path, f"phases.{name}", ph.get(name), min_degree)
+        phases[name] = phase_spec(path, f"phases.{name}", ph.get(name), min_degree)
     for name in ph:
         if name not in names + optional:
             raise SpecError(path, f"phases.{name}", f"unknown phase (allowed: {names + optional})")
-    gait_phases = _gait_phases(path, data.get("gait"), moving)
-    w = data.get("weights", {})
-    weights = Weights(
-        power=number(path, "weights.power", w.get("power", 1.0), 0.0, 1e6),
-        acceleration=number(path, "weights.acceleration", w.get("acceleration", 1e-4), 0.0, 1e6),
-        force=number(path, "weights.force", w.get("force", 1e-7), 0.0, 1e6),
-    )
-    ipopt = data.get("ipopt", {})
-    if not isinstance(ipopt, dict):
-        raise SpecError(path, "ipopt", "expected a table of Ipopt options")
-    return PrimitiveSpec(
-        path=path,
-        text=text,
-        robot_path=robot_path,
-        swing=Side(swing),
-        step_length=step_length,
-        # None except for transitions: then with_changes(step_length=L) changes both ends
-        end_step_length=end_length if kind is PrimitiveKind.TRANSITION else None,
-        kind=kind,
-        moving=moving,
-        join=join,
-        track_width=track,
-        clearance=clearance,
-        zmp_margin=margin,
-        phases=phases,
-        weights=weights,
-        ipopt=dict(ipopt),
-        start_yaw=start_yaw,
-        end_yaw=end_yaw,
-        end_track_width=end_track,
-        explicit_name=explicit,
-        gait_phases=gait_phases,
-    )
+    return phases
 
 
-#: The fields of a phase table and their types (a library file's tables have the same).
-PHASE_FIELDS = {"duration": float, "degree": int, "samples": int}
-
-
-def _phase_spec(path: Path, fld: str, t: Any, min_degree: int) -> PhaseSpec:
-    """One ``[phases.<name>]`` (or ``[gait.phases.<name>]``) table."""
-    if not isinstance(t, dict):
+def phase_spec(path: Path, fld: str, table: Any, min_degree: int = MIN_DEGREE) -> PhaseSpec:
+    """One phase table ``fld`` (``[phases.<name>]``, ``[gait.phases.<name>]`` or a library
+    file's) by :data:`PHASE_FIELDS`, the degree at least ``min_degree`` (6 for the shift of a
+    static ZMP shift, start or stop: its rest ends and the free-CoM shift need one more).
+    """
+    if not isinstance(table, dict):
         raise SpecError(path, fld, "missing table (duration, degree, samples)")
-    for key in t:
-        if key not in PHASE_FIELDS:
-            raise SpecError(
-                path, f"{fld}.{key}", f"unknown field (allowed: {', '.join(PHASE_FIELDS)})"
-            )
+    check_keys(path, table, PHASE_FIELDS, fld)
+    F, prefix = PHASE_FIELDS, f"{fld}."
     return PhaseSpec(
-        duration=number(path, f"{fld}.duration", t.get("duration"), 0.0, 10.0, lo_open=True),
-        degree=integer(path, f"{fld}.degree", t.get("degree"), min_degree, 20),
-        samples=integer(path, f"{fld}.samples", t.get("samples"), 3, 200),
+        duration=F["duration"].read(path, table, prefix),
+        degree=F["degree"].read(path, table, prefix, lo=min_degree),
+        samples=F["samples"].read(path, table, prefix),
     )
 
 
@@ -509,7 +645,7 @@ def _gait_phases(path: Path, table: Any, moving: bool) -> dict[str, PhaseSpec]:
             raise SpecError(
                 path, f"gait.phases.{name}", f"not a cycle phase (allowed: {CYCLE_PHASES})"
             )
-        out[name] = _phase_spec(path, f"gait.phases.{name}", t, MIN_DEGREE)
+        out[name] = phase_spec(path, f"gait.phases.{name}", t, MIN_DEGREE)
     return out
 
 
@@ -538,80 +674,15 @@ def _turning(
                 else "a step or transition"
             )  # fmt: skip
             raise SpecError(path, key, f"only {whose} names it (kind {kind.value!r})")
-    lim = MAX_TURN
+    F = SPEC_FIELDS
     if kind is PrimitiveKind.ZMP_SHIFT and not moving:
-        yaw = number(path, "yaw", data.get("yaw", 0.0), -lim, lim) + 0.0  # no -0.0
+        yaw = F["yaw"].read(path, data) + 0.0  # no -0.0
         return yaw, yaw, None
-    a = number(path, "from_yaw", data.get("from_yaw", 0.0), -lim, lim) + 0.0
-    b = number(path, "to_yaw", data.get("to_yaw", 0.0), -lim, lim) + 0.0
+    a = F["from_yaw"].read(path, data) + 0.0
+    b = F["to_yaw"].read(path, data) + 0.0
     if moving and a and b:
         raise SpecError(
             path, "to_yaw", "a moving turn opens (from_yaw 0) or closes (to_yaw 0), not both"
         )
-    w1 = data.get("to_track_width")
-    w1 = None if w1 is None else number(path, "to_track_width", w1, 0.0, 1.0, lo_open=True)
+    w1 = F["to_track_width"].read(path, data)
     return a, b, (None if w1 == track else w1)
-
-
-#: [deg] largest relative yaw of the feet a specification may name
-MAX_TURN = 45.0
-
-
-_STANDING = (PrimitiveKind.START, PrimitiveKind.STOP)
-
-
-def _phase_lines(name: str, ph: PhaseSpec) -> str:
-    return (
-        f"[phases.{name}]\nduration = {ph.duration!r}\ndegree = {ph.degree}\n"
-        f"samples = {ph.samples}\n"
-    )
-
-
-def cycle_text(
-    spec: PrimitiveSpec, step_length: float, turn: float | None = None, right_half: bool = False
-) -> str:
-    """The TOML text of the cycle of ``spec``'s moving gait of ``step_length`` (what its hash,
-    and so its cached boundary states, depend on); with ``turn`` [deg] that of the canonical
-    closing of a turn while walking that gait, from the front foot turned by it (a left-foot
-    moving transition); with ``right_half`` that of the gait's right half (a right-foot moving
-    transition from its lift-off join to itself, :func:`.cycle.right_half`).
-    """
-    w = spec.weights
-    if turn is None and not right_half:
-        head = ["# the cycle of a moving gait (generated)", 'kind = "cycle"']
-        length = [f'swing = "{spec.swing.value}"', f"step_length = {step_length!r}"]
-    else:
-        what = (
-            "the right half of a moving gait"
-            if right_half
-            else "the closing of a turn while walking"
-        )
-        head = [f"# {what} (generated)", 'kind = "transition"', "moving = true"]
-        length = [
-            f'swing = "{"right" if right_half else "left"}"',
-            f"from_step_length = {step_length!r}",
-            f"to_step_length = {step_length!r}",
-            *([] if turn is None else [f"from_yaw = {float(turn) + 0.0!r}"]),
-        ]
-    lines = [
-        *head,
-        f'robot = "{spec.robot_path.resolve().as_posix()}"',
-        *length,
-        f"track_width = {spec.track_width!r}",
-        f"clearance = {spec.clearance!r}",
-        f"zmp_margin = {spec.zmp_margin!r}",
-        "",
-        *(_phase_lines(n, spec.gait_phase(n)) for n in CYCLE_PHASES),
-        "[weights]",
-        f"power = {w.power!r}",
-        f"acceleration = {w.acceleration!r}",
-        f"force = {w.force!r}",
-        "",
-        "[ipopt]",
-        *(
-            f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"'
-            for k, v in sorted(spec.ipopt.items())
-        ),  # fmt: skip
-        "",
-    ]
-    return "\n".join(lines)
