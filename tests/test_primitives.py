@@ -74,3 +74,41 @@ def test_transition_solves_and_verifies(tulip, tulip_synth):
     assert res.found, res.status
     rep = verify(prim, tulip, prim.sample(tulip, 0.005))
     assert rep.passed, rep.failures()
+
+
+def test_the_readme_examples_second_primitive_is_a_015_step(tulip, tulip_synth, tulip_step):
+    """The README's example, on the small step: the neighbour ``with_changes(step_length=0.15)``
+    solved from the 0.20 m optimum is a 0.15 m step by the spec it stores (its text parses to
+    a 0.15 m spec) and by its hash (that of a file saying 0.15), and its feet are 0.15 m apart
+    at the end."""
+    import re
+
+    from wpsynth.synthesis import Neighbour
+    from wpsynth.synthesis.spec import parse_spec
+
+    prim, res = tulip_step
+    spec = small_step_spec("tulip")
+    near = spec.with_changes(step_length=0.15)
+    prim15, res15 = tulip_synth.solve(near, warm_start=Neighbour(spec, res))
+    assert res15.found, res15.status
+    assert prim15.name == "step_left_L0.150"
+    stored = parse_spec(prim15.spec_text, PROBLEMS / "tulip" / "x.toml")
+    assert stored.step_length == 0.15 and stored == near
+    src = PROBLEMS / "tulip" / "step_L0.20.toml"
+    text = re.sub(r"(?m)^step_length = 0\.20", "step_length = 0.15", src.read_text())
+    from_file = parse_spec(text, src).with_changes(phases=spec.phases)
+    assert prim15.spec_hash == from_file.spec_hash != prim.spec_hash
+    # independent of the spec: the swing sole ends 0.075 m ahead of the stance sole (L/2,
+    # pinocchio's forward kinematics of the stored joint trajectory)
+    import pinocchio as pin
+
+    from wpsynth.motion.primitive import rooted_base_state
+
+    qj = prim15.joints.evaluate([prim15.duration])[0]
+    zero = np.zeros_like(qj)
+    q = rooted_base_state(tulip, prim15.stance, qj, zero, zero)[0]
+    pin.framesForwardKinematics(tulip.model, tulip.data, q)
+    ids = tulip.sole_frame_ids
+    swing = tulip.data.oMf[ids[prim15.stance.other]].translation
+    stance = tulip.data.oMf[ids[prim15.stance]].translation
+    assert swing[0] - stance[0] == pytest.approx(0.075, abs=1e-6)

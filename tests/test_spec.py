@@ -161,3 +161,133 @@ def test_the_spec_hash_follows_the_urdf_the_robot_file_names(tmp_path):
     (tmp_path / "robot.toml").unlink()
     with pytest.raises(SpecError, match=r"robot\.toml: robot: robot file cannot be read: No such"):
         robot_files_digest(tmp_path / "robot.toml")
+
+
+def _library_specs():
+    """Every spec the build of either shipped robot solves or derives: the folders' specs,
+    their mirror images, the cycles, right halves and turn closings they join.
+    """
+    from wpsynth.library.build import folder_specs, gaits_needed
+
+    out = []
+    for robot in ("tulip", "talos"):
+        for spec in folder_specs(PROBLEMS / robot):
+            out += [spec, spec.mirrored(), *gaits_needed(spec, symmetric=False)]
+    return out
+
+
+def test_every_library_spec_round_trips_through_its_canonical_toml():
+    """``parse_spec(spec.to_toml())`` is the same value (equal, same hash, same canonical
+    text), for each of the 106 specs of both robots' libraries and what they derive; the text
+    is what the database stores with every entry."""
+    import tomllib
+
+    from wpsynth.synthesis.spec import parse_spec
+
+    specs = _library_specs()
+    assert len({s.name for s in specs}) > 150
+    for spec in specs:
+        text = spec.to_toml()
+        again = parse_spec(text, spec.path)
+        assert again == spec, spec.name
+        assert hash(again) == hash(spec) and again.spec_hash == spec.spec_hash, spec.name
+        assert again.to_toml() == text and again.name == spec.name
+        assert tomllib.loads(text) == spec.to_data()
+
+
+def test_a_comment_or_the_layout_of_a_file_does_not_change_the_hash(tmp_path):
+    """The identity is the data: comments, key order, ``0.20`` against ``0.2`` and a default
+    written out leave the hash; a changed value changes it."""
+    src = PROBLEMS / "tulip" / "step_L0.20.toml"
+    spec = load_spec(src)
+    lines = [ln.split("#")[0].rstrip() for ln in src.read_text().splitlines()]
+    top = [ln for ln in lines[: lines.index("[phases.pre_swing]")] if ln]
+    rest = lines[lines.index("[phases.pre_swing]") :]
+    edited = "# another comment\n" + "\n".join(reversed(top)) + "\n" + "\n".join(rest) + "\n"
+    edited = edited.replace("step_length = 0.20", "step_length = 0.2000")
+    edited = edited.replace('robot = "robot.toml"', f'robot = "{src.parent.as_posix()}/robot.toml"')
+    assert "zmp_margin" in edited and "moving" not in edited
+    f = tmp_path / "step.toml"
+    f.write_text(edited + "")
+    same = load_spec(f)
+    assert same == spec and same.spec_hash == spec.spec_hash
+    f.write_text(edited.replace("zmp_margin = 0.01", "zmp_margin = 0.01\nmoving = false"))
+    assert load_spec(f).spec_hash == spec.spec_hash
+    f.write_text(edited.replace("clearance = 0.03", "clearance = 0.031"))
+    other = load_spec(f)
+    assert other != spec and other.spec_hash != spec.spec_hash
+
+
+def test_the_readme_examples_neighbour_is_a_015_step_by_its_spec_and_hash(tmp_path):
+    """README: ``near = spec.with_changes(step_length=0.15)`` is the spec of a file that says
+    ``step_length = 0.15`` (its name, data, canonical text and hash), not the 0.20 m one's."""
+    import re
+
+    from wpsynth.synthesis.spec import parse_spec
+
+    readme = (PROBLEMS.parent / "README.md").read_text()
+    assert re.search(r"near = spec\.with_changes\(step_length=0\.15\)", readme)
+    src = PROBLEMS / "tulip" / "step_L0.20.toml"
+    spec = load_spec(src)
+    near = spec.with_changes(step_length=0.15)
+    text = src.read_text()
+    assert text.count("step_length = 0.20") == 1
+    f = src.parent / "step_L0.20.toml"  # the robot path is relative: parse it from its folder
+    from_file = parse_spec(text.replace("step_length = 0.20", "step_length = 0.15"), f)
+    assert near.name == "step_left_L0.150" and near.to_data()["step_length"] == 0.15
+    assert near == from_file and near.spec_hash == from_file.spec_hash
+    assert near.spec_hash != spec.spec_hash and near.to_toml() != spec.to_toml()
+    assert parse_spec(near.to_toml(), tmp_path / "x.toml").step_length == 0.15
+    # the primitives' flags follow: the feet 0.075 m apart at both ends
+    start, end = primitive_flags(near)
+    assert start.dx == end.dx == 0.075
+
+
+def test_specs_are_frozen_hashable_values():
+    import pickle
+
+    import pytest
+
+    spec = load_spec(PROBLEMS / "tulip" / "step_L0.20.toml")
+    with pytest.raises(TypeError):
+        spec.phases["swing"] = spec.phases["pre_swing"]
+    with pytest.raises(TypeError):
+        spec.ipopt["max_iter"] = 3
+    assert pickle.loads(pickle.dumps(spec)) == spec
+    assert len({spec, spec.with_changes(), spec.with_changes(clearance=0.04)}) == 2
+    # the mirror image's mirror image is the spec; a side-step shift's explicit name mirrors
+    from wpsynth.library.build import folder_specs
+
+    for s in folder_specs(PROBLEMS / "tulip"):
+        assert s.mirrored().mirrored() == s and s.mirrored() != s
+    shift = next(s for s in folder_specs(PROBLEMS / "tulip") if s.explicit_name)
+    assert shift.mirrored().name == shift.name.replace("left", "right")
+
+
+def test_a_bad_library_field_names_the_library_file_and_field(tmp_path):
+    """The library file's fields are read by the specs' declarations: a value out of range,
+    an unknown key or weight is one error naming the library file and the field (before, a
+    generated specification failed, or the key was ignored)."""
+    import pytest
+
+    from wpsynth.errors import SpecError
+    from wpsynth.library.build import expand_library
+
+    src = PROBLEMS / "tulip" / "library.toml"
+    robot = (src.parent / "robot.toml").as_posix()
+    text = src.read_text().replace('robot = "robot.toml"', f'robot = "{robot}"')
+    f = tmp_path / "library.toml"
+    for old, new, field in (
+        ("track_width = 0.16", "track_width = 1.5", "track_width"),
+        ("clearance = 0.03", "clearence = 0.03", "clearence"),
+        ("force = 1e-7", "forces = 1e-7", "weights.forces"),
+        ("step_lengths = [0.10,", "step_lengths = [-0.10,", r"step_lengths\[0\]"),
+        ("yaws = [10.0, 20.0, 30.0]", "yaws = [10.0, 50.0]", r"turning.yaws\[1\]"),
+        ("degree = 9", "degree = 5", "phases.zmp_shift.degree"),
+        ("side_steps = [0.05]", "side_steps = [0.05]\nside_step = 1", "turning.side_step"),
+    ):
+        assert old in text, old
+        f.write_text(text.replace(old, new, 1))
+        with pytest.raises(SpecError, match=field) as err:
+            expand_library(f)
+        assert str(err.value).startswith(f"{f}: ") and "\n" not in str(err.value)
