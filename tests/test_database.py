@@ -564,3 +564,30 @@ def test_bad_files_give_a_one_line_database_error(kind, why, stored, tmp_path, t
         with pytest.raises(DatabaseError, match=re.escape(str(p))):
             write_primitives(p, tulip, [(prim, samples, report)])
         assert p.read_bytes() == before
+
+
+def test_diff_databases_finds_a_moved_entry(stored, copy_of_stored):
+    """The comparison of two libraries (used to check that a refactor moves no optimum): a
+    copy is the same; an edited energy or iteration count is found, with its size."""
+    from wpsynth.library.diff import diff_databases, main
+
+    path, prim, _, _ = stored
+    same = diff_databases(path, copy_of_stored)
+    assert len(same.common) == 1 and not same.moved() and not same.only_old
+    assert main([str(path), str(copy_of_stored)]) == 0
+    with h5py.File(copy_of_stored, "r+") as f:
+        a = f["primitives"][prim.name].attrs
+        energy = float(a["mechanical_energy"])
+        a["mechanical_energy"] = energy * (1 + 1e-6)
+    d = diff_databases(path, copy_of_stored)
+    (e,) = d.moved()
+    assert e.name == prim.name and e.energy_change() == pytest.approx(1e-6, rel=1e-6)
+    assert not d.moved(energy_rtol=1e-5)
+    with h5py.File(copy_of_stored, "r+") as f:
+        a = f["primitives"][prim.name].attrs
+        a["mechanical_energy"] = energy
+        a["iterations"] = int(a["iterations"]) + 1
+    assert [
+        e.iterations[1] - e.iterations[0] for e in diff_databases(path, copy_of_stored).moved()
+    ] == [1]
+    assert main([str(path), str(copy_of_stored)]) == 1

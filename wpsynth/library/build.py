@@ -4,10 +4,11 @@
 database: from ``library.toml`` if the folder has one (see ``problems/tulip/library.toml``),
 otherwise from every primitive specification in it (:mod:`.expand` makes the specs). Workers
 (a process pool on this machine's cores, or a Dask distributed cluster with ``--scheduler
-ADDRESS``) receive specs (frozen values, pickled) and solve, mirror, sample and verify (re-solving a mirror image that fails); the driver compiles the robot's per-sample
-functions once before the workers start, and then only checks and writes, as the single
-writer, each entry atomically as soon as it is ready, so an interrupted build leaves a valid
-database and a rerun skips every entry whose spec hash is already stored.
+ADDRESS``) receive specs (frozen values, pickled) and solve, mirror, sample and verify
+(re-solving a mirror image that fails); the driver compiles the robot's per-sample functions
+once before the workers start, and then only checks and writes, as the single writer, each
+entry atomically as soon as it is ready, so an interrupted build leaves a valid database and a
+rerun skips every entry whose spec hash is already stored.
 """
 
 from __future__ import annotations
@@ -162,8 +163,8 @@ def continuation_family(spec: PrimitiveSpec) -> str | None:
     if spec.kind is PrimitiveKind.CYCLE or spec.is_turn_closing:
         return None
     change = None if spec.end_step_length is None else spec.end_step_length - spec.step_length
-    key = spec.with_changes(step_length=0.0, explicit_name=None,
-                            end_step_length=None if change is None else round(change, 9))  # fmt: skip
+    end = None if change is None else round(change, 9)
+    key = spec.with_changes(step_length=0.0, explicit_name=None, end_step_length=end)
     return json.dumps(key.to_data(), sort_keys=True)
 
 

@@ -51,10 +51,8 @@ _LENGTHS = Field("step_lengths", list, "step lengths [m]", 0.0, 2.0, lo_open=Tru
 #: The top-level fields of a library file.
 LIBRARY_FIELDS = fields_by_key(
     SPEC_FIELDS["robot"],
-    replace(_LENGTHS, doc="step lengths of the static family [m]; transitions between "
-            "neighbours, both ways", default=None),  # fmt: skip
-    Field("kinds", list, "the static kinds to build", items=str, choices=_KINDS,
-          default=list(_KINDS)),  # fmt: skip
+    replace(_LENGTHS, doc="step lengths of the static family [m]", default=None),
+    Field("kinds", list, "the static kinds", items=str, choices=_KINDS, default=list(_KINDS)),
     SPEC_FIELDS["track_width"],
     SPEC_FIELDS["clearance"],
     SPEC_FIELDS["zmp_margin"],
@@ -83,17 +81,15 @@ MOVING_FIELDS = fields_by_key(
     Field("ipopt", dict, "Ipopt options of the moving family", default={}),
     Field("turning", dict, "turns while walking", default=None),
 )
-_YAWS = Field("yaws", list, "heading changes per pair of steps [deg]", 0.0, MAX_TURN,
-              lo_open=True, default=[])  # fmt: skip
+_YAWS = Field("yaws", list, "heading changes per pair of steps [deg]", 0.0, MAX_TURN, True, [])
+_SIDE_LENGTH = replace(SPEC_FIELDS["step_length"], key="side_step_length", default=None)
 #: ``[turning]``: turning and side steps of the static family.
 TURNING_FIELDS = fields_by_key(
     replace(SPEC_FIELDS["step_length"], doc="step length of the turning steps [m]", default=0.2),
     _YAWS,
-    replace(SPEC_FIELDS["step_length"], key="side_step_length",
-            doc="step length of the side steps [m] (default: step_length)", default=None),
-    Field("side_steps", list, "lateral moves per pair of steps [m]", 0.0, 0.5, lo_open=True,
-          default=[]),
-)  # fmt: skip
+    replace(_SIDE_LENGTH, doc="step length of the side steps [m] (default: step_length)"),
+    Field("side_steps", list, "lateral moves per pair of steps [m]", 0.0, 0.5, True, []),
+)
 #: ``[moving.turning]``: turns while walking.
 MOVING_TURNING_FIELDS = fields_by_key(
     replace(SPEC_FIELDS["step_length"], doc="a gait of moving.step_lengths [m]"),

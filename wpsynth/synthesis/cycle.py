@@ -173,7 +173,9 @@ def _read_cycle(f: Path, cycle: PrimitiveSpec) -> Primitive | None:
         with np.load(f, allow_pickle=False) as z:
             if str(z["spec_hash"]) != cycle.spec_hash:
                 return None
-            return primitive_from_arrays(z, cycle.name, cycle.kind, cycle.to_toml(), cycle.spec_hash)
+            return primitive_from_arrays(
+                z, cycle.name, cycle.kind, cycle.to_toml(), cycle.spec_hash
+            )
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise DatabaseError(f"{f}: unreadable cached cycle ({exc}); delete it to re-solve") from exc
 

@@ -79,38 +79,31 @@ FORMULATION_VERSION = 5
 # the field table (specification files and library files alike)
 # ---------------------------------------------------------------------------------------------
 _SIDES = tuple(s.value for s in Side)
-_LENGTH = Field("step_length", float, "forward displacement of the swing sole frame [m]",
-                0.0, 2.0, lo_open=True)  # fmt: skip
-_YAW = Field("yaw", float, "yaw of the front foot relative to the rear [deg]", -MAX_TURN,
-             MAX_TURN, default=0.0)  # fmt: skip
+_LENGTH = Field("step_length", float, "forward move of the swing sole [m]", 0.0, 2.0, True)
+_YAW = Field("yaw", float, "yaw of the front foot to the rear [deg]", -MAX_TURN, MAX_TURN)
+_YAW = replace(_YAW, default=0.0)
+_NAME = r"[A-Za-z][A-Za-z0-9_.+-]*"
+_JOINS = tuple(j.value for j in Join)
 #: The top-level fields of a specification file. A library file reads ``robot``,
-#: ``track_width``, ``clearance``, ``zmp_margin`` (and its lengths) with the same fields.
+#: ``track_width``, ``clearance``, ``zmp_margin`` and its lengths with the same fields.
 SPEC_FIELDS = fields_by_key(
     Field("kind", str, "the primitive's kind", choices=tuple(k.value for k in PrimitiveKind)),
     Field("robot", str, "the path of a robot file, relative to this file"),
     Field("swing", str, "the swing foot", choices=_SIDES),
-    Field("front", str, "the front foot of a ZMP shift, which receives the weight",
-          choices=_SIDES),  # fmt: skip
+    Field("front", str, "a ZMP shift's front foot, which receives the weight", choices=_SIDES),
     _LENGTH,
-    replace(_LENGTH, key="from_step_length", doc="step length of the gait a transition leaves [m]"),
-    replace(_LENGTH, key="to_step_length", doc="step length of the gait a transition joins [m]"),
-    Field("track_width", float, "lateral distance between the sole frame origins [m]", 0.0, 1.0,
-          lo_open=True),  # fmt: skip
-    Field("clearance", float, "height of every swing sole corner at mid-swing [m]", 0.0, 0.5,
-          lo_open=True, default=0.03),  # fmt: skip
-    Field("zmp_margin", float, "ZMP distance inside the support polygon at the samples [m]",
-          0.0, 0.2, default=0.01),  # fmt: skip
-    Field("name", str, "a name of letters, digits and _.+-", default=None,
-          pattern=r"[A-Za-z][A-Za-z0-9_.+-]*"),  # fmt: skip
-    Field("moving", bool, "whether it joins a moving gait (default: a cycle only)",
-          default=False),  # fmt: skip
-    Field("join", str, "the join a moving stop starts from", default="liftoff",
-          choices=tuple(j.value for j in Join)),  # fmt: skip
-    replace(_YAW, key="from_yaw", doc="yaw of the front foot relative to the rear at the start [deg]"),
-    replace(_YAW, key="to_yaw", doc="yaw of the front foot relative to the rear at the end [deg]"),
+    replace(_LENGTH, key="from_step_length", doc="step length of the gait it leaves [m]"),
+    replace(_LENGTH, key="to_step_length", doc="step length of the gait it joins [m]"),
+    Field("track_width", float, "lateral distance of the sole frames [m]", 0.0, 1.0, True),
+    Field("clearance", float, "swing sole height at mid-swing [m]", 0.0, 0.5, True, 0.03),
+    Field("zmp_margin", float, "ZMP inside the support polygon [m]", 0.0, 0.2, False, 0.01),
+    Field("name", str, "a name of letters, digits and _.+-", default=None, pattern=_NAME),
+    Field("moving", bool, "whether it joins a moving gait (default: a cycle's)", default=False),
+    Field("join", str, "the join a moving stop starts from", default="liftoff", choices=_JOINS),
+    replace(_YAW, key="from_yaw", doc="yaw of the front foot to the rear at the start [deg]"),
+    replace(_YAW, key="to_yaw", doc="yaw of the front foot to the rear at the end [deg]"),
     _YAW,
-    Field("to_track_width", float, "track width at the end [m] (default: unchanged)", 0.0, 1.0,
-          lo_open=True, default=None),  # fmt: skip
+    Field("to_track_width", float, "track width at the end [m]", 0.0, 1.0, True, None),
     Field("phases", dict, "one table per phase: duration, degree, samples"),
     Field("weights", dict, "objective weights", default={}),
     Field("ipopt", dict, "Ipopt options, passed through", default={}),
@@ -595,7 +588,8 @@ def _phases(
     path: Path, data: dict[str, Any], kind: PrimitiveKind, moving: bool, join: Join | None
 ) -> dict[str, PhaseSpec]:
     """``[phases.<name>]``: the kind's phases (a moving one's with the cycle's, and
-    ``stand_shift`` optional)."""
+    ``stand_shift`` optional).
+    """
     names = tuple(dict.fromkeys((CYCLE_PHASES if moving else ()) + phase_names(kind, moving, join)))
     optional = ("stand_shift",) if moving and "stand_shift" not in names else ()
     ph = data.get("phases")
