@@ -10,10 +10,11 @@ file, takes them from there instead of running Ipopt, and **samples and verifies
 before they are written: a cached primitive is never stored unverified, and one that fails (a
 verifier that became stricter, say) is solved again.
 
-The key hashes everything the solve depends on: the specification's hash (its text, the robot
-file it names and that file's URDF, :data:`~..synthesis.spec.FORMULATION_VERSION`), whether the
-mirror image is included, the robot model (:func:`~..synthesis.compiled.robot_digest`: URDF
-text, joints, locked joints, feet, friction, mass), the source of every module a solve runs
+The key hashes everything the solve depends on: the specification's hash (its canonical data,
+the robot file it names and that file's URDF, :data:`~..synthesis.spec.FORMULATION_VERSION`),
+whether the mirror image is included, the robot model
+(:func:`~..synthesis.compiled.robot_digest`: URDF text, joints, locked joints, feet, friction,
+mass), the source of every module a solve runs
 (``wpsynth/model``, ``wpsynth/motion``, ``wpsynth/synthesis``, and ``wpsynth/library/build.py``,
 which decides the starts a failed solve is tried again from), and the versions of wpsynth,
 CasADi (which ships Ipopt and MUMPS) and NumPy. Any change of the code or the robot therefore

@@ -92,7 +92,7 @@ class Primitive:
         other foot's contact corners (None where it has none).
     contacts: Per phase contact description.
     start_flag, end_flag: Boundary posture classes (strings, see :mod:`wpsynth.motion.flags`).
-    spec_text, spec_hash: The specification it was solved from.
+    spec_text, spec_hash: The specification it was solved from (its canonical TOML and hash).
     stats: Solver statistics (status, iterations, build_time, solve_time, objective...).
     verification: Report of the dense verifier (filled by :func:`wpsynth.check.verify.verify`).
     """
