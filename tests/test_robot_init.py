@@ -253,16 +253,16 @@ def test_cli_writes_a_loadable_file(tmp_path, capsys):
 
 def test_library_init_is_tulip_at_tulip_scale(tmp_path):
     """At TULip's own leg length the scaled library is TULip's library: the same
-    specifications (texts) as problems/tulip/library.toml.
+    specifications (their canonical data, hashed) as problems/tulip/library.toml.
     """
     lib = ROOT / "problems/tulip/library.toml"
     gen = ROOT / "problems/tulip/_library_init_test.toml"
     gen.write_text(library_text(ROOT / "problems/tulip"))
     try:
-        a = sorted(s.text for s in expand_library(gen))
+        a = sorted(s.spec_hash for s in expand_library(gen))
     finally:
         gen.unlink()
-    b = sorted(s.text for s in expand_library(lib))
+    b = sorted(s.spec_hash for s in expand_library(lib))
     assert a == b
 
 
