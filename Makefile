@@ -26,9 +26,13 @@ test: $(STAMP)
 		|| true
 	$(BIN)/python -m pytest -q -n 2 --dist loadgroup tests
 
-# The inner loop: every test not marked slow (pyproject.toml's markers), on one process.
+# The inner loop: every test not marked slow (pyproject.toml's markers), on one process. It uses
+# the compiled functions that `make database` (or an earlier run) left in the user's cache,
+# instead of compiling them into a temporary folder (tests/conftest.py) at every run; the cache
+# is keyed by the code and the robot, so a change of either compiles again.
+FAST_COMPILED_CACHE ?= $(or $(WPSYNTH_COMPILED_CACHE),$(or $(WPSYNTH_CACHE),$(HOME)/.cache/wpsynth)/compiled)
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow" tests
+	WPSYNTH_COMPILED_CACHE=$(FAST_COMPILED_CACHE) $(BIN)/python -m pytest -q -m "not slow" tests
 
 database: $(STAMP)
 	$(BIN)/wpsynth build problems/tulip -o database/tulip.h5

@@ -65,6 +65,7 @@ def test_console_script_and_module_entry():
     assert "talos" in r.stdout and "statically stable" in r.stdout
 
 
+@pytest.mark.slow
 def test_solve_verify_plot(tmp_path, capsys):
     out = tmp_path / "step.h5"
     assert main(["solve", str(_spec(tmp_path)), "-o", str(out)]) == 0

@@ -49,7 +49,7 @@ def _outputs(f: ca.Function, args: list) -> tuple:
     return out if isinstance(out, tuple) else (out,)
 
 
-@pytest.mark.parametrize("robot", ["tulip", "talos"])
+@pytest.mark.parametrize("robot", ["tulip", pytest.param("talos", marks=pytest.mark.slow)])
 def test_compiled_functions_equal_the_sx_reference(robot, request):
     """eval, jac and hess of the compiled libraries against CasADi SX on random inputs."""
     synth = request.getfixturevalue(f"{robot}_synth")
@@ -67,6 +67,7 @@ def test_compiled_functions_equal_the_sx_reference(robot, request):
                     assert err < REL_TOL, f"{robot=} {stance=} {k=} {name=} {err=}"
 
 
+@pytest.mark.slow
 def test_assembled_derivatives_equal_automatic_differentiation(tulip_synth):
     """The NLP's jac_g, hess_lag and grad_f, assembled from per-sample blocks, against CasADi
     AD of the same NLP built on the SX reference functions."""
@@ -185,6 +186,7 @@ def test_corrupt_or_foreign_cache_is_rebuilt(tmp_path):
     assert compile_cached([(folder, key, _tiny_functions)]) > 0
 
 
+@pytest.mark.slow
 def test_two_processes_compiling_at_once_both_succeed(tmp_path):
     script = textwrap.dedent(
         f"""

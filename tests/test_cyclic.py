@@ -29,7 +29,7 @@ from wpsynth.motion.primitive import sample_at
 from wpsynth.walk.gait import Gait, build_gait, to_world, verify_gait
 from wpsynth.walk.planner import plan_distance, plan_step_lengths
 
-pytestmark = pytest.mark.xdist_group("cyclic")
+pytestmark = [pytest.mark.xdist_group("cyclic"), pytest.mark.slow]
 
 LENGTHS = (0.20, 0.30)
 TURN = 12.0  # [deg] the turn while walking at 0.20 m (an opening and a closing per side)

@@ -207,6 +207,7 @@ def test_weighted_search_is_within_its_bound():
         assert e[0] <= TOL[0] and e[1] <= TOL[1]
 
 
+@pytest.mark.slow
 def test_goal_plan_around_an_obstacle_matches_brute_force():
     """A box beside the right foot's straight path: the cheapest walk that side-steps before it
     (brute force with the same sweep test, on its own walk), and every sweep clear by sampling.
@@ -392,6 +393,7 @@ def test_obstacle_file_errors(tmp_path, text, field, why):
 # -------------------------------------------------------------------------------------------------
 # the CLI on a small real library (straight steps only: a goal straight ahead)
 # -------------------------------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.xdist_group("walk")
 def test_plan_goal_cli(walk_db, tmp_path, capsys):
     import h5py

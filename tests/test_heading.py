@@ -121,6 +121,7 @@ def walks(walk_db):
 
 
 @pytest.mark.parametrize("key", list(STARTS))
+@pytest.mark.slow
 def test_turned_walk_is_the_rotated_walk(walks, key):
     _, w = walks
     (g0, S0), (g, S) = w["zero"], w[key]
@@ -154,6 +155,7 @@ def test_turned_walk_is_the_rotated_walk(walks, key):
 
 
 @pytest.mark.parametrize("key", list(STARTS))
+@pytest.mark.slow
 def test_turned_walk_against_forward_kinematics(walks, walk_db, key):
     """The stored configurations put every sole where the footsteps say, for as long as they
     say, and carry the stored CoM; the stored ZMP is that of the stored contact wrenches.
@@ -195,6 +197,7 @@ def test_turned_walk_against_forward_kinematics(walks, walk_db, key):
 
 
 @pytest.mark.parametrize("key", list(STARTS))
+@pytest.mark.slow
 def test_turned_walk_verifies_alike(walks, key):
     _, w = walks
     (g0, S0), (g, S) = w["zero"], w[key]
@@ -209,6 +212,7 @@ def test_turned_walk_verifies_alike(walks, key):
     assert r.extras["com_displacement"] == pytest.approx(DISTANCE, abs=0.05)
 
 
+@pytest.mark.slow
 def test_join_check_does_not_depend_on_where_the_walk_is(walks, walk_db):
     """Far from the origin the contact moments about it are large; the joins compare each side
     in the later primitive's stance sole frame, so the jump is the same as near the origin.
@@ -222,6 +226,7 @@ def test_join_check_does_not_depend_on_where_the_walk_is(walks, walk_db):
     assert r.passed, r.failures()
 
 
+@pytest.mark.slow
 def test_broken_turned_placement_is_caught(walks):
     """A segment turned by 0.5 deg about its stance sole: the feet slip, the joins do not meet."""
     from dataclasses import replace
@@ -240,6 +245,7 @@ def test_broken_turned_placement_is_caught(walks):
     assert {"contact_slip_xy", "join_base_position"} <= failed, failed
 
 
+@pytest.mark.slow
 def test_turned_walk_file_csv_and_plot(walks, walk_db, tmp_path):
     _, w = walks
     g, S = w["offset_137"]
@@ -293,6 +299,7 @@ def test_turned_walk_file_csv_and_plot(walks, walk_db, tmp_path):
     assert (tmp_path / "figs" / "walk_offset_137_path.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_plan_cli_start(walk_db, tmp_path, capsys):
     out = tmp_path / "g.h5"
     args = ["plan", str(walk_db), "--distance", "0.4", "--step-length", "0.2", "-o", str(out)]
@@ -306,6 +313,7 @@ def test_plan_cli_start(walk_db, tmp_path, capsys):
     assert "--start" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_turned_walk_replays_alike(walks, walk_db):
     """MuJoCo: the start of a walk (the start primitive, which steps, and a ZMP shift) at 137 deg
     and off the origin passes the replay's criteria as the straight one does, and the simulated
@@ -388,6 +396,7 @@ def test_sole_separation_against_brute_force():
     assert d[0] == pytest.approx(-0.02, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_foot_collision_is_caught(walks):
     """The straight walk with its left hip swung inwards over the first second: the left sole
     crosses the right one and ``foot_separation`` fails there (it passes on the real walk).

@@ -115,6 +115,7 @@ def built_db(tmp_path_factory):
     return folder, out, rows
 
 
+@pytest.mark.slow
 def test_build_writes_verified_entries_and_resumes(built_db, capsys):
     folder, out, rows = built_db
     assert {r.status for r in rows} == {"verified"}, rows
@@ -145,6 +146,7 @@ def test_build_writes_verified_entries_and_resumes(built_db, capsys):
     assert "zmp_shift_to_left_L0.200" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_killed_build_leaves_a_readable_database_and_resumes(built_db, tmp_path):
     folder, ref, _ = built_db
     out = tmp_path / "crash.h5"
@@ -185,6 +187,7 @@ def test_killed_build_leaves_a_readable_database_and_resumes(built_db, tmp_path)
     assert not [p for p in tmp_path.iterdir() if ".tmp-" in p.name and p.name not in left]
 
 
+@pytest.mark.slow
 def test_second_build_takes_verified_solutions_from_the_cache(built_db, tmp_path):
     """A build into a new file takes built_db's solutions from the cache of solved primitives
     (no Ipopt), verifies them again and stores the same entries; a corrupt or foreign cache
@@ -241,6 +244,7 @@ def test_second_build_takes_verified_solutions_from_the_cache(built_db, tmp_path
     assert not [m for m in logs if "from the cache" in m], logs
 
 
+@pytest.mark.slow
 def test_dask_local_cluster(tmp_path):
     distributed = pytest.importorskip("distributed")
     folder = _tiny(tmp_path, '["zmp_shift"]')
@@ -292,6 +296,7 @@ def test_continuation_order_chains_each_family_from_its_middle():
     assert all(order[n].split("_L")[0] == n.split("_L")[0] for n in order)
 
 
+@pytest.mark.slow
 def test_build_with_continuation_stores_verified_continued_entries(tmp_path):
     folder = _tiny(tmp_path, '["zmp_shift"]')
     lib = folder / "library.toml"
@@ -315,6 +320,7 @@ def test_build_with_continuation_stores_verified_continued_entries(tmp_path):
         )
 
 
+@pytest.mark.slow
 def test_a_cache_that_cannot_be_written_costs_no_solution(built_db, monkeypatch, capsys):
     """A failed write of the cache of solved primitives (read-only, full) is one warning line;
     nothing half-written is left and the file stored before is untouched."""

@@ -179,6 +179,7 @@ def _soles(biped, S, i):
 
 
 @walk_group
+@pytest.mark.slow
 def test_two_metre_walk_starts_and_ends_standing(walk, walk_db):
     plan, gait, S = walk
     biped = load_robot_from_hdf5(walk_db)
@@ -201,6 +202,7 @@ def test_two_metre_walk_starts_and_ends_standing(walk, walk_db):
 
 
 @walk_group
+@pytest.mark.slow
 def test_two_metre_walk_passes_dense_verification(walk):
     plan, gait, S = walk
     rep = verify_gait(gait, S)
@@ -216,6 +218,7 @@ def test_two_metre_walk_passes_dense_verification(walk):
 
 
 @walk_group
+@pytest.mark.slow
 def test_broken_placement_is_caught(walk):
     plan, gait, S = walk
     k = len(gait.segments) // 2
@@ -234,6 +237,7 @@ def test_broken_placement_is_caught(walk):
 
 
 @walk_group
+@pytest.mark.slow
 def test_gait_file_stance_poses_and_old_names(walk, walk_db, tmp_path):
     """Each segment's stance-sole world pose is written as ``stance_position`` /
     ``stance_quaternion``; a file with the older names ``root_position`` / ``root_quaternion``
@@ -263,6 +267,7 @@ def test_gait_file_stance_poses_and_old_names(walk, walk_db, tmp_path):
 
 
 @walk_group
+@pytest.mark.slow
 def test_non_joining_sequence_is_refused(walk_db):
     with open_database(walk_db) as db:
         with pytest.raises(GaitError, match="ends at"):
@@ -270,6 +275,7 @@ def test_non_joining_sequence_is_refused(walk_db):
 
 
 @walk_group
+@pytest.mark.slow
 def test_plan_cli_exports_and_plots(walk_db, tmp_path, capsys):
     before = walk_db.read_bytes()
     out = tmp_path / "gait.h5"

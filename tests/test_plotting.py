@@ -149,6 +149,7 @@ def test_plot_stick_matches_pinocchio(tulip, step, closing):
     assert prim.name in fig.get_suptitle()
 
 
+@pytest.mark.slow
 def test_save_primitive_figures(tulip, step, tmp_path):
     prim, samples = step
     out = tmp_path / "figs"

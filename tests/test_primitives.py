@@ -61,6 +61,7 @@ def test_transition_spec_and_flags(tmp_path):
     assert "dx=0.1000" in str(f0) and "dx=0.1250" in str(f3)
 
 
+@pytest.mark.slow
 def test_transition_solves_and_verifies(tulip, tulip_synth):
     spec = load_spec(PROBLEMS / "tulip" / "transition_left_L0.20_to_L0.25.toml")
     small = small_step_spec("tulip")

@@ -57,6 +57,7 @@ def test_terminal_gets_one_updating_line_logs_get_plain_lines():
     assert lines == ["[build 1/1] a: ok"]
 
 
+@pytest.mark.slow
 @pytest.mark.xdist_group("walk")
 def test_ls_table_and_json(walk_db, capsys):
     assert main(["ls", str(walk_db), "--json"]) == 0

@@ -134,6 +134,7 @@ def test_free_sole_does_not_integrate_the_base_error(tulip, samples):
     assert np.linalg.norm(e1[-1]) > 9 * np.linalg.norm(e1[0])
 
 
+@pytest.mark.slow
 def test_stabilised_replay_passes_and_is_opt_in(tmp_path, tulip, tulip_step, samples, capsys):
     plain = replay(tulip, samples)
     again = replay(tulip, samples, params=SimulationParameters(stabilise=False))

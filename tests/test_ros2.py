@@ -11,7 +11,7 @@ from wpsynth.view.motion import load_motion, motion_names
 from wpsynth.view.ros2 import TOPICS, footstep_pose, nanoseconds, read_ros2_bag, root_link
 from wpsynth.walk.gait import read_gait
 
-pytestmark = pytest.mark.xdist_group("walk")
+pytestmark = [pytest.mark.xdist_group("walk"), pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")

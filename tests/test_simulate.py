@@ -140,6 +140,7 @@ def test_static_stand_carries_the_weight(tulip):
     assert err < 2e-3, f"CoP {err=} m from the CoM projection"
 
 
+@pytest.mark.slow
 def test_video_is_written(tmp_path, tulip):
     sim = build_sim_model(tulip)
     rep = replay(tulip, _stand_samples(tulip), name="stand", sim=sim)
@@ -149,7 +150,7 @@ def test_video_is_written(tmp_path, tulip):
     assert out.read_bytes()[:6] in (b"GIF89a", b"GIF87a"), f"{how=}"
 
 
-@pytest.mark.parametrize("robot", ["tulip", "talos"])
+@pytest.mark.parametrize("robot", ["tulip", pytest.param("talos", marks=pytest.mark.slow)])
 def test_replay_of_a_step_passes(robot, request):
     biped: Biped = request.getfixturevalue(robot)
     samples = request.getfixturevalue(f"{robot}_samples")
@@ -187,6 +188,7 @@ def _yaw_shift(samples: dict, yaw: float, shift: np.ndarray) -> dict:
     return to_world(samples, pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), shift))
 
 
+@pytest.mark.slow
 def test_gait_file_replays_through_the_cli(tmp_path, tulip, tulip_step, tulip_samples, capsys):
     """A gait (samples not in a sole frame) stored under /gaits is found and replayed."""
     prim, _ = tulip_step
@@ -242,6 +244,7 @@ def test_damping_armature_is_in_the_mass_matrix(robot, request):
         assert err < 1e-8 * max(1.0, np.abs(M_pin).max()), f"{robot=} {integrator=} {dt=} {err=}"
 
 
+@pytest.mark.slow
 def test_loaded_sole_sticks_at_1ms(tulip, tulip_samples):
     """Coulomb friction: a flat-loaded sole far inside its friction cone does not move. Under
     the default Euler scheme the stance sole of a step replayed at 1 ms stays within 0.3 mm;

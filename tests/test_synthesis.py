@@ -17,7 +17,7 @@ from wpsynth.synthesis.spec import load_spec
 OBJ_TOL = 1e-4  # relative; Ipopt tol is 1e-6 on the scaled problem
 
 
-@pytest.mark.parametrize("robot", ["tulip", "talos"])
+@pytest.mark.parametrize("robot", ["tulip", pytest.param("talos", marks=pytest.mark.slow)])
 def test_step_converges(robot, request):
     prim, res = request.getfixturevalue(f"{robot}_step")
     assert res.found, f"{robot=} {res.status=}"
@@ -26,7 +26,7 @@ def test_step_converges(robot, request):
     assert prim.start_flag and prim.end_flag
 
 
-@pytest.mark.parametrize("robot", ["tulip", "talos"])
+@pytest.mark.parametrize("robot", ["tulip", pytest.param("talos", marks=pytest.mark.slow)])
 def test_boundary_states_are_the_cached_static_postures(robot, request):
     prim, _ = request.getfixturevalue(f"{robot}_step")
     synth = request.getfixturevalue(f"{robot}_synth")
@@ -39,7 +39,7 @@ def test_boundary_states_are_the_cached_static_postures(robot, request):
             assert np.abs(prim.joints.evaluate([t], r)[0]).max() < 1e-9, f"{robot=} {t=} {r=}"
 
 
-@pytest.mark.parametrize("robot", ["tulip", "talos"])
+@pytest.mark.parametrize("robot", ["tulip", pytest.param("talos", marks=pytest.mark.slow)])
 def test_phase_continuity_c2(robot, request):
     prim, _ = request.getfixturevalue(f"{robot}_step")
     for tb in prim.phase_times[1:-1]:
@@ -72,6 +72,7 @@ def test_swing_foot_moves_by_the_step_length(tulip, tulip_step):
     "a restart from a 5 % perturbation of the small TULip step's optimum (1.288) found a lower "
     "local optimum (1.249-1.281); the default initial guess does not reach the best basin",
 )
+@pytest.mark.slow
 def test_perturbed_starts_do_not_find_a_lower_objective(tulip_synth, tulip_step):
     _, res = tulip_step
     spec = small_step_spec("tulip")
@@ -92,6 +93,7 @@ def test_perturbed_starts_do_not_find_a_lower_objective(tulip_synth, tulip_step)
         )
 
 
+@pytest.mark.slow
 def test_half_margin_never_costs_more(tulip_synth, tulip_step):
     _, res = tulip_step
     spec = small_step_spec("tulip")
@@ -195,6 +197,7 @@ def test_guess_from_a_primitive_is_its_joint_trajectory(tulip_synth, tulip_step)
         tulip_synth.guess_from(bad, prim)
 
 
+@pytest.mark.slow
 def test_continued_start_meets_the_new_boundary_and_linear_rows(tulip_synth, tulip_step):
     """A neighbour's optimum continued to another step length (the warm start of
     ``solve(warm_start=Neighbour(...))``) meets the new spec's boundary bounds and every linear

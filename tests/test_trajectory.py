@@ -150,6 +150,7 @@ def test_piecewise_basic_properties(c2_traj: PiecewiseBezier) -> None:
     assert c2_traj.evaluate(np.linspace(0, c2_traj.duration, 7)).shape == (7, 4)
 
 
+@pytest.mark.slow
 def test_piecewise_matches_per_phase_monomial_form(c2_traj: PiecewiseBezier) -> None:
     """evaluate() = sum_k c_k B_{k,d}((t - t0) / T), time derivatives by the chain rule."""
     rng = np.random.default_rng(1)

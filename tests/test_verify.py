@@ -34,7 +34,7 @@ class Case:
     report: VerificationReport
 
 
-@pytest.fixture(scope="module", params=ROBOTS)
+@pytest.fixture(scope="module", params=["tulip", pytest.param("talos", marks=pytest.mark.slow)])
 def case(request: pytest.FixtureRequest) -> Case:
     biped = request.getfixturevalue(request.param)
     prim, _res = request.getfixturevalue(f"{request.param}_step")

@@ -24,7 +24,7 @@ from wpsynth.view.page import ROBOT_NODE, keyframe_indices
 from wpsynth.walk.gait import read_gait
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-pytestmark = pytest.mark.xdist_group("walk")
+pytestmark = [pytest.mark.xdist_group("walk"), pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")
