@@ -1,5 +1,5 @@
 """docs/cli.md against the parser of ``wpsynth`` (wpsynth.cli.build_parser); the links of the
-README and docs/ resolve.
+README and docs/ resolve, and the commands they show parse.
 
 docs/cli.md has one section ``## `wpsynth <command>` `` per subcommand, each with a table whose
 first column names its arguments in backticks (`` `FOLDER` ``, `` `-o`, `--output` ``). The test
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import shlex
 import sys
 from pathlib import Path
 
@@ -124,6 +125,27 @@ def test_relative_links_of_the_readme_and_docs_resolve():
             elif anchor and target.suffix == ".md" and anchor not in _anchors(target):
                 broken.append(f"{page.name}: {link} (no such heading)")
     assert not broken, broken
+
+
+def test_commands_shown_in_the_readme_and_docs_parse():
+    """Every ``$ wpsynth ...`` line of README.md and docs/*.md is accepted by the parser (the
+    tour's commands were run by hand; this keeps them in step with the parser)."""
+    from wpsynth.cli import build_parser
+
+    repo = CLI_MD.parents[1]
+    lines = []
+    for page in [repo / "README.md", *sorted((repo / "docs").glob("*.md"))]:
+        for line in page.read_text().splitlines():
+            if line.startswith("$ wpsynth "):
+                lines.append((page.name, shlex.split(line[2:], comments=True)[1:]))
+    assert len(lines) >= 20, lines
+    bad = []
+    for page, argv in lines:
+        try:
+            build_parser().parse_args(argv)
+        except SystemExit:
+            bad.append(f"{page}: wpsynth {' '.join(argv)}")
+    assert not bad, bad
 
 
 def skeleton() -> str:
