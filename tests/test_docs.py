@@ -148,6 +148,18 @@ def test_commands_shown_in_the_readme_and_docs_parse():
     assert not bad, bad
 
 
+DATE = re.compile(r"\b\d{1,2} (Jan|Feb|Mar|Apr|May|Jun|Jul|Aug|Sep|Oct|Nov|Dec)[a-z]* \d{4}\b")
+
+
+def test_readme_is_short_and_keeps_dates_in_its_table():
+    """The README is for a user (issue 24): at most 250 lines, and a date appears only in the
+    headline table's column, never as a dated note in the prose (those are the git log's)."""
+    lines = (CLI_MD.parents[1] / "README.md").read_text().splitlines()
+    assert len(lines) <= 250, len(lines)
+    dated = [line for line in lines if DATE.search(line) and not line.startswith("|")]
+    assert not dated, dated
+
+
 def skeleton() -> str:
     """A docs/cli.md skeleton from the parser: a section per subcommand, a row per argument."""
     from wpsynth.cli import build_parser
