@@ -56,7 +56,7 @@ def _library_toml() -> str:
         lines += [f"[moving.phases.{name}]", *(f"{k} = {v}" for k, v in ph.items())]
     # the soles' rest rows hold to Ipopt's constraint tolerance, and so does the split of the
     # ground wrench across a join that changes the stance foot: 3e-6 N at the default 1e-7, below
-    # 1e-9 N at 1e-9 (the shipped library keeps the default, see the README)
+    # 1e-9 N at 1e-9 (the shipped library keeps the default, see docs/benchmarks.md)
     ipopt = data["moving"].get("ipopt", {}) | {"constr_viol_tol": 1e-9}
     lines += ["[moving.ipopt]", *(f"{k} = {v!r}" for k, v in ipopt.items())]
     lines += ["[moving.turning]", f"step_length = {LENGTHS[0]}", f"yaws = [{TURN}]"]

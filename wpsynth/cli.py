@@ -805,7 +805,7 @@ def build_parser() -> argparse.ArgumentParser:
         dest="continue_",
         action="store_true",
         help="start each step length from its neighbour's optimum, continued (the middle "
-        "length of a family cold): faster, other local optima (README)",
+        "length of a family cold): faster, other local optima (docs/benchmarks.md)",
     )
     b.add_argument(
         "--fresh",

@@ -148,7 +148,7 @@ def measure(model: pin.Model, solver) -> dict:
     weight = float(pin.computeTotalMass(model)) * float(np.linalg.norm(model.gravity.linear))
     return {
         "duration": t,
-        # the families row of wpsynth's README: distance, speed over the whole walk (it starts
+        # the families row of wpsynth's docs/benchmarks.md: distance, speed over the whole walk (it starts
         # at rest and ends at the left touch-down, not at rest), the speed of its second step
         # (a full stride L; the closest it has to a periodic part) and E / (m g d)
         "feet_displacement": distance,

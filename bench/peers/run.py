@@ -130,7 +130,7 @@ def table(croc: dict, wp: dict, lengths: list[float], args) -> str:
 
 
 def family_rows(croc: dict) -> str:
-    """Crocoddyl's walks in the row format of the README's families table (``make bench``,
+    """Crocoddyl's walks in the row format of the families table of docs/benchmarks.md (``make bench``,
     section ``walks``): gait L, duration, speed, the closest to a periodic speed, cost of
     transport E / (m g d) with d the forward displacement of the midpoint of the soles, peak
     torque / limit and the ZMP margin against the 0.2 x 0.1 m soles. Crocoddyl's walk is one

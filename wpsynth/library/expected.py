@@ -19,8 +19,8 @@ Tolerances. A re-solve with the same binaries repeats Ipopt's iterates to the bi
 machine the energies agree exactly. Another BLAS, MUMPS build or CPU can change the last digits
 of a factorisation and so, rarely, an iteration count; :data:`ENERGY_RTOL` and
 :data:`ITERATION_SLACK` absorb that and nothing more: a change of formulation or of a default
-moves energies by far more than 1e-4 (the rejected objective scaling of the README moved 104 of
-148 energies by over 1 %).
+moves energies by far more than 1e-4 (the rejected objective scaling of docs/benchmarks.md
+moved 104 of 148 energies by over 1 %).
 """
 
 from __future__ import annotations

@@ -158,7 +158,7 @@ class Primitive:
     def sample(self, biped: Biped, dt: float = SAMPLE_DT) -> dict[str, np.ndarray]:
         """Sample on a uniform grid of step at most ``dt`` [s] including both ends.
 
-        Returns the datasets of the HDF5 ``samples`` group (see the README), plus
+        Returns the datasets of the HDF5 ``samples`` group (see docs/format.md), plus
         ``contact_wrench_left``/``contact_wrench_right`` (N x 6 world wrench about the origin).
         """
         n = int(np.ceil(self.duration / dt - 1e-9)) + 1
