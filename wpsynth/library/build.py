@@ -192,9 +192,14 @@ def synthesise_in_worker(
     mirror: bool,
     neighbour: tuple[PrimitiveSpec, Any] | None = None,
     reuse: bool = False,
+    retry: bool = False,
 ) -> list[dict[str, Any]]:
     """Solve, sample and verify one specification and, with ``mirror``, its mirror image (run
     in a worker process, so that the driver only checks and writes).
+
+    ``retry`` (a cycle the driver sends again once every other gait is solved, see
+    :func:`build_library`): its cycle or right half starts from the neighbouring gaits'
+    solutions only (the default and task-space starts failed the first time).
 
     Returns one record per candidate: ``prim``, ``samples``, ``report`` (a
     :class:`~wpsynth.check.verify.VerificationReport`, None if the solve failed), ``joins`` (it
@@ -213,7 +218,7 @@ def synthesise_in_worker(
 
     syn = synthesizer_for(spec)
     if spec.kind is PrimitiveKind.CYCLE:
-        return _cycle_records(spec, syn, mirror)
+        return _cycle_records(spec, syn, mirror, retry)
     cacheable = neighbour is None and not _defines_its_start(spec)
     if reuse and cacheable:
         cached = _solved_records(spec, syn, mirror)
@@ -268,10 +273,13 @@ def _solved_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, An
     return out
 
 
-def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any]]:
+def _cycle_records(
+    spec: PrimitiveSpec, syn, mirror: bool, retry: bool = False
+) -> list[dict[str, Any]]:
     """A moving gait (in a worker): its cycle solved and verified once and cached (or read
     from the cache), then split into the moving step and ZMP shift, each verified, with their
-    mirror images.
+    mirror images. The cycle's starts: the default guess, the task-space guess, then every
+    cached cycle of a neighbouring length (only those with ``retry``).
     """
     from ..motion.mirror import mirror_primitive
     from ..synthesis.cycle import canonical_cycle, split_cycle
@@ -279,7 +287,7 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
     canon = canonical_cycle(spec, spec.step_length)
 
     def solve() -> dict[str, Any]:
-        rec = solve_verified(canon)
+        rec = _not_solved(canon) if retry else solve_verified(canon)
         return rec if _ok(rec) else _cycle_from_neighbours(canon, syn, rec)
 
     cycle, st, rec = _cached_or_solved(canon, solve, "cached cycle")
@@ -290,8 +298,16 @@ def _cycle_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[dict[str, Any
     if mirror and syn.biped.is_mirror_symmetric:
         out += [_verified(mirror_primitive(p, syn.biped), st, syn, spec) for p in (step, shift)]
     elif mirror:
-        out += _right_half_records(canon, cycle, syn, spec)
+        out += _right_half_records(canon, cycle, syn, spec, retry)
     return out
+
+
+def _not_solved(spec: PrimitiveSpec) -> dict[str, Any]:
+    """The record of a start not taken (a retry skips the starts that failed before)."""
+    st = {"found": False, "status": "not solved (retry from the neighbouring gaits)",
+          "iterations": 0, "solve_time": 0.0, "build_time": 0.0, "wall": 0.0}  # fmt: skip
+    return {"prim": None, "name": spec.name, "samples": None, "report": None, "joins": False,
+            "stats": st}  # fmt: skip
 
 
 def _cached_or_solved(
@@ -314,11 +330,14 @@ def _cached_or_solved(
     return rec["prim"], rec["stats"], rec
 
 
-def _right_half_records(canon: PrimitiveSpec, cycle, syn, spec) -> list[dict[str, Any]]:
+def _right_half_records(
+    canon: PrimitiveSpec, cycle, syn, spec, retry: bool = False
+) -> list[dict[str, Any]]:
     """The other foot's half of a gait of a robot that is not mirror-symmetric (in a
     worker): the right half (:func:`~..synthesis.cycle.right_half`) solved from the mirror
-    image of the cycle (cached like it, never solved again), split into the right-foot moving
-    step and ZMP shift, each verified.
+    image of the cycle, then from the task-space guess, then from the cached right halves of
+    the neighbouring gaits, nearest first (only those with ``retry``); cached like the cycle,
+    never solved again; split into the right-foot moving step and ZMP shift, each verified.
     """
     from ..motion.mirror import mirror_primitive
     from ..synthesis.cycle import mirror_state, right_half, split_cycle, split_parts
@@ -326,8 +345,12 @@ def _right_half_records(canon: PrimitiveSpec, cycle, syn, spec) -> list[dict[str
     right = right_half(canon)
 
     def solve() -> dict[str, Any]:
-        rec = _solved_and_verified(right, guess=mirror_primitive(cycle, syn.biped))
-        return _second_start(rec, right, task_space=True)
+        if retry:
+            rec = _not_solved(right)
+        else:
+            rec = _solved_and_verified(right, guess=mirror_primitive(cycle, syn.biped))
+            rec = _second_start(rec, right, task_space=True)
+        return rec if _ok(rec) else _half_from_neighbours(canon, right, syn, rec)
 
     prim, st, rec = _cached_or_solved(right, solve, "cached right half")
     if prim is None:
@@ -377,6 +400,28 @@ def _cycle_from_neighbours(canon: PrimitiveSpec, syn, first: dict[str, Any]) -> 
         st = _solve_stats(res, first["stats"]["wall"] + time.perf_counter() - t0)
         rec = _verified(prim, st, syn, canon)
         if _ok(rec):
+            return rec
+    return first
+
+
+def _half_from_neighbours(
+    canon: PrimitiveSpec, right: PrimitiveSpec, syn, first: dict[str, Any]
+) -> dict[str, Any]:
+    """A right half whose starts failed, solved once more from the cached right half of each
+    neighbouring gait, nearest step length first; the first that passes, else ``first``.
+    """
+    from ..synthesis.cycle import cached_cycle_lengths, canonical_cycle, load_cycle, right_half
+
+    for L in cached_cycle_lengths(canon):
+        other = load_cycle(right_half(canonical_cycle(canon, L)))
+        if other is None:  # not solved (yet), or another discretisation
+            continue
+        t0 = time.perf_counter()
+        prim, res = syn.solve(right, warm_start=syn.guess_from(right, other))
+        st = _solve_stats(res, first["stats"]["wall"] + time.perf_counter() - t0)
+        rec = _verified(prim, st, syn, right)
+        if _ok(rec):
+            prim.stats["start"] = f"joints of {other.name} (L = {L:.3f} m)"
             return rec
     return first
 
@@ -633,7 +678,14 @@ def build_library(
         finished: set[str] = set()
         optima: dict[str, tuple[PrimitiveSpec, Any]] = {}  # name -> (spec, SolveResult)
 
+        gaits = [s for s in order if s.kind is PrimitiveKind.CYCLE]
+        retried: set[str] = set()  # gaits sent again, from their neighbours' solutions
+
         def ready(s: PrimitiveSpec) -> bool:
+            if s.name in retried:  # once every other gait's first attempt has finished
+                first = [c for c in pending if c.name not in retried]
+                busy = [*first, *running.values()]
+                return not any(c.kind is PrimitiveKind.CYCLE and c.name != s.name for c in busy)
             nb = neighbour_of.get(s.name)
             return (nb is None or nb in finished) and all(
                 map(is_cycle_cached, gaits_needed(s, symmetric))
@@ -647,7 +699,7 @@ def build_library(
                 # a continued family is solved, not read: its members need the raw results
                 in_family = spec.name in neighbour_of or spec.name in starts_others
                 fut = pool.submit(synthesise_in_worker, spec, spec.name in mirrored, nb,
-                                  reuse and not in_family)  # fmt: skip
+                                  reuse and not in_family, spec.name in retried)  # fmt: skip
                 running[fut] = spec
             if not running:  # what is left joins a gait whose cycle failed
                 for spec in pending:
@@ -657,6 +709,15 @@ def build_library(
             spec = running.pop(fut)
             k += 1
             records = fut.result()
+            if _retry_gait(spec, records, gaits, retried):
+                k -= 1
+                log(
+                    f"[build] {spec.name}: {_failed_status(records)}; solved again from the "
+                    "neighbouring gaits' solutions once they are solved"
+                )
+                retried.add(spec.name)
+                pending.append(spec)
+                continue
             finished.add(spec.name)
             result = records[0].pop("result", None)
             if _ok(records[0]) and result is not None and spec.name in starts_others:
@@ -668,7 +729,7 @@ def build_library(
                 if rep is None:
                     rows.append(
                         BuildRow(
-                            cand.name,
+                            rec.get("name") or cand.name,
                             f"FAILED ({st_row['status']})",
                             st_row["iterations"],
                             st_row["wall"],
@@ -711,6 +772,30 @@ def build_library(
         progress.close()
     log(f"[build] done in {time.perf_counter() - t_all:.1f} s -> {out}")
     return rows
+
+
+def _retry_gait(
+    spec: PrimitiveSpec, records: list[dict[str, Any]], gaits: list[PrimitiveSpec], retried: set
+) -> bool:
+    """Whether the build sends gait ``spec`` again (once): its cycle or its right half failed
+    from every start of the first attempt, and the library has other gaits whose solutions may
+    start it (:func:`_cycle_from_neighbours`, :func:`_half_from_neighbours`), which the
+    driver lets finish first. Nothing of the first attempt is written or counted.
+    """
+    if spec.kind is not PrimitiveKind.CYCLE or spec.name in retried:
+        return False
+    if all(_ok(r) for r in records):
+        return False
+    return any(g.name != spec.name for g in gaits)
+
+
+def _failed_status(records: list[dict[str, Any]]) -> str:
+    """What failed in a gait's records, for the log line."""
+    for r in records:
+        if not _ok(r):
+            name = r.get("name") or r["prim"].name
+            return f"{name} failed ({r['stats']['status']})"
+    return "failed"
 
 
 def _restore_turn_closing(out: Path, spec: PrimitiveSpec) -> None:
