@@ -238,7 +238,7 @@ def test_a_registered_check_runs_where_it_applies(case: Case) -> None:
     def heel_height(g, std):
         seen.append((g.subject, g.dense))
         z = g.E.vertices[g.prim.other][:, 0, 2]
-        return [CheckResult.from_series("heel_height", z, g.t, -std.penetration_min, "mm")]
+        return [CheckResult.from_series("heel_height", z, g.t, None, "mm", "max", 1e3)]
 
     registry = (
         *REGISTRY,
