@@ -71,7 +71,7 @@ class Grid:
         return self.E.t
 
     @property
-    def N(self) -> int:  # noqa: N802 - the grid size, as in the formulas
+    def N(self) -> int:
         """Number of samples."""
         return int(self.E.t.size)
 
@@ -82,7 +82,7 @@ class Grid:
 
     def foot_groups(self, foot: Side) -> list[tuple[np.ndarray, tuple[int, ...]]]:
         """The schedule's groups in which ``foot`` has corners down: (rows, corners), in order."""
-        return [(rows, idx[foot]) for rows, idx in self.groups if idx[foot] and rows.size]
+        return [(rows, idx[foot]) for rows, idx in self.groups if idx.get(foot) and rows.size]
 
 
 def _schedule_arrays(
