@@ -228,6 +228,28 @@ def test_walk_grid_of_a_primitive_gives_its_checks(case: Case) -> None:
     assert walk["contact_slip_xy"].passed and prim_checks["contact_slip_xy"].passed
 
 
+def test_a_walks_checks_do_not_depend_on_where_it_is(case: Case) -> None:
+    # the same samples placed 2.6 m from the world origin and turned by 30 deg: a walk's checks
+    # judge them in its stance sole's frame, so the cones and margins are those at the origin
+    import pinocchio as pin
+
+    from wpsynth.check.checks import run_checks
+    from wpsynth.check.grid import primitive_schedule, walk_grid
+    from wpsynth.check.verify import PrimitiveRecomputation, Recomputation
+    from wpsynth.walk.gait import to_world
+
+    b, S = case.biped, {k: v[::4] for k, v in case.samples.items()}
+    E = PrimitiveRecomputation(case.prim, b, S)
+    groups = primitive_schedule(case.prim, E.phase)
+    here = run_checks(walk_grid(b, groups, E, S, dense=False))
+    M = pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, np.radians(30.0)), np.array([1.0, 2.4, 0.0]))
+    SW = to_world(S, M)
+    there = run_checks(walk_grid(b, groups, Recomputation(b, SW), SW, dense=False))
+    for name in ("wrench_cone", "ground_wrench_cone", "zmp_margin", "cop_margin", "friction"):
+        assert there[name].passed, there[name].line()
+        assert there[name].worst == pytest.approx(here[name].worst, rel=1e-6, abs=2e-9), name
+
+
 def test_a_registered_check_runs_where_it_applies(case: Case) -> None:
     from wpsynth.check.checks import PRIMITIVE, REGISTRY, WALK, Check, run_checks
     from wpsynth.check.grid import primitive_grid

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..model.robot import Biped, Side
 from ..motion.primitive import Primitive
-from .recompute import PrimitiveRecomputation, Recomputation
+from .recompute import PrimitiveRecomputation, Recomputation, cross
 
 __all__ = ["SUBJECTS", "Grid", "Schedule", "primitive_grid", "primitive_schedule", "walk_grid"]
 
@@ -51,6 +51,12 @@ class Grid:
     anchors, in_contact, airborne: Per foot (module docstring).
     dense: The verifier's own dense grid (False: stored samples, checked as data).
     prim: The primitive (None for a walk).
+    frame: Per sample, the frame (origin N x 3, rotation N x 3 x 3) the wrench-cone checks
+        work in; None: the samples' frame (a primitive's stance sole). A walk's: its current
+        stance sole (its corners' centre, its yaw), the frame its primitive was synthesised
+        and verified in: the pyramids inscribed in the friction cones are the synthesis' then,
+        and their moments are not taken about a far point (placed 2.6 m away and turned by
+        30 deg, the world-frame cones missed the feasible wrenches of a walk by 5e-4 m g).
     """
 
     subject: str
@@ -64,6 +70,7 @@ class Grid:
     airborne: dict[Side, np.ndarray]
     dense: bool = True
     prim: Primitive | None = None
+    frame: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def t(self) -> np.ndarray:
@@ -79,6 +86,21 @@ class Grid:
     def mg(self) -> float:
         """The robot's weight [N]."""
         return self.biped.mass * self.biped.gravity
+
+    def local(self, points: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """``points`` (rows x k x 3) of the samples ``rows`` in :attr:`frame`."""
+        if self.frame is None:
+            return points
+        o, R = self.frame
+        return np.matmul(points - o[rows][:, None, :], R[rows])
+
+    def local_wrench(self, W: np.ndarray) -> np.ndarray:
+        """Wrenches (N x 6, about the samples' origin) in :attr:`frame` (about its origin)."""
+        if self.frame is None:
+            return W
+        o, R = self.frame
+        f, m = W[:, None, :3], (W[:, 3:] - cross(o, W[:, :3]))[:, None]
+        return np.concatenate([np.matmul(f, R)[:, 0], np.matmul(m, R)[:, 0]], axis=1)
 
     def foot_groups(self, foot: Side) -> list[tuple[np.ndarray, tuple[int, ...]]]:
         """The schedule's groups in which ``foot`` has corners down: (rows, corners), in order."""
@@ -155,5 +177,15 @@ def walk_grid(
                 anchors[s][a:z, v, :2] = E.vertices[s][a, v, :2]
                 anchors[s][a:z, v, 2] = 0.0
     airborne = {s: ~in_contact[s] for s in Side}
+    origin, R = np.zeros((N, 3)), np.tile(np.eye(3), (N, 1, 1))
+    for rows, idx in groups:
+        if rows.size:  # the stance foot (all four corners) comes first in a group
+            stance = next(s for s, vs in idx.items() if len(vs) == 4)
+            V = E.vertices[stance][rows[0]]  # corners 0 -> 1 run along the sole's x axis
+            c, s_ = (V[1, :2] - V[0, :2]) / np.linalg.norm(V[1, :2] - V[0, :2])
+            origin[rows, :2] = V[:, :2].mean(axis=0)
+            R[rows] = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
     feet = (Side.LEFT, Side.RIGHT)
-    return Grid("walk", biped, E, S, groups, feet, anchors, in_contact, airborne, dense)
+    return Grid(
+        "walk", biped, E, S, groups, feet, anchors, in_contact, airborne, dense, frame=(origin, R)
+    )

@@ -212,9 +212,10 @@ def ground_wrench_cone(g: Grid, std: Standard) -> Rows:
     for rows, pts in floor_runs(g, std):
         gp = [offset_polygon(x, -std.cop_margin_min) for x in pts if x.shape[1]]
         if gp:
-            A = cone_matrix(np.concatenate(gp, axis=1), gens, L)
+            A = cone_matrix(g.local(np.concatenate(gp, axis=1), rows), gens, L)
             ground.setdefault(A.shape[2], []).append((rows, A))
-    b = np.concatenate([g.E.W[:, :3], g.E.W[:, 3:] / L], axis=1) / g.mg
+    W = g.local_wrench(g.E.W)
+    b = np.concatenate([W[:, :3], W[:, 3:] / L], axis=1) / g.mg
     cone = np.full(g.N, np.nan)
     for parts in ground.values():
         rows = np.concatenate([r for r, _ in parts])
@@ -309,10 +310,11 @@ def wrench_cone(g: Grid, std: Standard) -> Rows:
     L = g.biped.foot.length
     cone = np.full((g.N, 2), np.nan)
     for c, f in enumerate(g.feet):
-        w = g.E.wrench[f]
+        w = g.local_wrench(g.E.wrench[f])
         by_count: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
         for rows, vs in g.foot_groups(f):
             P = offset_polygon(g.E.vertices[f][rows][:, list(vs)], -std.cop_margin_min)
+            P = g.local(P, rows)
             A = cone_matrix(P, gens, L)  # a grown segment has four corners, like a sole
             by_count.setdefault(A.shape[2], []).append((rows, A))
         b = np.concatenate([w[:, :3], w[:, 3:] / L], axis=1) / g.mg
