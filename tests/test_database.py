@@ -408,14 +408,14 @@ def test_unverified_report_is_refused_and_the_target_unchanged(stored, copy_of_s
 
 
 def _fail_on(monkeypatch, dataset: str) -> None:
-    real = database._write_dataset
+    real = database.write_dataset
 
     def failing(group, name, *args, **kwargs):
         if name == dataset:
             raise RuntimeError("disk on fire")
         return real(group, name, *args, **kwargs)
 
-    monkeypatch.setattr(database, "_write_dataset", failing)
+    monkeypatch.setattr(database, "write_dataset", failing)
 
 
 def test_failure_mid_write_leaves_the_target_untouched(stored, copy_of_stored, tulip, monkeypatch):

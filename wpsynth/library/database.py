@@ -291,7 +291,7 @@ def _prepare(biped: Biped, prim: Primitive, samples: Mapping, report: Any) -> _P
     return _Prepared(prim, s, attrs)
 
 
-def _write_dataset(
+def write_dataset(
     group: h5py.Group, name: str, data: Any, units: str | None = None, **attrs: Any
 ) -> h5py.Dataset:
     """Create one dataset (float64 unless ``data`` is text) with its ``units`` attribute."""
@@ -310,7 +310,8 @@ def _write_dataset(
     return ds
 
 
-def _write_root(f: h5py.File) -> None:
+def write_root(f: h5py.File) -> None:
+    """Write the file's root attributes: format, format version, wpsynth version."""
     from .._version import __version__
 
     f.attrs["format"] = FORMAT
@@ -336,7 +337,8 @@ def _robot_record(biped: Biped) -> dict[str, Any]:
     }
 
 
-def _write_robot(f: h5py.File, biped: Biped) -> None:
+def write_robot(f: h5py.File, biped: Biped) -> None:
+    """Write the ``/robot`` group: what a reader needs to rebuild ``biped``."""
     r = _robot_record(biped)
     g = f.create_group("robot")
     for k in ("name", "left_sole_frame", "right_sole_frame"):
@@ -344,18 +346,18 @@ def _write_robot(f: h5py.File, biped: Biped) -> None:
     g.attrs["friction"] = r["friction"]
     g.attrs["mass"] = r["mass"]
     g.attrs["gravity"] = r["gravity"]
-    _write_dataset(g, "urdf", r["urdf"])
-    _write_dataset(g, "joint_names", np.array(r["joint_names"], dtype=object))
-    _write_dataset(g, "locked_joint_names", np.array(r["locked_joint_names"], dtype=object))
-    _write_dataset(g, "locked_joint_positions", r["locked_joint_positions"], "rad")
+    write_dataset(g, "urdf", r["urdf"])
+    write_dataset(g, "joint_names", np.array(r["joint_names"], dtype=object))
+    write_dataset(g, "locked_joint_names", np.array(r["locked_joint_names"], dtype=object))
+    write_dataset(g, "locked_joint_positions", r["locked_joint_positions"], "rad")
     for side in ("left", "right"):
-        _write_dataset(
+        write_dataset(
             g, f"{side}_foot_polygon", r[f"{side}_foot_polygon"], "m", frame=r[f"{side}_sole_frame"]
         )
     # the left/right mirror map (optional: older files lack it and read with the identity)
     mirrored = [biped.joint_names[int(k)] for k in biped.mirror_permutation]
-    _write_dataset(g, "mirror_joint_names", np.array(mirrored, dtype=object))
-    _write_dataset(g, "mirror_signs", np.asarray(biped.mirror_signs, dtype=float))
+    write_dataset(g, "mirror_joint_names", np.array(mirrored, dtype=object))
+    write_dataset(g, "mirror_signs", np.asarray(biped.mirror_signs, dtype=float))
 
 
 def _read_robot(path: Path, g: h5py.Group) -> dict[str, Any]:
@@ -404,10 +406,10 @@ def _write_trajectory(g: h5py.Group, prim: Primitive) -> None:
         zip(prim.joints.coefficients, prim.contacts, prim.other_forces, strict=True)
     ):
         span = {"phase_name": c.name, "t_start": float(T[k]), "t_end": float(T[k + 1])}
-        _write_dataset(g, f"joints_phase{k}", C, "rad", **span)
+        write_dataset(g, f"joints_phase{k}", C, "rad", **span)
         if F is not None:
-            _write_dataset(g, f"other_forces_phase{k}", F, "N", **span)
-        _write_dataset(
+            write_dataset(g, f"other_forces_phase{k}", F, "N", **span)
+        write_dataset(
             g,
             f"contact_points_phase{k}",
             np.asarray(c.other_points, dtype=float).reshape(-1, 3),
@@ -419,7 +421,7 @@ def _write_trajectory(g: h5py.Group, prim: Primitive) -> None:
 
 def _write_samples(g: h5py.Group, samples: dict[str, np.ndarray]) -> None:
     for k, (_, units, columns) in SAMPLE_FIELDS.items():
-        _write_dataset(g, k, samples[k], units, columns=columns)
+        write_dataset(g, k, samples[k], units, columns=columns)
 
 
 def _write_entry(prims: h5py.Group, e: _Prepared) -> None:
@@ -492,8 +494,8 @@ def write_primitives(
 
                 f.attrs["wpsynth_version"] = __version__
             else:
-                _write_root(f)
-                _write_robot(f, biped)
+                write_root(f)
+                write_robot(f, biped)
             prims = f.require_group("primitives")
             for e in prepared:
                 if e.prim.name in prims:
@@ -517,7 +519,7 @@ def _write_moving_flags(path: Path, f: h5py.File, prims: list[Primitive]) -> Non
             if flag not in flags:
                 g = flags.create_group(flag)
                 for k, x in state.items():
-                    _write_dataset(g, k, x, units=("rad", "rad/s", "rad/s^2")["qva".index(k)])
+                    write_dataset(g, k, x, units=("rad", "rad/s", "rad/s^2")["qva".index(k)])
                 g.attrs["first_named_by"] = prim.name
                 continue
             g = flags[flag]

@@ -278,7 +278,7 @@ def pyramid_edges(mu: float) -> np.ndarray:
     return np.array([[m, -m, m, -m], [m, m, -m, -m], [1.0, 1.0, 1.0, 1.0]])
 
 
-def _edge_wrenches(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
+def edge_wrenches(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """6 x 4k matrix: world wrench (about the origin) of a unit weight on each pyramid edge."""
     P = np.repeat(np.asarray(points, float).reshape(-1, 3), edges.shape[1], axis=0)
     G = np.tile(edges.T, (len(P) // edges.shape[1], 1))
@@ -332,8 +332,8 @@ def split_ground_wrench(
 
     E = pyramid_edges(mu)
     # edge weights in units of the robot's weight: A @ lam = W / weight, G @ lam = f / weight
-    A_stance = _edge_wrenches(stance_points, E)
-    A_other = _edge_wrenches(other_points, E)
+    A_stance = edge_wrenches(stance_points, E)
+    A_other = edge_wrenches(other_points, E)
     f_other = np.asarray(f_other, float)
     W_poly = wrench_of_points(other_points, f_other)
     scale = np.array([1, 1, 1, 10, 10, 10.0])  # moments [N m] vs forces [N]: ~0.1 m lever

@@ -213,11 +213,12 @@ def cubic_hermite(ts: np.ndarray, y: np.ndarray, dy: np.ndarray, t: np.ndarray) 
     return h00 * y[i] + h10 * h * dy[i] + h01 * y[i + 1] + h11 * h * dy[i + 1]
 
 
-def _linear(ts: np.ndarray, y: np.ndarray, t: np.ndarray) -> np.ndarray:
+def linear_interpolant(ts: np.ndarray, y: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Columns of ``y`` (sampled at ``ts``) linearly interpolated at ``t``."""
     return np.column_stack([np.interp(t, ts, y[:, j]) for j in range(y.shape[1])])
 
 
-def _window_mean(x: np.ndarray, window: float, dt: float) -> np.ndarray:
+def window_mean(x: np.ndarray, window: float, dt: float) -> np.ndarray:
     """Centred moving average along the first axis over ``window`` [s] (ends: shorter)."""
     n = max(1, int(round(window / dt)) // 2 * 2 + 1)
     if n == 1 or len(x) < 2:
@@ -229,7 +230,8 @@ def _window_mean(x: np.ndarray, window: float, dt: float) -> np.ndarray:
     return (c[hi] - c[lo]) / (hi - lo).reshape(shape)
 
 
-def _foot_cop(force: np.ndarray, moment: np.ndarray, min_fz: float) -> np.ndarray:
+def cop_of_wrench(force: np.ndarray, moment: np.ndarray, min_fz: float) -> np.ndarray:
+    """CoP (x, y) of floor wrenches about the floor origin; NaN where ``fz < min_fz``."""
     fz = force[..., 2]
     with np.errstate(invalid="ignore", divide="ignore"):
         cop = np.stack([-moment[..., 1] / fz, moment[..., 0] / fz], axis=-1)
@@ -245,7 +247,7 @@ def _worst(values: np.ndarray, t: np.ndarray) -> tuple[float, float]:
     return float(values[i]), float(t[i])
 
 
-def _evaluate(
+def evaluate_criteria(
     biped: Biped,
     s: dict[str, np.ndarray],
     ts: np.ndarray,
@@ -254,6 +256,7 @@ def _evaluate(
     p: SimulationParameters,
     fell: bool,
 ) -> tuple[Criterion, ...]:
+    """The pass criteria of a replay, evaluated on its samples (see the module docstring)."""
     t = tr.t
     weight = biped.mass * biped.gravity
     # nearest stored sample (the grid need not be uniform)
@@ -299,7 +302,7 @@ def _evaluate(
         if len(switches)
         else np.zeros(len(t), bool)
     )
-    fz_avg = _window_mean(tr.foot_force[:, :, 2], p.force_window, p.timestep)
+    fz_avg = window_mean(tr.foot_force[:, :, 2], p.force_window, p.timestep)
     fz = fz_avg.sum(axis=1)
     check = (fz > p.cop_min_force_fraction * weight) & ~near_switch & np.isfinite(tr.cop[:, 0])
     outside = np.full(len(t), np.nan)
@@ -327,13 +330,13 @@ def _evaluate(
         Criterion("final_base_error", err, MAX_FINAL_BASE_ERROR, te, "m", "|base sim - stored|")
     )
     # informational
-    zmp = _linear(ts, s["zmp"], t)
+    zmp = linear_interpolant(ts, s["zmp"], t)
     dz = np.linalg.norm(tr.cop - zmp, axis=1)
     dz[~check] = np.nan
     w, wt = _worst(dz, t)
     crit.append(Criterion("cop_vs_zmp", w, None, wt, "m", "|measured CoP - stored ZMP|"))
     fz_ref = np.column_stack(
-        [_linear(ts, s[f"contact_wrench_{f.value}"][:, 2:3], t)[:, 0] for f in FEET]
+        [linear_interpolant(ts, s[f"contact_wrench_{f.value}"][:, 2:3], t)[:, 0] for f in FEET]
     )
     fz_err = np.abs(fz_avg - fz_ref).max(axis=1) / weight
     fz_err[near_switch] = np.nan

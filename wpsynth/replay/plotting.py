@@ -76,7 +76,7 @@ def _phase_color(p: int) -> str:
     return PHASE_COLORS[p % len(PHASE_COLORS)]
 
 
-def _configuration(samples: dict[str, np.ndarray], i: int) -> np.ndarray:
+def configuration_of(samples: dict[str, np.ndarray], i: int) -> np.ndarray:
     """Pinocchio configuration ``[base position, quaternion (x y z w), joints]`` of sample i."""
     return np.concatenate(
         [
@@ -200,7 +200,7 @@ def plot_zmp(prim: Primitive, biped: Biped, samples: dict[str, np.ndarray]) -> F
     i_bound = [int(np.argmin(np.abs(t - tb))) for tb in T]
     alphas = np.linspace(0.35, 1.0, len(i_bound))
     for b, (i, a) in enumerate(zip(i_bound, alphas, strict=True)):
-        pin.framesForwardKinematics(model, data, _configuration(samples, i))
+        pin.framesForwardKinematics(model, data, configuration_of(samples, i))
         for side in Side:
             o = _sole_outline(biped, data, side)
             ax.plot(
@@ -367,7 +367,7 @@ def plot_stick(
     # kinematics first: the figure's proportions follow the extent of the motion
     legs: list[dict[Side, tuple[np.ndarray, np.ndarray]]] = []
     for i in frames:
-        pin.forwardKinematics(model, data, _configuration(samples, int(i)))
+        pin.forwardKinematics(model, data, configuration_of(samples, int(i)))
         pin.updateFramePlacements(model, data)
         per_side = {}
         for side in Side:

@@ -39,12 +39,12 @@ from .criteria import (
     MAX_TILT,
     Criterion,
     ReplayTrace,
-    _evaluate,
-    _foot_cop,
-    _linear,
-    _window_mean,
+    cop_of_wrench,
     cubic_hermite,
+    evaluate_criteria,
     infer_contacts,
+    linear_interpolant,
+    window_mean,
 )
 from .mjcf import SimModel, SimulationParameters, build_sim_model, damping_armature, set_state
 from .stabiliser import FootAnchoring
@@ -211,13 +211,13 @@ def replay(
     qd_ref = (
         cubic_hermite(ts, s["joint_velocity"], s["joint_acceleration"], t_sim)
         if "joint_acceleration" in s
-        else _linear(ts, s["joint_velocity"], t_sim)
+        else linear_interpolant(ts, s["joint_velocity"], t_sim)
     )
     q_ref = cubic_hermite(ts, s["joint_position"], s["joint_velocity"], t_sim)
-    tau_ff = _linear(ts, s["joint_torque"], t_sim)
+    tau_ff = linear_interpolant(ts, s["joint_torque"], t_sim)
     armature = damping_armature(p, biped)
     if armature and "joint_acceleration" in s:  # the integrator's inertia, not the robot's
-        tau_ff = tau_ff + armature * _linear(ts, s["joint_acceleration"], t_sim)
+        tau_ff = tau_ff + armature * linear_interpolant(ts, s["joint_acceleration"], t_sim)
     ctrl = tau_ff + sim.kp * q_ref + sim.kd * qd_ref
     effort = biped.limits.effort
 
@@ -310,9 +310,9 @@ def replay(
             break
     sl = slice(0, k_end + 1)
     trace_t = t_sim[sl]
-    avg_f, avg_m = (_window_mean(x[sl], p.force_window, dt) for x in (rec_force, rec_moment))
-    foot_cop = _foot_cop(avg_f, avg_m, 1e-3 * weight)
-    cop = _foot_cop(avg_f.sum(axis=1), avg_m.sum(axis=1), 1e-3 * weight)
+    avg_f, avg_m = (window_mean(x[sl], p.force_window, dt) for x in (rec_force, rec_moment))
+    foot_cop = cop_of_wrench(avg_f, avg_m, 1e-3 * weight)
+    cop = cop_of_wrench(avg_f.sum(axis=1), avg_m.sum(axis=1), 1e-3 * weight)
     trace = ReplayTrace(
         t=trace_t,
         qpos=rec_qpos[sl],
@@ -327,7 +327,7 @@ def replay(
         torque=rec_tau[sl],
         saturated=rec_sat[sl],
     )
-    criteria = _evaluate(biped, s, ts, contacts, trace, p, fell)
+    criteria = evaluate_criteria(biped, s, ts, contacts, trace, p, fell)
     return ReplayReport(
         name=name,
         duration=T,

@@ -308,9 +308,9 @@ def _source_digest() -> str:
 
 def robot_digest(biped: Biped) -> str:
     """Hash of everything of the robot that the per-sample functions depend on."""
-    from .postures import _robot_key
+    from .postures import robot_key
 
-    h = hashlib.sha256(_robot_key(biped).encode())
+    h = hashlib.sha256(robot_key(biped).encode())
     h.update(np.array([biped.friction, biped.mass, biped.gravity], float).tobytes())
     h.update(repr(sorted(biped.sole_frame_ids.items())).encode())
     return h.hexdigest()

@@ -36,7 +36,7 @@ from scipy.optimize import nnls
 
 from ..model.robot import Biped, Side
 from ..model.trajectory import QuinticSegment, bernstein_matrix
-from ..motion.primitive import Primitive, _edge_wrenches, pyramid_edges, rooted_base_state
+from ..motion.primitive import Primitive, edge_wrenches, pyramid_edges, rooted_base_state
 from .compiled import CompiledRobot, stance_corners
 from .layouts import Contact, PhaseStructure
 from .nlp import COEFFICIENT_LIMIT_MARGIN, PrimitiveNLP, phase_durations
@@ -418,7 +418,7 @@ def stance_edge_weights(
     pin.forwardKinematics(m, d, qf, vf, af)
     tau0 = pin.rnea(m, d, qf, vf, af)
     W = d.oMi[1].act(pin.Force(tau0[:6])).vector - other_wrench
-    E = _edge_wrenches(stance_points, pyramid_edges(biped.friction)) * biped.mass * biped.gravity
+    E = edge_wrenches(stance_points, pyramid_edges(biped.friction)) * biped.mass * biped.gravity
     D = np.array([1.0, 1.0, 1.0, MOMENT_SCALE, MOMENT_SCALE, MOMENT_SCALE])
     lam, _ = nnls(D[:, None] * E, D * W)
     return lam
@@ -446,7 +446,7 @@ def task_space_guess(
         put_joints(nlp, x0, ph, coeffs[ip], T[ip])
         W_other = np.zeros((N, 6))
         if ph.contact is Contact.FLAT:
-            E = _edge_wrenches(contacts[ip].other_points, pyramid_edges(b.friction))
+            E = edge_wrenches(contacts[ip].other_points, pyramid_edges(b.friction))
             W_other = (ph.B[0] @ nlp.block(x0, "Lother", ph) @ E.T) * weight
         Q, V, A = (nlp.block(x0, nm, ph) for nm in "QVA")
         Ls = np.column_stack(

@@ -86,7 +86,8 @@ def fcom_target(biped: Biped, flag: PostureFlag, stance: Side) -> np.ndarray:
     return 0.5 * (c_stance + c_other)
 
 
-def _robot_key(biped: Biped) -> str:
+def robot_key(biped: Biped) -> str:
+    """Digest of what a robot's postures and compiled functions depend on."""
     h = hashlib.sha256()
     h.update(biped.urdf_text.encode())
     h.update(json.dumps(biped.joint_names).encode())
@@ -109,7 +110,7 @@ class PostureSolver:
         self.sym = sym or SymbolicBiped(biped)
         self._memo: dict[str, Posture] = {}
         self._nlp: dict[Side, ca.Function] = {}
-        self._key = _robot_key(biped)
+        self._key = robot_key(biped)
 
     def _solver(self, stance: Side):
         if stance in self._nlp:

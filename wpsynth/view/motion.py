@@ -18,7 +18,7 @@ from ..library.database import open_database
 from ..model.robot import Biped, Side, load_robot, load_robot_from_hdf5
 from ..model.support import convex_hull
 from ..motion.primitive import Primitive
-from ..replay.plotting import _configuration, support_polygons
+from ..replay.plotting import configuration_of, support_polygons
 from ..walk.gait import gait_names, load_gait, read_gait
 
 
@@ -74,7 +74,7 @@ class Motion:
 
     def configuration(self, i: int) -> np.ndarray:
         """Pinocchio configuration ``[base position, quaternion x y z w, joints]`` of sample i."""
-        return _configuration(self.samples, i)
+        return configuration_of(self.samples, i)
 
 
 def motion_names(path: str | Path) -> dict[str, list[str]]:
@@ -102,7 +102,7 @@ def _primitive_footprints(biped: Biped, prim: Primitive, samples: dict) -> list[
     else:
         spans = [(0, 0.0, T)]
     for i, a, b in spans:
-        pin.framesForwardKinematics(model, data, _configuration(samples, i))
+        pin.framesForwardKinematics(model, data, configuration_of(samples, i))
         oMs = data.oMf[biped.sole_frame_ids[other]]
         out.append(Footprint(other, _corners(biped, other, oMs), float(a), float(b)))
     return out

@@ -55,10 +55,10 @@ from ..library.database import (
     LIBVER,
     SAMPLE_FIELDS,
     PrimitiveDatabase,
-    _write_dataset,
-    _write_robot,
-    _write_root,
     open_database,
+    write_dataset,
+    write_robot,
+    write_root,
 )
 from ..model.robot import Biped, Side
 from ..motion.primitive import (
@@ -508,8 +508,8 @@ def write_gait(
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_replace(path, GaitError) as tmp:
         with h5py.File(tmp, "w", libver=LIBVER) as f, h5py.File(source, "r") as src:
-            _write_root(f)
-            _write_robot(f, gait.biped)
+            write_root(f)
+            write_robot(f, gait.biped)
             prims = f.create_group("primitives")
             for n in dict.fromkeys(gait.names):
                 src.copy(src["primitives"][n], prims, name=n)
@@ -547,16 +547,16 @@ def _write_gait_group(
     g.attrs["wpsynth_version"] = __version__
     s = g.create_group("samples")
     for k, (_, units, columns) in SAMPLE_FIELDS.items():
-        _write_dataset(s, k, samples[k], units, columns=columns)
+        write_dataset(s, k, samples[k], units, columns=columns)
     s["t"].attrs["columns"] = "time since the start of the walk"
     q = g.create_group("sequence")
     segs = gait.segments
-    _write_dataset(q, "name", np.array([x.primitive.name for x in segs], dtype=object))
-    _write_dataset(q, "t_start", np.array([x.t0 for x in segs]), "s")
-    _write_dataset(q, "t_end", np.array([x.t1 for x in segs]), "s")
-    _write_dataset(q, "stance", np.array([x.primitive.stance.value for x in segs], dtype=object))
-    _write_dataset(q, "stance_position", np.array([x.placement.translation for x in segs]), "m")
-    _write_dataset(
+    write_dataset(q, "name", np.array([x.primitive.name for x in segs], dtype=object))
+    write_dataset(q, "t_start", np.array([x.t0 for x in segs]), "s")
+    write_dataset(q, "t_end", np.array([x.t1 for x in segs]), "s")
+    write_dataset(q, "stance", np.array([x.primitive.stance.value for x in segs], dtype=object))
+    write_dataset(q, "stance_position", np.array([x.placement.translation for x in segs]), "m")
+    write_dataset(
         q,
         "stance_quaternion",
         np.array([pin.Quaternion(x.placement.rotation).coeffs() for x in segs]),
@@ -565,12 +565,12 @@ def _write_gait_group(
     )
     fs = g.create_group("footsteps")
     steps = gait.footsteps
-    _write_dataset(fs, "side", np.array([x.side.value for x in steps], dtype=object))
-    _write_dataset(fs, "position", np.array([x.position for x in steps]), "m", columns="x y z")
-    _write_dataset(fs, "yaw", np.array([x.yaw for x in steps]), "rad")
-    _write_dataset(fs, "t_from", np.array([x.t_from for x in steps]), "s")
-    _write_dataset(fs, "t_to", np.array([x.t_to for x in steps]), "s")
-    _write_dataset(fs, "primitive", np.array([x.primitive for x in steps], dtype=object))
+    write_dataset(fs, "side", np.array([x.side.value for x in steps], dtype=object))
+    write_dataset(fs, "position", np.array([x.position for x in steps]), "m", columns="x y z")
+    write_dataset(fs, "yaw", np.array([x.yaw for x in steps]), "rad")
+    write_dataset(fs, "t_from", np.array([x.t_from for x in steps]), "s")
+    write_dataset(fs, "t_to", np.array([x.t_to for x in steps]), "s")
+    write_dataset(fs, "primitive", np.array([x.primitive for x in steps], dtype=object))
 
 
 def write_gait_csv(path: str | Path, biped: Biped, samples: dict[str, np.ndarray]) -> None:

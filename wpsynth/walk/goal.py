@@ -81,7 +81,7 @@ from ..model.robot import FootGeometry, Side
 from ..model.support import convex_hull, place_sole
 from ..motion.flags import parse_flag, relative_pose
 from .obstacles import Obstacles
-from .planner import FootPose, Plan, _make_plan, _stand
+from .planner import FootPose, Plan, make_plan, standing_flag
 from .poses import TWO_PI, Pose, compose, mid_frame, relative_to
 from .poses import wrap as _wrap
 
@@ -334,7 +334,7 @@ def plan_goal(
         raise PlanningError(f"the heuristic weight must be >= 1, got {[w for w, _ in passes]}")
     if obstacles is not None and len(obstacles) and foot is None:
         raise PlanningError("planning around obstacles needs the sole geometry (foot=)")
-    stand = _stand(graph, stand)
+    stand = standing_flag(graph, stand)
     G: Pose = (gx, gy, math.radians(gyaw))
     tol = (float(tolerance[0]), math.radians(tolerance[1]))
     obst = obstacles if obstacles is not None and len(obstacles) else None
@@ -385,7 +385,7 @@ def plan_goal(
             f"no standing pose reachable near the goal ({gx:.3f}, {gy:.3f}, {gyaw:.1f} deg) "
             f"after {expansions} expansions"
         )
-    plan = _make_plan(graph, seq, None, dt)
+    plan = make_plan(graph, seq, None, dt)
     plan.footsteps, achieved = walk_footsteps(graph, seq)
     e_pos = math.hypot(achieved[0] - G[0], achieved[1] - G[1])
     e_yaw = math.degrees(abs(_wrap(achieved[2] - G[2])))

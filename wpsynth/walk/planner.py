@@ -149,7 +149,8 @@ _W_DEV = 1e7
 _W_COUNT = 1e-6
 
 
-def _stand(graph: FlagGraph, stand: str | None) -> str:
+def standing_flag(graph: FlagGraph, stand: str | None) -> str:
+    """The standing flag a walk starts and ends at: ``stand``, else the library's only one."""
     stands = graph.stand_flags()
     if not stands:
         raise PlanningError("the library has no 'stand' posture (no start or stop primitive)")
@@ -217,7 +218,7 @@ def plan_distance(
     if step_length is not None and (not np.isfinite(step_length) or step_length <= 0.0):
         raise PlanningError(f"step length must be a positive number of metres, got {step_length}")
     graph = graph.straight()  # turning and side steps are for plan_goal
-    stand = _stand(graph, stand)
+    stand = standing_flag(graph, stand)
     quantum, adv = _units(graph)
     if any(a < 0 for a in adv.values()):
         bad = [n for n, a in adv.items() if a < 0]
@@ -326,7 +327,7 @@ def plan_distance(
         f = int(src[j])
     if f != s_idx:  # pragma: no cover
         raise PlanningError("internal error: the walk does not begin at stand")
-    plan = _make_plan(graph, seq, distance, time.perf_counter() - t0)
+    plan = make_plan(graph, seq, distance, time.perf_counter() - t0)
     if abs(plan.distance - distance) > 0.5 * RESOLUTION:
         plan.notes.append(
             f"{distance:.4f} m cannot be walked exactly with this library's primitives; "
@@ -361,7 +362,7 @@ def plan_step_lengths(
         if not np.isfinite(L) or L <= 0.0:
             raise PlanningError(f"step lengths must be positive numbers of metres, got {L}")
     graph = graph.straight()
-    stand = _stand(graph, stand)
+    stand = standing_flag(graph, stand)
     have = graph.lengths()
 
     def snap(L: float) -> float:
@@ -400,7 +401,7 @@ def plan_step_lengths(
     if path is None:
         raise PlanningError(f"no stop primitive from {flag} back to {stand}")
     seq += [e.name for e in path]
-    plan = _make_plan(graph, seq, None, time.perf_counter() - t0)
+    plan = make_plan(graph, seq, None, time.perf_counter() - t0)
     plan.notes += notes
     return plan
 
@@ -436,7 +437,8 @@ def _route(graph: FlagGraph, start: str, goal, start_side: Side | None, first: b
     return None
 
 
-def _make_plan(graph: FlagGraph, seq: list[str], requested: float | None, dt: float) -> Plan:
+def make_plan(graph: FlagGraph, seq: list[str], requested: float | None, dt: float) -> Plan:
+    """The :class:`Plan` of the primitive names ``seq`` of ``graph``."""
     edges = [graph.edges[n] for n in seq]
     lengths = []
     for e in edges:
