@@ -219,7 +219,8 @@ def test_walk_grid_of_a_primitive_gives_its_checks(case: Case) -> None:
     assert set(SHARED) <= set(walk) & set(prim_checks)
     for name in SHARED:
         a, w = prim_checks[name], walk[name]
-        assert (a.worst, a.passed) == pytest.approx((w.worst, w.passed), rel=1e-12, abs=1e-18), name
+        # (the walk's cones are taken about its stance corners' centre: NNLS round-off moves)
+        assert (a.worst, a.passed) == pytest.approx((w.worst, w.passed), rel=1e-9, abs=1e-12), name
     # what only one subject has
     assert {"stance_velocity", "time_span", "base_linear_velocity"} <= set(prim_checks) - set(walk)
     assert "contact_height" in set(walk) - set(prim_checks)
