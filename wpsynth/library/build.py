@@ -288,7 +288,7 @@ def _cycle_records(
 
     def solve() -> dict[str, Any]:
         rec = _not_solved(canon) if retry else solve_verified(canon)
-        return rec if _ok(rec) else _cycle_from_neighbours(canon, syn, rec)
+        return rec if _ok(rec) else _from_neighbours(canon, canon, syn, rec)
 
     cycle, st, rec = _cached_or_solved(canon, solve, "cached cycle")
     if cycle is None:
@@ -350,7 +350,7 @@ def _right_half_records(
         else:
             rec = _solved_and_verified(right, guess=mirror_primitive(cycle, syn.biped))
             rec = _second_start(rec, right, task_space=True)
-        return rec if _ok(rec) else _half_from_neighbours(canon, right, syn, rec)
+        return rec if _ok(rec) else _from_neighbours(canon, right, syn, rec, half=True)
 
     prim, st, rec = _cached_or_solved(right, solve, "cached right half")
     if prim is None:
@@ -384,42 +384,25 @@ def _turn_closing_record(spec: PrimitiveSpec, syn) -> dict[str, Any]:
     return _verified(replace(cached, name=spec.name), st, syn, spec)
 
 
-def _cycle_from_neighbours(canon: PrimitiveSpec, syn, first: dict[str, Any]) -> dict[str, Any]:
-    """A cycle whose default and task-space starts failed, solved once more from each cached
-    cycle of the same robot and phases, nearest step length first (its joint trajectory as the
-    starting point); the first that passes, else ``first``.
-    """
-    from ..synthesis.cycle import cached_cycle_lengths, canonical_cycle, load_cycle
-
-    for L in cached_cycle_lengths(canon):
-        other = load_cycle(canonical_cycle(canon, L))
-        if other is None:  # another robot or discretisation
-            continue
-        t0 = time.perf_counter()
-        prim, res = syn.solve(canon, warm_start=syn.guess_from(canon, other))
-        st = _solve_stats(res, first["stats"]["wall"] + time.perf_counter() - t0)
-        rec = _verified(prim, st, syn, canon)
-        if _ok(rec):
-            return rec
-    return first
-
-
-def _half_from_neighbours(
-    canon: PrimitiveSpec, right: PrimitiveSpec, syn, first: dict[str, Any]
+def _from_neighbours(
+    canon: PrimitiveSpec, target: PrimitiveSpec, syn, first: dict[str, Any], half: bool = False
 ) -> dict[str, Any]:
-    """A right half whose starts failed, solved once more from the cached right half of each
-    neighbouring gait, nearest step length first; the first that passes, else ``first``.
+    """``target`` (the cycle ``canon`` or, with ``half``, its right half) after its own starts
+    failed, solved once more from the same solution of each neighbouring gait in the cache
+    (the same robot and phases), nearest step length first, its joint trajectory as the
+    starting point; the first that passes, else ``first``.
     """
     from ..synthesis.cycle import cached_cycle_lengths, canonical_cycle, load_cycle, right_half
 
     for L in cached_cycle_lengths(canon):
-        other = load_cycle(right_half(canonical_cycle(canon, L)))
+        near = canonical_cycle(canon, L)
+        other = load_cycle(right_half(near) if half else near)
         if other is None:  # not solved (yet), or another discretisation
             continue
         t0 = time.perf_counter()
-        prim, res = syn.solve(right, warm_start=syn.guess_from(right, other))
+        prim, res = syn.solve(target, warm_start=syn.guess_from(target, other))
         st = _solve_stats(res, first["stats"]["wall"] + time.perf_counter() - t0)
-        rec = _verified(prim, st, syn, right)
+        rec = _verified(prim, st, syn, target)
         if _ok(rec):
             prim.stats["start"] = f"joints of {other.name} (L = {L:.3f} m)"
             return rec
@@ -779,7 +762,7 @@ def _retry_gait(
 ) -> bool:
     """Whether the build sends gait ``spec`` again (once): its cycle or its right half failed
     from every start of the first attempt, and the library has other gaits whose solutions may
-    start it (:func:`_cycle_from_neighbours`, :func:`_half_from_neighbours`), which the
+    start it (:func:`_from_neighbours`), which the
     driver lets finish first. Nothing of the first attempt is written or counted.
     """
     if spec.kind is not PrimitiveKind.CYCLE or spec.name in retried:
