@@ -226,7 +226,7 @@ def test_the_readme_examples_neighbour_is_a_015_step_by_its_spec_and_hash(tmp_pa
     from wpsynth.synthesis.spec import parse_spec
 
     readme = (PROBLEMS.parent / "README.md").read_text()
-    assert re.search(r"near = spec\.with_changes\(step_length=0\.15\)", readme)
+    assert re.search(r"near = spec\.with_changes\(step_length=0\.15\)", readme)  # its doctest
     src = PROBLEMS / "tulip" / "step_L0.20.toml"
     spec = load_spec(src)
     near = spec.with_changes(step_length=0.15)
