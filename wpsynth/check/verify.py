@@ -1338,6 +1338,9 @@ def verify(
     checks.update(_continuity_checks(prim, biped))
     _add(checks, _swing_clearance(prim, biped))
     checks.update(_nlp_split_checks(prim, biped, E))
+    from .contact import contact_checks  # here: it imports CheckResult from this module
+
+    checks.update(contact_checks(prim, biped, E.t, E.vertices[prim.other]))
     margins = [checks["zmp_margin"].worst / MM]
     n_stored = 0
     if samples is not None:

@@ -1,0 +1,179 @@
+"""Dense checks of the other sole's landings and held contacts (issues 25 and 27).
+
+The NLP holds the other sole's contact corners exactly only at a few instants and keeps swing
+corners above the floor only at its samples; between them a sole can skim just above the floor
+into its touch-down, or hover, sink and slide while it counts as in contact. These checks read
+the other sole's corners (pinocchio forward kinematics of the stored joint trajectory on the
+dense grid, the tree rooted at the stance sole; the stance sole is the root, exact by
+construction) against the primitive's contact schedule (``contacts[p].other_vertices`` in phase
+``p``):
+
+=====================  ===========================================================================
+``landing_travel``     a corner that is *not* in contact while it is within ``landing_band``
+                       (2 mm) of the floor (below it counts too): the horizontal path length of
+                       each such stretch, the step into or out of an adjacent contact included, is
+                       at most ``landing_travel_max`` (0.5 mm). A landing comes down onto the
+                       floor, it does not skim along it; a lift-off leaves it the same way. The
+                       detail says which (:func:`skim_stretches`).
+``contact_hover``      a corner in contact stays at its contact point's height:
+                       ``|z - z_point| <= held_z_max`` (0.05 mm).
+``contact_slide``      and at its contact point horizontally: ``|xy - xy_point| <= held_xy_max``
+                       (0.1 mm). The contact point is ``contacts[p].other_points`` (the corner
+                       where the phase starts; a heel edge where the foot lands).
+=====================  ===========================================================================
+
+What the report leaves open and was chosen here: the travel is a path length (the sum of the
+grid steps' horizontal displacements), so a corner that oscillates is not excused by coming back;
+a stretch is cut where the corner enters or leaves the band, so the horizontal motion of a fast
+swing above the band never counts; the grid steps that cross the band from above are not
+counted (at 1 kHz a 1 m/s swing moves 1 mm per step).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..model.robot import Biped
+from ..motion.primitive import Primitive, rooted_base_states
+from .standard import MM, STANDARD
+from .verify import CheckResult
+
+__all__ = ["contact_checks", "in_contact", "other_sole_corners", "skim_stretches"]
+
+
+def other_sole_corners(prim: Primitive, biped: Biped, t: np.ndarray) -> np.ndarray:
+    """World positions (N x 4 x 3) [m] of the other sole's corners at times ``t`` [s]: pinocchio
+    forward kinematics of ``prim.joints`` with the tree rooted at the stance sole.
+    """
+    m, d = biped.model, biped.data
+    qj = prim.joints.evaluate(np.asarray(t, float))
+    zero = np.zeros_like(qj)
+    q, _, _ = rooted_base_states(biped, prim.stance, qj, zero, zero)
+    fid = biped.sole_frame_ids[prim.other]
+    verts = np.column_stack([biped.foot.vertices(prim.other), np.zeros(4)])
+    out = np.zeros((len(q), 4, 3))
+    for i, qi in enumerate(q):
+        pin.framesForwardKinematics(m, d, qi)
+        oMf = d.oMf[fid]
+        out[i] = oMf.translation + verts @ oMf.rotation.T
+    return out
+
+
+def in_contact(prim: Primitive, t: np.ndarray) -> np.ndarray:
+    """(N x 4) whether each corner of the other sole counts as in contact at ``t`` (the phase's
+    ``other_vertices``; a phase boundary belongs to the later phase).
+    """
+    phase = prim.joints.phase_of(np.asarray(t, float))
+    table = np.zeros((len(prim.contacts), 4), bool)
+    for p, c in enumerate(prim.contacts):
+        table[p, list(c.other_vertices)] = True
+    return table[phase]
+
+
+def skim_stretches(
+    xy: np.ndarray, z: np.ndarray, contact: np.ndarray, band: float
+) -> list[tuple[int, int, float, bool]]:
+    """The stretches of one corner near the floor and not in contact.
+
+    Parameters
+    ----------
+    xy, z
+        The corner's horizontal position (N x 2) and height (N) [m] on the grid.
+    contact
+        (N) whether it counts as in contact.
+    band
+        [m] near the floor: ``z < band`` (below the floor included).
+
+    Returns
+    -------
+    list of tuple
+        ``(first, last, travel, kind)`` per maximal run of grid points near the floor and not
+        in contact: its index range, its horizontal path length [m] (the steps inside the run,
+        and the step into or out of an adjacent contact), and ``kind``: ``"landing"`` if it ends
+        in a contact or at the grid's end (where the next primitive holds the corner),
+        ``"lift-off"`` if it starts from a contact or at the grid's start, ``"mid-air"`` if it
+        dips into the band from above and leaves it again.
+    """
+    near = (z < band) & ~contact
+    step = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    out = []
+    n = len(z)
+    i = 0
+    while i < n:
+        if not near[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and near[j + 1]:
+            j += 1
+        travel = float(step[i:j].sum())
+        if i > 0 and contact[i - 1]:
+            travel += float(step[i - 1])
+        ends_in_contact = j + 1 < n and contact[j + 1]
+        if ends_in_contact:
+            travel += float(step[j])
+        if ends_in_contact or j + 1 == n:
+            kind = "landing"
+        else:
+            kind = "lift-off" if i == 0 or contact[i - 1] else "mid-air"
+        out.append((i, j, travel, kind))
+        i = j + 1
+    return out
+
+
+def _travel_check(prim: Primitive, t: np.ndarray, V: np.ndarray, held: np.ndarray) -> CheckResult:
+    """``landing_travel``: the longest stretch near the floor, reported at its last instant."""
+    worst, where, detail = 0.0, float(t[0]), "no corner near the floor out of contact"
+    for k in range(4):
+        for i, j, travel, kind in skim_stretches(
+            V[:, k, :2], V[:, k, 2], held[:, k], STANDARD.landing_band
+        ):
+            if travel > worst:
+                worst, where = travel, float(t[j])
+                detail = (
+                    f"{prim.other.value} corner {k}, {kind}, {t[i]:.3f}-{t[j]:.3f} s, "
+                    f"lowest {MM * V[i : j + 1, k, 2].min():.2f} mm"
+                )
+    return CheckResult(
+        name="landing_travel",
+        worst=MM * worst,
+        limit=MM * STANDARD.landing_travel_max,
+        passed=bool(worst <= STANDARD.landing_travel_max),
+        unit="mm",
+        where=where,
+        detail=detail,
+    )
+
+
+def contact_checks(
+    prim: Primitive, biped: Biped, t: np.ndarray, corners: np.ndarray | None = None
+) -> dict[str, CheckResult]:
+    """``landing_travel``, ``contact_hover`` and ``contact_slide`` (module docstring) of
+    ``prim`` on the grid ``t`` [s]; ``corners`` (N x 4 x 3) the other sole's corners there if
+    already computed (:func:`other_sole_corners` otherwise).
+    """
+    t = np.asarray(t, float)
+    V = other_sole_corners(prim, biped, t) if corners is None else np.asarray(corners, float)
+    held = in_contact(prim, t)
+    checks = {"landing_travel": _travel_check(prim, t, V, held)}
+    phase = prim.joints.phase_of(t)
+    dz = np.full((len(t), 4), np.nan)
+    dxy = np.full((len(t), 4), np.nan)
+    for p, c in enumerate(prim.contacts):
+        sel = np.flatnonzero(phase == p)
+        if not len(c.other_vertices) or not sel.size:
+            continue
+        ci = np.asarray(c.other_vertices, int)
+        dd = V[sel][:, ci] - np.asarray(c.other_points, float)[None]
+        dz[np.ix_(sel, ci)] = np.abs(dd[:, :, 2])
+        dxy[np.ix_(sel, ci)] = np.linalg.norm(dd[:, :, :2], axis=2)
+    labels = [f"{prim.other.value} corner {k}" for k in range(4)]
+    for name, vals, limit in (
+        ("contact_hover", dz, STANDARD.held_z_max),
+        ("contact_slide", dxy, STANDARD.held_xy_max),
+    ):
+        if np.isnan(vals).all():
+            continue
+        checks[name] = CheckResult.from_columns(name, vals, labels, t, limit, "mm", "max", MM)
+    return checks
