@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wpsynth.check.contact import contact_checks, skim_stretches
+from wpsynth.check.contact import contact_checks, other_sole_corners, skim_stretches
 from wpsynth.check.standard import MM, STANDARD
 from wpsynth.model.robot import HEEL_VERTICES, Side
 from wpsynth.model.trajectory import PiecewiseBezier
@@ -40,18 +40,18 @@ def test_travel_near_the_floor_is_the_closed_form(speed_xy):
 
 
 def test_lift_off_and_mid_air_stretches():
-    # rising at 0.1 m/s from a contact that ends at 0.05 s: a lift-off, 2 mm of travel at 0.1 m/s
-    # until z = band 20 ms later; a dip from 5 mm to 1 mm in mid-air and out again: a mid-air one
+    # rising at 0.1 m/s from a contact that ends at 0.05 s: a lift-off, travelling at 0.1 m/s
+    # until z = band; a dip from 5 mm to 0.5 mm in mid-air and out again: a mid-air one
     t = np.arange(0.0, 0.2 + DT / 2, DT)
-    dip = 0.005 - 0.004 * np.sin(np.pi * np.clip(t - 0.1, 0.0, 0.1) / 0.1)
+    dip = 0.005 - 0.0045 * np.sin(np.pi * np.clip(t - 0.1, 0.0, 0.1) / 0.1)
     z = np.where(t < 0.05, 0.0, np.where(t < 0.1, 0.1 * (t - 0.05), dip))
     xy = np.column_stack([0.1 * t, np.zeros_like(t)])
     out = skim_stretches(xy, z, t < 0.05 - DT / 2, STANDARD.landing_band)
     assert [kind for *_, kind in out] == ["lift-off", "mid-air"], f"{out=}"
     rise = STANDARD.landing_band / 0.1
     assert out[0][2] == pytest.approx(0.1 * rise, abs=0.1 * DT), f"{out[0]=}"
-    # mid-air: z < band while sin > 3/4, i.e. for (1 - 2 asin(3/4) / pi) * 0.1 s
-    inside = (1 - 2 * np.arcsin(0.75) / np.pi) * 0.1
+    # mid-air: z < band while sin > (5 mm - band) / 4.5 mm, for (1 - 2 asin(that) / pi) * 0.1 s
+    inside = (1 - 2 * np.arcsin((0.005 - STANDARD.landing_band) / 0.0045) / np.pi) * 0.1
     assert out[1][2] == pytest.approx(0.1 * inside, abs=0.1 * 2 * DT), f"{out[1]=}"
 
 
@@ -119,3 +119,38 @@ def test_a_hovering_or_sliding_contact_fails():
     assert not slide["contact_slide"].passed
     assert slide["contact_slide"].worst == pytest.approx(MM * 2e-3 * (prim.duration - T_DOWN))
     assert slide["contact_slide"].where == pytest.approx(prim.duration)
+
+
+def test_a_small_step_lands_onto_the_floor(tulip, tulip_step):
+    """The NLP's landing rows, recomputed with pinocchio at its samples, and the dense check."""
+    from problems import small_step_spec
+    from wpsynth.synthesis import nlp
+    from wpsynth.synthesis.layouts import layout_of
+
+    prim, res = tulip_step
+    assert res.found, res.status
+    spec = small_step_spec("tulip")
+    names = [lay.name for lay in layout_of(spec)]
+    ip = names.index("swing")
+    t0, t1 = prim.phase_times[ip : ip + 2]
+    s = np.sort(np.append(np.linspace(0.0, 1.0, spec.phases["swing"].samples), 0.5))
+    V = other_sole_corners(prim, tulip, t0 + s * (t1 - t0))
+    heel = np.asarray(HEEL_VERTICES)
+    points = prim.contacts[ip + 1].other_points  # where the heel edge lands
+    # the heel corners over their landing points at the last samples before the touch-down
+    for k in range(len(s) - 1 - nlp.LANDING_SAMPLES, len(s) - 1):
+        err = np.abs(V[k, heel, :2] - points[:, :2]).max()
+        assert err <= nlp.VERTICAL_BAND + 1e-7, f"sample {k} (s={s[k]:.3f}): {err=}"
+    # every corner at least SWING_HEIGHT up at the samples up to the first of them
+    lowest = V[1 : len(s) - nlp.LANDING_SAMPLES, :, 2].min()
+    assert lowest >= nlp.SWING_HEIGHT - 1e-7, f"{lowest=}"
+    # the heel edge at rest at the touch-down: backward differences of its corners
+    h = 1e-4
+    W = other_sole_corners(prim, tulip, np.array([t1 - 2 * h, t1 - h, t1]))
+    speed = np.abs(W[2, heel] - W[1, heel]).max() / h
+    accel = np.abs(W[2, heel] - 2 * W[1, heel] + W[0, heel]).max() / h**2
+    assert speed < 1e-4 and accel < 0.05, f"{speed=} m/s {accel=} m/s^2"
+    # and densely: no skimming into the touch-down
+    t = np.linspace(0.0, prim.duration, int(np.ceil(prim.duration / DT - 1e-9)) + 1)
+    checks = contact_checks(prim, tulip, t)
+    assert checks["landing_travel"].passed, checks["landing_travel"].line()

@@ -10,16 +10,22 @@ construction) against the primitive's contact schedule (``contacts[p].other_vert
 
 =====================  ===========================================================================
 ``landing_travel``     a corner that is *not* in contact while it is within ``landing_band``
-                       (2 mm) of the floor (below it counts too): the horizontal path length of
-                       each such stretch, the step into or out of an adjacent contact included, is
-                       at most ``landing_travel_max`` (0.5 mm). A landing comes down onto the
-                       floor, it does not skim along it; a lift-off leaves it the same way. The
-                       detail says which (:func:`skim_stretches`).
+                       (1 mm, the verifier's ``floor_tol``: a corner that close is on the floor
+                       for the support polygon) of the floor (below it counts too): the
+                       horizontal path length of each such stretch, the step into an adjacent
+                       contact included, is at most ``landing_travel_max`` (0.5 mm). A landing
+                       comes down onto the floor, it does not skim along it; a stretch that dips
+                       into the band in mid-air counts here too (:func:`skim_stretches`).
+``liftoff_travel``     the same for the stretches that start from a contact (a toe leaving the
+                       floor): at most ``liftoff_travel_max`` (1 mm; the toe leaves a rolling
+                       contact with the sole's angular velocity).
 ``contact_hover``      a corner in contact stays at its contact point's height:
-                       ``|z - z_point| <= held_z_max`` (0.05 mm).
+                       ``|z - z_point| <= held_z_max`` (0.1 mm).
 ``contact_slide``      and at its contact point horizontally: ``|xy - xy_point| <= held_xy_max``
                        (0.1 mm). The contact point is ``contacts[p].other_points`` (the corner
-                       where the phase starts; a heel edge where the foot lands).
+                       where the phase starts; a heel edge where the foot lands). 0.1 mm is issue
+                       27's "every contact to 0.1 mm"; the NLP holds its samples to 0.02 mm
+                       (``HOLD_BAND``), which leaves the drift between samples the rest.
 =====================  ===========================================================================
 
 What the report leaves open and was chosen here: the travel is a path length (the sum of the
@@ -122,41 +128,51 @@ def skim_stretches(
     return out
 
 
-def _travel_check(prim: Primitive, t: np.ndarray, V: np.ndarray, held: np.ndarray) -> CheckResult:
-    """``landing_travel``: the longest stretch near the floor, reported at its last instant."""
-    worst, where, detail = 0.0, float(t[0]), "no corner near the floor out of contact"
+def _travel_checks(prim: Primitive, t: np.ndarray, V: np.ndarray, held: np.ndarray) -> dict:
+    """``landing_travel`` and ``liftoff_travel``: each kind's longest stretch near the floor,
+    reported at its last instant.
+    """
+    worst = {"landing_travel": (0.0, float(t[0]), ""), "liftoff_travel": (0.0, float(t[0]), "")}
     for k in range(4):
         for i, j, travel, kind in skim_stretches(
             V[:, k, :2], V[:, k, 2], held[:, k], STANDARD.landing_band
         ):
-            if travel > worst:
-                worst, where = travel, float(t[j])
+            name = "liftoff_travel" if kind == "lift-off" else "landing_travel"
+            if travel > worst[name][0]:
                 detail = (
                     f"{prim.other.value} corner {k}, {kind}, {t[i]:.3f}-{t[j]:.3f} s, "
                     f"lowest {MM * V[i : j + 1, k, 2].min():.2f} mm"
                 )
-    return CheckResult(
-        name="landing_travel",
-        worst=MM * worst,
-        limit=MM * STANDARD.landing_travel_max,
-        passed=bool(worst <= STANDARD.landing_travel_max),
-        unit="mm",
-        where=where,
-        detail=detail,
-    )
+                worst[name] = (travel, float(t[j]), detail)
+    limits = {
+        "landing_travel": STANDARD.landing_travel_max,
+        "liftoff_travel": STANDARD.liftoff_travel_max,
+    }
+    return {
+        name: CheckResult(
+            name=name,
+            worst=MM * travel,
+            limit=MM * limits[name],
+            passed=bool(travel <= limits[name]),
+            unit="mm",
+            where=where,
+            detail=detail or "no corner near the floor out of contact",
+        )
+        for name, (travel, where, detail) in worst.items()
+    }
 
 
 def contact_checks(
     prim: Primitive, biped: Biped, t: np.ndarray, corners: np.ndarray | None = None
 ) -> dict[str, CheckResult]:
-    """``landing_travel``, ``contact_hover`` and ``contact_slide`` (module docstring) of
+    """``landing_travel``, ``liftoff_travel``, ``contact_hover`` and ``contact_slide`` of
     ``prim`` on the grid ``t`` [s]; ``corners`` (N x 4 x 3) the other sole's corners there if
     already computed (:func:`other_sole_corners` otherwise).
     """
     t = np.asarray(t, float)
     V = other_sole_corners(prim, biped, t) if corners is None else np.asarray(corners, float)
     held = in_contact(prim, t)
-    checks = {"landing_travel": _travel_check(prim, t, V, held)}
+    checks = _travel_checks(prim, t, V, held)
     phase = prim.joints.phase_of(t)
     dz = np.full((len(t), 4), np.nan)
     dxy = np.full((len(t), 4), np.nan)

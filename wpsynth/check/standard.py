@@ -1,8 +1,8 @@
 """The physical standard every stored primitive and gait is held to: one frozen set of limits.
 
 Lengths in m, speeds in m/s, forces in N unless the field says otherwise; ``x mg`` means a
-multiple of the robot's weight. The checks that use each limit are in :mod:`.verify` (primitives)
-and :mod:`.contact` (primitives), and :mod:`wpsynth.walk.gait` (walks).
+multiple of the robot's weight. The checks that use each limit are in :mod:`.verify` and
+:mod:`.contact` (primitives) and in :mod:`wpsynth.walk.gait` (walks).
 """
 
 from __future__ import annotations
@@ -18,9 +18,10 @@ class Standard:
     zmp_margin_min: float = -1e-3  #: [m] ZMP inside the support polygon (signed margin)
     slip_max: float = 1.5e-3  #: [m] contact-vertex drift (xy and z separately)
     penetration_min: float = -1e-3  #: [m] lowest sole corner
-    landing_band: float = 2e-3  #: [m] a corner out of contact this close to the floor is landing
+    landing_band: float = 1e-3  #: [m] a corner out of contact this close to the floor is landing
     landing_travel_max: float = 5e-4  #: [m] its horizontal travel there (:mod:`.contact`)
-    held_z_max: float = 5e-5  #: [m] a corner in contact: |z - its contact point's z|
+    liftoff_travel_max: float = 1e-3  #: [m] that of a corner which has just left a contact
+    held_z_max: float = 1e-4  #: [m] a corner in contact: |z - its contact point's z|
     held_xy_max: float = 1e-4  #: [m] and its horizontal distance from that point
     stance_speed_max: float = 1e-3  #: [m/s] stance sole corners
     stance_accel_max: float = 1e-2  #: [m/s^2] stance sole corners

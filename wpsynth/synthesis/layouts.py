@@ -246,10 +246,14 @@ class PhaseStructure:
         # ``rest_end``: the other sole is held at rest (position, velocity and acceleration) at
         # the last sample, as where a moving join changes the stance foot; ``rest_start``: the
         # previous phase did so at its end. Either pins that end of the contact.
-        pinned_start = prev is None or (prev is Contact.FLAT and c is Contact.TOE) or rest_start
+        # a heel edge lands at rest (the swing holds its velocity and acceleration at zero)
+        pinned_start = (
+            prev is None or (prev is Contact.FLAT and c is Contact.TOE) or rest_start
+            or (prev is Contact.AIR and c is Contact.HEEL)
+        )  # fmt: skip
         touchdown_before = (
             prev is Contact.AIR or (prev is Contact.HEEL and c is Contact.FLAT)
-        ) and not rest_start
+        ) and not pinned_start
         # a heel edge followed by a flat sole is held at its end by the flat phase
         pinned_end = last or (c is Contact.HEEL and nxt is Contact.FLAT) or rest_end
         self.rest_end = rest_end

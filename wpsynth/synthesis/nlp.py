@@ -59,7 +59,7 @@ from ..model.robot import HEEL_VERTICES, Biped, Side
 from ..model.support import convex_hull, place_sole
 from ..model.trajectory import derivative_coefficients
 from ..motion.primitive import PhaseContact, PrimitiveKind, pyramid_edges
-from .compiled import N_HALFSPACES, CompiledRobot, SampleLayout
+from .compiled import N_HALFSPACES, REST_ROWS, CompiledRobot, SampleLayout
 from .layouts import (
     CONTACT_ROWS,
     CONTACT_VERTICES,
@@ -75,6 +75,13 @@ TORQUE_FRACTION = 0.98
 VELOCITY_FRACTION = 0.98
 COEFFICIENT_LIMIT_MARGIN = 1e-3  # [rad] on joint-position Bezier coefficients
 FOOT_GAP = 0.01  # [m] swing sole corners beyond the stance sole's inner edge
+HOLD_BAND = 2e-5  # [m] a held contact coordinate between its hold instants (see SampleRows)
+SWING_HEIGHT = 1e-3  # [m] swing corners above the floor at the samples (see SampleRows._swing)
+LIFTOFF_SAMPLES = 1  # swing samples after the lift-off with the sole over its footprint
+LANDING_SAMPLES = 2  # and before the touch-down (two: one cost the 0.20 m step 3.4x its energy)
+VERTICAL_BAND = 1e-4  # [m] there, the corners' horizontal distance from their contact points
+#: the rest rows of the heel corners: zero velocity and acceleration at a touch-down
+TOUCHDOWN_REST = tuple(i for i, (v, _) in enumerate(REST_ROWS) if v in HEEL_VERTICES)
 CONTACT_PENALTY = 1e6  # [1/m^2]: 1 mm of mean contact drift costs as much as 1 J
 FORCE_SCALE = 1e3  # the force term weighs w_f * FORCE_SCALE * |f / (m g)|^2
 
@@ -371,7 +378,7 @@ class SampleRows:
         self.lb: list[float] = []
         self.ub: list[float] = []
         self.dynamic: dict[str, list[tuple[int, Any]]] = {
-            k: [] for k in ("zmp", "clearance", "collision", "hold")
+            k: [] for k in ("zmp", "clearance", "collision", "hold", "band", "vertical")
         }
 
     @staticmethod
@@ -409,20 +416,51 @@ class SampleRows:
     def _swing(self, rows, g, ip, ph, phases, j) -> None:
         """A foot in the air: corners above the floor, above the clearance at mid-swing, clear
         of the stance sole laterally, and down where the next phase holds it at the end.
+
+        It leaves the floor and comes down onto it, it does not skim along it (a sole within
+        1 mm of the floor and moving slides on it, :mod:`wpsynth.check.contact`). Every sample
+        interval joins two points of one convex set that keeps the sole off the floor or over
+        a footprint: at every sample but the touch-down every corner is :data:`SWING_HEIGHT`
+        above the floor, except that at the last :data:`LANDING_SAMPLES` samples before the
+        touch-down the corners the next contact holds are within :data:`VERTICAL_BAND`
+        horizontally of their points (a vertical prism over the footprint, the first of those
+        samples at that height too), and at the first :data:`LIFTOFF_SAMPLES` the corners the
+        previous contact held likewise over theirs. The landing edge touches down at rest
+        (velocity and acceleration: no impact), so that it stays on its points between the
+        samples that hold it after. Between samples the polynomial path leaves the straight
+        segment a little; the dense check measures how much.
         """
         N, P = len(ph.s), len(phases)
         mid = int(np.argmin(np.abs(ph.s - 0.5)))  # exactly 0.5 (see PhaseStructure)
         touchdown = ip + 1 < P and phases[ip + 1].contact is not Contact.AIR
-        hold_next = self.hold_rows(phases[ip + 1].contact) if ip + 1 < P else {}
+        hold_next = self.hold_rows(phases[ip + 1].contact) if touchdown else {}
+        liftoff = ip > 0 and phases[ip - 1].contact is not Contact.AIR
+        hold_prev = self.hold_rows(phases[ip - 1].contact) if liftoff else {}
+        first_over = max(N - 1 - LANDING_SAMPLES, mid + 1)  # first sample over the footprint
+        last_lift = min(LIFTOFF_SAMPLES, mid) - 1  # last sample over the lift-off points
+        over_next = touchdown and first_over <= j < N - 1
+        over_prev = liftoff and j <= last_lift
+        high = (j >= last_lift or not liftoff) and (j <= first_over or not touchdown)
         for cr in range(12):
             r, coord = g["corners"].start + cr, cr % 3
             if coord == 2 and ph.s[j] < 1.0:
-                rows[r] = _Row(0.0, np.inf, "swing_z")
+                rows[r] = _Row(SWING_HEIGHT if high else 0.0, np.inf, "swing_z")
                 if j == mid:
                     rows[r] = _Row(0.0, np.inf, "clearance", ("clearance", None))
             if touchdown and j == N - 1 and cr in hold_next:
                 off = hold_next[cr]
                 rows[r] = _Row(label=f"touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
+            elif coord == 2 and j == N - 1:
+                rows[r] = _Row(0.0, np.inf, "swing_z")  # the corners that have not landed yet
+            elif over_next and coord < 2 and cr in hold_next:
+                rows[r] = _Row(label="landing_xy", dynamic=("vertical", (ip + 1, hold_next[cr])))
+            elif over_prev and coord < 2 and cr in hold_prev:
+                rows[r] = _Row(label="liftoff_xy", dynamic=("vertical", (ip - 1, hold_prev[cr])))
+        if touchdown and j == N - 1 and not ph.rest_end:
+            # touch-down without impact: the landing edge at rest (velocity and acceleration)
+            for key in ("rest_v", "rest_a"):
+                for i in TOUCHDOWN_REST:
+                    rows[g[key].start + i] = _Row(0.0, 0.0, f"touchdown_{key}")
         # no foot collision: every corner beyond this sample's separating line (bound filled
         # in per sample by :func:`separating_lines`)
         for r in range(g["coll"].start, g["coll"].stop):
@@ -442,7 +480,8 @@ class SampleRows:
 
     def _rolling_contact(self, rows, g, ip, ph, phases, j) -> None:
         """A foot on an edge or flat: held at its instants (and at a flat touch-down, and at a
-        rest end), its corners above the floor at the other samples while it rolls.
+        rest end), its held coordinates within :data:`HOLD_BAND` of their points and its other
+        corners above the floor at the other samples.
         """
         N, P = len(ph.s), len(phases)
         hold_here = self.hold_rows(ph.contact)
@@ -467,6 +506,12 @@ class SampleRows:
             elif ph.flat_touchdown_after and j == N - 1 and cr in flat_next:
                 off = flat_next[cr]
                 rows[r] = _Row(label=f"flat_touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
+            elif free and cr in hold_here:
+                # between the hold instants the held coordinates stay in a band about their
+                # points (inequalities: inactive ones keep the system regular, where equalities
+                # at more instants make it degenerate, see PhaseStructure)
+                off = hold_here[cr]
+                rows[r] = _Row(label=f"{ph.contact.value}_band", dynamic=("band", (ip, off)))
             elif ph.contact is not Contact.FLAT and coord == 2 and free:
                 rows[r] = _Row(0.0, np.inf, "rolling_z")
 
@@ -513,11 +558,19 @@ class SampleRows:
         for row, (ip, i) in self.dynamic["zmp"]:
             ub[row - first] = zmp_b[ip][i]
         for row, _ in self.dynamic["clearance"]:
-            lb[row - first] = max(0.0, clearance)
+            lb[row - first] = max(SWING_HEIGHT, clearance)
         for row, at in self.dynamic["collision"]:
             lb[row - first] = collision[at]
         for row, (ip, off) in self.dynamic["hold"]:
             lb[row - first] = ub[row - first] = points[ip][off]
+        for row, (ip, off) in self.dynamic["band"]:
+            # a height only above its point (the floor), a horizontal coordinate either side
+            point = points[ip][off]
+            lb[row - first] = point if off % 3 == 2 else point - HOLD_BAND
+            ub[row - first] = point + HOLD_BAND
+        for row, (ip, off) in self.dynamic["vertical"]:
+            lb[row - first] = points[ip][off] - VERTICAL_BAND
+            ub[row - first] = points[ip][off] + VERTICAL_BAND
         return lb, ub
 
 
