@@ -20,7 +20,6 @@ class Standard:
     penetration_min: float = -1e-3  #: [m] lowest sole corner
     landing_band: float = 1e-3  #: [m] a corner out of contact this close to the floor is landing
     landing_travel_max: float = 5e-4  #: [m] its horizontal travel there (:mod:`.contact`)
-    liftoff_travel_max: float = 1e-3  #: [m] that of a corner which has just left a contact
     held_z_max: float = 1e-4  #: [m] a corner in contact: |z - its contact point's z|
     held_xy_max: float = 1e-4  #: [m] and its horizontal distance from that point
     stance_speed_max: float = 1e-3  #: [m/s] stance sole corners

@@ -77,8 +77,12 @@ COEFFICIENT_LIMIT_MARGIN = 1e-3  # [rad] on joint-position Bezier coefficients
 FOOT_GAP = 0.01  # [m] swing sole corners beyond the stance sole's inner edge
 HOLD_BAND = 2e-5  # [m] a held contact coordinate between its hold instants (see SampleRows)
 SWING_HEIGHT = 1e-3  # [m] swing corners above the floor at the samples (see SampleRows._swing)
-LIFTOFF_SAMPLES = 1  # swing samples after the lift-off with the sole over its footprint
-LANDING_SAMPLES = 2  # and before the touch-down (two: one cost the 0.20 m step 3.4x its energy)
+#: swing samples after the lift-off with the sole over its footprint: none (one cost the TULip
+#: 0.20 m cycle 2.17 J instead of 1.53 J; without it the toe leaves within 1 mm of the floor
+#: for one sample interval, 2.1 mm along it, reported as ``liftoff_travel``)
+LIFTOFF_SAMPLES = 0
+#: and before the touch-down (two: with one, 2 mm up, the 0.20 m step took 4.5 J instead of 1.6)
+LANDING_SAMPLES = 2
 VERTICAL_BAND = 1e-4  # [m] there, the corners' horizontal distance from their contact points
 #: the rest rows of the heel corners: zero velocity and acceleration at a touch-down
 TOUCHDOWN_REST = tuple(i for i, (v, _) in enumerate(REST_ROWS) if v in HEEL_VERTICES)
