@@ -124,7 +124,7 @@ def test_a_hovering_or_sliding_contact_fails():
 def test_a_small_step_lands_onto_the_floor(tulip, tulip_step):
     """The NLP's landing rows, recomputed with pinocchio at its samples, and the dense check."""
     from problems import small_step_spec
-    from wpsynth.synthesis import nlp
+    from wpsynth.synthesis import rows
     from wpsynth.synthesis.layouts import layout_of
 
     prim, res = tulip_step
@@ -138,12 +138,12 @@ def test_a_small_step_lands_onto_the_floor(tulip, tulip_step):
     heel = np.asarray(HEEL_VERTICES)
     points = prim.contacts[ip + 1].other_points  # where the heel edge lands
     # the heel corners over their landing points at the last samples before the touch-down
-    for k in range(len(s) - 1 - nlp.LANDING_SAMPLES, len(s) - 1):
+    for k in range(len(s) - 1 - rows.LANDING_SAMPLES, len(s) - 1):
         err = np.abs(V[k, heel, :2] - points[:, :2]).max()
-        assert err <= nlp.VERTICAL_BAND + 1e-7, f"sample {k} (s={s[k]:.3f}): {err=}"
+        assert err <= rows.VERTICAL_BAND + 1e-7, f"sample {k} (s={s[k]:.3f}): {err=}"
     # every corner at least SWING_HEIGHT up at the samples up to the first of them
-    lowest = V[1 : len(s) - nlp.LANDING_SAMPLES, :, 2].min()
-    assert lowest >= nlp.SWING_HEIGHT - 1e-7, f"{lowest=}"
+    lowest = V[1 : len(s) - rows.LANDING_SAMPLES, :, 2].min()
+    assert lowest >= rows.SWING_HEIGHT - 1e-7, f"{lowest=}"
     # the heel edge at rest at the touch-down: backward differences of its corners
     h = 1e-4
     W = other_sole_corners(prim, tulip, np.array([t1 - 2 * h, t1 - h, t1]))

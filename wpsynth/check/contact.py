@@ -19,7 +19,7 @@ construction) against the primitive's contact schedule (``contacts[p].other_vert
 ``liftoff_travel``     reported only: the same for the stretches that start from a contact (a
                        toe leaving the floor; "every landing comes down onto the floor" says
                        nothing of lift-offs, and holding them too doubled the energy of some
-                       primitives, see ``LIFTOFF_SAMPLES`` in :mod:`wpsynth.synthesis.nlp`).
+                       primitives, see ``LIFTOFF_SAMPLES`` in :mod:`wpsynth.synthesis.rows`).
 ``contact_hover``      a corner in contact stays at its contact point's height:
                        ``|z - z_point| <= held_z_max`` (0.1 mm).
 ``contact_slide``      and at its contact point horizontally: ``|xy - xy_point| <= held_xy_max``
@@ -43,8 +43,8 @@ import pinocchio as pin
 
 from ..model.robot import Biped
 from ..motion.primitive import Primitive, rooted_base_states
+from .report import CheckResult
 from .standard import MM, STANDARD
-from .verify import CheckResult
 
 __all__ = ["contact_checks", "in_contact", "other_sole_corners", "skim_stretches"]
 

@@ -1,0 +1,269 @@
+"""The per-sample constraint rows of the primitive NLP (:mod:`.nlp`) and their bounds.
+
+Which row of the compiled per-sample function (:class:`~.compiled.SampleLayout` ``g``) is a
+constraint at which sample, with which bounds, one family per method of :class:`SampleRows`:
+dynamics, power slacks, ZMP, swing (landings, :meth:`SampleRows._swing`), rest, rolling and
+held contacts. Bounds that depend on the spec are filled in by :meth:`SampleRows.bounds`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..model.robot import HEEL_VERTICES
+from .compiled import REST_ROWS, SampleLayout
+from .layouts import CONTACT_ROWS, CONTACT_VERTICES, Contact, PhaseStructure
+
+__all__ = [
+    "HOLD_BAND",
+    "LANDING_SAMPLES",
+    "LIFTOFF_SAMPLES",
+    "SWING_HEIGHT",
+    "SampleRows",
+    "TOUCHDOWN_REST",
+    "VERTICAL_BAND",
+]
+
+HOLD_BAND = 2e-5  # [m] a held contact coordinate between its hold instants (see SampleRows)
+SWING_HEIGHT = 1e-3  # [m] swing corners above the floor at the samples (see SampleRows._swing)
+#: swing samples after the lift-off with the sole over its footprint: none (one cost the TULip
+#: 0.20 m cycle 2.17 J instead of 1.53 J; without it the toe leaves within 1 mm of the floor
+#: for one sample interval, 2.1 mm along it, reported as ``liftoff_travel``)
+LIFTOFF_SAMPLES = 0
+#: and before the touch-down (two: with one, 2 mm up, the 0.20 m step took 4.5 J instead of 1.6)
+LANDING_SAMPLES = 2
+VERTICAL_BAND = 1e-4  # [m] there, the corners' horizontal distance from their contact points
+#: the rest rows of the heel corners: zero velocity and acceleration at a touch-down
+TOUCHDOWN_REST = tuple(i for i, (v, _) in enumerate(REST_ROWS) if v in HEEL_VERTICES)
+
+
+@dataclass
+class _Row:
+    """One candidate row of one sample: bounds, family label and spec-dependent bounds."""
+
+    lo: float = -np.inf
+    hi: float = np.inf
+    label: str | None = None
+    dynamic: tuple[str, Any] | None = None
+
+
+class SampleRows:
+    """The nonlinear constraint rows of an NLP and how their bounds follow from a spec.
+
+    ``global_rows[ip]`` is a (rows per sample x samples) table of global constraint numbers,
+    -1 where a row of the per-sample function is no constraint at that sample. Rows are
+    numbered sample by sample, so that ``vec(G)[selected]`` of the mapped per-sample function
+    is already in order. Bounds that depend on the spec (support polygon, clearance, contact
+    targets, collision) are listed per kind in ``dynamic`` and filled in at solve time. Where
+    two constraints hold one expression at one sample (a swing corner above the floor and
+    above the clearance) they are one row with the tighter bound.
+
+    Each constraint family is one method that marks its rows of a sample: :meth:`_dynamics`,
+    :meth:`_power`, :meth:`_zmp`, :meth:`_swing` and :meth:`_rolling_contact`.
+    """
+
+    def __init__(self, first_row: int) -> None:
+        self.n_rows = first_row
+        self.global_rows: list[np.ndarray] = []
+        self.first: list[int] = []
+        self.labels: list[str] = []
+        self.lb: list[float] = []
+        self.ub: list[float] = []
+        self.dynamic: dict[str, list[tuple[int, Any]]] = {
+            k: [] for k in ("zmp", "clearance", "collision", "hold", "band", "vertical")
+        }
+
+    @staticmethod
+    def hold_rows(contact: Contact) -> dict[int, int]:
+        """Corner row (3 vertex + coordinate) -> offset into that phase's contact points."""
+        out = {}
+        for iv, coords in CONTACT_ROWS[contact]:
+            vtx = CONTACT_VERTICES[contact][iv]
+            for c in coords:
+                out[3 * vtx + c] = 3 * iv + c
+        return out
+
+    # -- families ------------------------------------------------------------------------------
+    @staticmethod
+    def _dynamics(rows: list[_Row], g: dict[str, slice]) -> None:
+        """Base residual of the inverse dynamics = 0; lifted torques = inverse dynamics."""
+        for r in range(g["res"].start, g["res"].stop):
+            rows[r] = _Row(0.0, 0.0, "residual")
+        for r in range(g["tau"].start, g["tau"].stop):
+            rows[r] = _Row(0.0, 0.0, "torque")
+
+    @staticmethod
+    def _power(rows: list[_Row], g: dict[str, slice]) -> None:
+        """Power slacks: s - tau q' >= 0 and s + tau q' >= 0."""
+        for key in ("pow_pos", "pow_neg"):
+            for r in range(g[key].start, g[key].stop):
+                rows[r] = _Row(0.0, np.inf, "power_" + key[4:])
+
+    @staticmethod
+    def _zmp(rows: list[_Row], g: dict[str, slice], ip: int) -> None:
+        """ZMP in the phase's support polygon shrunk by the margin (``A zmp <= b``)."""
+        for i, r in enumerate(range(g["zmp"].start, g["zmp"].stop)):
+            rows[r] = _Row(label="zmp", dynamic=("zmp", (ip, i)))
+
+    def _swing(self, rows, g, ip, ph, phases, j) -> None:
+        """A foot in the air: corners above the floor, above the clearance at mid-swing, clear
+        of the stance sole laterally, and down where the next phase holds it at the end.
+
+        It leaves the floor and comes down onto it, it does not skim along it (a sole within
+        1 mm of the floor and moving slides on it, :mod:`wpsynth.check.contact`). Every sample
+        interval joins two points of one convex set that keeps the sole off the floor or over
+        a footprint: at every sample but the touch-down every corner is :data:`SWING_HEIGHT`
+        above the floor, except that at the last :data:`LANDING_SAMPLES` samples before the
+        touch-down the corners the next contact holds are within :data:`VERTICAL_BAND`
+        horizontally of their points (a vertical prism over the footprint, the first of those
+        samples at that height too), and at the first :data:`LIFTOFF_SAMPLES` the corners the
+        previous contact held likewise over theirs. The landing edge touches down at rest
+        (velocity and acceleration: no impact), so that it stays on its points between the
+        samples that hold it after. Between samples the polynomial path leaves the straight
+        segment a little; the dense check measures how much.
+        """
+        N, P = len(ph.s), len(phases)
+        mid = int(np.argmin(np.abs(ph.s - 0.5)))  # exactly 0.5 (see PhaseStructure)
+        touchdown = ip + 1 < P and phases[ip + 1].contact is not Contact.AIR
+        hold_next = self.hold_rows(phases[ip + 1].contact) if touchdown else {}
+        liftoff = ip > 0 and phases[ip - 1].contact is not Contact.AIR
+        hold_prev = self.hold_rows(phases[ip - 1].contact) if liftoff else {}
+        first_over = max(N - 1 - LANDING_SAMPLES, mid + 1)  # first sample over the footprint
+        last_lift = min(LIFTOFF_SAMPLES, mid) - 1  # last sample over the lift-off points
+        over_next = touchdown and first_over <= j < N - 1
+        over_prev = liftoff and j <= last_lift
+        high = (j >= last_lift or not liftoff) and (j <= first_over or not touchdown)
+        for cr in range(12):
+            r, coord = g["corners"].start + cr, cr % 3
+            if coord == 2 and ph.s[j] < 1.0:
+                rows[r] = _Row(SWING_HEIGHT if high else 0.0, np.inf, "swing_z")
+                if j == mid:
+                    rows[r] = _Row(0.0, np.inf, "clearance", ("clearance", None))
+            if touchdown and j == N - 1 and cr in hold_next:
+                off = hold_next[cr]
+                rows[r] = _Row(label=f"touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
+            elif coord == 2 and j == N - 1:
+                rows[r] = _Row(0.0, np.inf, "swing_z")  # the corners that have not landed yet
+            elif over_next and coord < 2 and cr in hold_next:
+                rows[r] = _Row(label="landing_xy", dynamic=("vertical", (ip + 1, hold_next[cr])))
+            elif over_prev and coord < 2 and cr in hold_prev:
+                rows[r] = _Row(label="liftoff_xy", dynamic=("vertical", (ip - 1, hold_prev[cr])))
+        if touchdown and j == N - 1 and not ph.rest_end:
+            # touch-down without impact: the landing edge at rest (velocity and acceleration)
+            for key in ("rest_v", "rest_a"):
+                for i in TOUCHDOWN_REST:
+                    rows[g[key].start + i] = _Row(0.0, 0.0, f"touchdown_{key}")
+        # no foot collision: every corner beyond this sample's separating line (bound filled
+        # in per sample by :func:`separating_lines`)
+        for r in range(g["coll"].start, g["coll"].stop):
+            rows[r] = _Row(label="collision", dynamic=("collision", (ip, j)))
+
+    @staticmethod
+    def _rest(rows: list[_Row], g: dict[str, slice], ph: PhaseStructure, j: int) -> None:
+        """The other sole at rest at the last sample of a phase with ``rest_end`` (and at the
+        first sample of a free start, ``rest_first``): its corner velocities and accelerations
+        (:data:`~.compiled.REST_ROWS`) vanish.
+        """
+        if not ((ph.rest_end and j == len(ph.s) - 1) or (ph.rest_first and j == 0)):
+            return
+        for key in ("rest_v", "rest_a"):
+            for r in range(g[key].start, g[key].stop):
+                rows[r] = _Row(0.0, 0.0, key)
+
+    def _rolling_contact(self, rows, g, ip, ph, phases, j) -> None:
+        """A foot on an edge or flat: held at its instants (and at a flat touch-down, and at a
+        rest end), its held coordinates within :data:`HOLD_BAND` of their points and its other
+        corners above the floor at the other samples.
+        """
+        N, P = len(ph.s), len(phases)
+        hold_here = self.hold_rows(ph.contact)
+        flat_next = self.hold_rows(Contact.FLAT)
+        # a free start (``rest_first``): the contact held at the first sample too, and the sole
+        # flat there (one heel corner on the floor besides the held toe edge)
+        start_hold = ph.rest_first and j == 0
+        fixed = (ph.s[j] == 0.0 and not start_hold) or (ip == P - 1 and ph.s[j] == 1.0)
+        free = (
+            j not in ph.contact_idx and not fixed and not (ph.flat_touchdown_after and j == N - 1)
+            and not start_hold
+        )  # fmt: skip
+        heel_z = 3 * HEEL_VERTICES[0] + 2
+        for cr in range(12):
+            r, coord = g["corners"].start + cr, cr % 3
+            rest_hold = ph.rest_end and not ph.flat_touchdown_after and j == N - 1
+            if (j in ph.contact_idx or rest_hold or start_hold) and cr in hold_here:
+                off = hold_here[cr]
+                rows[r] = _Row(label=f"{ph.contact.value}{off // 3}", dynamic=("hold", (ip, off)))
+            elif start_hold and ph.contact is Contact.TOE and cr == heel_z:
+                rows[r] = _Row(0.0, 0.0, "flat_start")
+            elif ph.flat_touchdown_after and j == N - 1 and cr in flat_next:
+                off = flat_next[cr]
+                rows[r] = _Row(label=f"flat_touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
+            elif free and cr in hold_here:
+                # between the hold instants the held coordinates stay in a band about their
+                # points (inequalities: inactive ones keep the system regular, where equalities
+                # at more instants make it degenerate, see PhaseStructure)
+                off = hold_here[cr]
+                rows[r] = _Row(label=f"{ph.contact.value}_band", dynamic=("band", (ip, off)))
+            elif ph.contact is not Contact.FLAT and coord == 2 and free:
+                rows[r] = _Row(0.0, np.inf, "rolling_z")
+
+    # -- numbering -----------------------------------------------------------------------------
+    def add_phase(self, ip: int, phases, lay: SampleLayout) -> None:
+        """Number the rows of phase ``ip``, sample by sample."""
+        ph = phases[ip]
+        g = lay.g
+        table = np.full((lay.ng, len(ph.s)), -1)
+        self.first.append(self.n_rows)
+        for j in range(len(ph.s)):
+            rows = [_Row() for _ in range(lay.ng)]
+            self._dynamics(rows, g)
+            self._power(rows, g)
+            self._zmp(rows, g, ip)
+            if ph.contact is Contact.AIR:
+                self._swing(rows, g, ip, ph, phases, j)
+            else:
+                self._rolling_contact(rows, g, ip, ph, phases, j)
+            self._rest(rows, g, ph, j)
+            for r, row in enumerate(rows):
+                if row.label is None:
+                    continue
+                table[r, j] = self.n_rows
+                if row.dynamic is not None:
+                    self.dynamic[row.dynamic[0]].append((self.n_rows, row.dynamic[1]))
+                self.labels.append(row.label)
+                self.lb.append(row.lo)
+                self.ub.append(row.hi)
+                self.n_rows += 1
+        self.global_rows.append(table)
+
+    def bounds(
+        self,
+        first: int,
+        zmp_b: list[np.ndarray],
+        clearance: float,
+        collision: dict[tuple[int, int], float],
+        points: list[np.ndarray],
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Numeric bounds of the nonlinear rows (global rows ``first ..``)."""
+        lb = np.array(self.lb)
+        ub = np.array(self.ub)
+        for row, (ip, i) in self.dynamic["zmp"]:
+            ub[row - first] = zmp_b[ip][i]
+        for row, _ in self.dynamic["clearance"]:
+            lb[row - first] = max(SWING_HEIGHT, clearance)
+        for row, at in self.dynamic["collision"]:
+            lb[row - first] = collision[at]
+        for row, (ip, off) in self.dynamic["hold"]:
+            lb[row - first] = ub[row - first] = points[ip][off]
+        for row, (ip, off) in self.dynamic["band"]:
+            # a height only above its point (the floor), a horizontal coordinate either side
+            point = points[ip][off]
+            lb[row - first] = point if off % 3 == 2 else point - HOLD_BAND
+            ub[row - first] = point + HOLD_BAND
+        for row, (ip, off) in self.dynamic["vertical"]:
+            lb[row - first] = points[ip][off] - VERTICAL_BAND
+            ub[row - first] = points[ip][off] + VERTICAL_BAND
+        return lb, ub
