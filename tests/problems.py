@@ -9,7 +9,7 @@ from wpsynth.synthesis.spec import PhaseSpec, PrimitiveSpec, load_spec
 PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
 
 # degree 6 everywhere, few samples: a few seconds per solve, uncompiled
-SMALL_PHASES = {"pre_swing": (6, 6), "swing": (6, 10), "post_swing": (6, 6)}
+SMALL_PHASES = {"pre_swing": (6, 8), "swing": (6, 10), "post_swing": (6, 8)}
 
 
 def small_step_spec(robot: str, **changes) -> PrimitiveSpec:

@@ -128,6 +128,7 @@ def test_a_small_step_lands_onto_the_floor(tulip, tulip_step):
     from wpsynth.synthesis.layouts import layout_of
 
     prim, res = tulip_step
+    ipopt_tol = 2e-6  # [m] how far Ipopt's solution may violate a row
     assert res.found, res.status
     spec = small_step_spec("tulip")
     names = [lay.name for lay in layout_of(spec)]
@@ -140,10 +141,10 @@ def test_a_small_step_lands_onto_the_floor(tulip, tulip_step):
     # the heel corners over their landing points at the last samples before the touch-down
     for k in range(len(s) - 1 - rows.LANDING_SAMPLES, len(s) - 1):
         err = np.abs(V[k, heel, :2] - points[:, :2]).max()
-        assert err <= rows.VERTICAL_BAND + 1e-7, f"sample {k} (s={s[k]:.3f}): {err=}"
+        assert err <= rows.VERTICAL_BAND + ipopt_tol, f"sample {k} (s={s[k]:.3f}): {err=}"
     # every corner at least SWING_HEIGHT up at the samples up to the first of them
     lowest = V[1 : len(s) - rows.LANDING_SAMPLES, :, 2].min()
-    assert lowest >= rows.SWING_HEIGHT - 1e-7, f"{lowest=}"
+    assert lowest >= rows.SWING_HEIGHT - ipopt_tol, f"{lowest=}"
     # the heel edge at rest at the touch-down: backward differences of its corners
     h = 1e-4
     W = other_sole_corners(prim, tulip, np.array([t1 - 2 * h, t1 - h, t1]))

@@ -112,18 +112,19 @@ class SampleRows:
         """A foot in the air: corners above the floor, above the clearance at mid-swing, clear
         of the stance sole laterally, and down where the next phase holds it at the end.
 
-        It leaves the floor and comes down onto it, it does not skim along it (a sole within
-        1 mm of the floor and moving slides on it, :mod:`wpsynth.check.contact`). Every sample
-        interval joins two points of one convex set that keeps the sole off the floor or over
-        a footprint: at every sample but the touch-down every corner is :data:`SWING_HEIGHT`
-        above the floor, except that at the last :data:`LANDING_SAMPLES` samples before the
-        touch-down the corners the next contact holds are within :data:`VERTICAL_BAND`
-        horizontally of their points (a vertical prism over the footprint, the first of those
-        samples at that height too), and at the first :data:`LIFTOFF_SAMPLES` the corners the
-        previous contact held likewise over theirs. The landing edge touches down at rest
-        (velocity and acceleration: no impact), so that it stays on its points between the
-        samples that hold it after. Between samples the polynomial path leaves the straight
-        segment a little; the dense check measures how much.
+        It comes down onto the floor, it does not skim along it into its touch-down (a sole
+        within 1 mm of the floor and moving slides on it, :mod:`wpsynth.check.contact`). From
+        mid-swing on, every sample interval joins two points of one convex set that keeps the
+        sole off the floor or over its footprint: every corner is :data:`SWING_HEIGHT` above the
+        floor, except that at the last :data:`LANDING_SAMPLES` samples before the touch-down the
+        corners the next contact holds are within :data:`VERTICAL_BAND` horizontally of their
+        points (a vertical prism over the footprint, the first of those samples at that height
+        too). The landing edge touches down at rest (velocity and acceleration: no impact), so
+        that it stays on its points between the samples that hold it after. Between samples the
+        polynomial path leaves the straight segment a little; the dense check measures how
+        much. The first :data:`LIFTOFF_SAMPLES` samples (none by default) would hold the
+        corners the previous contact held over theirs likewise, and the first half of the swing
+        above that height.
         """
         N, P = len(ph.s), len(phases)
         mid = int(np.argmin(np.abs(ph.s - 0.5)))  # exactly 0.5 (see PhaseStructure)
@@ -135,7 +136,8 @@ class SampleRows:
         last_lift = min(LIFTOFF_SAMPLES, mid) - 1  # last sample over the lift-off points
         over_next = touchdown and first_over <= j < N - 1
         over_prev = liftoff and j <= last_lift
-        high = (j >= last_lift or not liftoff) and (j <= first_over or not touchdown)
+        lifted = j >= last_lift if liftoff and LIFTOFF_SAMPLES else j >= mid
+        high = lifted and (j <= first_over or not touchdown)
         for cr in range(12):
             r, coord = g["corners"].start + cr, cr % 3
             if coord == 2 and ph.s[j] < 1.0:
