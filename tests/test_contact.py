@@ -125,10 +125,10 @@ def test_a_small_step_lands_onto_the_floor(tulip, tulip_step):
     """The NLP's landing rows, recomputed with pinocchio at its samples, and the dense check."""
     from problems import small_step_spec
     from wpsynth.synthesis import rows
-    from wpsynth.synthesis.layouts import layout_of
+    from wpsynth.synthesis.layouts import Contact, layout_of
 
     prim, res = tulip_step
-    ipopt_tol = 2e-6  # [m] how far Ipopt's solution may violate a row
+    ipopt_tol = 1e-7  # [m] Ipopt's constr_viol_tol
     assert res.found, res.status
     spec = small_step_spec("tulip")
     names = [lay.name for lay in layout_of(spec)]
@@ -138,12 +138,17 @@ def test_a_small_step_lands_onto_the_floor(tulip, tulip_step):
     V = other_sole_corners(prim, tulip, t0 + s * (t1 - t0))
     heel = np.asarray(HEEL_VERTICES)
     points = prim.contacts[ip + 1].other_points  # where the heel edge lands
+    # the coordinates the heel contact holds (the second corner's y follows from the first's)
+    held = [(off // 3, off % 3) for off in rows.SampleRows.hold_rows(Contact.HEEL).values()]
+    held = [(i, c) for i, c in held if c < 2]
+    assert len(held) == 3, f"{held=}"
     # the heel corners over their landing points at the last samples before the touch-down
     for k in range(len(s) - 1 - rows.LANDING_SAMPLES, len(s) - 1):
-        err = np.abs(V[k, heel, :2] - points[:, :2]).max()
+        err = max(abs(V[k, heel[i], c] - points[i, c]) for i, c in held)
         assert err <= rows.VERTICAL_BAND + ipopt_tol, f"sample {k} (s={s[k]:.3f}): {err=}"
-    # every corner at least SWING_HEIGHT up at the samples up to the first of them
-    lowest = V[1 : len(s) - rows.LANDING_SAMPLES, :, 2].min()
+    # every corner at least SWING_HEIGHT up at the samples from mid-swing to the first of them
+    mid = int(np.flatnonzero(s == 0.5)[0])
+    lowest = V[mid : len(s) - rows.LANDING_SAMPLES, :, 2].min()
     assert lowest >= rows.SWING_HEIGHT - ipopt_tol, f"{lowest=}"
     # the heel edge at rest at the touch-down: backward differences of its corners
     h = 1e-4

@@ -96,7 +96,10 @@ def test_half_margin_never_costs_more(tulip_synth, tulip_step):
     _, res = tulip_step
     spec = small_step_spec("tulip")
     relaxed = spec.with_changes(zmp_margin=spec.zmp_margin / 2)
-    _, r2 = tulip_synth.solve(relaxed, warm_start=res.x)
+    # from the optimum with its multipliers: the relaxed feasible set contains it, so a local
+    # method does not climb (from x alone Ipopt re-centres at mu = 0.1 and may find a worse
+    # local optimum of the non-convex NLP: 4.72 against 4.36 once the landing rows were added)
+    _, r2 = tulip_synth.solve(relaxed, warm_start=res)
     assert r2.found, r2.status
     assert r2.objective <= res.objective * (1 + OBJ_TOL) + 1e-6, f"{r2.objective=} {res.objective=}"
 
