@@ -146,9 +146,8 @@ def test_a_small_step_lands_onto_the_floor(tulip, tulip_step):
     for k in range(len(s) - 1 - rows.LANDING_SAMPLES, len(s) - 1):
         err = max(abs(V[k, heel[i], c] - points[i, c]) for i, c in held)
         assert err <= rows.VERTICAL_BAND + ipopt_tol, f"sample {k} (s={s[k]:.3f}): {err=}"
-    # every corner at least SWING_HEIGHT up at the samples from mid-swing to the first of them
-    mid = int(np.flatnonzero(s == 0.5)[0])
-    lowest = V[mid : len(s) - rows.LANDING_SAMPLES, :, 2].min()
+    # every corner at least SWING_HEIGHT up at the samples up to the first of them
+    lowest = V[1 : len(s) - rows.LANDING_SAMPLES, :, 2].min()
     assert lowest >= rows.SWING_HEIGHT - ipopt_tol, f"{lowest=}"
     # the heel edge at rest at the touch-down: backward differences of its corners
     h = 1e-4

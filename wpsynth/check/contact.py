@@ -18,8 +18,11 @@ construction) against the primitive's contact schedule (``contacts[p].other_vert
                        into the band in mid-air counts here too (:func:`skim_stretches`).
 ``liftoff_travel``     reported only: the same for the stretches that start from a contact (a
                        toe leaving the floor; "every landing comes down onto the floor" says
-                       nothing of lift-offs, and holding them too doubled the energy of some
-                       primitives, see ``LIFTOFF_SAMPLES`` in :mod:`wpsynth.synthesis.rows`).
+                       nothing of lift-offs). The NLP keeps the sole 1 mm up from the first
+                       swing sample on, so a toe skims at most over the first sample interval
+                       (0.4-2.1 mm on TULip's 0.20 m primitives); holding it over its points
+                       there too cost the 0.20 m cycle 2.17 J instead of 1.53 J
+                       (``LIFTOFF_SAMPLES`` in :mod:`wpsynth.synthesis.rows`).
 ``contact_hover``      a corner in contact stays at its contact point's height:
                        ``|z - z_point| <= held_z_max`` (0.1 mm).
 ``contact_slide``      and at its contact point horizontally: ``|xy - xy_point| <= held_xy_max``

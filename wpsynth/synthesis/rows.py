@@ -33,7 +33,7 @@ SWING_HEIGHT = 1e-3  # [m] swing corners above the floor at the samples (see Sam
 #: 0.20 m cycle 2.17 J instead of 1.53 J; without it the toe leaves within 1 mm of the floor
 #: for one sample interval, 2.1 mm along it, reported as ``liftoff_travel``)
 LIFTOFF_SAMPLES = 0
-#: and before the touch-down (two: with one, 2 mm up, the 0.20 m step took 4.5 J instead of 1.6)
+#: and before the touch-down (two: with one, 2 mm up, the 0.20 m step took 4.5 J instead of 1.7)
 LANDING_SAMPLES = 2
 VERTICAL_BAND = 1e-4  # [m] there, the corners' horizontal distance from their contact points
 #: the rest rows of the heel corners: zero velocity and acceleration at a touch-down
@@ -113,18 +113,21 @@ class SampleRows:
         of the stance sole laterally, and down where the next phase holds it at the end.
 
         It comes down onto the floor, it does not skim along it into its touch-down (a sole
-        within 1 mm of the floor and moving slides on it, :mod:`wpsynth.check.contact`). From
-        mid-swing on, every sample interval joins two points of one convex set that keeps the
-        sole off the floor or over its footprint: every corner is :data:`SWING_HEIGHT` above the
-        floor, except that at the last :data:`LANDING_SAMPLES` samples before the touch-down the
-        corners the next contact holds are within :data:`VERTICAL_BAND` horizontally of their
-        points (a vertical prism over the footprint, the first of those samples at that height
-        too). The landing edge touches down at rest (velocity and acceleration: no impact), so
-        that it stays on its points between the samples that hold it after. Between samples the
-        polynomial path leaves the straight segment a little; the dense check measures how
-        much. The first :data:`LIFTOFF_SAMPLES` samples (none by default) would hold the
-        corners the previous contact held over theirs likewise, and the first half of the swing
-        above that height.
+        within 1 mm of the floor and moving slides on it, :mod:`wpsynth.check.contact`). Every
+        corner is :data:`SWING_HEIGHT` above the floor at every swing sample but the last ones,
+        and at the last :data:`LANDING_SAMPLES` samples before the touch-down the corners the
+        next contact holds are within :data:`VERTICAL_BAND` horizontally of their points (a
+        vertical prism over the footprint, the first of those samples at that height too): from
+        the first sample on, every sample interval joins two points of one convex set that
+        keeps the sole off the floor or over its footprint. The landing edge touches down at
+        rest (velocity and acceleration: no impact), so that it stays on its points between the
+        samples that hold it after. Between samples the polynomial path leaves the straight
+        segment a little; the dense check measures how much. Only the first interval, from the
+        lift-off to the first sample, may skim (``liftoff_travel``); the first
+        :data:`LIFTOFF_SAMPLES` samples (none by default) would hold the corners the previous
+        contact held over theirs too. Without the height over the first half of the swing the
+        optimum moved the skimming to the lift-off: the 0.25 -> 0.30 m transition's toe slid
+        37 mm within 1 mm of the floor after its lift-off (14.6 mm before these rows).
         """
         N, P = len(ph.s), len(phases)
         mid = int(np.argmin(np.abs(ph.s - 0.5)))  # exactly 0.5 (see PhaseStructure)
@@ -136,8 +139,7 @@ class SampleRows:
         last_lift = min(LIFTOFF_SAMPLES, mid) - 1  # last sample over the lift-off points
         over_next = touchdown and first_over <= j < N - 1
         over_prev = liftoff and j <= last_lift
-        lifted = j >= last_lift if liftoff and LIFTOFF_SAMPLES else j >= mid
-        high = lifted and (j <= first_over or not touchdown)
+        high = (j >= last_lift or not liftoff) and (j <= first_over or not touchdown)
         for cr in range(12):
             r, coord = g["corners"].start + cr, cr % 3
             if coord == 2 and ph.s[j] < 1.0:
