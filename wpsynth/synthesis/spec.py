@@ -55,8 +55,8 @@ MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase
 #:    functions); the static family's NLP is unchanged.
 #: 5: turning and side steps: the collision rows are a separating line per swing sample
 #:    (the same feasible set for parallel feet).
-#: 6: landings and held contacts (issues 25, 27): swing corners 1 mm up, over their footprints
-#:    next to lift-off and touch-down, the landing edge at rest; held coordinates in a band.
+#: 6: landings and held contacts (issues 25, 27): swing corners 1 mm up, the heel over its
+#:    footprint before and at rest at the touch-down; held coordinates in a band.
 FORMULATION_VERSION = 6
 
 
