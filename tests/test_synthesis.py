@@ -98,7 +98,10 @@ def test_half_margin_never_costs_more(tulip_synth, tulip_step):
     _, res = tulip_step
     spec = small_step_spec("tulip")
     relaxed = spec.with_changes(zmp_margin=spec.zmp_margin / 2)
-    _, r2 = tulip_synth.solve(relaxed, warm_start=res.x)
+    # from the optimum with its multipliers: the relaxed feasible set contains it, so a local
+    # method does not climb (from x alone Ipopt re-centres at mu = 0.1 and may find a worse
+    # local optimum of the non-convex NLP: 4.72 against 4.36 once the landing rows were added)
+    _, r2 = tulip_synth.solve(relaxed, warm_start=res)
     assert r2.found, r2.status
     assert r2.objective <= res.objective * (1 + OBJ_TOL) + 1e-6, f"{r2.objective=} {res.objective=}"
 
@@ -225,7 +228,15 @@ def test_continued_start_meets_the_new_boundary_and_linear_rows(tulip_synth, tul
         rows = np.asarray(g(z, p)).ravel()[eq]
         return np.abs(rows - nlp.lin_lbg[eq]).max()
 
-    assert violation(x) < 1e-9
+    # exact where nothing is clipped: the same continuation with only the fixed (boundary)
+    # bounds; the clipped start stays within the bounds (since formulation 6 the 0.20 m
+    # optimum continued to 0.23 m crosses a swing coefficient's joint bound by a little)
+    free_lb, free_ub = np.where(fixed, lbx, -np.inf), np.where(fixed, ubx, np.inf)
+    x_free = guess.continued_guess(
+        nlp, spec, res.x, tulip_synth.boundary(near), (Q0, Q3), (free_lb, free_ub)
+    )
+    assert violation(x_free) < 1e-9
+    assert np.all(x >= lbx - 1e-12) and np.all(x <= ubx + 1e-12)
     assert violation(np.clip(res.x, lbx, ubx)) > 1e-4
     prim, warm = tulip_synth.solve(spec, warm_start=Neighbour(near, res))
     assert warm.found, warm.status

@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
-from . import consistency, phases, physical
+from . import consistency, contact, phases, physical
 from .grid import SUBJECTS, Grid
 from .report import CheckResult
 from .standard import STANDARD, Standard
@@ -89,6 +89,7 @@ REGISTRY: tuple[Check, ...] = (
     Check("joint_continuity", phases.joint_continuity, PRIMITIVE, stored=False),
     Check("swing_clearance", phases.swing_clearance, PRIMITIVE, stored=False),
     Check("nlp_split", phases.nlp_split, PRIMITIVE, stored=False),
+    Check("landings", contact.landings, PRIMITIVE, stored=False),
 )
 """Every check, in report order (module docstring)."""
 

@@ -21,17 +21,20 @@ Formulation (a step; report §4.2.2 with the postures of §5.2.2):
   ``w_f * sum |f|^2`` on the contact forces (otherwise not unique on a flat foot), and a stiff
   penalty on the drift of a held contact between the instants where it is held exactly.
   Integrals use the trapezoidal rule on the samples.
-* **Constraints** at the samples (:class:`SampleRows`, one family per method): dynamics
+* **Constraints** at the samples (:class:`~.rows.SampleRows`, one family per method): dynamics
   consistency (base residual of the inverse dynamics with the contact forces = 0, the lifted
   torques = the inverse dynamics' ones); forces unilateral inside a friction pyramid of
   ``mu/sqrt(2)`` (so inside the cone); ZMP inside the phase's support polygon shrunk by the
   margin; torques within 98 % of the limits (bounds of the lifted torques). Joint positions and
   velocities are bounded through their Bezier coefficients (convex-hull property), so those
   bounds hold at every instant. Pre-swing: the two toe corners stay where they were at Q0 (the
-  foot rotates about the toe edge); swing: every sole corner above the floor, all corners above
-  the clearance at mid-swing, the swing corners stay ``FOOT_GAP`` beyond the stance sole's
-  inner edge (no collision); post-swing: heel corners at their Q3 positions. The edge forces
-  vanish at both ends of their phase (lift-off and touch-down without impact).
+  foot rotates about the toe edge); swing: every sole corner ``SWING_HEIGHT`` (1 mm) above the
+  floor, all corners above the clearance at mid-swing, the heel corners over their landing
+  points for the last two samples, at rest at the touch-down (:meth:`~.rows.SampleRows._swing`), the
+  swing corners stay ``FOOT_GAP`` beyond the stance sole's inner edge (no collision);
+  post-swing: heel corners at their Q3 positions. A held contact is exact at its hold instants
+  and within ``HOLD_BAND`` (0.02 mm) at the other samples. The edge forces vanish at both ends
+  of their phase (lift-off and touch-down without impact).
 * **Boundary.** Position, velocity and acceleration continuity between phases (linear in the
   coefficients, :func:`_continuity`); at t0 and t3 the cached static postures with zero
   velocity and acceleration (bounds on the first and last three coefficients).
@@ -49,26 +52,24 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from ..errors import SynthesisFailed
-from ..model.robot import HEEL_VERTICES, Biped, Side
+from ..model.robot import Biped, Side
 from ..model.support import convex_hull, place_sole
 from ..model.trajectory import derivative_coefficients
 from ..motion.primitive import PhaseContact, PrimitiveKind, pyramid_edges
 from .compiled import N_HALFSPACES, CompiledRobot, SampleLayout
 from .layouts import (
-    CONTACT_ROWS,
-    CONTACT_VERTICES,
     Contact,
     PhaseStructure,
     layout_of,
     primitive_flags,
     sample_kinds,
 )
+from .rows import SampleRows
 from .spec import PrimitiveSpec, Weights
 
 TORQUE_FRACTION = 0.98
@@ -333,192 +334,6 @@ def _periodicity(lin: _LinearRows, phases, cols, durations, biped: Biped) -> Non
     M[np.arange(n), biped.mirror_permutation] = biped.mirror_signs  # (M q)_i = s_i q_perm_i
     _join(lin, lin.X(cols[-1]["Cq"]), phases[-1].degree, durations[-1],
           lin.X(cols[0]["Cq"]), phases[0].degree, durations[0], "periodic", M)  # fmt: skip
-
-
-# ---------------------------------------------------------------------------------------------
-# per-sample rows
-# ---------------------------------------------------------------------------------------------
-@dataclass
-class _Row:
-    """One candidate row of one sample: bounds, family label and spec-dependent bounds."""
-
-    lo: float = -np.inf
-    hi: float = np.inf
-    label: str | None = None
-    dynamic: tuple[str, Any] | None = None
-
-
-class SampleRows:
-    """The nonlinear constraint rows of an NLP and how their bounds follow from a spec.
-
-    ``global_rows[ip]`` is a (rows per sample x samples) table of global constraint numbers,
-    -1 where a row of the per-sample function is no constraint at that sample. Rows are
-    numbered sample by sample, so that ``vec(G)[selected]`` of the mapped per-sample function
-    is already in order. Bounds that depend on the spec (support polygon, clearance, contact
-    targets, collision) are listed per kind in ``dynamic`` and filled in at solve time. Where
-    two constraints hold one expression at one sample (a swing corner above the floor and
-    above the clearance) they are one row with the tighter bound.
-
-    Each constraint family is one method that marks its rows of a sample: :meth:`_dynamics`,
-    :meth:`_power`, :meth:`_zmp`, :meth:`_swing` and :meth:`_rolling_contact`.
-    """
-
-    def __init__(self, first_row: int) -> None:
-        self.n_rows = first_row
-        self.global_rows: list[np.ndarray] = []
-        self.first: list[int] = []
-        self.labels: list[str] = []
-        self.lb: list[float] = []
-        self.ub: list[float] = []
-        self.dynamic: dict[str, list[tuple[int, Any]]] = {
-            k: [] for k in ("zmp", "clearance", "collision", "hold")
-        }
-
-    @staticmethod
-    def hold_rows(contact: Contact) -> dict[int, int]:
-        """Corner row (3 vertex + coordinate) -> offset into that phase's contact points."""
-        out = {}
-        for iv, coords in CONTACT_ROWS[contact]:
-            vtx = CONTACT_VERTICES[contact][iv]
-            for c in coords:
-                out[3 * vtx + c] = 3 * iv + c
-        return out
-
-    # -- families ------------------------------------------------------------------------------
-    @staticmethod
-    def _dynamics(rows: list[_Row], g: dict[str, slice]) -> None:
-        """Base residual of the inverse dynamics = 0; lifted torques = inverse dynamics."""
-        for r in range(g["res"].start, g["res"].stop):
-            rows[r] = _Row(0.0, 0.0, "residual")
-        for r in range(g["tau"].start, g["tau"].stop):
-            rows[r] = _Row(0.0, 0.0, "torque")
-
-    @staticmethod
-    def _power(rows: list[_Row], g: dict[str, slice]) -> None:
-        """Power slacks: s - tau q' >= 0 and s + tau q' >= 0."""
-        for key in ("pow_pos", "pow_neg"):
-            for r in range(g[key].start, g[key].stop):
-                rows[r] = _Row(0.0, np.inf, "power_" + key[4:])
-
-    @staticmethod
-    def _zmp(rows: list[_Row], g: dict[str, slice], ip: int) -> None:
-        """ZMP in the phase's support polygon shrunk by the margin (``A zmp <= b``)."""
-        for i, r in enumerate(range(g["zmp"].start, g["zmp"].stop)):
-            rows[r] = _Row(label="zmp", dynamic=("zmp", (ip, i)))
-
-    def _swing(self, rows, g, ip, ph, phases, j) -> None:
-        """A foot in the air: corners above the floor, above the clearance at mid-swing, clear
-        of the stance sole laterally, and down where the next phase holds it at the end.
-        """
-        N, P = len(ph.s), len(phases)
-        mid = int(np.argmin(np.abs(ph.s - 0.5)))  # exactly 0.5 (see PhaseStructure)
-        touchdown = ip + 1 < P and phases[ip + 1].contact is not Contact.AIR
-        hold_next = self.hold_rows(phases[ip + 1].contact) if ip + 1 < P else {}
-        for cr in range(12):
-            r, coord = g["corners"].start + cr, cr % 3
-            if coord == 2 and ph.s[j] < 1.0:
-                rows[r] = _Row(0.0, np.inf, "swing_z")
-                if j == mid:
-                    rows[r] = _Row(0.0, np.inf, "clearance", ("clearance", None))
-            if touchdown and j == N - 1 and cr in hold_next:
-                off = hold_next[cr]
-                rows[r] = _Row(label=f"touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
-        # no foot collision: every corner beyond this sample's separating line (bound filled
-        # in per sample by :func:`separating_lines`)
-        for r in range(g["coll"].start, g["coll"].stop):
-            rows[r] = _Row(label="collision", dynamic=("collision", (ip, j)))
-
-    @staticmethod
-    def _rest(rows: list[_Row], g: dict[str, slice], ph: PhaseStructure, j: int) -> None:
-        """The other sole at rest at the last sample of a phase with ``rest_end`` (and at the
-        first sample of a free start, ``rest_first``): its corner velocities and accelerations
-        (:data:`~.compiled.REST_ROWS`) vanish.
-        """
-        if not ((ph.rest_end and j == len(ph.s) - 1) or (ph.rest_first and j == 0)):
-            return
-        for key in ("rest_v", "rest_a"):
-            for r in range(g[key].start, g[key].stop):
-                rows[r] = _Row(0.0, 0.0, key)
-
-    def _rolling_contact(self, rows, g, ip, ph, phases, j) -> None:
-        """A foot on an edge or flat: held at its instants (and at a flat touch-down, and at a
-        rest end), its corners above the floor at the other samples while it rolls.
-        """
-        N, P = len(ph.s), len(phases)
-        hold_here = self.hold_rows(ph.contact)
-        flat_next = self.hold_rows(Contact.FLAT)
-        # a free start (``rest_first``): the contact held at the first sample too, and the sole
-        # flat there (one heel corner on the floor besides the held toe edge)
-        start_hold = ph.rest_first and j == 0
-        fixed = (ph.s[j] == 0.0 and not start_hold) or (ip == P - 1 and ph.s[j] == 1.0)
-        free = (
-            j not in ph.contact_idx and not fixed and not (ph.flat_touchdown_after and j == N - 1)
-            and not start_hold
-        )  # fmt: skip
-        heel_z = 3 * HEEL_VERTICES[0] + 2
-        for cr in range(12):
-            r, coord = g["corners"].start + cr, cr % 3
-            rest_hold = ph.rest_end and not ph.flat_touchdown_after and j == N - 1
-            if (j in ph.contact_idx or rest_hold or start_hold) and cr in hold_here:
-                off = hold_here[cr]
-                rows[r] = _Row(label=f"{ph.contact.value}{off // 3}", dynamic=("hold", (ip, off)))
-            elif start_hold and ph.contact is Contact.TOE and cr == heel_z:
-                rows[r] = _Row(0.0, 0.0, "flat_start")
-            elif ph.flat_touchdown_after and j == N - 1 and cr in flat_next:
-                off = flat_next[cr]
-                rows[r] = _Row(label=f"flat_touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
-            elif ph.contact is not Contact.FLAT and coord == 2 and free:
-                rows[r] = _Row(0.0, np.inf, "rolling_z")
-
-    # -- numbering -----------------------------------------------------------------------------
-    def add_phase(self, ip: int, phases, lay: SampleLayout) -> None:
-        """Number the rows of phase ``ip``, sample by sample."""
-        ph = phases[ip]
-        g = lay.g
-        table = np.full((lay.ng, len(ph.s)), -1)
-        self.first.append(self.n_rows)
-        for j in range(len(ph.s)):
-            rows = [_Row() for _ in range(lay.ng)]
-            self._dynamics(rows, g)
-            self._power(rows, g)
-            self._zmp(rows, g, ip)
-            if ph.contact is Contact.AIR:
-                self._swing(rows, g, ip, ph, phases, j)
-            else:
-                self._rolling_contact(rows, g, ip, ph, phases, j)
-            self._rest(rows, g, ph, j)
-            for r, row in enumerate(rows):
-                if row.label is None:
-                    continue
-                table[r, j] = self.n_rows
-                if row.dynamic is not None:
-                    self.dynamic[row.dynamic[0]].append((self.n_rows, row.dynamic[1]))
-                self.labels.append(row.label)
-                self.lb.append(row.lo)
-                self.ub.append(row.hi)
-                self.n_rows += 1
-        self.global_rows.append(table)
-
-    def bounds(
-        self,
-        first: int,
-        zmp_b: list[np.ndarray],
-        clearance: float,
-        collision: dict[tuple[int, int], float],
-        points: list[np.ndarray],
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Numeric bounds of the nonlinear rows (global rows ``first ..``)."""
-        lb = np.array(self.lb)
-        ub = np.array(self.ub)
-        for row, (ip, i) in self.dynamic["zmp"]:
-            ub[row - first] = zmp_b[ip][i]
-        for row, _ in self.dynamic["clearance"]:
-            lb[row - first] = max(0.0, clearance)
-        for row, at in self.dynamic["collision"]:
-            lb[row - first] = collision[at]
-        for row, (ip, off) in self.dynamic["hold"]:
-            lb[row - first] = ub[row - first] = points[ip][off]
-        return lb, ub
 
 
 # ---------------------------------------------------------------------------------------------

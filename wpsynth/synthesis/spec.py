@@ -73,7 +73,9 @@ MAX_TURN = 45.0
 #:    functions); the static family's NLP is unchanged.
 #: 5: turning and side steps: the collision rows are a separating line per swing sample
 #:    (the same feasible set for parallel feet).
-FORMULATION_VERSION = 5
+#: 6: landings and held contacts (issues 25, 27): swing corners 1 mm up, the heel over its
+#:    footprint before and at rest at the touch-down; held coordinates in a band.
+FORMULATION_VERSION = 6
 
 # ---------------------------------------------------------------------------------------------
 # the field table (specification files and library files alike)
