@@ -735,6 +735,9 @@ def build_library(
                 )
                 if ok:
                     entries.append((cand, rec["samples"], rep))
+                else:  # the evidence, not only the verdict
+                    why = rep.failures() or ["its boundary states do not join its flags"]
+                    log(f"[build] {cand.name}: FAILED verification: " + "; ".join(why))
             if entries:
                 try:
                     write_primitives(out, biped, entries, replace=True)

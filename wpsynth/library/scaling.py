@@ -11,6 +11,18 @@ degrees, samples per phase and weights are TULip's (the same shapes, sampled as 
 phase). TULip's library is the calibration: all of it builds and verifies
 (``problems/tulip/library.toml``).
 
+Step lengths are then capped by what the legs can hold still (:func:`static_torque_share`):
+every static primitive of a length starts or ends at rest in a posture with the whole weight
+on one foot, the other one ``L / 2`` behind or ahead, so at rest the NLP's torques are the gravity
+torques of those two postures, and a torque at its limit there makes the whole NLP infeasible.
+A length is kept when, in both postures (solved as the build solves them, the other foot
+unloaded), no joint needs more than :data:`TORQUE_SHARE` of its effort limit; the cap applies
+to both families (a moving stop ends in the same posture). Chosen from the robots at hand:
+TULip's and Talos' libraries build and verify with at most 0.31 and 0.59 of a limit there
+(TULip's hip roll at 0.30 m, Talos' knee at 0.60 m); Romeo's 0.35 m static primitives were
+all ``Infeasible_Problem_Detected`` with its hip yaws at 1.02 of their limit, while its 0.29 m
+ones, at 0.90 of the knee's, solved. A length whose posture cannot be solved is dropped too.
+
 Turning angles are not scaled (angles are dimensionless) but capped by what the hip yaw joints
 allow (:func:`turning_yaws`): Romeo's hip yaws turn +-0.26 rad at 0.32 rad/s, so TULip's 20 and
 30 degree turns would need more than its joints can give.
@@ -47,6 +59,65 @@ TULIP_CLEARANCE = 0.03  # [m]
 TULIP_ZMP_MARGIN = 0.01  # [m]
 TULIP_TURN_STEP = 0.20  # [m]
 TULIP_SIDE_STEP = (0.10, 0.05)  # [m] side-step length, lateral move
+
+
+TORQUE_SHARE = 0.92  #: of a joint's effort limit, in the static postures of a step length
+
+
+def static_torque_share(b: Biped, step_length: float, track_width: float) -> tuple[float, str]:
+    """The largest ``|tau_i| / effort_i`` of the gravity torques, and that joint's name, in the
+    two static postures of a step of ``step_length`` [m] at ``track_width`` [m] (the left foot
+    ``step_length / 2`` in front, as between the steps of a walk; the whole weight on it or on the rear foot; solved and cached as the build does,
+    :class:`~..synthesis.postures.PostureSolver`). The loaded sole carries the whole wrench
+    that balances gravity (the other foot unloaded, the bound a static primitive meets at rest).
+    """
+    import pinocchio as pin
+
+    from ..motion.flags import PostureFlag, Weight
+    from ..motion.primitive import rooted_base_state
+    from ..errors import SynthesisFailed
+    from ..synthesis.postures import PostureSolver, stance_of
+
+    solver = PostureSolver(b)
+    m, d = b.model, b.model.createData()
+    zero = np.zeros(b.n_joints)
+    worst = (0.0, "")
+    for weight in (Weight.FRONT, Weight.REAR):
+        flag = PostureFlag(track_width, Side.LEFT, 0.5 * step_length, weight)
+        stance = stance_of(flag.canonical())
+        try:
+            qj = solver.posture(flag).q_joints
+        except SynthesisFailed:
+            return math.inf, f"no {weight.value}-loaded posture within the joint limits: none"
+        q, _, _ = rooted_base_state(b, stance, qj, zero, zero)
+        g = pin.computeGeneralizedGravity(m, d, q)
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        J = pin.getFrameJacobian(m, d, b.sole_frame_ids[stance], pin.LOCAL_WORLD_ALIGNED)
+        wrench = np.linalg.solve(J[:, :6].T, g[:6])
+        tau = (g - J.T @ wrench)[6:]
+        share = np.abs(tau) / b.limits.effort
+        k = int(np.argmax(share))
+        if share[k] > worst[0]:
+            worst = (float(share[k]), b.joint_names[k])
+    return worst
+
+
+def capped_step_lengths(
+    b: Biped, lengths: list[float], track_width: float
+) -> tuple[list[float], list[str]]:
+    """``lengths`` [m] without those beyond :data:`TORQUE_SHARE` (:func:`static_torque_share`),
+    and one line per length saying its share and joint.
+    """
+    kept, notes = [], []
+    for L in lengths:
+        share, joint = static_torque_share(b, L, track_width)
+        ok = share <= TORQUE_SHARE
+        what = joint if math.isinf(share) else f"{share:.2f} of {joint}'s effort limit"
+        notes.append(f"{L} m: {what}{'' if ok else ', dropped'}")
+        if ok:
+            kept.append(L)
+    return kept, notes
 
 
 def leg_length(b: Biped) -> float:
@@ -136,7 +207,18 @@ def library_text(folder: str | Path) -> str:
     s_len = leg_length(b) / TULIP_LEG
     s_time = math.sqrt(s_len)
     track = float(b.summary()["track_width"])
-    steps = [round(L * s_len, 2) for L in TULIP_STEPS]
+    scaled = [round(L * s_len, 2) for L in TULIP_STEPS]
+    steps, torque_notes = capped_step_lengths(b, scaled, track)
+    if len(steps) < 2:
+        raise SpecError(
+            folder / "robot.toml", "nominal_posture",
+            f"the legs cannot hold still at rest with one foot {scaled[1]} m ahead within "
+            f"{TORQUE_SHARE} of their effort limits ({'; '.join(torque_notes[:2])}): lower "
+            "the nominal crouch (robot init --hip-height-ratio) or raise the limits",
+        )  # fmt: skip
+    turn_step = min(round(TULIP_TURN_STEP * s_len, 2), steps[-1])
+    if turn_step not in steps:
+        turn_step = max(L for L in steps if L <= turn_step)
     margin = round(TULIP_ZMP_MARGIN * b.foot.width / TULIP_FOOT_WIDTH, 3)
     static_yaws = turning_yaws(b, TULIP_YAWS, TULIP_STATIC["swing"][0] * s_time)
     moving_yaws = turning_yaws(b, TULIP_MOVING_YAWS, TULIP_MOVING["swing"][0] * s_time)
@@ -150,6 +232,9 @@ def library_text(folder: str | Path) -> str:
         f"# {b.foot.width:.4f} / {TULIP_FOOT_WIDTH} m; degrees, samples and weights are TULip's;",
         "# TULip's yaws kept where the hip yaw joints' range and speed allow them",
         f"# (wpsynth.library.scaling.turning_yaws: static {static_yaws}, moving {moving_yaws}).",
+        f"# Step lengths {scaled} m scaled; kept where the static postures need at most",
+        f"# {TORQUE_SHARE} of an effort limit (wpsynth.library.scaling.static_torque_share):",
+        *[f"#   {n}" for n in torque_notes],
         'robot = "robot.toml"',
         f"step_lengths = [{', '.join(map(repr, steps))}]   # [m]",
         f"track_width = {round(track, 4)!r}   # [m]",
@@ -170,13 +255,13 @@ def library_text(folder: str | Path) -> str:
         *_phases("moving.phases", TULIP_MOVING, s_time),
         "",
         "[turning]",
-        f"step_length = {round(TULIP_TURN_STEP * s_len, 2)!r}   # [m]",
+        f"step_length = {turn_step!r}   # [m]",
         f"yaws = {static_yaws!r}   # [deg]",
         f"side_step_length = {round(TULIP_SIDE_STEP[0] * s_len, 2)!r}   # [m]",
         f"side_steps = [{round(TULIP_SIDE_STEP[1] * s_len, 2)!r}]   # [m]",
         "",
         "[moving.turning]",
-        f"step_length = {round(TULIP_TURN_STEP * s_len, 2)!r}   # [m] one of moving.step_lengths",
+        f"step_length = {turn_step!r}   # [m] one of moving.step_lengths",
         f"yaws = {moving_yaws!r}   # [deg]",
     ]
     return "\n".join(lines) + "\n"
