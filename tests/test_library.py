@@ -28,10 +28,10 @@ kinds = {kinds}
 track_width = 0.16
 clearance = 0.03
 zmp_margin = 0.01
-[phases.pre_swing]
-duration = 0.3
+[phases.pre_swing]      # 8 samples: with 6 the toe corners slid 0.39 mm between them
+duration = 0.3          # (check.contact's contact_slide holds 0.1 mm)
 degree = 6
-samples = 6
+samples = 8
 [phases.swing]
 duration = 0.6
 degree = 6

@@ -352,3 +352,26 @@ def test_turning_yaws_fit_the_hip_yaw_joints():
             assert 1.875 * amp / swing > YAW_SHARE * 0.32 or amp > YAW_SHARE * 0.262
     tulip = load_robot(ROOT / "problems" / "tulip" / "robot.toml")
     assert turning_yaws(tulip, (10.0, 20.0, 30.0), 0.6) == [10.0, 20.0, 30.0]
+
+
+def test_library_init_caps_step_lengths_by_static_torques():
+    """TULip keeps all its lengths (0.31 of a limit at most); with the joint that works hardest
+    at 0.30 m weakened to just above the cap there, 0.30 m goes and its note says why.
+    """
+    from dataclasses import replace
+
+    from wpsynth.library.scaling import TORQUE_SHARE, capped_step_lengths, static_torque_share
+
+    b = load_robot(ROOT / "problems/tulip/robot.toml")  # its own copy: the limits change
+    lengths = [0.1, 0.2, 0.3]
+    kept, notes = capped_step_lengths(b, lengths, 0.16)
+    assert kept == lengths and len(notes) == 3
+    share, joint = static_torque_share(b, 0.3, 0.16)
+    assert 0.0 < share < TORQUE_SHARE
+    effort = b.limits.effort.copy()
+    k = b.joint_names.index(joint)
+    effort[k] *= share / (0.5 * (TORQUE_SHARE + 1.0))  # 0.96 of its limit at 0.30 m now
+    b.limits = replace(b.limits, effort=effort)
+    assert static_torque_share(b, 0.3, 0.16)[0] == pytest.approx(0.5 * (TORQUE_SHARE + 1.0))
+    kept, notes = capped_step_lengths(b, lengths, 0.16)
+    assert 0.3 not in kept and notes[-1].endswith(", dropped") and joint in notes[-1]

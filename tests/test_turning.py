@@ -21,7 +21,7 @@ from wpsynth.motion.primitive import rooted_base_state
 from wpsynth.synthesis.layouts import primitive_flags
 from wpsynth.synthesis.nlp import FOOT_GAP, separating_lines
 from wpsynth.synthesis.postures import PostureSolver, sole_centre
-from wpsynth.synthesis.spec import parse_spec
+from wpsynth.synthesis.spec import PhaseSpec, parse_spec
 from wpsynth.synthesis.synthesizer import synthesizer_for
 
 
@@ -124,6 +124,12 @@ def test_straight_steps_keep_the_lateral_collision_row(tulip):
 @pytest.fixture(scope="module")
 def turning_step(tulip):
     spec = small_step_spec("tulip", start_yaw=0.0, end_yaw=20.0)
+    # 12 pre-swing samples: the toe edge turns the foot by 20 deg there, and with 8 its corner
+    # slid 0.15 mm between them (check.contact's contact_slide holds 0.1 mm)
+    pre = spec.phases["pre_swing"]
+    spec = spec.with_changes(
+        phases={**spec.phases, "pre_swing": PhaseSpec(pre.duration, pre.degree, 12)}
+    )
     prim, res = synthesizer_for(spec).solve(spec)
     assert res.found, res.status
     return spec, prim

@@ -66,20 +66,20 @@ TORQUE_SHARE = 0.92  #: of a joint's effort limit, in the static postures of a s
 
 def static_torque_share(b: Biped, step_length: float, track_width: float) -> tuple[float, str]:
     """The largest ``|tau_i| / effort_i`` of the gravity torques, and that joint's name, in the
-    two static postures of a step of ``step_length`` [m] at ``track_width`` [m] (the left foot
-    ``step_length / 2`` in front, as between the steps of a walk; the whole weight on it or on the rear foot; solved and cached as the build does,
+    two static postures of a step of ``step_length`` [m] at ``track_width`` [m]: the left foot
+    ``step_length / 2`` in front, as between the steps of a walk, and the whole weight on it or
+    on the rear foot (solved and cached as the build does,
     :class:`~..synthesis.postures.PostureSolver`). The loaded sole carries the whole wrench
     that balances gravity (the other foot unloaded, the bound a static primitive meets at rest).
+    ``(inf, reason)`` when a posture has no solution within the joint limits.
     """
-    import pinocchio as pin
-
+    from ..errors import SynthesisFailed
+    from ..model.robot_init_file import static_torque_shares
     from ..motion.flags import PostureFlag, Weight
     from ..motion.primitive import rooted_base_state
-    from ..errors import SynthesisFailed
     from ..synthesis.postures import PostureSolver, stance_of
 
     solver = PostureSolver(b)
-    m, d = b.model, b.model.createData()
     zero = np.zeros(b.n_joints)
     worst = (0.0, "")
     for weight in (Weight.FRONT, Weight.REAR):
@@ -90,13 +90,7 @@ def static_torque_share(b: Biped, step_length: float, track_width: float) -> tup
         except SynthesisFailed:
             return math.inf, f"no {weight.value}-loaded posture within the joint limits: none"
         q, _, _ = rooted_base_state(b, stance, qj, zero, zero)
-        g = pin.computeGeneralizedGravity(m, d, q)
-        pin.computeJointJacobians(m, d, q)
-        pin.updateFramePlacements(m, d)
-        J = pin.getFrameJacobian(m, d, b.sole_frame_ids[stance], pin.LOCAL_WORLD_ALIGNED)
-        wrench = np.linalg.solve(J[:, :6].T, g[:6])
-        tau = (g - J.T @ wrench)[6:]
-        share = np.abs(tau) / b.limits.effort
+        share = static_torque_shares(b, q, stance)
         k = int(np.argmax(share))
         if share[k] > worst[0]:
             worst = (float(share[k]), b.joint_names[k])
