@@ -41,12 +41,12 @@ def test_a_failed_gait_is_solved_again_after_the_others(tmp_path, monkeypatch):
     (folder / "library.toml").write_text(_library_toml())
     calls = []
 
-    def worker(spec, mirror, neighbour, reuse, retry):
+    def worker(spec, mirror, neighbour, reuse, retry, gaits=()):
         calls.append((spec.name, retry))
         st = {"status": "Infeasible_Problem_Detected", "iterations": 7, "wall": 0.0}
-        return [{"prim": None, "name": spec.name, "report": None, "joins": False, "stats": st}]
+        return [build.EntryRecord(None, st, name=spec.name)]
 
-    monkeypatch.setattr(build, "_Pool", _InlinePool)
+    monkeypatch.setattr(build, "WorkerPool", _InlinePool)
     monkeypatch.setattr(build, "synthesise_in_worker", worker)
     monkeypatch.setattr(CompiledRobot, "ensure", lambda self, kinds: 0.0)
     rows = build.build_library(folder, tmp_path / "out.h5", workers=1, log=lambda m: None)

@@ -250,7 +250,8 @@ def test_a_broken_moving_join_is_refused(db):
 
 
 def test_a_stored_gait_is_restored_into_an_empty_cache(moving_db, db, tulip, wpsynth_cache):
-    from wpsynth.library.build import _restore_cycle, folder_specs
+    from wpsynth.library.build import folder_specs
+    from wpsynth.library.worker import restore_cycle
     from wpsynth.synthesis.cycle import canonical_cycle, gait_flags, gait_states, is_cycle_cached
 
     cycles = [s for s in folder_specs(moving_db.parent) if s.kind.value == "cycle"]
@@ -261,7 +262,7 @@ def test_a_stored_gait_is_restored_into_an_empty_cache(moving_db, db, tulip, wps
     for spec in cycles:
         canon = canonical_cycle(spec, spec.step_length)
         assert not is_cycle_cached(canon)
-        _restore_cycle(moving_db, tulip, spec)
+        restore_cycle(moving_db, tulip, spec)
         states = gait_states(tulip, canon)
         for flag in (str(x) for x in gait_flags(spec, spec.step_length)):
             s = states.state(tulip, parse_flag(flag))
@@ -331,8 +332,8 @@ def test_a_cached_turn_closing_is_not_solved_again(moving_db):
     cached = load_cycle(canon)
     assert cached is not None
     rec = synthesise_in_worker(spec, False)[0]
-    assert rec["stats"]["status"] == "cached turn closing" and rec["report"].passed
-    for a, b in zip(rec["prim"].joints.coefficients, cached.joints.coefficients, strict=True):
+    assert rec.stats["status"] == "cached turn closing" and rec.report.passed
+    for a, b in zip(rec.prim.joints.coefficients, cached.joints.coefficients, strict=True):
         assert np.array_equal(a, b)
 
 
@@ -344,12 +345,12 @@ def test_join_check_sees_stored_forces_that_are_not_the_robots(db, tulip):
     """
     from dataclasses import replace
 
-    from wpsynth.library.build import _unloaded_at_join
+    from wpsynth.library.solving import unloaded_at_join
 
     shift = db.primitive("walk_zmp_shift_to_left_L0.200")
     end = parse_flag(shift.end_flag)
-    assert _unloaded_at_join(shift, tulip, shift.duration, end)
+    assert unloaded_at_join(shift, tulip, shift.duration, end)
     lighter = replace(
         shift, other_forces=[None if f is None else 0.99 * f for f in shift.other_forces]
     )
-    assert not _unloaded_at_join(lighter, tulip, shift.duration, end)
+    assert not unloaded_at_join(lighter, tulip, shift.duration, end)

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -256,6 +258,55 @@ def test_dask_local_cluster(tmp_path):
     assert {r.status for r in rows} == {"verified"}, rows
     with h5py.File(out) as f:
         assert set(f["primitives"]) == {"zmp_shift_to_left_L0.200", "zmp_shift_to_right_L0.200"}
+
+
+@pytest.mark.slow
+def test_dask_worker_with_its_own_cache_joins_the_drivers_gait(tmp_path):
+    """A Dask worker whose cache of solved gaits is not the driver's (a machine without a
+    shared file system; its compiled functions shared, so nothing is compiled twice) builds a
+    moving gait and every primitive that joins it: the cycle travels with the tasks as data.
+    Before, the driver looked for the worker's cycle in its own cache and skipped the start and
+    both stops ("its gait's cycle failed").
+    """
+    import os
+
+    distributed = pytest.importorskip("distributed")
+    from test_cyclic import _library_toml
+
+    folder = tmp_path / "lib"
+    folder.mkdir()
+    for f in ("robot.toml", "tulip.urdf"):
+        shutil.copy(PROBLEMS / "tulip" / f, folder / f)
+    toml = _library_toml().replace("step_lengths = [0.2, 0.3]", "step_lengths = [0.2]")
+    toml = toml[: toml.index("[moving.turning]")]  # one gait, no turns
+    (folder / "library.toml").write_text(toml)
+    driver = Path(os.environ.get("WPSYNTH_CACHE", Path.home() / ".cache" / "wpsynth"))
+    (driver / "compiled").mkdir(parents=True, exist_ok=True)
+    worker_cache = tmp_path / "worker-cache"
+    worker_cache.mkdir()
+    (worker_cache / "compiled").symlink_to(driver / "compiled", target_is_directory=True)
+    out = tmp_path / "dask.h5"
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None, env={"WPSYNTH_CACHE": str(worker_cache)},
+    ) as cluster:  # fmt: skip
+        rows = build_library(folder, out, scheduler=cluster.scheduler_address, log=lambda m: None)
+    assert {r.status for r in rows} == {"verified"}, rows
+    assert any((worker_cache / "gaits").glob("cycle_left_L0.200-*.npz"))  # solved there
+    with open_database(out) as db:  # every moving join holds in the stored file, recomputed
+        names = set(db.names())
+        prims = [db.primitive(n) for n in names]
+    assert {"walk_start_left_L0.200", "walk_stop_left_L0.200_from_touchdown"} <= names
+    joins = 0
+    for a in prims:
+        for b in prims:
+            if a.end_flag == b.start_flag and a.end_flag.startswith("mv"):
+                for k in range(3):  # positions, velocities, accelerations
+                    qa = a.joints.evaluate(np.array([a.duration]), k)[0]
+                    qb = b.joints.evaluate(np.array([0.0]), k)[0]
+                    assert np.abs(qa - qb).max() < 1e-9, (a.name, b.name, k)
+                joins += 1
+    assert joins >= 4
 
 
 def test_corrupted_database_is_a_clear_error(tmp_path, capsys):

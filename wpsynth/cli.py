@@ -145,10 +145,10 @@ def _solve_one(spec_path: str | Path):
     syn.build(spec)
     _log(f"[wpsynth] {spec.name}: solving with Ipopt and verifying ...")
     rec = solve_verified(spec)
-    prim, report = rec["prim"], rec["report"]
+    prim, report = rec.prim, rec.report
     if report is not None:
         prim.verification = report.to_dict()
-    return spec, syn.biped, prim, rec["stats"], rec["samples"], report
+    return spec, syn.biped, prim, rec.stats, rec.samples, report
 
 
 def _print_solve_summary(prim, stats, report) -> None:

@@ -134,11 +134,13 @@ TULIP_MOVING_YAWS = (12.0,)  # [deg] turns while walking
 
 def hip_yaw_columns(b: Biped) -> dict[Side, int]:
     """Per leg, the column of the joint nearest the base whose axis is vertical (within 25 deg)
-    at the nominal posture: the hip yaw.
+    with the legs straight (every joint at zero, as URDFs are drawn): the hip yaw. Not at the
+    nominal posture: G1's hip pitch comes before its yaw and is bent by 0.49 rad there, which
+    tilts the yaw axis by 28 deg.
     """
     import pinocchio as pin
 
-    q = b.standing_base_on_soles(b.nominal_joints)
+    q = b.standing_base_on_soles(np.zeros(b.n_joints))
     pin.computeJointJacobians(b.model, b.data, q)
     out = {}
     for side, chain in b.leg_chains.items():

@@ -15,8 +15,8 @@ the robot file it names and that file's URDF, :data:`~..synthesis.spec.FORMULATI
 whether the mirror image is included, the robot model
 (:func:`~..synthesis.compiled.robot_digest`: URDF text, joints, locked joints, feet, friction,
 mass), the source of every module a solve runs
-(``wpsynth/model``, ``wpsynth/motion``, ``wpsynth/synthesis``, and ``wpsynth/library/build.py``,
-which decides the starts a failed solve is tried again from), and the versions of wpsynth,
+(``wpsynth/model``, ``wpsynth/motion``, ``wpsynth/synthesis``, and ``wpsynth/library/solving.py``
+and ``worker.py``, which decide the starts and refinements a failed solve is tried again with), and the versions of wpsynth,
 CasADi (which ships Ipopt and MUMPS) and NumPy. Any change of the code or the robot therefore
 solves again; a file whose stored key differs, or that cannot be read, is ignored and
 overwritten (written to a temporary name, then renamed atomically, so two workers that store the
@@ -60,7 +60,8 @@ def _code_digest() -> str:
     paths = [
         p for sub in ("model", "motion", "synthesis") for p in sorted((root / sub).glob("*.py"))
     ]
-    paths.append(root / "library" / "build.py")  # build.py: which starts are tried
+    # the policy: which starts and refinements a failed solve is tried again with
+    paths += [root / "library" / "solving.py", root / "library" / "worker.py"]
     versions = (f"wpsynth {__version__}", f"casadi {casadi.__version__}", f"numpy {np.__version__}")
     return sources_digest(paths, *versions)
 

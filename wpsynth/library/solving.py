@@ -1,0 +1,329 @@
+"""The solve-verify-retry policy of one specification, shared by ``wpsynth solve`` and the
+library build: solve (from the default, a given, a continued or the task-space start), sample,
+verify densely, check the joins to its flags, and solve once more from another start when that
+fails. The outcome of each candidate entry is an :class:`EntryRecord`.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, replace
+from typing import Any
+
+from ..check.report import VerificationReport
+from ..check.standard import STANDARD
+from ..model.robot import Side
+from ..motion.primitive import Primitive, PrimitiveKind
+from ..synthesis.spec import PrimitiveSpec
+from ..synthesis.synthesizer import synthesizer_for
+
+__all__ = [
+    "EntryRecord",
+    "continuation_family",
+    "continuation_order",
+    "defines_its_start",
+    "refine",
+    "refined_spec",
+    "second_start",
+    "solve_in_worker",
+    "solve_stats",
+    "solve_verified",
+    "solved_and_verified",
+    "unloaded_at_join",
+    "verified_record",
+]
+
+
+@dataclass
+class EntryRecord:
+    """What a worker returns for one candidate database entry.
+
+    Attributes
+    ----------
+    prim: The primitive (None when no solve was attempted, see ``name``).
+    stats: Solver statistics: ``found``, ``status``, ``iterations``, ``solve_time``,
+        ``build_time``, ``wall`` (every solve it took, summed) and ``verify_time`` [s].
+    samples: Its 5 ms samples (None when the solve failed).
+    report: Its dense verification (None when the solve failed).
+    joins: It starts and ends in its flags' states (the cached postures or moving states).
+    name: The entry's name when there is no primitive.
+    result: The raw :class:`~..synthesis.solve.SolveResult` of its solve, kept only where a
+        neighbour's optimum may be continued from it (multipliers included).
+    """
+
+    prim: Primitive | None
+    stats: dict[str, Any]
+    samples: dict[str, Any] | None = None
+    report: VerificationReport | None = None
+    joins: bool = False
+    name: str | None = None
+    result: Any = None
+
+    @property
+    def ok(self) -> bool:
+        """Solved, verified and joined to its flags: what the build stores."""
+        return self.report is not None and self.report.passed and self.joins
+
+    @property
+    def label(self) -> str:
+        """The entry's name."""
+        return self.name or self.prim.name
+
+    def why(self) -> list[str]:
+        """What failed, one line each (the solver status when it did not solve)."""
+        if self.report is None:
+            return [str(self.stats.get("status", "not solved"))]
+        out = self.report.failures()
+        if not self.joins:
+            out.append("its boundary states do not join its flags")
+        return out
+
+
+def solve_in_worker(
+    spec: PrimitiveSpec,
+    guess: Any = None,
+    task_space: bool = False,
+    neighbour: tuple[PrimitiveSpec, Any] | None = None,
+) -> tuple[Any, dict[str, Any], Any]:
+    """Solve one specification (run in a worker process); returns (primitive, solver stats,
+    the raw :class:`~..synthesis.solve.SolveResult`).
+
+    ``guess``: a primitive of the same phase structure whose joint trajectory starts Ipopt
+    (:meth:`PrimitiveSynthesizer.guess_from`), e.g. the mirror image of the left-foot solution;
+    ``task_space``: start from the task-space guess instead of the default one; ``neighbour``:
+    ``(spec, result)`` of a solved specification of the same family
+    (:func:`continuation_family`), whose optimum is continued to this one
+    (:class:`~..synthesis.solve.Neighbour`).
+    """
+    from ..synthesis.solve import Neighbour
+
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    syn = synthesizer_for(spec)
+    t0 = time.perf_counter()
+    start = "default"
+    if neighbour is not None:
+        nb_spec, nb_result = neighbour
+        x0, start = Neighbour(nb_spec, nb_result), f"continued from {nb_spec.name}"
+    elif guess is not None:
+        x0, start = syn.guess_from(spec, guess), f"joints of {guess.name}"
+    else:
+        x0 = syn.task_space_guess(spec) if task_space else None
+        start = "task-space" if task_space else start
+    prim, res = syn.solve(spec, warm_start=x0)
+    prim.stats["start"] = start
+    return prim, solve_stats(res, time.perf_counter() - t0), res
+
+
+def solve_stats(res, wall: float) -> dict[str, Any]:
+    """The record's solver statistics of one solve (``wall``: its wall time [s])."""
+    return {
+        "found": res.found,
+        "status": res.status,
+        "iterations": res.iterations,
+        "solve_time": res.solve_time,
+        "build_time": res.build_time,
+        "wall": wall,
+    }
+
+
+def solved_and_verified(spec: PrimitiveSpec, **start: Any) -> EntryRecord:
+    """Solve a specification, then sample and verify the result (in a worker): a record, with
+    the raw solve result under ``result``.
+    """
+    prim, st, res = solve_in_worker(spec, **start)
+    return replace(verified_record(prim, st, synthesizer_for(spec), spec), result=res)
+
+
+def verified_record(prim, st: dict[str, Any], syn, spec: PrimitiveSpec) -> EntryRecord:
+    """The record of ``prim`` (solved with the statistics ``st``) for ``spec``: sampled,
+    verified densely and its joins checked, when it was solved.
+    """
+    from ..check.verify import verify
+
+    if not st["found"]:
+        return EntryRecord(prim, st)
+    t0 = time.perf_counter()
+    samples = prim.sample(syn.biped)
+    rep = verify(prim, syn.biped, samples)
+    joins = _joins_flags(prim, syn, spec)
+    st = {**st, "verify_time": time.perf_counter() - t0}
+    return EntryRecord(prim, st, samples, rep, joins)
+
+
+def second_start(first: EntryRecord, spec: PrimitiveSpec, **start: Any) -> EntryRecord:
+    """When ``first`` failed, the record of a solve from another start, if that one passes."""
+    if first.ok:
+        return first
+    again = solved_and_verified(spec, **start)
+    if not again.ok:
+        return first
+    again.stats = {**again.stats, "wall": first.stats["wall"] + again.stats["wall"]}
+    return again
+
+
+def solve_verified(
+    spec: PrimitiveSpec, neighbour: tuple[PrimitiveSpec, Any] | None = None
+) -> EntryRecord:
+    """Solve a specification, sample and verify the result; if it fails verification, solve it
+    once more from the task-space guess (another local optimum of the same NLP) and keep that
+    one if it passes. With a ``neighbour`` (see :func:`solve_in_worker`) the first start is
+    that neighbour's optimum continued, the default guess the second. A record (see
+    :func:`synthesise_in_worker`); used by ``wpsynth solve`` and the library build alike.
+    """
+    if neighbour is None:
+        first = solved_and_verified(spec)
+    else:
+        first = second_start(solved_and_verified(spec, neighbour=neighbour), spec)
+    return refine(second_start(first, spec, task_space=True), spec)
+
+
+REFINE_FACTOR = 1.5  #: a phase's samples where a check failed, times this (rounded up)
+REFINE_ROUNDS = 2  #: refinements of one specification at most
+
+
+def refined_spec(spec: PrimitiveSpec, rec: EntryRecord) -> PrimitiveSpec | None:
+    """``spec`` with :data:`REFINE_FACTOR` times the samples in every phase that holds the
+    worst instant of a failed check of ``rec`` (a torque, a sliding corner between the NLP's
+    samples); None when no failed check names an instant. A primitive that joins a moving gait
+    keeps naming that gait's discretisation (``gait_phases``), so it joins the same cycle.
+    """
+    import math
+
+    import numpy as np
+
+    from ..synthesis.layouts import layout_of
+    from ..synthesis.spec import CYCLE_PHASES, PhaseSpec
+
+    times = np.asarray(rec.prim.phase_times, float)
+    names = [p.name for p in layout_of(spec)]
+    hit = set()
+    for c in rec.report.checks.values():
+        if not c.passed and c.where is not None:
+            k = int(np.searchsorted(times, c.where, side="right")) - 1
+            hit.add(names[min(max(k, 0), len(names) - 1)])
+    if not hit:
+        return None
+    phases = dict(spec.phases)
+    for name in hit:
+        p = phases[name]
+        phases[name] = PhaseSpec(p.duration, p.degree, math.ceil(p.samples * REFINE_FACTOR))
+    changes: dict[str, Any] = {"phases": phases}
+    if spec.moving and spec.kind is not PrimitiveKind.CYCLE:
+        changes["gait_phases"] = {n: spec.gait_phase(n) for n in CYCLE_PHASES}
+    return spec.with_changes(**changes)
+
+
+def refine(rec: EntryRecord, spec: PrimitiveSpec) -> EntryRecord:
+    """The build's refinement (issue 27: what the spec asks for holds on the dense grid, not
+    only at the NLP's samples): while ``rec`` solved but failed a check at an instant, solve
+    :func:`refined_spec` again from its joint trajectory, at most :data:`REFINE_ROUNDS` times;
+    the first record that passes, else the last one that solved. The primitive's statistics
+    say which phases were refined (``refined``); its entry keeps the library's spec.
+    """
+    library_spec = spec
+    for _ in range(REFINE_ROUNDS):
+        if rec.ok or rec.report is None:
+            return rec
+        finer = refined_spec(spec, rec)
+        if finer is None:
+            return rec
+        again = solved_and_verified(finer, guess=rec.prim)
+        if again.report is None:
+            return rec
+        again.stats = {**again.stats, "wall": rec.stats["wall"] + again.stats["wall"]}
+        again.prim.stats["refined"] = ", ".join(
+            f"{n}: {library_spec.phases[n].samples} -> {p.samples} samples"
+            for n, p in finer.phases.items()
+            if p.samples != library_spec.phases[n].samples
+        )
+        rec, spec = again, finer
+    return rec
+
+
+def continuation_family(spec: PrimitiveSpec) -> str | None:
+    """The family of specifications that differ from ``spec`` only in the step length (a
+    transition's two lengths by the same change), or None for one solved on its own: a cycle
+    or a turn closing, which define moving joins (solved cold, cached once).
+
+    The library build solves the middle length of a family cold and continues its optimum
+    outwards, length by length (:func:`continuation_order`).
+    """
+    import json
+
+    if spec.kind is PrimitiveKind.CYCLE or spec.is_turn_closing:
+        return None
+    change = None if spec.end_step_length is None else spec.end_step_length - spec.step_length
+    end = None if change is None else round(change, 9)
+    key = spec.with_changes(step_length=0.0, explicit_name=None, end_step_length=end)
+    return json.dumps(key.to_data(), sort_keys=True)
+
+
+def continuation_order(specs: Iterable[PrimitiveSpec]) -> dict[str, str]:
+    """For each specification that is continued, the name of the one it starts from: the
+    neighbouring length towards the middle of its family (:func:`continuation_family`).
+    """
+    families: dict[str, list[PrimitiveSpec]] = {}
+    for spec in specs:
+        key = continuation_family(spec)
+        if key is not None:
+            families.setdefault(key, []).append(spec)
+    out: dict[str, str] = {}
+    for members in families.values():
+        members.sort(key=lambda s: s.step_length)
+        mid = (len(members) - 1) // 2
+        for i, spec in enumerate(members):
+            if i != mid:
+                out[spec.name] = members[i + 1 if i < mid else i - 1].name
+    return out
+
+
+def defines_its_start(spec: PrimitiveSpec) -> bool:
+    """Whether ``spec`` is a canonical (left-foot) turn closing, whose free start defines its
+    turned join (its mirror image must start in that join's mirrored state like any other).
+    """
+    return spec.is_turn_closing and spec.swing is Side.LEFT
+
+
+def _joins_flags(prim, syn, spec: PrimitiveSpec) -> bool:
+    """Whether the primitive starts and ends in its flags' states (to 1e-9 in joint position,
+    velocity and acceleration): the cached postures, or the moving flags' cycle states; at a
+    moving join with its unloaded foot carrying nothing (:func:`unloaded_at_join`).
+    """
+    import numpy as np
+
+    from ..motion.flags import MovingFlag, parse_flag
+
+    if prim.kind is PrimitiveKind.CYCLE:
+        return True  # its ends define the flags
+    ends = [(0.0, prim.start_flag), (prim.duration, prim.end_flag)]
+    if defines_its_start(spec):
+        ends = ends[1:]  # its start defines the turned join
+    for t, name in ends:
+        flag = parse_flag(name)
+        state = syn.state(flag, spec)
+        for r, want in enumerate((state.q_joints, state.v_joints, state.a_joints)):
+            if np.abs(prim.joints.evaluate([t], r)[0] - want).max() > STANDARD.flag_state_max:
+                return False
+        if isinstance(flag, MovingFlag) and not unloaded_at_join(prim, syn.biped, t, flag):
+            return False
+    return True
+
+
+def unloaded_at_join(prim, biped, t: float, flag) -> bool:
+    """Whether the foot that the moving ``flag`` unloads carries no wrench in ``prim`` at ``t``
+    (within the gait's join limit; as sampled: the stance sole carries what the motion needs,
+    recomputed with pinocchio, less the other foot's share, the feasible split nearest its
+    stored forces, :func:`~..motion.primitive.split_ground_wrench`). With that foot unloaded the
+    join's state alone fixes the split and the torques, so both sides of the join agree. A
+    mirror image of a robot that is not mirror-symmetric fails here where the stored forces
+    carry the weight (Talos: 8.8 N at the end of a mirrored ZMP shift), and is then solved.
+    """
+    import numpy as np
+
+    from ..motion.primitive import sample_at
+
+    S = sample_at(prim, biped, np.array([t]))
+    wrench = np.asarray(S[f"contact_wrench_{flag.loaded_side.other.value}"])
+    return bool(np.abs(wrench).max() <= STANDARD.join_wrench_max)

@@ -1,0 +1,361 @@
+"""What a library build's worker runs: one specification solved, mirrored, sampled and verified
+(:func:`synthesise_in_worker`), through the policy of :mod:`.solving`; and the gaits' share of
+it: a moving gait's cycle (and, for a robot that is not mirror-symmetric, its right half) and
+a turn closing are solved once and cached, split into the entries that are stored, and tried
+again from the neighbouring gaits' solutions. The driver (:mod:`.build`) sends each task the
+solved gaits it joins as data (:func:`gaits_to_send`, :func:`install_gaits`) and puts every
+stored gait back into its own cache (:func:`restore_cycle`, :func:`restore_turn_closing`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from ..model.robot import Side
+from ..motion.primitive import PrimitiveKind
+from ..synthesis.spec import PrimitiveSpec
+from ..synthesis.synthesizer import synthesizer_for
+from .solving import (
+    EntryRecord,
+    defines_its_start,
+    refine,
+    second_start,
+    solve_stats,
+    solve_verified,
+    solved_and_verified,
+    verified_record,
+)
+
+__all__ = [
+    "gaits_needed",
+    "gaits_to_send",
+    "install_gaits",
+    "restore_cycle",
+    "restore_turn_closing",
+    "stored_names",
+    "synthesise_in_worker",
+]
+
+
+def synthesise_in_worker(
+    spec: PrimitiveSpec,
+    mirror: bool,
+    neighbour: tuple[PrimitiveSpec, Any] | None = None,
+    reuse: bool = False,
+    retry: bool = False,
+    gaits: tuple[tuple[PrimitiveSpec, Any], ...] = (),
+) -> list[EntryRecord]:
+    """Solve, sample and verify one specification and, with ``mirror``, its mirror image (run
+    in a worker process, so that the driver only checks and writes).
+
+    ``gaits``: the solved gaits (cycles, right halves, turn closings) the task joins or starts
+    from, sent by the driver as data (:func:`install_gaits`), so that a worker whose cache is
+    not the driver's (a Dask worker on another machine) joins the same states.
+
+    ``retry`` (a cycle the driver sends again once every other gait is solved, see
+    :func:`build_library`): its cycle or right half starts from the neighbouring gaits'
+    solutions only (the default and task-space starts failed the first time).
+
+    Returns one record per candidate: ``prim``, ``samples``, ``report`` (a
+    :class:`~wpsynth.check.verify.VerificationReport`, None if the solve failed), ``joins`` (it
+    starts and ends at its flags' cached postures) and ``stats`` (solver statistics, walls of
+    every solve it took summed). A primitive that fails verification is solved once more from
+    the task-space guess (another local optimum of the same NLP); a mirror image of an
+    asymmetric robot that fails verification or does not join is re-solved from the mirror
+    image's joint trajectory, and then from the task-space guess. ``neighbour``: see
+    :func:`solve_verified`; the first record keeps the raw result of its solve (``result``).
+    ``reuse``: take the primitives from the cache of solved primitives (:mod:`.solved`) when it
+    has them, verified again. Solved ones are stored there once they pass, with or without
+    ``reuse`` (not continued solves, cycles and turn closings).
+    """
+    from ..motion.mirror import mirror_primitive
+    from .solved import store_solved
+
+    install_gaits(gaits)
+    syn = synthesizer_for(spec)
+    if spec.kind is PrimitiveKind.CYCLE:
+        return _cycle_records(spec, syn, mirror, retry)
+    cacheable = neighbour is None and not defines_its_start(spec)
+    if reuse and cacheable:
+        cached = _solved_records(spec, syn, mirror)
+        if cached is not None:
+            return cached
+    if defines_its_start(spec):
+        first = _turn_closing_record(spec, syn)
+    else:
+        first = solve_verified(spec, neighbour)
+    out = [first]
+    if mirror and first.report is not None:
+        mspec = spec.mirrored()
+        rec = verified_record(mirror_primitive(first.prim, syn.biped), first.stats, syn, mspec)
+        if not rec.ok:
+            rec = second_start(rec, mspec, guess=rec.prim)
+            rec = second_start(rec, mspec, task_space=True)
+        out.append(rec)
+    elif mirror:
+        out.append(replace(first, prim=mirror_primitive(first.prim, syn.biped)))
+    for rec in out[1:]:  # only the first's raw result may be continued from
+        rec.result = None
+    if cacheable and all(r.ok for r in out):
+        store_solved(spec, syn.biped, mirror, [rec.prim for rec in out])
+    return out
+
+
+def install_gaits(gaits: Iterable[tuple[PrimitiveSpec, Any]]) -> None:
+    """Put each ``(spec, solved primitive)`` of ``gaits`` into this process' cache of solved
+    gaits (:func:`~..synthesis.cycle.store_cycle`) where it lacks that spec; a cached one is
+    never replaced (the primitives already built joined it).
+    """
+    from ..synthesis.cycle import is_cycle_cached, store_cycle
+
+    for spec, prim in gaits:
+        if not is_cycle_cached(spec):
+            store_cycle(spec, prim)
+
+
+def gaits_to_send(
+    spec: PrimitiveSpec, symmetric: bool, others: Iterable[PrimitiveSpec] = ()
+) -> tuple[tuple[PrimitiveSpec, Any], ...]:
+    """The solved gaits in this (the driver's) cache that ``spec``'s task needs, as
+    ``(spec, primitive)`` pairs for :func:`synthesise_in_worker`: those it joins
+    (:func:`gaits_needed`) and, for a gait sent again from its neighbours, the cycles (and
+    right halves) of the gaits ``others``.
+    """
+    from ..synthesis.cycle import canonical_cycle, load_cycle, right_half
+
+    needed = gaits_needed(spec, symmetric)
+    for g in others:
+        canon = canonical_cycle(g, g.step_length)
+        needed += [canon] if symmetric else [canon, right_half(canon)]
+    return tuple((g, p) for g in needed if (p := load_cycle(g)) is not None)
+
+
+def _cached_stats(prim, status: str) -> dict[str, Any]:
+    """The record's statistics of a primitive read from a cache (no solve now; ``iterations``
+    are those of the solve that produced it, its stored statistics keep the rest).
+    """
+    return {"found": True, "status": status, "wall": 0.0, "solve_time": 0.0, "build_time": 0.0,
+            "iterations": int(prim.stats.get("iterations", -1))}  # fmt: skip
+
+
+def _solved_records(spec: PrimitiveSpec, syn, mirror: bool) -> list[EntryRecord] | None:
+    """The records of ``spec``'s primitives from the cache of solved primitives, sampled and
+    verified again (in a worker); None when the cache lacks them or one of them no longer
+    passes (then it is solved again).
+    """
+    from .solved import load_solved
+
+    prims = load_solved(spec, syn.biped, mirror)
+    if prims is None:
+        return None
+    out = []
+    for i, prim in enumerate(prims):
+        st = _cached_stats(prim, "from the cache of solved primitives (verified again)")
+        rec = verified_record(prim, st, syn, spec if i == 0 else spec.mirrored())
+        if not rec.ok:
+            return None
+        out.append(rec)
+    return out
+
+
+def _cycle_records(
+    spec: PrimitiveSpec, syn, mirror: bool, retry: bool = False
+) -> list[EntryRecord]:
+    """A moving gait (in a worker): its cycle solved and verified once and cached (or read
+    from the cache), then split into the moving step and ZMP shift, each verified, with their
+    mirror images. The cycle's starts: the default guess, the task-space guess, then every
+    cached cycle of a neighbouring length (only those with ``retry``).
+    """
+    from ..motion.mirror import mirror_primitive
+    from ..synthesis.cycle import canonical_cycle, split_cycle
+
+    canon = canonical_cycle(spec, spec.step_length)
+
+    def solve() -> EntryRecord:
+        rec = _not_solved(canon) if retry else solve_verified(canon)
+        return rec if rec.ok else _from_neighbours(canon, canon, syn, rec)
+
+    cycle, st, rec = _cached_or_solved(canon, solve, "cached cycle")
+    if cycle is None:
+        return [rec]
+    _, step, shift = split_cycle(syn.biped, canon, cycle)
+    out = [verified_record(p, st, syn, spec) for p in (step, shift)]
+    if mirror and syn.biped.is_mirror_symmetric:
+        mirrors = [mirror_primitive(p, syn.biped) for p in (step, shift)]
+        out += [verified_record(p, st, syn, spec) for p in mirrors]
+    elif mirror:
+        out += _right_half_records(canon, cycle, syn, spec, retry)
+    return out
+
+
+def _not_solved(spec: PrimitiveSpec) -> EntryRecord:
+    """The record of a start not taken (a retry skips the starts that failed before)."""
+    st = {"found": False, "status": "not solved (retry from the neighbouring gaits)",
+          "iterations": 0, "solve_time": 0.0, "build_time": 0.0, "wall": 0.0}  # fmt: skip
+    return EntryRecord(None, st, name=spec.name)
+
+
+def _cached_or_solved(
+    spec: PrimitiveSpec, solve: Callable[[], EntryRecord], status: str
+) -> tuple[Any, dict[str, Any], EntryRecord | None]:
+    """A solution that defines moving joins (a cycle, a right half, a turn closing): from the
+    cache, else ``solve()``d (a record) and, if it passes, cached (never solved again).
+    Returns ``(primitive or None if the solve failed, stats, the solve's record or None if
+    cached)``; a cached one's stats say ``status``.
+    """
+    from ..synthesis.cycle import load_cycle, store_cycle
+
+    prim = load_cycle(spec)
+    if prim is not None:
+        return prim, _cached_stats(prim, status), None
+    rec = solve()
+    if not rec.ok:
+        return None, rec.stats, rec
+    store_cycle(spec, rec.prim)
+    return rec.prim, rec.stats, rec
+
+
+def _right_half_records(
+    canon: PrimitiveSpec, cycle, syn, spec, retry: bool = False
+) -> list[EntryRecord]:
+    """The other foot's half of a gait of a robot that is not mirror-symmetric (in a
+    worker): the right half (:func:`~..synthesis.cycle.right_half`) solved from the mirror
+    image of the cycle, then from the task-space guess, then from the cached right halves of
+    the neighbouring gaits, nearest first (only those with ``retry``); cached like the cycle,
+    never solved again; split into the right-foot moving step and ZMP shift, each verified.
+    """
+    from ..motion.mirror import mirror_primitive
+    from ..synthesis.cycle import mirror_state, right_half, split_cycle, split_parts
+
+    right = right_half(canon)
+
+    def solve() -> EntryRecord:
+        if retry:
+            rec = _not_solved(right)
+        else:
+            rec = solved_and_verified(right, guess=mirror_primitive(cycle, syn.biped))
+            rec = refine(second_start(rec, right, task_space=True), right)
+        return rec if rec.ok else _from_neighbours(canon, right, syn, rec, half=True)
+
+    prim, st, rec = _cached_or_solved(right, solve, "cached right half")
+    if prim is None:
+        return [rec]
+    lift = split_cycle(syn.biped, canon, cycle)[0].liftoff  # the right half ends there
+    parts = split_parts(
+        canon.with_changes(swing=Side.RIGHT), prim, mirror_state(syn.biped, lift), lift
+    )
+    return [verified_record(p, st, syn, spec) for p in parts]
+
+
+def _turn_closing_record(spec: PrimitiveSpec, syn) -> EntryRecord:
+    """A canonical turn closing (in a worker), like a cycle: solved, verified and cached once;
+    a cached one is never solved again (the primitives that join its turned join are pinned to
+    the cached state).
+    """
+    from dataclasses import replace
+
+    canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
+    cached, st, rec = _cached_or_solved(canon, lambda: solve_verified(spec),
+                                        "cached turn closing")  # fmt: skip
+    if rec is not None:  # solved here (passed or not)
+        return rec
+    return verified_record(replace(cached, name=spec.name), st, syn, spec)
+
+
+def _from_neighbours(
+    canon: PrimitiveSpec, target: PrimitiveSpec, syn, first: EntryRecord, half: bool = False
+) -> EntryRecord:
+    """``target`` (the cycle ``canon`` or, with ``half``, its right half) after its own starts
+    failed, solved once more from the same solution of each neighbouring gait in the cache
+    (the same robot and phases), nearest step length first, its joint trajectory as the
+    starting point; the first that passes, else ``first``.
+    """
+    from ..synthesis.cycle import cached_cycle_lengths, canonical_cycle, load_cycle, right_half
+
+    for L in cached_cycle_lengths(canon):
+        near = canonical_cycle(canon, L)
+        other = load_cycle(right_half(near) if half else near)
+        if other is None:  # not solved (yet), or another discretisation
+            continue
+        t0 = time.perf_counter()
+        prim, res = syn.solve(target, warm_start=syn.guess_from(target, other))
+        st = solve_stats(res, first.stats["wall"] + time.perf_counter() - t0)
+        rec = verified_record(prim, st, syn, target)
+        if rec.ok:
+            prim.stats["start"] = f"joints of {other.name} (L = {L:.3f} m)"
+            return rec
+    return first
+
+
+def gaits_needed(spec: PrimitiveSpec, symmetric: bool = True) -> list[PrimitiveSpec]:
+    """The cached solutions whose states ``spec``'s primitive joins (none for a static one):
+    the canonical cycles of its gaits (and, for a robot that is not ``symmetric``, their right
+    cycles) and, for a turned join, the canonical turn closing that defines it.
+    """
+    from ..motion.flags import MovingFlag
+    from ..synthesis.cycle import canonical_cycle, right_half, turn_closing_of
+    from ..synthesis.layouts import primitive_flags
+
+    if not spec.moving or spec.kind is PrimitiveKind.CYCLE:
+        return []
+    out = [canonical_cycle(spec, L) for L in dict.fromkeys((spec.step_length, spec.to_length))]
+    if not symmetric:
+        out += [right_half(c) for c in out]
+    flags = primitive_flags(spec)
+    if defines_its_start(spec):
+        flags = flags[1:]  # its own start defines its turned join
+    out += [turn_closing_of(spec, f) for f in flags if isinstance(f, MovingFlag) and f.yaw]
+    return out
+
+
+def stored_names(spec: PrimitiveSpec) -> list[str]:
+    """The database entries a specification writes (a cycle: its moving step and shift)."""
+    if spec.kind is PrimitiveKind.CYCLE:
+        return [
+            spec.with_changes(kind=k).name for k in (PrimitiveKind.STEP, PrimitiveKind.ZMP_SHIFT)
+        ]
+    return [spec.name]
+
+
+def restore_turn_closing(out: Path, spec: PrimitiveSpec) -> None:
+    """Put a stored turn closing back into the cache when the cache lost it (the openings
+    join the state its start defines).
+    """
+    from ..synthesis.cycle import is_cycle_cached, store_cycle
+    from .database import open_database
+
+    canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
+    if not is_cycle_cached(canon):
+        with open_database(out) as db:
+            store_cycle(canon, db.primitive(spec.name))
+
+
+def restore_cycle(out: Path, biped, spec: PrimitiveSpec) -> None:
+    """Put a stored gait's cycle back into the cache when the cache lost it (a resumed build
+    on another machine): its moving step and shift, as stored, concatenated.
+    """
+    from ..motion.mirror import mirror_name
+    from ..synthesis.cycle import (
+        canonical_cycle,
+        cycle_from_parts,
+        load_cycle,
+        right_half,
+        store_cycle,
+    )
+    from .database import open_database
+
+    canon = canonical_cycle(spec, spec.step_length)
+    halves = [(canon, stored_names(spec))]
+    if not biped.is_mirror_symmetric:  # its right half is stored as the right-foot parts
+        halves.append((right_half(canon), [mirror_name(n) for n in stored_names(spec)]))
+    missing = [(cycle, names) for cycle, names in halves if load_cycle(cycle) is None]
+    if not missing:
+        return
+    with open_database(out) as db:
+        for cycle, (step_name, shift_name) in missing:
+            step, shift = db.primitive(step_name), db.primitive(shift_name)
+            store_cycle(cycle, cycle_from_parts(cycle, step, shift))
