@@ -14,9 +14,9 @@ The key hashes everything the solve depends on: the specification's hash (its ca
 the robot file it names and that file's URDF, :data:`~..synthesis.spec.FORMULATION_VERSION`),
 whether the mirror image is included, the robot model
 (:func:`~..synthesis.compiled.robot_digest`: URDF text, joints, locked joints, feet, friction,
-mass), the source of every module a solve runs
-(``wpsynth/model``, ``wpsynth/motion``, ``wpsynth/synthesis``, and ``wpsynth/library/solving.py``
-and ``worker.py``, which decide the starts and refinements a failed solve is tried again with), and the versions of wpsynth,
+mass), the source of every module a solve runs (``wpsynth/model``, ``wpsynth/motion``,
+``wpsynth/synthesis``, and ``wpsynth/library/solving.py`` and ``worker.py``, which decide the
+starts and refinements a failed solve is tried again with), and the versions of wpsynth,
 CasADi (which ships Ipopt and MUMPS) and NumPy. Any change of the code or the robot therefore
 solves again; a file whose stored key differs, or that cannot be read, is ignored and
 overwritten (written to a temporary name, then renamed atomically, so two workers that store the
