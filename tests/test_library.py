@@ -262,9 +262,10 @@ def test_dask_local_cluster(tmp_path):
 
 @pytest.mark.slow
 def test_dask_worker_with_its_own_cache_joins_the_drivers_gait(tmp_path):
-    """A Dask worker whose cache of solved gaits is not the driver's (a machine without a
-    shared file system; its compiled functions shared, so nothing is compiled twice) builds a
-    moving gait and every primitive that joins it: the cycle travels with the tasks as data.
+    """A Dask worker whose cache is not the driver's (a machine without a shared file system;
+    the compiled functions shared, so nothing is compiled twice) builds a
+    moving gait and every primitive that joins it: the cycle travels with the tasks as data,
+    and the driver restores it into its own cache from the stored entries.
     Before, the driver looked for the worker's cycle in its own cache and skipped the start and
     both stops ("its gait's cycle failed").
     """
@@ -280,11 +281,9 @@ def test_dask_worker_with_its_own_cache_joins_the_drivers_gait(tmp_path):
     toml = _library_toml().replace("step_lengths = [0.2, 0.3]", "step_lengths = [0.2]")
     toml = toml[: toml.index("[moving.turning]")]  # one gait, no turns
     (folder / "library.toml").write_text(toml)
-    driver = Path(os.environ.get("WPSYNTH_CACHE", Path.home() / ".cache" / "wpsynth"))
-    (driver / "compiled").mkdir(parents=True, exist_ok=True)
+    # the worker's own cache; the compiled functions stay shared (WPSYNTH_COMPILED_CACHE)
     worker_cache = tmp_path / "worker-cache"
-    worker_cache.mkdir()
-    (worker_cache / "compiled").symlink_to(driver / "compiled", target_is_directory=True)
+    driver_gaits = Path(os.environ["WPSYNTH_CACHE"]) / "gaits"
     out = tmp_path / "dask.h5"
     with distributed.LocalCluster(
         n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
@@ -293,6 +292,7 @@ def test_dask_worker_with_its_own_cache_joins_the_drivers_gait(tmp_path):
         rows = build_library(folder, out, scheduler=cluster.scheduler_address, log=lambda m: None)
     assert {r.status for r in rows} == {"verified"}, rows
     assert any((worker_cache / "gaits").glob("cycle_left_L0.200-*.npz"))  # solved there
+    assert any(driver_gaits.glob("cycle_left_L0.200-*.npz"))  # restored from the database
     with open_database(out) as db:  # every moving join holds in the stored file, recomputed
         names = set(db.names())
         prims = [db.primitive(n) for n in names]
@@ -300,7 +300,7 @@ def test_dask_worker_with_its_own_cache_joins_the_drivers_gait(tmp_path):
     joins = 0
     for a in prims:
         for b in prims:
-            if a.end_flag == b.start_flag and a.end_flag.startswith("mv"):
+            if a.end_flag == b.start_flag and a.end_flag.startswith("walk["):
                 for k in range(3):  # positions, velocities, accelerations
                     qa = a.joints.evaluate(np.array([a.duration]), k)[0]
                     qb = b.joints.evaluate(np.array([0.0]), k)[0]

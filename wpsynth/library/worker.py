@@ -272,10 +272,13 @@ def _from_neighbours(
     """``target`` (the cycle ``canon`` or, with ``half``, its right half) after its own starts
     failed, solved once more from the same solution of each neighbouring gait in the cache
     (the same robot and phases), nearest step length first, its joint trajectory as the
-    starting point; the first that passes, else ``first``.
+    starting point, refined where it fails between samples (:func:`~.solving.refine`); the
+    first that passes, else the last one that solved (its report says why it failed), else
+    ``first`` (its status saying that no neighbouring gait had a solution to start from).
     """
     from ..synthesis.cycle import cached_cycle_lengths, canonical_cycle, load_cycle, right_half
 
+    last = None
     for L in cached_cycle_lengths(canon):
         near = canonical_cycle(canon, L)
         other = load_cycle(right_half(near) if half else near)
@@ -283,11 +286,17 @@ def _from_neighbours(
             continue
         t0 = time.perf_counter()
         prim, res = syn.solve(target, warm_start=syn.guess_from(target, other))
+        prim.stats["start"] = f"joints of {other.name} (L = {L:.3f} m)"
         st = solve_stats(res, first.stats["wall"] + time.perf_counter() - t0)
-        rec = verified_record(prim, st, syn, target)
+        rec = refine(verified_record(prim, st, syn, target), target)
         if rec.ok:
-            prim.stats["start"] = f"joints of {other.name} (L = {L:.3f} m)"
             return rec
+        if rec.report is not None:
+            last = rec
+    if last is not None:
+        return last
+    if first.report is None and first.prim is None:  # a retry: its own starts were not taken
+        first.stats = {**first.stats, "status": "no neighbouring gait solved to start from"}
     return first
 
 
