@@ -284,6 +284,8 @@ def _prepare(biped: Biped, prim: Primitive, samples: Mapping, report: Any) -> _P
         attrs["mirrored_from"] = str(prim.mirrored_from)
     if stats.get("start"):
         attrs["solver_start"] = str(stats["start"])
+    if stats.get("refined"):
+        attrs["solver_refined"] = str(stats["refined"])
     if stats.get("objective_terms"):
         attrs["objective_terms"] = json.dumps(
             {str(k): float(v) for k, v in stats["objective_terms"].items()}, sort_keys=True
@@ -811,6 +813,7 @@ class PrimitiveDatabase:
                         else {}
                     ),
                     **({"start": _as_str(a["solver_start"])} if "solver_start" in a else {}),
+                    **({"refined": _as_str(a["solver_refined"])} if "solver_refined" in a else {}),
                 },
                 verification=json.loads(_as_str(a["verification"])),
                 mirrored_from=e.mirrored_from,
