@@ -41,7 +41,7 @@ def test_a_failed_gait_is_solved_again_after_the_others(tmp_path, monkeypatch):
     (folder / "library.toml").write_text(_library_toml())
     calls = []
 
-    def worker(spec, mirror, neighbour, reuse, retry, gaits=()):
+    def worker(spec, mirror, neighbour, reuse, retry, gaits=(), start_from=None):
         calls.append((spec.name, retry))
         st = {"status": "Infeasible_Problem_Detected", "iterations": 7, "wall": 0.0}
         return [build.EntryRecord(None, st, name=spec.name)]
@@ -62,3 +62,54 @@ def test_a_failed_gait_is_solved_again_after_the_others(tmp_path, monkeypatch):
     skipped = [n for n, s in by_name.items() if s.startswith("SKIPPED")]
     specs = build.folder_specs(folder)
     assert len(skipped) == sum(s.kind is not PrimitiveKind.CYCLE for s in specs)
+
+
+def test_a_failed_entry_is_solved_again_from_its_nearest_verified_length(tmp_path, monkeypatch):
+    """A static step whose own starts fail waits until its family (the steps of other lengths)
+    has finished and is sent once more, starting from the verified step of the nearest length;
+    an entry whose family has nothing verified fails without a second send."""
+    from types import SimpleNamespace
+
+    from test_library import TINY
+
+    import wpsynth.library.database as database
+
+    folder = tmp_path / "lib"
+    folder.mkdir()
+    robot = (PROBLEMS / "tulip" / "robot.toml").as_posix()
+    text = TINY.format(robot=robot, kinds='["step", "zmp_shift"]')
+    (folder / "library.toml").write_text(
+        text.replace("step_lengths = [0.2]", "step_lengths = [0.1, 0.2, 0.3]")
+    )
+    calls = []
+    report = SimpleNamespace(
+        passed=True, to_dict=dict, mechanical_energy=1.0, min_zmp_margin=0.01, failures=list
+    )
+
+    def worker(spec, mirror, neighbour, reuse, retry, gaits=(), start_from=None):
+        calls.append((spec.name, getattr(start_from, "name", None)))
+        st = {"status": "Solve_Succeeded", "iterations": 7, "wall": 0.0}
+        fails = spec.name == "step_left_L0.300" and start_from is None
+        fails |= spec.name == "zmp_shift_to_left_L0.100"  # its family has nothing verified...
+        fails |= spec.name.startswith("zmp_shift")  # ...at any length
+        if fails:
+            st = {**st, "status": "Maximum_Iterations_Exceeded"}
+            return [build.EntryRecord(None, st, name=spec.name)]
+        prim = SimpleNamespace(name=spec.name)
+        return [build.EntryRecord(prim, st, None, report, True)]
+
+    monkeypatch.setattr(build, "WorkerPool", _InlinePool)
+    monkeypatch.setattr(build, "synthesise_in_worker", worker)
+    monkeypatch.setattr(CompiledRobot, "ensure", lambda self, kinds: 0.0)
+    monkeypatch.setattr(database, "write_primitives", lambda *a, **k: None)
+    rows = build.build_library(
+        folder, tmp_path / "out.h5", workers=1, mirror=False, log=lambda m: None
+    )
+    status = {r.name: r.status for r in rows}
+    again = [(n, s) for n, s in calls if s is not None]
+    assert again == [("step_left_L0.300", "step_left_L0.200")], calls
+    assert status["step_left_L0.300"] == "verified"
+    shifts = [n for n in status if n.startswith("zmp_shift")]
+    assert shifts and all(status[n].startswith("FAILED") for n in shifts)
+    assert sum(n == "zmp_shift_to_left_L0.100" for n, _ in calls) == 1  # not sent again
+    assert len(rows) == len(status)  # one row per entry, the first attempts not counted

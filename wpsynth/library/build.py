@@ -177,7 +177,18 @@ def build_library(
         gaits = [s for s in order if s.kind is PrimitiveKind.CYCLE]
         retried: set[str] = set()  # gaits sent again, from their neighbours' solutions
 
+        # entries whose own starts failed, waiting for their family (continuation_family) to
+        # finish, then sent again from the nearest verified length: their failed records
+        restarted: dict[str, list[EntryRecord]] = {}
+        resent: set[str] = set()
+        solved: dict[str, tuple[PrimitiveSpec, Any]] = {}  # verified own primitives by name
+
         def ready(s: PrimitiveSpec) -> bool:
+            if s.name in restarted and s.name not in resent:  # once its family has finished
+                fam = continuation_family(s)
+                busy = [c for c in pending if c.name not in restarted]
+                busy += list(running.values())
+                return not any(c.name != s.name and continuation_family(c) == fam for c in busy)
             if s.name in retried:  # once every other gait's first attempt has finished
                 first = [c for c in pending if c.name not in retried]
                 busy = [*first, *running.values()]
@@ -187,36 +198,11 @@ def build_library(
                 map(is_cycle_cached, gaits_needed(s, symmetric))
             )
 
-        k = 0
-        while pending or running:
-            for spec in [s for s in pending if ready(s)]:
-                pending.remove(spec)
-                nb = optima.get(neighbour_of.get(spec.name, ""))
-                # a continued family is solved, not read: its members need the raw results
-                in_family = spec.name in neighbour_of or spec.name in starts_others
-                again = spec.name in retried
-                send = gaits_to_send(spec, symmetric, [g for g in gaits if again and g != spec])
-                fut = pool.submit(synthesise_in_worker, spec, spec.name in mirrored, nb,
-                                  reuse and not in_family, again, send)  # fmt: skip
-                running[fut] = spec
-            if not running:  # what is left joins a gait whose cycle failed
-                for spec in pending:
-                    rows.append(BuildRow(spec.name, "SKIPPED (its gait's cycle failed)"))
-                break
-            fut = pool.first_completed(running)
-            spec = running.pop(fut)
-            k += 1
-            records = fut.result()
-            if _retry_gait(spec, records, gaits, retried):
-                k -= 1
-                log(
-                    f"[build] {spec.name}: {_failed_status(records)}; solved again from the "
-                    "neighbouring gaits' solutions once they are solved"
-                )
-                retried.add(spec.name)
-                pending.append(spec)
-                continue
+        def finish(spec: PrimitiveSpec, records: list[EntryRecord]) -> None:
+            """Count, report and write the records of one finished task."""
             finished.add(spec.name)
+            if records[0].ok:
+                solved[spec.name] = (spec, records[0].prim)
             result, records[0].result = records[0].result, None
             if records[0].ok and result is not None and spec.name in starts_others:
                 optima[spec.name] = (spec, result)
@@ -272,6 +258,54 @@ def build_library(
                 spec.name,
                 ok=len(entries) == len(records),
             )
+
+        k = 0
+        while pending or running:
+            for spec in [s for s in pending if ready(s)]:
+                pending.remove(spec)
+                start_from = None
+                if spec.name in restarted:
+                    start_from = _nearest_solved(spec, solved)
+                    if start_from is None:  # nothing of its family verified: it failed
+                        k += 1
+                        finish(spec, restarted[spec.name])
+                        continue
+                    resent.add(spec.name)
+                nb = optima.get(neighbour_of.get(spec.name, ""))
+                # a continued family is solved, not read: its members need the raw results
+                in_family = spec.name in neighbour_of or spec.name in starts_others
+                again = spec.name in retried
+                send = gaits_to_send(spec, symmetric, [g for g in gaits if again and g != spec])
+                fut = pool.submit(synthesise_in_worker, spec, spec.name in mirrored, nb,
+                                  reuse and not in_family, again, send, start_from)  # fmt: skip
+                running[fut] = spec
+            if not running:  # what is left joins a gait whose cycle failed
+                for spec in pending:
+                    rows.append(BuildRow(spec.name, "SKIPPED (its gait's cycle failed)"))
+                break
+            fut = pool.first_completed(running)
+            spec = running.pop(fut)
+            k += 1
+            records = fut.result()
+            if _retry_gait(spec, records, gaits, retried):
+                k -= 1
+                log(
+                    f"[build] {spec.name}: {_failed_status(records)}; solved again from the "
+                    "neighbouring gaits' solutions once they are solved"
+                )
+                retried.add(spec.name)
+                pending.append(spec)
+                continue
+            if _restart_from_neighbour(spec, records, restarted):
+                k -= 1
+                log(
+                    f"[build] {spec.name}: {_failed_status(records)}; solved again from the "
+                    "nearest length of its family once the family is solved"
+                )
+                restarted[spec.name] = records
+                pending.append(spec)
+                continue
+            finish(spec, records)
     finally:
         pool.close()
         progress.close()
@@ -292,6 +326,30 @@ def _retry_gait(
     if all(r.ok for r in records):
         return False
     return any(g.name != spec.name for g in gaits)
+
+
+def _restart_from_neighbour(
+    spec: PrimitiveSpec, records: list[EntryRecord], restarted: dict[str, Any]
+) -> bool:
+    """Whether the build sends ``spec`` again (once) from the nearest verified length of its
+    family (:func:`~.solving.continuation_family`): its own solve failed from every start (a
+    moving stop that exceeded its iterations, say), and it is no cycle (those have
+    :func:`_retry_gait`). Nothing of the first attempt is written or counted.
+    """
+    if spec.kind is PrimitiveKind.CYCLE or spec.name in restarted or records[0].ok:
+        return False
+    return continuation_family(spec) is not None
+
+
+def _nearest_solved(spec: PrimitiveSpec, solved: dict[str, tuple[PrimitiveSpec, Any]]) -> Any:
+    """The verified primitive of ``spec``'s family nearest in step length (None if none)."""
+    fam = continuation_family(spec)
+    near = [
+        (abs(s.step_length - spec.step_length), name, prim)
+        for name, (s, prim) in solved.items()
+        if continuation_family(s) == fam and name != spec.name
+    ]
+    return min(near, key=lambda x: x[:2])[2] if near else None
 
 
 def _failed_status(records: list[EntryRecord]) -> str:

@@ -48,9 +48,14 @@ def synthesise_in_worker(
     reuse: bool = False,
     retry: bool = False,
     gaits: tuple[tuple[PrimitiveSpec, Any], ...] = (),
+    start_from: Any = None,
 ) -> list[EntryRecord]:
     """Solve, sample and verify one specification and, with ``mirror``, its mirror image (run
     in a worker process, so that the driver only checks and writes).
+
+    ``start_from``: a verified primitive of the same family at another step length (sent again
+    by the driver after this spec's own starts failed): its joint trajectory is the start, then
+    refined where it fails between samples.
 
     ``gaits``: the solved gaits (cycles, right halves, turn closings) the task joins or starts
     from, sent by the driver as data (:func:`install_gaits`), so that a worker whose cache is
@@ -87,7 +92,11 @@ def synthesise_in_worker(
     if defines_its_start(spec):
         first = _turn_closing_record(spec, syn)
     else:
-        first = solve_verified(spec, neighbour)
+        first = (
+            solve_verified(spec, neighbour)
+            if start_from is None
+            else refine(solved_and_verified(spec, guess=start_from), spec)
+        )
     out = [first]
     if mirror and first.report is not None:
         mspec = spec.mirrored()
