@@ -195,12 +195,7 @@ def _cycle_records(
     out = [verified_record(p, st, syn, spec) for p in (step, shift)]
     if mirror and syn.biped.is_mirror_symmetric:
         mirrors = [mirror_primitive(p, syn.biped) for p in (step, shift)]
-        recs = [verified_record(p, st, syn, spec) for p in mirrors]
-        # a mirror image that does not pass is solved as the right half, as for a robot that
-        # is not symmetric (pinned to the mirrored joins, so every mirrored primitive joins
-        # it): Romeo's mirrored 0.29 m ZMP shift left 0.50 N on its unloaded foot at the
-        # lift-off join, where the NNLS split of its mirrored forces found another optimum
-        out += recs if all(r.ok for r in recs) else _right_half_records(canon, cycle, syn, spec)
+        out += [verified_record(p, st, syn, spec) for p in mirrors]
     elif mirror:
         out += _right_half_records(canon, cycle, syn, spec, retry)
     return out
