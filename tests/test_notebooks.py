@@ -154,7 +154,7 @@ def test_synthesising_a_step(walk_db, tmp_path):
     assert iterations > 0
     phases = re.findall(r"(\w+)\s+" + NUMBER + r" s, degree (\d+), (\d+) samples", text)
     assert [p[0] for p in phases] == ["pre_swing", "swing", "post_swing"], text
-    assert [int(p[2]) for p in phases] == [6, 6, 6] and [int(p[3]) for p in phases] == [6, 10, 6]
+    assert [int(p[2]) for p in phases] == [6, 6, 6] and [int(p[3]) for p in phases] == [8, 10, 8]
     duration = sum(float(p[1]) for p in phases)
     # the sampled step: a 5 ms grid over the printed phases, and its energy
     assert s["t"][0] == 0 and s["t"][-1] == pytest.approx(duration, abs=1e-9)

@@ -71,9 +71,13 @@ def test_transition_solves_and_verifies(tulip, tulip_synth):
             for k, v in small.phases.items()
         }
     )
-    prim, res = tulip_synth.solve(spec)
-    assert res.found, res.status
-    rep = verify(prim, tulip, prim.sample(tulip, 0.005))
+    # through the policy of ``wpsynth solve`` and the build: at these few samples its heel
+    # skims 0.71 mm into the touch-down between them, which the refinement removes
+    from wpsynth.library.solving import solve_verified
+
+    rec = solve_verified(spec)
+    assert rec.ok, rec.why()
+    rep = verify(rec.prim, tulip, rec.prim.sample(tulip, 0.005))  # again, independently
     assert rep.passed, rep.failures()
 
 
