@@ -124,11 +124,13 @@ def build_library(
     rows: list[BuildRow] = []
     todo = []
     mirrored = specs_to_mirror(specs) if mirror else set()
+    stored: dict[str, PrimitiveSpec] = {}  # specs whose entries an earlier run stored
     for spec in specs:
         own = stored_names(spec)
         names = own + ([mirror_name(n) for n in own] if spec.name in mirrored else [])
         if all(done.get(n) == spec.spec_hash for n in names):
             rows.append(BuildRow(spec.name, "stored"))
+            stored[spec.name] = spec
             if spec.kind is PrimitiveKind.CYCLE:
                 restore_cycle(out, biped, spec)
             if defines_its_start(spec):
@@ -265,7 +267,7 @@ def build_library(
                 pending.remove(spec)
                 start_from = None
                 if spec.name in restarted:
-                    start_from = _nearest_solved(spec, solved)
+                    start_from = _nearest_solved(spec, solved, stored, out)
                     if start_from is None:  # nothing of its family verified: it failed
                         k += 1
                         finish(spec, restarted[spec.name])
@@ -341,15 +343,35 @@ def _restart_from_neighbour(
     return continuation_family(spec) is not None
 
 
-def _nearest_solved(spec: PrimitiveSpec, solved: dict[str, tuple[PrimitiveSpec, Any]]) -> Any:
-    """The verified primitive of ``spec``'s family nearest in step length (None if none)."""
+def _nearest_solved(
+    spec: PrimitiveSpec,
+    solved: dict[str, tuple[PrimitiveSpec, Any]],
+    stored: dict[str, PrimitiveSpec] | None = None,
+    out: Path | None = None,
+) -> Any:
+    """The verified primitive of ``spec``'s family nearest in step length (None if none):
+    solved in this run, or stored in ``out`` by an earlier one (the specs ``stored``).
+    """
+    from .database import open_database
+
     fam = continuation_family(spec)
     near = [
         (abs(s.step_length - spec.step_length), name, prim)
         for name, (s, prim) in solved.items()
         if continuation_family(s) == fam and name != spec.name
     ]
-    return min(near, key=lambda x: x[:2])[2] if near else None
+    near += [
+        (abs(s.step_length - spec.step_length), name, None)
+        for name, s in (stored or {}).items()
+        if continuation_family(s) == fam and name != spec.name
+    ]
+    if not near:
+        return None
+    _, name, prim = min(near, key=lambda x: x[:2])
+    if prim is None:
+        with open_database(out) as db:
+            prim = db.primitive(name)
+    return prim
 
 
 def _failed_status(records: list[EntryRecord]) -> str:
