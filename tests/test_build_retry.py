@@ -8,6 +8,7 @@ from __future__ import annotations
 import shutil
 from concurrent.futures import Future
 
+import numpy as np
 from test_cyclic import _library_toml
 
 import wpsynth.library.build as build
@@ -113,3 +114,48 @@ def test_a_failed_entry_is_solved_again_from_its_nearest_verified_length(tmp_pat
     assert shifts and all(status[n].startswith("FAILED") for n in shifts)
     assert sum(n == "zmp_shift_to_left_L0.100" for n, _ in calls) == 1  # not sent again
     assert len(rows) == len(status)  # one row per entry, the first attempts not counted
+
+
+def test_solve_from_tries_its_starts_then_refines_the_failed_phase(monkeypatch):
+    """The policy, with the solves stubbed: a start that does not solve, one that solves but
+    fails a torque check inside the swing, then the refinement: the swing alone gets 1.5 x its
+    samples (rounded up), started from the failed solution's joints; the walls add up."""
+    from types import SimpleNamespace
+
+    import wpsynth.library.solving as solving
+    from problems import small_step_spec
+    from wpsynth.check.report import CheckResult
+
+    spec = small_step_spec("tulip")
+    T = [spec.phases[n].duration for n in ("pre_swing", "swing", "post_swing")]
+    times = np.concatenate([[0.0], np.cumsum(T)])
+    calls = []
+
+    def report(passed: bool, where: float):
+        c = CheckResult("joint_torque", 1.04, 1.005, passed, "x limit", where)
+        return SimpleNamespace(passed=passed, checks={"joint_torque": c}, failures=list)
+
+    def fake(s, **start):
+        calls.append((s, start))
+        prim = SimpleNamespace(name=s.name, phase_times=times, stats={})
+        st = {"status": "Solve_Succeeded", "iterations": 1, "wall": 1.0, "found": True}
+        if len(calls) == 1:  # the default guess: not solved
+            return solving.EntryRecord(prim, {**st, "found": False})
+        mid_swing = 0.5 * (times[1] + times[2])
+        return solving.EntryRecord(prim, st, None, report(len(calls) == 3, mid_swing), True)
+
+    monkeypatch.setattr(solving, "solved_and_verified", fake)
+    rec = solving.solve_from(spec, [{}, {"task_space": True}])
+    assert rec.ok and len(calls) == 3
+    finer, start = calls[2]
+    assert start["guess"].name == spec.name  # the failed solution's joints
+    samples = {n: p.samples for n, p in spec.phases.items()}
+    assert {n: p.samples for n, p in finer.phases.items()} == {
+        **samples,
+        "swing": int(np.ceil(1.5 * samples["swing"])),
+    }
+    assert rec.stats["wall"] == 3.0
+    assert (
+        rec.prim.stats["refined"]
+        == f"swing: {samples['swing']} -> {finer.phases['swing'].samples} samples"
+    )

@@ -26,7 +26,7 @@ __all__ = [
     "defines_its_start",
     "refine",
     "refined_spec",
-    "second_start",
+    "solve_from",
     "solve_in_worker",
     "solve_stats",
     "solve_verified",
@@ -152,31 +152,41 @@ def verified_record(prim, st: dict[str, Any], syn, spec: PrimitiveSpec) -> Entry
     return EntryRecord(prim, st, samples, rep, joins)
 
 
-def second_start(first: EntryRecord, spec: PrimitiveSpec, **start: Any) -> EntryRecord:
-    """When ``first`` failed, the record of a solve from another start, if that one passes."""
-    if first.ok:
-        return first
-    again = solved_and_verified(spec, **start)
-    if not again.ok:
-        return first
-    again.stats = {**again.stats, "wall": first.stats["wall"] + again.stats["wall"]}
-    return again
+def solve_from(
+    spec: PrimitiveSpec, starts: Iterable[dict[str, Any]], first: EntryRecord | None = None
+) -> EntryRecord:
+    """The policy of one specification: ``first`` (a record made already, e.g. a mirror image
+    verified) if it passes, else a solve from each of ``starts`` in turn (keyword sets of
+    :func:`solve_in_worker`: ``{}`` the default guess, ``{"task_space": True}``,
+    ``{"guess": prim}``, ``{"neighbour": (spec, result)}``) until one passes; if none does,
+    the first record that solved is refined where it fails between samples (:func:`refine`).
+    The record's ``wall`` sums every solve it took.
+    """
+    rec, wall = first, 0.0 if first is None else first.stats["wall"]
+    for start in starts:
+        if rec is not None and rec.ok:
+            break
+        again = solved_and_verified(spec, **start)
+        wall += again.stats["wall"]
+        if rec is None or again.ok or (rec.report is None and again.report is not None):
+            rec = again
+    if rec is None:
+        raise ValueError(f"{spec.name}: no start to solve from")
+    rec.stats = {**rec.stats, "wall": wall}
+    return refine(rec, spec)
 
 
 def solve_verified(
     spec: PrimitiveSpec, neighbour: tuple[PrimitiveSpec, Any] | None = None
 ) -> EntryRecord:
-    """Solve a specification, sample and verify the result; if it fails verification, solve it
-    once more from the task-space guess (another local optimum of the same NLP) and keep that
-    one if it passes. With a ``neighbour`` (see :func:`solve_in_worker`) the first start is
-    that neighbour's optimum continued, the default guess the second. A record (see
-    :func:`synthesise_in_worker`); used by ``wpsynth solve`` and the library build alike.
+    """Solve a specification, sample and verify the result (:func:`solve_from`): from the
+    default guess, then from the task-space guess (another local optimum of the same NLP), then
+    refined. With a ``neighbour`` (see :func:`solve_in_worker`) the first start is that
+    neighbour's optimum continued. A record (see :func:`synthesise_in_worker`); used by
+    ``wpsynth solve`` and the library build alike.
     """
-    if neighbour is None:
-        first = solved_and_verified(spec)
-    else:
-        first = second_start(solved_and_verified(spec, neighbour=neighbour), spec)
-    return refine(second_start(first, spec, task_space=True), spec)
+    starts = [{"neighbour": neighbour}] if neighbour is not None else []
+    return solve_from(spec, [*starts, {}, {"task_space": True}])
 
 
 REFINE_FACTOR = 1.5  #: a phase's samples where a check failed, times this (rounded up)

@@ -9,7 +9,6 @@ stored gait back into its own cache (:func:`restore_cycle`, :func:`restore_turn_
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Iterable
 from dataclasses import replace
 from pathlib import Path
@@ -22,11 +21,8 @@ from ..synthesis.synthesizer import synthesizer_for
 from .solving import (
     EntryRecord,
     defines_its_start,
-    refine,
-    second_start,
-    solve_stats,
+    solve_from,
     solve_verified,
-    solved_and_verified,
     verified_record,
 )
 
@@ -68,10 +64,11 @@ def synthesise_in_worker(
     Returns one record per candidate: ``prim``, ``samples``, ``report`` (a
     :class:`~wpsynth.check.verify.VerificationReport`, None if the solve failed), ``joins`` (it
     starts and ends at its flags' cached postures) and ``stats`` (solver statistics, walls of
-    every solve it took summed). A primitive that fails verification is solved once more from
-    the task-space guess (another local optimum of the same NLP); a mirror image of an
-    asymmetric robot that fails verification or does not join is re-solved from the mirror
-    image's joint trajectory, and then from the task-space guess. ``neighbour``: see
+    every solve it took summed). The starts follow :func:`~.solving.solve_from`: the default
+    guess, then the task-space guess (another local optimum of the same NLP), then refined; a
+    mirror image that fails verification or does not join (a robot that is not symmetric) is
+    solved from its own joint trajectory, then from the task-space guess, then refined.
+    ``neighbour``: see
     :func:`solve_verified`; the first record keeps the raw result of its solve (``result``).
     ``reuse``: take the primitives from the cache of solved primitives (:mod:`.solved`) when it
     has them, verified again. Solved ones are stored there once they pass, with or without
@@ -95,15 +92,14 @@ def synthesise_in_worker(
         first = (
             solve_verified(spec, neighbour)
             if start_from is None
-            else refine(solved_and_verified(spec, guess=start_from), spec)
+            else solve_from(spec, [{"guess": start_from}])
         )
     out = [first]
     if mirror and first.report is not None:
         mspec = spec.mirrored()
-        rec = verified_record(mirror_primitive(first.prim, syn.biped), first.stats, syn, mspec)
-        if not rec.ok:
-            rec = second_start(rec, mspec, guess=rec.prim)
-            rec = second_start(rec, mspec, task_space=True)
+        image = mirror_primitive(first.prim, syn.biped)
+        rec = verified_record(image, first.stats, syn, mspec)
+        rec = solve_from(mspec, [{"guess": image}, {"task_space": True}], first=rec)
         out.append(rec)
     elif mirror:
         out.append(replace(first, prim=mirror_primitive(first.prim, syn.biped)))
@@ -186,7 +182,7 @@ def _cycle_records(
 
     def solve() -> EntryRecord:
         rec = _not_solved(canon) if retry else solve_verified(canon)
-        return rec if rec.ok else _from_neighbours(canon, canon, syn, rec)
+        return rec if rec.ok else _from_neighbours(canon, canon, rec)
 
     cycle, st, rec = _cached_or_solved(canon, solve, "cached cycle")
     if cycle is None:
@@ -246,9 +242,9 @@ def _right_half_records(
         if retry:
             rec = _not_solved(right)
         else:
-            rec = solved_and_verified(right, guess=mirror_primitive(cycle, syn.biped))
-            rec = refine(second_start(rec, right, task_space=True), right)
-        return rec if rec.ok else _from_neighbours(canon, right, syn, rec, half=True)
+            image = mirror_primitive(cycle, syn.biped)
+            rec = solve_from(right, [{"guess": image}, {"task_space": True}])
+        return rec if rec.ok else _from_neighbours(canon, right, rec, half=True)
 
     prim, st, rec = _cached_or_solved(right, solve, "cached right half")
     if prim is None:
@@ -276,12 +272,12 @@ def _turn_closing_record(spec: PrimitiveSpec, syn) -> EntryRecord:
 
 
 def _from_neighbours(
-    canon: PrimitiveSpec, target: PrimitiveSpec, syn, first: EntryRecord, half: bool = False
+    canon: PrimitiveSpec, target: PrimitiveSpec, first: EntryRecord, half: bool = False
 ) -> EntryRecord:
     """``target`` (the cycle ``canon`` or, with ``half``, its right half) after its own starts
     failed, solved once more from the same solution of each neighbouring gait in the cache
     (the same robot and phases), nearest step length first, its joint trajectory as the
-    starting point, refined where it fails between samples (:func:`~.solving.refine`); the
+    starting point (:func:`~.solving.solve_from`, so refined where it fails between samples); the
     first that passes, else the last one that solved (its report says why it failed), else
     ``first`` (its status saying that no neighbouring gait had a solution to start from).
     """
@@ -293,11 +289,7 @@ def _from_neighbours(
         other = load_cycle(right_half(near) if half else near)
         if other is None:  # not solved (yet), or another discretisation
             continue
-        t0 = time.perf_counter()
-        prim, res = syn.solve(target, warm_start=syn.guess_from(target, other))
-        prim.stats["start"] = f"joints of {other.name} (L = {L:.3f} m)"
-        st = solve_stats(res, first.stats["wall"] + time.perf_counter() - t0)
-        rec = refine(verified_record(prim, st, syn, target), target)
+        rec = solve_from(target, [{"guess": other}])
         if rec.ok:
             return rec
         if rec.report is not None:
