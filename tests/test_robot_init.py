@@ -375,3 +375,16 @@ def test_library_init_caps_step_lengths_by_static_torques():
     assert static_torque_share(b, 0.3, 0.16)[0] == pytest.approx(0.5 * (TORQUE_SHARE + 1.0))
     kept, notes = capped_step_lengths(b, lengths, 0.16)
     assert 0.3 not in kept and notes[-1].endswith(", dropped") and joint in notes[-1]
+
+
+def test_library_init_refuses_legs_that_cannot_hold_still(monkeypatch, tmp_path):
+    """With the cap below every length's share, no two lengths are left: one line naming the
+    robot file's nominal posture, and no library file written."""
+    import wpsynth.library.scaling as scaling
+
+    monkeypatch.setattr(scaling, "TORQUE_SHARE", 0.1)  # TULip needs 0.29-0.31 at rest
+    folder = ROOT / "problems/tulip"
+    with pytest.raises(SpecError, match="nominal") as err:
+        scaling.library_text(folder)
+    assert "robot.toml" in str(err.value) and "effort limit" in str(err.value)
+    assert len(str(err.value).splitlines()) == 1

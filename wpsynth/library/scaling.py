@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -64,14 +65,17 @@ TULIP_SIDE_STEP = (0.10, 0.05)  # [m] side-step length, lateral move
 TORQUE_SHARE = 0.92  #: of a joint's effort limit, in the static postures of a step length
 
 
-def static_torque_share(b: Biped, step_length: float, track_width: float) -> tuple[float, str]:
+def static_torque_share(
+    b: Biped, step_length: float, track_width: float, postures: Any = None
+) -> tuple[float, str]:
     """The largest ``|tau_i| / effort_i`` of the gravity torques, and that joint's name, in the
     two static postures of a step of ``step_length`` [m] at ``track_width`` [m]: the left foot
     ``step_length / 2`` in front, as between the steps of a walk, and the whole weight on it or
     on the rear foot (solved and cached as the build does,
     :class:`~..synthesis.postures.PostureSolver`). The loaded sole carries the whole wrench
     that balances gravity (the other foot unloaded, the bound a static primitive meets at rest).
-    ``(inf, reason)`` when a posture has no solution within the joint limits.
+    ``(inf, reason)`` when a posture has no solution within the joint limits. ``postures``: a
+    :class:`~..synthesis.postures.PostureSolver` of ``b`` to reuse (its NLPs are built once).
     """
     from ..errors import SynthesisFailed
     from ..model.robot_init_file import static_torque_shares
@@ -79,7 +83,7 @@ def static_torque_share(b: Biped, step_length: float, track_width: float) -> tup
     from ..motion.primitive import rooted_base_state
     from ..synthesis.postures import PostureSolver, stance_of
 
-    solver = PostureSolver(b)
+    solver = postures or PostureSolver(b)
     zero = np.zeros(b.n_joints)
     worst = (0.0, "")
     for weight in (Weight.FRONT, Weight.REAR):
@@ -88,7 +92,7 @@ def static_torque_share(b: Biped, step_length: float, track_width: float) -> tup
         try:
             qj = solver.posture(flag).q_joints
         except SynthesisFailed:
-            return math.inf, f"no {weight.value}-loaded posture within the joint limits: none"
+            return math.inf, f"no {weight.value}-loaded posture within the joint limits"
         q, _, _ = rooted_base_state(b, stance, qj, zero, zero)
         share = static_torque_shares(b, q, stance)
         k = int(np.argmax(share))
@@ -103,9 +107,12 @@ def capped_step_lengths(
     """``lengths`` [m] without those beyond :data:`TORQUE_SHARE` (:func:`static_torque_share`),
     and one line per length saying its share and joint.
     """
+    from ..synthesis.postures import PostureSolver
+
+    postures = PostureSolver(b)
     kept, notes = [], []
     for L in lengths:
-        share, joint = static_torque_share(b, L, track_width)
+        share, joint = static_torque_share(b, L, track_width, postures)
         ok = share <= TORQUE_SHARE
         what = joint if math.isinf(share) else f"{share:.2f} of {joint}'s effort limit"
         notes.append(f"{L} m: {what}{'' if ok else ', dropped'}")
@@ -207,10 +214,10 @@ def library_text(folder: str | Path) -> str:
     steps, torque_notes = capped_step_lengths(b, scaled, track)
     if len(steps) < 2:
         raise SpecError(
-            folder / "robot.toml", "nominal_posture",
-            f"the legs cannot hold still at rest with one foot {scaled[1]} m ahead within "
-            f"{TORQUE_SHARE} of their effort limits ({'; '.join(torque_notes[:2])}): lower "
-            "the nominal crouch (robot init --hip-height-ratio) or raise the limits",
+            folder / "robot.toml", "nominal",
+            f"the legs cannot hold still at rest with one foot {scaled[1] / 2} m ahead within "
+            f"{TORQUE_SHARE} of their effort limits ({'; '.join(torque_notes[:2])}): straighten "
+            "the nominal posture (robot init --hip-height-ratio nearer 1) or raise the limits",
         )  # fmt: skip
     turn_step = min(round(TULIP_TURN_STEP * s_len, 2), steps[-1])
     if turn_step not in steps:
