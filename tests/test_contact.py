@@ -3,17 +3,44 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
-from wpsynth.check.contact import contact_checks, other_sole_corners, skim_stretches
+from wpsynth.check.contact import contact_checks, skim_stretches
+from wpsynth.check.grid import other_anchors
 from wpsynth.check.standard import MM, STANDARD
 from wpsynth.model.robot import HEEL_VERTICES, Side
 from wpsynth.model.trajectory import PiecewiseBezier
-from wpsynth.motion.primitive import PhaseContact, Primitive, PrimitiveKind
+from wpsynth.motion.primitive import PhaseContact, Primitive, PrimitiveKind, rooted_base_states
 
 DT = 1e-3  # [s] the verifier's grid
 T_DOWN = 0.3  # [s] touch-down of the synthetic landings
 DESCENT = 0.02  # [m/s] vertical speed of the synthetic landings
+
+
+def other_sole_corners(prim: Primitive, biped, t: np.ndarray) -> np.ndarray:
+    """World positions (N x 4 x 3) [m] of the other sole's corners at times ``t`` [s]: pinocchio
+    forward kinematics of ``prim.joints`` rooted at the stance sole, frame by frame (the
+    reference the verifier's recomputation is checked against here).
+    """
+    m, d = biped.model, biped.model.createData()
+    qj = prim.joints.evaluate(np.asarray(t, float))
+    zero = np.zeros_like(qj)
+    q, _, _ = rooted_base_states(biped, prim.stance, qj, zero, zero)
+    fid = biped.sole_frame_ids[prim.other]
+    verts = np.column_stack([biped.foot.vertices(prim.other), np.zeros(4)])
+    out = np.zeros((len(q), 4, 3))
+    for i, qi in enumerate(q):
+        pin.framesForwardKinematics(m, d, qi)
+        out[i] = d.oMf[fid].translation + verts @ d.oMf[fid].rotation.T
+    return out
+
+
+def _checks(prim: Primitive, t: np.ndarray, corners: np.ndarray) -> dict:
+    """The contact checks of ``prim``'s other sole at ``corners`` on ``t``, its schedule's
+    anchors from the primitive's phases."""
+    anchors = other_anchors(prim, prim.joints.phase_of(t))
+    return contact_checks(t, corners, anchors, prim.other)
 
 
 def _descent(t: np.ndarray, speed_xy: float) -> tuple[np.ndarray, np.ndarray]:
@@ -96,12 +123,12 @@ def test_a_skimming_landing_fails_and_a_vertical_one_passes():
     prim = _primitive()
     t = np.arange(0.0, prim.duration + DT / 2, DT)
     # 0.05 m/s along x while descending at 0.02 m/s: 5 mm in the 2 mm band
-    skim = contact_checks(prim, None, t, _corners(t, 0.05, 0.0, 0.0))
+    skim = _checks(prim, t, _corners(t, 0.05, 0.0, 0.0))
     exact = 0.05 * STANDARD.landing_band / DESCENT
     assert not skim["landing_travel"].passed
     assert abs(skim["landing_travel"].worst - MM * exact) <= MM * 0.05 * DT + 1e-9
     assert "landing" in skim["landing_travel"].detail
-    down = contact_checks(prim, None, t, _corners(t, 0.0, 0.0, 0.0))
+    down = _checks(prim, t, _corners(t, 0.0, 0.0, 0.0))
     assert down["landing_travel"].passed and down["landing_travel"].worst == 0.0
     assert down["contact_hover"].passed and down["contact_hover"].worst == pytest.approx(0.0)
     assert down["contact_slide"].passed and down["contact_slide"].worst == pytest.approx(0.0)
@@ -111,11 +138,11 @@ def test_a_hovering_or_sliding_contact_fails():
     prim = _primitive()
     t = np.arange(0.0, prim.duration + DT / 2, DT)
     # the heel 0.2 mm above its points: hover 0.2 mm
-    hover = contact_checks(prim, None, t, _corners(t, 0.0, 2e-4, 0.0))
+    hover = _checks(prim, t, _corners(t, 0.0, 2e-4, 0.0))
     assert not hover["contact_hover"].passed
     assert hover["contact_hover"].worst == pytest.approx(0.2, abs=1e-9)
     # sliding 2 mm/s for 0.2 s: 0.4 mm at the end
-    slide = contact_checks(prim, None, t, _corners(t, 0.0, 0.0, 2e-3))
+    slide = _checks(prim, t, _corners(t, 0.0, 0.0, 2e-3))
     assert not slide["contact_slide"].passed
     assert slide["contact_slide"].worst == pytest.approx(MM * 2e-3 * (prim.duration - T_DOWN))
     assert slide["contact_slide"].where == pytest.approx(prim.duration)
@@ -157,5 +184,11 @@ def test_a_small_step_lands_onto_the_floor(tulip, tulip_step):
     assert speed < 1e-4 and accel < 0.05, f"{speed=} m/s {accel=} m/s^2"
     # and densely: no skimming into the touch-down
     t = np.linspace(0.0, prim.duration, int(np.ceil(prim.duration / DT - 1e-9)) + 1)
-    checks = contact_checks(prim, tulip, t)
+    checks = _checks(prim, t, other_sole_corners(prim, tulip, t))
     assert checks["landing_travel"].passed, checks["landing_travel"].line()
+    # the verifier's own row, from its recomputed corners and its grid's schedule, agrees
+    from wpsynth.check.verify import verify
+
+    rep = verify(prim, tulip)
+    for name in ("landing_travel", "contact_hover", "contact_slide"):
+        assert rep.checks[name].worst == pytest.approx(checks[name].worst, abs=1e-9), name

@@ -3,10 +3,10 @@
 The NLP holds the other sole's contact corners exactly only at a few instants and keeps swing
 corners above the floor only at its samples; between them a sole can skim just above the floor
 into its touch-down, or hover, sink and slide while it counts as in contact. These checks read
-the other sole's corners (pinocchio forward kinematics of the stored joint trajectory on the
-dense grid, the tree rooted at the stance sole; the stance sole is the root, exact by
-construction) against the primitive's contact schedule (``contacts[p].other_vertices`` in phase
-``p``):
+the other sole's corners as the verifier recomputed them on its dense grid (``E.vertices``,
+pinocchio forward kinematics rooted at the stance sole; the stance sole is the root, exact by
+construction) against the grid's contact schedule (:func:`~.grid.other_anchors`: the points
+``contacts[p].other_points`` of the corners ``contacts[p].other_vertices`` in phase ``p``):
 
 =====================  ===========================================================================
 ``landing_travel``     a corner that is *not* in contact while it is within ``landing_band``
@@ -42,44 +42,13 @@ counted (at 1 kHz a 1 m/s swing moves 1 mm per step).
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
-from ..model.robot import Biped
-from ..motion.primitive import Primitive, rooted_base_states
+from ..model.robot import Side
 from .grid import Grid
 from .report import CheckResult
 from .standard import MM, STANDARD, Standard
 
-__all__ = ["contact_checks", "in_contact", "landings", "other_sole_corners", "skim_stretches"]
-
-
-def other_sole_corners(prim: Primitive, biped: Biped, t: np.ndarray) -> np.ndarray:
-    """World positions (N x 4 x 3) [m] of the other sole's corners at times ``t`` [s]: pinocchio
-    forward kinematics of ``prim.joints`` with the tree rooted at the stance sole.
-    """
-    m, d = biped.model, biped.data
-    qj = prim.joints.evaluate(np.asarray(t, float))
-    zero = np.zeros_like(qj)
-    q, _, _ = rooted_base_states(biped, prim.stance, qj, zero, zero)
-    fid = biped.sole_frame_ids[prim.other]
-    verts = np.column_stack([biped.foot.vertices(prim.other), np.zeros(4)])
-    out = np.zeros((len(q), 4, 3))
-    for i, qi in enumerate(q):
-        pin.framesForwardKinematics(m, d, qi)
-        oMf = d.oMf[fid]
-        out[i] = oMf.translation + verts @ oMf.rotation.T
-    return out
-
-
-def in_contact(prim: Primitive, t: np.ndarray) -> np.ndarray:
-    """(N x 4) whether each corner of the other sole counts as in contact at ``t`` (the phase's
-    ``other_vertices``; a phase boundary belongs to the later phase).
-    """
-    phase = prim.joints.phase_of(np.asarray(t, float))
-    table = np.zeros((len(prim.contacts), 4), bool)
-    for p, c in enumerate(prim.contacts):
-        table[p, list(c.other_vertices)] = True
-    return table[phase]
+__all__ = ["contact_checks", "landings", "skim_stretches"]
 
 
 def skim_stretches(
@@ -134,7 +103,7 @@ def skim_stretches(
 
 
 def _travel_checks(
-    prim: Primitive, t: np.ndarray, V: np.ndarray, held: np.ndarray, std: Standard
+    t: np.ndarray, V: np.ndarray, held: np.ndarray, side: Side, std: Standard
 ) -> dict:
     """``landing_travel`` and ``liftoff_travel`` (reported): each kind's longest stretch near
     the floor, at its last instant.
@@ -147,7 +116,7 @@ def _travel_checks(
             name = "liftoff_travel" if kind == "lift-off" else "landing_travel"
             if travel > worst[name][0]:
                 detail = (
-                    f"{prim.other.value} corner {k}, {kind}, {t[i]:.3f}-{t[j]:.3f} s, "
+                    f"{side.value} corner {k}, {kind}, {t[i]:.3f}-{t[j]:.3f} s, "
                     f"lowest {MM * V[i : j + 1, k, 2].min():.2f} mm"
                 )
                 worst[name] = (travel, float(t[j]), detail)
@@ -167,45 +136,35 @@ def _travel_checks(
 
 
 def contact_checks(
-    prim: Primitive,
-    biped: Biped,
     t: np.ndarray,
-    corners: np.ndarray | None = None,
+    corners: np.ndarray,
+    anchors: np.ndarray,
+    side: Side,
     std: Standard = STANDARD,
 ) -> dict[str, CheckResult]:
-    """``landing_travel``, ``liftoff_travel``, ``contact_hover`` and ``contact_slide`` of
-    ``prim`` on the grid ``t`` [s]; ``corners`` (N x 4 x 3) the other sole's corners there if
-    already computed (:func:`other_sole_corners` otherwise).
+    """``landing_travel``, ``liftoff_travel``, ``contact_hover`` and ``contact_slide`` of the
+    sole ``side`` on the grid ``t`` [s]: its corners there (N x 4 x 3) and where each is held
+    (``anchors``, N x 4 x 3, NaN where it is not in contact: the grid's schedule,
+    :func:`~.grid.other_anchors`).
     """
     t = np.asarray(t, float)
-    V = other_sole_corners(prim, biped, t) if corners is None else np.asarray(corners, float)
-    held = in_contact(prim, t)
-    checks = _travel_checks(prim, t, V, held, std)
-    phase = prim.joints.phase_of(t)
-    dz = np.full((len(t), 4), np.nan)
-    dxy = np.full((len(t), 4), np.nan)
-    for p, c in enumerate(prim.contacts):
-        sel = np.flatnonzero(phase == p)
-        if not len(c.other_vertices) or not sel.size:
-            continue
-        ci = np.asarray(c.other_vertices, int)
-        dd = V[sel][:, ci] - np.asarray(c.other_points, float)[None]
-        dz[np.ix_(sel, ci)] = np.abs(dd[:, :, 2])
-        dxy[np.ix_(sel, ci)] = np.linalg.norm(dd[:, :, :2], axis=2)
-    labels = [f"{prim.other.value} corner {k}" for k in range(4)]
+    V, A = np.asarray(corners, float), np.asarray(anchors, float)
+    held = ~np.isnan(A[..., 0])
+    checks = _travel_checks(t, V, held, side, std)
+    d = V - A  # NaN where not held
+    labels = [f"{side.value} corner {k}" for k in range(4)]
     for name, vals, limit in (
-        ("contact_hover", dz, std.held_z_max),
-        ("contact_slide", dxy, std.held_xy_max),
+        ("contact_hover", np.abs(d[..., 2]), std.held_z_max),
+        ("contact_slide", np.linalg.norm(d[..., :2], axis=-1), std.held_xy_max),
     ):
-        if np.isnan(vals).all():
-            continue
-        checks[name] = CheckResult.from_columns(name, vals, labels, t, limit, "mm", "max", MM)
+        if held.any():
+            checks[name] = CheckResult.from_columns(name, vals, labels, t, limit, "mm", "max", MM)
     return checks
 
 
 def landings(g: Grid, std: Standard) -> list[CheckResult | None]:
-    """The registry's entry (:mod:`.checks`): :func:`contact_checks` of the grid's primitive on
-    the verifier's dense grid, from the other sole's corners already recomputed there.
+    """The registry's entry (:mod:`.checks`): :func:`contact_checks` of the grid's other sole,
+    from its corners recomputed there and the grid's contact schedule.
     """
-    corners = g.E.vertices[g.prim.other]
-    return list(contact_checks(g.prim, g.biped, g.t, corners, std).values())
+    other = g.prim.other
+    return list(contact_checks(g.t, g.E.vertices[other], g.anchors[other], other, std).values())

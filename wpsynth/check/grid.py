@@ -133,6 +133,18 @@ def primitive_schedule(prim: Primitive, phase: np.ndarray) -> Schedule:
     ]
 
 
+def other_anchors(prim: Primitive, phase: np.ndarray) -> np.ndarray:
+    """(N x 4 x 3) where each corner of ``prim``'s other sole is held at the samples of phase
+    index ``phase`` (its phase's ``other_points``; NaN where the corner is not in contact).
+    """
+    out = np.full((len(phase), 4, 3), np.nan)
+    for (rows, idx), c in zip(primitive_schedule(prim, phase), prim.contacts, strict=True):
+        ci = list(idx[prim.other])
+        if ci and rows.size:
+            out[np.ix_(rows, ci)] = c.other_points
+    return out
+
+
 def primitive_grid(
     prim: Primitive,
     biped: Biped,
@@ -146,10 +158,7 @@ def primitive_grid(
     groups = primitive_schedule(prim, E.phase)
     anchors = _no_anchors(N)
     anchors[stance][:] = np.column_stack([biped.foot.vertices(stance), np.zeros(4)])
-    for (rows, idx), c in zip(groups, prim.contacts, strict=True):
-        ci = list(idx[other])
-        if ci and rows.size:
-            anchors[other][np.ix_(rows, ci)] = c.other_points
+    anchors[other] = other_anchors(prim, E.phase)
     airborne = {
         stance: np.zeros(N, dtype=bool),
         other: np.array([c.airborne for c in prim.contacts])[E.phase],
