@@ -22,7 +22,7 @@ construction) against the grid's contact schedule (:func:`~.grid.other_anchors`:
                        swing sample on, so a toe skims at most over the first sample interval
                        (0.4-2.1 mm on TULip's 0.20 m primitives); holding it over its points
                        there too cost the 0.20 m cycle 2.17 J instead of 1.53 J
-                       (``LIFTOFF_SAMPLES`` in :mod:`wpsynth.synthesis.rows`).
+                       (``LANDING_SAMPLES`` in :mod:`wpsynth.synthesis.rows`).
 ``contact_hover``      a corner in contact stays at its contact point's height:
                        ``|z - z_point| <= held_z_max`` (0.1 mm).
 ``contact_slide``      and at its contact point horizontally: ``|xy - xy_point| <= held_xy_max``

@@ -20,7 +20,6 @@ from .layouts import CONTACT_ROWS, CONTACT_VERTICES, Contact, PhaseStructure
 __all__ = [
     "HOLD_BAND",
     "LANDING_SAMPLES",
-    "LIFTOFF_SAMPLES",
     "SWING_HEIGHT",
     "SampleRows",
     "TOUCHDOWN_REST",
@@ -29,11 +28,10 @@ __all__ = [
 
 HOLD_BAND = 2e-5  # [m] a held contact coordinate between its hold instants (see SampleRows)
 SWING_HEIGHT = 1e-3  # [m] swing corners above the floor at the samples (see SampleRows._swing)
-#: swing samples after the lift-off with the sole over its footprint: none (one cost the TULip
+#: swing samples before the touch-down with the sole over its footprint (two: with one, 2 mm
+#: up, the 0.20 m step took 4.5 J instead of 1.7). None after the lift-off: one cost the TULip
 #: 0.20 m cycle 2.17 J instead of 1.53 J; without it the toe leaves within 1 mm of the floor
-#: for one sample interval, 2.1 mm along it, reported as ``liftoff_travel``)
-LIFTOFF_SAMPLES = 0
-#: and before the touch-down (two: with one, 2 mm up, the 0.20 m step took 4.5 J instead of 1.7)
+#: for one sample interval, 2.1 mm along it, reported as ``liftoff_travel``.
 LANDING_SAMPLES = 2
 VERTICAL_BAND = 1e-4  # [m] there, the corners' horizontal distance from their contact points
 #: the rest rows of the heel corners: zero velocity and acceleration at a touch-down
@@ -123,23 +121,19 @@ class SampleRows:
         rest (velocity and acceleration: no impact), so that it stays on its points between the
         samples that hold it after. Between samples the polynomial path leaves the straight
         segment a little; the dense check measures how much. Only the first interval, from the
-        lift-off to the first sample, may skim (``liftoff_travel``); the first
-        :data:`LIFTOFF_SAMPLES` samples (none by default) would hold the corners the previous
-        contact held over theirs too. Without the height over the first half of the swing the
-        optimum moved the skimming to the lift-off: the 0.25 -> 0.30 m transition's toe slid
-        37 mm within 1 mm of the floor after its lift-off (14.6 mm before these rows).
+        lift-off to the first sample, may skim (``liftoff_travel``; holding the sole over its
+        lift-off points there too costs energy, see :data:`LANDING_SAMPLES`). Without the height
+        over the first half of the swing the optimum moved the skimming to the lift-off: the
+        0.25 -> 0.30 m transition's toe slid 37 mm within 1 mm of the floor after its lift-off
+        (14.6 mm before these rows).
         """
         N, P = len(ph.s), len(phases)
         mid = int(np.argmin(np.abs(ph.s - 0.5)))  # exactly 0.5 (see PhaseStructure)
         touchdown = ip + 1 < P and phases[ip + 1].contact is not Contact.AIR
         hold_next = self.hold_rows(phases[ip + 1].contact) if touchdown else {}
-        liftoff = ip > 0 and phases[ip - 1].contact is not Contact.AIR
-        hold_prev = self.hold_rows(phases[ip - 1].contact) if liftoff else {}
         first_over = max(N - 1 - LANDING_SAMPLES, mid + 1)  # first sample over the footprint
-        last_lift = min(LIFTOFF_SAMPLES, mid) - 1  # last sample over the lift-off points
         over_next = touchdown and first_over <= j < N - 1
-        over_prev = liftoff and j <= last_lift
-        high = (j >= last_lift or not liftoff) and (j <= first_over or not touchdown)
+        high = j <= first_over or not touchdown
         for cr in range(12):
             r, coord = g["corners"].start + cr, cr % 3
             if coord == 2 and ph.s[j] < 1.0:
@@ -153,8 +147,6 @@ class SampleRows:
                 rows[r] = _Row(0.0, np.inf, "swing_z")  # the corners that have not landed yet
             elif over_next and coord < 2 and cr in hold_next:
                 rows[r] = _Row(label="landing_xy", dynamic=("vertical", (ip + 1, hold_next[cr])))
-            elif over_prev and coord < 2 and cr in hold_prev:
-                rows[r] = _Row(label="liftoff_xy", dynamic=("vertical", (ip - 1, hold_prev[cr])))
         if touchdown and j == N - 1 and not ph.rest_end:
             # touch-down without impact: the landing edge at rest (velocity and acceleration)
             for key in ("rest_v", "rest_a"):
