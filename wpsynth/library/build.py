@@ -111,7 +111,7 @@ def build_library(
     """
     from ..model.robot import load_robot
     from ..motion.mirror import mirror_name
-    from .database import open_database, write_primitives
+    from .database import open_database
 
     specs = folder_specs(folder)
     out = Path(output)
@@ -185,16 +185,17 @@ def build_library(
         resent: set[str] = set()
         solved: dict[str, tuple[PrimitiveSpec, Any]] = {}  # verified own primitives by name
 
+        def others_busy(s: PrimitiveSpec, waiting, same: Callable[[PrimitiveSpec], bool]):
+            """Whether a task like ``s`` (``same``) is running, or pending and not waiting."""
+            busy = [*(c for c in pending if c.name not in waiting), *running.values()]
+            return any(c.name != s.name and same(c) for c in busy)
+
         def ready(s: PrimitiveSpec) -> bool:
             if s.name in restarted and s.name not in resent:  # once its family has finished
                 fam = continuation_family(s)
-                busy = [c for c in pending if c.name not in restarted]
-                busy += list(running.values())
-                return not any(c.name != s.name and continuation_family(c) == fam for c in busy)
+                return not others_busy(s, restarted, lambda c: continuation_family(c) == fam)
             if s.name in retried:  # once every other gait's first attempt has finished
-                first = [c for c in pending if c.name not in retried]
-                busy = [*first, *running.values()]
-                return not any(c.kind is PrimitiveKind.CYCLE and c.name != s.name for c in busy)
+                return not others_busy(s, retried, lambda c: c.kind is PrimitiveKind.CYCLE)
             nb = neighbour_of.get(s.name)
             return (nb is None or nb in finished) and all(
                 map(is_cycle_cached, gaits_needed(s, symmetric))
@@ -208,51 +209,8 @@ def build_library(
             result, records[0].result = records[0].result, None
             if records[0].ok and result is not None and spec.name in starts_others:
                 optima[spec.name] = (spec, result)
-            entries = []
+            entries = _write_records(out, biped, spec, records, rows, log)
             st = records[0].stats
-            for rec in records:
-                cand, rep, st_row = rec.prim, rec.report, rec.stats
-                if rep is None:
-                    rows.append(
-                        BuildRow(
-                            rec.label,
-                            f"FAILED ({st_row['status']})",
-                            st_row["iterations"],
-                            st_row["wall"],
-                        )
-                    )
-                    continue
-                cand.spec_hash = spec.spec_hash
-                cand.spec_text = spec.to_toml()
-                cand.verification = rep.to_dict()
-                ok = rec.ok
-                rows.append(
-                    BuildRow(
-                        cand.name,
-                        "verified" if ok else "FAILED verification",
-                        st_row["iterations"],
-                        st_row["wall"],
-                        rep.mechanical_energy,
-                        rep.min_zmp_margin,
-                    )
-                )
-                if ok:
-                    entries.append((cand, rec.samples, rep))
-                else:  # the evidence, not only the verdict
-                    log(f"[build] {cand.name}: FAILED verification: " + "; ".join(rec.why()))
-            if entries:
-                try:
-                    write_primitives(out, biped, entries, replace=True)
-                except DatabaseError as exc:  # e.g. a moving flag whose stored state differs
-                    log(f"[build] {spec.name}: not written: {exc}")
-                    for cand, _, _ in entries:
-                        row = next(r for r in reversed(rows) if r.name == cand.name)
-                        row.status = "FAILED (not written)"
-                else:  # the driver's cache holds the gait as stored, whoever solved it
-                    if spec.kind is PrimitiveKind.CYCLE and len(entries) == len(records):
-                        restore_cycle(out, biped, spec)
-                    if defines_its_start(spec) and records[0].ok:
-                        restore_turn_closing(out, spec)
             progress.entry(
                 k,
                 f"[build {k}/{n_total}] {spec.name}: {st['status']}, {st['iterations']} it, "
@@ -313,6 +271,68 @@ def build_library(
         progress.close()
     log(f"[build] done in {time.perf_counter() - t_all:.1f} s -> {out}")
     return rows
+
+
+def _write_records(
+    out: Path,
+    biped: Any,
+    spec: PrimitiveSpec,
+    records: list[EntryRecord],
+    rows: list[BuildRow],
+    log: Callable[[str], None],
+) -> list[tuple[Any, Any, Any]]:
+    """One finished task's summary rows (appended to ``rows``, each failure logged with its
+    evidence), and its verified entries written to ``out`` as the single writer; the driver's
+    cache then holds a written gait or turn closing as stored. Returns the entries written.
+    """
+    from .database import write_primitives
+
+    entries = []
+    for rec in records:
+        cand, rep, st_row = rec.prim, rec.report, rec.stats
+        if rep is None:
+            rows.append(
+                BuildRow(
+                    rec.label,
+                    f"FAILED ({st_row['status']})",
+                    st_row["iterations"],
+                    st_row["wall"],
+                )
+            )
+            continue
+        cand.spec_hash = spec.spec_hash
+        cand.spec_text = spec.to_toml()
+        cand.verification = rep.to_dict()
+        ok = rec.ok
+        rows.append(
+            BuildRow(
+                cand.name,
+                "verified" if ok else "FAILED verification",
+                st_row["iterations"],
+                st_row["wall"],
+                rep.mechanical_energy,
+                rep.min_zmp_margin,
+            )
+        )
+        if ok:
+            entries.append((cand, rec.samples, rep))
+        else:  # the evidence, not only the verdict
+            log(f"[build] {cand.name}: FAILED verification: " + "; ".join(rec.why()))
+    if entries:
+        try:
+            write_primitives(out, biped, entries, replace=True)
+        except DatabaseError as exc:  # e.g. a moving flag whose stored state differs
+            log(f"[build] {spec.name}: not written: {exc}")
+            for cand, _, _ in entries:
+                row = next(r for r in reversed(rows) if r.name == cand.name)
+                row.status = "FAILED (not written)"
+            return []
+        # the driver's cache holds the gait as stored, whoever solved it
+        if spec.kind is PrimitiveKind.CYCLE and len(entries) == len(records):
+            restore_cycle(out, biped, spec)
+        if defines_its_start(spec) and records[0].ok:
+            restore_turn_closing(out, spec)
+    return entries
 
 
 def _retry_gait(
