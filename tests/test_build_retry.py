@@ -90,9 +90,9 @@ def test_a_failed_entry_is_solved_again_from_its_nearest_verified_length(tmp_pat
     def worker(spec, mirror, neighbour, reuse, retry, gaits=(), start_from=None):
         calls.append((spec.name, getattr(start_from, "name", None)))
         st = {"status": "Solve_Succeeded", "iterations": 7, "wall": 0.0}
+        # the 0.30 m step fails from its own starts; the ZMP shifts at every length
         fails = spec.name == "step_left_L0.300" and start_from is None
-        fails |= spec.name == "zmp_shift_to_left_L0.100"  # its family has nothing verified...
-        fails |= spec.name.startswith("zmp_shift")  # ...at any length
+        fails |= spec.name.startswith("zmp_shift")
         if fails:
             st = {**st, "status": "Maximum_Iterations_Exceeded"}
             return [build.EntryRecord(None, st, name=spec.name)]

@@ -278,7 +278,9 @@ def test_dask_worker_with_its_own_cache_joins_the_drivers_gait(tmp_path):
     folder.mkdir()
     for f in ("robot.toml", "tulip.urdf"):
         shutil.copy(PROBLEMS / "tulip" / f, folder / f)
-    toml = _library_toml().replace("step_lengths = [0.2, 0.3]", "step_lengths = [0.2]")
+    toml = _library_toml()
+    assert "step_lengths = [0.2, 0.3]" in toml  # the two gaits of test_cyclic's library
+    toml = toml.replace("step_lengths = [0.2, 0.3]", "step_lengths = [0.2]")
     toml = toml[: toml.index("[moving.turning]")]  # one gait, no turns
     (folder / "library.toml").write_text(toml)
     # the worker's own cache; the compiled functions stay shared (WPSYNTH_COMPILED_CACHE)
