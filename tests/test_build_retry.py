@@ -137,7 +137,7 @@ def test_solve_from_tries_its_starts_then_refines_the_failed_phase(monkeypatch):
 
     def fake(s, **start):
         calls.append((s, start))
-        prim = SimpleNamespace(name=s.name, phase_times=times, stats={})
+        prim = SimpleNamespace(name=s.name, phase_times=times, stats={"start": str(start)})
         st = {"status": "Solve_Succeeded", "iterations": 1, "wall": 1.0, "found": True}
         if len(calls) == 1:  # the default guess: not solved
             return solving.EntryRecord(prim, {**st, "found": False})
@@ -155,6 +155,7 @@ def test_solve_from_tries_its_starts_then_refines_the_failed_phase(monkeypatch):
         "swing": int(np.ceil(1.5 * samples["swing"])),
     }
     assert rec.stats["wall"] == 3.0
+    assert rec.prim.stats["start"] == str({"task_space": True})  # the start it refined
     assert (
         rec.prim.stats["refined"]
         == f"swing: {samples['swing']} -> {finer.phases['swing'].samples} samples"

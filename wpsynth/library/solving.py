@@ -243,6 +243,7 @@ def refine(rec: EntryRecord, spec: PrimitiveSpec) -> EntryRecord:
         if again.report is None:
             return rec
         again.stats = {**again.stats, "wall": rec.stats["wall"] + again.stats["wall"]}
+        again.prim.stats["start"] = rec.prim.stats.get("start", "default")  # what it refined
         again.prim.stats["refined"] = ", ".join(
             f"{n}: {library_spec.phases[n].samples} -> {p.samples} samples"
             for n, p in finer.phases.items()
