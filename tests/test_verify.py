@@ -418,12 +418,17 @@ def test_stored_torque_beyond_its_limit(case: Case) -> None:
 
 
 def test_torque_limit_on_the_dense_grid(case: Case) -> None:
-    rep = case.report
-    tau_max = rep.checks["joint_torque"].worst  # x effort limit
-    j = case.biped.joint_names.index(rep.checks["joint_torque"].detail)
+    # a joint whose largest torque comes in single support (where the motion alone fixes the
+    # torques: in double support the split would move load off a weakened joint), given half
+    # of that torque as its limit
+    tau = np.abs(case.samples["joint_torque"])
+    single = np.array([len(o) == 0 for o in case.prim.other_force_at(case.samples["t"])[1]])
+    peak_single, peak = tau[single].max(axis=0), tau.max(axis=0)
+    usable = peak_single >= peak * (1 - 1e-9)
+    j = int(np.argmax(np.where(usable, peak_single / case.biped.limits.effort, 0.0)))
     weak = copy.copy(case.biped)
     effort = case.biped.limits.effort.copy()
-    effort[j] *= tau_max / 2.0  # half the torque the step needs from that joint
+    effort[j] = peak_single[j] / 2.0
     weak.limits = dataclasses.replace(case.biped.limits, effort=effort)
     c = verify(case.prim, weak, dt=5e-3).checks["joint_torque"]
     assert not c.passed

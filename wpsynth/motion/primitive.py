@@ -24,6 +24,10 @@ from ..model.trajectory import PiecewiseBezier
 
 GRAVITY_AXIS = 2
 SAMPLE_DT = 0.005  # [s] the grid of stored samples (primitives and gaits)
+#: The joint torques the NLP allows at its samples, and the double-support split keeps between
+#: them (:func:`split_ground_wrench`), as a fraction of the effort limits: the verifier's limit
+#: is the effort itself (times its slack), so 2 % is left for what happens between samples.
+TORQUE_FRACTION = 0.98
 
 
 class PrimitiveKind(str, Enum):
@@ -299,6 +303,7 @@ def split_ground_wrench(
     f_other: np.ndarray,
     mu: float,
     weight: float,
+    torques: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Wrenches of the other foot in double support, as close as possible to ``f_other``.
 
@@ -308,6 +313,16 @@ def split_ground_wrench(
     of friction-pyramid edges at both feet's contact corners that reproduces ``W`` and keeps the
     other foot's corner forces nearest to ``f_other`` (NNLS); where the NLP's split is feasible
     (at its samples) it is returned unchanged up to the NNLS tolerance.
+
+    With ``torques``, the split also keeps the joint torques within their bound: where the split
+    above needs more, it is replaced by the split nearest to ``f_other`` (L1, a linear program)
+    that reproduces ``W`` inside both feet's pyramids with every torque within the bound, or,
+    where none exists, by the split of the least overloaded joint. The split in double support
+    is the controller's choice (the NLP fixes it only at its samples, and its cost hardly weighs
+    it: a foot's share that costs no power is arbitrary), so between samples the split a torque-
+    limited controller would make is the physical one. Measured on Romeo's moving transition
+    from 0.23 to 0.29 m (23 Dec 2026): the nearest split needed 1.020 x the right knee's limit
+    between two pre-swing samples, where a split within 0.71 x every limit existed.
 
     Parameters
     ----------
@@ -322,6 +337,10 @@ def split_ground_wrench(
         Friction coefficient.
     weight
         The robot's weight m g [N].
+    torques
+        ``(tau0, B, bound)``: the joint torques with the whole of ``W`` on the stance foot
+        (N x n), their change per unit of the other foot's wrench (N x n x 6: the torques are
+        ``tau0 + B @ W_other``) and the bound on their magnitudes (n) [N m].
 
     Returns
     -------
@@ -357,7 +376,66 @@ def split_ground_wrench(
         )
         lam, _ = nnls(M, rhs, maxiter=2000)
         out[i] = A_other @ lam[n_stance:] * weight
+    if torques is None:
+        return out
+    tau0, B, bound = torques
+    over = np.abs(tau0 + np.einsum("inj,ij->in", B, out)) > bound * (1.0 + 1e-6)
+    for i in np.flatnonzero(over.any(axis=1)):
+        lam = _torque_limited_split(
+            scale * W[i] / weight, scale[:, None] * A_stance, scale[:, None] * A_other,
+            np.kron(np.eye(k), E), f_other[i].ravel() / weight,
+            (tau0[i], B[i] @ A_other * weight, bound),
+        )  # fmt: skip
+        if lam is not None:
+            out[i] = A_other @ lam * weight
     return out
+
+
+def _torque_limited_split(
+    w: np.ndarray,
+    A_stance: np.ndarray,
+    A_other: np.ndarray,
+    G_other: np.ndarray,
+    f: np.ndarray,
+    torque: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> np.ndarray | None:
+    """The other foot's edge weights of one double-support instant (:func:`split_ground_wrench`):
+    ``A_stance @ ls + A_other @ lo = w``, ``ls, lo >= 0``, ``|tau0 + T @ lo| <= bound`` and
+    ``|G_other @ lo - f|_1`` least (HiGHS); where the torques cannot be held within the bound,
+    the split of the smallest largest ``|tau| / bound``. None where no split reproduces ``w``
+    at all (a motion whose ground wrench leaves both feet's pyramids: the nearest split of
+    :func:`split_ground_wrench` stays, and the verifier reports the wrench).
+    """
+    from scipy.optimize import linprog
+
+    tau0, T, bound = torque
+    ns, no, nf, n = A_stance.shape[1], A_other.shape[1], len(f), len(tau0)
+    Tn, t0 = T / bound[:, None], tau0 / bound  # torques in units of their bound
+    Z = np.zeros
+    # variables [ls, lo, e (|G lo - f| <= e), r (|tau| / bound <= r)]
+    A_eq = np.hstack([A_stance, A_other, Z((6, nf + 1))])
+    A_ub = np.vstack(
+        [
+            np.hstack([Z((nf, ns)), G_other, -np.eye(nf), Z((nf, 1))]),
+            np.hstack([Z((nf, ns)), -G_other, -np.eye(nf), Z((nf, 1))]),
+            np.hstack([Z((n, ns)), Tn, Z((n, nf)), -np.ones((n, 1))]),
+            np.hstack([Z((n, ns)), -Tn, Z((n, nf)), -np.ones((n, 1))]),
+        ]
+    )
+    b_ub = np.concatenate([f, -f, -t0, t0])
+    # first the least overload, then the nearest split that keeps it (at most the bound)
+    c = np.zeros(ns + no + nf + 1)
+    c[-1] = 1.0
+    bounds = [(0.0, None)] * (ns + no + nf) + [(0.0, None)]
+    least = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=w, bounds=bounds, method="highs")
+    if not least.success:
+        return None
+    r = max(1.0, float(least.x[-1]) * (1.0 + 1e-9))
+    c = np.concatenate([Z(ns + no), np.ones(nf), [0.0]])
+    bounds[-1] = (0.0, r)
+    near = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=w, bounds=bounds, method="highs")
+    x = near.x if near.success else least.x
+    return x[ns : ns + no]
 
 
 def wrench_of_points(points: np.ndarray, forces: np.ndarray) -> np.ndarray:
@@ -398,23 +476,34 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
             oMj[k].append(oMi[j].copy())
     weight = biped.mass * biped.gravity
     stance_points = np.column_stack([biped.foot.vertices(prim.stance), np.zeros(4)])
+    fext = pin.StdVec_Force()
+    fext.extend(pin.Force.Zero() for _ in range(m.njoints))
+
+    def torques(i: int, W_stance: np.ndarray, W_other: np.ndarray) -> np.ndarray:
+        for k, w in enumerate((W_stance, W_other)):
+            fext[jids[k]] = oMj[k][i].actInv(pin.Force(w))
+        return pin.rnea(m, d, q[i], v[i], a[i], fext)[6:]
+
+    bound = TORQUE_FRACTION * biped.limits.effort
     W_other = np.zeros((N, 6))
     for p in np.unique(ph):
         pts = prim.contacts[p].other_points
         sel = np.flatnonzero(ph == p)
         if len(pts):
             F = np.stack([f_other[i] for i in sel])
+            # the torques are affine in the other foot's wrench (rnea is linear in fext)
+            tau0 = np.stack([torques(i, W[i], np.zeros(6)) for i in sel])
+            B = np.stack(
+                [
+                    np.column_stack([torques(i, W[i] - e, e) for e in np.eye(6)]) - t0[:, None]
+                    for i, t0 in zip(sel, tau0, strict=True)
+                ]
+            )
             W_other[sel] = split_ground_wrench(
-                W[sel], stance_points, pts, F, biped.friction, weight
+                W[sel], stance_points, pts, F, biped.friction, weight, (tau0, B, bound)
             )
     W_stance = W - W_other
-    tau = np.zeros((N, n))
-    fext = pin.StdVec_Force()
-    fext.extend(pin.Force.Zero() for _ in range(m.njoints))
-    for i in range(N):
-        for k, w in enumerate((W_stance[i], W_other[i])):
-            fext[jids[k]] = oMj[k][i].actInv(pin.Force(w))
-        tau[i] = pin.rnea(m, d, q[i], v[i], a[i], fext)[6:]
+    tau = np.stack([torques(i, W_stance[i], W_other[i]) for i in range(N)])
     R = quaternion_matrices(q[:, 3:7])
     vl, wl = v[:, :3], v[:, 3:6]
     al, wdl = a[:, :3], a[:, 3:6]

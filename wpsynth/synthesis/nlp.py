@@ -60,7 +60,7 @@ from ..errors import SynthesisFailed
 from ..model.robot import Biped, Side
 from ..model.support import convex_hull, place_sole
 from ..model.trajectory import derivative_coefficients
-from ..motion.primitive import PhaseContact, PrimitiveKind, pyramid_edges
+from ..motion.primitive import TORQUE_FRACTION, PhaseContact, PrimitiveKind, pyramid_edges
 from .compiled import N_HALFSPACES, CompiledRobot, SampleLayout
 from .layouts import (
     Contact,
@@ -72,7 +72,6 @@ from .layouts import (
 from .rows import SampleRows
 from .spec import PrimitiveSpec, Weights
 
-TORQUE_FRACTION = 0.98
 VELOCITY_FRACTION = 0.98
 COEFFICIENT_LIMIT_MARGIN = 1e-3  # [rad] on joint-position Bezier coefficients
 FOOT_GAP = 0.01  # [m] swing sole corners beyond the stance sole's inner edge
