@@ -173,6 +173,34 @@ def test_mirror_dynamics_symmetry(tmp_path: Path, tulip: Biped, talos: Biped) ->
     assert not heavy.is_mirror_symmetric, f"{heavy.mirror_dynamics_error=}"
 
 
+def test_an_asymmetric_trunk_inertia_is_not_mirror_symmetric(tmp_path: Path, tulip: Biped) -> None:
+    """A product of inertia of the base body (Romeo's trunk has -3e-3 kg m^2) acts only when the
+    base itself turns: TULip with ``ixy`` = 1e-3 on its base link is not mirror-symmetric, while
+    with the base at rest (what the check used to try) the inverse dynamics of a state and of its
+    mirror image still agree, joint torques and base wrench.
+    """
+    urdf = TULIP_URDF.read_text()
+    base = urdf.index('<link name="base_link">')
+    at = urdf.index('ixy="0"', base)
+    (tmp_path / "tulip.urdf").write_text(urdf[:at] + 'ixy="0.001"' + urdf[at + len('ixy="0"') :])
+    (tmp_path / "robot.toml").write_text(TULIP_TOML.read_text())
+    skewed = load_robot(tmp_path / "robot.toml")
+    assert skewed.model.inertias[1].inertia[0, 1] == pytest.approx(1e-3)
+    assert not skewed.is_mirror_symmetric, f"{skewed.mirror_dynamics_error=}"
+    # the joints alone do not see it: the base at rest, every joint moving
+    m, d = skewed.model, skewed.model.createData()
+    rng = np.random.default_rng(3)
+    qj = rng.uniform(skewed.limits.lower, skewed.limits.upper)
+    vj, aj = rng.normal(size=(2, skewed.n_joints))
+    z = np.zeros(6)
+    tau = pin.rnea(m, d, skewed.configuration(qj), np.r_[z, vj], np.r_[z, aj])
+    mq, mv, ma = (skewed.mirror_joints(x) for x in (qj, vj, aj))
+    tau_m = pin.rnea(m, d, skewed.configuration(mq), np.r_[z, mv], np.r_[z, ma])
+    assert np.abs(skewed.mirror_joints(tau[6:]) - tau_m[6:]).max() < 1e-9
+    reflect = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+    assert np.abs(reflect * tau[:6] - tau_m[:6]).max() < 1e-9
+
+
 # ---------------------------------------------------------------------------------------------
 # broken robot files
 # ---------------------------------------------------------------------------------------------

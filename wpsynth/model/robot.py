@@ -573,23 +573,31 @@ class Biped:
     @cached_property
     def mirror_dynamics_error(self) -> float:
         """How far the robot is from mirror symmetry [N m]: the largest difference, over three
-        seeded random joint states (q in the limits, standard normal qd and qdd, base at rest
-        at the origin), between pinocchio's inverse dynamics of the mirrored state and the
-        mirror image of the inverse dynamics (joint torques and the base wrench reflected in the
-        sagittal plane). 3e-14 N m for TULip, 2.2 N m for Talos.
+        seeded random states (joint q in the limits, standard normal joint and base velocities
+        and accelerations, base at the origin), between pinocchio's inverse dynamics of the
+        mirrored state and the mirror image of the inverse dynamics (joint torques and the base
+        wrench reflected in the sagittal plane). 3e-14 N m for TULip, 2.5 N m for Talos.
+
+        The base moves too: a base body whose inertia is not mirror-symmetric (Romeo's trunk,
+        products of inertia of -3e-3 kg m^2) is seen only through the base's own motion; with
+        the base at rest Romeo measured 6e-14 N m, with it 0.022 N m, and the mirror image of
+        its 0.29 m gait's ZMP shift then put 0.50 N on its unloaded foot at lift-off.
         """
         m, d = self.model, self.model.createData()
         rng = np.random.default_rng(0)
-        reflect = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+        reflect = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])  # a body twist or wrench
         worst = 0.0
         for _ in range(3):
             qj = rng.uniform(self.limits.lower, self.limits.upper)
             vj, aj = rng.normal(size=(2, self.n_joints))
+            vb, ab = rng.normal(size=(2, 6))
             tau = []
-            for x in ((qj, vj, aj), tuple(self.mirror_joints(y) for y in (qj, vj, aj))):
-                zero = np.zeros(6)
+            for x, r in (
+                ((qj, vj, aj), np.ones(6)),
+                (tuple(self.mirror_joints(y) for y in (qj, vj, aj)), reflect),
+            ):
                 q = self.configuration(x[0])
-                tau.append(pin.rnea(m, d, q, np.r_[zero, x[1]], np.r_[zero, x[2]]).copy())
+                tau.append(pin.rnea(m, d, q, np.r_[r * vb, x[1]], np.r_[r * ab, x[2]]).copy())
             worst = max(
                 worst,
                 float(np.abs(self.mirror_joints(tau[0][6:]) - tau[1][6:]).max()),
