@@ -273,3 +273,22 @@ def test_large_freed_blocks_stay_in_the_heap():
         assert libc.mallinfo2().uordblks >= size  # in the heap's arena
     finally:
         libc.free(block)
+
+
+def test_an_infeasible_solve_names_its_most_violated_rows():
+    """The evidence of a failed solve: the constraint families its last point violates most,
+    against violations computed by hand (rows within 1e-6 of their bounds do not count).
+    """
+    import numpy as np
+
+    from wpsynth.synthesis.solve import largest_violations
+
+    class Rows:
+        labels = ("zmp", "zmp", "lift_q", "collision")
+
+    g = np.array([0.3, -0.1, 0.0, 2e-7])
+    lbg = np.array([-0.1, -0.1, 0.0, 0.0])
+    ubg = np.array([0.1, 0.1, 0.0, 0.0])
+    text = largest_violations(Rows(), g, lbg, ubg)
+    assert text == "zmp 2.0e-01 (1 rows)"
+    assert largest_violations(Rows(), np.zeros(4), lbg, ubg) == ""

@@ -178,6 +178,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         print(
             f"error: Ipopt did not converge ({stats['status']}); nothing written", file=sys.stderr
         )
+        if stats.get("violations"):
+            print(f"  largest violations at its last point: {stats['violations']}", file=sys.stderr)
         return 2
     if not report.passed:
         for f in report.failures():

@@ -399,7 +399,7 @@ def _failed_status(records: list[EntryRecord]) -> str:
     for r in records:
         if not r.ok:
             why = r.why() if r.report is not None else []
-            return f"{r.label} failed ({'; '.join([r.stats['status'], *why])})"
+            return f"{r.label} failed ({'; '.join([r.status, *why])})"
     return "failed"
 
 

@@ -71,10 +71,19 @@ class EntryRecord:
         """The entry's name."""
         return self.name or self.prim.name
 
+    @property
+    def status(self) -> str:
+        """The solver's status, with the constraint families it violated most at its last point
+        when it failed (:func:`~..synthesis.solve.largest_violations`).
+        """
+        status = str(self.stats.get("status", "not solved"))
+        worst = self.stats.get("violations")
+        return f"{status} (largest violations: {worst})" if worst else status
+
     def why(self) -> list[str]:
         """What failed, one line each (the solver status when it did not solve)."""
         if self.report is None:
-            return [str(self.stats.get("status", "not solved"))]
+            return [self.status]
         out = self.report.failures()
         if not self.joins:
             out.append("its boundary states do not join its flags")
@@ -121,6 +130,7 @@ def solve_stats(res, wall: float) -> dict[str, Any]:
     return {
         "found": res.found,
         "status": res.status,
+        "violations": res.extras.get("violations", ""),
         "iterations": res.iterations,
         "solve_time": res.solve_time,
         "build_time": res.build_time,

@@ -201,8 +201,10 @@ def run(
     sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **duals)
     solve_time = time.perf_counter() - t0
     stats = solver.stats()
+    found = bool(stats.get("success", False))
+    worst = "" if found else largest_violations(nlp, np.array(sol["g"]).ravel(), lbg, ubg)
     return SolveResult(
-        found=bool(stats.get("success", False)),
+        found=found,
         status=str(stats.get("return_status", "unknown")),
         iterations=int(stats.get("iter_count", -1)),
         build_time=nlp.build_time,
@@ -211,7 +213,28 @@ def run(
         x=np.array(sol["x"]).ravel(),
         extras={
             **{k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))},
+            "violations": worst,
             "lam_x": np.array(sol["lam_x"]).ravel(),
             "lam_g": np.array(sol["lam_g"]).ravel(),
         },
     )
+
+
+def largest_violations(
+    nlp: PrimitiveNLP, g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, n: int = 3
+) -> str:
+    """The ``n`` constraint families (:attr:`~.nlp.PrimitiveNLP.labels`) most violated by the
+    rows ``g`` of a failed solve's last point, each with its largest violation and how many of
+    its rows are violated by more than 1e-6 (empty when none is): the evidence of an
+    ``Infeasible_Problem_Detected`` (which rows Ipopt could not satisfy together).
+    """
+    excess = np.maximum(np.asarray(lbg, float) - g, g - np.asarray(ubg, float))
+    labels = np.asarray(nlp.labels, dtype=object)
+    if len(labels) != len(excess):
+        return ""
+    worst: dict[str, tuple[float, int]] = {}
+    for i in np.flatnonzero(excess > 1e-6):
+        v, k = worst.get(labels[i], (0.0, 0))
+        worst[labels[i]] = (max(v, float(excess[i])), k + 1)
+    top = sorted(worst.items(), key=lambda kv: -kv[1][0])[:n]
+    return ", ".join(f"{name} {v:.1e} ({k} rows)" for name, (v, k) in top)
