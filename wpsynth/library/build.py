@@ -110,167 +110,212 @@ def build_library(
     neighbour's raw result, multipliers included, which the cache does not keep).
     """
     from ..model.robot import load_robot
-    from ..motion.mirror import mirror_name
-    from .database import open_database
+    from ..synthesis.compiled import CompiledRobot
+    from ..synthesis.layouts import sample_kinds
 
     specs = folder_specs(folder)
     out = Path(output)
     out.parent.mkdir(parents=True, exist_ok=True)
+    biped = load_robot(specs[0].robot_path)
+    mirrored = specs_to_mirror(specs) if mirror else set()
+    rows: list[BuildRow] = []
+    todo, stored = _to_solve(specs, out, biped, mirrored, rows)
+    progress = BuildProgress(len(todo), log)
+    log = progress.message
+    workers = workers or max(1, min(os.cpu_count() or 1, len(todo)))
+    log(
+        f"[build] {len(specs)} specifications, {len(specs) - len(todo)} already stored; "
+        f"solving {len(todo)} on {'dask ' + scheduler if scheduler else f'{workers} processes'}"
+    )
+    # compile the per-sample functions once, here, before the workers load them
+    t_compile = CompiledRobot(biped).ensure([k for spec in todo for k in sample_kinds(spec)])
+    if t_compile:
+        log(f"[build] compiled the per-sample functions of {biped.name} in {t_compile:.1f} s")
+    pool = WorkerPool(workers, scheduler)
+    run = _BuildRun(out, biped, todo, stored, mirrored, rows, progress, log, continuation, reuse)
+    try:
+        run.run(pool)
+    finally:
+        pool.close()
+        progress.close()
+    log(f"[build] done in {time.perf_counter() - run.t_all:.1f} s -> {out}")
+    return rows
+
+
+def _to_solve(
+    specs: list[PrimitiveSpec], out: Path, biped: Any, mirrored: set[str], rows: list[BuildRow]
+) -> tuple[list[PrimitiveSpec], dict[str, PrimitiveSpec]]:
+    """The specs a build solves, and those whose entries (mirror images included) ``out``
+    stores already under the same spec hash (a "stored" row each; their gaits and turn
+    closings are put back into the cache).
+    """
+    from ..motion.mirror import mirror_name
+    from .database import open_database
+
     done: dict[str, str] = {}
     if out.exists():
         with open_database(out) as db:
             done = db.spec_hashes()
-    biped = load_robot(specs[0].robot_path)
-    rows: list[BuildRow] = []
-    todo = []
-    mirrored = specs_to_mirror(specs) if mirror else set()
-    stored: dict[str, PrimitiveSpec] = {}  # specs whose entries an earlier run stored
+    todo, stored = [], {}
     for spec in specs:
         own = stored_names(spec)
         names = own + ([mirror_name(n) for n in own] if spec.name in mirrored else [])
-        if all(done.get(n) == spec.spec_hash for n in names):
-            rows.append(BuildRow(spec.name, "stored"))
-            stored[spec.name] = spec
-            if spec.kind is PrimitiveKind.CYCLE:
-                restore_cycle(out, biped, spec)
-            if defines_its_start(spec):
-                restore_turn_closing(out, spec)
+        if not all(done.get(n) == spec.spec_hash for n in names):
+            todo.append(spec)
             continue
-        todo.append(spec)
-    n_total = len(todo)
-    progress = BuildProgress(n_total, log)
-    log = progress.message
-    workers = workers or max(1, min(os.cpu_count() or 1, n_total))
-    log(
-        f"[build] {len(specs)} specifications, {len(specs) - n_total} already stored; "
-        f"solving {n_total} on {'dask ' + scheduler if scheduler else f'{workers} processes'}"
-    )
-    # compile the per-sample functions once, here, before the workers load them
-    from ..synthesis.compiled import CompiledRobot
-    from ..synthesis.cycle import is_cycle_cached
-    from ..synthesis.layouts import layout_of, sample_kinds
+        rows.append(BuildRow(spec.name, "stored"))
+        stored[spec.name] = spec
+        if spec.kind is PrimitiveKind.CYCLE:
+            restore_cycle(out, biped, spec)
+        if defines_its_start(spec):
+            restore_turn_closing(out, spec)
+    return todo, stored
 
-    kinds = [kind for spec in todo for kind in sample_kinds(spec)]
-    t_compile = CompiledRobot(biped).ensure(kinds)
-    if t_compile:
-        log(f"[build] compiled the per-sample functions of {biped.name} in {t_compile:.1f} s")
-    pool = WorkerPool(workers, scheduler)
-    symmetric = biped.is_mirror_symmetric
-    t_all = time.perf_counter()
-    try:
-        # cycles first (the moving primitives join their states), then longest first (start
-        # and stop have four or five phases, a ZMP shift one), so that no worker is left with
-        # a long solve while the other has nothing to do; a primitive that joins a moving gait
-        # waits until that gait's cycle is cached
-        order = sorted(
+
+class _BuildRun:
+    """The driver's schedule of one build: which task is sent when, and what a finished task
+    leads to (written, sent again, or waiting).
+
+    Cycles go first (the moving primitives join their states), then the longest first (start
+    and stop have four or five phases, a ZMP shift one), so that no worker is left with a long
+    solve while the other has nothing to do; a primitive that joins a moving gait waits until
+    that gait's cycle is cached. A gait whose cycle failed from every start is sent again once
+    every other gait's first attempt has finished (:func:`_retry_gait`); an entry whose own
+    starts all failed waits for its family to finish and is sent again from the nearest
+    verified length (:func:`_restart_from_neighbour`).
+    """
+
+    def __init__(
+        self,
+        out: Path,
+        biped: Any,
+        todo: list[PrimitiveSpec],
+        stored: dict[str, PrimitiveSpec],
+        mirrored: set[str],
+        rows: list[BuildRow],
+        progress: BuildProgress,
+        log: Callable[[str], None],
+        continuation: bool,
+        reuse: bool,
+    ) -> None:
+        from ..synthesis.layouts import layout_of
+
+        self.out, self.biped, self.stored, self.mirrored = out, biped, stored, mirrored
+        self.rows, self.progress, self.log, self.reuse = rows, progress, log, reuse
+        self.symmetric = biped.is_mirror_symmetric
+        self.n_total = len(todo)
+        self.pending = sorted(
             todo,
             key=lambda s: (
                 s.kind is not PrimitiveKind.CYCLE,
                 -sum(s.phases[p.name].samples for p in layout_of(s)),
             ),
         )
-        pending = list(order)
-        running: dict[Any, PrimitiveSpec] = {}
-        neighbour_of = continuation_order(todo) if continuation else {}
-        starts_others = set(neighbour_of.values())
-        finished: set[str] = set()
-        optima: dict[str, tuple[PrimitiveSpec, Any]] = {}  # name -> (spec, SolveResult)
-
-        gaits = [s for s in order if s.kind is PrimitiveKind.CYCLE]
-        retried: set[str] = set()  # gaits sent again, from their neighbours' solutions
-
+        self.gaits = [s for s in self.pending if s.kind is PrimitiveKind.CYCLE]
+        self.running: dict[Any, PrimitiveSpec] = {}
+        self.neighbour_of = continuation_order(todo) if continuation else {}
+        self.starts_others = set(self.neighbour_of.values())
+        self.finished: set[str] = set()
+        self.optima: dict[str, tuple[PrimitiveSpec, Any]] = {}  # name -> (spec, SolveResult)
+        self.retried: set[str] = set()  # gaits sent again, from their neighbours' solutions
         # entries whose own starts failed, waiting for their family (continuation_family) to
         # finish, then sent again from the nearest verified length: their failed records
-        restarted: dict[str, list[EntryRecord]] = {}
-        resent: set[str] = set()
-        solved: dict[str, tuple[PrimitiveSpec, Any]] = {}  # verified own primitives by name
+        self.restarted: dict[str, list[EntryRecord]] = {}
+        self.resent: set[str] = set()
+        self.solved: dict[str, tuple[PrimitiveSpec, Any]] = {}  # verified own primitives
+        self.k = 0  # tasks counted as done
+        self.t_all = time.perf_counter()
 
-        def others_busy(s: PrimitiveSpec, waiting, same: Callable[[PrimitiveSpec], bool]):
-            """Whether a task like ``s`` (``same``) is running, or pending and not waiting."""
-            busy = [*(c for c in pending if c.name not in waiting), *running.values()]
-            return any(c.name != s.name and same(c) for c in busy)
+    def others_busy(self, s: PrimitiveSpec, waiting, same: Callable[[PrimitiveSpec], bool]):
+        """Whether a task like ``s`` (``same``) is running, or pending and not waiting."""
+        busy = [*(c for c in self.pending if c.name not in waiting), *self.running.values()]
+        return any(c.name != s.name and same(c) for c in busy)
 
-        def ready(s: PrimitiveSpec) -> bool:
-            if s.name in restarted and s.name not in resent:  # once its family has finished
-                fam = continuation_family(s)
-                return not others_busy(s, restarted, lambda c: continuation_family(c) == fam)
-            if s.name in retried:  # once every other gait's first attempt has finished
-                return not others_busy(s, retried, lambda c: c.kind is PrimitiveKind.CYCLE)
-            nb = neighbour_of.get(s.name)
-            return (nb is None or nb in finished) and all(
-                map(is_cycle_cached, gaits_needed(s, symmetric))
-            )
+    def ready(self, s: PrimitiveSpec) -> bool:
+        """Whether ``s`` may be sent now."""
+        from ..synthesis.cycle import is_cycle_cached
 
-        def finish(spec: PrimitiveSpec, records: list[EntryRecord]) -> None:
-            """Count, report and write the records of one finished task."""
-            finished.add(spec.name)
-            if records[0].ok:
-                solved[spec.name] = (spec, records[0].prim)
-            result, records[0].result = records[0].result, None
-            if records[0].ok and result is not None and spec.name in starts_others:
-                optima[spec.name] = (spec, result)
-            entries = _write_records(out, biped, spec, records, rows, log)
-            st = records[0].stats
-            progress.entry(
-                k,
-                f"[build {k}/{n_total}] {spec.name}: {st['status']}, {st['iterations']} it, "
-                f"{st['wall']:.1f} s, {time.perf_counter() - t_all:.0f} s elapsed",
-                spec.name,
-                ok=len(entries) == len(records),
-            )
+        if s.name in self.restarted and s.name not in self.resent:  # once its family finished
+            fam = continuation_family(s)
+            return not self.others_busy(s, self.restarted, lambda c: continuation_family(c) == fam)
+        if s.name in self.retried:  # once every other gait's first attempt has finished
+            return not self.others_busy(s, self.retried, lambda c: c.kind is PrimitiveKind.CYCLE)
+        nb = self.neighbour_of.get(s.name)
+        return (nb is None or nb in self.finished) and all(
+            map(is_cycle_cached, gaits_needed(s, self.symmetric))
+        )
 
-        k = 0
-        while pending or running:
-            for spec in [s for s in pending if ready(s)]:
-                pending.remove(spec)
-                start_from = None
-                if spec.name in restarted:
-                    start_from = _nearest_solved(spec, solved, stored, out)
-                    if start_from is None:  # nothing of its family verified: it failed
-                        k += 1
-                        finish(spec, restarted[spec.name])
-                        continue
-                    resent.add(spec.name)
-                nb = optima.get(neighbour_of.get(spec.name, ""))
-                # a continued family is solved, not read: its members need the raw results
-                in_family = spec.name in neighbour_of or spec.name in starts_others
-                again = spec.name in retried
-                send = gaits_to_send(spec, symmetric, [g for g in gaits if again and g != spec])
-                fut = pool.submit(synthesise_in_worker, spec, spec.name in mirrored, nb,
-                                  reuse and not in_family, again, send, start_from)  # fmt: skip
-                running[fut] = spec
-            if not running:  # what is left joins a gait whose cycle failed
-                for spec in pending:
-                    rows.append(BuildRow(spec.name, "SKIPPED (its gait's cycle failed)"))
-                break
-            fut = pool.first_completed(running)
-            spec = running.pop(fut)
-            k += 1
+    def send(self, pool: WorkerPool, spec: PrimitiveSpec) -> None:
+        """Submit ``spec``'s task (or, a restart with nothing of its family verified, finish it
+        as failed).
+        """
+        start_from = None
+        if spec.name in self.restarted:
+            start_from = _nearest_solved(spec, self.solved, self.stored, self.out)
+            if start_from is None:  # nothing of its family verified: it failed
+                self.k += 1
+                self.finish(spec, self.restarted[spec.name])
+                return
+            self.resent.add(spec.name)
+        nb = self.optima.get(self.neighbour_of.get(spec.name, ""))
+        # a continued family is solved, not read: its members need the raw results
+        in_family = spec.name in self.neighbour_of or spec.name in self.starts_others
+        again = spec.name in self.retried
+        others = [g for g in self.gaits if again and g != spec]
+        send = gaits_to_send(spec, self.symmetric, others)
+        fut = pool.submit(synthesise_in_worker, spec, spec.name in self.mirrored, nb,
+                          self.reuse and not in_family, again, send, start_from)  # fmt: skip
+        self.running[fut] = spec
+
+    def requeue(self, spec: PrimitiveSpec, records: list[EntryRecord]) -> bool:
+        """Whether a finished task is sent again later rather than written (logged)."""
+        if _retry_gait(spec, records, self.gaits, self.retried):
+            self.retried.add(spec.name)
+            then = "the neighbouring gaits' solutions once they are solved"
+        elif _restart_from_neighbour(spec, records, self.restarted):
+            self.restarted[spec.name] = records
+            then = "the nearest length of its family once the family is solved"
+        else:
+            return False
+        self.log(f"[build] {spec.name}: {_failed_status(records)}; solved again from {then}")
+        self.pending.append(spec)
+        return True
+
+    def finish(self, spec: PrimitiveSpec, records: list[EntryRecord]) -> None:
+        """Count, report and write the records of one finished task."""
+        self.finished.add(spec.name)
+        if records[0].ok:
+            self.solved[spec.name] = (spec, records[0].prim)
+        result, records[0].result = records[0].result, None
+        if records[0].ok and result is not None and spec.name in self.starts_others:
+            self.optima[spec.name] = (spec, result)
+        entries = _write_records(self.out, self.biped, spec, records, self.rows, self.log)
+        st = records[0].stats
+        self.progress.entry(
+            self.k,
+            f"[build {self.k}/{self.n_total}] {spec.name}: {st['status']}, "
+            f"{st['iterations']} it, {st['wall']:.1f} s, "
+            f"{time.perf_counter() - self.t_all:.0f} s elapsed",
+            spec.name,
+            ok=len(entries) == len(records),
+        )
+
+    def run(self, pool: WorkerPool) -> None:
+        """Send every task whose turn it is, write what finishes, until nothing is left."""
+        while self.pending or self.running:
+            for spec in [s for s in self.pending if self.ready(s)]:
+                self.pending.remove(spec)
+                self.send(pool, spec)
+            if not self.running:  # what is left joins a gait whose cycle failed
+                for spec in self.pending:
+                    self.rows.append(BuildRow(spec.name, "SKIPPED (its gait's cycle failed)"))
+                return
+            fut = pool.first_completed(self.running)
+            spec = self.running.pop(fut)
             records = fut.result()
-            if _retry_gait(spec, records, gaits, retried):
-                k -= 1
-                log(
-                    f"[build] {spec.name}: {_failed_status(records)}; solved again from the "
-                    "neighbouring gaits' solutions once they are solved"
-                )
-                retried.add(spec.name)
-                pending.append(spec)
-                continue
-            if _restart_from_neighbour(spec, records, restarted):
-                k -= 1
-                log(
-                    f"[build] {spec.name}: {_failed_status(records)}; solved again from the "
-                    "nearest length of its family once the family is solved"
-                )
-                restarted[spec.name] = records
-                pending.append(spec)
-                continue
-            finish(spec, records)
-    finally:
-        pool.close()
-        progress.close()
-    log(f"[build] done in {time.perf_counter() - t_all:.1f} s -> {out}")
-    return rows
+            if not self.requeue(spec, records):
+                self.k += 1
+                self.finish(spec, records)
 
 
 def _write_records(
@@ -291,14 +336,8 @@ def _write_records(
     for rec in records:
         cand, rep, st_row = rec.prim, rec.report, rec.stats
         if rep is None:
-            rows.append(
-                BuildRow(
-                    rec.label,
-                    f"FAILED ({st_row['status']})",
-                    st_row["iterations"],
-                    st_row["wall"],
-                )
-            )
+            rows.append(BuildRow(rec.label, f"FAILED ({rec.status})", st_row["iterations"],
+                                 st_row["wall"]))  # fmt: skip
             continue
         cand.spec_hash = spec.spec_hash
         cand.spec_text = spec.to_toml()
