@@ -16,7 +16,7 @@ import pytest
 import wpsynth
 from wpsynth import files
 from wpsynth.errors import DatabaseError
-from wpsynth.library import database
+from wpsynth.library import database, store
 from wpsynth.library.database import FORMAT, PrimitiveEntry, open_database, write_primitives
 from wpsynth.model.robot import Side
 from wpsynth.motion.primitive import sample_at
@@ -408,14 +408,14 @@ def test_unverified_report_is_refused_and_the_target_unchanged(stored, copy_of_s
 
 
 def _fail_on(monkeypatch, dataset: str) -> None:
-    real = database.write_dataset
+    real = store.write_dataset  # the writer's (wpsynth.library.store)
 
     def failing(group, name, *args, **kwargs):
         if name == dataset:
             raise RuntimeError("disk on fire")
         return real(group, name, *args, **kwargs)
 
-    monkeypatch.setattr(database, "write_dataset", failing)
+    monkeypatch.setattr(store, "write_dataset", failing)
 
 
 def test_failure_mid_write_leaves_the_target_untouched(stored, copy_of_stored, tulip, monkeypatch):

@@ -153,11 +153,27 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
     ``tau_ff + Kp q_ref + Kd qd_ref``.
     """
     p = params or SimulationParameters()
-    model = biped.model
-    mu = float(biped.friction)
-    kp = p.kp_per_kg * biped.mass
-    kd = p.kd_per_kg * biped.mass
     root = ET.Element("mujoco", model=str(biped.name))
+    world = _scene(root, biped, p)
+    contact_attrs = _contact_attrs(biped, p)
+    elems = _bodies(world, biped, p)
+    _soles(elems, biped, p, contact_attrs)
+    _actuators(root, biped, p)
+    return ET.tostring(root, encoding="unicode")
+
+
+def _contact_attrs(biped: Biped, p: SimulationParameters) -> dict[str, str]:
+    """The contact parameters of the floor and the soles."""
+    return {
+        "condim": str(p.condim),
+        "friction": f"{xml_float(float(biped.friction))} 0.005 0.0001",
+        "solref": _vec(p.solref),
+        "solimp": _vec(p.solimp),
+    }
+
+
+def _scene(root: ET.Element, biped: Biped, p: SimulationParameters) -> ET.Element:
+    """Compiler, options, visual, assets, defaults and the floor; returns the worldbody."""
     ET.SubElement(
         root,
         "compiler",
@@ -185,16 +201,18 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "geom", contype="0", conaffinity="0", group="1", rgba="0.3 0.45 0.8 1")
     world = ET.SubElement(root, "worldbody")
-    contact_attrs = {
-        "condim": str(p.condim),
-        "friction": f"{xml_float(mu)} 0.005 0.0001",
-        "solref": _vec(p.solref),
-        "solimp": _vec(p.solimp),
-    }
     floor = {"name": "floor", "type": "plane", "size": "0 0 0.05", "material": "grid"}
     collides = {"contype": "1", "conaffinity": "1", "group": "0", "rgba": "1 1 1 1"}
-    ET.SubElement(world, "geom", floor | collides, **contact_attrs)
+    ET.SubElement(world, "geom", floor | collides, **_contact_attrs(biped, p))
     ET.SubElement(world, "light", pos="0 0 4", dir="0 0 -1", directional="true")
+    return world
+
+
+def _bodies(world: ET.Element, biped: Biped, p: SimulationParameters) -> dict[int, ET.Element]:
+    """One body per pinocchio joint (a free base, hinges), with its inertia and a stick-figure
+    visual; returns the body of each joint index.
+    """
+    model = biped.model
     body_names = _body_names(model)
     elems: dict[int, ET.Element] = {}
     idx = {n: k for k, n in enumerate(biped.joint_names)}
@@ -206,7 +224,6 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
             attrs.update(pos=_vec(M.translation), quat=_vec(_quat_wxyz(M.rotation)))
         b = ET.SubElement(parent, "body", **attrs)
         elems[jid] = b
-        jm = model.joints[jid]
         if jid == 1:
             ET.SubElement(b, "freejoint", name=model.names[jid])
         else:
@@ -216,7 +233,7 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
                 "joint",
                 name=model.names[jid],
                 type="hinge",
-                axis=_vec(_joint_axis(jm)),
+                axis=_vec(_joint_axis(model.joints[jid])),
                 range=f"{xml_float(biped.limits.lower[k])} {xml_float(biped.limits.upper[k])}",
                 armature=xml_float(damping_armature(p, biped)),
             )
@@ -242,9 +259,16 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
                     ET.SubElement(
                         b, "geom", type="capsule", size="0.015", fromto=_vec([0, 0, 0, *off])
                     )
+    return elems
+
+
+def _soles(elems: dict, biped: Biped, p: SimulationParameters, contact_attrs: dict) -> None:
+    """Each sole: a box of the foot rectangle (the only geoms that touch the floor) and a site
+    at the sole frame.
+    """
+    model = biped.model
     for side in Side:
-        fid = biped.sole_frame_ids[side]
-        frame = model.frames[fid]
+        frame = model.frames[biped.sole_frame_ids[side]]
         Ms = frame.placement
         v = biped.foot.vertices(side)
         lo, hi = v.min(axis=0), v.max(axis=0)
@@ -273,6 +297,14 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
             quat=_vec(_quat_wxyz(Ms.rotation)),
             size="0.005",
         )
+
+
+def _actuators(root: ET.Element, biped: Biped, p: SimulationParameters) -> None:
+    """A ``general`` actuator per actuated joint: gain 1, bias ``-Kp q - Kd qd``, force range
+    +-effort.
+    """
+    kp = p.kp_per_kg * biped.mass
+    kd = p.kd_per_kg * biped.mass
     act = ET.SubElement(root, "actuator")
     for k, n in enumerate(biped.joint_names):
         e = float(biped.limits.effort[k])
@@ -289,7 +321,6 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
             forcelimited="true",
             forcerange=f"{xml_float(-e)} {xml_float(e)}",
         )
-    return ET.tostring(root, encoding="unicode")
 
 
 @dataclass

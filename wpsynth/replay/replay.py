@@ -203,27 +203,10 @@ def replay(
     d = mujoco.MjData(m)
     ts = s["t"] - s["t"][0]
     T = float(ts[-1])
-    dt = p.timestep
-    n_steps = int(round(T / dt))
-    t_sim = np.arange(n_steps + 1) * dt
-    t_sim[-1] = min(t_sim[-1], T)
-    # reference at every timestep
-    qd_ref = (
-        cubic_hermite(ts, s["joint_velocity"], s["joint_acceleration"], t_sim)
-        if "joint_acceleration" in s
-        else linear_interpolant(ts, s["joint_velocity"], t_sim)
-    )
-    q_ref = cubic_hermite(ts, s["joint_position"], s["joint_velocity"], t_sim)
-    tau_ff = linear_interpolant(ts, s["joint_torque"], t_sim)
-    armature = damping_armature(p, biped)
-    if armature and "joint_acceleration" in s:  # the integrator's inertia, not the robot's
-        tau_ff = tau_ff + armature * linear_interpolant(ts, s["joint_acceleration"], t_sim)
-    ctrl = tau_ff + sim.kp * q_ref + sim.kd * qd_ref
+    t_sim, q_ref, ctrl = _references(biped, sim, s, ts)
     effort = biped.limits.effort
-
     contacts = infer_contacts(biped, s, p)
     anchoring = FootAnchoring(biped, s, contacts, t_sim, q_ref) if p.stabilise else None
-    weight = biped.mass * biped.gravity
     base0 = s["base_position"][0] + (0.0 if base_offset is None else np.asarray(base_offset))
     set_state(
         sim,
@@ -236,108 +219,149 @@ def replay(
         s["joint_velocity"][0],
     )
     mujoco.mj_forward(m, d)
-
-    K = n_steps + 1
-    nq = m.nq
-    rec_qpos = np.zeros((K, nq))
-    rec_base = np.zeros((K, 3))
-    rec_tilt = np.zeros(K)
-    rec_corners = np.zeros((K, 2, 4, 3))
-    rec_force = np.zeros((K, 2, 3))
-    rec_moment = np.zeros((K, 2, 3))
-    rec_qerr = np.zeros((K, biped.n_joints))
-    rec_tau = np.zeros((K, biped.n_joints))
-    rec_sat = np.zeros((K, biped.n_joints), bool)
-    verts = {s_: np.column_stack([biped.foot.vertices(s_), np.zeros(4)]) for s_ in FEET}
-    geom_foot = {sim.sole_geom_ids[f]: k for k, f in enumerate(FEET)}
+    K = len(t_sim)
+    rec = _Recorder(biped, sim, K)
     base_ref_z = np.interp(t_sim, ts, s["base_position"][:, 2])
-    f6 = np.zeros(6)
     fell = False
     k_end = K - 1
-
-    def measure(k: int) -> None:
-        """Record the state of ``d`` (positions and contacts computed at time t_sim[k])."""
-        rec_base[k] = d.xpos[sim.base_body_id]
-        rec_tilt[k] = math.acos(max(-1.0, min(1.0, d.xmat[sim.base_body_id][8])))
-        for j, f in enumerate(FEET):
-            sid = sim.sole_site_ids[f]
-            R = d.site_xmat[sid].reshape(3, 3)
-            rec_corners[k, j] = verts[f] @ R.T + d.site_xpos[sid]
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom[0]), int(c.geom[1])
-            if g2 in geom_foot:
-                j, sign = geom_foot[g2], 1.0  # the normal points from geom1 to geom2
-            elif g1 in geom_foot:
-                j, sign = geom_foot[g1], -1.0
-            else:
-                continue
-            mujoco.mj_contactForce(m, d, i, f6)
-            fw = sign * (c.frame.reshape(3, 3).T @ f6[:3])
-            rec_force[k, j] += fw
-            rec_moment[k, j] += np.cross(c.pos, fw)
-
     for k in range(K):
-        rec_qpos[k] = d.qpos
+        rec.qpos[k] = d.qpos
         q = d.qpos[sim.qpos_adr].copy()
         qd = d.qvel[sim.dof_adr].copy()
         ctrl_k = ctrl[k]
         if anchoring is not None:  # d.xpos/xmat: the kinematics of the previous step's start
-            bid = sim.base_body_id
-            base_sim = pin.SE3(d.xmat[bid].reshape(3, 3).copy(), d.xpos[bid].copy())
-            soles = tuple(
-                pin.SE3(
-                    d.site_xmat[sim.sole_site_ids[f]].reshape(3, 3).copy(),
-                    d.site_xpos[sim.sole_site_ids[f]].copy(),
-                )
-                for f in FEET
-            )
-            ctrl_k = ctrl_k + sim.kp * anchoring.offset(k, base_sim, soles)
+            ctrl_k = ctrl_k + sim.kp * anchoring.offset(k, *_placements(sim, d))
         d.ctrl[sim.actuator_ids] = ctrl_k
         cmd = ctrl_k - sim.kp * q - sim.kd * qd
-        rec_sat[k] = np.abs(cmd) > effort
-        rec_tau[k] = np.clip(cmd, -effort, effort)
-        rec_qerr[k] = q_ref[k] - q
+        rec.sat[k] = np.abs(cmd) > effort
+        rec.tau[k] = np.clip(cmd, -effort, effort)
+        rec.qerr[k] = q_ref[k] - q
         if k < K - 1:
             mujoco.mj_step(m, d)  # forward at t_k (contacts, xpos) then integrate to t_k+1
         else:
             mujoco.mj_forward(m, d)
-        measure(k)
-        drop = (base_ref_z[k] - rec_base[k, 2]) / max(base_ref_z[k], 1e-9)
-        if rec_tilt[k] >= MAX_TILT or drop >= MAX_HEIGHT_DROP or not np.all(np.isfinite(d.qpos)):
+        rec.measure(k, d)
+        drop = (base_ref_z[k] - rec.base[k, 2]) / max(base_ref_z[k], 1e-9)
+        if rec.tilt[k] >= MAX_TILT or drop >= MAX_HEIGHT_DROP or not np.all(np.isfinite(d.qpos)):
             fell = True
             k_end = k
             break
-    sl = slice(0, k_end + 1)
-    trace_t = t_sim[sl]
-    avg_f, avg_m = (window_mean(x[sl], p.force_window, dt) for x in (rec_force, rec_moment))
-    foot_cop = cop_of_wrench(avg_f, avg_m, 1e-3 * weight)
-    cop = cop_of_wrench(avg_f.sum(axis=1), avg_m.sum(axis=1), 1e-3 * weight)
-    trace = ReplayTrace(
-        t=trace_t,
-        qpos=rec_qpos[sl],
-        base_position=rec_base[sl],
-        base_tilt=rec_tilt[sl],
-        corners=rec_corners[sl],
-        foot_force=rec_force[sl],
-        foot_moment=rec_moment[sl],
-        foot_cop=foot_cop,
-        cop=cop,
-        joint_error=rec_qerr[sl],
-        torque=rec_tau[sl],
-        saturated=rec_sat[sl],
-    )
+    trace = rec.trace(t_sim, k_end, p, biped.mass * biped.gravity)
     criteria = evaluate_criteria(biped, s, ts, contacts, trace, p, fell)
     return ReplayReport(
         name=name,
         duration=T,
-        simulated=float(trace_t[-1]),
+        simulated=float(trace.t[-1]),
         fell=fell,
         criteria=criteria,
         kp=sim.kp,
         kd=sim.kd,
         trace=trace,
     )
+
+
+def _references(
+    biped: Biped, sim: SimModel, s: Mapping[str, np.ndarray], ts: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The simulation's times, the joint position references and the actuators' commands
+    (feed-forward torque, plus the damping armature's share, plus the PD terms of the
+    references) at every timestep.
+    """
+    p = sim.params
+    T, dt = float(ts[-1]), p.timestep
+    n_steps = int(round(T / dt))
+    t_sim = np.arange(n_steps + 1) * dt
+    t_sim[-1] = min(t_sim[-1], T)
+    qd_ref = (
+        cubic_hermite(ts, s["joint_velocity"], s["joint_acceleration"], t_sim)
+        if "joint_acceleration" in s
+        else linear_interpolant(ts, s["joint_velocity"], t_sim)
+    )
+    q_ref = cubic_hermite(ts, s["joint_position"], s["joint_velocity"], t_sim)
+    tau_ff = linear_interpolant(ts, s["joint_torque"], t_sim)
+    armature = damping_armature(p, biped)
+    if armature and "joint_acceleration" in s:  # the integrator's inertia, not the robot's
+        tau_ff = tau_ff + armature * linear_interpolant(ts, s["joint_acceleration"], t_sim)
+    return t_sim, q_ref, tau_ff + sim.kp * q_ref + sim.kd * qd_ref
+
+
+def _placements(sim: SimModel, d) -> tuple[pin.SE3, tuple[pin.SE3, ...]]:
+    """The simulated base and sole placements (for the stabiliser's anchoring)."""
+    bid = sim.base_body_id
+    base = pin.SE3(d.xmat[bid].reshape(3, 3).copy(), d.xpos[bid].copy())
+    soles = tuple(
+        pin.SE3(
+            d.site_xmat[sim.sole_site_ids[f]].reshape(3, 3).copy(),
+            d.site_xpos[sim.sole_site_ids[f]].copy(),
+        )
+        for f in FEET
+    )
+    return base, soles
+
+
+class _Recorder:
+    """What a replay records at each of its ``K`` timesteps, and the trace it makes."""
+
+    def __init__(self, biped: Biped, sim: SimModel, K: int) -> None:
+        n = biped.n_joints
+        self.sim = sim
+        self.qpos = np.zeros((K, sim.model.nq))
+        self.base = np.zeros((K, 3))
+        self.tilt = np.zeros(K)
+        self.corners = np.zeros((K, 2, 4, 3))
+        self.force = np.zeros((K, 2, 3))
+        self.moment = np.zeros((K, 2, 3))
+        self.qerr = np.zeros((K, n))
+        self.tau = np.zeros((K, n))
+        self.sat = np.zeros((K, n), bool)
+        self.verts = {f: np.column_stack([biped.foot.vertices(f), np.zeros(4)]) for f in FEET}
+        self.geom_foot = {sim.sole_geom_ids[f]: k for k, f in enumerate(FEET)}
+        self.f6 = np.zeros(6)
+
+    def measure(self, k: int, d) -> None:
+        """Record the state of ``d`` (positions and contacts computed at time t_sim[k])."""
+        import mujoco
+
+        sim = self.sim
+        self.base[k] = d.xpos[sim.base_body_id]
+        self.tilt[k] = math.acos(max(-1.0, min(1.0, d.xmat[sim.base_body_id][8])))
+        for j, f in enumerate(FEET):
+            sid = sim.sole_site_ids[f]
+            R = d.site_xmat[sid].reshape(3, 3)
+            self.corners[k, j] = self.verts[f] @ R.T + d.site_xpos[sid]
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if g2 in self.geom_foot:
+                j, sign = self.geom_foot[g2], 1.0  # the normal points from geom1 to geom2
+            elif g1 in self.geom_foot:
+                j, sign = self.geom_foot[g1], -1.0
+            else:
+                continue
+            mujoco.mj_contactForce(sim.model, d, i, self.f6)
+            fw = sign * (c.frame.reshape(3, 3).T @ self.f6[:3])
+            self.force[k, j] += fw
+            self.moment[k, j] += np.cross(c.pos, fw)
+
+    def trace(self, t_sim: np.ndarray, k_end: int, p, weight: float) -> ReplayTrace:
+        """The recorded trace up to ``k_end`` (the CoPs of the force-window means)."""
+        sl = slice(0, k_end + 1)
+        avg_f = window_mean(self.force[sl], p.force_window, p.timestep)
+        avg_m = window_mean(self.moment[sl], p.force_window, p.timestep)
+        return ReplayTrace(
+            t=t_sim[sl],
+            qpos=self.qpos[sl],
+            base_position=self.base[sl],
+            base_tilt=self.tilt[sl],
+            corners=self.corners[sl],
+            foot_force=self.force[sl],
+            foot_moment=self.moment[sl],
+            foot_cop=cop_of_wrench(avg_f, avg_m, 1e-3 * weight),
+            cop=cop_of_wrench(avg_f.sum(axis=1), avg_m.sum(axis=1), 1e-3 * weight),
+            joint_error=self.qerr[sl],
+            torque=self.tau[sl],
+            saturated=self.sat[sl],
+        )
 
 
 # -------------------------------------------------------------------------------------------------

@@ -342,31 +342,17 @@ def plan_goal(
     macros = _cached_macros(graph, foot if obst is not None else None)
     if not macros:
         raise PlanningError("the library has no primitive that moves a foot")
-    weights = heuristic_weights(macros)
     box = _box(G, margin)
     start = _stand_soles(stand, (0.0, 0.0, 0.0))
     goal_soles = _stand_soles(stand, G)
     if obst is not None:
-        assert foot is not None
-        for where, soles in (("start", start), ("goal", goal_soles)):
-            for side, P in soles.items():
-                hit = obst.blocking(place_sole(foot.vertices(side), P[:2], P[2]))
-                if hit is not None:
-                    raise PlanningError(
-                        f"the {where} pose is unreachable: its {side.value} sole is within the "
-                        f"{obst.clearance:.3f} m clearance of {obst.describe(hit)}"
-                    )
-        pairs = [(start[s][:2], goal_soles[s][:2]) for s in Side]
-        if not reachable_by_soles(obst, foot, box, pairs):
-            raise PlanningError(
-                f"the goal ({gx:.3f}, {gy:.3f}, {gyaw:.1f} deg) is enclosed by obstacles: no "
-                f"free path for the soles within {margin:.1f} m of the start and goal"
-            )
+        _check_free(obst, foot, box, start, goal_soles, goal, margin)
     if not any(m.rotation > 0 for m in macros) and abs(_wrap(G[2])) > tol[1]:
         raise PlanningError("the library has no turning primitive: the goal yaw is unreachable")
 
     search = _Search(graph, macros, stand, box, obst, resolution)
     back = search.backward(goal_soles, perimeter)
+    weights = heuristic_weights(macros)
     expansions = generated = 0
     for w, budget in passes:
         search.S = []
@@ -374,10 +360,7 @@ def plan_goal(
         expansions, generated = expansions + n_exp, generated + n_gen
         if found is not None:
             break
-    bounded = n_exp >= budget  # the last search stopped at its bound, not at the box's end
     seq = search.walk(found if found is not None else nearest, back)
-    dt = time.perf_counter() - t0
-    notes: list[str] = []
     if not seq:
         if found is not None:
             raise PlanningError("the goal is the start pose: there is nothing to walk")
@@ -385,34 +368,64 @@ def plan_goal(
             f"no standing pose reachable near the goal ({gx:.3f}, {gy:.3f}, {gyaw:.1f} deg) "
             f"after {expansions} expansions"
         )
-    plan = make_plan(graph, seq, None, dt)
+    plan = make_plan(graph, seq, None, time.perf_counter() - t0)
     plan.footsteps, achieved = walk_footsteps(graph, seq)
-    e_pos = math.hypot(achieved[0] - G[0], achieved[1] - G[1])
-    e_yaw = math.degrees(abs(_wrap(achieved[2] - G[2])))
-    if found is None:
+    if found is None:  # the nearest standing pose, if near enough
+        # the last search stopped at its bound, or at the box's end
         why = (
             f"the search bound ({budget} expansions)"
-            if bounded
+            if n_exp >= budget
             else f"every state within {margin:.1f} m of the start and goal"
         )
-        if e_pos > accept[0] or e_yaw > accept[1]:
-            raise PlanningError(
-                f"the goal ({gx:.3f}, {gy:.3f}, {gyaw:.1f} deg) is not reachable within "
-                f"{tolerance[0] * 100:.0f} cm and {tolerance[1]:g} deg after {why}: the nearest "
-                f"standing pose found is {e_pos:.3f} m and {e_yaw:.1f} deg away"
-            )
-        notes.append(
-            f"no standing pose within {tolerance[0] * 100:.0f} cm and {tolerance[1]:g} deg of "
-            f"the goal after {why}; the nearest found is {e_pos * 100:.1f} cm and "
-            f"{e_yaw:.2f} deg away"
-        )
+        plan.notes.append(_nearest_note(goal, G, achieved, tolerance, accept, why))
     plan.goal = (gx, gy, gyaw)
     plan.achieved = (achieved[0], achieved[1], math.degrees(achieved[2]))
     plan.distance = math.hypot(achieved[0], achieved[1])
     plan.expansions, plan.generated = expansions, generated
     plan.obstacles = obst
-    plan.notes += notes
     return plan
+
+
+def _check_free(obst, foot, box, start: dict, goal_soles: dict, goal, margin: float) -> None:
+    """Refuse a start or goal whose soles touch an obstacle, and a goal that obstacles enclose
+    (no free path for the soles within the search box).
+    """
+    assert foot is not None
+    for where, soles in (("start", start), ("goal", goal_soles)):
+        for side, P in soles.items():
+            hit = obst.blocking(place_sole(foot.vertices(side), P[:2], P[2]))
+            if hit is not None:
+                raise PlanningError(
+                    f"the {where} pose is unreachable: its {side.value} sole is within the "
+                    f"{obst.clearance:.3f} m clearance of {obst.describe(hit)}"
+                )
+    pairs = [(start[s][:2], goal_soles[s][:2]) for s in Side]
+    if not reachable_by_soles(obst, foot, box, pairs):
+        gx, gy, gyaw = goal
+        raise PlanningError(
+            f"the goal ({gx:.3f}, {gy:.3f}, {gyaw:.1f} deg) is enclosed by obstacles: no "
+            f"free path for the soles within {margin:.1f} m of the start and goal"
+        )
+
+
+def _nearest_note(goal, G: Pose, achieved, tolerance, accept, why: str) -> str:
+    """The note of a walk to the nearest standing pose found (no goal state within the
+    tolerance); a refusal when even that is farther than ``accept``.
+    """
+    gx, gy, gyaw = goal
+    e_pos = math.hypot(achieved[0] - G[0], achieved[1] - G[1])
+    e_yaw = math.degrees(abs(_wrap(achieved[2] - G[2])))
+    if e_pos > accept[0] or e_yaw > accept[1]:
+        raise PlanningError(
+            f"the goal ({gx:.3f}, {gy:.3f}, {gyaw:.1f} deg) is not reachable within "
+            f"{tolerance[0] * 100:.0f} cm and {tolerance[1]:g} deg after {why}: the nearest "
+            f"standing pose found is {e_pos:.3f} m and {e_yaw:.1f} deg away"
+        )
+    return (
+        f"no standing pose within {tolerance[0] * 100:.0f} cm and {tolerance[1]:g} deg of "
+        f"the goal after {why}; the nearest found is {e_pos * 100:.1f} cm and "
+        f"{e_yaw:.2f} deg away"
+    )
 
 
 class _Search:

@@ -234,9 +234,24 @@ def plan_distance(
         for n, e in graph.edges.items()
     }
     closure = _zero_closure(graph, adv, c)
-    # macro edges: one primitive that moves a foot, then a chain of ZMP shifts (maybe empty);
-    # the dynamic programme over the advance then has no zero-advance edges left
-    macros: list[tuple[int, int, int, float, tuple[str, ...]]] = []  # src, dst, k, cost, names
+    macros = _macro_edges(graph, adv, c, closure, stand, idx, start_side)
+    M = _MacroArrays(macros, idx[stand], F)
+    cost, back = M.costs(U)
+    u, j = M.best_end(cost, target, stand)
+    seq = M.trace(back, u, j)
+    plan = make_plan(graph, seq, distance, time.perf_counter() - t0)
+    _note_inexact(plan, distance, step_length)
+    return plan
+
+
+def _macro_edges(
+    graph: FlagGraph, adv: dict, c: dict, closure: dict, stand: str, idx: dict, start_side
+) -> list[tuple[int, int, int, float, tuple[str, ...]]]:
+    """Macro edges ``(src, dst, quanta, cost, names)``: one primitive that moves a foot, then
+    a chain of ZMP shifts (maybe empty); the dynamic programme over the advance then has no
+    zero-advance edges left.
+    """
+    macros = []
     for e in graph.edges.values():
         if adv[e.name] == 0:
             continue
@@ -251,83 +266,114 @@ def plan_distance(
             macros.append((idx[e.start], idx[g], adv[e.name], c[e.name] + cz, (e.name, *chain)))
     if not macros:
         raise PlanningError("the library has no primitive that moves a foot")
-    src = np.array([m[0] for m in macros], dtype=np.int64)
-    dst = np.array([m[1] for m in macros], dtype=np.int64)
-    k = np.array([m[2] for m in macros], dtype=np.int64)
-    cm = np.array([m[3] for m in macros])
-    s_idx = idx[stand]
-    into = dst == s_idx
-    walk = np.flatnonzero(~into)
-    stops = np.flatnonzero(into & (src != s_idx))
-    # pull formulation: cost[u, f] = min over macro edges j into f of cost[u - k_j, src_j] + c_j
-    incoming = [walk[dst[walk] == f] for f in range(F)]
-    D = max((len(x) for x in incoming), default=0) or 1
-    PAD = np.zeros((F, D), dtype=np.int64)
-    VALID = np.zeros((F, D), dtype=bool)
-    for f, js in enumerate(incoming):
-        PAD[f, : len(js)] = js
-        VALID[f, : len(js)] = True
-    K, SRC = k[PAD], src[PAD]
-    C = np.where(VALID, cm[PAD], np.inf)
-    FS = SRC == s_idx  # edges out of stand only begin the walk (from u = 0)
-    rows = np.arange(F)
-    cost = np.full((U + 1, F), np.inf)
-    back = np.full((U + 1, F), -1, dtype=np.int64)
-    cost[0, s_idx] = 0.0
-    ks, ss, cs = k[stops], src[stops], cm[stops]
-    k_max = int(K.max())
-    for u in range(1, min(U, k_max) + 1):  # the first rows: starts from stand only at u = k
-        prev = u - K
-        ok = (prev >= 0) & (~FS | (prev == 0)) & (FS | (prev > 0))
-        cand = np.where(ok, cost[np.maximum(prev, 0), SRC] + C, np.inf)
-        slot = np.argmin(cand, axis=1)
-        cost[u] = cand[rows, slot]
-        back[u] = PAD[rows, slot]
-    flat = cost.reshape(-1)  # a view: row u of cost is flat[u F : (u + 1) F]
-    OFF = SRC - K * F
-    CW = np.where(FS, np.inf, C)
-    PADR = PAD[rows, :]
-    # the bulk: rows u .. u + b - 1 depend only on rows before u when every edge (other than
-    # those out of stand) advances by >= b quanta: one gather, add and argmin per block
-    live = VALID & ~FS
-    b = int(K[live].min()) if live.any() else 1
-    for u0 in range(k_max + 1, U + 1, b):
-        us = np.arange(u0, min(u0 + b, U + 1))
-        cand = np.take(flat, OFF[None] + (us * F)[:, None, None]) + CW[None]
-        slot = cand.argmin(axis=2)
-        cost[us] = np.take_along_axis(cand, slot[..., None], axis=2)[..., 0]
-        back[us] = np.take_along_axis(np.broadcast_to(PADR, cand.shape), slot[..., None], axis=2)[
-            ..., 0
-        ]
-    # a stop ends the walk at u: final[u] = min over stops of cost[u - k_s, src_s] + c_s
-    uu = np.arange(U + 1)[:, None] - ks[None, :]
-    vs = np.where(uu >= 1, cost[np.maximum(uu, 0), ss[None, :]] + cs[None, :], np.inf)
-    if vs.shape[1] == 0:
-        vs = np.full((U + 1, 1), np.inf)
-    final_edge = stops[np.argmin(vs, axis=1)] if stops.size else np.full(U + 1, -1)
-    final = vs.min(axis=1)
-    reach = np.flatnonzero(np.isfinite(final))
-    if reach.size == 0:
-        raise PlanningError(
-            f"no walk from {stand} back to it exists in this library (start, shifts, steps, stop)"
-        )
-    err = np.abs(reach - target)
-    cands = reach[err <= err.min() + 1e-9]
-    u = int(cands[np.argmin(final[cands])])
-    j = int(final_edge[u])
-    seq: list[str] = list(macros[j][4])
-    u -= int(k[j])
-    f = int(src[j])
-    while u > 0:
-        j = int(back[u, f])
-        if j < 0:  # pragma: no cover - the search guarantees a predecessor
-            raise PlanningError("internal error: broken back-pointer chain")
-        seq = list(macros[j][4]) + seq
+    return macros
+
+
+class _MacroArrays:
+    """The dynamic programme of :func:`plan_distance` over the advance (in quanta) and the
+    flags, on arrays of the macro edges.
+    """
+
+    def __init__(self, macros: list, s_idx: int, F: int) -> None:
+        self.macros, self.s_idx, self.F = macros, s_idx, F
+        self.src = np.array([m[0] for m in macros], dtype=np.int64)
+        self.dst = np.array([m[1] for m in macros], dtype=np.int64)
+        self.k = np.array([m[2] for m in macros], dtype=np.int64)
+        self.cm = np.array([m[3] for m in macros])
+        into = self.dst == s_idx
+        self.walk = np.flatnonzero(~into)
+        self.stops = np.flatnonzero(into & (self.src != s_idx))
+
+    def costs(self, U: int) -> tuple[np.ndarray, np.ndarray]:
+        """``cost[u, f]``: the least cost of reaching flag f after u quanta from stand (pull
+        formulation: the min over macro edges j into f of ``cost[u - k_j, src_j] + c_j``), and
+        the edge it came by.
+        """
+        F, s_idx, k, src, cm, walk = self.F, self.s_idx, self.k, self.src, self.cm, self.walk
+        incoming = [walk[self.dst[walk] == f] for f in range(F)]
+        D = max((len(x) for x in incoming), default=0) or 1
+        PAD = np.zeros((F, D), dtype=np.int64)
+        VALID = np.zeros((F, D), dtype=bool)
+        for f, js in enumerate(incoming):
+            PAD[f, : len(js)] = js
+            VALID[f, : len(js)] = True
+        K, SRC = k[PAD], src[PAD]
+        C = np.where(VALID, cm[PAD], np.inf)
+        FS = SRC == s_idx  # edges out of stand only begin the walk (from u = 0)
+        rows = np.arange(F)
+        cost = np.full((U + 1, F), np.inf)
+        back = np.full((U + 1, F), -1, dtype=np.int64)
+        cost[0, s_idx] = 0.0
+        k_max = int(K.max())
+        for u in range(1, min(U, k_max) + 1):  # the first rows: starts from stand only at u = k
+            prev = u - K
+            ok = (prev >= 0) & (~FS | (prev == 0)) & (FS | (prev > 0))
+            cand = np.where(ok, cost[np.maximum(prev, 0), SRC] + C, np.inf)
+            slot = np.argmin(cand, axis=1)
+            cost[u] = cand[rows, slot]
+            back[u] = PAD[rows, slot]
+        flat = cost.reshape(-1)  # a view: row u of cost is flat[u F : (u + 1) F]
+        OFF = SRC - K * F
+        CW = np.where(FS, np.inf, C)
+        PADR = PAD[rows, :]
+        # the bulk: rows u .. u + b - 1 depend only on rows before u when every edge (other
+        # than those out of stand) advances by >= b quanta: one gather, add and argmin per block
+        live = VALID & ~FS
+        b = int(K[live].min()) if live.any() else 1
+        for u0 in range(k_max + 1, U + 1, b):
+            us = np.arange(u0, min(u0 + b, U + 1))
+            cand = np.take(flat, OFF[None] + (us * F)[:, None, None]) + CW[None]
+            slot = cand.argmin(axis=2)
+            cost[us] = np.take_along_axis(cand, slot[..., None], axis=2)[..., 0]
+            back[us] = np.take_along_axis(
+                np.broadcast_to(PADR, cand.shape), slot[..., None], axis=2
+            )[..., 0]
+        return cost, back
+
+    def best_end(self, cost: np.ndarray, target: float, stand: str) -> tuple[int, int]:
+        """The advance ``u`` nearest ``target`` (the cheapest among equals) at which a stop ends
+        the walk (``final[u]``: the min over stops of ``cost[u - k_s, src_s] + c_s``), and that
+        stop's macro edge.
+        """
+        stops, U = self.stops, cost.shape[0] - 1
+        ks, ss, cs = self.k[stops], self.src[stops], self.cm[stops]
+        uu = np.arange(U + 1)[:, None] - ks[None, :]
+        vs = np.where(uu >= 1, cost[np.maximum(uu, 0), ss[None, :]] + cs[None, :], np.inf)
+        if vs.shape[1] == 0:
+            vs = np.full((U + 1, 1), np.inf)
+        final_edge = stops[np.argmin(vs, axis=1)] if stops.size else np.full(U + 1, -1)
+        final = vs.min(axis=1)
+        reach = np.flatnonzero(np.isfinite(final))
+        if reach.size == 0:
+            raise PlanningError(
+                f"no walk from {stand} back to it exists in this library (start, shifts, steps, "
+                "stop)"
+            )
+        err = np.abs(reach - target)
+        cands = reach[err <= err.min() + 1e-9]
+        u = int(cands[np.argmin(final[cands])])
+        return u, int(final_edge[u])
+
+    def trace(self, back: np.ndarray, u: int, j: int) -> list[str]:
+        """The primitives' names from stand to the stop ``j`` ending at ``u``."""
+        k, src = self.k, self.src
+        seq: list[str] = list(self.macros[j][4])
         u -= int(k[j])
         f = int(src[j])
-    if f != s_idx:  # pragma: no cover
-        raise PlanningError("internal error: the walk does not begin at stand")
-    plan = make_plan(graph, seq, distance, time.perf_counter() - t0)
+        while u > 0:
+            j = int(back[u, f])
+            if j < 0:  # pragma: no cover - the search guarantees a predecessor
+                raise PlanningError("internal error: broken back-pointer chain")
+            seq = list(self.macros[j][4]) + seq
+            u -= int(k[j])
+            f = int(src[j])
+        if f != self.s_idx:  # pragma: no cover
+            raise PlanningError("internal error: the walk does not begin at stand")
+        return seq
+
+
+def _note_inexact(plan: Plan, distance: float, step_length: float | None) -> None:
+    """Notes where the plan misses the distance, or needs other step lengths than asked for."""
     if abs(plan.distance - distance) > 0.5 * RESOLUTION:
         plan.notes.append(
             f"{distance:.4f} m cannot be walked exactly with this library's primitives; "
@@ -340,7 +386,6 @@ def plan_distance(
                 f"step lengths other than the requested {step_length:.3f} m were needed: "
                 + ", ".join(f"{L:.3f}" for L in off)
             )
-    return plan
 
 
 def _is_bad_start(e: Edge, side: Side) -> bool:
