@@ -211,3 +211,29 @@ def test_bad_turning_fields(extra, field):
         text = text.split("[phases.pre_swing]")[0]
     with pytest.raises(SpecError, match=field):
         parse_spec(text, PROBLEMS / "tulip" / "x.toml")
+
+
+def test_an_asymmetric_robot_solves_its_right_turn_closing():
+    """A moving turn of Romeo (not mirror-symmetric: its trunk's products of inertia): the left
+    opening ends at the turned join with the left foot in front, which the right closing's own
+    (free) start defines, not the mirror image of the left closing's; TULip's mirror-symmetric
+    opening joins the left closing's mirror image. Read from the library's specs, no solve.
+    """
+    from wpsynth.library.expand import folder_specs
+    from wpsynth.library.solving import defines_its_start
+    from wpsynth.library.worker import gaits_needed
+    from wpsynth.model.robot import load_robot
+    from wpsynth.synthesis.cycle import canonical_closing
+
+    for robot, symmetric in (("romeo", False), ("tulip", True)):
+        specs = folder_specs(PROBLEMS / robot)
+        assert load_robot(specs[0].robot_path).is_mirror_symmetric is symmetric
+        closing = next(s for s in specs if s.is_turn_closing)
+        opening = next(s for s in specs if s.moving and s.end_yaw > 0 and not s.is_turn_closing)
+        assert defines_its_start(closing)
+        assert defines_its_start(closing.mirrored()) is not symmetric
+        joins = [g for g in gaits_needed(opening, symmetric) if g.is_turn_closing]
+        assert len(joins) == 1
+        # it ends with the left foot in front: the right closing, or the left one mirrored
+        assert joins[0].swing is (Side.LEFT if symmetric else Side.RIGHT), robot
+        assert joins[0] == canonical_closing(joins[0])

@@ -6,6 +6,7 @@ fails. The outcome of each candidate entry is an :class:`EntryRecord`.
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from collections.abc import Iterable
@@ -301,10 +302,22 @@ def continuation_order(specs: Iterable[PrimitiveSpec]) -> dict[str, str]:
 
 
 def defines_its_start(spec: PrimitiveSpec) -> bool:
-    """Whether ``spec`` is a canonical (left-foot) turn closing, whose free start defines its
-    turned join (its mirror image must start in that join's mirrored state like any other).
+    """Whether ``spec`` is a turn closing whose free start defines its turned join: the
+    canonical (left-foot) one, whose mirror image must start in that join's mirrored state like
+    any other; for a robot that is not mirror-symmetric, the right-foot one too
+    (:func:`~..synthesis.cycle.right_closing`).
     """
-    return spec.is_turn_closing and spec.swing is Side.LEFT
+    if not spec.is_turn_closing:
+        return False
+    return spec.swing is Side.LEFT or not robot_is_symmetric(str(spec.robot_path))
+
+
+@functools.cache
+def robot_is_symmetric(robot_path: str) -> bool:
+    """Whether the robot of a robot file is mirror-symmetric (read once per process)."""
+    from ..model.robot import load_robot
+
+    return load_robot(robot_path).is_mirror_symmetric
 
 
 def _joins_flags(prim, syn, spec: PrimitiveSpec) -> bool:

@@ -95,7 +95,11 @@ def synthesise_in_worker(
             else solve_from(spec, [{"guess": start_from}])
         )
     out = [first]
-    if mirror and first.report is not None:
+    if mirror and first.report is not None and defines_its_start(spec.mirrored()):
+        # a robot that is not mirror-symmetric: the right closing defines its own turned join
+        image = mirror_primitive(first.prim, syn.biped)
+        out.append(_turn_closing_record(spec.mirrored(), syn, guess=image))
+    elif mirror and first.report is not None:
         mspec = spec.mirrored()
         image = mirror_primitive(first.prim, syn.biped)
         rec = verified_record(image, first.stats, syn, mspec)
@@ -256,15 +260,19 @@ def _right_half_records(
     return [verified_record(p, st, syn, spec) for p in parts]
 
 
-def _turn_closing_record(spec: PrimitiveSpec, syn) -> EntryRecord:
-    """A canonical turn closing (in a worker), like a cycle: solved, verified and cached once;
-    a cached one is never solved again (the primitives that join its turned join are pinned to
-    the cached state).
+def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None) -> EntryRecord:
+    """A turn closing that defines its start (in a worker), like a cycle: solved, verified and
+    cached once (:func:`~..synthesis.cycle.canonical_closing`); a cached one is never solved
+    again (the primitives that join its turned join are pinned to the cached state). ``guess``:
+    the right closing of a robot that is not mirror-symmetric starts from the mirror image of
+    the left one, then from the default and task-space guesses.
     """
     from dataclasses import replace
 
-    canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
-    cached, st, rec = _cached_or_solved(canon, lambda: solve_verified(spec),
+    from ..synthesis.cycle import canonical_closing
+
+    starts = ([{"guess": guess}] if guess is not None else []) + [{}, {"task_space": True}]
+    cached, st, rec = _cached_or_solved(canonical_closing(spec), lambda: solve_from(spec, starts),
                                         "cached turn closing")  # fmt: skip
     if rec is not None:  # solved here (passed or not)
         return rec
@@ -318,7 +326,9 @@ def gaits_needed(spec: PrimitiveSpec, symmetric: bool = True) -> list[PrimitiveS
     flags = primitive_flags(spec)
     if defines_its_start(spec):
         flags = flags[1:]  # its own start defines its turned join
-    out += [turn_closing_of(spec, f) for f in flags if isinstance(f, MovingFlag) and f.yaw]
+    out += [
+        turn_closing_of(spec, f, symmetric) for f in flags if isinstance(f, MovingFlag) and f.yaw
+    ]
     return out
 
 
@@ -333,15 +343,19 @@ def stored_names(spec: PrimitiveSpec) -> list[str]:
 
 def restore_turn_closing(out: Path, spec: PrimitiveSpec) -> None:
     """Put a stored turn closing back into the cache when the cache lost it (the openings
-    join the state its start defines).
+    join the state its start defines), and the right closing of a robot that is not
+    mirror-symmetric.
     """
-    from ..synthesis.cycle import is_cycle_cached, store_cycle
+    from ..synthesis.cycle import canonical_closing, is_cycle_cached, store_cycle
     from .database import open_database
 
-    canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
-    if not is_cycle_cached(canon):
-        with open_database(out) as db:
-            store_cycle(canon, db.primitive(spec.name))
+    closings = [spec] + ([spec.mirrored()] if defines_its_start(spec.mirrored()) else [])
+    for closing in closings:
+        canon = canonical_closing(closing)
+        if not is_cycle_cached(canon):
+            with open_database(out) as db:
+                if closing.name in db:  # the right closing of an asymmetric robot may have failed
+                    store_cycle(canon, db.primitive(closing.name))
 
 
 def restore_cycle(out: Path, biped, spec: PrimitiveSpec) -> None:

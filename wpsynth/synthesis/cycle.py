@@ -219,22 +219,46 @@ def right_half(cycle: PrimitiveSpec) -> PrimitiveSpec:
     return cycle.right_half_spec()
 
 
-def turn_closing_of(spec: PrimitiveSpec, flag: MovingFlag) -> PrimitiveSpec:
-    """The canonical (left-foot) turn closing whose start defines the turned join ``flag``
-    (``spec`` names the gait discretisation): the closing from the right foot in front turned
-    by the flag's yaw, or, for the left foot in front, the mirror image's.
+def turn_closing_of(spec: PrimitiveSpec, flag: MovingFlag, symmetric: bool = True) -> PrimitiveSpec:
+    """The turn closing whose start defines the turned join ``flag`` (``spec`` names the gait
+    discretisation): the canonical (left-foot) closing from the right foot in front turned by
+    the flag's yaw; for the left foot in front, the mirror image's (a robot that is not
+    ``symmetric``: the right-foot closing itself, :func:`right_closing`).
     """
     yaw = flag.yaw if flag.front is Side.RIGHT else -flag.yaw
-    return spec.turn_closing_spec(flag.step_length, yaw)
+    closing = spec.turn_closing_spec(flag.step_length, yaw)
+    return closing if symmetric or flag.front is Side.RIGHT else right_closing(closing)
+
+
+def right_closing(closing: PrimitiveSpec) -> PrimitiveSpec:
+    """The right-foot turn closing of a robot that is not mirror-symmetric: the mirror image of
+    the canonical ``closing``'s specification, solved with its own free start (like the right
+    half of a gait, module docstring), whose start defines the turned join with the left foot
+    in front. The mirror image of a left closing's start is a state of another robot there: its
+    unloaded foot would carry a wrench at the join (Romeo: the 8 degree turn's mirror image was
+    re-solved pinned to it and still did not join).
+    """
+    return closing.mirrored()
+
+
+def canonical_closing(spec: PrimitiveSpec) -> PrimitiveSpec:
+    """The cache key of the turn closing ``spec`` (either foot): the canonical spec of its turn,
+    or the right closing of the canonical one's mirror image.
+    """
+    if spec.swing is Side.LEFT:
+        return spec.turn_closing_spec(spec.step_length, spec.start_yaw)
+    left = spec.mirrored()
+    return right_closing(left.turn_closing_spec(left.step_length, left.start_yaw))
 
 
 def turn_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryState:
-    """The state of a turned lift-off join (``flag.yaw`` not 0): the start of the canonical
-    closing of that turn (:meth:`~.spec.PrimitiveSpec.turn_closing_spec`, a left-foot moving
-    transition to the gait's straight lift-off whose start is free), mirrored where the flag's
-    front foot is the left one; raises ``LookupError`` when that closing is not solved yet.
+    """The state of a turned lift-off join (``flag.yaw`` not 0): the start of the closing of
+    that turn (:func:`turn_closing_of`, a moving transition to the gait's straight lift-off whose
+    start is free), mirrored where the flag's front foot is the left one and the robot is
+    mirror-symmetric; raises ``LookupError`` when that closing is not solved yet.
     """
-    closing = turn_closing_of(spec, flag)
+    symmetric = biped.is_mirror_symmetric
+    closing = turn_closing_of(spec, flag, symmetric)
     prim = load_cycle(closing)
     if prim is None:
         raise LookupError(
@@ -242,7 +266,7 @@ def turn_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryS
             "yet: solve it first (wpsynth build solves it before the primitives that join it)"
         )
     state = start_state(prim)
-    return state if flag.front is Side.RIGHT else mirror_state(biped, state)
+    return state if flag.front is Side.RIGHT or not symmetric else mirror_state(biped, state)
 
 
 def moving_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryState:
