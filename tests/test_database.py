@@ -16,8 +16,9 @@ import pytest
 import wpsynth
 from wpsynth import files
 from wpsynth.errors import DatabaseError
-from wpsynth.library import database, store
-from wpsynth.library.database import FORMAT, PrimitiveEntry, open_database, write_primitives
+from wpsynth.library import store
+from wpsynth.library.database import FORMAT, PrimitiveEntry, open_database
+from wpsynth.library.store import write_primitives
 from wpsynth.model.robot import Side
 from wpsynth.motion.primitive import sample_at
 
@@ -340,7 +341,7 @@ def test_open_database_round_trip(stored, tulip):
         assert e.solver_status == prim.stats["status"]
         assert e.iterations == prim.stats["iterations"] and isinstance(e.iterations, int)
         assert e.spec_hash == prim.spec_hash
-        assert e.mechanical_energy == pytest.approx(database.mechanical_energy(samples))
+        assert e.mechanical_energy == pytest.approx(store.mechanical_energy(samples))
         assert e.phase_names == tuple(prim.phase_names)
 
         got = db.samples(prim.name)

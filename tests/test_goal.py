@@ -399,7 +399,7 @@ def test_plan_goal_cli(walk_db, tmp_path, capsys):
     import h5py
 
     from wpsynth.cli import main
-    from wpsynth.walk.gait import read_gait
+    from wpsynth.walk.gait_file import read_gait
 
     room = _write(tmp_path, "clearance = 0.05\n[[disc]]\ncenter = [0.3, 0.6]\nradius = 0.1\n"
                   "[[rectangle]]\ncenter = [0.2, -0.5]\nsize = [0.2, 0.1]\nyaw = 20\n",

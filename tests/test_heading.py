@@ -21,15 +21,8 @@ from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph
 from wpsynth.model.robot import Side
 from wpsynth.model.support import polygon_separation
-from wpsynth.walk.gait import (
-    build_gait,
-    load_gait,
-    planar_pose,
-    read_gait,
-    verify_gait,
-    write_gait,
-    write_gait_csv,
-)
+from wpsynth.walk.gait import build_gait, planar_pose, verify_gait
+from wpsynth.walk.gait_file import load_gait, read_gait, write_gait, write_gait_csv
 from wpsynth.walk.planner import plan_distance
 
 pytestmark = pytest.mark.xdist_group("walk")

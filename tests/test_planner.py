@@ -24,7 +24,8 @@ from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph, flags_only_library
 from wpsynth.model.robot import Side, load_robot_from_hdf5
 from wpsynth.motion.flags import PostureFlag
-from wpsynth.walk.gait import build_gait, load_gait, read_gait, verify_gait, write_gait
+from wpsynth.walk.gait import build_gait, verify_gait
+from wpsynth.walk.gait_file import load_gait, read_gait, write_gait
 from wpsynth.walk.planner import plan_distance, plan_step_lengths
 
 W = 0.16

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from wpsynth.cli import main
-from wpsynth.library.database import write_primitives
+from wpsynth.library.store import write_primitives
 from wpsynth.model.robot import Biped
 from wpsynth.replay import SimulationParameters, infer_contacts, replay
 from wpsynth.replay.criteria import FEET

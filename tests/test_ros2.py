@@ -9,7 +9,7 @@ import pytest
 from wpsynth.cli import main
 from wpsynth.view.motion import load_motion, motion_names
 from wpsynth.view.ros2 import TOPICS, footstep_pose, nanoseconds, read_ros2_bag, root_link
-from wpsynth.walk.gait import read_gait
+from wpsynth.walk.gait_file import read_gait
 
 pytestmark = [pytest.mark.xdist_group("walk"), pytest.mark.slow]
 

@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 from wpsynth.cli import main
-from wpsynth.library.database import write_primitives
+from wpsynth.library.store import write_primitives
 from wpsynth.model.robot import Biped, Side, load_robot_from_hdf5
 from wpsynth.replay import (
     SimulationParameters,

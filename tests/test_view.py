@@ -21,7 +21,7 @@ import pytest
 from wpsynth.cli import main
 from wpsynth.view.motion import load_motion, motion_names
 from wpsynth.view.page import ROBOT_NODE, keyframe_indices
-from wpsynth.walk.gait import read_gait
+from wpsynth.walk.gait_file import read_gait
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = [pytest.mark.xdist_group("walk"), pytest.mark.slow]

@@ -523,8 +523,8 @@ def check_bench(robot: str = "tulip", names: tuple[str, ...] | None = None) -> i
     """
     from .check.verify import verify
     from .library.build import folder_specs
-    from .library.database import mechanical_energy
     from .library.expected import diff_records, read_expected
+    from .library.store import mechanical_energy
     from .synthesis.synthesizer import synthesizer_for
 
     expected = read_expected(EXPECTED / f"{robot}.json")

@@ -14,7 +14,7 @@ def ls_record(path: str | Path) -> dict:
     """What ``wpsynth ls --json`` prints: the file's robot, primitives and gaits."""
     from ..library.database import open_database
     from ..library.graph import in_family
-    from ..walk.gait import gait_names, read_gait
+    from ..walk.gait_file import gait_names, read_gait
 
     with open_database(path) as db:
         prims = [

@@ -113,7 +113,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     """Plan a walk over a database, verify it densely, export it (HDF5 + CSV)."""
     from ..library.database import open_database
     from ..library.graph import FlagGraph
-    from ..walk.gait import build_gait, verify_gait, write_gait, write_gait_csv
+    from ..walk.gait import build_gait, verify_gait
+    from ..walk.gait_file import write_gait, write_gait_csv
 
     _check_flags(args)
     goal = _pose(args.goal, "--goal")

@@ -47,7 +47,7 @@ def _print_solve_summary(prim, stats, report) -> None:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     """Solve one specification, verify it, write it if it passes."""
-    from ..library.database import write_primitives
+    from ..library.store import write_primitives
 
     spec, biped, prim, stats, samples, report = _solve_one(args.spec)
     _print_solve_summary(prim, stats, report)
@@ -74,7 +74,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
     from ..check.verify import verify
     from ..library.database import open_database
     from ..model.robot import load_robot_from_hdf5
-    from ..walk.gait import gait_names, load_gait, read_gait, verify_gait
+    from ..walk.gait import verify_gait
+    from ..walk.gait_file import gait_names, load_gait, read_gait
 
     worst = 0
     gaits = gait_names(args.file)
@@ -108,7 +109,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from ..library.database import open_database
     from ..model.robot import load_robot_from_hdf5
     from ..replay.plotting import save_primitive_figures
-    from ..walk.gait import gait_names
+    from ..walk.gait_file import gait_names
 
     gaits = gait_names(args.file)
     if gaits and (args.name is None or args.name in gaits):
@@ -131,7 +132,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def _plot_gait(args: argparse.Namespace, name: str) -> int:
     from ..model.robot import load_robot_from_hdf5
     from ..replay.plotting import save_gait_figures
-    from ..walk.gait import read_gait
+    from ..walk.gait_file import read_gait
     from ..walk.obstacles import read_gait_obstacles
 
     gf = read_gait(args.file, name)

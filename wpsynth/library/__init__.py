@@ -3,8 +3,9 @@ folder.
 """
 
 from .build import build_library, expand_library, folder_specs
-from .database import PrimitiveDatabase, PrimitiveEntry, open_database, write_primitives
+from .database import PrimitiveDatabase, PrimitiveEntry, open_database
 from .graph import Edge, FlagGraph, flags_only_library
+from .store import write_primitives
 
 __all__ = [
     "Edge",

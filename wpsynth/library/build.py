@@ -330,7 +330,7 @@ def _write_records(
     evidence), and its verified entries written to ``out`` as the single writer; the driver's
     cache then holds a written gait or turn closing as stored. Returns the entries written.
     """
-    from .database import write_primitives
+    from .store import write_primitives
 
     entries = []
     for rec in records:

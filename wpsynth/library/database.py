@@ -46,7 +46,6 @@ from .h5format import (  # noqa: F401 (the format's names, from here too)
     write_robot,
     write_root,
 )
-from .store import mechanical_energy, positive_work, write_primitives  # noqa: F401
 
 
 # -------------------------------------------------------------------------------------------------

@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from ..errors import SimulationError
 from ..model.robot import Biped
-from ..walk.gait import gait_names, read_gait_samples
+from ..walk.gait_file import gait_names, read_gait_samples
 from .criteria import (
     FEET,
     MAX_HEIGHT_DROP,

@@ -19,7 +19,7 @@ from ..model.robot import Biped, Side, load_robot, load_robot_from_hdf5
 from ..model.support import convex_hull
 from ..motion.primitive import Primitive
 from ..replay.plotting import configuration_of, support_polygons
-from ..walk.gait import gait_names, load_gait, read_gait
+from ..walk.gait_file import gait_names, load_gait, read_gait
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,8 @@
 (report §6.1.2).
 """
 
-from .gait import Gait, build_gait, load_gait, read_gait, verify_gait
+from .gait import Gait, build_gait, verify_gait
+from .gait_file import load_gait, read_gait
 from .goal import plan_goal
 from .obstacles import Disc, Obstacles, Rectangle, load_obstacles
 from .planner import FootPose, Plan, plan_distance, plan_step_lengths
