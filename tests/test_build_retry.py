@@ -160,3 +160,40 @@ def test_solve_from_tries_its_starts_then_refines_the_failed_phase(monkeypatch):
         rec.prim.stats["refined"]
         == f"swing: {samples['swing']} -> {finer.phases['swing'].samples} samples"
     )
+
+
+def test_solve_from_refines_the_start_that_joins_not_an_image_that_does_not(monkeypatch):
+    """A mirror image that does not join its flags (``first``) and a re-solve that joins but
+    fails a torque check inside the swing: the re-solve is the one refined, and passes."""
+    from types import SimpleNamespace
+
+    import wpsynth.library.solving as solving
+    from problems import small_step_spec
+    from wpsynth.check.report import CheckResult
+
+    spec = small_step_spec("tulip")
+    T = [spec.phases[n].duration for n in ("pre_swing", "swing", "post_swing")]
+    times = np.concatenate([[0.0], np.cumsum(T)])
+    mid_swing = 0.5 * (times[1] + times[2])
+    st = {"status": "Solve_Succeeded", "iterations": 1, "wall": 1.0, "found": True}
+
+    def report(passed: bool):
+        c = CheckResult("joint_torque", 1.04, 1.005, passed, "x limit", mid_swing)
+        return SimpleNamespace(passed=passed, checks={"joint_torque": c}, failures=list)
+
+    def prim(label):
+        return SimpleNamespace(name=spec.name, phase_times=times, stats={"start": label})
+
+    image = solving.EntryRecord(prim("image"), st, None, report(True), joins=False)
+    calls = []
+
+    def fake(s, **start):
+        calls.append(start)
+        if len(calls) == 1:  # the re-solve from the image: joins, fails a torque in the swing
+            return solving.EntryRecord(prim("own joints"), st, None, report(False), True)
+        assert start["guess"].stats["start"] == "own joints"  # the refinement starts from it
+        return solving.EntryRecord(prim("refined"), st, None, report(True), True)
+
+    monkeypatch.setattr(solving, "solved_and_verified", fake)
+    rec = solving.solve_from(spec, [{"guess": image.prim}], first=image)
+    assert rec.ok and len(calls) == 2

@@ -170,7 +170,8 @@ def solve_from(
     verified) if it passes, else a solve from each of ``starts`` in turn (keyword sets of
     :func:`solve_in_worker`: ``{}`` the default guess, ``{"task_space": True}``,
     ``{"guess": prim}``, ``{"neighbour": (spec, result)}``) until one passes; if none does,
-    the first record that solved is refined where it fails between samples (:func:`refine`).
+    the first record that solved and joins its flags (else the first that solved,
+    :func:`_rank`) is refined where it fails between samples (:func:`refine`).
     The record's ``wall`` sums every solve it took.
     """
     rec, wall = first, 0.0 if first is None else first.stats["wall"]
@@ -179,12 +180,24 @@ def solve_from(
             break
         again = solved_and_verified(spec, **start)
         wall += again.stats["wall"]
-        if rec is None or again.ok or (rec.report is None and again.report is not None):
+        if rec is None or again.ok or _rank(again) > _rank(rec):
             rec = again
     if rec is None:
         raise ValueError(f"{spec.name}: no start to solve from")
     rec.stats = {**rec.stats, "wall": wall}
     return refine(rec, spec)
+
+
+def _rank(rec: EntryRecord) -> int:
+    """How near a failed record is to an entry: 0 not solved, 1 solved but not joined to its
+    flags, 2 joined (it fails a check only, which :func:`refine` may mend). A mirror image that
+    does not join is not kept over its re-solve that joins (Romeo's right start at 0.29 m: the
+    re-solve joined at 1.064 x an ankle limit between swing samples, the image carried 0.85 N on
+    its unloaded foot at lift-off, and only the image was refined, which it cannot be).
+    """
+    if rec.report is None:
+        return 0
+    return 2 if rec.joins else 1
 
 
 def solve_verified(
