@@ -9,6 +9,7 @@ import shutil
 from concurrent.futures import Future
 
 import numpy as np
+import pytest
 from test_cyclic import _library_toml
 
 import wpsynth.library.build as build
@@ -73,7 +74,7 @@ def test_a_failed_entry_is_solved_again_from_its_nearest_verified_length(tmp_pat
 
     from test_library import TINY
 
-    import wpsynth.library.database as database
+    import wpsynth.library.store as store
 
     folder = tmp_path / "lib"
     folder.mkdir()
@@ -102,7 +103,7 @@ def test_a_failed_entry_is_solved_again_from_its_nearest_verified_length(tmp_pat
     monkeypatch.setattr(build, "WorkerPool", _InlinePool)
     monkeypatch.setattr(build, "synthesise_in_worker", worker)
     monkeypatch.setattr(CompiledRobot, "ensure", lambda self, kinds: 0.0)
-    monkeypatch.setattr(database, "write_primitives", lambda *a, **k: None)
+    monkeypatch.setattr(store, "write_primitives", lambda *a, **k: None)
     rows = build.build_library(
         folder, tmp_path / "out.h5", workers=1, mirror=False, log=lambda m: None
     )
@@ -197,3 +198,29 @@ def test_solve_from_refines_the_start_that_joins_not_an_image_that_does_not(monk
     monkeypatch.setattr(solving, "solved_and_verified", fake)
     rec = solving.solve_from(spec, [{"guess": image.prim}], first=image)
     assert rec.ok and len(calls) == 2
+
+
+@pytest.mark.parametrize("check, more_degree", [("joint_torque", 0), ("contact_slide", 2)])
+def test_refinement_raises_the_degree_where_a_held_contact_moves(check, more_degree):
+    """A failed torque between samples gets more samples; a held corner that slides between
+    them gets more samples and two more degrees in its phase (only there)."""
+    from types import SimpleNamespace
+
+    import wpsynth.library.solving as solving
+    from problems import small_step_spec
+    from wpsynth.check.report import CheckResult
+
+    spec = small_step_spec("tulip")
+    T = [spec.phases[n].duration for n in ("pre_swing", "swing", "post_swing")]
+    times = np.concatenate([[0.0], np.cumsum(T)])
+    mid_post = 0.5 * (times[2] + times[3])
+    c = CheckResult(check, 0.104, 0.1, False, "mm", mid_post)
+    rec = solving.EntryRecord(
+        SimpleNamespace(phase_times=times), {}, None, SimpleNamespace(checks={check: c}), True
+    )
+    finer = solving.refined_spec(spec, rec)
+    for name, p in spec.phases.items():
+        q = finer.phases[name]
+        hit = name == "post_swing"
+        assert q.samples == (int(np.ceil(1.5 * p.samples)) if hit else p.samples), name
+        assert q.degree == p.degree + (more_degree if hit else 0), name

@@ -215,13 +215,22 @@ def solve_verified(
 
 REFINE_FACTOR = 1.5  #: a phase's samples where a check failed, times this (rounded up)
 REFINE_ROUNDS = 2  #: refinements of one specification at most
+#: Checks of a held contact (a corner that slides or lifts, a landing that skims the floor):
+#: a phase where one fails gets :data:`REFINE_DEGREE` more polynomial degree too, as more
+#: samples alone do not let a polynomial hold a foot still in between (iCub's ZMP shifts slid
+#: 0.104-0.108 mm between samples after two refinements of the samples alone).
+CONTACT_CHECKS = frozenset({"contact_slide", "contact_hover", "landing_travel"})
+REFINE_DEGREE = 2
+MAX_DEGREE = 20  #: the largest degree a specification may name
 
 
 def refined_spec(spec: PrimitiveSpec, rec: EntryRecord) -> PrimitiveSpec | None:
     """``spec`` with :data:`REFINE_FACTOR` times the samples in every phase that holds the
     worst instant of a failed check of ``rec`` (a torque, a sliding corner between the NLP's
-    samples); None when no failed check names an instant. A primitive that joins a moving gait
-    keeps naming that gait's discretisation (``gait_phases``), so it joins the same cycle.
+    samples), and :data:`REFINE_DEGREE` more degree where that check is one of a held contact
+    (:data:`CONTACT_CHECKS`); None when no failed check names an instant. A primitive that
+    joins a moving gait keeps naming that gait's discretisation (``gait_phases``), so it joins
+    the same cycle.
     """
     import math
 
@@ -232,17 +241,19 @@ def refined_spec(spec: PrimitiveSpec, rec: EntryRecord) -> PrimitiveSpec | None:
 
     times = np.asarray(rec.prim.phase_times, float)
     names = [p.name for p in layout_of(spec)]
-    hit = set()
+    hit: dict[str, bool] = {}  # phase -> a held contact moved in it
     for c in rec.report.checks.values():
         if not c.passed and c.where is not None:
             k = int(np.searchsorted(times, c.where, side="right")) - 1
-            hit.add(names[min(max(k, 0), len(names) - 1)])
+            name = names[min(max(k, 0), len(names) - 1)]
+            hit[name] = hit.get(name, False) or c.name in CONTACT_CHECKS
     if not hit:
         return None
     phases = dict(spec.phases)
-    for name in hit:
+    for name, contact in hit.items():
         p = phases[name]
-        phases[name] = PhaseSpec(p.duration, p.degree, math.ceil(p.samples * REFINE_FACTOR))
+        degree = min(p.degree + REFINE_DEGREE, MAX_DEGREE) if contact else p.degree
+        phases[name] = PhaseSpec(p.duration, degree, math.ceil(p.samples * REFINE_FACTOR))
     changes: dict[str, Any] = {"phases": phases}
     if spec.moving and spec.kind is not PrimitiveKind.CYCLE:
         changes["gait_phases"] = {n: spec.gait_phase(n) for n in CYCLE_PHASES}
@@ -270,9 +281,11 @@ def refine(rec: EntryRecord, spec: PrimitiveSpec) -> EntryRecord:
         again.prim.stats["start"] = rec.prim.stats.get("start", "default")  # what it refined
         again.prim.stats["refined"] = ", ".join(
             f"{n}: {library_spec.phases[n].samples} -> {p.samples} samples"
+            + (f", degree {library_spec.phases[n].degree} -> {p.degree}"
+               if p.degree != library_spec.phases[n].degree else "")
             for n, p in finer.phases.items()
             if p.samples != library_spec.phases[n].samples
-        )
+        )  # fmt: skip
         rec, spec = again, finer
     return rec
 
