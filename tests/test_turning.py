@@ -232,8 +232,13 @@ def test_an_asymmetric_robot_solves_its_right_turn_closing():
         opening = next(s for s in specs if s.moving and s.end_yaw > 0 and not s.is_turn_closing)
         assert defines_its_start(closing)
         assert defines_its_start(closing.mirrored()) is not symmetric
-        joins = [g for g in gaits_needed(opening, symmetric) if g.is_turn_closing]
+        joins = [g for g in gaits_needed(opening, symmetric, False) if g.is_turn_closing]
         assert len(joins) == 1
         # it ends with the left foot in front: the right closing, or the left one mirrored
         assert joins[0].swing is (Side.LEFT if symmetric else Side.RIGHT), robot
         assert joins[0] == canonical_closing(joins[0])
+        # the task that stops from the turned join solves the mirror image too: it waits for
+        # the closing of either foot (a robot that is not symmetric), or the one
+        stop = next(s for s in specs if s.moving and s.kind.value == "stop" and s.start_yaw)
+        closings = {g.swing for g in gaits_needed(stop, symmetric) if g.is_turn_closing}
+        assert closings == ({Side.LEFT} if symmetric else {Side.LEFT, Side.RIGHT}), robot

@@ -309,10 +309,14 @@ def _from_neighbours(
     return first
 
 
-def gaits_needed(spec: PrimitiveSpec, symmetric: bool = True) -> list[PrimitiveSpec]:
+def gaits_needed(
+    spec: PrimitiveSpec, symmetric: bool = True, mirror_too: bool = True
+) -> list[PrimitiveSpec]:
     """The cached solutions whose states ``spec``'s primitive joins (none for a static one):
     the canonical cycles of its gaits (and, for a robot that is not ``symmetric``, their right
-    cycles) and, for a turned join, the canonical turn closing that defines it.
+    cycles) and, for a turned join, the turn closing that defines it. For a robot that is not
+    ``symmetric`` (and ``mirror_too``) also those its mirror image joins, which the same task
+    solves: a right stop from a turned join needs the right closing, the left one the left.
     """
     from ..motion.flags import MovingFlag
     from ..synthesis.cycle import canonical_cycle, right_half, turn_closing_of
@@ -329,6 +333,8 @@ def gaits_needed(spec: PrimitiveSpec, symmetric: bool = True) -> list[PrimitiveS
     out += [
         turn_closing_of(spec, f, symmetric) for f in flags if isinstance(f, MovingFlag) and f.yaw
     ]
+    if not symmetric and mirror_too:
+        out += [g for g in gaits_needed(spec.mirrored(), symmetric, False) if g not in out]
     return out
 
 
