@@ -224,3 +224,49 @@ def test_refinement_raises_the_degree_where_a_held_contact_moves(check, more_deg
         hit = name == "post_swing"
         assert q.samples == (int(np.ceil(1.5 * p.samples)) if hit else p.samples), name
         assert q.degree == p.degree + (more_degree if hit else 0), name
+
+
+def test_a_worker_that_raises_fails_its_entry_only(tmp_path, monkeypatch):
+    """A task whose worker raises (a programming error, a lost cache entry) is a failed entry
+    with the error in its row; the build finishes the other entries."""
+    from types import SimpleNamespace
+
+    from test_library import TINY
+
+    import wpsynth.library.store as store
+
+    class _Pool(_InlinePool):
+        def submit(self, fn, *args):
+            fut = Future()
+            try:
+                fut.set_result(fn(*args))
+            except Exception as exc:  # noqa: BLE001 - what a process pool's future holds
+                fut.set_exception(exc)
+            return fut
+
+    folder = tmp_path / "lib"
+    folder.mkdir()
+    robot = (PROBLEMS / "tulip" / "robot.toml").as_posix()
+    (folder / "library.toml").write_text(TINY.format(robot=robot, kinds='["step", "zmp_shift"]'))
+    report = SimpleNamespace(
+        passed=True, to_dict=dict, mechanical_energy=1.0, min_zmp_margin=0.01, failures=list
+    )
+
+    def worker(spec, mirror, neighbour, reuse, retry, gaits=(), start_from=None):
+        if spec.name.startswith("zmp_shift"):
+            raise LookupError("the cycle is not solved yet")
+        st = {"status": "Solve_Succeeded", "iterations": 7, "wall": 0.0}
+        return [build.EntryRecord(SimpleNamespace(name=spec.name), st, None, report, True)]
+
+    monkeypatch.setattr(build, "WorkerPool", _Pool)
+    monkeypatch.setattr(build, "synthesise_in_worker", worker)
+    monkeypatch.setattr(CompiledRobot, "ensure", lambda self, kinds: 0.0)
+    monkeypatch.setattr(store, "write_primitives", lambda *a, **k: None)
+    logged = []
+    rows = build.build_library(folder, tmp_path / "out.h5", workers=1, mirror=False,
+                               log=logged.append)  # fmt: skip
+    status = {r.name: r.status for r in rows}
+    assert status["step_left_L0.200"] == "verified"
+    shift = next(n for n in status if n.startswith("zmp_shift"))
+    assert status[shift] == "FAILED (worker error: LookupError)"
+    assert any("LookupError: the cycle is not solved yet" in m for m in logged)

@@ -142,6 +142,21 @@ def build_library(
     return rows
 
 
+def _task_records(fut: Any, spec: PrimitiveSpec, log: Callable[[str], None]) -> list[EntryRecord]:
+    """A finished task's records; a task that raised is one failed record with the error (the
+    build goes on with the other entries, and exits non-zero).
+    """
+    from ..files import one_line
+
+    try:
+        return fut.result()
+    except Exception as exc:  # noqa: BLE001 - any worker error fails this entry only
+        log(f"[build] {spec.name}: the worker raised {type(exc).__name__}: {one_line(exc)}")
+        st = {"status": f"worker error: {type(exc).__name__}", "iterations": -1, "wall": 0.0,
+              "found": False}  # fmt: skip
+        return [EntryRecord(None, st, name=spec.name)]
+
+
 def _to_solve(
     specs: list[PrimitiveSpec], out: Path, biped: Any, mirrored: set[str], rows: list[BuildRow]
 ) -> tuple[list[PrimitiveSpec], dict[str, PrimitiveSpec]]:
@@ -312,7 +327,7 @@ class _BuildRun:
                 return
             fut = pool.first_completed(self.running)
             spec = self.running.pop(fut)
-            records = fut.result()
+            records = _task_records(fut, spec, self.log)
             if not self.requeue(spec, records):
                 self.k += 1
                 self.finish(spec, records)
