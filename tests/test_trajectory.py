@@ -228,3 +228,27 @@ def test_piecewise_end_values_are_end_coefficients() -> None:
     assert np.allclose(traj.evaluate(0.0)[0], coeffs[0][0], atol=1e-15, rtol=0)
     assert np.allclose(traj.evaluate(1.25)[0], coeffs[1][-1], atol=1e-15, rtol=0)
     assert np.allclose(traj.evaluate(0.5)[0], coeffs[1][0], atol=1e-15, rtol=0)
+
+
+def test_degree_elevation_keeps_the_polynomial():
+    """Elevated Bezier coefficients evaluate to the same polynomial (Bernstein sums computed
+    here with binomial coefficients), and lowering is refused."""
+    from math import comb
+
+    from wpsynth.model.trajectory import elevate_degree
+
+    rng = np.random.default_rng(5)
+    C = rng.normal(size=(7, 3))  # degree 6
+    E = elevate_degree(C, 9)
+    assert E.shape == (10, 3)
+    s = np.linspace(0.0, 1.0, 41)
+
+    def value(K):
+        d = K.shape[0] - 1
+        B = np.array([[comb(d, i) * x**i * (1 - x) ** (d - i) for i in range(d + 1)] for x in s])
+        return B @ K
+
+    np.testing.assert_allclose(value(E), value(C), atol=1e-12)
+    np.testing.assert_array_equal(elevate_degree(C, 6), C)
+    with pytest.raises(ValueError, match="lower"):
+        elevate_degree(C, 5)

@@ -46,6 +46,21 @@ def derivative_coefficients(degree: int, order: int = 1) -> np.ndarray:
     return scale * D
 
 
+def elevate_degree(C: np.ndarray, degree: int) -> np.ndarray:
+    """Bezier coefficients ``C`` ((d + 1) x n) of the same polynomial in degree ``degree`` >= d
+    (exact: ``c'_i = i / (k + 1) c_{i-1} + (1 - i / (k + 1)) c_i``, one degree k -> k + 1 at a
+    time).
+    """
+    C = np.asarray(C, float)
+    if degree < C.shape[0] - 1:
+        raise ValueError(f"cannot lower the degree {C.shape[0] - 1} to {degree}")
+    while C.shape[0] - 1 < degree:
+        k = C.shape[0] - 1
+        a = (np.arange(1, k + 1) / (k + 1))[:, None]
+        C = np.vstack([C[:1], a * C[:-1] + (1.0 - a) * C[1:], C[-1:]])
+    return C
+
+
 @dataclass(frozen=True)
 class PiecewiseBezier:
     """A vector-valued piecewise polynomial over consecutive phases.

@@ -35,7 +35,7 @@ import pinocchio as pin
 from scipy.optimize import nnls
 
 from ..model.robot import Biped, Side
-from ..model.trajectory import QuinticSegment, bernstein_matrix
+from ..model.trajectory import QuinticSegment, bernstein_matrix, elevate_degree
 from ..motion.primitive import Primitive, edge_wrenches, pyramid_edges, rooted_base_state
 from .compiled import CompiledRobot, stance_corners
 from .layouts import Contact, PhaseStructure
@@ -93,8 +93,9 @@ def initial_guess(
 def guess_from(
     nlp: PrimitiveNLP, spec: PrimitiveSpec, prim: Primitive, x0: np.ndarray, n_joints: int
 ) -> np.ndarray:
-    """``x0`` with the joint trajectory of ``prim`` (same phases and degrees), e.g. the mirror
-    image of a solved twin. Raises ``ValueError`` if the phase structure differs.
+    """``x0`` with the joint trajectory of ``prim`` (same phases, degrees at most the spec's:
+    a lower one is elevated exactly), e.g. the mirror image of a solved twin, or a solution
+    refined with more degree. Raises ``ValueError`` if the phase structure differs.
     """
     x0 = x0.copy()
     T = phase_durations(spec)
@@ -104,9 +105,10 @@ def guess_from(
         )
     for ip, ph in enumerate(nlp.phases):
         C = np.asarray(prim.joints.coefficients[ip], float)
-        if C.shape != (ph.degree + 1, n_joints):
+        if C.shape[1] != n_joints or C.shape[0] > ph.degree + 1:
             raise ValueError(f"{prim.name}: phase {ph.name} has coefficients {C.shape}")
-        put_joints(nlp, x0, ph, C, T[ip])
+        # a refinement may raise a phase's degree: the same polynomial, elevated
+        put_joints(nlp, x0, ph, elevate_degree(C, ph.degree), T[ip])
     return x0
 
 
