@@ -191,13 +191,23 @@ def test_guess_from_a_primitive_is_its_joint_trajectory(tulip_synth, tulip_step)
         ref = prim.joints.evaluate(t0 + np.minimum(ph.s * T, T - 1e-12), 0)
         assert np.abs(Q - ref).max() < 1e-9
         t0 += T
-    # a structure of other degrees is refused
+    # a higher degree (a refinement's) gets the same polynomial, elevated; a lower one is refused
     from wpsynth.synthesis.spec import PhaseSpec
 
     sw = spec.phases["swing"]
-    bad = spec.with_changes(phases={**spec.phases, "swing": PhaseSpec(sw.duration, 7, sw.samples)})
+    up = spec.with_changes(phases={**spec.phases, "swing": PhaseSpec(sw.duration, 8, sw.samples)})
+    x_up = tulip_synth.guess_from(up, prim)
+    built_up = tulip_synth.build(up)
+    ip = [ph.name for ph in built_up.phases].index("swing")
+    ph = built_up.phases[ip]
+    a, b = built_up.index["Q_swing"]
+    Q = x_up[a:b].reshape(-1, len(ph.s), order="F").T
+    t0, T = prim.phase_times[ip], prim.phase_times[ip + 1] - prim.phase_times[ip]
+    ref = prim.joints.evaluate(t0 + np.minimum(ph.s * T, T - 1e-12), 0)
+    assert np.abs(Q - ref).max() < 1e-9
+    low = spec.with_changes(phases={**spec.phases, "swing": PhaseSpec(sw.duration, 5, sw.samples)})
     with pytest.raises(ValueError, match="coefficients"):
-        tulip_synth.guess_from(bad, prim)
+        tulip_synth.guess_from(low, prim)
 
 
 @pytest.mark.slow
