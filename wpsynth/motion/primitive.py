@@ -486,24 +486,36 @@ def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndar
 
     bound = TORQUE_FRACTION * biped.limits.effort
     W_other = np.zeros((N, 6))
+    groups = []  # (rows, other corners, their forces) of each double-support phase
     for p in np.unique(ph):
         pts = prim.contacts[p].other_points
         sel = np.flatnonzero(ph == p)
         if len(pts):
             F = np.stack([f_other[i] for i in sel])
-            # the torques are affine in the other foot's wrench (rnea is linear in fext)
-            tau0 = np.stack([torques(i, W[i], np.zeros(6)) for i in sel])
-            B = np.stack(
-                [
-                    np.column_stack([torques(i, W[i] - e, e) for e in np.eye(6)]) - t0[:, None]
-                    for i, t0 in zip(sel, tau0, strict=True)
-                ]
-            )
             W_other[sel] = split_ground_wrench(
-                W[sel], stance_points, pts, F, biped.friction, weight, (tau0, B, bound)
+                W[sel], stance_points, pts, F, biped.friction, weight
             )
+            groups.append((sel, pts, F))
+    tau = np.stack([torques(i, W[i] - W_other[i], W_other[i]) for i in range(N)])
+    # where the nearest split needs more torque than the bound, the torque-limited one: the
+    # torques are affine in the other foot's wrench (rnea is linear in fext)
+    for sel, pts, F in groups:
+        over = np.flatnonzero((np.abs(tau[sel]) > bound * (1.0 + 1e-6)).any(axis=1))
+        if not over.size:
+            continue
+        rows = sel[over]
+        tau0 = np.stack([torques(i, W[i], np.zeros(6)) for i in rows])
+        B = np.stack(
+            [
+                np.column_stack([torques(i, W[i] - e, e) for e in np.eye(6)]) - t0[:, None]
+                for i, t0 in zip(rows, tau0, strict=True)
+            ]
+        )
+        W_other[rows] = split_ground_wrench(
+            W[rows], stance_points, pts, F[over], biped.friction, weight, (tau0, B, bound)
+        )
+        tau[rows] = np.stack([torques(i, W[i] - W_other[i], W_other[i]) for i in rows])
     W_stance = W - W_other
-    tau = np.stack([torques(i, W_stance[i], W_other[i]) for i in range(N)])
     R = quaternion_matrices(q[:, 3:7])
     vl, wl = v[:, :3], v[:, 3:6]
     al, wdl = a[:, :3], a[:, 3:6]
