@@ -226,6 +226,38 @@ def test_refinement_raises_the_degree_where_a_held_contact_moves(check, more_deg
         assert q.degree == p.degree + (more_degree if hit else 0), name
 
 
+def test_the_twin_of_a_refined_primitive_starts_at_its_discretisation():
+    """A guess refined for a sliding contact (degree + 2, samples x 1.5, twice) starts its twin
+    at the discretisation the refinement gave, not at the library's lower degree (iCub's right
+    ZMP shifts raised ``ValueError`` from the refined left shift's mirror image); phases the
+    guess did not refine keep the spec's, and an unrefined guess leaves the spec as it is."""
+    from types import SimpleNamespace
+
+    import wpsynth.library.solving as solving
+    from problems import small_step_spec
+
+    spec = small_step_spec("tulip")
+    once = solving._with_phases(
+        spec, {**spec.phases, "swing": solving._finer(spec.phases["swing"], True)}
+    )
+    twice = solving._with_phases(
+        once, {**once.phases, "swing": solving._finer(once.phases["swing"], True)}
+    )
+    n = {k: spec.phases[k] for k in ("pre_swing", "swing", "post_swing")}
+    degrees = [n["pre_swing"].degree, twice.phases["swing"].degree, n["post_swing"].degree]
+    assert degrees[1] == n["swing"].degree + 4
+    coefficients = [np.zeros((d + 1, 3)) for d in degrees]
+    guess = SimpleNamespace(joints=SimpleNamespace(coefficients=coefficients))
+    finer = solving.as_fine_as(spec, guess)
+    assert finer == twice
+    assert finer.phases["swing"].samples == int(np.ceil(np.ceil(1.5 * n["swing"].samples) * 1.5))
+    assert finer.phases["pre_swing"] == n["pre_swing"]
+    same = SimpleNamespace(
+        joints=SimpleNamespace(coefficients=[np.zeros((p.degree + 1, 3)) for p in n.values()])
+    )
+    assert solving.as_fine_as(spec, same) is spec
+
+
 def test_a_worker_that_raises_fails_its_entry_only(tmp_path, monkeypatch):
     """A task whose worker raises (a programming error, a lost cache entry) is a failed entry
     with the error in its row; the build finishes the other entries."""

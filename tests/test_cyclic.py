@@ -328,7 +328,7 @@ def test_a_cached_turn_closing_is_not_solved_again(moving_db):
     folder = moving_db.parent
     spec = next(s for s in expand_library(folder / "library.toml")
                 if s.name == CLOSE.format("left", -TURN))  # fmt: skip
-    canon = spec.turn_closing_spec(spec.step_length, spec.start_yaw)
+    canon = spec.turn_closing_spec(spec.step_length, spec.from_yaw)
     cached = load_cycle(canon)
     assert cached is not None
     rec = synthesise_in_worker(spec, False)[0]

@@ -12,6 +12,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "wpsynth"
 # then the tools
 ROOMS = (
     "_version",
+    "deprecation",
     "errors",
     "files",
     "model",

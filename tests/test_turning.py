@@ -99,7 +99,7 @@ def test_separating_lines_separate_the_flag_footprints(tulip, a, b):
     """The collision rows' lines at the first and last swing samples have the swing sole, at
     the start and end flags' relative poses, FOOT_GAP beyond them and the stance sole behind.
     """
-    spec = small_step_spec("tulip", start_yaw=a, end_yaw=b)
+    spec = small_step_spec("tulip", from_yaw=a, to_yaw=b)
     syn = synthesizer_for(spec)
     nlp = syn.build(spec)
     lines = separating_lines(nlp, tulip, spec)
@@ -123,7 +123,7 @@ def test_straight_steps_keep_the_lateral_collision_row(tulip):
 
 @pytest.fixture(scope="module")
 def turning_step(tulip):
-    spec = small_step_spec("tulip", start_yaw=0.0, end_yaw=20.0)
+    spec = small_step_spec("tulip", from_yaw=0.0, to_yaw=20.0)
     # 12 pre-swing samples: the toe edge turns the foot by 20 deg there, and with 8 its corner
     # slid 0.15 mm between them (check.contact's contact_slide holds 0.1 mm)
     pre = spec.phases["pre_swing"]
@@ -168,7 +168,7 @@ def test_mirrored_turning_step_turns_the_other_way(tulip, turning_step):
 
 def _mirror_spec_of(spec):
     return spec.with_changes(
-        swing=spec.swing.other, start_yaw=-spec.start_yaw + 0.0, end_yaw=-spec.end_yaw + 0.0
+        swing=spec.swing.other, from_yaw=-spec.from_yaw + 0.0, to_yaw=-spec.to_yaw + 0.0
     )
 
 
@@ -182,7 +182,7 @@ def test_library_turning_table_and_mirror_specs():
     assert {"step_left_L0.100_w0.160_to_w0.210", "step_left_L0.100_w0.210_to_w0.160"} <= names
     by = {s.name: s for s in specs}
     m = by["step_left_L0.200_yaw+0.0_to_yaw+20.0"].mirrored()
-    assert m.name == "step_right_L0.200_yaw+0.0_to_yaw-20.0" and m.end_yaw == -20.0
+    assert m.name == "step_right_L0.200_yaw+0.0_to_yaw-20.0" and m.to_yaw == -20.0
     f0, f1 = primitive_flags(m)
     assert str(f1) == str(mirror_flag(primitive_flags(by[mirror_name(m.name)])[1]))
     sh = by["zmp_shift_to_left_L0.100_w0.210"].mirrored()
@@ -229,7 +229,7 @@ def test_an_asymmetric_robot_solves_its_right_turn_closing():
         specs = folder_specs(PROBLEMS / robot)
         assert load_robot(specs[0].robot_path).is_mirror_symmetric is symmetric
         closing = next(s for s in specs if s.is_turn_closing)
-        opening = next(s for s in specs if s.moving and s.end_yaw > 0 and not s.is_turn_closing)
+        opening = next(s for s in specs if s.moving and s.to_yaw > 0 and not s.is_turn_closing)
         assert defines_its_start(closing)
         assert defines_its_start(closing.mirrored()) is not symmetric
         joins = [g for g in gaits_needed(opening, symmetric, False) if g.is_turn_closing]
@@ -239,6 +239,6 @@ def test_an_asymmetric_robot_solves_its_right_turn_closing():
         assert joins[0] == canonical_closing(joins[0])
         # the task that stops from the turned join solves the mirror image too: it waits for
         # the closing of either foot (a robot that is not symmetric), or the one
-        stop = next(s for s in specs if s.moving and s.kind.value == "stop" and s.start_yaw)
+        stop = next(s for s in specs if s.moving and s.kind.value == "stop" and s.from_yaw)
         closings = {g.swing for g in gaits_needed(stop, symmetric) if g.is_turn_closing}
         assert closings == ({Side.LEFT} if symmetric else {Side.LEFT, Side.RIGHT}), robot

@@ -4,7 +4,7 @@ Runs in wpsynth's own venv. Per step length L, three primitives of ``problems/ta
 ``start_right_L*.toml`` (weight onto the left foot, right half step of L/2),
 ``zmp_shift_to_right_L*.toml`` (weight from the left, rear, foot onto the right, front, one) and
 ``step_L*.toml`` (left step of L). A length without its own files is derived from the L = 0.20 m
-specifications (``step_length`` and ``end_step_length`` replaced) and flagged ``derived``.
+specifications (``step_length`` and ``to_step_length`` replaced) and flagged ``derived``.
 
 Times: ``cold`` is the median Ipopt call from wpsynth's own initial guess; ``build`` the NLP
 graph plus the Ipopt instance (once per structure, shared by every length); ``warm`` a re-solve
@@ -51,7 +51,7 @@ def spec_for(stem: str, length: float):
     if path.is_file():
         return load_spec(path), False
     spec = load_spec(TALOS / f"{stem}_L0.20.toml")
-    return spec.with_changes(step_length=length, end_step_length=length), True
+    return spec.with_changes(step_length=length, to_step_length=length), True
 
 
 def measure(prim, biped, samples: dict) -> dict:

@@ -196,7 +196,7 @@ def _phase_tables(
 def _transitions(body: PrimitiveSpec, lengths: list[float]) -> list[PrimitiveSpec]:
     """The left-foot transitions like ``body`` between neighbouring ``lengths``, both ways."""
     return [
-        body.with_changes(kind=PrimitiveKind.TRANSITION, step_length=L1, end_step_length=L2)
+        body.with_changes(kind=PrimitiveKind.TRANSITION, step_length=L1, to_step_length=L2)
         for a, b in zip(lengths, lengths[1:], strict=False)
         for L1, L2 in ((a, b), (b, a))
     ]
@@ -204,7 +204,7 @@ def _transitions(body: PrimitiveSpec, lengths: list[float]) -> list[PrimitiveSpe
 
 def _turn_pair(body: PrimitiveSpec, psi: float) -> list[PrimitiveSpec]:
     """The left-foot opening (yaw 0 to +psi) and closing (-psi to 0) like ``body``."""
-    return [body.with_changes(start_yaw=a, end_yaw=b) for a, b in ((0.0, psi), (-psi, 0.0))]
+    return [body.with_changes(from_yaw=a, to_yaw=b) for a, b in ((0.0, psi), (-psi, 0.0))]
 
 
 def _turning(
@@ -230,15 +230,15 @@ def _turning(
     out = []
     for psi in t["yaws"]:
         out += _turn_pair(steps, psi)
-        out.append(shifts.with_changes(step_length=L, start_yaw=psi, end_yaw=psi))
+        out.append(shifts.with_changes(step_length=L, from_yaw=psi, to_yaw=psi))
     w = base.track_width
     width = SPEC_FIELDS["to_track_width"]
     for i, d in enumerate(t["side_steps"]):
         wide = width.check(path, f"turning.side_steps[{i}]", round(w + d, 4))
-        out.append(steps.with_changes(step_length=Ls, end_track_width=wide))
+        out.append(steps.with_changes(step_length=Ls, to_track_width=wide))
         name = f"zmp_shift_to_left_L{Ls:.3f}_w{wide:.3f}"
         out.append(shifts.with_changes(step_length=Ls, track_width=wide, explicit_name=name))
-        out.append(steps.with_changes(step_length=Ls, track_width=wide, end_track_width=w))
+        out.append(steps.with_changes(step_length=Ls, track_width=wide, to_track_width=w))
     return out
 
 
@@ -301,11 +301,11 @@ def _moving_turns(
             path, "moving.turning.step_length", f"{L} is not a gait of moving.step_lengths"
         )
     K = PrimitiveKind
-    turn = head.with_changes(kind=K.TRANSITION, step_length=L, end_step_length=L)
+    turn = head.with_changes(kind=K.TRANSITION, step_length=L, to_step_length=L)
     out = []
     for psi in t["yaws"]:
         out += _turn_pair(turn, psi)
         # the emergency stop from the turned join (as a left-foot stop: of a right turn)
         out.append(head.with_changes(kind=K.STOP, join=Join.LIFTOFF, step_length=L,
-                                     start_yaw=-psi))  # fmt: skip
+                                     from_yaw=-psi))  # fmt: skip
     return out

@@ -143,7 +143,15 @@ def solved_and_verified(spec: PrimitiveSpec, **start: Any) -> EntryRecord:
     """Solve a specification, then sample and verify the result (in a worker): a record, with
     the raw solve result under ``result``.
     """
-    prim, st, res = solve_in_worker(spec, **start)
+    finer = spec if start.get("guess") is None else as_fine_as(spec, start["guess"])
+    prim, st, res = solve_in_worker(finer, **start)
+    if finer is not spec and prim is not None:
+        prim.stats["refined"] = ", ".join(
+            f"{n}: {spec.phases[n].samples} -> {p.samples} samples, degree "
+            f"{spec.phases[n].degree} -> {p.degree} (as its guess)"
+            for n, p in finer.phases.items() if p != spec.phases[n]
+        )  # fmt: skip
+    spec = finer
     return replace(verified_record(prim, st, synthesizer_for(spec), spec), result=res)
 
 
@@ -232,12 +240,9 @@ def refined_spec(spec: PrimitiveSpec, rec: EntryRecord) -> PrimitiveSpec | None:
     joins a moving gait keeps naming that gait's discretisation (``gait_phases``), so it joins
     the same cycle.
     """
-    import math
-
     import numpy as np
 
     from ..synthesis.layouts import layout_of
-    from ..synthesis.spec import CYCLE_PHASES, PhaseSpec
 
     times = np.asarray(rec.prim.phase_times, float)
     names = [p.name for p in layout_of(spec)]
@@ -251,13 +256,46 @@ def refined_spec(spec: PrimitiveSpec, rec: EntryRecord) -> PrimitiveSpec | None:
         return None
     phases = dict(spec.phases)
     for name, contact in hit.items():
-        p = phases[name]
-        degree = min(p.degree + REFINE_DEGREE, MAX_DEGREE) if contact else p.degree
-        phases[name] = PhaseSpec(p.duration, degree, math.ceil(p.samples * REFINE_FACTOR))
+        phases[name] = _finer(phases[name], contact)
+    return _with_phases(spec, phases)
+
+
+def _finer(p: Any, contact: bool) -> Any:
+    """One refinement of a phase: :data:`REFINE_FACTOR` times the samples and, for a held
+    contact, :data:`REFINE_DEGREE` more degree.
+    """
+    import math
+
+    from ..synthesis.spec import PhaseSpec
+
+    degree = min(p.degree + REFINE_DEGREE, MAX_DEGREE) if contact else p.degree
+    return PhaseSpec(p.duration, degree, math.ceil(p.samples * REFINE_FACTOR))
+
+
+def _with_phases(spec: PrimitiveSpec, phases: dict[str, Any]) -> PrimitiveSpec:
+    """``spec`` with other phase discretisations; a moving primitive keeps naming its gait's."""
+    from ..synthesis.spec import CYCLE_PHASES
+
     changes: dict[str, Any] = {"phases": phases}
     if spec.moving and spec.kind is not PrimitiveKind.CYCLE:
         changes["gait_phases"] = {n: spec.gait_phase(n) for n in CYCLE_PHASES}
     return spec.with_changes(**changes)
+
+
+def as_fine_as(spec: PrimitiveSpec, guess: Primitive) -> PrimitiveSpec:
+    """``spec`` refined (:func:`_finer`, as :func:`refine` did) in every phase where ``guess``
+    has a higher polynomial degree, until it has at least that degree: the spec a refined
+    primitive's twin is solved from (iCub: the mirror image of a ZMP shift refined from degree
+    9 to 11 started the right shift, whose spec said 9, and every such start was a
+    ``ValueError``).
+    """
+    from ..synthesis.layouts import layout_of
+
+    phases, changed = dict(spec.phases), False
+    for p, C in zip(layout_of(spec), guess.joints.coefficients, strict=False):
+        while p.name in phases and len(C) - 1 > phases[p.name].degree < MAX_DEGREE:
+            phases[p.name], changed = _finer(phases[p.name], True), True
+    return _with_phases(spec, phases) if changed else spec
 
 
 def refine(rec: EntryRecord, spec: PrimitiveSpec) -> EntryRecord:
@@ -302,9 +340,8 @@ def continuation_family(spec: PrimitiveSpec) -> str | None:
 
     if spec.kind is PrimitiveKind.CYCLE or spec.is_turn_closing:
         return None
-    change = None if spec.end_step_length is None else spec.end_step_length - spec.step_length
-    end = None if change is None else round(change, 9)
-    key = spec.with_changes(step_length=0.0, explicit_name=None, end_step_length=end)
+    change = round(spec.to_step_length - spec.step_length, 9)  # a transition's; else 0
+    key = spec.with_changes(step_length=0.0, explicit_name=None, to_step_length=change)
     return json.dumps(key.to_data(), sort_keys=True)
 
 

@@ -324,7 +324,7 @@ def gaits_needed(
 
     if not spec.moving or spec.kind is PrimitiveKind.CYCLE:
         return []
-    out = [canonical_cycle(spec, L) for L in dict.fromkeys((spec.step_length, spec.to_length))]
+    out = [canonical_cycle(spec, L) for L in dict.fromkeys((spec.step_length, spec.to_step_length))]
     if not symmetric:
         out += [right_half(c) for c in out]
     flags = primitive_flags(spec)

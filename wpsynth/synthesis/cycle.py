@@ -246,9 +246,9 @@ def canonical_closing(spec: PrimitiveSpec) -> PrimitiveSpec:
     or the right closing of the canonical one's mirror image.
     """
     if spec.swing is Side.LEFT:
-        return spec.turn_closing_spec(spec.step_length, spec.start_yaw)
+        return spec.turn_closing_spec(spec.step_length, spec.from_yaw)
     left = spec.mirrored()
-    return right_closing(left.turn_closing_spec(left.step_length, left.start_yaw))
+    return right_closing(left.turn_closing_spec(left.step_length, left.from_yaw))
 
 
 def turn_state(biped: Biped, spec: PrimitiveSpec, flag: MovingFlag) -> BoundaryState:

@@ -170,7 +170,7 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     if spec.kind is PrimitiveKind.STOP:
         start = PostureFlag(w, front=spec.stance, dx=half, weight=Weight.FRONT)
         return start.canonical(), PostureFlag(w).canonical()
-    a, b = spec.start_yaw, spec.end_yaw
+    a, b = spec.from_yaw, spec.to_yaw
     if spec.kind is PrimitiveKind.ZMP_SHIFT:
         start = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR, yaw=a)
         end = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.FRONT, yaw=b)
@@ -179,7 +179,7 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
         # the swing foot lands at yaw b relative to the stance foot: it turns by a + b
         start = PostureFlag(w, front=spec.stance, dx=half, weight=Weight.FRONT, yaw=a)
         end = PostureFlag(
-            spec.to_track_width, front=spec.swing, dx=spec.to_length / 2.0,
+            spec.to_track_width, front=spec.swing, dx=spec.to_step_length / 2.0,
             weight=Weight.REAR, yaw=b,
         )  # fmt: skip
     return start.canonical(), end.canonical()
@@ -190,14 +190,14 @@ def _moving_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     join with the stance foot in front to the mirrored one; its step ends at the touch-down of
     the swing foot, its shift (``swing`` = the front foot) starts there.
     """
-    L0, L1 = spec.step_length, spec.to_length
+    L0, L1 = spec.step_length, spec.to_step_length
     st, sw = spec.stance, spec.swing
     lift, down = Join.LIFTOFF, Join.TOUCHDOWN
     k = spec.kind
     if k is PrimitiveKind.TRANSITION:  # a turn opens (to_yaw) or closes (from_yaw) too
         return (
-            moving_flag(spec, st, L0, lift, spec.start_yaw),
-            moving_flag(spec, sw, L1, lift, spec.end_yaw),
+            moving_flag(spec, st, L0, lift, spec.from_yaw),
+            moving_flag(spec, sw, L1, lift, spec.to_yaw),
         )
     if k is PrimitiveKind.CYCLE:
         return moving_flag(spec, st, L0, lift), moving_flag(spec, sw, L1, lift)
@@ -210,7 +210,7 @@ def _moving_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
         return stand, moving_flag(spec, sw, L0, lift)
     # a stop: from lift-off the stance foot is the front foot; from a touch-down too (it has
     # just landed) and the rear foot steps beside it
-    return moving_flag(spec, st, L0, spec.join or lift, spec.start_yaw), stand
+    return moving_flag(spec, st, L0, spec.join or lift, spec.from_yaw), stand
 
 
 def sample_kinds(spec: PrimitiveSpec) -> list[tuple[Side, int]]:

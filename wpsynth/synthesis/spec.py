@@ -45,6 +45,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
+from ..deprecation import renamed_attribute, renamed_keywords
 from ..errors import SpecError
 from ..model.fields import (
     Field,
@@ -194,6 +195,15 @@ class Weights:
             object.__setattr__(self, key, float(getattr(self, key)))
 
 
+#: the field names before "one word per concept" (the file's ``from_``/``to_`` words) -> now
+_RENAMED_FIELDS = {
+    "start_yaw": "from_yaw",
+    "end_yaw": "to_yaw",
+    "end_step_length": "to_step_length",
+    "end_track_width": "to_track_width",
+}
+
+
 def _as_float(x: float | None) -> float | None:
     return None if x is None else float(x) + 0.0  # + 0.0: no -0.0
 
@@ -201,7 +211,7 @@ def _as_float(x: float | None) -> float | None:
 @dataclass(frozen=True)
 class PrimitiveSpec:
     """A step (report §4.2.2: pre-swing, swing, post-swing), a step-length transition
-    ``step_length -> end_step_length`` (report Fig. 4.4, the same phases), or a ZMP shift in
+    ``step_length -> to_step_length`` (report Fig. 4.4, the same phases), or a ZMP shift in
     double support (report §5.4, one phase ``shift``; ``swing`` is then the front foot, which
     receives the weight).
 
@@ -222,6 +232,11 @@ class PrimitiveSpec:
         (feet L1/2 apart at the start, L2/2 at the end, the swing foot moves (L1 + L2)/2).
     track_width: Lateral distance between the two sole frame origins [m].
     clearance: Minimum height of every swing sole corner at mid-swing [m].
+    to_step_length: Step length of the gait at the end [m]: a transition's own, else (and
+        when not given) ``step_length``.
+    from_yaw, to_yaw: Yaw of the front foot to the rear at the start and at the end [deg].
+    to_track_width: Track width at the end [m]: a side step's own, else (and when not given)
+        ``track_width``.
     zmp_margin: Distance of the ZMP inside the support polygon at the samples [m].
     phases: Phase name -> discretisation.
     weights: Objective weights.
@@ -243,12 +258,12 @@ class PrimitiveSpec:
     weights: Weights = field(default_factory=Weights)
     ipopt: dict[str, Any] = field(default_factory=dict)
     kind: PrimitiveKind = PrimitiveKind.STEP
-    end_step_length: float | None = None
+    to_step_length: float | None = None
     moving: bool = False
     join: Join | None = None
-    start_yaw: float = 0.0
-    end_yaw: float = 0.0
-    end_track_width: float | None = None
+    from_yaw: float = 0.0
+    to_yaw: float = 0.0
+    to_track_width: float | None = None
     explicit_name: str | None = None
     gait_phases: dict[str, PhaseSpec] = field(default_factory=dict)
     path: Path = field(default=Path("<spec>"), compare=False, repr=False)
@@ -260,11 +275,13 @@ class PrimitiveSpec:
         put(self, "swing", Side(self.swing))
         put(self, "kind", PrimitiveKind(self.kind))
         put(self, "join", None if self.join is None else Join(self.join))
-        for key in ("step_length", "track_width", "clearance", "zmp_margin", "start_yaw",
-                    "end_yaw", "end_step_length", "end_track_width"):  # fmt: skip
+        for key in ("step_length", "track_width", "clearance", "zmp_margin", "from_yaw",
+                    "to_yaw", "to_step_length", "to_track_width"):  # fmt: skip
             put(self, key, _as_float(getattr(self, key)))
-        if self.end_track_width == self.track_width:
-            put(self, "end_track_width", None)
+        if self.kind is not PrimitiveKind.TRANSITION or self.to_step_length is None:
+            put(self, "to_step_length", self.step_length)  # only a transition changes it
+        if self.to_track_width is None:
+            put(self, "to_track_width", self.track_width)
         put(self, "moving", bool(self.moving))
         for key in ("phases", "gait_phases", "ipopt"):
             put(self, key, FrozenMap(sorted(dict(getattr(self, key)).items())))
@@ -281,7 +298,7 @@ class PrimitiveSpec:
         d: dict[str, Any] = {"kind": k.value, "robot": self.robot_path.as_posix()}
         d["front" if k is PrimitiveKind.ZMP_SHIFT else "swing"] = self.swing.value
         if k is PrimitiveKind.TRANSITION:
-            d["from_step_length"], d["to_step_length"] = self.step_length, self.to_length
+            d["from_step_length"], d["to_step_length"] = self.step_length, self.to_step_length
         else:
             d["step_length"] = self.step_length
         d.update(track_width=self.track_width, clearance=self.clearance,
@@ -289,15 +306,15 @@ class PrimitiveSpec:
         if self.moving and k is PrimitiveKind.STOP:
             d["join"] = (self.join or Join.LIFTOFF).value
         if k is PrimitiveKind.ZMP_SHIFT and not self.moving:
-            if self.end_yaw:
-                d["yaw"] = self.end_yaw
+            if self.to_yaw:
+                d["yaw"] = self.to_yaw
         else:
-            if self.start_yaw:
-                d["from_yaw"] = self.start_yaw
-            if self.end_yaw:
-                d["to_yaw"] = self.end_yaw
-        if self.end_track_width is not None:
-            d["to_track_width"] = self.end_track_width
+            if self.from_yaw:
+                d["from_yaw"] = self.from_yaw
+            if self.to_yaw:
+                d["to_yaw"] = self.to_yaw
+        if self.to_track_width != self.track_width:
+            d["to_track_width"] = self.to_track_width
         if self.explicit_name:
             d["name"] = self.explicit_name
         d["phases"] = {n: p.to_data() for n, p in self.phases.items()}
@@ -337,9 +354,22 @@ class PrimitiveSpec:
     def with_changes(self, **changes: Any) -> PrimitiveSpec:
         """A copy with fields replaced (a new value: its name, canonical data and hash are its
         own, e.g. ``with_changes(step_length=0.15)`` is the spec a file with
-        ``step_length = 0.15`` gives). A transition's ``end_step_length`` is kept (None for
-        other kinds: then ``step_length`` changes both ends).
+        ``step_length = 0.15`` gives). The end follows the start where the spec does not change
+        it: ``step_length`` moves ``to_step_length`` too except for a transition (whose end is
+        its own), ``track_width`` moves ``to_track_width`` too except for a side step. The old
+        keywords (``start_yaw``, ``end_yaw``, ``end_step_length``, ``end_track_width``) still
+        work, with a :class:`DeprecationWarning`.
         """
+        changes = renamed_keywords(changes, _RENAMED_FIELDS, "PrimitiveSpec.with_changes")
+        kind = changes.get("kind", self.kind)
+        if (
+            "step_length" in changes
+            and "to_step_length" not in changes
+            and (kind is not PrimitiveKind.TRANSITION or self.kind is not PrimitiveKind.TRANSITION)
+        ):
+            changes["to_step_length"] = changes["step_length"]
+        if "track_width" in changes and "to_track_width" not in changes and not self.is_side_step:
+            changes["to_track_width"] = changes["track_width"]
         return replace(self, **changes)
 
     def mirrored(self) -> PrimitiveSpec:
@@ -348,7 +378,7 @@ class PrimitiveSpec:
         """
         name = self.explicit_name
         return self.with_changes(
-            swing=self.swing.other, start_yaw=-self.start_yaw, end_yaw=-self.end_yaw,
+            swing=self.swing.other, from_yaw=-self.from_yaw, to_yaw=-self.to_yaw,
             explicit_name=None if name is None else mirror_name(name),
         )  # fmt: skip
 
@@ -358,14 +388,14 @@ class PrimitiveSpec:
         return self.gait_phases.get(name) or self.phases[name]
 
     @property
-    def to_track_width(self) -> float:
-        """Track width at the end [m] (= ``track_width`` except for side steps)."""
-        return self.track_width if self.end_track_width is None else self.end_track_width
+    def is_side_step(self) -> bool:
+        """Whether the track width changes (``to_track_width`` differs from ``track_width``)."""
+        return self.to_track_width != self.track_width
 
     @property
     def is_turning(self) -> bool:
         """Whether the feet are turned or the track width changes (not a straight primitive)."""
-        return bool(self.start_yaw or self.end_yaw or self.to_track_width != self.track_width)
+        return bool(self.from_yaw or self.to_yaw or self.is_side_step)
 
     @property
     def is_turn_closing(self) -> bool:
@@ -374,7 +404,7 @@ class PrimitiveSpec:
         """
         return (
             self.moving and self.kind is PrimitiveKind.TRANSITION
-            and bool(self.start_yaw) and not self.end_yaw
+            and bool(self.from_yaw) and not self.to_yaw
         )  # fmt: skip
 
     @property
@@ -405,25 +435,32 @@ class PrimitiveSpec:
             tail = "_from_touchdown" if self.join is Join.TOUCHDOWN else ""
             return f"walk_{static.name}{tail}"
         if self.kind is PrimitiveKind.ZMP_SHIFT:
-            tail = f"_yaw{self.end_yaw:+.1f}" if self.end_yaw else ""
+            tail = f"_yaw{self.to_yaw:+.1f}" if self.to_yaw else ""
             return f"zmp_shift_to_{self.swing.value}_L{self.step_length:.3f}{tail}"
         if self.kind in (PrimitiveKind.START, PrimitiveKind.STOP):
-            tail = f"_yaw{self.start_yaw:+.1f}" if self.start_yaw else ""
+            tail = f"_yaw{self.from_yaw:+.1f}" if self.from_yaw else ""
             return f"{self.kind.value}_{self.swing.value}_L{self.step_length:.3f}{tail}"
         tail = ""
-        if self.start_yaw or self.end_yaw:
-            tail += f"_yaw{self.start_yaw:+.1f}_to_yaw{self.end_yaw:+.1f}"
+        if self.from_yaw or self.to_yaw:
+            tail += f"_yaw{self.from_yaw:+.1f}_to_yaw{self.to_yaw:+.1f}"
         if self.to_track_width != self.track_width:
             tail += f"_w{self.track_width:.3f}_to_w{self.to_track_width:.3f}"
         if self.kind is PrimitiveKind.TRANSITION:
-            L = f"L{self.step_length:.3f}_to_L{self.to_length:.3f}"
+            L = f"L{self.step_length:.3f}_to_L{self.to_step_length:.3f}"
             return f"transition_{self.swing.value}_{L}{tail}"
         return f"step_{self.swing.value}_L{self.step_length:.3f}{tail}"
 
-    @property
-    def to_length(self) -> float:
-        """Step length of the gait at the end [m] (= ``step_length`` except for transitions)."""
-        return self.step_length if self.end_step_length is None else self.end_step_length
+    # -- the names before "one word per concept" (one release, then removed) -------------------
+    start_yaw = renamed_attribute("from_yaw")
+    end_yaw = renamed_attribute("to_yaw")
+    to_length = renamed_attribute("to_step_length")
+    end_step_length = renamed_attribute(
+        "to_step_length",
+        lambda s: s.to_step_length if s.kind is PrimitiveKind.TRANSITION else None,
+    )
+    end_track_width = renamed_attribute(
+        "to_track_width", lambda s: s.to_track_width if s.is_side_step else None
+    )
 
     @property
     def stance(self) -> Side:
@@ -468,8 +505,8 @@ class PrimitiveSpec:
         """
         return self.with_changes(
             kind=kind, swing=swing, step_length=L, moving=True, join=None,
-            end_step_length=None if kind is PrimitiveKind.CYCLE else L,
-            start_yaw=yaw or 0.0, end_yaw=0.0, end_track_width=None, explicit_name=None,
+            to_step_length=L, track_width=self.track_width, to_track_width=self.track_width,
+            from_yaw=yaw or 0.0, to_yaw=0.0, explicit_name=None,
             phases={n: self.gait_phase(n) for n in CYCLE_PHASES}, gait_phases={},
         )  # fmt: skip
 
@@ -505,15 +542,14 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
     swing = _side(path, data, kind)
     step_length, end_length = _lengths(path, data, kind)
     track = F["track_width"].read(path, data)
-    start_yaw, end_yaw, end_track = _turning(path, data, kind, moving, track)
+    from_yaw, to_yaw, to_track = _turning(path, data, kind, moving, track)
     weights = read_table(path, F["weights"].read(path, data), WEIGHT_FIELDS, "weights")
     return PrimitiveSpec(
         path=path,
         robot_path=robot_path,
         swing=Side(swing),
         step_length=step_length,
-        # None except for transitions: then with_changes(step_length=L) changes both ends
-        end_step_length=end_length,
+        to_step_length=end_length,  # None (= step_length) except for a transition
         kind=kind,
         moving=moving,
         join=join,
@@ -523,9 +559,9 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
         phases=_phases(path, data, kind, moving, join),
         weights=Weights(**weights),
         ipopt=F["ipopt"].read(path, data),
-        start_yaw=start_yaw,
-        end_yaw=end_yaw,
-        end_track_width=end_track,
+        from_yaw=from_yaw,
+        to_yaw=to_yaw,
+        to_track_width=to_track,
         explicit_name=F["name"].read(path, data),
         gait_phases=_gait_phases(path, data.get("gait"), moving),
     )
