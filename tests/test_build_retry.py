@@ -156,6 +156,8 @@ def test_solve_from_tries_its_starts_then_refines_the_failed_phase(monkeypatch):
         "swing": int(np.ceil(1.5 * samples["swing"])),
     }
     assert rec.stats["wall"] == 3.0
+    # the start it won over is evidence: its start and its status
+    assert rec.stats["tried"] == [f"{ {} }: Solve_Succeeded"]
     assert rec.prim.stats["start"] == str({"task_space": True})  # the start it refined
     assert (
         rec.prim.stats["refined"]

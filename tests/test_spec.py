@@ -23,6 +23,38 @@ def test_a_transition_keeps_its_two_lengths():
     assert (start.dx, end.dx) == (0.1, 0.125)
 
 
+def test_a_side_steps_end_is_its_own_a_straight_ones_follows_its_start():
+    spec = load_spec(PROBLEMS / "tulip" / "step_L0.20.toml")
+    wider = spec.with_changes(track_width=spec.track_width + 0.05)
+    assert wider.to_track_width == wider.track_width and not wider.is_side_step
+    side = spec.with_changes(to_track_width=spec.track_width + 0.05)
+    assert (
+        side.is_side_step
+        and side.with_changes(track_width=0.3).to_track_width == side.to_track_width
+    )
+    assert "to_track_width" in side.to_data() and "to_track_width" not in wider.to_data()
+
+
+def test_the_old_end_state_names_still_work_with_a_warning():
+    """One release of the names before "one word per concept" (``start_yaw``, ``end_yaw``,
+    ``end_step_length``, ``end_track_width``, ``to_length``): the same values, a
+    DeprecationWarning naming the new one, and both spellings at once refused."""
+    import pytest
+
+    spec = load_spec(PROBLEMS / "tulip" / "transition_left_L0.20_to_L0.25.toml")
+    with pytest.warns(DeprecationWarning, match="use PrimitiveSpec.to_step_length"):
+        assert spec.end_step_length == spec.to_step_length == 0.25
+    with pytest.warns(DeprecationWarning, match="to_yaw"):
+        turned = spec.with_changes(end_yaw=10.0)
+    assert turned == spec.with_changes(to_yaw=10.0) and turned.to_yaw == 10.0
+    with pytest.warns(DeprecationWarning):
+        assert (turned.start_yaw, turned.end_yaw, turned.to_length) == (0.0, 10.0, 0.25)
+    with pytest.warns(DeprecationWarning):
+        assert turned.end_track_width is None  # the old value of a straight primitive
+    with pytest.raises(TypeError, match="same argument"):
+        spec.with_changes(end_yaw=1.0, to_yaw=1.0)
+
+
 def _moving_text(kind: str, extra: str = "") -> str:
     phases = "".join(
         f"[phases.{n}]\nduration = 0.1\ndegree = 6\nsamples = 5\n"

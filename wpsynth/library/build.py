@@ -452,8 +452,8 @@ def _failed_status(records: list[EntryRecord]) -> str:
     """What failed in a gait's records, for the log line."""
     for r in records:
         if not r.ok:
-            why = r.why() if r.report is not None else []
-            return f"{r.label} failed ({'; '.join([r.status, *why])})"
+            why = r.why() if r.report is None else [r.status, *r.why()]
+            return f"{r.label} failed ({'; '.join(why)})"
     return "failed"
 
 

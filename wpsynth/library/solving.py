@@ -83,11 +83,11 @@ class EntryRecord:
 
     def why(self) -> list[str]:
         """What failed, one line each (the solver status when it did not solve)."""
-        if self.report is None:
-            return [self.status]
-        out = self.report.failures()
-        if not self.joins:
+        out = [self.status] if self.report is None else self.report.failures()
+        if self.report is not None and not self.joins:
             out.append("its boundary states do not join its flags")
+        if out and self.stats.get("tried"):  # the starts it won over, and why they failed
+            out.append("other starts: " + " | ".join(self.stats["tried"]))
         return out
 
 
@@ -183,17 +183,29 @@ def solve_from(
     The record's ``wall`` sums every solve it took.
     """
     rec, wall = first, 0.0 if first is None else first.stats["wall"]
+    lost: list[EntryRecord] = []  # the records not kept, for the evidence of a failure
     for start in starts:
         if rec is not None and rec.ok:
             break
         again = solved_and_verified(spec, **start)
         wall += again.stats["wall"]
         if rec is None or again.ok or _rank(again) > _rank(rec):
-            rec = again
+            rec, again = again, rec
+        if again is not None:
+            lost.append(again)
     if rec is None:
         raise ValueError(f"{spec.name}: no start to solve from")
-    rec.stats = {**rec.stats, "wall": wall}
+    tried = [f"{_start_of(r)}: {'; '.join(r.why()) or 'passed'}" for r in lost]
+    rec.stats = {**rec.stats, "wall": wall, "tried": tried}
     return refine(rec, spec)
+
+
+def _start_of(rec: EntryRecord) -> str:
+    """The start a record was solved from (``mirror image`` for one that was not solved)."""
+    if rec.prim is None:
+        return "not solved"
+    start = rec.prim.stats.get("start")
+    return str(start or ("mirror image" if getattr(rec.prim, "mirrored_from", None) else "?"))
 
 
 def _rank(rec: EntryRecord) -> int:
@@ -315,7 +327,11 @@ def refine(rec: EntryRecord, spec: PrimitiveSpec) -> EntryRecord:
         again = solved_and_verified(finer, guess=rec.prim)
         if again.report is None:
             return rec
-        again.stats = {**again.stats, "wall": rec.stats["wall"] + again.stats["wall"]}
+        again.stats = {
+            **again.stats,
+            "wall": rec.stats["wall"] + again.stats["wall"],
+            "tried": rec.stats.get("tried", []),
+        }
         again.prim.stats["start"] = rec.prim.stats.get("start", "default")  # what it refined
         again.prim.stats["refined"] = ", ".join(
             f"{n}: {library_spec.phases[n].samples} -> {p.samples} samples"
