@@ -10,7 +10,7 @@ then diff::
 A dump holds, per primitive, ``VerificationReport.to_dict()`` without the wall time (pass/fail,
 every check's worst value, limit, time and detail, in report order, the energy figures) of
 ``verify(prim, biped, stored samples)``, the call ``wpsynth verify`` makes. ``--walks`` adds the
-reports of walks planned on the database (``verify_gait`` with their 5 ms samples) under
+reports of walks planned on the database (``verify_walk`` with their 5 ms samples) under
 ``walk:<name>``. ``diff`` compares exactly (floats round-trip through JSON) and prints every
 difference; with ``--common`` a walk's checks are compared only where both sides have them.
 """
@@ -33,18 +33,18 @@ def _report(rep) -> dict:
 
 def _walks(path: str, db, out: dict) -> None:
     from wpsynth.library.graph import FlagGraph
-    from wpsynth.walk.gait import build_gait, verify_gait
     from wpsynth.walk.planner import plan_distance
+    from wpsynth.walk.walk import build_walk, verify_walk
 
     full = FlagGraph.from_database(db)
     for name, (family, dist) in WALKS.items():
         if family not in full.families():
             continue
         plan = plan_distance(full.restricted(family), dist)
-        gait = build_gait(db, plan, name=name)
+        gait = build_walk(db, plan, name=name)
         out[f"walk:{name}"] = {
             "plan": list(plan.names),
-            **_report(verify_gait(gait, gait.sample())),
+            **_report(verify_walk(gait, gait.sample())),
         }
 
 

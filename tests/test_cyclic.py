@@ -19,15 +19,15 @@ import pytest
 from problems import PROBLEMS
 from wpsynth.check.standard import STANDARD
 from wpsynth.check.verify import verify
-from wpsynth.errors import GaitError
+from wpsynth.errors import WalkError
 from wpsynth.library.build import build_library, expand_library
 from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph, gait_speeds
 from wpsynth.model.robot import Side, load_robot_from_hdf5
 from wpsynth.motion.flags import Join, MovingFlag, is_moving, parse_flag
 from wpsynth.motion.primitive import sample_at
-from wpsynth.walk.gait import Gait, build_gait, to_world, verify_gait
 from wpsynth.walk.planner import plan_distance, plan_step_lengths
+from wpsynth.walk.walk import Walk, build_walk, to_world, verify_walk
 
 pytestmark = [pytest.mark.xdist_group("cyclic"), pytest.mark.slow]
 
@@ -132,7 +132,7 @@ def _exact_joins(db) -> int:
             # the split between the feet and the torques on both sides of the join, in the
             # world frame of a two-primitive gait (the later primitive may be rooted at the
             # other foot): each side evaluated in its own primitive
-            g = Gait("join", b, [a, p])
+            g = Walk("join", b, [a, p])
             A = to_world(sample_at(a, b, np.array([a.duration])), g.segments[0].placement)
             B = to_world(sample_at(p, b, np.array([0.0])), g.segments[1].placement)
             for side in ("left", "right"):
@@ -179,8 +179,8 @@ def test_asymmetric_robot_solves_both_halves_of_its_gait(tmp_path):
         assert _exact_joins(d) >= 6
         # the periodic walk verifies densely (both halves, joins included)
         graph = FlagGraph.from_database(d, "moving")
-        gait = build_gait(d, plan_distance(graph, 1.0, 0.2), "asym")
-        rep = verify_gait(gait)
+        gait = build_walk(d, plan_distance(graph, 1.0, 0.2), "asym")
+        rep = verify_walk(gait)
         assert rep.passed, rep.summary()
 
 
@@ -219,8 +219,8 @@ def test_a_walk_that_changes_speed_twice_verifies_densely(db):
     assert any("transition" in n and "L0.200_to_L0.300" in n for n in names)
     assert any("transition" in n and "L0.300_to_L0.200" in n for n in names)
     assert all(n.startswith("walk_") for n in names)
-    gait = build_gait(db, plan, "speeds")
-    report = verify_gait(gait)
+    gait = build_walk(db, plan, "speeds")
+    report = verify_walk(gait)
     assert report.passed, report.failures()
     assert report.checks["join_torque_jump"].worst <= STANDARD.join_tau_max
 
@@ -230,7 +230,7 @@ def test_a_moving_walk_keeps_the_gait_speed(db):
     # placed gait, lies between the start's and the periodic speed L / (2 T)
     graph = FlagGraph.from_database(db, "moving")
     plan = plan_distance(graph, 1.05, 0.3)
-    gait = build_gait(db, plan, "fast")
+    gait = build_walk(db, plan, "fast")
     first = gait.footsteps[0].position[0] + gait.footsteps[1].position[0]
     last = gait.footsteps[-1].position[0] + gait.footsteps[-2].position[0]
     travelled = 0.5 * (last - first)
@@ -245,8 +245,8 @@ def test_a_broken_moving_join_is_refused(db):
     wrong = db.primitive("walk_step_right_L0.300")
     assert isinstance(parse_flag(start.end_flag), MovingFlag)
     b = load_robot_from_hdf5(db.path)
-    with pytest.raises(GaitError, match="ends at walk.* but walk_step_right_L0.300 starts at walk"):
-        Gait("broken", b, [start, wrong])
+    with pytest.raises(WalkError, match="ends at walk.* but walk_step_right_L0.300 starts at walk"):
+        Walk("broken", b, [start, wrong])
 
 
 def test_a_stored_gait_is_restored_into_an_empty_cache(moving_db, db, tulip, wpsynth_cache):
@@ -311,10 +311,10 @@ def test_moving_turns_walk_a_curve(db, side):
            f"walk_zmp_shift_to_{other}_L0.200"]  # fmt: skip
     seq += [OPEN.format(side, sign * TURN), CLOSE.format(other, sign * TURN)] * 3
     seq += [f"walk_stop_{side}_L0.200"]
-    gait = Gait("curve", load_robot_from_hdf5(db.path), [db.primitive(n) for n in seq])
+    gait = Walk("curve", load_robot_from_hdf5(db.path), [db.primitive(n) for n in seq])
     yaw = np.degrees(np.arctan2(gait.end_pose.rotation[1, 0], gait.end_pose.rotation[0, 0]))
     assert yaw == pytest.approx(sign * 3 * TURN, abs=1e-6)
-    rep = verify_gait(gait, gait.sample())
+    rep = verify_walk(gait, gait.sample())
     assert rep.passed, rep.failures()
 
 

@@ -341,7 +341,7 @@ def test_open_database_round_trip(stored, tulip):
         assert e.solver_status == prim.stats["status"]
         assert e.iterations == prim.stats["iterations"] and isinstance(e.iterations, int)
         assert e.spec_hash == prim.spec_hash
-        assert e.mechanical_energy == pytest.approx(store.mechanical_energy(samples))
+        assert e.mechanical_energy == pytest.approx(store.energy_of_samples(samples))
         assert e.phase_names == tuple(prim.phase_names)
 
         got = db.samples(prim.name)

@@ -399,7 +399,7 @@ def test_plan_goal_cli(walk_db, tmp_path, capsys):
     import h5py
 
     from wpsynth.cli import main
-    from wpsynth.walk.gait_file import read_gait
+    from wpsynth.walk.walk_file import read_walk
 
     room = _write(tmp_path, "clearance = 0.05\n[[disc]]\ncenter = [0.3, 0.6]\nradius = 0.1\n"
                   "[[rectangle]]\ncenter = [0.2, -0.5]\nsize = [0.2, 0.1]\nyaw = 20\n",
@@ -409,14 +409,14 @@ def test_plan_goal_cli(walk_db, tmp_path, capsys):
     text = capsys.readouterr().out
     assert rc == 0, text
     assert "achieved" in text and "expanded" in text and "error" in text
-    gf = read_gait(out, samples=False)
+    gf = read_walk(out, samples=False)
     assert np.allclose(gf.attrs["goal"], [0.4, 0.0, 0.0])
     assert np.abs(gf.attrs["achieved"] - [0.4, 0.0, 0.0]).max() < 1e-3
     # the placed feet (pinocchio, stored footsteps) stand at the goal
     last = {str(s): p for s, p in zip(gf.footsteps["side"], gf.footsteps["position"], strict=True)}
     assert abs(0.5 * (last["left"][0] + last["right"][0]) - 0.4) < 0.01
     with h5py.File(out) as f:
-        o = f["gaits/walk/obstacles"]
+        o = f["walks/walk/obstacles"]
         assert o.attrs["clearance"] == 0.05 and o["discs"].shape == (1, 3)
         assert o["rectangles"].shape == (1, 5)
     assert main(["plot", str(out), "-o", str(tmp_path / "figs")]) == 0
@@ -438,7 +438,7 @@ def test_plan_goal_cli(walk_db, tmp_path, capsys):
                "--obstacles", str(moved_room), "-o", str(out2)])  # fmt: skip
     text = capsys.readouterr().out
     assert rc == 0, text
-    g2 = read_gait(out2, samples=False)
+    g2 = read_walk(out2, samples=False)
     assert list(g2.sequence["name"]) == list(gf.sequence["name"])
     assert np.abs(g2.attrs["achieved"][:2] - goal[:2]).max() < 1e-2
     assert np.abs(g2.attrs["goal"] - goal).max() < 1e-12

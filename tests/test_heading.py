@@ -14,16 +14,16 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wpsynth.check.gait import gait_checks
 from wpsynth.check.verify import Recomputation
+from wpsynth.check.walk import walk_checks
 from wpsynth.cli import main
 from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph
 from wpsynth.model.robot import Side
 from wpsynth.model.support import polygon_separation
-from wpsynth.walk.gait import build_gait, planar_pose, verify_gait
-from wpsynth.walk.gait_file import load_gait, read_gait, write_gait, write_gait_csv
 from wpsynth.walk.planner import plan_distance
+from wpsynth.walk.walk import build_walk, planar_pose, verify_walk
+from wpsynth.walk.walk_file import load_walk, read_walk, write_walk, write_walk_csv
 
 pytestmark = pytest.mark.xdist_group("walk")
 
@@ -108,7 +108,7 @@ def walks(walk_db):
         plan = plan_distance(FlagGraph.from_database(db), DISTANCE, 0.2)
         out = {}
         for key, start in {"zero": None, **STARTS}.items():
-            g = build_gait(db, plan, f"walk_{key}", start=start)
+            g = build_walk(db, plan, f"walk_{key}", start=start)
             out[key] = (g, g.sample())
     return plan, out
 
@@ -194,7 +194,7 @@ def test_turned_walk_against_forward_kinematics(walks, walk_db, key):
 def test_turned_walk_verifies_alike(walks, key):
     _, w = walks
     (g0, S0), (g, S) = w["zero"], w[key]
-    r0, r = verify_gait(g0, S0), verify_gait(g, S)
+    r0, r = verify_walk(g0, S0), verify_walk(g, S)
     assert r0.passed and r.passed, r.failures()
     assert set(r.checks) == set(r0.checks)
     for name, c in r.checks.items():
@@ -212,8 +212,8 @@ def test_join_check_does_not_depend_on_where_the_walk_is(walks, walk_db):
     """
     plan, w = walks
     with open_database(walk_db) as db:
-        far = build_gait(db, plan, start=(1000.0, -500.0, 0.3))
-    r0, r = verify_gait(w["zero"][0], dt=5e-3), verify_gait(far, dt=5e-3)
+        far = build_walk(db, plan, start=(1000.0, -500.0, 0.3))
+    r0, r = verify_walk(w["zero"][0], dt=5e-3), verify_walk(far, dt=5e-3)
     for name in ("join_wrench_jump", "join_base_position", "join_torque_jump"):
         assert r.checks[name].worst == pytest.approx(r0.checks[name].worst, abs=1e-9), name
     assert r.passed, r.failures()
@@ -231,7 +231,7 @@ def test_broken_turned_placement_is_caught(walks):
     bad = seg.placement * pin.SE3(_rz(np.radians(0.5)), np.zeros(3))
     g.segments[k] = replace(seg, placement=bad)
     try:
-        rep = verify_gait(g, dt=5e-3)
+        rep = verify_walk(g, dt=5e-3)
     finally:
         g.segments[k] = seg
     failed = {c.name for c in rep.checks.values() if not c.passed}
@@ -243,19 +243,19 @@ def test_turned_walk_file_csv_and_plot(walks, walk_db, tmp_path):
     _, w = walks
     g, S = w["offset_137"]
     x, y, yaw = STARTS["offset_137"]
-    rep = verify_gait(g, S, dt=5e-3)
+    rep = verify_walk(g, S, dt=5e-3)
     out = tmp_path / "turned.h5"
-    write_gait(out, g, walk_db, S, rep)
-    gf = read_gait(out)
+    write_walk(out, g, walk_db, S, rep)
+    gf = read_walk(out)
     assert np.allclose(gf.attrs["start_pose"], (x, y, _wrap(yaw)), atol=1e-12)
     assert np.allclose(gf.footsteps["yaw"], [f.yaw for f in g.footsteps], atol=0)
     # rebuilt from its own placements: the same turned walk
-    g2 = load_gait(out)
+    g2 = load_walk(out)
     S2 = g2.sample_at(S["t"][::40])
     err = _mismatch({k: S[k][::40] for k in S}, S2)
     assert max(err.values()) < 1e-12, err
     # CSV: the world samples, as written
-    write_gait_csv(tmp_path / "turned.csv", g.biped, S)
+    write_walk_csv(tmp_path / "turned.csv", g.biped, S)
     data = np.loadtxt(tmp_path / "turned.csv", delimiter=",", skiprows=1)
     head = (tmp_path / "turned.csv").read_text().splitlines()[0].split(",")
     col = {h.split(" [")[0]: j for j, h in enumerate(head)}
@@ -266,9 +266,9 @@ def test_turned_walk_file_csv_and_plot(walks, walk_db, tmp_path):
         np.abs(data[:, col["contact_wrench_left.mz"]] - S["contact_wrench_left"][:, 5]).max() < 1e-6
     )
     # the plot: footprints at their yaw, support polygons inside the union of the soles
-    from wpsynth.replay.plotting import plot_gait_path
+    from wpsynth.replay.plotting import plot_walk_path
 
-    fig = plot_gait_path(g.biped, gf.samples, gf.footsteps, gf.sequence)
+    fig = plot_walk_path(g.biped, gf.samples, gf.footsteps, gf.sequence)
     ax = fig.axes[0]
     lines = {ln.get_gid(): np.asarray(ln.get_xydata()) for ln in ax.get_lines() if ln.get_gid()}
     b = g.biped
@@ -297,7 +297,7 @@ def test_plan_cli_start(walk_db, tmp_path, capsys):
     out = tmp_path / "g.h5"
     args = ["plan", str(walk_db), "--distance", "0.4", "--step-length", "0.2", "-o", str(out)]
     assert main([*args, "--start", "0.5,0.25,-90"]) == 0, capsys.readouterr().err
-    gf = read_gait(out)
+    gf = read_walk(out)
     assert np.allclose(gf.attrs["start_pose"], (0.5, 0.25, -np.pi / 2), atol=1e-12)
     end = gf.attrs["end_pose"]
     assert np.allclose(end, (0.5, 0.25 - gf.attrs["distance"], -np.pi / 2), atol=1e-9)
@@ -317,7 +317,7 @@ def test_turned_walk_replays_alike(walks, walk_db):
     x, y, yaw = STARTS["offset_137"]
     with open_database(walk_db) as db:
         plan = plan_distance(FlagGraph.from_database(db), 0.2, 0.2)
-        g0, g = build_gait(db, plan), build_gait(db, plan, start=(x, y, yaw))
+        g0, g = build_walk(db, plan), build_walk(db, plan, start=(x, y, yaw))
     assert g.segments[0].primitive.name.startswith("start")
     t = g.grid()
     t = t[t <= g.segments[2].t0 + 1e-9]  # ~4 s: a replay is about real time
@@ -399,7 +399,7 @@ def test_foot_collision_is_caught(walks):
     b = g.biped
     dense = g.sample_at(np.arange(0.0, 1.0, 2e-3))
     E = Recomputation(b, dense)
-    ok = gait_checks(b, g.contact_groups(E.t), dense, E, "")["foot_separation"]
+    ok = walk_checks(b, g.contact_groups(E.t), dense, E, "")["foot_separation"]
     assert ok.passed and ok.worst > 50.0  # [mm]
     bad = dict(dense)
     q = dense["joint_position"].copy()
@@ -407,6 +407,6 @@ def test_foot_collision_is_caught(walks):
     q[:, b.joint_index("left_hip_roll")] -= 0.35 * ramp
     bad["joint_position"] = q
     E = Recomputation(b, bad)
-    c = gait_checks(b, g.contact_groups(E.t), bad, E, "")["foot_separation"]
+    c = walk_checks(b, g.contact_groups(E.t), bad, E, "")["foot_separation"]
     assert not c.passed and c.worst < 0.0, c
     assert c.where is not None and c.where > 0.1

@@ -19,14 +19,14 @@ import pinocchio as pin
 import pytest
 
 from wpsynth.cli import main
-from wpsynth.errors import GaitError, PlanningError
+from wpsynth.errors import PlanningError, WalkError
 from wpsynth.library.database import open_database
 from wpsynth.library.graph import FlagGraph, flags_only_library
 from wpsynth.model.robot import Side, load_robot_from_hdf5
 from wpsynth.motion.flags import PostureFlag
-from wpsynth.walk.gait import build_gait, verify_gait
-from wpsynth.walk.gait_file import load_gait, read_gait, write_gait
 from wpsynth.walk.planner import plan_distance, plan_step_lengths
+from wpsynth.walk.walk import build_walk, verify_walk
+from wpsynth.walk.walk_file import load_walk, read_walk, write_walk
 
 W = 0.16
 
@@ -167,7 +167,7 @@ walk_group = pytest.mark.xdist_group("walk")
 def walk(walk_db):
     with open_database(walk_db) as db:
         plan = plan_distance(FlagGraph.from_database(db), 2.0, 0.2)
-        gait = build_gait(db, plan)
+        gait = build_walk(db, plan)
     samples = gait.sample()
     return plan, gait, samples
 
@@ -206,7 +206,7 @@ def test_two_metre_walk_starts_and_ends_standing(walk, walk_db):
 @pytest.mark.slow
 def test_two_metre_walk_passes_dense_verification(walk):
     plan, gait, S = walk
-    rep = verify_gait(gait, S)
+    rep = verify_walk(gait, S)
     assert rep.passed, rep.failures()
     assert rep.n_dense == int(round(gait.duration / 1e-3)) + 1
     assert rep.checks["join_torque_jump"].worst < 1e-3
@@ -229,7 +229,7 @@ def test_broken_placement_is_caught(walk):
 
     gait.segments[k] = replace(seg, placement=bad)
     try:
-        rep = verify_gait(gait, dt=5e-3)
+        rep = verify_walk(gait, dt=5e-3)
     finally:
         gait.segments[k] = seg
     assert not rep.passed
@@ -245,22 +245,22 @@ def test_gait_file_stance_poses_and_old_names(walk, walk_db, tmp_path):
     is still read (under the new names) and rebuilds the same gait.
     """
     plan, gait, S = walk
-    out = tmp_path / "gait.h5"
-    write_gait(out, gait, walk_db, S, verify_gait(gait, S, dt=5e-3))
+    out = tmp_path / "walk.h5"
+    write_walk(out, gait, walk_db, S, verify_walk(gait, S, dt=5e-3))
     with h5py.File(out) as f:
-        names = set(f["gaits/walk/sequence"])
+        names = set(f["walks/walk/sequence"])
     assert {"stance_position", "stance_quaternion"} <= names
     assert not {"root_position", "root_quaternion"} & names
     old = tmp_path / "old.h5"
     shutil.copy(out, old)
     with h5py.File(old, "a") as f:
-        seq = f["gaits/walk/sequence"]
+        seq = f["walks/walk/sequence"]
         seq.move("stance_position", "root_position")
         seq.move("stance_quaternion", "root_quaternion")
-    gf = read_gait(old, samples=False)
+    gf = read_walk(old, samples=False)
     assert {"stance_position", "stance_quaternion"} <= set(gf.sequence)
     assert not {"root_position", "root_quaternion"} & set(gf.sequence)
-    a, b = load_gait(out), load_gait(old)
+    a, b = load_walk(out), load_walk(old)
     assert len(a.segments) == len(b.segments) == len(gait.segments)
     for sa, sb, sg in zip(a.segments, b.segments, gait.segments, strict=True):
         assert np.array_equal(sa.placement.homogeneous, sb.placement.homogeneous)
@@ -271,33 +271,33 @@ def test_gait_file_stance_poses_and_old_names(walk, walk_db, tmp_path):
 @pytest.mark.slow
 def test_non_joining_sequence_is_refused(walk_db):
     with open_database(walk_db) as db:
-        with pytest.raises(GaitError, match="ends at"):
-            build_gait(db, ["start_left_L0.200", "step_left_L0.200"])
+        with pytest.raises(WalkError, match="ends at"):
+            build_walk(db, ["start_left_L0.200", "step_left_L0.200"])
 
 
 @walk_group
 @pytest.mark.slow
 def test_plan_cli_exports_and_plots(walk_db, tmp_path, capsys):
     before = walk_db.read_bytes()
-    out = tmp_path / "gait.h5"
+    out = tmp_path / "walk.h5"
     rc = main(["plan", str(walk_db), "--distance", "2.0", "--step-length", "0.2", "-o", str(out)])
     assert rc == 0, capsys.readouterr().err
     assert walk_db.read_bytes() == before
-    gf = read_gait(out)
+    gf = read_walk(out)
     assert gf.attrs["verified"] and abs(gf.attrs["distance"] - 2.0) < 0.01
     with h5py.File(out) as f:
         assert f.attrs["format"] == "wpsynth.primitives"
-        assert set(f["gaits/walk"]) == {"samples", "sequence", "footsteps"}
+        assert set(f["walks/walk"]) == {"samples", "sequence", "footsteps"}
         assert set(f["primitives"]) == set(gf.sequence["name"])
-    csv = (tmp_path / "gait.csv").read_text().splitlines()
+    csv = (tmp_path / "walk.csv").read_text().splitlines()
     assert len(csv) == gf.samples["t"].size + 1 and csv[0].startswith("t [s],base_position.x")
     # the gait rebuilt from the file alone matches the exported samples
-    g2 = load_gait(out)
+    g2 = load_walk(out)
     S2 = g2.sample_at(gf.samples["t"][::50])
     assert np.abs(S2["joint_position"] - gf.samples["joint_position"][::50]).max() < 1e-12
     assert np.abs(S2["base_position"] - gf.samples["base_position"][::50]).max() < 1e-12
     assert main(["verify", str(out), "walk"]) == 0  # re-verified from the file alone
-    assert main(["ls", str(out)]) == 0 and "gait walk: " in capsys.readouterr().out
+    assert main(["ls", str(out)]) == 0 and "walk walk: " in capsys.readouterr().out
     assert main(["plot", str(out), "-o", str(tmp_path / "figs")]) == 0
     assert (tmp_path / "figs" / "walk_path.png").stat().st_size > 10_000
     capsys.readouterr()

@@ -74,7 +74,7 @@ def test_ls_table_and_json(walk_db, capsys):
             assert p["solver_status"] == e.solver_status
             assert p["mirrored_from"] == e.mirrored_from
             assert (p["start_flag"], p["end_flag"]) == (e.start_flag, e.end_flag)
-    assert rec["gaits"] == []
+    assert rec["walks"] == []
     assert main(["ls", str(walk_db)]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].split()[:4] == ["name", "family", "kind", "stance"]

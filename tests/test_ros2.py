@@ -1,5 +1,5 @@
 """wpsynth export --ros2-bag: the bag read back with rosbags, every message against the HDF5 samples
-(the gait of the session's small library, ``xdist_group("walk")``, and one of its primitives)."""
+(the walk of the session's small library, ``xdist_group("walk")``, and one of its primitives)."""
 
 from __future__ import annotations
 
@@ -9,13 +9,13 @@ import pytest
 from wpsynth.cli import main
 from wpsynth.view.motion import load_motion, motion_names
 from wpsynth.view.ros2 import TOPICS, footstep_pose, nanoseconds, read_ros2_bag, root_link
-from wpsynth.walk.gait_file import read_gait
+from wpsynth.walk.walk_file import read_walk
 
 pytestmark = [pytest.mark.xdist_group("walk"), pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")
-def gait_file(walk_db, tmp_path_factory):
+def walk_file(walk_db, tmp_path_factory):
     out = tmp_path_factory.mktemp("ros2") / "walk.h5"
     rc = main(["plan", str(walk_db), "--distance", "0.4", "--step-length", "0.2", "-o", str(out)])
     assert rc == 0
@@ -73,15 +73,15 @@ def _check_bag(bag, motion):
     return arr
 
 
-def test_gait_bag_matches_the_samples(gait_file, tmp_path, capsys):
+def test_walk_bag_matches_the_samples(walk_file, tmp_path, capsys):
     bag = tmp_path / "walk_bag"
-    assert main(["export", str(gait_file), "--ros2-bag", str(bag)]) == 0
+    assert main(["export", str(walk_file), "--ros2-bag", str(bag)]) == 0
     assert "/joint_trajectory" in capsys.readouterr().out
     assert sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", "walk_bag.mcap"]
-    motion = load_motion(gait_file)
+    motion = load_motion(walk_file)
     arr = _check_bag(bag, motion)
-    # the footstep markers are the gait's footsteps (sole frame origin, heading)
-    fs = read_gait(gait_file).footsteps
+    # the footstep markers are the walk's footsteps (sole frame origin, heading)
+    fs = read_walk(walk_file).footsteps
     foot = motion.biped.foot
     for mk, p, yaw in zip(arr.markers, fs["position"], fs["yaw"], strict=True):
         o = mk.pose.orientation
@@ -91,7 +91,7 @@ def test_gait_bag_matches_the_samples(gait_file, tmp_path, capsys):
         ahead = np.hypot(mk.pose.position.x - p[0], mk.pose.position.y - p[1])
         assert ahead == pytest.approx(abs(foot.toe - foot.heel) / 2, abs=1e-9)
     # an existing folder is refused in one line, nothing changes
-    assert main(["export", str(gait_file), "--ros2-bag", str(bag)]) == 2
+    assert main(["export", str(walk_file), "--ros2-bag", str(bag)]) == 2
     assert "exists already" in capsys.readouterr().err
 
 

@@ -182,15 +182,15 @@ def test_replay_detects_missing_torques(tulip, tulip_samples):
 
 def _yaw_shift(samples: dict, yaw: float, shift: np.ndarray) -> dict:
     """The same motion seen from another world frame: rotated by ``yaw`` and moved by ``shift``
-    (the placement the gait module applies to every primitive)."""
-    from wpsynth.walk.gait import to_world
+    (the placement the walk module applies to every primitive)."""
+    from wpsynth.walk.walk import to_world
 
     return to_world(samples, pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), shift))
 
 
 @pytest.mark.slow
 def test_gait_file_replays_through_the_cli(tmp_path, tulip, tulip_step, tulip_samples, capsys):
-    """A gait (samples not in a sole frame) stored under /gaits is found and replayed."""
+    """A walk (samples not in a sole frame) of an older file, under /gaits, is replayed."""
     prim, _ = tulip_step
     path = tmp_path / "gait.h5"
     write_primitives(path, tulip, [(prim, tulip_samples, _Passed())])
@@ -202,7 +202,7 @@ def test_gait_file_replays_through_the_cli(tmp_path, tulip, tulip_step, tulip_sa
     biped = load_robot_from_hdf5(path)
     assert main(["simulate", str(path)]) == 0
     out = capsys.readouterr().out
-    assert "gait walk: PASSED" in out and "1 of 1 replays passed" in out
+    assert "walk walk: PASSED" in out and "1 of 1 replays passed" in out
     # the replay really happened away from the origin
     rep = replay(biped, gait, name="walk")
     assert np.linalg.norm(rep.trace.base_position[0, :2]) > 1.0 and rep.passed, rep.summary()

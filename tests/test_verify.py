@@ -237,7 +237,7 @@ def test_a_walks_checks_do_not_depend_on_where_it_is(case: Case) -> None:
     from wpsynth.check.checks import run_checks
     from wpsynth.check.grid import primitive_schedule, walk_grid
     from wpsynth.check.verify import PrimitiveRecomputation, Recomputation
-    from wpsynth.walk.gait import to_world
+    from wpsynth.walk.walk import to_world
 
     b, S = case.biped, {k: v[::4] for k, v in case.samples.items()}
     E = PrimitiveRecomputation(case.prim, b, S)

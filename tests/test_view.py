@@ -2,7 +2,7 @@
 real browser (headless Chromium driven by Playwright), whose rendered robot must stand where
 pinocchio's forward kinematics puts it.
 
-The gait is planned on the session's small library (``walk_db``; its users share one xdist worker:
+The walk is planned on the session's small library (``walk_db``; its users share one xdist worker:
 ``xdist_group("walk")``).
 """
 
@@ -21,14 +21,14 @@ import pytest
 from wpsynth.cli import main
 from wpsynth.view.motion import load_motion, motion_names
 from wpsynth.view.page import ROBOT_NODE, keyframe_indices
-from wpsynth.walk.gait_file import read_gait
+from wpsynth.walk.walk_file import read_walk
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = [pytest.mark.xdist_group("walk"), pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")
-def gait_file(walk_db, tmp_path_factory) -> Path:
+def walk_file(walk_db, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("view") / "walk.h5"
     rc = main(["plan", str(walk_db), "--distance", "0.4", "--step-length", "0.2", "-o", str(out)])
     assert rc == 0
@@ -36,18 +36,18 @@ def gait_file(walk_db, tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def gait_page(gait_file) -> tuple[Path, object]:
-    motion = load_motion(gait_file)
-    page = gait_file.with_suffix(".html")
-    rc = main(["view", str(gait_file), "-o", str(page)])
+def walk_page(walk_file) -> tuple[Path, object]:
+    motion = load_motion(walk_file)
+    page = walk_file.with_suffix(".html")
+    rc = main(["view", str(walk_file), "-o", str(page)])
     assert rc == 0
     return page, motion
 
 
-def test_motion_of_a_gait_and_of_a_primitive(gait_file, walk_db):
-    m = load_motion(gait_file)
-    gf = read_gait(gait_file)
-    assert (m.kind, m.name) == ("gait", "walk")
+def test_motion_of_a_walk_and_of_a_primitive(walk_file, walk_db):
+    m = load_motion(walk_file)
+    gf = read_walk(walk_file)
+    assert (m.kind, m.name) == ("walk", "walk")
     assert len(m.footprints) == len(gf.footsteps["side"])
     for fp, p in zip(m.footprints, gf.footsteps["position"], strict=True):
         # the sole frame origin is inside its footprint, on the floor
@@ -61,7 +61,7 @@ def test_motion_of_a_gait_and_of_a_primitive(gait_file, walk_db):
     for a, b in zip(m.phases[:-1], m.phases[1:], strict=True):
         assert b.t_from == pytest.approx(a.t_to)
     names = motion_names(walk_db)
-    assert names["gaits"] == []
+    assert names["walks"] == []
     step = next(n for n in names["primitives"] if n.startswith("step_left"))
     p = load_motion(walk_db, step)
     # stance foot throughout, the swing foot before lift-off and after touch-down
@@ -71,11 +71,11 @@ def test_motion_of_a_gait_and_of_a_primitive(gait_file, walk_db):
     assert [ph.name for ph in p.phases] == ["pre_swing", "swing", "post_swing"]
 
 
-def test_unknown_name_is_one_line(gait_file, capsys):
-    assert main(["view", str(gait_file), "nope", "-o", "x.html"]) == 2
+def test_unknown_name_is_one_line(walk_file, capsys):
+    assert main(["view", str(walk_file), "nope", "-o", "x.html"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "no primitive or gait 'nope'" in err and "walk" in err
-    assert main(["view", str(gait_file), "--rate", "-1"]) == 2
+    assert err.count("\n") == 0 and "no primitive or walk 'nope'" in err and "walk" in err
+    assert main(["view", str(walk_file), "--rate", "-1"]) == 2
     assert "--rate" in capsys.readouterr().err
 
 
@@ -88,13 +88,13 @@ def test_keyframes():
     assert idx[-1] == 198 and np.diff(idx)[:-1].max() == 7
 
 
-def test_page_is_self_contained(gait_page):
-    page, motion = gait_page
+def test_page_is_self_contained(walk_page):
+    page, motion = walk_page
     text = page.read_text()
     assert "new MeshCat.Viewer" in text and "set_animation" not in text[:1000]
     # no external script, stylesheet or image: nothing to fetch
     assert not re.search(r"<(script|link|img)[^>]+(src|href)=", text)
-    assert f"<title>{motion.biped.name}: gait walk</title>" in text
+    assert f"<title>{motion.biped.name}: walk walk</title>" in text
 
 
 def test_serve_picks_any_motion(walk_db):
@@ -152,8 +152,8 @@ def _open(pw, page_path: Path):
     return browser, tab, errors
 
 
-def test_browser_pose_matches_pinocchio(gait_page, tmp_path, record_property):
-    page, motion = gait_page
+def test_browser_pose_matches_pinocchio(walk_page, tmp_path, record_property):
+    page, motion = walk_page
     biped = motion.biped
     geom = biped.visual_model()
     gdata, data = geom.createData(), biped.model.createData()
@@ -190,12 +190,12 @@ def test_browser_pose_matches_pinocchio(gait_page, tmp_path, record_property):
             browser.close()
 
 
-def test_ls_json_lists_the_gait(gait_file, capsys):
+def test_ls_json_lists_the_walk(walk_file, capsys):
     import json
 
-    assert main(["ls", str(gait_file), "--json"]) == 0
-    (g,) = json.loads(capsys.readouterr().out)["gaits"]
-    gf = read_gait(gait_file, samples=False)
+    assert main(["ls", str(walk_file), "--json"]) == 0
+    (g,) = json.loads(capsys.readouterr().out)["walks"]
+    gf = read_walk(walk_file, samples=False)
     assert g["name"] == "walk" and g["verified"] is True
     assert g["primitives"] == [str(n) for n in gf.sequence["name"]]
     assert g["duration"] == float(gf.attrs["duration"])

@@ -9,7 +9,7 @@ The pipeline, in the order a user meets it (each name is importable from ``wpsyn
     store     write_primitives, open_database, PrimitiveDatabase
     build     build_library, expand_library
     plan      FlagGraph, plan_distance, plan_step_lengths, plan_goal, Plan, load_obstacles,
-              build_gait, verify_gait, load_gait, read_gait, Gait
+              build_walk, verify_walk, load_walk, read_walk, Walk
     simulate  replay
 
 The names are loaded on first use (PEP 562), so ``import wpsynth`` stays light: CasADi and
@@ -25,12 +25,12 @@ from ._version import __version__
 from .errors import (
     CompileError,
     DatabaseError,
-    GaitError,
     PlanningError,
     RobotModelError,
     SpecError,
     SynthesisFailed,
     VerificationFailed,
+    WalkError,
     WpsynthError,
 )
 
@@ -57,11 +57,11 @@ _LAZY = {
     "FlagGraph": ".library.graph",
     "build_library": ".library.build",
     "expand_library": ".library.build",
-    "Gait": ".walk.gait",
-    "build_gait": ".walk.gait",
-    "load_gait": ".walk.gait_file",
-    "read_gait": ".walk.gait_file",
-    "verify_gait": ".walk.gait",
+    "Walk": ".walk.walk",
+    "build_walk": ".walk.walk",
+    "load_walk": ".walk.walk_file",
+    "read_walk": ".walk.walk_file",
+    "verify_walk": ".walk.walk",
     "plan_goal": ".walk.goal",
     "Obstacles": ".walk.obstacles",
     "load_obstacles": ".walk.obstacles",
@@ -72,8 +72,24 @@ _LAZY = {
 }
 
 
+#: names before "one word per concept" (a placed walk was a "gait"), kept until
+#: :data:`wpsynth.deprecation.REMOVED_IN` with a warning
+_RENAMED = {
+    "Gait": "wpsynth.walk.walk:Walk",
+    "GaitError": "wpsynth.errors:WalkError",
+    "build_gait": "wpsynth.walk.walk:build_walk",
+    "verify_gait": "wpsynth.walk.walk:verify_walk",
+    "load_gait": "wpsynth.walk.walk_file:load_walk",
+    "read_gait": "wpsynth.walk.walk_file:read_walk",
+}
+
+
 def __getattr__(name: str) -> Any:
     """Load a public name of the pipeline on first use."""
+    if name in _RENAMED:
+        from .deprecation import module_getattr
+
+        return module_getattr(__name__, _RENAMED)(name)
     where = _LAZY.get(name)
     if where is None:
         raise AttributeError(f"module 'wpsynth' has no attribute {name!r}")
@@ -92,8 +108,6 @@ __all__ = [
     "DatabaseError",
     "FlagGraph",
     "FootGeometry",
-    "Gait",
-    "GaitError",
     "Neighbour",
     "Obstacles",
     "Plan",
@@ -110,24 +124,26 @@ __all__ = [
     "SynthesisFailed",
     "VerificationFailed",
     "VerificationReport",
+    "Walk",
+    "WalkError",
     "WpsynthError",
     "__version__",
-    "build_gait",
     "build_library",
+    "build_walk",
     "expand_library",
-    "load_gait",
     "load_obstacles",
     "load_robot",
     "load_spec",
+    "load_walk",
     "open_database",
     "parse_spec",
     "plan_distance",
     "plan_goal",
     "plan_step_lengths",
-    "read_gait",
+    "read_walk",
     "replay",
     "synthesizer_for",
     "verify",
-    "verify_gait",
+    "verify_walk",
     "write_primitives",
 ]

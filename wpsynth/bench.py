@@ -405,8 +405,8 @@ def walk_row(db, family: str, distance: float, replays=WALK_REPLAYS) -> dict | N
     one with :mod:`wpsynth.replay.stabiliser`).
     """
     from .library.graph import FlagGraph, gait_speeds
-    from .walk.gait import build_gait, verify_gait
     from .walk.planner import plan_distance
+    from .walk.walk import build_walk, verify_walk
 
     graph = FlagGraph.from_database(db, family)
     if not graph.edges:
@@ -425,8 +425,8 @@ def walk_row(db, family: str, distance: float, replays=WALK_REPLAYS) -> dict | N
             continue
     if plan is None:
         return None
-    gait = build_gait(db, plan, f"{family}_walk")
-    rep = verify_gait(gait)
+    gait = build_walk(db, plan, f"{family}_walk")
+    rep = verify_walk(gait)
     mg = gait.biped.mass * gait.biped.gravity
     row = {
         "family": family,
@@ -524,7 +524,7 @@ def check_bench(robot: str = "tulip", names: tuple[str, ...] | None = None) -> i
     from .check.verify import verify
     from .library.build import folder_specs
     from .library.expected import diff_records, read_expected
-    from .library.store import mechanical_energy
+    from .library.store import energy_of_samples
     from .synthesis.synthesizer import synthesizer_for
 
     expected = read_expected(EXPECTED / f"{robot}.json")
@@ -544,7 +544,7 @@ def check_bench(robot: str = "tulip", names: tuple[str, ...] | None = None) -> i
             "kind": spec.kind.value,
             "status": res.status,
             "iterations": res.iterations,
-            "energy": mechanical_energy(samples),
+            "energy": energy_of_samples(samples),
             "verified": bool(verify(prim, syn.biped, samples).passed),
         }
         a = actual[name]

@@ -70,8 +70,8 @@ class PlanningError(WpsynthError):
     """No walk satisfies the request with this library."""
 
 
-class GaitError(WpsynthError):
-    """A primitive sequence that cannot be concatenated, or an unreadable gait file."""
+class WalkError(WpsynthError):
+    """A primitive sequence that cannot be concatenated, or an unreadable walk file."""
 
 
 class SimulationError(WpsynthError):
@@ -80,3 +80,10 @@ class SimulationError(WpsynthError):
 
 class ViewError(WpsynthError):
     """A motion that cannot be shown or exported (a name a file does not hold, a bad option)."""
+
+
+def __getattr__(name: str):
+    """``GaitError``, the old name of :class:`WalkError`, for one release."""
+    from .deprecation import module_getattr
+
+    return module_getattr(__name__, {"GaitError": "WalkError"})(name)

@@ -1,4 +1,4 @@
-"""Small file utilities shared by the caches, the database and the gait files: atomic
+"""Small file utilities shared by the caches, the database and the walk files: atomic
 replacement, checksums, one-line error texts.
 """
 

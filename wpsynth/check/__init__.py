@@ -3,7 +3,7 @@ physical standard.
 
 The room by job: :mod:`.report` (result types), :mod:`.recompute` (the dense recomputation),
 :mod:`.grid` (what the checks read), :mod:`.physical`, :mod:`.consistency` and :mod:`.phases`
-(the checks), :mod:`.checks` (the one registry), :mod:`.verify` (a primitive) and :mod:`.gait`
+(the checks), :mod:`.checks` (the one registry), :mod:`.verify` (a primitive) and :mod:`.walk`
 (a walk), :mod:`.standard` (the thresholds).
 """
 

@@ -5,8 +5,8 @@
 :mod:`.phases`), the subjects it applies to (``"primitive"``, ``"walk"``), whether it also runs
 on stored samples (or on the verifier's dense grid only) and whether it needs the samples'
 contact wrenches. :func:`run_checks` applies the registry to one :class:`~.grid.Grid`: a
-primitive's verification (:func:`.verify.verify`) and a walk's (:func:`.gait.gait_checks`) are
-both this one call on their grid, the walk adding its joins (:func:`.gait.join_checks`).
+primitive's verification (:func:`.verify.verify`) and a walk's (:func:`.walk.walk_checks`) are
+both this one call on their grid, the walk adding its joins (:func:`.walk.join_checks`).
 
 Adding a check
 --------------

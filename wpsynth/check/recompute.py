@@ -45,7 +45,7 @@ def cross(p: np.ndarray, f: np.ndarray) -> np.ndarray:
 
 class Recomputation:
     """Quantities recomputed with pinocchio from one samples dict (N points), in whatever world
-    frame the samples are expressed (a primitive's stance sole frame, or a gait's world).
+    frame the samples are expressed (a primitive's stance sole frame, or a walk's world).
 
     The pinocchio state ``(q, v, a)`` is rebuilt from the base pose and the world-frame base
     velocities/accelerations (module docstring); ``W`` is the ground wrench the motion needs

@@ -131,7 +131,7 @@ class CheckResult:
 
 @dataclass(frozen=True)
 class VerificationReport:
-    """Outcome of :func:`.verify.verify` (a primitive) or :func:`wpsynth.walk.gait.verify_gait`.
+    """Outcome of :func:`.verify.verify` (a primitive) or :func:`wpsynth.walk.walk.verify_walk`.
 
     Attributes
     ----------

@@ -11,10 +11,10 @@ from .common import finite, log, print_table, rate
 
 
 def ls_record(path: str | Path) -> dict:
-    """What ``wpsynth ls --json`` prints: the file's robot, primitives and gaits."""
+    """What ``wpsynth ls --json`` prints: the file's robot, primitives and walks."""
     from ..library.database import open_database
     from ..library.graph import in_family
-    from ..walk.gait_file import gait_names, read_gait
+    from ..walk.walk_file import read_walk, walk_names
 
     with open_database(path) as db:
         prims = [
@@ -38,11 +38,11 @@ def ls_record(path: str | Path) -> dict:
             for e in (db.entry(n) for n in db.names())
         ]
         robot = db.robot_name
-    gaits = []
-    for g in gait_names(path):
-        gf = read_gait(path, g, samples=False)
+    walks = []
+    for g in walk_names(path):
+        gf = read_walk(path, g, samples=False)
         a = gf.attrs
-        gaits.append(
+        walks.append(
             {
                 "name": g,
                 "duration": float(a["duration"]),
@@ -53,11 +53,11 @@ def ls_record(path: str | Path) -> dict:
                 "primitives": [str(n) for n in gf.sequence["name"]],
             }
         )
-    return {"file": str(path), "robot": robot, "primitives": prims, "gaits": gaits}
+    return {"file": str(path), "robot": robot, "primitives": prims, "walks": walks}
 
 
 def cmd_ls(args: argparse.Namespace) -> int:
-    """List the primitives (and gaits) of a file: an aligned table, or JSON (``--json``)."""
+    """List the primitives (and walks) of a file: an aligned table, or JSON (``--json``)."""
     import json
 
     rec = ls_record(args.db)
@@ -98,9 +98,9 @@ def cmd_ls(args: argparse.Namespace) -> int:
         rows,
         right={4, 5, 6},
     )
-    for g in rec["gaits"]:
+    for g in rec["walks"]:
         print(
-            f"gait {g['name']}: {g['duration']:.2f} s, {g['distance']:.4f} m, "
+            f"walk {g['name']}: {g['duration']:.2f} s, {g['distance']:.4f} m, "
             f"{num(g['mechanical_energy'], '.2f')} J, ZMP margin "
             f"{num(g['min_zmp_margin'], '.1f', 1000.0)} mm, {len(g['primitives'])} primitives, "
             f"{'verified' if g['verified'] else 'NOT verified'}"
@@ -109,7 +109,7 @@ def cmd_ls(args: argparse.Namespace) -> int:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    """Write the 3-D page of a primitive or gait, or serve a whole file's pages live."""
+    """Write the 3-D page of a primitive or walk, or serve a whole file's pages live."""
     from ..view.motion import load_motion
     from ..view.page import write_page
 
@@ -134,7 +134,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    """Export a primitive or gait for a robot: a ROS 2 bag."""
+    """Export a primitive or walk for a robot: a ROS 2 bag."""
     from ..view.motion import load_motion
     from ..view.ros2 import TOPICS, write_ros2_bag
 
@@ -165,7 +165,7 @@ def cmd_next(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    """Replay primitives or gaits of a file in MuJoCo; 0 only if every replay passes."""
+    """Replay primitives or walks of a file in MuJoCo; 0 only if every replay passes."""
     if args.video:
         os.environ.setdefault("MUJOCO_GL", "egl")  # headless OpenGL for MuJoCo's renderer
     from ..errors import SimulationError
@@ -180,7 +180,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         video_paths,
     )
 
-    runs = select_runs(args.db, args.names, args.gait or ())
+    runs = select_runs(args.db, args.names, args.walk or ())
     if args.kp_per_kg < 0 or args.kd_per_kg < 0:
         raise SimulationError(f"{args.db}: --kp-per-kg and --kd-per-kg must be >= 0")
     if not 0 < args.timestep <= 0.005:
@@ -210,15 +210,15 @@ def add_parsers(sub) -> None:
     """``ls``, ``view``, ``export``, ``next`` and ``simulate``."""
     from ..replay.mjcf import INTEGRATORS
 
-    ls = sub.add_parser("ls", help="list the primitives and gaits of a file (table or --json)")
+    ls = sub.add_parser("ls", help="list the primitives and walks of a file (table or --json)")
     ls.add_argument("db")
     ls.add_argument("--json", action="store_true", help="one JSON document, for scripts")
     ls.set_defaults(func=cmd_ls)
-    vw = sub.add_parser("view", help="3-D page of a primitive or gait (meshcat, opens offline)")
+    vw = sub.add_parser("view", help="3-D page of a primitive or walk (meshcat, opens offline)")
     vw.add_argument(
-        "file", help="primitive database or gait file (HDF5), or a robot file (nominal posture)"
+        "file", help="primitive database or walk file (HDF5), or a robot file (nominal posture)"
     )
-    vw.add_argument("name", nargs="?", help="primitive or gait (default: the gait, else the first)")
+    vw.add_argument("name", nargs="?", help="primitive or walk (default: the walk, else the first)")
     vw.add_argument("-o", "--output", help="HTML page to write (default: <name>.html)")
     vw.add_argument(
         "--rate", type=float, default=50.0, help="keyframes per second (50; 0: every sample)"
@@ -227,9 +227,9 @@ def add_parsers(sub) -> None:
     vw.add_argument("--host", default="127.0.0.1", help="--serve: address (127.0.0.1)")
     vw.add_argument("--port", type=int, default=8000, help="--serve: port (8000)")
     vw.set_defaults(func=cmd_view)
-    ex = sub.add_parser("export", help="export a primitive or gait as a ROS 2 bag")
-    ex.add_argument("file", help="primitive database or gait file (HDF5)")
-    ex.add_argument("name", nargs="?", help="primitive or gait (default: the gait, else the first)")
+    ex = sub.add_parser("export", help="export a primitive or walk as a ROS 2 bag")
+    ex.add_argument("file", help="primitive database or walk file (HDF5)")
+    ex.add_argument("name", nargs="?", help="primitive or walk (default: the walk, else the first)")
     ex.add_argument("--ros2-bag", required=True, metavar="DIR", help="bag folder to create")
     ex.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap", help="(mcap)")
     ex.set_defaults(func=cmd_export)
@@ -237,10 +237,12 @@ def add_parsers(sub) -> None:
     nx.add_argument("db")
     nx.add_argument("name")
     nx.set_defaults(func=cmd_next)
-    sm = sub.add_parser("simulate", help="replay primitives or gaits in MuJoCo (physics check)")
-    sm.add_argument("db", help="primitive database or gait file (HDF5)")
+    sm = sub.add_parser("simulate", help="replay primitives or walks in MuJoCo (physics check)")
+    sm.add_argument("db", help="primitive database or walk file (HDF5)")
     sm.add_argument("names", nargs="*", metavar="NAME", help="primitives (default: all)")
-    sm.add_argument("--gait", action="append", metavar="GAITNAME", help="a gait of /gaits")
+    sm.add_argument("--walk", action="append", metavar="WALKNAME", help="a walk of /walks")
+    # the old spelling, until wpsynth.deprecation.REMOVED_IN
+    sm.add_argument("--gait", action="append", dest="walk", help=argparse.SUPPRESS)
     sm.add_argument("--kp-per-kg", type=float, default=25.0, help="N m/rad per kg (25)")
     sm.add_argument("--kd-per-kg", type=float, default=1.0, help="N m s/rad per kg (1)")
     sm.add_argument("--video", help="write the replay as out.gif or out.mp4")

@@ -33,7 +33,7 @@ def _check_flags(args: argparse.Namespace) -> None:
         raise WpsynthError("--obstacles needs --goal")
     out = Path(args.output)
     if out.exists() and Path(args.db).exists() and os.path.samefile(out, args.db):
-        raise WpsynthError(f"{out}: is the database itself; write the gait elsewhere")
+        raise WpsynthError(f"{out}: is the database itself; write the walk elsewhere")
 
 
 def _gait_length(args: argparse.Namespace, graph) -> float | None:
@@ -96,7 +96,7 @@ def _print_plan(plan) -> None:
 
 def _print_segments(walk) -> None:
     """One line per placed primitive: its start time, duration and stance sole's pose."""
-    from ..walk.gait import planar_pose
+    from ..walk.walk import planar_pose
 
     print(f"{'#':>4}  {'primitive':<34}{'t start':>9}{'duration':>9}  stance sole at (x, y, yaw)")
     for i, sgm in enumerate(walk.segments):
@@ -113,8 +113,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     """Plan a walk over a database, verify it densely, export it (HDF5 + CSV)."""
     from ..library.database import open_database
     from ..library.graph import FlagGraph
-    from ..walk.gait import build_gait, verify_gait
-    from ..walk.gait_file import write_gait, write_gait_csv
+    from ..walk.walk import build_walk, verify_walk
+    from ..walk.walk_file import write_walk, write_walk_csv
 
     _check_flags(args)
     goal = _pose(args.goal, "--goal")
@@ -131,26 +131,26 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print(f"family           {family}")
         plan = _plan(args, graph, goal, start, step_length)
         _print_plan(plan)
-        walk = build_gait(db, plan, args.name, start=start)
+        walk = build_walk(db, plan, args.name, start=start)
     _print_segments(walk)
-    log(f"[wpsynth] sampling the gait on a {1e3 * walk.grid_step():.1f} ms grid ...")
+    log(f"[wpsynth] sampling the walk on a {1e3 * walk.grid_step():.1f} ms grid ...")
     samples = walk.sample()
     if args.no_verify:
         print("verification     skipped (--no-verify): nothing written", file=sys.stderr)
         return 0
     log(f"[wpsynth] dense 1 kHz verification of {walk.duration:.1f} s ...")
-    report = verify_gait(walk, samples)
+    report = verify_walk(walk, samples)
     print(report.summary() if args.verbose else report.summary().splitlines()[-1])
     if not report.passed:
         for f in report.failures():
             print(f"  fails: {f}", file=sys.stderr)
-        print("error: the gait fails the dense verification; nothing written", file=sys.stderr)
+        print("error: the walk fails the dense verification; nothing written", file=sys.stderr)
         return 3
     out = Path(args.output)
-    write_gait(out, walk, args.db, samples, report)
+    write_walk(out, walk, args.db, samples, report)
     csv_path = Path(args.csv) if args.csv else out.with_suffix(".csv")
-    write_gait_csv(csv_path, walk.biped, samples)
-    print(f"written          {out}:/gaits/{walk.name} ({samples['t'].size} samples), {csv_path}")
+    write_walk_csv(csv_path, walk.biped, samples)
+    print(f"written          {out}:/walks/{walk.name} ({samples['t'].size} samples), {csv_path}")
     return 0
 
 
@@ -214,9 +214,9 @@ def add_parsers(sub) -> None:
         metavar="X,Y,YAW",
         help="world pose of the first standing posture (midway between the feet) [m, m, deg]",
     )
-    pn.add_argument("-o", "--output", default="gait.h5", help="gait file (default: gait.h5)")
+    pn.add_argument("-o", "--output", default="walk.h5", help="walk file (default: walk.h5)")
     pn.add_argument("--csv", help="CSV file (default: the output with suffix .csv)")
-    pn.add_argument("--name", default="walk", help="gait name in the file (default: walk)")
+    pn.add_argument("--name", default="walk", help="walk name in the file (default: walk)")
     pn.add_argument("--no-verify", action="store_true", help="plan only; write nothing")
     pn.add_argument("-v", "--verbose", action="store_true", help="print every check")
     pn.set_defaults(func=cmd_plan)

@@ -70,21 +70,21 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    """Re-run the dense verification on the primitives (and gaits) of a file."""
+    """Re-run the dense verification on the primitives (and walks) of a file."""
     from ..check.verify import verify
     from ..library.database import open_database
     from ..model.robot import load_robot_from_hdf5
-    from ..walk.gait import verify_gait
-    from ..walk.gait_file import gait_names, load_gait, read_gait
+    from ..walk.walk import verify_walk
+    from ..walk.walk_file import load_walk, read_walk, walk_names
 
     worst = 0
-    gaits = gait_names(args.file)
+    walks = walk_names(args.file)
     with open_database(args.file) as db:
         biped = load_robot_from_hdf5(args.file)
         if args.name is None:
             names = db.names()
         else:
-            names = [] if args.name in gaits else [args.name]
+            names = [] if args.name in walks else [args.name]
         for name in names:
             prim = db.primitive(name)
             rep = verify(prim, biped, db.samples(name))
@@ -92,12 +92,12 @@ def cmd_verify(args: argparse.Namespace) -> int:
             print(rep.summary())
             if not rep.passed:
                 worst = 3
-    for g in gaits:
+    for g in walks:
         if args.name is not None and g != args.name:
             continue
-        gait = load_gait(args.file, g)
-        rep = verify_gait(gait, read_gait(args.file, g).samples)
-        print(f"gait {g}: {'PASSED' if rep.passed else 'FAILED'}")
+        walk = load_walk(args.file, g)
+        rep = verify_walk(walk, read_walk(args.file, g).samples)
+        print(f"walk {g}: {'PASSED' if rep.passed else 'FAILED'}")
         print(rep.summary())
         if not rep.passed:
             worst = 3
@@ -109,11 +109,11 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from ..library.database import open_database
     from ..model.robot import load_robot_from_hdf5
     from ..replay.plotting import save_primitive_figures
-    from ..walk.gait_file import gait_names
+    from ..walk.walk_file import walk_names
 
-    gaits = gait_names(args.file)
-    if gaits and (args.name is None or args.name in gaits):
-        return _plot_gait(args, args.name or gaits[0])
+    walks = walk_names(args.file)
+    if walks and (args.name is None or args.name in walks):
+        return _plot_walk(args, args.name or walks[0])
     with open_database(args.file) as db:
         biped = load_robot_from_hdf5(args.file)
         if not db.names():
@@ -129,17 +129,16 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
-def _plot_gait(args: argparse.Namespace, name: str) -> int:
+def _plot_walk(args: argparse.Namespace, name: str) -> int:
     from ..model.robot import load_robot_from_hdf5
-    from ..replay.plotting import save_gait_figures
-    from ..walk.gait_file import read_gait
-    from ..walk.obstacles import read_gait_obstacles
+    from ..replay.plotting import save_walk_figures
+    from ..walk.walk_file import read_walk, read_walk_obstacles
 
-    gf = read_gait(args.file, name)
+    gf = read_walk(args.file, name)
     biped = load_robot_from_hdf5(args.file)
     out = Path(args.output or ".")
-    obst = read_gait_obstacles(args.file, name)
-    for p in save_gait_figures(biped, gf.samples, gf.footsteps, gf.sequence, out, name, obst):
+    obst = read_walk_obstacles(args.file, name)
+    for p in save_walk_figures(biped, gf.samples, gf.footsteps, gf.sequence, out, name, obst):
         print(p)
     return 0
 
@@ -223,7 +222,7 @@ def add_parsers(sub) -> None:
     s.add_argument("spec", help="primitive specification (TOML)")
     s.add_argument("-o", "--output", help="HDF5 file to write (only if verified)")
     s.set_defaults(func=cmd_solve)
-    v = sub.add_parser("verify", help="dense verification of stored primitives and gaits")
+    v = sub.add_parser("verify", help="dense verification of stored primitives and walks")
     v.add_argument("file")
     v.add_argument("name", nargs="?")
     v.set_defaults(func=cmd_verify)

@@ -122,6 +122,13 @@ class PrimitiveDatabase:
             raise DatabaseError(f"{self.path}: the database is closed")
         return self._f
 
+    @property
+    def h5(self) -> h5py.File:
+        """The open file (read-only), for the groups this reader does not model: the walks
+        (:mod:`~..walk.walk_file`) and their obstacles.
+        """
+        return self._file
+
     # -- robot ---------------------------------------------------------------------------------
     @property
     def robot_name(self) -> str:

@@ -146,11 +146,7 @@ def solved_and_verified(spec: PrimitiveSpec, **start: Any) -> EntryRecord:
     finer = spec if start.get("guess") is None else as_fine_as(spec, start["guess"])
     prim, st, res = solve_in_worker(finer, **start)
     if finer is not spec and prim is not None:
-        prim.stats["refined"] = ", ".join(
-            f"{n}: {spec.phases[n].samples} -> {p.samples} samples, degree "
-            f"{spec.phases[n].degree} -> {p.degree} (as its guess)"
-            for n, p in finer.phases.items() if p != spec.phases[n]
-        )  # fmt: skip
+        prim.stats["refined"] = _phase_changes(spec, finer, "as its guess")
     spec = finer
     return replace(verified_record(prim, st, synthesizer_for(spec), spec), result=res)
 
@@ -198,6 +194,23 @@ def solve_from(
     tried = [f"{_start_of(r)}: {'; '.join(r.why()) or 'passed'}" for r in lost]
     rec.stats = {**rec.stats, "wall": wall, "tried": tried}
     return refine(rec, spec)
+
+
+def _phase_changes(spec: PrimitiveSpec, finer: PrimitiveSpec, why: str = "") -> str:
+    """What ``finer`` changed of ``spec``'s phases, for a primitive's ``refined`` statistic:
+    ``"swing: 16 -> 24 samples, degree 7 -> 9"``, each changed phase, then ``(why)``.
+    """
+    parts = []
+    for n, p in finer.phases.items():
+        q = spec.phases[n]
+        change = []
+        if p.samples != q.samples:
+            change.append(f"{q.samples} -> {p.samples} samples")
+        if p.degree != q.degree:
+            change.append(f"degree {q.degree} -> {p.degree}")
+        if change:
+            parts.append(f"{n}: {', '.join(change)}")
+    return ", ".join(parts) + (f" ({why})" if why else "")
 
 
 def _start_of(rec: EntryRecord) -> str:
@@ -310,14 +323,17 @@ def as_fine_as(spec: PrimitiveSpec, guess: Primitive) -> PrimitiveSpec:
     return _with_phases(spec, phases) if changed else spec
 
 
-def refine(rec: EntryRecord, spec: PrimitiveSpec) -> EntryRecord:
+def refine(
+    rec: EntryRecord, spec: PrimitiveSpec, library_spec: PrimitiveSpec | None = None
+) -> EntryRecord:
     """The build's refinement (issue 27: what the spec asks for holds on the dense grid, not
     only at the NLP's samples): while ``rec`` solved but failed a check at an instant, solve
     :func:`refined_spec` again from its joint trajectory, at most :data:`REFINE_ROUNDS` times;
     the first record that passes, else the last one that solved. The primitive's statistics
-    say which phases were refined (``refined``); its entry keeps the library's spec.
+    say which phases were refined (``refined``, against ``library_spec``, default ``spec``);
+    its entry keeps the library's spec.
     """
-    library_spec = spec
+    library_spec = library_spec or spec
     for _ in range(REFINE_ROUNDS):
         if rec.ok or rec.report is None:
             return rec
@@ -333,13 +349,7 @@ def refine(rec: EntryRecord, spec: PrimitiveSpec) -> EntryRecord:
             "tried": rec.stats.get("tried", []),
         }
         again.prim.stats["start"] = rec.prim.stats.get("start", "default")  # what it refined
-        again.prim.stats["refined"] = ", ".join(
-            f"{n}: {library_spec.phases[n].samples} -> {p.samples} samples"
-            + (f", degree {library_spec.phases[n].degree} -> {p.degree}"
-               if p.degree != library_spec.phases[n].degree else "")
-            for n, p in finer.phases.items()
-            if p.samples != library_spec.phases[n].samples
-        )  # fmt: skip
+        again.prim.stats["refined"] = _phase_changes(library_spec, finer)
         rec, spec = again, finer
     return rec
 

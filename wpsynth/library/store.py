@@ -22,9 +22,7 @@ from ..files import atomic_replace
 from ..model.robot import Biped
 from ..motion.flags import advance as flag_advance
 from ..motion.flags import is_moving
-from ..motion.primitive import SAMPLE_DT, Primitive
-from ..motion.primitive import mechanical_energy as primitive_energy
-from ..motion.primitive import positive_work as primitive_work
+from ..motion.primitive import SAMPLE_DT, Primitive, mechanical_energy, positive_work
 from .h5format import (
     BASIS,
     JOINTS,
@@ -40,14 +38,16 @@ from .h5format import (
 )
 
 
-def mechanical_energy(samples: Mapping[str, np.ndarray]) -> float:
-    """:func:`~..motion.primitive.mechanical_energy` of stored samples [J]."""
-    return primitive_energy(samples["t"], samples["joint_torque"], samples["joint_velocity"])
+def energy_of_samples(samples: Mapping[str, np.ndarray]) -> float:
+    """:func:`~..motion.primitive.mechanical_energy` (the one definition) of stored samples
+    [J].
+    """
+    return mechanical_energy(samples["t"], samples["joint_torque"], samples["joint_velocity"])
 
 
-def positive_work(samples: Mapping[str, np.ndarray]) -> float:
+def positive_work_of_samples(samples: Mapping[str, np.ndarray]) -> float:
     """:func:`~..motion.primitive.positive_work` of stored samples [J]."""
-    return primitive_work(samples["t"], samples["joint_torque"], samples["joint_velocity"])
+    return positive_work(samples["t"], samples["joint_torque"], samples["joint_velocity"])
 
 
 def _report_get(report: Any, key: str, default: Any = None) -> Any:
@@ -180,8 +180,8 @@ def _prepare(biped: Biped, prim: Primitive, samples: Mapping, report: Any) -> _P
         "duration": float(prim.duration),
         "phase_names": np.array(prim.phase_names, dtype=STR),
         "phase_times": np.asarray(prim.phase_times, dtype=float),
-        "mechanical_energy": mechanical_energy(s),
-        "positive_work": positive_work(s),
+        "mechanical_energy": energy_of_samples(s),
+        "positive_work": positive_work_of_samples(s),
         "cost_of_transport": _float_or_nan(_report_get(report, "cost_of_transport")),
         "solver_status": str(stats.get("status", "unknown")),
         "iterations": int(stats.get("iterations", -1)),

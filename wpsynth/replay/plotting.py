@@ -31,6 +31,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the "3d" projection)
 
+from ..deprecation import module_getattr
 from ..model.robot import Biped, Side
 from ..model.support import ConvexPolygon, convex_hull
 from ..motion.primitive import Primitive
@@ -42,10 +43,10 @@ __all__ = [
     "phase_sample_bounds",
     "plot_joints",
     "plot_stick",
-    "plot_gait_joints",
-    "plot_gait_path",
+    "plot_walk_joints",
+    "plot_walk_path",
     "plot_zmp",
-    "save_gait_figures",
+    "save_walk_figures",
     "save_primitive_figures",
     "support_polygons",
 ]
@@ -477,9 +478,9 @@ def save_primitive_figures(
 
 
 # ---------------------------------------------------------------------------------------------
-# gaits
+# walks
 # ---------------------------------------------------------------------------------------------
-def plot_gait_path(
+def plot_walk_path(
     biped: Biped,
     samples: dict[str, np.ndarray],
     footsteps: dict[str, np.ndarray],
@@ -491,8 +492,8 @@ def plot_gait_path(
     (:func:`.floor.draw_obstacles`); below, x(t) and y(t) of ZMP and FCoM with the primitive
     joins marked.
 
-    ``samples``, ``footsteps`` and ``sequence`` are the datasets of ``/gaits/<name>`` (see
-    :func:`wpsynth.walk.gait.read_gait`).
+    ``samples``, ``footsteps`` and ``sequence`` are the datasets of ``/walks/<name>`` (see
+    :func:`wpsynth.walk.walk.read_walk`).
     """
     fig = Figure(figsize=(12, 8), layout="constrained")
     gs = fig.add_gridspec(3, 1, height_ratios=[1.3, 1, 1])
@@ -587,7 +588,7 @@ def _draw_support_polygons(ax: Axes, biped: Biped, samples: dict[str, np.ndarray
     return len(drawn)
 
 
-def plot_gait_joints(
+def plot_walk_joints(
     biped: Biped, samples: dict[str, np.ndarray], sequence: dict[str, np.ndarray] | None = None
 ) -> Figure:
     """Joint angles and torques of a walk against time, per leg, joins marked."""
@@ -616,7 +617,7 @@ def plot_gait_joints(
     return fig
 
 
-def save_gait_figures(
+def save_walk_figures(
     biped: Biped,
     samples: dict[str, np.ndarray],
     footsteps: dict[str, np.ndarray],
@@ -630,11 +631,23 @@ def save_gait_figures(
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for suffix, fig in (
-        ("path", plot_gait_path(biped, samples, footsteps, sequence, obstacles)),
-        ("joints", plot_gait_joints(biped, samples, sequence)),
+        ("path", plot_walk_path(biped, samples, footsteps, sequence, obstacles)),
+        ("joints", plot_walk_joints(biped, samples, sequence)),
     ):
         path = out / f"{stem}_{suffix}.png"
         fig.savefig(path, dpi=_DPI)
         fig.clear()
         paths.append(path)
     return paths
+
+
+#: the old names of the walk plots ("gait" was a placed walk), until
+#: :data:`wpsynth.deprecation.REMOVED_IN`
+__getattr__ = module_getattr(
+    __name__,
+    {
+        "plot_gait_path": "plot_walk_path",
+        "plot_gait_joints": "plot_walk_joints",
+        "save_gait_figures": "save_walk_figures",
+    },
+)

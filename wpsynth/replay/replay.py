@@ -1,4 +1,4 @@
-"""Physics replay of stored primitives and gaits in MuJoCo: do they survive real contacts.
+"""Physics replay of stored primitives and walks in MuJoCo: do they survive real contacts.
 
 The synthesised motions are checked by the dense verifier against the *model* the NLP used
 (rigid, perfectly tracked, contacts as constraints). Here the same motion is played back in an
@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from ..errors import SimulationError
 from ..model.robot import Biped
-from ..walk.gait_file import gait_names, read_gait_samples
+from ..walk.walk_file import read_walk_samples, walk_names
 from .criteria import (
     FEET,
     MAX_HEIGHT_DROP,
@@ -71,7 +71,7 @@ class ReplayReport:
 
     Attributes
     ----------
-    name: Primitive or gait name.
+    name: Primitive or walk name.
     duration: Stored duration [s].
     simulated: Simulated duration [s] (shorter than ``duration`` after a fall).
     fell: The run stopped because the base tilted or dropped beyond the limits.
@@ -178,7 +178,7 @@ def replay(
     biped
         The robot (e.g. :func:`wpsynth.model.robot.load_robot_from_hdf5`).
     samples
-        Datasets of an HDF5 ``samples`` group (primitive or gait), see ``docs/format.md``.
+        Datasets of an HDF5 ``samples`` group (primitive or walk), see ``docs/format.md``.
     name
         Name used in the report.
     params
@@ -370,11 +370,11 @@ class _Recorder:
 def select_runs(
     path: str | Path,
     names: list[str] | tuple[str, ...] = (),
-    gaits: list[str] | tuple[str, ...] = (),
+    walks: list[str] | tuple[str, ...] = (),
 ) -> list[tuple[str, str]]:
-    """``(kind, name)`` pairs to replay from a file, ``kind`` being ``"primitive"`` or ``"gait"``.
+    """``(kind, name)`` pairs to replay from a file, ``kind`` being ``"primitive"`` or ``"walk"``.
 
-    The given primitive ``names`` and ``gaits``; with neither, every gait of ``/gaits`` if the
+    The given primitive ``names`` and ``walks``; with neither, every walk of ``/walks`` if the
     file has one, else every primitive. Unknown names are a :class:`SimulationError` naming the
     file; an unreadable or foreign file a :class:`~wpsynth.errors.DatabaseError`.
     """
@@ -382,28 +382,28 @@ def select_runs(
 
     with open_database(path) as db:
         have = db.names()
-    have_gaits = gait_names(path)
+    have_walks = walk_names(path)
     for n in names:
         if n not in have:
             raise SimulationError(f"{path}: no primitive {n!r} (have: {', '.join(have) or 'none'})")
-    for g in gaits:
-        if g not in have_gaits:
+    for g in walks:
+        if g not in have_walks:
             raise SimulationError(
-                f"{path}: no gait {g!r} (have: {', '.join(have_gaits) or 'none'})"
+                f"{path}: no walk {g!r} (have: {', '.join(have_walks) or 'none'})"
             )
-    if names or gaits:
-        return [("primitive", n) for n in names] + [("gait", g) for g in gaits]
-    if have_gaits:
-        return [("gait", g) for g in have_gaits]
+    if names or walks:
+        return [("primitive", n) for n in names] + [("walk", g) for g in walks]
+    if have_walks:
+        return [("walk", g) for g in have_walks]
     if not have:
-        raise SimulationError(f"{path}: no primitives and no gaits to replay")
+        raise SimulationError(f"{path}: no primitives and no walks to replay")
     return [("primitive", n) for n in have]
 
 
 def run_samples(path: str | Path, kind: str, name: str) -> dict[str, np.ndarray]:
-    """The samples of a primitive or gait of :func:`select_runs`."""
-    if kind == "gait":
-        return read_gait_samples(path, name)
+    """The samples of a primitive or walk of :func:`select_runs`."""
+    if kind == "walk":
+        return read_walk_samples(path, name)
     from ..library.database import open_database
 
     with open_database(path) as db:

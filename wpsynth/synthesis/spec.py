@@ -226,7 +226,7 @@ class PrimitiveSpec:
     Attributes
     ----------
     robot_path: The robot file.
-    swing: The swing foot.
+    swing: The swing foot; of a ZMP shift, its front foot (:attr:`front`, which does not swing).
     step_length: Forward displacement of the swing sole frame [m]; the feet are L/2 apart at
         both ends (report Fig. 4.3). For a transition the length of the gait it starts from
         (feet L1/2 apart at the start, L2/2 at the end, the swing foot moves (L1 + L2)/2).
@@ -296,7 +296,7 @@ class PrimitiveSpec:
         """
         k = self.kind
         d: dict[str, Any] = {"kind": k.value, "robot": self.robot_path.as_posix()}
-        d["front" if k is PrimitiveKind.ZMP_SHIFT else "swing"] = self.swing.value
+        d["front" if k is PrimitiveKind.ZMP_SHIFT else "swing"] = self.front.value
         if k is PrimitiveKind.TRANSITION:
             d["from_step_length"], d["to_step_length"] = self.step_length, self.to_step_length
         else:
@@ -436,7 +436,7 @@ class PrimitiveSpec:
             return f"walk_{static.name}{tail}"
         if self.kind is PrimitiveKind.ZMP_SHIFT:
             tail = f"_yaw{self.to_yaw:+.1f}" if self.to_yaw else ""
-            return f"zmp_shift_to_{self.swing.value}_L{self.step_length:.3f}{tail}"
+            return f"zmp_shift_to_{self.front.value}_L{self.step_length:.3f}{tail}"
         if self.kind in (PrimitiveKind.START, PrimitiveKind.STOP):
             tail = f"_yaw{self.from_yaw:+.1f}" if self.from_yaw else ""
             return f"{self.kind.value}_{self.swing.value}_L{self.step_length:.3f}{tail}"
@@ -461,6 +461,14 @@ class PrimitiveSpec:
     end_track_width = renamed_attribute(
         "to_track_width", lambda s: s.to_track_width if s.is_side_step else None
     )
+
+    @property
+    def front(self) -> Side:
+        """The foot in front at the end: a ZMP shift's front foot (its file's ``front``; the
+        weight moves onto it and it does not swing), a step's swing foot (it lands in front).
+        The attribute both are stored in is ``swing``, the word of every other kind.
+        """
+        return self.swing
 
     @property
     def stance(self) -> Side:

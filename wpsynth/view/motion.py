@@ -1,8 +1,8 @@
-"""What a viewer or an exporter shows of a stored motion: a primitive or a gait of a wpsynth file,
+"""What a viewer or an exporter shows of a stored motion: a primitive or a walk of a wpsynth file,
 with its samples, footprints and the support polygon of every phase, in one world frame.
 
-A primitive is shown in its own world frame (its stance sole frame, ``docs/format.md``), a gait in
-the gait's world frame. The samples are those of the file, unchanged.
+A primitive is shown in its own world frame (its stance sole frame, ``docs/format.md``), a walk in
+the walk's world frame. The samples are those of the file, unchanged.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from ..model.robot import Biped, Side, load_robot, load_robot_from_hdf5
 from ..model.support import convex_hull
 from ..motion.primitive import Primitive
 from ..replay.plotting import configuration_of, support_polygons
-from ..walk.gait_file import gait_names, load_gait, read_gait
+from ..walk.walk_file import load_walk, read_walk, walk_names
 
 
 @dataclass(frozen=True)
@@ -52,10 +52,10 @@ class SupportPhase:
 
 @dataclass
 class Motion:
-    """A primitive or a gait ready to be shown (see the module docstring)."""
+    """A primitive or a walk ready to be shown (see the module docstring)."""
 
     path: Path
-    kind: str  # "primitive" or "gait"
+    kind: str  # "primitive" or "walk"
     name: str
     biped: Biped
     samples: dict[str, np.ndarray]
@@ -78,10 +78,10 @@ class Motion:
 
 
 def motion_names(path: str | Path) -> dict[str, list[str]]:
-    """``{"primitives": [...], "gaits": [...]}``: what a file holds that can be shown."""
+    """``{"primitives": [...], "walks": [...]}``: what a file holds that can be shown."""
     with open_database(path) as db:
         prims = db.names()
-    return {"primitives": prims, "gaits": gait_names(path)}
+    return {"primitives": prims, "walks": walk_names(path)}
 
 
 def _corners(biped: Biped, side: Side, M: pin.SE3) -> np.ndarray:
@@ -124,10 +124,10 @@ def _load_primitive(path: Path, name: str) -> Motion:
     )
 
 
-def _load_gait(path: Path, name: str) -> Motion:
-    gf = read_gait(path, name)
-    gait = load_gait(path, name)
-    biped = gait.biped
+def _load_walk(path: Path, name: str) -> Motion:
+    gf = read_walk(path, name)
+    walk = load_walk(path, name)
+    biped = walk.biped
     fs = gf.footsteps
     footprints = []
     for side, p, yaw, a, b in zip(
@@ -138,7 +138,7 @@ def _load_gait(path: Path, name: str) -> Motion:
             Footprint(Side(str(side)), _corners(biped, Side(str(side)), M), float(a), float(b))
         )
     phases = []
-    for sgm in gait.segments:
+    for sgm in walk.segments:
         prim = sgm.primitive
         R, o = sgm.placement.rotation[:2, :2], sgm.placement.translation[:2]
         for k, (n, poly) in enumerate(
@@ -152,7 +152,7 @@ def _load_gait(path: Path, name: str) -> Motion:
                     poly.vertices @ R.T + o,
                 )
             )
-    return Motion(path, "gait", gf.name, biped, gf.samples, footprints, phases)
+    return Motion(path, "walk", gf.name, biped, gf.samples, footprints, phases)
 
 
 def posture_motion(robot_file: str | Path, seconds: float = 1.0) -> Motion:
@@ -181,7 +181,7 @@ def posture_motion(robot_file: str | Path, seconds: float = 1.0) -> Motion:
 
 
 def load_motion(path: str | Path, name: str | None = None) -> Motion:
-    """The gait or primitive ``name`` of a wpsynth file; without a name, the file's only gait,
+    """The walk or primitive ``name`` of a wpsynth file; without a name, the file's only walk,
     else its first primitive; for a robot file (``.toml``), its nominal posture. An unknown
     name is a :class:`ViewError` listing what there is.
     """
@@ -190,15 +190,15 @@ def load_motion(path: str | Path, name: str | None = None) -> Motion:
         return posture_motion(path)
     have = motion_names(path)
     if name is None:
-        if have["gaits"]:
-            name = have["gaits"][0]
+        if have["walks"]:
+            name = have["walks"][0]
         elif have["primitives"]:
             name = have["primitives"][0]
         else:
-            raise ViewError(f"{path}: holds no primitive and no gait to show")
-    if name in have["gaits"]:
-        return _load_gait(path, name)
+            raise ViewError(f"{path}: holds no primitive and no walk to show")
+    if name in have["walks"]:
+        return _load_walk(path, name)
     if name in have["primitives"]:
         return _load_primitive(path, name)
-    listed = ", ".join(have["gaits"] + have["primitives"]) or "nothing"
-    raise ViewError(f"{path}: no primitive or gait {name!r} (have: {listed})")
+    listed = ", ".join(have["walks"] + have["primitives"]) or "nothing"
+    raise ViewError(f"{path}: no primitive or walk {name!r} (have: {listed})")

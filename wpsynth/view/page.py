@@ -1,4 +1,4 @@
-"""One self-contained HTML page of a primitive or a gait, made with meshcat.
+"""One self-contained HTML page of a primitive or a walk, made with meshcat.
 
 The robot is loaded by pinocchio's :class:`~pinocchio.visualize.MeshcatVisualizer` from the
 URDF's visual geometry (:meth:`~wpsynth.model.robot.Biped.visual_model`: meshes where the URDF

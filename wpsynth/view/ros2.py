@@ -1,4 +1,4 @@
-"""A primitive or a gait as a ROS 2 bag, written with ``rosbags`` (pure Python, no ROS install).
+"""A primitive or a walk as a ROS 2 bag, written with ``rosbags`` (pure Python, no ROS install).
 
 Topics (message definitions of ROS 2 Jazzy; every stamp is the sample time, from 0 s):
 
@@ -33,7 +33,7 @@ from ..model.robot import Side
 from .motion import Motion
 
 WORLD_FRAME = "world"
-"""Frame id of the world: the primitive's stance sole frame, or the gait's world frame."""
+"""Frame id of the world: the primitive's stance sole frame, or the walk's world frame."""
 
 FOOTSTEP_THICKNESS = 0.004
 """Height of a footstep marker [m] (it lies on the floor: its centre at half that height)."""

@@ -1,7 +1,7 @@
 """``wpsynth view --serve``: the pages of a whole file, live, with a picker.
 
 A small HTTP server (Python's ``http.server``, on the loopback interface by default) answers
-``/`` with a picker of the file's gaits and primitives (kind, duration, energy, ZMP margin) and
+``/`` with a picker of the file's walks and primitives (kind, duration, energy, ZMP margin) and
 ``/view/<name>`` with the page :mod:`.page` writes for that motion, made on first request and
 kept. Nothing leaves the machine; the pages themselves need no server.
 """
@@ -25,8 +25,8 @@ def picker_html(path: Path, first: str | None = None) -> str:
     """The index page: a list of the file's motions and a frame that shows the chosen one."""
     names = motion_names(path)
     rows = []
-    for g in names["gaits"]:
-        rows.append((g, f"gait {g}"))
+    for g in names["walks"]:
+        rows.append((g, f"walk {g}"))
     with open_database(path) as db:
         for n in names["primitives"]:
             e = db.entry(n)
@@ -76,8 +76,8 @@ class LibraryServer:
     ) -> None:
         self.path = Path(path)
         have = motion_names(self.path)
-        if first is not None and first not in have["gaits"] + have["primitives"]:
-            raise ViewError(f"{self.path}: no primitive or gait {first!r} to show first")
+        if first is not None and first not in have["walks"] + have["primitives"]:
+            raise ViewError(f"{self.path}: no primitive or walk {first!r} to show first")
         self.index = picker_html(self.path, first).encode()
         self.pages: dict[str, bytes] = {}
         self.max_rate = max_rate

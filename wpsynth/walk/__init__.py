@@ -2,25 +2,25 @@
 (report §6.1.2).
 """
 
-from .gait import Gait, build_gait, verify_gait
-from .gait_file import load_gait, read_gait
 from .goal import plan_goal
 from .obstacles import Disc, Obstacles, Rectangle, load_obstacles
 from .planner import FootPose, Plan, plan_distance, plan_step_lengths
+from .walk import Walk, build_walk, verify_walk
+from .walk_file import load_walk, read_walk
 
 __all__ = [
     "Disc",
     "FootPose",
-    "Gait",
+    "Walk",
     "Obstacles",
     "Plan",
     "Rectangle",
-    "build_gait",
-    "load_gait",
+    "build_walk",
+    "load_walk",
     "load_obstacles",
     "plan_distance",
     "plan_goal",
     "plan_step_lengths",
-    "read_gait",
-    "verify_gait",
+    "read_walk",
+    "verify_walk",
 ]

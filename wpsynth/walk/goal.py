@@ -1,6 +1,6 @@
 r"""Footstep planning to a goal pose over the flag graph, around obstacles (A*, report §6.1.2).
 
-**Frames.** Poses are ``(x, y, yaw)`` in the world frame of the gait (:mod:`.gait`): the origin
+**Frames.** Poses are ``(x, y, yaw)`` in the world frame of the walk (:mod:`.walk`): the origin
 midway between the two sole frames of the first standing posture, x forward. The *mid-frame* of
 a posture lies midway between the two sole frames, its heading midway between theirs
 (``yaw_l + wrap(yaw_r - yaw_l) / 2``; the feet of a flag are at most 90° apart). The goal is the
@@ -294,7 +294,7 @@ def plan_goal(
     graph
         The library's flag graph (every edge is used: straight, turning and side steps).
     goal
-        ``(x [m], y [m], yaw [deg])`` of the final standing mid-frame in the gait's world frame.
+        ``(x [m], y [m], yaw [deg])`` of the final standing mid-frame in the walk's world frame.
     obstacles
         Floor obstacles to keep clear of (needs ``foot``).
     foot

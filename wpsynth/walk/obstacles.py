@@ -1,7 +1,7 @@
 """Obstacles on the floor for goal planning: rectangles and discs that no footprint may come
 closer to than a clearance, read from a TOML file.
 
-**File format** (all lengths in metres, angles in degrees, in the world frame of the gait: the
+**File format** (all lengths in metres, angles in degrees, in the world frame of the walk: the
 origin midway between the soles of the first standing posture, x forward, y to the left)::
 
     clearance = 0.05            # [m] >= 0, optional (default 0.05)
@@ -296,7 +296,7 @@ def load_obstacles(path: str | Path) -> Obstacles:
 
 
 # -------------------------------------------------------------------------------------------------
-# in a gait file: /gaits/<name>/obstacles
+# in a walk file: /walks/<name>/obstacles
 # -------------------------------------------------------------------------------------------------
 def write_obstacles(group, obstacles: Obstacles) -> None:
     """Store ``obstacles`` as ``group/obstacles`` (``docs/format.md``): attribute
@@ -331,10 +331,9 @@ def read_obstacles(group) -> Obstacles | None:
     return Obstacles(float(g.attrs["clearance"]), rects, discs, str(src))
 
 
-def read_gait_obstacles(path: str | Path, name: str) -> Obstacles | None:
-    """The obstacles stored with gait ``name`` of a gait file (None when there are none)."""
-    import h5py
+def __getattr__(name: str):
+    """``read_gait_obstacles``, now :func:`wpsynth.walk.walk_file.read_walk_obstacles`."""
+    from ..deprecation import module_getattr
 
-    with h5py.File(path, "r") as f:
-        g = f.get(f"gaits/{name}")
-        return None if g is None else read_obstacles(g)
+    old = {"read_gait_obstacles": "wpsynth.walk.walk_file:read_walk_obstacles"}
+    return module_getattr(__name__, old)(name)

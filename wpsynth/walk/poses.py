@@ -1,5 +1,5 @@
 """Poses on the floor, ``(x, y, yaw)`` [m, m, rad] tuples: composition, relative pose, the
-mid-frame of two feet. Plain floats, for the goal planner's inner loop; :mod:`.gait` builds its
+mid-frame of two feet. Plain floats, for the goal planner's inner loop; :mod:`.walk` builds its
 SE3 frames from the same definitions.
 """
 
