@@ -117,6 +117,50 @@ def test_a_failed_entry_is_solved_again_from_its_nearest_verified_length(tmp_pat
     assert len(rows) == len(status)  # one row per entry, the first attempts not counted
 
 
+def test_a_restart_whose_family_waits_on_a_failed_gait_is_not_skipped(tmp_path, monkeypatch):
+    """The 0.30 m gait fails, so its stops are never sent; the 0.20 m stop from touch-down,
+    whose own starts fail, waits for its family (both stops) and is sent once more when
+    nothing else can run, not SKIPPED as if its own gait had failed (iCub's 0.21 m stop waited
+    for the 0.25 m one). Nothing of its family verified: it fails with its own evidence."""
+    import wpsynth.library.store as store
+    import wpsynth.synthesis.cycle as cycle
+
+    folder = tmp_path / "lib"
+    folder.mkdir()
+    for f in ("robot.toml", "tulip.urdf"):
+        shutil.copy(PROBLEMS / "tulip" / f, folder / f)
+    (folder / "library.toml").write_text(_library_toml())
+    calls = []
+    stop = "walk_stop_left_L0.200_from_touchdown"
+
+    def worker(spec, mirror, neighbour, reuse, retry, gaits=(), start_from=None):
+        calls.append(spec.name)
+        st = {"status": "Maximum_Iterations_Exceeded", "iterations": 7, "wall": 0.0}
+        if spec.name == "cycle_left_L0.300" or spec.name == stop:
+            return [build.EntryRecord(None, st, name=spec.name)]
+        rep = SimpleNamespace(passed=True, to_dict=dict, mechanical_energy=1.0,
+                              min_zmp_margin=0.01, failures=list)  # fmt: skip
+        ok = {**st, "status": "Solve_Succeeded"}
+        return [build.EntryRecord(SimpleNamespace(name=spec.name), ok, None, rep, True)]
+
+    from types import SimpleNamespace
+
+    monkeypatch.setattr(build, "WorkerPool", _InlinePool)
+    monkeypatch.setattr(build, "synthesise_in_worker", worker)
+    monkeypatch.setattr(CompiledRobot, "ensure", lambda self, kinds: 0.0)
+    monkeypatch.setattr(store, "write_primitives", lambda *a, **k: None)
+    monkeypatch.setattr(cycle, "is_cycle_cached", lambda c: abs(c.step_length - 0.2) < 1e-9)
+    monkeypatch.setattr(build, "restore_cycle", lambda *a: None)  # nothing was written
+    monkeypatch.setattr(build, "restore_turn_closing", lambda *a: None)
+    rows = build.build_library(
+        folder, tmp_path / "out.h5", workers=1, mirror=False, log=lambda m: None
+    )
+    status = {r.name: r.status for r in rows}
+    assert status[stop].startswith("FAILED") and "Maximum_Iterations" in status[stop], status
+    assert status["walk_stop_left_L0.300_from_touchdown"].startswith("SKIPPED")
+    assert calls.count(stop) == 1  # nothing of its family verified: not sent a second time
+
+
 def test_solve_from_tries_its_starts_then_refines_the_failed_phase(monkeypatch):
     """The policy, with the solves stubbed: a start that does not solve, one that solves but
     fails a torque check inside the swing, then the refinement: the swing alone gets 1.5 x its

@@ -237,6 +237,10 @@ class _BuildRun:
         # finish, then sent again from the nearest verified length: their failed records
         self.restarted: dict[str, list[EntryRecord]] = {}
         self.resent: set[str] = set()
+        # nothing runs and what is pending waits: the restarts' families hold only entries of
+        # failed gaits (iCub: the 0.21 m stop from touch-down waited for the 0.25 m one, whose
+        # gait's right half failed, and was skipped without its second send)
+        self.stalled = False
         self.solved: dict[str, tuple[PrimitiveSpec, Any]] = {}  # verified own primitives
         self.k = 0  # tasks counted as done
         self.t_all = time.perf_counter()
@@ -251,6 +255,8 @@ class _BuildRun:
         from ..synthesis.cycle import is_cycle_cached
 
         if s.name in self.restarted and s.name not in self.resent:  # once its family finished
+            if self.stalled:  # what of its family is left can never be sent
+                return True
             fam = continuation_family(s)
             return not self.others_busy(s, self.restarted, lambda c: continuation_family(c) == fam)
         if s.name in self.retried:  # once every other gait's first attempt has finished
@@ -321,6 +327,15 @@ class _BuildRun:
             for spec in [s for s in self.pending if self.ready(s)]:
                 self.pending.remove(spec)
                 self.send(pool, spec)
+            if (
+                not self.running
+                and not self.stalled
+                and any(
+                    s.name in self.restarted and s.name not in self.resent for s in self.pending
+                )
+            ):  # restarts wait for family members that join a failed gait: they finished
+                self.stalled = True
+                continue
             if not self.running:  # what is left joins a gait whose cycle failed
                 for spec in self.pending:
                     self.rows.append(BuildRow(spec.name, "SKIPPED (its gait's cycle failed)"))

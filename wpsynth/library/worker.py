@@ -291,7 +291,7 @@ def _from_neighbours(
     """
     from ..synthesis.cycle import cached_cycle_lengths, canonical_cycle, load_cycle, right_half
 
-    last = None
+    last, tried = None, []
     for L in cached_cycle_lengths(canon):
         near = canonical_cycle(canon, L)
         other = load_cycle(right_half(near) if half else near)
@@ -302,10 +302,14 @@ def _from_neighbours(
             return rec
         if rec.report is not None:
             last = rec
+        tried.append(f"from the {L:.3f} m gait: {rec.status}")
     if last is not None:
         return last
     if first.report is None and first.prim is None:  # a retry: its own starts were not taken
-        first.stats = {**first.stats, "status": "no neighbouring gait solved to start from"}
+        status = "; ".join(tried) if tried else "no neighbouring gait solved to start from"
+        first.stats = {**first.stats, "status": status}
+    elif tried:
+        first.stats = {**first.stats, "tried": [*first.stats.get("tried", []), *tried]}
     return first
 
 
