@@ -35,12 +35,18 @@ class _InlinePool:
         pass
 
 
-def test_a_failed_gait_is_solved_again_after_the_others(tmp_path, monkeypatch):
+def _moving_library(tmp_path):
+    """A folder with TULip's robot and test_cyclic's small moving library (two gaits)."""
     folder = tmp_path / "lib"
     folder.mkdir()
     for f in ("robot.toml", "tulip.urdf"):
         shutil.copy(PROBLEMS / "tulip" / f, folder / f)
     (folder / "library.toml").write_text(_library_toml())
+    return folder
+
+
+def test_a_failed_gait_is_solved_again_after_the_others(tmp_path, monkeypatch):
+    folder = _moving_library(tmp_path)
     calls = []
 
     def worker(spec, mirror, neighbour, reuse, retry, gaits=(), start_from=None):
@@ -125,11 +131,7 @@ def test_a_restart_whose_family_waits_on_a_failed_gait_is_not_skipped(tmp_path, 
     import wpsynth.library.store as store
     import wpsynth.synthesis.cycle as cycle
 
-    folder = tmp_path / "lib"
-    folder.mkdir()
-    for f in ("robot.toml", "tulip.urdf"):
-        shutil.copy(PROBLEMS / "tulip" / f, folder / f)
-    (folder / "library.toml").write_text(_library_toml())
+    folder = _moving_library(tmp_path)
     calls = []
     stop = "walk_stop_left_L0.200_from_touchdown"
 
