@@ -79,3 +79,14 @@ def module_getattr(module: str, renames: Mapping[str, str]) -> Callable[[str], A
         return getattr(import_module(where or module), attr)
 
     return __getattr__
+
+
+def moved_module(
+    module: str, new_module: str, renames: Mapping[str, str], same: tuple[str, ...] = ()
+) -> Callable[[str], Any]:
+    """The ``__getattr__`` of a module that moved to ``new_module``: its old names ``renames``
+    (old -> new name there) and the names it kept (``same``) warn and return the new objects.
+    """
+    targets = {old: f"{new_module}:{new}" for old, new in renames.items()}
+    targets.update({name: f"{new_module}:{name}" for name in same})
+    return module_getattr(module, targets)
