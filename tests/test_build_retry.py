@@ -248,42 +248,6 @@ def test_solve_from_refines_the_start_that_joins_not_an_image_that_does_not(monk
     assert rec.ok and len(calls) == 2
 
 
-def test_a_solve_that_runs_out_of_iterations_is_continued_once(monkeypatch):
-    """Both starts stop at Ipopt's iteration limit: the better one is continued once from its
-    own last iterate (its raw result, primal and dual), and that passes; a start that did not
-    solve for another reason is not continued."""
-    from types import SimpleNamespace
-
-    import wpsynth.library.solving as solving
-    from problems import small_step_spec
-
-    spec = small_step_spec("tulip")
-    ok = SimpleNamespace(passed=True, checks={}, failures=list)
-    calls = []
-
-    def fake(s, **start):
-        calls.append(start)
-        prim = SimpleNamespace(name=s.name, phase_times=[], stats={"start": str(start)})
-        st = {"status": status, "iterations": 1000, "wall": 1.0, "found": False}
-        if "resume" in start:
-            assert start["resume"] == "the last iterate of the default start"
-            st = {**st, "status": "Solve_Succeeded", "found": True}
-            return solving.EntryRecord(prim, st, None, ok, True)
-        label = "the last iterate of the default start" if not start else "task-space"
-        return solving.EntryRecord(prim, st, result=label)
-
-    monkeypatch.setattr(solving, "solved_and_verified", fake)
-    status = "Maximum_Iterations_Exceeded"
-    rec = solving.solve_from(spec, [{}, {"task_space": True}])
-    assert rec.ok and len(calls) == 3 and rec.stats["wall"] == 3.0
-    assert len(rec.stats["tried"]) == 2  # both starts, with what they ended in
-
-    calls.clear()
-    status = "Infeasible_Problem_Detected"
-    rec = solving.solve_from(spec, [{}, {"task_space": True}])
-    assert not rec.ok and len(calls) == 2
-
-
 @pytest.mark.parametrize("check, more_degree", [("joint_torque", 0), ("contact_slide", 2)])
 def test_refinement_raises_the_degree_where_a_held_contact_moves(check, more_degree):
     """A failed torque between samples gets more samples; a held corner that slides between

@@ -96,7 +96,6 @@ def solve_in_worker(
     guess: Any = None,
     task_space: bool = False,
     neighbour: tuple[PrimitiveSpec, Any] | None = None,
-    resume: Any = None,
 ) -> tuple[Any, dict[str, Any], Any]:
     """Solve one specification (run in a worker process); returns (primitive, solver stats,
     the raw :class:`~..synthesis.solve.SolveResult`).
@@ -106,9 +105,7 @@ def solve_in_worker(
     ``task_space``: start from the task-space guess instead of the default one; ``neighbour``:
     ``(spec, result)`` of a solved specification of the same family
     (:func:`continuation_family`), whose optimum is continued to this one
-    (:class:`~..synthesis.solve.Neighbour`); ``resume``: the raw result of a solve of this
-    specification that ran out of iterations, whose primal and dual values start Ipopt as they
-    are (:func:`solve_from` continues such a solve once).
+    (:class:`~..synthesis.solve.Neighbour`).
     """
     from ..synthesis.solve import Neighbour
 
@@ -116,9 +113,7 @@ def solve_in_worker(
     syn = synthesizer_for(spec)
     t0 = time.perf_counter()
     start = "default"
-    if resume is not None:
-        x0, start = resume, f"its last iterate ({resume.iterations} it)"
-    elif neighbour is not None:
+    if neighbour is not None:
         nb_spec, nb_result = neighbour
         x0, start = Neighbour(nb_spec, nb_result), f"continued from {nb_spec.name}"
     elif guess is not None:
@@ -196,28 +191,9 @@ def solve_from(
             lost.append(again)
     if rec is None:
         raise ValueError(f"{spec.name}: no start to solve from")
-    if _ran_out(rec):  # still converging when it stopped: continued once from where it was
-        again = solved_and_verified(spec, resume=rec.result)
-        wall += again.stats["wall"]
-        if again.report is not None:
-            rec, again = again, rec
-        lost.append(again)
     tried = [f"{_start_of(r)}: {'; '.join(r.why()) or 'passed'}" for r in lost]
     rec.stats = {**rec.stats, "wall": wall, "tried": tried}
     return refine(rec, spec)
-
-
-def _ran_out(rec: EntryRecord) -> bool:
-    """Whether ``rec`` did not solve only because Ipopt ran out of iterations, with a result
-    to continue. Where that pays: iCub's moving stop from touch-down at 0.21 m, started from the
-    0.16 m one, stopped at 1000 iterations with its largest violations at 3.2e-5 (residual) and
-    1.8e-5 (torque), near a solution.
-    """
-    return (
-        rec.report is None
-        and rec.result is not None
-        and str(rec.stats.get("status")) == "Maximum_Iterations_Exceeded"
-    )
 
 
 def _phase_changes(spec: PrimitiveSpec, finer: PrimitiveSpec, why: str = "") -> str:
