@@ -341,7 +341,10 @@ def test_open_database_round_trip(stored, tulip):
         assert e.solver_status == prim.stats["status"]
         assert e.iterations == prim.stats["iterations"] and isinstance(e.iterations, int)
         assert e.spec_hash == prim.spec_hash
-        assert e.mechanical_energy == pytest.approx(store.energy_of_samples(samples))
+        power = np.abs(samples["joint_torque"] * samples["joint_velocity"]).sum(axis=1)
+        t = samples["t"]
+        trapezoid = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
+        assert e.mechanical_energy == pytest.approx(trapezoid, rel=1e-12)
         assert e.phase_names == tuple(prim.phase_names)
 
         got = db.samples(prim.name)

@@ -180,7 +180,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         video_paths,
     )
 
-    runs = select_runs(args.db, args.names, args.walk or ())
+    if args.gait:
+        print("note: --gait is now --walk (the old spelling goes in wpsynth 0.3)", file=sys.stderr)
+    runs = select_runs(args.db, args.names, [*(args.walk or ()), *(args.gait or ())])
     if args.kp_per_kg < 0 or args.kd_per_kg < 0:
         raise SimulationError(f"{args.db}: --kp-per-kg and --kd-per-kg must be >= 0")
     if not 0 < args.timestep <= 0.005:
@@ -242,7 +244,7 @@ def add_parsers(sub) -> None:
     sm.add_argument("names", nargs="*", metavar="NAME", help="primitives (default: all)")
     sm.add_argument("--walk", action="append", metavar="WALKNAME", help="a walk of /walks")
     # the old spelling, until wpsynth.deprecation.REMOVED_IN
-    sm.add_argument("--gait", action="append", dest="walk", help=argparse.SUPPRESS)
+    sm.add_argument("--gait", action="append", help=argparse.SUPPRESS)
     sm.add_argument("--kp-per-kg", type=float, default=25.0, help="N m/rad per kg (25)")
     sm.add_argument("--kd-per-kg", type=float, default=1.0, help="N m s/rad per kg (1)")
     sm.add_argument("--video", help="write the replay as out.gif or out.mp4")

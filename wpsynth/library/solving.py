@@ -145,7 +145,7 @@ def solved_and_verified(spec: PrimitiveSpec, **start: Any) -> EntryRecord:
     """
     finer = spec if start.get("guess") is None else as_fine_as(spec, start["guess"])
     prim, st, res = solve_in_worker(finer, **start)
-    if finer is not spec and prim is not None:
+    if finer is not spec:
         prim.stats["refined"] = _phase_changes(spec, finer, "as its guess")
     spec = finer
     return replace(verified_record(prim, st, synthesizer_for(spec), spec), result=res)
@@ -214,7 +214,9 @@ def _phase_changes(spec: PrimitiveSpec, finer: PrimitiveSpec, why: str = "") -> 
 
 
 def _start_of(rec: EntryRecord) -> str:
-    """The start a record was solved from (``mirror image`` for one that was not solved)."""
+    """The start a record was solved from (``mirror image`` for an image kept unsolved,
+    ``not solved`` for a record without a primitive).
+    """
     if rec.prim is None:
         return "not solved"
     start = rec.prim.stats.get("start")
@@ -323,17 +325,14 @@ def as_fine_as(spec: PrimitiveSpec, guess: Primitive) -> PrimitiveSpec:
     return _with_phases(spec, phases) if changed else spec
 
 
-def refine(
-    rec: EntryRecord, spec: PrimitiveSpec, library_spec: PrimitiveSpec | None = None
-) -> EntryRecord:
+def refine(rec: EntryRecord, spec: PrimitiveSpec) -> EntryRecord:
     """The build's refinement (issue 27: what the spec asks for holds on the dense grid, not
     only at the NLP's samples): while ``rec`` solved but failed a check at an instant, solve
     :func:`refined_spec` again from its joint trajectory, at most :data:`REFINE_ROUNDS` times;
     the first record that passes, else the last one that solved. The primitive's statistics
-    say which phases were refined (``refined``, against ``library_spec``, default ``spec``);
-    its entry keeps the library's spec.
+    say which phases were refined (``refined``); its entry keeps the library's spec.
     """
-    library_spec = library_spec or spec
+    library_spec = spec
     for _ in range(REFINE_ROUNDS):
         if rec.ok or rec.report is None:
             return rec

@@ -172,8 +172,8 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
         return start.canonical(), PostureFlag(w).canonical()
     a, b = spec.from_yaw, spec.to_yaw
     if spec.kind is PrimitiveKind.ZMP_SHIFT:
-        start = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR, yaw=a)
-        end = PostureFlag(w, front=spec.swing, dx=half, weight=Weight.FRONT, yaw=b)
+        start = PostureFlag(w, front=spec.front, dx=half, weight=Weight.REAR, yaw=a)
+        end = PostureFlag(w, front=spec.front, dx=half, weight=Weight.FRONT, yaw=b)
     else:
         # a turning step: the front (stance) foot at yaw a relative to the rear (swing) one,
         # the swing foot lands at yaw b relative to the stance foot: it turns by a + b

@@ -281,11 +281,12 @@ class PrimitiveSpec:
         work, with a :class:`DeprecationWarning`.
         """
         changes = renamed_keywords(changes, _RENAMED_FIELDS, "PrimitiveSpec.with_changes")
-        kind = changes.get("kind", self.kind)
+        # a non-transition's end is its start (__post_init__); one made a transition here
+        # starts as L -> L
         if (
             "step_length" in changes
             and "to_step_length" not in changes
-            and (kind is not PrimitiveKind.TRANSITION or self.kind is not PrimitiveKind.TRANSITION)
+            and self.kind is not PrimitiveKind.TRANSITION
         ):
             changes["to_step_length"] = changes["step_length"]
         if "track_width" in changes and "to_track_width" not in changes and not self.is_side_step:
@@ -433,7 +434,7 @@ class PrimitiveSpec:
         """
         return self.with_changes(
             kind=kind, swing=swing, step_length=L, moving=True, join=None,
-            to_step_length=L, track_width=self.track_width, to_track_width=self.track_width,
+            to_step_length=L, to_track_width=self.track_width,
             from_yaw=yaw or 0.0, to_yaw=0.0, explicit_name=None,
             phases={n: self.gait_phase(n) for n in CYCLE_PHASES}, gait_phases={},
         )  # fmt: skip

@@ -296,11 +296,11 @@ __all__ = [
     "WALKS_GROUP",
     "WALK_ATTRS",
     "WalkFile",
-    "walk_names",
     "load_walk",
     "read_walk",
     "read_walk_samples",
+    "walk_names",
+    "walks_group",
     "write_walk",
     "write_walk_csv",
-    "walks_group",
 ]
