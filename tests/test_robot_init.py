@@ -284,6 +284,55 @@ def test_mirror_check_measures_asymmetry(tulip, tmp_path):
     assert any("ASYMMETRIC" in n for n in res2.notes["mirror"])
 
 
+def test_snap_urdf_angles_against_the_exact_multiples():
+    """Rounded pi/2, pi and 2 pi in origins and a rounded unit axis become the exact values
+    (numpy's pi, not the code's arithmetic); values farther than the tolerance stay.
+    """
+    import xml.etree.ElementTree as ET
+
+    from wpsynth.model.robot_file import snap_urdf_angles
+
+    root = ET.fromstring(
+        '<robot><joint name="a"><origin xyz="0.1 0.2 0.3" rpy="1.5708 -3.14159 0.3"/>'
+        '<axis xyz="0 -0.9999999 6e-7"/></joint>'
+        '<joint name="b"><origin rpy="6.28318 1.5706 0"/></joint></robot>'
+    )
+    assert snap_urdf_angles(root, 1e-5) == 5
+    a, b = (root.find(f"joint[@name='{n}']") for n in "ab")
+    rpy = [float(v) for v in a.find("origin").get("rpy").split()]
+    assert rpy == [np.pi / 2, -np.pi, 0.3]
+    assert [float(v) for v in a.find("axis").get("xyz").split()] == [0.0, -1.0, 0.0]
+    assert a.find("origin").get("xyz") == "0.1 0.2 0.3"
+    assert [float(v) for v in b.find("origin").get("rpy").split()] == [2 * np.pi, 1.5706, 0.0]
+    assert snap_urdf_angles(root, 0.0) == 0
+
+
+def test_robot_init_snaps_rounded_angles_that_break_the_mirror(tmp_path):
+    """A right knee whose origin is turned by 2 pi written as 6.28318 (5.3e-6 rad short) makes
+    the legs mirror only to ~1e-6 m; robot init writes snap_angles and the loaded robot's legs
+    mirror to 1e-9 m (pinocchio FK of the written file), while a 1 mm offset is not snapped.
+    """
+    from wpsynth.model.robot_init import mirror_error, reflection
+
+    legs = _leg("left", 0.1, BOX) + _leg("right", -0.1, BOX)
+    knee = 'child link="right_knee_link"/><origin xyz="0.0 0.0 -0.25"'
+    urdf = _urdf(tmp_path, legs.replace(knee, knee + ' rpy="0 6.28318 0"'))
+    out = tmp_path / "snap" / "robot.toml"
+    out.parent.mkdir()
+    res = init_robot(str(urdf), out)
+    assert res.spec.snap_angles == 1e-5
+    assert any("snapped they mirror" in n for n in res.notes["mirror"])
+    out.write_text(robot_file_text(res, out))
+    assert "snap_angles = 1e-05" in out.read_text()
+    new = load_robot(out)
+    assert new.spec.snap_angles == 1e-5
+    full = pin.buildModelFromXML(new.urdf_text, pin.JointModelFreeFlyer())
+    assert mirror_error(new, reflection(full, res.legs)) < 1e-9
+    raw = init_robot(str(urdf), out, InitOptions(snap_angles=0.0))
+    assert raw.spec.snap_angles == 0.0
+    assert any("ASYMMETRIC" in n for n in raw.notes["mirror"])
+
+
 def test_static_torques_against_rnea_with_contact_force(tulip):
     """The one-leg static torques (from the base rows of g = S^T tau + J^T f) are those of
     pinocchio's RNEA at rest with the sole wrench applied as an external force: the base rows

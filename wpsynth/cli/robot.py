@@ -43,6 +43,7 @@ def init_options(args: argparse.Namespace):
         hip_height_ratio=args.hip_height_ratio,
         limits={j: LimitOverride(**v) for j, v in limits.items()},
         friction=args.friction,
+        snap_angles=args.snap_angles,
     )
 
 
@@ -160,3 +161,10 @@ def _robot_init_flags(g) -> None:
     g.add_argument("--velocity", action="append", metavar="JOINT=RAD_S", help="limit override")
     g.add_argument("--effort", action="append", metavar="JOINT=NM", help="limit override")
     g.add_argument("--friction", type=float, default=0.7, help="friction coefficient (0.7)")
+    g.add_argument(
+        "--snap-angles",
+        type=float,
+        metavar="RAD",
+        help="snap URDF angles this close to a multiple of pi/2 (default: 1e-5 where that makes "
+        "the legs mirror images, else 0)",
+    )

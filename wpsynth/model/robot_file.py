@@ -9,6 +9,7 @@ joint-limit overrides and the friction coefficient. The format::
     name = "tulip"
     urdf = "tulip.urdf"   # relative to this file, absolute, or "example-robot-data:<path>"
     friction = 0.7
+    snap_angles = 1e-5    # optional [rad]: see below
 
     [soles.left]          # an existing link ...
     frame = "left_sole"
@@ -27,6 +28,16 @@ joint-limit overrides and the friction coefficient. The format::
     [mirror]              # joint -> [mirrored joint, sign]; an involution over the actuated joints
     [nominal]             # joint -> standing position [rad]; others 0
     [limits.left_knee]    # optional: position = [lo, hi], velocity = ..., effort = ...
+
+``snap_angles`` repairs a URDF that writes pi/2 and pi rounded (``1.5708``, ``3.14159``): every
+joint origin's roll, pitch or yaw within that tolerance of a multiple of pi/2 is set to the
+multiple, and every joint-axis component within it of -1, 0 or 1 to that integer. Rounded angles
+are why iCub's legs, mirror images by design, mirror only to 7.9e-5 m (up to 3.7e-6 rad per
+rounded value, 110 of them); snapped, they mirror to 5e-15 m. A mirror-periodic gait needs legs that
+are mirror images: otherwise its boundary state is level under the mirrored kinematics only, and
+a walk that composes its steps tilts by the difference at every step. ``wpsynth robot init``
+writes it when snapping makes asymmetric legs symmetric, and says so; 0 (the default) snaps
+nothing.
 
 A sole frame has its origin in the sole plane, z up into the foot and x towards the toe. Sole
 frames given as parent + offset and limit overrides are written into the URDF text itself, so the
@@ -145,6 +156,10 @@ class RobotSpec:
     mirror: dict[str, tuple[str, int]] = field(default_factory=dict)
     nominal: dict[str, float] = field(default_factory=dict)
     limits: dict[str, LimitOverride] = field(default_factory=dict)
+    snap_angles: float = 0.0
+
+
+SNAP_LIMIT = 1e-3  # [rad]: a larger snap_angles would move angles a URDF means
 
 
 def example_robot_data_dir() -> Path:
@@ -204,7 +219,10 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
     """Read and type-check a robot file (model-independent checks only)."""
     path = Path(path)
     data = read_toml(path, "robot file")
-    known = {"name", "urdf", "friction", "soles", "foot", "locked", "mirror", "nominal", "limits"}
+    known = {
+        "name", "urdf", "friction", "soles", "foot", "locked", "mirror", "nominal", "limits",
+        "snap_angles",
+    }  # fmt: skip
     for key in data:
         if key not in known:
             raise SpecError(path, key, f"unknown field (allowed: {', '.join(sorted(known))})")
@@ -286,6 +304,7 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
             for key in ("velocity", "effort")
         )
         limits[str(k)] = LimitOverride(position=pos, velocity=vel, effort=eff)
+    snap = number(path, "snap_angles", data.get("snap_angles", 0.0), 0.0, SNAP_LIMIT)
     return RobotSpec(
         path=path,
         name=name,
@@ -297,6 +316,7 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
         mirror=mirror,
         nominal=nominal,
         limits=limits,
+        snap_angles=snap,
     )
 
 
@@ -345,8 +365,32 @@ def xml_float(x: float) -> str:
     return repr(float(x))
 
 
+def snap_urdf_angles(root: ET.Element, tol: float) -> int:
+    """Snap, in place, the joint origins' roll/pitch/yaw within ``tol`` of a multiple of pi/2
+    and the joint-axis components within ``tol`` of -1, 0 or 1 (module docstring); the number
+    of values changed.
+    """
+    if tol <= 0.0:
+        return 0
+    changed = 0
+    for joint in root.iter("joint"):
+        for tag, attr, unit in (("origin", "rpy", np.pi / 2), ("axis", "xyz", 1.0)):
+            el = joint.find(tag)
+            if el is None or not el.get(attr):
+                continue
+            v = np.array(el.get(attr).split(), float)
+            k = np.round(v / unit) * unit
+            near = (np.abs(v - k) <= tol) & (v != k)
+            if near.any():
+                changed += int(near.sum())
+                el.set(attr, " ".join(xml_float(x) for x in np.where(near, k, v)))
+    return changed
+
+
 def prepare_urdf(spec: RobotSpec) -> str:
-    """URDF text with the sole links and limit overrides of ``spec`` written into it."""
+    """URDF text with the sole links and limit overrides of ``spec`` written into it, and its
+    rounded angles snapped (``snap_angles``).
+    """
     try:
         tree = ET.parse(spec.urdf_path)
     except ET.ParseError as exc:
@@ -377,6 +421,7 @@ def prepare_urdf(spec: RobotSpec) -> str:
             rpy=" ".join(map(xml_float, sole.rpy)),
         )
         links.add(sole.frame)
+    snap_urdf_angles(root, spec.snap_angles)
     for jname, lim in spec.limits.items():
         el = joints.get(jname)
         if el is None:

@@ -63,6 +63,7 @@ SOLE_PLANE = 3e-3  # [m] an existing sole frame this close to the lowest face is
 LEVEL_TOL = 1e-3  # [rad] an existing sole frame this close to level is used
 HIP_HEIGHT_RATIO = 0.953  # nominal hip height / straight-leg hip height: TULip's (0.5528/0.58)
 MIRROR_TOL = 1e-9  # [m] mirror check of a symmetric robot
+SNAP_TOL = 1e-5  # [rad] the robot file's snap_angles when snapping makes the legs symmetric
 PARTNER_TOL = 1e-3  # [m] a positional mirror partner's origin this close to the mirror image
 
 
@@ -83,6 +84,7 @@ class InitOptions:
     hip_height_ratio: float | None = None
     limits: dict[str, LimitOverride] = field(default_factory=dict)
     friction: float = 0.7
+    snap_angles: float | None = None  # [rad]; None: SNAP_TOL where it makes the legs symmetric
 
 
 @dataclass
@@ -526,6 +528,39 @@ def pair_joints(
             f"partner in the left leg ({', '.join(left)})",
         )
     return mirror
+
+
+def origin_mirror_error(
+    model: pin.Model,
+    legs: dict[Side, Leg],
+    mirror: dict[str, tuple[str, int]],
+    refl: Reflection,
+    seeds: int = 5,
+) -> float:
+    """Largest distance [m] between the reflected leg-joint origins of seeded random leg
+    configurations of the URDF's model (joints uniform in [-1, 1] rad) and the origins of the
+    mirrored configurations: :func:`mirror_error` before there are soles.
+    """
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    names = legs[Side.LEFT].joints + legs[Side.RIGHT].joints
+    idx = {n: model.joints[model.getJointId(n)].idx_q for n in names}
+    worst = 0.0
+    for _ in range(seeds):
+        q = pin.neutral(model)
+        for n in names:
+            q[idx[n]] = rng.uniform(-1.0, 1.0)
+        qm = q.copy()
+        for n in names:
+            other, sign = mirror[n]
+            qm[idx[other]] = sign * q[idx[n]]
+        pin.forwardKinematics(model, data, q)
+        pos = {n: data.oMi[model.getJointId(n)].translation.copy() for n in names}
+        pin.forwardKinematics(model, data, qm)
+        for n in names:
+            there = data.oMi[model.getJointId(mirror[n][0])].translation
+            worst = max(worst, float(np.linalg.norm(refl.point(pos[n]) - there)))
+    return worst
 
 
 def mirror_error(biped: Biped, refl: Reflection, seeds: int = 5) -> float:

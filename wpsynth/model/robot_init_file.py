@@ -6,6 +6,7 @@ guesses themselves are documented in :mod:`.robot_init`.
 from __future__ import annotations
 
 import os
+import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -16,9 +17,11 @@ from scipy.optimize import least_squares
 
 from ..errors import SpecError
 from .robot import ERD_PREFIX, Biped, RobotSpec, Side, example_robot_data_dir, prepare_urdf
+from .robot_file import snap_urdf_angles
 from .robot_init import (
     HIP_HEIGHT_RATIO,
     MIRROR_TOL,
+    SNAP_TOL,
     InitOptions,
     RobotInit,
     check_limits,
@@ -30,6 +33,7 @@ from .robot_init import (
     locked_joints,
     mirror_error,
     mirror_sign,
+    origin_mirror_error,
     pair_joints,
     reference_posture,
     reflection,
@@ -329,6 +333,45 @@ def _locked_symmetry(model, legs, locked: dict[str, float], refl) -> list[str]:
     return out
 
 
+def _snapped_model(
+    urdf: Path, model: pin.Model, legs, opts: InitOptions, notes: list[str]
+) -> tuple[pin.Model, float]:
+    """The model the guesses are made on, and the robot file's ``snap_angles`` (the robot
+    file's docstring): given by ``--snap-angles``, else :data:`SNAP_TOL` where the legs' joint
+    origins are not mirror images as written and are once the URDF's rounded angles are
+    snapped, else none.
+    """
+
+    def snapped(tol: float) -> tuple[pin.Model, int]:
+        root = ET.parse(urdf).getroot()
+        n = snap_urdf_angles(root, tol)
+        text = ET.tostring(root, encoding="unicode")
+        return pin.buildModelFromXML(text, pin.JointModelFreeFlyer()), n
+
+    if opts.snap_angles is not None:
+        return (snapped(opts.snap_angles)[0] if opts.snap_angles else model), opts.snap_angles
+    refl = reflection(model, legs)
+    mirror = pair_joints(model, legs, refl, str(urdf), opts, [])
+    err = origin_mirror_error(model, legs, mirror, refl)
+    if err <= MIRROR_TOL:
+        return model, 0.0
+    model2, n = snapped(SNAP_TOL)
+    err2 = origin_mirror_error(model2, legs, mirror, reflection(model2, legs))
+    if err2 > MIRROR_TOL:
+        notes.append(
+            f"the legs' joint origins mirror to {err:.1e} m, and to {err2:.1e} m with the "
+            f"URDF's angles snapped to multiples of pi/2: not snapped"
+        )
+        return model, 0.0
+    notes.append(
+        f"the legs' joint origins mirror to {err:.1e} m as written; {n} joint angles and axis "
+        f"components lie within {SNAP_TOL:g} rad of a multiple of pi/2 (pi/2 and pi rounded), "
+        f"and snapped they mirror to {err2:.1e} m: snap_angles = {SNAP_TOL:g}, and every "
+        f"guess below is made on the snapped model"
+    )
+    return model2, SNAP_TOL
+
+
 def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) -> RobotInit:
     """Work out a robot file for the URDF ``source`` (to be written at ``out``): see
     :mod:`.robot_init`. Raises one :class:`SpecError` per refusal.
@@ -341,6 +384,8 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
     srdf = find_srdf(urdf) if opts.srdf is None else (Path(opts.srdf) if opts.srdf else None)
     q_ref, ref_why = reference_posture(model, srdf)
     legs = find_legs(model, where, opts)
+    snap_notes: list[str] = []
+    model, snap = _snapped_model(urdf, model, legs, opts, snap_notes)
     notes: dict[str, list[str]] = {
         "legs": [],
         "soles": [],
@@ -360,6 +405,7 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
     foot = foot_rectangle(faces, opts.inset, where, notes["foot"])
     refl = reflection(model, legs)
     mirror = pair_joints(model, legs, refl, where, opts, notes["mirror"])
+    notes["mirror"] += snap_notes
     locked = locked_joints(model, legs, q_ref, where, opts)
     notes["locked"].append(
         f"{len(locked)} joints outside the legs, at {ref_why}"
@@ -384,6 +430,7 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
         mirror=mirror,
         nominal={},
         limits=dict(opts.limits),
+        snap_angles=snap,
     )
     lim = {
         n: (
@@ -460,6 +507,10 @@ def robot_file_text(res: RobotInit, out: str | Path, command: str = "") -> str:
         f'name = "{spec.name}"',
         f'urdf = "{_urdf_field(res.source, res.urdf_path, Path(out))}"',
         f"friction = {spec.friction!r}",
+    ]
+    if spec.snap_angles:
+        L.append(f"snap_angles = {spec.snap_angles!r}  # the mirror notes below say why")
+    L += [
         "",
     ]
     _section(L, notes["soles"])
