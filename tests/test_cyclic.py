@@ -272,7 +272,8 @@ def test_a_stored_gait_is_restored_into_an_empty_cache(moving_db, db, tulip, wps
 
 
 def test_turn_while_walking_joins_exactly(db, tulip):
-    """The opening of a left turn ends where its closing starts (the turned join), to 1e-9 in
+    """The opening of a left turn ends where its closing starts (the turned join, solved with the
+    closing as one NLP), to 1e-9 in
     q, q', q'' by Bezier evaluation; the turned join is the mirror image of the canonical
     closing's free start; the soles are at rest there and the left foot lands turned by 12 deg
     (pinocchio forward kinematics of the stored joints).
@@ -285,6 +286,9 @@ def test_turn_while_walking_joins_exactly(db, tulip):
     closing = db.primitive(CLOSE.format("right", TURN))  # the mirror of the canonical closing
     canonical = db.primitive(CLOSE.format("left", -TURN))
     assert opening.end_flag == closing.start_flag and parse_flag(opening.end_flag).yaw == TURN
+    # the canonical closing was solved with its (right) opening as one NLP, and kept
+    start_of = db.attribute(CLOSE.format("left", -TURN), "solver_start", "")
+    assert start_of == "solved with " + OPEN.format("right", -TURN), start_of
     end, start = _state(opening, opening.duration), _state(closing, 0.0)
     for a, b in zip(end, start, strict=True):
         assert np.abs(a - b).max() <= STANDARD.flag_state_max

@@ -242,3 +242,59 @@ def test_an_asymmetric_robot_solves_its_right_turn_closing():
         stop = next(s for s in specs if s.moving and s.kind.value == "stop" and s.from_yaw)
         closings = {g.swing for g in gaits_needed(stop, symmetric) if g.is_turn_closing}
         assert closings == ({Side.LEFT} if symmetric else {Side.LEFT, Side.RIGHT}), robot
+
+
+def test_pair_link_rows_against_the_boundary_rows():
+    """The rows that join an opening's end to its closing's start (synthesis.pair) vanish
+    exactly where the closing's first coefficients are the opening's end state written by
+    solve.boundary_rows (state read by motion.primitive.bezier_end_state), and see a change
+    of any one of those coefficients; both NLPs are stubs with the same index layout.
+    """
+    from types import SimpleNamespace
+
+    from wpsynth.motion.primitive import bezier_end_state
+    from wpsynth.synthesis.pair import link_rows
+    from wpsynth.synthesis.solve import BoundaryState, boundary_rows
+
+    n, (da, Ta), (db, Tb) = 3, (7, 0.31), (6, 0.12)
+
+    def stub(d: int, first: int, name: str, nx: int):
+        ph = SimpleNamespace(degree=d, name=name)
+        return SimpleNamespace(phases=(ph,), index={f"Cq_{name}": (first, first + n * (d + 1))},
+                               nx=nx)  # fmt: skip
+
+    a, b = stub(da, 5, "shift", 40), stub(db, 2, "pre_swing", 30)
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=a.nx + b.nx)
+    C = x[5 : 5 + n * (da + 1)].reshape(da + 1, n, order="F")
+    rows = boundary_rows(BoundaryState(*bezier_end_state(C, Ta, True)), db, Tb, at_end=False)
+    for j in range(n):
+        x[a.nx + 2 + j * (db + 1) : a.nx + 2 + j * (db + 1) + 3] = rows[:, j]
+    L = np.array(link_rows(a, Ta, b, Tb))
+    assert L.shape == (3 * n, a.nx + b.nx)
+    assert np.abs(L @ x).max() < 1e-12
+    for k in range(3):
+        for j in range(n):
+            y = x.copy()
+            y[a.nx + 2 + j * (db + 1) + k] += 1e-3
+            assert np.abs(L @ y).max() > 1e-4
+
+
+def test_opening_of_a_closing_lands_where_the_closing_starts():
+    """The opening a closing is solved with: the other foot's moving transition of the same
+    gait, ending in the turned join the closing starts from and starting in the straight join
+    the closing ends in (flags read from both specs).
+    """
+    from wpsynth.library.expand import folder_specs
+    from wpsynth.synthesis.layouts import primitive_flags
+    from wpsynth.synthesis.pair import opening_of
+
+    specs = folder_specs(PROBLEMS / "tulip")
+    closing = next(s for s in specs if s.is_turn_closing)
+    opening = opening_of(closing)
+    assert opening.swing is closing.swing.other and not opening.is_turn_closing
+    assert primitive_flags(opening)[1] == primitive_flags(closing)[0]
+    # both ends of the turn are the gait's straight lift-off with the same foot in front
+    assert primitive_flags(opening)[0] == primitive_flags(closing)[1]
+    with pytest.raises(ValueError):
+        opening_of(opening)

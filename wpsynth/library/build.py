@@ -401,6 +401,7 @@ def _write_records(
             restore_cycle(out, biped, spec)
         if defines_its_start(spec) and records[0].ok:
             restore_turn_closing(out, spec)
+            install_gaits(start for rec in records for start in rec.starts)
     return entries
 
 

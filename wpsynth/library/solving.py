@@ -52,6 +52,9 @@ class EntryRecord:
     name: The entry's name when there is no primitive.
     result: The raw :class:`~..synthesis.solve.SolveResult` of its solve, kept only where a
         neighbour's optimum may be continued from it (multipliers included).
+    starts: ``(spec, primitive)`` solutions the task found for other specifications' solves to
+        start from (a turn's opening solved with its closing, :mod:`~..synthesis.pair`): the
+        driver puts them into its cache with the solved gaits and sends them on.
     """
 
     prim: Primitive | None
@@ -61,6 +64,7 @@ class EntryRecord:
     joins: bool = False
     name: str | None = None
     result: Any = None
+    starts: tuple[tuple[PrimitiveSpec, Primitive], ...] = ()
 
     @property
     def ok(self) -> bool:

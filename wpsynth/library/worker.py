@@ -22,6 +22,7 @@ from .solving import (
     EntryRecord,
     defines_its_start,
     solve_from,
+    solve_stats,
     solve_verified,
     verified_record,
 )
@@ -88,12 +89,12 @@ def synthesise_in_worker(
             return cached
     if defines_its_start(spec):
         first = _turn_closing_record(spec, syn)
+    elif start_from is not None:
+        first = solve_from(spec, [{"guess": start_from}])
+    elif (paired := _paired_opening(spec, syn)) is not None:
+        first = solve_from(spec, [{"guess": paired}, {}, {"task_space": True}])
     else:
-        first = (
-            solve_verified(spec, neighbour)
-            if start_from is None
-            else solve_from(spec, [{"guess": start_from}])
-        )
+        first = solve_verified(spec, neighbour)
     out = [first]
     if mirror and first.report is not None and defines_its_start(spec.mirrored()):
         # a robot that is not mirror-symmetric: the right closing defines its own turned join
@@ -103,7 +104,9 @@ def synthesise_in_worker(
         mspec = spec.mirrored()
         image = mirror_primitive(first.prim, syn.biped)
         rec = verified_record(image, first.stats, syn, mspec)
-        rec = solve_from(mspec, [{"guess": image}, {"task_space": True}], first=rec)
+        paired = _paired_opening(mspec, syn)
+        starts = [{"guess": image}, {"task_space": True}]
+        rec = solve_from(mspec, ([{"guess": paired}] if paired else []) + starts, first=rec)
         out.append(rec)
     elif mirror:
         out.append(replace(first, prim=mirror_primitive(first.prim, syn.biped)))
@@ -140,7 +143,42 @@ def gaits_to_send(
     for g in others:
         canon = canonical_cycle(g, g.step_length)
         needed += [canon] if symmetric else [canon, right_half(canon)]
+    # and, where the task solves a turn's opening, the opening solved with its closing
+    needed += [o for s in (spec, spec.mirrored()) if (o := paired_opening_key(s, symmetric))]
     return tuple((g, p) for g in needed if (p := load_cycle(g)) is not None)
+
+
+def paired_opening_key(spec: PrimitiveSpec, symmetric: bool) -> PrimitiveSpec | None:
+    """For a turn's opening (a moving primitive that ends in a turned join and is not a
+    closing): the cache key of the opening solved as one NLP with the closing that defines that
+    join (:func:`~..synthesis.pair.opening_of` of that closing), else None.
+    """
+    from ..motion.flags import MovingFlag
+    from ..synthesis.cycle import turn_closing_of
+    from ..synthesis.layouts import primitive_flags
+    from ..synthesis.pair import opening_of
+
+    if not spec.moving or spec.kind is PrimitiveKind.CYCLE or spec.is_turn_closing:
+        return None
+    end = primitive_flags(spec)[1]
+    if not isinstance(end, MovingFlag) or not end.yaw:
+        return None
+    return opening_of(turn_closing_of(spec, end, symmetric))
+
+
+def _paired_opening(spec: PrimitiveSpec, syn) -> Any:
+    """The opening solved with its closing (:func:`paired_opening_key`) as a start of
+    ``spec``'s own solve, mirrored where its foot is the other one (a mirror-symmetric robot's
+    canonical closing pairs with the right opening); None when there is none.
+    """
+    from ..motion.mirror import mirror_primitive
+    from ..synthesis.cycle import load_cycle
+
+    key = paired_opening_key(spec, syn.biped.is_mirror_symmetric)
+    prim = None if key is None else load_cycle(key)
+    if prim is None or key.swing is spec.swing:
+        return prim
+    return mirror_primitive(prim, syn.biped)
 
 
 def _cached_stats(prim, status: str) -> dict[str, Any]:
@@ -272,11 +310,67 @@ def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None) -> EntryRecord:
     from ..synthesis.cycle import canonical_closing
 
     starts = ([{"guess": guess}] if guess is not None else []) + [{}, {"task_space": True}]
-    cached, st, rec = _cached_or_solved(canonical_closing(spec), lambda: solve_from(spec, starts),
-                                        "cached turn closing")  # fmt: skip
+
+    def solve() -> EntryRecord:
+        return _with_its_opening(spec, syn, solve_from(spec, starts))
+
+    cached, st, rec = _cached_or_solved(canonical_closing(spec), solve, "cached turn closing")
     if rec is not None:  # solved here (passed or not)
         return rec
     return verified_record(replace(cached, name=spec.name), st, syn, spec)
+
+
+def _with_its_opening(closing: PrimitiveSpec, syn, alone: EntryRecord) -> EntryRecord:
+    """The closing solved as one NLP with its opening (:func:`~..synthesis.pair.solve_turn_pair`)
+    from ``alone`` (its own solve, free start) and the gait's straight half of the opening's
+    foot: that record, carrying the opening as a start (``starts``), when both halves verify;
+    else ``alone``, its ``tried`` saying why the pair was not kept.
+    """
+    import time
+
+    from ..check.verify import verify
+    from ..synthesis.pair import opening_of, solve_turn_pair
+
+    opening = opening_of(closing)
+    t0 = time.perf_counter()
+    try:
+        po, pc, res = solve_turn_pair(
+            syn, closing, alone.prim if alone.report is not None else None, opening,
+            _straight_half(opening, syn),
+        )  # fmt: skip
+    except (ValueError, LookupError) as exc:  # another phase structure, a gait not solved
+        why = f"not solved: {exc}"
+    else:
+        rec = verified_record(pc, solve_stats(res, time.perf_counter() - t0), syn, closing)
+        rep_o = verify(po, syn.biped, po.sample(syn.biped)) if res.found else None
+        if rec.ok and rep_o is not None and rep_o.passed:
+            rec.stats = {**rec.stats, "wall": rec.stats["wall"] + alone.stats["wall"],
+                         "tried": [f"alone: {'; '.join(alone.why()) or 'passed'}"]}  # fmt: skip
+            rec.starts = ((opening, po),)
+            return rec
+        why = "; ".join(
+            rec.why() + ([] if rep_o is None else [f"its opening: {f}" for f in rep_o.failures()])
+        )
+    alone.stats = {**alone.stats, "tried": [*alone.stats.get("tried", []),
+                                            f"with its opening as one NLP: {why}"]}  # fmt: skip
+    return alone
+
+
+def _straight_half(opening: PrimitiveSpec, syn) -> Any:
+    """The gait's solved half that starts where ``opening`` starts (its foot's step and shift
+    from the straight lift-off join): the cycle, its right half, or the cycle's mirror image
+    (a mirror-symmetric robot); None when not cached.
+    """
+    from ..motion.mirror import mirror_primitive
+    from ..synthesis.cycle import canonical_cycle, load_cycle, right_half
+
+    canon = canonical_cycle(opening, opening.step_length)
+    if opening.swing is canon.swing:
+        return load_cycle(canon)
+    if not syn.biped.is_mirror_symmetric:
+        return load_cycle(right_half(canon))
+    cycle = load_cycle(canon)
+    return None if cycle is None else mirror_primitive(cycle, syn.biped)
 
 
 def _from_neighbours(

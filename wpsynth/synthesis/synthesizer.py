@@ -166,14 +166,17 @@ class PrimitiveSynthesizer:
         contacts = self.contacts(spec, Q0, Q3)
         return guess.task_space_guess(nlp, self.biped, spec, Q0, Q3, contacts)
 
-    def guess_from(self, spec: PrimitiveSpec, prim: Primitive) -> np.ndarray:
+    def guess_from(
+        self, spec: PrimitiveSpec, prim: Primitive, x0: np.ndarray | None = None
+    ) -> np.ndarray:
         """A primal starting point from ``prim``'s joint trajectory (same phases and degrees),
         e.g. the mirror image of a solved twin; contact weights as in :meth:`initial_guess`.
-        Raises ``ValueError`` if the phase structure differs.
+        Raises ``ValueError`` if the phase structure differs. ``x0``: the guess whose joints
+        are replaced (default: :meth:`initial_guess`).
         """
-        Q0, Q3 = self.boundary(spec)
         nlp = self.build(spec)
-        x0 = self.initial_guess(spec, nlp, Q0, Q3)
+        if x0 is None:
+            x0 = self.initial_guess(spec, nlp, *self.boundary(spec))
         return guess.guess_from(nlp, spec, prim, x0, self.biped.n_joints)
 
     # -- solve ---------------------------------------------------------------------------------
@@ -227,11 +230,12 @@ class PrimitiveSynthesizer:
         result = run(solver, nlp, x0, p, (lbx, ubx, lbg, ubg), duals)
         terms = objective_terms(nlp, self.compiled, result.x, p)
         result = dataclasses.replace(result, objective_terms=terms)
-        return self._primitive(spec, nlp, result, contacts), result
+        return self.primitive_of(spec, nlp, result, contacts), result
 
-    def _primitive(
+    def primitive_of(
         self, spec: PrimitiveSpec, nlp: PrimitiveNLP, result: SolveResult, contacts
     ) -> Primitive:
+        """The (unverified) primitive of ``spec`` from a solution ``result`` of its ``nlp``."""
         weight = self.biped.mass * self.biped.gravity
         coeffs, forces = [], []
         for ph in nlp.phases:
