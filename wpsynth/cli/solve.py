@@ -156,13 +156,14 @@ def cmd_build(args: argparse.Namespace) -> int:
         continuation=args.continue_,
         reuse=not args.fresh,
     )
-    print(f"{'primitive':<44}{'status':<22}{'iter':>6}{'time s':>8}{'energy J':>10}{'ZMP mm':>8}")
+    w = max([44] + [len(r.name) + 2 for r in rows])  # a turning name is 60 characters
+    print(f"{'primitive':<{w}}{'status':<22}{'iter':>6}{'time s':>8}{'energy J':>10}{'ZMP mm':>8}")
     for r in rows:
         it = "" if r.iterations is None else str(r.iterations)
         sec = "" if r.seconds is None else f"{r.seconds:.1f}"
         en = "" if r.energy is None else f"{r.energy:.2f}"
         zm = "" if r.margin is None else f"{1000 * r.margin:.1f}"
-        print(f"{r.name:<44}{r.status:<22}{it:>6}{sec:>8}{en:>10}{zm:>8}")
+        print(f"{r.name:<{w}}{r.status:<22}{it:>6}{sec:>8}{en:>10}{zm:>8}")
     bad = [r for r in rows if r.status not in ("verified", "stored")]
     print(f"{len(rows) - len(bad)} of {len(rows)} primitives verified and stored in {args.output}")
     return 3 if bad else 0

@@ -29,7 +29,10 @@ family follows it:
   parallel again). The closing's start is free (the soles at rest there) and defines the turned
   join (cached like a cycle); the opening is pinned at both ends. (A free end of the opening
   satisfies only its own last phase's constraints: the closing's first samples, with their
-  smaller support polygon, were then infeasible.)
+  smaller support polygon, were then infeasible.) The closing is then solved once more as one
+  NLP with its opening (:mod:`.pair`), so that the turned join is one both halves reach (the
+  closing's own free start was out of Romeo's opening's reach); the pair's closing is kept
+  where both halves verify, and its opening starts the opening's own pinned solve.
   A mirror-periodic cycle cannot turn (the mirror image of a left turn is a right turn), so a
   turning gait is these pairs, one after another.
 * **Robots that are not mirror-symmetric** (Talos: the mirror image of a state's inverse
