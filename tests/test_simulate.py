@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from problems import PROBLEMS
 from wpsynth.cli import main
 from wpsynth.library.store import write_primitives
 from wpsynth.model.robot import Biped, Side, load_robot_from_hdf5
@@ -263,3 +264,24 @@ def test_loaded_sole_sticks_at_1ms(tulip, tulip_samples):
     assert euler < 0.3e-3, reps["Euler"].summary()
     assert old > 2 * euler, f"{euler=} {old=}"
     assert reps["Euler"].passed, reps["Euler"].summary()
+
+
+def test_a_link_without_inertia_gets_the_floor_and_nothing_else_changes():
+    """iCub's URDF gives r_hip_1 0.754 kg and a zero inertia tensor, which MuJoCo refuses: the
+    replay floors its principal moments at MIN_PRINCIPAL_INERTIA (eigenvalues by numpy), keeps
+    its principal axes, and leaves a positive-definite inertia exactly as it was; the iCub model
+    compiles and its total mass is pinocchio's.
+    """
+    from wpsynth.model.robot import load_robot
+    from wpsynth.replay.mjcf import MIN_PRINCIPAL_INERTIA, positive_inertia
+
+    inertia = np.diag([3.5e-4, 4.7e-4, 5.1e-4])
+    R = pin.rpy.rpyToMatrix(0.3, -0.2, 0.9)
+    assert np.array_equal(positive_inertia(R @ inertia @ R.T), R @ inertia @ R.T)
+    J = positive_inertia(R @ np.diag([0.0, 2e-4, 2e-4]) @ R.T)
+    assert np.allclose(np.linalg.eigvalsh(J), [MIN_PRINCIPAL_INERTIA, 2e-4, 2e-4], atol=1e-15)
+    assert np.allclose(J @ R[:, 1], 2e-4 * R[:, 1], atol=1e-15)  # the axes are kept
+    assert np.allclose(positive_inertia(np.zeros((3, 3))), MIN_PRINCIPAL_INERTIA * np.eye(3))
+    icub = load_robot(PROBLEMS / "icub" / "robot.toml")
+    sim = build_sim_model(icub)
+    assert abs(sim.model.body_mass.sum() - icub.mass) < 1e-9

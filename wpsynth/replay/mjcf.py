@@ -208,6 +208,26 @@ def _scene(root: ET.Element, biped: Biped, p: SimulationParameters) -> ET.Elemen
     return world
 
 
+MIN_PRINCIPAL_INERTIA = 1e-8  # [kg m^2] the replay's floor (positive_inertia)
+
+
+def positive_inertia(inertia: np.ndarray) -> np.ndarray:
+    """``inertia`` with every principal moment at least :data:`MIN_PRINCIPAL_INERTIA`.
+
+    MuJoCo refuses a body whose rotational inertia is not positive definite, and a URDF may
+    give a link mass and no inertia: iCub's ``r_hip_1`` has 0.754 kg and a zero inertia tensor
+    (its mirror ``l_hip_1`` 3.5e-4 to 5.1e-4 kg m^2). Pinocchio, and so the NLP and the
+    verifier, take it as written; the replay floors each principal moment at 1e-8 kg m^2 (the
+    0.754 kg spread over 0.2 mm), a change far below what the stick figure's armature adds.
+    An inertia that already has it is returned unchanged.
+    """
+    inertia = np.asarray(inertia, float)
+    w, V = np.linalg.eigh(0.5 * (inertia + inertia.T))
+    if w.min() >= MIN_PRINCIPAL_INERTIA:
+        return inertia
+    return (V * np.maximum(w, MIN_PRINCIPAL_INERTIA)) @ V.T
+
+
 def _bodies(world: ET.Element, biped: Biped, p: SimulationParameters) -> dict[int, ET.Element]:
     """One body per pinocchio joint (a free base, hinges), with its inertia and a stick-figure
     visual; returns the body of each joint index.
@@ -244,6 +264,7 @@ def _bodies(world: ET.Element, biped: Biped, p: SimulationParameters) -> dict[in
         rot_inertia = np.asarray(inertia.inertia)
         if mass < 1e-9:  # MuJoCo needs positive mass on moving bodies; 1 mg is negligible
             mass, rot_inertia = 1e-6, 1e-12 * np.eye(3)
+        rot_inertia = positive_inertia(rot_inertia)
         ET.SubElement(
             b,
             "inertial",
