@@ -372,6 +372,21 @@ def _snapped_model(
     return model2, SNAP_TOL
 
 
+def _massive_without_inertia(urdf: Path) -> list[tuple[str, float]]:
+    """The URDF's links with mass and an inertia tensor of zeros: (name, mass)."""
+    out = []
+    for link in ET.parse(urdf).getroot().iter("link"):
+        el = link.find("inertial")
+        if el is None or el.find("mass") is None or el.find("inertia") is None:
+            continue
+        m = float(el.find("mass").get("value", 0.0))
+        tensor = [float(el.find("inertia").get(k, 0.0)) for k in
+                  ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")]  # fmt: skip
+        if m > 0.0 and not any(tensor):
+            out.append((str(link.get("name")), m))
+    return out
+
+
 def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) -> RobotInit:
     """Work out a robot file for the URDF ``source`` (to be written at ``out``): see
     :mod:`.robot_init`. Raises one :class:`SpecError` per refusal.
@@ -475,6 +490,13 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
     notes["mirror"].append(
         f"inverse dynamics of mirrored states differ by {b.mirror_dynamics_error:.2e} N m"
     )
+    zero = _massive_without_inertia(urdf)
+    if zero:
+        notes["mirror"].append(
+            f"links with mass and a zero inertia tensor in the URDF: "
+            f"{', '.join(f'{n} ({m:.3f} kg)' for n, m in zero)} (pinocchio takes them as "
+            f"written; the MuJoCo replay floors a body's principal moments at 1e-8 kg m^2)"
+        )
     return RobotInit(source, urdf, spec, legs, faces, notes, biped=b, track=track)
 
 
