@@ -25,6 +25,7 @@ __all__ = [
     "continuation_family",
     "continuation_order",
     "defines_its_start",
+    "phase_changes",
     "refine",
     "refined_spec",
     "solve_from",
@@ -150,7 +151,7 @@ def solved_and_verified(spec: PrimitiveSpec, **start: Any) -> EntryRecord:
     finer = spec if start.get("guess") is None else as_fine_as(spec, start["guess"])
     prim, st, res = solve_in_worker(finer, **start)
     if finer is not spec:
-        prim.stats["refined"] = _phase_changes(spec, finer, "as its guess")
+        prim.stats["refined"] = phase_changes(spec, finer, "as its guess")
     spec = finer
     return replace(verified_record(prim, st, synthesizer_for(spec), spec), result=res)
 
@@ -200,7 +201,7 @@ def solve_from(
     return refine(rec, spec)
 
 
-def _phase_changes(spec: PrimitiveSpec, finer: PrimitiveSpec, why: str = "") -> str:
+def phase_changes(spec: PrimitiveSpec, finer: PrimitiveSpec, why: str = "") -> str:
     """What ``finer`` changed of ``spec``'s phases, for a primitive's ``refined`` statistic:
     ``"swing: 16 -> 24 samples, degree 7 -> 9"``, each changed phase, then ``(why)``.
     """
@@ -352,7 +353,7 @@ def refine(rec: EntryRecord, spec: PrimitiveSpec) -> EntryRecord:
             "tried": rec.stats.get("tried", []),
         }
         again.prim.stats["start"] = rec.prim.stats.get("start", "default")  # what it refined
-        again.prim.stats["refined"] = _phase_changes(library_spec, finer)
+        again.prim.stats["refined"] = phase_changes(library_spec, finer)
         rec, spec = again, finer
     return rec
 

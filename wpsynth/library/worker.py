@@ -323,34 +323,48 @@ def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None) -> EntryRecord:
 def _with_its_opening(closing: PrimitiveSpec, syn, alone: EntryRecord) -> EntryRecord:
     """The closing solved as one NLP with its opening (:func:`~..synthesis.pair.solve_turn_pair`)
     from ``alone`` (its own solve, free start) and the gait's straight half of the opening's
-    foot: that record, carrying the opening as a start (``starts``), when both halves verify;
-    else ``alone``, its ``tried`` saying why the pair was not kept.
+    foot, and refined like any solve (:func:`~.solving.refined_spec`: the phases where a half
+    fails a check between samples get more samples, the pair solved again from its last
+    solution, at most :data:`~.solving.REFINE_ROUNDS` times). Returns that record, carrying the
+    opening as a start (``starts``), when both halves verify; else ``alone``, its ``tried``
+    saying why the pair was not kept.
     """
     import time
 
     from ..check.verify import verify
     from ..synthesis.pair import opening_of, solve_turn_pair
+    from .solving import REFINE_ROUNDS, phase_changes, refined_spec
 
-    opening = opening_of(closing)
-    t0 = time.perf_counter()
-    try:
-        po, pc, res = solve_turn_pair(
-            syn, closing, alone.prim if alone.report is not None else None, opening,
-            _straight_half(opening, syn),
-        )  # fmt: skip
-    except (ValueError, LookupError) as exc:  # another phase structure, a gait not solved
-        why = f"not solved: {exc}"
-    else:
-        rec = verified_record(pc, solve_stats(res, time.perf_counter() - t0), syn, closing)
-        rep_o = verify(po, syn.biped, po.sample(syn.biped)) if res.found else None
-        if rec.ok and rep_o is not None and rep_o.passed:
-            rec.stats = {**rec.stats, "wall": rec.stats["wall"] + alone.stats["wall"],
-                         "tried": [f"alone: {'; '.join(alone.why()) or 'passed'}"]}  # fmt: skip
-            rec.starts = ((opening, po),)
+    opening = key = opening_of(closing)
+    guesses = (alone.prim if alone.report is not None else None, _straight_half(opening, syn))
+    specs, wall, why = (closing, opening), alone.stats["wall"], ""
+    for _ in range(1 + REFINE_ROUNDS):
+        t0 = time.perf_counter()
+        try:
+            po, pc, res = solve_turn_pair(syn, specs[0], guesses[0], specs[1], guesses[1])
+        except (ValueError, LookupError) as exc:  # another phase structure, a gait not solved
+            why = f"not solved: {exc}"
+            break
+        wall += time.perf_counter() - t0
+        rec = verified_record(pc, solve_stats(res, wall), syn, specs[0])
+        if not res.found:
+            why = "; ".join(rec.why())
+            break
+        rec_o = EntryRecord(po, {}, report=verify(po, syn.biped, po.sample(syn.biped)))
+        if rec.ok and rec_o.report.passed:
+            if specs[0] is not closing:
+                pc.stats["refined"] = phase_changes(closing, specs[0])
+            rec.stats = {**rec.stats, "tried": [f"alone: {'; '.join(alone.why()) or 'passed'}"]}
+            rec.starts = ((key, po),)
             return rec
-        why = "; ".join(
-            rec.why() + ([] if rep_o is None else [f"its opening: {f}" for f in rep_o.failures()])
+        why = "; ".join(rec.why() + [f"its opening: {f}" for f in rec_o.report.failures()])
+        finer = (
+            refined_spec(specs[0], rec) if not rec.ok else specs[0],
+            refined_spec(specs[1], rec_o) if not rec_o.report.passed else specs[1],
         )
+        if None in finer or finer == specs:
+            break
+        specs, guesses = finer, (pc, po)
     alone.stats = {**alone.stats, "tried": [*alone.stats.get("tried", []),
                                             f"with its opening as one NLP: {why}"]}  # fmt: skip
     return alone

@@ -46,7 +46,12 @@ from .spec import PrimitiveSpec
 if TYPE_CHECKING:
     from .synthesizer import PrimitiveSynthesizer
 
-__all__ = ["link_rows", "opening_of", "solve_turn_pair", "state_at_start"]
+__all__ = ["PAIR_ITERATIONS", "link_rows", "opening_of", "solve_turn_pair", "state_at_start"]
+
+#: The pair's iteration limit, times the closing's: two NLPs, the opening's half started from
+#: the gait's straight half (Romeo's left 8 deg pair converged in 1014 iterations, past the
+#: single solves' 1000; its right pair in 751)
+PAIR_ITERATIONS = 3
 
 
 def opening_of(closing: PrimitiveSpec) -> PrimitiveSpec:
@@ -177,7 +182,9 @@ def solve_turn_pair(
     x_o = guess.complete_guess(nlp_o, syn.compiled, np.clip(x_o, lbx_o, ubx_o), p_o)
     x_c = guess.complete_guess(nlp_c, syn.compiled, np.clip(x_c, lbx_c, ubx_c), p_c)
     L = link_rows(nlp_o, float(T_o[-1]), nlp_c, float(T_c[0]))
-    solver = _joint_solver(nlp_o, nlp_c, L, ipopt_options(closing, warm=False))
+    ipopt = ipopt_options(closing, warm=False)
+    ipopt["max_iter"] = PAIR_ITERATIONS * int(ipopt.get("max_iter", 1000))
+    solver = _joint_solver(nlp_o, nlp_c, L, ipopt)
     lbx, ubx = np.concatenate([lbx_o, lbx_c]), np.concatenate([ubx_o, ubx_c])
     zeros = np.zeros(L.size1())
     lbg, ubg = np.concatenate([lbg_o, lbg_c, zeros]), np.concatenate([ubg_o, ubg_c, zeros])
