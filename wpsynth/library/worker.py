@@ -96,10 +96,19 @@ def synthesise_in_worker(
     else:
         first = solve_verified(spec, neighbour)
     out = [first]
-    if mirror and first.report is not None and defines_its_start(spec.mirrored()):
-        # a robot that is not mirror-symmetric: the right closing defines its own turned join
-        image = mirror_primitive(first.prim, syn.biped)
-        out.append(_turn_closing_record(spec.mirrored(), syn, guess=image))
+    if mirror and defines_its_start(spec.mirrored()):
+        # a robot that is not mirror-symmetric: the right closing defines its own turned join;
+        # it starts from the mirror image of the left one and, solved with its opening, from
+        # the mirror image of the left pair's opening
+        image = None if first.report is None else mirror_primitive(first.prim, syn.biped)
+        pair = [mirror_primitive(p, syn.biped) for _, p in first.starts]
+        out.append(_turn_closing_record(spec.mirrored(), syn, image, *pair[:1]))
+    elif mirror and first.report is None and not syn.biped.is_mirror_symmetric:
+        # the image of a failed solve is no start: the other foot's is solved on its own
+        mspec = spec.mirrored()
+        paired = _paired_opening(mspec, syn)
+        starts = [{}, {"task_space": True}]
+        out.append(solve_from(mspec, ([{"guess": paired}] if paired else []) + starts))
     elif mirror and first.report is not None:
         mspec = spec.mirrored()
         image = mirror_primitive(first.prim, syn.biped)
@@ -298,12 +307,13 @@ def _right_half_records(
     return [verified_record(p, st, syn, spec) for p in parts]
 
 
-def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None) -> EntryRecord:
+def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None, opening_guess=None) -> EntryRecord:
     """A turn closing that defines its start (in a worker), like a cycle: solved, verified and
     cached once (:func:`~..synthesis.cycle.canonical_closing`); a cached one is never solved
     again (the primitives that join its turned join are pinned to the cached state). ``guess``:
     the right closing of a robot that is not mirror-symmetric starts from the mirror image of
-    the left one, then from the default and task-space guesses.
+    the left one, then from the default and task-space guesses; ``opening_guess`` (the mirror
+    image of the left pair's opening) is the first start of its opening's half of the pair.
     """
     from dataclasses import replace
 
@@ -312,7 +322,7 @@ def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None) -> EntryRecord:
     starts = ([{"guess": guess}] if guess is not None else []) + [{}, {"task_space": True}]
 
     def solve() -> EntryRecord:
-        return _with_its_opening(spec, syn, solve_from(spec, starts))
+        return _with_its_opening(spec, syn, solve_from(spec, starts), opening_guess)
 
     cached, st, rec = _cached_or_solved(canonical_closing(spec), solve, "cached turn closing")
     if rec is not None:  # solved here (passed or not)
@@ -320,43 +330,64 @@ def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None) -> EntryRecord:
     return verified_record(replace(cached, name=spec.name), st, syn, spec)
 
 
-def _with_its_opening(closing: PrimitiveSpec, syn, alone: EntryRecord) -> EntryRecord:
+def _with_its_opening(
+    closing: PrimitiveSpec, syn, alone: EntryRecord, opening_guess=None
+) -> EntryRecord:
     """The closing solved as one NLP with its opening (:func:`~..synthesis.pair.solve_turn_pair`)
-    from ``alone`` (its own solve, free start) and the gait's straight half of the opening's
-    foot, and refined like any solve (:func:`~.solving.refined_spec`: the phases where a half
-    fails a check between samples get more samples, the pair solved again from its last
-    solution, at most :data:`~.solving.REFINE_ROUNDS` times). Returns that record, carrying the
-    opening as a start (``starts``), when both halves verify; else ``alone``, its ``tried``
-    saying why the pair was not kept.
+    from ``alone`` (its own solve, free start) and, for the opening's half, ``opening_guess``
+    (if given), then the gait's straight half of the opening's foot; each refined like any
+    solve (:func:`_pair_refined`). Returns the first record whose halves both verify, carrying
+    the opening as a start (``starts``); else ``alone``, its ``tried`` saying why no pair was
+    kept.
+    """
+    from ..synthesis.pair import opening_of
+
+    opening = opening_of(closing)
+    c_guess = alone.prim if alone.report is not None else None
+    tried = []
+    for o_guess in [g for g in (opening_guess, _straight_half(opening, syn)) if g is not None]:
+        rec, why = _pair_refined(closing, opening, syn, (c_guess, o_guess), alone.stats["wall"])
+        if rec is not None:
+            rec.stats = {**rec.stats, "tried": [f"alone: {'; '.join(alone.why()) or 'passed'}",
+                                                *tried]}  # fmt: skip
+            return rec
+        tried.append(f"with its opening as one NLP from {o_guess.name}: {why}")
+    alone.stats = {**alone.stats, "tried": [*alone.stats.get("tried", []), *tried]}
+    return alone
+
+
+def _pair_refined(
+    closing: PrimitiveSpec, opening: PrimitiveSpec, syn, guesses, wall: float
+) -> tuple[EntryRecord | None, str]:
+    """The pair solved from ``guesses`` (closing, opening) and refined like any solve
+    (:func:`~.solving.refined_spec`: the phases where a half fails a check between samples get
+    more samples, the pair solved again from its last solution, at most
+    :data:`~.solving.REFINE_ROUNDS` times): the closing's record, carrying the opening as a
+    start, when both halves verify, else None; and why the last one failed.
     """
     import time
 
     from ..check.verify import verify
-    from ..synthesis.pair import opening_of, solve_turn_pair
+    from ..synthesis.pair import solve_turn_pair
     from .solving import REFINE_ROUNDS, phase_changes, refined_spec
 
-    opening = key = opening_of(closing)
-    guesses = (alone.prim if alone.report is not None else None, _straight_half(opening, syn))
-    specs, wall, why = (closing, opening), alone.stats["wall"], ""
+    specs, why = (closing, opening), ""
     for _ in range(1 + REFINE_ROUNDS):
         t0 = time.perf_counter()
         try:
             po, pc, res = solve_turn_pair(syn, specs[0], guesses[0], specs[1], guesses[1])
         except (ValueError, LookupError) as exc:  # another phase structure, a gait not solved
-            why = f"not solved: {exc}"
-            break
+            return None, f"not solved: {exc}"
         wall += time.perf_counter() - t0
         rec = verified_record(pc, solve_stats(res, wall), syn, specs[0])
         if not res.found:
-            why = "; ".join(rec.why())
-            break
+            return None, "; ".join(rec.why())
         rec_o = EntryRecord(po, {}, report=verify(po, syn.biped, po.sample(syn.biped)))
         if rec.ok and rec_o.report.passed:
             if specs[0] is not closing:
                 pc.stats["refined"] = phase_changes(closing, specs[0])
-            rec.stats = {**rec.stats, "tried": [f"alone: {'; '.join(alone.why()) or 'passed'}"]}
-            rec.starts = ((key, po),)
-            return rec
+            rec.starts = ((opening, po),)
+            return rec, ""
         why = "; ".join(rec.why() + [f"its opening: {f}" for f in rec_o.report.failures()])
         finer = (
             refined_spec(specs[0], rec) if not rec.ok else specs[0],
@@ -365,9 +396,7 @@ def _with_its_opening(closing: PrimitiveSpec, syn, alone: EntryRecord) -> EntryR
         if None in finer or finer == specs:
             break
         specs, guesses = finer, (pc, po)
-    alone.stats = {**alone.stats, "tried": [*alone.stats.get("tried", []),
-                                            f"with its opening as one NLP: {why}"]}  # fmt: skip
-    return alone
+    return None, why
 
 
 def _straight_half(opening: PrimitiveSpec, syn) -> Any:
