@@ -101,7 +101,7 @@ def synthesise_in_worker(
         # it starts from the mirror image of the left one and, solved with its opening, from
         # the mirror image of the left pair's opening
         image = None if first.report is None else mirror_primitive(first.prim, syn.biped)
-        pair = [mirror_primitive(p, syn.biped) for _, p in first.starts]
+        pair = [mirror_primitive(p, syn.biped) for p in _pair_openings(spec, first)]
         out.append(_turn_closing_record(spec.mirrored(), syn, image, *pair[:1]))
     elif mirror and first.report is None and not syn.biped.is_mirror_symmetric:
         # the image of a failed solve is no start: the other foot's is solved on its own
@@ -305,6 +305,19 @@ def _right_half_records(
         canon.with_changes(swing=Side.RIGHT), prim, mirror_state(syn.biped, lift), lift
     )
     return [verified_record(p, st, syn, spec) for p in parts]
+
+
+def _pair_openings(closing: PrimitiveSpec, rec: EntryRecord) -> list[Any]:
+    """The opening solved with ``closing`` as one NLP: from its record, else from the cache (a
+    closing read from the cache), else none.
+    """
+    from ..synthesis.cycle import load_cycle
+    from ..synthesis.pair import opening_of
+
+    if rec.starts:
+        return [p for _, p in rec.starts]
+    cached = load_cycle(opening_of(closing)) if closing.is_turn_closing else None
+    return [] if cached is None else [cached]
 
 
 def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None, opening_guess=None) -> EntryRecord:
