@@ -357,26 +357,28 @@ def _with_its_opening(
 
     opening = opening_of(closing)
     c_guess = alone.prim if alone.report is not None else None
-    tried = []
+    tried, wall = [], alone.stats["wall"]
     for o_guess in [g for g in (opening_guess, _straight_half(opening, syn)) if g is not None]:
-        rec, why = _pair_refined(closing, opening, syn, (c_guess, o_guess), alone.stats["wall"])
+        rec, why, wall = _pair_refined(closing, opening, syn, (c_guess, o_guess), wall)
         if rec is not None:
             rec.stats = {**rec.stats, "tried": [f"alone: {'; '.join(alone.why()) or 'passed'}",
                                                 *tried]}  # fmt: skip
             return rec
         tried.append(f"with its opening as one NLP from {o_guess.name}: {why}")
-    alone.stats = {**alone.stats, "tried": [*alone.stats.get("tried", []), *tried]}
+    # the pairs' time counts: the task took it, whichever record is kept
+    alone.stats = {**alone.stats, "wall": wall, "tried": [*alone.stats.get("tried", []), *tried]}
     return alone
 
 
 def _pair_refined(
     closing: PrimitiveSpec, opening: PrimitiveSpec, syn, guesses, wall: float
-) -> tuple[EntryRecord | None, str]:
+) -> tuple[EntryRecord | None, str, float]:
     """The pair solved from ``guesses`` (closing, opening) and refined like any solve
     (:func:`~.solving.refined_spec`: the phases where a half fails a check between samples get
     more samples, the pair solved again from its last solution, at most
     :data:`~.solving.REFINE_ROUNDS` times): the closing's record, carrying the opening as a
-    start, when both halves verify, else None; and why the last one failed.
+    start, when both halves verify, else None; why the last one failed; and ``wall`` plus the
+    time these solves took.
     """
     import time
 
@@ -390,17 +392,17 @@ def _pair_refined(
         try:
             po, pc, res = solve_turn_pair(syn, specs[0], guesses[0], specs[1], guesses[1])
         except (ValueError, LookupError) as exc:  # another phase structure, a gait not solved
-            return None, f"not solved: {exc}"
+            return None, f"not solved: {exc}", wall
         wall += time.perf_counter() - t0
         rec = verified_record(pc, solve_stats(res, wall), syn, specs[0])
         if not res.found:
-            return None, "; ".join(rec.why())
+            return None, "; ".join(rec.why()), wall
         rec_o = EntryRecord(po, {}, report=verify(po, syn.biped, po.sample(syn.biped)))
         if rec.ok and rec_o.report.passed:
             if specs[0] is not closing:
                 pc.stats["refined"] = phase_changes(closing, specs[0])
             rec.starts = ((opening, po),)
-            return rec, ""
+            return rec, "", wall
         why = "; ".join(rec.why() + [f"its opening: {f}" for f in rec_o.report.failures()])
         finer = (
             refined_spec(specs[0], rec) if not rec.ok else specs[0],
@@ -409,7 +411,7 @@ def _pair_refined(
         if None in finer or finer == specs:
             break
         specs, guesses = finer, (pc, po)
-    return None, why
+    return None, why, wall
 
 
 def _straight_half(opening: PrimitiveSpec, syn) -> Any:
