@@ -455,6 +455,24 @@ def test_negative_normal_force_is_rejected(case: Case) -> None:
     assert "stored.wrench_balance_moment" not in bad
 
 
+@pytest.mark.parametrize("pull, passes", [(0.5e-7, True), (2e-7, False)])
+def test_normal_force_tolerance_scales_with_the_weight(case: Case, pull: float, passes: bool):
+    # pre-swing: the stance foot pulls on the floor with `pull` x m g (its CoP kept, the
+    # other foot takes the difference): within the standard's -1e-7 m g it passes, beyond fails
+    S = copied(case.samples)
+    m = phase_mask(case, "pre_swing")
+    W = S[stance_key(case)][m]
+    mg = case.biped.mass * case.biped.gravity
+    fz = W[:, 2] + pull * mg
+    cx, cy = -W[:, 4] / W[:, 2], W[:, 3] / W[:, 2]
+    dW = np.column_stack([0 * fz, 0 * fz, fz, cy * fz, -cx * fz, 0 * fz])
+    S[stance_key(case)][m] -= dW
+    S[other_key(case)][m] += dW
+    c = verify(case.prim, case.biped, S, dt=COARSE).checks["stored.normal_force"]
+    assert c.worst == pytest.approx(-pull * mg, rel=1e-6)
+    assert c.passed is passes
+
+
 def test_cop_outside_the_foot_is_rejected(case: Case) -> None:
     # pre-swing: a 0.1 m forward CoP shift of the stance foot, compensated by the other foot (the
     # sum, hence the motion, is unchanged)

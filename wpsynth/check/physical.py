@@ -268,10 +268,10 @@ def contact_forces(g: Grid, std: Standard) -> Rows:
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(normal > std.load_fraction * g.mg, ft / normal, np.nan)
     rmax = float(np.nanmax(ratio)) if np.isfinite(ratio).any() else 0.0
-    c = CheckResult.from_columns("friction", fric, foot, g.t, std.friction_slack, "N")
+    c = CheckResult.from_columns("friction", fric, foot, g.t, std.friction_slack * g.mg, "N")
     if c is not None:
         c = replace(c, detail=f"{c.detail}; max |Ft|/Fz = {rmax:.3f} (mu = {mu:g})")
-    lim = std.normal_force_min
+    lim = std.normal_force_min * g.mg
     return [CheckResult.from_columns("normal_force", normal, foot, g.t, lim, "N", "min"), c]
 
 

@@ -27,8 +27,12 @@ class Standard:
     position_slack: float = 1e-4  #: [rad] beyond the joint position limits
     velocity_ratio: float = 1.005  #: of the joint velocity limits
     torque_ratio: float = 1.005  #: of the joint effort limits
-    normal_force_min: float = -1e-6  #: [N] per foot
-    friction_slack: float = 1e-6  #: [N] |F_t| - mu F_z
+    #: [x mg] per foot. Relative to the weight like every other force limit here: it is the
+    #: NLP's feasibility tolerance (Ipopt's ``constr_viol_tol``, 1e-7) in the NLP's force unit;
+    #: an absolute -1e-6 N failed G1 (343 N) by -4.8e-6 N = -1.4e-8 mg between samples of a
+    #: foot being unloaded, a pull nothing can measure.
+    normal_force_min: float = -1e-7
+    friction_slack: float = 1e-7  #: [x mg] |F_t| - mu F_z, likewise
     cop_margin_min: float = -1e-3  #: [m] each foot's CoP in its own contact
     foot_separation_min: float = 0.0  #: [m] floor projections of the two soles never overlap
     load_fraction: float = 1e-4  #: a foot is loaded (CoP defined) when F_z > this * m g

@@ -44,8 +44,8 @@ the vertices *in contact* are the stance foot's four and the other foot's
 ``joint_position``          at most 1e-4 rad past a position limit.
 ``joint_velocity``          ``|qd| <= 1.005`` x the velocity limit.
 ``joint_torque``            ``|tau| <= 1.005`` x the effort limit.
-``normal_force``            each foot in contact: normal force >= -1e-6 N.
-``friction``                each foot in contact: ``|F_t| - mu F_z <= 1e-6 N``.
+``normal_force``            each foot in contact: normal force >= -1e-7 m g.
+``friction``                each foot in contact: ``|F_t| - mu F_z <= 1e-7 m g``.
 ``cop_margin``              each loaded foot (F_z > 1e-4 m g): its CoP ``(-M_y/F_z, M_x/F_z)``
                             (a force on the floor plane, moment about the origin) inside its own
                             contact (stance: its sole polygon; other foot: the toe/heel edge
