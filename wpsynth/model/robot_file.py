@@ -182,19 +182,23 @@ def example_robot_data_dir() -> Path:
     raise FileNotFoundError("cannot find share/example-robot-data/robots in the installed wheel")
 
 
-def _resolve_urdf(path: Path, value: str) -> Path:
+def resolve_urdf(value: str, where: str | Path, folder: Path | None = None) -> Path:
+    """The URDF file ``value`` names: ``example-robot-data:<path>`` (in the installed wheel's
+    ``robots`` folder) or a path, absolute or relative to ``folder`` (None: the working
+    directory). A robot file's ``urdf`` (relative to the file's folder) and a ``robot init``
+    SOURCE are both read here, so the two accept the same references; a missing file or wheel
+    is a :class:`SpecError` of ``where``'s ``urdf``.
+    """
     if value.startswith(ERD_PREFIX):
         try:
             base = example_robot_data_dir()
         except FileNotFoundError as exc:
-            raise SpecError(path, "urdf", str(exc)) from exc
+            raise SpecError(where, "urdf", str(exc)) from exc
         p = base / value[len(ERD_PREFIX) :]
     else:
-        p = Path(value)
-        if not p.is_absolute():
-            p = path.parent / p
+        p = Path(value) if folder is None else folder / value
     if not p.is_file():
-        raise SpecError(path, "urdf", f"URDF file not found: {p}")
+        raise SpecError(where, "urdf", f"URDF file not found: {p}")
     return p
 
 
@@ -232,7 +236,7 @@ def parse_robot_file(path: str | Path) -> RobotSpec:
     urdf = data.get("urdf")
     if not isinstance(urdf, str) or not urdf:
         raise SpecError(path, "urdf", "expected a path string")
-    urdf_path = _resolve_urdf(path, urdf)
+    urdf_path = resolve_urdf(urdf, path, path.parent)
     friction = number(path, "friction", data.get("friction", None), 0.0, lo_open=True)
 
     soles_t = _table(path, data, "soles")

@@ -46,16 +46,7 @@ import pinocchio as pin
 
 from ..errors import SpecError
 from .footprint import FootFace, contact_rectangle, foot_face
-from .robot import (
-    ERD_PREFIX,
-    Biped,
-    FootGeometry,
-    LimitOverride,
-    RobotSpec,
-    Side,
-    SoleSpec,
-    example_robot_data_dir,
-)
+from .robot import Biped, FootGeometry, LimitOverride, RobotSpec, Side, SoleSpec
 
 FOOT_LEVEL = 0.05  # [m] the two feet's lowest frames at zero are this close in height
 MIN_LEG_JOINTS = 3  # a leg has at least this many joints below the branch point
@@ -117,22 +108,8 @@ class RobotInit:
 
 
 # ---------------------------------------------------------------------------------------------
-# source, model, SRDF
+# model, SRDF (the source URDF is found by robot_file.resolve_urdf)
 # ---------------------------------------------------------------------------------------------
-def resolve_source(source: str) -> Path:
-    """The URDF a ``robot init`` SOURCE names (a path or ``example-robot-data:<path>``)."""
-    if source.startswith(ERD_PREFIX):
-        try:
-            p = example_robot_data_dir() / source[len(ERD_PREFIX) :]
-        except FileNotFoundError as exc:
-            raise SpecError(source, "urdf", str(exc)) from exc
-    else:
-        p = Path(source)
-    if not p.is_file():
-        raise SpecError(source, "urdf", f"URDF file not found: {p}")
-    return p
-
-
 def full_model(urdf: Path) -> pin.Model:
     """The URDF's floating-base model; a :class:`SpecError` if pinocchio cannot read it."""
     try:

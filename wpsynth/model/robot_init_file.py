@@ -17,7 +17,7 @@ from scipy.optimize import least_squares
 
 from ..errors import SpecError
 from .robot import ERD_PREFIX, Biped, RobotSpec, Side, example_robot_data_dir, prepare_urdf
-from .robot_file import snap_urdf_angles
+from .robot_file import resolve_urdf, snap_urdf_angles
 from .robot_init import (
     HIP_HEIGHT_RATIO,
     MIRROR_TOL,
@@ -37,7 +37,6 @@ from .robot_init import (
     pair_joints,
     reference_posture,
     reflection,
-    resolve_source,
     swapped_names,
     world_axes,
 )
@@ -393,7 +392,7 @@ def init_robot(source: str, out: str | Path, opts: InitOptions | None = None) ->
     """
     opts = opts or InitOptions()
     out = Path(out)
-    urdf = resolve_source(source)
+    urdf = resolve_urdf(source, source)  # a relative path: from the working directory
     where = str(urdf)
     model = full_model(urdf)
     srdf = find_srdf(urdf) if opts.srdf is None else (Path(opts.srdf) if opts.srdf else None)
