@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TypeAlias
 
 import casadi as ca
@@ -285,62 +286,45 @@ def zmp_huang(
 # --------------------------------------------------------------------------------------------
 
 
+def _function(
+    formula: Callable[..., Expr], inputs: dict[str, tuple[int, ...]], output: str, *params: float
+) -> ca.Function:
+    """``formula`` as a CasADi function named after it: its arguments are symbols named and
+    shaped by ``inputs`` (in the formula's order), followed by the constants ``params``; its one
+    output is named ``output``. The builders below differ only in these.
+    """
+    args = [ca.SX.sym(name, *shape) for name, shape in inputs.items()]
+    return ca.Function(formula.__name__, args, [formula(*args, *params)], list(inputs), [output])
+
+
 def zmp_from_wrench_fun(z_floor: float = 0.0) -> ca.Function:
     """CasADi ``zmp_from_wrench(force[3], moment_about_origin[3]) -> zmp_xy[2]``; see above."""
-    f, mo = ca.SX.sym("force", 3), ca.SX.sym("moment_about_origin", 3)
-    return ca.Function(
-        "zmp_from_wrench",
-        [f, mo],
-        [zmp_from_wrench(f, mo, z_floor)],
-        ["force", "moment_about_origin"],
-        ["zmp_xy"],
-    )
+    inputs = {"force": (3,), "moment_about_origin": (3,)}
+    return _function(zmp_from_wrench, inputs, "zmp_xy", z_floor)
 
 
 def zmp_from_momentum_rates_fun(g: float = GRAVITY, z_floor: float = 0.0) -> ca.Function:
     """CasADi ``zmp_from_momentum_rates(mass, com[3], dP[3], dH[3]) -> zmp_xy[2]``, H about O."""
-    m = ca.SX.sym("mass")
-    com, dp, dh = ca.SX.sym("com", 3), ca.SX.sym("dP", 3), ca.SX.sym("dH", 3)
-    return ca.Function(
-        "zmp_from_momentum_rates",
-        [m, com, dp, dh],
-        [zmp_from_momentum_rates(m, com, dp, dh, g, z_floor)],
-        ["mass", "com", "dP", "dH"],
-        ["zmp_xy"],
-    )
+    inputs = {"mass": (), "com": (3,), "dP": (3,), "dH": (3,)}
+    return _function(zmp_from_momentum_rates, inputs, "zmp_xy", g, z_floor)
 
 
 def fcom_fun() -> ca.Function:
     """CasADi ``fcom(com[3]) -> fcom_xy[2]``."""
-    com = ca.SX.sym("com", 3)
-    return ca.Function("fcom", [com], [fcom(com)], ["com"], ["fcom_xy"])
+    return _function(fcom, {"com": (3,)}, "fcom_xy")
 
 
 def zmp_cart_table_fun(g: float = GRAVITY, z_floor: float = 0.0) -> ca.Function:
     """CasADi ``zmp_cart_table(com[3], com_acc[3]) -> zmp_xy[2]`` (com_acc z is ignored)."""
-    com, acc = ca.SX.sym("com", 3), ca.SX.sym("com_acc", 3)
-    return ca.Function(
-        "zmp_cart_table",
-        [com, acc],
-        [zmp_cart_table(com, acc, g, z_floor)],
-        ["com", "com_acc"],
-        ["zmp_xy"],
-    )
+    inputs = {"com": (3,), "com_acc": (3,)}
+    return _function(zmp_cart_table, inputs, "zmp_xy", g, z_floor)
 
 
 def zmp_huang_fun(n_links: int, g: float = GRAVITY, z_floor: float = 0.0) -> ca.Function:
     """CasADi ``zmp_huang(masses[n], positions[n x 3], accelerations[n x 3], dH_links[n x 3])``."""
-    m = ca.SX.sym("masses", n_links)
-    pos = ca.SX.sym("positions", n_links, 3)
-    acc = ca.SX.sym("accelerations", n_links, 3)
-    dl = ca.SX.sym("dH_links", n_links, 3)
-    return ca.Function(
-        "zmp_huang",
-        [m, pos, acc, dl],
-        [zmp_huang(m, pos, acc, dl, g, z_floor)],
-        ["masses", "positions", "accelerations", "dH_links"],
-        ["zmp_xy"],
-    )
+    n = n_links
+    inputs = {"masses": (n,), "positions": (n, 3), "accelerations": (n, 3), "dH_links": (n, 3)}
+    return _function(zmp_huang, inputs, "zmp_xy", g, z_floor)
 
 
 # --------------------------------------------------------------------------------------------
