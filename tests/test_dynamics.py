@@ -9,6 +9,7 @@ joint placements, so this variant is the one that exercises the rotation bookkee
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import casadi as ca
@@ -64,8 +65,9 @@ def _twisted_biped(d: Path, name: str, unaligned: bool) -> Biped:
 
 
 @pytest.fixture(scope="session")
-def twisted(tmp_path_factory: pytest.TempPathFactory) -> Biped:
-    """Rotated joint origins and sole frames; joint axes still along x, y or z."""
+def sym_twisted(tmp_path_factory: pytest.TempPathFactory) -> SymbolicBiped:
+    """The twisted TULip: rotated joint origins and sole frames; joint axes still along x, y
+    or z."""
     b = _twisted_biped(tmp_path_factory.mktemp("twisted"), "twisted", unaligned=False)
     rotated = [
         j
@@ -73,12 +75,7 @@ def twisted(tmp_path_factory: pytest.TempPathFactory) -> Biped:
         if not np.allclose(b.model.jointPlacements[j].rotation, np.eye(3))
     ]
     assert len(rotated) == b.n_joints, f"twisted model: only joints {rotated} rotated"
-    return b
-
-
-@pytest.fixture(scope="session")
-def sym_twisted(twisted: Biped) -> SymbolicBiped:
-    return SymbolicBiped(twisted)
+    return SymbolicBiped(b)
 
 
 @pytest.fixture(scope="module", params=DYN_ROBOTS)
@@ -125,47 +122,54 @@ def _sole_frames(b: Biped) -> list[str]:
     return [b.sole_frame_names[Side.LEFT], b.sole_frame_names[Side.RIGHT]]
 
 
-def _fext(model: pin.Model, data: pin.Data, q, wrenches: dict[int, np.ndarray]) -> list:
-    """pinocchio fext (local joint frames) of world wrenches about the origin, by joint id."""
+def _fext(model: pin.Model, data: pin.Data, q, wrenches: Iterable[tuple[int, np.ndarray]]) -> list:
+    """pinocchio fext (local joint frames) of (joint id, world wrench about the origin) pairs;
+    the wrenches on one joint add up."""
     pin.forwardKinematics(model, data, q)
     fext = [pin.Force.Zero() for _ in range(model.njoints)]
-    for jid, w in wrenches.items():
+    for jid, w in wrenches:
         fext[jid] = fext[jid] + data.oMi[jid].actInv(pin.Force(w))
     return fext
+
+
+def _tau_error(
+    sym: SymbolicBiped, frames: list[str], states, draw: Callable[[], list[np.ndarray]]
+) -> float:
+    """Largest relative error, over ``states``, of ``sym``'s inverse dynamics with the world
+    wrenches ``draw()`` (one per frame, drawn anew for each state) at ``frames`` against
+    pinocchio's RNEA with them as external forces on the frames' joints."""
+    model = sym.model
+    data = model.createData()
+    fun = sym.inverse_dynamics_fun(frames)
+    jids = [model.frames[model.getFrameId(f)].parentJoint for f in frames]
+    worst = 0.0
+    for q, v, a in states:
+        ws = draw()
+        tau = _np(fun(q, v, a, *ws))
+        ref = pin.rnea(model, data, q, v, a, _fext(model, data, q, zip(jids, ws, strict=True)))
+        worst = max(worst, _rel_err(tau, ref))
+    return worst
 
 
 # ---------------------------------------------------------------------------------------------
 # inverse dynamics
 # ---------------------------------------------------------------------------------------------
 def test_inverse_dynamics_matches_rnea(dsym: SymbolicBiped, states) -> None:
-    b, model = dsym.biped, dsym.model
-    robot = b.name
-    data = model.createData()
-    fun = dsym.inverse_dynamics_fun(_sole_frames(b))
+    robot = dsym.biped.name
     zero = np.zeros(6)
-    worst = 0.0
-    for q, v, a in states:
-        tau = _np(fun(q, v, a, zero, zero))
-        ref = pin.rnea(model, data, q, v, a)
-        worst = max(worst, _rel_err(tau, ref))
+    worst = _tau_error(dsym, _sole_frames(dsym.biped), states, lambda: [zero, zero])
     assert worst < TOL, f"{robot=} quantity='tau (no contact)' err={worst}"
 
 
 def test_inverse_dynamics_with_contact_wrenches(dsym: SymbolicBiped, states) -> None:
-    b, model = dsym.biped, dsym.model
-    robot = b.name
-    data = model.createData()
-    frames = _sole_frames(b)
-    fun = dsym.inverse_dynamics_fun(frames)
+    robot = dsym.biped.name
+    frames = _sole_frames(dsym.biped)
     rng = np.random.default_rng(7)
-    worst = 0.0
-    for q, v, a in states:
-        ws = [np.concatenate([rng.normal(0, 50, 3), rng.normal(0, 10, 3)]) for _ in frames]
-        tau = _np(fun(q, v, a, *ws))
-        jids = [model.frames[model.getFrameId(f)].parentJoint for f in frames]
-        ext = dict(zip(jids, ws, strict=True))
-        ref = pin.rnea(model, data, q, v, a, _fext(model, data, q, ext))
-        worst = max(worst, _rel_err(tau, ref))
+
+    def draw() -> list[np.ndarray]:
+        return [np.concatenate([rng.normal(0, 50, 3), rng.normal(0, 10, 3)]) for _ in frames]
+
+    worst = _tau_error(dsym, frames, states, draw)
     assert worst < TOL, f"{robot=} quantity='tau (sole wrenches)' err={worst}"
 
 
@@ -173,18 +177,15 @@ def test_inverse_dynamics_two_wrenches_on_one_body(dsym: SymbolicBiped, states) 
     """Two contact frames on the same joint: their wrenches add up."""
     b, model = dsym.biped, dsym.model
     robot = b.name
-    data = model.createData()
     sole = b.sole_frame_names[Side.LEFT]
     jid = model.frames[model.getFrameId(sole)].parentJoint
     other = next(f.name for f in model.frames if f.parentJoint == jid and f.name != sole)
-    fun = dsym.inverse_dynamics_fun([sole, other])
     rng = np.random.default_rng(8)
-    worst = 0.0
-    for q, v, a in states[:5]:
-        w1, w2 = rng.normal(0, 20, 6), rng.normal(0, 20, 6)
-        tau = _np(fun(q, v, a, w1, w2))
-        ref = pin.rnea(model, data, q, v, a, _fext(model, data, q, {jid: w1 + w2}))
-        worst = max(worst, _rel_err(tau, ref))
+
+    def draw() -> list[np.ndarray]:
+        return [rng.normal(0, 20, 6), rng.normal(0, 20, 6)]
+
+    worst = _tau_error(dsym, [sole, other], states[:5], draw)
     assert worst < TOL, f"{robot=} quantity='tau (2 wrenches, 1 body)' err={worst}"
 
 
@@ -513,10 +514,10 @@ def test_rooted_state_helpers_match_pinocchio(dsym: SymbolicBiped) -> None:
         dh_ref = np.concatenate([dhg.linear, dhg.angular + np.cross(c, dhg.linear)])
         upd("momentum", _rel_err(h_v.ravel(), h_ref))
         upd("momentum rate", _rel_err(dh_v.ravel(), dh_ref))
-        ext = {
-            model.frames[b.sole_frame_ids[s]].parentJoint: w
+        ext = [
+            (model.frames[b.sole_frame_ids[s]].parentJoint, w)
             for s, w in ((Side.LEFT, wlv), (Side.RIGHT, wrv))
-        }
+        ]
         tau_ref = pin.rnea(model, data, q, v, a, _fext(model, data, q, ext))
         upd(
             "rooted inverse dynamics",
@@ -538,17 +539,11 @@ def test_unaligned_axes_match_rnea(tmp_path: Path) -> None:
     model = b.model
     shorts = {model.joints[j].shortname() for j in range(2, model.njoints)}
     assert "JointModelRevoluteUnaligned" in shorts, f"{shorts=}"
-    sym = SymbolicBiped(b)
-    data = model.createData()
-    fun = sym.inverse_dynamics_fun(_sole_frames(b))
     rng = np.random.default_rng(3)
-    worst = 0.0
-    for q, v, a in random_states(b, 5, seed=3):
-        ws = [rng.normal(0, 20, 6), rng.normal(0, 20, 6)]
-        tau = _np(fun(q, v, a, *ws))
-        ext = {
-            model.frames[b.sole_frame_ids[s]].parentJoint: w for s, w in zip(Side, ws, strict=True)
-        }
-        ref = pin.rnea(model, data, q, v, a, _fext(model, data, q, ext))
-        worst = max(worst, _rel_err(tau, ref))
+    states = random_states(b, 5, seed=3)
+
+    def draw() -> list[np.ndarray]:
+        return [rng.normal(0, 20, 6), rng.normal(0, 20, 6)]
+
+    worst = _tau_error(SymbolicBiped(b), _sole_frames(b), states, draw)
     assert worst < TOL, f"robot='unaligned' quantity='tau' err={worst}"
