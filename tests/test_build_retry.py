@@ -274,6 +274,32 @@ def test_refinement_raises_the_degree_where_a_held_contact_moves(check, more_deg
         assert q.degree == p.degree + (more_degree if hit else 0), name
 
 
+@pytest.mark.parametrize("kind, raised", [("mid-air", True), ("landing", False)])
+def test_refinement_raises_the_swing_height_where_a_corner_dips_in_mid_air(kind, raised):
+    """A swing corner that dips into the landing band between samples and leaves it again (the
+    dense check's ``mid-air`` stretch) gets twice the swing height; a slow final approach
+    (``landing``) only more samples and degree."""
+    from types import SimpleNamespace
+
+    import wpsynth.library.solving as solving
+    from problems import small_step_spec
+    from wpsynth.check.report import CheckResult
+
+    spec = small_step_spec("tulip")
+    T = [spec.phases[n].duration for n in ("pre_swing", "swing", "post_swing")]
+    times = np.concatenate([[0.0], np.cumsum(T)])
+    detail = f"left corner 2, {kind}, 0.851-0.861 s, lowest 0.95 mm"
+    mid_swing = 0.5 * (times[1] + times[2])
+    c = CheckResult("landing_travel", 4.7, 0.5, False, "mm", mid_swing, detail=detail)
+    rec = solving.EntryRecord(
+        SimpleNamespace(phase_times=times), {}, None,
+        SimpleNamespace(checks={"landing_travel": c}), True,
+    )  # fmt: skip
+    finer = solving.refined_spec(spec, rec)
+    assert finer.swing_height == pytest.approx(2 * spec.swing_height if raised else 1e-3)
+    assert finer.phases["swing"].degree == spec.phases["swing"].degree + 2
+
+
 def test_the_twin_of_a_refined_primitive_starts_at_its_discretisation():
     """A guess refined for a sliding contact (degree + 2, samples x 1.5, twice) starts its twin
     at the discretisation the refinement gave, not at the library's lower degree (iCub's right
@@ -350,3 +376,51 @@ def test_a_worker_that_raises_fails_its_entry_only(tmp_path, monkeypatch):
     shift = next(n for n in status if n.startswith("zmp_shift"))
     assert status[shift] == "FAILED (worker error: LookupError)"
     assert any("LookupError: the cycle is not solved yet" in m for m in logged)
+
+
+def test_a_foot_that_failed_starts_from_its_twins_mirror_image(monkeypatch):
+    """A robot that is not mirror-symmetric: the left ZMP shift fails from every start, the
+    right one is solved on its own and passes; the left is solved once more from the right's
+    mirror image (G1's 0.30 m shift), and a failure of that keeps the first record."""
+    from types import SimpleNamespace
+
+    import wpsynth.library.solved as solved
+    import wpsynth.library.worker as worker
+    import wpsynth.motion.mirror as mirror
+    from problems import small_step_spec
+    from wpsynth.library.solving import EntryRecord
+
+    spec = small_step_spec("tulip").with_changes(kind=PrimitiveKind.ZMP_SHIFT)
+    syn = SimpleNamespace(biped=SimpleNamespace(is_mirror_symmetric=False))
+    st = {"status": "Solve_Succeeded", "iterations": 1, "wall": 1.0, "found": True}
+    ok = SimpleNamespace(passed=True, checks={}, failures=list)
+
+    def record(label, passed):
+        prim = SimpleNamespace(name=label, stats={"start": label})
+        stats = st if passed else {**st, "status": "Maximum_Iterations_Exceeded"}
+        return EntryRecord(prim, dict(stats), None, ok if passed else None, True)
+
+    calls = []
+    for image_passes in (True, False):
+        calls.clear()
+
+        def solve_from(s, starts, first=None, image_passes=image_passes):
+            calls.append((s.swing, [sorted(x) for x in starts]))
+            if s.swing is spec.swing:  # the left: only from the image, if at all
+                guess = starts[0].get("guess")
+                return record("from image", image_passes and guess == "image of right")
+            return record("right", True)
+
+        monkeypatch.setattr(worker, "solve_from", solve_from)
+        monkeypatch.setattr(worker, "synthesizer_for", lambda s: syn)
+        monkeypatch.setattr(worker, "solve_verified", lambda s, nb: record("left", False))
+        monkeypatch.setattr(worker, "_paired_opening", lambda s, syn: None)
+        monkeypatch.setattr(mirror, "mirror_primitive", lambda p, b: f"image of {p.name}")
+        monkeypatch.setattr(solved, "store_solved", lambda *a: None)
+        left, right = worker.synthesise_in_worker(spec, mirror=True)
+        assert right.ok and right.prim.name == "right"
+        assert calls[-1] == (spec.swing, [["guess"]])  # the retry, after the right
+        assert left.ok is image_passes
+        assert left.stats["wall"] == 2.0
+        if not image_passes:
+            assert left.prim.name == "left" and "mirror image of" in left.stats["tried"][-1]

@@ -192,3 +192,28 @@ def test_a_small_step_lands_onto_the_floor(tulip, tulip_step):
     rep = verify(prim, tulip)
     for name in ("landing_travel", "contact_hover", "contact_slide"):
         assert rep.checks[name].worst == pytest.approx(checks[name].worst, abs=1e-9), name
+
+
+def test_the_swing_height_is_the_bound_of_the_swing_rows(tulip_synth):
+    """A spec's ``swing_height`` bounds every swing corner row that held the default 1 mm (and
+    the clearance row from below where it is higher); the default spec names no field, so its
+    hash is the one of before the field."""
+    from problems import small_step_spec
+    from wpsynth.synthesis import rows
+
+    spec = small_step_spec("tulip")
+    high = spec.with_changes(swing_height=2.5e-3)
+    assert "swing_height" not in spec.to_data() and high.to_data()["swing_height"] == 2.5e-3
+    assert high.spec_hash != spec.spec_hash
+    nlp = tulip_synth.build(spec)
+    Q0, Q3 = tulip_synth.boundary(spec)
+    contacts = tulip_synth.contacts(spec, Q0, Q3)
+    _, lb, ub = tulip_synth.parameters(spec, nlp, contacts)
+    _, lb_high, ub_high = tulip_synth.parameters(high, nlp, contacts)
+    swing = np.array([r for r, _ in nlp.rows.dynamic["swing_height"]])  # global row numbers
+    assert swing.size > 0
+    np.testing.assert_array_equal(lb[swing], rows.SWING_HEIGHT)
+    np.testing.assert_array_equal(lb_high[swing], 2.5e-3)
+    other = np.setdiff1d(np.arange(lb.size), swing)
+    np.testing.assert_array_equal(lb_high[other], lb[other])
+    np.testing.assert_array_equal(ub_high, ub)

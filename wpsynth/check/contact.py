@@ -51,6 +51,11 @@ from .standard import MM, STANDARD, Standard
 __all__ = ["contact_checks", "landings", "skim_stretches"]
 
 
+#: the kind of a stretch that dips into the landing band from above and leaves it again (a
+#: ``landing_travel`` detail names it; the build's refinement raises the swing height then)
+MID_AIR = "mid-air"
+
+
 def skim_stretches(
     xy: np.ndarray, z: np.ndarray, contact: np.ndarray, band: float
 ) -> list[tuple[int, int, float, bool]]:
@@ -96,7 +101,7 @@ def skim_stretches(
         if ends_in_contact or j + 1 == n:
             kind = "landing"
         else:
-            kind = "lift-off" if i == 0 or contact[i - 1] else "mid-air"
+            kind = "lift-off" if i == 0 or contact[i - 1] else MID_AIR
         out.append((i, j, travel, kind))
         i = j + 1
     return out

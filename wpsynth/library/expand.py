@@ -56,6 +56,7 @@ LIBRARY_FIELDS = fields_by_key(
     SPEC_FIELDS["track_width"],
     SPEC_FIELDS["clearance"],
     SPEC_FIELDS["zmp_margin"],
+    SPEC_FIELDS["swing_height"],
     Field("phases", dict, "the static family's phase tables", default={}),
     SPEC_FIELDS["weights"],
     Field("moving", dict, "the moving family", default=None),
@@ -150,6 +151,7 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
         track_width=data["track_width"],
         clearance=data["clearance"],
         zmp_margin=data["zmp_margin"],
+        swing_height=data["swing_height"],
         phases={},
         weights=Weights(**read_table(path, data["weights"], WEIGHT_FIELDS, "weights")),
     )

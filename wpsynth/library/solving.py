@@ -203,7 +203,8 @@ def solve_from(
 
 def phase_changes(spec: PrimitiveSpec, finer: PrimitiveSpec, why: str = "") -> str:
     """What ``finer`` changed of ``spec``'s phases, for a primitive's ``refined`` statistic:
-    ``"swing: 16 -> 24 samples, degree 7 -> 9"``, each changed phase, then ``(why)``.
+    ``"swing: 16 -> 24 samples, degree 7 -> 9"``, each changed phase, the swing height where
+    it changed (``"swing height 1.0 -> 2.0 mm"``), then ``(why)``.
     """
     parts = []
     for n, p in finer.phases.items():
@@ -215,6 +216,9 @@ def phase_changes(spec: PrimitiveSpec, finer: PrimitiveSpec, why: str = "") -> s
             change.append(f"degree {q.degree} -> {p.degree}")
         if change:
             parts.append(f"{n}: {', '.join(change)}")
+    if finer.swing_height != spec.swing_height:
+        mm = (1e3 * spec.swing_height, 1e3 * finer.swing_height)
+        parts.append(f"swing height {mm[0]:.1f} -> {mm[1]:.1f} mm")
     return ", ".join(parts) + (f" ({why})" if why else "")
 
 
@@ -261,6 +265,11 @@ REFINE_ROUNDS = 2  #: refinements of one specification at most
 #: 0.104-0.108 mm between samples after two refinements of the samples alone).
 CONTACT_CHECKS = frozenset({"contact_slide", "contact_hover", "landing_travel"})
 REFINE_DEGREE = 2
+#: A swing corner that dips into the verifier's landing band between samples in mid-air (the
+#: NLP holds it ``swing_height`` up at the samples, by default the band itself): the refined
+#: spec's ``swing_height`` is this times the spec's. G1's 0.18 m step dipped to 0.95 mm and
+#: travelled 4.7 mm there after two refinements of samples and degree alone.
+SWING_RAISE = 2.0
 MAX_DEGREE = 20  #: the largest degree a specification may name
 
 
@@ -268,12 +277,14 @@ def refined_spec(spec: PrimitiveSpec, rec: EntryRecord) -> PrimitiveSpec | None:
     """``spec`` with :data:`REFINE_FACTOR` times the samples in every phase that holds the
     worst instant of a failed check of ``rec`` (a torque, a sliding corner between the NLP's
     samples), and :data:`REFINE_DEGREE` more degree where that check is one of a held contact
-    (:data:`CONTACT_CHECKS`); None when no failed check names an instant. A primitive that
-    joins a moving gait keeps naming that gait's discretisation (``gait_phases``), so it joins
-    the same cycle.
+    (:data:`CONTACT_CHECKS`), and :data:`SWING_RAISE` times the ``swing_height`` where a
+    landing check failed in mid-air; None when no failed check names an instant. A primitive
+    that joins a moving gait keeps naming that gait's discretisation (``gait_phases``), so it
+    joins the same cycle.
     """
     import numpy as np
 
+    from ..check.contact import MID_AIR
     from ..synthesis.layouts import layout_of
 
     times = np.asarray(rec.prim.phase_times, float)
@@ -286,6 +297,11 @@ def refined_spec(spec: PrimitiveSpec, rec: EntryRecord) -> PrimitiveSpec | None:
             hit[name] = hit.get(name, False) or c.name in CONTACT_CHECKS
     if not hit:
         return None
+    if any(
+        not c.passed and c.name == "landing_travel" and f", {MID_AIR}," in c.detail
+        for c in rec.report.checks.values()
+    ):
+        spec = spec.with_changes(swing_height=min(SWING_RAISE * spec.swing_height, 0.05))
     phases = dict(spec.phases)
     for name, contact in hit.items():
         phases[name] = _finer(phases[name], contact)

@@ -119,11 +119,37 @@ def synthesise_in_worker(
         out.append(rec)
     elif mirror:
         out.append(replace(first, prim=mirror_primitive(first.prim, syn.biped)))
+    if len(out) == 2 and not out[0].ok and out[1].ok and not defines_its_start(spec):
+        out[0] = _from_the_other_foot(spec, syn, out[0], out[1])
     for rec in out[1:]:  # only the first's raw result may be continued from
         rec.result = None
     if cacheable and all(r.ok for r in out):
         store_solved(spec, syn.biped, mirror, [rec.prim for rec in out])
     return out
+
+
+def _from_the_other_foot(
+    spec: PrimitiveSpec, syn, failed: EntryRecord, other: EntryRecord
+) -> EntryRecord:
+    """``spec`` (of a robot that is not mirror-symmetric) solved once more from the mirror image
+    of its twin ``other``, which passed on its own where ``spec`` failed from every start (G1's
+    left static ZMP shift at 0.30 m exceeded its iterations from the default, task-space and
+    neighbouring starts; its right twin solved in 62 iterations): the new record if it passes,
+    else ``failed``, its ``tried`` saying so.
+    """
+    from ..motion.mirror import mirror_primitive
+
+    again = solve_from(spec, [{"guess": mirror_primitive(other.prim, syn.biped)}])
+    if again.ok:
+        again.stats = {**again.stats, "wall": again.stats["wall"] + failed.stats["wall"]}
+        return again
+    why = "; ".join(again.why()) or again.status
+    failed.stats = {
+        **failed.stats,
+        "wall": failed.stats["wall"] + again.stats["wall"],
+        "tried": [*failed.stats.get("tried", []), f"mirror image of {other.label}: {why}"],
+    }
+    return failed
 
 
 def install_gaits(gaits: Iterable[tuple[PrimitiveSpec, Any]]) -> None:

@@ -28,7 +28,7 @@ Formulation (a step; report §4.2.2 with the postures of §5.2.2):
   margin; torques within 98 % of the limits (bounds of the lifted torques). Joint positions and
   velocities are bounded through their Bezier coefficients (convex-hull property), so those
   bounds hold at every instant. Pre-swing: the two toe corners stay where they were at Q0 (the
-  foot rotates about the toe edge); swing: every sole corner ``SWING_HEIGHT`` (1 mm) above the
+  foot rotates about the toe edge); swing: every sole corner ``swing_height`` (1 mm) above the
   floor, all corners above the clearance at mid-swing, the heel corners over their landing
   points for the last two samples, at rest at the touch-down (:meth:`~.rows.SampleRows._swing`), the
   swing corners stay ``FOOT_GAP`` beyond the stance sole's inner edge (no collision);
@@ -617,7 +617,9 @@ def nlp_parameters(
                 Pm[sl["n_coll"], j] = lines[(ip, j)][0]
         parts.append(Pm.ravel(order="F"))
     offsets = {at: c for at, (_, c) in lines.items()}
-    lb, ub = nlp.rows.bounds(len(nlp.lin_lbg), list(bs), spec.clearance, offsets, points)
+    lb, ub = nlp.rows.bounds(
+        len(nlp.lin_lbg), list(bs), spec.clearance, offsets, points, spec.swing_height
+    )
     return (
         np.concatenate(parts),
         np.concatenate([nlp.lin_lbg, lb]),

@@ -16,6 +16,7 @@ import numpy as np
 from ..model.robot import HEEL_VERTICES
 from .compiled import REST_ROWS, SampleLayout
 from .layouts import CONTACT_ROWS, CONTACT_VERTICES, Contact, PhaseStructure
+from .spec_fields import SWING_HEIGHT  # the default of a spec's swing_height
 
 __all__ = [
     "HOLD_BAND",
@@ -27,7 +28,6 @@ __all__ = [
 ]
 
 HOLD_BAND = 2e-5  # [m] a held contact coordinate between its hold instants (see SampleRows)
-SWING_HEIGHT = 1e-3  # [m] swing corners above the floor at the samples (see SampleRows._swing)
 #: swing samples before the touch-down with the sole over its footprint (two: with one, 2 mm
 #: up, the 0.20 m step took 4.5 J instead of 1.7). None after the lift-off: one cost the TULip
 #: 0.20 m cycle 2.17 J instead of 1.53 J; without it the toe leaves within 1 mm of the floor
@@ -71,7 +71,8 @@ class SampleRows:
         self.lb: list[float] = []
         self.ub: list[float] = []
         self.dynamic: dict[str, list[tuple[int, Any]]] = {
-            k: [] for k in ("zmp", "clearance", "collision", "hold", "band", "vertical")
+            k: []
+            for k in ("zmp", "swing_height", "clearance", "collision", "hold", "band", "vertical")
         }
 
     @staticmethod
@@ -112,7 +113,8 @@ class SampleRows:
 
         It comes down onto the floor, it does not skim along it into its touch-down (a sole
         within 1 mm of the floor and moving slides on it, :mod:`wpsynth.check.contact`). Every
-        corner is :data:`SWING_HEIGHT` above the floor at every swing sample but the last ones,
+        corner is the spec's ``swing_height`` (:data:`SWING_HEIGHT`, 1 mm, by default) above the
+        floor at every swing sample but the last ones,
         and at the last :data:`LANDING_SAMPLES` samples before the touch-down the corners the
         next contact holds are within :data:`VERTICAL_BAND` horizontally of their points (a
         vertical prism over the footprint, the first of those samples at that height too): from
@@ -137,7 +139,11 @@ class SampleRows:
         for cr in range(12):
             r, coord = g["corners"].start + cr, cr % 3
             if coord == 2 and ph.s[j] < 1.0:
-                rows[r] = _Row(SWING_HEIGHT if high else 0.0, np.inf, "swing_z")
+                rows[r] = (
+                    _Row(label="swing_z", dynamic=("swing_height", None))
+                    if high
+                    else _Row(0.0, np.inf, "swing_z")
+                )
                 if j == mid:
                     rows[r] = _Row(0.0, np.inf, "clearance", ("clearance", None))
             if touchdown and j == N - 1 and cr in hold_next:
@@ -242,14 +248,17 @@ class SampleRows:
         clearance: float,
         collision: dict[tuple[int, int], float],
         points: list[np.ndarray],
+        swing_height: float = SWING_HEIGHT,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Numeric bounds of the nonlinear rows (global rows ``first ..``)."""
         lb = np.array(self.lb)
         ub = np.array(self.ub)
         for row, (ip, i) in self.dynamic["zmp"]:
             ub[row - first] = zmp_b[ip][i]
+        for row, _ in self.dynamic["swing_height"]:
+            lb[row - first] = swing_height
         for row, _ in self.dynamic["clearance"]:
-            lb[row - first] = max(SWING_HEIGHT, clearance)
+            lb[row - first] = max(swing_height, clearance)
         for row, at in self.dynamic["collision"]:
             lb[row - first] = collision[at]
         for row, (ip, off) in self.dynamic["hold"]:

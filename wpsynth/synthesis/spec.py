@@ -72,6 +72,7 @@ from .spec_fields import (  # noqa: F401
     SHIFT_PHASES,
     SPEC_FIELDS,
     STEP_PHASES,
+    SWING_HEIGHT,
     WEIGHT_FIELDS,
     phase_names,
 )
@@ -158,6 +159,11 @@ class PrimitiveSpec:
     to_track_width: Track width at the end [m]: a side step's own, else (and when not given)
         ``track_width``.
     zmp_margin: Distance of the ZMP inside the support polygon at the samples [m].
+    swing_height: Height of every swing sole corner above the floor at the swing samples
+        before the landing ones [m] (:data:`~.spec_fields.SWING_HEIGHT`, the verifier's
+        landing band, by default; written in :meth:`to_data` only when it differs, so the
+        specs of before the field keep their hashes). The build raises it where a corner dips
+        into that band between samples in mid-air (:func:`~wpsynth.library.solving.refined_spec`).
     phases: Phase name -> discretisation.
     weights: Objective weights.
     ipopt: Extra Ipopt options.
@@ -186,6 +192,7 @@ class PrimitiveSpec:
     to_track_width: float | None = None
     explicit_name: str | None = None
     gait_phases: dict[str, PhaseSpec] = field(default_factory=dict)
+    swing_height: float = SWING_HEIGHT
     path: Path = field(default=Path("<spec>"), compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -196,7 +203,7 @@ class PrimitiveSpec:
         put(self, "kind", PrimitiveKind(self.kind))
         put(self, "join", None if self.join is None else Join(self.join))
         for key in ("step_length", "track_width", "clearance", "zmp_margin", "from_yaw",
-                    "to_yaw", "to_step_length", "to_track_width"):  # fmt: skip
+                    "to_yaw", "to_step_length", "to_track_width", "swing_height"):  # fmt: skip
             put(self, key, _as_float(getattr(self, key)))
         if self.kind is not PrimitiveKind.TRANSITION or self.to_step_length is None:
             put(self, "to_step_length", self.step_length)  # only a transition changes it
@@ -237,6 +244,8 @@ class PrimitiveSpec:
             d["to_track_width"] = self.to_track_width
         if self.explicit_name:
             d["name"] = self.explicit_name
+        if self.swing_height != SWING_HEIGHT:
+            d["swing_height"] = self.swing_height
         d["phases"] = {n: p.to_data() for n, p in self.phases.items()}
         if self.gait_phases:
             d["gait"] = {"phases": {n: p.to_data() for n, p in self.gait_phases.items()}}
@@ -485,6 +494,7 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
         track_width=track,
         clearance=F["clearance"].read(path, data),
         zmp_margin=F["zmp_margin"].read(path, data),
+        swing_height=F["swing_height"].read(path, data),
         phases=_phases(path, data, kind, moving, join),
         weights=Weights(**weights),
         ipopt=F["ipopt"].read(path, data),

@@ -14,6 +14,9 @@ from ..motion.flags import Join
 from ..motion.primitive import PrimitiveKind
 
 MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase chain
+#: [m] the default ``swing_height``: every swing sole corner this far above the floor at the
+#: swing samples (:meth:`~.rows.SampleRows._swing`), the verifier's landing band
+SWING_HEIGHT = 1e-3
 #: [deg] largest relative yaw of the feet a specification may name
 MAX_TURN = 45.0
 #: Version of the NLP formulation (wpsynth.synthesis.nlp), part of every spec hash: bump it when a
@@ -51,6 +54,15 @@ SPEC_FIELDS = fields_by_key(
     Field("track_width", float, "lateral distance of the sole frames [m]", 0.0, 1.0, True),
     Field("clearance", float, "swing sole height at mid-swing [m]", 0.0, 0.5, True, 0.03),
     Field("zmp_margin", float, "ZMP inside the support polygon [m]", 0.0, 0.2, False, 0.01),
+    Field(
+        "swing_height",
+        float,
+        "swing sole corners above the floor at the swing samples [m]",
+        0.0,
+        0.05,
+        False,
+        SWING_HEIGHT,
+    ),  # fmt: skip
     Field("name", str, "a name of letters, digits and _.+-", default=None, pattern=_NAME),
     Field("moving", bool, "whether it joins a moving gait (default: a cycle's)", default=False),
     Field("join", str, "the join a moving stop starts from", default="liftoff", choices=_JOINS),
