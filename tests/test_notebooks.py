@@ -36,6 +36,9 @@ nbclient = pytest.importorskip("nbclient")
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 NUMBER = r"([-+]?[0-9]*\.?[0-9]+(?:e[-+]?[0-9]+)?)"
 
+# every notebook runs on the session's small library (built once per xdist worker)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("walk")]
+
 
 def _run(name: str, db: Path, save: str | None = None, out: Path | None = None) -> str:
     """Execute notebook ``name`` on ``db``; ``save`` is a cell appended to it (``OUT`` is the
@@ -63,6 +66,15 @@ def _run(name: str, db: Path, save: str | None = None, out: Path | None = None) 
             if o.get("output_type") == "stream":
                 out_text.append(o["text"])
     return "".join(out_text)
+
+
+def _run_saving(name: str, db: Path, save: str, tmp_path: Path) -> tuple[str, np.lib.npyio.NpzFile]:
+    """Execute notebook ``name`` on ``db`` with the cell ``save`` appended, which writes the
+    notebook's arrays to ``OUT`` (a file in ``tmp_path``). Returns what the cells printed and
+    those arrays."""
+    out = tmp_path / f"{Path(name).stem}.npz"
+    text = _run(name, db, save, out)
+    return text, np.load(out)
 
 
 def _numbers(pattern: str, text: str) -> tuple[float, ...]:
@@ -99,12 +111,8 @@ def _advance(start: str, end: str) -> float:
 SAVE_01 = "np.savez(OUT, t=t, zmp=zmp, fcom=fc)"
 
 
-@pytest.mark.slow
-@pytest.mark.xdist_group("walk")
 def test_zmp_fundamentals(walk_db, tmp_path):
-    out = tmp_path / "nb01.npz"
-    text = _run("01_zmp_fundamentals.ipynb", walk_db, SAVE_01, out)
-    nb = np.load(out)
+    text, nb = _run_saving("01_zmp_fundamentals.ipynb", walk_db, SAVE_01, tmp_path)
     name = "step_left_L0.200"
     duration, n = _numbers(name + r" {n} s, {n} samples", text)
     with h5py.File(walk_db, "r") as f:
@@ -144,12 +152,8 @@ def test_zmp_fundamentals(walk_db, tmp_path):
 SAVE_02 = "np.savez(OUT, **{k: np.asarray(v) for k, v in samples.items()})"
 
 
-@pytest.mark.slow
-@pytest.mark.xdist_group("walk")
 def test_synthesising_a_step(walk_db, tmp_path):
-    out = tmp_path / "nb02.npz"
-    text = _run("02_synthesising_a_step.ipynb", walk_db, SAVE_02, out)
-    s = np.load(out)
+    text, s = _run_saving("02_synthesising_a_step.ipynb", walk_db, SAVE_02, tmp_path)
     (iterations,) = _numbers(r"step_left_L0.200: Solve_Succeeded, {n} iterations", text)
     assert iterations > 0
     phases = re.findall(r"(\w+)\s+" + NUMBER + r" s, degree (\d+), (\d+) samples", text)
@@ -169,8 +173,6 @@ def test_synthesising_a_step(walk_db, tmp_path):
     assert dense >= duration / dt and stored == len(s["t"])
 
 
-@pytest.mark.slow
-@pytest.mark.xdist_group("walk")
 def test_library_and_planner(walk_db):
     text = _run("03_library_and_planner.ipynb", walk_db)
     with h5py.File(walk_db, "r") as f:
