@@ -302,3 +302,34 @@ def test_an_infeasible_solve_names_its_most_violated_rows():
     text = largest_violations(Rows(), g, lbg, ubg)
     assert text == "zmp 2.0e-01 (1 rows)"
     assert largest_violations(Rows(), np.zeros(4), lbg, ubg) == ""
+
+
+def test_a_solved_primitive_with_its_forces_is_a_feasible_start(tulip_synth, tulip_step):
+    """``guess.with_forces_of``: the joints of a solved step and the contact forces fitted to
+    them meet the NLP's dynamics rows (the base residual of the inverse dynamics) to Ipopt's
+    tolerance, where the default weights miss them by about the weight."""
+    import casadi as ca
+
+    from problems import small_step_spec
+    from wpsynth.synthesis import guess
+    from wpsynth.synthesis.nlp import phase_durations
+    from wpsynth.synthesis.solve import variable_bounds
+
+    prim, res = tulip_step
+    spec = small_step_spec("tulip")
+    nlp = tulip_synth.build(spec)
+    Q0, Q3 = tulip_synth.boundary(spec)
+    contacts = tulip_synth.contacts(spec, Q0, Q3)
+    p, _, _ = tulip_synth.parameters(spec, nlp, contacts)
+    lbx, ubx = variable_bounds(nlp, Q0, Q3, phase_durations(spec))
+    g = ca.Function("g", [nlp.problem["x"], nlp.problem["p"]], [nlp.problem["g"]])
+    rows = np.flatnonzero(np.array(nlp.rows.labels) == "residual") + len(nlp.lin_lbg)
+    weight = tulip_synth.biped.mass * tulip_synth.biped.gravity
+
+    def residual(x):
+        x = guess.complete_guess(nlp, tulip_synth.compiled, np.clip(x, lbx, ubx), p)
+        return np.abs(np.asarray(g(x, p)).ravel()[rows]).max() / weight
+
+    x = tulip_synth.guess_from(spec, prim)
+    assert residual(x) > 0.05
+    assert residual(guess.with_forces_of(nlp, tulip_synth.biped, prim, x, contacts)) < 1e-6

@@ -352,7 +352,7 @@ def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None, opening_guess=Non
     again (the primitives that join its turned join are pinned to the cached state). ``guess``:
     the right closing of a robot that is not mirror-symmetric starts from the mirror image of
     the left one, then from the default and task-space guesses; ``opening_guess`` (the mirror
-    image of the left pair's opening) is the first start of its opening's half of the pair.
+    image of the left pair's opening) and ``guess`` are the first start of the pair.
     """
     from dataclasses import replace
 
@@ -361,7 +361,7 @@ def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None, opening_guess=Non
     starts = ([{"guess": guess}] if guess is not None else []) + [{}, {"task_space": True}]
 
     def solve() -> EntryRecord:
-        return _with_its_opening(spec, syn, solve_from(spec, starts), opening_guess)
+        return _with_its_opening(spec, syn, solve_from(spec, starts), opening_guess, guess)
 
     cached, st, rec = _cached_or_solved(canonical_closing(spec), solve, "cached turn closing")
     if rec is not None:  # solved here (passed or not)
@@ -370,27 +370,33 @@ def _turn_closing_record(spec: PrimitiveSpec, syn, guess=None, opening_guess=Non
 
 
 def _with_its_opening(
-    closing: PrimitiveSpec, syn, alone: EntryRecord, opening_guess=None
+    closing: PrimitiveSpec, syn, alone: EntryRecord, opening_guess=None, closing_guess=None
 ) -> EntryRecord:
-    """The closing solved as one NLP with its opening (:func:`~..synthesis.pair.solve_turn_pair`)
-    from ``alone`` (its own solve, free start) and, for the opening's half, ``opening_guess``
-    (if given), then the gait's straight half of the opening's foot; each refined like any
-    solve (:func:`_pair_refined`). Returns the first record whose halves both verify, carrying
-    the opening as a start (``starts``); else ``alone``, its ``tried`` saying why no pair was
-    kept.
+    """The closing solved as one NLP with its opening (:func:`~..synthesis.pair.solve_turn_pair`):
+    first from the pair ``(closing_guess, opening_guess)`` when both are given (the mirror
+    images of the left pair, for the right pair of a robot that is not mirror-symmetric: one
+    consistent pair, its halves already joined), then from ``alone`` (its own solve, free
+    start) with ``opening_guess`` (if given), then with the gait's straight half of the
+    opening's foot; each refined like any solve (:func:`_pair_refined`). Returns the first
+    record whose halves both verify, carrying the opening as a start (``starts``); else
+    ``alone``, its ``tried`` saying why no pair was kept.
     """
     from ..synthesis.pair import opening_of
 
     opening = opening_of(closing)
     c_guess = alone.prim if alone.report is not None else None
+    starts = [(c_guess, g) for g in (opening_guess, _straight_half(opening, syn)) if g is not None]
+    if closing_guess is not None and opening_guess is not None:
+        starts.insert(0, (closing_guess, opening_guess))
     tried, wall = [], alone.stats["wall"]
-    for o_guess in [g for g in (opening_guess, _straight_half(opening, syn)) if g is not None]:
-        rec, why, wall = _pair_refined(closing, opening, syn, (c_guess, o_guess), wall)
+    for c_start, o_guess in starts:
+        rec, why, wall = _pair_refined(closing, opening, syn, (c_start, o_guess), wall)
         if rec is not None:
             rec.stats = {**rec.stats, "tried": [f"alone: {'; '.join(alone.why()) or 'passed'}",
                                                 *tried]}  # fmt: skip
             return rec
-        tried.append(f"with its opening as one NLP from {o_guess.name}: {why}")
+        what = "mirror images of the left pair" if c_start is closing_guess else o_guess.name
+        tried.append(f"with its opening as one NLP from {what}: {why}")
     # the pairs' time counts: the task took it, whichever record is kept
     alone.stats = {**alone.stats, "wall": wall, "tried": [*alone.stats.get("tried", []), *tried]}
     return alone

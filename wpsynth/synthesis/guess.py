@@ -112,6 +112,69 @@ def guess_from(
     return x0
 
 
+def with_forces_of(
+    nlp: PrimitiveNLP,
+    biped: Biped,
+    prim: Primitive,
+    x0: np.ndarray,
+    contacts,
+) -> np.ndarray:
+    """``x0`` (joints already ``prim``'s, :func:`guess_from`) with the contact forces that go
+    with them: the other foot's edge weights fitted to ``prim``'s polynomial forces
+    (non-negative least squares per coefficient and corner: exact for forces inside the
+    pyramid), then the stance edge weights fitted to the ground wrench of the joint motion less
+    the other foot's (:func:`fit_stance_weights`).
+
+    The default weights of :func:`initial_guess` leave the base residual of the inverse
+    dynamics at about the weight (Romeo: 1.3e2 N at the start of a turn pair built from
+    verified primitives), and Ipopt's first iterations then wander far from that solution.
+    """
+    x0 = x0.copy()
+    edges = pyramid_edges(biped.friction)
+    weight = biped.mass * biped.gravity
+    for ip, ph in enumerate(nlp.phases):
+        F = prim.other_forces[ip] if ip < len(prim.other_forces) else None
+        if not ph.n_other or F is None or F.shape[1] != 3 * ph.n_other:
+            continue
+        F = elevate_degree(np.asarray(F, float), ph.degree) / weight
+        L = np.zeros((ph.degree + 1, 4 * ph.n_other))
+        for i in range(ph.degree + 1):
+            for k in range(ph.n_other):
+                L[i, 4 * k : 4 * k + 4] = nnls(edges, F[i, 3 * k : 3 * k + 3])[0]
+        x0[slice(*nlp.index[f"Lother_{ph.name}"])] = L.ravel(order="F")
+        E = np.kron(np.eye(ph.n_other), edges)
+        Fo = ph.B[0] @ (L @ E.T) * weight
+        x0[slice(*nlp.index[f"Fo_{ph.name}"])] = Fo.T.ravel(order="F")
+    return fit_stance_weights(nlp, biped, x0, contacts)
+
+
+def fit_stance_weights(nlp: PrimitiveNLP, biped: Biped, x0: np.ndarray, contacts) -> np.ndarray:
+    """``x0`` with every sample's stance edge weights fitted to the ground wrench its joint
+    motion needs, less the other foot's wrench from its edge weights in ``x0``
+    (:func:`stance_edge_weights`).
+    """
+    x0 = x0.copy()
+    weight = biped.mass * biped.gravity
+    P_stance = stance_corners(biped, nlp.stance)
+    for ip, ph in enumerate(nlp.phases):
+        N = len(ph.s)
+        W_other = np.zeros((N, 6))
+        if ph.contact is Contact.FLAT or ph.n_other:
+            E = edge_wrenches(contacts[ip].other_points, pyramid_edges(biped.friction))
+            W_other = (ph.B[0] @ nlp.block(x0, "Lother", ph) @ E.T) * weight
+        Q, V, A = (nlp.block(x0, nm, ph) for nm in "QVA")
+        Ls = np.column_stack(
+            [
+                stance_edge_weights(
+                    biped, nlp.stance, Q[:, j], V[:, j], A[:, j], P_stance, W_other[j]
+                )
+                for j in range(N)
+            ]
+        )
+        x0[slice(*nlp.index[f"Lstance_{ph.name}"])] = Ls.ravel(order="F")
+    return x0
+
+
 def continued_guess(
     nlp: PrimitiveNLP,
     spec: PrimitiveSpec,
@@ -441,21 +504,6 @@ def task_space_guess(
     coeffs = joint_guess(
         b, spec.stance, nlp.phases, T, contacts, Q0.q_joints, Q3.q_joints, spec.clearance
     )
-    weight = b.mass * b.gravity
-    P_stance = stance_corners(b, spec.stance)
     for ip, ph in enumerate(nlp.phases):
-        N = len(ph.s)
         put_joints(nlp, x0, ph, coeffs[ip], T[ip])
-        W_other = np.zeros((N, 6))
-        if ph.contact is Contact.FLAT:
-            E = edge_wrenches(contacts[ip].other_points, pyramid_edges(b.friction))
-            W_other = (ph.B[0] @ nlp.block(x0, "Lother", ph) @ E.T) * weight
-        Q, V, A = (nlp.block(x0, nm, ph) for nm in "QVA")
-        Ls = np.column_stack(
-            [
-                stance_edge_weights(b, spec.stance, Q[:, j], V[:, j], A[:, j], P_stance, W_other[j])
-                for j in range(N)
-            ]
-        )
-        x0[slice(*nlp.index[f"Lstance_{ph.name}"])] = Ls.ravel(order="F")
-    return x0
+    return fit_stance_weights(nlp, b, x0, contacts)

@@ -52,6 +52,16 @@ __all__ = ["PAIR_ITERATIONS", "link_rows", "opening_of", "solve_turn_pair", "sta
 #: the gait's straight half (Romeo's left 8 deg pair converged in 1014 iterations, past the
 #: single solves' 1000; its right pair in 751)
 PAIR_ITERATIONS = 3
+#: Ipopt options of a pair whose halves both start from solutions (their contact forces
+#: included, :func:`~.guess.with_forces_of`): Ipopt's cold bound push (0.01 of a bound, on
+#: thousands of edge weights at zero, in units of the weight) put Romeo's right pair, started
+#: from the mirror images of the verified left pair, at a residual of 49 N, and it did not
+#: converge in 3000 iterations; pushed by 1e-6 it starts at 0.45 N (the robot's asymmetry).
+SOLVED_START_IPOPT = {"bound_push": 1e-6, "bound_frac": 1e-6, "mu_init": 1e-3}
+#: link rows at most this at the start: the two guesses already join (a pair's mirror images);
+#: a closing solved alone and the gait's straight half do not, and start as before (the left
+#: pair of Romeo converged from there, with Ipopt's cold options, in 1367 iterations)
+LINKED_TOL = 1e-6
 
 
 def opening_of(closing: PrimitiveSpec) -> PrimitiveSpec:
@@ -156,7 +166,11 @@ def solve_turn_pair(
 
     ``closing_guess``: a solution of ``closing`` alone (its free start), which starts the
     closing's half, and whose start state the opening's default guess runs to; without it
-    both halves start from their default guesses (towards the flag's static posture).
+    both halves start from their default guesses (towards the flag's static posture). Two
+    guesses that already join (the mirror images of the other foot's verified pair, for a
+    robot that is not mirror-symmetric) start with their own contact forces and Ipopt's start
+    kept near them (:data:`SOLVED_START_IPOPT`): Romeo's right pair converged from there in 56
+    iterations, where it had not in 3000.
     """
     opening = opening or opening_of(closing)
     t0 = time.perf_counter()
@@ -179,11 +193,23 @@ def solve_turn_pair(
         if closing_guess is not None
         else syn.initial_guess(closing, nlp_c, rest_c, Q3_c)
     )
-    x_o = guess.complete_guess(nlp_o, syn.compiled, np.clip(x_o, lbx_o, ubx_o), p_o)
-    x_c = guess.complete_guess(nlp_c, syn.compiled, np.clip(x_c, lbx_c, ubx_c), p_c)
+    x_o, x_c = np.clip(x_o, lbx_o, ubx_o), np.clip(x_c, lbx_c, ubx_c)
     L = link_rows(nlp_o, float(T_o[-1]), nlp_c, float(T_c[0]))
     ipopt = ipopt_options(closing, warm=False)
     ipopt["max_iter"] = PAIR_ITERATIONS * int(ipopt.get("max_iter", 1000))
+    # two solved halves that already join (the mirror images of a verified pair): their own
+    # contact forces, and Ipopt's start kept there (SOLVED_START_IPOPT)
+    solved_start = (
+        closing_guess is not None
+        and opening_guess is not None
+        and float(np.abs(np.asarray(ca.mtimes(L, np.concatenate([x_o, x_c])))).max()) < LINKED_TOL
+    )
+    if solved_start:
+        x_o = guess.with_forces_of(nlp_o, syn.biped, opening_guess, x_o, contacts_o)
+        x_c = guess.with_forces_of(nlp_c, syn.biped, closing_guess, x_c, contacts_c)
+        ipopt = {**ipopt, **SOLVED_START_IPOPT, **closing.ipopt}  # the spec's own still win
+    x_o = guess.complete_guess(nlp_o, syn.compiled, x_o, p_o)
+    x_c = guess.complete_guess(nlp_c, syn.compiled, x_c, p_c)
     solver = _joint_solver(nlp_o, nlp_c, L, ipopt)
     lbx, ubx = np.concatenate([lbx_o, lbx_c]), np.concatenate([ubx_o, ubx_c])
     zeros = np.zeros(L.size1())
