@@ -424,3 +424,52 @@ def test_a_foot_that_failed_starts_from_its_twins_mirror_image(monkeypatch):
         assert left.stats["wall"] == 2.0
         if not image_passes:
             assert left.prim.name == "left" and "mirror image of" in left.stats["tried"][-1]
+
+
+def test_a_turn_pair_tries_its_starts_in_order_and_keeps_the_first_that_verifies(monkeypatch):
+    """``_with_its_opening``: the mirror images of the other foot's pair first (both given),
+    then the closing's own solution with the opening's image, then with the gait's straight
+    half; the first pair whose halves verify is kept, and when none does the closing alone is,
+    its ``tried`` naming each pair and why it failed."""
+    from types import SimpleNamespace
+
+    import wpsynth.library.worker as worker
+    from problems import small_step_spec
+    from wpsynth.library.solving import EntryRecord
+
+    closing = small_step_spec("tulip").with_changes(
+        kind=PrimitiveKind.TRANSITION, moving=True, from_yaw=-8.0, to_step_length=0.2
+    )
+    alone = EntryRecord(
+        SimpleNamespace(name="alone"),
+        {"wall": 1.0},
+        None,
+        SimpleNamespace(passed=True, failures=list),
+        True,
+    )
+    images = (SimpleNamespace(name="closing image"), SimpleNamespace(name="opening image"))
+    straight = SimpleNamespace(name="straight half")
+    monkeypatch.setattr(worker, "_straight_half", lambda opening, syn: straight)
+    for keep in (0, 1, 2, None):
+        calls = []
+
+        def pair(c, o, syn, guesses, wall, keep=keep, calls=calls):
+            calls.append(tuple(g.name for g in guesses))
+            if len(calls) - 1 == keep:
+                return EntryRecord(SimpleNamespace(name="pair"), {"wall": wall}), "", wall + 1
+            return None, f"failed {len(calls)}", wall + 1
+
+        monkeypatch.setattr(worker, "_pair_refined", pair)
+        rec = worker._with_its_opening(closing, None, alone, images[1], images[0])
+        order = [("closing image", "opening image"), ("alone", "opening image"),
+                 ("alone", "straight half")]  # fmt: skip
+        assert calls == order[: 3 if keep is None else keep + 1]
+        if keep is None:
+            assert rec is alone and rec.stats["wall"] == 4.0
+            assert [t.split(": ")[0] for t in rec.stats["tried"]] == [
+                "with its opening as one NLP from mirror images of the left pair",
+                "with its opening as one NLP from opening image",
+                "with its opening as one NLP from straight half",
+            ]
+        else:
+            assert rec.prim.name == "pair" and len(rec.stats["tried"]) == 1 + keep
