@@ -473,3 +473,35 @@ def test_a_turn_pair_tries_its_starts_in_order_and_keeps_the_first_that_verifies
             ]
         else:
             assert rec.prim.name == "pair" and len(rec.stats["tried"]) == 1 + keep
+
+
+def test_a_solve_that_fails_on_its_held_contacts_gets_more_degree_there():
+    """A failed solve (no report) whose largest violations name the other sole's flat rows: its
+    FLAT phases get HELD_DEGREE more degree, no other phase; violations of other families, or
+    a solve that solved, give None."""
+    from types import SimpleNamespace
+
+    import wpsynth.library.solving as solving
+    from problems import small_shift_spec, small_step_spec
+
+    shift, step = small_shift_spec("tulip"), small_step_spec("tulip")
+
+    def failed(violations):
+        return solving.EntryRecord(None, {"violations": violations}, None, None, True)
+
+    text = "lift_q 3.1e-02 (11 rows), flat3 3.6e-03 (5 rows), zmp 3.1e-03 (4 rows)"
+    for spec in (shift, step):
+        finer = solving.held_contact_spec(spec, failed(text))
+        if spec is step:  # no FLAT phase: pre-swing holds the toe, post-swing the heel
+            assert finer is None
+            continue
+        (name,) = spec.phases
+        assert finer.phases[name].degree == spec.phases[name].degree + solving.HELD_DEGREE
+        assert finer.phases[name].samples == spec.phases[name].samples
+    heel = solving.held_contact_spec(step, failed("heel_band 1.0e-03 (3 rows)"))
+    assert [n for n in step.phases if heel.phases[n].degree != step.phases[n].degree] == [
+        "post_swing"
+    ]
+    assert solving.held_contact_spec(step, failed("zmp 3.1e-03 (4 rows)")) is None
+    solved = solving.EntryRecord(None, {"violations": text}, None, SimpleNamespace(), True)
+    assert solving.held_contact_spec(step, solved) is None

@@ -346,14 +346,59 @@ def as_fine_as(spec: PrimitiveSpec, guess: Primitive) -> PrimitiveSpec:
     return _with_phases(spec, phases) if changed else spec
 
 
+#: More degree in the phases that hold a second contact, for a solve that failed with one of
+#: those held-contact rows among its largest violations (:func:`held_contact_spec`): G1's ZMP
+#: shift onto its side step's 0.297 m track, a long closed-chain motion of both legs, was
+#: ``Infeasible_Problem_Detected`` at degree 9 from every start (lift_q 3.3e-2, flat3 2.8e-3),
+#: with the ankle-roll limits widened and with no ZMP margin alike; at 13 it solved in 81
+#: iterations.
+HELD_DEGREE = 4
+
+
+def held_contact_spec(spec: PrimitiveSpec, rec: EntryRecord) -> PrimitiveSpec | None:
+    """``spec`` with :data:`HELD_DEGREE` more degree in every phase whose held contact (flat,
+    toe or heel rows, :class:`~..synthesis.rows.SampleRows`) is among the largest violations of
+    ``rec``, a solve that failed (no report); None if it solved, names no such row, or every
+    such phase is at :data:`MAX_DEGREE` already.
+    """
+    from ..synthesis.layouts import layout_of
+    from ..synthesis.solve import violated_families
+
+    if rec.report is not None:
+        return None
+    families = violated_families(str(rec.stats.get("violations", "")))
+    held = {f.split("_")[0].rstrip("0123456789") for f in families}
+    phases = dict(spec.phases)
+    changed = False
+    for lay in layout_of(spec):
+        p = phases[lay.name]
+        if lay.contact.value in held and p.degree < MAX_DEGREE:
+            phases[lay.name] = replace(p, degree=min(p.degree + HELD_DEGREE, MAX_DEGREE))
+            changed = True
+    return _with_phases(spec, phases) if changed else None
+
+
 def refine(rec: EntryRecord, spec: PrimitiveSpec) -> EntryRecord:
     """The build's refinement (issue 27: what the spec asks for holds on the dense grid, not
-    only at the NLP's samples): while ``rec`` solved but failed a check at an instant, solve
-    :func:`refined_spec` again from its joint trajectory, at most :data:`REFINE_ROUNDS` times;
-    the first record that passes, else the last one that solved. The primitive's statistics
-    say which phases were refined (``refined``); its entry keeps the library's spec.
+    only at the NLP's samples): a solve that failed on its held contacts is solved once more
+    with more degree there (:func:`held_contact_spec`, from the default and task-space guesses);
+    then while ``rec`` solved but failed a check at an instant, solve :func:`refined_spec` again
+    from its joint trajectory, at most :data:`REFINE_ROUNDS` times; the first record that
+    passes, else the last one that solved. The primitive's statistics say which phases were
+    refined (``refined``); its entry keeps the library's spec.
     """
     library_spec = spec
+    finer = held_contact_spec(spec, rec)
+    for start in [{}, {"task_space": True}] if finer is not None else []:
+        again = solved_and_verified(finer, **start)
+        wall = rec.stats["wall"] + again.stats["wall"]
+        if again.report is None:
+            rec.stats = {**rec.stats, "wall": wall}
+            continue
+        again.stats = {**again.stats, "wall": wall, "tried": rec.stats.get("tried", [])}
+        again.prim.stats["refined"] = phase_changes(spec, finer, "its held contacts failed")
+        rec, spec = again, finer
+        break
     for _ in range(REFINE_ROUNDS):
         if rec.ok or rec.report is None:
             return rec

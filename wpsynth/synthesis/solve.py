@@ -220,6 +220,15 @@ def run(
     )
 
 
+def violated_families(violations: str) -> list[str]:
+    """The constraint families named by a :func:`largest_violations` text, most violated
+    first (``"lift_q 3.3e-02 (12 rows), flat3 2.8e-03 (5 rows)"`` -> ``["lift_q", "flat3"]``).
+    """
+    import re
+
+    return re.findall(r"([A-Za-z_][\w]*) \S+ \(\d+ rows\)", violations)
+
+
 def largest_violations(
     nlp: PrimitiveNLP, g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, n: int = 3
 ) -> str:
