@@ -385,17 +385,18 @@ def _with_its_opening(
 
     opening = opening_of(closing)
     c_guess = alone.prim if alone.report is not None else None
-    starts = [(c_guess, g) for g in (opening_guess, _straight_half(opening, syn)) if g is not None]
+    starts = [
+        (g.name, c_guess, g) for g in (opening_guess, _straight_half(opening, syn)) if g is not None
+    ]
     if closing_guess is not None and opening_guess is not None:
-        starts.insert(0, (closing_guess, opening_guess))
+        starts.insert(0, ("mirror images of the left pair", closing_guess, opening_guess))
     tried, wall = [], alone.stats["wall"]
-    for c_start, o_guess in starts:
+    for what, c_start, o_guess in starts:
         rec, why, wall = _pair_refined(closing, opening, syn, (c_start, o_guess), wall)
         if rec is not None:
             rec.stats = {**rec.stats, "tried": [f"alone: {'; '.join(alone.why()) or 'passed'}",
                                                 *tried]}  # fmt: skip
             return rec
-        what = "mirror images of the left pair" if c_start is closing_guess else o_guess.name
         tried.append(f"with its opening as one NLP from {what}: {why}")
     # the pairs' time counts: the task took it, whichever record is kept
     alone.stats = {**alone.stats, "wall": wall, "tried": [*alone.stats.get("tried", []), *tried]}
