@@ -437,3 +437,34 @@ def test_library_init_refuses_legs_that_cannot_hold_still(monkeypatch, tmp_path)
         scaling.library_text(folder)
     assert "robot.toml" in str(err.value) and "effort limit" in str(err.value)
     assert len(str(err.value).splitlines()) == 1
+
+
+def test_library_init_lengthens_a_static_shift_the_pendulum_cannot_make(monkeypatch, tmp_path):
+    """The static ZMP shift is at least SHIFT_TIME_RATIO times the linear inverted pendulum's
+    fastest rest-to-rest move across the widest track (recomputed here from pinocchio's CoM at
+    the nominal posture and the robot file's foot): with the ratio at 2, TULip's 1.6 s shift is
+    too short and is written longer, with a note; the other phases are TULip's."""
+    import math
+    import tomllib
+
+    import pinocchio as pin
+
+    import wpsynth.library.scaling as scaling
+    from wpsynth.model.robot import load_robot
+
+    monkeypatch.setattr(scaling, "SHIFT_TIME_RATIO", 2.0)
+    folder = ROOT / "problems/tulip"
+    text = scaling.library_text(folder)
+    data = tomllib.loads(text)
+    b = load_robot(folder / "robot.toml")
+    q = b.standing_base_on_soles(b.nominal_joints)
+    h = pin.centerOfMass(b.model, b.data, q)[2]
+    D = data["track_width"] + data["turning"]["side_steps"][0]
+    e = 0.5 * b.foot.width - data["zmp_margin"]
+    fastest = 2.0 * math.sqrt(D * h / (9.81 * e))
+    T = data["phases"]["zmp_shift"]["duration"]
+    assert 2.0 * fastest <= T < 2.0 * fastest + 0.01 + 1e-9
+    assert "pendulum" in text and f"takes {T} s" in text
+    for name, (dur, deg, n) in scaling.TULIP_STATIC.items():
+        if name != "zmp_shift":
+            assert data["phases"][name] == {"duration": dur, "degree": deg, "samples": n}

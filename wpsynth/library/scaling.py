@@ -23,6 +23,13 @@ TULip's and Talos' libraries build and verify with at most 0.31 and 0.59 of a li
 all ``Infeasible_Problem_Detected`` with its hip yaws at 1.02 of their limit, while its 0.29 m
 ones, at 0.90 of the knee's, solved. A length whose posture cannot be solved is dropped too.
 
+The static ZMP shift's duration is then raised, where needed, to what the linear inverted
+pendulum allows (:func:`shift_time_bound`): the shift moves the CoM at rest from above one
+sole to above the other, across the track, while the ZMP stays within half the foot's width
+(less the margin) of the loaded sole's centre. G1's 5 cm wide feet made TULip's scaled 1.74 s
+too short: its static shifts took 1000 iterations or were infeasible (the side step's, across
+0.297 m, from every start), and all of them solve at the bound, 2.08 s.
+
 Turning angles are not scaled (angles are dimensionless) but capped by what the hip yaw joints
 allow (:func:`turning_yaws`): Romeo's hip yaws turn +-0.26 rad at 0.32 rad/s, so TULip's 20 and
 30 degree turns would need more than its joints can give.
@@ -119,6 +126,26 @@ def capped_step_lengths(
         if ok:
             kept.append(L)
     return kept, notes
+
+
+#: Of the pendulum's fastest shift (:func:`shift_time_bound`), the shortest static ZMP shift
+#: written: Romeo's and iCub's scaled shifts, which build, are 1.05 and 1.02 times it across
+#: their widest tracks; G1's, at 0.84, were infeasible, and at 1.0 solve (61 iterations)
+SHIFT_TIME_RATIO = 1.0
+
+
+def shift_time_bound(b: Biped, distance: float, margin: float) -> float:
+    """[s] The fastest rest-to-rest move of the CoM by ``distance`` [m] sideways that the linear
+    inverted pendulum allows with the ZMP at most ``e = foot width / 2 - margin`` from the CoM
+    (its largest acceleration ``g e / h`` at the nominal CoM height ``h``, bang-bang):
+    ``2 sqrt(distance h / (g e))``. A static ZMP shift is such a move across the track, both
+    ends at rest with the CoM above a sole's centre.
+    """
+    h = float(b.summary()["com"][2])
+    reach = 0.5 * b.foot.width - margin
+    if reach <= 0:
+        return math.inf
+    return 2.0 * math.sqrt(distance * h / (b.gravity * reach))
 
 
 def leg_length(b: Biped) -> float:
@@ -225,6 +252,19 @@ def library_text(folder: str | Path) -> str:
     margin = round(TULIP_ZMP_MARGIN * b.foot.width / TULIP_FOOT_WIDTH, 3)
     static_yaws = turning_yaws(b, TULIP_YAWS, TULIP_STATIC["swing"][0] * s_time)
     moving_yaws = turning_yaws(b, TULIP_MOVING_YAWS, TULIP_MOVING["swing"][0] * s_time)
+    side_step = round(TULIP_SIDE_STEP[1] * s_len, 2)
+    static, shift_note = dict(TULIP_STATIC), []
+    bound = SHIFT_TIME_RATIO * shift_time_bound(b, track + side_step, margin)
+    scaled_shift = round(TULIP_STATIC["zmp_shift"][0] * s_time, 2)
+    if bound > scaled_shift:
+        shift = math.ceil(bound * 100.0 - 1e-9) / 100.0
+        static["zmp_shift"] = (shift / s_time, *TULIP_STATIC["zmp_shift"][1:])
+        shift_note = [
+            f"# The static ZMP shift takes {shift} s, not the scaled {scaled_shift} s: the linear",
+            "# inverted pendulum's fastest rest-to-rest move across the widest track,",
+            f"# {track + side_step:.3f} m, with the ZMP within {0.5 * b.foot.width - margin:.4f} m"
+            f" of the CoM (wpsynth.library.scaling.shift_time_bound).",
+        ]
     lines = [
         f"# Primitive library of {b.name}, written by `wpsynth library init`",
         "# (wpsynth.library.scaling).",
@@ -238,13 +278,14 @@ def library_text(folder: str | Path) -> str:
         f"# Step lengths {scaled} m scaled; kept where the static postures need at most",
         f"# {TORQUE_SHARE} of an effort limit (wpsynth.library.scaling.static_torque_share):",
         *[f"#   {n}" for n in torque_notes],
+        *shift_note,
         'robot = "robot.toml"',
         f"step_lengths = [{', '.join(map(repr, steps))}]   # [m]",
         f"track_width = {round(track, 4)!r}   # [m]",
         f"clearance = {round(TULIP_CLEARANCE * s_len, 3)!r}   # [m]",
         f"zmp_margin = {margin!r}   # [m]",
         "",
-        *_phases("phases", TULIP_STATIC, s_time),
+        *_phases("phases", static, s_time),
         "",
         "[weights]",
         "power = 1.0",
@@ -261,7 +302,7 @@ def library_text(folder: str | Path) -> str:
         f"step_length = {turn_step!r}   # [m]",
         f"yaws = {static_yaws!r}   # [deg]",
         f"side_step_length = {round(TULIP_SIDE_STEP[0] * s_len, 2)!r}   # [m]",
-        f"side_steps = [{round(TULIP_SIDE_STEP[1] * s_len, 2)!r}]   # [m]",
+        f"side_steps = [{side_step!r}]   # [m]",
         "",
         "[moving.turning]",
         f"step_length = {turn_step!r}   # [m] one of moving.step_lengths",
