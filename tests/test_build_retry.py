@@ -486,10 +486,10 @@ def test_a_solve_that_fails_on_its_held_contacts_gets_more_degree_there():
 
     shift, step = small_shift_spec("tulip"), small_step_spec("tulip")
 
-    def failed(violations):
-        return solving.EntryRecord(None, {"violations": violations}, None, None, True)
+    def failed(violated):
+        return solving.EntryRecord(None, {"violated": violated}, None, None, True)
 
-    text = "lift_q 3.1e-02 (11 rows), flat3 3.6e-03 (5 rows), zmp 3.1e-03 (4 rows)"
+    text = ["lift_q", "flat3", "zmp"]
     for spec in (shift, step):
         finer = solving.held_contact_spec(spec, failed(text))
         if spec is step:  # no FLAT phase: pre-swing holds the toe, post-swing the heel
@@ -498,10 +498,10 @@ def test_a_solve_that_fails_on_its_held_contacts_gets_more_degree_there():
         (name,) = spec.phases
         assert finer.phases[name].degree == spec.phases[name].degree + solving.HELD_DEGREE
         assert finer.phases[name].samples == spec.phases[name].samples
-    heel = solving.held_contact_spec(step, failed("heel_band 1.0e-03 (3 rows)"))
+    heel = solving.held_contact_spec(step, failed(["heel_band"]))
     assert [n for n in step.phases if heel.phases[n].degree != step.phases[n].degree] == [
         "post_swing"
     ]
-    assert solving.held_contact_spec(step, failed("zmp 3.1e-03 (4 rows)")) is None
-    solved = solving.EntryRecord(None, {"violations": text}, None, SimpleNamespace(), True)
+    assert solving.held_contact_spec(step, failed(["zmp"])) is None
+    solved = solving.EntryRecord(None, {"violated": text}, None, SimpleNamespace(), True)
     assert solving.held_contact_spec(step, solved) is None

@@ -27,10 +27,11 @@ class Standard:
     position_slack: float = 1e-4  #: [rad] beyond the joint position limits
     velocity_ratio: float = 1.005  #: of the joint velocity limits
     torque_ratio: float = 1.005  #: of the joint effort limits
-    #: [x mg] per foot. Relative to the weight like every other force limit here: it is the
-    #: NLP's feasibility tolerance (Ipopt's ``constr_viol_tol``, 1e-7) in the NLP's force unit;
-    #: an absolute -1e-6 N failed G1 (343 N) by -4.8e-6 N = -1.4e-8 mg between samples of a
-    #: foot being unloaded, a pull nothing can measure.
+    #: [x mg] per foot, relative to the weight like every other force limit here. Between the
+    #: NLP's samples the stance foot carries the remainder of the ground wrench, which no row
+    #: bounds there: G1 (343 N) failed an absolute -1e-6 N by -4.8e-6 N (-1.4e-8 mg) on a foot
+    #: being unloaded, 30 ms into a shift. 1e-7 mg (34 uN for G1) is a pull no contact can
+    #: tell from zero; the 110 % transfer of tests/test_verify.py still fails by far.
     normal_force_min: float = -1e-7
     friction_slack: float = 1e-7  #: [x mg] |F_t| - mu F_z, likewise
     cop_margin_min: float = -1e-3  #: [m] each foot's CoP in its own contact

@@ -137,6 +137,7 @@ def solve_stats(res, wall: float) -> dict[str, Any]:
         "found": res.found,
         "status": res.status,
         "violations": res.extras.get("violations", ""),
+        "violated": list(res.extras.get("violated", [])),
         "iterations": res.iterations,
         "solve_time": res.solve_time,
         "build_time": res.build_time,
@@ -362,12 +363,11 @@ def held_contact_spec(spec: PrimitiveSpec, rec: EntryRecord) -> PrimitiveSpec | 
     such phase is at :data:`MAX_DEGREE` already.
     """
     from ..synthesis.layouts import layout_of
-    from ..synthesis.solve import violated_families
 
     if rec.report is not None:
         return None
-    families = violated_families(str(rec.stats.get("violations", "")))
-    held = {f.split("_")[0].rstrip("0123456789") for f in families}
+    # row labels: "<contact><corner>" and "<contact>_band" (rows.SampleRows)
+    held = {f.split("_")[0].rstrip("0123456789") for f in rec.stats.get("violated", [])}
     phases = dict(spec.phases)
     changed = False
     for lay in layout_of(spec):

@@ -62,6 +62,19 @@ def put_joints(nlp: PrimitiveNLP, x0: np.ndarray, ph: PhaseStructure, C, T: floa
         x0[a:b] = (ph.B[r] @ C / T**r).T.ravel(order="F")
 
 
+def put_other_weights(
+    nlp: PrimitiveNLP, biped: Biped, x0: np.ndarray, ph: PhaseStructure, L: np.ndarray
+) -> None:
+    """Write the other foot's edge weights ``L`` ((d+1) x 4k Bernstein coefficients, in units
+    of the weight) of phase ``ph`` into ``x0``, with their lifted sampled forces (the
+    ``lift_fo`` rows of :mod:`.nlp`: ``Fo = (B0 L G^T)^T m g``).
+    """
+    x0[slice(*nlp.index[f"Lother_{ph.name}"])] = L.ravel(order="F")
+    edges = np.kron(np.eye(ph.n_other), pyramid_edges(biped.friction))
+    Fo = ph.B[0] @ (L @ edges.T) * biped.mass * biped.gravity
+    x0[slice(*nlp.index[f"Fo_{ph.name}"])] = Fo.T.ravel(order="F")
+
+
 def initial_guess(
     nlp: PrimitiveNLP, biped: Biped, spec: PrimitiveSpec, Q0: Posture, Q3: Posture
 ) -> np.ndarray:
@@ -69,7 +82,6 @@ def initial_guess(
     x0 = np.zeros(nlp.nx)
     T = phase_durations(spec)
     times = np.concatenate([[0.0], np.cumsum(T)])
-    weight = biped.mass * biped.gravity
     for ip, ph in enumerate(nlp.phases):
         d = ph.degree
         s = (times[ip] + np.linspace(0, 1, d + 1) * T[ip]) / times[-1]
@@ -77,11 +89,9 @@ def initial_guess(
         put_joints(nlp, x0, ph, C, T[ip])
         if ph.contact is Contact.FLAT:  # the weight moves between the feet
             other = (1.0 - ph.layout.stance_share(np.linspace(0, 1, d + 1))) / 16
-            L = np.zeros((d + 1, 4 * ph.n_other)) + other[:, None]
-            x0[slice(*nlp.index[f"Lother_{ph.name}"])] = L.ravel(order="F")
-            edges = np.kron(np.eye(ph.n_other), pyramid_edges(biped.friction))
-            Fo = ph.B[0] @ (L @ edges.T) * weight
-            x0[slice(*nlp.index[f"Fo_{ph.name}"])] = Fo.T.ravel(order="F")
+            put_other_weights(
+                nlp, biped, x0, ph, np.zeros((d + 1, 4 * ph.n_other)) + other[:, None]
+            )
         # the stance foot's share of the weight, spread over its 4 corners' 4 pyramid edges
         share = ph.layout.stance_share(ph.s)
         x0[slice(*nlp.index[f"Lstance_{ph.name}"])] = (
@@ -141,10 +151,7 @@ def with_forces_of(
         for i in range(ph.degree + 1):
             for k in range(ph.n_other):
                 L[i, 4 * k : 4 * k + 4] = nnls(edges, F[i, 3 * k : 3 * k + 3])[0]
-        x0[slice(*nlp.index[f"Lother_{ph.name}"])] = L.ravel(order="F")
-        E = np.kron(np.eye(ph.n_other), edges)
-        Fo = ph.B[0] @ (L @ E.T) * weight
-        x0[slice(*nlp.index[f"Fo_{ph.name}"])] = Fo.T.ravel(order="F")
+        put_other_weights(nlp, biped, x0, ph, L)
     return fit_stance_weights(nlp, biped, x0, contacts)
 
 
@@ -159,7 +166,7 @@ def fit_stance_weights(nlp: PrimitiveNLP, biped: Biped, x0: np.ndarray, contacts
     for ip, ph in enumerate(nlp.phases):
         N = len(ph.s)
         W_other = np.zeros((N, 6))
-        if ph.contact is Contact.FLAT or ph.n_other:
+        if ph.n_other:
             E = edge_wrenches(contacts[ip].other_points, pyramid_edges(biped.friction))
             W_other = (ph.B[0] @ nlp.block(x0, "Lother", ph) @ E.T) * weight
         Q, V, A = (nlp.block(x0, nm, ph) for nm in "QVA")

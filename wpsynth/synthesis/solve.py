@@ -202,7 +202,10 @@ def run(
     solve_time = time.perf_counter() - t0
     stats = solver.stats()
     found = bool(stats.get("success", False))
-    worst = "" if found else largest_violations(nlp, np.array(sol["g"]).ravel(), lbg, ubg)
+    g = np.array(sol["g"]).ravel()
+    top = [] if found else violated_families(nlp, g, lbg, ubg)[:3]
+    worst = _violation_text(top)
+    violated = [name for name, _, _ in top]
     return SolveResult(
         found=found,
         status=str(stats.get("return_status", "unknown")),
@@ -214,19 +217,11 @@ def run(
         extras={
             **{k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))},
             "violations": worst,
+            "violated": violated,  # the families of ``violations``, as data
             "lam_x": np.array(sol["lam_x"]).ravel(),
             "lam_g": np.array(sol["lam_g"]).ravel(),
         },
     )
-
-
-def violated_families(violations: str) -> list[str]:
-    """The constraint families named by a :func:`largest_violations` text, most violated
-    first (``"lift_q 3.3e-02 (12 rows), flat3 2.8e-03 (5 rows)"`` -> ``["lift_q", "flat3"]``).
-    """
-    import re
-
-    return re.findall(r"([A-Za-z_][\w]*) \S+ \(\d+ rows\)", violations)
 
 
 def largest_violations(
@@ -237,13 +232,26 @@ def largest_violations(
     its rows are violated by more than 1e-6 (empty when none is): the evidence of an
     ``Infeasible_Problem_Detected`` (which rows Ipopt could not satisfy together).
     """
+    return _violation_text(violated_families(nlp, g, lbg, ubg)[:n])
+
+
+def _violation_text(top: list[tuple[str, float, int]]) -> str:
+    """The text of families ``(label, violation, rows)``: ``"flat3 2.8e-03 (5 rows), ..."``."""
+    return ", ".join(f"{name} {v:.1e} ({k} rows)" for name, v, k in top)
+
+
+def violated_families(
+    nlp: PrimitiveNLP, g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray
+) -> list[tuple[str, float, int]]:
+    """Every constraint family violated by more than 1e-6 at ``g``: ``(label, largest
+    violation, rows)``, most violated first (what :func:`largest_violations` prints).
+    """
     excess = np.maximum(np.asarray(lbg, float) - g, g - np.asarray(ubg, float))
     labels = np.asarray(nlp.labels, dtype=object)
     if len(labels) != len(excess):
-        return ""
+        return []
     worst: dict[str, tuple[float, int]] = {}
     for i in np.flatnonzero(excess > 1e-6):
         v, k = worst.get(labels[i], (0.0, 0))
         worst[labels[i]] = (max(v, float(excess[i])), k + 1)
-    top = sorted(worst.items(), key=lambda kv: -kv[1][0])[:n]
-    return ", ".join(f"{name} {v:.1e} ({k} rows)" for name, (v, k) in top)
+    return [(name, v, k) for name, (v, k) in sorted(worst.items(), key=lambda kv: -kv[1][0])]
