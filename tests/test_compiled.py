@@ -138,8 +138,8 @@ def test_cache_key_follows_the_robot_file(tmp_path):
     edited = load_robot(tmp_path / "robot.toml")
     assert robot_digest(base) != robot_digest(edited)
     assert cache_key(base, Side.LEFT, 2) != cache_key(edited, Side.LEFT, 2)
-    a, _ = CompiledRobot(base)._folder(Side.LEFT, 2)
-    b, _ = CompiledRobot(edited)._folder(Side.LEFT, 2)
+    a, _ = CompiledRobot(base).folder(Side.LEFT, 2)
+    b, _ = CompiledRobot(edited).folder(Side.LEFT, 2)
     assert a != b
     # and the key of the unchanged robot is stable across loads
     assert cache_key(base, Side.LEFT, 2) == cache_key(load_robot(TULIP_TOML), Side.LEFT, 2)

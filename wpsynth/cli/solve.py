@@ -188,7 +188,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     comp = CompiledRobot(biped)
     dt = comp.ensure(kinds)
     for stance, k in kinds:
-        folder, _ = comp._folder(stance, k)  # noqa: SLF001
+        folder, _ = comp.folder(stance, k)
         print(f"{biped.name} stance {stance.value}, {k} contact points: {folder}")
     print(f"{'compiled in ' + format(dt, '.1f') + ' s' if dt else 'all cached'}")
     return 0

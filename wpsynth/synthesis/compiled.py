@@ -492,7 +492,8 @@ class CompiledRobot:
         self.verbose = verbose
         self._loaded: dict[tuple[Side, int], SampleFunctions] = {}
 
-    def _folder(self, stance: Side, k: int) -> tuple[Path, dict[str, str]]:
+    def folder(self, stance: Side, k: int) -> tuple[Path, dict[str, str]]:
+        """The cache folder of ``(stance, k)``'s compiled library and the key it is named by."""
         key = cache_key(self.biped, stance, k)
         return cache_root() / f"{_prefix(stance, k)}-{_key_digest(key)}", key
 
@@ -503,7 +504,7 @@ class CompiledRobot:
         """
         entries = []
         for stance, k in dict.fromkeys(kinds):
-            folder, key = self._folder(stance, k)
+            folder, key = self.folder(stance, k)
             entries.append((folder, key, partial(sample_functions_sx, self.sym, stance, k)))
         missing = [f.name for f, key, _ in entries if not _valid_entry(f, key)]
         if missing and self.verbose:
@@ -519,7 +520,7 @@ class CompiledRobot:
         """The loaded functions of ``(stance, k)`` (compiled first if the cache lacks them)."""
         if (stance, k) in self._loaded:
             return self._loaded[(stance, k)]
-        folder, key = self._folder(stance, k)
+        folder, key = self.folder(stance, k)
         self.ensure([(stance, k)])
         prefix = _prefix(stance, k)
         funs = load_cached(folder, key, {f: f"{prefix}_{f}" for f in FUNCTIONS})
