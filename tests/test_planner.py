@@ -111,8 +111,10 @@ def test_plan_step_lengths_routes_through_transitions():
 
 def test_plan_errors():
     g = synthetic_library([0.2])
-    with pytest.raises(PlanningError, match="positive"):
-        plan_distance(g, -1.0)
+    with pytest.raises(PlanningError, match="non-zero"):
+        plan_distance(g, 0.0)
+    with pytest.raises(PlanningError, match="walks backwards"):
+        plan_distance(g, -1.0)  # a forward library
     entries = flags_only_library([0.2], W)
     no_stop = FlagGraph([e for e in entries if e.kind != "stop"])
     with pytest.raises(PlanningError, match="no walk"):

@@ -191,7 +191,9 @@ def add_parsers(sub) -> None:
     """``plan``."""
     pn = sub.add_parser("plan", help="plan, verify and export a walk (a distance or a goal pose)")
     pn.add_argument("db", help="primitive database (wpsynth build)")
-    pn.add_argument("--distance", type=float, help="forward displacement of the feet [m]")
+    pn.add_argument(
+        "--distance", type=float, help="forward displacement of the feet [m] (< 0: backwards)"
+    )
     pn.add_argument(
         "--goal",
         metavar="X,Y,YAW",
@@ -200,7 +202,10 @@ def add_parsers(sub) -> None:
     )
     pn.add_argument("--obstacles", metavar="FILE", help="--goal: obstacles (TOML) to walk around")
     pn.add_argument("--step-length", type=float, help="preferred step length [m]")
-    pn.add_argument("--step-lengths", help="explicit step lengths [m], comma-separated")
+    pn.add_argument(
+        "--step-lengths",
+        help="explicit step lengths [m], comma-separated (backwards: --step-lengths=-0.1,-0.15)",
+    )
     pn.add_argument(
         "--speed", type=float, help="walk the moving gait whose average speed is closest [m/s]"
     )

@@ -26,6 +26,7 @@ from ..synthesis.spec import (
     CYCLE_PHASES,
     MAX_TURN,
     MIN_DEGREE,
+    MIN_STEP,
     SPEC_FIELDS,
     WEIGHT_FIELDS,
     PhaseSpec,
@@ -47,7 +48,9 @@ __all__ = [
 ]
 
 _KINDS = tuple(k.value for k in PrimitiveKind)
-_LENGTHS = Field("step_lengths", list, "step lengths [m]", 0.0, 2.0, lo_open=True)
+#: signed, as a spec's ``step_length``: negative lengths walk backwards (no transition joins a
+#: forward and a backward length; a walk changes direction through ``stand``)
+_LENGTHS = Field("step_lengths", list, "step lengths (< 0: backwards) [m]", -2.0, 2.0)
 #: The top-level fields of a library file.
 LIBRARY_FIELDS = fields_by_key(
     SPEC_FIELDS["robot"],
@@ -138,6 +141,7 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
         lengths = []
     elif not lengths:
         raise SpecError(path, "step_lengths", "expected a non-empty list of step lengths [m]")
+    _nonzero_lengths(path, "step_lengths", lengths)
     needed = tuple(STATIC_PHASES)
     if only_family:
         needed = ("pre_swing", "swing", "post_swing", "zmp_shift") if data["turning"] else ()
@@ -195,11 +199,23 @@ def _phase_tables(
     return out
 
 
+def _nonzero_lengths(path: Path, name: str, lengths: list[float]) -> None:
+    """Every length forward or backward, at least :data:`MIN_STEP` long."""
+    for i, L in enumerate(lengths):
+        if abs(L) < MIN_STEP:
+            raise SpecError(
+                path, f"{name}[{i}]", f"{L} is too short: |step length| >= {MIN_STEP} m"
+            )
+
+
 def _transitions(body: PrimitiveSpec, lengths: list[float]) -> list[PrimitiveSpec]:
-    """The left-foot transitions like ``body`` between neighbouring ``lengths``, both ways."""
+    """The left-foot transitions like ``body`` between neighbouring ``lengths`` of one
+    direction (forward or backward), both ways.
+    """
     return [
         body.with_changes(kind=PrimitiveKind.TRANSITION, step_length=L1, to_step_length=L2)
         for a, b in zip(lengths, lengths[1:], strict=False)
+        if (a < 0) == (b < 0)
         for L1, L2 in ((a, b), (b, a))
     ]
 
@@ -259,6 +275,7 @@ def _moving(path: Path, table: Any, base: PrimitiveSpec) -> list[PrimitiveSpec]:
     lengths = m["step_lengths"]
     if not lengths:
         raise SpecError(path, "moving.step_lengths", "expected a non-empty list of lengths [m]")
+    _nonzero_lengths(path, "moving.step_lengths", lengths)
     allowed = dict.fromkeys(MOVING_PHASES, MIN_DEGREE)
     ph = _phase_tables(path, m["phases"], "moving.phases", allowed, MOVING_PHASES)
     start = m["start"]

@@ -239,7 +239,8 @@ def flags_only_library(
     side_length: float = 0.10,
 ) -> list[PrimitiveEntry]:
     """Entries shaped like the default library, both feet: start, ZMP shift, step and stop at
-    every length and transitions between neighbouring lengths. ``energy(kind, L, L2=None)``
+    every length (a negative one walks backwards) and transitions between neighbouring lengths
+    of one direction. ``energy(kind, L, L2=None)``
     gives each one's energy [J] (default ``1 + L``, transitions 0.3 J more); ``duration(kind)``
     each one's duration [s] (default 1 s; :data:`STATIC_DURATIONS` is the real library's).
 
@@ -253,12 +254,15 @@ def flags_only_library(
     the other foot back to ``w`` (the walk moves ``d`` towards ``s``). Their energies are the
     straight step's times ``1 + |psi| / 100`` and ``1 + d / 0.1``.
     """
-    energy = energy or (lambda kind, L, L2=None: 1.0 + L + (0.3 if kind == "transition" else 0))
+    energy = energy or (
+        lambda kind, L, L2=None: 1.0 + abs(L) + (0.3 if kind == "transition" else 0)
+    )
     duration = duration or (lambda kind: 1.0)
     stand = PostureFlag(track_width)
 
     def ds(front: Side, L: float, weight: Weight, w: float = track_width, yaw: float = 0.0):
-        return PostureFlag(w, front, L / 2, weight, yaw)
+        # a negative (backward) L names the posture as its primitives do (PostureFlag.placed)
+        return PostureFlag.placed(w, front, L / 2, weight, yaw)
 
     def entry(name: str, kind: str, stance: Side, a: PostureFlag, b: PostureFlag, en: float):
         return flag_entry(name, kind, stance, a, b, en, duration(kind))
@@ -293,7 +297,7 @@ def flags_only_library(
             )  # fmt: skip
             out.append(entry(f"stop_{s.value}_{L}", "stop", o, front, stand, energy("stop", L)))
             for j in (i - 1, i + 1) if transitions else ():
-                if 0 <= j < len(lengths):
+                if 0 <= j < len(lengths) and (lengths[j] < 0) == (L < 0):
                     L2 = lengths[j]
                     out.append(
                         entry(

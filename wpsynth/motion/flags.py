@@ -152,11 +152,28 @@ class PostureFlag:
         """The same flag with lengths rounded as in its string form."""
         return PostureFlag.parse(str(self))
 
+    @classmethod
+    def placed(
+        cls, track_width: float, front: Side, dx: float, weight: Weight, yaw: float = 0.0
+    ) -> PostureFlag:
+        """The canonical flag of a posture given with a signed ``dx``: ``front`` is ``dx`` ahead
+        of the other foot, so a negative ``dx`` (a backward step's feet) names the other foot as
+        the front one, ``-dx`` ahead, and the weight on the same foot. Forward and backward
+        primitives thus share their boundary postures: a robot may step back from any posture
+        a forward step reaches. Only parallel feet (``yaw == 0``) have a backward form.
+        """
+        if dx >= 0.0:
+            return cls(track_width, front, dx, weight, yaw).canonical()
+        if yaw != 0.0:
+            raise ValueError(f"a backward posture has parallel feet (yaw 0), got {yaw}")
+        other = Weight.REAR if weight is Weight.FRONT else Weight.FRONT
+        return cls(track_width, front.other, -dx, other).canonical()
+
 
 _MOVING_FLAG = re.compile(
-    r"walk\[front=(?P<front>left|right),dx=(?P<dx>[0-9.]+),w=(?P<track_width>[0-9.]+),"
+    r"walk\[front=(?P<front>left|right),dx=(?P<dx>-?[0-9.]+),w=(?P<track_width>[0-9.]+),"
     r"(?:yaw=(?P<yaw>[+-][0-9.]+),)?"
-    r"L=(?P<step_length>[0-9.]+),T=(?P<period>[0-9.]+),at=(?P<at>liftoff|touchdown)\]"
+    r"L=(?P<step_length>-?[0-9.]+),T=(?P<period>[0-9.]+),at=(?P<at>liftoff|touchdown)\]"
 )
 
 
@@ -167,9 +184,10 @@ class MovingFlag:
     Attributes
     ----------
     track_width: Lateral distance between the two sole frame origins [m].
-    front: The foot ahead.
-    dx: Forward distance of the front sole frame ahead of the rear one [m] (``L / 2``).
-    step_length: The gait's step length ``L`` [m] (displacement of a swing sole).
+    front: The foot that stepped last, ahead in the gait's direction of travel.
+    dx: Forward distance of the front sole frame ahead of the rear one [m] (``L / 2``; signed:
+        negative in a backward gait, whose front foot is behind the other in its own frame).
+    step_length: The gait's step length ``L`` [m] (displacement of a swing sole; < 0 backwards).
     period: The gait's cycle period ``T`` [s] (one step and the shift after it).
     at: Where in the cycle the join lies.
     yaw: Relative yaw of the front foot [deg] (as :class:`PostureFlag`): a join in the middle
@@ -188,8 +206,12 @@ class MovingFlag:
     def __post_init__(self) -> None:
         for name in ("track_width", "dx", "step_length", "period"):
             val = getattr(self, name)
-            if not np.isfinite(val) or val < 0.5 * RESOLUTION:
-                raise ValueError(f"{name} must be finite and >= {RESOLUTION}, got {val}")
+            signed = name in ("dx", "step_length")  # a backward gait's are negative
+            if not np.isfinite(val) or (abs(val) if signed else val) < 0.5 * RESOLUTION:
+                what = "|value|" if signed else "value"
+                raise ValueError(f"{name} must be finite, {what} >= {RESOLUTION}, got {val}")
+        if (self.dx < 0) != (self.step_length < 0):
+            raise ValueError(f"dx {self.dx} and L {self.step_length} differ in sign")
         if not np.isfinite(self.yaw) or abs(self.yaw) > MAX_YAW:
             raise ValueError(f"yaw must be within +-{MAX_YAW} deg, got {self.yaw}")
 

@@ -163,26 +163,26 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     """
     w = spec.track_width
     half = spec.step_length / 2.0
+    put = PostureFlag.placed  # a backward primitive's negative dx names the other front foot
     if spec.moving:
         return _moving_flags(spec)
     if spec.kind is PrimitiveKind.START:
-        return PostureFlag(w), PostureFlag(w, front=spec.swing, dx=half, weight=Weight.REAR)
+        return PostureFlag(w), put(w, front=spec.swing, dx=half, weight=Weight.REAR)
     if spec.kind is PrimitiveKind.STOP:
-        start = PostureFlag(w, front=spec.stance, dx=half, weight=Weight.FRONT)
-        return start.canonical(), PostureFlag(w).canonical()
+        return put(w, front=spec.stance, dx=half, weight=Weight.FRONT), PostureFlag(w).canonical()
     a, b = spec.from_yaw, spec.to_yaw
     if spec.kind is PrimitiveKind.ZMP_SHIFT:
-        start = PostureFlag(w, front=spec.front, dx=half, weight=Weight.REAR, yaw=a)
-        end = PostureFlag(w, front=spec.front, dx=half, weight=Weight.FRONT, yaw=b)
+        start = put(w, front=spec.front, dx=half, weight=Weight.REAR, yaw=a)
+        end = put(w, front=spec.front, dx=half, weight=Weight.FRONT, yaw=b)
     else:
         # a turning step: the front (stance) foot at yaw a relative to the rear (swing) one,
         # the swing foot lands at yaw b relative to the stance foot: it turns by a + b
-        start = PostureFlag(w, front=spec.stance, dx=half, weight=Weight.FRONT, yaw=a)
-        end = PostureFlag(
+        start = put(w, front=spec.stance, dx=half, weight=Weight.FRONT, yaw=a)
+        end = put(
             spec.to_track_width, front=spec.swing, dx=spec.to_step_length / 2.0,
             weight=Weight.REAR, yaw=b,
         )  # fmt: skip
-    return start.canonical(), end.canonical()
+    return start, end
 
 
 def _moving_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:

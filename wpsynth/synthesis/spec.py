@@ -65,6 +65,7 @@ from .spec_fields import (  # noqa: F401
     CYCLE_PHASES,
     FORMULATION_VERSION,
     MAX_TURN,
+    MIN_STEP,
     MIN_DEGREE,
     MOVING_PHASES_OF,
     PHASE_FIELDS,
@@ -557,8 +558,27 @@ def _lengths(path: Path, data: dict[str, Any], kind: PrimitiveKind) -> tuple[flo
             )
     F = SPEC_FIELDS
     if transition:
-        return F["from_step_length"].read(path, data), F["to_step_length"].read(path, data)
-    return F["step_length"].read(path, data), None
+        a, b = F["from_step_length"].read(path, data), F["to_step_length"].read(path, data)
+        _nonzero(path, "from_step_length", a)
+        _nonzero(path, "to_step_length", b)
+        if (a < 0) != (b < 0):
+            raise SpecError(
+                path, "to_step_length",
+                f"{b} walks the other way than from_step_length = {a}: a transition keeps its "
+                "direction (stop, then start the other way)",
+            )  # fmt: skip
+        return a, b
+    L = F["step_length"].read(path, data)
+    _nonzero(path, "step_length", L)
+    return L, None
+
+
+def _nonzero(path: Path, key: str, length: float) -> None:
+    """A step length is forward (> 0) or backward (< 0), at least :data:`MIN_STEP` long."""
+    if abs(length) < MIN_STEP:
+        raise SpecError(
+            path, key, f"{length} is too short: |step length| >= {MIN_STEP} m (< 0 walks back)"
+        )
 
 
 def _phases(

@@ -36,7 +36,11 @@ FORMULATION_VERSION = 6
 # the field table (specification files and library files alike)
 # ---------------------------------------------------------------------------------------------
 _SIDES = tuple(s.value for s in Side)
-_LENGTH = Field("step_length", float, "forward move of the swing sole [m]", 0.0, 2.0, True)
+#: [m] the shortest step a spec may name (a flag's length resolution, ``flags.RESOLUTION``)
+MIN_STEP = 1e-4
+#: signed: a negative step walks backwards (its swing sole moves back, see ``layouts``)
+_LENGTH = Field("step_length", float, "forward move of the swing sole (< 0: backwards) [m]",
+                -2.0, 2.0)  # fmt: skip
 _YAW = Field("yaw", float, "yaw of the front foot to the rear [deg]", -MAX_TURN, MAX_TURN)
 _YAW = replace(_YAW, default=0.0)
 _NAME = r"[A-Za-z][A-Za-z0-9_.+-]*"

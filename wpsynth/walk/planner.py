@@ -26,6 +26,13 @@ each flag it can reach), so every edge of the programme advances; the states of 
 ``stand``) depend only on earlier ones and are computed together with numpy. Planning a
 100-step walk takes a few milliseconds (``make bench``).
 
+**Backwards.** A negative distance (or negative step lengths) walks backwards: the search runs
+on the edges that do not advance (``advance <= 0``) with their advances negated, so the same
+programme applies. Forward and backward primitives share their static postures
+(:meth:`..motion.flags.PostureFlag.placed`); a walk keeps one direction from ``stand`` to
+``stand`` (changing direction is a stop and a start the other way), so no edge of the other
+direction is offered to it.
+
 Both plan straight walks: edges that turn or change the track width (:attr:`..library.graph.
 Edge.straight` false) are left out, so a library with turning and side steps plans the same
 straight walks (:mod:`.goal` plans to a pose with them).
@@ -127,9 +134,24 @@ class Plan:
         return len([n for n in self.names if "zmp_shift" not in n])
 
 
-def _units(graph: FlagGraph) -> tuple[float, dict[str, int]]:
-    """Advance quantum [m] and each edge's advance in quanta."""
-    raw = {n: int(round(e.advance / RESOLUTION)) for n, e in graph.edges.items()}
+def directed(graph: FlagGraph, sign: float) -> FlagGraph:
+    """The edges of ``graph`` that walk one way: forward (``sign`` > 0: ``advance >= 0``) or
+    backward (``advance <= 0``); ZMP shifts (no advance) are in both.
+    """
+    return FlagGraph(e for e in graph.edges.values() if sign * e.advance > -0.5 * RESOLUTION)
+
+
+def _moves_some_foot(graph: FlagGraph, sign: float) -> None:
+    """One clear error when straight primitives walk, but none the way asked."""
+    adv = [sign * e.advance for e in graph.edges.values()]
+    if any(a < -0.5 * RESOLUTION for a in adv) and not any(a > 0.5 * RESOLUTION for a in adv):
+        way = "forward" if sign > 0 else "backwards"
+        raise PlanningError(f"no straight primitive of this library walks {way}")
+
+
+def _units(graph: FlagGraph, sign: float = 1.0) -> tuple[float, dict[str, int]]:
+    """Advance quantum [m] and each edge's advance (times ``sign``) in quanta."""
+    raw = {n: int(round(sign * e.advance / RESOLUTION)) for n, e in graph.edges.items()}
     g = 0
     for v in raw.values():
         g = math.gcd(g, abs(v))
@@ -140,8 +162,8 @@ def _units(graph: FlagGraph) -> tuple[float, dict[str, int]]:
 def _deviation(flag: str, L_req: float | None) -> float:
     if L_req is None:
         return 0.0
-    L = gait_length(parse_flag(flag))
-    return 0.0 if L is None else abs(L - L_req)
+    L = gait_length(parse_flag(flag))  # a posture's is unsigned: compare magnitudes
+    return 0.0 if L is None else abs(abs(L) - abs(L_req))
 
 
 # cost weights of the lexicographic order: deviation [m] >> energy [J] >> primitive count
@@ -213,17 +235,23 @@ def plan_distance(
         Only starts whose stance (loaded) foot is this side; None: either.
     """
     t0 = time.perf_counter()
-    if not np.isfinite(distance) or distance <= 0.0:
-        raise PlanningError(f"distance must be a positive number of metres, got {distance}")
-    if step_length is not None and (not np.isfinite(step_length) or step_length <= 0.0):
-        raise PlanningError(f"step length must be a positive number of metres, got {step_length}")
-    graph = graph.straight()  # turning and side steps are for plan_goal
+    if not np.isfinite(distance) or distance == 0.0:
+        raise PlanningError(
+            f"distance must be a non-zero number of metres (< 0: backwards), got {distance}"
+        )
+    sign = 1.0 if distance > 0 else -1.0
+    if step_length is not None and (
+        not np.isfinite(step_length) or step_length == 0.0 or (step_length > 0) != (sign > 0)
+    ):
+        raise PlanningError(
+            f"step length must be a non-zero number of metres in the walk's direction "
+            f"({'forward, > 0' if sign > 0 else 'backward, < 0'}), got {step_length}"
+        )
+    _moves_some_foot(graph.straight(), sign)
+    graph = directed(graph.straight(), sign)  # turning and side steps are for plan_goal
     stand = standing_flag(graph, stand)
-    quantum, adv = _units(graph)
-    if any(a < 0 for a in adv.values()):
-        bad = [n for n, a in adv.items() if a < 0]
-        raise PlanningError(f"primitives that walk backwards are not supported: {bad[:3]}")
-    target = 2.0 * distance / quantum  # in quanta of total advance
+    quantum, adv = _units(graph, sign)
+    target = 2.0 * abs(distance) / quantum  # in quanta of total advance
     U = int(math.ceil(target)) + max(adv.values(), default=0) + 1
     flags = graph.flags
     idx = {f: i for i, f in enumerate(flags)}
@@ -404,11 +432,19 @@ def plan_step_lengths(
     if not lengths:
         raise PlanningError("the list of step lengths is empty")
     for L in lengths:
-        if not np.isfinite(L) or L <= 0.0:
-            raise PlanningError(f"step lengths must be positive numbers of metres, got {L}")
-    graph = graph.straight()
+        if not np.isfinite(L) or L == 0.0:
+            raise PlanningError(f"step lengths must be non-zero numbers of metres, got {L}")
+    sign = 1.0 if lengths[0] > 0 else -1.0
+    if any((L > 0) != (sign > 0) for L in lengths):
+        raise PlanningError(
+            "step lengths must all walk one way (all > 0 or all < 0): a walk changes direction "
+            f"only through stand, got {list(lengths)}"
+        )
+    _moves_some_foot(graph.straight(), sign)
+    graph = directed(graph.straight(), sign)
     stand = standing_flag(graph, stand)
-    have = graph.lengths()
+    # a posture flag's length is unsigned, a backward gait's moving flag's negative
+    have = sorted({sign * abs(h) for h in graph.lengths()})
 
     def snap(L: float) -> float:
         for h in have:
@@ -453,7 +489,7 @@ def plan_step_lengths(
 
 def _is_front(flag: str, L: float) -> bool:
     p = parse_flag(flag)
-    return p.weight is Weight.FRONT and abs(2 * p.dx - L) <= 0.5 * RESOLUTION
+    return p.weight is Weight.FRONT and abs(2 * abs(p.dx) - abs(L)) <= 0.5 * RESOLUTION
 
 
 def _route(graph: FlagGraph, start: str, goal, start_side: Side | None, first: bool = False):
@@ -485,11 +521,12 @@ def _route(graph: FlagGraph, start: str, goal, start_side: Side | None, first: b
 def make_plan(graph: FlagGraph, seq: list[str], requested: float | None, dt: float) -> Plan:
     """The :class:`Plan` of the primitive names ``seq`` of ``graph``."""
     edges = [graph.edges[n] for n in seq]
+    sign = -1.0 if sum(e.advance for e in edges) < 0 else 1.0  # a backward walk's are < 0
     lengths = []
     for e in edges:
         p = parse_flag(e.end)
         if p.weight is Weight.FRONT:
-            lengths.append(round(2 * p.dx, 4))
+            lengths.append(round(sign * abs(2 * p.dx), 4))
     return Plan(
         names=seq,
         distance=0.5 * sum(e.advance for e in edges),
