@@ -97,8 +97,8 @@ class PrimitiveSynthesizer:
             return self.state(f0, spec), self.state(f3, spec)
         # a free start: the static posture of its feet (the front one loaded), for the guess
         # and the contact points; a cycle's free end is its mirror image
-        twin = PostureFlag(f0.track_width, f0.front, f0.dx, Weight.FRONT, yaw=f0.yaw)
-        q0 = self.postures.posture(twin.canonical()).q_joints
+        twin = PostureFlag.placed(f0.track_width, f0.front, f0.dx, Weight.FRONT, yaw=f0.yaw)
+        q0 = self.postures.posture(twin).q_joints
         Q3 = (
             BoundaryState.at_rest(self.biped.mirror_joints(q0))
             if free_end
