@@ -79,7 +79,7 @@ def test_default_library_is_closed():
     assert kinds == {"step", "zmp_shift", "transition", "start", "stop", "cycle"}
     assert {s.moving for s in specs} == {False, True}  # both families
     lengths = sorted({round(s.step_length, 3) for s in specs})
-    assert lengths == [0.1, 0.15, 0.2, 0.25, 0.3]
+    assert lengths == [-0.15, -0.1, 0.1, 0.15, 0.2, 0.25, 0.3]  # < 0: backwards
     stand = str(PostureFlag(0.16))
     # forward reachability from stand, backward reachability to stand
     fwd, bwd = {stand}, {stand}

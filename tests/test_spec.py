@@ -313,8 +313,8 @@ def test_a_bad_library_field_names_the_library_file_and_field(tmp_path):
         ("track_width = 0.16", "track_width = 1.5", "track_width"),
         ("clearance = 0.03", "clearence = 0.03", "clearence"),
         ("force = 1e-7", "forces = 1e-7", "weights.forces"),
-        ("step_lengths = [0.10,", "step_lengths = [0.0,", r"step_lengths\[0\]"),
-        ("step_lengths = [0.10,", "step_lengths = [-2.5,", r"step_lengths\[0\]"),
+        ("step_lengths = [-0.15,", "step_lengths = [0.0,", r"step_lengths\[1\]"),  # sorted
+        ("step_lengths = [-0.15,", "step_lengths = [-2.5,", r"step_lengths\[0\]"),
         ("yaws = [10.0, 20.0, 30.0]", "yaws = [10.0, 50.0]", r"turning.yaws\[1\]"),
         ("degree = 9", "degree = 5", "phases.zmp_shift.degree"),
         ("side_steps = [0.05]", "side_steps = [0.05]\nside_step = 1", "turning.side_step"),

@@ -103,7 +103,8 @@ MOVING_TURNING_FIELDS = fields_by_key(
 
 def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
     """The specifications a robot folder defines: ``library.toml``, else its ``*.toml``
-    specifications, the moving family of its ``moving.toml`` (a library file with only the
+    specifications, the backward walking of its ``backward.toml`` (a library file), the moving
+    family of its ``moving.toml`` (a library file with only the
     common fields and a ``[moving]`` table) and the turning steps of its ``turning.toml`` (the
     common fields, the step and ZMP-shift phases and a ``[turning]`` table).
     """
@@ -113,7 +114,8 @@ def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
     lib = folder / "library.toml"
     if lib.is_file():
         return expand_library(lib)
-    families = ("moving.toml", "turning.toml")  # library files beside the explicit specs
+    # library files beside the explicit specs
+    families = ("moving.toml", "turning.toml", "backward.toml")
     specs = [
         load_spec(f)
         for f in sorted(folder.glob("*.toml"))

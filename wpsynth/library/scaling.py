@@ -49,6 +49,8 @@ from ..model.robot import Biped, Side, load_robot
 TULIP_LEG = 0.58  # [m] TULip's straight-leg hip height (problems/tulip/tulip.urdf)
 TULIP_FOOT_WIDTH = 0.09  # [m]
 TULIP_STEPS = (0.10, 0.15, 0.20, 0.25, 0.30)  # [m] static and moving step lengths
+#: [m] TULip's backward lengths: the two shortest forward ones, walked back (the same postures)
+TULIP_BACK_STEPS = (-0.15, -0.10)
 TULIP_STATIC = {  # phase: (duration [s], degree, samples)
     "pre_swing": (0.3, 6, 8),
     "swing": (0.6, 7, 16),
@@ -246,6 +248,9 @@ def library_text(folder: str | Path) -> str:
             f"{TORQUE_SHARE} of their effort limits ({'; '.join(torque_notes[:2])}): straighten "
             "the nominal posture (robot init --hip-height-ratio nearer 1) or raise the limits",
         )  # fmt: skip
+    # backwards: the scaled backward lengths whose forward twins were kept (they stand in the
+    # same postures, so the torque cap is theirs)
+    back = [L for L in (round(B * s_len, 2) for B in TULIP_BACK_STEPS) if -L in steps]
     turn_step = min(round(TULIP_TURN_STEP * s_len, 2), steps[-1])
     if turn_step not in steps:
         turn_step = max(L for L in steps if L <= turn_step)
@@ -279,8 +284,9 @@ def library_text(folder: str | Path) -> str:
         f"# {TORQUE_SHARE} of an effort limit (wpsynth.library.scaling.static_torque_share):",
         *[f"#   {n}" for n in torque_notes],
         *shift_note,
+        f"# Backwards: {back} m, the shortest lengths walked back (they share the postures).",
         'robot = "robot.toml"',
-        f"step_lengths = [{', '.join(map(repr, steps))}]   # [m]",
+        f"step_lengths = [{', '.join(map(repr, back + steps))}]   # [m] (< 0: backwards)",
         f"track_width = {round(track, 4)!r}   # [m]",
         f"clearance = {round(TULIP_CLEARANCE * s_len, 3)!r}   # [m]",
         f"zmp_margin = {margin!r}   # [m]",
@@ -295,7 +301,7 @@ def library_text(folder: str | Path) -> str:
         "# The moving family: per step length a cycle, a start, stops from both joins and",
         "# transitions to the neighbouring lengths (see problems/tulip/library.toml).",
         "[moving]",
-        f"step_lengths = [{', '.join(map(repr, steps))}]   # [m]",
+        f"step_lengths = [{', '.join(map(repr, back + steps))}]   # [m] (< 0: backwards)",
         *_phases("moving.phases", TULIP_MOVING, s_time),
         "",
         "[turning]",

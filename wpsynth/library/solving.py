@@ -433,7 +433,8 @@ def continuation_family(spec: PrimitiveSpec) -> str | None:
         return None
     change = round(spec.to_step_length - spec.step_length, 9)  # a transition's; else 0
     key = spec.with_changes(step_length=0.0, explicit_name=None, to_step_length=change)
-    return json.dumps(key.to_data(), sort_keys=True)
+    # forward and backward walking are families of their own (no optimum continues across 0)
+    return json.dumps([key.to_data(), spec.step_length < 0], sort_keys=True)
 
 
 def continuation_order(specs: Iterable[PrimitiveSpec]) -> dict[str, str]:
