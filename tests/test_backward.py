@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from problems import PROBLEMS, small_step_spec
 from wpsynth.errors import PlanningError, SpecError
 from wpsynth.library.graph import FlagGraph, flags_only_library
 from wpsynth.model.robot import Side
@@ -21,8 +22,6 @@ from wpsynth.motion.primitive import PrimitiveKind
 from wpsynth.synthesis.layouts import primitive_flags
 from wpsynth.synthesis.spec import parse_spec
 from wpsynth.walk.planner import plan_distance, plan_step_lengths
-
-from problems import PROBLEMS, small_step_spec
 
 W = 0.16
 
@@ -82,7 +81,7 @@ def test_backward_primitives_chain_by_flag_and_move_their_foot_back() -> None:
         _spec("stop", "right", step_length=L),  # the right foot comes back beside it
     ]
     flags = [primitive_flags(s) for s in chain]
-    for (a, b), (c, _) in zip(flags, flags[1:], strict=False):
+    for (_, b), (c, _) in zip(flags, flags[1:], strict=False):
         assert str(b) == str(c)
     adv = [advance(a, b, s.stance) for s, (a, b) in zip(chain, flags, strict=True)]
     assert adv == pytest.approx([L / 2, 0, L, 0, L, 0, L / 2])
