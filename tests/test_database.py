@@ -123,7 +123,7 @@ def test_root_and_robot_with_plain_h5py(stored, tulip):
     n = tulip.n_joints
     with h5py.File(path, "r") as f:
         assert f.attrs["format"] == "wpsynth.primitives" == FORMAT
-        assert f.attrs["format_version"] == 1
+        assert f.attrs["format_version"] == 2
         assert np.issubdtype(np.asarray(f.attrs["format_version"]).dtype, np.integer)
         assert f.attrs["wpsynth_version"] == wpsynth.__version__
         r = f["robot"]
@@ -534,7 +534,7 @@ def _bad_file(kind: str, folder: Path, valid: Path) -> Path:
             if kind == "wrong_format":
                 f.attrs["format"] = "something.else"
             elif kind == "wrong_version":
-                f.attrs["format_version"] = 2
+                f.attrs["format_version"] = 3
             elif kind == "no_format":
                 del f.attrs["format"]
             else:
@@ -549,7 +549,7 @@ def _bad_file(kind: str, folder: Path, valid: Path) -> Path:
         ("text", "not an HDF5 file"),
         ("truncated", "unreadable HDF5 file"),
         ("wrong_format", "format is 'something.else'"),
-        ("wrong_version", "format_version 2 is not supported"),
+        ("wrong_version", "format_version 3 is not supported"),
         ("no_format", "no 'format' attribute"),
         ("no_robot", "no /robot group"),
     ],
@@ -595,3 +595,16 @@ def test_diff_databases_finds_a_moved_entry(stored, copy_of_stored):
         e.iterations[1] - e.iterations[0] for e in diff_databases(path, copy_of_stored).moved()
     ] == [1]
     assert main([str(path), str(copy_of_stored)]) == 1
+
+
+def test_a_version_1_file_still_reads(stored, tmp_path):
+    """Files written before backward walking (format_version 1) read as they did: version 2
+    only adds signed moving flags."""
+    p = tmp_path / "v1.h5"
+    shutil.copyfile(stored[0], p)
+    with h5py.File(p, "a") as f:
+        f.attrs["format_version"] = 1
+    with open_database(p) as db:
+        assert db.format_version == 1
+        names = db.names()
+        assert names and all(db.entry(n).start_flag for n in names)

@@ -4,6 +4,16 @@ Every kind is a sequence of phases, each naming what the non-stance foot touches
 which loads vanish at its ends: a step is pre-swing (toe edge), swing (air) and post-swing
 (heel edge); a start adds a flat weight shift before, a stop one after; a ZMP shift is one flat
 phase. The flags of a primitive (its boundary postures) follow from its kind and lengths.
+
+**Walking backwards** (a negative step length; report §4.2.1 lists it, and is silent on its
+contacts): the same phases. The swing foot, ahead of the stance foot, rolls onto its toe edge,
+swings back and lands on its heel edge at rest. People walking backwards land toe first, the
+time reverse of a forward step; a toe landing here would need rest rows of the toe edge, which
+the compiled per-sample functions do not have (:data:`~.compiled.REST_ROWS` hold the heel
+edge), so the forward sequence is kept and the optimiser chooses how far each edge rolls (its
+pitch is free). TULip's static backward steps take 1.28 and 1.66 J at 0.10 and 0.15 m, against
+1.27 and 1.54 J forward; its moving backward steps 0.87 and 1.88 J, against 0.88 and 1.01 J. The flags name backward postures with the forward foot
+names (:meth:`..motion.flags.PostureFlag.placed`), so both directions share them.
 """
 
 from __future__ import annotations
