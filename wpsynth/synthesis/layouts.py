@@ -12,8 +12,9 @@ time reverse of a forward step; a toe landing here would need rest rows of the t
 the compiled per-sample functions do not have (:data:`~.compiled.REST_ROWS` hold the heel
 edge), so the forward sequence is kept and the optimiser chooses how far each edge rolls (its
 pitch is free). TULip's static backward steps take 1.28 and 1.66 J at 0.10 and 0.15 m, against
-1.27 and 1.54 J forward; its moving backward steps 0.87 and 1.88 J, against 0.88 and 1.01 J. The flags name backward postures with the forward foot
-names (:meth:`..motion.flags.PostureFlag.placed`), so both directions share them.
+1.27 and 1.54 J forward; its moving backward steps 0.87 and 1.88 J, against 0.88 and 1.01 J.
+The flags name backward postures with the forward foot names
+(:meth:`..motion.flags.PostureFlag.placed`), so both directions share them.
 """
 
 from __future__ import annotations
