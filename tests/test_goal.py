@@ -510,3 +510,21 @@ def test_moved_obstacles_keep_their_distances():
     back = moved.moved(-(c * x + s * y), s * x - c * y, -a)
     for sh, sh2 in zip(room.shapes, back.shapes, strict=True):
         assert np.allclose(sh.center, sh2.center, atol=1e-12)
+
+
+def test_a_goal_behind_is_walked_to_backwards_and_matches_brute_force():
+    """With backward steps in the library, a goal 0.3 m behind is the cheapest walk found by
+    brute force over every sequence (the independent SE(2) walk of the flags), and it walks
+    back: no turn, every foot-moving primitive moves its foot backwards."""
+    g = small_library(turns=(30,), side_steps=(), lengths=(0.2, -0.2))
+    back = [n for n in g.edges if "-0.2" in n]
+    assert back, "the library walks backwards"
+    goal = (-0.3, 0.0, 0.0)
+    plan = plan_goal(g, goal, weight=1.0, perimeter=300, resolution=(1e-4, 0.01))
+    got, _ = walk_end(g, plan.names)
+    e = pose_error(got, (goal[0], goal[1], 0.0))
+    assert e[0] <= TOL[0] and e[1] <= TOL[1]
+    (c_bf, n_bf), _ = brute_force(g, (goal[0], goal[1], 0.0), cost(g, plan.names))
+    assert n_bf is not None and cost(g, plan.names) == pytest.approx(c_bf, abs=1e-9)
+    assert not any("turn" in n for n in plan.names)
+    assert all(g.edges[n].advance <= 1e-9 for n in plan.names)
