@@ -26,11 +26,14 @@ def _pose(text: str | None, flag: str) -> tuple[float, float, float] | None:
 
 def _check_flags(args: argparse.Namespace) -> None:
     """One of ``--distance``, ``--step-lengths`` and ``--goal``; the output not the database."""
-    given = [a for a in (args.distance, args.step_lengths, args.goal) if a is not None]
+    goal = args.goal if args.scene is None else "the scene's"
+    given = [a for a in (args.distance, args.step_lengths, goal) if a is not None]
     if len(given) != 1:
-        raise WpsynthError("give exactly one of --distance, --step-lengths and --goal")
+        raise WpsynthError("give exactly one of --distance, --step-lengths and --goal (or --scene)")
     if args.obstacles is not None and args.goal is None:
         raise WpsynthError("--obstacles needs --goal")
+    if args.obstacles is not None and args.scene is not None:
+        raise WpsynthError("--obstacles and --scene: a scene names its keep-out regions itself")
     out = Path(args.output)
     if out.exists() and Path(args.db).exists() and os.path.samefile(out, args.db):
         raise WpsynthError(f"{out}: is the database itself; write the walk elsewhere")
@@ -119,6 +122,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     _check_flags(args)
     goal = _pose(args.goal, "--goal")
     start = _pose(args.start, "--start")
+    scene = _scene(args, goal, start)
+    if scene is not None:
+        goal, start = goal or scene.goal, start or scene.start
     if start is not None:
         start = (start[0], start[1], float(np.radians(start[2])))
     with open_database(args.db) as db:
@@ -127,6 +133,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         if goal is not None:
             family = "static"  # the turning and side steps are static primitives
         graph = full.restricted(family)
+        if scene is not None:
+            _serve(scene, graph, args.db)
         step_length = _gait_length(args, graph)
         print(f"family           {family}")
         plan = _plan(args, graph, goal, start, step_length)
@@ -154,6 +162,36 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scene(args: argparse.Namespace, goal, start):
+    """The scene of ``--scene`` (checked on its own), or None; it must name a goal when
+    ``--goal`` does not.
+    """
+    if args.scene is None:
+        return None
+    from ..walk.scene import load_scene
+
+    scene = load_scene(args.scene)
+    if goal is None and scene.goal is None:
+        raise WpsynthError(f"{args.scene}: the scene names no [goal]; give --goal X,Y,YAW")
+    print(
+        f"scene            {len(scene.boxes)} boxes, {len(scene.slopes)} slopes, "
+        f"{len(scene.step_overs)} step-overs, {len(scene.keep_out)} keep-out regions "
+        f"({args.scene})"
+    )
+    return scene
+
+
+def _serve(scene, graph, db: str) -> None:
+    """The scene checked for the robot of ``db`` and served by ``graph`` (one line if not)."""
+    from ..model.robot import load_robot_from_hdf5
+    from ..motion.flags import parse_flag
+    from ..walk.planner import standing_flag
+    from ..walk.scene import serve
+
+    w = parse_flag(standing_flag(graph, None)).track_width
+    serve(scene, graph, load_robot_from_hdf5(db).foot, w)
+
+
 def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...], start=None):
     """The plan of ``wpsynth plan --goal`` (with ``--obstacles``). With ``--start`` the goal
     and the obstacles are in the world frame of the start pose, like the walk: they are planned
@@ -168,11 +206,16 @@ def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...], start=N
     from ..walk.poses import compose, relative_to
 
     obstacles = load_obstacles(args.obstacles) if args.obstacles is not None else None
+    if args.scene is not None:  # its keep-out regions (checked by _scene)
+        from ..walk.scene import load_scene
+
+        keep = load_scene(args.scene).keep_out
+        obstacles = keep if len(keep) else None
     foot = load_robot_from_hdf5(args.db).foot
     if obstacles is not None:
         print(
             f"obstacles        {len(obstacles.rectangles)} rectangles, {len(obstacles.discs)} "
-            f"discs, clearance {obstacles.clearance:.3f} m ({args.obstacles})"
+            f"discs, clearance {obstacles.clearance:.3f} m ({obstacles.source})"
         )
     if start is None:
         return plan_goal(graph, goal, obstacles, foot=foot)
@@ -201,6 +244,12 @@ def add_parsers(sub) -> None:
         "static family",
     )
     pn.add_argument("--obstacles", metavar="FILE", help="--goal: obstacles (TOML) to walk around")
+    pn.add_argument(
+        "--scene",
+        metavar="FILE",
+        help="a scene (TOML: boxes, slopes, step-overs, keep-out regions, start, goal) to plan "
+        "through; --goal and --start override its own",
+    )
     pn.add_argument("--step-length", type=float, help="preferred step length [m]")
     pn.add_argument(
         "--step-lengths",
