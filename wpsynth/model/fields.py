@@ -183,6 +183,16 @@ def check_keys(path: str | Path, table: dict[str, Any], allowed: Any, name: str 
             )
 
 
+def table_array(path: str | Path, data: dict[str, Any], key: str) -> list[dict[str, Any]]:
+    """The array of tables ``[[key]]`` of ``data`` (empty when absent); anything else is an
+    error naming the key.
+    """
+    val = data.get(key, [])
+    if not isinstance(val, list) or not all(isinstance(t, dict) for t in val):
+        raise SpecError(path, key, f"expected an array of tables [[{key}]], got {val!r}")
+    return val
+
+
 def fields_by_key(*fields: Field) -> dict[str, Field]:
     """A field table: key -> field, in the given order."""
     return {f.key: f for f in fields}

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import SpecError
-from ..model.fields import number, read_toml
+from ..model.fields import number, read_toml, table_array
 from ..model.support import polygon_distance, polygon_separation
 
 DEFAULT_CLEARANCE = 0.05  # [m]
@@ -246,13 +246,6 @@ def _pair(path: Path, fld: str, value: Any, positive: bool = False) -> tuple[flo
     return x  # type: ignore[return-value]
 
 
-def _tables(path: Path, data: dict, key: str) -> list[dict]:
-    val = data.get(key, [])
-    if not isinstance(val, list) or not all(isinstance(t, dict) for t in val):
-        raise SpecError(path, key, f"expected an array of tables [[{key}]], got {val!r}")
-    return val
-
-
 def _only(path: Path, fld: str, table: dict, allowed: Iterable[str]) -> None:
     allowed = tuple(allowed)
     for k in table:
@@ -267,7 +260,7 @@ def parse_obstacles(data: dict, path: str | Path = "<obstacles>") -> Obstacles:
     _only(path, "", data, ("clearance", "rectangle", "disc"))
     clearance = number(path, "clearance", data.get("clearance", DEFAULT_CLEARANCE), 0.0)
     rects = []
-    for i, t in enumerate(_tables(path, data, "rectangle")):
+    for i, t in enumerate(table_array(path, data, "rectangle")):
         fld = f"rectangle[{i}]"
         _only(path, fld, t, ("center", "size", "yaw"))
         for k in ("center", "size"):
@@ -279,7 +272,7 @@ def parse_obstacles(data: dict, path: str | Path = "<obstacles>") -> Obstacles:
                       _pair(path, f"{fld}.size", t["size"], positive=True), yaw)
         )  # fmt: skip
     discs = []
-    for i, t in enumerate(_tables(path, data, "disc")):
+    for i, t in enumerate(table_array(path, data, "disc")):
         fld = f"disc[{i}]"
         _only(path, fld, t, ("center", "radius"))
         for k in ("center", "radius"):

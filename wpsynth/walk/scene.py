@@ -57,7 +57,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PlanningError, SpecError
-from ..model.fields import number, read_toml
+from ..model.fields import check_keys, number, read_toml, table_array
 from ..model.support import polygon_distance
 from .obstacles import Obstacles, Rectangle, parse_obstacles
 
@@ -198,11 +198,8 @@ _TOP = ("start", "goal", "box", "slope", "step_over", "keep_out")
 def _only(path: Path, fld: str, table: Any, allowed: Iterable[str]) -> None:
     allowed = tuple(allowed)
     if not isinstance(table, dict):
-        raise SpecError(path, fld, f"expected a table ({', '.join(allowed)})")
-    for k in table:
-        if k not in allowed:
-            name = f"{fld}.{k}" if fld else k
-            raise SpecError(path, name, f"unknown field (have: {', '.join(allowed)})")
+        raise SpecError(path, fld or "<file>", f"expected a table ({', '.join(allowed)})")
+    check_keys(path, table, allowed, fld)
 
 
 def _numbers(path: Path, fld: str, value: Any, n: int, positive: bool) -> tuple[float, ...]:
@@ -211,13 +208,6 @@ def _numbers(path: Path, fld: str, value: Any, n: int, positive: bool) -> tuple[
         raise SpecError(path, fld, f"expected a list of {what}, got {value!r}")
     lo = 0.0 if positive else -math.inf
     return tuple(number(path, f"{fld}[{i}]", v, lo, lo_open=positive) for i, v in enumerate(value))
-
-
-def _tables(path: Path, data: dict, key: str) -> list[dict]:
-    val = data.get(key, [])
-    if not isinstance(val, list) or not all(isinstance(t, dict) for t in val):
-        raise SpecError(path, key, f"expected an array of tables [[{key}]], got {val!r}")
-    return val
 
 
 def _pose(path: Path, data: dict, key: str) -> tuple[float, float, float] | None:
@@ -231,7 +221,7 @@ def _pose(path: Path, data: dict, key: str) -> tuple[float, float, float] | None
 
 def _solids(path: Path, data: dict, key: str) -> tuple[Solid, ...]:
     out = []
-    for i, t in enumerate(_tables(path, data, key)):
+    for i, t in enumerate(table_array(path, data, key)):
         fld = f"{key}[{i}]"
         _only(path, fld, t, ("center", "size", "yaw"))
         for k in ("center", "size"):
@@ -245,7 +235,7 @@ def _solids(path: Path, data: dict, key: str) -> tuple[Solid, ...]:
 
 def _slopes(path: Path, data: dict) -> tuple[Slope, ...]:
     out = []
-    for i, t in enumerate(_tables(path, data, "slope")):
+    for i, t in enumerate(table_array(path, data, "slope")):
         fld = f"slope[{i}]"
         _only(path, fld, t, ("center", "size", "angle", "height", "yaw"))
         for k in ("center", "size", "angle"):
