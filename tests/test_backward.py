@@ -157,3 +157,18 @@ def test_a_solved_backward_step_moves_its_swing_sole_back(back_step, tulip) -> N
     assert abs(d[1]) < 1e-6 and abs(d[2]) < 1e-6
     assert np.allclose(poses[1].rotation, poses[0].rotation, atol=1e-6)
     assert verify(prim, tulip, traj).passed
+
+
+def test_cached_cycle_lengths_read_signed_lengths(tmp_path, monkeypatch):
+    """The neighbouring gaits of a backward cycle are found in the cache by their file names
+    (``cycle_left_L-0.100-<hash>.npz``): before, the sign broke the parse and the retry of a
+    Talos backward cycle raised ValueError."""
+    from wpsynth.synthesis.cycle import cached_cycle_lengths
+
+    monkeypatch.setenv("WPSYNTH_CACHE", str(tmp_path))
+    gaits = tmp_path / "gaits"
+    gaits.mkdir()
+    for L in ("-0.200", "-0.100", "0.100"):
+        (gaits / f"cycle_left_L{L}-{'0' * 32}.npz").write_bytes(b"")
+    spec = small_step_spec("tulip", step_length=-0.15)
+    assert cached_cycle_lengths(spec) == [-0.1, -0.2]  # nearest first, backward only

@@ -139,14 +139,16 @@ def is_cycle_cached(cycle: PrimitiveSpec) -> bool:
 
 
 def cached_cycle_lengths(cycle: PrimitiveSpec) -> list[float]:
-    """Step lengths of the cached cycles named like ``cycle`` (another length, maybe another
-    discretisation: :func:`load_cycle` of :func:`canonical_cycle` tells), nearest first.
+    """Step lengths of the cached cycles named like ``cycle`` (another length of the same
+    direction, maybe another discretisation: :func:`load_cycle` of :func:`canonical_cycle`
+    tells), nearest first.
     """
     out = set()
     for f in (cache_dir() / "gaits").glob(f"cycle_{cycle.swing.value}_L*-*.npz"):
-        L = float(f.name.split("_L", 1)[1].split("-", 1)[0])
-        if abs(L - cycle.step_length) > 1e-6:
-            out.add(L)
+        # cycle_left_L-0.100-<hash>.npz: the length is signed, the hash has no "-"
+        L = float(f.name.split("_L", 1)[1].rsplit("-", 1)[0])
+        if abs(L - cycle.step_length) > 1e-6 and (L < 0) == (cycle.step_length < 0):
+            out.add(L)  # a gait of the same direction
     return sorted(out, key=lambda x: abs(x - cycle.step_length))
 
 
