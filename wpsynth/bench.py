@@ -295,8 +295,8 @@ def bench_library(kinds: str, lengths: list[float]) -> None:
         )
 
 
-def bench_planner(repeats: int = 20) -> None:
-    """Median planning time of 10- and 100-step walks."""
+def bench_planner(repeats: int = 20) -> dict[str, dict[int, float]]:
+    """Median planning time [s] of 10- and 100-step walks, per library."""
     from .library.graph import FlagGraph, flags_only_library
     from .walk.planner import plan_distance
 
@@ -311,6 +311,7 @@ def bench_planner(repeats: int = 20) -> None:
         print("\nplanner: database/tulip.h5 not built (make database); synthetic library only")
     graphs.append(("synthetic", FlagGraph(flags_only_library([0.10, 0.15, 0.20, 0.25, 0.30]))))
     print(f"\nplanner (median of {repeats}):")
+    out: dict[str, dict[int, float]] = {}
     for label, g in graphs:
         for steps in (10, 100):
             D = (steps + 1) * 0.2 / 2
@@ -318,10 +319,30 @@ def bench_planner(repeats: int = 20) -> None:
             for _ in range(repeats):
                 p = plan_distance(g, D, 0.2)
                 ts.append(p.plan_time)
+            out.setdefault(label, {})[steps] = statistics.median(ts)
             print(
                 f"  {label:<18} {steps:>4} steps of 0.20 m ({D:.1f} m, {len(p.names)} primitives): "
                 f"{1e3 * statistics.median(ts):6.2f} ms (target well under 50 ms)"
             )
+    return out
+
+
+def bench_headline(plans: dict, goals: dict) -> None:
+    """Write the README's headline rows this run measured (:mod:`wpsynth.library.headline`)."""
+    from .library.headline import build_row, library_row, stamp, update_readme
+
+    db = PROBLEMS.parent / "database" / "tulip.h5"
+    rows = [r for r in (build_row(db), library_row(db)) if r is not None]
+    lib = plans.get("database/tulip.h5")
+    if lib:
+        ms = f"{1e3 * lib[10]:.1f} ms / {1e3 * lib[100]:.1f} ms"
+        rows.append(("plan a 10-step / 100-step walk (database/tulip.h5)", ms, stamp()))
+    a, b = goals.get("(2.0, 1.0, +90)"), goals.get("(2.0, 1.0, +90), 3 obstacles")
+    if a is not None and b is not None:
+        what = "plan to (2 m, 1 m, 90°) / around three obstacles"
+        rows.append((what, f"{1e3 * a:.0f} ms / {1e3 * b:.0f} ms", stamp()))
+    n = update_readme(PROBLEMS.parent / "README.md", rows)
+    print(f"\nheadline: {n} rows of README.md written")
 
 
 def goal_library():
@@ -341,8 +362,8 @@ def goal_library():
     )  # fmt: skip
 
 
-def bench_goal(repeats: int = 20) -> None:
-    """Median planning time to the goal poses of the issue (module docstring)."""
+def bench_goal(repeats: int = 20) -> dict[str, float]:
+    """Median planning time [s] to the goal poses of the issue (module docstring), by case."""
     from .errors import PlanningError
     from .library.graph import FlagGraph
     from .model.robot import FootGeometry
@@ -372,6 +393,7 @@ def bench_goal(repeats: int = 20) -> None:
         ("(2.0, 1.0, +90), 3 obstacles", (2.0, 1.0, 90.0), three, 500),
     ]
     print(f"\ngoal planning, {what} ({len(g.edges)} primitives), median of {repeats}:")
+    out: dict[str, float] = {}
     for label, goal, obst, target in cases:
         ts = []
         try:
@@ -383,6 +405,7 @@ def bench_goal(repeats: int = 20) -> None:
         except PlanningError as exc:
             print(f"  {label:<30} error: {exc}")
             continue
+        out[label] = statistics.median(ts)
         e_pos, e_yaw = p.goal_error
         tgt = f" (target <= {target} ms)" if target else ""
         print(
@@ -391,6 +414,7 @@ def bench_goal(repeats: int = 20) -> None:
             f"{len(p.names)} primitives, {p.duration:.1f} s"
             + (f"; {p.notes[0]}" if p.notes else "")
         )
+    return out
 
 
 #: the replays of a walk in ``make bench``: (MuJoCo step [s], with the re-anchoring stabiliser)
@@ -569,7 +593,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robots", default="tulip,talos")
     ap.add_argument("--lengths", default="0.10,0.15,0.20,0.25,0.30")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--sections", default="compile,kinds,steps,planner,goal,walks,library,expected")
+    ap.add_argument(
+        "--sections",
+        default="compile,kinds,steps,planner,goal,walks,library,expected,headline",
+    )
     ap.add_argument(
         "--check", action="store_true", help="re-solve a quick subset and diff bench/expected"
     )
@@ -586,10 +613,10 @@ def main(argv: list[str] | None = None) -> int:
         bench_compile(robots)
     if "kinds" in sections:
         bench_kinds(robots)
-    if "planner" in sections:
-        bench_planner()
-    if "goal" in sections:
-        bench_goal()
+    plans = bench_planner() if "planner" in sections else {}
+    goals = bench_goal() if "goal" in sections else {}
+    if "headline" in sections:
+        bench_headline(plans, goals)
     if "walks" in sections:
         bench_walks()
     if "library" in sections:

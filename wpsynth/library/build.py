@@ -113,6 +113,8 @@ def build_library(
     from ..synthesis.compiled import CompiledRobot
     from ..synthesis.layouts import sample_kinds
 
+    t_start = time.perf_counter()
+    cache_was_empty = _cache_is_empty()
     specs = folder_specs(folder)
     out = Path(output)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -139,7 +141,22 @@ def build_library(
         pool.close()
         progress.close()
     log(f"[build] done in {time.perf_counter() - run.t_all:.1f} s -> {out}")
+    from .headline import write_build_record
+
+    write_build_record(out, {
+        "wall": time.perf_counter() - t_start, "entries": len(rows),
+        "verified": sum(r.status == "verified" for r in rows), "workers": workers,
+        "cache_was_empty": cache_was_empty, "solved": len(todo),
+    })  # fmt: skip
     return rows
+
+
+def _cache_is_empty() -> bool:
+    """Whether the cache holds nothing yet (a newcomer's first build), for the build record."""
+    from ..synthesis.postures import cache_dir
+
+    root = cache_dir()
+    return not root.is_dir() or not any(p.is_file() for p in root.rglob("*"))
 
 
 def _task_records(fut: Any, spec: PrimitiveSpec, log: Callable[[str], None]) -> list[EntryRecord]:
