@@ -172,3 +172,27 @@ def test_cached_cycle_lengths_read_signed_lengths(tmp_path, monkeypatch):
         (gaits / f"cycle_left_L{L}-{'0' * 32}.npz").write_bytes(b"")
     spec = small_step_spec("tulip", step_length=-0.15)
     assert cached_cycle_lengths(spec) == [-0.1, -0.2]  # nearest first, backward only
+
+
+def test_each_edge_has_one_direction_and_goal_walks_keep_it():
+    """direction(): steps by their advance, static ZMP shifts by where the weight goes (onto the
+    front foot: forward), computed here from the flags' loaded foot and the feet's order. A goal
+    ahead is planned as in the forward library (the backward edges are not offered: searched
+    together they multiplied the states), a goal straight behind walks back."""
+    from wpsynth.walk.goal import plan_goal
+    from wpsynth.walk.planner import direction
+
+    both = _library([-0.15, -0.10, 0.10, 0.15])
+    for e in both.edges.values():
+        a, b = (PostureFlag.parse(f) for f in (e.start, e.end))
+        if e.kind == "zmp_shift":
+            # the foot that receives the weight is ahead of the other one: forward
+            ahead = relative_pose(b, b.loaded_side.other)[0] > 0
+            assert direction(e) == (1 if ahead else -1), e.name
+        elif e.advance:
+            assert direction(e) == (1 if e.advance > 0 else -1), e.name
+    fwd = _library([0.10, 0.15])
+    goal = (0.5, 0.0, 0.0)
+    assert plan_goal(both, goal).names == plan_goal(fwd, goal).names
+    back = plan_goal(both, (-0.5, 0.0, 0.0))
+    assert not back.notes and all(both.edges[n].advance <= 1e-9 for n in back.names)

@@ -32,6 +32,7 @@ primitive naming the flag starts or ends in exactly that state.
 
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import dataclass
 from enum import Enum
@@ -261,8 +262,11 @@ class MovingFlag:
 Flag = PostureFlag | MovingFlag
 
 
+@functools.lru_cache(maxsize=4096)
 def parse_flag(text: str) -> Flag:
-    """A static (``stand[``, ``ds[``) or moving (``walk[``) flag from its string."""
+    """A static (``stand[``, ``ds[``) or moving (``walk[``) flag from its string (flags are
+    frozen values: one parse per string, cached; planners parse every edge's flags).
+    """
     if text.startswith("walk["):
         return MovingFlag.parse(text)
     return PostureFlag.parse(text)

@@ -81,7 +81,7 @@ from ..model.robot import FootGeometry, Side
 from ..model.support import convex_hull, place_sole
 from ..motion.flags import parse_flag, relative_pose
 from .obstacles import Obstacles
-from .planner import FootPose, Plan, make_plan, standing_flag
+from .planner import FootPose, Plan, directed, make_plan, standing_flag
 from .poses import TWO_PI, Pose, compose, mid_frame, relative_to
 from .poses import wrap as _wrap
 
@@ -272,6 +272,42 @@ def reachable_by_soles(
 
 
 def plan_goal(
+    graph: FlagGraph,
+    goal: tuple[float, float, float],
+    obstacles: Obstacles | None = None,
+    **options,
+) -> Plan:
+    """Plan a walk from standing at the origin to standing at ``goal`` (:func:`plan_one_way`
+    gives the parameters). A walk keeps one direction from ``stand`` to ``stand``, as in
+    :func:`.planner.plan_distance`: forward, with the turning and side steps (the edges of
+    :func:`.planner.directed` forward), and, when the library walks backwards and the goal lies
+    straight behind (within the tolerance of the start's line and heading, the only poses
+    straight backward steps reach), backwards too; the cheaper walk that reaches the goal wins.
+    Searched together, the backward steps and shifts multiply the states of every goal search
+    (the 2 m, 1 m, 90 deg goal of the default library: 100 000 expansions without a solution,
+    against 40 forward only).
+    """
+    fwd = directed(graph, 1.0)
+    if len(fwd.edges) == len(graph.edges):
+        return plan_one_way(graph, goal, obstacles, **options)
+    tol = options.get("tolerance", (0.01, 1.0))
+    gx, gy, gyaw = (float(v) for v in goal)
+    behind = gx < 0 and abs(gy) <= tol[0] and abs(_wrap(math.radians(gyaw))) <= math.radians(tol[1])
+    plans, errors = [], []
+    for g in (fwd, directed(graph, -1.0)) if behind else (fwd,):
+        try:
+            plans.append(plan_one_way(g, goal, obstacles, **options))
+        except PlanningError as exc:
+            errors.append(exc)
+    if not plans:
+        raise errors[0]
+    exact = [p for p in plans if not p.notes] or plans
+    best = min(exact, key=lambda p: p.duration + ENERGY_WEIGHT * p.energy)
+    best.plan_time = sum(p.plan_time for p in plans)
+    return best
+
+
+def plan_one_way(
     graph: FlagGraph,
     goal: tuple[float, float, float],
     obstacles: Obstacles | None = None,

@@ -55,7 +55,7 @@ import numpy as np
 from ..errors import PlanningError
 from ..library.graph import Edge, FlagGraph, gait_length
 from ..model.robot import Side
-from ..motion.flags import RESOLUTION, Weight, parse_flag
+from ..motion.flags import RESOLUTION, MovingFlag, Weight, parse_flag
 from .obstacles import Obstacles
 
 
@@ -134,11 +134,31 @@ class Plan:
         return len([n for n in self.names if "zmp_shift" not in n])
 
 
-def directed(graph: FlagGraph, sign: float) -> FlagGraph:
-    """The edges of ``graph`` that walk one way: forward (``sign`` > 0: ``advance >= 0``) or
-    backward (``advance <= 0``); ZMP shifts (no advance) are in both.
+def direction(e: Edge) -> int:
+    """+1 for an edge that walks forward, -1 backward, 0 for one of both directions: by its
+    advance, else (no foot moves) by its flags: a backward gait's moving flags have a negative
+    ``dx``, and a static ZMP shift serves the direction whose next step it prepares (the
+    weight onto the front foot: forward; onto the rear foot: backward).
     """
-    return FlagGraph(e for e in graph.edges.values() if sign * e.advance > -0.5 * RESOLUTION)
+    if abs(e.advance) > 0.5 * RESOLUTION:
+        return 1 if e.advance > 0 else -1
+    a, b = parse_flag(e.start), parse_flag(e.end)
+    for f in (a, b):
+        if isinstance(f, MovingFlag):
+            return -1 if f.dx < 0 else 1
+    if a.weight is Weight.REAR and b.weight is Weight.FRONT:
+        return 1
+    if a.weight is Weight.FRONT and b.weight is Weight.REAR:
+        return -1
+    return 0
+
+
+def directed(graph: FlagGraph, sign: float) -> FlagGraph:
+    """The edges of ``graph`` of one direction (:func:`direction`): forward (``sign`` > 0) or
+    backward, and those of both.
+    """
+    s = 1 if sign > 0 else -1
+    return FlagGraph(e for e in graph.edges.values() if direction(e) in (0, s))
 
 
 def _moves_some_foot(graph: FlagGraph, sign: float) -> None:
@@ -247,8 +267,9 @@ def plan_distance(
             f"step length must be a non-zero number of metres in the walk's direction "
             f"({'forward, > 0' if sign > 0 else 'backward, < 0'}), got {step_length}"
         )
-    _moves_some_foot(graph.straight(), sign)
-    graph = directed(graph.straight(), sign)  # turning and side steps are for plan_goal
+    straight = graph.straight()  # turning and side steps are for plan_goal
+    _moves_some_foot(straight, sign)
+    graph = directed(straight, sign)
     stand = standing_flag(graph, stand)
     quantum, adv = _units(graph, sign)
     target = 2.0 * abs(distance) / quantum  # in quanta of total advance
@@ -440,8 +461,9 @@ def plan_step_lengths(
             "step lengths must all walk one way (all > 0 or all < 0): a walk changes direction "
             f"only through stand, got {list(lengths)}"
         )
-    _moves_some_foot(graph.straight(), sign)
-    graph = directed(graph.straight(), sign)
+    straight = graph.straight()
+    _moves_some_foot(straight, sign)
+    graph = directed(straight, sign)
     stand = standing_flag(graph, stand)
     # a posture flag's length is unsigned, a backward gait's moving flag's negative
     have = sorted({sign * abs(h) for h in graph.lengths()})
