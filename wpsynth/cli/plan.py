@@ -123,8 +123,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
     goal = _pose(args.goal, "--goal")
     start = _pose(args.start, "--start")
     scene = _scene(args, goal, start)
-    if scene is not None:
+    if scene is not None:  # --goal and --start override the scene's own (checked there)
+        from dataclasses import replace
+
         goal, start = goal or scene.goal, start or scene.start
+        scene = replace(scene, start=start, goal=goal)
     if start is not None:
         start = (start[0], start[1], float(np.radians(start[2])))
     with open_database(args.db) as db:

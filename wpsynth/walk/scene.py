@@ -421,6 +421,8 @@ def serve(scene: Scene, graph, foot, track_width: float) -> None:
     is wrong for the robot, a PlanningError naming what the library lacks.
     """
     check_for_robot(scene, foot, track_width)
+    if scene.goal is not None:  # the file's, or the --goal that overrides it
+        _on_a_surface(Path(scene.source or "<scene>"), "goal", scene, scene.goal)
     why = unserved(scene, library_terrain(graph))
     if why is not None:
         raise PlanningError(f"{scene.source}: {why}")
