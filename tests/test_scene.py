@@ -126,6 +126,13 @@ def test_plan_scene_cli(walk_db, tmp_path, capsys):
     assert "scene            0 boxes" in text
     gf = read_walk(out, samples=False)
     assert np.abs(gf.attrs["achieved"] - [0.4, 0.0, 0.0]).max() < 1e-3
+    import h5py
+
+    from wpsynth.walk.scene import read_scene
+
+    with h5py.File(out) as f:  # the scene it was planned through, stored with the walk
+        stored = read_scene(f["walks/walk"])
+    assert stored == load_scene(flat)
     stairs = ROOT / "problems" / "tulip" / "scenes" / "stairs.toml"
     bad = tmp_path / "stairs.h5"
     rc = main(["plan", str(walk_db), "--scene", str(stairs), "-o", str(bad)])
@@ -145,3 +152,23 @@ def test_unserved_names_the_nearest_the_library_has():
             edges: dict = {}
 
         serve(s, _Flat(), FOOT, 0.16)
+
+
+def test_a_stored_scene_reads_back_as_it_was(tmp_path):
+    """write_scene / read_scene: every box, slope, step-over and keep-out region, the start and
+    the goal, as plain rows (h5py only); the course scene of issue 26."""
+    import h5py
+
+    from wpsynth.walk.scene import read_scene, write_scene
+
+    scene = load_scene(ROOT / "problems" / "tulip" / "scenes" / "course.toml")
+    with h5py.File(tmp_path / "s.h5", "w") as f:
+        write_scene(f.create_group("walk"), scene)
+    with h5py.File(tmp_path / "s.h5") as f:
+        g = f["walk/scene"]
+        assert g["boxes"].shape == (6, 6) and g["slopes"].shape == (1, 7)
+        assert g["boxes"].attrs["columns"] == "x y depth width height yaw"
+        assert np.allclose(g["boxes"][0], [0.625, 0.0, 0.25, 0.8, 0.08, 0.0])
+        back = read_scene(f["walk"])
+        assert read_scene(f) is None
+    assert back == scene

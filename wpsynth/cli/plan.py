@@ -141,6 +141,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         step_length = _gait_length(args, graph)
         print(f"family           {family}")
         plan = _plan(args, graph, goal, start, step_length)
+        plan.scene = scene
         _print_plan(plan)
         walk = build_walk(db, plan, args.name, start=start)
     _print_segments(walk)

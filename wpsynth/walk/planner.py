@@ -49,6 +49,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -100,6 +101,7 @@ class Plan:
     footsteps: World poses of the foot placements (initial soles first; goal plans only).
     expansions, generated: States the goal search expanded and generated.
     obstacles: The obstacles the walk was planned around (None: none).
+    scene: The scene it was planned through (``wpsynth plan --scene``; None: none).
     """
 
     names: list[str]
@@ -116,6 +118,7 @@ class Plan:
     expansions: int = 0
     generated: int = 0
     obstacles: Obstacles | None = None
+    scene: Any = None  # a .scene.Scene
 
     @property
     def goal_error(self) -> tuple[float, float] | None:

@@ -59,7 +59,7 @@ import numpy as np
 from ..errors import PlanningError, SpecError
 from ..model.fields import check_keys, number, read_toml, table_array
 from ..model.support import polygon_distance
-from .obstacles import Obstacles, Rectangle, parse_obstacles
+from .obstacles import Obstacles, Rectangle, parse_obstacles, read_obstacles, write_obstacles
 
 #: [m] footprints closer than this touch (a staircase's boxes stand edge to edge)
 TOUCH = 1e-6
@@ -426,3 +426,57 @@ def serve(scene: Scene, graph, foot, track_width: float) -> None:
     why = unserved(scene, library_terrain(graph))
     if why is not None:
         raise PlanningError(f"{scene.source}: {why}")
+
+
+# -------------------------------------------------------------------------------------------------
+# in a walk file: /walks/<name>/scene
+# -------------------------------------------------------------------------------------------------
+#: the columns of the stored tables (docs/format.md, "Walk files")
+SOLID_COLUMNS = "x y depth width height yaw"
+SLOPE_COLUMNS = "x y length width angle height yaw"
+
+
+def write_scene(group, scene: Scene) -> None:
+    """Store ``scene`` as ``group/scene``: attributes ``source``, ``start`` (x, y, yaw [m, m,
+    deg]) and ``goal`` (absent without one); datasets ``boxes`` and ``step_overs`` (N x 6:
+    :data:`SOLID_COLUMNS`, m and deg), ``slopes`` (N x 7: :data:`SLOPE_COLUMNS`) and the
+    keep-out regions as ``scene/obstacles`` (the obstacle group of a goal walk). A reader
+    without wpsynth rebuilds the geometry from these rows alone.
+    """
+    g = group.create_group("scene")
+    g.attrs["source"] = scene.source
+    g.attrs["start"] = np.array(scene.start, float)
+    if scene.goal is not None:
+        g.attrs["goal"] = np.array(scene.goal, float)
+    for key, rows, cols in (
+        ("boxes", [[*b.center, *b.size, b.yaw] for b in scene.boxes], SOLID_COLUMNS),
+        ("step_overs", [[*b.center, *b.size, b.yaw] for b in scene.step_overs], SOLID_COLUMNS),
+        ("slopes", [[*s.center, *s.size, s.angle, s.height, s.yaw] for s in scene.slopes],
+         SLOPE_COLUMNS),
+    ):  # fmt: skip
+        d = g.create_dataset(key, data=np.array(rows, float).reshape(-1, len(cols.split())))
+        d.attrs["columns"] = cols
+        d.attrs["units"] = "m; angle and yaw in deg"
+    write_obstacles(g, scene.keep_out)
+
+
+def read_scene(group) -> Scene | None:
+    """The scene stored under ``group/scene`` (None when the walk has none)."""
+    if "scene" not in group:
+        return None
+    g = group["scene"]
+    solid = [
+        tuple(Solid((a, b), (c, d, e), f) for a, b, c, d, e, f in np.asarray(g[k][()]).tolist())
+        for k in ("boxes", "step_overs")
+    ]
+    slopes = tuple(
+        Slope((a, b), (c, d), e, h, y)
+        for a, b, c, d, e, h, y in np.asarray(g["slopes"][()]).tolist()
+    )
+    goal = tuple(float(v) for v in g.attrs["goal"]) if "goal" in g.attrs else None
+    return Scene(
+        boxes=solid[0], slopes=slopes, step_overs=solid[1],
+        keep_out=Obstacles() if (keep := read_obstacles(g)) is None else keep,
+        start=tuple(float(v) for v in g.attrs["start"]), goal=goal,
+        source=str(g.attrs.get("source", "")),
+    )  # fmt: skip

@@ -98,6 +98,10 @@ def _write_walk_group(
         g.attrs["achieved"] = np.array(plan.achieved, float)
         if plan.obstacles is not None:
             write_obstacles(g, plan.obstacles)
+    if plan is not None and plan.scene is not None:  # wpsynth plan --scene
+        from .scene import write_scene
+
+        write_scene(g, plan.scene)
     from .._version import __version__
 
     g.attrs["wpsynth_version"] = __version__
