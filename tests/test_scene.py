@@ -172,3 +172,43 @@ def test_a_stored_scene_reads_back_as_it_was(tmp_path):
         back = read_scene(f["walk"])
         assert read_scene(f) is None
     assert back == scene
+
+
+class _Node:
+    """A stand-in for a meshcat visualizer node that records what is drawn where."""
+
+    def __init__(self, log, path=""):
+        self.log, self.path = log, path
+
+    def __getitem__(self, key):
+        return _Node(self.log, f"{self.path}/{key}")
+
+    def set_object(self, geometry, material=None):
+        self.log.setdefault(self.path, {})["geometry"] = geometry
+
+    def set_transform(self, M):
+        self.log.setdefault(self.path, {})["transform"] = np.asarray(M)
+
+
+def test_the_viewer_draws_the_scene_where_it_is():
+    """Every box, step-over, slope and keep-out region of the course (and the room) is drawn:
+    a box's centre at half its height over its footprint's centre, a slope's plate tilted so
+    that its normal is the slope's (independent: Slope.normal against the drawn z axis)."""
+    from wpsynth.view.page import OVERLAY_NODE, PageBuilder
+
+    course = load_scene(ROOT / "problems" / "tulip" / "scenes" / "course.toml")
+    room = load_scene(ROOT / "problems" / "tulip" / "scenes" / "room.toml")
+    for scene in (course, room):
+        log: dict = {}
+        builder = PageBuilder.__new__(PageBuilder)  # no meshcat server: only the drawing
+        builder.vis = _Node(log)
+        builder._scene(scene)
+        drawn = {k.rsplit("/", 1)[-1] for k in log}
+        n = len(scene.boxes) + len(scene.step_overs) + len(scene.slopes) + len(scene.keep_out)
+        assert len(drawn) == n
+        for i, b in enumerate(scene.boxes):
+            M = log[f"/{OVERLAY_NODE}/scene/box_{i:03d}"]["transform"]
+            assert np.allclose(M[:3, 3], [*b.center, b.height / 2])
+        for i, s in enumerate(scene.slopes):
+            M = log[f"/{OVERLAY_NODE}/scene/slope_{i:03d}"]["transform"]
+            assert np.allclose(M[:3, 2], s.normal, atol=1e-12)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -19,7 +20,7 @@ from ..model.robot import Biped, Side, load_robot, load_robot_from_hdf5
 from ..model.support import convex_hull
 from ..motion.primitive import Primitive
 from ..replay.plotting import configuration_of, support_polygons
-from ..walk.walk_file import load_walk, read_walk, walk_names
+from ..walk.walk_file import load_walk, read_walk, read_walk_scene, walk_names
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,7 @@ class Motion:
     samples: dict[str, np.ndarray]
     footprints: list[Footprint]
     phases: list[SupportPhase]
+    scene: Any = None  # the wpsynth.walk.scene.Scene a walk was planned through, if any
 
     @property
     def t(self) -> np.ndarray:
@@ -152,7 +154,8 @@ def _load_walk(path: Path, name: str) -> Motion:
                     poly.vertices @ R.T + o,
                 )
             )
-    return Motion(path, "walk", gf.name, biped, gf.samples, footprints, phases)
+    scene = read_walk_scene(path, name)
+    return Motion(path, "walk", gf.name, biped, gf.samples, footprints, phases, scene)
 
 
 def posture_motion(robot_file: str | Path, seconds: float = 1.0) -> Motion:

@@ -46,6 +46,8 @@ ROBOT_NODE = "robot"
 
 OVERLAY_NODE = "overlays"
 """meshcat path of the floor, footprints, support polygons and traces."""
+#: colours of a walk's scene: stairs and platforms, obstacles stepped over, ramps, keep-out
+SCENE_COLOURS = {"box": 0x9A9A9A, "step_over": 0xE08A2C, "slope": 0xB8A37A, "keep_out": 0xD03030}
 
 SIDE_COLOURS = {Side.LEFT: 0x1F77B4, Side.RIGHT: 0xD62728}
 SUPPORT_COLOUR = 0xE6B800
@@ -190,6 +192,8 @@ class PageBuilder:
             mg.Box([hi[0] - lo[0], hi[1] - lo[1], 0.01]), mg.MeshLambertMaterial(color=FLOOR_COLOUR)
         )
         floor.set_transform(pin.SE3(np.eye(3), np.r_[(lo + hi) / 2, -0.0051]).homogeneous)
+        if motion.scene is not None:
+            self._scene(motion.scene)
         for i, fp in enumerate(motion.footprints):
             c = fp.corners + [0.0, 0.0, 0.0008]
             node = vis[f"footprints/{i:03d}_{fp.side.value}"]
@@ -231,6 +235,47 @@ class PageBuilder:
             self.vis[path].set_object(mg.Sphere(r), mg.MeshLambertMaterial(color=colour))
             self.vis[path].set_transform(pin.SE3(np.eye(3), xyz[0]).homogeneous)
             clip(path, position=("vector3", times, xyz[idx].tolist()))
+
+    def _scene(self, scene: Any) -> None:
+        """A walk's scene (``wpsynth plan --scene``) under ``overlays/scene``: boxes (stairs,
+        platforms) grey, step-overs orange, slopes as thin tilted plates, keep-out regions as
+        translucent red patches on the floor.
+        """
+        import meshcat.geometry as mg
+
+        vis = self.vis[OVERLAY_NODE]["scene"]
+
+        def place(node, x: float, y: float, z: float, yaw: float, pitch: float = 0.0) -> None:
+            R = pin.utils.rotate("z", np.radians(yaw)) @ pin.utils.rotate("y", -np.radians(pitch))
+            node.set_transform(pin.SE3(R, np.array([x, y, z])).homogeneous)
+
+        for key, solids, colour in (
+            ("box", scene.boxes, SCENE_COLOURS["box"]),
+            ("step_over", scene.step_overs, SCENE_COLOURS["step_over"]),
+        ):
+            for i, b in enumerate(solids):
+                node = vis[f"{key}_{i:03d}"]
+                node.set_object(mg.Box(list(b.size)), mg.MeshLambertMaterial(color=colour))
+                place(node, *b.center, 0.5 * b.height, b.yaw)
+        for i, s in enumerate(scene.slopes):
+            node = vis[f"slope_{i:03d}"]
+            length = s.size[0] / np.cos(np.radians(s.angle))  # along the plane
+            node.set_object(
+                mg.Box([length, s.size[1], 0.01]),
+                mg.MeshLambertMaterial(color=SCENE_COLOURS["slope"]),
+            )
+            place(node, *s.center, s.height - 0.005, s.yaw, s.angle)
+        red = mg.MeshBasicMaterial(color=SCENE_COLOURS["keep_out"], opacity=0.35)
+        for i, r in enumerate(scene.keep_out.rectangles):
+            node = vis[f"keep_out_rectangle_{i:03d}"]
+            node.set_object(mg.Box([*r.size, 0.002]), red)
+            place(node, *r.center, 0.001, r.yaw)
+        for i, d in enumerate(scene.keep_out.discs):
+            node = vis[f"keep_out_disc_{i:03d}"]
+            node.set_object(mg.Cylinder(0.002, d.radius), red)
+            # meshcat's cylinder stands along y: turn it upright
+            R = pin.utils.rotate("x", np.pi / 2)
+            node.set_transform(pin.SE3(R, np.array([*d.center, 0.001])).homogeneous)
 
     def _camera(self, motion: Motion) -> None:
         """Look at the robot from the front right, and light the background."""

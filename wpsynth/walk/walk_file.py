@@ -184,6 +184,18 @@ def read_walk_obstacles(path: str | Path, name: str) -> Obstacles | None:
         return None if g is None else read_obstacles(g)
 
 
+def read_walk_scene(path: str | Path, name: str) -> Any:
+    """The scene stored with walk ``name`` (``wpsynth plan --scene``), a
+    :class:`.scene.Scene`, or None when it has none.
+    """
+    from .scene import read_scene
+
+    with h5py.File(path, "r") as f:
+        walks = walks_group(f)
+        g = None if walks is None else walks.get(name)
+        return None if g is None else read_scene(g)
+
+
 def walk_names(path: str | Path) -> list[str]:
     """Names of the walks stored in a file (empty for a plain primitive database); a file that
     is not a wpsynth file is a :class:`~..errors.DatabaseError` naming it.
