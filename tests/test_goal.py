@@ -528,3 +528,24 @@ def test_a_goal_behind_is_walked_to_backwards_and_matches_brute_force():
     assert n_bf is not None and cost(g, plan.names) == pytest.approx(c_bf, abs=1e-9)
     assert not any("turn" in n for n in plan.names)
     assert all(g.edges[n].advance <= 1e-9 for n in plan.names)
+
+
+def test_a_cost_bound_prunes_only_walks_that_cost_more():
+    """plan_one_way(cost_bound=c): with c the cheapest walk's cost (brute force) the same walk
+    is found; below it no walk reaches the goal (the heuristic is admissible, so nothing
+    cheaper is cut)."""
+    from wpsynth.walk.goal import plan_one_way
+
+    g = small_library()
+    names = SEQUENCES["turn left"]
+    end, _ = walk_end(g, names)
+    goal = (end[0], end[1], math.degrees(end[2]))
+    (c_bf, _), _ = brute_force(g, end, cost(g, names))
+    opts = {"weight": 1.0, "perimeter": 0, "resolution": (1e-4, 0.01)}
+    plan = plan_one_way(g, goal, cost_bound=c_bf + 1e-9, **opts)
+    assert not plan.notes and cost(g, plan.names) == pytest.approx(c_bf, abs=1e-9)
+    try:
+        cut = plan_one_way(g, goal, cost_bound=c_bf - 0.1, **opts)
+    except PlanningError:
+        return
+    assert cut.notes  # only a nearest pose, not the goal

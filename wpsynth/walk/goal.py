@@ -294,17 +294,26 @@ def plan_goal(
     gx, gy, gyaw = (float(v) for v in goal)
     behind = gx < 0 and abs(gy) <= tol[0] and abs(_wrap(math.radians(gyaw))) <= math.radians(tol[1])
     plans, errors = [], []
-    for g in (fwd, directed(graph, -1.0)) if behind else (fwd,):
+    bound = None  # the backward walk's cost, once found: no forward walk above it is searched
+    for g in (directed(graph, -1.0), fwd) if behind else (fwd,):
         try:
-            plans.append(plan_one_way(g, goal, obstacles, **options))
+            plans.append(plan_one_way(g, goal, obstacles, cost_bound=bound, **options))
         except PlanningError as exc:
             errors.append(exc)
+            continue
+        if not plans[-1].notes:
+            bound = _plan_cost(plans[-1])
     if not plans:
         raise errors[0]
     exact = [p for p in plans if not p.notes] or plans
-    best = min(exact, key=lambda p: p.duration + ENERGY_WEIGHT * p.energy)
+    best = min(exact, key=_plan_cost)
     best.plan_time = sum(p.plan_time for p in plans)
     return best
+
+
+def _plan_cost(plan: Plan) -> float:
+    """The search's cost of a planned walk: its duration plus the energy tie-break."""
+    return plan.duration + ENERGY_WEIGHT * plan.energy
 
 
 def plan_one_way(
@@ -322,6 +331,7 @@ def plan_one_way(
     margin: float = 1.0,
     max_expansions: int = 100_000,
     first_pass: tuple[float, int] | None = (2.0, 300),
+    cost_bound: float | None = None,
 ) -> Plan:
     """Plan a walk from standing at the origin to standing at ``goal`` (module docstring).
 
@@ -358,6 +368,9 @@ def plan_one_way(
         The search box extends this far [m] around the start and goal mid-frames.
     max_expansions
         Bound on the states the forward search expands.
+    cost_bound
+        A walk of this cost is known (:func:`plan_goal`'s backward walk): states whose cost so
+        far plus the (admissible) heuristic exceed it are not searched.
     """
     t0 = time.perf_counter()
     gx, gy, gyaw = (float(v) for v in goal)
@@ -392,7 +405,9 @@ def plan_one_way(
     expansions = generated = 0
     for w, budget in passes:
         search.S = []
-        found, nearest, n_exp, n_gen = search.forward(start, G, tol, weights, w, back, budget)
+        found, nearest, n_exp, n_gen = search.forward(
+            start, G, tol, weights, w, back, budget, cost_bound
+        )
         expansions, generated = expansions + n_exp, generated + n_gen
         if found is not None:
             break
@@ -568,12 +583,14 @@ class _Search:
     def _cell(self, f: int, L: Pose) -> tuple[int, int, int, int]:
         return (f, round(L[2] / self.res_y) % self.n_yaw, int(L[0] // 0.01), int(L[1] // 0.01))
 
-    def forward(self, start, G, tol, weights, w, back, max_expansions):
+    def forward(self, start, G, tol, weights, w, back, max_expansions, bound=None):
         """Weighted A* from the start; a state that meets the perimeter (same flag, its left
         sole within a cell of a backward state's, the completed walk within ``tol`` of the goal)
         becomes a goal entry of cost g + cost to go. Returns (found, nearest, expansions,
-        generated), solutions as (forward state, backward state).
+        generated), solutions as (forward state, backward state). ``bound``: states with
+        ``g + h`` above it are not pushed (no walk through them costs less).
         """
+        bound = math.inf if bound is None else float(bound)
         L0, R0 = start[Side.LEFT], start[Side.RIGHT]
         S = self.S
         S.append((self.stand, L0, R0, 0.0, -1, None))
@@ -619,8 +636,11 @@ class _Search:
                                 and abs(wrap(end[2] - G[2])) <= tol[1]
                             ):
                                 total = g2 + nodes[bi][3]
-                                heapq.heappush(heap, (total, -total, sid2, bi))
-                heapq.heappush(heap, (g2 + w * heuristic(weights, mid, G, tol), -g2, sid2, -1))
+                                if total <= bound:
+                                    heapq.heappush(heap, (total, -total, sid2, bi))
+                h = heuristic(weights, mid, G, tol)
+                if g2 + h <= bound:
+                    heapq.heappush(heap, (g2 + w * h, -g2, sid2, -1))
         return None, nearest, expansions, generated
 
     def walk(self, sol, back) -> list[str]:
