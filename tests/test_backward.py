@@ -175,12 +175,11 @@ def test_cached_cycle_lengths_read_signed_lengths(tmp_path, monkeypatch):
 
 
 def test_each_edge_has_one_direction_and_goal_walks_keep_it():
-    """direction(): steps by their advance, static ZMP shifts by where the weight goes (onto the
+    """Edge.direction: steps by their advance, static ZMP shifts by where the weight goes (onto the
     front foot: forward), computed here from the flags' loaded foot and the feet's order. A goal
     ahead is planned as in the forward library (the backward edges are not offered: searched
     together they multiplied the states), a goal straight behind walks back."""
     from wpsynth.walk.goal import plan_goal
-    from wpsynth.walk.planner import direction
 
     both = _library([-0.15, -0.10, 0.10, 0.15])
     for e in both.edges.values():
@@ -188,9 +187,12 @@ def test_each_edge_has_one_direction_and_goal_walks_keep_it():
         if e.kind == "zmp_shift":
             # the foot that receives the weight is ahead of the other one: forward
             ahead = relative_pose(b, b.loaded_side.other)[0] > 0
-            assert direction(e) == (1 if ahead else -1), e.name
+            assert e.direction == (1 if ahead else -1), e.name
         elif e.advance:
-            assert direction(e) == (1 if e.advance > 0 else -1), e.name
+            assert e.direction == (1 if e.advance > 0 else -1), e.name
+    assert both.directed(1.0) is both.directed(1.0)  # built once per graph
+    fwd_only = _library([0.10, 0.15])
+    assert fwd_only.directed(1.0) is fwd_only  # nothing walks back
     fwd = _library([0.10, 0.15])
     goal = (0.5, 0.0, 0.0)
     assert plan_goal(both, goal).names == plan_goal(fwd, goal).names

@@ -145,13 +145,11 @@ def test_unserved_names_the_nearest_the_library_has():
     s = parse_scene({"box": [{"center": [1, 0], "size": [0.3, 0.6, 0.11]}]}, "s.toml")
     why = unserved(s, Terrain(risers=(0.04, 0.08)))
     assert "0.110 m riser" in why and "nearest riser: 0.080 m (has 0.040, 0.080)" in why
+    from wpsynth.walk.scene import serve
+
     with pytest.raises(PlanningError, match="0.110 m riser"):
-        from wpsynth.walk.scene import serve
-
-        class _Flat:  # the flag graph of a flat-ground library
-            edges: dict = {}
-
-        serve(s, _Flat(), FOOT, 0.16)
+        serve(s, FOOT, 0.16)  # a flat-ground library
+    serve(s, FOOT, 0.16, Terrain(risers=(0.11,)))  # one that has the riser
 
 
 def test_a_stored_scene_reads_back_as_it_was(tmp_path):

@@ -57,12 +57,12 @@ def _gait_length(args: argparse.Namespace, graph) -> float | None:
     return L
 
 
-def _plan(args: argparse.Namespace, graph, goal, start, step_length: float | None):
+def _plan(args: argparse.Namespace, graph, goal, start, step_length: float | None, scene=None):
     """The plan of the one of ``--goal``, ``--distance`` and ``--step-lengths`` given."""
     from ..walk.planner import plan_distance, plan_step_lengths
 
     if goal is not None:
-        return _plan_goal(args, graph, goal, start)
+        return _plan_goal(args, graph, goal, start, scene)
     if args.distance is not None:
         return plan_distance(graph, args.distance, step_length)
     try:
@@ -137,10 +137,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
             family = "static"  # the turning and side steps are static primitives
         graph = full.restricted(family)
         if scene is not None:
-            _serve(scene, graph, args.db)
+            _serve(scene, graph, args.db)  # the stand flag's track width, the robot's foot
         step_length = _gait_length(args, graph)
         print(f"family           {family}")
-        plan = _plan(args, graph, goal, start, step_length)
+        plan = _plan(args, graph, goal, start, step_length, scene)
         plan.scene = scene
         _print_plan(plan)
         walk = build_walk(db, plan, args.name, start=start)
@@ -193,10 +193,10 @@ def _serve(scene, graph, db: str) -> None:
     from ..walk.scene import serve
 
     w = parse_flag(standing_flag(graph, None)).track_width
-    serve(scene, graph, load_robot_from_hdf5(db).foot, w)
+    serve(scene, load_robot_from_hdf5(db).foot, w)
 
 
-def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...], start=None):
+def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...], start=None, scene=None):
     """The plan of ``wpsynth plan --goal`` (with ``--obstacles``). With ``--start`` the goal
     and the obstacles are in the world frame of the start pose, like the walk: they are planned
     in the frame of the first standing posture and the plan's goal, achieved pose and obstacles
@@ -210,11 +210,8 @@ def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...], start=N
     from ..walk.poses import compose, relative_to
 
     obstacles = load_obstacles(args.obstacles) if args.obstacles is not None else None
-    if args.scene is not None:  # its keep-out regions (checked by _scene)
-        from ..walk.scene import load_scene
-
-        keep = load_scene(args.scene).keep_out
-        obstacles = keep if len(keep) else None
+    if scene is not None and len(scene.keep_out):  # its keep-out regions
+        obstacles = scene.keep_out
     foot = load_robot_from_hdf5(args.db).foot
     if obstacles is not None:
         print(

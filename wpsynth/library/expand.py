@@ -26,13 +26,13 @@ from ..synthesis.spec import (
     CYCLE_PHASES,
     MAX_TURN,
     MIN_DEGREE,
-    MIN_STEP,
     SPEC_FIELDS,
     WEIGHT_FIELDS,
     PhaseSpec,
     PrimitiveSpec,
     Weights,
     load_spec,
+    nonzero_step_length,
     phase_spec,
 )
 
@@ -202,12 +202,9 @@ def _phase_tables(
 
 
 def _nonzero_lengths(path: Path, name: str, lengths: list[float]) -> None:
-    """Every length forward or backward, at least :data:`MIN_STEP` long."""
+    """Every length of a list forward or backward (:func:`~.spec.nonzero_step_length`)."""
     for i, L in enumerate(lengths):
-        if abs(L) < MIN_STEP:
-            raise SpecError(
-                path, f"{name}[{i}]", f"{L} is too short: |step length| >= {MIN_STEP} m"
-            )
+        nonzero_step_length(path, f"{name}[{i}]", L)
 
 
 def _transitions(body: PrimitiveSpec, lengths: list[float]) -> list[PrimitiveSpec]:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from ..errors import PlanningError
 from ..model.robot import Side
 from ..motion.flags import (
+    RESOLUTION,
     Flag,
     MovingFlag,
     PostureFlag,
@@ -98,6 +99,25 @@ class Edge:
         a, b = parse_flag(self.start), parse_flag(self.end)
         return is_straight(a) and is_straight(b) and a.track_width == b.track_width
 
+    @property
+    def direction(self) -> int:
+        """+1 for an edge that walks forward, -1 backward, 0 for one of both directions: by its
+        advance, else (no foot moves) by its flags: a backward gait's moving flags have a
+        negative ``dx``, and a static ZMP shift serves the direction whose next step it
+        prepares (the weight onto the front foot: forward; onto the rear foot: backward).
+        """
+        if abs(self.advance) > 0.5 * RESOLUTION:
+            return 1 if self.advance > 0 else -1
+        a, b = parse_flag(self.start), parse_flag(self.end)
+        for f in (a, b):
+            if isinstance(f, MovingFlag):
+                return -1 if f.dx < 0 else 1
+        if a.weight is Weight.REAR and b.weight is Weight.FRONT:
+            return 1
+        if a.weight is Weight.FRONT and b.weight is Weight.REAR:
+            return -1
+        return 0
+
 
 class FlagGraph:
     """The flag graph of a set of primitives (see the module docstring).
@@ -120,6 +140,7 @@ class FlagGraph:
             self.in_edges[edge.end].append(edge)
         for lst in (*self.out_edges.values(), *self.in_edges.values()):
             lst.sort(key=lambda x: x.name)
+        self._one_way: dict[int, FlagGraph] = {}
 
     @classmethod
     def from_database(cls, db: PrimitiveDatabase, family: str | None = None) -> FlagGraph:
@@ -144,6 +165,18 @@ class FlagGraph:
     def straight(self) -> FlagGraph:
         """The graph of the edges that walk straight ahead (:attr:`Edge.straight`)."""
         return FlagGraph(e for e in self.edges.values() if e.straight)
+
+    def directed(self, sign: float) -> FlagGraph:
+        """The graph of the edges of one direction (:attr:`Edge.direction`), forward
+        (``sign`` > 0) or backward, and of those that serve both; the graph itself when none
+        walks the other way. One graph per direction and graph, so what the planners cache
+        per graph (the goal search's macro edges) is built once.
+        """
+        s = 1 if sign > 0 else -1
+        if s not in self._one_way:
+            kept = [e for e in self.edges.values() if e.direction in (0, s)]
+            self._one_way[s] = self if len(kept) == len(self.edges) else FlagGraph(kept)
+        return self._one_way[s]
 
     @property
     def flags(self) -> list[str]:

@@ -183,6 +183,19 @@ def check_keys(path: str | Path, table: dict[str, Any], allowed: Any, name: str 
             )
 
 
+def numbers(
+    path: str | Path, fld: str, value: Any, n: int, positive: bool = False
+) -> tuple[float, ...]:
+    """``value`` as a list of ``n`` numbers (each ``> 0`` with ``positive``), e.g. a centre or a
+    size in an obstacle or scene file; one error naming the field otherwise.
+    """
+    what = f"{n} numbers{' > 0' if positive else ''}"
+    if not isinstance(value, list) or len(value) != n:
+        raise SpecError(path, fld, f"expected a list of {what}, got {value!r}")
+    lo = 0.0 if positive else -math.inf
+    return tuple(number(path, f"{fld}[{i}]", v, lo, lo_open=positive) for i, v in enumerate(value))
+
+
 def table_array(path: str | Path, data: dict[str, Any], key: str) -> list[dict[str, Any]]:
     """The array of tables ``[[key]]`` of ``data`` (empty when absent); anything else is an
     error naming the key.

@@ -559,8 +559,8 @@ def _lengths(path: Path, data: dict[str, Any], kind: PrimitiveKind) -> tuple[flo
     F = SPEC_FIELDS
     if transition:
         a, b = F["from_step_length"].read(path, data), F["to_step_length"].read(path, data)
-        _nonzero(path, "from_step_length", a)
-        _nonzero(path, "to_step_length", b)
+        nonzero_step_length(path, "from_step_length", a)
+        nonzero_step_length(path, "to_step_length", b)
         if (a < 0) != (b < 0):
             raise SpecError(
                 path, "to_step_length",
@@ -569,12 +569,14 @@ def _lengths(path: Path, data: dict[str, Any], kind: PrimitiveKind) -> tuple[flo
             )  # fmt: skip
         return a, b
     L = F["step_length"].read(path, data)
-    _nonzero(path, "step_length", L)
+    nonzero_step_length(path, "step_length", L)
     return L, None
 
 
-def _nonzero(path: Path, key: str, length: float) -> None:
-    """A step length is forward (> 0) or backward (< 0), at least :data:`MIN_STEP` long."""
+def nonzero_step_length(path: str | Path, key: str, length: float) -> None:
+    """A step length is forward (> 0) or backward (< 0), at least :data:`MIN_STEP` long (a
+    specification's, and each of a library file's lists).
+    """
     if abs(length) < MIN_STEP:
         raise SpecError(
             path, key, f"{length} is too short: |step length| >= {MIN_STEP} m (< 0 walks back)"

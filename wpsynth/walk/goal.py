@@ -81,7 +81,7 @@ from ..model.robot import FootGeometry, Side
 from ..model.support import convex_hull, place_sole
 from ..motion.flags import parse_flag, relative_pose
 from .obstacles import Obstacles
-from .planner import FootPose, Plan, directed, make_plan, standing_flag
+from .planner import FootPose, Plan, make_plan, standing_flag
 from .poses import TWO_PI, Pose, compose, mid_frame, relative_to
 from .poses import wrap as _wrap
 
@@ -139,7 +139,8 @@ class _Macro:
     hull_radius: float
 
 
-def _cost(e: Edge) -> float:
+def _cost(e: Edge | Plan) -> float:
+    """The search's cost of an edge or a planned walk: its duration plus the energy tie-break."""
     return e.duration + ENERGY_WEIGHT * e.energy
 
 
@@ -287,33 +288,28 @@ def plan_goal(
     (the 2 m, 1 m, 90 deg goal of the default library: 100 000 expansions without a solution,
     against 40 forward only).
     """
-    fwd = directed(graph, 1.0)
-    if len(fwd.edges) == len(graph.edges):
+    fwd = graph.directed(1.0)
+    if fwd is graph:  # nothing walks back
         return plan_one_way(graph, goal, obstacles, **options)
     tol = options.get("tolerance", (0.01, 1.0))
     gx, gy, gyaw = (float(v) for v in goal)
     behind = gx < 0 and abs(gy) <= tol[0] and abs(_wrap(math.radians(gyaw))) <= math.radians(tol[1])
     plans, errors = [], []
     bound = None  # the backward walk's cost, once found: no forward walk above it is searched
-    for g in (directed(graph, -1.0), fwd) if behind else (fwd,):
+    for g in (graph.directed(-1.0), fwd) if behind else (fwd,):
         try:
             plans.append(plan_one_way(g, goal, obstacles, cost_bound=bound, **options))
         except PlanningError as exc:
             errors.append(exc)
             continue
         if not plans[-1].notes:
-            bound = _plan_cost(plans[-1])
+            bound = _cost(plans[-1])
     if not plans:
         raise errors[0]
     exact = [p for p in plans if not p.notes] or plans
-    best = min(exact, key=_plan_cost)
+    best = min(exact, key=_cost)
     best.plan_time = sum(p.plan_time for p in plans)
     return best
-
-
-def _plan_cost(plan: Plan) -> float:
-    """The search's cost of a planned walk: its duration plus the energy tie-break."""
-    return plan.duration + ENERGY_WEIGHT * plan.energy
 
 
 def plan_one_way(

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import SpecError
-from ..model.fields import number, read_toml, table_array
+from ..model.fields import number, numbers, read_toml, table_array
 from ..model.support import polygon_distance, polygon_separation
 
 DEFAULT_CLEARANCE = 0.05  # [m]
@@ -238,12 +238,7 @@ def _edge_separation(
 # the file
 # -------------------------------------------------------------------------------------------------
 def _pair(path: Path, fld: str, value: Any, positive: bool = False) -> tuple[float, float]:
-    what = "2 numbers > 0" if positive else "2 numbers"
-    if not isinstance(value, list) or len(value) != 2:
-        raise SpecError(path, fld, f"expected a list of {what}, got {value!r}")
-    lo = 0.0 if positive else -math.inf
-    x = tuple(number(path, f"{fld}[{i}]", v, lo, lo_open=positive) for i, v in enumerate(value))
-    return x  # type: ignore[return-value]
+    return numbers(path, fld, value, 2, positive)  # type: ignore[return-value]
 
 
 def _only(path: Path, fld: str, table: dict, allowed: Iterable[str]) -> None:

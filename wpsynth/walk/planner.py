@@ -27,8 +27,9 @@ each flag it can reach), so every edge of the programme advances; the states of 
 100-step walk takes a few milliseconds (``make bench``).
 
 **Backwards.** A negative distance (or negative step lengths) walks backwards: the search runs
-on the edges that do not advance (``advance <= 0``) with their advances negated, so the same
-programme applies. Forward and backward primitives share their static postures
+on the backward edges (:meth:`..library.graph.FlagGraph.directed`: those that move a foot back,
+and the ZMP shifts that put the weight on the rear foot) with their advances negated, so the
+same programme applies. Forward and backward primitives share their static postures
 (:meth:`..motion.flags.PostureFlag.placed`); a walk keeps one direction from ``stand`` to
 ``stand`` (changing direction is a stop and a start the other way), so no edge of the other
 direction is offered to it.
@@ -56,7 +57,7 @@ import numpy as np
 from ..errors import PlanningError
 from ..library.graph import Edge, FlagGraph, gait_length
 from ..model.robot import Side
-from ..motion.flags import RESOLUTION, MovingFlag, Weight, parse_flag
+from ..motion.flags import RESOLUTION, Weight, parse_flag
 from .obstacles import Obstacles
 
 
@@ -135,33 +136,6 @@ class Plan:
     def n_steps(self) -> int:
         """Primitives that move a foot (start, steps, transitions, stop)."""
         return len([n for n in self.names if "zmp_shift" not in n])
-
-
-def direction(e: Edge) -> int:
-    """+1 for an edge that walks forward, -1 backward, 0 for one of both directions: by its
-    advance, else (no foot moves) by its flags: a backward gait's moving flags have a negative
-    ``dx``, and a static ZMP shift serves the direction whose next step it prepares (the
-    weight onto the front foot: forward; onto the rear foot: backward).
-    """
-    if abs(e.advance) > 0.5 * RESOLUTION:
-        return 1 if e.advance > 0 else -1
-    a, b = parse_flag(e.start), parse_flag(e.end)
-    for f in (a, b):
-        if isinstance(f, MovingFlag):
-            return -1 if f.dx < 0 else 1
-    if a.weight is Weight.REAR and b.weight is Weight.FRONT:
-        return 1
-    if a.weight is Weight.FRONT and b.weight is Weight.REAR:
-        return -1
-    return 0
-
-
-def directed(graph: FlagGraph, sign: float) -> FlagGraph:
-    """The edges of ``graph`` of one direction (:func:`direction`): forward (``sign`` > 0) or
-    backward, and those of both.
-    """
-    s = 1 if sign > 0 else -1
-    return FlagGraph(e for e in graph.edges.values() if direction(e) in (0, s))
 
 
 def _moves_some_foot(graph: FlagGraph, sign: float) -> None:
@@ -272,7 +246,7 @@ def plan_distance(
         )
     straight = graph.straight()  # turning and side steps are for plan_goal
     _moves_some_foot(straight, sign)
-    graph = directed(straight, sign)
+    graph = straight.directed(sign)
     stand = standing_flag(graph, stand)
     quantum, adv = _units(graph, sign)
     target = 2.0 * abs(distance) / quantum  # in quanta of total advance
@@ -466,7 +440,7 @@ def plan_step_lengths(
         )
     straight = graph.straight()
     _moves_some_foot(straight, sign)
-    graph = directed(straight, sign)
+    graph = straight.directed(sign)
     stand = standing_flag(graph, stand)
     # a posture flag's length is unsigned, a backward gait's moving flag's negative
     have = sorted({sign * abs(h) for h in graph.lengths()})

@@ -57,7 +57,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PlanningError, SpecError
-from ..model.fields import check_keys, number, read_toml, table_array
+from ..model.fields import check_keys, number, numbers, read_toml, table_array
 from ..model.support import polygon_distance
 from .obstacles import Obstacles, Rectangle, parse_obstacles, read_obstacles, write_obstacles
 
@@ -202,14 +202,6 @@ def _only(path: Path, fld: str, table: Any, allowed: Iterable[str]) -> None:
     check_keys(path, table, allowed, fld)
 
 
-def _numbers(path: Path, fld: str, value: Any, n: int, positive: bool) -> tuple[float, ...]:
-    what = f"{n} numbers{' > 0' if positive else ''}"
-    if not isinstance(value, list) or len(value) != n:
-        raise SpecError(path, fld, f"expected a list of {what}, got {value!r}")
-    lo = 0.0 if positive else -math.inf
-    return tuple(number(path, f"{fld}[{i}]", v, lo, lo_open=positive) for i, v in enumerate(value))
-
-
 def _pose(path: Path, data: dict, key: str) -> tuple[float, float, float] | None:
     if key not in data:
         return None
@@ -227,8 +219,8 @@ def _solids(path: Path, data: dict, key: str) -> tuple[Solid, ...]:
         for k in ("center", "size"):
             if k not in t:
                 raise SpecError(path, f"{fld}.{k}", "missing")
-        c = _numbers(path, f"{fld}.center", t["center"], 2, False)
-        s = _numbers(path, f"{fld}.size", t["size"], 3, True)
+        c = numbers(path, f"{fld}.center", t["center"], 2, False)
+        s = numbers(path, f"{fld}.size", t["size"], 3, True)
         out.append(Solid(c, s, number(path, f"{fld}.yaw", t.get("yaw", 0.0), -360.0, 360.0)))
     return tuple(out)
 
@@ -241,8 +233,8 @@ def _slopes(path: Path, data: dict) -> tuple[Slope, ...]:
         for k in ("center", "size", "angle"):
             if k not in t:
                 raise SpecError(path, f"{fld}.{k}", "missing")
-        c = _numbers(path, f"{fld}.center", t["center"], 2, False)
-        s = _numbers(path, f"{fld}.size", t["size"], 2, True)
+        c = numbers(path, f"{fld}.center", t["center"], 2, False)
+        s = numbers(path, f"{fld}.size", t["size"], 2, True)
         a = number(path, f"{fld}.angle", t["angle"], -45.0, 45.0)
         if abs(a) >= 45.0:
             raise SpecError(path, f"{fld}.angle", f"{a} is outside the allowed range (-45, 45)")
@@ -372,11 +364,9 @@ class Terrain:
     step_overs: tuple[tuple[float, float], ...] = ()
 
 
-def library_terrain(graph) -> Terrain:
-    """The terrain a flag graph's primitives walk on (``FlagGraph``): none beyond the floor, as
-    no flag of this format names a height difference, a slope or an obstacle.
-    """
-    return Terrain()
+#: What the libraries of this format walk on: the floor only (no flag names a height
+#: difference, a slope or an obstacle yet, so a library's terrain cannot be anything else).
+FLAT_GROUND = Terrain()
 
 
 def _nearest(have: Iterable[float], want: float, unit: str, fmt: str = ".3f") -> str:
@@ -416,14 +406,14 @@ def unserved(scene: Scene, terrain: Terrain) -> str | None:
     return None
 
 
-def serve(scene: Scene, graph, foot, track_width: float) -> None:
-    """Check ``scene`` for the robot and the library of ``graph``: a SpecError for a scene that
-    is wrong for the robot, a PlanningError naming what the library lacks.
+def serve(scene: Scene, foot, track_width: float, terrain: Terrain = FLAT_GROUND) -> None:
+    """Check ``scene`` for the robot and a library that walks on ``terrain``: a SpecError for a
+    scene that is wrong for the robot, a PlanningError naming what the library lacks.
     """
     check_for_robot(scene, foot, track_width)
     if scene.goal is not None:  # the file's, or the --goal that overrides it
         _on_a_surface(Path(scene.source or "<scene>"), "goal", scene, scene.goal)
-    why = unserved(scene, library_terrain(graph))
+    why = unserved(scene, terrain)
     if why is not None:
         raise PlanningError(f"{scene.source}: {why}")
 
