@@ -165,7 +165,10 @@ def cmd_next(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    """Replay primitives or walks of a file in MuJoCo; 0 only if every replay passes."""
+    """Replay primitives or walks of a file in MuJoCo; 0 only if every replay passes. A walk
+    with a stored scene is replayed in a model with the scene's boxes and slopes (one model per
+    distinct scene; the flat-ground model for primitives and walks without one).
+    """
     if args.video:
         os.environ.setdefault("MUJOCO_GL", "egl")  # headless OpenGL for MuJoCo's renderer
     from ..errors import SimulationError
@@ -179,6 +182,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         select_runs,
         video_paths,
     )
+    from ..replay.mjcf import scene_geometry
+    from ..walk.walk_file import read_walk_scene
 
     if args.gait:
         print("note: --gait is now --walk (the old spelling goes in wpsynth 0.3)", file=sys.stderr)
@@ -196,11 +201,22 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         integrator=args.integrator,
         stabilise=args.stabilise,
     )
-    sim = build_sim_model(biped, params)
+    sims = [build_sim_model(biped, params)]  # flat ground first, then one per scene
     failed = 0
     for kind, name in runs:
+        scene = scene_geometry(read_walk_scene(args.db, name) if kind == "walk" else None)
+        sim = next((m for m in sims if m.scene == scene), None)
+        if sim is None:
+            sim = build_sim_model(biped, params, scene)
+            sims.append(sim)
         rep = replay(biped, run_samples(args.db, kind, name), name=f"{kind} {name}", sim=sim)
         print(rep.summary(), flush=True)
+        if scene is not None:
+            print(
+                f"  scene {scene.source or '(stored)'}: {len(scene.boxes)} box(es), "
+                f"{len(scene.step_overs)} step-over(s), {len(scene.slopes)} slope(s) in the model",
+                flush=True,
+            )
         if name in videos:
             print(f"  video {videos[name]} ({save_video(sim, rep, videos[name])})", flush=True)
         failed += not rep.passed

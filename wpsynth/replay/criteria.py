@@ -26,7 +26,19 @@ Measures and pass criteria (:class:`ReplayReport`, one :class:`Criterion` each):
   contact set: at a switch the stored polygon jumps while the simulated contact set follows the
   tracked feet continuously, a few ms early or late;
 * ``final_base_error``: distance between the simulated and stored base positions at the end
-  <= 10 mm.
+  <= 10 mm;
+* ``scene_contact`` (only in a model built with a scene's geometry, :mod:`.mjcf`): time [s]
+  during which any non-sole robot geom (a leg's thigh, shank or foot box) touches a scene geom,
+  limit 0, at the time of the first such contact; its detail names the geom pairs and when each
+  first touched. A sole on a box (standing on a tread) is an ordinary foot contact.
+
+Ground. Heights are measured from the ground under each point (:func:`ground_height`): the
+highest top of a scene box, step-over or slope containing the point's (x, y) (a slope: its
+plane there), else the floor z = 0. So a stored corner on a tread is in contact, a sole on a
+tread is lifted by its height over the tread, and the CoPs are those on the plane of the ground
+under the loaded feet (:func:`cop_of_wrench`). Without a scene the ground is z = 0 everywhere and
+every measure is computed as before, bit for bit. ``base_height_drop`` stays relative to the
+stored base height over z = 0 (a fall from a tread is detected by the tilt or a smaller drop).
 
 Informational measures without a limit (diagnosis): measured CoP vs stored ZMP and per-foot
 normal-force error (both on the CoP instants), base orientation error, joint tracking error,
@@ -38,7 +50,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -46,6 +58,9 @@ import pinocchio as pin
 from ..model.robot import Biped, Side
 from ..model.support import convex_hull
 from .mjcf import SimulationParameters
+
+if TYPE_CHECKING:
+    from ..walk.scene import Scene
 
 # pass limits
 MAX_TILT = 0.5  # [rad]
@@ -91,11 +106,45 @@ class StoredContacts:
 
 FEET = (Side.LEFT, Side.RIGHT)
 
+#: [m] a point this close outside a box's or slope's footprint is still on it (a sole flush
+#: with a tread's edge)
+FOOTPRINT_TOLERANCE = 1e-6
+
+
+def ground_height(scene: Scene | None, xy: np.ndarray) -> np.ndarray:
+    """Height [m] of the ground under each point ``xy`` (..., 2): the highest top of the
+    scene's boxes, step-overs and slopes (their plane at the point) whose footprint contains the
+    point (within :data:`FOOTPRINT_TOLERANCE`), else 0 (the floor). Zeros without a scene.
+    """
+    xy = np.asarray(xy, float)
+    h = np.zeros(xy.shape[:-1])
+    if scene is None:
+        return h
+    tops = [(b.center, b.size[:2], b.yaw, b.height, 0.0) for b in (*scene.boxes, *scene.step_overs)]
+    tops += [
+        (s.center, s.size, s.yaw, s.height, math.tan(math.radians(s.angle))) for s in scene.slopes
+    ]
+    for centre, size, yaw, top, rise in tops:
+        c, sn = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
+        d = xy - np.asarray(centre)
+        u = d[..., 0] * c + d[..., 1] * sn
+        v = -d[..., 0] * sn + d[..., 1] * c
+        inside = (np.abs(u) <= 0.5 * size[0] + FOOTPRINT_TOLERANCE) & (
+            np.abs(v) <= 0.5 * size[1] + FOOTPRINT_TOLERANCE
+        )
+        h = np.where(inside, np.maximum(h, top + rise * u), h)
+    return h
+
 
 def infer_contacts(
-    biped: Biped, samples: Mapping[str, np.ndarray], params: SimulationParameters | None = None
+    biped: Biped,
+    samples: Mapping[str, np.ndarray],
+    params: SimulationParameters | None = None,
+    scene: Scene | None = None,
 ) -> StoredContacts:
-    """Stored contact state of every sample, see the module docstring."""
+    """Stored contact state of every sample, see the module docstring (corner heights over the
+    ground of ``scene``, :func:`ground_height`).
+    """
     p = params or SimulationParameters()
     m, d = biped.model, biped.model.createData()
     P, Q, J = samples["base_position"], samples["base_quaternion"], samples["joint_position"]
@@ -115,7 +164,12 @@ def infer_contacts(
         ]
     )
     loaded = fz > p.load_fraction * biped.mass * biped.gravity
-    in_contact = (np.abs(corners[..., 2]) <= p.contact_height) & loaded[:, :, None]
+    height = (
+        corners[..., 2]
+        if scene is None
+        else corners[..., 2] - ground_height(scene, corners[..., :2])
+    )
+    in_contact = (np.abs(height) <= p.contact_height) & loaded[:, :, None]
     return StoredContacts(corners, in_contact, loaded, in_contact.all(axis=2), fz)
 
 
@@ -134,6 +188,8 @@ class Criterion:
     time: Time of the worst value [s] (NaN if none).
     unit: Unit of ``worst`` and ``limit``.
     description: What it measures.
+    detail: What was found, when there is more to say than the worst value (``scene_contact``:
+        the geoms that touched); empty otherwise.
     """
 
     name: str
@@ -142,6 +198,7 @@ class Criterion:
     time: float
     unit: str
     description: str
+    detail: str = ""
 
     @property
     def passed(self) -> bool:
@@ -151,8 +208,8 @@ class Criterion:
         return self.worst <= self.limit
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python form."""
-        return {
+        """Plain-Python form (``detail`` only when there is one)."""
+        out = {
             "name": self.name,
             "worst": self.worst,
             "limit": self.limit,
@@ -161,6 +218,9 @@ class Criterion:
             "passed": self.passed,
             "description": self.description,
         }
+        if self.detail:
+            out["detail"] = self.detail
+        return out
 
 
 @dataclass
@@ -182,6 +242,9 @@ class ReplayTrace:
     joint_error: (K, n) q_ref - q [rad].
     torque: (K, n) applied (clamped) joint torques [N m].
     saturated: (K, n) the PD + feed-forward command exceeded the effort limit.
+    scene_contacts: Every contact of a leg collision geom with a scene geom, as ``(time [s],
+        leg geom, scene geom, penetration [m])``; None when the model has no scene (nothing
+        was checked).
     """
 
     t: np.ndarray
@@ -196,6 +259,7 @@ class ReplayTrace:
     joint_error: np.ndarray
     torque: np.ndarray
     saturated: np.ndarray
+    scene_contacts: list[tuple[float, str, str, float]] | None = None
 
 
 # -------------------------------------------------------------------------------------------------
@@ -230,13 +294,49 @@ def window_mean(x: np.ndarray, window: float, dt: float) -> np.ndarray:
     return (c[hi] - c[lo]) / (hi - lo).reshape(shape)
 
 
-def cop_of_wrench(force: np.ndarray, moment: np.ndarray, min_fz: float) -> np.ndarray:
-    """CoP (x, y) of floor wrenches about the floor origin; NaN where ``fz < min_fz``."""
+def cop_of_wrench(
+    force: np.ndarray, moment: np.ndarray, min_fz: float, height: np.ndarray | None = None
+) -> np.ndarray:
+    """CoP (x, y) of ground wrenches (moments about the world origin) on the plane
+    z = ``height`` (broadcast over the wrenches; None: the floor z = 0), the point about which
+    the moment has no horizontal part; NaN where ``fz < min_fz``.
+    """
     fz = force[..., 2]
     with np.errstate(invalid="ignore", divide="ignore"):
-        cop = np.stack([-moment[..., 1] / fz, moment[..., 0] / fz], axis=-1)
+        if height is None:
+            cop = np.stack([-moment[..., 1] / fz, moment[..., 0] / fz], axis=-1)
+        else:
+            mx = moment[..., 0] + height * force[..., 1]
+            my = moment[..., 1] - height * force[..., 0]
+            cop = np.stack([-my / fz, mx / fz], axis=-1)
     cop[fz <= min_fz] = np.nan
     return cop
+
+
+def scene_contact(contacts: list[tuple[float, str, str, float]], dt: float) -> Criterion:
+    """The ``scene_contact`` criterion of a trace's leg-scene contacts (module docstring): the
+    time in contact (distinct timesteps x ``dt``), the first contact's time, and a detail naming
+    each touching pair (first three, in the order they first touched) with the deepest
+    penetration.
+    """
+    desc = "time a leg geom touches a scene geom"
+    if not contacts:
+        return Criterion("scene_contact", 0.0, 0.0, math.nan, "s", desc)
+    first: dict[tuple[str, str], float] = {}
+    for tc, leg, obj, _ in contacts:
+        first.setdefault((leg, obj), tc)
+    pairs = [f"{leg} on {obj} from t = {tc:.3f} s" for (leg, obj), tc in first.items()]
+    more = f" and {len(pairs) - 3} more pair(s)" if len(pairs) > 3 else ""
+    deepest = max(c[3] for c in contacts)
+    return Criterion(
+        "scene_contact",
+        len({c[0] for c in contacts}) * dt,
+        0.0,
+        min(first.values()),
+        "s",
+        desc,
+        f"{', '.join(pairs[:3])}{more}; deepest {deepest * 1e3:.1f} mm",
+    )
 
 
 def _worst(values: np.ndarray, t: np.ndarray) -> tuple[float, float]:
@@ -255,8 +355,12 @@ def evaluate_criteria(
     tr: ReplayTrace,
     p: SimulationParameters,
     fell: bool,
+    scene: Scene | None = None,
 ) -> tuple[Criterion, ...]:
-    """The pass criteria of a replay, evaluated on its samples (see the module docstring)."""
+    """The pass criteria of a replay, evaluated on its samples (see the module docstring;
+    sole heights over the ground of ``scene``, ``scene_contact`` when the trace recorded the
+    scene's contacts).
+    """
     t = tr.t
     weight = biped.mass * biped.gravity
     # nearest stored sample (the grid need not be uniform)
@@ -276,6 +380,11 @@ def evaluate_criteria(
     # flat-loaded soles: lift and slip
     lift = np.full(len(t), np.nan)
     slip = np.full(len(t), np.nan)
+    heights = (
+        tr.corners[..., 2]
+        if scene is None
+        else tr.corners[..., 2] - ground_height(scene, tr.corners[..., :2])
+    )
     for j in range(2):
         flat = contacts.flat[idx, j]
         ref = None
@@ -286,7 +395,7 @@ def evaluate_criteria(
             xy = tr.corners[k, j, :, :2]
             if ref is None:
                 ref = xy.copy()
-            lift[k] = np.nanmax([lift[k], tr.corners[k, j, :, 2].max()])
+            lift[k] = np.nanmax([lift[k], heights[k, j].max()])
             sl = float(np.linalg.norm(xy - ref, axis=1).max())
             slip[k] = np.nanmax([slip[k], sl])
     w, wt = _worst(lift, t)
@@ -329,6 +438,8 @@ def evaluate_criteria(
     crit.append(
         Criterion("final_base_error", err, MAX_FINAL_BASE_ERROR, te, "m", "|base sim - stored|")
     )
+    if tr.scene_contacts is not None:
+        crit.append(scene_contact(tr.scene_contacts, p.timestep))
     # informational
     zmp = linear_interpolant(ts, s["zmp"], t)
     dz = np.linalg.norm(tr.cop - zmp, axis=1)

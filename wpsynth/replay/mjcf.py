@@ -36,20 +36,39 @@ Contact and integration parameters (:class:`SimulationParameters`, all documente
   2), critical damping; ``solimp = (0.95, 0.99, 0.001)``: impedance 0.95 at contact growing to
   0.99 over 1 mm of penetration. A sole carrying the whole weight sinks about 0.2 mm, so the
   measured sole heights (lift) are not dominated by contact softness.
+
+Scene (:func:`mjcf_from_biped` with a :class:`~..walk.scene.Scene` that has geometry, e.g. the
+scene stored with a walk by ``wpsynth plan --scene``). Each box and step-over becomes a static
+box geom of the world body (``box[i]``, ``step_over[i]``: the scene file's names) standing on
+the floor, each slope a box 2 cm thick (:data:`SLOPE_THICKNESS`) whose top face is the slope
+plane (``slope[i]``); keep-out regions have no geometry. They carry the floor's contact
+parameters (:func:`_contact_attrs`), so a sole on a tread is in the same contact as on the floor.
+The robot then gets collision geoms for its legs (:func:`_leg_geoms`): per leg a capsule for the
+thigh and for the shank along the joint-to-joint segments of the reduced model, of radius
+:data:`LEG_RADIUS_FRACTION` of the foot width, and a box over the foot rectangle from the top of
+the sole box up to the ankle. Contact bits keep them apart from everything but the scene: the
+floor is ``contype 1 / conaffinity 1``, the soles ``1 / 0`` (they touch the floor and the scene,
+not each other), the scene geoms ``1 / 3`` and the leg geoms ``2 / 0``: a leg geom touches a
+scene geom (bit 2) and nothing else (not the floor, the soles, the other leg); the scene's geoms
+and the floor share the world body and never collide. Without a scene, or with one of keep-out
+regions only, the MJCF is exactly what it was without one.
 """
 
 from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import SimulationError
 from ..model.robot import Biped, Side, xml_float
+
+if TYPE_CHECKING:
+    from ..walk.scene import Scene
 
 
 @dataclass(frozen=True)
@@ -143,8 +162,18 @@ def _body_names(model: pin.Model) -> dict[int, str]:
     return {j: names.get(j, model.names[j]) for j in range(1, model.njoints)}
 
 
-def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) -> str:
-    """MJCF text of the reduced biped: free base, hinge joints, inertias, sole boxes, floor.
+def scene_geometry(scene: Scene | None) -> Scene | None:
+    """``scene`` if it has boxes, step-overs or slopes to build, else None (no scene, or one of
+    keep-out regions only: the physics model is the flat-ground one).
+    """
+    return None if scene is None or scene.is_flat else scene
+
+
+def mjcf_from_biped(
+    biped: Biped, params: SimulationParameters | None = None, scene: Scene | None = None
+) -> str:
+    """MJCF text of the reduced biped: free base, hinge joints, inertias, sole boxes, floor,
+    and with a ``scene`` its boxes and slopes and the legs' collision geoms (module docstring).
 
     Body ``k`` of the tree is pinocchio joint ``k``'s frame; MuJoCo joint names are the
     pinocchio joint names, so qpos order follows :attr:`Biped.joint_names` (checked by
@@ -153,11 +182,15 @@ def mjcf_from_biped(biped: Biped, params: SimulationParameters | None = None) ->
     ``tau_ff + Kp q_ref + Kd qd_ref``.
     """
     p = params or SimulationParameters()
+    scene = scene_geometry(scene)
     root = ET.Element("mujoco", model=str(biped.name))
     world = _scene(root, biped, p)
     contact_attrs = _contact_attrs(biped, p)
     elems = _bodies(world, biped, p)
     _soles(elems, biped, p, contact_attrs)
+    if scene is not None:
+        _scene_geoms(world, scene, contact_attrs)
+        _leg_geoms(elems, biped, p, contact_attrs)
     _actuators(root, biped, p)
     return ET.tostring(root, encoding="unicode")
 
@@ -320,6 +353,129 @@ def _soles(elems: dict, biped: Biped, p: SimulationParameters, contact_attrs: di
         )
 
 
+#: [m] thickness of the box that carries a slope's plane (its top face)
+SLOPE_THICKNESS = 0.02
+#: leg capsule radius as a fraction of the foot width (inner + outer): 22.5 mm for TULip's
+#: 0.09 m foot, 27.5 mm for Talos. A stand-in for the real link volume, which the reduced model
+#: does not have (URDF meshes are ignored): thin enough to stay inside the foot's width, so
+#: that a shank over its own sole on a tread never reaches the tread's edge.
+LEG_RADIUS_FRACTION = 0.25
+#: contact bits (module docstring): floor and soles 1, leg geoms 2; scene geoms accept both
+SCENE_CONTYPE, SCENE_CONAFFINITY = "1", "3"
+LEG_CONTYPE, LEG_CONAFFINITY = "2", "0"
+#: names of the leg segments, the last two joint-to-joint segments of a leg, hip to ankle
+LEG_SEGMENTS = ("thigh", "shank")
+
+
+def _yaw_quat(yaw_deg: float) -> np.ndarray:
+    a = 0.5 * math.radians(yaw_deg)
+    return np.array([math.cos(a), 0.0, 0.0, math.sin(a)])
+
+
+def scene_geom_names(scene: Scene) -> list[str]:
+    """Names of the scene's geoms in the model, in the order they are added."""
+    return (
+        [f"box[{i}]" for i in range(len(scene.boxes))]
+        + [f"step_over[{i}]" for i in range(len(scene.step_overs))]
+        + [f"slope[{i}]" for i in range(len(scene.slopes))]
+    )
+
+
+def _scene_geoms(world: ET.Element, scene: Scene, contact_attrs: dict) -> None:
+    """Static world geoms: a box per box and step-over standing on the floor, a
+    :data:`SLOPE_THICKNESS` box per slope whose top face is the slope plane through its centre
+    (rotated by its yaw, then pitched by ``-angle`` about its own y so that it rises by
+    ``angle`` along its x).
+    """
+    names = iter(scene_geom_names(scene))
+    look = {"contype": SCENE_CONTYPE, "conaffinity": SCENE_CONAFFINITY, "group": "0"}
+    for b in (*scene.boxes, *scene.step_overs):
+        d, w, h = b.size
+        ET.SubElement(
+            world, "geom", look, name=next(names), type="box",
+            size=_vec([0.5 * d, 0.5 * w, 0.5 * h]), pos=_vec([*b.center, 0.5 * h]),
+            quat=_vec(_yaw_quat(b.yaw)), rgba="0.65 0.6 0.55 1", **contact_attrs,
+        )  # fmt: skip
+    for s in scene.slopes:
+        R = pin.utils.rpyToMatrix(0.0, -math.radians(s.angle), math.radians(s.yaw))
+        half_len = 0.5 * s.size[0] / math.cos(math.radians(s.angle))  # along the plane
+        centre = np.array([*s.center, s.height]) - 0.5 * SLOPE_THICKNESS * R[:, 2]
+        ET.SubElement(
+            world, "geom", look, name=next(names), type="box",
+            size=_vec([half_len, 0.5 * s.size[1], 0.5 * SLOPE_THICKNESS]), pos=_vec(centre),
+            quat=_vec(_quat_wxyz(R)), rgba="0.6 0.65 0.55 1", **contact_attrs,
+        )  # fmt: skip
+
+
+def leg_geom_names() -> list[str]:
+    """Names of the legs' collision geoms (``<side>_thigh``, ``<side>_shank``,
+    ``<side>_foot``).
+    """
+    return [f"{s.value}_{n}" for s in Side for n in (*LEG_SEGMENTS, "foot")]
+
+
+def _leg_geoms(elems: dict, biped: Biped, p: SimulationParameters, contact_attrs: dict) -> None:
+    """Collision geoms of each leg that touch only scene geoms (module docstring).
+
+    The segments are the offsets between consecutive joints of the leg chain below the first
+    leg joint (whose offset is the pelvis, not a leg link): on every robot of this project the
+    last two are hip-to-knee and knee-to-ankle. Each is a capsule of radius
+    :data:`LEG_RADIUS_FRACTION` x the foot width on the body the segment's upper joint moves:
+    the thigh's round ends lie beyond the hip and the knee (covering the knee), the shank's
+    lower end is pulled up by the radius so that its surface ends at the ankle centre. The foot
+    is a box over the sole box's rectangle (the foot polygon's bounding box) from the sole box
+    top (``sole_thickness``) up to the ankle's height over the sole plane.
+    """
+    model = biped.model
+    radius = LEG_RADIUS_FRACTION * (biped.foot.inner + biped.foot.outer)
+    look = {
+        "contype": LEG_CONTYPE, "conaffinity": LEG_CONAFFINITY, "group": "3",
+        "rgba": "0.9 0.5 0.2 0.4",
+    }  # fmt: skip
+    for side in Side:
+        chain = biped.leg_chains[side]
+        segments = [
+            (int(model.parents[c]), np.asarray(model.jointPlacements[c].translation))
+            for c in chain[2:]
+            if np.linalg.norm(model.jointPlacements[c].translation) > 1e-3
+        ][-len(LEG_SEGMENTS) :]
+        if len(segments) < len(LEG_SEGMENTS):
+            raise SimulationError(
+                f"{biped.name}: the {side.value} leg has {len(segments)} joint-to-joint "
+                "segment(s), the scene's leg collision geoms need a thigh and a shank"
+            )
+        for k, (name, (body, off)) in enumerate(zip(LEG_SEGMENTS, segments, strict=True)):
+            length = float(np.linalg.norm(off))
+            end = off * (1.0 - radius / length) if k == len(segments) - 1 else off
+            if k == len(segments) - 1 and length <= 2.0 * radius:
+                raise SimulationError(
+                    f"{biped.name}: the {side.value} {name} ({length:.3f} m) is shorter than "
+                    f"its collision capsule's diameter ({2 * radius:.3f} m)"
+                )
+            ET.SubElement(
+                elems[body], "geom", look, name=f"{side.value}_{name}", type="capsule",
+                size=xml_float(radius), fromto=_vec([0.0, 0.0, 0.0, *end]), **contact_attrs,
+            )  # fmt: skip
+        frame = model.frames[biped.sole_frame_ids[side]]
+        Ms = frame.placement
+        ankle = float(Ms.actInv(np.zeros(3))[2])  # the sole's joint over the sole plane
+        lo, hi = (f(biped.foot.vertices(side), axis=0) for f in (np.min, np.max))
+        z0 = p.sole_thickness
+        if ankle <= z0 + 1e-3:
+            raise SimulationError(
+                f"{biped.name}: the {side.value} ankle is {ankle:.3f} m over the sole plane, "
+                f"not above the sole box ({z0:.3f} m): no room for the foot's collision box"
+            )
+        centre = Ms.act(
+            np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (z0 + ankle)])
+        )
+        ET.SubElement(
+            elems[int(frame.parentJoint)], "geom", look, name=f"{side.value}_foot", type="box",
+            size=_vec([0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1]), 0.5 * (ankle - z0)]),
+            pos=_vec(centre), quat=_vec(_quat_wxyz(Ms.rotation)), **contact_attrs,
+        )  # fmt: skip
+
+
 def _actuators(root: ET.Element, biped: Biped, p: SimulationParameters) -> None:
     """A ``general`` actuator per actuated joint: gain 1, bias ``-Kp q - Kd qd``, force range
     +-effort.
@@ -358,6 +514,10 @@ class SimModel:
     kp, kd: Joint gains used [N m/rad], [N m s/rad].
     params: The parameters it was built with.
     xml: The MJCF text.
+    scene: The scene built into it (None: flat ground, see :func:`scene_geometry`).
+    scene_geom_ids: Geom id -> name of each scene geom (``box[0]``, ...).
+    leg_geom_ids: Geom id -> name of each leg collision geom (``left_shank``, ...); empty
+        without a scene.
     """
 
     model: Any
@@ -371,14 +531,22 @@ class SimModel:
     kd: float
     params: SimulationParameters
     xml: str
+    scene: Scene | None = None
+    scene_geom_ids: dict[int, str] = field(default_factory=dict)
+    leg_geom_ids: dict[int, str] = field(default_factory=dict)
 
 
-def build_sim_model(biped: Biped, params: SimulationParameters | None = None) -> SimModel:
-    """Compile :func:`mjcf_from_biped` and look up joint, actuator, geom and site indices."""
+def build_sim_model(
+    biped: Biped, params: SimulationParameters | None = None, scene: Scene | None = None
+) -> SimModel:
+    """Compile :func:`mjcf_from_biped` (with the geometry of ``scene``, if it has any) and look
+    up joint, actuator, geom and site indices.
+    """
     import mujoco
 
     p = params or SimulationParameters()
-    xml = mjcf_from_biped(biped, p)
+    scene = scene_geometry(scene)
+    xml = mjcf_from_biped(biped, p, scene)
     try:
         m = mujoco.MjModel.from_xml_string(xml)
     except Exception as exc:
@@ -395,6 +563,9 @@ def build_sim_model(biped: Biped, params: SimulationParameters | None = None) ->
     at = mujoco.mjtObj.mjOBJ_ACTUATOR
     gt, st = mujoco.mjtObj.mjOBJ_GEOM, mujoco.mjtObj.mjOBJ_SITE
     base = int(m.jnt_bodyid[[j for j in range(m.njnt) if m.jnt_type[j] == 0][0]])
+    geoms = [] if scene is None else [*scene_geom_names(scene), *leg_geom_names()]
+    ids = {n: mujoco.mj_name2id(m, gt, n) for n in geoms}
+    legs = set(leg_geom_names())
     return SimModel(
         model=m,
         qpos_adr=np.array([m.jnt_qposadr[j] for j in jids]),
@@ -407,6 +578,9 @@ def build_sim_model(biped: Biped, params: SimulationParameters | None = None) ->
         kd=p.kd_per_kg * biped.mass,
         params=p,
         xml=xml,
+        scene=scene,
+        scene_geom_ids={i: n for n, i in ids.items() if n not in legs},
+        leg_geom_ids={i: n for n, i in ids.items() if n in legs},
     )
 
 

@@ -17,6 +17,11 @@ default ``Euler`` integrator, whose joint armature ``h Kd`` carries the implicit
 (:mod:`.mjcf`). The run starts from the stored
 initial state (base pose, world-frame base velocities converted to MuJoCo's free-joint
 convention, joint positions and velocities).
+
+Scene. A walk planned through a scene (``wpsynth plan --scene``) stores it; ``wpsynth simulate``
+builds its boxes and slopes into the model (:func:`~.mjcf.build_sim_model` with ``scene``), the
+legs' collision geoms with them, measures the soles against the ground under them and fails the
+replay on any leg contact with the scene (``scene_contact``, :mod:`.criteria`).
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ import pinocchio as pin
 
 from ..errors import SimulationError
 from ..model.robot import Biped
+from ..walk.scene import Scene
 from ..walk.walk_file import read_walk_samples, walk_names
 from .criteria import (
     FEET,
@@ -42,11 +48,19 @@ from .criteria import (
     cop_of_wrench,
     cubic_hermite,
     evaluate_criteria,
+    ground_height,
     infer_contacts,
     linear_interpolant,
     window_mean,
 )
-from .mjcf import SimModel, SimulationParameters, build_sim_model, damping_armature, set_state
+from .mjcf import (
+    SimModel,
+    SimulationParameters,
+    build_sim_model,
+    damping_armature,
+    scene_geometry,
+    set_state,
+)
 from .stabiliser import FootAnchoring
 
 REQUIRED_SAMPLES = (
@@ -108,7 +122,7 @@ class ReplayReport:
             if not c.passed:
                 out.append(
                     f"{c.name} = {c.worst:.4g} {c.unit} > {c.limit:.4g} {c.unit} "
-                    f"at t = {c.time:.3f} s"
+                    f"at t = {c.time:.3f} s" + (f" ({c.detail})" if c.detail else "")
                 )
         return out
 
@@ -125,6 +139,8 @@ class ReplayReport:
             tt = "-" if not math.isfinite(c.time) else f"{c.time:.3f}"
             ok = "-" if c.limit is None else ("yes" if c.passed else "NO")
             lines.append(f"  {c.name:<22}{c.worst:>11.4g}{lim:>11}  {c.unit:<6}{tt:>9}  {ok}")
+            if c.detail:
+                lines.append(f"    {c.detail}")
         return "\n".join(lines)
 
     def to_dict(self) -> dict[str, Any]:
@@ -170,6 +186,7 @@ def replay(
     params: SimulationParameters | None = None,
     sim: SimModel | None = None,
     base_offset: np.ndarray | None = None,
+    scene: Scene | None = None,
 ) -> ReplayReport:
     """Play the sampled motion back in MuJoCo under PD + feed-forward torque control.
 
@@ -188,6 +205,10 @@ def replay(
         A model from :func:`build_sim_model` to reuse across replays.
     base_offset
         Added to the stored initial base position [m] (a perturbation for tests).
+    scene
+        The walk's scene (:class:`~..walk.scene.Scene`): built into the model when ``sim`` is
+        not given; a given ``sim`` must have been built with it (or has its own, then this may
+        be None). Keep-out regions only: flat ground.
 
     Returns
     -------
@@ -197,7 +218,14 @@ def replay(
     import mujoco
 
     s = check_samples(biped, samples)
-    sim = sim or build_sim_model(biped, params)
+    scene = scene_geometry(scene)
+    if sim is not None and scene is not None and sim.scene != scene:
+        raise SimulationError(
+            f"replay {name or 'run'}: the given sim model was not built with the scene "
+            f"{scene.source or '(given)'}; build it with build_sim_model(..., scene)"
+        )
+    sim = sim or build_sim_model(biped, params, scene)
+    scene = sim.scene
     p = sim.params
     m = sim.model
     d = mujoco.MjData(m)
@@ -205,7 +233,7 @@ def replay(
     T = float(ts[-1])
     t_sim, q_ref, ctrl = _references(biped, sim, s, ts)
     effort = biped.limits.effort
-    contacts = infer_contacts(biped, s, p)
+    contacts = infer_contacts(biped, s, p, scene)
     anchoring = FootAnchoring(biped, s, contacts, t_sim, q_ref) if p.stabilise else None
     base0 = s["base_position"][0] + (0.0 if base_offset is None else np.asarray(base_offset))
     set_state(
@@ -240,14 +268,14 @@ def replay(
             mujoco.mj_step(m, d)  # forward at t_k (contacts, xpos) then integrate to t_k+1
         else:
             mujoco.mj_forward(m, d)
-        rec.measure(k, d)
+        rec.measure(k, d, t_sim[k])
         drop = (base_ref_z[k] - rec.base[k, 2]) / max(base_ref_z[k], 1e-9)
         if rec.tilt[k] >= MAX_TILT or drop >= MAX_HEIGHT_DROP or not np.all(np.isfinite(d.qpos)):
             fell = True
             k_end = k
             break
     trace = rec.trace(t_sim, k_end, p, biped.mass * biped.gravity)
-    criteria = evaluate_criteria(biped, s, ts, contacts, trace, p, fell)
+    criteria = evaluate_criteria(biped, s, ts, contacts, trace, p, fell, scene)
     return ReplayReport(
         name=name,
         duration=T,
@@ -317,9 +345,12 @@ class _Recorder:
         self.verts = {f: np.column_stack([biped.foot.vertices(f), np.zeros(4)]) for f in FEET}
         self.geom_foot = {sim.sole_geom_ids[f]: k for k, f in enumerate(FEET)}
         self.f6 = np.zeros(6)
+        self.scene_contacts: list[tuple[float, str, str, float]] = []
 
-    def measure(self, k: int, d) -> None:
-        """Record the state of ``d`` (positions and contacts computed at time t_sim[k])."""
+    def measure(self, k: int, d, t: float) -> None:
+        """Record the state of ``d`` (positions and contacts computed at time t_sim[k] = ``t``;
+        a leg geom's contact with a scene geom goes to :attr:`scene_contacts`, not to the feet).
+        """
         import mujoco
 
         sim = self.sim
@@ -337,6 +368,10 @@ class _Recorder:
             elif g1 in self.geom_foot:
                 j, sign = self.geom_foot[g1], -1.0
             else:
+                legs, objs = sim.leg_geom_ids, sim.scene_geom_ids
+                for a, b in ((g1, g2), (g2, g1)):
+                    if a in legs and b in objs:
+                        self.scene_contacts.append((float(t), legs[a], objs[b], -float(c.dist)))
                 continue
             mujoco.mj_contactForce(sim.model, d, i, self.f6)
             fw = sign * (c.frame.reshape(3, 3).T @ self.f6[:3])
@@ -348,6 +383,12 @@ class _Recorder:
         sl = slice(0, k_end + 1)
         avg_f = window_mean(self.force[sl], p.force_window, p.timestep)
         avg_m = window_mean(self.moment[sl], p.force_window, p.timestep)
+        foot_h = total_h = None
+        if self.sim.scene is not None:  # CoPs on the ground under the soles' centres
+            foot_h = ground_height(self.sim.scene, self.corners[sl, :, :, :2].mean(axis=2))
+            fz = np.clip(avg_f[..., 2], 0.0, None)
+            w = fz.sum(axis=1)
+            total_h = np.divide((fz * foot_h).sum(axis=1), w, out=np.zeros_like(w), where=w > 0)
         return ReplayTrace(
             t=t_sim[sl],
             qpos=self.qpos[sl],
@@ -356,11 +397,12 @@ class _Recorder:
             corners=self.corners[sl],
             foot_force=self.force[sl],
             foot_moment=self.moment[sl],
-            foot_cop=cop_of_wrench(avg_f, avg_m, 1e-3 * weight),
-            cop=cop_of_wrench(avg_f.sum(axis=1), avg_m.sum(axis=1), 1e-3 * weight),
+            foot_cop=cop_of_wrench(avg_f, avg_m, 1e-3 * weight, foot_h),
+            cop=cop_of_wrench(avg_f.sum(axis=1), avg_m.sum(axis=1), 1e-3 * weight, total_h),
             joint_error=self.qerr[sl],
             torque=self.tau[sl],
             saturated=self.sat[sl],
+            scene_contacts=list(self.scene_contacts) if self.sim.leg_geom_ids else None,
         )
 
 
