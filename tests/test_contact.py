@@ -210,7 +210,8 @@ def test_the_swing_height_is_the_bound_of_the_swing_rows(tulip_synth):
     contacts = tulip_synth.contacts(spec, Q0, Q3)
     _, lb, ub = tulip_synth.parameters(spec, nlp, contacts)
     _, lb_high, ub_high = tulip_synth.parameters(high, nlp, contacts)
-    swing = np.array([r for r, _ in nlp.rows.dynamic["swing_height"]])  # global row numbers
+    # global row numbers of the swing corners' heights at the samples before the landing ones
+    swing = np.array([r for r, at in nlp.rows.dynamic["swing_z"] if at[-1] == "high"])
     assert swing.size > 0
     np.testing.assert_array_equal(lb[swing], rows.SWING_HEIGHT)
     np.testing.assert_array_equal(lb_high[swing], 2.5e-3)

@@ -172,4 +172,10 @@ def landings(g: Grid, std: Standard) -> list[CheckResult | None]:
     from its corners recomputed there and the grid's contact schedule.
     """
     other = g.prim.other
-    return list(contact_checks(g.t, g.E.vertices[other], g.anchors[other], other, std).values())
+    V, A = g.E.vertices[other], g.anchors[other]
+    if g.ground is not None:  # heights above the tread under each corner
+        V = V.copy()
+        V[..., 2] = g.heights(other)
+        A = A.copy()
+        A[..., 2] -= g.ground_at(np.nan_to_num(A[..., :2]))
+    return list(contact_checks(g.t, V, A, other, std).values())

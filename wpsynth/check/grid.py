@@ -19,6 +19,7 @@ right): it decides which foot a tie names, nothing else.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,6 +52,10 @@ class Grid:
     anchors, in_contact, airborne: Per foot (module docstring).
     dense: The verifier's own dense grid (False: stored samples, checked as data).
     prim: The primitive (None for a walk).
+    ground: The ground under a point (a function of xy, ``(..., 2) -> (...)``, heights [m]):
+        a stair primitive's treads (:attr:`~wpsynth.motion.primitive.Primitive.terrain`);
+        None: the floor z = 0. Heights above the ground, contact on it and each foot's CoP
+        on its own tread are measured against it.
     frame: Per sample, the frame (origin N x 3, rotation N x 3 x 3) the wrench-cone checks
         work in; None: the samples' frame (a primitive's stance sole). A walk's: its current
         stance sole (its corners' centre, its yaw), the frame its primitive was synthesised
@@ -71,6 +76,21 @@ class Grid:
     dense: bool = True
     prim: Primitive | None = None
     frame: tuple[np.ndarray, np.ndarray] | None = None
+    ground: Callable[[np.ndarray], np.ndarray] | None = None
+
+    def ground_at(self, xy: np.ndarray) -> np.ndarray:
+        """Ground height [m] under the points ``xy`` (..., 2)."""
+        xy = np.asarray(xy, float)
+        if self.ground is None:
+            return np.zeros(xy.shape[:-1])
+        return self.ground(xy)
+
+    def heights(self, foot: Side) -> np.ndarray:
+        """(N x 4) each corner of ``foot``'s sole above the ground under it [m]."""
+        V = self.E.vertices[foot]
+        if self.ground is None:
+            return V[:, :, 2]
+        return V[:, :, 2] - self.ground(V[:, :, :2])
 
     @property
     def t(self) -> np.ndarray:
@@ -165,7 +185,17 @@ def primitive_grid(
     }
     in_contact = _schedule_arrays(groups, N)[1]
     feet = (stance, other)
-    return Grid("primitive", biped, E, S, groups, feet, anchors, in_contact, airborne, dense, prim)
+    ground = None
+    if prim.terrain is not None:
+        profile = prim.terrain
+
+        def ground(xy: np.ndarray) -> np.ndarray:
+            return profile.height_at(xy[..., 0])
+
+    return Grid(
+        "primitive", biped, E, S, groups, feet, anchors, in_contact, airborne, dense, prim,
+        ground=ground,
+    )  # fmt: skip
 
 
 def walk_grid(

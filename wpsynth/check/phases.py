@@ -71,8 +71,8 @@ def swing_clearance(g: Grid, std: Standard) -> Rows:
         q, _, _ = rooted_base_state(biped, prim.stance, qj, np.zeros_like(qj), np.zeros_like(qj))
         pin.framesForwardKinematics(m, d, q)
         oMf = d.oMf[fid]
-        z = (oMf.translation + verts @ oMf.rotation[:, :2].T)[:, 2]
-        vals.append(z.min())
+        corners = oMf.translation + verts @ oMf.rotation[:, :2].T
+        vals.append((corners[:, 2] - g.ground_at(corners[:, :2])).min())  # above the tread
         times.append(tm)
     if not vals:
         return []

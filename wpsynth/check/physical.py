@@ -99,7 +99,7 @@ def contact_slip(g: Grid, std: Standard) -> Rows:
 def penetration(g: Grid, std: Standard) -> Rows:
     """No corner of either sole below the floor by more than ``-penetration_min``."""
     a, b = g.feet
-    za, zb = (g.E.vertices[f][:, :, 2].min(axis=1) for f in g.feet)
+    za, zb = (g.heights(f).min(axis=1) for f in g.feet)
     detail = [a.value if x <= y else b.value for x, y in zip(za, zb, strict=True)]
     return [
         CheckResult.from_series(
@@ -126,7 +126,7 @@ def swing_min_height(g: Grid, std: Standard) -> Rows:
     """The lowest corner of an airborne foot not below ``penetration_min``."""
     low = np.full(g.N, np.nan)
     for f in g.feet:
-        z = g.E.vertices[f][:, :, 2].min(axis=1)
+        z = g.heights(f).min(axis=1)
         low = np.fmin(low, np.where(g.airborne[f], z, np.nan))
     return [
         CheckResult.from_series(
@@ -167,11 +167,12 @@ def floor_runs(g: Grid, std: Standard) -> list[tuple[np.ndarray, list[np.ndarray
     """
     out = []
     V = g.E.vertices
+    H = {f: g.heights(f) for f in g.feet}
     for rows, idx in g.groups:
         if not rows.size:
             continue
         feet = [(f, list(vs)) for f, vs in idx.items()]
-        on = [np.abs(V[f][rows][:, vs, 2]) <= std.floor_tol for f, vs in feet]
+        on = [np.abs(H[f][rows][:, vs]) <= std.floor_tol for f, vs in feet]
         allon = np.concatenate(on, axis=1)
         key = allon @ (1 << np.arange(allon.shape[1]))
         starts = np.flatnonzero(np.diff(key, prepend=-1))
@@ -191,11 +192,20 @@ def zmp_margin(g: Grid, std: Standard) -> Rows:
     """
     margin = np.full(g.N, std.undefined_zmp_margin)
     defined = (g.E.W[:, 2] > 0.0) & np.all(np.isfinite(g.E.zmp), axis=1)
+    feet_cop = None
     for rows, pts in floor_runs(g, std):
         on = np.concatenate(pts, axis=1)
         m = defined[rows]
-        if on.shape[1] and m.any():
-            margin[rows[m]] = hull_margins(on[m][:, :, :2], g.E.zmp[rows[m]])
+        if not (on.shape[1] and m.any()):
+            continue
+        z = g.ground_at(on[:, :, :2])
+        if np.ptp(z) > std.floor_tol:
+            # feet on two planes (stairs): no planar ZMP; the criterion is each loaded foot's
+            # CoP inside its own sole (the NLP's rows), its worst margin here
+            feet_cop = cop_margins(g, std) if feet_cop is None else feet_cop
+            margin[rows[m]] = np.nanmin(feet_cop[rows[m]], axis=1)
+            continue
+        margin[rows[m]] = hull_margins(on[m][:, :, :2], g.E.zmp[rows[m]])
     return [
         CheckResult.from_series("zmp_margin", margin, g.t, std.zmp_margin_min, "mm", "min", MM),
         CheckResult.from_series("ground_force", g.E.W[:, 2] / g.mg, g.t, 0.0, "x mg", "min"),
@@ -275,27 +285,65 @@ def contact_forces(g: Grid, std: Standard) -> Rows:
     return [CheckResult.from_columns("normal_force", normal, foot, g.t, lim, "N", "min"), c]
 
 
-def cop_margin(g: Grid, std: Standard) -> Rows:
-    """Each loaded foot's CoP inside its own scheduled contact: its sole polygon (four
-    corners), its edge segment (two), or the hull of its corners.
+def cop_margins(g: Grid, std: Standard) -> np.ndarray:
+    """(N x 2) each loaded foot's CoP margin in its own scheduled contact (NaN unloaded):
+    :func:`cop_margin`'s values.
+
+    The CoP lies on the plane of the foot's tread (height ``h``, the ground under its scheduled
+    corners): ``x = (h F_x - M_y) / F_z``, ``y = (M_x + h F_y) / F_z`` for a wrench about the
+    origin (``h = 0`` on the floor). On stairs a sole's polygon is clipped to its tread.
     """
     mc = np.full((g.N, 2), np.nan)
     load = std.load_fraction * g.mg
     for c, f in enumerate(g.feet):
         w = g.E.wrench[f]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            cop = np.column_stack([-w[:, 4] / w[:, 2], w[:, 3] / w[:, 2]])
         for rows, vs in g.foot_groups(f):
             sel = rows[w[rows, 2] > load]
             if not sel.size:
                 continue
             pts = g.E.vertices[f][sel][:, list(vs), :2]
+            h = g.ground_at(pts).mean(axis=1) if g.ground is not None else 0.0
+            ws = w[sel]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cop = np.column_stack(
+                    [(h * ws[:, 0] - ws[:, 4]) / ws[:, 2], (ws[:, 3] + h * ws[:, 1]) / ws[:, 2]]
+                )
+            if g.ground is not None and g.prim is not None and g.prim.terrain is not None:
+                pts = _clipped_to_tread(pts, g.prim.terrain)
+                if len(vs) == 4:
+                    mc[sel, c] = hull_margins(pts, cop)
+                    continue
             if len(vs) == 2:
-                mc[sel, c] = segment_margins(pts[:, 0], pts[:, 1], cop[sel])
+                mc[sel, c] = segment_margins(pts[:, 0], pts[:, 1], cop)
             elif tuple(vs) == (0, 1, 2, 3):  # the sole's corners, counter-clockwise
-                mc[sel, c] = polygon_margins(pts, cop[sel])
+                mc[sel, c] = polygon_margins(pts, cop)
             else:
-                mc[sel, c] = hull_margins(pts, cop[sel])
+                mc[sel, c] = hull_margins(pts, cop)
+    return mc
+
+
+def _clipped_to_tread(pts: np.ndarray, profile) -> np.ndarray:
+    """Sole corners (n x k x 2) clipped to the tread under their centre (the edges of
+    ``profile``); corners that fall outside it are moved onto the edge (the clipped polygon's
+    hull for a sole that overhangs: a support polygon on the tread only).
+    """
+    edges = np.asarray(profile.edges, float)
+    if not edges.size:
+        return pts
+    centre = pts.mean(axis=1)[:, 0]
+    i = np.searchsorted(edges, centre, side="right")
+    lo = np.where(i > 0, edges[np.maximum(i - 1, 0)], -np.inf)
+    hi = np.where(i < edges.size, edges[np.minimum(i, edges.size - 1)], np.inf)
+    out = pts.copy()
+    out[..., 0] = np.clip(out[..., 0], lo[:, None], hi[:, None])
+    return out
+
+
+def cop_margin(g: Grid, std: Standard) -> Rows:
+    """Each loaded foot's CoP inside its own scheduled contact: its sole polygon (four
+    corners), its edge segment (two), or the hull of its corners (:func:`cop_margins`).
+    """
+    mc = cop_margins(g, std)
     foot = [f.value for f in g.feet]
     return [
         CheckResult.from_columns("cop_margin", mc, foot, g.t, std.cop_margin_min, "mm", "min", MM)

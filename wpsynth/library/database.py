@@ -26,6 +26,7 @@ import numpy as np
 from ..errors import DatabaseError
 from ..files import one_line
 from ..model.robot import Side
+from ..model.terrain import SwingProfile
 from ..model.trajectory import PiecewiseBezier
 from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind
 from .h5format import (  # noqa: F401 (the format's names, from here too)
@@ -343,6 +344,14 @@ class PrimitiveDatabase:
                 },
                 verification=json.loads(as_str(a["verification"])),
                 mirrored_from=e.mirrored_from,
+                terrain=(
+                    SwingProfile(
+                        tuple(float(x) for x in np.atleast_1d(a["terrain_edges"])),
+                        tuple(float(x) for x in np.atleast_1d(a["terrain_heights"])),
+                    )
+                    if "terrain_heights" in a
+                    else None
+                ),
             )
         except DatabaseError:
             raise

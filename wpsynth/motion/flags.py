@@ -17,6 +17,13 @@ rounded to 0.01 deg in the string, written only when it is not zero:
 along and across the rear foot. :func:`relative_pose` is the one definition of that geometry
 (the postures are solved to it and the planner places feet by it). ``stand`` has parallel feet.
 
+**Stairs** (issue 26): the front sole frame may stand ``dz`` above the rear one (signed, both
+soles flat on horizontal treads), written after ``w`` only when it is not zero:
+``ds[front=left,dx=0.2500,w=0.1600,dz=+0.0800,weight=rear]``. Flags of flat ground read and
+print as before. A flag names the feet only, not where they stand on their treads: a
+primitive that passes a tread edge names its tread length in its specification
+(:mod:`wpsynth.model.terrain`), and the planner places the feet on the treads to match.
+
 **Moving flags** (:class:`MovingFlag`, cyclic gaits, report §4.2.1 and Fig. 4.4) name a join
 *while the robot moves*: both feet flat on the floor, one of them unloaded, the joints moving. A
 moving flag names the feet (front foot, ``dx``, track width), the cyclic gait it belongs to
@@ -44,6 +51,12 @@ from ..model.robot import Side
 RESOLUTION = 1e-4  # [m] lengths in flags are rounded to this
 YAW_RESOLUTION = 0.01  # [deg] relative yaws in flags are rounded to this
 MAX_YAW = 90.0  # [deg] largest relative yaw of the feet a flag may name
+
+
+def _dz_field(dz: float) -> str:
+    """``dz=+0.0800,`` (rounded to :data:`RESOLUTION`), or nothing for level feet."""
+    z = round(dz / RESOLUTION) * RESOLUTION
+    return f"dz={z:+.4f}," if abs(z) >= 0.5 * RESOLUTION else ""
 
 
 def _yaw_field(yaw: float) -> str:
@@ -81,6 +94,9 @@ class PostureFlag:
         (``stand``: weight shared evenly, FCoM midway between the two sole centres).
     yaw: Rotation of the front sole frame about the vertical relative to the rear one [deg]
         (0: parallel feet; positive: counter-clockwise seen from above).
+    dz: Height of the front sole frame above the rear one [m] (signed: > 0 up a stair, < 0
+        down; 0 on flat ground, and then not written in the string, so the flags of flat
+        ground read as before). Both soles are flat (horizontal treads).
     """
 
     track_width: float
@@ -88,13 +104,16 @@ class PostureFlag:
     dx: float = 0.0
     weight: Weight = Weight.BOTH
     yaw: float = 0.0
+    dz: float = 0.0
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.yaw) or abs(self.yaw) > MAX_YAW:
             raise ValueError(f"yaw must be within +-{MAX_YAW} deg, got {self.yaw}")
         if self.front is None and self.yaw != 0.0:
             raise ValueError("'stand' has parallel feet (yaw 0)")
-        for name in ("track_width", "dx"):
+        if self.front is None and self.dz != 0.0:
+            raise ValueError("'stand' has level feet (dz 0)")
+        for name in ("track_width", "dx", "dz"):
             val = getattr(self, name)
             if not np.isfinite(val):
                 raise ValueError(f"{name} must be finite, got {val}")
@@ -126,7 +145,11 @@ class PostureFlag:
         if self.front is None:
             return f"stand[{w}]"
         turn = _yaw_field(self.yaw)
-        return f"ds[front={self.front.value},dx={self.dx:.4f},{w},{turn}weight={self.weight.value}]"
+        rise = _dz_field(self.dz)
+        return (
+            f"ds[front={self.front.value},dx={self.dx:.4f},{w},{rise}{turn}"
+            f"weight={self.weight.value}]"
+        )
 
     @classmethod
     def parse(cls, text: str) -> PostureFlag:
@@ -135,8 +158,8 @@ class PostureFlag:
         if m:
             return cls(track_width=float(m.group(1)))
         m = re.fullmatch(
-            r"ds\[front=(left|right),dx=([0-9.]+),w=([0-9.]+),(?:yaw=([+-][0-9.]+),)?"
-            r"weight=(front|rear)\]",
+            r"ds\[front=(left|right),dx=([0-9.]+),w=([0-9.]+),(?:dz=([+-][0-9.]+),)?"
+            r"(?:yaw=([+-][0-9.]+),)?weight=(front|rear)\]",
             text,
         )
         if not m:
@@ -145,8 +168,9 @@ class PostureFlag:
             track_width=float(m.group(3)),
             front=Side(m.group(1)),
             dx=float(m.group(2)),
-            weight=Weight(m.group(5)),
-            yaw=float(m.group(4) or 0.0),
+            weight=Weight(m.group(6)),
+            yaw=float(m.group(5) or 0.0),
+            dz=float(m.group(4) or 0.0) + 0.0,
         )
 
     def canonical(self) -> PostureFlag:
@@ -155,7 +179,13 @@ class PostureFlag:
 
     @classmethod
     def placed(
-        cls, track_width: float, front: Side, dx: float, weight: Weight, yaw: float = 0.0
+        cls,
+        track_width: float,
+        front: Side,
+        dx: float,
+        weight: Weight,
+        yaw: float = 0.0,
+        dz: float = 0.0,
     ) -> PostureFlag:
         """The canonical flag of a posture given with a signed ``dx``: ``front`` is ``dx`` ahead
         of the other foot, so a negative ``dx`` (a backward step's feet) names the other foot as
@@ -164,9 +194,9 @@ class PostureFlag:
         a forward step reaches. Only parallel feet (``yaw == 0``) have a backward form.
         """
         if dx >= 0.0:
-            return cls(track_width, front, dx, weight, yaw).canonical()
-        if yaw != 0.0:
-            raise ValueError(f"a backward posture has parallel feet (yaw 0), got {yaw}")
+            return cls(track_width, front, dx, weight, yaw, dz).canonical()
+        if yaw != 0.0 or dz != 0.0:
+            raise ValueError(f"a backward posture has parallel, level feet, got {yaw}, {dz}")
         other = Weight.REAR if weight is Weight.FRONT else Weight.FRONT
         return cls(track_width, front.other, -dx, other).canonical()
 
@@ -290,6 +320,17 @@ def relative_pose(flag: Flag, stance: Side) -> tuple[float, float, float]:
         return float(x), float(y), float(a)
     c, s = np.cos(a), np.sin(a)  # inverse of (R(a), p): (R(-a), -R(-a) p)
     return float(-(c * x + s * y)), float(s * x - c * y), float(-a)
+
+
+def relative_height(flag: Flag, stance: Side) -> float:
+    """Height [m] of the non-stance sole frame above the ``stance`` one at ``flag`` (``dz`` when
+    the non-stance foot is the front one, ``-dz`` when it is the rear one; 0 for a moving flag,
+    whose gaits are on flat ground).
+    """
+    dz = getattr(flag, "dz", 0.0)
+    if flag.front is None or dz == 0.0:
+        return 0.0
+    return float(dz if flag.front is stance.other else -dz)
 
 
 def relative_x(flag: Flag, stance: Side) -> float:

@@ -93,4 +93,5 @@ def mirror_primitive(prim: Primitive, biped: Biped) -> Primitive:
         spec_hash=prim.spec_hash,
         stats=dict(prim.stats),
         mirrored_from=prim.name,
+        terrain=prim.terrain,  # a profile along x: its own mirror image
     )

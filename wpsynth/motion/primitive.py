@@ -20,6 +20,7 @@ import pinocchio as pin
 
 from ..model.nnls import nnls_residuals
 from ..model.robot import Biped, Side
+from ..model.terrain import SwingProfile
 from ..model.trajectory import PiecewiseBezier
 
 GRAVITY_AXIS = 2
@@ -99,6 +100,10 @@ class Primitive:
     spec_text, spec_hash: The specification it was solved from (its canonical TOML and hash).
     stats: Solver statistics (status, iterations, build_time, solve_time, objective...).
     verification: Report of the dense verifier (filled by :func:`wpsynth.check.verify.verify`).
+    mirrored_from: The primitive it is the mirror image of (None: solved).
+    terrain: The ground it was made for, in its stance sole frame: the tread edges under its
+        swing and the tread heights between them (:class:`~wpsynth.model.terrain.SwingProfile`;
+        None: the flat floor z = 0).
     """
 
     name: str
@@ -114,6 +119,7 @@ class Primitive:
     stats: dict[str, Any] = field(default_factory=dict)
     verification: dict[str, Any] = field(default_factory=dict)
     mirrored_from: str | None = None
+    terrain: SwingProfile | None = None
 
     @property
     def phase_times(self) -> np.ndarray:
@@ -576,6 +582,9 @@ def primitive_arrays(prim: Primitive, prefix: str = "") -> dict[str, np.ndarray]
             out[f"forces{k}"] = np.asarray(F, float)
         out[f"vertices{k}"] = np.asarray(c.other_vertices, np.int64)
         out[f"points{k}"] = np.asarray(c.other_points, float).reshape(-1, 3)
+    if prim.terrain is not None:
+        out["terrain_edges"] = np.asarray(prim.terrain.edges, float)
+        out["terrain_heights"] = np.asarray(prim.terrain.heights, float)
     return {prefix + k: np.asarray(v) for k, v in out.items()}
 
 
@@ -617,4 +626,11 @@ def primitive_from_arrays(
         spec_hash=spec_hash,
         stats=json.loads(str(get("stats"))),
         mirrored_from=str(get("mirrored_from")) or None,
+        terrain=(
+            SwingProfile(
+                tuple(get("terrain_edges").tolist()), tuple(get("terrain_heights").tolist())
+            )
+            if prefix + "terrain_heights" in keys
+            else None
+        ),
     )

@@ -182,16 +182,17 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     if spec.kind is PrimitiveKind.STOP:
         return put(w, front=spec.stance, dx=half, weight=Weight.FRONT), PostureFlag(w).canonical()
     a, b = spec.from_yaw, spec.to_yaw
+    za, zb = spec.from_rise, spec.to_rise  # on stairs: the front foot above the rear one
     if spec.kind is PrimitiveKind.ZMP_SHIFT:
-        start = put(w, front=spec.front, dx=half, weight=Weight.REAR, yaw=a)
-        end = put(w, front=spec.front, dx=half, weight=Weight.FRONT, yaw=b)
+        start = put(w, front=spec.front, dx=half, weight=Weight.REAR, yaw=a, dz=za)
+        end = put(w, front=spec.front, dx=half, weight=Weight.FRONT, yaw=b, dz=zb)
     else:
         # a turning step: the front (stance) foot at yaw a relative to the rear (swing) one,
         # the swing foot lands at yaw b relative to the stance foot: it turns by a + b
-        start = put(w, front=spec.stance, dx=half, weight=Weight.FRONT, yaw=a)
+        start = put(w, front=spec.stance, dx=half, weight=Weight.FRONT, yaw=a, dz=za)
         end = put(
             spec.to_track_width, front=spec.swing, dx=spec.to_step_length / 2.0,
-            weight=Weight.REAR, yaw=b,
+            weight=Weight.REAR, yaw=b, dz=zb,
         )  # fmt: skip
     return start, end
 
@@ -222,6 +223,30 @@ def _moving_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     # a stop: from lift-off the stance foot is the front foot; from a touch-down too (it has
     # just landed) and the rear foot steps beside it
     return moving_flag(spec, st, L0, spec.join or lift, spec.from_yaw), stand
+
+
+def other_heights(spec: PrimitiveSpec) -> tuple[float, ...]:
+    """Per phase the height [m] of the other foot's surface above the stance sole (0 on flat
+    ground): on stairs the rear foot of a step's pre-swing stands ``from_rise`` below the
+    stance (front) foot, the landed foot of its post-swing ``to_rise`` above it, and a ZMP
+    shift's front foot ``rise`` above its rear (stance) foot.
+    """
+    out = []
+    for lay in layout_of(spec):
+        if lay.contact is Contact.AIR or spec.tread is None:
+            out.append(0.0)
+        elif spec.kind is PrimitiveKind.ZMP_SHIFT:
+            out.append(spec.to_rise)
+        else:
+            out.append(-spec.from_rise if lay.contact is Contact.TOE else spec.to_rise)
+    return tuple(h + 0.0 for h in out)
+
+
+def noncoplanar(spec: PrimitiveSpec) -> tuple[bool, ...]:
+    """Per phase whether both feet carry load on two planes (stairs): there each foot's CoP is
+    held inside its own sole (:mod:`.nlp`), not the ZMP inside the hull of both.
+    """
+    return tuple(h != 0.0 for h in other_heights(spec))
 
 
 def sample_kinds(spec: PrimitiveSpec) -> list[tuple[Side, int]]:
@@ -315,6 +340,7 @@ def assemble_primitive(
     other_forces: list[np.ndarray | None],
     contacts: list[PhaseContact],
     stats: dict[str, Any],
+    terrain: Any = None,
 ) -> Primitive:
     """The one way a synthesised primitive is made from a solution (the NLP's, or a baseline's):
     Bezier pieces between ``phase_times`` [s], their joint coefficients and other-foot force
@@ -333,4 +359,5 @@ def assemble_primitive(
         spec_text=spec.to_toml(),
         spec_hash=spec.spec_hash,
         stats=dict(stats),
+        terrain=terrain,
     )

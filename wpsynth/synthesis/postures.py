@@ -6,7 +6,7 @@ world origin:
 
     min ||q - q_nominal||^2
     s.t. other sole frame at the flag's relative pose (:func:`..motion.flags.relative_pose`:
-         position and yaw), flat,
+         position and yaw; its height ``dz`` on a stair), flat,
          FCoM = centre of the loaded sole (or midway between the sole centres at stand),
          joint limits shrunk by ``POSTURE_LIMIT_MARGIN``.
 
@@ -30,7 +30,7 @@ from ..errors import SynthesisFailed
 from ..files import atomic_replace
 from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
-from ..motion.flags import PostureFlag, Weight, relative_pose
+from ..motion.flags import PostureFlag, Weight, relative_height, relative_pose
 
 POSTURE_LIMIT_MARGIN = 0.05  # [rad] kept from the position limits in boundary postures
 POSTURE_TOL = 1e-10
@@ -62,9 +62,11 @@ def stance_of(flag: PostureFlag) -> Side:
 
 
 def other_sole_target(flag: PostureFlag, stance: Side) -> np.ndarray:
-    """World position of the non-stance sole frame, stance sole frame at the origin [m]."""
+    """World position of the non-stance sole frame, stance sole frame at the origin [m] (on a
+    stair its height is the flag's ``dz``, signed by which foot is in front).
+    """
     x, y, _ = relative_pose(flag, stance)
-    return np.array([x, y, 0.0])
+    return np.array([x, y, relative_height(flag, stance)])
 
 
 def other_sole_yaw(flag: PostureFlag, stance: Side) -> float:

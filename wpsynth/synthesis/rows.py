@@ -63,7 +63,10 @@ class SampleRows:
     :meth:`_power`, :meth:`_zmp`, :meth:`_swing` and :meth:`_rolling_contact`.
     """
 
-    def __init__(self, first_row: int) -> None:
+    def __init__(self, first_row: int, stairs: bool = False) -> None:
+        #: a stair structure: the swing corners' forward positions are rows too (bounded per
+        #: sample by :func:`~wpsynth.model.terrain.corner_bounds`)
+        self.stairs = stairs
         self.n_rows = first_row
         self.global_rows: list[np.ndarray] = []
         self.first: list[int] = []
@@ -72,8 +75,9 @@ class SampleRows:
         self.ub: list[float] = []
         self.dynamic: dict[str, list[tuple[int, Any]]] = {
             k: []
-            for k in ("zmp", "swing_height", "clearance", "collision", "hold", "band", "vertical")
-        }
+            for k in ("zmp", "swing_z", "stair_x", "surface_z", "collision", "hold", "band",
+                      "vertical")
+        }  # fmt: skip
 
     @staticmethod
     def hold_rows(contact: Contact) -> dict[int, int]:
@@ -84,6 +88,12 @@ class SampleRows:
             for c in coords:
                 out[3 * vtx + c] = 3 * iv + c
         return out
+
+    @staticmethod
+    def landing_start(ph: PhaseStructure) -> int:
+        """The first swing sample held over the landing footprint (:meth:`_swing`)."""
+        mid = int(np.argmin(np.abs(ph.s - 0.5)))
+        return max(len(ph.s) - 1 - LANDING_SAMPLES, mid + 1)
 
     # -- families ------------------------------------------------------------------------------
     @staticmethod
@@ -133,26 +143,29 @@ class SampleRows:
         mid = int(np.argmin(np.abs(ph.s - 0.5)))  # exactly 0.5 (see PhaseStructure)
         touchdown = ip + 1 < P and phases[ip + 1].contact is not Contact.AIR
         hold_next = self.hold_rows(phases[ip + 1].contact) if touchdown else {}
-        first_over = max(N - 1 - LANDING_SAMPLES, mid + 1)  # first sample over the footprint
+        first_over = self.landing_start(ph)  # first sample over the footprint
         over_next = touchdown and first_over <= j < N - 1
         high = j <= first_over or not touchdown
         for cr in range(12):
             r, coord = g["corners"].start + cr, cr % 3
+            # a corner's height: ``swing_height`` above the ground under it (``high``), the
+            # clearance at mid-swing (``mid``), above the landing surface (``low``: over the
+            # footprint, and the corners that have not landed at the touch-down); the bound
+            # follows from the spec (:meth:`bounds`)
+            at = (ip, j, cr // 3)
             if coord == 2 and ph.s[j] < 1.0:
-                rows[r] = (
-                    _Row(label="swing_z", dynamic=("swing_height", None))
-                    if high
-                    else _Row(0.0, np.inf, "swing_z")
-                )
-                if j == mid:
-                    rows[r] = _Row(0.0, np.inf, "clearance", ("clearance", None))
+                level = "mid" if j == mid else "high" if high else "low"
+                rows[r] = _Row(label="clearance" if level == "mid" else "swing_z",
+                               dynamic=("swing_z", (*at, level)))  # fmt: skip
             if touchdown and j == N - 1 and cr in hold_next:
                 off = hold_next[cr]
                 rows[r] = _Row(label=f"touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
             elif coord == 2 and j == N - 1:
-                rows[r] = _Row(0.0, np.inf, "swing_z")  # the corners that have not landed yet
+                rows[r] = _Row(label="swing_z", dynamic=("swing_z", (*at, "low")))
             elif over_next and coord < 2 and cr in hold_next:
                 rows[r] = _Row(label="landing_xy", dynamic=("vertical", (ip + 1, hold_next[cr])))
+            elif self.stairs and coord == 0 and j < N - 1:
+                rows[r] = _Row(label="stair_x", dynamic=("stair_x", at))
         if touchdown and j == N - 1 and not ph.rest_end:
             # touch-down without impact: the landing edge at rest (velocity and acceleration)
             for key in ("rest_v", "rest_a"):
@@ -199,7 +212,7 @@ class SampleRows:
                 off = hold_here[cr]
                 rows[r] = _Row(label=f"{ph.contact.value}{off // 3}", dynamic=("hold", (ip, off)))
             elif start_hold and ph.contact is Contact.TOE and cr == heel_z:
-                rows[r] = _Row(0.0, 0.0, "flat_start")
+                rows[r] = _Row(label="flat_start", dynamic=("surface_z", (ip, "on")))
             elif ph.flat_touchdown_after and j == N - 1 and cr in flat_next:
                 off = flat_next[cr]
                 rows[r] = _Row(label=f"flat_touchdown{off // 3}", dynamic=("hold", (ip + 1, off)))
@@ -210,7 +223,7 @@ class SampleRows:
                 off = hold_here[cr]
                 rows[r] = _Row(label=f"{ph.contact.value}_band", dynamic=("band", (ip, off)))
             elif ph.contact is not Contact.FLAT and coord == 2 and free:
-                rows[r] = _Row(0.0, np.inf, "rolling_z")
+                rows[r] = _Row(label="rolling_z", dynamic=("surface_z", (ip, "above")))
 
     # -- numbering -----------------------------------------------------------------------------
     def add_phase(self, ip: int, phases, lay: SampleLayout) -> None:
@@ -249,16 +262,34 @@ class SampleRows:
         collision: dict[tuple[int, int], float],
         points: list[np.ndarray],
         swing_height: float = SWING_HEIGHT,
+        terrain: dict[tuple[int, int, int], tuple[float, float, float, float]] | None = None,
+        landing_height: float = 0.0,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Numeric bounds of the nonlinear rows (global rows ``first ..``)."""
+        """Numeric bounds of the nonlinear rows (global rows ``first ..``).
+
+        ``terrain``: per swing sample and corner ``(phase, sample, corner)`` the stair bounds
+        ``(x_lo, x_hi, z_lo, ground)`` (:func:`~wpsynth.model.terrain.corner_bounds`; None on flat
+        ground, where ``high`` rows are ``swing_height`` above the floor); ``landing_height``:
+        the height of the surface the swing lands on (the ``low`` rows).
+        """
         lb = np.array(self.lb)
         ub = np.array(self.ub)
         for row, (ip, i) in self.dynamic["zmp"]:
             ub[row - first] = zmp_b[ip][i]
-        for row, _ in self.dynamic["swing_height"]:
-            lb[row - first] = swing_height
-        for row, _ in self.dynamic["clearance"]:
-            lb[row - first] = max(swing_height, clearance)
+        for row, (ip, j, corner, level) in self.dynamic["swing_z"]:
+            z_lo, ground = (swing_height, 0.0) if terrain is None else terrain[(ip, j, corner)][2:]
+            if level == "mid":
+                z_lo = max(z_lo, ground + clearance)
+            elif level == "low":
+                z_lo = landing_height
+            lb[row - first] = z_lo
+        for row, at in self.dynamic["stair_x"]:
+            lb[row - first], ub[row - first] = terrain[at][:2]
+        for row, (ip, how) in self.dynamic["surface_z"]:
+            # the height of the surface the other foot stands on (its held points')
+            z = float(points[ip][2])
+            lb[row - first] = z
+            ub[row - first] = z if how == "on" else np.inf
         for row, at in self.dynamic["collision"]:
             lb[row - first] = collision[at]
         for row, (ip, off) in self.dynamic["hold"]:

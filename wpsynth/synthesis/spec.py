@@ -30,6 +30,18 @@ Turning and side steps (static steps and transitions, :mod:`..motion.flags` for 
 
 and a ZMP shift between turned feet has ``yaw = 20.0``. ``name`` overrides the default name.
 
+Stairs (static steps, transitions and ZMP shifts; :mod:`wpsynth.model.terrain` for the
+geometry)::
+
+    tread = 0.25                  # [m] tread length; the feet stand one tread apart
+    from_rise = 0.08              # [m] front foot above the rear one at the start (< 0: down)
+    to_rise = 0.08                # [m] the same at the end
+
+A stair step's length is two treads (the feet are ``step_length / 2`` = one tread apart, each
+sole centred on its tread); a transition onto the flight (``from_rise = 0``) or off it
+(``to_rise = 0``) has the flat gait's length at that end. A ZMP shift on the stairs has
+``rise``.
+
 Every field is declared once, with its type, range, default and meaning, in :data:`SPEC_FIELDS`,
 :data:`PHASE_FIELDS` and :data:`WEIGHT_FIELDS`; a library file (:mod:`..library.expand`) reads
 its common fields and phase tables with the same declarations. A parsed spec is a frozen value
@@ -194,6 +206,9 @@ class PrimitiveSpec:
     explicit_name: str | None = None
     gait_phases: dict[str, PhaseSpec] = field(default_factory=dict)
     swing_height: float = SWING_HEIGHT
+    tread: float | None = None
+    from_rise: float = 0.0
+    to_rise: float = 0.0
     path: Path = field(default=Path("<spec>"), compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -204,7 +219,8 @@ class PrimitiveSpec:
         put(self, "kind", PrimitiveKind(self.kind))
         put(self, "join", None if self.join is None else Join(self.join))
         for key in ("step_length", "track_width", "clearance", "zmp_margin", "from_yaw",
-                    "to_yaw", "to_step_length", "to_track_width", "swing_height"):  # fmt: skip
+                    "to_yaw", "to_step_length", "to_track_width", "swing_height", "tread",
+                    "from_rise", "to_rise"):  # fmt: skip
             put(self, key, _as_float(getattr(self, key)))
         if self.kind is not PrimitiveKind.TRANSITION or self.to_step_length is None:
             put(self, "to_step_length", self.step_length)  # only a transition changes it
@@ -247,6 +263,12 @@ class PrimitiveSpec:
             d["name"] = self.explicit_name
         if self.swing_height != SWING_HEIGHT:
             d["swing_height"] = self.swing_height
+        if self.tread is not None:  # stairs only, so flat specs keep their hashes
+            d["tread"] = self.tread
+            if k is PrimitiveKind.ZMP_SHIFT:
+                d["rise"] = self.to_rise
+            else:
+                d["from_rise"], d["to_rise"] = self.from_rise, self.to_rise
         d["phases"] = {n: p.to_data() for n, p in self.phases.items()}
         if self.gait_phases:
             d["gait"] = {"phases": {n: p.to_data() for n, p in self.gait_phases.items()}}
@@ -365,9 +387,13 @@ class PrimitiveSpec:
                 return f"cycle_{self.swing.value}_L{self.step_length:.3f}"
             tail = "_from_touchdown" if self.join is Join.TOUCHDOWN else ""
             return f"walk_{static.name}{tail}"
+        stairs = ""
+        if self.tread is not None:
+            a, b = self.from_rise, self.to_rise
+            stairs = f"_z{b:+.3f}" if a == b else f"_z{a:+.3f}_to_z{b:+.3f}"
         if self.kind is PrimitiveKind.ZMP_SHIFT:
             tail = f"_yaw{self.to_yaw:+.1f}" if self.to_yaw else ""
-            return f"zmp_shift_to_{self.front.value}_L{self.step_length:.3f}{tail}"
+            return f"zmp_shift_to_{self.front.value}_L{self.step_length:.3f}{tail}{stairs}"
         if self.kind in (PrimitiveKind.START, PrimitiveKind.STOP):
             tail = f"_yaw{self.from_yaw:+.1f}" if self.from_yaw else ""
             return f"{self.kind.value}_{self.swing.value}_L{self.step_length:.3f}{tail}"
@@ -376,6 +402,7 @@ class PrimitiveSpec:
             tail += f"_yaw{self.from_yaw:+.1f}_to_yaw{self.to_yaw:+.1f}"
         if self.to_track_width != self.track_width:
             tail += f"_w{self.track_width:.3f}_to_w{self.to_track_width:.3f}"
+        tail += stairs
         if self.kind is PrimitiveKind.TRANSITION:
             L = f"L{self.step_length:.3f}_to_L{self.to_step_length:.3f}"
             return f"transition_{self.swing.value}_{L}{tail}"
@@ -482,6 +509,7 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
     step_length, end_length = _lengths(path, data, kind)
     track = F["track_width"].read(path, data)
     from_yaw, to_yaw, to_track = _turning(path, data, kind, moving, track)
+    tread, from_rise, to_rise = _stairs(path, data, kind, moving, step_length, end_length)
     weights = read_table(path, F["weights"].read(path, data), WEIGHT_FIELDS, "weights")
     return PrimitiveSpec(
         path=path,
@@ -504,7 +532,55 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
         to_track_width=to_track,
         explicit_name=F["name"].read(path, data),
         gait_phases=_gait_phases(path, data.get("gait"), moving),
+        tread=tread,
+        from_rise=from_rise,
+        to_rise=to_rise,
     )
+
+
+def _stairs(
+    path: Path, data: dict, kind: PrimitiveKind, moving: bool, L0: float, L1: float | None
+) -> tuple[float | None, float, float]:
+    """``tread`` and the rises of a stair primitive (a static step, transition or ZMP shift),
+    validated against the step lengths: where the feet are at different heights they stand one
+    tread apart (``L / 2 == tread``), each centred on its tread (:mod:`wpsynth.model.terrain`).
+    """
+    F = SPEC_FIELDS
+    keys = [k for k in ("tread", "rise", "from_rise", "to_rise") if k in data]
+    if not keys:
+        return None, 0.0, 0.0
+    steps = (PrimitiveKind.STEP, PrimitiveKind.TRANSITION)
+    if moving or kind not in steps + (PrimitiveKind.ZMP_SHIFT,):
+        raise SpecError(path, keys[0], "only a static step, transition or ZMP shift climbs stairs")
+    wrong = ("from_rise", "to_rise") if kind is PrimitiveKind.ZMP_SHIFT else ("rise",)
+    for key in wrong:
+        if key in data:
+            raise SpecError(
+                path, key, f"conflicts with kind {kind.value!r} (not one of its fields)"
+            )
+    if "tread" not in data:
+        raise SpecError(path, keys[0], "a stair primitive names its tread length (tread = ...)")
+    tread = F["tread"].read(path, data)
+    if kind is PrimitiveKind.ZMP_SHIFT:
+        a = b = F["rise"].read(path, data) + 0.0
+    else:
+        a, b = F["from_rise"].read(path, data) + 0.0, F["to_rise"].read(path, data) + 0.0
+    if a == 0.0 and b == 0.0:
+        raise SpecError(path, keys[0], "a stair primitive has a rise at one end at least")
+    L1 = L0 if L1 is None else L1
+    for key, rise, length in (("from_rise", a, L0), ("to_rise", b, L1)):
+        if rise != 0.0 and abs(length / 2.0 - tread) > 1e-9:
+            lkey = "step_length" if L1 == L0 else key.replace("rise", "step_length")
+            raise SpecError(
+                path, lkey,
+                f"{length} m: where the feet stand on two treads ({key} = {rise}) they are one "
+                f"tread apart, step length = 2 x tread = {2 * tread} m",
+            )  # fmt: skip
+    if L0 < 0 or L1 < 0:
+        raise SpecError(path, "tread", "stairs are climbed and descended forwards")
+    if a * b < 0:
+        raise SpecError(path, "to_rise", "a stair step goes up or down, not both")
+    return tread, a, b
 
 
 def _kind(path: Path, data: dict[str, Any]) -> tuple[PrimitiveKind, bool, Join | None]:

@@ -30,6 +30,7 @@ MAX_TURN = 45.0
 #:    (the same feasible set for parallel feet).
 #: 6: landings and held contacts (issues 25, 27): swing corners 1 mm up, the heel over its
 #:    footprint before and at rest at the touch-down; held coordinates in a band.
+#:    (Stairs, issue 26, add rows only to specs with a rise: the flat ones are unchanged.)
 FORMULATION_VERSION = 6
 
 # ---------------------------------------------------------------------------------------------
@@ -74,6 +75,23 @@ SPEC_FIELDS = fields_by_key(
     replace(_YAW, key="to_yaw", doc="yaw of the front foot to the rear at the end [deg]"),
     _YAW,
     Field("to_track_width", float, "track width at the end [m]", 0.0, 1.0, True, None),
+    Field(
+        "tread", float, "tread length of the stairs it climbs or descends [m]", 0.0, 2.0, True, None
+    ),  # fmt: skip
+    Field(
+        "rise", float, "a ZMP shift's front foot above the rear one [m]", -0.5, 0.5, default=0.0
+    ),  # fmt: skip
+    Field(
+        "from_rise",
+        float,
+        "the front foot above the rear one at the start [m]",
+        -0.5,
+        0.5,
+        default=0.0,
+    ),  # fmt: skip
+    Field(
+        "to_rise", float, "the front foot above the rear one at the end [m]", -0.5, 0.5, default=0.0
+    ),  # fmt: skip
     Field("phases", dict, "one table per phase: duration, degree, samples"),
     Field("weights", dict, "objective weights", default={}),
     Field("ipopt", dict, "Ipopt options, passed through", default={}),

@@ -35,6 +35,7 @@ from .nlp import (
     nlp_parameters,
     objective_terms,
     phase_durations,
+    stair_profile,
     structure_key,
 )
 from .postures import PostureSolver
@@ -257,7 +258,9 @@ class PrimitiveSynthesizer:
             "n_constraints": nlp.ng,
         }
         times = np.concatenate([[0.0], np.cumsum(phase_durations(spec))])
-        return assemble_primitive(spec, times, coeffs, forces, contacts, stats)
+        return assemble_primitive(
+            spec, times, coeffs, forces, contacts, stats, terrain=stair_profile(self.biped, spec)
+        )
 
 
 _BY_ROBOT: dict[str, PrimitiveSynthesizer] = {}

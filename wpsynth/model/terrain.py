@@ -1,0 +1,173 @@
+"""Stairs under the feet: the tread edges a swing foot passes, and the clearance of a swing
+corner against them (issue 26; report §4.2.1 lists "a step on a slope or stair").
+
+**Geometry of a stair primitive.** The treads are horizontal, ``tread`` long. The feet stand
+one tread apart (a stair step's length is two treads, the flags' ``dx`` is one), each sole
+centred on its tread: its sole frame ``tread / 2 - c`` behind the tread's front edge, with ``c``
+the sole centre's forward offset from the sole frame (TULip: 0.02 m). In the stance sole frame
+(the NLP's world) the swing foot passes
+
+* the rear edge of the stance tread at ``x = -(tread / 2 + c)`` when it starts on another
+  tread (``from_rise != 0``), from height ``-from_rise`` (the rear tread) to 0;
+* the front edge at ``x = tread / 2 - c`` when it lands on another tread (``to_rise != 0``),
+  from 0 to ``to_rise``.
+
+So a step up a flight passes two edges, a transition onto it or off it one
+(:func:`swing_profile`). The planner places each foot so that its sole is centred on its
+tread within :data:`EDGE_TOLERANCE`; the NLP's rows hold against every edge position in that
+band (:func:`corner_bounds`), and the dense verifier measures the clearance of the swing sole
+against the edges at their nominal positions.
+
+**Clearance rows** (:func:`corner_bounds`). Staying outside a stair's solid is a disjunction
+(behind the riser *or* above the nosing); the rows make it a sequence of convex regions fixed
+before the solve, one per sample and swing corner. A corner is *behind* an edge (``x <= e -
+gap``, above the lower tread) until its crossing sample, where it is both behind and
+``clearance`` above the higher tread (for an edge up), then above the higher tread; for an
+edge down it stays above the higher tread until its crossing sample, where it is also ``gap``
+beyond the edge, and beyond it after. Consecutive samples always share one convex region, so
+the straight segment between them clears the edge; the polynomial between samples leaves that
+segment a little, which the verifier measures on its dense grid. The crossing sample is where
+a smooth-step interpolation of the corner's forward travel passes the edge (a corner cannot
+get ahead of that schedule, it may lag), at least :data:`RISE_SAMPLES` samples after the
+lift-off, so that the foot has samples to rise in first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: [m] how far the planner may place a sole off the centre of its tread (the rows hold against
+#: every edge position within it)
+EDGE_TOLERANCE = 0.02
+#: [m] horizontal gap of a swing corner to a riser (or beyond a nosing) before it rises (after
+#: it descends) past that edge's height
+EDGE_GAP = 0.01
+#: swing samples after the lift-off before a corner may cross an edge up
+RISE_SAMPLES = 2
+
+
+@dataclass(frozen=True)
+class SwingProfile:
+    """The ground under a swing foot in the stance sole frame: ``heights[i]`` between
+    ``edges[i-1]`` and ``edges[i]`` (``heights[0]`` behind the first edge, ``heights[-1]``
+    beyond the last).
+    """
+
+    edges: tuple[float, ...]
+    heights: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.heights) != len(self.edges) + 1:
+            raise ValueError("a profile has one height more than edges")
+        if any(b <= a for a, b in zip(self.edges, self.edges[1:], strict=False)):
+            raise ValueError(f"edges must increase, got {self.edges}")
+
+    @property
+    def flat(self) -> bool:
+        """No edge under the swing."""
+        return not self.edges
+
+    def height_at(self, x: np.ndarray) -> np.ndarray:
+        """Ground height [m] under forward positions ``x`` (nominal edges)."""
+        idx = np.searchsorted(np.asarray(self.edges), np.asarray(x), side="right")
+        return np.asarray(self.heights)[idx]
+
+
+FLAT_PROFILE = SwingProfile((), (0.0,))
+
+
+def swing_profile(tread: float | None, centre: float, from_rise: float, to_rise: float):
+    """The edges a stair primitive's swing passes (module docstring); ``centre`` is the sole
+    centre's forward offset from the sole frame [m]. Flat ground without a tread.
+    """
+    if tread is None:
+        return FLAT_PROFILE
+    edges, heights = [], [-from_rise]
+    if from_rise != 0.0:
+        edges.append(-(tread / 2.0 + centre))
+        heights.append(0.0)
+    if to_rise != 0.0:
+        edges.append(tread / 2.0 - centre)
+        heights.append(to_rise)
+    return SwingProfile(tuple(edges), tuple(heights))
+
+
+def smoothstep(s: np.ndarray) -> np.ndarray:
+    """``3 s^2 - 2 s^3``: the schedule of the swing's forward travel (zero slope at both ends)."""
+    s = np.asarray(s, float)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def crossing_samples(
+    profile: SwingProfile, s: np.ndarray, x0: float, x1: float, last: int
+) -> list[int]:
+    """Per edge, the swing sample (index into ``s``) where a corner travelling from ``x0`` to
+    ``x1`` crosses it: the last sample whose scheduled position is behind the edge, at least
+    :data:`RISE_SAMPLES` and at most ``last`` (the first sample held over the footprint).
+    """
+    x = x0 + (x1 - x0) * smoothstep(s)
+    out = []
+    for e in profile.edges:
+        behind = np.flatnonzero(x < e)
+        j = int(behind[-1]) if len(behind) else 0
+        out.append(min(max(j, RISE_SAMPLES), last))
+    return out
+
+
+def corner_bounds(
+    profile: SwingProfile,
+    s: np.ndarray,
+    x0: float,
+    x1: float,
+    last: int,
+    swing_height: float,
+    clearance: float,
+    tolerance: float = EDGE_TOLERANCE,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Bounds ``(x_lo, x_hi, z_lo)`` and the tread height under it (``ground``) per swing
+    sample of one corner travelling from ``x0`` to ``x1`` over ``profile`` (module
+    docstring): ``x_lo <= x <= x_hi`` and ``z >= z_lo`` make every segment between
+    consecutive samples clear each edge placed anywhere within
+    ``tolerance`` of its nominal position, by :data:`EDGE_GAP` horizontally and ``clearance``
+    vertically at the crossing, ``swing_height`` above the tread under it elsewhere.
+    """
+    N = len(s)
+    x_lo, x_hi = np.full(N, -np.inf), np.full(N, np.inf)
+    cross = crossing_samples(profile, s, x0, x1, last)
+    # the tread under the corner: the edges crossed before each sample
+    mode = np.array([sum(j > c for c in cross) for j in range(N)], int)
+    ground = np.asarray(profile.heights)[mode]
+    z_lo = ground + swing_height
+    for i, (e, j) in enumerate(zip(profile.edges, cross, strict=True)):
+        behind, ahead = profile.heights[i], profile.heights[i + 1]
+        z_lo[j] = max(z_lo[j], max(behind, ahead) + clearance)
+        if ahead > behind:  # up: behind the riser until the crossing, above it after
+            x_hi[: j + 1] = np.minimum(x_hi[: j + 1], e - tolerance - EDGE_GAP)
+        else:  # down: above the nosing until the crossing, beyond it from there
+            x_lo[j:] = np.maximum(x_lo[j:], e + tolerance + EDGE_GAP)
+    return x_lo, x_hi, z_lo, ground
+
+
+def clip_polygon(points: np.ndarray, x_min: float, x_max: float) -> np.ndarray:
+    """The part of the convex polygon ``points`` (m x 2, in order) with ``x_min <= x <= x_max``
+    (Sutherland-Hodgman against two vertical lines): a sole's support polygon clipped to its
+    tread. Empty (0 x 2) where nothing is left.
+    """
+    poly = [np.asarray(p, float) for p in points]
+    for bound, keep in ((x_min, lambda x: x >= x_min), (x_max, lambda x: x <= x_max)):
+        out = []
+        for k in range(len(poly)):
+            a, b = poly[k - 1], poly[k]
+            ina, inb = keep(a[0]), keep(b[0])
+            if inb:
+                if not ina:
+                    out.append(a + (b - a) * (bound - a[0]) / (b[0] - a[0]))
+                out.append(b)
+            elif ina:
+                out.append(a + (b - a) * (bound - a[0]) / (b[0] - a[0]))
+        poly = out
+        if not poly:
+            return np.zeros((0, 2))
+    return np.array(poly)
