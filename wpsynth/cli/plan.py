@@ -61,6 +61,12 @@ def _plan(args: argparse.Namespace, graph, goal, start, step_length: float | Non
     """The plan of the one of ``--goal``, ``--distance`` and ``--step-lengths`` given."""
     from ..walk.planner import plan_distance, plan_step_lengths
 
+    if scene is not None and scene.boxes:  # stairs: a straight walk over them
+        from ..model.robot import load_robot_from_hdf5
+        from ..walk.stairs import plan_stairs
+
+        foot = load_robot_from_hdf5(args.db).foot
+        return plan_stairs(graph, scene, scene.start, scene.goal, foot)
     if goal is not None:
         return _plan_goal(args, graph, goal, start, scene)
     if args.distance is not None:
@@ -190,10 +196,12 @@ def _serve(scene, graph, db: str) -> None:
     from ..model.robot import load_robot_from_hdf5
     from ..motion.flags import parse_flag
     from ..walk.planner import standing_flag
-    from ..walk.scene import serve
+    from ..walk.scene import Terrain, serve
+    from ..walk.stairs import stair_terrain
 
     w = parse_flag(standing_flag(graph, None)).track_width
-    serve(scene, load_robot_from_hdf5(db).foot, w)
+    terrain = Terrain(risers=tuple(sorted({abs(h) for h, _ in stair_terrain(graph)})))
+    serve(scene, load_robot_from_hdf5(db).foot, w, terrain)
 
 
 def _plan_goal(args: argparse.Namespace, graph, goal: tuple[float, ...], start=None, scene=None):

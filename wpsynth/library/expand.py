@@ -41,6 +41,7 @@ __all__ = [
     "MOVING_FIELDS",
     "MOVING_PHASES",
     "MOVING_TURNING_FIELDS",
+    "STAIRS_FIELDS",
     "STATIC_PHASES",
     "TURNING_FIELDS",
     "expand_library",
@@ -64,6 +65,7 @@ LIBRARY_FIELDS = fields_by_key(
     SPEC_FIELDS["weights"],
     Field("moving", dict, "the moving family", default=None),
     Field("turning", dict, "turning and side steps (static family)", default=None),
+    Field("stairs", dict, "stairs up and down (static family)", default=None),
 )
 #: A library file's ``[phases]`` tables: name -> the degree its phase needs at least (the
 #: shift of a static ZMP shift, start or stop: one more, :func:`~..synthesis.spec.phase_spec`).
@@ -93,6 +95,17 @@ TURNING_FIELDS = fields_by_key(
     _YAWS,
     replace(_SIDE_LENGTH, doc="step length of the side steps [m] (default: step_length)"),
     Field("side_steps", list, "lateral moves per pair of steps [m]", 0.0, 0.5, True, []),
+)
+#: ``[stairs]``: stair primitives of the static family (:func:`_stairs`).
+STAIRS_FIELDS = fields_by_key(
+    replace(SPEC_FIELDS["tread"], default=None, lo_open=True),
+    Field("risers", list, "riser heights, each climbed and descended [m]", 0.0, 0.5, True),
+    replace(
+        SPEC_FIELDS["step_length"],
+        key="flat_step_length",
+        doc="the flat gait a flight is entered from and left to [m]",
+    ),  # fmt: skip
+    Field("phases", dict, "phase tables: pre_swing, swing, post_swing, zmp_shift", default={}),
 )
 #: ``[moving.turning]``: turns while walking.
 MOVING_TURNING_FIELDS = fields_by_key(
@@ -181,7 +194,49 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     specs += _moving(path, data["moving"], base)
     if data["turning"] is not None:
         specs += _turning(path, data["turning"], base, step, ph.get("zmp_shift"))
+    if data["stairs"] is not None:
+        specs += _stairs(path, data["stairs"], base, lengths)
     return specs
+
+
+def _stairs(path: Path, table: dict[str, Any], base: PrimitiveSpec, lengths) -> list[PrimitiveSpec]:
+    """The stair primitives of a ``library.toml`` (its ``[stairs]`` table; left-foot specs).
+
+    Per riser ``h`` and direction (up ``+h``, down ``-h``) with treads ``T``: the *entry*
+    transition from the flat gait of ``flat_step_length`` onto the first tread, the stair
+    *step* (length ``2 T``: the feet one tread apart), the ZMP shift between two treads, and
+    the *exit* transition off the last tread onto the level beyond, back into the flat gait.
+    Every boundary posture is statically stable: the robot may stop on any tread.
+    """
+    t = read_table(path, table, STAIRS_FIELDS, "stairs")
+    if t["tread"] is None:
+        raise SpecError(path, "stairs.tread", "missing: the tread length [m]")
+    if not t["risers"]:
+        raise SpecError(path, "stairs.risers", "expected a non-empty list of riser heights [m]")
+    Lf = t["flat_step_length"]
+    if Lf not in lengths or Lf <= 0:
+        raise SpecError(
+            path, "stairs.flat_step_length",
+            f"{Lf}: a forward length of step_lengths (the gait the flights join)",
+        )  # fmt: skip
+    allowed = {k: v for k, v in STATIC_PHASES.items() if k != "stand_shift"}
+    ph = _phase_tables(path, t["phases"], "stairs.phases", allowed, tuple(allowed))
+    T = t["tread"]
+    step = base.with_changes(phases={n: ph[n] for n in _STEP}, tread=T)
+    K = PrimitiveKind
+    out = []
+    for h in t["risers"]:
+        for rise in (h, -h):
+            out += [
+                step.with_changes(kind=K.TRANSITION, step_length=Lf, to_step_length=2 * T,
+                                  to_rise=rise),
+                step.with_changes(step_length=2 * T, from_rise=rise, to_rise=rise),
+                step.with_changes(kind=K.ZMP_SHIFT, step_length=2 * T, phases={"shift":
+                                  ph["zmp_shift"]}, from_rise=rise, to_rise=rise),
+                step.with_changes(kind=K.TRANSITION, step_length=2 * T, to_step_length=Lf,
+                                  from_rise=rise),
+            ]  # fmt: skip
+    return out
 
 
 def _phase_tables(

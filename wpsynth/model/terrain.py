@@ -3,13 +3,13 @@ corner against them (issue 26; report §4.2.1 lists "a step on a slope or stair"
 
 **Geometry of a stair primitive.** The treads are horizontal, ``tread`` long. The feet stand
 one tread apart (a stair step's length is two treads, the flags' ``dx`` is one), each sole
-centred on its tread: its sole frame ``tread / 2 - c`` behind the tread's front edge, with ``c``
-the sole centre's forward offset from the sole frame (TULip: 0.02 m). In the stance sole frame
-(the NLP's world) the swing foot passes
+centred on its tread: its sole frame ``tread / 2 - c`` ahead of the tread's rear edge, with
+``c`` the sole centre's forward offset from the sole frame (TULip: 0.02 m). In the stance sole
+frame (the NLP's world) the swing foot passes
 
-* the rear edge of the stance tread at ``x = -(tread / 2 + c)`` when it starts on another
+* the rear edge of the stance tread at ``x = -(tread / 2 - c)`` when it starts on another
   tread (``from_rise != 0``), from height ``-from_rise`` (the rear tread) to 0;
-* the front edge at ``x = tread / 2 - c`` when it lands on another tread (``to_rise != 0``),
+* the front edge at ``x = tread / 2 + c`` when it lands on another tread (``to_rise != 0``),
   from 0 to ``to_rise``.
 
 So a step up a flight passes two edges, a transition onto it or off it one
@@ -27,9 +27,13 @@ edge down it stays above the higher tread until its crossing sample, where it is
 beyond the edge, and beyond it after. Consecutive samples always share one convex region, so
 the straight segment between them clears the edge; the polynomial between samples leaves that
 segment a little, which the verifier measures on its dense grid. The crossing sample is where
-a smooth-step interpolation of the corner's forward travel passes the edge (a corner cannot
-get ahead of that schedule, it may lag), at least :data:`RISE_SAMPLES` samples after the
-lift-off, so that the foot has samples to rise in first.
+a smooth-step interpolation of the sole's forward travel brings its first corner to an edge up
+(the whole sole is over the nosing's height before its toe reaches the riser, then glides on)
+or its last corner past an edge down (the whole sole stays above the nosing until its heel
+has passed), at least :data:`RISE_SAMPLES` samples after the lift-off, so that the foot has
+samples to rise in first (:func:`sole_crossings`). Scheduling each corner on its own made the
+heel cross a riser up one sample before it had to be over its landing: TULip's stair step up
+did not converge.
 """
 
 from __future__ import annotations
@@ -86,10 +90,10 @@ def swing_profile(tread: float | None, centre: float, from_rise: float, to_rise:
         return FLAT_PROFILE
     edges, heights = [], [-from_rise]
     if from_rise != 0.0:
-        edges.append(-(tread / 2.0 + centre))
+        edges.append(-(tread / 2.0 - centre))
         heights.append(0.0)
     if to_rise != 0.0:
-        edges.append(tread / 2.0 - centre)
+        edges.append(tread / 2.0 + centre)
         heights.append(to_rise)
     return SwingProfile(tuple(edges), tuple(heights))
 
@@ -116,6 +120,22 @@ def crossing_samples(
     return out
 
 
+def sole_crossings(
+    profile: SwingProfile, s: np.ndarray, x0: np.ndarray, x1: np.ndarray, last: int
+) -> list[int]:
+    """Per edge the sole's crossing sample (module docstring): its corners travelling from
+    ``x0`` to ``x1`` (forward positions, one per corner), the earliest corner's crossing of an
+    edge up, the latest one's of an edge down.
+    """
+    per_corner = [crossing_samples(profile, s, a, b, last) for a, b in zip(x0, x1, strict=True)]
+    out = []
+    for i in range(len(profile.edges)):
+        up = profile.heights[i + 1] > profile.heights[i]
+        js = [c[i] for c in per_corner]
+        out.append(min(js) if up else max(js))
+    return out
+
+
 def corner_bounds(
     profile: SwingProfile,
     s: np.ndarray,
@@ -125,6 +145,7 @@ def corner_bounds(
     swing_height: float,
     clearance: float,
     tolerance: float = EDGE_TOLERANCE,
+    cross: list[int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Bounds ``(x_lo, x_hi, z_lo)`` and the tread height under it (``ground``) per swing
     sample of one corner travelling from ``x0`` to ``x1`` over ``profile`` (module
@@ -132,10 +153,13 @@ def corner_bounds(
     consecutive samples clear each edge placed anywhere within
     ``tolerance`` of its nominal position, by :data:`EDGE_GAP` horizontally and ``clearance``
     vertically at the crossing, ``swing_height`` above the tread under it elsewhere.
+    ``cross``: the crossing sample of each edge (default: this corner's own,
+    :func:`crossing_samples`; the NLP gives the sole's, :func:`sole_crossings`).
     """
     N = len(s)
     x_lo, x_hi = np.full(N, -np.inf), np.full(N, np.inf)
-    cross = crossing_samples(profile, s, x0, x1, last)
+    if cross is None:
+        cross = crossing_samples(profile, s, x0, x1, last)
     # the tread under the corner: the edges crossed before each sample
     mode = np.array([sum(j > c for c in cross) for j in range(N)], int)
     ground = np.asarray(profile.heights)[mode]

@@ -106,34 +106,15 @@ class StoredContacts:
 
 FEET = (Side.LEFT, Side.RIGHT)
 
-#: [m] a point this close outside a box's or slope's footprint is still on it (a sole flush
-#: with a tread's edge)
-FOOTPRINT_TOLERANCE = 1e-6
-
 
 def ground_height(scene: Scene | None, xy: np.ndarray) -> np.ndarray:
-    """Height [m] of the ground under each point ``xy`` (..., 2): the highest top of the
-    scene's boxes, step-overs and slopes (their plane at the point) whose footprint contains the
-    point (within :data:`FOOTPRINT_TOLERANCE`), else 0 (the floor). Zeros without a scene.
+    """Height [m] of the ground under each point ``xy`` (..., 2) (:meth:`Scene.ground`); zeros
+    without a scene.
     """
     xy = np.asarray(xy, float)
-    h = np.zeros(xy.shape[:-1])
     if scene is None:
-        return h
-    tops = [(b.center, b.size[:2], b.yaw, b.height, 0.0) for b in (*scene.boxes, *scene.step_overs)]
-    tops += [
-        (s.center, s.size, s.yaw, s.height, math.tan(math.radians(s.angle))) for s in scene.slopes
-    ]
-    for centre, size, yaw, top, rise in tops:
-        c, sn = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
-        d = xy - np.asarray(centre)
-        u = d[..., 0] * c + d[..., 1] * sn
-        v = -d[..., 0] * sn + d[..., 1] * c
-        inside = (np.abs(u) <= 0.5 * size[0] + FOOTPRINT_TOLERANCE) & (
-            np.abs(v) <= 0.5 * size[1] + FOOTPRINT_TOLERANCE
-        )
-        h = np.where(inside, np.maximum(h, top + rise * u), h)
-    return h
+        return np.zeros(xy.shape[:-1])
+    return scene.ground(xy)
 
 
 def infer_contacts(

@@ -383,8 +383,43 @@ def _fit_bezier(
     return [out[offs[ip] : offs[ip + 1], :] for ip in range(len(phases))]
 
 
-def joint_guess(biped: Biped, stance: Side, phases, T, contacts, Q0, Q3, clearance: float):
-    """Bezier coefficients ((d+1) x n per phase) of the task-space initial guess."""
+#: a stair swing's guess (:func:`_stair_swing`): the fractions of the swing it rises over, moves
+#: forward between and descends from
+STAIR_SWING = (0.3, 0.15, 0.85, 0.7)
+
+
+def _stair_swing(interpolate, ip: int, s: float, ends, corners, profile, clearance: float):
+    """The sole pose of a stair swing's guess at ``s``: up to the clearance over the highest
+    tread in the first ``STAIR_SWING[0]`` of the swing, forward between ``STAIR_SWING[1]`` and
+    ``[2]``, down onto the landing from ``[3]`` on (the orientation as the straight guess's).
+    """
+    rise_end, go0, go1, fall0 = STAIR_SWING
+    a, b = ends
+    top = max(profile.heights) + clearance + CLEARANCE_EXTRA
+    low_a = min(a.act(c)[2] for c in corners) - a.translation[2]
+    z_top = top - low_a
+    w_x = float(smoothstep(min(max((s - go0) / (go1 - go0), 0.0), 1.0)))
+    M = interpolate(ip, w_x)
+    if s <= 0.5:
+        z = a.translation[2] + (z_top - a.translation[2]) * float(smoothstep(min(s / rise_end, 1)))
+    else:
+        f = min(max((s - fall0) / (1.0 - fall0), 0.0), 1.0)
+        z = z_top + (b.translation[2] - z_top) * float(smoothstep(f))
+    p = M.translation.copy()
+    p[2] = z
+    return pin.SE3(M.rotation, p)
+
+
+def joint_guess(
+    biped: Biped, stance: Side, phases, T, contacts, Q0, Q3, clearance: float, profile=None
+):
+    """Bezier coefficients ((d+1) x n per phase) of the task-space initial guess.
+
+    Over stairs (``profile``, :class:`~wpsynth.model.terrain.SwingProfile`) the swing sole goes
+    up first, across at ``clearance`` over the highest tread, and down onto its landing
+    (:data:`STAIR_SWING`), instead of a bump over the straight line, which passes through the
+    nosings.
+    """
     kin = RootedKinematics(biped, stance)
     M0, c0 = kin(Q0)
     M3, c3 = kin(Q3)
@@ -431,6 +466,8 @@ def joint_guess(biped: Biped, stance: Side, phases, T, contacts, Q0, Q3, clearan
         a, b = ends[ip]
         w = float(smoothstep(s))
         contact = phases[ip].contact
+        if contact is Contact.AIR and profile is not None and not profile.flat:
+            return _stair_swing(interpolate, ip, s, ends[ip], corners, profile, clearance)
         if contact is Contact.AIR:
             M = interpolate(ip, w)
             return pin.SE3(
@@ -508,9 +545,12 @@ def task_space_guess(
     b = biped
     x0 = initial_guess(nlp, b, spec, Q0, Q3)  # the flat phases' shares of the weight
     T = phase_durations(spec)
+    from .nlp import stair_profile
+
     coeffs = joint_guess(
-        b, spec.stance, nlp.phases, T, contacts, Q0.q_joints, Q3.q_joints, spec.clearance
-    )
+        b, spec.stance, nlp.phases, T, contacts, Q0.q_joints, Q3.q_joints, spec.clearance,
+        stair_profile(b, spec),
+    )  # fmt: skip
     for ip, ph in enumerate(nlp.phases):
         put_joints(nlp, x0, ph, coeffs[ip], T[ip])
     return fit_stance_weights(nlp, b, x0, contacts)

@@ -59,7 +59,7 @@ import numpy as np
 from ..errors import SynthesisFailed
 from ..model.robot import Biped, Side
 from ..model.support import convex_hull, place_sole
-from ..model.terrain import SwingProfile, corner_bounds, swing_profile
+from ..model.terrain import SwingProfile, corner_bounds, sole_crossings, swing_profile
 from ..model.trajectory import derivative_coefficients
 from ..motion.primitive import TORQUE_FRACTION, PhaseContact, PrimitiveKind, pyramid_edges
 from .compiled import N_HALFSPACES, CompiledRobot, SampleLayout
@@ -329,8 +329,19 @@ def _cop_rows(lin: _LinearRows, ph: PhaseStructure, c: dict, biped: Biped, C) ->
     m_other = 4 if k == 4 else 2
     Cs = ca.reshape(C[:16], 4, 4)
     Co = ca.reshape(C[16 : 16 + m_other * k], m_other, k)
-    lin.add(ca.mtimes(Cs, fz_stance), -np.inf, 0, "cop_stance")
-    lin.add(ca.mtimes(Co, fz_other), -np.inf, 0, "cop_other")
+    # not where a foot's load is held at zero (a lift-off, a touch-down without load): a row
+    # 0 <= 0 there is degenerate
+    lay = ph.layout
+    cols = {"stance": [], "other": []}
+    for j, sj in enumerate(ph.s):
+        zero_stance = (lay.stance_zero_end and sj == 1.0) or (lay.stance_zero_start and sj == 0.0)
+        zero_other = (lay.other_zero_end and sj == 1.0) or (lay.other_zero_start and sj == 0.0)
+        if not zero_stance:
+            cols["stance"].append(j)
+        if not zero_other:
+            cols["other"].append(j)
+    lin.add(ca.mtimes(Cs, fz_stance[:, cols["stance"]]), -np.inf, 0, "cop_stance")
+    lin.add(ca.mtimes(Co, fz_other[:, cols["other"]]), -np.inf, 0, "cop_other")
 
 
 def cop_size(k: int) -> int:
@@ -680,9 +691,12 @@ def stair_bounds(
         if ph.contact is not Contact.AIR:
             continue
         last = SampleRows.landing_start(ph)
+        cross = sole_crossings(profile, ph.s, x0 + verts[:, 0], x1 + verts[:, 0], last)
         for corner, v in enumerate(verts):
-            bounds = corner_bounds(profile, ph.s, x0 + v[0], x1 + v[0], last, spec.swing_height,
-                                   spec.clearance)  # fmt: skip
+            bounds = corner_bounds(
+                profile, ph.s, x0 + v[0], x1 + v[0], last, spec.swing_height, spec.clearance,
+                cross=cross,
+            )  # fmt: skip
             for j in range(len(ph.s)):
                 out[(ip, j, corner)] = tuple(float(a[j]) for a in bounds)
     return out

@@ -300,8 +300,12 @@ class _MacroArrays:
     flags, on arrays of the macro edges.
     """
 
-    def __init__(self, macros: list, s_idx: int, F: int) -> None:
+    def __init__(self, macros: list, s_idx: int, F: int, start_idx: int | None = None) -> None:
+        # ``s_idx``: stand, where the walk ends; ``start_idx``: where it begins (default stand;
+        # a gait posture, where a walk is continued, may be passed again)
         self.macros, self.s_idx, self.F = macros, s_idx, F
+        self.start_idx = s_idx if start_idx is None else start_idx
+        self.reenter = self.start_idx != s_idx
         self.src = np.array([m[0] for m in macros], dtype=np.int64)
         self.dst = np.array([m[1] for m in macros], dtype=np.int64)
         self.k = np.array([m[2] for m in macros], dtype=np.int64)
@@ -326,14 +330,16 @@ class _MacroArrays:
         K, SRC = k[PAD], src[PAD]
         C = np.where(VALID, cm[PAD], np.inf)
         FS = SRC == s_idx  # edges out of stand only begin the walk (from u = 0)
+        if self.reenter:
+            FS = np.zeros_like(FS)
         rows = np.arange(F)
         cost = np.full((U + 1, F), np.inf)
         back = np.full((U + 1, F), -1, dtype=np.int64)
-        cost[0, s_idx] = 0.0
+        cost[0, self.start_idx] = 0.0
         k_max = int(K.max())
         for u in range(1, min(U, k_max) + 1):  # the first rows: starts from stand only at u = k
             prev = u - K
-            ok = (prev >= 0) & (~FS | (prev == 0)) & (FS | (prev > 0))
+            ok = (prev >= 0) & (~FS | (prev == 0)) & (FS | (prev > 0) | self.reenter)
             cand = np.where(ok, cost[np.maximum(prev, 0), SRC] + C, np.inf)
             slot = np.argmin(cand, axis=1)
             cost[u] = cand[rows, slot]
@@ -364,7 +370,8 @@ class _MacroArrays:
         stops, U = self.stops, cost.shape[0] - 1
         ks, ss, cs = self.k[stops], self.src[stops], self.cm[stops]
         uu = np.arange(U + 1)[:, None] - ks[None, :]
-        vs = np.where(uu >= 1, cost[np.maximum(uu, 0), ss[None, :]] + cs[None, :], np.inf)
+        first = 0 if self.reenter else 1  # from a gait posture a stop may come first
+        vs = np.where(uu >= first, cost[np.maximum(uu, 0), ss[None, :]] + cs[None, :], np.inf)
         if vs.shape[1] == 0:
             vs = np.full((U + 1, 1), np.inf)
         final_edge = stops[np.argmin(vs, axis=1)] if stops.size else np.full(U + 1, -1)
@@ -393,8 +400,20 @@ class _MacroArrays:
             seq = list(self.macros[j][4]) + seq
             u -= int(k[j])
             f = int(src[j])
-        if f != self.s_idx:  # pragma: no cover
-            raise PlanningError("internal error: the walk does not begin at stand")
+        if f != self.start_idx:  # pragma: no cover
+            raise PlanningError("internal error: the walk does not begin where it should")
+        return seq
+
+    def trace_to(self, back: np.ndarray, u: int, f: int) -> list[str]:
+        """The primitives' names from the start to the state ``(u, f)``."""
+        seq: list[str] = []
+        while u > 0:
+            j = int(back[u, f])
+            if j < 0:  # pragma: no cover - the search guarantees a predecessor
+                raise PlanningError("internal error: broken back-pointer chain")
+            seq = list(self.macros[j][4]) + seq
+            u -= int(self.k[j])
+            f = int(self.src[j])
         return seq
 
 

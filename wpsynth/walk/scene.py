@@ -65,6 +65,9 @@ from .obstacles import Obstacles, Rectangle, parse_obstacles, read_obstacles, wr
 TOUCH = 1e-6
 #: [m] surfaces whose heights differ by at most this are level (no riser between them)
 LEVEL = 1e-3
+#: [m] a point this close outside a box's or slope's footprint is still on it (a sole flush
+#: with a tread's edge)
+FOOTPRINT_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -146,6 +149,31 @@ class Scene:
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
     goal: tuple[float, float, float] | None = None
     source: str = ""
+
+    def ground(self, xy: np.ndarray) -> np.ndarray:
+        """Height [m] of the ground under each point ``xy`` (..., 2): the highest top of the
+        boxes, step-overs and slopes (their plane at the point) whose footprint contains the
+        point (within :data:`FOOTPRINT_TOLERANCE`), else 0 (the floor).
+        """
+        xy = np.asarray(xy, float)
+        h = np.zeros(xy.shape[:-1])
+        tops = [
+            (b.center, b.size[:2], b.yaw, b.height, 0.0) for b in (*self.boxes, *self.step_overs)
+        ]
+        tops += [
+            (s.center, s.size, s.yaw, s.height, math.tan(math.radians(s.angle)))
+            for s in self.slopes
+        ]
+        for centre, size, yaw, top, rise in tops:
+            c, sn = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
+            d = xy - np.asarray(centre)
+            u = d[..., 0] * c + d[..., 1] * sn
+            v = -d[..., 0] * sn + d[..., 1] * c
+            inside = (np.abs(u) <= 0.5 * size[0] + FOOTPRINT_TOLERANCE) & (
+                np.abs(v) <= 0.5 * size[1] + FOOTPRINT_TOLERANCE
+            )
+            h = np.where(inside, np.maximum(h, top + rise * u), h)
+        return h
 
     @property
     def is_flat(self) -> bool:
@@ -356,7 +384,8 @@ def check_for_robot(scene: Scene, foot, track_width: float) -> None:
 @dataclass(frozen=True)
 class Terrain:
     """What a library can walk on besides the floor, from its flags: risers [m], slope angles
-    [deg] and step-over sizes (height, depth) [m]. Today's flags name flat ground only.
+    [deg] and step-over sizes (height, depth) [m]: the risers from its stair primitives
+    (:func:`.stairs.stair_terrain`); slopes and step-overs have no primitives yet.
     """
 
     risers: tuple[float, ...] = ()
