@@ -204,8 +204,11 @@ def walk_grid(
     E: Recomputation,
     S: dict[str, np.ndarray],
     dense: bool = True,
+    ground: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> Grid:
-    """The grid of a walk's world-frame samples ``S``, recomputed as ``E``, with its schedule."""
+    """The grid of a walk's world-frame samples ``S``, recomputed as ``E``, with its schedule;
+    ``ground``: the height of the scene's surfaces under a point (None: the floor z = 0).
+    """
     N = E.t.size
     on, in_contact = _schedule_arrays(groups, N)
     anchors = _no_anchors(N)
@@ -214,7 +217,8 @@ def walk_grid(
             edges = np.flatnonzero(np.diff(np.concatenate([[0], on[s][:, v].astype(int), [0]])))
             for a, z in zip(edges[::2], edges[1::2], strict=True):
                 anchors[s][a:z, v, :2] = E.vertices[s][a, v, :2]
-                anchors[s][a:z, v, 2] = 0.0
+                xy = E.vertices[s][a, v, :2]
+                anchors[s][a:z, v, 2] = 0.0 if ground is None else float(ground(xy[None])[0])
     airborne = {s: ~in_contact[s] for s in Side}
     origin, R = np.zeros((N, 3)), np.tile(np.eye(3), (N, 1, 1))
     for rows, idx in groups:
@@ -226,5 +230,6 @@ def walk_grid(
             R[rows] = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
     feet = (Side.LEFT, Side.RIGHT)
     return Grid(
-        "walk", biped, E, S, groups, feet, anchors, in_contact, airborne, dense, frame=(origin, R)
-    )
+        "walk", biped, E, S, groups, feet, anchors, in_contact, airborne, dense,
+        frame=(origin, R), ground=ground,
+    )  # fmt: skip

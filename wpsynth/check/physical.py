@@ -138,9 +138,10 @@ def swing_min_height(g: Grid, std: Standard) -> Rows:
 def contact_height(g: Grid, std: Standard) -> Rows:
     """A walk's scheduled corners within ``contact_height`` of the floor."""
     dev = np.zeros(g.N)
+    H = {f: g.heights(f) for f in g.feet}
     for rows, idx in g.groups:
-        P = np.concatenate([g.E.vertices[f][rows][:, list(v)] for f, v in idx.items() if v], 1)
-        dev[rows] = np.abs(P[:, :, 2]).max(axis=1)
+        P = np.concatenate([H[f][rows][:, list(v)] for f, v in idx.items() if v], 1)
+        dev[rows] = np.abs(P).max(axis=1)
     return [
         CheckResult.from_series("contact_height", dev, g.t, std.contact_height, "mm", "max", MM)
     ]
@@ -205,7 +206,14 @@ def zmp_margin(g: Grid, std: Standard) -> Rows:
             feet_cop = cop_margins(g, std) if feet_cop is None else feet_cop
             margin[rows[m]] = np.nanmin(feet_cop[rows[m]], axis=1)
             continue
-        margin[rows[m]] = hull_margins(on[m][:, :, :2], g.E.zmp[rows[m]])
+        zmp = g.E.zmp[rows[m]]
+        h = float(z.mean())
+        if h != 0.0:  # one tread above the floor: the ZMP on its plane
+            W = g.E.W[rows[m]]
+            zmp = np.column_stack(
+                [(h * W[:, 0] - W[:, 4]) / W[:, 2], (W[:, 3] + h * W[:, 1]) / W[:, 2]]
+            )
+        margin[rows[m]] = hull_margins(on[m][:, :, :2], zmp)
     return [
         CheckResult.from_series("zmp_margin", margin, g.t, std.zmp_margin_min, "mm", "min", MM),
         CheckResult.from_series("ground_force", g.E.W[:, 2] / g.mg, g.t, 0.0, "x mg", "min"),

@@ -32,14 +32,16 @@ def walk_checks(
     S: dict[str, np.ndarray],
     E: Recomputation,
     prefix: str,
+    ground=None,
 ) -> dict[str, CheckResult]:
     """The dense checks of a world-frame walk (module docstring).
 
     ``groups`` are the scheduled contacts: rows of ``E.t`` and, per foot, the sole corners
     that are down on them; ``S`` are the samples checked as data against ``E``; ``prefix``
-    ``"stored."`` marks stored samples.
+    ``"stored."`` marks stored samples; ``ground``: the scene's surface height under a point
+    (None: the floor).
     """
-    return run_checks(walk_grid(b, groups, E, S, dense=not prefix), STANDARD, prefix)
+    return run_checks(walk_grid(b, groups, E, S, dense=not prefix, ground=ground), STANDARD, prefix)
 
 
 def join_checks(

@@ -192,7 +192,7 @@ class _FlatStretch:
             j = self.flags.index(f)
             for u in np.flatnonzero(np.isfinite(self.cost[:, j])):
                 x = _front_x(sum0 + u * self.quantum, f)
-                if abs(x - want) <= EDGE_TOLERANCE - 1e-9:
+                if abs(x - want) <= EDGE_TOLERANCE + 1e-9:
                     key = (self.cost[u, j] + 10.0 * abs(x - want), int(u), j)
                     if best is None or key < best:
                         best = key
@@ -260,10 +260,15 @@ def plan_stairs(
                     and (len(f.edges) == 1 or abs(t - f.tread) <= MATCH)), None)  # fmt: skip
         if key is None:
             near = ", ".join(f"{h:+.3f} m / {t:.3f} m" for h, t in have) or "none"
+            n = len(f.edges)
+            what = (
+                f"{n} risers of {f.rise:+.3f} m, treads {f.tread:.3f} m"
+                if n > 1
+                else (f"a riser of {f.rise:+.3f} m")
+            )
             raise PlanningError(
-                f"flight {k} ({len(f.edges)} risers of {f.rise:+.3f} m, treads {f.tread:.3f} "
-                f"m, at {f.edges[0]:.3f} m) has no stair primitives in this library (riser / "
-                f"tread: {near})"
+                f"flight {k} ({what}, at {f.edges[0]:.3f} m along the walk) has no stair "
+                f"primitives in this library (riser / tread: {near})"
             )
         rise, T = key
         seq, flag, sum_x = _flight(straight, flat, (seq, flag, sum_x), f, (rise, T, centre), U)

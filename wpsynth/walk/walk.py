@@ -434,14 +434,17 @@ def verify_walk(
     t = walk.grid(dt)
     dense = walk.sample_at(t)
     E = Recomputation(walk.biped, dense)
-    checks = walk_checks(walk.biped, walk.contact_groups(E.t), dense, E, "")
+    scene = getattr(walk.plan, "scene", None)
+    ground = None if scene is None or scene.is_flat else scene.ground  # its treads
+    checks = walk_checks(walk.biped, walk.contact_groups(E.t), dense, E, "", ground)
     checks.update(join_checks(_join_states(walk)))
     margins = [checks["zmp_margin"].worst / MM]
     n_stored = 0
     if samples is not None:
         ES = Recomputation(walk.biped, samples)
         n_stored = ES.t.size
-        checks.update(walk_checks(walk.biped, walk.contact_groups(ES.t), samples, ES, "stored."))
+        groups = walk.contact_groups(ES.t)
+        checks.update(walk_checks(walk.biped, groups, samples, ES, "stored.", ground))
         margins.append(checks["stored.zmp_margin"].worst / MM)
     mech = mechanical_energy(t, E.tau, dense["joint_velocity"])
     pos = positive_work(t, E.tau, dense["joint_velocity"])
