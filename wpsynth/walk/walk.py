@@ -158,6 +158,12 @@ def to_world(samples: dict[str, np.ndarray], M: pin.SE3) -> dict[str, np.ndarray
         f = w[:, :3] @ R.T
         m = w[:, 3:] @ R.T + np.cross(o, f)
         out[f"contact_wrench_{s.value}"] = np.column_stack([f, m])
+    if o[2] != 0.0:
+        # a stance sole above the floor (a tread): a walk's ZMP is on the world floor plane
+        # z = 0, as its recomputation's (the primitive's is on its stance sole's plane)
+        W = sum(out[f"contact_wrench_{s.value}"] for s in Side)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out["zmp"] = np.column_stack([-W[:, 4] / W[:, 2], W[:, 3] / W[:, 2]])
     return out
 
 
