@@ -116,7 +116,8 @@ MOVING_TURNING_FIELDS = fields_by_key(
 
 def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
     """The specifications a robot folder defines: ``library.toml``, else its ``*.toml``
-    specifications, the backward walking of its ``backward.toml`` (a library file), the moving
+    specifications, the backward walking of its ``backward.toml`` and the stairs of its
+    ``stairs.toml`` (library files), the moving
     family of its ``moving.toml`` (a library file with only the
     common fields and a ``[moving]`` table) and the turning steps of its ``turning.toml`` (the
     common fields, the step and ZMP-shift phases and a ``[turning]`` table).
@@ -128,7 +129,7 @@ def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
     if lib.is_file():
         return expand_library(lib)
     # library files beside the explicit specs
-    families = ("moving.toml", "turning.toml", "backward.toml")
+    families = ("moving.toml", "turning.toml", "backward.toml", "stairs.toml")
     specs = [
         load_spec(f)
         for f in sorted(folder.glob("*.toml"))
@@ -151,7 +152,9 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     data = read_table(path, read_toml(path, "library file"), LIBRARY_FIELDS)
     lengths = data["step_lengths"]
     # a moving family or turning steps alone (moving.toml, turning.toml beside explicit specs)
-    only_family = lengths is None and (data["moving"] is not None or data["turning"] is not None)
+    only_family = lengths is None and any(
+        data[k] is not None for k in ("moving", "turning", "stairs")
+    )
     if only_family:
         lengths = []
     elif not lengths:
@@ -214,7 +217,7 @@ def _stairs(path: Path, table: dict[str, Any], base: PrimitiveSpec, lengths) -> 
     if not t["risers"]:
         raise SpecError(path, "stairs.risers", "expected a non-empty list of riser heights [m]")
     Lf = t["flat_step_length"]
-    if Lf not in lengths or Lf <= 0:
+    if Lf <= 0 or (lengths and Lf not in lengths):  # a family file beside explicit specs: any
         raise SpecError(
             path, "stairs.flat_step_length",
             f"{Lf}: a forward length of step_lengths (the gait the flights join)",
