@@ -123,7 +123,7 @@ def test_root_and_robot_with_plain_h5py(stored, tulip):
     n = tulip.n_joints
     with h5py.File(path, "r") as f:
         assert f.attrs["format"] == "wpsynth.primitives" == FORMAT
-        assert f.attrs["format_version"] == 2
+        assert f.attrs["format_version"] == 3
         assert np.issubdtype(np.asarray(f.attrs["format_version"]).dtype, np.integer)
         assert f.attrs["wpsynth_version"] == wpsynth.__version__
         r = f["robot"]
@@ -597,14 +597,16 @@ def test_diff_databases_finds_a_moved_entry(stored, copy_of_stored):
     assert main([str(path), str(copy_of_stored)]) == 1
 
 
-def test_a_version_1_file_still_reads(stored, tmp_path):
-    """Files written before backward walking (format_version 1) read as they did: version 2
-    only adds signed moving flags."""
+@pytest.mark.parametrize("version", [1, 2])
+def test_a_version_1_or_2_file_still_reads(stored, tmp_path, version):
+    """Files written before backward walking (format_version 1) or before stairs (2) read as
+    they did: version 2 only adds signed moving flags, version 3 flags with a height and the
+    stair entries' terrain attributes."""
     p = tmp_path / "v1.h5"
     shutil.copyfile(stored[0], p)
     with h5py.File(p, "a") as f:
-        f.attrs["format_version"] = 1
+        f.attrs["format_version"] = version
     with open_database(p) as db:
-        assert db.format_version == 1
+        assert db.format_version == version
         names = db.names()
         assert names and all(db.entry(n).start_flag for n in names)

@@ -242,3 +242,81 @@ def test_a_flight_the_library_lacks_is_one_clear_error(tmp_path):
         PlanningError, match=r"a riser of \+0.080 m.*riser / tread: .*\+0.040 m / 0.250 m"
     ):
         plan_stairs(_library(), scene, (0.0, 0.0, 0.0), (2.0, 0.0, 0.0), load_robot(ROBOT).foot)
+
+
+# -- a stair step solved: physics and a corrupted file -----------------------------------------
+SMALL = {"pre_swing": PhaseSpec(0.4, 6, 8), "swing": PhaseSpec(0.8, 8, 18),
+         "post_swing": PhaseSpec(0.4, 6, 8)}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def stair_steps():
+    """The TULip stair steps up and down 0.04 m, solved and verified (the library's phases)."""
+    from wpsynth.check.verify import verify
+    from wpsynth.synthesis.synthesizer import synthesizer_for
+
+    out = {}
+    for rise in (0.04, -0.04):
+        spec = _stair(a=rise, b=rise).with_changes(phases=SMALL)
+        syn = synthesizer_for(spec)
+        prim, res = syn.solve(spec)
+        assert res.found, res.status
+        samples = prim.sample(syn.biped)
+        out[rise] = (prim, samples, verify(prim, syn.biped, samples), syn.biped)
+    return out
+
+
+def _joint_work(samples) -> float:
+    """The work of the joints, the trapezoidal integral of sum tau q' [J]."""
+    p = np.sum(samples["joint_torque"] * samples["joint_velocity"], axis=1)
+    t = samples["t"]
+    return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t)))
+
+
+@pytest.mark.parametrize("rise", [0.04, -0.04])
+def test_a_stair_step_does_the_work_of_lifting_its_com(stair_steps, rise):
+    """From rest to rest on contacts that do not move, the joints' work is the CoM's potential
+    energy, m g dz (the work-energy theorem, independent of the NLP): up, the positive work is
+    at least that; down, the joints absorb it. The two are not time-reverses of each other (a
+    step down lands on its heel at rest and pushes off its toe as a step up does)."""
+    from wpsynth.library.store import positive_work_of_samples
+
+    prim, samples, rep, biped = stair_steps[rise]
+    assert rep.passed, rep.failures()
+    mg = biped.mass * biped.gravity
+    dz = samples["com"][-1, 2] - samples["com"][0, 2]
+    assert dz * rise > 0  # up (down) the flight, from the posture over one tread to the next
+    assert _joint_work(samples) == pytest.approx(mg * dz, rel=0.02, abs=0.05)
+    if rise > 0:
+        assert positive_work_of_samples(samples) >= mg * dz
+    up, down = stair_steps[0.04][0], stair_steps[-0.04][0]
+    q_up = up.joints.evaluate(np.linspace(0, up.duration, 50))
+    q_down_reversed = down.joints.evaluate(np.linspace(down.duration, 0, 50))
+    assert np.abs(q_up - q_down_reversed).max() > 0.05
+
+
+def test_a_corrupted_tread_height_is_caught_by_the_verifier(stair_steps, tmp_path):
+    """A stored stair step whose landing tread is edited 2 cm lower reads back and fails the
+    dense verification (its sole then stands above its tread); the stored one passes."""
+    import h5py
+
+    from wpsynth.check.verify import verify
+    from wpsynth.library.database import open_database
+    from wpsynth.library.store import write_primitives
+
+    prim, samples, rep, biped = stair_steps[0.04]
+    path = tmp_path / "stairs.h5"
+    write_primitives(path, biped, [(prim, samples, rep)])
+    with h5py.File(path, "a") as f:
+        h = f[f"primitives/{prim.name}"].attrs["terrain_heights"].copy()
+        assert h[-1] == pytest.approx(0.04)
+        h[-1] -= 0.02
+        f[f"primitives/{prim.name}"].attrs["terrain_heights"] = h
+    with open_database(path) as db:
+        bad = db.primitive(prim.name)
+    assert bad.terrain.heights[-1] == pytest.approx(0.02)
+    again = verify(bad, biped)
+    assert not again.passed
+    assert {"contact_hover", "penetration", "swing_min_height"} & set(
+        c.name for c in again.checks.values() if not c.passed
+    ) or any("contact" in f for f in again.failures())

@@ -223,7 +223,7 @@ def test_walk_grid_of_a_primitive_gives_its_checks(case: Case) -> None:
         assert (a.worst, a.passed) == pytest.approx((w.worst, w.passed), rel=1e-9, abs=1e-12), name
     # what only one subject has
     assert {"stance_velocity", "time_span", "base_linear_velocity"} <= set(prim_checks) - set(walk)
-    assert "contact_height" in set(walk) - set(prim_checks)
+    assert walk["contact_height"].passed and prim_checks["contact_height"].passed
     # a walk's slip is measured from where each corner went down (the primitive's: from the
     # NLP's contact points), both well inside the standard
     assert walk["contact_slip_xy"].passed and prim_checks["contact_slip_xy"].passed

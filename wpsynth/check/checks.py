@@ -77,7 +77,7 @@ REGISTRY: tuple[Check, ...] = (
     Check("cop_margin", physical.cop_margin, wrenches=True),
     Check("wrench_cone", physical.wrench_cone, wrenches=True),
     Check("airborne_wrench", physical.airborne_wrench, wrenches=True),
-    Check("contact_height", physical.contact_height, WALK),
+    Check("contact_height", physical.contact_height, BOTH),
     # the samples as data
     Check("time_grid", consistency.time_grid),
     Check("time_span", consistency.time_span, PRIMITIVE),

@@ -18,6 +18,12 @@ Both grids are treated alike (:class:`~.recompute.Recomputation` rebuilds the pi
 the ground wrench and the torques from the samples alone). Checks on the stored samples carry
 the prefix ``stored.``.
 
+**Stairs.** A stair primitive (:attr:`~..motion.primitive.Primitive.terrain`) stands on treads:
+every height (penetration, swing corners, contacts on their surface, the landing band) is
+measured from the tread under the point, each foot's CoP lies on its tread's plane and its
+polygon is clipped to the tread, and where the feet stand on two treads the ZMP margin is the
+worst loaded foot's CoP margin (no planar ZMP bounds the soles' hull there; docs/format.md).
+
 The physical standard (stance sole frame at the world origin, floor z = 0, gravity -z; a contact
 vertex is a corner of ``FootGeometry.vertices`` placed with the sole frame's pinocchio placement;
 the vertices *in contact* are the stance foot's four and the other foot's
@@ -30,6 +36,7 @@ the vertices *in contact* are the stance foot's four and the other foot's
 ``ground_force``            vertical ground force > 0 (the floor cannot pull).
 ``ground_wrench_cone``      the whole ground wrench is producible by *some* split over those
                             vertices (diagnostic of the motion itself, see ``wrench_cone``).
+``contact_height``          every contact vertex within 1 mm of the ground under it.
 ``contact_slip_xy/_z``      every contact vertex within 1.5 mm (horizontally / vertically) of
                             its place: the stance foot's at its sole-frame corner (the stance
                             sole is the world origin), the other foot's at

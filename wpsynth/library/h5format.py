@@ -17,8 +17,11 @@ from ..model.robot import Biped, Side
 FORMAT = "wpsynth.primitives"
 #: 2: flags of backward walking (issue 26): a moving flag's ``dx`` and ``L`` are signed
 #: (negative in a backward gait); a version-1 file is a version-2 file without them
-FORMAT_VERSION = 2
-SUPPORTED_VERSIONS = (1, 2)
+#: 3: stairs (issue 26): a static flag may name the front foot's height (``dz=``) and a stair
+#: primitive stores its tread edges and heights (``terrain_edges``, ``terrain_heights``); a
+#: version-2 file is a version-3 file without them
+FORMAT_VERSION = 3
+SUPPORTED_VERSIONS = (1, 2, 3)
 BASIS = "bernstein"
 # HDF5 >= 1.8 object headers (dense attribute storage: attributes of any size), nothing newer
 # than HDF5 1.10 so that old h5dump/h5py builds still read the files.
