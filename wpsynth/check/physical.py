@@ -137,7 +137,8 @@ def swing_min_height(g: Grid, std: Standard) -> Rows:
 
 def contact_height(g: Grid, std: Standard) -> Rows:
     """Every scheduled corner within ``contact_height`` of the ground under it (a primitive's
-    tread, a walk's floor or scene): a contact is on its surface, whatever its anchor says."""
+    tread, a walk's floor or scene): a contact is on its surface, whatever its anchor says.
+    """
     dev = np.zeros(g.N)
     H = {f: g.heights(f) for f in g.feet}
     for rows, idx in g.groups:
