@@ -62,7 +62,8 @@ from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
 from ..motion.primitive import pyramid_edges
 
-CODEGEN_VERSION = 2  # 2: the collision rows ``coll`` (a separating line per sample)
+#: 2: the collision rows ``coll`` (a separating line per sample); 3: the base tilt rows ``tilt``
+CODEGEN_VERSION = 3
 COP_INSET = 0.004  # [m] stance-foot corner forces act this far inside the sole edges
 N_HALFSPACES = 10  # support-polygon rows per sample (unused rows padded with 0 <= 1)
 CC_FLAGS = ("-Og", "-fPIC", "-shared")
@@ -94,7 +95,9 @@ class SampleLayout:
     acceleration coordinates :data:`REST_ROWS` of the other sole's corners, which vanish
     together exactly when the other sole is at rest: where a moving join changes the stance foot),
     ``coll`` (4: ``n_coll . (x, y)`` of the other sole's corners, bounded below in the swing
-    phase so that a line separates the soles: no foot collision, turned feet included).
+    phase so that a line separates the soles: no foot collision, turned feet included),
+    ``tilt`` (2: the horizontal components of the base's z axis in the stance sole frame,
+    bounded on stairs, :data:`~.rows.STAIR_BASE_TILT`).
     """
 
     n: int
@@ -128,6 +131,7 @@ class SampleLayout:
         sizes = {"res": 6, "tau": n, "pow_pos": n, "pow_neg": n, "zmp": N_HALFSPACES}
         sizes.update({"corners": 12, "rest_v": len(REST_ROWS), "rest_a": len(REST_ROWS)})
         sizes["coll"] = 4
+        sizes["tilt"] = 2
         return self._offsets(sizes)
 
     @property
@@ -143,7 +147,7 @@ class SampleLayout:
     @property
     def ng(self) -> int:
         """Length of ``g``."""
-        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS) + 4
+        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS) + 4 + 2
 
 
 def stance_corners(biped: Biped, stance: Side) -> np.ndarray:
@@ -210,9 +214,10 @@ def sample_expressions(sym: SymbolicBiped, stance: Side, k: int) -> dict[str, ca
     rest_a = ca.vertcat(*(accs[c][i] for c, i in REST_ROWS))
     power = Z["tau"] * Z["v"]
     coll = ca.vertcat(*(P["n_coll"][0] * c[0] + P["n_coll"][1] * c[1] for c in corners4))
+    tilt = ca.vertcat(st.R_base[0, 2], st.R_base[1, 2])  # the base z axis, horizontally
     g = ca.vertcat(
         res, tau - Z["tau"], Z["s"] - power, Z["s"] + power, ca.mtimes(A, zmp), corners,
-        rest_v, rest_a, coll,
+        rest_v, rest_a, coll, tilt,
     )  # fmt: skip
     lobj = (
         P["c_pow"] * ca.sum1(Z["s"])

@@ -8,7 +8,10 @@ world origin:
     s.t. other sole frame at the flag's relative pose (:func:`..motion.flags.relative_pose`:
          position and yaw; its height ``dz`` on a stair), flat,
          FCoM = centre of the loaded sole (or midway between the sole centres at stand),
-         joint limits shrunk by ``POSTURE_LIMIT_MARGIN``.
+         joint limits shrunk by ``POSTURE_LIMIT_MARGIN``,
+         on stairs (a flag with ``dz``) the base tilted by at most ``STAIR_BASE_TILT`` about
+         each horizontal axis (feet a tread apart and at two heights tilted TULip's base by
+         0.33-0.46 rad without it).
 
 Zero velocity and acceleration make the ZMP equal to the FCoM (report §4.2.1). Because every
 primitive that names a flag takes the posture from here (never re-optimising it), every
@@ -31,6 +34,7 @@ from ..files import atomic_replace
 from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
 from ..motion.flags import PostureFlag, Weight, relative_height, relative_pose
+from .spec_fields import STAIR_BASE_TILT
 
 POSTURE_LIMIT_MARGIN = 0.05  # [rad] kept from the position limits in boundary postures
 POSTURE_TOL = 1e-10
@@ -114,9 +118,9 @@ class PostureSolver:
         self._nlp: dict[Side, ca.Function] = {}
         self._key = robot_key(biped)
 
-    def _solver(self, stance: Side):
-        if stance in self._nlp:
-            return self._nlp[stance]
+    def _solver(self, stance: Side, upright: bool = False):
+        if (stance, upright) in self._nlp:
+            return self._nlp[(stance, upright)]
         b, S = self.biped, self.sym
         n = b.n_joints
         q = ca.SX.sym("q", n)
@@ -131,6 +135,9 @@ class PostureSolver:
         # -s R[0,0] + c R[1,0] = 0 (at yaw 0: R[1,0] = 0)
         heading = -cs[1] * R_other[0, 0] + cs[0] * R_other[1, 0]
         g = ca.vertcat(p_other - target, R_other[0, 2], R_other[1, 2], heading, com[:2] - fcom)
+        n_eq = g.numel()
+        if upright:  # the base's z axis within the tilt cone (rows after the equalities)
+            g = ca.vertcat(g, st.R_base[0, 2], st.R_base[1, 2])
         w = ca.DM(np.ones(n))
         f = ca.sumsqr(w * (q - q_nom))
         nlp = {"x": q, "p": par, "f": f, "g": g}
@@ -142,13 +149,14 @@ class PostureSolver:
             "ipopt.max_iter": 300,
             "ipopt.sb": "yes",
         }
-        solver = ca.nlpsol(f"posture_{stance.value}", "ipopt", nlp, opts)
+        name = f"posture_{stance.value}" + ("_upright" if upright else "")
+        solver = ca.nlpsol(name, "ipopt", nlp, opts)
         yaw = ca.atan2(R_other[1, 0], R_other[0, 0])
         post = ca.Function(
             "posture_eval", [q], [p_other, com, yaw], ["q"], ["other_sole", "com", "yaw"]
         )
-        self._nlp[stance] = (solver, post, g.numel())
-        return self._nlp[stance]
+        self._nlp[(stance, upright)] = (solver, post, n_eq, g.numel() - n_eq)
+        return self._nlp[(stance, upright)]
 
     def _cache_file(self) -> Path:
         return cache_dir() / "postures" / f"{self.biped.name}-{self._key}.json"
@@ -165,11 +173,12 @@ class PostureSolver:
     def posture(self, flag: PostureFlag) -> Posture:
         """The posture of ``flag`` (from memory, disk cache, or solved now)."""
         flag = flag.canonical()
-        key = str(flag)
+        # a stair posture's key names its tilt bound (a cached posture of another bound is not it)
+        key = str(flag) + (f"|tilt<={STAIR_BASE_TILT}" if flag.dz != 0.0 else "")
         if key in self._memo:
             return self._memo[key]
         stance = stance_of(flag)
-        solver, post, ng = self._solver(stance)
+        solver, post, ng, n_tilt = self._solver(stance, upright=flag.dz != 0.0)
         disk = self._load_disk()
         mirrored = self._mirrored(flag, stance, post)
         if mirrored is not None:
@@ -179,7 +188,7 @@ class PostureSolver:
         elif key in disk:
             q = np.array(disk[key])
         else:
-            q = self._solve(flag, stance, solver, ng)
+            q = self._solve(flag, stance, solver, ng, n_tilt)
             self._store(key, q)
         p_other, com, _ = (np.array(x).ravel() for x in post(q))
         pst = Posture(flag=flag, stance=stance, q_joints=q, other_sole_position=p_other, com=com)
@@ -223,7 +232,7 @@ class PostureSolver:
             return q
         return None
 
-    def _solve(self, flag: PostureFlag, stance: Side, solver, ng: int) -> np.ndarray:
+    def _solve(self, flag: PostureFlag, stance: Side, solver, ng: int, n_tilt: int) -> np.ndarray:
         b = self.biped
         target = other_sole_target(flag, stance)
         fcom = fcom_target(b, flag, stance)
@@ -232,11 +241,14 @@ class PostureSolver:
         lo = b.limits.lower + POSTURE_LIMIT_MARGIN
         hi = b.limits.upper - POSTURE_LIMIT_MARGIN
         x0 = np.clip(b.nominal_joints, lo, hi)
-        sol = solver(x0=x0, p=par, lbx=lo, ubx=hi, lbg=np.zeros(ng), ubg=np.zeros(ng))
+        tilt = float(np.sin(STAIR_BASE_TILT))
+        lbg = np.concatenate([np.zeros(ng), np.full(n_tilt, -tilt)])
+        ubg = np.concatenate([np.zeros(ng), np.full(n_tilt, tilt)])
+        sol = solver(x0=x0, p=par, lbx=lo, ubx=hi, lbg=lbg, ubg=ubg)
         stats = solver.stats()
         q = np.array(sol["x"]).ravel()
         g = np.array(sol["g"]).ravel()
-        viol = float(np.max(np.abs(g)))
+        viol = float(max(np.max(np.abs(g[:ng])), np.max(np.abs(g[ng:]) - tilt, initial=0.0)))
         if not stats.get("success", False) or viol > 1e-8:
             raise SynthesisFailed(
                 f"posture {flag}",

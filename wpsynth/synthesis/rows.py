@@ -16,7 +16,7 @@ import numpy as np
 from ..model.robot import HEEL_VERTICES
 from .compiled import REST_ROWS, SampleLayout
 from .layouts import CONTACT_ROWS, CONTACT_VERTICES, Contact, PhaseStructure
-from .spec_fields import SWING_HEIGHT  # the default of a spec's swing_height
+from .spec_fields import STAIR_BASE_TILT, SWING_HEIGHT  # SWING_HEIGHT: a spec's default
 
 __all__ = [
     "HOLD_BAND",
@@ -242,6 +242,10 @@ class SampleRows:
             else:
                 self._rolling_contact(rows, g, ip, ph, phases, j)
             self._rest(rows, g, ph, j)
+            if self.stairs:
+                bound = float(np.sin(STAIR_BASE_TILT))
+                for r in range(g["tilt"].start, g["tilt"].stop):
+                    rows[r] = _Row(-bound, bound, "base_tilt")
             for r, row in enumerate(rows):
                 if row.label is None:
                     continue

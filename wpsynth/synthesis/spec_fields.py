@@ -17,6 +17,12 @@ MIN_DEGREE = 5  # position, velocity, acceleration fixed at both ends of a phase
 #: [m] the default ``swing_height``: every swing sole corner this far above the floor at the
 #: swing samples (:meth:`~.rows.SampleRows._swing`), the verifier's landing band
 SWING_HEIGHT = 1e-3
+#: [rad] on stairs, the base's tilt from the vertical about each horizontal axis of the stance
+#: sole at most, in the boundary postures (:mod:`.postures`) and at every NLP sample
+#: (:mod:`.rows`; ``|sin|`` of it bounds each horizontal component of the base's z axis):
+#: without it TULip's postures a tread apart tilted the base by 0.33-0.46 rad and its
+#: minimum-power steps down a flight by up to 0.51 rad, past the replay's fall criterion (0.5)
+STAIR_BASE_TILT = 0.3
 #: [deg] largest relative yaw of the feet a specification may name
 MAX_TURN = 45.0
 #: Version of the NLP formulation (wpsynth.synthesis.nlp), part of every spec hash: bump it when a
