@@ -132,13 +132,16 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def _plot_walk(args: argparse.Namespace, name: str) -> int:
     from ..model.robot import load_robot_from_hdf5
     from ..replay.plotting import save_walk_figures
-    from ..walk.walk_file import read_walk, read_walk_obstacles
+    from ..walk.walk_file import read_walk, read_walk_obstacles, read_walk_scene
 
     gf = read_walk(args.file, name)
     biped = load_robot_from_hdf5(args.file)
     out = Path(args.output or ".")
     obst = read_walk_obstacles(args.file, name)
-    for p in save_walk_figures(biped, gf.samples, gf.footsteps, gf.sequence, out, name, obst):
+    scene = read_walk_scene(args.file, name)
+    for p in save_walk_figures(
+        biped, gf.samples, gf.footsteps, gf.sequence, out, name, obst, scene
+    ):
         print(p)
     return 0
 
