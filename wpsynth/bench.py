@@ -327,7 +327,45 @@ def bench_planner(repeats: int = 20) -> dict[str, dict[int, float]]:
     return out
 
 
-def bench_headline(plans: dict, goals: dict) -> None:
+def bench_stairs(repeats: int = 20) -> dict[str, float]:
+    """Median planning time [s] of the TULip stairs scenes over ``database/tulip.h5``'s static
+    family (:func:`wpsynth.walk.stairs.plan_stairs`; target <= 100 ms).
+    """
+    from .errors import PlanningError
+    from .library.database import open_database
+    from .library.graph import FlagGraph
+    from .model.robot import load_robot_from_hdf5
+    from .walk.scene import load_scene
+    from .walk.stairs import plan_stairs
+
+    db_path = PROBLEMS.parent / "database" / "tulip.h5"
+    if not db_path.exists():
+        print("\nstairs: database/tulip.h5 not built (make database)")
+        return {}
+    with open_database(db_path) as db:
+        g = FlagGraph.from_database(db, "static")
+    foot = load_robot_from_hdf5(db_path).foot
+    out: dict[str, float] = {}
+    print(f"\nstairs planning, {db_path.name} static family, median of {repeats}:")
+    for name in ("stairs", "stairs_high"):
+        scene = load_scene(PROBLEMS / "tulip" / "scenes" / f"{name}.toml")
+        try:
+            ts = []
+            for _ in range(repeats):
+                p = plan_stairs(FlagGraph(g.edges.values()), scene, scene.start, scene.goal, foot)
+                ts.append(p.plan_time)
+        except PlanningError as exc:
+            print(f"  {name:<12} error: {exc}")
+            continue
+        out[name] = statistics.median(ts)
+        print(
+            f"  {name:<12} {1e3 * out[name]:7.1f} ms (target <= 100 ms), {len(p.names)} "
+            f"primitives, {p.duration:.1f} s, {p.distance:.3f} m"
+        )
+    return out
+
+
+def bench_headline(plans: dict, goals: dict, stairs: dict | None = None) -> None:
     """Write the README's headline rows this run measured (:mod:`wpsynth.library.headline`)."""
     from .library.headline import build_row, library_row, stamp, update_readme
 
@@ -341,6 +379,10 @@ def bench_headline(plans: dict, goals: dict) -> None:
     if a is not None and b is not None:
         what = "plan to (2 m, 1 m, 90°) / around three obstacles"
         rows.append((what, f"{1e3 * a:.0f} ms / {1e3 * b:.0f} ms", stamp()))
+    if stairs and {"stairs", "stairs_high"} <= set(stairs):
+        what = "plan 3 risers up and 3 down, 0.04 m / 0.08 m (problems/tulip/scenes)"
+        rows.append((what, f"{1e3 * stairs['stairs']:.0f} ms / "
+                     f"{1e3 * stairs['stairs_high']:.0f} ms", stamp()))  # fmt: skip
     n = update_readme(PROBLEMS.parent / "README.md", rows)
     print(f"\nheadline: {n} rows of README.md written")
 
@@ -595,7 +637,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument(
         "--sections",
-        default="compile,kinds,steps,planner,goal,walks,library,expected,headline",
+        default="compile,kinds,steps,planner,goal,stairs,walks,library,expected,headline",
     )
     ap.add_argument(
         "--check", action="store_true", help="re-solve a quick subset and diff bench/expected"
@@ -615,8 +657,9 @@ def main(argv: list[str] | None = None) -> int:
         bench_kinds(robots)
     plans = bench_planner() if "planner" in sections else {}
     goals = bench_goal() if "goal" in sections else {}
+    stairs = bench_stairs() if "stairs" in sections else {}
     if "headline" in sections:
-        bench_headline(plans, goals)
+        bench_headline(plans, goals, stairs)
     if "walks" in sections:
         bench_walks()
     if "library" in sections:
