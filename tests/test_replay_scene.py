@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from problems import standing_samples
 from wpsynth.cli import main
 from wpsynth.errors import SimulationError
 from wpsynth.library.store import write_primitives
@@ -27,36 +28,9 @@ TREAD = 0.08
 
 
 def _stand(tulip: Biped, height: float = 0.0) -> dict:
-    """0.5 s of standing still at the nominal posture with the soles at z = ``height``, the
-    weight shared by both soles (pinocchio statics).
-    """
-    q = tulip.standing_base_on_soles(tulip.nominal_joints)
-    q[2] += height
-    n, N = tulip.n_joints, 101
-    data = tulip.model.createData()
-    tau_g = pin.computeGeneralizedGravity(tulip.model, data, q)
-    J = [
-        pin.computeFrameJacobian(tulip.model, data, q, tulip.sole_frame_ids[s], pin.LOCAL)
-        for s in Side
-    ]
-    f = np.linalg.lstsq(np.hstack([j[:, :6].T for j in J]), tau_g[:6], rcond=None)[0]
-    tau = tau_g[6:] - np.hstack([j[:, 6:].T for j in J]) @ f
-    wrench = np.array([0.0, 0.0, 0.5 * tulip.mass * tulip.gravity, 0.0, 0.0, 0.0])
-    com = pin.centerOfMass(tulip.model, data, q)
-    return {
-        "t": np.linspace(0.0, 0.5, N),
-        "base_position": np.tile(q[:3], (N, 1)),
-        "base_quaternion": np.tile(q[3:7], (N, 1)),
-        "base_linear_velocity": np.zeros((N, 3)),
-        "base_angular_velocity": np.zeros((N, 3)),
-        "joint_position": np.tile(q[7:], (N, 1)),
-        "joint_velocity": np.zeros((N, n)),
-        "joint_torque": np.tile(tau, (N, 1)),
-        "contact_wrench_left": np.tile(wrench, (N, 1)),
-        "contact_wrench_right": np.tile(wrench, (N, 1)),
-        "zmp": np.tile(com[:2], (N, 1)),
-        "com": np.tile(com, (N, 1)),
-    }
+    """0.5 s of standing still at the nominal posture with the soles at z = ``height``
+    (:func:`problems.standing_samples`)."""
+    return standing_samples(tulip, height)
 
 
 #: a platform under both soles of the standing posture (soles: x -0.04..0.10, |y| <= 0.125)

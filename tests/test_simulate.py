@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from problems import PROBLEMS
+from problems import PROBLEMS, standing_samples
 from wpsynth.cli import main
 from wpsynth.library.store import write_primitives
 from wpsynth.model.robot import Biped, Side, load_robot_from_hdf5
@@ -89,41 +89,9 @@ def test_model_matches_pinocchio(robot, request):
 
 
 def _stand_samples(tulip: Biped) -> dict:
-    """0.5 s of standing still on the nominal posture, torques from pinocchio statics."""
-    q = tulip.standing_base_on_soles(tulip.nominal_joints)
-    n, N = tulip.n_joints, 101
-    t = np.linspace(0.0, 0.5, N)
-    data = tulip.model.createData()
-    # gravity torques with the weight shared by both soles (pinocchio RNEA, contact-free part)
-    tau_g = pin.computeGeneralizedGravity(tulip.model, data, q)
-    J = [
-        pin.computeFrameJacobian(tulip.model, data, q, tulip.sole_frame_ids[s], pin.LOCAL)
-        for s in Side
-    ]
-    # floor forces that cancel the base gravity wrench, split by least squares over both soles
-    Jb = np.hstack([Jj[:, :6].T for Jj in J])  # 6 x 12
-    f = np.linalg.lstsq(Jb, tau_g[:6], rcond=None)[0]
-    tau = tau_g[6:] - np.hstack([Jj[:, 6:].T for Jj in J]) @ f
-    mg = tulip.mass * tulip.gravity
-    wrench = np.array([0.0, 0.0, 0.5 * mg, 0.0, 0.0, 0.0])
-    samples = {
-        "t": t,
-        "base_position": np.tile(q[:3], (N, 1)),
-        "base_quaternion": np.tile(q[3:7], (N, 1)),
-        "base_linear_velocity": np.zeros((N, 3)),
-        "base_angular_velocity": np.zeros((N, 3)),
-        "joint_position": np.tile(q[7:], (N, 1)),
-        "joint_velocity": np.zeros((N, n)),
-        "joint_torque": np.tile(tau, (N, 1)),
-        "contact_wrench_left": np.tile(wrench, (N, 1)),
-        "contact_wrench_right": np.tile(wrench, (N, 1)),
-        "zmp": np.zeros((N, 2)),
-        "com": np.zeros((N, 3)),
-    }
-    com = pin.centerOfMass(tulip.model, data, q)
-    samples["com"][:] = com
-    samples["zmp"][:] = com[:2]
-    return samples
+    """0.5 s of standing still on the nominal posture, torques from pinocchio statics (the
+    weight shared by both soles, :func:`problems.standing_samples`)."""
+    return standing_samples(tulip)
 
 
 def test_static_stand_carries_the_weight(tulip):
