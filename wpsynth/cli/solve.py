@@ -158,6 +158,7 @@ def cmd_build(args: argparse.Namespace) -> int:
         mirror=not args.no_mirror,
         continuation=args.continue_,
         reuse=not args.fresh,
+        families=None if args.families is None else args.families.split(","),
     )
     w = max([44] + [len(r.name) + 2 for r in rows])  # a turning name is 60 characters
     print(f"{'primitive':<{w}}{'status':<22}{'iter':>6}{'time s':>8}{'energy J':>10}{'ZMP mm':>8}")
@@ -241,6 +242,12 @@ def add_parsers(sub) -> None:
     b.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     b.add_argument("--scheduler", default=None, help="Dask distributed scheduler address")
     b.add_argument("--no-mirror", action="store_true", help="solve right primitives too")
+    b.add_argument(
+        "--families",
+        metavar="LIST",
+        help="build only these families, comma-separated: static, moving, terrain (stairs); "
+        "default all",
+    )
     b.add_argument(
         "--continue",
         dest="continue_",

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import DatabaseError
+from ..errors import DatabaseError, SpecError
 from ..motion.primitive import PrimitiveKind
 from ..synthesis.spec import PrimitiveSpec
 from .expand import expand_library, folder_specs
@@ -79,6 +79,19 @@ class BuildRow:
     margin: float | None = None
 
 
+#: the families ``wpsynth build --families`` chooses from
+BUILD_FAMILIES = ("static", "moving", "terrain")
+
+
+def spec_family(spec) -> str:
+    """``terrain`` (stairs), ``moving`` (the cyclic gaits, their starts, stops and turns) or
+    ``static`` (flat ground, statically stable boundaries).
+    """
+    if spec.tread is not None:
+        return "terrain"
+    return "moving" if spec.moving else "static"
+
+
 def build_library(
     folder: str | Path,
     output: str | Path,
@@ -89,8 +102,12 @@ def build_library(
     continuation: bool = False,
     reuse: bool = True,
     log: Callable[[str], None] | None = None,
+    families: Iterable[str] | None = None,
 ) -> list[BuildRow]:
     """Build (or resume) the database of a robot folder; returns the summary rows.
+
+    ``families`` (``wpsynth build --families``): only the specifications of these families
+    (:data:`BUILD_FAMILIES`, :func:`spec_family`); None: all of them.
 
     ``continuation`` (``wpsynth build --continue``): solve the middle step length of each
     family cold and start each other length from its neighbour's optimum, continued
@@ -116,6 +133,16 @@ def build_library(
     t_start = time.perf_counter()
     cache_was_empty = _cache_is_empty()
     specs = folder_specs(folder)
+    if families is not None:
+        chosen = set(families)
+        if not chosen or chosen - set(BUILD_FAMILIES):
+            raise SpecError(
+                Path(folder), "--families",
+                f"{','.join(sorted(chosen)) or 'nothing'}: choose from {','.join(BUILD_FAMILIES)}",
+            )  # fmt: skip
+        specs = [s for s in specs if spec_family(s) in chosen]
+        if not specs:
+            raise SpecError(Path(folder), "--families", f"no specification of {sorted(chosen)}")
     out = Path(output)
     out.parent.mkdir(parents=True, exist_ok=True)
     biped = load_robot(specs[0].robot_path)
