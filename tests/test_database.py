@@ -534,7 +534,7 @@ def _bad_file(kind: str, folder: Path, valid: Path) -> Path:
             if kind == "wrong_format":
                 f.attrs["format"] = "something.else"
             elif kind == "wrong_version":
-                f.attrs["format_version"] = 3
+                f.attrs["format_version"] = 4
             elif kind == "no_format":
                 del f.attrs["format"]
             else:
@@ -549,7 +549,7 @@ def _bad_file(kind: str, folder: Path, valid: Path) -> Path:
         ("text", "not an HDF5 file"),
         ("truncated", "unreadable HDF5 file"),
         ("wrong_format", "format is 'something.else'"),
-        ("wrong_version", "format_version 3 is not supported"),
+        ("wrong_version", "format_version 4 is not supported"),
         ("no_format", "no 'format' attribute"),
         ("no_robot", "no /robot group"),
     ],
