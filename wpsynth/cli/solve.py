@@ -187,13 +187,15 @@ def cmd_compile(args: argparse.Namespace) -> int:
     kinds = sorted({k for s in specs for k in sample_kinds(s)}, key=str)
     if args.both_sides:
         kinds = sorted(
-            {(side, k) for _, k in kinds for side in (kinds[0][0], kinds[0][0].other)}, key=str
+            {(side, *rest) for _, *rest in kinds for side in (kinds[0][0], kinds[0][0].other)},
+            key=str,
         )
     comp = CompiledRobot(biped)
     dt = comp.ensure(kinds)
-    for stance, k in kinds:
-        folder, _ = comp.folder(stance, k)
-        print(f"{biped.name} stance {stance.value}, {k} contact points: {folder}")
+    for stance, k, *rest in kinds:
+        folder, _ = comp.folder(stance, k, bool(rest and rest[0]))
+        tilt = ", with the stairs' tilt rows" if rest and rest[0] else ""
+        print(f"{biped.name} stance {stance.value}, {k} contact points{tilt}: {folder}")
     print(f"{'compiled in ' + format(dt, '.1f') + ' s' if dt else 'all cached'}")
     return 0
 

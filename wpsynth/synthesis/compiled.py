@@ -62,8 +62,9 @@ from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
 from ..motion.primitive import pyramid_edges
 
-#: 2: the collision rows ``coll`` (a separating line per sample); 3: the base tilt rows ``tilt``
-CODEGEN_VERSION = 3
+#: 2: the collision rows ``coll`` (a separating line per sample); the base tilt rows ``tilt``
+#: are a separate kind (a stair NLP's), so the flat functions are those of version 2
+CODEGEN_VERSION = 2
 COP_INSET = 0.004  # [m] stance-foot corner forces act this far inside the sole edges
 N_HALFSPACES = 10  # support-polygon rows per sample (unused rows padded with 0 <= 1)
 CC_FLAGS = ("-Og", "-fPIC", "-shared")
@@ -96,12 +97,15 @@ class SampleLayout:
     together exactly when the other sole is at rest: where a moving join changes the stance foot),
     ``coll`` (4: ``n_coll . (x, y)`` of the other sole's corners, bounded below in the swing
     phase so that a line separates the soles: no foot collision, turned feet included),
-    ``tilt`` (2: the horizontal components of the base's z axis in the stance sole frame,
-    bounded on stairs, :data:`~.rows.STAIR_BASE_TILT`).
+    ``tilt`` (2, only in a layout with ``tilt``: the horizontal components of the base's z
+    axis in the stance sole frame, bounded on stairs, :data:`~.spec_fields.STAIR_BASE_TILT`;
+    the functions of flat NLPs are compiled without them, so their code and their numbers are
+    those of before stairs).
     """
 
     n: int
     k: int
+    tilt: bool = False  #: the base tilt rows (stair NLPs only: flat ones compile as before)
 
     def _offsets(self, sizes: dict[str, int]) -> dict[str, slice]:
         out, a = {}, 0
@@ -131,7 +135,8 @@ class SampleLayout:
         sizes = {"res": 6, "tau": n, "pow_pos": n, "pow_neg": n, "zmp": N_HALFSPACES}
         sizes.update({"corners": 12, "rest_v": len(REST_ROWS), "rest_a": len(REST_ROWS)})
         sizes["coll"] = 4
-        sizes["tilt"] = 2
+        if self.tilt:
+            sizes["tilt"] = 2
         return self._offsets(sizes)
 
     @property
@@ -147,7 +152,7 @@ class SampleLayout:
     @property
     def ng(self) -> int:
         """Length of ``g``."""
-        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS) + 4 + 2
+        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS) + 4 + 2 * self.tilt
 
 
 def stance_corners(biped: Biped, stance: Side) -> np.ndarray:
@@ -175,7 +180,9 @@ def _wrench(points, forces, count: int):
 REST_ROWS = ((0, 0), (0, 1), (0, 2), (3, 0), (3, 2), (1, 2))
 
 
-def sample_expressions(sym: SymbolicBiped, stance: Side, k: int) -> dict[str, ca.SX]:
+def sample_expressions(
+    sym: SymbolicBiped, stance: Side, k: int, tilt: bool = False
+) -> dict[str, ca.SX]:
     """Symbolic ``z, p, g, l`` of one sample (see :class:`SampleLayout`).
 
     ``g``: base residual of the rooted inverse dynamics with the contact forces (6), its joint
@@ -186,7 +193,7 @@ def sample_expressions(sym: SymbolicBiped, stance: Side, k: int) -> dict[str, ca
     """
     b = sym.biped
     n = b.n_joints
-    lay = SampleLayout(n, k)
+    lay = SampleLayout(n, k, tilt)
     z = ca.SX.sym("z", lay.nz)
     p = ca.SX.sym("p", lay.np)
     Z = {name: z[s] for name, s in lay.z.items()}
@@ -214,11 +221,12 @@ def sample_expressions(sym: SymbolicBiped, stance: Side, k: int) -> dict[str, ca
     rest_a = ca.vertcat(*(accs[c][i] for c, i in REST_ROWS))
     power = Z["tau"] * Z["v"]
     coll = ca.vertcat(*(P["n_coll"][0] * c[0] + P["n_coll"][1] * c[1] for c in corners4))
-    tilt = ca.vertcat(st.R_base[0, 2], st.R_base[1, 2])  # the base z axis, horizontally
     g = ca.vertcat(
         res, tau - Z["tau"], Z["s"] - power, Z["s"] + power, ca.mtimes(A, zmp), corners,
-        rest_v, rest_a, coll, tilt,
+        rest_v, rest_a, coll,
     )  # fmt: skip
+    if tilt:  # the base's z axis, horizontally
+        g = ca.vertcat(g, st.R_base[0, 2], st.R_base[1, 2])
     lobj = (
         P["c_pow"] * ca.sum1(Z["s"])
         + P["c_acc"] * ca.sumsqr(Z["a"])
@@ -228,15 +236,17 @@ def sample_expressions(sym: SymbolicBiped, stance: Side, k: int) -> dict[str, ca
     return {"z": z, "p": p, "g": g, "l": lobj}
 
 
-def sample_functions_sx(sym: SymbolicBiped, stance: Side, k: int) -> dict[str, ca.Function]:
+def sample_functions_sx(
+    sym: SymbolicBiped, stance: Side, k: int, tilt: bool = False
+) -> dict[str, ca.Function]:
     """The SX reference functions ``eval``, ``jac`` and ``hess`` of one sample kind."""
-    e = sample_expressions(sym, stance, k)
+    e = sample_expressions(sym, stance, k, tilt)
     z, p, g, lobj = e["z"], e["p"], e["g"], e["l"]
     sigma = ca.SX.sym("sigma")
     mu = ca.SX.sym("mu", g.numel())
     lag = sigma * lobj + ca.dot(mu, g)
     H, _ = ca.hessian(lag, z)
-    prefix = _prefix(stance, k)
+    prefix = _prefix(stance, k, tilt)
     opts = {"cse": True}
     return {
         "eval": ca.Function(f"{prefix}_eval", [z, p], [g, lobj], ["z", "p"], ["g", "l"], opts),
@@ -259,8 +269,8 @@ def sample_functions_sx(sym: SymbolicBiped, stance: Side, k: int) -> dict[str, c
     }
 
 
-def _prefix(stance: Side, k: int) -> str:
-    return f"wps_{stance.value}_k{k}"
+def _prefix(stance: Side, k: int, tilt: bool = False) -> str:
+    return f"wps_{stance.value}_k{k}" + ("_tilt" if tilt else "")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -334,9 +344,14 @@ def _toolchain_key() -> dict[str, str]:
     }
 
 
-def cache_key(biped: Biped, stance: Side, k: int) -> dict[str, str]:
-    """Everything the compiled library of ``(biped, stance, k)`` depends on."""
-    return {"robot": robot_digest(biped), "stance": stance.value, "k": str(k), **_toolchain_key()}
+def cache_key(biped: Biped, stance: Side, k: int, tilt: bool = False) -> dict[str, str]:
+    """Everything the compiled library of ``(biped, stance, k)`` (with the tilt rows) depends
+    on.
+    """
+    key = {"robot": robot_digest(biped), "stance": stance.value, "k": str(k)}
+    if tilt:
+        key["tilt"] = "1"
+    return {**key, **_toolchain_key()}
 
 
 def unusable_entries(root: Path | None = None) -> list[Path]:
@@ -495,22 +510,24 @@ class CompiledRobot:
         self.biped = biped
         self.sym = sym or SymbolicBiped(biped)
         self.verbose = verbose
-        self._loaded: dict[tuple[Side, int], SampleFunctions] = {}
+        self._loaded: dict[tuple, SampleFunctions] = {}
 
-    def folder(self, stance: Side, k: int) -> tuple[Path, dict[str, str]]:
+    def folder(self, stance: Side, k: int, tilt: bool = False) -> tuple[Path, dict[str, str]]:
         """The cache folder of ``(stance, k)``'s compiled library and the key it is named by."""
-        key = cache_key(self.biped, stance, k)
-        return cache_root() / f"{_prefix(stance, k)}-{_key_digest(key)}", key
+        key = cache_key(self.biped, stance, k, tilt)
+        return cache_root() / f"{_prefix(stance, k, tilt)}-{_key_digest(key)}", key
 
-    def ensure(self, kinds: list[tuple[Side, int]], jobs: int | None = None) -> float:
-        """Compile the missing libraries of ``kinds`` ``(stance, k)``; returns the wall time [s].
+    def ensure(self, kinds: list[tuple], jobs: int | None = None) -> float:
+        """Compile the missing libraries of ``kinds`` ``(stance, k)`` or ``(stance, k, tilt)``;
+        returns the wall time [s].
 
         Says so on stderr when it compiles (once per robot and cache: tens of seconds).
         """
         entries = []
-        for stance, k in dict.fromkeys(kinds):
-            folder, key = self.folder(stance, k)
-            entries.append((folder, key, partial(sample_functions_sx, self.sym, stance, k)))
+        for stance, k, *rest in dict.fromkeys(kinds):
+            tilt = bool(rest and rest[0])
+            folder, key = self.folder(stance, k, tilt)
+            entries.append((folder, key, partial(sample_functions_sx, self.sym, stance, k, tilt)))
         missing = [f.name for f, key, _ in entries if not _valid_entry(f, key)]
         if missing and self.verbose:
             print(
@@ -521,17 +538,19 @@ class CompiledRobot:
             )
         return compile_cached(entries, jobs)
 
-    def functions(self, stance: Side, k: int) -> SampleFunctions:
-        """The loaded functions of ``(stance, k)`` (compiled first if the cache lacks them)."""
-        if (stance, k) in self._loaded:
-            return self._loaded[(stance, k)]
-        folder, key = self.folder(stance, k)
-        self.ensure([(stance, k)])
-        prefix = _prefix(stance, k)
+    def functions(self, stance: Side, k: int, tilt: bool = False) -> SampleFunctions:
+        """The loaded functions of ``(stance, k)`` (with the tilt rows: of a stair NLP),
+        compiled first if the cache lacks them.
+        """
+        if (stance, k, tilt) in self._loaded:
+            return self._loaded[(stance, k, tilt)]
+        folder, key = self.folder(stance, k, tilt)
+        self.ensure([(stance, k, tilt)])
+        prefix = _prefix(stance, k, tilt)
         funs = load_cached(folder, key, {f: f"{prefix}_{f}" for f in FUNCTIONS})
-        lay = SampleLayout(self.biped.n_joints, k)
+        lay = SampleLayout(self.biped.n_joints, k, tilt)
         if funs["eval"].size_in(0) != (lay.nz, 1) or funs["eval"].size_in(1) != (lay.np, 1):
             raise CompileError(f"{folder}: signature {funs['eval']} does not match {lay}")
         out = SampleFunctions(stance, k, lay, funs["eval"], funs["jac"], funs["hess"])
-        self._loaded[(stance, k)] = out
+        self._loaded[(stance, k, tilt)] = out
         return out

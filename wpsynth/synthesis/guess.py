@@ -239,7 +239,7 @@ def complete_guess(
     x0 = x0.copy()
     for ip, (ph, lay) in enumerate(zip(nlp.phases, nlp.sample_layouts, strict=True)):
         Z = nlp.sample_vectors(x0, ph)
-        fn = compiled.functions(nlp.stance, ph.n_other)
+        fn = compiled.functions(nlp.stance, ph.n_other, lay.tilt)
         G = np.asarray(fn.eval.map(len(ph.s))(Z, nlp.sample_parameters(p, ip))[0])
         tau = Z[lay.z["tau"], :] + G[lay.g["tau"], :]
         x0[slice(*nlp.index[f"Tau_{ph.name}"])] = tau.ravel(order="F")

@@ -250,8 +250,11 @@ def noncoplanar(spec: PrimitiveSpec) -> tuple[bool, ...]:
 
 
 def sample_kinds(spec: PrimitiveSpec) -> list[tuple[Side, int]]:
-    """The compiled per-sample functions ``(stance, k)`` that ``spec``'s NLP needs."""
-    return [(spec.stance, len(CONTACT_VERTICES[lay.contact])) for lay in layout_of(spec)]
+    """The compiled per-sample functions ``(stance, k)`` that ``spec``'s NLP needs (``(stance,
+    k, True)``: with the base tilt rows, a stair NLP's).
+    """
+    kinds = [(spec.stance, len(CONTACT_VERTICES[lay.contact])) for lay in layout_of(spec)]
+    return [(*kd, True) for kd in kinds] if spec.tread is not None else kinds
 
 
 class PhaseStructure:

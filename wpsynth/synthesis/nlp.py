@@ -532,7 +532,8 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
     )
     t_compile = compiled.ensure(sample_kinds(spec))
     t0 += t_compile
-    funs = [compiled.functions(spec.stance, ph.n_other) for ph in phases]
+    tilt = spec.tread is not None  # a stair NLP's functions have the base tilt rows
+    funs = [compiled.functions(spec.stance, ph.n_other, tilt) for ph in phases]
 
     variables = _Variables()
     cols = [_phase_variables(variables, biped, ph) for ph in phases]
@@ -766,7 +767,7 @@ def objective_terms(
     out = dict.fromkeys((t.name for t in OBJECTIVE_TERMS), 0.0)
     for ip, (ph, lay) in enumerate(zip(nlp.phases, nlp.sample_layouts, strict=True)):
         Z, Pm = nlp.sample_vectors(x, ph), nlp.sample_parameters(p, ip)
-        fn = compiled.functions(nlp.stance, ph.n_other)
+        fn = compiled.functions(nlp.stance, ph.n_other, lay.tilt)
         G = np.asarray(fn.eval.map(len(ph.s))(Z, Pm)[0])
         edges = np.kron(np.eye(4), pyramid_edges(compiled.biped.friction))
         f_stance = edges @ Z[lay.z["ls"], :] * compiled.biped.mass * compiled.biped.gravity
