@@ -25,6 +25,7 @@ ROOMS = (
     "view",
     "baselines",
     "compare",
+    "bench_plans",
     "bench",
     "cli",
     "__main__",

@@ -139,10 +139,12 @@ def _plot_walk(args: argparse.Namespace, name: str) -> int:
     out = Path(args.output or ".")
     obst = read_walk_obstacles(args.file, name)
     scene = read_walk_scene(args.file, name)
-    for p in save_walk_figures(
-        biped, gf.samples, gf.footsteps, gf.sequence, out, name, obst, scene
-    ):
+    for p in save_walk_figures(biped, gf.samples, gf.footsteps, gf.sequence, out, name, obst):
         print(p)
+    if scene is not None and not scene.is_flat:  # a walk over stairs: its side view
+        from ..replay.side_view import save_side_view
+
+        print(save_side_view(biped, gf.samples, scene, gf.sequence, out, name))
     return 0
 
 

@@ -328,6 +328,34 @@ def _worst(values: np.ndarray, t: np.ndarray) -> tuple[float, float]:
     return float(values[i]), float(t[i])
 
 
+def _lift_and_slip(tr: ReplayTrace, contacts: StoredContacts, idx: np.ndarray, scene):
+    """Per instant the highest corner of a flat-loaded sole over the ground under it, and how
+    far its corners drifted since it became flat-loaded (NaN where no sole is) [m].
+    """
+    t = tr.t
+    lift = np.full(len(t), np.nan)
+    slip = np.full(len(t), np.nan)
+    heights = (
+        tr.corners[..., 2]
+        if scene is None
+        else tr.corners[..., 2] - ground_height(scene, tr.corners[..., :2])
+    )
+    for j in range(2):
+        flat = contacts.flat[idx, j]
+        ref = None
+        for k in range(len(t)):
+            if not flat[k]:
+                ref = None
+                continue
+            xy = tr.corners[k, j, :, :2]
+            if ref is None:
+                ref = xy.copy()
+            lift[k] = np.nanmax([lift[k], heights[k, j].max()])
+            sl = float(np.linalg.norm(xy - ref, axis=1).max())
+            slip[k] = np.nanmax([slip[k], sl])
+    return lift, slip
+
+
 def evaluate_criteria(
     biped: Biped,
     s: dict[str, np.ndarray],
@@ -359,26 +387,7 @@ def evaluate_criteria(
         Criterion("base_height_drop", w, MAX_HEIGHT_DROP, wt, "1", "stored - sim base height, rel.")
     )
     # flat-loaded soles: lift and slip
-    lift = np.full(len(t), np.nan)
-    slip = np.full(len(t), np.nan)
-    heights = (
-        tr.corners[..., 2]
-        if scene is None
-        else tr.corners[..., 2] - ground_height(scene, tr.corners[..., :2])
-    )
-    for j in range(2):
-        flat = contacts.flat[idx, j]
-        ref = None
-        for k in range(len(t)):
-            if not flat[k]:
-                ref = None
-                continue
-            xy = tr.corners[k, j, :, :2]
-            if ref is None:
-                ref = xy.copy()
-            lift[k] = np.nanmax([lift[k], heights[k, j].max()])
-            sl = float(np.linalg.norm(xy - ref, axis=1).max())
-            slip[k] = np.nanmax([slip[k], sl])
+    lift, slip = _lift_and_slip(tr, contacts, idx, scene)
     w, wt = _worst(lift, t)
     crit.append(
         Criterion("sole_lift", w, MAX_SOLE_LIFT, wt, "m", "max corner height, flat-loaded sole")

@@ -545,7 +545,7 @@ def task_space_guess(
     b = biped
     x0 = initial_guess(nlp, b, spec, Q0, Q3)  # the flat phases' shares of the weight
     T = phase_durations(spec)
-    from .nlp import stair_profile
+    from .stairs import stair_profile
 
     coeffs = joint_guess(
         b, spec.stance, nlp.phases, T, contacts, Q0.q_joints, Q3.q_joints, spec.clearance,

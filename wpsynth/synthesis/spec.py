@@ -89,6 +89,7 @@ from .spec_fields import (  # noqa: F401
     WEIGHT_FIELDS,
     phase_names,
 )
+from .spec_geometry import read_stairs, read_turning
 
 
 @dataclass(frozen=True)
@@ -508,8 +509,8 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
     swing = _side(path, data, kind)
     step_length, end_length = _lengths(path, data, kind)
     track = F["track_width"].read(path, data)
-    from_yaw, to_yaw, to_track = _turning(path, data, kind, moving, track)
-    tread, from_rise, to_rise = _stairs(path, data, kind, moving, step_length, end_length)
+    from_yaw, to_yaw, to_track = read_turning(path, data, kind, moving, track)
+    tread, from_rise, to_rise = read_stairs(path, data, kind, moving, step_length, end_length)
     weights = read_table(path, F["weights"].read(path, data), WEIGHT_FIELDS, "weights")
     return PrimitiveSpec(
         path=path,
@@ -536,51 +537,6 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
         from_rise=from_rise,
         to_rise=to_rise,
     )
-
-
-def _stairs(
-    path: Path, data: dict, kind: PrimitiveKind, moving: bool, L0: float, L1: float | None
-) -> tuple[float | None, float, float]:
-    """``tread`` and the rises of a stair primitive (a static step, transition or ZMP shift),
-    validated against the step lengths: where the feet are at different heights they stand one
-    tread apart (``L / 2 == tread``), each centred on its tread (:mod:`wpsynth.model.terrain`).
-    """
-    F = SPEC_FIELDS
-    keys = [k for k in ("tread", "rise", "from_rise", "to_rise") if k in data]
-    if not keys:
-        return None, 0.0, 0.0
-    steps = (PrimitiveKind.STEP, PrimitiveKind.TRANSITION)
-    if moving or kind not in steps + (PrimitiveKind.ZMP_SHIFT,):
-        raise SpecError(path, keys[0], "only a static step, transition or ZMP shift climbs stairs")
-    wrong = ("from_rise", "to_rise") if kind is PrimitiveKind.ZMP_SHIFT else ("rise",)
-    for key in wrong:
-        if key in data:
-            raise SpecError(
-                path, key, f"conflicts with kind {kind.value!r} (not one of its fields)"
-            )
-    if "tread" not in data:
-        raise SpecError(path, keys[0], "a stair primitive names its tread length (tread = ...)")
-    tread = F["tread"].read(path, data)
-    if kind is PrimitiveKind.ZMP_SHIFT:
-        a = b = F["rise"].read(path, data) + 0.0
-    else:
-        a, b = F["from_rise"].read(path, data) + 0.0, F["to_rise"].read(path, data) + 0.0
-    if a == 0.0 and b == 0.0:
-        raise SpecError(path, keys[0], "a stair primitive has a rise at one end at least")
-    L1 = L0 if L1 is None else L1
-    for key, rise, length in (("from_rise", a, L0), ("to_rise", b, L1)):
-        if rise != 0.0 and abs(length / 2.0 - tread) > 1e-9:
-            lkey = "step_length" if L1 == L0 else key.replace("rise", "step_length")
-            raise SpecError(
-                path, lkey,
-                f"{length} m: where the feet stand on two treads ({key} = {rise}) they are one "
-                f"tread apart, step length = 2 x tread = {2 * tread} m",
-            )  # fmt: skip
-    if L0 < 0 or L1 < 0:
-        raise SpecError(path, "tread", "stairs are climbed and descended forwards")
-    if a * b < 0:
-        raise SpecError(path, "to_rise", "a stair step goes up or down, not both")
-    return tread, a, b
 
 
 def _kind(path: Path, data: dict[str, Any]) -> tuple[PrimitiveKind, bool, Join | None]:
@@ -716,42 +672,3 @@ def _gait_phases(path: Path, table: Any, moving: bool) -> dict[str, PhaseSpec]:
             )
         out[name] = phase_spec(path, f"gait.phases.{name}", t, MIN_DEGREE)
     return out
-
-
-def _turning(
-    path: Path, data: dict, kind: PrimitiveKind, moving: bool, track: float
-) -> tuple[float, float, float | None]:
-    """The turning fields (``from_yaw``/``to_yaw``/``to_track_width`` of a static step or
-    transition, ``yaw`` of a static ZMP shift), validated; yaws in degrees.
-    """
-    steps = (PrimitiveKind.STEP, PrimitiveKind.TRANSITION)
-    for key in ("from_yaw", "to_yaw", "to_track_width", "yaw"):
-        if key not in data:
-            continue
-        ok = kind is PrimitiveKind.ZMP_SHIFT if key == "yaw" else kind in steps
-        if moving:  # a turn while walking: a moving transition (lift-off to lift-off), or a
-            # stop from a turned lift-off join
-            ok = (kind is PrimitiveKind.TRANSITION and key in ("from_yaw", "to_yaw")) or (
-                kind is PrimitiveKind.STOP and key == "from_yaw"
-                and data.get("join", "liftoff") == "liftoff"
-            )  # fmt: skip
-        if not ok:
-            whose = (
-                "a static ZMP shift" if key == "yaw"
-                else "a static step or transition" if key == "to_track_width"
-                else "a step or transition, or a moving stop from lift-off" if key == "from_yaw"
-                else "a step or transition"
-            )  # fmt: skip
-            raise SpecError(path, key, f"only {whose} names it (kind {kind.value!r})")
-    F = SPEC_FIELDS
-    if kind is PrimitiveKind.ZMP_SHIFT and not moving:
-        yaw = F["yaw"].read(path, data) + 0.0  # no -0.0
-        return yaw, yaw, None
-    a = F["from_yaw"].read(path, data) + 0.0
-    b = F["to_yaw"].read(path, data) + 0.0
-    if moving and a and b:
-        raise SpecError(
-            path, "to_yaw", "a moving turn opens (from_yaw 0) or closes (to_yaw 0), not both"
-        )
-    w1 = F["to_track_width"].read(path, data)
-    return a, b, (None if w1 == track else w1)

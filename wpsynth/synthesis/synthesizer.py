@@ -35,7 +35,6 @@ from .nlp import (
     nlp_parameters,
     objective_terms,
     phase_durations,
-    stair_profile,
     structure_key,
 )
 from .postures import PostureSolver
@@ -49,6 +48,7 @@ from .solve import (
     variable_bounds,
 )
 from .spec import PrimitiveSpec
+from .stairs import stair_profile
 
 
 class PrimitiveSynthesizer:

@@ -146,7 +146,7 @@ def _moves_some_foot(graph: FlagGraph, sign: float) -> None:
         raise PlanningError(f"no straight primitive of this library walks {way}")
 
 
-def _units(graph: FlagGraph, sign: float = 1.0) -> tuple[float, dict[str, int]]:
+def advance_units(graph: FlagGraph, sign: float = 1.0) -> tuple[float, dict[str, int]]:
     """Advance quantum [m] and each edge's advance (times ``sign``) in quanta."""
     raw = {n: int(round(sign * e.advance / RESOLUTION)) for n, e in graph.edges.items()}
     g = 0
@@ -165,7 +165,7 @@ def _deviation(flag: str, L_req: float | None) -> float:
 
 # cost weights of the lexicographic order: deviation [m] >> energy [J] >> primitive count
 _W_DEV = 1e7
-_W_COUNT = 1e-6
+W_COUNT = 1e-6
 
 
 def standing_flag(graph: FlagGraph, stand: str | None) -> str:
@@ -182,7 +182,7 @@ def standing_flag(graph: FlagGraph, stand: str | None) -> str:
     return stand
 
 
-def _zero_closure(
+def zero_closure(
     graph: FlagGraph, adv: dict[str, int], c: dict[str, float]
 ) -> dict[str, dict[str, tuple[float, tuple[str, ...]]]]:
     """Per flag, the flags reachable by primitives that move no foot (ZMP shifts), with the
@@ -248,7 +248,7 @@ def plan_distance(
     _moves_some_foot(straight, sign)
     graph = straight.directed(sign)
     stand = standing_flag(graph, stand)
-    quantum, adv = _units(graph, sign)
+    quantum, adv = advance_units(graph, sign)
     target = 2.0 * abs(distance) / quantum  # in quanta of total advance
     U = int(math.ceil(target)) + max(adv.values(), default=0) + 1
     flags = graph.flags
@@ -256,12 +256,12 @@ def plan_distance(
     F = len(flags)
     # edge costs: energy, plus the deviation of the gait posture reached from the request
     c = {
-        n: e.energy + _W_COUNT + _W_DEV * _deviation(e.end, step_length)
+        n: e.energy + W_COUNT + _W_DEV * _deviation(e.end, step_length)
         for n, e in graph.edges.items()
     }
-    closure = _zero_closure(graph, adv, c)
-    macros = _macro_edges(graph, adv, c, closure, stand, idx, start_side)
-    M = _MacroArrays(macros, idx[stand], F)
+    closure = zero_closure(graph, adv, c)
+    macros = macro_edges(graph, adv, c, closure, stand, idx, start_side)
+    M = AdvanceProgramme(macros, idx[stand], F)
     cost, back = M.costs(U)
     u, j = M.best_end(cost, target, stand)
     seq = M.trace(back, u, j)
@@ -270,7 +270,7 @@ def plan_distance(
     return plan
 
 
-def _macro_edges(
+def macro_edges(
     graph: FlagGraph, adv: dict, c: dict, closure: dict, stand: str, idx: dict, start_side
 ) -> list[tuple[int, int, int, float, tuple[str, ...]]]:
     """Macro edges ``(src, dst, quanta, cost, names)``: one primitive that moves a foot, then
@@ -295,7 +295,7 @@ def _macro_edges(
     return macros
 
 
-class _MacroArrays:
+class AdvanceProgramme:
     """The dynamic programme of :func:`plan_distance` over the advance (in quanta) and the
     flags, on arrays of the macro edges.
     """

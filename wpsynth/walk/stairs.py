@@ -18,7 +18,7 @@ level above the last riser, a flat gait's half step ahead.
 **Flat stretches.** Before a flight the walk must reach the entry's posture with its front
 (stance) foot centred on the virtual tread before the first riser, within
 :data:`~wpsynth.model.terrain.EDGE_TOLERANCE`. The flat primitives' dynamic programme over the
-advance (:class:`~.planner._MacroArrays`, from ``stand`` or continued from the posture an exit
+advance (:class:`~.planner.AdvanceProgramme`, from ``stand`` or continued from the posture an exit
 left) finds the cheapest sequence whose front foot lands in that window; the last stretch ends
 standing at the goal's distance (the closest the library reaches, reported).
 """
@@ -36,14 +36,14 @@ from ..library.graph import FlagGraph
 from ..model.terrain import EDGE_TOLERANCE
 from ..motion.flags import RESOLUTION, Weight, parse_flag
 from .planner import (
-    _W_COUNT,
+    W_COUNT,
+    AdvanceProgramme,
     Plan,
-    _macro_edges,
-    _MacroArrays,
-    _units,
-    _zero_closure,
+    advance_units,
+    macro_edges,
     make_plan,
     standing_flag,
+    zero_closure,
 )
 
 #: [m] risers and treads of the scene and the library that differ by at most this are the same
@@ -166,17 +166,17 @@ def _front_x(sum_x: float, flag: str) -> float:
 
 
 class _FlatStretch:
-    """The flat primitives' dynamic programme from one flag (:class:`.planner._MacroArrays`)."""
+    """The flat primitives' dynamic programme from one flag (:class:`.planner.AdvanceProgramme`)."""
 
     def __init__(self, flat: FlagGraph, start: str, stand: str, U: int) -> None:
-        self.quantum, adv = _units(flat)
+        self.quantum, adv = advance_units(flat)
         flags = flat.flags
         self.flags = flags
         idx = {f: i for i, f in enumerate(flags)}
-        c = {n: e.energy + _W_COUNT for n, e in flat.edges.items()}
-        closure = _zero_closure(flat, adv, c)
-        macros = _macro_edges(flat, adv, c, closure, stand, idx, None)
-        self.M = _MacroArrays(macros, idx[stand], len(flags), idx[start])
+        c = {n: e.energy + W_COUNT for n, e in flat.edges.items()}
+        closure = zero_closure(flat, adv, c)
+        macros = macro_edges(flat, adv, c, closure, stand, idx, None)
+        self.M = AdvanceProgramme(macros, idx[stand], len(flags), idx[start])
         self.stand = stand
         self.cost, self.back = self.M.costs(U)
 
@@ -251,7 +251,7 @@ def plan_stairs(
     fl = flights(profiles[0])
     flat = level_graph(straight)
     span = 2.0 * (along + 1.0)
-    U = int(math.ceil(span / _units(flat)[0])) + 1
+    U = int(math.ceil(span / advance_units(flat)[0])) + 1
     seq: list[str] = []
     flag, sum_x = stand, 0.0  # both feet at the start's position
     notes: list[str] = []

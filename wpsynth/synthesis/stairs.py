@@ -1,0 +1,126 @@
+"""The rows of a stair primitive's NLP (issue 26), beside :mod:`.nlp`'s: each foot's CoP in its
+own sole where the feet stand on two treads (linear rows in the forces), and the bounds of the
+swing corners over the tread edges (:mod:`wpsynth.model.terrain`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..model.robot import Biped, Side
+from ..model.support import convex_hull
+from ..model.terrain import SwingProfile, corner_bounds, sole_crossings, swing_profile
+from ..motion.flags import relative_pose
+from .compiled import stance_corners
+from .layouts import Contact, PhaseStructure, primitive_flags
+from .rows import SampleRows
+from .spec import PrimitiveSpec
+
+__all__ = ["cop_coefficients", "cop_rows", "cop_size", "stair_bounds", "stair_profile"]
+
+
+def cop_rows(lin, ph: PhaseStructure, c: dict, biped: Biped, C) -> None:
+    """Each foot's CoP inside its own sole shrunk by the margin, where the feet stand on two
+    planes (stairs): ``C_stance f_z,stance <= 0`` and ``C_other f_z,other <= 0`` at every sample,
+    with ``C`` (a parameter block, :func:`cop_coefficients`) the halfspace rows
+    ``a . p_i - (b - margin)`` at each force point ``p_i``. Linear in the forces: the CoP of a
+    foot is ``sum f_z,i p_i / sum f_z,i``, and the row multiplied through by ``sum f_z,i``
+    holds at zero load too.
+
+    Why not the ZMP: with contacts on two planes the point where the horizontal moment of the
+    contact wrench vanishes on one plane is not bounded by the hull of the soles (the forces at
+    the other height add ``dz x f``), so the planar ZMP criterion does not apply. The NLP's
+    contact forces are in friction pyramids about each surface's normal and the rooted inverse
+    dynamics balances them exactly, so the total wrench lies in the contact wrench cone (Caron,
+    Pham and Nakamura 2017); each foot's CoP with the margin is the stability margin on top,
+    and it implies the ZMP margin where the soles are coplanar.
+    """
+    k = ph.n_other
+    weight = biped.mass * biped.gravity
+    per_corner = ca.DM(np.kron(np.eye(4), np.ones((1, 4)))) * weight  # edges have unit f_z
+    fz_stance = ca.mtimes(per_corner, lin.X(c["Lstance"]))  # 4 x N
+    fz_other = lin.X(c["Fo"])[2::3, :]  # k x N
+    m_other = 4 if k == 4 else 2
+    Cs = ca.reshape(C[:16], 4, 4)
+    Co = ca.reshape(C[16 : 16 + m_other * k], m_other, k)
+    # not where a foot's load is held at zero (a lift-off, a touch-down without load): a row
+    # 0 <= 0 there is degenerate
+    lay = ph.layout
+    cols = {"stance": [], "other": []}
+    for j, sj in enumerate(ph.s):
+        zero_stance = (lay.stance_zero_end and sj == 1.0) or (lay.stance_zero_start and sj == 0.0)
+        zero_other = (lay.other_zero_end and sj == 1.0) or (lay.other_zero_start and sj == 0.0)
+        if not zero_stance:
+            cols["stance"].append(j)
+        if not zero_other:
+            cols["other"].append(j)
+    lin.add(ca.mtimes(Cs, fz_stance[:, cols["stance"]]), -np.inf, 0, "cop_stance")
+    lin.add(ca.mtimes(Co, fz_other[:, cols["other"]]), -np.inf, 0, "cop_other")
+
+
+def cop_size(k: int) -> int:
+    """Length of a phase's CoP parameter block (:func:`cop_rows`)."""
+    return 16 + (4 if k == 4 else 2) * k
+
+
+def cop_coefficients(
+    biped: Biped, stance: Side, other_points: np.ndarray, margin: float
+) -> np.ndarray:
+    """The CoP parameter block of a phase (:func:`cop_rows`, column-major): the stance sole's
+    four halfspaces at its inset corner forces, and the other sole's (a flat sole: its four
+    edges; an edge contact: both ends of the edge) at its contact points.
+    """
+    A, b = convex_hull(biped.foot.vertices(stance)).halfspaces()
+    pts = stance_corners(biped, stance)[:, :2]
+    Cs = A @ pts.T - (b - margin)[:, None]
+    other = np.asarray(other_points, float)[:, :2]
+    if len(other) == 4:
+        Ao, bo = convex_hull(other).halfspaces()
+        Co = Ao @ other.T - (bo - margin)[:, None]
+    else:
+        u = (other[1] - other[0]) / np.linalg.norm(other[1] - other[0])
+        t = other @ u
+        Co = np.vstack([t - (t[1] - margin), -t + (t[0] + margin)])
+        if t[1] < t[0]:
+            Co = np.vstack([t - (t[0] - margin), -t + (t[1] + margin)])
+    return np.concatenate([Cs.ravel(order="F"), Co.ravel(order="F")])
+
+
+def stair_profile(biped: Biped, spec: PrimitiveSpec) -> SwingProfile | None:
+    """The tread edges and heights under ``spec``'s swing (None on flat ground)."""
+    if spec.tread is None:
+        return None
+    centre = float(biped.foot.vertices(spec.swing).mean(axis=0)[0])
+    return swing_profile(spec.tread, centre, spec.from_rise, spec.to_rise)
+
+
+def stair_bounds(
+    nlp: Any, biped: Biped, spec: PrimitiveSpec
+) -> dict[tuple[int, int, int], tuple[float, float, float, float]]:
+    """Per swing sample and corner of ``nlp`` (a :class:`~.nlp.PrimitiveNLP`) the stair rows'
+    bounds ``(x_lo, x_hi, z_lo, ground)``
+    (:func:`~wpsynth.model.terrain.corner_bounds`; each corner scheduled from its start to its
+    landing position).
+    """
+    verts = biped.foot.vertices(spec.swing)
+    profile = stair_profile(biped, spec)
+    f0, f3 = primitive_flags(spec)
+    x0 = relative_pose(f0, spec.stance)[0]
+    x1 = relative_pose(f3, spec.stance)[0]
+    out = {}
+    for ip, ph in enumerate(nlp.phases):
+        if ph.contact is not Contact.AIR:
+            continue
+        last = SampleRows.landing_start(ph)
+        cross = sole_crossings(profile, ph.s, x0 + verts[:, 0], x1 + verts[:, 0], last)
+        for corner, v in enumerate(verts):
+            bounds = corner_bounds(
+                profile, ph.s, x0 + v[0], x1 + v[0], last, spec.swing_height, spec.clearance,
+                cross=cross,
+            )  # fmt: skip
+            for j in range(len(ph.s)):
+                out[(ip, j, corner)] = tuple(float(a[j]) for a in bounds)
+    return out
