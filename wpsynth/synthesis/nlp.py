@@ -645,6 +645,7 @@ def nlp_parameters(
     lb, ub = nlp.rows.bounds(
         len(nlp.lin_lbg), list(bs), spec.clearance, offsets, points, spec.swing_height,
         terrain, other_heights(spec)[-1] if spec.kind is not PrimitiveKind.ZMP_SHIFT else 0.0,
+        other_heights(spec),
     )  # fmt: skip
     return (
         np.concatenate(parts),

@@ -268,13 +268,17 @@ class SampleRows:
         swing_height: float = SWING_HEIGHT,
         terrain: dict[tuple[int, int, int], tuple[float, float, float, float]] | None = None,
         landing_height: float = 0.0,
+        surfaces: tuple[float, ...] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Numeric bounds of the nonlinear rows (global rows ``first ..``).
 
         ``terrain``: per swing sample and corner ``(phase, sample, corner)`` the stair bounds
         ``(x_lo, x_hi, z_lo, ground)`` (:func:`~wpsynth.model.terrain.corner_bounds`; None on flat
         ground, where ``high`` rows are ``swing_height`` above the floor); ``landing_height``:
-        the height of the surface the swing lands on (the ``low`` rows).
+        the height of the surface the swing lands on (the ``low`` rows); ``surfaces``: per
+        phase the height of the other foot's surface (the spec's numbers, exactly 0 on flat
+        ground: the held points' forward-kinematics heights differ from it by 1e-16, which
+        changed Ipopt's path; None: all 0).
         """
         lb = np.array(self.lb)
         ub = np.array(self.ub)
@@ -290,8 +294,8 @@ class SampleRows:
         for row, at in self.dynamic["stair_x"]:
             lb[row - first], ub[row - first] = terrain[at][:2]
         for row, (ip, how) in self.dynamic["surface_z"]:
-            # the height of the surface the other foot stands on (its held points')
-            z = float(points[ip][2])
+            # the height of the surface the other foot stands on
+            z = 0.0 if surfaces is None else float(surfaces[ip])
             lb[row - first] = z
             ub[row - first] = z if how == "on" else np.inf
         for row, at in self.dynamic["collision"]:
