@@ -253,17 +253,26 @@ def test_cli_writes_a_loadable_file(tmp_path, capsys):
 
 def test_library_init_is_tulip_at_tulip_scale(tmp_path):
     """At TULip's own leg length the scaled library is TULip's library: the same
-    specifications (their canonical data, hashed) as problems/tulip/library.toml.
+    specifications (their canonical data, hashed) as problems/tulip/library.toml, its stairs
+    too once their block (commented out: opt-in for a new robot) is uncommented.
     """
     lib = ROOT / "problems/tulip/library.toml"
     gen = ROOT / "problems/tulip/_library_init_test.toml"
-    gen.write_text(library_text(ROOT / "problems/tulip"))
+    text = library_text(ROOT / "problems/tulip")
+    assert "\n# [stairs]\n" in text and "\n[stairs]" not in text
+    head, block = text.split("\n# [stairs]\n")
+    opted = head + "\n[stairs]\n" + "\n".join(ln[2:] for ln in block.splitlines())
     try:
+        gen.write_text(text)
+        flat = sorted(s.spec_hash for s in expand_library(gen))
+        gen.write_text(opted)
         a = sorted(s.spec_hash for s in expand_library(gen))
     finally:
         gen.unlink()
-    b = sorted(s.spec_hash for s in expand_library(lib))
+    specs = expand_library(lib)
+    b = sorted(s.spec_hash for s in specs)
     assert a == b
+    assert flat == sorted(s.spec_hash for s in specs if s.tread is None)
 
 
 def test_mirror_check_measures_asymmetry(tulip, tmp_path):

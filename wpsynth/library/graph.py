@@ -92,6 +92,15 @@ class Edge:
         )  # fmt: skip
 
     @property
+    def level(self) -> bool:
+        """Walks on level ground: neither flag names a height (``dz``, stairs); the planners of
+        flat ground use only these edges, the stairs planner the others too.
+        """
+        return not (
+            getattr(parse_flag(self.start), "dz", 0.0) or getattr(parse_flag(self.end), "dz", 0.0)
+        )
+
+    @property
     def straight(self) -> bool:
         """Walks straight ahead: both flags have parallel feet and one track width (no turning
         or side step); the straight-walk planners use only these edges.
@@ -141,6 +150,7 @@ class FlagGraph:
         for lst in (*self.out_edges.values(), *self.in_edges.values()):
             lst.sort(key=lambda x: x.name)
         self._one_way: dict[int, FlagGraph] = {}
+        self._level: FlagGraph | None = None
 
     @classmethod
     def from_database(cls, db: PrimitiveDatabase, family: str | None = None) -> FlagGraph:
@@ -161,6 +171,15 @@ class FlagGraph:
     def restricted(self, family: str) -> FlagGraph:
         """The graph of one family's edges."""
         return FlagGraph(e for e in self.edges.values() if in_family(e, family))
+
+    def level(self) -> FlagGraph:
+        """The graph of the edges on level ground (:attr:`Edge.level`); the graph itself when
+        it has no stairs, and one graph per graph (the goal search caches per graph).
+        """
+        if self._level is None:
+            kept = [e for e in self.edges.values() if e.level]
+            self._level = self if len(kept) == len(self.edges) else FlagGraph(kept)
+        return self._level
 
     def straight(self) -> FlagGraph:
         """The graph of the edges that walk straight ahead (:attr:`Edge.straight`)."""

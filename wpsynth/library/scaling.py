@@ -68,6 +68,13 @@ TULIP_MOVING = {
 TULIP_CLEARANCE = 0.03  # [m]
 TULIP_ZMP_MARGIN = 0.01  # [m]
 TULIP_TURN_STEP = 0.20  # [m]
+TULIP_STAIRS = (0.25, (0.04, 0.08), 0.30)  # [m] tread, risers, the flat gait a flight joins
+TULIP_STAIRS_PHASES = {  # phase: (duration [s], degree, samples), problems/tulip/library.toml
+    "pre_swing": (0.4, 7, 10),
+    "swing": (0.8, 8, 18),
+    "post_swing": (0.4, 6, 8),
+    "zmp_shift": (1.6, 9, 16),
+}
 TULIP_SIDE_STEP = (0.10, 0.05)  # [m] side-step length, lateral move
 
 
@@ -313,5 +320,27 @@ def library_text(folder: str | Path) -> str:
         "[moving.turning]",
         f"step_length = {turn_step!r}   # [m] one of moving.step_lengths",
         f"yaws = {moving_yaws!r}   # [deg]",
+        "",
+        *_stairs_block(s_len, s_time, steps),
     ]
     return "\n".join(lines) + "\n"
+
+
+def _stairs_block(s_len: float, s_time: float, steps: list[float]) -> list[str]:
+    """TULip's ``[stairs]`` scaled, commented out: opt-in for a new robot (Talos' steps up do
+    not verify yet, problems/talos/terrain/stairs.toml), uncommented it builds like TULip's.
+    """
+    tread, risers, flat = TULIP_STAIRS
+    flat = min(steps, key=lambda L: abs(L - round(flat * s_len, 2)))
+    body = [
+        "[stairs]",
+        f"tread = {round(tread * s_len, 2)!r}   # [m]",
+        f"risers = {[round(h * s_len, 2) for h in risers]!r}   # [m], up and down",
+        f"flat_step_length = {flat!r}   # [m] one of step_lengths",
+        *_phases("stairs.phases", TULIP_STAIRS_PHASES, s_time),
+    ]
+    return [
+        "# Stairs (static family; see problems/tulip/library.toml): TULip's scaled, opt-in for",
+        "# a new robot (uncomment to build them; the guide's Stairs section says what they need).",
+        *[f"# {ln}" if ln else "#" for ln in body],
+    ]

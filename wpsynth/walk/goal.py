@@ -288,6 +288,7 @@ def plan_goal(
     (the 2 m, 1 m, 90 deg goal of the default library: 100 000 expansions without a solution,
     against 40 forward only).
     """
+    graph = graph.level()  # on level ground: no stair primitive (the stairs planner's)
     fwd = graph.directed(1.0)
     if fwd is graph:  # nothing walks back
         return plan_one_way(graph, goal, obstacles, **options)

@@ -244,7 +244,7 @@ def plan_distance(
             f"step length must be a non-zero number of metres in the walk's direction "
             f"({'forward, > 0' if sign > 0 else 'backward, < 0'}), got {step_length}"
         )
-    straight = graph.straight()  # turning and side steps are for plan_goal
+    straight = graph.level().straight()  # turns and side steps: plan_goal; stairs: .stairs
     _moves_some_foot(straight, sign)
     graph = straight.directed(sign)
     stand = standing_flag(graph, stand)
@@ -457,7 +457,7 @@ def plan_step_lengths(
             "step lengths must all walk one way (all > 0 or all < 0): a walk changes direction "
             f"only through stand, got {list(lengths)}"
         )
-    straight = graph.straight()
+    straight = graph.level().straight()
     _moves_some_foot(straight, sign)
     graph = straight.directed(sign)
     stand = standing_flag(graph, stand)

@@ -155,8 +155,8 @@ def stair_terrain(graph: FlagGraph) -> tuple[tuple[float, float], ...]:
 
 
 def level_graph(graph: FlagGraph) -> FlagGraph:
-    """The edges of flat ground only (no flag with a height)."""
-    return FlagGraph(e for n, e in graph.edges.items() if _stair_geometry(graph, n) is None)
+    """The edges of flat ground only (:meth:`~..library.graph.FlagGraph.level`)."""
+    return graph.level()
 
 
 def _front_x(sum_x: float, flag: str) -> float:
