@@ -81,9 +81,9 @@ def test_assembled_derivatives_equal_automatic_differentiation(tulip_synth):
 
     ref_synth = PrimitiveSynthesizer(tulip_synth.biped, tulip_synth.postures)
 
-    def sx_functions(stance, k):
-        f = tulip_synth.compiled.functions(stance, k)
-        s = sample_functions_sx(tulip_synth.sym, stance, k)
+    def sx_functions(stance, k, tilt=False):
+        f = tulip_synth.compiled.functions(stance, k, tilt)
+        s = sample_functions_sx(tulip_synth.sym, stance, k, tilt)
         return dataclasses.replace(f, eval=s["eval"], jac=s["jac"], hess=s["hess"])
 
     ref_synth.compiled.functions = sx_functions

@@ -78,8 +78,11 @@ def test_default_library_is_closed():
     kinds = {s.kind.value for s in specs}
     assert kinds == {"step", "zmp_shift", "transition", "start", "stop", "cycle"}
     assert {s.moving for s in specs} == {False, True}  # both families
-    lengths = sorted({round(s.step_length, 3) for s in specs})
+    lengths = sorted({round(s.step_length, 3) for s in specs if s.tread is None})
     assert lengths == [-0.15, -0.1, 0.1, 0.15, 0.2, 0.25, 0.3]  # < 0: backwards
+    # stairs: two treads per stair step, entered from and left to the 0.30 m gait
+    stairs = {(round(s.step_length, 3), round(s.to_step_length, 3)) for s in specs if s.tread}
+    assert stairs == {(0.3, 0.5), (0.5, 0.5), (0.5, 0.3)}
     stand = str(PostureFlag(0.16))
     # forward reachability from stand, backward reachability to stand
     fwd, bwd = {stand}, {stand}
