@@ -13,10 +13,9 @@ from wpsynth.errors import PlanningError
 from wpsynth.library.graph import Edge, FlagGraph
 from wpsynth.model.robot import Side
 from wpsynth.model.terrain import (
-    EDGE_GAP,
     EDGE_TOLERANCE,
     SwingProfile,
-    clip_polygon,
+    clip_to_tread,
     corner_bounds,
     sole_crossings,
     swing_profile,
@@ -136,18 +135,19 @@ def test_the_clearance_rows_keep_every_segment_clear_of_every_edge_in_the_band(r
                 _clears(profile, a, b, 0.0) for a, b in zip(free, free[1:], strict=False)
             )
     assert cut_without > 0  # the forward rows are what keeps the polylines clear
-    assert EDGE_GAP > 0
 
 
 def test_a_support_polygon_is_clipped_to_its_tread():
-    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
-    part = clip_polygon(square, 0.25, 0.5)
-    area = 0.5 * abs(
-        np.dot(part[:, 0], np.roll(part[:, 1], 1)) - np.dot(part[:, 1], np.roll(part[:, 0], 1))
-    )
-    assert area == pytest.approx(0.25)
-    assert part[:, 0].min() == pytest.approx(0.25) and part[:, 0].max() == pytest.approx(0.5)
-    assert clip_polygon(square, 2.0, 3.0).shape == (0, 2)
+    """A sole centred on the stance tread keeps its corners; one that overhangs the tread's
+    front edge (0.145 m) by 20 mm is cut there, one behind its rear edge at -0.105 m too."""
+    p = swing_profile(0.25, 0.02, 0.08, 0.08)
+    sole = np.array([[-0.06, -0.045], [0.10, -0.045], [0.10, 0.045], [-0.06, 0.045]])
+    pts = np.stack([sole, sole + [0.065, 0.0], sole - [0.06, 0.0]])
+    out = clip_to_tread(pts, p)
+    np.testing.assert_array_equal(out[0], sole)
+    assert out[1][:, 0].max() == pytest.approx(0.145) and out[1][:, 0].min() == pytest.approx(0.005)
+    assert out[2][:, 0].min() == pytest.approx(-0.105) and out[2][:, 0].max() == pytest.approx(0.04)
+    assert clip_to_tread(pts, swing_profile(None, 0.02, 0.0, 0.0)) is pts
 
 
 # -- the planner on a synthetic library --------------------------------------------------------
@@ -223,8 +223,7 @@ def test_a_walk_over_a_flight_up_and_down_is_planned_from_the_scene(tmp_path):
             x = rel.dx if rel.front is other else -rel.dx
             feet[other] = feet[e.stance] + x
         xs = feet[other] + np.array([-0.06, 0.10])
-        h = [ground_profile(scene, (0.0, 0.0, 0.0), 0.08) for _ in (0,)][0]
-        heights = [next(z for a, b, z in h if a <= x <= b) for x in xs]
+        heights = [next(z for a, b, z in prof if a <= x <= b) for x in xs]
         assert heights[0] == heights[1], f"{n}: a sole across a riser at {xs}"
     assert abs(plan.distance - 3.5) <= 0.03
 
@@ -317,9 +316,9 @@ def test_a_corrupted_tread_height_is_caught_by_the_verifier(stair_steps, tmp_pat
     assert bad.terrain.heights[-1] == pytest.approx(0.02)
     again = verify(bad, biped)
     assert not again.passed
-    assert {"contact_hover", "penetration", "swing_min_height"} & set(
-        c.name for c in again.checks.values() if not c.passed
-    ) or any("contact" in f for f in again.failures())
+    # its sole is 2 cm off the (corrupted) tread it stands on
+    assert not again.checks["contact_height"].passed
+    assert again.checks["contact_height"].worst == pytest.approx(20.0, abs=1.0)  # [mm]
 
 
 def test_build_families_choose_the_specifications(tmp_path):

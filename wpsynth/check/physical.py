@@ -21,6 +21,7 @@ from ..model.support import (
     polygon_separation,
     segment_margins,
 )
+from ..model.terrain import clip_to_tread
 from .grid import Grid
 from .recompute import cross
 from .report import CheckResult
@@ -319,7 +320,7 @@ def cop_margins(g: Grid, std: Standard) -> np.ndarray:
                     [(h * ws[:, 0] - ws[:, 4]) / ws[:, 2], (ws[:, 3] + h * ws[:, 1]) / ws[:, 2]]
                 )
             if g.ground is not None and g.prim is not None and g.prim.terrain is not None:
-                pts = _clipped_to_tread(pts, g.prim.terrain)
+                pts = clip_to_tread(pts, g.prim.terrain)
                 if len(vs) == 4:
                     mc[sel, c] = hull_margins(pts, cop)
                     continue
@@ -330,23 +331,6 @@ def cop_margins(g: Grid, std: Standard) -> np.ndarray:
             else:
                 mc[sel, c] = hull_margins(pts, cop)
     return mc
-
-
-def _clipped_to_tread(pts: np.ndarray, profile) -> np.ndarray:
-    """Sole corners (n x k x 2) clipped to the tread under their centre (the edges of
-    ``profile``); corners that fall outside it are moved onto the edge (the clipped polygon's
-    hull for a sole that overhangs: a support polygon on the tread only).
-    """
-    edges = np.asarray(profile.edges, float)
-    if not edges.size:
-        return pts
-    centre = pts.mean(axis=1)[:, 0]
-    i = np.searchsorted(edges, centre, side="right")
-    lo = np.where(i > 0, edges[np.maximum(i - 1, 0)], -np.inf)
-    hi = np.where(i < edges.size, edges[np.minimum(i, edges.size - 1)], np.inf)
-    out = pts.copy()
-    out[..., 0] = np.clip(out[..., 0], lo[:, None], hi[:, None])
-    return out
 
 
 def cop_margin(g: Grid, std: Standard) -> Rows:

@@ -174,24 +174,19 @@ def corner_bounds(
     return x_lo, x_hi, z_lo, ground
 
 
-def clip_polygon(points: np.ndarray, x_min: float, x_max: float) -> np.ndarray:
-    """The part of the convex polygon ``points`` (m x 2, in order) with ``x_min <= x <= x_max``
-    (Sutherland-Hodgman against two vertical lines): a sole's support polygon clipped to its
-    tread. Empty (0 x 2) where nothing is left.
+def clip_to_tread(points: np.ndarray, profile: SwingProfile) -> np.ndarray:
+    """Sole corners (n x k x 2) clipped to the tread under their centre (between the edges of
+    ``profile`` either side of it): a support polygon on the tread only, for a sole that
+    overhangs it. Exact for soles parallel to the treads (every stair primitive's: their
+    flags have no yaw), whose rectangle is clipped by clamping its corners' x.
     """
-    poly = [np.asarray(p, float) for p in points]
-    for bound, keep in ((x_min, lambda x: x >= x_min), (x_max, lambda x: x <= x_max)):
-        out = []
-        for k in range(len(poly)):
-            a, b = poly[k - 1], poly[k]
-            ina, inb = keep(a[0]), keep(b[0])
-            if inb:
-                if not ina:
-                    out.append(a + (b - a) * (bound - a[0]) / (b[0] - a[0]))
-                out.append(b)
-            elif ina:
-                out.append(a + (b - a) * (bound - a[0]) / (b[0] - a[0]))
-        poly = out
-        if not poly:
-            return np.zeros((0, 2))
-    return np.array(poly)
+    edges = np.asarray(profile.edges, float)
+    if not edges.size:
+        return points
+    centre = points.mean(axis=1)[:, 0]
+    i = np.searchsorted(edges, centre, side="right")
+    lo = np.where(i > 0, edges[np.maximum(i - 1, 0)], -np.inf)
+    hi = np.where(i < edges.size, edges[np.minimum(i, edges.size - 1)], np.inf)
+    out = np.array(points, float)
+    out[..., 0] = np.clip(out[..., 0], lo[:, None], hi[:, None])
+    return out

@@ -474,7 +474,7 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
     for ph, fn in zip(phases, funs, strict=True):
         p_index[f"samples_{ph.name}"] = (npar, npar + fn.layout.np * len(ph.s))
         npar = p_index[f"samples_{ph.name}"][1]
-    two_planes = noncoplanar(spec) if spec.tread is not None else (False,) * P
+    two_planes = noncoplanar(spec)
     for ph, nc in zip(phases, two_planes, strict=True):
         if nc:
             p_index[f"cop_{ph.name}"] = (npar, npar + cop_size(ph.n_other))
@@ -604,7 +604,7 @@ def nlp_parameters(
     stance_xy = b.foot.vertices(spec.stance)
     polys = [np.vstack([stance_xy, c.other_points[:, :2]]) for c in contacts]
     As, bs = zip(*(halfspaces(P, spec.zmp_margin) for P in polys), strict=True)
-    two_planes = noncoplanar(spec) if spec.tread is not None else (False,) * len(contacts)
+    two_planes = noncoplanar(spec)
     # where the feet stand on two planes each foot's CoP rows replace the ZMP rows (0 <= 1)
     As = [np.zeros_like(A) if nc else A for A, nc in zip(As, two_planes, strict=True)]
     bs = [np.ones_like(v) if nc else v for v, nc in zip(bs, two_planes, strict=True)]

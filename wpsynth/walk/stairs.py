@@ -58,14 +58,12 @@ class Flight:
     ----------
     edges: Distance of each riser from the start along the heading [m], increasing.
     rise: Height of each riser [m] (< 0: down).
-    tread: Distance between consecutive risers [m] (the library's where there is one riser).
-    base: Height of the level before the first riser [m].
+    tread: Distance between consecutive risers [m] (NaN where there is one riser).
     """
 
     edges: tuple[float, ...]
     rise: float
     tread: float
-    base: float
 
 
 def _box_interval(box, start: tuple[float, float, float], y: float) -> tuple[float, float] | None:
@@ -109,11 +107,11 @@ def flights(profile: list[tuple[float, float, float]]) -> list[Flight]:
     """The flights of a ground profile (module docstring): consecutive risers of one height,
     the stretches between them of one length.
     """
-    risers = [(p1[1], p2[2] - p1[2], p1[2]) for p1, p2 in zip(profile, profile[1:], strict=False)]
+    risers = [(p1[1], p2[2] - p1[2]) for p1, p2 in zip(profile, profile[1:], strict=False)]
     out: list[Flight] = []
     i = 0
     while i < len(risers):
-        x, h, base = risers[i]
+        x, h = risers[i]
         edges = [x]
         tread = math.nan
         j = i + 1
@@ -125,18 +123,9 @@ def flights(profile: list[tuple[float, float, float]]) -> list[Flight]:
                 break
             edges.append(risers[j][0])
             j += 1
-        out.append(Flight(tuple(edges), round(h, 4), tread, base))
+        out.append(Flight(tuple(edges), round(h, 4), tread))
         i = j
     return out
-
-
-@dataclass(frozen=True)
-class StairSet:
-    """What a library climbs: per (riser [m], tread [m]) its entry, step, shift and exit
-    primitives (edge names by their start flag).
-    """
-
-    entries: dict[tuple[float, float], dict[str, list[str]]]
 
 
 def _stair_geometry(graph: FlagGraph, name: str) -> tuple[float, float] | None:
@@ -152,11 +141,6 @@ def _stair_geometry(graph: FlagGraph, name: str) -> tuple[float, float] | None:
 def stair_terrain(graph: FlagGraph) -> tuple[tuple[float, float], ...]:
     """The (signed riser, tread) pairs the stair primitives of ``graph`` climb."""
     return tuple(sorted({g for n in graph.edges if (g := _stair_geometry(graph, n))}))
-
-
-def level_graph(graph: FlagGraph) -> FlagGraph:
-    """The edges of flat ground only (:meth:`~..library.graph.FlagGraph.level`)."""
-    return graph.level()
 
 
 def _front_x(sum_x: float, flag: str) -> float:
@@ -249,7 +233,7 @@ def plan_stairs(
         raise PlanningError("the stairs differ under the two feet: the boxes must span the track")
     have = stair_terrain(straight)
     fl = flights(profiles[0])
-    flat = level_graph(straight)
+    flat = straight.level()
     span = 2.0 * (along + 1.0)
     U = int(math.ceil(span / advance_units(flat)[0])) + 1
     seq: list[str] = []
@@ -274,8 +258,7 @@ def plan_stairs(
         seq, flag, sum_x = _flight(straight, flat, (seq, flag, sum_x), f, (rise, T, centre), U)
     dp = _FlatStretch(flat, flag, stand, U)
     seq += dp.to_stand(sum_x, 2.0 * along)
-    plan = make_plan(straight, seq, along, time.perf_counter() - t0)
-    plan.distance = 0.5 * sum(straight.edges[n].advance for n in seq)
+    plan = make_plan(straight, seq, along, time.perf_counter() - t0)  # its distance: the flags'
     if abs(plan.distance - along) > 0.5 * RESOLUTION:
         notes.append(
             f"the goal {along:.4f} m ahead cannot be reached exactly; the walk stands "
