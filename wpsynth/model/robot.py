@@ -260,6 +260,14 @@ class Biped:
             ]
         )
 
+    def ankle_height(self, side: Side) -> float:
+        """Height [m] of the sole frame's parent joint (the ankle) over the sole plane: the top
+        of the foot's solid, the box over the foot polygon that the stair rows keep off the
+        risers and the replay gives the scene to touch.
+        """
+        frame = self.model.frames[self.sole_frame_ids[side]]
+        return float(frame.placement.actInv(np.zeros(3))[2])
+
     def sole_placement(self, q: np.ndarray, side: Side) -> pin.SE3:
         """World placement of the sole frame of ``side`` at configuration ``q``."""
         pin.framesForwardKinematics(self.model, self.data, q)

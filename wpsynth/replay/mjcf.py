@@ -458,7 +458,7 @@ def _leg_geoms(elems: dict, biped: Biped, p: SimulationParameters, contact_attrs
             )  # fmt: skip
         frame = model.frames[biped.sole_frame_ids[side]]
         Ms = frame.placement
-        ankle = float(Ms.actInv(np.zeros(3))[2])  # the sole's joint over the sole plane
+        ankle = biped.ankle_height(side)
         lo, hi = (f(biped.foot.vertices(side), axis=0) for f in (np.min, np.max))
         z0 = p.sole_thickness
         if ankle <= z0 + 1e-3:

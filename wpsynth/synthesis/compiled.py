@@ -100,7 +100,10 @@ class SampleLayout:
     ``tilt`` (2, only in a layout with ``tilt``: the horizontal components of the base's z
     axis in the stance sole frame, bounded on stairs, :data:`~.spec_fields.STAIR_BASE_TILT`;
     the functions of flat NLPs are compiled without them, so their code and their numbers are
-    those of before stairs).
+    those of before stairs), ``upper`` (4, with ``tilt`` too: world x of the other foot's
+    corners lifted to the ankle's height over the sole plane, the top of the foot's solid; a
+    foot rolling on its toe edge tips its top ahead of its toe, which the stair rows keep off
+    the riser in front of it, :func:`~.stairs.upper_bounds`).
     """
 
     n: int
@@ -137,6 +140,7 @@ class SampleLayout:
         sizes["coll"] = 4
         if self.tilt:
             sizes["tilt"] = 2
+            sizes["upper"] = 4
         return self._offsets(sizes)
 
     @property
@@ -152,7 +156,7 @@ class SampleLayout:
     @property
     def ng(self) -> int:
         """Length of ``g``."""
-        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS) + 4 + 2 * self.tilt
+        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS) + 4 + 6 * self.tilt
 
 
 def stance_corners(biped: Biped, stance: Side) -> np.ndarray:
@@ -225,8 +229,13 @@ def sample_expressions(
         res, tau - Z["tau"], Z["s"] - power, Z["s"] + power, ca.mtimes(A, zmp), corners,
         rest_v, rest_a, coll,
     )  # fmt: skip
-    if tilt:  # the base's z axis, horizontally
-        g = ca.vertcat(g, st.R_base[0, 2], st.R_base[1, 2])
+    if tilt:  # the base's z axis, horizontally; the x of the foot's top corners
+        top = b.ankle_height(stance.other)
+        upper = [
+            sym.frame_kinematics(st, other_fid, np.array([vtx[0], vtx[1], top]))[0][0]
+            for vtx in b.foot.vertices(stance.other)
+        ]
+        g = ca.vertcat(g, st.R_base[0, 2], st.R_base[1, 2], *upper)
     lobj = (
         P["c_pow"] * ca.sum1(Z["s"])
         + P["c_acc"] * ca.sumsqr(Z["a"])
@@ -350,7 +359,7 @@ def cache_key(biped: Biped, stance: Side, k: int, tilt: bool = False) -> dict[st
     """
     key = {"robot": robot_digest(biped), "stance": stance.value, "k": str(k)}
     if tilt:
-        key["tilt"] = "1"
+        key["tilt"] = "2"  # 2: with the foot's top corners (``upper``)
     return {**key, **_toolchain_key()}
 
 

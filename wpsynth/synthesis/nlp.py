@@ -73,7 +73,7 @@ from .layouts import (
 )
 from .rows import SampleRows
 from .spec import PrimitiveSpec, Weights
-from .stairs import cop_coefficients, cop_rows, cop_size, stair_bounds
+from .stairs import cop_coefficients, cop_rows, cop_size, stair_bounds, upper_bounds
 
 VELOCITY_FRACTION = 0.98
 COEFFICIENT_LIMIT_MARGIN = 1e-3  # [rad] on joint-position Bezier coefficients
@@ -642,10 +642,11 @@ def nlp_parameters(
             )
     offsets = {at: c for at, (_, c) in lines.items()}
     terrain = stair_bounds(nlp, b, spec) if spec.tread is not None else None
+    upper = upper_bounds(nlp, b, spec, terrain) if spec.tread is not None else None
     lb, ub = nlp.rows.bounds(
         len(nlp.lin_lbg), list(bs), spec.clearance, offsets, points, spec.swing_height,
         terrain, other_heights(spec)[-1] if spec.kind is not PrimitiveKind.ZMP_SHIFT else 0.0,
-        other_heights(spec),
+        other_heights(spec), upper,
     )  # fmt: skip
     return (
         np.concatenate(parts),

@@ -76,7 +76,7 @@ class SampleRows:
         self.dynamic: dict[str, list[tuple[int, Any]]] = {
             k: []
             for k in ("zmp", "swing_z", "stair_x", "surface_z", "collision", "hold", "band",
-                      "vertical")
+                      "vertical", "upper_x")
         }  # fmt: skip
 
     @staticmethod
@@ -246,6 +246,8 @@ class SampleRows:
                 bound = float(np.sin(STAIR_BASE_TILT))
                 for r in range(g["tilt"].start, g["tilt"].stop):
                     rows[r] = _Row(-bound, bound, "base_tilt")
+                for c, r in enumerate(range(g["upper"].start, g["upper"].stop)):
+                    rows[r] = _Row(label="foot_top_x", dynamic=("upper_x", (ip, j, c)))
             for r, row in enumerate(rows):
                 if row.label is None:
                     continue
@@ -269,6 +271,7 @@ class SampleRows:
         terrain: dict[tuple[int, int, int], tuple[float, float, float, float]] | None = None,
         landing_height: float = 0.0,
         surfaces: tuple[float, ...] | None = None,
+        upper: dict[tuple[int, int, int], tuple[float, float]] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Numeric bounds of the nonlinear rows (global rows ``first ..``).
 
@@ -278,7 +281,9 @@ class SampleRows:
         the height of the surface the swing lands on (the ``low`` rows); ``surfaces``: per
         phase the height of the other foot's surface (the spec's numbers, exactly 0 on flat
         ground: the held points' forward-kinematics heights differ from it by 1e-16, which
-        changed Ipopt's path; None: all 0).
+        changed Ipopt's path; None: all 0); ``upper``: per sample and corner the bounds
+        ``(x_lo, x_hi)`` of the foot's top corners (:func:`~.stairs.upper_bounds`; free where
+        missing).
         """
         lb = np.array(self.lb)
         ub = np.array(self.ub)
@@ -298,6 +303,8 @@ class SampleRows:
             z = 0.0 if surfaces is None else float(surfaces[ip])
             lb[row - first] = z
             ub[row - first] = z if how == "on" else np.inf
+        for row, at in self.dynamic["upper_x"]:
+            lb[row - first], ub[row - first] = (upper or {}).get(at, (-np.inf, np.inf))
         for row, at in self.dynamic["collision"]:
             lb[row - first] = collision[at]
         for row, (ip, off) in self.dynamic["hold"]:

@@ -12,14 +12,28 @@ import numpy as np
 
 from ..model.robot import Biped, Side
 from ..model.support import convex_hull
-from ..model.terrain import SwingProfile, corner_bounds, sole_crossings, swing_profile
+from ..model.terrain import (
+    EDGE_GAP,
+    EDGE_TOLERANCE,
+    SwingProfile,
+    corner_bounds,
+    sole_crossings,
+    swing_profile,
+)
 from ..motion.flags import relative_pose
 from .compiled import stance_corners
 from .layouts import Contact, PhaseStructure, primitive_flags
 from .rows import SampleRows
 from .spec import PrimitiveSpec
 
-__all__ = ["cop_coefficients", "cop_rows", "cop_size", "stair_bounds", "stair_profile"]
+__all__ = [
+    "cop_coefficients",
+    "cop_rows",
+    "cop_size",
+    "stair_bounds",
+    "stair_profile",
+    "upper_bounds",
+]
 
 
 def cop_rows(lin, ph: PhaseStructure, c: dict, biped: Biped, C) -> None:
@@ -123,4 +137,42 @@ def stair_bounds(
             )  # fmt: skip
             for j in range(len(ph.s)):
                 out[(ip, j, corner)] = tuple(float(a[j]) for a in bounds)
+    return out
+
+
+def upper_bounds(
+    nlp: Any,
+    biped: Biped,
+    spec: PrimitiveSpec,
+    terrain: dict[tuple[int, int, int], tuple[float, float, float, float]],
+) -> dict[tuple[int, int, int], tuple[float, float]]:
+    """Per sample and corner of the other foot the bounds ``(x_lo, x_hi)`` of its top corners
+    (the ``upper`` rows of a stair NLP's functions: the foot's solid reaches from the sole up to
+    the ankle).
+
+    A foot rolling on its toe edge by ``theta`` tips its top corners ``h sin(theta)`` ahead of
+    the toe (``h`` the ankle's height over the sole): TULip's rear foot, 25 mm behind the riser
+    of a flight, touched it in MuJoCo at the end of its pre-swing while its sole kept clear.
+    So, before the swing, the top corners stay :data:`EDGE_TOLERANCE` + :data:`EDGE_GAP`
+    behind every riser ahead of the foot (an edge up); after it, the same distance beyond
+    every riser behind it (an edge down: the foot's heel roll on a lower tread tips its top
+    back); in the swing they keep the horizontal bounds of the sole corner below them
+    (:func:`stair_bounds`: behind an edge up until its crossing, beyond an edge down from
+    there). Flat phases (both soles down) have none: the foot stands upright on its tread.
+    """
+    profile = stair_profile(biped, spec)
+    gap = EDGE_TOLERANCE + EDGE_GAP
+    h, edges = profile.heights, profile.edges
+    ahead = min((e - gap for i, e in enumerate(edges) if h[i + 1] > h[i]), default=np.inf)
+    behind = max((e + gap for i, e in enumerate(edges) if h[i + 1] < h[i]), default=-np.inf)
+    air = [ip for ip, ph in enumerate(nlp.phases) if ph.contact is Contact.AIR]
+    out: dict[tuple[int, int, int], tuple[float, float]] = {}
+    for ip, ph in enumerate(nlp.phases):
+        for j in range(len(ph.s)):
+            for corner in range(4):
+                if ph.contact is Contact.AIR:
+                    out[(ip, j, corner)] = terrain[(ip, j, corner)][:2]
+                elif ph.contact is not Contact.FLAT and air:
+                    before = ip < air[0]
+                    out[(ip, j, corner)] = (-np.inf, ahead) if before else (behind, np.inf)
     return out
