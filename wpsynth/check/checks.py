@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
-from . import consistency, contact, phases, physical
+from . import consistency, contact, phases, physical, solids
 from .grid import SUBJECTS, Grid
 from .report import CheckResult
 from .standard import STANDARD, Standard
@@ -78,6 +78,7 @@ REGISTRY: tuple[Check, ...] = (
     Check("wrench_cone", physical.wrench_cone, wrenches=True),
     Check("airborne_wrench", physical.airborne_wrench, wrenches=True),
     Check("contact_height", physical.contact_height, BOTH),
+    Check("foot_solid", solids.foot_solid, BOTH, stored=False),
     # the samples as data
     Check("time_grid", consistency.time_grid),
     Check("time_span", consistency.time_span, PRIMITIVE),

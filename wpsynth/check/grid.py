@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.robot import Biped, Side
+from ..model.terrain import Block, profile_blocks
 from ..motion.primitive import Primitive
 from .recompute import PrimitiveRecomputation, Recomputation, cross
 
@@ -56,6 +57,9 @@ class Grid:
         a stair primitive's treads (:attr:`~wpsynth.motion.primitive.Primitive.terrain`);
         None: the floor z = 0. Heights above the ground, contact on it and each foot's CoP
         on its own tread are measured against it.
+    blocks: The terrain's solids the feet keep off above their soles (:mod:`.solids`): a
+        stair primitive's treads (:func:`~wpsynth.model.terrain.profile_blocks`), a walk's
+        scene boxes; () on flat ground.
     frame: Per sample, the frame (origin N x 3, rotation N x 3 x 3) the wrench-cone checks
         work in; None: the samples' frame (a primitive's stance sole). A walk's: its current
         stance sole (its corners' centre, its yaw), the frame its primitive was synthesised
@@ -77,6 +81,7 @@ class Grid:
     prim: Primitive | None = None
     frame: tuple[np.ndarray, np.ndarray] | None = None
     ground: Callable[[np.ndarray], np.ndarray] | None = None
+    blocks: tuple[Block, ...] = ()
 
     def ground_at(self, xy: np.ndarray) -> np.ndarray:
         """Ground height [m] under the points ``xy`` (..., 2)."""
@@ -185,16 +190,17 @@ def primitive_grid(
     }
     in_contact = _schedule_arrays(groups, N)[1]
     feet = (stance, other)
-    ground = None
+    ground, blocks = None, ()
     if prim.terrain is not None:
         profile = prim.terrain
+        blocks = tuple(profile_blocks(profile))
 
         def ground(xy: np.ndarray) -> np.ndarray:
             return profile.height_at(xy[..., 0])
 
     return Grid(
         "primitive", biped, E, S, groups, feet, anchors, in_contact, airborne, dense, prim,
-        ground=ground,
+        ground=ground, blocks=blocks,
     )  # fmt: skip
 
 
@@ -205,9 +211,11 @@ def walk_grid(
     S: dict[str, np.ndarray],
     dense: bool = True,
     ground: Callable[[np.ndarray], np.ndarray] | None = None,
+    blocks: tuple[Block, ...] = (),
 ) -> Grid:
     """The grid of a walk's world-frame samples ``S``, recomputed as ``E``, with its schedule;
-    ``ground``: the height of the scene's surfaces under a point (None: the floor z = 0).
+    ``ground``: the height of the scene's surfaces under a point (None: the floor z = 0);
+    ``blocks``: its solids (:meth:`~wpsynth.walk.scene.Scene.blocks`).
     """
     N = E.t.size
     on, in_contact = _schedule_arrays(groups, N)
@@ -231,5 +239,5 @@ def walk_grid(
     feet = (Side.LEFT, Side.RIGHT)
     return Grid(
         "walk", biped, E, S, groups, feet, anchors, in_contact, airborne, dense,
-        frame=(origin, R), ground=ground,
+        frame=(origin, R), ground=ground, blocks=tuple(blocks),
     )  # fmt: skip

@@ -139,6 +139,7 @@ class Recomputation:
             for s in Side
         }
         self.vertices = {s: p_sole[s][:, None, :] + r[s] for s in Side}
+        self.sole_position, self.sole_rotation = p_sole, R_sole
         if moving_sole is not None:
             rs = r[moving_sole]
             w_, al_ = motion[:, None, 3:6], motion[:, None, 9:12]

@@ -56,6 +56,8 @@ class Standard:
     fd_max_step: float = 0.02  #: [s] coarser grids do not resolve the motion: no FD checks
     cot_min_distance: float = 1e-3  #: [m] cost of transport only beyond this displacement
     undefined_zmp_margin: float = -1.0  #: [m] counted where the ground force is not upward
+    solid_floor: float = 5e-3  #: [m] a foot's solid from this height over its sole (:mod:`.solids`)
+    solid_clearance_min: float = 0.0  #: [m] its separation from the terrain's blocks
     contact_height: float = 1e-3  #: [m] a gait's scheduled contact vertex this close to the floor
     placement_tol: float = 1e-6  #: [m], [rad] a gait's feet where the previous primitive left them
     join_q_max: float = 1e-8  #: [rad] both sides of a gait's join

@@ -37,6 +37,10 @@ the vertices *in contact* are the stance foot's four and the other foot's
 ``ground_wrench_cone``      the whole ground wrench is producible by *some* split over those
                             vertices (diagnostic of the motion itself, see ``wrench_cone``).
 ``contact_height``          every contact vertex within 1 mm of the ground under it.
+``foot_solid``              on terrain: each foot's solid (its sole rectangle from 5 mm over
+                            the sole up to the ankle) clear of the terrain's blocks (a
+                            primitive's treads widened by the edge tolerance, a walk's scene
+                            boxes): separating-axis separation >= 0 (:mod:`.solids`).
 ``contact_slip_xy/_z``      every contact vertex within 1.5 mm (horizontally / vertically) of
                             its place: the stance foot's at its sole-frame corner (the stance
                             sole is the world origin), the other foot's at

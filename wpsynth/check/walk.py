@@ -33,15 +33,17 @@ def walk_checks(
     E: Recomputation,
     prefix: str,
     ground=None,
+    blocks=(),
 ) -> dict[str, CheckResult]:
     """The dense checks of a world-frame walk (module docstring).
 
     ``groups`` are the scheduled contacts: rows of ``E.t`` and, per foot, the sole corners
     that are down on them; ``S`` are the samples checked as data against ``E``; ``prefix``
     ``"stored."`` marks stored samples; ``ground``: the scene's surface height under a point
-    (None: the floor).
+    (None: the floor); ``blocks``: the scene's solids.
     """
-    return run_checks(walk_grid(b, groups, E, S, dense=not prefix, ground=ground), STANDARD, prefix)
+    g = walk_grid(b, groups, E, S, dense=not prefix, ground=ground, blocks=blocks)
+    return run_checks(g, STANDARD, prefix)
 
 
 def join_checks(

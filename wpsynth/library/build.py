@@ -87,7 +87,7 @@ def spec_family(spec) -> str:
     """``terrain`` (stairs), ``moving`` (the cyclic gaits, their starts, stops and turns) or
     ``static`` (flat ground, statically stable boundaries).
     """
-    if spec.tread is not None:
+    if spec.on_terrain:
         return "terrain"
     return "moving" if spec.moving else "static"
 

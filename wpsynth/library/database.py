@@ -344,14 +344,7 @@ class PrimitiveDatabase:
                 },
                 verification=json.loads(as_str(a["verification"])),
                 mirrored_from=e.mirrored_from,
-                terrain=(
-                    SwingProfile(
-                        tuple(float(x) for x in np.atleast_1d(a["terrain_edges"])),
-                        tuple(float(x) for x in np.atleast_1d(a["terrain_heights"])),
-                    )
-                    if "terrain_heights" in a
-                    else None
-                ),
+                terrain=SwingProfile.from_arrays(a),
             )
         except DatabaseError:
             raise

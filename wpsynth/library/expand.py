@@ -20,6 +20,8 @@ from typing import Any
 from ..errors import SpecError
 from ..model.fields import Field, fields_by_key, read_table, read_toml
 from ..model.robot import Side
+from ..model.robot_file import parse_robot_file
+from ..model.terrain import step_over_x
 from ..motion.flags import Join
 from ..motion.primitive import PrimitiveKind
 from ..synthesis.spec import (
@@ -66,6 +68,7 @@ LIBRARY_FIELDS = fields_by_key(
     Field("moving", dict, "the moving family", default=None),
     Field("turning", dict, "turning and side steps (static family)", default=None),
     Field("stairs", dict, "stairs up and down (static family)", default=None),
+    Field("step_over", dict, "stepping over boxes (static family)", default=None),
 )
 #: A library file's ``[phases]`` tables: name -> the degree its phase needs at least (the
 #: shift of a static ZMP shift, start or stop: one more, :func:`~..synthesis.spec.phase_spec`).
@@ -106,6 +109,18 @@ STAIRS_FIELDS = fields_by_key(
         doc="the flat gait a flight is entered from and left to [m]",
     ),  # fmt: skip
     Field("phases", dict, "phase tables: pre_swing, swing, post_swing, zmp_shift", default={}),
+)
+#: ``[step_over]``: boxes stepped over (static family).
+STEP_OVER_FIELDS = fields_by_key(
+    replace(SPEC_FIELDS["step_over_depth"], default=None),
+    Field("heights", list, "the heights of the boxes stepped over [m]", 0.0, 0.5, True),
+    replace(SPEC_FIELDS["step_length"], doc="the steps over the box [m]"),
+    replace(
+        SPEC_FIELDS["step_length"],
+        key="flat_step_length",
+        doc="the flat gait the steps over are entered from and left to [m]",
+    ),  # fmt: skip
+    Field("phases", dict, "phase tables: pre_swing, swing, post_swing", default={}),
 )
 #: ``[moving.turning]``: turns while walking.
 MOVING_TURNING_FIELDS = fields_by_key(
@@ -153,7 +168,7 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     lengths = data["step_lengths"]
     # a moving family or turning steps alone (moving.toml, turning.toml beside explicit specs)
     only_family = lengths is None and any(
-        data[k] is not None for k in ("moving", "turning", "stairs")
+        data[k] is not None for k in ("moving", "turning", "stairs", "step_over")
     )
     if only_family:
         lengths = []
@@ -199,6 +214,8 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
         specs += _turning(path, data["turning"], base, step, ph.get("zmp_shift"))
     if data["stairs"] is not None:
         specs += _stairs(path, data["stairs"], base, lengths)
+    if data["step_over"] is not None:
+        specs += _step_over(path, data["step_over"], base, lengths, ph.get("zmp_shift"))
     return specs
 
 
@@ -239,6 +256,48 @@ def _stairs(path: Path, table: dict[str, Any], base: PrimitiveSpec, lengths) -> 
                 step.with_changes(kind=K.TRANSITION, step_length=2 * T, to_step_length=Lf,
                                   from_rise=rise),
             ]  # fmt: skip
+    return out
+
+
+def _step_over(
+    path: Path, table: dict[str, Any], base: PrimitiveSpec, lengths, shift: PhaseSpec | None
+) -> list[PrimitiveSpec]:
+    """The steps over boxes of a ``library.toml`` (its ``[step_over]`` table; left-foot specs).
+
+    The box lies across the path, so both feet step over it: from the flat gait of
+    ``flat_step_length`` a flat *transition* to the steps over's ``step_length`` (and its ZMP
+    shift, unless the static family has that length), the *first* foot over (the box ahead of
+    the stance foot) and the *second* (the box behind it), each box centred in the room between
+    the soles (:func:`~wpsynth.model.terrain.step_over_x`), and the transition back. Every
+    boundary posture is a flat statically stable one: the robot may stop astride the box.
+    """
+    t = read_table(path, table, STEP_OVER_FIELDS, "step_over")
+    depth = t["step_over_depth"]
+    if depth is None:
+        raise SpecError(path, "step_over.step_over_depth", "missing: the boxes' depth [m]")
+    if not t["heights"]:
+        raise SpecError(path, "step_over.heights", "expected a non-empty list of heights [m]")
+    Lf, Ls = t["flat_step_length"], t["step_length"]
+    for key, L in (("flat_step_length", Lf), ("step_length", Ls)):
+        if L <= 0:
+            raise SpecError(path, f"step_over.{key}", f"{L}: a forward step length [m]")
+    if lengths and Lf not in lengths:
+        raise SpecError(
+            path, "step_over.flat_step_length", f"{Lf}: a length of step_lengths (the gait)"
+        )  # fmt: skip
+    allowed = {k: v for k, v in STATIC_PHASES.items() if k not in ("stand_shift", "zmp_shift")}
+    ph = _phase_tables(path, t["phases"], "step_over.phases", allowed, tuple(allowed))
+    foot = parse_robot_file(base.robot_path).foot
+    step = base.with_changes(phases=ph)
+    K = PrimitiveKind
+    out = [step.with_changes(kind=K.TRANSITION, step_length=Lf, to_step_length=Ls)]
+    if Ls not in lengths and shift is not None:
+        out.append(step.with_changes(kind=K.ZMP_SHIFT, step_length=Ls, phases={"shift": shift}))
+    for height in t["heights"]:
+        for first in (True, False):
+            x = round(step_over_x(foot.toe, foot.heel, Ls, first), 6)
+            out.append(step.with_changes(step_length=Ls, step_over=(x, depth, height)))
+    out.append(step.with_changes(kind=K.TRANSITION, step_length=Ls, to_step_length=Lf))
     return out
 
 

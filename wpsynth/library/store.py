@@ -205,9 +205,8 @@ def _prepare(biped: Biped, prim: Primitive, samples: Mapping, report: Any) -> _P
     )
     if prim.mirrored_from is not None:
         attrs["mirrored_from"] = str(prim.mirrored_from)
-    if prim.terrain is not None:  # stairs: the tread edges and heights (docs/format.md)
-        attrs["terrain_edges"] = np.asarray(prim.terrain.edges, dtype=float)
-        attrs["terrain_heights"] = np.asarray(prim.terrain.heights, dtype=float)
+    if prim.terrain is not None:  # stairs, a box: the edges, heights (docs/format.md)
+        attrs.update(prim.terrain.to_arrays())
     if stats.get("start"):
         attrs["solver_start"] = str(stats["start"])
     if stats.get("refined"):

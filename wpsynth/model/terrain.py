@@ -39,6 +39,7 @@ did not converge.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -48,6 +49,18 @@ EDGE_TOLERANCE = 0.02
 #: [m] horizontal gap of a swing corner to a riser (or beyond a nosing) before it rises (after
 #: it descends) past that edge's height
 EDGE_GAP = 0.01
+#: [m] the same for a box stepped over: the planner puts it between the soles to within this
+#: (a box 0.06 m deep and 0.03 m clear of the soles either side then fits between TULip's
+#: 0.16 m soles in a 0.52 m step; with EDGE_TOLERANCE it took 0.56 m, where Ipopt found both
+#: of TULip's steps over infeasible)
+STEP_OVER_TOLERANCE = 0.01
+#: [m] every part of a swing foot clears a box it steps over by this much (issue 26), which
+#: the verifier measures (:mod:`wpsynth.check.solids`); the NLP keeps EDGE_GAP from its faces
+#: and the spec's clearance above it
+STEP_OVER_CLEARANCE = 0.01
+#: [m] the horizontal gap the NLP keeps from a box stepped over: its clearance and 2 mm for the
+#: polynomials between the samples (TULip's steps over with 10 mm came 0.06-0.12 mm closer)
+STEP_OVER_GAP = STEP_OVER_CLEARANCE + 0.002
 #: swing samples after the lift-off before a corner may cross an edge up
 RISE_SAMPLES = 2
 
@@ -61,6 +74,13 @@ class SwingProfile:
 
     edges: tuple[float, ...]
     heights: tuple[float, ...]
+    #: [m] how far the planner may put each edge off its nominal place (the rows hold against
+    #: every place in that band): :data:`EDGE_TOLERANCE` on stairs, :data:`STEP_OVER_TOLERANCE`
+    #: for a box stepped over
+    tolerance: float = EDGE_TOLERANCE
+    #: the heights between the first and the last edge are an obstacle stepped over, not a
+    #: tread: the swing keeps the clearance above them all the way (:func:`corner_bounds`)
+    obstacle: bool = False
 
     def __post_init__(self) -> None:
         if len(self.heights) != len(self.edges) + 1:
@@ -69,9 +89,43 @@ class SwingProfile:
             raise ValueError(f"edges must increase, got {self.edges}")
 
     @property
+    def gap(self) -> float:
+        """[m] the horizontal gap the rows keep from each edge beyond the tolerance:
+        :data:`EDGE_GAP`, or :data:`STEP_OVER_GAP` from a box stepped over.
+        """
+        return STEP_OVER_GAP if self.obstacle else EDGE_GAP
+
+    @property
     def flat(self) -> bool:
         """No edge under the swing."""
         return not self.edges
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The stored form (``terrain_*`` attributes of an entry, arrays of a cache file;
+        docs/format.md).
+        """
+        return {
+            "terrain_edges": np.asarray(self.edges, float),
+            "terrain_heights": np.asarray(self.heights, float),
+            "terrain_tolerance": np.asarray(self.tolerance, float),
+            "terrain_obstacle": np.asarray(self.obstacle, bool),
+        }
+
+    @classmethod
+    def from_arrays(cls, stored: Any) -> SwingProfile | None:
+        """The profile of :meth:`to_arrays` from a mapping (None without ``terrain_heights``;
+        files before boxes stepped over have neither ``terrain_tolerance`` nor
+        ``terrain_obstacle``: stairs).
+        """
+        if "terrain_heights" not in stored:
+            return None
+        tol = stored["terrain_tolerance"] if "terrain_tolerance" in stored else EDGE_TOLERANCE
+        return cls(
+            tuple(float(x) for x in np.atleast_1d(stored["terrain_edges"])),
+            tuple(float(x) for x in np.atleast_1d(stored["terrain_heights"])),
+            float(np.asarray(tol)),
+            bool(np.asarray(stored["terrain_obstacle"])) if "terrain_obstacle" in stored else False,
+        )
 
     def height_at(self, x: np.ndarray) -> np.ndarray:
         """Ground height [m] under forward positions ``x`` (nominal edges)."""
@@ -80,6 +134,48 @@ class SwingProfile:
 
 
 FLAT_PROFILE = SwingProfile((), (0.0,))
+
+#: [m] how far a profile's blocks reach along and across the walking line (beyond any foot)
+BLOCK_REACH = 2.0
+
+
+@dataclass(frozen=True, eq=False)
+class Block:
+    """A solid box of the terrain that no part of a foot above its sole may touch: its centre
+    (3), half sizes along its own axes (3) and rotation (3 x 3, columns: its axes in the frame
+    it is given in).
+    """
+
+    centre: np.ndarray
+    half: np.ndarray
+    rotation: np.ndarray
+    clearance: float = 0.0  #: [m] how far a foot stays from it (a box stepped over: 0.01)
+
+
+def profile_blocks(profile: SwingProfile, tolerance: float | None = None) -> list[Block]:
+    """The solids of a profile (stance sole frame): one block per tread above the lowest,
+    from the lowest level up to its top, each widened along x both ways by ``tolerance``
+    (default: the profile's), so that a foot that clears them clears its treads wherever the
+    planner puts their edges within it (a riser ahead of the rear foot nearer, a nosing behind
+    the landing foot further back).
+    """
+    tolerance = profile.tolerance if tolerance is None else tolerance
+    low = min(profile.heights)
+    bounds = (-BLOCK_REACH, *profile.edges, BLOCK_REACH)
+    out = []
+    for i, h in enumerate(profile.heights):
+        if h <= low:
+            continue
+        a, b = bounds[i] - tolerance, bounds[i + 1] + tolerance
+        out.append(
+            Block(
+                np.array([0.5 * (a + b), 0.0, 0.5 * (h + low)]),
+                np.array([0.5 * (b - a), BLOCK_REACH, 0.5 * (h - low)]),
+                np.eye(3),
+                STEP_OVER_CLEARANCE if profile.obstacle else 0.0,
+            )
+        )
+    return out
 
 
 def swing_profile(tread: float | None, centre: float, from_rise: float, to_rise: float):
@@ -96,6 +192,18 @@ def swing_profile(tread: float | None, centre: float, from_rise: float, to_rise:
         edges.append(tread / 2.0 + centre)
         heights.append(to_rise)
     return SwingProfile(tuple(edges), tuple(heights))
+
+
+def step_over_x(toe: float, heel: float, step_length: float, first: bool) -> float:
+    """Where a step over a box has the box: its centre [m] ahead of the stance sole frame, in
+    the middle of the room between the soles that stand beside it (feet ``toe`` ahead of and
+    ``heel`` behind their sole frames). The *first* foot over swings from behind the stance
+    foot to beyond the box (the box between the stance toe and the landing heel); the second
+    from behind the box to beyond the stance foot (the box between the lift-off toe and the
+    stance heel): the same box, ``step_length / 2`` further back relative to the stance foot.
+    """
+    x = 0.5 * (toe + step_length / 2.0 - heel)
+    return x if first else x - step_length / 2.0
 
 
 def smoothstep(s: np.ndarray) -> np.ndarray:
@@ -144,7 +252,7 @@ def corner_bounds(
     last: int,
     swing_height: float,
     clearance: float,
-    tolerance: float = EDGE_TOLERANCE,
+    tolerance: float | None = None,
     cross: list[int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Bounds ``(x_lo, x_hi, z_lo)`` and the tread height under it (``ground``) per swing
@@ -160,17 +268,21 @@ def corner_bounds(
     x_lo, x_hi = np.full(N, -np.inf), np.full(N, np.inf)
     if cross is None:
         cross = crossing_samples(profile, s, x0, x1, last)
+    tolerance = profile.tolerance if tolerance is None else tolerance
     # the tread under the corner: the edges crossed before each sample
     mode = np.array([sum(j > c for c in cross) for j in range(N)], int)
     ground = np.asarray(profile.heights)[mode]
     z_lo = ground + swing_height
+    if profile.obstacle:  # from the box on, its clearance until the landing: no glide
+        j0 = cross[0]
+        z_lo[j0:last] = np.maximum(z_lo[j0:last], ground[j0:last] + clearance)
     for i, (e, j) in enumerate(zip(profile.edges, cross, strict=True)):
         behind, ahead = profile.heights[i], profile.heights[i + 1]
         z_lo[j] = max(z_lo[j], max(behind, ahead) + clearance)
         if ahead > behind:  # up: behind the riser until the crossing, above it after
-            x_hi[: j + 1] = np.minimum(x_hi[: j + 1], e - tolerance - EDGE_GAP)
+            x_hi[: j + 1] = np.minimum(x_hi[: j + 1], e - tolerance - profile.gap)
         else:  # down: above the nosing until the crossing, beyond it from there
-            x_lo[j:] = np.maximum(x_lo[j:], e + tolerance + EDGE_GAP)
+            x_lo[j:] = np.maximum(x_lo[j:], e + tolerance + profile.gap)
     return x_lo, x_hi, z_lo, ground
 
 

@@ -583,8 +583,7 @@ def primitive_arrays(prim: Primitive, prefix: str = "") -> dict[str, np.ndarray]
         out[f"vertices{k}"] = np.asarray(c.other_vertices, np.int64)
         out[f"points{k}"] = np.asarray(c.other_points, float).reshape(-1, 3)
     if prim.terrain is not None:
-        out["terrain_edges"] = np.asarray(prim.terrain.edges, float)
-        out["terrain_heights"] = np.asarray(prim.terrain.heights, float)
+        out.update(prim.terrain.to_arrays())
     return {prefix + k: np.asarray(v) for k, v in out.items()}
 
 
@@ -626,11 +625,7 @@ def primitive_from_arrays(
         spec_hash=spec_hash,
         stats=json.loads(str(get("stats"))),
         mirrored_from=str(get("mirrored_from")) or None,
-        terrain=(
-            SwingProfile(
-                tuple(get("terrain_edges").tolist()), tuple(get("terrain_heights").tolist())
-            )
-            if prefix + "terrain_heights" in keys
-            else None
+        terrain=SwingProfile.from_arrays(
+            {k[len(prefix) :]: z[k] for k in keys if k.startswith(prefix + "terrain_")}
         ),
     )

@@ -101,9 +101,12 @@ class SampleLayout:
     axis in the stance sole frame, bounded on stairs, :data:`~.spec_fields.STAIR_BASE_TILT`;
     the functions of flat NLPs are compiled without them, so their code and their numbers are
     those of before stairs), ``upper`` (4, with ``tilt`` too: world x of the other foot's
-    corners lifted to the ankle's height over the sole plane, the top of the foot's solid; a
-    foot rolling on its toe edge tips its top ahead of its toe, which the stair rows keep off
-    the riser in front of it, :func:`~.stairs.upper_bounds`).
+    corners lifted by ``h_top`` along the sole's normal, the part of the foot's solid that a
+    terrain solid beside it reaches up to; a foot rolling on its toe edge tips it ahead of its
+    toe, which the terrain rows keep off the riser in front of it,
+    :func:`~.stairs.upper_bounds`).
+
+    With ``tilt``, ``p`` has ``h_top`` (1) too: that height [m] over the sole plane.
     """
 
     n: int
@@ -129,6 +132,8 @@ class SampleLayout:
         k = self.k
         sizes = {"po": 3 * k, "A": 2 * N_HALFSPACES, "target": 12, "pen": 12}
         sizes.update({"c_pow": 1, "c_acc": 1, "c_force": 1, "n_coll": 2})
+        if self.tilt:
+            sizes["h_top"] = 1
         return self._offsets(sizes)
 
     @property
@@ -151,7 +156,7 @@ class SampleLayout:
     @property
     def np(self) -> int:
         """Length of ``p``."""
-        return 3 * self.k + 2 * N_HALFSPACES + 24 + 3 + 2
+        return 3 * self.k + 2 * N_HALFSPACES + 24 + 3 + 2 + self.tilt
 
     @property
     def ng(self) -> int:
@@ -215,7 +220,9 @@ def sample_expressions(
     other_fid = b.sole_frame_ids[stance.other]
     corners, vels, accs = [], [], []
     for vtx in b.foot.vertices(stance.other):
-        pos, vel, acc, _ = sym.frame_kinematics(st, other_fid, np.array([vtx[0], vtx[1], 0.0]))
+        pos, vel, acc, R_other = sym.frame_kinematics(
+            st, other_fid, np.array([vtx[0], vtx[1], 0.0])
+        )
         corners.append(pos)
         vels.append(vel)
         accs.append(acc)
@@ -229,12 +236,8 @@ def sample_expressions(
         res, tau - Z["tau"], Z["s"] - power, Z["s"] + power, ca.mtimes(A, zmp), corners,
         rest_v, rest_a, coll,
     )  # fmt: skip
-    if tilt:  # the base's z axis, horizontally; the x of the foot's top corners
-        top = b.ankle_height(stance.other)
-        upper = [
-            sym.frame_kinematics(st, other_fid, np.array([vtx[0], vtx[1], top]))[0][0]
-            for vtx in b.foot.vertices(stance.other)
-        ]
+    if tilt:  # the base's z axis, horizontally; the x of the foot's corners h_top up
+        upper = [c[0] + P["h_top"] * R_other[0, 2] for c in corners4]
         g = ca.vertcat(g, st.R_base[0, 2], st.R_base[1, 2], *upper)
     lobj = (
         P["c_pow"] * ca.sum1(Z["s"])
@@ -359,7 +362,7 @@ def cache_key(biped: Biped, stance: Side, k: int, tilt: bool = False) -> dict[st
     """
     key = {"robot": robot_digest(biped), "stance": stance.value, "k": str(k)}
     if tilt:
-        key["tilt"] = "2"  # 2: with the foot's top corners (``upper``)
+        key["tilt"] = "3"  # 2: the foot's top corners (``upper``), 3: at ``h_top``
     return {**key, **_toolchain_key()}
 
 

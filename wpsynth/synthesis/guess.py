@@ -545,11 +545,11 @@ def task_space_guess(
     b = biped
     x0 = initial_guess(nlp, b, spec, Q0, Q3)  # the flat phases' shares of the weight
     T = phase_durations(spec)
-    from .stairs import stair_profile
+    from .stairs import terrain_profile
 
     coeffs = joint_guess(
         b, spec.stance, nlp.phases, T, contacts, Q0.q_joints, Q3.q_joints, spec.clearance,
-        stair_profile(b, spec),
+        terrain_profile(b, spec),
     )  # fmt: skip
     for ip, ph in enumerate(nlp.phases):
         put_joints(nlp, x0, ph, coeffs[ip], T[ip])

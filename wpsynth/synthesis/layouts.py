@@ -254,7 +254,7 @@ def sample_kinds(spec: PrimitiveSpec) -> list[tuple[Side, int]]:
     k, True)``: with the base tilt rows, a stair NLP's).
     """
     kinds = [(spec.stance, len(CONTACT_VERTICES[lay.contact])) for lay in layout_of(spec)]
-    return [(*kd, True) for kd in kinds] if spec.tread is not None else kinds
+    return [(*kd, True) for kd in kinds] if spec.on_terrain else kinds
 
 
 class PhaseStructure:

@@ -73,6 +73,7 @@ from .layouts import (
 )
 from .rows import SampleRows
 from .spec import PrimitiveSpec, Weights
+from .spec_fields import STAIR_BASE_TILT, STEP_OVER_BASE_TILT
 from .stairs import cop_coefficients, cop_rows, cop_size, stair_bounds, upper_bounds
 
 VELOCITY_FRACTION = 0.98
@@ -116,14 +117,21 @@ def phase_durations(spec: PrimitiveSpec) -> np.ndarray:
     return np.array([spec.phases[lay.name].duration for lay in layout_of(spec)])
 
 
+def base_tilt(spec: PrimitiveSpec) -> float:
+    """The bound [rad] of a terrain NLP's base tilt rows: :data:`~.spec_fields.STAIR_BASE_TILT`
+    on stairs, :data:`~.spec_fields.STEP_OVER_BASE_TILT` over a box.
+    """
+    return STEP_OVER_BASE_TILT if spec.step_over is not None else STAIR_BASE_TILT
+
+
 def structure_key(spec: PrimitiveSpec) -> tuple:
     """What the NLP structure depends on: layout, stance, and per phase degree and samples."""
     layout = layout_of(spec)
     key = (layout, spec.stance, spec.kind is PrimitiveKind.CYCLE, spec.is_turn_closing) + tuple(
         (spec.phases[p.name].degree, spec.phases[p.name].samples) for p in layout
     )
-    if spec.tread is not None:  # stairs: the swing's forward rows and the feet's CoP rows
-        key += ("stairs", noncoplanar(spec))
+    if spec.on_terrain:  # stairs, a step over: the swing's forward rows, the feet's CoP rows
+        key += ("stairs", noncoplanar(spec), base_tilt(spec))
     return key
 
 
@@ -463,7 +471,7 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
     )
     t_compile = compiled.ensure(sample_kinds(spec))
     t0 += t_compile
-    tilt = spec.tread is not None  # a stair NLP's functions have the base tilt rows
+    tilt = spec.on_terrain  # a terrain NLP's functions have the base tilt and foot top rows
     funs = [compiled.functions(spec.stance, ph.n_other, tilt) for ph in phases]
 
     variables = _Variables()
@@ -499,7 +507,7 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
         "linear_jacobian", [lin.x, lin.p], [ca.jacobian(g_lin, lin.x)], ["x", "p"], ["jac"]
     )
 
-    rows = SampleRows(g_lin.numel(), stairs=spec.tread is not None)
+    rows = SampleRows(g_lin.numel(), stairs=spec.on_terrain, tilt=base_tilt(spec))
     for ip in range(P):
         rows.add_phase(ip, phases, funs[ip].layout)
     problem, ipopt_functions = _assemble(
@@ -615,10 +623,14 @@ def nlp_parameters(
     weight = b.mass * b.gravity
     term = {t.name: t.weight(w, b) for t in OBJECTIVE_TERMS}
     parts = [T]
+    terrain = stair_bounds(nlp, b, spec) if spec.on_terrain else None
+    upper, tops = upper_bounds(nlp, b, spec, terrain) if spec.on_terrain else (None, None)
     for ip, (ph, lay) in enumerate(zip(nlp.phases, nlp.sample_layouts, strict=True)):
         N = len(ph.s)
         Pm = np.zeros((lay.np, N))
         sl = lay.p
+        if lay.tilt:
+            Pm[sl["h_top"], :] = tops[ip]
         Pm[sl["po"], :] = points[ip][:, None]
         Pm[sl["A"], :] = As[ip].ravel(order="F")[:, None]
         if ph.contact is not Contact.AIR:
@@ -641,8 +653,6 @@ def nlp_parameters(
                 cop_coefficients(b, spec.stance, contacts[ip].other_points, spec.zmp_margin)
             )
     offsets = {at: c for at, (_, c) in lines.items()}
-    terrain = stair_bounds(nlp, b, spec) if spec.tread is not None else None
-    upper = upper_bounds(nlp, b, spec, terrain) if spec.tread is not None else None
     lb, ub = nlp.rows.bounds(
         len(nlp.lin_lbg), list(bs), spec.clearance, offsets, points, spec.swing_height,
         terrain, other_heights(spec)[-1] if spec.kind is not PrimitiveKind.ZMP_SHIFT else 0.0,

@@ -63,10 +63,12 @@ class SampleRows:
     :meth:`_power`, :meth:`_zmp`, :meth:`_swing` and :meth:`_rolling_contact`.
     """
 
-    def __init__(self, first_row: int, stairs: bool = False) -> None:
-        #: a stair structure: the swing corners' forward positions are rows too (bounded per
-        #: sample by :func:`~wpsynth.model.terrain.corner_bounds`)
+    def __init__(self, first_row: int, stairs: bool = False, tilt: float = STAIR_BASE_TILT) -> None:
+        #: a terrain structure: the swing corners' forward positions are rows too (bounded per
+        #: sample by :func:`~wpsynth.model.terrain.corner_bounds`), the base's tilt is bounded
+        #: by ``tilt`` [rad], the foot's solid by the ``upper`` rows
         self.stairs = stairs
+        self.tilt = tilt
         self.n_rows = first_row
         self.global_rows: list[np.ndarray] = []
         self.first: list[int] = []
@@ -243,7 +245,7 @@ class SampleRows:
                 self._rolling_contact(rows, g, ip, ph, phases, j)
             self._rest(rows, g, ph, j)
             if self.stairs:
-                bound = float(np.sin(STAIR_BASE_TILT))
+                bound = float(np.sin(self.tilt))
                 for r in range(g["tilt"].start, g["tilt"].stop):
                     rows[r] = _Row(-bound, bound, "base_tilt")
                 for c, r in enumerate(range(g["upper"].start, g["upper"].stop)):

@@ -42,6 +42,15 @@ sole centred on its tread); a transition onto the flight (``from_rise = 0``) or 
 (``to_rise = 0``) has the flat gait's length at that end. A ZMP shift on the stairs has
 ``rise``.
 
+Stepping over a box (static steps on flat ground; :mod:`wpsynth.model.terrain`)::
+
+    step_over_x = 0.1425          # [m] the box's centre ahead of the stance sole frame
+    step_over_depth = 0.06        # [m] along the walk
+    step_over_height = 0.04       # [m]
+
+The box lies across the path between the soles: ahead of the stance foot for the first foot
+over (``step_over_x > 0``), behind it for the second (``< 0``).
+
 Every field is declared once, with its type, range, default and meaning, in :data:`SPEC_FIELDS`,
 :data:`PHASE_FIELDS` and :data:`WEIGHT_FIELDS`; a library file (:mod:`..library.expand`) reads
 its common fields and phase tables with the same declarations. A parsed spec is a frozen value
@@ -89,7 +98,7 @@ from .spec_fields import (  # noqa: F401
     WEIGHT_FIELDS,
     phase_names,
 )
-from .spec_geometry import read_stairs, read_turning
+from .spec_geometry import read_stairs, read_step_over, read_turning
 
 
 @dataclass(frozen=True)
@@ -210,6 +219,7 @@ class PrimitiveSpec:
     tread: float | None = None
     from_rise: float = 0.0
     to_rise: float = 0.0
+    step_over: tuple[float, float, float] | None = None  #: (x, depth, height) [m] of the box
     path: Path = field(default=Path("<spec>"), compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -228,6 +238,8 @@ class PrimitiveSpec:
         if self.to_track_width is None:
             put(self, "to_track_width", self.track_width)
         put(self, "moving", bool(self.moving))
+        if self.step_over is not None:
+            put(self, "step_over", tuple(_as_float(v) for v in self.step_over))
         for key in ("phases", "gait_phases", "ipopt"):
             put(self, key, FrozenMap(sorted(dict(getattr(self, key)).items())))
 
@@ -270,6 +282,9 @@ class PrimitiveSpec:
                 d["rise"] = self.to_rise
             else:
                 d["from_rise"], d["to_rise"] = self.from_rise, self.to_rise
+        if self.step_over is not None:  # likewise
+            x, depth, height = self.step_over
+            d.update(step_over_x=x, step_over_depth=depth, step_over_height=height)
         d["phases"] = {n: p.to_data() for n, p in self.phases.items()}
         if self.gait_phases:
             d["gait"] = {"phases": {n: p.to_data() for n, p in self.gait_phases.items()}}
@@ -392,6 +407,9 @@ class PrimitiveSpec:
         if self.tread is not None:
             a, b = self.from_rise, self.to_rise
             stairs = f"_z{b:+.3f}" if a == b else f"_z{a:+.3f}_to_z{b:+.3f}"
+        if self.step_over is not None:
+            x, depth, height = self.step_over
+            stairs = f"_over{height:.3f}x{depth:.3f}_at{x:+.4f}"
         if self.kind is PrimitiveKind.ZMP_SHIFT:
             tail = f"_yaw{self.to_yaw:+.1f}" if self.to_yaw else ""
             return f"zmp_shift_to_{self.front.value}_L{self.step_length:.3f}{tail}{stairs}"
@@ -435,6 +453,14 @@ class PrimitiveSpec:
         step, the initially loaded (rear) foot of a ZMP shift.
         """
         return self.swing.other
+
+    @property
+    def on_terrain(self) -> bool:
+        """Stairs or a box stepped over: the NLP has the terrain's rows (the swing's clearance
+        over the edges, the foot's top corners, the base tilt) and the primitive stores its
+        ground (:attr:`~..motion.primitive.Primitive.terrain`).
+        """
+        return self.tread is not None or self.step_over is not None
 
     def phase_names(self) -> tuple[str, ...]:
         """The phases of this spec's primitive, in order."""
@@ -511,6 +537,7 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
     track = F["track_width"].read(path, data)
     from_yaw, to_yaw, to_track = read_turning(path, data, kind, moving, track)
     tread, from_rise, to_rise = read_stairs(path, data, kind, moving, step_length, end_length)
+    step_over = read_step_over(path, data, kind, moving, step_length, tread)
     weights = read_table(path, F["weights"].read(path, data), WEIGHT_FIELDS, "weights")
     return PrimitiveSpec(
         path=path,
@@ -536,6 +563,7 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
         tread=tread,
         from_rise=from_rise,
         to_rise=to_rise,
+        step_over=step_over,
     )
 
 

@@ -23,6 +23,9 @@ SWING_HEIGHT = 1e-3
 #: without it TULip's postures a tread apart tilted the base by 0.33-0.46 rad and its
 #: minimum-power steps down a flight by up to 0.51 rad, past the replay's fall criterion (0.5)
 STAIR_BASE_TILT = 0.3
+#: [rad] the same for a step over a box (flat ground): its long step pitches the base (TULip's
+#: 0.56 m flat step by 0.43 rad), which 0.3 made infeasible; below the replay's fall criterion
+STEP_OVER_BASE_TILT = 0.45
 #: [deg] largest relative yaw of the feet a specification may name
 MAX_TURN = 45.0
 #: Version of the NLP formulation (wpsynth.synthesis.nlp), part of every spec hash: bump it when a
@@ -98,6 +101,17 @@ SPEC_FIELDS = fields_by_key(
     Field(
         "to_rise", float, "the front foot above the rear one at the end [m]", -0.5, 0.5, default=0.0
     ),  # fmt: skip
+    Field(
+        "step_over_x",
+        float,
+        "centre of the box stepped over, ahead of the stance sole [m]",
+        -2.0,
+        2.0,
+        True,
+        None,
+    ),  # fmt: skip
+    Field("step_over_depth", float, "its depth along the walk [m]", 0.0, 1.0, True, None),
+    Field("step_over_height", float, "its height [m]", 0.0, 0.5, True, None),
     Field("phases", dict, "one table per phase: duration, degree, samples"),
     Field("weights", dict, "objective weights", default={}),
     Field("ipopt", dict, "Ipopt options, passed through", default={}),

@@ -12,7 +12,7 @@ from ..errors import SpecError
 from ..motion.primitive import PrimitiveKind
 from .spec_fields import SPEC_FIELDS
 
-__all__ = ["read_stairs", "read_turning"]
+__all__ = ["read_stairs", "read_step_over", "read_turning"]
 
 
 def read_turning(
@@ -97,3 +97,39 @@ def read_stairs(
     if a * b < 0:
         raise SpecError(path, "to_rise", "a stair step goes up or down, not both")
     return tread, a, b
+
+
+STEP_OVER_KEYS = ("step_over_x", "step_over_depth", "step_over_height")
+
+
+def read_step_over(
+    path: Path, data: dict, kind: PrimitiveKind, moving: bool, L: float, tread: float | None
+) -> tuple[float, float, float] | None:
+    """``(x, depth, height)`` of the box a static step steps over (all three fields or none),
+    validated against the step: forward, on flat ground, the box between the stance foot and
+    the swing's start (``x < 0``) or landing (``x > 0``). Whether the soles clear it depends on
+    the robot's feet; the NLP checks that (:func:`~.stairs.terrain_profile`).
+    """
+    given = [k for k in STEP_OVER_KEYS if k in data]
+    if not given:
+        return None
+    missing = [k for k in STEP_OVER_KEYS if k not in data]
+    if missing:
+        raise SpecError(path, missing[0], f"a step over a box names all of {STEP_OVER_KEYS}")
+    if moving or kind is not PrimitiveKind.STEP:
+        raise SpecError(path, given[0], "only a static step steps over a box")
+    if tread is not None:
+        raise SpecError(path, given[0], "a step over a box is on flat ground (no tread)")
+    if L <= 0:
+        raise SpecError(path, "step_length", f"{L} m: a step over a box walks forwards")
+    x, depth, height = (SPEC_FIELDS[k].read(path, data) + 0.0 for k in STEP_OVER_KEYS)
+    if depth <= 0 or height <= 0:
+        key = "step_over_depth" if depth <= 0 else "step_over_height"
+        raise SpecError(path, key, "the box has a positive depth and height")
+    if not 0.0 < abs(x) < L / 2.0:
+        raise SpecError(
+            path, "step_over_x",
+            f"{x} m: the box lies between the stance foot and the swing's start (x < 0) or "
+            f"landing (x > 0), 0 < |x| < step_length / 2 = {L / 2.0} m",
+        )  # fmt: skip
+    return x, depth, height

@@ -10,11 +10,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..errors import SpecError
 from ..model.robot import Biped, Side
 from ..model.support import convex_hull
 from ..model.terrain import (
-    EDGE_GAP,
-    EDGE_TOLERANCE,
+    STEP_OVER_GAP,
+    STEP_OVER_TOLERANCE,
     SwingProfile,
     corner_bounds,
     sole_crossings,
@@ -22,7 +23,7 @@ from ..model.terrain import (
 )
 from ..motion.flags import relative_pose
 from .compiled import stance_corners
-from .layouts import Contact, PhaseStructure, primitive_flags
+from .layouts import Contact, PhaseStructure, other_heights, primitive_flags
 from .rows import SampleRows
 from .spec import PrimitiveSpec
 
@@ -31,7 +32,8 @@ __all__ = [
     "cop_rows",
     "cop_size",
     "stair_bounds",
-    "stair_profile",
+    "step_over_profile",
+    "terrain_profile",
     "upper_bounds",
 ]
 
@@ -103,12 +105,42 @@ def cop_coefficients(
     return np.concatenate([Cs.ravel(order="F"), Co.ravel(order="F")])
 
 
-def stair_profile(biped: Biped, spec: PrimitiveSpec) -> SwingProfile | None:
-    """The tread edges and heights under ``spec``'s swing (None on flat ground)."""
+def terrain_profile(biped: Biped, spec: PrimitiveSpec) -> SwingProfile | None:
+    """The edges and heights under ``spec``'s swing (None on flat ground): a flight's treads
+    (:func:`~wpsynth.model.terrain.swing_profile`), or the box a step steps over, up at its
+    rear face and down at its front face (:func:`step_over_profile`).
+    """
+    if spec.step_over is not None:
+        return step_over_profile(biped, spec)
     if spec.tread is None:
         return None
     centre = float(biped.foot.vertices(spec.swing).mean(axis=0)[0])
     return swing_profile(spec.tread, centre, spec.from_rise, spec.to_rise)
+
+
+def step_over_profile(biped: Biped, spec: PrimitiveSpec) -> SwingProfile:
+    """The box of a step over (``spec.step_over``: centre ``x``, depth, height) as the ground
+    under the swing: the floor, the box's top between its faces, the floor. Its faces are
+    :data:`STEP_OVER_TOLERANCE` + :data:`STEP_OVER_GAP` clear of the soles standing beside it (the
+    stance sole and, ahead of the stance foot, where the swing lands, behind it, where it lifts
+    off), so that the planner may place the box within that tolerance; else a
+    :class:`~..errors.SpecError` naming ``step_over_x`` and the room there is.
+    """
+    x, depth, height = spec.step_over
+    v = biped.foot.vertices(spec.swing)[:, 0]
+    half = spec.step_length / 2.0
+    lo, hi = (v.max(), half + v.min()) if x > 0 else (-half + v.max(), v.min())
+    gap = STEP_OVER_TOLERANCE + STEP_OVER_GAP
+    a, b = x - depth / 2.0, x + depth / 2.0
+    if a < lo + gap - 1e-9 or b > hi - gap + 1e-9:
+        room = hi - lo - 2.0 * gap
+        raise SpecError(
+            spec.path, "step_over_x",
+            f"the box [{a:+.4f}, {b:+.4f}] m is not {gap} m clear of the soles at "
+            f"[{lo:+.4f}, {hi:+.4f}] m (room for a box {room:.4f} m deep centred at "
+            f"{(lo + hi) / 2:+.4f} m; a longer step gives more)",
+        )  # fmt: skip
+    return SwingProfile((a, b), (0.0, height, 0.0), STEP_OVER_TOLERANCE, obstacle=True)
 
 
 def stair_bounds(
@@ -120,7 +152,7 @@ def stair_bounds(
     landing position).
     """
     verts = biped.foot.vertices(spec.swing)
-    profile = stair_profile(biped, spec)
+    profile = terrain_profile(biped, spec)
     f0, f3 = primitive_flags(spec)
     x0 = relative_pose(f0, spec.stance)[0]
     x1 = relative_pose(f3, spec.stance)[0]
@@ -145,34 +177,54 @@ def upper_bounds(
     biped: Biped,
     spec: PrimitiveSpec,
     terrain: dict[tuple[int, int, int], tuple[float, float, float, float]],
-) -> dict[tuple[int, int, int], tuple[float, float]]:
-    """Per sample and corner of the other foot the bounds ``(x_lo, x_hi)`` of its top corners
-    (the ``upper`` rows of a stair NLP's functions: the foot's solid reaches from the sole up to
-    the ankle).
+) -> tuple[dict[tuple[int, int, int], tuple[float, float]], list[float]]:
+    """Per sample and corner of the other foot the bounds ``(x_lo, x_hi)`` of its corners
+    lifted by ``h_top`` along the sole's normal (the ``upper`` rows of a terrain NLP's
+    functions), and per phase that ``h_top`` [m].
 
-    A foot rolling on its toe edge by ``theta`` tips its top corners ``h sin(theta)`` ahead of
-    the toe (``h`` the ankle's height over the sole): TULip's rear foot, 25 mm behind the riser
-    of a flight, touched it in MuJoCo at the end of its pre-swing while its sole kept clear.
-    So, before the swing, the top corners stay :data:`EDGE_TOLERANCE` + :data:`EDGE_GAP`
-    behind every riser ahead of the foot (an edge up); after it, the same distance beyond
-    every riser behind it (an edge down: the foot's heel roll on a lower tread tips its top
-    back); in the swing they keep the horizontal bounds of the sole corner below them
-    (:func:`stair_bounds`: behind an edge up until its crossing, beyond an edge down from
-    there). Flat phases (both soles down) have none: the foot stands upright on its tread.
+    A foot rolling on its toe edge by ``theta`` tips its solid ``z sin(theta)`` ahead of the
+    toe at the height ``z`` over the sole: TULip's rear foot, 25 mm behind the riser of a
+    flight, touched it in MuJoCo with its top at the end of its pre-swing while its sole kept
+    clear. So, before the swing, the foot's solid stays the profile's tolerance +
+    :data:`EDGE_GAP` behind the nearest riser ahead of it (an edge up); after the swing the same
+    distance beyond the nearest one behind it (an edge down: the heel roll of a foot landed on
+    a lower tread, or beyond a box, tips it back); in the swing it keeps the horizontal bounds
+    of the sole corner below it (:func:`stair_bounds`: behind an edge up until its crossing,
+    beyond an edge down from there). The part of the solid that can reach the riser is the part
+    below the riser's top: ``h_top`` is the riser's height over the foot's sole (the highest
+    edge over the lowest tread in the swing), at most the ankle's
+    (:meth:`~wpsynth.model.robot.Biped.ankle_height`); the rows bound the solid's corners at
+    that height, which tip furthest (the sole's own corners have their rows). With the ankle's
+    height for every riser, a box 0.04 m high left TULip's steps over it no room to roll their
+    feet: Ipopt found both infeasible. Flat phases (both soles down) have no bounds: the foot
+    stands upright on its tread.
     """
-    profile = stair_profile(biped, spec)
-    gap = EDGE_TOLERANCE + EDGE_GAP
+    profile = terrain_profile(biped, spec)
+    gap = profile.tolerance + profile.gap
     h, edges = profile.heights, profile.edges
-    ahead = min((e - gap for i, e in enumerate(edges) if h[i + 1] > h[i]), default=np.inf)
-    behind = max((e + gap for i, e in enumerate(edges) if h[i + 1] < h[i]), default=-np.inf)
+    up = [(e, h[i + 1]) for i, e in enumerate(edges) if h[i + 1] > h[i]]
+    down = [(e, h[i]) for i, e in enumerate(edges) if h[i + 1] < h[i]]
+    ahead = min(up, default=(np.inf, 0.0))  # the nearest riser ahead of the rear foot
+    behind = max(down, default=(-np.inf, 0.0))  # the nearest behind the landed foot
     air = [ip for ip, ph in enumerate(nlp.phases) if ph.contact is Contact.AIR]
+    levels = other_heights(spec)
+    ankle = biped.ankle_height(spec.swing)
     out: dict[tuple[int, int, int], tuple[float, float]] = {}
+    tops = []
     for ip, ph in enumerate(nlp.phases):
+        top = ankle
+        if ph.contact is Contact.AIR:
+            top = max(h) - min(h)
+        elif ph.contact is not Contact.FLAT and air:
+            top = (ahead if ip < air[0] else behind)[1] - levels[ip]
+        tops.append(float(min(ankle, max(top, 0.0))))
         for j in range(len(ph.s)):
             for corner in range(4):
                 if ph.contact is Contact.AIR:
                     out[(ip, j, corner)] = terrain[(ip, j, corner)][:2]
                 elif ph.contact is not Contact.FLAT and air:
                     before = ip < air[0]
-                    out[(ip, j, corner)] = (-np.inf, ahead) if before else (behind, np.inf)
-    return out
+                    out[(ip, j, corner)] = (
+                        (-np.inf, ahead[0] - gap) if before else (behind[0] + gap, np.inf)
+                    )
+    return out, tops

@@ -48,7 +48,7 @@ from .solve import (
     variable_bounds,
 )
 from .spec import PrimitiveSpec
-from .stairs import stair_profile
+from .stairs import terrain_profile
 
 
 class PrimitiveSynthesizer:
@@ -259,7 +259,7 @@ class PrimitiveSynthesizer:
         }
         times = np.concatenate([[0.0], np.cumsum(phase_durations(spec))])
         return assemble_primitive(
-            spec, times, coeffs, forces, contacts, stats, terrain=stair_profile(self.biped, spec)
+            spec, times, coeffs, forces, contacts, stats, terrain=terrain_profile(self.biped, spec)
         )
 
 

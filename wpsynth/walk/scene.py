@@ -59,6 +59,7 @@ import numpy as np
 from ..errors import PlanningError, SpecError
 from ..model.fields import check_keys, number, numbers, read_toml, table_array
 from ..model.support import polygon_distance
+from ..model.terrain import STEP_OVER_CLEARANCE, Block
 from .obstacles import Obstacles, Rectangle, parse_obstacles, read_obstacles, write_obstacles
 
 #: [m] footprints closer than this touch (a staircase's boxes stand edge to edge)
@@ -174,6 +175,20 @@ class Scene:
             )
             h = np.where(inside, np.maximum(h, top + rise * u), h)
         return h
+
+    def blocks(self) -> list[Block]:
+        """The scene's solids (boxes and step-overs, on the floor) as world-frame blocks, which
+        the verifier keeps every foot off above its sole, a step-over by its clearance (slopes
+        are surfaces to stand on).
+        """
+        out = []
+        for b in (*self.boxes, *self.step_overs):
+            c, s = math.cos(math.radians(b.yaw)), math.sin(math.radians(b.yaw))
+            R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+            centre = np.array([*b.center, 0.5 * b.size[2]])
+            clear = STEP_OVER_CLEARANCE if b in self.step_overs else 0.0
+            out.append(Block(centre, 0.5 * np.asarray(b.size, float), R, clear))
+        return out
 
     @property
     def is_flat(self) -> bool:

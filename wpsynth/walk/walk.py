@@ -442,7 +442,8 @@ def verify_walk(
     E = Recomputation(walk.biped, dense)
     scene = getattr(walk.plan, "scene", None)
     ground = None if scene is None or scene.is_flat else scene.ground  # its treads
-    checks = walk_checks(walk.biped, walk.contact_groups(E.t), dense, E, "", ground)
+    blocks = () if scene is None else tuple(scene.blocks())  # its solids
+    checks = walk_checks(walk.biped, walk.contact_groups(E.t), dense, E, "", ground, blocks)
     checks.update(join_checks(_join_states(walk)))
     margins = [checks["zmp_margin"].worst / MM]
     n_stored = 0
@@ -450,7 +451,7 @@ def verify_walk(
         ES = Recomputation(walk.biped, samples)
         n_stored = ES.t.size
         groups = walk.contact_groups(ES.t)
-        checks.update(walk_checks(walk.biped, groups, samples, ES, "stored.", ground))
+        checks.update(walk_checks(walk.biped, groups, samples, ES, "stored.", ground, blocks))
         margins.append(checks["stored.zmp_margin"].worst / MM)
     mech = mechanical_energy(t, E.tau, dense["joint_velocity"])
     pos = positive_work(t, E.tau, dense["joint_velocity"])
