@@ -332,7 +332,7 @@ def test_build_families_choose_the_specifications(tmp_path):
     specs = folder_specs(PROBLEMS / "tulip")
     fam = [spec_family(s) for s in specs]
     assert fam.count("terrain") == 18 and {"static", "moving"} <= set(fam)
-    assert all((s.tread is not None) == (f == "terrain") for s, f in zip(specs, fam, strict=True))
+    assert all(s.on_terrain == (f == "terrain") for s, f in zip(specs, fam, strict=True))
     with pytest.raises(SpecError, match="--families.*slopes.*static,moving,terrain"):
         build_library(PROBLEMS / "tulip", tmp_path / "x.h5", families=["slopes"])
     assert not (tmp_path / "x.h5").exists()
