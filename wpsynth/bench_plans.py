@@ -106,7 +106,7 @@ def bench_stairs(repeats: int = 20) -> dict[str, float]:
     foot = load_robot_from_hdf5(db_path).foot
     out: dict[str, float] = {}
     print(f"\nstairs planning, {db_path.name} static family, median of {repeats}:")
-    for name in ("stairs", "stairs_high"):
+    for name in ("stairs", "stairs_high", "step_over"):
         scene = load_scene(PROBLEMS / "tulip" / "scenes" / f"{name}.toml")
         try:
             ts = []

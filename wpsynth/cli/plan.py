@@ -61,7 +61,7 @@ def _plan(args: argparse.Namespace, graph, goal, start, step_length: float | Non
     """The plan of the one of ``--goal``, ``--distance`` and ``--step-lengths`` given."""
     from ..walk.planner import plan_distance, plan_step_lengths
 
-    if scene is not None and scene.boxes:  # stairs: a straight walk over them
+    if scene is not None and (scene.boxes or scene.step_overs):  # a straight walk over them
         from ..model.robot import load_robot_from_hdf5
         from ..walk.stairs import plan_stairs
 
@@ -197,10 +197,13 @@ def _serve(scene, graph, db: str) -> None:
     from ..motion.flags import parse_flag
     from ..walk.planner import standing_flag
     from ..walk.scene import Terrain, serve
-    from ..walk.stairs import stair_terrain
+    from ..walk.stairs import stair_terrain, step_over_terrain
 
     w = parse_flag(standing_flag(graph, None)).track_width
-    terrain = Terrain(risers=tuple(sorted({abs(h) for h, _ in stair_terrain(graph)})))
+    terrain = Terrain(
+        risers=tuple(sorted({abs(h) for h, _ in stair_terrain(graph)})),
+        step_overs=step_over_terrain(graph),
+    )
     serve(scene, load_robot_from_hdf5(db).foot, w, terrain)
 
 

@@ -75,6 +75,7 @@ class PrimitiveEntry:
     build_time: float
     phase_names: tuple[str, ...]
     phase_times: tuple[float, ...]
+    terrain: SwingProfile | None = None  #: the ground it was made for (stairs, a box)
 
 
 class PrimitiveDatabase:
@@ -233,6 +234,7 @@ class PrimitiveDatabase:
                 build_time=float(a["build_time"]),
                 phase_names=tuple(str_list(a["phase_names"])),
                 phase_times=tuple(float(x) for x in np.atleast_1d(a["phase_times"])),
+                terrain=SwingProfile.from_arrays(a),
             )
         except DatabaseError:
             raise

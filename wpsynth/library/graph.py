@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from ..errors import PlanningError
 from ..model.robot import Side
+from ..model.terrain import SwingProfile
 from ..motion.flags import (
     RESOLUTION,
     Flag,
@@ -82,23 +83,36 @@ class Edge:
     advance: float  # [m]
     energy: float  # [J]
     duration: float  # [s]
+    terrain: SwingProfile | None = None  # the ground it was made for (stairs, a box)
 
     @classmethod
     def of(cls, e: PrimitiveEntry) -> Edge:
         """The edge of a stored primitive."""
         return cls(
             e.name, e.kind, e.start_flag, e.end_flag, e.stance, advance(e),
-            e.mechanical_energy, e.duration,
+            e.mechanical_energy, e.duration, e.terrain,
         )  # fmt: skip
 
     @property
     def level(self) -> bool:
-        """Walks on level ground: neither flag names a height (``dz``, stairs); the planners of
-        flat ground use only these edges, the stairs planner the others too.
+        """Walks on level ground: neither flag names a height (``dz``, stairs) and it was made
+        for no terrain (a box stepped over has flat flags); the planners of flat ground use
+        only these edges, the terrain planner the others too.
         """
-        return not (
+        return self.terrain is None and not (
             getattr(parse_flag(self.start), "dz", 0.0) or getattr(parse_flag(self.end), "dz", 0.0)
         )
+
+    @property
+    def step_over(self) -> tuple[float, float, float] | None:
+        """``(x, depth, height)`` of the box it steps over (centre ahead of its stance sole,
+        :func:`~wpsynth.model.terrain.step_over_x`), else None.
+        """
+        t = self.terrain
+        if t is None or not t.obstacle:
+            return None
+        a, b = t.edges
+        return 0.5 * (a + b), b - a, t.heights[1]
 
     @property
     def straight(self) -> bool:

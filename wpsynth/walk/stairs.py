@@ -143,6 +143,33 @@ def stair_terrain(graph: FlagGraph) -> tuple[tuple[float, float], ...]:
     return tuple(sorted({g for n in graph.edges if (g := _stair_geometry(graph, n))}))
 
 
+def step_over_terrain(graph: FlagGraph) -> tuple[tuple[float, float], ...]:
+    """The (height, depth) of the boxes the steps over of ``graph`` step over."""
+    return tuple(
+        sorted(
+            {(round(o[2], 4), round(o[1], 4)) for e in graph.edges.values() if (o := e.step_over)}
+        )
+    )
+
+
+def _step_overs(scene, start, w: float) -> list[tuple[float, float, float]]:
+    """``(a, b, height)`` of each step-over of ``scene`` along the walking line, which must
+    span both feet's tracks (``w`` apart).
+    """
+    out = []
+    for i, box in enumerate(scene.step_overs):
+        spans = [_box_interval(box, start, y) for y in (-0.5 * w, 0.5 * w)]
+        if spans[0] is None and spans[1] is None:
+            continue
+        if spans[0] is None or spans[1] is None:
+            raise PlanningError(
+                f"step_over[{i}] lies under one foot's track only: a box stepped over spans "
+                "the path (both feet step over it)"
+            )
+        out.append((*spans[0], box.height))
+    return sorted(out)
+
+
 def _front_x(sum_x: float, flag: str) -> float:
     """Forward position of the front foot from the sum of both feet's positions."""
     p = parse_flag(flag)
@@ -164,10 +191,12 @@ class _FlatStretch:
         self.stand = stand
         self.cost, self.back = self.M.costs(U)
 
-    def to_window(self, sum0: float, targets: dict[str, float]) -> tuple[list[str], str]:
+    def to_window(
+        self, sum0: float, targets: dict[str, float], tol: float = EDGE_TOLERANCE
+    ) -> tuple[list[str], str]:
         """The cheapest sequence ending at one of ``targets`` (flag -> wanted front-foot
-        position) with the front foot within :data:`EDGE_TOLERANCE` of it; ``sum0``: the sum of
-        both feet's positions at the start.
+        position) with the front foot within ``tol`` of it; ``sum0``: the sum of both feet's
+        positions at the start.
         """
         best = None
         for f, want in targets.items():
@@ -176,7 +205,7 @@ class _FlatStretch:
             j = self.flags.index(f)
             for u in np.flatnonzero(np.isfinite(self.cost[:, j])):
                 x = _front_x(sum0 + u * self.quantum, f)
-                if abs(x - want) <= EDGE_TOLERANCE + 1e-9:
+                if abs(x - want) <= tol + 1e-9:
                     key = (self.cost[u, j] + 10.0 * abs(x - want), int(u), j)
                     if best is None or key < best:
                         best = key
@@ -233,13 +262,19 @@ def plan_stairs(
         raise PlanningError("the stairs differ under the two feet: the boxes must span the track")
     have = stair_terrain(straight)
     fl = flights(profiles[0])
+    overs = _step_overs(scene, start, w)
     flat = straight.level()
     span = 2.0 * (along + 1.0)
     U = int(math.ceil(span / advance_units(flat)[0])) + 1
     seq: list[str] = []
     flag, sum_x = stand, 0.0  # both feet at the start's position
     notes: list[str] = []
-    for k, f in enumerate(fl):
+    features = sorted([(f.edges[0], k, f) for k, f in enumerate(fl)]
+                      + [(o[0], k, o) for k, o in enumerate(overs)])  # fmt: skip
+    for _, k, f in features:
+        if not isinstance(f, Flight):
+            seq, flag, sum_x = _over(straight, flat, (seq, flag, sum_x), f, k, U)
+            continue
         key = next(((h, t) for h, t in have if abs(h - f.rise) <= MATCH
                     and (len(f.edges) == 1 or abs(t - f.tread) <= MATCH)), None)  # fmt: skip
         if key is None:
@@ -269,6 +304,58 @@ def plan_stairs(
     ax, ay = start[0] + c * plan.distance, start[1] + s * plan.distance
     plan.achieved = (ax, ay, float(start[2]))
     return plan
+
+
+def _over(straight, flat, at_start, box: tuple[float, float, float], k: int, U: int):
+    """The walk up to the box ``box`` = ``(a, b, height)`` (along the walking line) and over it,
+    from ``at_start`` = ``(seq, flag, sum_x)`` (as :func:`_flight`): a flat stretch to the
+    first foot over's posture with its stance (front) foot where the library's step puts the
+    box at the box's centre (within the step's tolerance, less half the depth the library's box
+    has to spare), the first foot over, the ZMP shift, the second foot over, the shift onto its
+    front foot; the same triple after it.
+    """
+    seq, flag, sum_x = at_start
+    a, b, height = box
+    depth, centre = b - a, 0.5 * (a + b)
+    stand = standing_flag(straight, None)
+    firsts = [e for e in straight.edges.values() if (o := e.step_over) and o[0] > 0
+              and o[2] >= height - MATCH and o[1] >= depth - MATCH]  # fmt: skip
+    if not firsts:
+        have = ", ".join(f"{h:.3f} x {d:.3f} m" for h, d in step_over_terrain(straight))
+        raise PlanningError(
+            f"step_over[{k}] ({height:.3f} x {depth:.3f} m, height x depth, at {centre:.3f} m "
+            f"along the walk) has no step over it in this library (it steps over: "
+            f"{have or 'none'})"
+        )
+    dp = _FlatStretch(flat, flag, stand, U)
+    best = None
+    for e in firsts:
+        x, d, _ = e.step_over
+        tol = e.terrain.tolerance + 0.5 * (d - depth)
+        path, at = dp.to_window(sum_x, {e.start: centre - x}, tol)
+        if at and (best is None or e.energy < best[0].energy):
+            best = (e, path)
+    if best is None:
+        raise PlanningError(
+            f"no flat walk puts a foot where a step over step_over[{k}] at {centre:.3f} m "
+            "starts (within its tolerance)"
+        )
+    first, path = best
+    names = [first.name]
+    flag = first.end
+    names.append(_follow(straight, flag, lambda p: p.weight is Weight.FRONT and p.dz == 0.0))
+    flag = straight.edges[names[-1]].end
+    o1 = first.step_over
+    seconds = [e for e in straight.out_edges.get(flag, []) if (o := e.step_over) and o[0] < 0
+               and abs(o[1] - o1[1]) <= MATCH and abs(o[2] - o1[2]) <= MATCH]  # fmt: skip
+    if not seconds:
+        raise PlanningError(f"the library has no second step over after {first.name}")
+    names.append(min(seconds, key=lambda e: e.energy).name)
+    flag = straight.edges[names[-1]].end
+    names.append(_follow(straight, flag, lambda p: p.dz == 0.0 and p.weight is Weight.FRONT))
+    flag = straight.edges[names[-1]].end
+    sum_x += sum(straight.edges[n].advance for n in path + names)
+    return seq + path + names, flag, sum_x
 
 
 def _flight(straight, flat, at_start, f: Flight, stairs, U: int):
