@@ -341,10 +341,13 @@ def bench_headline(plans: dict, goals: dict, stairs: dict | None = None) -> None
     if a is not None and b is not None:
         what = "plan to (2 m, 1 m, 90°) / around three obstacles"
         rows.append((what, f"{1e3 * a:.0f} ms / {1e3 * b:.0f} ms", stamp()))
-    if stairs and {"stairs", "stairs_high"} <= set(stairs):
-        what = "plan 3 risers up and 3 down, 0.04 m / 0.08 m (problems/tulip/scenes)"
-        rows.append((what, f"{1e3 * stairs['stairs']:.0f} ms / "
-                     f"{1e3 * stairs['stairs_high']:.0f} ms", stamp()))  # fmt: skip
+    if stairs and {"stairs", "stairs_high", "step_over"} <= set(stairs):
+        what = (
+            "plan 3 risers up and 3 down, 0.04 m / 0.08 m; over a 0.04 x 0.06 m box "
+            "(problems/tulip/scenes)"
+        )
+        ms = {k: f"{1e3 * v:.0f} ms" for k, v in stairs.items()}
+        rows.append((what, f"{ms['stairs']} / {ms['stairs_high']}; {ms['step_over']}", stamp()))
     n = update_readme(PROBLEMS.parent / "README.md", rows)
     print(f"\nheadline: {n} rows of README.md written")
 

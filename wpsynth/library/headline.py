@@ -79,9 +79,13 @@ def library_row(database: Path) -> tuple[str, str, str] | None:
         n = len(g.edges)
         moving = len(g.restricted("moving").edges) if "moving" in g.families() else 0
         back = sum(1 for e in g.edges.values() if e.advance < -1e-9)
+        overs = sum(1 for e in g.edges.values() if e.step_over is not None)
+        stairs = sum(1 for e in g.edges.values() if not e.level) - overs
     mb = database.stat().st_size / 1e6
+    terrain = f", {stairs} of them stairs, {overs} steps over a box" if stairs + overs else ""
     result = (
-        f"{n} entries ({n - moving} static, {moving} moving; {back} walk backwards), {mb:.0f} MB"
+        f"{n} entries ({n - moving} static{terrain}; {moving} moving; {back} walk backwards), "
+        f"{mb:.0f} MB"
     )
     return f"the library file `database/{database.name}`", result, stamp()
 
