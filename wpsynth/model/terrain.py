@@ -1,5 +1,7 @@
 """Stairs under the feet: the tread edges a swing foot passes, and the clearance of a swing
-corner against them (issue 26; report §4.2.1 lists "a step on a slope or stair").
+corner against them (issue 26; report §4.2.1 lists "a step on a slope or stair"). A box
+stepped over is a profile too (:attr:`SwingProfile.obstacle`, :func:`step_over_x`): up at its
+rear face, down at its front face, never landed on.
 
 **Geometry of a stair primitive.** The treads are horizontal, ``tread`` long. The feet stand
 one tread apart (a stair step's length is two treads, the flags' ``dx`` is one), each sole

@@ -1,6 +1,9 @@
-"""The rows of a stair primitive's NLP (issue 26), beside :mod:`.nlp`'s: each foot's CoP in its
-own sole where the feet stand on two treads (linear rows in the forces), and the bounds of the
-swing corners over the tread edges (:mod:`wpsynth.model.terrain`).
+"""The rows of a terrain primitive's NLP (issue 26: stairs, a box stepped over), beside
+:mod:`.nlp`'s: each foot's CoP in its own sole where the feet stand on two treads (linear rows
+in the forces), the bounds of the swing corners over the edges (:mod:`wpsynth.model.terrain`),
+and those of the foot's solid beside a riser or a box (:func:`upper_bounds`). A box stepped
+over is the ground profile of :func:`step_over_profile`: the same rows, with the clearance
+above the box all the way to the landing.
 """
 
 from __future__ import annotations

@@ -1,5 +1,10 @@
-"""Planning a straight walk through a scene with stairs (issue 26, report §4.2.1: "walk on
-stairs ... using three dimensional information about the walking trail").
+"""Planning a straight walk through a scene with stairs and boxes to step over (issue 26, report
+§4.2.1: "walk on stairs ... step over objects ... using three dimensional information about the
+walking trail").
+
+**Boxes stepped over** (:func:`_over`): a flat stretch to the first foot over's posture, its
+stance foot where the library's box lies at the scene's (within the primitive's tolerance),
+then both steps over with the ZMP shifts between.
 
 **The walking line.** The walk goes straight along the heading of its start pose, from the
 scene's ``[start]`` to its ``[goal]`` (which must lie on that line, heading the same way). Under
