@@ -79,7 +79,10 @@ def test_default_library_is_closed():
     assert kinds == {"step", "zmp_shift", "transition", "start", "stop", "cycle"}
     assert {s.moving for s in specs} == {False, True}  # both families
     lengths = sorted({round(s.step_length, 3) for s in specs if s.tread is None})
-    assert lengths == [-0.15, -0.1, 0.1, 0.15, 0.2, 0.25, 0.3]  # < 0: backwards
+    # < 0: backwards; 0.56: the steps over a box, joined to the 0.30 m gait by transitions
+    assert lengths == [-0.15, -0.1, 0.1, 0.15, 0.2, 0.25, 0.3, 0.56]
+    overs = sorted(s.step_over[0] for s in specs if s.step_over is not None)
+    assert overs == pytest.approx([-0.12, 0.16])  # the second foot over, the first
     # stairs: two treads per stair step, entered from and left to the 0.30 m gait
     stairs = {(round(s.step_length, 3), round(s.to_step_length, 3)) for s in specs if s.tread}
     assert stairs == {(0.3, 0.5), (0.5, 0.5), (0.5, 0.3)}

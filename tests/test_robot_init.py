@@ -251,17 +251,28 @@ def test_cli_writes_a_loadable_file(tmp_path, capsys):
     assert main(["robot", "init", str(ROOT / "problems/tulip/tulip.urdf"), "-o", str(out)]) == 2
 
 
+def _opt_in(spec) -> bool:
+    """A spec of the opt-in blocks: stairs, steps over a box and the flat primitives that join
+    them (the steps over's length)."""
+    return spec.on_terrain or 0.56 in (round(spec.step_length, 3), round(spec.to_step_length, 3))
+
+
 def test_library_init_is_tulip_at_tulip_scale(tmp_path):
     """At TULip's own leg length the scaled library is TULip's library: the same
     specifications (their canonical data, hashed) as problems/tulip/library.toml, its stairs
-    too once their block (commented out: opt-in for a new robot) is uncommented.
+    and steps over a box too once their blocks (commented out: opt-in for a new robot) are
+    uncommented.
     """
     lib = ROOT / "problems/tulip/library.toml"
     gen = ROOT / "problems/tulip/_library_init_test.toml"
     text = library_text(ROOT / "problems/tulip")
-    assert "\n# [stairs]\n" in text and "\n[stairs]" not in text
-    head, block = text.split("\n# [stairs]\n")
-    opted = head + "\n[stairs]\n" + "\n".join(ln[2:] for ln in block.splitlines())
+    opted = text
+    for table in ("stairs", "step_over"):  # opt in: uncomment the block
+        assert f"\n# [{table}]\n" in text and f"\n[{table}]" not in text
+        head, block = opted.split(f"\n# [{table}]\n")
+        body, _, rest = block.partition("\n\n")
+        opted = head + f"\n[{table}]\n" + "\n".join(ln[2:] for ln in body.splitlines())
+        opted += "\n\n" + rest if rest else "\n"
     try:
         gen.write_text(text)
         flat = sorted(s.spec_hash for s in expand_library(gen))
@@ -272,7 +283,7 @@ def test_library_init_is_tulip_at_tulip_scale(tmp_path):
     specs = expand_library(lib)
     b = sorted(s.spec_hash for s in specs)
     assert a == b
-    assert flat == sorted(s.spec_hash for s in specs if s.tread is None)
+    assert flat == sorted(s.spec_hash for s in specs if not _opt_in(s))
 
 
 def test_mirror_check_measures_asymmetry(tulip, tmp_path):

@@ -75,6 +75,17 @@ TULIP_STAIRS_PHASES = {  # phase: (duration [s], degree, samples), problems/tuli
     "post_swing": (0.4, 6, 8),
     "zmp_shift": (1.6, 9, 16),
 }
+#: [m] the depth and heights of TULip's boxes stepped over, the flat gait the steps over join
+TULIP_STEP_OVER = (0.06, (0.04,), 0.30)
+#: [m] TULip's room either side of the box between the soles (10 mm of the planner's
+#: tolerance, 12 mm of gap, 8 mm for the feet's roll): its steps over are 2 x (sole length +
+#: depth + 2 x this) = 0.56 m long
+STEP_OVER_SIDE = 0.03
+TULIP_STEP_OVER_PHASES = {  # problems/tulip/library.toml
+    "pre_swing": (0.4, 8, 14),
+    "swing": (0.8, 8, 18),
+    "post_swing": (0.4, 6, 8),
+}
 TULIP_SIDE_STEP = (0.10, 0.05)  # [m] side-step length, lateral move
 
 
@@ -322,6 +333,8 @@ def library_text(folder: str | Path) -> str:
         f"yaws = {moving_yaws!r}   # [deg]",
         "",
         *_stairs_block(s_len, s_time, steps),
+        "",
+        *_step_over_block(b.foot.length, s_len, s_time, steps),
     ]
     return "\n".join(lines) + "\n"
 
@@ -342,5 +355,29 @@ def _stairs_block(s_len: float, s_time: float, steps: list[float]) -> list[str]:
     return [
         "# Stairs (static family; see problems/tulip/library.toml): TULip's scaled, opt-in for",
         "# a new robot (uncomment to build them; the guide's Stairs section says what they need).",
+        *[f"# {ln}" if ln else "#" for ln in body],
+    ]
+
+
+def _step_over_block(sole: float, s_len: float, s_time: float, steps: list[float]) -> list[str]:
+    """TULip's ``[step_over]`` scaled, commented out like the stairs: the box's depth and
+    height by the leg length, the step from the robot's sole length ``sole`` [m] so that the
+    box has TULip's room either side (:data:`STEP_OVER_SIDE`, scaled).
+    """
+    depth, heights, flat = TULIP_STEP_OVER
+    depth = round(depth * s_len, 2)
+    flat = min(steps, key=lambda L: abs(L - round(flat * s_len, 2)))
+    step = round(2.0 * (sole + depth + 2.0 * STEP_OVER_SIDE * s_len), 2)
+    body = [
+        "[step_over]",
+        f"step_over_depth = {depth!r}   # [m] of the boxes along the walk",
+        f"heights = {[round(h * s_len, 2) for h in heights]!r}   # [m]",
+        f"step_length = {step!r}   # [m] the steps over",
+        f"flat_step_length = {flat!r}   # [m] one of step_lengths",
+        *_phases("step_over.phases", TULIP_STEP_OVER_PHASES, s_time),
+    ]
+    return [
+        "# Stepping over a box across the path (static family; see problems/tulip/library.toml):",
+        "# TULip's scaled, opt-in (the guide's section on stepping over says what it needs).",
         *[f"# {ln}" if ln else "#" for ln in body],
     ]
