@@ -333,6 +333,21 @@ def test_build_families_choose_the_specifications(tmp_path):
     fam = [spec_family(s) for s in specs]
     assert fam.count("terrain") == 18 and {"static", "moving"} <= set(fam)
     assert all(s.on_terrain == (f == "terrain") for s, f in zip(specs, fam, strict=True))
+    # the terrain family alone brings the flat primitives it is entered from and left to
+    from wpsynth.library.build import family_specs
+    from wpsynth.synthesis.layouts import primitive_flags
+
+    alone = family_specs(specs, {"terrain"})
+    names = {s.name for s in alone}
+    assert {"transition_left_L0.300_to_L0.560", "transition_left_L0.560_to_L0.300",
+            "zmp_shift_to_left_L0.560", "start_left_L0.300"} <= names  # fmt: skip
+    flat = [s for s in alone if not s.on_terrain]
+    terrain_flags = {str(f) for s in alone if s.on_terrain for f in primitive_flags(s)}
+    assert flat and all(  # each of them shares a flag with a terrain primitive (either foot)
+        {str(f) for f in primitive_flags(s)} & terrain_flags
+        or {str(f) for f in primitive_flags(s.mirrored())} & terrain_flags
+        for s in flat
+    )
     with pytest.raises(SpecError, match="--families.*slopes.*static,moving,terrain"):
         build_library(PROBLEMS / "tulip", tmp_path / "x.h5", families=["slopes"])
     assert not (tmp_path / "x.h5").exists()

@@ -249,8 +249,8 @@ def add_parsers(sub) -> None:
     b.add_argument(
         "--families",
         metavar="LIST",
-        help="build only these families, comma-separated: static, moving, terrain (stairs); "
-        "default all",
+        help="build only these families, comma-separated: static, moving, terrain (stairs, "
+        "steps over a box, with the flat primitives they are entered from); default all",
     )
     b.add_argument(
         "--continue",

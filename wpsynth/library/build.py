@@ -92,6 +92,28 @@ def spec_family(spec) -> str:
     return "moving" if spec.moving else "static"
 
 
+def family_specs(specs: list[PrimitiveSpec], chosen: set[str]) -> list[PrimitiveSpec]:
+    """The specifications of the ``chosen`` families, and with ``terrain`` but not ``static``
+    the static ones that share a boundary flag with a terrain one (either foot): the flat
+    transitions into and out of the steps over a box, and the flat primitives a flight's entry
+    starts from, without which the terrain family cannot be entered.
+    """
+    from ..motion.mirror import mirror_flag
+    from ..synthesis.layouts import primitive_flags
+
+    out = [s for s in specs if spec_family(s) in chosen]
+    if "terrain" not in chosen or "static" in chosen:
+        return out
+
+    def flags(s: PrimitiveSpec) -> set[str]:
+        fs = {str(f) for f in primitive_flags(s)}
+        return fs | {str(mirror_flag(f)) for f in fs}
+
+    terrain = set().union(*(flags(s) for s in out if spec_family(s) == "terrain"))
+    feeders = [s for s in specs if spec_family(s) == "static" and flags(s) & terrain]
+    return [s for s in specs if s in out or s in feeders]
+
+
 def build_library(
     folder: str | Path,
     output: str | Path,
@@ -140,7 +162,7 @@ def build_library(
                 Path(folder), "--families",
                 f"{','.join(sorted(chosen)) or 'nothing'}: choose from {','.join(BUILD_FAMILIES)}",
             )  # fmt: skip
-        specs = [s for s in specs if spec_family(s) in chosen]
+        specs = family_specs(specs, chosen)
         if not specs:
             raise SpecError(Path(folder), "--families", f"no specification of {sorted(chosen)}")
     out = Path(output)
