@@ -99,9 +99,17 @@ class Edge:
         for no terrain (a box stepped over has flat flags); the planners of flat ground use
         only these edges, the terrain planner the others too.
         """
-        return self.terrain is None and not (
-            getattr(parse_flag(self.start), "dz", 0.0) or getattr(parse_flag(self.end), "dz", 0.0)
-        )
+        return self.terrain is None and self.stair is None
+
+    @property
+    def stair(self) -> tuple[float, float] | None:
+        """``(rise, tread)`` [m] of a stair edge: the height ``dz`` and lead ``dx`` of the first
+        of its flags that names a height (rounded to 0.1 mm), else None.
+        """
+        for f in (parse_flag(self.start), parse_flag(self.end)):
+            if getattr(f, "dz", 0.0) != 0.0:
+                return round(f.dz, 4), round(f.dx, 4)
+        return None
 
     @property
     def step_over(self) -> tuple[float, float, float] | None:

@@ -133,19 +133,9 @@ def flights(profile: list[tuple[float, float, float]]) -> list[Flight]:
     return out
 
 
-def _stair_geometry(graph: FlagGraph, name: str) -> tuple[float, float] | None:
-    """``(rise, tread)`` of a stair edge (a flag with a height at either end), else None."""
-    e = graph.edges[name]
-    a, b = parse_flag(e.start), parse_flag(e.end)
-    for f in (a, b):
-        if getattr(f, "dz", 0.0) != 0.0:
-            return round(f.dz, 4), round(f.dx, 4)
-    return None
-
-
 def stair_terrain(graph: FlagGraph) -> tuple[tuple[float, float], ...]:
     """The (signed riser, tread) pairs the stair primitives of ``graph`` climb."""
-    return tuple(sorted({g for n in graph.edges if (g := _stair_geometry(graph, n))}))
+    return tuple(sorted({g for e in graph.edges.values() if (g := e.stair)}))
 
 
 def step_over_terrain(graph: FlagGraph) -> tuple[tuple[float, float], ...]:
