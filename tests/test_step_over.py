@@ -190,10 +190,9 @@ def test_a_solved_step_over_clears_the_box_by_its_clearance():
     assert res.found, res.status
     rep = verify(prim, syn.biped)
     assert rep.passed, rep.failures()
-    t = np.arange(0.0, prim.duration, 1e-3)
     E = PrimitiveRecomputation(prim, syn.biped, prim.sample(syn.biped, 1e-3))
     V = E.vertices[Side.LEFT]  # the swing sole's corners (N x 4 x 3), stance sole frame
     a, b = prim.terrain.edges
     over = (V[..., 0] >= a - STEP_OVER_TOLERANCE) & (V[..., 0] <= b + STEP_OVER_TOLERANCE)
-    assert over.any() and t.size
+    assert over.any()
     assert V[..., 2][over].min() >= 0.04 + STEP_OVER_CLEARANCE

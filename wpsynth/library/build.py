@@ -110,8 +110,10 @@ def family_specs(specs: list[PrimitiveSpec], chosen: set[str]) -> list[Primitive
         return fs | {str(mirror_flag(f)) for f in fs}
 
     terrain = set().union(*(flags(s) for s in out if spec_family(s) == "terrain"))
-    feeders = [s for s in specs if spec_family(s) == "static" and flags(s) & terrain]
-    return [s for s in specs if s in out or s in feeders]
+    return [
+        s for s in specs
+        if spec_family(s) in chosen or (spec_family(s) == "static" and flags(s) & terrain)
+    ]  # fmt: skip
 
 
 def build_library(

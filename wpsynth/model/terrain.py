@@ -51,14 +51,14 @@ EDGE_TOLERANCE = 0.02
 #: [m] horizontal gap of a swing corner to a riser (or beyond a nosing) before it rises (after
 #: it descends) past that edge's height
 EDGE_GAP = 0.01
-#: [m] the same for a box stepped over: the planner puts it between the soles to within this
-#: (a box 0.06 m deep and 0.03 m clear of the soles either side then fits between TULip's
-#: 0.16 m soles in a 0.52 m step; with EDGE_TOLERANCE it took 0.56 m, where Ipopt found both
-#: of TULip's steps over infeasible)
+#: [m] the same for a box stepped over: the planner puts it between the soles to within this.
+#: Every millimetre of it lengthens the step by 4 mm (the room either side of the box is this
+#: tolerance, STEP_OVER_GAP and the feet's roll); TULip's 0.56 m steps over leave its box
+#: 30 mm either side (docs/benchmarks.md, "Stepping over a box")
 STEP_OVER_TOLERANCE = 0.01
 #: [m] every part of a swing foot clears a box it steps over by this much (issue 26), which
-#: the verifier measures (:mod:`wpsynth.check.solids`); the NLP keeps EDGE_GAP from its faces
-#: and the spec's clearance above it
+#: the verifier measures (:mod:`wpsynth.check.solids`); the NLP keeps STEP_OVER_GAP from its
+#: faces and the spec's clearance above it
 STEP_OVER_CLEARANCE = 0.01
 #: [m] the horizontal gap the NLP keeps from a box stepped over: its clearance and 2 mm for the
 #: polynomials between the samples (TULip's steps over with 10 mm came 0.06-0.12 mm closer)

@@ -185,22 +185,22 @@ def upper_bounds(
     lifted by ``h_top`` along the sole's normal (the ``upper`` rows of a terrain NLP's
     functions), and per phase that ``h_top`` [m].
 
-    A foot rolling on its toe edge by ``theta`` tips its solid ``z sin(theta)`` ahead of the
-    toe at the height ``z`` over the sole: TULip's rear foot, 25 mm behind the riser of a
-    flight, touched it in MuJoCo with its top at the end of its pre-swing while its sole kept
-    clear. So, before the swing, the foot's solid stays the profile's tolerance +
-    :data:`EDGE_GAP` behind the nearest riser ahead of it (an edge up); after the swing the same
-    distance beyond the nearest one behind it (an edge down: the heel roll of a foot landed on
-    a lower tread, or beyond a box, tips it back); in the swing it keeps the horizontal bounds
-    of the sole corner below it (:func:`stair_bounds`: behind an edge up until its crossing,
-    beyond an edge down from there). The part of the solid that can reach the riser is the part
-    below the riser's top: ``h_top`` is the riser's height over the foot's sole (the highest
-    edge over the lowest tread in the swing), at most the ankle's
-    (:meth:`~wpsynth.model.robot.Biped.ankle_height`); the rows bound the solid's corners at
-    that height, which tip furthest (the sole's own corners have their rows). With the ankle's
-    height for every riser, a box 0.04 m high left TULip's steps over it no room to roll their
-    feet: Ipopt found both infeasible. Flat phases (both soles down) have no bounds: the foot
-    stands upright on its tread.
+    A foot rolling on its toe edge by ``theta`` tips its solid ``z sin(theta)`` ahead of the toe
+    at the height ``z`` over the sole: TULip's rear foot, 25 mm behind the riser of a flight,
+    touched it in MuJoCo with its top at the end of its pre-swing while its sole kept clear. So,
+    before the swing, the foot's solid stays the profile's tolerance and gap
+    (:attr:`~wpsynth.model.terrain.SwingProfile.gap`) behind the nearest riser ahead of it (an
+    edge up); after the swing the same distance beyond the nearest one behind it (an edge down:
+    the heel roll of a foot landed on a lower tread, or beyond a box, tips it back); in the
+    swing it keeps the horizontal bounds of the sole corner below it (:func:`stair_bounds`:
+    behind an edge up until its crossing, beyond an edge down from there). The part of the solid
+    that can reach the riser is the part below the riser's top: ``h_top`` is the riser's height
+    over the foot's sole (the highest edge over the lowest tread in the swing), at most the
+    ankle's (:meth:`~wpsynth.model.robot.Biped.ankle_height`); the rows bound the solid's
+    corners at that height, which tip furthest (the sole's own corners have their rows); above
+    the riser's top the solid cannot touch it, and bounding it there too would take room the
+    feet need to roll. Flat phases (both soles down) have no bounds: the foot stands upright on
+    its tread.
     """
     profile = terrain_profile(biped, spec)
     gap = profile.tolerance + profile.gap

@@ -265,7 +265,8 @@ def plan_stairs(
     flag, sum_x = stand, 0.0  # both feet at the start's position
     notes: list[str] = []
     features = sorted([(f.edges[0], k, f) for k, f in enumerate(fl)]
-                      + [(o[0], k, o) for k, o in enumerate(overs)])  # fmt: skip
+                      + [(o[0], k, o) for k, o in enumerate(overs)],
+                      key=lambda t: t[0])  # fmt: skip
     for _, k, f in features:
         if not isinstance(f, Flight):
             seq, flag, sum_x = _over(straight, flat, (seq, flag, sum_x), f, k, U)
