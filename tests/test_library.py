@@ -78,7 +78,7 @@ def test_default_library_is_closed():
     kinds = {s.kind.value for s in specs}
     assert kinds == {"step", "zmp_shift", "transition", "start", "stop", "cycle"}
     assert {s.moving for s in specs} == {False, True}  # both families
-    lengths = sorted({round(s.step_length, 3) for s in specs if s.tread is None})
+    lengths = sorted({round(s.step_length, 3) for s in specs if s.tread is None and not s.slope})
     # < 0: backwards; 0.56: the steps over a box, joined to the 0.30 m gait by transitions
     assert lengths == [-0.15, -0.1, 0.1, 0.15, 0.2, 0.25, 0.3, 0.56]
     overs = sorted(s.step_over[0] for s in specs if s.step_over is not None)
@@ -86,9 +86,13 @@ def test_default_library_is_closed():
     # stairs: two treads per stair step, entered from and left to the 0.30 m gait
     stairs = {(round(s.step_length, 3), round(s.to_step_length, 3)) for s in specs if s.tread}
     assert stairs == {(0.3, 0.5), (0.5, 0.5), (0.5, 0.3)}
-    stand = str(PostureFlag(0.16))
-    # forward reachability from stand, backward reachability to stand
-    fwd, bwd = {stand}, {stand}
+    # slopes: the static family on each, from and to standing on it (its own stand flag)
+    slopes = sorted({s.slope for s in specs if s.slope})
+    assert slopes == [-10.0, -5.0, 5.0, 10.0]
+    stands = {str(PostureFlag(0.16, slope=a)) for a in [0.0, *slopes]}
+    # forward reachability from stand, backward reachability to stand (on its own slope: the
+    # flags of two slopes never meet)
+    fwd, bwd = set(stands), set(stands)
     for _ in range(len(edges)):
         fwd |= {b for _, a, b in edges if a in fwd}
         bwd |= {a for _, a, b in edges if b in bwd}

@@ -259,15 +259,15 @@ def _opt_in(spec) -> bool:
 
 def test_library_init_is_tulip_at_tulip_scale(tmp_path):
     """At TULip's own leg length the scaled library is TULip's library: the same
-    specifications (their canonical data, hashed) as problems/tulip/library.toml, its stairs
-    and steps over a box too once their blocks (commented out: opt-in for a new robot) are
+    specifications (their canonical data, hashed) as problems/tulip/library.toml, its stairs,
+    steps over a box and slopes too once their blocks (commented out: opt-in for a new robot) are
     uncommented.
     """
     lib = ROOT / "problems/tulip/library.toml"
     gen = ROOT / "problems/tulip/_library_init_test.toml"
     text = library_text(ROOT / "problems/tulip")
     opted = text
-    for table in ("stairs", "step_over"):  # opt in: uncomment the block
+    for table in ("stairs", "step_over", "slopes"):  # opt in: uncomment the block
         assert f"\n# [{table}]\n" in text and f"\n[{table}]" not in text
         head, block = opted.split(f"\n# [{table}]\n")
         body, _, rest = block.partition("\n\n")

@@ -99,6 +99,7 @@ import time
 import numpy as np
 
 from ..model.robot import Biped
+from ..model.terrain import leaning_gravity
 from ..motion.primitive import Primitive, mechanical_energy, positive_work, sample_at
 from .checks import run_checks
 from .grid import primitive_grid
@@ -141,6 +142,13 @@ def verify(
     VerificationReport
         ``passed`` and every check's worst value and time (see the module docstring).
     """
+    with leaning_gravity(biped.model, prim.gravity(biped)):  # a slope's (its flags name it)
+        return _verify(prim, biped, samples, dt)
+
+
+def _verify(
+    prim: Primitive, biped: Biped, samples: dict[str, np.ndarray] | None, dt: float
+) -> VerificationReport:
     t_start = time.perf_counter()
     n = int(np.ceil(prim.duration / dt - 1e-9)) + 1
     t = np.linspace(0.0, prim.duration, n)

@@ -171,8 +171,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """
     if args.video:
         os.environ.setdefault("MUJOCO_GL", "egl")  # headless OpenGL for MuJoCo's renderer
+    from dataclasses import replace
+
     from ..errors import SimulationError
+    from ..library.database import open_database
     from ..model.robot import load_robot_from_hdf5
+    from ..motion.flags import parse_flag
     from ..replay import (
         SimulationParameters,
         build_sim_model,
@@ -183,7 +187,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         video_paths,
     )
     from ..replay.mjcf import scene_geometry
-    from ..walk.walk_file import read_walk_scene
+    from ..walk.walk_file import read_walk_scene, read_walk_slope
 
     if args.gait:
         print("note: --gait is now --walk (the old spelling goes in wpsynth 0.3)", file=sys.stderr)
@@ -201,13 +205,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         integrator=args.integrator,
         stabilise=args.stabilise,
     )
-    sims = [build_sim_model(biped, params)]  # flat ground first, then one per scene
+    sims = [build_sim_model(biped, params)]  # flat ground first, then one per scene and slope
     failed = 0
     for kind, name in runs:
         scene = scene_geometry(read_walk_scene(args.db, name) if kind == "walk" else None)
-        sim = next((m for m in sims if m.scene == scene), None)
+        if kind == "walk":
+            slope = read_walk_slope(args.db, name)
+        else:  # a primitive's flags name its slope
+            with open_database(args.db) as db:
+                slope = getattr(parse_flag(db.entry(name).start_flag), "slope", 0.0)
+        sim = next((m for m in sims if m.scene == scene and m.params.slope == slope), None)
         if sim is None:
-            sim = build_sim_model(biped, params, scene)
+            sim = build_sim_model(biped, replace(params, slope=slope), scene)
             sims.append(sim)
         rep = replay(biped, run_samples(args.db, kind, name), name=f"{kind} {name}", sim=sim)
         print(rep.summary(), flush=True)

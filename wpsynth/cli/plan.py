@@ -30,6 +30,8 @@ def _check_flags(args: argparse.Namespace) -> None:
     given = [a for a in (args.distance, args.step_lengths, goal) if a is not None]
     if len(given) != 1:
         raise WpsynthError("give exactly one of --distance, --step-lengths and --goal (or --scene)")
+    if args.slope and (args.goal is not None or args.scene is not None):
+        raise WpsynthError("--slope walks --distance or --step-lengths on one slope")
     if args.obstacles is not None and args.goal is None:
         raise WpsynthError("--obstacles needs --goal")
     if args.obstacles is not None and args.scene is not None:
@@ -70,14 +72,14 @@ def _plan(args: argparse.Namespace, graph, goal, start, step_length: float | Non
     if goal is not None:
         return _plan_goal(args, graph, goal, start, scene)
     if args.distance is not None:
-        return plan_distance(graph, args.distance, step_length)
+        return plan_distance(graph, args.distance, step_length, slope=args.slope)
     try:
         lengths = [float(x) for x in args.step_lengths.split(",") if x.strip()]
     except ValueError:
         raise WpsynthError(
             f"--step-lengths: expected comma-separated metres, got {args.step_lengths!r}"
         ) from None
-    return plan_step_lengths(graph, lengths)
+    return plan_step_lengths(graph, lengths, slope=args.slope)
 
 
 def _print_plan(plan) -> None:
@@ -139,13 +141,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
     with open_database(args.db) as db:
         full = FlagGraph.from_database(db)
         family = "moving" if "moving" in full.families() and not args.static else "static"
-        if goal is not None:
-            family = "static"  # the turning and side steps are static primitives
+        if goal is not None or args.slope:
+            family = "static"  # the turning and side steps, the slopes: static primitives
         graph = full.restricted(family)
         if scene is not None:
             _serve(scene, graph, args.db)  # the stand flag's track width, the robot's foot
         step_length = _gait_length(args, graph)
-        print(f"family           {family}")
+        on = f", on a {args.slope:+.1f} deg slope" if args.slope else ""
+        print(f"family           {family}{on}")
         plan = _plan(args, graph, goal, start, step_length, scene)
         plan.scene = scene
         _print_plan(plan)
@@ -261,6 +264,13 @@ def add_parsers(sub) -> None:
         metavar="FILE",
         help="a scene (TOML: boxes, slopes, step-overs, keep-out regions, start, goal) to plan "
         "through; --goal and --start override its own",
+    )
+    pn.add_argument(
+        "--slope",
+        type=float,
+        default=0.0,
+        help="walk on a slope of this angle [deg] (> 0: up; the library's [slopes]); the walk's "
+        "frame is the slope's plane, and --distance is measured along it",
     )
     pn.add_argument("--step-length", type=float, help="preferred step length [m]")
     pn.add_argument(

@@ -84,8 +84,8 @@ BUILD_FAMILIES = ("static", "moving", "terrain")
 
 
 def spec_family(spec) -> str:
-    """``terrain`` (stairs), ``moving`` (the cyclic gaits, their starts, stops and turns) or
-    ``static`` (flat ground, statically stable boundaries).
+    """``terrain`` (stairs, boxes stepped over, slopes), ``moving`` (the cyclic gaits, their
+    starts, stops and turns) or ``static`` (flat ground, statically stable boundaries).
     """
     if spec.on_terrain:
         return "terrain"

@@ -26,6 +26,7 @@ from ..motion.flags import Join
 from ..motion.primitive import PrimitiveKind
 from ..synthesis.spec import (
     CYCLE_PHASES,
+    MAX_SLOPE,
     MAX_TURN,
     MIN_DEGREE,
     SPEC_FIELDS,
@@ -69,6 +70,7 @@ LIBRARY_FIELDS = fields_by_key(
     Field("turning", dict, "turning and side steps (static family)", default=None),
     Field("stairs", dict, "stairs up and down (static family)", default=None),
     Field("step_over", dict, "stepping over boxes (static family)", default=None),
+    Field("slopes", dict, "walking up and down slopes (static family)", default=None),
 )
 #: A library file's ``[phases]`` tables: name -> the degree its phase needs at least (the
 #: shift of a static ZMP shift, start or stop: one more, :func:`~..synthesis.spec.phase_spec`).
@@ -122,6 +124,12 @@ STEP_OVER_FIELDS = fields_by_key(
     ),  # fmt: skip
     Field("phases", dict, "phase tables: pre_swing, swing, post_swing", default={}),
 )
+#: ``[slopes]``: the static family on inclined planes (:func:`_slopes`).
+SLOPES_FIELDS = fields_by_key(
+    Field("angles", list, "slope angles [deg] (> 0: up, < 0: down)", -MAX_SLOPE, MAX_SLOPE),
+    replace(_LENGTHS, doc="step lengths on the slopes [m]", default=None),
+    Field("phases", dict, "phase tables (default: the static family's)", default={}),
+)
 #: ``[moving.turning]``: turns while walking.
 MOVING_TURNING_FIELDS = fields_by_key(
     replace(SPEC_FIELDS["step_length"], doc="a gait of moving.step_lengths [m]"),
@@ -168,7 +176,7 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     lengths = data["step_lengths"]
     # a moving family or turning steps alone (moving.toml, turning.toml beside explicit specs)
     only_family = lengths is None and any(
-        data[k] is not None for k in ("moving", "turning", "stairs", "step_over")
+        data[k] is not None for k in ("moving", "turning", "stairs", "step_over", "slopes")
     )
     if only_family:
         lengths = []
@@ -216,7 +224,48 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
         specs += _stairs(path, data["stairs"], base, lengths)
     if data["step_over"] is not None:
         specs += _step_over(path, data["step_over"], base, lengths, ph.get("zmp_shift"))
+    if data["slopes"] is not None:
+        specs += _slopes(path, data["slopes"], base, lengths, ph)
     return specs
+
+
+def _slopes(
+    path: Path, table: dict[str, Any], base: PrimitiveSpec, lengths, flat: dict[str, PhaseSpec]
+) -> list[PrimitiveSpec]:
+    """The static family on each slope of a ``library.toml`` (its ``[slopes]`` table; left-foot
+    specs): per angle and step length the step, the ZMP shift, the start and the stop, and the
+    transitions between neighbouring lengths, with both soles on the slope's plane (the flags
+    name it, :mod:`wpsynth.motion.flags`). A positive angle walks up, a negative one down.
+    """
+    t = read_table(path, table, SLOPES_FIELDS, "slopes")
+    angles = t["angles"]
+    if not angles or any(a == 0.0 for a in angles):
+        raise SpecError(path, "slopes.angles", f"{angles}: a non-empty list of non-zero angles")
+    Ls = t["step_lengths"] if t["step_lengths"] is not None else lengths
+    if not Ls or any(L <= 0 for L in Ls):
+        raise SpecError(path, "slopes.step_lengths", f"{Ls}: forward step lengths [m]")
+    ph = dict(flat)
+    ph.update(_phase_tables(path, t["phases"], "slopes.phases", STATIC_PHASES, ()))
+    missing = [k for k in STATIC_PHASES if k not in ph]
+    if missing:
+        raise SpecError(path, f"slopes.phases.{missing[0]}", "missing table (and no static one)")
+    step = {n: ph[n] for n in _STEP}
+    K = PrimitiveKind
+    out = []
+    for angle in angles:
+        body = base.with_changes(slope=angle, phases=step)
+        for L in Ls:
+            out += [
+                body.with_changes(step_length=L),
+                body.with_changes(kind=K.ZMP_SHIFT, step_length=L,
+                                  phases={"shift": ph["zmp_shift"]}),
+                body.with_changes(kind=K.START, step_length=L,
+                                  phases={"shift": ph["stand_shift"], **step}),
+                body.with_changes(kind=K.STOP, step_length=L,
+                                  phases={"shift": ph["stand_shift"], **step}),
+            ]  # fmt: skip
+        out += _transitions(body, sorted(Ls))
+    return out
 
 
 def _stairs(path: Path, table: dict[str, Any], base: PrimitiveSpec, lengths) -> list[PrimitiveSpec]:

@@ -95,11 +95,18 @@ class Edge:
 
     @property
     def level(self) -> bool:
-        """Walks on level ground: neither flag names a height (``dz``, stairs) and it was made
-        for no terrain (a box stepped over has flat flags); the planners of flat ground use
-        only these edges, the terrain planner the others too.
+        """Walks on level ground: neither flag names a height (``dz``, stairs) or a slope and it
+        was made for no terrain (a box stepped over has flat flags); the planners of flat
+        ground use only these edges, the terrain planners the others too.
         """
-        return self.terrain is None and self.stair is None
+        return self.terrain is None and self.stair is None and self.slope == 0.0
+
+    @property
+    def slope(self) -> float:
+        """[deg] the slope both feet stand on (its flags name it, :mod:`~..motion.flags`; 0 on
+        level ground and for the moving family).
+        """
+        return float(getattr(parse_flag(self.start), "slope", 0.0))
 
     @property
     def stair(self) -> tuple[float, float] | None:
@@ -202,6 +209,18 @@ class FlagGraph:
             kept = [e for e in self.edges.values() if e.level]
             self._level = self if len(kept) == len(self.edges) else FlagGraph(kept)
         return self._level
+
+    def on_slope(self, slope: float) -> FlagGraph:
+        """The graph of the edges on the slope of ``slope`` [deg] (within 0.005 deg,
+        :attr:`Edge.slope`); :meth:`level` for 0.
+        """
+        if slope == 0.0:
+            return self.level()
+        return FlagGraph(e for e in self.edges.values() if abs(e.slope - slope) < 0.005)
+
+    def slopes(self) -> tuple[float, ...]:
+        """The slope angles [deg] the graph's edges stand on (0 excluded), increasing."""
+        return tuple(sorted({round(e.slope, 2) for e in self.edges.values() if e.slope}))
 
     def straight(self) -> FlagGraph:
         """The graph of the edges that walk straight ahead (:attr:`Edge.straight`)."""

@@ -77,6 +77,8 @@ TULIP_STAIRS_PHASES = {  # phase: (duration [s], degree, samples), problems/tuli
 }
 #: [m] the depth and heights of TULip's boxes stepped over, the flat gait the steps over join
 TULIP_STEP_OVER = (0.06, (0.04,), 0.30)
+#: [deg] TULip's slope angles, [m] its step lengths on them (problems/tulip/library.toml)
+TULIP_SLOPES = ([-10.0, -5.0, 5.0, 10.0], (0.20,))
 #: [m] TULip's room either side of the box between the soles (10 mm of the planner's
 #: tolerance, 12 mm of gap, 8 mm for the feet's roll): its steps over are 2 x (sole length +
 #: depth + 2 x this) = 0.56 m long
@@ -335,8 +337,28 @@ def library_text(folder: str | Path) -> str:
         *_stairs_block(s_len, s_time, steps),
         "",
         *_step_over_block(b.foot.length, s_len, s_time, steps),
+        "",
+        *_slopes_block(s_len, steps),
     ]
     return "\n".join(lines) + "\n"
+
+
+def _slopes_block(s_len: float, steps: list[float]) -> list[str]:
+    """TULip's ``[slopes]``, commented out like the stairs: the same angles (a Froude scaling
+    keeps angles), the step length by the leg length (the nearest of ``steps``).
+    """
+    angles, lengths = TULIP_SLOPES
+    scaled = sorted({min(steps, key=lambda L, x=x: abs(L - round(x * s_len, 2))) for x in lengths})
+    body = [
+        "[slopes]",
+        f"angles = {angles!r}   # [deg] (> 0: up)",
+        f"step_lengths = {scaled!r}   # [m] on the slopes",
+    ]
+    return [
+        "# Slopes up and down (static family; see problems/tulip/library.toml): TULip's angles,",
+        "# opt-in for a new robot (uncomment to build them).",
+        *[f"# {ln}" if ln else "#" for ln in body],
+    ]
 
 
 def _stairs_block(s_len: float, s_time: float, steps: list[float]) -> list[str]:

@@ -161,7 +161,9 @@ class SymbolicBiped:
             raise RobotModelError("the free-flyer root joint must have an identity placement")
 
     # -- core passes ----------------------------------------------------------------------------
-    def _forward(self, R_base, p_base, v_base, a_base, qj, vj, aj, with_gravity: bool) -> _Pass:
+    def _forward(
+        self, R_base, p_base, v_base, a_base, qj, vj, aj, with_gravity: bool, gravity=None
+    ) -> _Pass:
         model = self.model
         nj = model.njoints
         oMi: list = [None] * nj
@@ -170,7 +172,12 @@ class SymbolicBiped:
         M1 = _const_se3(model.jointPlacements[1]) * _SE3(R_base, p_base)
         oMi[1] = M1
         v[1] = v_base
-        a0 = ca.DM(np.concatenate([-self.gravity, np.zeros(3)])) if with_gravity else ca.DM.zeros(6)
+        if not with_gravity:
+            a0 = ca.DM.zeros(6)
+        elif gravity is None:
+            a0 = ca.DM(np.concatenate([-self.gravity, np.zeros(3)]))
+        else:  # a gravity vector of the world frame (an expression: a slope's, in its sole frame)
+            a0 = ca.vertcat(-gravity, ca.DM.zeros(3))
         a[1] = M1.act_inv_motion(a0) + a_base
         for jid in range(2, nj):
             k = jid - 2
@@ -365,13 +372,15 @@ class SymbolicBiped:
         a_base = -bMs.act_motion(a_s_rel)
         return oMb.R, oMb.p, v_base, a_base
 
-    def rooted_state(self, stance: Side, qj, vj, aj) -> RootedState:
+    def rooted_state(self, stance: Side, qj, vj, aj, gravity=None) -> RootedState:
         """Whole-body passes of the model rooted at the ``stance`` sole (its frame fixed at the
-        world origin, flat).
+        world origin, flat). ``gravity``: the gravity vector in that frame [m/s^2] (an
+        expression; default the model's, along -z): on a slope it leans along the sole
+        (:func:`~wpsynth.model.terrain.slope_gravity`).
         """
         R, p, vb, ab = self.stance_rooted(stance, ca.DM.eye(3), ca.DM.zeros(3), qj, vj, aj)
         kin = self._forward(R, p, vb, ab, qj, vj, aj, False)
-        dyn = self._forward(R, p, vb, ab, qj, vj, aj, True)
+        dyn = self._forward(R, p, vb, ab, qj, vj, aj, True, gravity)
         return RootedState(R, p, vb, ab, kin, dyn)
 
     def frame_kinematics(self, st: RootedState, frame_id: int, point=None):

@@ -172,8 +172,10 @@ class Biped:
 
     @property
     def gravity(self) -> float:
-        """Magnitude of gravity [m/s^2] (pinocchio's model gravity, along -z)."""
-        return float(-self.model.gravity.linear[2])
+        """Magnitude of gravity [m/s^2] (pinocchio's model gravity: along -z, except within
+        :func:`~wpsynth.model.terrain.leaning_gravity`, where a slope's leans).
+        """
+        return float(np.linalg.norm(self.model.gravity.linear))
 
     def joint_index(self, name: str) -> int:
         """Column of joint ``name`` in joint arrays."""

@@ -40,6 +40,8 @@ did not converge.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -304,3 +306,27 @@ def clip_to_tread(points: np.ndarray, profile: SwingProfile) -> np.ndarray:
     out = np.array(points, float)
     out[..., 0] = np.clip(out[..., 0], lo[:, None], hi[:, None])
     return out
+
+
+def slope_gravity(slope: float, g: float) -> np.ndarray:
+    """Gravity [m/s^2] in the frame of a sole on a plane pitched by ``slope`` [deg] about its
+    lateral axis (positive: the plane rises along the sole's x): ``(-g sin a, 0, -g cos a)``.
+    A posture on a slope is a flat one under this gravity (:mod:`wpsynth.motion.flags`);
+    friction and the ZMP are about the sole's own normal, its z.
+    """
+    a = np.radians(slope)
+    return np.array([-g * np.sin(a), 0.0, -g * np.cos(a)])
+
+
+@contextmanager
+def leaning_gravity(model: Any, gravity: np.ndarray | None) -> Iterator[None]:
+    """Within the block a pinocchio ``model``'s gravity is ``gravity`` (a slope's in its stance
+    sole frame, :func:`slope_gravity`; None: unchanged), restored after it.
+    """
+    g0 = np.array(model.gravity.linear, float)
+    try:
+        if gravity is not None:
+            model.gravity.linear = np.asarray(gravity, float)
+        yield
+    finally:
+        model.gravity.linear = g0

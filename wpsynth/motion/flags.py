@@ -24,6 +24,16 @@ print as before. A flag names the feet only, not where they stand on their tread
 primitive that passes a tread edge names its tread length in its specification
 (:mod:`wpsynth.model.terrain`), and the planner places the feet on the treads to match.
 
+**Slopes** (issue 26): both soles may stand on one plane pitched by ``slope`` [deg] about the
+rear foot's lateral axis (positive: the ground rises along the feet's forward direction),
+written last before the weight only when it is not zero:
+``ds[front=left,dx=0.1000,w=0.1600,slope=-10.00,weight=rear]``, ``stand[w=0.1600,slope=+5.00]``.
+``dx`` and ``w`` are then measured in that plane: in the stance sole frame a posture on a slope
+is the flat one, under gravity leaning along the sole
+(:func:`~wpsynth.model.terrain.slope_gravity`), so a slope names a different posture and a
+primitive on it joins only primitives on the same slope. A sagittal mirror image keeps the
+slope; so does a backward posture's form.
+
 **Moving flags** (:class:`MovingFlag`, cyclic gaits, report §4.2.1 and Fig. 4.4) name a join
 *while the robot moves*: both feet flat on the floor, one of them unloaded, the joints moving. A
 moving flag names the feet (front foot, ``dx``, track width), the cyclic gait it belongs to
@@ -51,12 +61,19 @@ from ..model.robot import Side
 RESOLUTION = 1e-4  # [m] lengths in flags are rounded to this
 YAW_RESOLUTION = 0.01  # [deg] relative yaws in flags are rounded to this
 MAX_YAW = 90.0  # [deg] largest relative yaw of the feet a flag may name
+MAX_SLOPE = 45.0  # [deg] a flag's slope is below this
 
 
 def _dz_field(dz: float) -> str:
     """``dz=+0.0800,`` (rounded to :data:`RESOLUTION`), or nothing for level feet."""
     z = round(dz / RESOLUTION) * RESOLUTION
     return f"dz={z:+.4f}," if abs(z) >= 0.5 * RESOLUTION else ""
+
+
+def _slope_field(slope: float) -> str:
+    """``slope=+10.00,`` (rounded to :data:`YAW_RESOLUTION`), or nothing on level ground."""
+    a = round(slope / YAW_RESOLUTION) * YAW_RESOLUTION
+    return f"slope={a:+.2f}," if abs(a) >= 0.5 * YAW_RESOLUTION else ""
 
 
 def _yaw_field(yaw: float) -> str:
@@ -92,11 +109,13 @@ class PostureFlag:
         rear foot.
     weight: FRONT/REAR (whole weight on that foot, ZMP = FCoM at its sole centre) or BOTH
         (``stand``: weight shared evenly, FCoM midway between the two sole centres).
+        On a slope the FCoM is the CoM's projection along gravity onto the sole plane.
     yaw: Rotation of the front sole frame about the vertical relative to the rear one [deg]
         (0: parallel feet; positive: counter-clockwise seen from above).
     dz: Height of the front sole frame above the rear one [m] (signed: > 0 up a stair, < 0
         down; 0 on flat ground, and then not written in the string, so the flags of flat
         ground read as before). Both soles are flat (horizontal treads).
+    slope: Pitch [deg] of the one plane both soles stand on (module docstring; 0: level).
     """
 
     track_width: float
@@ -105,6 +124,7 @@ class PostureFlag:
     weight: Weight = Weight.BOTH
     yaw: float = 0.0
     dz: float = 0.0
+    slope: float = 0.0
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.yaw) or abs(self.yaw) > MAX_YAW:
@@ -113,6 +133,10 @@ class PostureFlag:
             raise ValueError("'stand' has parallel feet (yaw 0)")
         if self.front is None and self.dz != 0.0:
             raise ValueError("'stand' has level feet (dz 0)")
+        if self.slope != 0.0 and (self.dz != 0.0 or self.yaw != 0.0):
+            raise ValueError("feet on a slope stand parallel on its plane (no dz, no yaw)")
+        if not np.isfinite(self.slope) or abs(self.slope) >= MAX_SLOPE:
+            raise ValueError(f"slope must be within +-{MAX_SLOPE} deg, got {self.slope}")
         for name in ("track_width", "dx", "dz"):
             val = getattr(self, name)
             if not np.isfinite(val):
@@ -142,24 +166,25 @@ class PostureFlag:
 
     def __str__(self) -> str:
         w = f"w={self.track_width:.4f}"
+        slope = _slope_field(self.slope)
         if self.front is None:
-            return f"stand[{w}]"
+            return f"stand[{w},{slope[:-1]}]" if slope else f"stand[{w}]"
         turn = _yaw_field(self.yaw)
         rise = _dz_field(self.dz)
         return (
-            f"ds[front={self.front.value},dx={self.dx:.4f},{w},{rise}{turn}"
+            f"ds[front={self.front.value},dx={self.dx:.4f},{w},{rise}{turn}{slope}"
             f"weight={self.weight.value}]"
         )
 
     @classmethod
     def parse(cls, text: str) -> PostureFlag:
         """Inverse of ``str()``."""
-        m = re.fullmatch(r"stand\[w=([0-9.]+)\]", text)
+        m = re.fullmatch(r"stand\[w=([0-9.]+)(?:,slope=([+-][0-9.]+))?\]", text)
         if m:
-            return cls(track_width=float(m.group(1)))
+            return cls(track_width=float(m.group(1)), slope=float(m.group(2) or 0.0) + 0.0)
         m = re.fullmatch(
             r"ds\[front=(left|right),dx=([0-9.]+),w=([0-9.]+),(?:dz=([+-][0-9.]+),)?"
-            r"(?:yaw=([+-][0-9.]+),)?weight=(front|rear)\]",
+            r"(?:yaw=([+-][0-9.]+),)?(?:slope=([+-][0-9.]+),)?weight=(front|rear)\]",
             text,
         )
         if not m:
@@ -168,9 +193,10 @@ class PostureFlag:
             track_width=float(m.group(3)),
             front=Side(m.group(1)),
             dx=float(m.group(2)),
-            weight=Weight(m.group(6)),
+            weight=Weight(m.group(7)),
             yaw=float(m.group(5) or 0.0),
             dz=float(m.group(4) or 0.0) + 0.0,
+            slope=float(m.group(6) or 0.0) + 0.0,
         )
 
     def canonical(self) -> PostureFlag:
@@ -186,6 +212,7 @@ class PostureFlag:
         weight: Weight,
         yaw: float = 0.0,
         dz: float = 0.0,
+        slope: float = 0.0,
     ) -> PostureFlag:
         """The canonical flag of a posture given with a signed ``dx``: ``front`` is ``dx`` ahead
         of the other foot, so a negative ``dx`` (a backward step's feet) names the other foot as
@@ -194,11 +221,11 @@ class PostureFlag:
         a forward step reaches. Only parallel feet (``yaw == 0``) have a backward form.
         """
         if dx >= 0.0:
-            return cls(track_width, front, dx, weight, yaw, dz).canonical()
+            return cls(track_width, front, dx, weight, yaw, dz, slope).canonical()
         if yaw != 0.0 or dz != 0.0:
             raise ValueError(f"a backward posture has parallel, level feet, got {yaw}, {dz}")
         other = Weight.REAR if weight is Weight.FRONT else Weight.FRONT
-        return cls(track_width, front.other, -dx, other).canonical()
+        return cls(track_width, front.other, -dx, other, slope=slope).canonical()
 
 
 _MOVING_FLAG = re.compile(

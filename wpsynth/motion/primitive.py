@@ -20,8 +20,9 @@ import pinocchio as pin
 
 from ..model.nnls import nnls_residuals
 from ..model.robot import Biped, Side
-from ..model.terrain import SwingProfile
+from ..model.terrain import SwingProfile, leaning_gravity, slope_gravity
 from ..model.trajectory import PiecewiseBezier
+from .flags import parse_flag
 
 GRAVITY_AXIS = 2
 SAMPLE_DT = 0.005  # [s] the grid of stored samples (primitives and gaits)
@@ -120,6 +121,19 @@ class Primitive:
     verification: dict[str, Any] = field(default_factory=dict)
     mirrored_from: str | None = None
     terrain: SwingProfile | None = None
+
+    @property
+    def slope(self) -> float:
+        """[deg] pitch of the plane both soles stand on, from its flags (0: level ground;
+        :mod:`wpsynth.motion.flags`).
+        """
+        return float(getattr(parse_flag(self.start_flag), "slope", 0.0))
+
+    def gravity(self, biped: Biped) -> np.ndarray | None:
+        """Gravity in the stance sole frame on its slope (None: the model's, on level ground;
+        :func:`~wpsynth.model.terrain.slope_gravity`).
+        """
+        return slope_gravity(self.slope, biped.gravity) if self.slope else None
 
     @property
     def phase_times(self) -> np.ndarray:
@@ -459,7 +473,14 @@ def wrench_of_points(points: np.ndarray, forces: np.ndarray) -> np.ndarray:
 
 
 def sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndarray]:
-    """Primitive state, torques, ZMP, CoM and contact wrenches at times ``t`` (pinocchio)."""
+    """Primitive state, torques, ZMP, CoM and contact wrenches at times ``t`` (pinocchio; on a
+    slope under the gravity that leans in the stance sole frame, :meth:`Primitive.gravity`).
+    """
+    with leaning_gravity(biped.model, prim.gravity(biped)):
+        return _sample_at(prim, biped, t)
+
+
+def _sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.ndarray]:
     m, d = biped.model, biped.data
     Q = prim.joints.evaluate(t, 0)
     V = prim.joints.evaluate(t, 1)

@@ -8,7 +8,8 @@ four of its corners are in contact ("flat-loaded").
 
 Measures and pass criteria (:class:`ReplayReport`, one :class:`Criterion` each):
 
-* ``base_tilt``: angle between the simulated base z axis and the vertical < 0.5 rad; and
+* ``base_tilt``: angle between the simulated base z axis and the vertical (against the model's
+  gravity, which leans on a slope) < 0.5 rad; and
   ``base_height_drop``: (stored - simulated) base height / stored base height < 30 %
   (either one ends the run early: the robot fell);
 * ``sole_lift``: highest corner of a flat-loaded sole <= 2 mm above the floor (up to 1 mm of it

@@ -66,6 +66,7 @@ import pinocchio as pin
 
 from ..errors import SimulationError
 from ..model.robot import Biped, Side, xml_float
+from ..model.terrain import slope_gravity
 
 if TYPE_CHECKING:
     from ..walk.scene import Scene
@@ -99,6 +100,10 @@ class SimulationParameters:
         follow their stored world trajectory, stance legs carry the base to its stored world
         pose from where the sole is, weighted by the stored share of the load); off by default
         (the open-loop replay).
+    slope: The slope [deg] the run stands on (a walk's or primitive's, their flags name it):
+        the model's floor is the slope's plane and its gravity leans in it
+        (:func:`~wpsynth.model.terrain.slope_gravity`), exactly the physics of one inclined
+        plane; 0 on level ground.
     """
 
     timestep: float = 0.0005
@@ -116,6 +121,7 @@ class SimulationParameters:
     switch_window: float = 0.01
     force_window: float = 0.005
     stabilise: bool = False
+    slope: float = 0.0
 
 
 INTEGRATORS = ("Euler", "implicitfast")
@@ -222,7 +228,9 @@ def _scene(root: ET.Element, biped: Biped, p: SimulationParameters) -> ET.Elemen
         integrator=p.integrator,
         cone="elliptic",
         impratio=xml_float(p.impratio),
-        gravity=_vec([0.0, 0.0, -biped.gravity]),
+        gravity=_vec(
+            slope_gravity(p.slope, biped.gravity) if p.slope else [0.0, 0.0, -biped.gravity]
+        ),
     )
     vis = ET.SubElement(root, "visual")
     ET.SubElement(vis, "global", offwidth="640", offheight="480")

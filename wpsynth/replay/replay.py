@@ -346,6 +346,9 @@ class _Recorder:
         self.geom_foot = {sim.sole_geom_ids[f]: k for k, f in enumerate(FEET)}
         self.f6 = np.zeros(6)
         self.scene_contacts: list[tuple[float, str, str, float]] = []
+        # the vertical: against the model's gravity (on a slope it leans in the model's frame)
+        g = np.asarray(sim.model.opt.gravity, float)
+        self.up = -g / np.linalg.norm(g)
 
     def measure(self, k: int, d, t: float) -> None:
         """Record the state of ``d`` (positions and contacts computed at time t_sim[k] = ``t``;
@@ -355,7 +358,8 @@ class _Recorder:
 
         sim = self.sim
         self.base[k] = d.xpos[sim.base_body_id]
-        self.tilt[k] = math.acos(max(-1.0, min(1.0, d.xmat[sim.base_body_id][8])))
+        z_axis = d.xmat[sim.base_body_id].reshape(3, 3)[:, 2]
+        self.tilt[k] = math.acos(max(-1.0, min(1.0, float(z_axis @ self.up))))
         for j, f in enumerate(FEET):
             sid = sim.sole_site_ids[f]
             R = d.site_xmat[sid].reshape(3, 3)

@@ -106,7 +106,11 @@ class SampleLayout:
     toe, which the terrain rows keep off the riser in front of it,
     :func:`~.stairs.upper_bounds`).
 
-    With ``tilt``, ``p`` has ``h_top`` (1) too: that height [m] over the sole plane.
+    With ``tilt``, ``p`` has ``h_top`` (1) too: that height [m] over the sole plane; and
+    ``gravity`` (3): the gravity vector in the stance sole frame [m/s^2], ``(0, 0, -g)`` on
+    stairs and over a box, leaning along the sole on a slope
+    (:func:`~wpsynth.model.terrain.slope_gravity`): in the stance sole frame a posture or a
+    motion on one inclined plane is a flat one under that gravity.
     """
 
     n: int
@@ -134,6 +138,7 @@ class SampleLayout:
         sizes.update({"c_pow": 1, "c_acc": 1, "c_force": 1, "n_coll": 2})
         if self.tilt:
             sizes["h_top"] = 1
+            sizes["gravity"] = 3
         return self._offsets(sizes)
 
     @property
@@ -156,7 +161,7 @@ class SampleLayout:
     @property
     def np(self) -> int:
         """Length of ``p``."""
-        return 3 * self.k + 2 * N_HALFSPACES + 24 + 3 + 2 + self.tilt
+        return 3 * self.k + 2 * N_HALFSPACES + 24 + 3 + 2 + 4 * self.tilt
 
     @property
     def ng(self) -> int:
@@ -210,7 +215,7 @@ def sample_expressions(
     weight = b.mass * b.gravity
     edges = ca.DM(np.kron(np.eye(4), pyramid_edges(b.friction)))
     f_stance = ca.mtimes(edges, Z["ls"]) * weight
-    st = sym.rooted_state(stance, Z["q"], Z["v"], Z["a"])
+    st = sym.rooted_state(stance, Z["q"], Z["v"], Z["a"], P["gravity"] if tilt else None)
     W_stance = _wrench(ca.DM(stance_corners(b, stance).ravel()), f_stance, 4)
     W_other = _wrench(P["po"], Z["fo"], k)
     res, tau = sym.rooted_inverse_dynamics(st, Z["q"], {stance: W_stance, stance.other: W_other})
@@ -362,7 +367,7 @@ def cache_key(biped: Biped, stance: Side, k: int, tilt: bool = False) -> dict[st
     """
     key = {"robot": robot_digest(biped), "stance": stance.value, "k": str(k)}
     if tilt:
-        key["tilt"] = "3"  # 2: the foot's top corners (``upper``), 3: at ``h_top``
+        key["tilt"] = "4"  # 2: the foot's top corners (``upper``), 3: at ``h_top``, 4: gravity
     return {**key, **_toolchain_key()}
 
 

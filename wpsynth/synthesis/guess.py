@@ -35,6 +35,7 @@ import pinocchio as pin
 from scipy.optimize import nnls
 
 from ..model.robot import Biped, Side
+from ..model.terrain import leaning_gravity, slope_gravity
 from ..model.trajectory import QuinticSegment, bernstein_matrix, elevate_degree
 from ..motion.primitive import Primitive, edge_wrenches, pyramid_edges, rooted_base_state
 from .compiled import CompiledRobot, stance_corners
@@ -152,13 +153,15 @@ def with_forces_of(
             for k in range(ph.n_other):
                 L[i, 4 * k : 4 * k + 4] = nnls(edges, F[i, 3 * k : 3 * k + 3])[0]
         put_other_weights(nlp, biped, x0, ph, L)
-    return fit_stance_weights(nlp, biped, x0, contacts)
+    return fit_stance_weights(nlp, biped, x0, contacts, prim.gravity(biped))
 
 
-def fit_stance_weights(nlp: PrimitiveNLP, biped: Biped, x0: np.ndarray, contacts) -> np.ndarray:
+def fit_stance_weights(
+    nlp: PrimitiveNLP, biped: Biped, x0: np.ndarray, contacts, gravity: np.ndarray | None = None
+) -> np.ndarray:
     """``x0`` with every sample's stance edge weights fitted to the ground wrench its joint
     motion needs, less the other foot's wrench from its edge weights in ``x0``
-    (:func:`stance_edge_weights`).
+    (:func:`stance_edge_weights`; ``gravity`` in the stance sole frame, default the model's).
     """
     x0 = x0.copy()
     weight = biped.mass * biped.gravity
@@ -173,7 +176,7 @@ def fit_stance_weights(nlp: PrimitiveNLP, biped: Biped, x0: np.ndarray, contacts
         Ls = np.column_stack(
             [
                 stance_edge_weights(
-                    biped, nlp.stance, Q[:, j], V[:, j], A[:, j], P_stance, W_other[j]
+                    biped, nlp.stance, Q[:, j], V[:, j], A[:, j], P_stance, W_other[j], gravity
                 )
                 for j in range(N)
             ]
@@ -517,15 +520,17 @@ def stance_edge_weights(
     a: np.ndarray,
     stance_points: np.ndarray,
     other_wrench: np.ndarray,
+    gravity: np.ndarray | None = None,
 ) -> np.ndarray:
     """Non-negative stance edge weights (16, units of the weight) whose wrench best matches the
     ground wrench that the motion ``(q, v, a)`` rooted at the stance sole needs, less
-    ``other_wrench``.
+    ``other_wrench`` (under ``gravity`` in the stance sole frame: a slope's leans).
     """
     m, d = biped.model, biped.data
     qf, vf, af = rooted_base_state(biped, stance, q, v, a)
     pin.forwardKinematics(m, d, qf, vf, af)
-    tau0 = pin.rnea(m, d, qf, vf, af)
+    with leaning_gravity(m, gravity):
+        tau0 = pin.rnea(m, d, qf, vf, af)
     W = d.oMi[1].act(pin.Force(tau0[:6])).vector - other_wrench
     E = edge_wrenches(stance_points, pyramid_edges(biped.friction)) * biped.mass * biped.gravity
     D = np.array([1.0, 1.0, 1.0, MOMENT_SCALE, MOMENT_SCALE, MOMENT_SCALE])
@@ -553,4 +558,5 @@ def task_space_guess(
     )  # fmt: skip
     for ip, ph in enumerate(nlp.phases):
         put_joints(nlp, x0, ph, coeffs[ip], T[ip])
-    return fit_stance_weights(nlp, b, x0, contacts)
+    gravity = slope_gravity(spec.slope, b.gravity) if spec.slope else None
+    return fit_stance_weights(nlp, b, x0, contacts, gravity)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -174,13 +175,16 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
     """
     w = spec.track_width
     half = spec.step_length / 2.0
-    put = PostureFlag.placed  # a backward primitive's negative dx names the other front foot
+    sl = spec.slope  # on a slope every flag names it (both soles on its plane)
+    put = partial(PostureFlag.placed, slope=sl)  # a backward primitive's negative dx names
+    # the other front foot
     if spec.moving:
         return _moving_flags(spec)
+    stand = PostureFlag(w, slope=sl).canonical()
     if spec.kind is PrimitiveKind.START:
-        return PostureFlag(w), put(w, front=spec.swing, dx=half, weight=Weight.REAR)
+        return stand, put(w, front=spec.swing, dx=half, weight=Weight.REAR)
     if spec.kind is PrimitiveKind.STOP:
-        return put(w, front=spec.stance, dx=half, weight=Weight.FRONT), PostureFlag(w).canonical()
+        return put(w, front=spec.stance, dx=half, weight=Weight.FRONT), stand
     a, b = spec.from_yaw, spec.to_yaw
     za, zb = spec.from_rise, spec.to_rise  # on stairs: the front foot above the rear one
     if spec.kind is PrimitiveKind.ZMP_SHIFT:

@@ -59,6 +59,7 @@ import numpy as np
 from ..errors import SynthesisFailed
 from ..model.robot import Biped, Side
 from ..model.support import convex_hull, place_sole
+from ..model.terrain import slope_gravity
 from ..model.trajectory import derivative_coefficients
 from ..motion.primitive import TORQUE_FRACTION, PhaseContact, PrimitiveKind, pyramid_edges
 from .compiled import N_HALFSPACES, CompiledRobot, SampleLayout
@@ -73,7 +74,7 @@ from .layouts import (
 )
 from .rows import SampleRows
 from .spec import PrimitiveSpec, Weights
-from .spec_fields import STAIR_BASE_TILT, STEP_OVER_BASE_TILT
+from .spec_fields import SLOPE_BASE_TILT, STAIR_BASE_TILT, STEP_OVER_BASE_TILT
 from .stairs import cop_coefficients, cop_rows, cop_size, stair_bounds, upper_bounds
 
 VELOCITY_FRACTION = 0.98
@@ -119,8 +120,12 @@ def phase_durations(spec: PrimitiveSpec) -> np.ndarray:
 
 def base_tilt(spec: PrimitiveSpec) -> float:
     """The bound [rad] of a terrain NLP's base tilt rows: :data:`~.spec_fields.STAIR_BASE_TILT`
-    on stairs, :data:`~.spec_fields.STEP_OVER_BASE_TILT` over a box.
+    on stairs, :data:`~.spec_fields.STEP_OVER_BASE_TILT` over a box, on a slope
+    :data:`~.spec_fields.SLOPE_BASE_TILT` beyond the slope's angle (the rows measure the tilt
+    from the stance sole's normal, and a base upright against gravity leans by the slope).
     """
+    if spec.slope:
+        return SLOPE_BASE_TILT + float(np.radians(abs(spec.slope)))
     return STEP_OVER_BASE_TILT if spec.step_over is not None else STAIR_BASE_TILT
 
 
@@ -631,6 +636,7 @@ def nlp_parameters(
         sl = lay.p
         if lay.tilt:
             Pm[sl["h_top"], :] = tops[ip]
+            Pm[sl["gravity"], :] = slope_gravity(spec.slope, b.gravity)[:, None]
         Pm[sl["po"], :] = points[ip][:, None]
         Pm[sl["A"], :] = As[ip].ravel(order="F")[:, None]
         if ph.contact is not Contact.AIR:

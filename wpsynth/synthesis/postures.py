@@ -7,7 +7,9 @@ world origin:
     min ||q - q_nominal||^2
     s.t. other sole frame at the flag's relative pose (:func:`..motion.flags.relative_pose`:
          position and yaw; its height ``dz`` on a stair), flat,
-         FCoM = centre of the loaded sole (or midway between the sole centres at stand),
+         FCoM = centre of the loaded sole (or midway between the sole centres at stand); on a
+         slope (a flag with ``slope``) the FCoM is the CoM's projection along the gravity that
+         leans in the stance sole frame (``x - z tan(slope)``), and the base is free to lean,
          joint limits shrunk by ``POSTURE_LIMIT_MARGIN``,
          on stairs (a flag with ``dz``) the base tilted by at most ``STAIR_BASE_TILT`` about
          each horizontal axis (feet a tread apart and at two heights tilted TULip's base by
@@ -92,6 +94,14 @@ def fcom_target(biped: Biped, flag: PostureFlag, stance: Side) -> np.ndarray:
     return 0.5 * (c_stance + c_other)
 
 
+def fcom_of(com: np.ndarray, flag: PostureFlag) -> np.ndarray:
+    """The FCoM (xy) of a static CoM at ``flag``: the CoM's projection along gravity onto the
+    sole plane, which leans on a slope (:func:`~wpsynth.model.terrain.slope_gravity`).
+    """
+    t = np.tan(np.radians(flag.slope))
+    return np.array([com[0] - t * com[2], com[1]])
+
+
 def robot_key(biped: Biped) -> str:
     """Digest of what a robot's postures and compiled functions depend on."""
     h = hashlib.sha256()
@@ -118,9 +128,9 @@ class PostureSolver:
         self._nlp: dict[Side, ca.Function] = {}
         self._key = robot_key(biped)
 
-    def _solver(self, stance: Side, upright: bool = False):
-        if (stance, upright) in self._nlp:
-            return self._nlp[(stance, upright)]
+    def _solver(self, stance: Side, upright: bool = False, slope: bool = False):
+        if (stance, upright, slope) in self._nlp:
+            return self._nlp[(stance, upright, slope)]
         b, S = self.biped, self.sym
         n = b.n_joints
         q = ca.SX.sym("q", n)
@@ -129,12 +139,15 @@ class PostureSolver:
         other_fid = b.sole_frame_ids[stance.other]
         p_other, _, _, R_other = S.frame_kinematics(st, other_fid)
         com, _, _ = S.com_and_momentum_rate(st)
-        par = ca.SX.sym("p", 3 + 2 + 2 + n)
-        target, fcom, cs, q_nom = par[:3], par[3:5], par[5:7], par[7:]
+        par = ca.SX.sym("p", 3 + 2 + 2 + n + slope)
+        target, fcom, cs, q_nom = par[:3], par[3:5], par[5:7], par[7 : 7 + n]
+        fc = com[:2]  # the FCoM; on a slope the CoM's projection along the leaning gravity
+        if slope:
+            fc = ca.vertcat(com[0] - par[7 + n] * com[2], com[1])
         # flat (R[0,2] = R[1,2] = 0, with R[2,2] > 0) and its x axis at the yaw (c, s):
         # -s R[0,0] + c R[1,0] = 0 (at yaw 0: R[1,0] = 0)
         heading = -cs[1] * R_other[0, 0] + cs[0] * R_other[1, 0]
-        g = ca.vertcat(p_other - target, R_other[0, 2], R_other[1, 2], heading, com[:2] - fcom)
+        g = ca.vertcat(p_other - target, R_other[0, 2], R_other[1, 2], heading, fc - fcom)
         n_eq = g.numel()
         if upright:  # the base's z axis within the tilt cone (rows after the equalities)
             g = ca.vertcat(g, st.R_base[0, 2], st.R_base[1, 2])
@@ -150,13 +163,14 @@ class PostureSolver:
             "ipopt.sb": "yes",
         }
         name = f"posture_{stance.value}" + ("_upright" if upright else "")
+        name += "_slope" if slope else ""
         solver = ca.nlpsol(name, "ipopt", nlp, opts)
         yaw = ca.atan2(R_other[1, 0], R_other[0, 0])
         post = ca.Function(
             "posture_eval", [q], [p_other, com, yaw], ["q"], ["other_sole", "com", "yaw"]
         )
-        self._nlp[(stance, upright)] = (solver, post, n_eq, g.numel() - n_eq)
-        return self._nlp[(stance, upright)]
+        self._nlp[(stance, upright, slope)] = (solver, post, n_eq, g.numel() - n_eq, slope)
+        return self._nlp[(stance, upright, slope)]
 
     def _cache_file(self) -> Path:
         return cache_dir() / "postures" / f"{self.biped.name}-{self._key}.json"
@@ -178,7 +192,9 @@ class PostureSolver:
         if key in self._memo:
             return self._memo[key]
         stance = stance_of(flag)
-        solver, post, ng, n_tilt = self._solver(stance, upright=flag.dz != 0.0)
+        solver, post, ng, n_tilt, _ = self._solver(
+            stance, upright=flag.dz != 0.0, slope=flag.slope != 0.0
+        )
         disk = self._load_disk()
         mirrored = self._mirrored(flag, stance, post)
         if mirrored is not None:
@@ -225,7 +241,7 @@ class PostureSolver:
         err = max(
             float(np.abs(p_other - other_sole_target(flag, stance)).max()),
             abs(float(yaw[0]) - other_sole_yaw(flag, stance)),
-            float(np.abs(com[:2] - fcom_target(self.biped, flag, stance)).max()),
+            float(np.abs(fcom_of(com, flag) - fcom_target(self.biped, flag, stance)).max()),
         )
         lo, hi = self.biped.limits.lower, self.biped.limits.upper
         if err < 1e-10 and np.all(q >= lo) and np.all(q <= hi):
@@ -238,6 +254,8 @@ class PostureSolver:
         fcom = fcom_target(b, flag, stance)
         a = other_sole_yaw(flag, stance)
         par = np.concatenate([target, fcom, [np.cos(a), np.sin(a)], b.nominal_joints])
+        if flag.slope:
+            par = np.append(par, np.tan(np.radians(flag.slope)))
         lo = b.limits.lower + POSTURE_LIMIT_MARGIN
         hi = b.limits.upper - POSTURE_LIMIT_MARGIN
         x0 = np.clip(b.nominal_joints, lo, hi)

@@ -85,6 +85,7 @@ from ..motion.primitive import PrimitiveKind
 from .spec_fields import (  # noqa: F401
     CYCLE_PHASES,
     FORMULATION_VERSION,
+    MAX_SLOPE,
     MAX_TURN,
     MIN_DEGREE,
     MIN_STEP,
@@ -98,7 +99,7 @@ from .spec_fields import (  # noqa: F401
     WEIGHT_FIELDS,
     phase_names,
 )
-from .spec_geometry import read_stairs, read_step_over, read_turning
+from .spec_geometry import read_slope, read_stairs, read_step_over, read_turning
 
 
 @dataclass(frozen=True)
@@ -220,6 +221,7 @@ class PrimitiveSpec:
     from_rise: float = 0.0
     to_rise: float = 0.0
     step_over: tuple[float, float, float] | None = None  #: (x, depth, height) [m] of the box
+    slope: float = 0.0  #: [deg] pitch of the plane both soles stand on (> 0: it rises ahead)
     path: Path = field(default=Path("<spec>"), compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -231,7 +233,7 @@ class PrimitiveSpec:
         put(self, "join", None if self.join is None else Join(self.join))
         for key in ("step_length", "track_width", "clearance", "zmp_margin", "from_yaw",
                     "to_yaw", "to_step_length", "to_track_width", "swing_height", "tread",
-                    "from_rise", "to_rise"):  # fmt: skip
+                    "from_rise", "to_rise", "slope"):  # fmt: skip
             put(self, key, _as_float(getattr(self, key)))
         if self.kind is not PrimitiveKind.TRANSITION or self.to_step_length is None:
             put(self, "to_step_length", self.step_length)  # only a transition changes it
@@ -285,6 +287,8 @@ class PrimitiveSpec:
         if self.step_over is not None:  # likewise
             x, depth, height = self.step_over
             d.update(step_over_x=x, step_over_depth=depth, step_over_height=height)
+        if self.slope:  # likewise
+            d["slope"] = self.slope
         d["phases"] = {n: p.to_data() for n, p in self.phases.items()}
         if self.gait_phases:
             d["gait"] = {"phases": {n: p.to_data() for n, p in self.gait_phases.items()}}
@@ -410,12 +414,14 @@ class PrimitiveSpec:
         if self.step_over is not None:
             x, depth, height = self.step_over
             stairs = f"_over{height:.3f}x{depth:.3f}_at{x:+.4f}"
+        if self.slope:
+            stairs = f"_slope{self.slope:+.1f}"
         if self.kind is PrimitiveKind.ZMP_SHIFT:
             tail = f"_yaw{self.to_yaw:+.1f}" if self.to_yaw else ""
             return f"zmp_shift_to_{self.front.value}_L{self.step_length:.3f}{tail}{stairs}"
         if self.kind in (PrimitiveKind.START, PrimitiveKind.STOP):
             tail = f"_yaw{self.from_yaw:+.1f}" if self.from_yaw else ""
-            return f"{self.kind.value}_{self.swing.value}_L{self.step_length:.3f}{tail}"
+            return f"{self.kind.value}_{self.swing.value}_L{self.step_length:.3f}{tail}{stairs}"
         tail = ""
         if self.from_yaw or self.to_yaw:
             tail += f"_yaw{self.from_yaw:+.1f}_to_yaw{self.to_yaw:+.1f}"
@@ -456,11 +462,12 @@ class PrimitiveSpec:
 
     @property
     def on_terrain(self) -> bool:
-        """Stairs or a box stepped over: the NLP has the terrain's rows (the swing's clearance
-        over the edges, the foot's top corners, the base tilt) and the primitive stores its
-        ground (:attr:`~..motion.primitive.Primitive.terrain`).
+        """Stairs, a box stepped over or a slope: the NLP has the terrain's rows (the swing's
+        clearance over the edges, the foot's top corners, the base tilt, gravity as a
+        parameter) and the primitive stores its ground
+        (:attr:`~..motion.primitive.Primitive.terrain`).
         """
-        return self.tread is not None or self.step_over is not None
+        return self.tread is not None or self.step_over is not None or self.slope != 0.0
 
     def phase_names(self) -> tuple[str, ...]:
         """The phases of this spec's primitive, in order."""
@@ -538,6 +545,7 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
     from_yaw, to_yaw, to_track = read_turning(path, data, kind, moving, track)
     tread, from_rise, to_rise = read_stairs(path, data, kind, moving, step_length, end_length)
     step_over = read_step_over(path, data, kind, moving, step_length, tread)
+    slope = read_slope(path, data, kind, moving, tread, step_over)
     weights = read_table(path, F["weights"].read(path, data), WEIGHT_FIELDS, "weights")
     return PrimitiveSpec(
         path=path,
@@ -564,6 +572,7 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
         from_rise=from_rise,
         to_rise=to_rise,
         step_over=step_over,
+        slope=slope,
     )
 
 

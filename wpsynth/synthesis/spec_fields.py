@@ -28,6 +28,11 @@ STAIR_BASE_TILT = 0.3
 STEP_OVER_BASE_TILT = 0.45
 #: [deg] largest relative yaw of the feet a specification may name
 MAX_TURN = 45.0
+#: [deg] the steepest slope a specification may name
+MAX_SLOPE = 30.0
+#: [rad] on a slope, the base's tilt bound is this beyond the slope's own angle (the base leans
+#: against gravity, not against the sole)
+SLOPE_BASE_TILT = 0.3
 #: Version of the NLP formulation (wpsynth.synthesis.nlp), part of every spec hash: bump it when a
 #: change alters solutions, so that a resumed ``wpsynth build`` re-solves stored entries.
 #: 2: mid-swing is a sample of every swing phase (the clearance holds exactly there).
@@ -112,6 +117,14 @@ SPEC_FIELDS = fields_by_key(
     ),  # fmt: skip
     Field("step_over_depth", float, "its depth along the walk [m]", 0.0, 1.0, True, None),
     Field("step_over_height", float, "its height [m]", 0.0, 0.5, True, None),
+    Field(
+        "slope",
+        float,
+        "pitch of the plane both soles stand on (> 0: up ahead) [deg]",
+        -MAX_SLOPE,
+        MAX_SLOPE,
+        default=0.0,
+    ),
     Field("phases", dict, "one table per phase: duration, degree, samples"),
     Field("weights", dict, "objective weights", default={}),
     Field("ipopt", dict, "Ipopt options, passed through", default={}),

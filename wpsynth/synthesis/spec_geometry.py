@@ -12,7 +12,7 @@ from ..errors import SpecError
 from ..motion.primitive import PrimitiveKind
 from .spec_fields import SPEC_FIELDS
 
-__all__ = ["read_stairs", "read_step_over", "read_turning"]
+__all__ = ["read_slope", "read_stairs", "read_step_over", "read_turning"]
 
 
 def read_turning(
@@ -133,3 +133,30 @@ def read_step_over(
             f"landing (x > 0), 0 < |x| < step_length / 2 = {L / 2.0} m",
         )  # fmt: skip
     return x, depth, height
+
+
+def read_slope(
+    path: Path,
+    data: dict,
+    kind: PrimitiveKind,
+    moving: bool,
+    tread: float | None,
+    step_over: tuple | None,
+) -> float:
+    """``slope`` [deg] of a static primitive whose soles both stand on one plane pitched by it
+    (:mod:`wpsynth.motion.flags`): any static kind, straight (no yaw, no side step), not on
+    stairs or over a box. 0 when absent.
+    """
+    if "slope" not in data:
+        return 0.0
+    slope = SPEC_FIELDS["slope"].read(path, data) + 0.0
+    if moving:
+        raise SpecError(path, "slope", "only a static primitive stands on a slope")
+    if tread is not None or step_over is not None:
+        raise SpecError(path, "slope", "a slope is one plane: no tread, no box stepped over")
+    for key in ("from_yaw", "to_yaw", "yaw", "to_track_width"):
+        if key in data and data[key] not in (0, 0.0) and key != "to_track_width":
+            raise SpecError(path, key, "feet on a slope stand parallel (no yaw)")
+    if "to_track_width" in data and data["to_track_width"] != data.get("track_width"):
+        raise SpecError(path, "to_track_width", "feet on a slope keep their track width")
+    return slope

@@ -17,6 +17,7 @@ from ..errors import SpecError
 from ..model.robot import Biped, Side
 from ..model.support import convex_hull
 from ..model.terrain import (
+    FLAT_PROFILE,
     STEP_OVER_GAP,
     STEP_OVER_TOLERANCE,
     SwingProfile,
@@ -109,7 +110,8 @@ def cop_coefficients(
 
 
 def terrain_profile(biped: Biped, spec: PrimitiveSpec) -> SwingProfile | None:
-    """The edges and heights under ``spec``'s swing (None on flat ground): a flight's treads
+    """The edges and heights under ``spec``'s swing (None on flat ground and on a slope, flat in
+    its stance sole frame): a flight's treads
     (:func:`~wpsynth.model.terrain.swing_profile`), or the box a step steps over, up at its
     rear face and down at its front face (:func:`step_over_profile`).
     """
@@ -155,7 +157,7 @@ def stair_bounds(
     landing position).
     """
     verts = biped.foot.vertices(spec.swing)
-    profile = terrain_profile(biped, spec)
+    profile = terrain_profile(biped, spec) or FLAT_PROFILE  # a slope: flat in its sole frame
     f0, f3 = primitive_flags(spec)
     x0 = relative_pose(f0, spec.stance)[0]
     x1 = relative_pose(f3, spec.stance)[0]
@@ -202,7 +204,7 @@ def upper_bounds(
     feet need to roll. Flat phases (both soles down) have no bounds: the foot stands upright on
     its tread.
     """
-    profile = terrain_profile(biped, spec)
+    profile = terrain_profile(biped, spec) or FLAT_PROFILE
     gap = profile.tolerance + profile.gap
     h, edges = profile.heights, profile.edges
     up = [(e, h[i + 1]) for i, e in enumerate(edges) if h[i + 1] > h[i]]

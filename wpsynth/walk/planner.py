@@ -182,6 +182,19 @@ def standing_flag(graph: FlagGraph, stand: str | None) -> str:
     return stand
 
 
+def _on_slope(graph: FlagGraph, slope: float) -> FlagGraph:
+    """The edges on ``slope`` [deg] (:meth:`~..library.graph.FlagGraph.on_slope`), or one
+    :class:`~..errors.PlanningError` naming the slopes the library has.
+    """
+    out = graph.on_slope(slope)
+    if slope != 0.0 and not out.edges:
+        have = ", ".join(f"{a:+.1f}" for a in graph.slopes()) or "none"
+        raise PlanningError(
+            f"the library has no primitives on a {slope:+.1f} deg slope (its slopes: {have} deg)"
+        )
+    return out
+
+
 def zero_closure(
     graph: FlagGraph, adv: dict[str, int], c: dict[str, float]
 ) -> dict[str, dict[str, tuple[float, tuple[str, ...]]]]:
@@ -215,6 +228,7 @@ def plan_distance(
     *,
     stand: str | None = None,
     start_side: Side | None = None,
+    slope: float = 0.0,
 ) -> Plan:
     """Plan a straight walk of ``distance`` [m] from standing to standing (module docstring).
 
@@ -230,6 +244,9 @@ def plan_distance(
         The stand flag to start and end at (default: the library's only one).
     start_side
         Only starts whose stance (loaded) foot is this side; None: either.
+    slope
+        The slope [deg] the whole walk stands on (its primitives' flags name it; 0: level
+        ground); ``distance`` is then measured along the slope's plane.
     """
     t0 = time.perf_counter()
     if not np.isfinite(distance) or distance == 0.0:
@@ -244,7 +261,8 @@ def plan_distance(
             f"step length must be a non-zero number of metres in the walk's direction "
             f"({'forward, > 0' if sign > 0 else 'backward, < 0'}), got {step_length}"
         )
-    straight = graph.level().straight()  # turns and side steps: plan_goal; stairs: .stairs
+    # turns and side steps: plan_goal; stairs: .stairs
+    straight = _on_slope(graph, slope).straight()
     _moves_some_foot(straight, sign)
     graph = straight.directed(sign)
     stand = standing_flag(graph, stand)
@@ -443,8 +461,11 @@ def plan_step_lengths(
     *,
     stand: str | None = None,
     start_side: Side | None = None,
+    slope: float = 0.0,
 ) -> Plan:
-    """Plan a walk through the gait postures of the listed step lengths (module docstring)."""
+    """Plan a walk through the gait postures of the listed step lengths (module docstring), on
+    the slope of ``slope`` [deg] (0: level ground) as :func:`plan_distance`.
+    """
     t0 = time.perf_counter()
     if not lengths:
         raise PlanningError("the list of step lengths is empty")
@@ -457,7 +478,7 @@ def plan_step_lengths(
             "step lengths must all walk one way (all > 0 or all < 0): a walk changes direction "
             f"only through stand, got {list(lengths)}"
         )
-    straight = graph.level().straight()
+    straight = _on_slope(graph, slope).straight()
     _moves_some_foot(straight, sign)
     graph = straight.directed(sign)
     stand = standing_flag(graph, stand)

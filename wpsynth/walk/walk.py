@@ -48,6 +48,7 @@ from ..library.database import (
     PrimitiveDatabase,
 )
 from ..model.robot import Biped, Side
+from ..model.terrain import leaning_gravity, slope_gravity
 from ..motion.primitive import (
     SAMPLE_DT,
     Primitive,
@@ -196,8 +197,15 @@ class Walk:
                 raise WalkError(
                     f"{a.name} ends at {a.end_flag} but {b.name} starts at {b.start_flag}"
                 )
+        slopes = sorted({p.slope for p in primitives})
+        if len(slopes) > 1:
+            raise WalkError(f"a walk stands on one slope, these primitives on {slopes} deg")
         self.name = name
         self.biped = biped
+        #: [deg] the slope the whole walk stands on (its primitives' flags name it): its world
+        #: frame is the slope's plane, x up the slope, under gravity that leans in it
+        #: (:func:`~..model.terrain.slope_gravity`); 0 on level ground
+        self.slope = slopes[0]
         self.plan = plan
         self._cache: dict[tuple[str, bytes], dict[str, np.ndarray]] = {}
         self.segments: list[Segment] = []
@@ -435,7 +443,17 @@ def _join_states(walk: Walk) -> list[tuple[float, dict[str, np.ndarray], dict[st
 def verify_walk(
     walk: Walk, samples: dict[str, np.ndarray] | None = None, dt: float = 1e-3
 ) -> VerificationReport:
-    """Dense world-frame verification of a whole walk (module docstring)."""
+    """Dense world-frame verification of a whole walk (module docstring); on a slope in its
+    plane's frame, under the gravity that leans there (:attr:`Walk.slope`).
+    """
+    g = slope_gravity(walk.slope, walk.biped.gravity) if walk.slope else None
+    with leaning_gravity(walk.biped.model, g):
+        return _verify_walk(walk, samples, dt)
+
+
+def _verify_walk(
+    walk: Walk, samples: dict[str, np.ndarray] | None, dt: float
+) -> VerificationReport:
     t0 = time.perf_counter()
     t = walk.grid(dt)
     dense = walk.sample_at(t)

@@ -85,6 +85,7 @@ def _write_walk_group(
         plan.requested if plan is not None and plan.requested is not None else np.nan
     )
     g.attrs["duration"] = float(walk.duration)
+    g.attrs["slope"] = float(walk.slope)  # [deg] its frame is the slope's plane (0: level)
     g.attrs["start_pose"] = np.array(planar_pose(walk.start_pose))
     g.attrs["end_pose"] = np.array(planar_pose(walk.end_pose))
     g.attrs["mechanical_energy"] = float(report.mechanical_energy)
@@ -194,6 +195,16 @@ def read_walk_scene(path: str | Path, name: str) -> Any:
         walks = walks_group(f)
         g = None if walks is None else walks.get(name)
         return None if g is None else read_scene(g)
+
+
+def read_walk_slope(path: str | Path, name: str) -> float:
+    """The slope [deg] walk ``name`` stands on (its ``slope`` attribute; 0 for files before
+    slopes, and on level ground).
+    """
+    with h5py.File(path, "r") as f:
+        walks = walks_group(f)
+        g = None if walks is None else walks.get(name)
+        return 0.0 if g is None else float(g.attrs.get("slope", 0.0))
 
 
 def walk_names(path: str | Path) -> list[str]:
@@ -315,6 +326,7 @@ __all__ = [
     "load_walk",
     "read_walk",
     "read_walk_samples",
+    "read_walk_slope",
     "walk_names",
     "walks_group",
     "write_walk",
