@@ -229,3 +229,44 @@ def test_a_walk_on_a_slope_uses_only_its_primitives():
     assert not any("slope" in n for n in level.names)
     with pytest.raises(PlanningError, match=r"no primitives on a \+5.0 deg slope.*-10.0"):
         plan_distance(graph, 1.0, slope=5.0)
+
+
+# -- two planes (the groundwork of the floor-to-slope transitions) -------------------------------
+@pytest.mark.parametrize("pitch", [-10.0, 10.0])
+def test_a_posture_on_two_planes_stands_each_sole_on_its_plane(tulip, pitch):
+    """Feet across a crease: the rear sole on the floor, the front one on a slope of ``pitch``,
+    each sole frame 0.13 m behind and 0.09 m beyond the crease along its plane. Pinocchio's
+    forward kinematics of the solved postures put the other sole at the flag's pose (position,
+    and pitched by the flag's pitch), and the CoM's projection along gravity (leaning in the
+    stance sole's frame where it stands on the slope) on the loaded sole's centre."""
+    from wpsynth.motion.flags import relative_transform
+    from wpsynth.synthesis.postures import PostureSolver, sole_centre
+
+    a = np.radians(pitch)
+    dx, dz = 0.13 + 0.09 * np.cos(a), 0.09 * np.sin(a)
+    solver = PostureSolver(tulip)
+    for weight in Weight.REAR, Weight.FRONT:
+        flag = PostureFlag(0.16, Side.LEFT, dx, weight, dz=dz, pitch=pitch).canonical()
+        assert parse_flag(str(flag)) == flag and mirror_flag(flag).pitch == flag.pitch
+        post = solver.posture(flag)
+        st = post.stance
+        q, _, _ = rooted_base_state(tulip, st, post.q_joints, 0 * post.q_joints, 0 * post.q_joints)
+        d = tulip.model.createData()
+        pin.framesForwardKinematics(tulip.model, d, q)
+        M = d.oMf[tulip.sole_frame_ids[st.other]]
+        x, z, p = relative_transform(flag, st)
+        np.testing.assert_allclose(M.translation[[0, 2]], [x, z], atol=1e-9)
+        np.testing.assert_allclose(M.rotation, pin.utils.rotate("y", -p), atol=1e-9)
+        # the stance sole's plane: the floor under the rear foot, the slope under the front one
+        slope = pitch if weight is Weight.FRONT else 0.0
+        com = pin.centerOfMass(tulip.model, d, q)
+        g = slope_gravity(slope, 1.0)
+        fcom = com[:2] - com[2] * g[:2] / g[2]
+        np.testing.assert_allclose(fcom, sole_centre(tulip, st), atol=1e-9)
+    # the rear sole in the front sole's frame: the inverse pose
+    back = relative_transform(flag, Side.LEFT)
+    np.testing.assert_allclose(
+        pin.utils.rotate("y", -back[2]) @ [flag.dx, 0.0, flag.dz] + [back[0], 0.0, back[1]],
+        0.0,
+        atol=1e-12,
+    )

@@ -139,8 +139,8 @@ MOVING_TURNING_FIELDS = fields_by_key(
 
 def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
     """The specifications a robot folder defines: ``library.toml``, else its ``*.toml``
-    specifications, the backward walking of its ``backward.toml`` and the stairs of its
-    ``stairs.toml`` (library files), the moving
+    specifications, the backward walking of its ``backward.toml``, the stairs of its
+    ``stairs.toml`` and the slopes of its ``slopes.toml`` (library files), the moving
     family of its ``moving.toml`` (a library file with only the
     common fields and a ``[moving]`` table) and the turning steps of its ``turning.toml`` (the
     common fields, the step and ZMP-shift phases and a ``[turning]`` table).
@@ -152,7 +152,7 @@ def folder_specs(folder: str | Path) -> list[PrimitiveSpec]:
     if lib.is_file():
         return expand_library(lib)
     # library files beside the explicit specs
-    families = ("moving.toml", "turning.toml", "backward.toml", "stairs.toml")
+    families = ("moving.toml", "turning.toml", "backward.toml", "stairs.toml", "slopes.toml")
     specs = [
         load_spec(f)
         for f in sorted(folder.glob("*.toml"))

@@ -34,6 +34,13 @@ is the flat one, under gravity leaning along the sole
 primitive on it joins only primitives on the same slope. A sagittal mirror image keeps the
 slope; so does a backward posture's form.
 
+**Two planes** (a crease between a floor and a slope): the front sole may stand on another
+plane than the rear one, pitched by ``pitch`` [deg] relative to it (about the rear foot's
+lateral axis), written after the slope: ``ds[front=left,dx=0.2184,w=0.1600,dz=-0.0156,
+pitch=-10.00,weight=rear]`` (the rear sole on level ground, the front one on a 10 deg slope
+down). ``dx`` and ``dz`` are then the front sole frame's position in the rear sole frame, and
+``slope`` the rear sole's plane; :func:`relative_transform` is the one definition.
+
 **Moving flags** (:class:`MovingFlag`, cyclic gaits, report §4.2.1 and Fig. 4.4) name a join
 *while the robot moves*: both feet flat on the floor, one of them unloaded, the joints moving. A
 moving flag names the feet (front foot, ``dx``, track width), the cyclic gait it belongs to
@@ -76,6 +83,12 @@ def _slope_field(slope: float) -> str:
     return f"slope={a:+.2f}," if abs(a) >= 0.5 * YAW_RESOLUTION else ""
 
 
+def _pitch_field(pitch: float) -> str:
+    """``pitch=-10.00,`` (rounded to :data:`YAW_RESOLUTION`), or nothing for coplanar soles."""
+    a = round(pitch / YAW_RESOLUTION) * YAW_RESOLUTION
+    return f"pitch={a:+.2f}," if abs(a) >= 0.5 * YAW_RESOLUTION else ""
+
+
 def _yaw_field(yaw: float) -> str:
     """``yaw=+20.00,`` (rounded to :data:`YAW_RESOLUTION`), or nothing for parallel feet."""
     y = round(yaw / YAW_RESOLUTION) * YAW_RESOLUTION
@@ -115,7 +128,9 @@ class PostureFlag:
     dz: Height of the front sole frame above the rear one [m] (signed: > 0 up a stair, < 0
         down; 0 on flat ground, and then not written in the string, so the flags of flat
         ground read as before). Both soles are flat (horizontal treads).
-    slope: Pitch [deg] of the one plane both soles stand on (module docstring; 0: level).
+    slope: Pitch [deg] of the one plane both soles stand on (module docstring; 0: level);
+        with ``pitch``, of the rear sole's plane.
+    pitch: Pitch [deg] of the front sole relative to the rear one (two planes; 0: coplanar).
     """
 
     track_width: float
@@ -125,6 +140,7 @@ class PostureFlag:
     yaw: float = 0.0
     dz: float = 0.0
     slope: float = 0.0
+    pitch: float = 0.0
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.yaw) or abs(self.yaw) > MAX_YAW:
@@ -133,8 +149,12 @@ class PostureFlag:
             raise ValueError("'stand' has parallel feet (yaw 0)")
         if self.front is None and self.dz != 0.0:
             raise ValueError("'stand' has level feet (dz 0)")
-        if self.slope != 0.0 and (self.dz != 0.0 or self.yaw != 0.0):
+        if self.slope != 0.0 and self.pitch == 0.0 and (self.dz != 0.0 or self.yaw != 0.0):
             raise ValueError("feet on a slope stand parallel on its plane (no dz, no yaw)")
+        if self.pitch != 0.0 and (self.front is None or self.yaw != 0.0):
+            raise ValueError("feet on two planes stand one behind the other, parallel")
+        if not np.isfinite(self.pitch) or abs(self.pitch) >= MAX_SLOPE:
+            raise ValueError(f"pitch must be within +-{MAX_SLOPE} deg, got {self.pitch}")
         if not np.isfinite(self.slope) or abs(self.slope) >= MAX_SLOPE:
             raise ValueError(f"slope must be within +-{MAX_SLOPE} deg, got {self.slope}")
         for name in ("track_width", "dx", "dz"):
@@ -171,8 +191,9 @@ class PostureFlag:
             return f"stand[{w},{slope[:-1]}]" if slope else f"stand[{w}]"
         turn = _yaw_field(self.yaw)
         rise = _dz_field(self.dz)
+        pitch = _pitch_field(self.pitch)
         return (
-            f"ds[front={self.front.value},dx={self.dx:.4f},{w},{rise}{turn}{slope}"
+            f"ds[front={self.front.value},dx={self.dx:.4f},{w},{rise}{turn}{slope}{pitch}"
             f"weight={self.weight.value}]"
         )
 
@@ -184,7 +205,8 @@ class PostureFlag:
             return cls(track_width=float(m.group(1)), slope=float(m.group(2) or 0.0) + 0.0)
         m = re.fullmatch(
             r"ds\[front=(left|right),dx=([0-9.]+),w=([0-9.]+),(?:dz=([+-][0-9.]+),)?"
-            r"(?:yaw=([+-][0-9.]+),)?(?:slope=([+-][0-9.]+),)?weight=(front|rear)\]",
+            r"(?:yaw=([+-][0-9.]+),)?(?:slope=([+-][0-9.]+),)?(?:pitch=([+-][0-9.]+),)?"
+            r"weight=(front|rear)\]",
             text,
         )
         if not m:
@@ -193,10 +215,11 @@ class PostureFlag:
             track_width=float(m.group(3)),
             front=Side(m.group(1)),
             dx=float(m.group(2)),
-            weight=Weight(m.group(7)),
+            weight=Weight(m.group(8)),
             yaw=float(m.group(5) or 0.0),
             dz=float(m.group(4) or 0.0) + 0.0,
             slope=float(m.group(6) or 0.0) + 0.0,
+            pitch=float(m.group(7) or 0.0) + 0.0,
         )
 
     def canonical(self) -> PostureFlag:
@@ -213,6 +236,7 @@ class PostureFlag:
         yaw: float = 0.0,
         dz: float = 0.0,
         slope: float = 0.0,
+        pitch: float = 0.0,
     ) -> PostureFlag:
         """The canonical flag of a posture given with a signed ``dx``: ``front`` is ``dx`` ahead
         of the other foot, so a negative ``dx`` (a backward step's feet) names the other foot as
@@ -221,8 +245,8 @@ class PostureFlag:
         a forward step reaches. Only parallel feet (``yaw == 0``) have a backward form.
         """
         if dx >= 0.0:
-            return cls(track_width, front, dx, weight, yaw, dz, slope).canonical()
-        if yaw != 0.0 or dz != 0.0:
+            return cls(track_width, front, dx, weight, yaw, dz, slope, pitch).canonical()
+        if yaw != 0.0 or dz != 0.0 or pitch != 0.0:
             raise ValueError(f"a backward posture has parallel, level feet, got {yaw}, {dz}")
         other = Weight.REAR if weight is Weight.FRONT else Weight.FRONT
         return cls(track_width, front.other, -dx, other, slope=slope).canonical()
@@ -345,19 +369,41 @@ def relative_pose(flag: Flag, stance: Side) -> tuple[float, float, float]:
     x, y, a = flag.dx, flag.front.lateral_sign * flag.track_width, np.radians(flag.yaw)
     if flag.front is other:
         return float(x), float(y), float(a)
+    if getattr(flag, "pitch", 0.0):  # two planes (parallel feet): the sagittal inverse
+        return relative_transform(flag, stance)[0], float(-y), 0.0
     c, s = np.cos(a), np.sin(a)  # inverse of (R(a), p): (R(-a), -R(-a) p)
     return float(-(c * x + s * y)), float(s * x - c * y), float(-a)
 
 
 def relative_height(flag: Flag, stance: Side) -> float:
     """Height [m] of the non-stance sole frame above the ``stance`` one at ``flag`` (``dz`` when
-    the non-stance foot is the front one, ``-dz`` when it is the rear one; 0 for a moving flag,
-    whose gaits are on flat ground).
+    the non-stance foot is the front one, ``-dz`` when it is the rear one, and along the front
+    sole's normal on two planes, :func:`relative_transform`; 0 for a moving flag, whose gaits
+    are on flat ground).
     """
     dz = getattr(flag, "dz", 0.0)
     if flag.front is None or dz == 0.0:
         return 0.0
-    return float(dz if flag.front is stance.other else -dz)
+    if flag.front is stance.other:
+        return float(dz)
+    return float(relative_transform(flag, stance)[1])
+
+
+def relative_transform(flag: Flag, stance: Side) -> tuple[float, float, float]:
+    """``(x, z, pitch)`` [m, m, rad] of the non-stance sole frame in the ``stance`` sole frame
+    at a straight ``flag`` (the sagittal part of the pose; its lateral offset is the track
+    width's, :func:`relative_pose`): the front sole at ``(dx, dz)`` pitched by ``pitch``
+    relative to the rear one (a plane rising ahead has its x axis ``(cos p, 0, sin p)``), or
+    its inverse for the rear sole in the front sole's frame.
+    """
+    if flag.front is None:
+        return 0.0, 0.0, 0.0
+    dx, dz = flag.dx, getattr(flag, "dz", 0.0)
+    p = np.radians(getattr(flag, "pitch", 0.0))
+    if flag.front is stance.other:
+        return float(dx), float(dz), float(p)
+    c, s = np.cos(p), np.sin(p)  # inverse of (R_y(-p), (dx, dz)): (R_y(p), -R_y(p) (dx, dz))
+    return float(-(c * dx + s * dz)), float(s * dx - c * dz), float(-p)
 
 
 def relative_x(flag: Flag, stance: Side) -> float:

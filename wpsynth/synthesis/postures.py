@@ -35,7 +35,13 @@ from ..errors import SynthesisFailed
 from ..files import atomic_replace
 from ..model.dynamics import SymbolicBiped
 from ..model.robot import Biped, Side
-from ..motion.flags import PostureFlag, Weight, relative_height, relative_pose
+from ..motion.flags import (
+    PostureFlag,
+    Weight,
+    relative_height,
+    relative_pose,
+    relative_transform,
+)
 from .spec_fields import STAIR_BASE_TILT
 
 POSTURE_LIMIT_MARGIN = 0.05  # [rad] kept from the position limits in boundary postures
@@ -94,11 +100,19 @@ def fcom_target(biped: Biped, flag: PostureFlag, stance: Side) -> np.ndarray:
     return 0.5 * (c_stance + c_other)
 
 
-def fcom_of(com: np.ndarray, flag: PostureFlag) -> np.ndarray:
-    """The FCoM (xy) of a static CoM at ``flag``: the CoM's projection along gravity onto the
-    sole plane, which leans on a slope (:func:`~wpsynth.model.terrain.slope_gravity`).
+def stance_slope(flag: PostureFlag, stance: Side) -> float:
+    """[deg] the slope of the ``stance`` sole's plane at ``flag``: the flag's ``slope`` under
+    the rear sole, and that plus its ``pitch`` under the front one (two planes).
     """
-    t = np.tan(np.radians(flag.slope))
+    return flag.slope + (flag.pitch if flag.front is stance else 0.0)
+
+
+def fcom_of(com: np.ndarray, flag: PostureFlag, stance: Side) -> np.ndarray:
+    """The FCoM (xy) of a static CoM at ``flag`` (``stance`` sole frame): the CoM's projection
+    along gravity onto the sole plane, which leans on a slope
+    (:func:`~wpsynth.model.terrain.slope_gravity`).
+    """
+    t = np.tan(np.radians(stance_slope(flag, stance)))
     return np.array([com[0] - t * com[2], com[1]])
 
 
@@ -139,15 +153,17 @@ class PostureSolver:
         other_fid = b.sole_frame_ids[stance.other]
         p_other, _, _, R_other = S.frame_kinematics(st, other_fid)
         com, _, _ = S.com_and_momentum_rate(st)
-        par = ca.SX.sym("p", 3 + 2 + 2 + n + slope)
+        par = ca.SX.sym("p", 3 + 2 + 2 + n + 2 * slope)
         target, fcom, cs, q_nom = par[:3], par[3:5], par[5:7], par[7 : 7 + n]
         fc = com[:2]  # the FCoM; on a slope the CoM's projection along the leaning gravity
+        pitch = 0.0  # R[0, 2] of the other sole: -sin of its pitch (two planes)
         if slope:
             fc = ca.vertcat(com[0] - par[7 + n] * com[2], com[1])
+            pitch = par[8 + n]
         # flat (R[0,2] = R[1,2] = 0, with R[2,2] > 0) and its x axis at the yaw (c, s):
         # -s R[0,0] + c R[1,0] = 0 (at yaw 0: R[1,0] = 0)
         heading = -cs[1] * R_other[0, 0] + cs[0] * R_other[1, 0]
-        g = ca.vertcat(p_other - target, R_other[0, 2], R_other[1, 2], heading, fc - fcom)
+        g = ca.vertcat(p_other - target, R_other[0, 2] - pitch, R_other[1, 2], heading, fc - fcom)
         n_eq = g.numel()
         if upright:  # the base's z axis within the tilt cone (rows after the equalities)
             g = ca.vertcat(g, st.R_base[0, 2], st.R_base[1, 2])
@@ -193,7 +209,7 @@ class PostureSolver:
             return self._memo[key]
         stance = stance_of(flag)
         solver, post, ng, n_tilt, _ = self._solver(
-            stance, upright=flag.dz != 0.0, slope=flag.slope != 0.0
+            stance, upright=flag.dz != 0.0, slope=flag.slope != 0.0 or flag.pitch != 0.0
         )
         disk = self._load_disk()
         mirrored = self._mirrored(flag, stance, post)
@@ -241,7 +257,7 @@ class PostureSolver:
         err = max(
             float(np.abs(p_other - other_sole_target(flag, stance)).max()),
             abs(float(yaw[0]) - other_sole_yaw(flag, stance)),
-            float(np.abs(fcom_of(com, flag) - fcom_target(self.biped, flag, stance)).max()),
+            float(np.abs(fcom_of(com, flag, stance) - fcom_target(self.biped, flag, stance)).max()),
         )
         lo, hi = self.biped.limits.lower, self.biped.limits.upper
         if err < 1e-10 and np.all(q >= lo) and np.all(q <= hi):
@@ -254,8 +270,9 @@ class PostureSolver:
         fcom = fcom_target(b, flag, stance)
         a = other_sole_yaw(flag, stance)
         par = np.concatenate([target, fcom, [np.cos(a), np.sin(a)], b.nominal_joints])
-        if flag.slope:
-            par = np.append(par, np.tan(np.radians(flag.slope)))
+        if flag.slope or flag.pitch:  # the stance sole's slope, the other sole's pitch
+            par = np.append(par, [np.tan(np.radians(stance_slope(flag, stance))),
+                                  -np.sin(relative_transform(flag, stance)[2])])  # fmt: skip
         lo = b.limits.lower + POSTURE_LIMIT_MARGIN
         hi = b.limits.upper - POSTURE_LIMIT_MARGIN
         x0 = np.clip(b.nominal_joints, lo, hi)
