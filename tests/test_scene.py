@@ -152,6 +152,17 @@ def test_unserved_names_the_nearest_the_library_has():
     serve(s, FOOT, 0.16, Terrain(risers=(0.11,)))  # one that has the riser
 
 
+def test_a_ramp_needs_its_angle_and_the_transitions_onto_it():
+    """A 10 deg ramp: a library without slopes names the nearest it has; one with slope
+    primitives of that angle still lacks the steps between the floor and the slope."""
+    s = parse_scene({"slope": [{"center": [1, 0], "size": [1, 0.6], "angle": -10.0}]}, "s.toml")
+    why = unserved(s, Terrain(slopes=(5.0,)))
+    assert "slope primitives for 10.0 deg" in why and "nearest slope: 5.0 deg" in why
+    why = unserved(s, Terrain(slopes=(5.0, 10.0)))
+    assert "walks 10.0 deg slopes" in why and "no transitions between the floor and a slope" in why
+    assert unserved(s, Terrain(slopes=(10.0,), slope_transitions=True)) is None
+
+
 def test_a_stored_scene_reads_back_as_it_was(tmp_path):
     """write_scene / read_scene: every box, slope, step-over and keep-out region, the start and
     the goal, as plain rows (h5py only); the course scene of issue 26."""

@@ -205,6 +205,7 @@ def _serve(scene, graph, db: str) -> None:
     w = parse_flag(standing_flag(graph, None)).track_width
     terrain = Terrain(
         risers=tuple(sorted({abs(h) for h, _ in stair_terrain(graph)})),
+        slopes=tuple(sorted({abs(a) for a in graph.slopes()})),
         step_overs=step_over_terrain(graph),
     )
     serve(scene, load_robot_from_hdf5(db).foot, w, terrain)

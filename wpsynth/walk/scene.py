@@ -400,12 +400,17 @@ def check_for_robot(scene: Scene, foot, track_width: float) -> None:
 class Terrain:
     """What a library can walk on besides the floor, from its flags: risers [m], slope angles
     [deg] and step-over sizes (height, depth) [m]: the risers from its stair primitives
-    (:func:`.stairs.stair_terrain`); slopes and step-overs have no primitives yet.
+    (:func:`.stairs.stair_terrain`), the slopes from its slope primitives (their flags,
+    unsigned: a slope is walked up or down), the step-overs from its steps over a box.
+    ``slope_transitions``: whether it can step from the floor onto a slope and off it (feet on
+    two planes); no library can yet, so a scene's ramp is refused even where the library walks
+    its angle.
     """
 
     risers: tuple[float, ...] = ()
     slopes: tuple[float, ...] = ()
     step_overs: tuple[tuple[float, float], ...] = ()
+    slope_transitions: bool = False
 
 
 #: What the libraries of this format walk on: the floor only (no flag names a height
@@ -438,6 +443,12 @@ def unserved(scene: Scene, terrain: Terrain) -> str | None:
             return (
                 f"slope[{i}] needs slope primitives for {abs(s.angle):.1f} deg; the library's "
                 f"nearest slope: {_nearest(terrain.slopes, abs(s.angle), 'deg', '.1f')}"
+            )
+        if not terrain.slope_transitions:
+            return (
+                f"slope[{i}] is a ramp between floors: the library walks {abs(s.angle):.1f} deg "
+                "slopes from standing to standing (plan --slope) but has no transitions between "
+                "the floor and a slope (feet on two planes) yet"
             )
     for i, s in enumerate(scene.step_overs):
         want = (s.height, s.size[0])
