@@ -270,3 +270,35 @@ def test_a_posture_on_two_planes_stands_each_sole_on_its_plane(tulip, pitch):
         0.0,
         atol=1e-12,
     )
+
+
+def test_the_viewer_turns_a_walk_on_a_slope_so_that_its_floor_slopes():
+    """The page draws a walk on a slope in the slope's plane (its samples' frame) and turns the
+    robot and the overlays together: the drawn floor's normal is the scene's normal of a slope
+    of that angle (independent: :attr:`~wpsynth.walk.scene.Slope.normal`)."""
+    from types import SimpleNamespace
+
+    from wpsynth.view.page import OVERLAY_NODE, ROBOT_NODE, PageBuilder
+    from wpsynth.walk.scene import parse_scene
+
+    log: dict = {}
+
+    class Node:
+        def __init__(self, path=""):
+            self.path = path
+
+        def __getitem__(self, key):
+            return Node(f"{self.path}/{key}")
+
+        def set_transform(self, M):
+            log[self.path] = np.asarray(M)
+
+    builder = PageBuilder.__new__(PageBuilder)  # no meshcat server: only the drawing
+    builder.vis = Node()
+    builder._tilt(SimpleNamespace(slope=-10.0))
+    slope = parse_scene({"slope": [{"center": [1, 0], "size": [1, 1], "angle": -10.0}]}).slopes[0]
+    for node in ROBOT_NODE, OVERLAY_NODE:
+        np.testing.assert_allclose(log[f"/{node}"][:3, 2], slope.normal, atol=1e-12)
+    log.clear()
+    builder._tilt(SimpleNamespace(slope=0.0))
+    assert not log  # level ground: nothing turned

@@ -20,7 +20,7 @@ from ..model.robot import Biped, Side, load_robot, load_robot_from_hdf5
 from ..model.support import convex_hull
 from ..motion.primitive import Primitive
 from ..replay.plotting import configuration_of, support_polygons
-from ..walk.walk_file import load_walk, read_walk, read_walk_scene, walk_names
+from ..walk.walk_file import load_walk, read_walk, read_walk_scene, read_walk_slope, walk_names
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,9 @@ class Motion:
     footprints: list[Footprint]
     phases: list[SupportPhase]
     scene: Any = None  # the wpsynth.walk.scene.Scene a walk was planned through, if any
+    #: [deg] the slope it stands on: its samples are in the slope's plane, which the page
+    #: turns by this about y so that gravity points down (0: level ground)
+    slope: float = 0.0
 
     @property
     def t(self) -> np.ndarray:
@@ -122,8 +125,9 @@ def _load_primitive(path: Path, name: str) -> Motion:
         )
     ]
     return Motion(
-        path, "primitive", name, biped, samples, _primitive_footprints(biped, prim, samples), phases
-    )
+        path, "primitive", name, biped, samples, _primitive_footprints(biped, prim, samples),
+        phases, slope=prim.slope,
+    )  # fmt: skip
 
 
 def _load_walk(path: Path, name: str) -> Motion:
@@ -155,7 +159,8 @@ def _load_walk(path: Path, name: str) -> Motion:
                 )
             )
     scene = read_walk_scene(path, name)
-    return Motion(path, "walk", gf.name, biped, gf.samples, footprints, phases, scene)
+    slope = read_walk_slope(path, name)
+    return Motion(path, "walk", gf.name, biped, gf.samples, footprints, phases, scene, slope)
 
 
 def posture_motion(robot_file: str | Path, seconds: float = 1.0) -> Motion:

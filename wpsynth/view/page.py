@@ -174,6 +174,7 @@ class PageBuilder:
                 quaternion=("quaternion", times, quat[g].tolist()),
             )
         self._overlays(motion, idx, times, clip)
+        self._tilt(motion)
         self._camera(motion)
         vis.set_animation(anim, play=True, repetitions=math.inf)
         return decorate(vis.static_html(), motion)
@@ -235,6 +236,16 @@ class PageBuilder:
             self.vis[path].set_object(mg.Sphere(r), mg.MeshLambertMaterial(color=colour))
             self.vis[path].set_transform(pin.SE3(np.eye(3), xyz[0]).homogeneous)
             clip(path, position=("vector3", times, xyz[idx].tolist()))
+
+    def _tilt(self, motion: Motion) -> None:
+        """On a slope, the robot and the overlays (drawn in the slope's plane, their samples'
+        frame) turned together about y by the slope, so that the floor slopes and gravity
+        points down the page's vertical.
+        """
+        if motion.slope:
+            R = pin.utils.rotate("y", -np.radians(motion.slope))
+            for node in (ROBOT_NODE, OVERLAY_NODE):
+                self.vis[node].set_transform(pin.SE3(R, np.zeros(3)).homogeneous)
 
     def _scene(self, scene: Any) -> None:
         """A walk's scene (``wpsynth plan --scene``) under ``overlays/scene``: boxes (stairs,
