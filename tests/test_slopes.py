@@ -302,3 +302,48 @@ def test_the_viewer_turns_a_walk_on_a_slope_so_that_its_floor_slopes():
     log.clear()
     builder._tilt(SimpleNamespace(slope=0.0))
     assert not log  # level ground: nothing turned
+
+
+def _crease_shift(pitch: float) -> PrimitiveSpec:
+    """The ZMP shift across a crease: the rear sole on the floor, the front one on a slope of
+    ``pitch``, 0.22 m apart along their planes, the crease 0.13 m ahead of the rear sole frame
+    (midway between the rear toe and the front heel, :func:`~wpsynth.model.terrain.crease_offset`).
+    """
+    return PrimitiveSpec(
+        robot_path=ROBOT, swing=Side.LEFT, step_length=0.44, track_width=0.16, clearance=0.03,
+        zmp_margin=0.01, phases={"shift": PhaseSpec(1.6, 9, 16)}, kind=PrimitiveKind.ZMP_SHIFT,
+        crease=0.13, from_pitch=pitch, to_pitch=pitch,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("pitch", [-10.0])  # the top of a ramp down (degree 7: 1000 iterations)
+def test_a_zmp_shift_across_a_crease_verifies_on_two_planes(wpsynth_cache, pitch):
+    """The weight moves from the floor onto a slope, each sole on its own plane: solved, and
+    verified densely with each foot's forces, CoP and friction cone about its own plane's
+    normal. The same motion with flags on one plane (a corrupted pitch) fails: the front sole
+    is then off the floor."""
+    from dataclasses import replace
+
+    from wpsynth.check.verify import verify
+    from wpsynth.model.terrain import crease_offset
+    from wpsynth.synthesis.synthesizer import synthesizer_for
+
+    spec = _crease_shift(pitch)
+    assert crease_offset(0.10, 0.06, 0.22) == pytest.approx(spec.crease)  # TULip's toe, heel
+    assert spec.name == f"zmp_shift_to_left_L0.440_slope+0.0_pitch{pitch:+.1f}"
+    f0, f1 = primitive_flags(spec)
+    assert f0.pitch == f1.pitch == pitch and f0.dz == pytest.approx(
+        0.09 * np.sin(np.radians(pitch)), abs=1e-4
+    )
+    syn = synthesizer_for(spec)
+    prim, res = syn.solve(spec)
+    assert res.found, res.status
+    rep = verify(prim, syn.biped, prim.sample(syn.biped))
+    assert rep.passed, rep.failures()
+    flat = replace(
+        prim,
+        start_flag=str(replace(parse_flag(prim.start_flag), pitch=0.0, dz=0.0)),
+        end_flag=str(replace(parse_flag(prim.end_flag), pitch=0.0, dz=0.0)),
+    )
+    bad = verify(flat, syn.biped)
+    assert not bad.passed and "contact_height" in " ".join(bad.failures())

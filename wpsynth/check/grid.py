@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.robot import Biped, Side
-from ..model.terrain import Block, profile_blocks
+from ..model.terrain import Block, pitch_rotation, profile_blocks
 from ..motion.primitive import Primitive
 from .recompute import PrimitiveRecomputation, Recomputation, cross
 
@@ -82,6 +82,12 @@ class Grid:
     frame: tuple[np.ndarray, np.ndarray] | None = None
     ground: Callable[[np.ndarray], np.ndarray] | None = None
     blocks: tuple[Block, ...] = ()
+    #: per foot the plane it stands on, per sample (origin N x 3, rotation N x 3 x 3: columns
+    #: its x, its y and its normal): a primitive at a crease, whose other sole stands on
+    #: another plane than the stance one (:meth:`~wpsynth.motion.primitive.Primitive.other_pitch`).
+    #: Heights, each foot's forces, CoP and wrench cone are then taken in its plane. None: the
+    #: soles' planes are horizontal (:attr:`ground`).
+    planes: dict[Side, tuple[np.ndarray, np.ndarray]] | None = None
 
     def ground_at(self, xy: np.ndarray) -> np.ndarray:
         """Ground height [m] under the points ``xy`` (..., 2)."""
@@ -91,8 +97,13 @@ class Grid:
         return self.ground(xy)
 
     def heights(self, foot: Side) -> np.ndarray:
-        """(N x 4) each corner of ``foot``'s sole above the ground under it [m]."""
+        """(N x 4) each corner of ``foot``'s sole above the ground under it [m] (above its own
+        plane where the feet stand on two, :attr:`planes`).
+        """
         V = self.E.vertices[foot]
+        if self.planes is not None:
+            o, R = self.planes[foot]
+            return np.einsum("nkj,nj->nk", V - o[:, None, :], R[:, :, 2])
         if self.ground is None:
             return V[:, :, 2]
         return V[:, :, 2] - self.ground(V[:, :, :2])
@@ -124,6 +135,25 @@ class Grid:
         if self.frame is None:
             return W
         o, R = self.frame
+        f, m = W[:, None, :3], (W[:, 3:] - cross(o, W[:, :3]))[:, None]
+        return np.concatenate([np.matmul(f, R)[:, 0], np.matmul(m, R)[:, 0]], axis=1)
+
+    def on_plane(self, foot: Side, points: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """``points`` (rows x k x 3) of the samples ``rows`` in ``foot``'s plane's frame
+        (:attr:`planes`; unchanged without them).
+        """
+        if self.planes is None:
+            return points
+        o, R = self.planes[foot]
+        return np.matmul(points - o[rows][:, None, :], R[rows])
+
+    def plane_wrench(self, foot: Side, W: np.ndarray) -> np.ndarray:
+        """Wrenches (N x 6, about the samples' origin) in ``foot``'s plane's frame, about its
+        origin (:attr:`planes`; unchanged without them).
+        """
+        if self.planes is None:
+            return W
+        o, R = self.planes[foot]
         f, m = W[:, None, :3], (W[:, 3:] - cross(o, W[:, :3]))[:, None]
         return np.concatenate([np.matmul(f, R)[:, 0], np.matmul(m, R)[:, 0]], axis=1)
 
@@ -190,7 +220,18 @@ def primitive_grid(
     }
     in_contact = _schedule_arrays(groups, N)[1]
     feet = (stance, other)
-    ground, blocks = None, ()
+    ground, blocks, planes = None, (), None
+    pitches = [prim.other_pitch(ip) for ip in range(len(prim.contacts))]
+    if any(pitches):  # two planes: each foot's own (the stance sole's is the frame's z = 0)
+        planes = {stance: (np.zeros((N, 3)), np.tile(np.eye(3), (N, 1, 1)))}
+        o, R = np.zeros((N, 3)), np.tile(np.eye(3), (N, 1, 1))
+        for ip, (c, p) in enumerate(zip(prim.contacts, pitches, strict=True)):
+            if c.airborne:
+                continue  # over the stance sole's plane
+            rows = E.phase == ip
+            o[rows] = prim.other_sole_origin(ip)
+            R[rows] = pitch_rotation(p)
+        planes[other] = (o, R)
     if prim.terrain is not None:
         profile = prim.terrain
         blocks = tuple(profile_blocks(profile))
@@ -200,7 +241,7 @@ def primitive_grid(
 
     return Grid(
         "primitive", biped, E, S, groups, feet, anchors, in_contact, airborne, dense, prim,
-        ground=ground, blocks=blocks,
+        ground=ground, blocks=blocks, planes=planes,
     )  # fmt: skip
 
 

@@ -167,7 +167,8 @@ def foot_separation(g: Grid, std: Standard) -> Rows:
 # -- the ground wrench ----------------------------------------------------------------------------
 def floor_runs(g: Grid, std: Standard) -> list[tuple[np.ndarray, list[np.ndarray]]]:
     """Runs of samples of one schedule group with the same scheduled corners on the floor
-    (|z| <= ``floor_tol``): per run its rows and, per foot, those corners (rows x k x 3).
+    (|z| <= ``floor_tol``): per run its rows, per foot those corners (rows x k x 3), and the
+    feet.
     """
     out = []
     V = g.E.vertices
@@ -186,7 +187,7 @@ def floor_runs(g: Grid, std: Standard) -> list[tuple[np.ndarray, list[np.ndarray
                 V[f][rr][:, [v for v, o in zip(vs, m[i0], strict=True) if o]]
                 for (f, vs), m in zip(feet, on, strict=True)
             ]
-            out.append((rr, pts))
+            out.append((rr, pts, [f for f, _ in feet]))
     return out
 
 
@@ -197,13 +198,14 @@ def zmp_margin(g: Grid, std: Standard) -> Rows:
     margin = np.full(g.N, std.undefined_zmp_margin)
     defined = (g.E.W[:, 2] > 0.0) & np.all(np.isfinite(g.E.zmp), axis=1)
     feet_cop = None
-    for rows, pts in floor_runs(g, std):
+    for rows, pts, _ in floor_runs(g, std):
         on = np.concatenate(pts, axis=1)
         m = defined[rows]
         if not (on.shape[1] and m.any()):
             continue
         z = g.ground_at(on[:, :, :2])
-        if np.ptp(z) > std.floor_tol:
+        two = g.planes is not None and sum(x.shape[1] > 0 for x in pts) > 1  # across a crease
+        if two or np.ptp(z) > std.floor_tol:
             # feet on two planes (stairs): no planar ZMP; the criterion is each loaded foot's
             # CoP inside its own sole (the NLP's rows), its worst margin here
             feet_cop = cop_margins(g, std) if feet_cop is None else feet_cop
@@ -230,11 +232,22 @@ def ground_wrench_cone(g: Grid, std: Standard) -> Rows:
     gens = cone_generators(g.biped.friction, std.cone_edges)
     L = g.biped.foot.length
     ground: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # by column count
-    for rows, pts in floor_runs(g, std):
-        gp = [offset_polygon(x, -std.cop_margin_min) for x in pts if x.shape[1]]
-        if gp:
-            A = cone_matrix(g.local(np.concatenate(gp, axis=1), rows), gens, L)
-            ground.setdefault(A.shape[2], []).append((rows, A))
+    for rows, pts, feet in floor_runs(g, std):
+        gp = [
+            (offset_polygon(x, -std.cop_margin_min), f)
+            for x, f in zip(pts, feet, strict=True) if x.shape[1]
+        ]  # fmt: skip
+        if not gp:
+            continue
+        if g.planes is None:
+            A = cone_matrix(g.local(np.concatenate([x for x, _ in gp], axis=1), rows), gens, L)
+        else:  # each foot's pyramids about its own plane's normal (one per sample)
+            A = np.concatenate([
+                np.stack([cone_matrix(x[i], gens @ g.planes[f][1][r].T, L)
+                          for i, r in enumerate(rows)])
+                for x, f in gp
+            ], axis=2)  # fmt: skip
+        ground.setdefault(A.shape[2], []).append((rows, A))
     W = g.local_wrench(g.E.W)
     b = np.concatenate([W[:, :3], W[:, 3:] / L], axis=1) / g.mg
     cone = np.full(g.N, np.nan)
@@ -277,8 +290,10 @@ def joint_limits(g: Grid, std: Standard) -> Rows:
 
 # -- each foot's contact wrench -------------------------------------------------------------------
 def contact_forces(g: Grid, std: Standard) -> Rows:
-    """Each foot in contact: normal force not negative, tangential force inside friction."""
-    W = [g.E.wrench[f] for f in g.feet]
+    """Each foot in contact: normal force not negative, tangential force inside friction (about
+    its plane's normal, :attr:`~.grid.Grid.planes`).
+    """
+    W = [g.plane_wrench(f, g.E.wrench[f]) for f in g.feet]
     normal = np.column_stack(
         [np.where(g.in_contact[f], w[:, 2], np.nan) for f, w in zip(g.feet, W, strict=True)]
     )
@@ -307,12 +322,12 @@ def cop_margins(g: Grid, std: Standard) -> np.ndarray:
     mc = np.full((g.N, 2), np.nan)
     load = std.load_fraction * g.mg
     for c, f in enumerate(g.feet):
-        w = g.E.wrench[f]
+        w = g.plane_wrench(f, g.E.wrench[f])  # in its plane, about its origin (two planes)
         for rows, vs in g.foot_groups(f):
             sel = rows[w[rows, 2] > load]
             if not sel.size:
                 continue
-            pts = g.E.vertices[f][sel][:, list(vs), :2]
+            pts = g.on_plane(f, g.E.vertices[f][sel][:, list(vs)], sel)[..., :2]
             h = g.ground_at(pts).mean(axis=1) if g.ground is not None else 0.0
             ws = w[sel]
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -352,11 +367,11 @@ def wrench_cone(g: Grid, std: Standard) -> Rows:
     L = g.biped.foot.length
     cone = np.full((g.N, 2), np.nan)
     for c, f in enumerate(g.feet):
-        w = g.local_wrench(g.E.wrench[f])
+        w = g.local_wrench(g.plane_wrench(f, g.E.wrench[f]))
         by_count: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
         for rows, vs in g.foot_groups(f):
             P = offset_polygon(g.E.vertices[f][rows][:, list(vs)], -std.cop_margin_min)
-            P = g.local(P, rows)
+            P = g.local(g.on_plane(f, P, rows), rows)
             A = cone_matrix(P, gens, L)  # a grown segment has four corners, like a sole
             by_count.setdefault(A.shape[2], []).append((rows, A))
         b = np.concatenate([w[:, :3], w[:, 3:] / L], axis=1) / g.mg

@@ -330,3 +330,28 @@ def leaning_gravity(model: Any, gravity: np.ndarray | None) -> Iterator[None]:
         yield
     finally:
         model.gravity.linear = g0
+
+
+def crease_pose(d: float, crease: float, pitch: float) -> tuple[float, float]:
+    """``(dx, dz)`` [m] of the front sole frame in the rear one for feet ``d`` apart along their
+    planes across a crease ``crease`` ahead of the rear sole frame, the front plane pitched by
+    ``pitch`` [deg] relative to the rear one: ``crease + (d - crease) (cos p, sin p)``.
+    """
+    p = np.radians(pitch)
+    return crease + (d - crease) * float(np.cos(p)), (d - crease) * float(np.sin(p))
+
+
+def crease_offset(toe: float, heel: float, d: float) -> float:
+    """Where a crease lies between feet ``d`` apart along their planes: ``(toe + d - heel) /
+    2`` ahead of the rear sole frame, midway between the rear toe (``toe`` ahead of its sole
+    frame) and the front heel (``heel`` behind its own).
+    """
+    return 0.5 * (toe + d - heel)
+
+
+def pitch_rotation(pitch: float) -> np.ndarray:
+    """The rotation (3 x 3) of a sole pitched by ``pitch`` [rad] about its lateral axis: its x
+    axis ``(cos p, 0, sin p)`` (a plane rising ahead), its normal ``(-sin p, 0, cos p)``.
+    """
+    c, s = np.cos(pitch), np.sin(pitch)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])

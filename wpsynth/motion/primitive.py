@@ -20,9 +20,9 @@ import pinocchio as pin
 
 from ..model.nnls import nnls_residuals
 from ..model.robot import Biped, Side
-from ..model.terrain import SwingProfile, leaning_gravity, slope_gravity
+from ..model.terrain import SwingProfile, leaning_gravity, pitch_rotation, slope_gravity
 from ..model.trajectory import PiecewiseBezier
-from .flags import parse_flag
+from .flags import parse_flag, relative_height, relative_pose, relative_transform
 
 GRAVITY_AXIS = 2
 SAMPLE_DT = 0.005  # [s] the grid of stored samples (primitives and gaits)
@@ -129,11 +129,38 @@ class Primitive:
         """
         return float(getattr(parse_flag(self.start_flag), "slope", 0.0))
 
+    @property
+    def stance_slope(self) -> float:
+        """[deg] the slope of the stance sole's plane: its flags' ``slope`` (of the rear sole)
+        plus, where the stance sole is the front one on two planes, their ``pitch``.
+        """
+        f = parse_flag(self.start_flag)
+        front = getattr(f, "front", None) is self.stance
+        return float(getattr(f, "slope", 0.0) + (getattr(f, "pitch", 0.0) if front else 0.0))
+
+    def other_pitch(self, ip: int) -> float:
+        """[rad] the pitch of the other sole's plane relative to the stance sole in phase
+        ``ip`` (:func:`other_pitches`; 0 on one plane).
+        """
+        air = [c.airborne for c in self.contacts]
+        return other_pitches(self.start_flag, self.end_flag, self.stance, air)[ip]
+
+    def other_sole_origin(self, ip: int) -> np.ndarray:
+        """The other sole frame's origin (3) in the stance sole frame in phase ``ip`` (not an
+        airborne one), from the flag it stands at then (the start flag before the swing, the
+        end flag after it; :func:`~.flags.relative_pose`, :func:`~.flags.relative_height`).
+        """
+        flown = any(c.airborne for c in self.contacts[:ip])
+        f = parse_flag(self.end_flag if flown else self.start_flag)
+        x, y, _ = relative_pose(f, self.stance)
+        return np.array([x, y, relative_height(f, self.stance)])
+
     def gravity(self, biped: Biped) -> np.ndarray | None:
         """Gravity in the stance sole frame on its slope (None: the model's, on level ground;
         :func:`~wpsynth.model.terrain.slope_gravity`).
         """
-        return slope_gravity(self.slope, biped.gravity) if self.slope else None
+        slope = self.stance_slope
+        return slope_gravity(slope, biped.gravity) if slope else None
 
     @property
     def phase_times(self) -> np.ndarray:
@@ -296,10 +323,28 @@ def positive_work(t: np.ndarray, tau: np.ndarray, qd: np.ndarray) -> float:
     return float(np.trapezoid(np.maximum(power, 0.0).sum(axis=1), t))
 
 
-def pyramid_edges(mu: float) -> np.ndarray:
-    """Edges (3 x 4, unit vertical component) of the friction pyramid inscribed in the cone."""
+def pyramid_edges(mu: float, pitch: float = 0.0) -> np.ndarray:
+    """Edges (3 x 4, unit normal component) of the friction pyramid inscribed in the cone about
+    the normal of a sole pitched by ``pitch`` [rad] (its x axis ``(cos p, 0, sin p)``, normal
+    ``(-sin p, 0, cos p)``: the other sole on another plane; 0: the vertical).
+    """
     m = mu / np.sqrt(2.0)
-    return np.array([[m, -m, m, -m], [m, m, -m, -m], [1.0, 1.0, 1.0, 1.0]])
+    E = np.array([[m, -m, m, -m], [m, m, -m, -m], [1.0, 1.0, 1.0, 1.0]])
+    return E if pitch == 0.0 else pitch_rotation(pitch) @ E
+
+
+def other_pitches(start: str, end: str, stance: Side, airborne: list[bool]) -> tuple[float, ...]:
+    """Per phase the pitch [rad] of the other sole's plane relative to the stance sole
+    (:func:`~.flags.relative_transform`): the start flag's before the first airborne phase,
+    the end flag's after it (0 on one plane).
+    """
+    a = relative_transform(parse_flag(start), stance)[2]
+    b = relative_transform(parse_flag(end), stance)[2]
+    out, flown = [], False
+    for air in airborne:
+        flown = flown or air
+        out.append(0.0 if air else (b if flown else a))
+    return tuple(out)
 
 
 def edge_wrenches(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
@@ -324,6 +369,7 @@ def split_ground_wrench(
     mu: float,
     weight: float,
     torques: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    other_edges: np.ndarray | None = None,
 ) -> np.ndarray:
     """Wrenches of the other foot in double support, as close as possible to ``f_other``.
 
@@ -361,6 +407,9 @@ def split_ground_wrench(
         ``(tau0, B, bound)``: the joint torques with the whole of ``W`` on the stance foot
         (N x n), their change per unit of the other foot's wrench (N x n x 6: the torques are
         ``tau0 + B @ W_other``) and the bound on their magnitudes (n) [N m].
+    other_edges
+        The other foot's pyramid edges (3 x 4; default the vertical pyramid's: a sole on
+        another plane has its own, :func:`pyramid_edges` with its pitch).
 
     Returns
     -------
@@ -370,14 +419,15 @@ def split_ground_wrench(
     from scipy.optimize import nnls
 
     E = pyramid_edges(mu)
+    Eo = E if other_edges is None else np.asarray(other_edges, float)
     # edge weights in units of the robot's weight: A @ lam = W / weight, G @ lam = f / weight
     A_stance = edge_wrenches(stance_points, E)
-    A_other = edge_wrenches(other_points, E)
+    A_other = edge_wrenches(other_points, Eo)
     f_other = np.asarray(f_other, float)
     W_poly = wrench_of_points(other_points, f_other)
     scale = np.array([1, 1, 1, 10, 10, 10.0])  # moments [N m] vs forces [N]: ~0.1 m lever
     k, n_stance = len(other_points), 4 * len(stance_points)
-    G_other = np.kron(np.eye(k), E)  # 3k x 4k: edge weights -> corner forces
+    G_other = np.kron(np.eye(k), Eo)  # 3k x 4k: edge weights -> corner forces
     s = 1e4  # weight of the wrench equality
     M = np.block(
         [
@@ -403,7 +453,7 @@ def split_ground_wrench(
     for i in np.flatnonzero(over.any(axis=1)):
         lam = _torque_limited_split(
             scale * W[i] / weight, scale[:, None] * A_stance, scale[:, None] * A_other,
-            np.kron(np.eye(k), E), f_other[i].ravel() / weight,
+            np.kron(np.eye(k), Eo), f_other[i].ravel() / weight,
             (tau0[i], B[i] @ A_other * weight, bound),
         )  # fmt: skip
         if lam is not None:
@@ -519,14 +569,15 @@ def _sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.nda
         sel = np.flatnonzero(ph == p)
         if len(pts):
             F = np.stack([f_other[i] for i in sel])
+            E_other = pyramid_edges(biped.friction, prim.other_pitch(int(p)))
             W_other[sel] = split_ground_wrench(
-                W[sel], stance_points, pts, F, biped.friction, weight
+                W[sel], stance_points, pts, F, biped.friction, weight, other_edges=E_other
             )
-            groups.append((sel, pts, F))
+            groups.append((sel, pts, F, E_other))
     tau = np.stack([torques(i, W[i] - W_other[i], W_other[i]) for i in range(N)])
     # where the nearest split needs more torque than the bound, the torque-limited one: the
     # torques are affine in the other foot's wrench (rnea is linear in fext)
-    for sel, pts, F in groups:
+    for sel, pts, F, E_other in groups:
         over = np.flatnonzero((np.abs(tau[sel]) > bound * (1.0 + 1e-6)).any(axis=1))
         if not over.size:
             continue
@@ -539,8 +590,9 @@ def _sample_at(prim: Primitive, biped: Biped, t: np.ndarray) -> dict[str, np.nda
             ]
         )
         W_other[rows] = split_ground_wrench(
-            W[rows], stance_points, pts, F[over], biped.friction, weight, (tau0, B, bound)
-        )
+            W[rows], stance_points, pts, F[over], biped.friction, weight, (tau0, B, bound),
+            other_edges=E_other,
+        )  # fmt: skip
         tau[rows] = np.stack([torques(i, W[i] - W_other[i], W_other[i]) for i in rows])
     W_stance = W - W_other
     R = quaternion_matrices(q[:, 3:7])

@@ -71,7 +71,7 @@ def put_other_weights(
     ``lift_fo`` rows of :mod:`.nlp`: ``Fo = (B0 L G^T)^T m g``).
     """
     x0[slice(*nlp.index[f"Lother_{ph.name}"])] = L.ravel(order="F")
-    edges = np.kron(np.eye(ph.n_other), pyramid_edges(biped.friction))
+    edges = np.kron(np.eye(ph.n_other), pyramid_edges(biped.friction, ph.other_pitch))
     Fo = ph.B[0] @ (L @ edges.T) * biped.mass * biped.gravity
     x0[slice(*nlp.index[f"Fo_{ph.name}"])] = Fo.T.ravel(order="F")
 
@@ -141,9 +141,9 @@ def with_forces_of(
     verified primitives), and Ipopt's first iterations then wander far from that solution.
     """
     x0 = x0.copy()
-    edges = pyramid_edges(biped.friction)
     weight = biped.mass * biped.gravity
     for ip, ph in enumerate(nlp.phases):
+        edges = pyramid_edges(biped.friction, ph.other_pitch)
         F = prim.other_forces[ip] if ip < len(prim.other_forces) else None
         if not ph.n_other or F is None or F.shape[1] != 3 * ph.n_other:
             continue
@@ -170,7 +170,9 @@ def fit_stance_weights(
         N = len(ph.s)
         W_other = np.zeros((N, 6))
         if ph.n_other:
-            E = edge_wrenches(contacts[ip].other_points, pyramid_edges(biped.friction))
+            E = edge_wrenches(
+                contacts[ip].other_points, pyramid_edges(biped.friction, ph.other_pitch)
+            )
             W_other = (ph.B[0] @ nlp.block(x0, "Lother", ph) @ E.T) * weight
         Q, V, A = (nlp.block(x0, nm, ph) for nm in "QVA")
         Ls = np.column_stack(
@@ -558,5 +560,5 @@ def task_space_guess(
     )  # fmt: skip
     for ip, ph in enumerate(nlp.phases):
         put_joints(nlp, x0, ph, coeffs[ip], T[ip])
-    gravity = slope_gravity(spec.slope, b.gravity) if spec.slope else None
+    gravity = slope_gravity(spec.stance_slope, b.gravity) if spec.stance_slope else None
     return fit_stance_weights(nlp, b, x0, contacts, gravity)

@@ -27,9 +27,11 @@ from typing import Any
 import numpy as np
 
 from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Side
+from ..model.terrain import crease_pose
 from ..model.trajectory import PiecewiseBezier, bernstein_matrix
-from ..motion.flags import Flag, Join, MovingFlag, PostureFlag, Weight
+from ..motion.flags import Flag, Join, MovingFlag, PostureFlag, Weight, relative_height
 from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind
+from ..motion.primitive import other_pitches as primitive_other_pitches
 from .spec import PrimitiveSpec
 
 
@@ -185,6 +187,8 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
         return stand, put(w, front=spec.swing, dx=half, weight=Weight.REAR)
     if spec.kind is PrimitiveKind.STOP:
         return put(w, front=spec.stance, dx=half, weight=Weight.FRONT), stand
+    if spec.crease is not None:
+        return _crease_flags(spec, put)
     a, b = spec.from_yaw, spec.to_yaw
     za, zb = spec.from_rise, spec.to_rise  # on stairs: the front foot above the rear one
     if spec.kind is PrimitiveKind.ZMP_SHIFT:
@@ -199,6 +203,29 @@ def primitive_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
             weight=Weight.REAR, yaw=b, dz=zb,
         )  # fmt: skip
     return start, end
+
+
+def _crease_flags(spec: PrimitiveSpec, put) -> tuple[Flag, Flag]:
+    """Flags of a primitive at a crease (:func:`~wpsynth.model.terrain.crease_pose`): the feet
+    of a posture across it ``L / 2`` apart along their planes, the crease ``spec.crease``
+    ahead of the rear sole frame; an entry (``to_pitch``) ends across it, an exit
+    (``from_pitch``) starts across it and ends on the plane beyond, a ZMP shift is across it.
+    """
+    w, sl = spec.track_width, spec.slope
+
+    def across(L: float, pitch: float, front: Side, weight: Weight) -> Flag:
+        dx, dz = crease_pose(L / 2.0, spec.crease, pitch)
+        return put(w, front=front, dx=dx, weight=weight, dz=dz, pitch=pitch)
+
+    L0, L1 = spec.step_length, spec.to_step_length
+    if spec.kind is PrimitiveKind.ZMP_SHIFT:
+        th = spec.to_pitch
+        return across(L0, th, spec.front, Weight.REAR), across(L0, th, spec.front, Weight.FRONT)
+    if spec.to_pitch:  # an entry: from one plane onto the crease
+        start = put(w, front=spec.stance, dx=L0 / 2.0, weight=Weight.FRONT)
+        return start, across(L1, spec.to_pitch, spec.swing, Weight.REAR)
+    beyond = put(w, front=spec.swing, dx=L1 / 2.0, weight=Weight.REAR, slope=sl + spec.from_pitch)
+    return across(L0, spec.from_pitch, spec.stance, Weight.FRONT), beyond
 
 
 def _moving_flags(spec: PrimitiveSpec) -> tuple[Flag, Flag]:
@@ -235,6 +262,14 @@ def other_heights(spec: PrimitiveSpec) -> tuple[float, ...]:
     stance (front) foot, the landed foot of its post-swing ``to_rise`` above it, and a ZMP
     shift's front foot ``rise`` above its rear (stance) foot.
     """
+    if spec.crease is not None:  # the other sole frame's height along the stance normal
+        f0, f3 = primitive_flags(spec)
+        a, b = relative_height(f0, spec.stance), relative_height(f3, spec.stance)
+        out, flown = [], False
+        for lay in layout_of(spec):
+            flown = flown or lay.contact is Contact.AIR
+            out.append(0.0 if lay.contact is Contact.AIR else (b if flown else a))
+        return tuple(h + 0.0 for h in out)
     out = []
     for lay in layout_of(spec):
         if lay.contact is Contact.AIR or spec.tread is None:
@@ -246,11 +281,21 @@ def other_heights(spec: PrimitiveSpec) -> tuple[float, ...]:
     return tuple(h + 0.0 for h in out)
 
 
-def noncoplanar(spec: PrimitiveSpec) -> tuple[bool, ...]:
-    """Per phase whether both feet carry load on two planes (stairs): there each foot's CoP is
-    held inside its own sole (:mod:`.nlp`), not the ZMP inside the hull of both.
+def other_pitches(spec: PrimitiveSpec) -> tuple[float, ...]:
+    """Per phase the pitch [rad] of the other sole's plane relative to the stance sole (two
+    planes at a crease; 0 on one plane): :func:`~..motion.primitive.other_pitches` of its flags.
     """
-    return tuple(h != 0.0 for h in other_heights(spec))
+    f0, f3 = primitive_flags(spec)
+    air = [lay.contact is Contact.AIR for lay in layout_of(spec)]
+    return primitive_other_pitches(str(f0), str(f3), spec.stance, air)
+
+
+def noncoplanar(spec: PrimitiveSpec) -> tuple[bool, ...]:
+    """Per phase whether both feet carry load on two planes (stairs, a crease): there each
+    foot's CoP is held inside its own sole (:mod:`.nlp`), not the ZMP inside the hull of both.
+    """
+    pitches = other_pitches(spec) if spec.crease is not None else (0.0,) * len(layout_of(spec))
+    return tuple(h != 0.0 or p != 0.0 for h, p in zip(other_heights(spec), pitches, strict=True))
 
 
 def sample_kinds(spec: PrimitiveSpec) -> list[tuple[Side, int]]:
@@ -277,6 +322,7 @@ class PhaseStructure:
         rest_start: bool = False,
         rest_end: bool = False,
         rest_first: bool = False,
+        other_pitch: float = 0.0,
     ):
         # prev / nxt None: the phase starts / ends at a pinned boundary state (a posture or a
         # moving flag's state); ``first``: the phase owns its start sample (the first phase; a
@@ -300,6 +346,8 @@ class PhaseStructure:
         # a heel edge followed by a flat sole is held at its end by the flat phase
         pinned_end = last or (c is Contact.HEEL and nxt is Contact.FLAT) or rest_end
         self.rest_end = rest_end
+        #: [rad] the other sole's plane relative to the stance sole (two planes; 0: one)
+        self.other_pitch = float(other_pitch)
         # the other sole at rest, and flat, at the first sample (a free start): its toe edge
         # held there and one heel corner on the floor; with its rest rows that is as many rows
         # as a pinned start, so ``pinned_start`` counts it

@@ -69,6 +69,7 @@ from .layouts import (
     layout_of,
     noncoplanar,
     other_heights,
+    other_pitches,
     primitive_flags,
     sample_kinds,
 )
@@ -124,8 +125,9 @@ def base_tilt(spec: PrimitiveSpec) -> float:
     :data:`~.spec_fields.SLOPE_BASE_TILT` beyond the slope's angle (the rows measure the tilt
     from the stance sole's normal, and a base upright against gravity leans by the slope).
     """
-    if spec.slope:
-        return SLOPE_BASE_TILT + float(np.radians(abs(spec.slope)))
+    if spec.slope or spec.crease is not None:  # the steeper of the two planes
+        steep = max(abs(spec.slope), abs(spec.slope + spec.from_pitch + spec.to_pitch))
+        return SLOPE_BASE_TILT + float(np.radians(steep))
     return STEP_OVER_BASE_TILT if spec.step_over is not None else STAIR_BASE_TILT
 
 
@@ -137,6 +139,8 @@ def structure_key(spec: PrimitiveSpec) -> tuple:
     )
     if spec.on_terrain:  # stairs, a step over: the swing's forward rows, the feet's CoP rows
         key += ("stairs", noncoplanar(spec), base_tilt(spec))
+    if spec.crease is not None:  # the other sole's pyramids and CoP rows about its plane
+        key += ("crease", other_pitches(spec))
     return key
 
 
@@ -312,8 +316,10 @@ def _joint_velocity_limits(lin: _LinearRows, ph: PhaseStructure, c: dict, T, vma
 
 
 def _force_lifting(lin: _LinearRows, ph: PhaseStructure, c: dict, biped: Biped) -> None:
-    """Sampled other-foot forces: Fo = (B0 Lother G^T)^T m g (G: the pyramid edges)."""
-    edges = np.kron(np.eye(ph.n_other), pyramid_edges(biped.friction))
+    """Sampled other-foot forces: Fo = (B0 Lother G^T)^T m g (G: the pyramid edges, about the
+    normal of the other sole's plane).
+    """
+    edges = np.kron(np.eye(ph.n_other), pyramid_edges(biped.friction, ph.other_pitch))
     Cf = ca.mtimes(lin.X(c["Lother"]), ca.DM(edges.T)) * biped.mass * biped.gravity
     lin.add(lin.X(c["Fo"]) - ca.mtimes(ca.DM(ph.B[0]), Cf).T, 0, 0, "lift_fo")
 
@@ -457,6 +463,7 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
     P = len(layout)
     cyclic = spec.kind is PrimitiveKind.CYCLE  # the end is the mirror image of the start
     free_start = spec.is_turn_closing  # the start defines a turned join: free, soles at rest
+    pitches = other_pitches(spec) if spec.crease is not None else (0.0,) * P
     phases = tuple(
         PhaseStructure(
             lay,
@@ -471,6 +478,7 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
             rest_start=i > 0 and layout[i - 1].rest_end,
             rest_end=lay.rest_end or (cyclic and i == P - 1),
             rest_first=free_start and i == 0,
+            other_pitch=pitches[i],
         )
         for i, lay in enumerate(layout)
     )
@@ -636,7 +644,7 @@ def nlp_parameters(
         sl = lay.p
         if lay.tilt:
             Pm[sl["h_top"], :] = tops[ip]
-            Pm[sl["gravity"], :] = slope_gravity(spec.slope, b.gravity)[:, None]
+            Pm[sl["gravity"], :] = slope_gravity(spec.stance_slope, b.gravity)[:, None]
         Pm[sl["po"], :] = points[ip][:, None]
         Pm[sl["A"], :] = As[ip].ravel(order="F")[:, None]
         if ph.contact is not Contact.AIR:
@@ -656,7 +664,13 @@ def nlp_parameters(
     for ip, nc in enumerate(two_planes):
         if nc:
             parts.append(
-                cop_coefficients(b, spec.stance, contacts[ip].other_points, spec.zmp_margin)
+                cop_coefficients(
+                    b,
+                    spec.stance,
+                    contacts[ip].other_points,
+                    spec.zmp_margin,
+                    nlp.phases[ip].other_pitch,
+                )  # fmt: skip
             )
     offsets = {at: c for at, (_, c) in lines.items()}
     lb, ub = nlp.rows.bounds(

@@ -99,7 +99,7 @@ from .spec_fields import (  # noqa: F401
     WEIGHT_FIELDS,
     phase_names,
 )
-from .spec_geometry import read_slope, read_stairs, read_step_over, read_turning
+from .spec_geometry import read_crease, read_slope, read_stairs, read_step_over, read_turning
 
 
 @dataclass(frozen=True)
@@ -222,6 +222,10 @@ class PrimitiveSpec:
     to_rise: float = 0.0
     step_over: tuple[float, float, float] | None = None  #: (x, depth, height) [m] of the box
     slope: float = 0.0  #: [deg] pitch of the plane both soles stand on (> 0: it rises ahead)
+    #: [deg] at a crease: the front sole's pitch relative to the rear one at the start and end
+    from_pitch: float = 0.0
+    to_pitch: float = 0.0
+    crease: float | None = None  #: [m] the crease ahead of the rear sole frame (two planes)
     path: Path = field(default=Path("<spec>"), compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -233,7 +237,8 @@ class PrimitiveSpec:
         put(self, "join", None if self.join is None else Join(self.join))
         for key in ("step_length", "track_width", "clearance", "zmp_margin", "from_yaw",
                     "to_yaw", "to_step_length", "to_track_width", "swing_height", "tread",
-                    "from_rise", "to_rise", "slope"):  # fmt: skip
+                    "from_rise", "to_rise", "slope", "from_pitch", "to_pitch",
+                    "crease"):  # fmt: skip
             put(self, key, _as_float(getattr(self, key)))
         if self.kind is not PrimitiveKind.TRANSITION or self.to_step_length is None:
             put(self, "to_step_length", self.step_length)  # only a transition changes it
@@ -289,6 +294,12 @@ class PrimitiveSpec:
             d.update(step_over_x=x, step_over_depth=depth, step_over_height=height)
         if self.slope:  # likewise
             d["slope"] = self.slope
+        if self.crease is not None:  # likewise
+            d["crease"] = self.crease
+            if k is PrimitiveKind.ZMP_SHIFT:
+                d["pitch"] = self.to_pitch
+            else:
+                d["from_pitch"], d["to_pitch"] = self.from_pitch, self.to_pitch
         d["phases"] = {n: p.to_data() for n, p in self.phases.items()}
         if self.gait_phases:
             d["gait"] = {"phases": {n: p.to_data() for n, p in self.gait_phases.items()}}
@@ -416,6 +427,10 @@ class PrimitiveSpec:
             stairs = f"_over{height:.3f}x{depth:.3f}_at{x:+.4f}"
         if self.slope:
             stairs = f"_slope{self.slope:+.1f}"
+        if self.crease is not None:
+            a, b = self.from_pitch, self.to_pitch
+            pitch = f"_pitch{b:+.1f}" if a == b else f"_pitch{a:+.1f}_to_pitch{b:+.1f}"
+            stairs = f"_slope{self.slope:+.1f}{pitch}"
         if self.kind is PrimitiveKind.ZMP_SHIFT:
             tail = f"_yaw{self.to_yaw:+.1f}" if self.to_yaw else ""
             return f"zmp_shift_to_{self.front.value}_L{self.step_length:.3f}{tail}{stairs}"
@@ -467,7 +482,19 @@ class PrimitiveSpec:
         parameter) and the primitive stores its ground
         (:attr:`~..motion.primitive.Primitive.terrain`).
         """
-        return self.tread is not None or self.step_over is not None or self.slope != 0.0
+        return (
+            self.tread is not None or self.step_over is not None or self.slope != 0.0
+            or self.crease is not None
+        )  # fmt: skip
+
+    @property
+    def stance_slope(self) -> float:
+        """[deg] the slope of the stance sole's plane: ``slope`` (the rear sole's at the start),
+        plus ``from_pitch`` where the stance sole is the front one across a crease (a step or a
+        transition's stance foot is in front at the start).
+        """
+        front = self.kind is not PrimitiveKind.ZMP_SHIFT
+        return self.slope + (self.from_pitch if front else 0.0)
 
     def phase_names(self) -> tuple[str, ...]:
         """The phases of this spec's primitive, in order."""
@@ -546,6 +573,7 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
     tread, from_rise, to_rise = read_stairs(path, data, kind, moving, step_length, end_length)
     step_over = read_step_over(path, data, kind, moving, step_length, tread)
     slope = read_slope(path, data, kind, moving, tread, step_over)
+    crease, from_pitch, to_pitch = read_crease(path, data, kind, moving, tread, step_over)
     weights = read_table(path, F["weights"].read(path, data), WEIGHT_FIELDS, "weights")
     return PrimitiveSpec(
         path=path,
@@ -573,6 +601,9 @@ def spec_from_data(data: dict[str, Any], path: str | Path) -> PrimitiveSpec:
         to_rise=to_rise,
         step_over=step_over,
         slope=slope,
+        crease=crease,
+        from_pitch=from_pitch,
+        to_pitch=to_pitch,
     )
 
 

@@ -125,6 +125,39 @@ SPEC_FIELDS = fields_by_key(
         MAX_SLOPE,
         default=0.0,
     ),
+    Field(
+        "pitch",
+        float,
+        "a ZMP shift's front sole pitched to the rear one, across a crease [deg]",
+        -MAX_SLOPE,
+        MAX_SLOPE,
+        default=0.0,
+    ),  # fmt: skip
+    Field(
+        "from_pitch",
+        float,
+        "the front sole pitched to the rear one at the start [deg]",
+        -MAX_SLOPE,
+        MAX_SLOPE,
+        default=0.0,
+    ),  # fmt: skip
+    Field(
+        "to_pitch",
+        float,
+        "the front sole pitched to the rear one at the end [deg]",
+        -MAX_SLOPE,
+        MAX_SLOPE,
+        default=0.0,
+    ),  # fmt: skip
+    Field(
+        "crease",
+        float,
+        "the crease between two planes, ahead of the rear sole frame [m]",
+        0.0,
+        2.0,
+        True,
+        None,
+    ),  # fmt: skip
     Field("phases", dict, "one table per phase: duration, degree, samples"),
     Field("weights", dict, "objective weights", default={}),
     Field("ipopt", dict, "Ipopt options, passed through", default={}),

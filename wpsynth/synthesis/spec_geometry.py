@@ -12,7 +12,7 @@ from ..errors import SpecError
 from ..motion.primitive import PrimitiveKind
 from .spec_fields import SPEC_FIELDS
 
-__all__ = ["read_slope", "read_stairs", "read_step_over", "read_turning"]
+__all__ = ["read_crease", "read_slope", "read_stairs", "read_step_over", "read_turning"]
 
 
 def read_turning(
@@ -160,3 +160,53 @@ def read_slope(
     if "to_track_width" in data and data["to_track_width"] != data.get("track_width"):
         raise SpecError(path, "to_track_width", "feet on a slope keep their track width")
     return slope
+
+
+CREASE_KEYS = ("crease", "pitch", "from_pitch", "to_pitch")
+
+
+def read_crease(
+    path: Path,
+    data: dict,
+    kind: PrimitiveKind,
+    moving: bool,
+    tread: float | None,
+    step_over: tuple | None,
+) -> tuple[float | None, float, float]:
+    """``(crease, from_pitch, to_pitch)`` of a static primitive at a crease between two planes
+    (:mod:`wpsynth.motion.flags`, "Two planes"): a ZMP shift across it (``pitch``), an entry
+    transition onto it (``to_pitch``) or an exit off it (``from_pitch``), forward, with the
+    crease ``crease`` ahead of the rear sole frame. ``(None, 0, 0)`` when absent.
+    """
+    given = [k for k in CREASE_KEYS if k in data]
+    if not given:
+        return None, 0.0, 0.0
+    if moving or kind not in (PrimitiveKind.TRANSITION, PrimitiveKind.ZMP_SHIFT):
+        raise SpecError(path, given[0], "only a static transition or ZMP shift is at a crease")
+    if tread is not None or step_over is not None:
+        raise SpecError(path, given[0], "a crease joins two planes: no tread, no box")
+    if "crease" not in data:
+        raise SpecError(path, given[0], "a primitive at a crease names it (crease = ...)")
+    wrong = ("from_pitch", "to_pitch") if kind is PrimitiveKind.ZMP_SHIFT else ("pitch",)
+    for key in wrong:
+        if key in data:
+            raise SpecError(
+                path, key, f"conflicts with kind {kind.value!r} (not one of its fields)"
+            )
+    F = SPEC_FIELDS
+    crease = F["crease"].read(path, data)
+    if kind is PrimitiveKind.ZMP_SHIFT:
+        a = b = F["pitch"].read(path, data) + 0.0
+        if a == 0.0:
+            raise SpecError(path, "pitch", "a ZMP shift at a crease has its front sole pitched")
+    else:
+        a, b = F["from_pitch"].read(path, data) + 0.0, F["to_pitch"].read(path, data) + 0.0
+        if (a == 0.0) == (b == 0.0):
+            raise SpecError(
+                path, "to_pitch",
+                "a transition at a crease steps onto it (to_pitch) or off it (from_pitch)",
+            )  # fmt: skip
+    for key in ("step_length", "from_step_length", "to_step_length"):
+        if key in data and F[key].read(path, data) <= 0:
+            raise SpecError(path, key, "a crease is crossed walking forwards")
+    return crease, a, b

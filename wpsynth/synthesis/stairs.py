@@ -62,7 +62,11 @@ def cop_rows(lin, ph: PhaseStructure, c: dict, biped: Biped, C) -> None:
     weight = biped.mass * biped.gravity
     per_corner = ca.DM(np.kron(np.eye(4), np.ones((1, 4)))) * weight  # edges have unit f_z
     fz_stance = ca.mtimes(per_corner, lin.X(c["Lstance"]))  # 4 x N
-    fz_other = lin.X(c["Fo"])[2::3, :]  # k x N
+    Fo = lin.X(c["Fo"])
+    fz_other = Fo[2::3, :]  # k x N: the force along the other sole's normal
+    if ph.other_pitch:  # a sole on another plane: along (-sin p, 0, cos p)
+        sp, cp = np.sin(ph.other_pitch), np.cos(ph.other_pitch)
+        fz_other = -sp * Fo[0::3, :] + cp * Fo[2::3, :]
     m_other = 4 if k == 4 else 2
     Cs = ca.reshape(C[:16], 4, 4)
     Co = ca.reshape(C[16 : 16 + m_other * k], m_other, k)
@@ -87,16 +91,20 @@ def cop_size(k: int) -> int:
 
 
 def cop_coefficients(
-    biped: Biped, stance: Side, other_points: np.ndarray, margin: float
+    biped: Biped, stance: Side, other_points: np.ndarray, margin: float, pitch: float = 0.0
 ) -> np.ndarray:
     """The CoP parameter block of a phase (:func:`cop_rows`, column-major): the stance sole's
     four halfspaces at its inset corner forces, and the other sole's (a flat sole: its four
-    edges; an edge contact: both ends of the edge) at its contact points.
+    edges; an edge contact: both ends of the edge) at its contact points, in the plane of the
+    other sole (pitched by ``pitch`` [rad]: its x along ``(cos p, 0, sin p)``).
     """
     A, b = convex_hull(biped.foot.vertices(stance)).halfspaces()
     pts = stance_corners(biped, stance)[:, :2]
     Cs = A @ pts.T - (b - margin)[:, None]
     other = np.asarray(other_points, float)[:, :2]
+    if pitch:
+        P = np.asarray(other_points, float)
+        other = np.column_stack([np.cos(pitch) * P[:, 0] + np.sin(pitch) * P[:, 2], P[:, 1]])
     if len(other) == 4:
         Ao, bo = convex_hull(other).halfspaces()
         Co = Ao @ other.T - (bo - margin)[:, None]

@@ -242,7 +242,9 @@ class PrimitiveSynthesizer:
         for ph in nlp.phases:
             coeffs.append(nlp.block(result.x, "Cq", ph))
             if ph.n_other:
-                edges = np.kron(np.eye(ph.n_other), pyramid_edges(self.biped.friction))
+                edges = np.kron(
+                    np.eye(ph.n_other), pyramid_edges(self.biped.friction, ph.other_pitch)
+                )
                 forces.append(weight * nlp.block(result.x, "Lother", ph) @ edges.T)
             else:
                 forces.append(None)
