@@ -154,12 +154,19 @@ def read_slope(
         raise SpecError(path, "slope", "only a static primitive stands on a slope")
     if tread is not None or step_over is not None:
         raise SpecError(path, "slope", "a slope is one plane: no tread, no box stepped over")
-    for key in ("from_yaw", "to_yaw", "yaw", "to_track_width"):
-        if key in data and data[key] not in (0, 0.0) and key != "to_track_width":
-            raise SpecError(path, key, "feet on a slope stand parallel (no yaw)")
-    if "to_track_width" in data and data["to_track_width"] != data.get("track_width"):
-        raise SpecError(path, "to_track_width", "feet on a slope keep their track width")
+    _parallel(path, data, "on a slope")
     return slope
+
+
+def _parallel(path: Path, data: dict, where: str) -> None:
+    """Feet that stand parallel at one track width (on a slope, across a crease): no yaw, no
+    side step, else a :class:`~..errors.SpecError` naming the field.
+    """
+    for key in ("from_yaw", "to_yaw", "yaw"):
+        if data.get(key, 0.0) != 0.0:
+            raise SpecError(path, key, f"feet {where} stand parallel (no yaw)")
+    if "to_track_width" in data and data["to_track_width"] != data.get("track_width"):
+        raise SpecError(path, "to_track_width", f"feet {where} keep their track width")
 
 
 CREASE_KEYS = ("crease", "pitch", "from_pitch", "to_pitch")
@@ -193,6 +200,7 @@ def read_crease(
             raise SpecError(
                 path, key, f"conflicts with kind {kind.value!r} (not one of its fields)"
             )
+    _parallel(path, data, "across a crease")
     F = SPEC_FIELDS
     crease = F["crease"].read(path, data)
     if kind is PrimitiveKind.ZMP_SHIFT:
