@@ -78,9 +78,14 @@ def test_default_library_is_closed():
     kinds = {s.kind.value for s in specs}
     assert kinds == {"step", "zmp_shift", "transition", "start", "stop", "cycle"}
     assert {s.moving for s in specs} == {False, True}  # both families
-    lengths = sorted({round(s.step_length, 3) for s in specs if s.tread is None and not s.slope})
+    lengths = sorted(
+        {round(s.step_length, 3) for s in specs if s.tread is None and not s.slope and not s.crease}
+    )
     # < 0: backwards; 0.56: the steps over a box, joined to the 0.30 m gait by transitions
     assert lengths == [-0.15, -0.1, 0.1, 0.15, 0.2, 0.25, 0.3, 0.56]
+    # the creases: onto each slope from the 0.30 m gait and off it back to it, 0.44 m across
+    across = {(s.step_length, s.to_step_length) for s in specs if s.crease is not None}
+    assert across == {(0.3, 0.44), (0.2, 0.44), (0.44, 0.44), (0.44, 0.2), (0.44, 0.3)}
     overs = sorted(s.step_over[0] for s in specs if s.step_over is not None)
     assert overs == pytest.approx([-0.12, 0.16])  # the second foot over, the first
     # stairs: two treads per stair step, entered from and left to the 0.30 m gait

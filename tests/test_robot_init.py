@@ -267,7 +267,7 @@ def test_library_init_is_tulip_at_tulip_scale(tmp_path):
     gen = ROOT / "problems/tulip/_library_init_test.toml"
     text = library_text(ROOT / "problems/tulip")
     opted = text
-    for table in ("stairs", "step_over", "slopes"):  # opt in: uncomment the block
+    for table in ("stairs", "step_over", "slopes", "creases"):  # opt in: uncomment the block
         assert f"\n# [{table}]\n" in text and f"\n[{table}]" not in text
         head, block = opted.split(f"\n# [{table}]\n")
         body, _, rest = block.partition("\n\n")

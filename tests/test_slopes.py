@@ -347,3 +347,40 @@ def test_a_zmp_shift_across_a_crease_verifies_on_two_planes(wpsynth_cache, pitch
     )
     bad = verify(flat, syn.biped)
     assert not bad.passed and "contact_height" in " ".join(bad.failures())
+
+
+def test_the_step_onto_a_slope_down_clears_the_crease_and_lands_on_the_slope(wpsynth_cache):
+    """The entry of the default library from the floor's 0.30 m gait onto a 10 deg slope down
+    (a ridge): solved and verified densely, and, recomputed here with pinocchio's forward
+    kinematics on a 1 kHz grid, every corner of the swing sole stays above the ground (the
+    floor up to the crease 0.13 m ahead of the stance sole frame, the slope beyond) and lands
+    on the slope's plane."""
+    from wpsynth.check.verify import verify
+    from wpsynth.library.expand import expand_library
+    from wpsynth.motion.primitive import rooted_base_states
+    from wpsynth.synthesis.synthesizer import synthesizer_for
+
+    name = "transition_left_L0.300_to_L0.440_slope+0.0_pitch+0.0_to_pitch-10.0"
+    spec = next(s for s in expand_library(PROBLEMS / "tulip" / "library.toml") if s.name == name)
+    syn = synthesizer_for(spec)
+    prim, res = syn.solve(spec)
+    assert res.found, res.status
+    rep = verify(prim, syn.biped, prim.sample(syn.biped))
+    assert rep.passed, rep.failures()
+    b = syn.biped
+    t = np.linspace(0.0, prim.duration, 1201)
+    Q = prim.joints.evaluate(t)
+    q, _, _ = rooted_base_states(b, prim.stance, Q, 0 * Q, 0 * Q)
+    d = b.model.createData()
+    corners = []
+    for qi in q:
+        pin.framesForwardKinematics(b.model, d, qi)
+        M = d.oMf[b.sole_frame_ids[prim.other]]
+        corners.append([M.act(np.array([v[0], v[1], 0.0])) for v in b.foot.vertices(prim.other)])
+    C = np.array(corners)  # N x 4 x 3, stance sole frame
+    x_c, slope = spec.crease, np.tan(np.radians(spec.to_pitch))
+    ground = np.where(C[..., 0] <= x_c, 0.0, (C[..., 0] - x_c) * slope)
+    assert (C[..., 2] - ground).min() >= -1e-4  # above the floor and the slope
+    landed = C[-1]  # on the slope's plane at the end
+    np.testing.assert_allclose(landed[:, 2], (landed[:, 0] - x_c) * slope, atol=1e-4)
+    assert landed[:, 0].min() > x_c  # beyond the crease

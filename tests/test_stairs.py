@@ -323,15 +323,15 @@ def test_a_corrupted_tread_height_is_caught_by_the_verifier(stair_steps, tmp_pat
 
 def test_build_families_choose_the_specifications(tmp_path):
     """``wpsynth build --families``: the default TULip library's 16 left-foot stair specs, its
-    2 steps over a box and its 16 slope specs are the terrain family; an unknown family is one
-    error naming the flag, before any solve."""
+    2 steps over a box, its 16 slope specs and its 12 at creases are the terrain family; an
+    unknown family is one error naming the flag, before any solve."""
     from wpsynth.errors import SpecError
     from wpsynth.library.build import build_library, spec_family
     from wpsynth.library.expand import folder_specs
 
     specs = folder_specs(PROBLEMS / "tulip")
     fam = [spec_family(s) for s in specs]
-    assert fam.count("terrain") == 34 and {"static", "moving"} <= set(fam)
+    assert fam.count("terrain") == 46 and {"static", "moving"} <= set(fam)
     assert all(s.on_terrain == (f == "terrain") for s, f in zip(specs, fam, strict=True))
     # the terrain family alone brings the flat primitives it is entered from and left to
     from wpsynth.library.build import family_specs

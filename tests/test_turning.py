@@ -19,8 +19,8 @@ from wpsynth.motion.flags import PostureFlag, Weight, parse_flag, relative_pose
 from wpsynth.motion.mirror import mirror_flag, mirror_name, mirror_primitive
 from wpsynth.motion.primitive import rooted_base_state
 from wpsynth.synthesis.layouts import primitive_flags
-from wpsynth.synthesis.nlp import FOOT_GAP, separating_lines
 from wpsynth.synthesis.postures import PostureSolver, sole_centre
+from wpsynth.synthesis.separation import FOOT_GAP, separating_lines
 from wpsynth.synthesis.spec import PhaseSpec, parse_spec
 from wpsynth.synthesis.synthesizer import synthesizer_for
 

@@ -173,7 +173,12 @@ def landings(g: Grid, std: Standard) -> list[CheckResult | None]:
     """
     other = g.prim.other
     V, A = g.E.vertices[other], g.anchors[other]
-    if g.ground is not None:  # heights above the tread under each corner
+    if g.planes is not None:  # heights above the plane under each corner (two planes)
+        V, A = V.copy(), A.copy()
+        V[..., 2] = g.heights(other)
+        known = np.isfinite(A).all(axis=-1)
+        A[..., 2] = np.where(known, g.plane_heights(other, np.nan_to_num(A)), np.nan)
+    elif g.ground is not None:  # heights above the tread under each corner
         V = V.copy()
         V[..., 2] = g.heights(other)
         A = A.copy()

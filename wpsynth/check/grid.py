@@ -88,6 +88,11 @@ class Grid:
     #: Heights, each foot's forces, CoP and wrench cone are then taken in its plane. None: the
     #: soles' planes are horizontal (:attr:`ground`).
     planes: dict[Side, tuple[np.ndarray, np.ndarray]] | None = None
+    #: with :attr:`planes`, the other plane a swing passes over (origin 3, rotation 3 x 3) and
+    #: whether the crease between it and the stance sole's plane is a ridge: a swing corner's
+    #: height is then the larger of its heights above the two planes at a ridge (it is clear
+    #: above either), the smaller at a valley (it must be above both)
+    swing_plane: tuple[np.ndarray, np.ndarray, bool] | None = None
 
     def ground_at(self, xy: np.ndarray) -> np.ndarray:
         """Ground height [m] under the points ``xy`` (..., 2)."""
@@ -102,8 +107,7 @@ class Grid:
         """
         V = self.E.vertices[foot]
         if self.planes is not None:
-            o, R = self.planes[foot]
-            return np.einsum("nkj,nj->nk", V - o[:, None, :], R[:, :, 2])
+            return self.plane_heights(foot, V)
         if self.ground is None:
             return V[:, :, 2]
         return V[:, :, 2] - self.ground(V[:, :, :2])
@@ -137,6 +141,20 @@ class Grid:
         o, R = self.frame
         f, m = W[:, None, :3], (W[:, 3:] - cross(o, W[:, :3]))[:, None]
         return np.concatenate([np.matmul(f, R)[:, 0], np.matmul(m, R)[:, 0]], axis=1)
+
+    def plane_heights(self, foot: Side, points: np.ndarray) -> np.ndarray:
+        """(N x k) heights of ``points`` (N x k x 3) of ``foot`` above its plane at each sample
+        (:attr:`planes`), above the two planes of a crease where it swings over them
+        (:attr:`swing_plane`).
+        """
+        o, R = self.planes[foot]
+        h = np.einsum("nkj,nj->nk", points - o[:, None, :], R[:, :, 2])
+        if self.swing_plane is not None:
+            air = self.airborne[foot]
+            o2, R2, ridge = self.swing_plane
+            h2 = (points[air] - o2) @ R2[:, 2]
+            h[air] = np.maximum(h[air], h2) if ridge else np.minimum(h[air], h2)
+        return h
 
     def on_plane(self, foot: Side, points: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """``points`` (rows x k x 3) of the samples ``rows`` in ``foot``'s plane's frame
@@ -220,17 +238,20 @@ def primitive_grid(
     }
     in_contact = _schedule_arrays(groups, N)[1]
     feet = (stance, other)
-    ground, blocks, planes = None, (), None
+    ground, blocks, planes, swing_plane = None, (), None, None
     pitches = [prim.other_pitch(ip) for ip in range(len(prim.contacts))]
     if any(pitches):  # two planes: each foot's own (the stance sole's is the frame's z = 0)
         planes = {stance: (np.zeros((N, 3)), np.tile(np.eye(3), (N, 1, 1)))}
         o, R = np.zeros((N, 3)), np.tile(np.eye(3), (N, 1, 1))
         for ip, (c, p) in enumerate(zip(prim.contacts, pitches, strict=True)):
             if c.airborne:
-                continue  # over the stance sole's plane
+                continue  # over the stance sole's plane, and the other one (swing_plane)
             rows = E.phase == ip
             o[rows] = prim.other_sole_origin(ip)
             R[rows] = pitch_rotation(p)
+            if p:
+                ahead = prim.other_sole_origin(ip)[0] > 0.0  # the plane beyond the crease
+                swing_plane = (o[rows][0], R[rows][0], p < 0.0 if ahead else p > 0.0)
         planes[other] = (o, R)
     if prim.terrain is not None:
         profile = prim.terrain
@@ -241,7 +262,7 @@ def primitive_grid(
 
     return Grid(
         "primitive", biped, E, S, groups, feet, anchors, in_contact, airborne, dense, prim,
-        ground=ground, blocks=blocks, planes=planes,
+        ground=ground, blocks=blocks, planes=planes, swing_plane=swing_plane,
     )  # fmt: skip
 
 

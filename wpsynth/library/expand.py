@@ -21,7 +21,7 @@ from ..errors import SpecError
 from ..model.fields import Field, fields_by_key, read_table, read_toml
 from ..model.robot import Side
 from ..model.robot_file import parse_robot_file
-from ..model.terrain import step_over_x
+from ..model.terrain import crease_offset, step_over_x
 from ..motion.flags import Join
 from ..motion.primitive import PrimitiveKind
 from ..synthesis.spec import (
@@ -71,6 +71,7 @@ LIBRARY_FIELDS = fields_by_key(
     Field("stairs", dict, "stairs up and down (static family)", default=None),
     Field("step_over", dict, "stepping over boxes (static family)", default=None),
     Field("slopes", dict, "walking up and down slopes (static family)", default=None),
+    Field("creases", dict, "steps between the floor and a slope (static family)", default=None),
 )
 #: A library file's ``[phases]`` tables: name -> the degree its phase needs at least (the
 #: shift of a static ZMP shift, start or stop: one more, :func:`~..synthesis.spec.phase_spec`).
@@ -130,6 +131,14 @@ SLOPES_FIELDS = fields_by_key(
     replace(_LENGTHS, doc="step lengths on the slopes [m]", default=None),
     Field("phases", dict, "phase tables (default: the static family's)", default={}),
 )
+#: ``[creases]``: the steps between the floor and a slope (:func:`_creases`).
+CREASES_FIELDS = fields_by_key(
+    Field("angles", list, "slopes walked onto and off [deg] (> 0: up)", -MAX_SLOPE, MAX_SLOPE),
+    replace(SPEC_FIELDS["step_length"], doc="the step across a crease [m]"),
+    replace(SPEC_FIELDS["step_length"], key="flat_step_length", doc="the floor's gait [m]"),
+    replace(SPEC_FIELDS["step_length"], key="slope_step_length", doc="the slopes' gait [m]"),
+    Field("phases", dict, "phase tables: pre_swing, swing, post_swing, zmp_shift", default={}),
+)
 #: ``[moving.turning]``: turns while walking.
 MOVING_TURNING_FIELDS = fields_by_key(
     replace(SPEC_FIELDS["step_length"], doc="a gait of moving.step_lengths [m]"),
@@ -176,7 +185,8 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
     lengths = data["step_lengths"]
     # a moving family or turning steps alone (moving.toml, turning.toml beside explicit specs)
     only_family = lengths is None and any(
-        data[k] is not None for k in ("moving", "turning", "stairs", "step_over", "slopes")
+        data[k] is not None
+        for k in ("moving", "turning", "stairs", "step_over", "slopes", "creases")
     )
     if only_family:
         lengths = []
@@ -226,7 +236,47 @@ def expand_library(path: str | Path) -> list[PrimitiveSpec]:
         specs += _step_over(path, data["step_over"], base, lengths, ph.get("zmp_shift"))
     if data["slopes"] is not None:
         specs += _slopes(path, data["slopes"], base, lengths, ph)
+    if data["creases"] is not None:
+        specs += _creases(path, data["creases"], base)
     return specs
+
+
+def _creases(path: Path, table: dict[str, Any], base: PrimitiveSpec) -> list[PrimitiveSpec]:
+    """The steps between the floor and each slope of a ``library.toml`` (its ``[creases]``
+    table; left-foot specs; :mod:`wpsynth.synthesis.crease`). Per angle, onto the slope from
+    the floor (its crease is the plane's pitch ``a``) and off it onto the floor (``-a``): the
+    *entry* from the gait behind the crease onto it (the feet ``step_length / 2`` apart along
+    their planes, the crease midway between the rear toe and the front heel,
+    :func:`~wpsynth.model.terrain.crease_offset`), the ZMP shift across it, and the *exit*
+    into the gait beyond it. Every boundary posture is statically stable.
+    """
+    t = read_table(path, table, CREASES_FIELDS, "creases")
+    angles = t["angles"]
+    if not angles or any(a == 0.0 for a in angles):
+        raise SpecError(path, "creases.angles", f"{angles}: a non-empty list of non-zero angles")
+    Lc, Lf, Ls = t["step_length"], t["flat_step_length"], t["slope_step_length"]
+    for key, L in (("step_length", Lc), ("flat_step_length", Lf), ("slope_step_length", Ls)):
+        if L <= 0:
+            raise SpecError(path, f"creases.{key}", f"{L}: a forward step length [m]")
+    allowed = {k: v for k, v in STATIC_PHASES.items() if k != "stand_shift"}
+    ph = _phase_tables(path, t["phases"], "creases.phases", allowed, tuple(allowed))
+    foot = parse_robot_file(base.robot_path).foot
+    crease = round(crease_offset(foot.toe, foot.heel, Lc / 2.0), 6)
+    step = base.with_changes(phases={n: ph[n] for n in _STEP}, crease=crease)
+    K = PrimitiveKind
+    out = []
+    for a in angles:
+        for slope, pitch, before, after in ((0.0, a, Lf, Ls), (a, -a, Ls, Lf)):
+            body = step.with_changes(slope=slope)
+            out += [
+                body.with_changes(kind=K.TRANSITION, step_length=before, to_step_length=Lc,
+                                  to_pitch=pitch),
+                body.with_changes(kind=K.ZMP_SHIFT, step_length=Lc, phases={"shift":
+                                  ph["zmp_shift"]}, from_pitch=pitch, to_pitch=pitch),
+                body.with_changes(kind=K.TRANSITION, step_length=Lc, to_step_length=after,
+                                  from_pitch=pitch),
+            ]  # fmt: skip
+    return out
 
 
 def _slopes(

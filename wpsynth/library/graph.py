@@ -99,7 +99,7 @@ class Edge:
         was made for no terrain (a box stepped over has flat flags); the planners of flat
         ground use only these edges, the terrain planners the others too.
         """
-        return self.terrain is None and self.stair is None and self.slope == 0.0
+        return self.terrain is None and self.stair is None and self.slope == 0.0 and not self.crease
 
     @property
     def slope(self) -> float:
@@ -111,12 +111,17 @@ class Edge:
     @property
     def stair(self) -> tuple[float, float] | None:
         """``(rise, tread)`` [m] of a stair edge: the height ``dz`` and lead ``dx`` of the first
-        of its flags that names a height (rounded to 0.1 mm), else None.
+        of its flags that names a height without a pitch (rounded to 0.1 mm), else None.
         """
         for f in (parse_flag(self.start), parse_flag(self.end)):
-            if getattr(f, "dz", 0.0) != 0.0:
+            if getattr(f, "dz", 0.0) != 0.0 and getattr(f, "pitch", 0.0) == 0.0:
                 return round(f.dz, 4), round(f.dx, 4)
         return None
+
+    @property
+    def crease(self) -> bool:
+        """At a crease between two planes: one of its flags names a pitch."""
+        return any(getattr(parse_flag(f), "pitch", 0.0) for f in (self.start, self.end))
 
     @property
     def step_over(self) -> tuple[float, float, float] | None:

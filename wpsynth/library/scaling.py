@@ -79,6 +79,14 @@ TULIP_STAIRS_PHASES = {  # phase: (duration [s], degree, samples), problems/tuli
 TULIP_STEP_OVER = (0.06, (0.04,), 0.30)
 #: [deg] TULip's slope angles, [m] its step lengths on them (problems/tulip/library.toml)
 TULIP_SLOPES = ([-10.0, -5.0, 5.0, 10.0], (0.20,))
+#: TULip's creases: the angles [deg], the step across, the floor's and the slopes' gaits [m]
+TULIP_CREASES = ([-10.0, 10.0], 0.44, 0.30, 0.20)
+TULIP_CREASES_PHASES = {  # problems/tulip/library.toml
+    "pre_swing": (0.4, 8, 14),
+    "swing": (0.8, 8, 24),
+    "post_swing": (0.4, 6, 8),
+    "zmp_shift": (1.6, 9, 16),
+}
 #: [m] TULip's room either side of the box between the soles (10 mm of the planner's
 #: tolerance, 12 mm of gap, 8 mm for the feet's roll): its steps over are 2 x (sole length +
 #: depth + 2 x this) = 0.56 m long
@@ -339,8 +347,31 @@ def library_text(folder: str | Path) -> str:
         *_step_over_block(b.foot.length, s_len, s_time, steps),
         "",
         *_slopes_block(s_len, steps),
+        "",
+        *_creases_block(s_len, s_time, steps),
     ]
     return "\n".join(lines) + "\n"
+
+
+def _creases_block(s_len: float, s_time: float, steps: list[float]) -> list[str]:
+    """TULip's ``[creases]`` scaled, commented out like the stairs: its angles, the step
+    across a crease by the leg length, the floor's and the slopes' gaits the nearest of
+    ``steps``.
+    """
+    angles, across, flat, slope = TULIP_CREASES
+    body = [
+        "[creases]",
+        f"angles = {angles!r}   # [deg]",
+        f"step_length = {round(across * s_len, 2)!r}   # [m] across a crease",
+        f"flat_step_length = {min(steps, key=lambda L: abs(L - round(flat * s_len, 2)))!r}",
+        f"slope_step_length = {min(steps, key=lambda L: abs(L - round(slope * s_len, 2)))!r}",
+        *_phases("creases.phases", TULIP_CREASES_PHASES, s_time),
+    ]
+    return [
+        "# Between the floor and a slope (static family; see problems/tulip/library.toml):",
+        "# TULip's scaled, opt-in with the slopes (uncomment both to build them).",
+        *[f"# {ln}" if ln else "#" for ln in body],
+    ]
 
 
 def _slopes_block(s_len: float, steps: list[float]) -> list[str]:

@@ -110,7 +110,10 @@ class SampleLayout:
     ``gravity`` (3): the gravity vector in the stance sole frame [m/s^2], ``(0, 0, -g)`` on
     stairs and over a box, leaning along the sole on a slope
     (:func:`~wpsynth.model.terrain.slope_gravity`): in the stance sole frame a posture or a
-    motion on one inclined plane is a flat one under that gravity.
+    motion on one inclined plane is a flat one under that gravity; and ``plane`` (2): the
+    normal ``(n_x, n_z)`` of a plane about the stance sole's lateral axis, whose rows ``plane``
+    (4, in ``g``: ``n_x x + n_z z`` of the other sole's corners) keep them above it (the other
+    plane at a crease, :func:`~.stairs.plane_bounds`).
     """
 
     n: int
@@ -139,6 +142,7 @@ class SampleLayout:
         if self.tilt:
             sizes["h_top"] = 1
             sizes["gravity"] = 3
+            sizes["plane"] = 2
         return self._offsets(sizes)
 
     @property
@@ -151,6 +155,7 @@ class SampleLayout:
         if self.tilt:
             sizes["tilt"] = 2
             sizes["upper"] = 4
+            sizes["plane"] = 4
         return self._offsets(sizes)
 
     @property
@@ -161,12 +166,12 @@ class SampleLayout:
     @property
     def np(self) -> int:
         """Length of ``p``."""
-        return 3 * self.k + 2 * N_HALFSPACES + 24 + 3 + 2 + 4 * self.tilt
+        return 3 * self.k + 2 * N_HALFSPACES + 24 + 3 + 2 + 6 * self.tilt
 
     @property
     def ng(self) -> int:
         """Length of ``g``."""
-        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS) + 4 + 6 * self.tilt
+        return 6 + 3 * self.n + N_HALFSPACES + 12 + 2 * len(REST_ROWS) + 4 + 10 * self.tilt
 
 
 def stance_corners(biped: Biped, stance: Side) -> np.ndarray:
@@ -243,7 +248,8 @@ def sample_expressions(
     )  # fmt: skip
     if tilt:  # the base's z axis, horizontally; the x of the foot's corners h_top up
         upper = [c[0] + P["h_top"] * R_other[0, 2] for c in corners4]
-        g = ca.vertcat(g, st.R_base[0, 2], st.R_base[1, 2], *upper)
+        plane = [P["plane"][0] * c[0] + P["plane"][1] * c[2] for c in corners4]
+        g = ca.vertcat(g, st.R_base[0, 2], st.R_base[1, 2], *upper, *plane)
     lobj = (
         P["c_pow"] * ca.sum1(Z["s"])
         + P["c_acc"] * ca.sumsqr(Z["a"])
@@ -367,7 +373,8 @@ def cache_key(biped: Biped, stance: Side, k: int, tilt: bool = False) -> dict[st
     """
     key = {"robot": robot_digest(biped), "stance": stance.value, "k": str(k)}
     if tilt:
-        key["tilt"] = "4"  # 2: the foot's top corners (``upper``), 3: at ``h_top``, 4: gravity
+        # 2: the foot's top corners (``upper``), 3: at ``h_top``, 4: gravity, 5: ``plane``
+        key["tilt"] = "5"
     return {**key, **_toolchain_key()}
 
 

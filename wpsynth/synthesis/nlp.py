@@ -58,11 +58,12 @@ import numpy as np
 
 from ..errors import SynthesisFailed
 from ..model.robot import Biped, Side
-from ..model.support import convex_hull, place_sole
+from ..model.support import convex_hull
 from ..model.terrain import slope_gravity
 from ..model.trajectory import derivative_coefficients
 from ..motion.primitive import TORQUE_FRACTION, PhaseContact, PrimitiveKind, pyramid_edges
 from .compiled import N_HALFSPACES, CompiledRobot, SampleLayout
+from .crease import plane_bounds, plane_normals
 from .layouts import (
     Contact,
     PhaseStructure,
@@ -70,17 +71,16 @@ from .layouts import (
     noncoplanar,
     other_heights,
     other_pitches,
-    primitive_flags,
     sample_kinds,
 )
 from .rows import SampleRows
+from .separation import separating_lines
 from .spec import PrimitiveSpec, Weights
 from .spec_fields import SLOPE_BASE_TILT, STAIR_BASE_TILT, STEP_OVER_BASE_TILT
 from .stairs import cop_coefficients, cop_rows, cop_size, stair_bounds, upper_bounds
 
 VELOCITY_FRACTION = 0.98
 COEFFICIENT_LIMIT_MARGIN = 1e-3  # [rad] on joint-position Bezier coefficients
-FOOT_GAP = 0.01  # [m] swing sole corners beyond the stance sole's inner edge
 CONTACT_PENALTY = 1e6  # [1/m^2]: 1 mm of mean contact drift costs as much as 1 J
 FORCE_SCALE = 1e3  # the force term weighs w_f * FORCE_SCALE * |f / (m g)|^2
 
@@ -520,7 +520,9 @@ def build_nlp(biped: Biped, compiled: CompiledRobot, spec: PrimitiveSpec) -> Pri
         "linear_jacobian", [lin.x, lin.p], [ca.jacobian(g_lin, lin.x)], ["x", "p"], ["jac"]
     )
 
-    rows = SampleRows(g_lin.numel(), stairs=spec.on_terrain, tilt=base_tilt(spec))
+    rows = SampleRows(
+        g_lin.numel(), stairs=spec.on_terrain, tilt=base_tilt(spec), crease=spec.crease is not None
+    )
     for ip in range(P):
         rows.add_phase(ip, phases, funs[ip].layout)
     problem, ipopt_functions = _assemble(
@@ -561,62 +563,6 @@ def halfspaces(points_xy: np.ndarray, margin: float) -> tuple[np.ndarray, np.nda
     return np.vstack([A, np.zeros((pad, 2))]), np.concatenate([bb, np.ones(pad)])
 
 
-def _separation(normal: np.ndarray, swing_xy: np.ndarray, stance_xy: np.ndarray) -> float:
-    """Gap [m] between two point sets along ``normal`` (negative: the line does not separate)."""
-    return float((swing_xy @ normal).min() - (stance_xy @ normal).max())
-
-
-def separating_line_angle(biped: Biped, spec: PrimitiveSpec, flag) -> float:
-    """Direction [rad] of the line that separates the swing sole at ``flag`` (its footprint at
-    the flag's relative pose) from the stance sole best: 0 (the line along the stance foot)
-    whenever that leaves 2 ``FOOT_GAP``, else the angle in [-60, 60] deg with the widest gap.
-    """
-    from ..motion.flags import relative_pose
-
-    x, y, a = relative_pose(flag, spec.stance)
-    sw = place_sole(biped.foot.vertices(spec.swing), (x, y), a)
-    st = biped.foot.vertices(spec.stance)
-    side = spec.swing.lateral_sign
-
-    def gap(th: float) -> float:
-        return _separation(side * np.array([-np.sin(th), np.cos(th)]), sw, st)
-
-    if gap(0.0) >= 2 * FOOT_GAP:
-        return 0.0
-    grid = np.radians(np.linspace(-60.0, 60.0, 241))
-    return float(grid[int(np.argmax([gap(t) for t in grid]))])
-
-
-def separating_lines(
-    nlp: PrimitiveNLP, biped: Biped, spec: PrimitiveSpec
-) -> dict[tuple[int, int], tuple[np.ndarray, float]]:
-    """Per swing sample ``(phase, sample)``: the unit normal ``n`` of a line that separates the
-    soles and the lower bound ``c`` of ``n . corner`` for every swing corner (no collision).
-
-    Any line with the stance sole (and ``FOOT_GAP``) on its other side is a sufficient condition
-    for the soles not to overlap, which keeps the rows smooth (the exact condition, outside a
-    rectangle, is a disjunction). The line turns with the swing: from the direction that
-    separates the swing sole at the start flag best to the one at the end flag
-    (:func:`separating_line_angle`), linearly over the swing phase. For parallel feet both are 0
-    and this is the report's lateral condition: swing corners ``FOOT_GAP`` beyond the stance
-    sole's inner edge.
-    """
-    f0, f3 = primitive_flags(spec)
-    th0 = separating_line_angle(biped, spec, f0) if not f0.is_stand else 0.0
-    th1 = separating_line_angle(biped, spec, f3) if not f3.is_stand else 0.0
-    st = biped.foot.vertices(spec.stance)
-    side = spec.swing.lateral_sign
-    out = {}
-    for ip, ph in enumerate(nlp.phases):
-        if ph.contact is not Contact.AIR:
-            continue
-        for j, sj in enumerate(ph.s):
-            th = th0 + (th1 - th0) * float(sj)
-            n = side * np.array([-np.sin(th), np.cos(th)])
-            out[(ip, j)] = (n, float((st @ n).max()) + FOOT_GAP)
-    return out
-
-
 def nlp_parameters(
     nlp: PrimitiveNLP, biped: Biped, spec: PrimitiveSpec, contacts: list[PhaseContact]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -638,6 +584,9 @@ def nlp_parameters(
     parts = [T]
     terrain = stair_bounds(nlp, b, spec) if spec.on_terrain else None
     upper, tops = upper_bounds(nlp, b, spec, terrain) if spec.on_terrain else (None, None)
+    crease = spec.crease is not None
+    planes = plane_bounds(nlp, spec, terrain) if crease else None
+    normals = plane_normals(spec, len(nlp.phases)) if crease else None
     for ip, (ph, lay) in enumerate(zip(nlp.phases, nlp.sample_layouts, strict=True)):
         N = len(ph.s)
         Pm = np.zeros((lay.np, N))
@@ -645,6 +594,8 @@ def nlp_parameters(
         if lay.tilt:
             Pm[sl["h_top"], :] = tops[ip]
             Pm[sl["gravity"], :] = slope_gravity(spec.stance_slope, b.gravity)[:, None]
+            if normals is not None:
+                Pm[sl["plane"], :] = normals[ip][:, None]
         Pm[sl["po"], :] = points[ip][:, None]
         Pm[sl["A"], :] = As[ip].ravel(order="F")[:, None]
         if ph.contact is not Contact.AIR:
@@ -673,10 +624,15 @@ def nlp_parameters(
                 )  # fmt: skip
             )
     offsets = {at: c for at, (_, c) in lines.items()}
+    landing = other_heights(spec)[-1] if spec.kind is not PrimitiveKind.ZMP_SHIFT else 0.0
+    surfaces = other_heights(spec)
+    if crease:  # on a pitched plane its rows hold the corners, not one height
+        pitched = [ph.other_pitch != 0.0 for ph in nlp.phases]
+        surfaces = tuple(-np.inf if p else h for h, p in zip(surfaces, pitched, strict=True))
+        landing = -np.inf if pitched[-1] else landing
     lb, ub = nlp.rows.bounds(
         len(nlp.lin_lbg), list(bs), spec.clearance, offsets, points, spec.swing_height,
-        terrain, other_heights(spec)[-1] if spec.kind is not PrimitiveKind.ZMP_SHIFT else 0.0,
-        other_heights(spec), upper,
+        terrain, landing, surfaces, upper, planes,
     )  # fmt: skip
     return (
         np.concatenate(parts),

@@ -63,12 +63,17 @@ class SampleRows:
     :meth:`_power`, :meth:`_zmp`, :meth:`_swing` and :meth:`_rolling_contact`.
     """
 
-    def __init__(self, first_row: int, stairs: bool = False, tilt: float = STAIR_BASE_TILT) -> None:
+    def __init__(
+        self, first_row: int, stairs: bool = False, tilt: float = STAIR_BASE_TILT,
+        crease: bool = False,
+    ) -> None:  # fmt: skip
         #: a terrain structure: the swing corners' forward positions are rows too (bounded per
         #: sample by :func:`~wpsynth.model.terrain.corner_bounds`), the base's tilt is bounded
         #: by ``tilt`` [rad], the foot's solid by the ``upper`` rows
         self.stairs = stairs
         self.tilt = tilt
+        #: a crease: the other sole's corners have the ``plane`` rows (:mod:`.crease`)
+        self.crease = crease
         self.n_rows = first_row
         self.global_rows: list[np.ndarray] = []
         self.first: list[int] = []
@@ -78,7 +83,7 @@ class SampleRows:
         self.dynamic: dict[str, list[tuple[int, Any]]] = {
             k: []
             for k in ("zmp", "swing_z", "stair_x", "surface_z", "collision", "hold", "band",
-                      "vertical", "upper_x")
+                      "vertical", "upper_x", "plane")
         }  # fmt: skip
 
     @staticmethod
@@ -250,6 +255,9 @@ class SampleRows:
                     rows[r] = _Row(-bound, bound, "base_tilt")
                 for c, r in enumerate(range(g["upper"].start, g["upper"].stop)):
                     rows[r] = _Row(label="foot_top_x", dynamic=("upper_x", (ip, j, c)))
+            if self.crease:
+                for c, r in enumerate(range(g["plane"].start, g["plane"].stop)):
+                    rows[r] = _Row(label="crease_plane", dynamic=("plane", (ip, j, c)))
             for r, row in enumerate(rows):
                 if row.label is None:
                     continue
@@ -274,6 +282,7 @@ class SampleRows:
         landing_height: float = 0.0,
         surfaces: tuple[float, ...] | None = None,
         upper: dict[tuple[int, int, int], tuple[float, float]] | None = None,
+        planes: dict[tuple[int, int, int], float] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Numeric bounds of the nonlinear rows (global rows ``first ..``).
 
@@ -285,7 +294,8 @@ class SampleRows:
         ground: the held points' forward-kinematics heights differ from it by 1e-16, which
         changed Ipopt's path; None: all 0); ``upper``: per sample and corner the bounds
         ``(x_lo, x_hi)`` of the foot's top corners (:func:`~.stairs.upper_bounds`; free where
-        missing).
+        missing); ``planes``: per sample and corner the lower bound of its ``plane`` row
+        (:func:`~.crease.plane_bounds`; free where missing).
         """
         lb = np.array(self.lb)
         ub = np.array(self.ub)
@@ -307,6 +317,8 @@ class SampleRows:
             ub[row - first] = z if how == "on" else np.inf
         for row, at in self.dynamic["upper_x"]:
             lb[row - first], ub[row - first] = (upper or {}).get(at, (-np.inf, np.inf))
+        for row, at in self.dynamic["plane"]:
+            lb[row - first] = (planes or {}).get(at, -np.inf)
         for row, at in self.dynamic["collision"]:
             lb[row - first] = collision[at]
         for row, (ip, off) in self.dynamic["hold"]:

@@ -27,6 +27,7 @@ from ..model.terrain import (
 )
 from ..motion.flags import relative_pose
 from .compiled import stance_corners
+from .crease import crease_profile
 from .layouts import Contact, PhaseStructure, other_heights, primitive_flags
 from .rows import SampleRows
 from .spec import PrimitiveSpec
@@ -125,6 +126,8 @@ def terrain_profile(biped: Biped, spec: PrimitiveSpec) -> SwingProfile | None:
     """
     if spec.step_over is not None:
         return step_over_profile(biped, spec)
+    if spec.crease is not None:  # a ridge's crease is an edge; a valley has none
+        return crease_profile(biped, spec)
     if spec.tread is None:
         return None
     centre = float(biped.foot.vertices(spec.swing).mean(axis=0)[0])
@@ -213,6 +216,8 @@ def upper_bounds(
     its tread.
     """
     profile = terrain_profile(biped, spec) or FLAT_PROFILE
+    if spec.crease is not None:  # the ground falls away or rises under the feet: no riser
+        profile = FLAT_PROFILE
     gap = profile.tolerance + profile.gap
     h, edges = profile.heights, profile.edges
     up = [(e, h[i + 1]) for i, e in enumerate(edges) if h[i + 1] > h[i]]
