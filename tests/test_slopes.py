@@ -229,6 +229,12 @@ def test_a_walk_on_a_slope_uses_only_its_primitives():
     assert not any("slope" in n for n in level.names)
     with pytest.raises(PlanningError, match=r"no primitives on a \+5.0 deg slope.*-10.0"):
         plan_distance(graph, 1.0, slope=5.0)
+    # every planner's stand: the one on level ground (the scene and goal planners take the
+    # whole graph, whose slopes have stands too)
+    from wpsynth.walk.planner import standing_flag
+
+    assert standing_flag(graph, None) == "stand[w=0.1600]"
+    assert len(graph.stand_flags()) == 2
 
 
 # -- two planes (the groundwork of the floor-to-slope transitions) -------------------------------

@@ -80,9 +80,13 @@ def library_row(database: Path) -> tuple[str, str, str] | None:
         moving = len(g.restricted("moving").edges) if "moving" in g.families() else 0
         back = sum(1 for e in g.edges.values() if e.advance < -1e-9)
         overs = sum(1 for e in g.edges.values() if e.step_over is not None)
-        stairs = sum(1 for e in g.edges.values() if not e.level) - overs
+        creases = sum(1 for e in g.edges.values() if e.crease)
+        slopes = sum(1 for e in g.edges.values() if e.slope and not e.crease)
+        stairs = sum(1 for e in g.edges.values() if e.stair is not None)
     mb = database.stat().st_size / 1e6
-    terrain = f", {stairs} of them stairs, {overs} steps over a box" if stairs + overs else ""
+    parts = [(stairs, "of them stairs"), (overs, "steps over a box"), (slopes, "on slopes"),
+             (creases, "between the floor and a slope")]  # fmt: skip
+    terrain = "".join(f", {k} {what}" for k, what in parts if k)
     result = (
         f"{n} entries ({n - moving} static{terrain}; {moving} moving; {back} walk backwards), "
         f"{mb:.0f} MB"

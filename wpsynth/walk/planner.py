@@ -169,11 +169,16 @@ W_COUNT = 1e-6
 
 
 def standing_flag(graph: FlagGraph, stand: str | None) -> str:
-    """The standing flag a walk starts and ends at: ``stand``, else the library's only one."""
+    """The standing flag a walk starts and ends at: ``stand``, else the library's only one (on
+    level ground, where it also stands on slopes: their stand flags name them).
+    """
     stands = graph.stand_flags()
     if not stands:
         raise PlanningError("the library has no 'stand' posture (no start or stop primitive)")
     if stand is None:
+        level = [f for f in stands if parse_flag(f).slope == 0.0]
+        if len(stands) > 1 and len(level) == 1:
+            return level[0]
         if len(stands) > 1:
             raise PlanningError(f"several stand postures, choose one: {', '.join(stands)}")
         return stands[0]
