@@ -127,6 +127,8 @@ class Primitive:
         """[deg] pitch of the plane both soles stand on, from its flags (0: level ground;
         :mod:`wpsynth.motion.flags`).
         """
+        if not self.start_flag:  # a probe without flags: level ground
+            return 0.0
         return float(getattr(parse_flag(self.start_flag), "slope", 0.0))
 
     @property
@@ -134,6 +136,8 @@ class Primitive:
         """[deg] the slope of the stance sole's plane: its flags' ``slope`` (of the rear sole)
         plus, where the stance sole is the front one on two planes, their ``pitch``.
         """
+        if not self.start_flag:  # a probe without flags: level ground
+            return 0.0
         f = parse_flag(self.start_flag)
         front = getattr(f, "front", None) is self.stance
         return float(getattr(f, "slope", 0.0) + (getattr(f, "pitch", 0.0) if front else 0.0))
@@ -142,6 +146,8 @@ class Primitive:
         """[rad] the pitch of the other sole's plane relative to the stance sole in phase
         ``ip`` (:func:`other_pitches`; 0 on one plane).
         """
+        if not (self.start_flag and self.end_flag):  # a probe without flags: one plane
+            return 0.0
         air = [c.airborne for c in self.contacts]
         return other_pitches(self.start_flag, self.end_flag, self.stance, air)[ip]
 
