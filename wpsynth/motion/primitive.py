@@ -156,8 +156,8 @@ class Primitive:
         airborne one), from the flag it stands at then (the start flag before the swing, the
         end flag after it; :func:`~.flags.relative_pose`, :func:`~.flags.relative_height`).
         """
-        flown = any(c.airborne for c in self.contacts[:ip])
-        f = parse_flag(self.end_flag if flown else self.start_flag)
+        air = [c.airborne for c in self.contacts]
+        f = parse_flag(phase_flags(self.start_flag, self.end_flag, air)[ip])
         x, y, _ = relative_pose(f, self.stance)
         return np.array([x, y, relative_height(f, self.stance)])
 
@@ -339,18 +339,27 @@ def pyramid_edges(mu: float, pitch: float = 0.0) -> np.ndarray:
     return E if pitch == 0.0 else pitch_rotation(pitch) @ E
 
 
-def other_pitches(start: str, end: str, stance: Side, airborne: list[bool]) -> tuple[float, ...]:
-    """Per phase the pitch [rad] of the other sole's plane relative to the stance sole
-    (:func:`~.flags.relative_transform`): the start flag's before the first airborne phase,
-    the end flag's after it (0 on one plane).
+def phase_flags(start: str, end: str, airborne: list[bool]) -> list[str | None]:
+    """Per phase the flag the other sole stands at: the start flag before the first airborne
+    phase, the end flag after it, None in the air (the one choice of the other sole's pose,
+    height and plane per phase).
     """
-    a = relative_transform(parse_flag(start), stance)[2]
-    b = relative_transform(parse_flag(end), stance)[2]
     out, flown = [], False
     for air in airborne:
         flown = flown or air
-        out.append(0.0 if air else (b if flown else a))
-    return tuple(out)
+        out.append(None if air else (end if flown else start))
+    return out
+
+
+def other_pitches(start: str, end: str, stance: Side, airborne: list[bool]) -> tuple[float, ...]:
+    """Per phase the pitch [rad] of the other sole's plane relative to the stance sole
+    (:func:`~.flags.relative_transform` of its :func:`phase_flags`; 0 on one plane and in the
+    air).
+    """
+    return tuple(
+        0.0 if f is None else relative_transform(parse_flag(f), stance)[2]
+        for f in phase_flags(start, end, airborne)
+    )
 
 
 def edge_wrenches(points: np.ndarray, edges: np.ndarray) -> np.ndarray:

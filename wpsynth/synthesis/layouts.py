@@ -29,8 +29,8 @@ import numpy as np
 from ..model.robot import HEEL_VERTICES, TOE_VERTICES, Side
 from ..model.terrain import crease_pose
 from ..model.trajectory import PiecewiseBezier, bernstein_matrix
-from ..motion.flags import Flag, Join, MovingFlag, PostureFlag, Weight, relative_height
-from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind
+from ..motion.flags import Flag, Join, MovingFlag, PostureFlag, Weight, parse_flag, relative_height
+from ..motion.primitive import PhaseContact, Primitive, PrimitiveKind, phase_flags
 from ..motion.primitive import other_pitches as primitive_other_pitches
 from .spec import PrimitiveSpec
 
@@ -263,13 +263,12 @@ def other_heights(spec: PrimitiveSpec) -> tuple[float, ...]:
     shift's front foot ``rise`` above its rear (stance) foot.
     """
     if spec.crease is not None:  # the other sole frame's height along the stance normal
-        f0, f3 = primitive_flags(spec)
-        a, b = relative_height(f0, spec.stance), relative_height(f3, spec.stance)
-        out, flown = [], False
-        for lay in layout_of(spec):
-            flown = flown or lay.contact is Contact.AIR
-            out.append(0.0 if lay.contact is Contact.AIR else (b if flown else a))
-        return tuple(h + 0.0 for h in out)
+        f0, f3 = (str(f) for f in primitive_flags(spec))
+        air = [lay.contact is Contact.AIR for lay in layout_of(spec)]
+        return tuple(
+            0.0 if f is None else relative_height(parse_flag(f), spec.stance) + 0.0
+            for f in phase_flags(f0, f3, air)
+        )
     out = []
     for lay in layout_of(spec):
         if lay.contact is Contact.AIR or spec.tread is None:
