@@ -176,7 +176,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..errors import SimulationError
     from ..library.database import open_database
     from ..model.robot import load_robot_from_hdf5
-    from ..motion.flags import parse_flag
     from ..replay import (
         SimulationParameters,
         build_sim_model,
@@ -211,9 +210,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         scene = scene_geometry(read_walk_scene(args.db, name) if kind == "walk" else None)
         if kind == "walk":
             slope = read_walk_slope(args.db, name)
-        else:  # a primitive's flags name its slope
+        else:  # its stance sole's slope (its samples are in that sole's frame)
             with open_database(args.db) as db:
-                slope = getattr(parse_flag(db.entry(name).start_flag), "slope", 0.0)
+                slope = db.primitive(name).stance_slope
         sim = next((m for m in sims if m.scene == scene and m.params.slope == slope), None)
         if sim is None:
             sim = build_sim_model(biped, replace(params, slope=slope), scene)

@@ -126,7 +126,11 @@ def base_tilt(spec: PrimitiveSpec) -> float:
     from the stance sole's normal, and a base upright against gravity leans by the slope).
     """
     if spec.slope or spec.crease is not None:  # the steeper of the two planes
-        steep = max(abs(spec.slope), abs(spec.slope + spec.from_pitch + spec.to_pitch))
+        # the other plane: a ZMP shift names its pitch in both fields, a transition in one
+        pitch = spec.to_pitch if spec.kind is PrimitiveKind.ZMP_SHIFT else (
+            spec.from_pitch + spec.to_pitch
+        )  # fmt: skip
+        steep = max(abs(spec.slope), abs(spec.slope + pitch))
         return SLOPE_BASE_TILT + float(np.radians(steep))
     return STEP_OVER_BASE_TILT if spec.step_over is not None else STAIR_BASE_TILT
 
